@@ -1,0 +1,52 @@
+"""gripbench: force analysis of multifingered grasps with soft-finger contacts."""
+
+from . import scenarios
+from .closure import force_closure, force_closure_margin
+from .contact import Contact, default_tangent
+from .contact_models import ContactModel, Frictionless, HardFinger, SoftFinger
+from .errors import (
+    GripbenchError,
+    GripbenchWarning,
+    InputError,
+    NotForceClosureError,
+    SolverError,
+    SolverNotFoundError,
+    UnknownNameError,
+)
+from .formulations import backends, compile, formulations, solve
+from .grasp import Grasp, Linearization
+from .solution import Solution, Status
+from .verify import Tolerances, Verification, verify_forces
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Contact",
+    "ContactModel",
+    "Frictionless",
+    "Grasp",
+    "GripbenchError",
+    "GripbenchWarning",
+    "HardFinger",
+    "InputError",
+    "Linearization",
+    "NotForceClosureError",
+    "SoftFinger",
+    "Solution",
+    "SolverError",
+    "SolverNotFoundError",
+    "Status",
+    "Tolerances",
+    "UnknownNameError",
+    "Verification",
+    "__version__",
+    "backends",
+    "compile",
+    "default_tangent",
+    "force_closure",
+    "force_closure_margin",
+    "formulations",
+    "scenarios",
+    "solve",
+    "verify_forces",
+]

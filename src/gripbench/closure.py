@@ -1,0 +1,98 @@
+"""Force-closure tests: linearized (origin strictly inside conv W) and exact (conic).
+
+Linearized test. The origin is an interior point of ``Q = conv(W)`` (eq. 16) exactly when
+``rank W = 6`` and the origin is a strictly positive combination of all the columns. The
+margin is the optimum of the LP
+
+    maximize t   subject to   W lambda = 0,  1^T lambda = 1,  lambda >= t
+
+scaled by the number of primitive wrenches ``N`` so that it lies in (-inf, 1]: 1 means the
+uniform combination balances, ``> 0`` means force closure (with rank 6). The equality
+``W lambda = 0`` is unchanged by scaling the rows of ``W``, so the verdict and the margin do
+not depend on the units (mm or m, N or kN).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import linprog
+
+from .errors import SolverError
+from .grasp import Grasp
+
+__all__ = ["force_closure", "force_closure_margin", "wrench_rank"]
+
+RANK_TOL = 1e-9
+
+
+def _row_normalized(W: np.ndarray) -> np.ndarray:
+    scale = np.linalg.norm(W, axis=1)
+    scale[scale == 0] = 1.0
+    return W / scale[:, None]
+
+
+def wrench_rank(W: np.ndarray, tol: float = RANK_TOL) -> int:
+    """Rank of a (6, N) wrench matrix after scaling each row to unit norm."""
+    if W.size == 0:
+        return 0
+    sv = np.linalg.svd(_row_normalized(W), compute_uv=False)
+    return int(np.sum(sv > tol * max(sv[0], 1e-300)))
+
+
+def force_closure_margin(
+    grasp: Grasp, J: int = 10, K: int = 1, exact: bool = False
+) -> float:
+    """Force-closure margin of a grasp; positive exactly when the grasp is force-closure.
+
+    Parameters
+    ----------
+    grasp : Grasp
+    J, K : int
+        Linearization resolution (ignored when ``exact``).
+    exact : bool
+        Use the exact conic test (:func:`gripbench.exact_closure.exact_force_closure_margin`)
+        instead of the linearized one.
+
+    Returns
+    -------
+    float
+        Linearized: ``N t*`` from the LP above (in (-inf, 1]), or ``0.0`` when ``rank W < 6``.
+        Exact: the conic margin documented in :mod:`gripbench.exact_closure`.
+    """
+    if exact:
+        from .exact_closure import exact_force_closure_margin
+
+        return exact_force_closure_margin(grasp)
+    W = grasp.primitive_wrenches(J, K)
+    n_prim = W.shape[1]
+    if wrench_rank(W) < 6:
+        return 0.0
+    # variables x = [lambda (N), t]; maximize t
+    c = np.zeros(n_prim + 1)
+    c[-1] = -1.0
+    A_eq = np.zeros((7, n_prim + 1))
+    A_eq[:6, :n_prim] = _row_normalized(W)
+    A_eq[6, :n_prim] = 1.0
+    b_eq = np.zeros(7)
+    b_eq[6] = 1.0
+    A_ub = np.hstack([-np.eye(n_prim), np.ones((n_prim, 1))])  # t - lambda_i <= 0
+    bounds = [(0, None)] * n_prim + [(None, None)]
+    res = linprog(c, A_ub=A_ub, b_ub=np.zeros(n_prim), A_eq=A_eq, b_eq=b_eq,
+                  bounds=bounds, method="highs")
+    if res.status == 2:  # infeasible: origin not even in conv(W)
+        return -np.inf
+    if res.status != 0:
+        raise SolverError(f"force-closure LP failed: {res.message}")
+    return float(n_prim * res.x[-1])
+
+
+def force_closure(
+    grasp: Grasp, J: int = 10, K: int = 1, exact: bool = False, tol: float = 1e-9
+) -> bool:
+    """Whether the grasp is force-closure (linearized at ``(J, K)``, or ``exact``).
+
+    A grasp is force-closure when its contact forces can balance every external wrench;
+    the linearized test is the paper's: the origin is an interior point of ``Q``. Because
+    the polyhedral cones are inscribed, a linearized yes implies an exact yes.
+    """
+    return force_closure_margin(grasp, J=J, K=K, exact=exact) > tol

@@ -1,0 +1,109 @@
+"""A thin wrapper around a kept ``highspy.Highs`` LP model (shared by the LP backends)."""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..errors import SolverError
+from ..solution import Status
+
+try:
+    import highspy
+except ImportError as exc:  # pragma: no cover - highspy is a hard dependency
+    raise SolverError("highspy is required for the LP formulations") from exc
+
+__all__ = ["INF", "HighsLP", "map_model_status"]
+
+INF = highspy.kHighsInf
+
+_STATUS = {
+    highspy.HighsModelStatus.kOptimal: Status.OPTIMAL,
+    highspy.HighsModelStatus.kInfeasible: Status.UNBALANCEABLE,
+    highspy.HighsModelStatus.kUnbounded: Status.UNBALANCEABLE,
+    highspy.HighsModelStatus.kUnboundedOrInfeasible: Status.UNBALANCEABLE,
+}
+
+
+def map_model_status(status: highspy.HighsModelStatus) -> Status:
+    """gripbench status for a HiGHS model status (anything unexpected is a failure)."""
+    return _STATUS.get(status, Status.SOLVER_FAILED)
+
+
+class HighsLP:
+    """``min c^T x  s.t.  row_lo <= A x <= row_hi,  col_lo <= x <= col_hi``, kept in HiGHS.
+
+    The model is passed once; :meth:`set_cost` and :meth:`set_row_bounds` change only the
+    data that differ between wrenches, and HiGHS re-solves from its previous basis.
+    """
+
+    def __init__(
+        self,
+        c: np.ndarray,
+        A: np.ndarray | sp.spmatrix,
+        row_lo: np.ndarray,
+        row_hi: np.ndarray,
+        col_lo: np.ndarray,
+        col_hi: np.ndarray,
+        options: dict | None = None,
+    ) -> None:
+        A = sp.csc_matrix(A)
+        n_row, n_col = A.shape
+        lp = highspy.HighsLp()
+        lp.num_col_ = n_col
+        lp.num_row_ = n_row
+        lp.col_cost_ = np.asarray(c, dtype=float)
+        lp.col_lower_ = np.asarray(col_lo, dtype=float)
+        lp.col_upper_ = np.asarray(col_hi, dtype=float)
+        lp.row_lower_ = np.asarray(row_lo, dtype=float)
+        lp.row_upper_ = np.asarray(row_hi, dtype=float)
+        lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+        lp.a_matrix_.start_ = A.indptr.astype(np.int32)
+        lp.a_matrix_.index_ = A.indices.astype(np.int32)
+        lp.a_matrix_.value_ = A.data.astype(float)
+        self.n_col, self.n_row = n_col, n_row
+        self._cols = np.arange(n_col, dtype=np.int32)
+        self._rows = np.arange(n_row, dtype=np.int32)
+        self.highs = highspy.Highs()
+        self.highs.setOptionValue("output_flag", False)
+        for key, value in (options or {}).items():
+            self.highs.setOptionValue(key, value)
+        status = self.highs.passModel(lp)
+        if status == highspy.HighsStatus.kError:
+            raise SolverError(f"HiGHS rejected the LP model: {status}")
+
+    def set_cost(self, c: np.ndarray) -> None:
+        """Replace the whole cost vector."""
+        self.highs.changeColsCost(self.n_col, self._cols, np.asarray(c, dtype=float))
+
+    def set_row_bounds(
+        self, lo: np.ndarray, hi: np.ndarray, rows: np.ndarray | None = None
+    ) -> None:
+        """Replace the bounds of ``rows`` (all rows by default)."""
+        idx = self._rows if rows is None else np.asarray(rows, dtype=np.int32)
+        self.highs.changeRowsBounds(
+            len(idx), idx, np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+        )
+
+    def run(self) -> tuple[Status, str, int]:
+        """Solve; returns (status, HiGHS status text, simplex iterations)."""
+        try:
+            self.highs.run()
+        except Exception as exc:
+            return Status.SOLVER_FAILED, f"exception: {exc}", 0
+        model_status = self.highs.getModelStatus()
+        text = self.highs.modelStatusToString(model_status)
+        iters = int(self.highs.getInfo().simplex_iteration_count)
+        return map_model_status(model_status), text, iters
+
+    def primal(self) -> np.ndarray:
+        """Column values of the last solve."""
+        return np.asarray(self.highs.getSolution().col_value)
+
+    def row_duals(self) -> np.ndarray:
+        """Row duals of the last solve (HiGHS sign convention)."""
+        return np.asarray(self.highs.getSolution().row_dual)
+
+    def run_time(self) -> float:
+        """HiGHS's own run time of the last solve, seconds."""
+        return float(self.highs.getRunTime())

@@ -1,0 +1,212 @@
+"""A grasp: contacts, grasp matrix, primitive wrenches and the map back to contact forces."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from functools import cached_property, lru_cache
+from typing import Any
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from .contact import Contact
+from .contact_models import SoftFinger, model_label
+from .errors import InputError
+from .validation import as_finite_array, check_resolution
+
+__all__ = ["Grasp", "Linearization"]
+
+
+@dataclass(frozen=True, eq=False)
+class Linearization:
+    """The polyhedral linearization of a grasp at resolution ``(J, K)``.
+
+    Attributes
+    ----------
+    J, K : int
+        Resolution asked for (soft-linear contacts always use ``K = 1``).
+    W : ndarray, shape (6, N)
+        Primitive wrenches ``w_ij = G_i s_ij`` (eq. 14), contact by contact.
+    contact_of_column : ndarray of int, shape (N,)
+        Contact index of each column of ``W``.
+    edge_of_column : ndarray of int, shape (N,)
+        Edge index within its contact of each column of ``W``.
+    edges : tuple of ndarray
+        Per contact, the edge rows ``s_ij`` (l_i, 4).
+    """
+
+    J: int
+    K: int
+    W: np.ndarray
+    contact_of_column: np.ndarray
+    edge_of_column: np.ndarray
+    edges: tuple[np.ndarray, ...]
+
+    @property
+    def n_primitives(self) -> int:
+        """Number of primitive wrenches ``N``."""
+        return self.W.shape[1]
+
+    @cached_property
+    def edge_matrix(self) -> np.ndarray:
+        """Block matrix ``S`` (4 m, N) with ``f = S lambda`` stacking contact forces (eq. 11)."""
+        m = len(self.edges)
+        S = np.zeros((4 * m, self.n_primitives))
+        for col, (i, s) in enumerate(zip(self.contact_of_column, self._edge_rows())):
+            S[4 * i : 4 * i + 4, col] = s
+        return S
+
+    def _edge_rows(self) -> np.ndarray:
+        return np.vstack(self.edges)
+
+    def forces(self, coefficients: Any) -> np.ndarray:
+        """Contact forces (m, 4) ``[f_n, f_o, f_t, f_s]`` from coefficients ``lambda`` (eq. 11)."""
+        lam = np.asarray(coefficients, dtype=float)
+        if lam.shape != (self.n_primitives,):
+            raise InputError(
+                f"coefficients must have shape ({self.n_primitives},), got {lam.shape}"
+            )
+        return (self.edge_matrix @ lam).reshape(-1, 4)
+
+
+class Grasp:
+    """A multifingered grasp: an ordered set of contacts on one object.
+
+    Parameters
+    ----------
+    contacts : iterable of Contact
+        At least one contact. Contact types may be mixed freely.
+
+    Notes
+    -----
+    Wrenches are ``[force (3), torque (3)]`` with torques about the object-frame origin.
+    Primitive wrenches are cached per ``(J, K)``; a grasp is immutable.
+    """
+
+    def __init__(self, contacts: Iterable[Contact]) -> None:
+        contacts = tuple(contacts)
+        if not contacts:
+            raise InputError("a grasp needs at least one contact")
+        for idx, c in enumerate(contacts):
+            if not isinstance(c, Contact):
+                raise InputError(f"contact {idx} must be a gripbench.Contact, got {type(c)!r}")
+        self._contacts = contacts
+        self._linearize = lru_cache(maxsize=32)(self._build_linearization)
+
+    @property
+    def contacts(self) -> tuple[Contact, ...]:
+        """The contacts, in order."""
+        return self._contacts
+
+    @property
+    def m(self) -> int:
+        """Number of contacts (fingers)."""
+        return len(self._contacts)
+
+    def __len__(self) -> int:
+        return self.m
+
+    def __repr__(self) -> str:
+        kinds = ", ".join(model_label(c.model) for c in self._contacts)
+        return f"Grasp(m={self.m}: {kinds})"
+
+    @property
+    def models(self) -> tuple:
+        """The contact model of each contact."""
+        return tuple(c.model for c in self._contacts)
+
+    def contact_matrices(self) -> list[np.ndarray]:
+        """The 6 x 4 contact matrices ``G_i`` of eq. (3), one per contact."""
+        return [c.contact_matrix() for c in self._contacts]
+
+    @cached_property
+    def _grasp_matrix(self) -> np.ndarray:
+        G = np.hstack(self.contact_matrices())
+        G.setflags(write=False)
+        return G
+
+    def grasp_matrix(self) -> np.ndarray:
+        """The 6 x 4m grasp matrix ``[G_1 ... G_m]`` acting on stacked forces (m, 4) ravelled."""
+        return self._grasp_matrix
+
+    def linearize(self, J: int = 10, K: int = 1) -> Linearization:
+        """The linearization at resolution ``(J, K)`` (cached)."""
+        J, K = check_resolution(J, K)
+        return self._linearize(J, K)
+
+    def _build_linearization(self, J: int, K: int) -> Linearization:
+        edges = tuple(c.model.edges(J, K) for c in self._contacts)
+        blocks = [G @ s.T for G, s in zip(self.contact_matrices(), edges)]
+        W = np.hstack(blocks)
+        counts = [len(s) for s in edges]
+        contact_of_column = np.repeat(np.arange(self.m), counts)
+        edge_of_column = np.concatenate([np.arange(n) for n in counts])
+        for arr in (W, contact_of_column, edge_of_column, *edges):
+            arr.setflags(write=False)
+        return Linearization(J, K, W, contact_of_column, edge_of_column, edges)
+
+    def primitive_wrenches(self, J: int = 10, K: int = 1) -> np.ndarray:
+        """Primitive wrenches ``W`` (6, N) of eq. (14)-(15), contact by contact."""
+        return self.linearize(J, K).W
+
+    def n_primitives(self, J: int = 10, K: int = 1) -> int:
+        """Number of primitive wrenches at resolution ``(J, K)``."""
+        J, K = check_resolution(J, K)
+        return sum(c.model.n_edges(J, K) for c in self._contacts)
+
+    def wrench(self, forces: Any) -> np.ndarray:
+        """The resultant wrench (6,) that contact forces (m, 4) apply to the object (eq. 2, 4)."""
+        f = as_finite_array(forces, (self.m, 4), "forces")
+        return self._grasp_matrix @ f.ravel()
+
+    def cone_violations(self, forces: Any) -> np.ndarray:
+        """Per contact, how far ``forces`` (m, 4) lie outside the exact cones (>= 0)."""
+        f = np.asarray(forces, dtype=float).reshape(self.m, 4)
+        return np.array([c.model.cone_violation(fi) for c, fi in zip(self._contacts, f)])
+
+    @property
+    def has_spin(self) -> bool:
+        """Whether any contact is a soft finger."""
+        return any(isinstance(c.model, SoftFinger) for c in self._contacts)
+
+    def moved(self, rotation: Any, translation: Any) -> Grasp:
+        """The same grasp after the rigid motion ``x -> R x + p`` of every contact.
+
+        ``rotation`` is a 3 x 3 rotation matrix or a :class:`scipy.spatial.transform.Rotation`.
+        """
+        if isinstance(rotation, Rotation):
+            rotation = rotation.as_matrix()
+        R = as_finite_array(rotation, (3, 3), "rotation")
+        if not np.allclose(R @ R.T, np.eye(3), atol=1e-9) or np.linalg.det(R) < 0:
+            raise InputError("rotation must be a proper rotation matrix (R R^T = I, det R = 1)")
+        return Grasp(c.moved(R, translation) for c in self._contacts)
+
+    @classmethod
+    def from_arrays(
+        cls,
+        positions: Sequence,
+        normals: Sequence,
+        models: Sequence | Any,
+        tangents: Sequence | None = None,
+    ) -> Grasp:
+        """Build a grasp from stacked arrays; ``models`` may be one model for all contacts."""
+        positions = np.asarray(positions, dtype=float)
+        normals = np.asarray(normals, dtype=float)
+        if positions.ndim != 2 or positions.shape != normals.shape or positions.shape[1] != 3:
+            raise InputError(
+                f"positions and normals must both be (m, 3), got {positions.shape} and "
+                f"{normals.shape}"
+            )
+        m = len(positions)
+        if not isinstance(models, (list, tuple)):
+            models = [models] * m
+        if len(models) != m:
+            raise InputError(f"need {m} contact models, got {len(models)}")
+        tangents = [None] * m if tangents is None else list(tangents)
+        if len(tangents) != m:
+            raise InputError(f"need {m} tangents, got {len(tangents)}")
+        return cls(
+            Contact(position=p, normal=n, tangent=o, model=mdl)
+            for p, n, o, mdl in zip(positions, normals, tangents, models)
+        )

@@ -1,0 +1,112 @@
+"""The solution type shared by every formulation and backend."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Any
+
+import numpy as np
+
+__all__ = ["Solution", "Status"]
+
+
+class Status(str, Enum):
+    """gripbench's solution statuses; only ``OPTIMAL`` means ``found``."""
+
+    OPTIMAL = "optimal"
+    """Solved, and the forces passed verification."""
+    UNBALANCEABLE = "unbalanceable"
+    """The grasp cannot resist this wrench (infeasible primal, unbounded polar LP)."""
+    INACCURATE = "inaccurate"
+    """The backend stopped short of its tolerances ("almost solved")."""
+    SOLVER_FAILED = "solver_failed"
+    """The backend failed: iteration limit, numerical trouble, an exception."""
+    VERIFICATION_FAILED = "verification_failed"
+    """The backend claims success but the forces failed gripbench's verification."""
+
+    def __str__(self) -> str:
+        return self.value
+
+
+@dataclass
+class Solution:
+    """The result of one force-distribution solve.
+
+    Attributes
+    ----------
+    formulation, backend, solver : str
+        What produced it (``solver`` is the underlying solver, e.g. ``highs``, ``osqp``).
+    found : bool
+        True only when the status is ``optimal`` and verification passed.
+    status : Status
+    backend_status : str
+        The backend's own status string, kept verbatim.
+    forces : ndarray (m, 4) or None
+        ``[f_n, f_o, f_t, f_s]`` per contact; None unless found.
+    coefficients : ndarray (N,) or None
+        Edge coefficients ``lambda`` for the linearized formulations; None otherwise.
+    total_normal_force : float
+        Sum of normal forces (the DFD objective); ``nan`` unless found.
+    residual : float
+        Largest row-relative equilibrium residual (``inf`` unless verified).
+    cone_violation : float
+        Largest exact-cone violation relative to the total normal force.
+    build_time, solve_time : float
+        Seconds (``time.perf_counter``): per-grasp compile time, and this wrench's solve
+        time including gripbench's verification.
+    iterations : int or None
+        The backend's iteration count where it reports one.
+    message : str
+        Why a solution was not found (verification reasons, backend message).
+    extras : dict
+        Backend details: its own solve time, recovery used, rejected attempts...
+    """
+
+    formulation: str
+    backend: str
+    solver: str
+    found: bool
+    status: Status
+    backend_status: str = ""
+    forces: np.ndarray | None = None
+    coefficients: np.ndarray | None = None
+    total_normal_force: float = float("nan")
+    residual: float = float("inf")
+    cone_violation: float = float("inf")
+    build_time: float = 0.0
+    solve_time: float = 0.0
+    iterations: int | None = None
+    message: str = ""
+    extras: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def normal_forces(self) -> np.ndarray | None:
+        """The normal force of each contact, or None."""
+        return None if self.forces is None else self.forces[:, 0]
+
+    def __repr__(self) -> str:
+        core = f"{self.formulation}/{self.backend}"
+        if self.found:
+            return (
+                f"Solution({core}, optimal, total_normal_force={self.total_normal_force:.6g}, "
+                f"residual={self.residual:.2g})"
+            )
+        return f"Solution({core}, {self.status.value}, found=False, message={self.message!r})"
+
+    def as_record(self) -> dict[str, Any]:
+        """A flat dict of the scalar fields (for tables)."""
+        return {
+            "formulation": self.formulation,
+            "backend": self.backend,
+            "solver": self.solver,
+            "found": self.found,
+            "status": self.status.value,
+            "backend_status": self.backend_status,
+            "total_normal_force": self.total_normal_force,
+            "residual": self.residual,
+            "cone_violation": self.cone_violation,
+            "build_time": self.build_time,
+            "solve_time": self.solve_time,
+            "iterations": self.iterations,
+        }

@@ -1,0 +1,78 @@
+"""Small validators that turn bad input into :class:`~gripbench.errors.InputError`."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .errors import InputError
+
+__all__ = [
+    "as_finite_array",
+    "as_unit_vector",
+    "as_wrench",
+    "as_wrench_array",
+    "check_resolution",
+]
+
+UNIT_TOL = 1e-6
+"""Largest accepted deviation of a direction's norm from 1, and of a dot product from 0."""
+
+
+def as_finite_array(value: Any, shape: tuple[int, ...], name: str) -> np.ndarray:
+    """Return ``value`` as a float array of exactly ``shape`` with finite entries."""
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{name} must be numeric with shape {shape}, got {value!r}") from exc
+    if arr.shape != shape:
+        raise InputError(f"{name} must have shape {shape}, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{name} must be finite (no NaN or inf), got {arr.tolist()}")
+    return arr
+
+
+def as_unit_vector(value: Any, name: str, tol: float = UNIT_TOL) -> np.ndarray:
+    """Return a 3-vector that must already have unit length (within ``tol``), renormalized."""
+    vec = as_finite_array(value, (3,), name)
+    norm = float(np.linalg.norm(vec))
+    if norm == 0.0:
+        raise InputError(f"{name} must be a unit vector, got the zero vector")
+    if abs(norm - 1.0) > tol:
+        raise InputError(
+            f"{name} must be a unit vector, got norm {norm:.9g}; "
+            f"pass {name} / ||{name}|| if the direction is what you meant"
+        )
+    return vec / norm
+
+
+def as_wrench(value: Any, name: str = "w_ext") -> np.ndarray:
+    """Return one wrench [force (3), torque (3)] as a finite (6,) float array."""
+    return as_finite_array(value, (6,), name)
+
+
+def as_wrench_array(value: Any, name: str = "wrenches") -> np.ndarray:
+    """Return an (n, 6) array of finite wrenches; a single (6,) wrench becomes (1, 6)."""
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{name} must be numeric with shape (n, 6), got {value!r}") from exc
+    if arr.ndim == 1:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != 6:
+        raise InputError(f"{name} must have shape (n, 6), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        bad = np.flatnonzero(~np.all(np.isfinite(arr), axis=1))
+        raise InputError(f"{name} must be finite; rows {bad[:10].tolist()} hold NaN or inf")
+    return arr
+
+
+def check_resolution(J: Any, K: Any) -> tuple[int, int]:
+    """Validate the linearization resolution: ``J >= 3`` edges per ring, ``K >= 1`` rings."""
+    for label, val, low in (("J", J, 3), ("K", K, 1)):
+        if isinstance(val, bool) or not isinstance(val, (int, np.integer)):
+            raise InputError(f"{label} must be an integer, got {val!r}")
+        if val < low:
+            raise InputError(f"{label} must be >= {low}, got {val}")
+    return int(J), int(K)

@@ -121,8 +121,15 @@ class Grasp:
         return [c.contact_matrix() for c in self._contacts]
 
     @cached_property
+    def contact_matrix_stack(self) -> np.ndarray:
+        """The contact matrices stacked as one read-only (m, 6, 4) array."""
+        stack = np.stack(self.contact_matrices())
+        stack.setflags(write=False)
+        return stack
+
+    @cached_property
     def _grasp_matrix(self) -> np.ndarray:
-        G = np.hstack(self.contact_matrices())
+        G = np.hstack(list(self.contact_matrix_stack))
         G.setflags(write=False)
         return G
 

@@ -3,8 +3,9 @@
 A solution is accepted only when
 
 * its coefficients (where the formulation has them) are ``>= -tol`` relative to their sum,
-* the equilibrium residual ``G f + w_ext`` is small relative to the wrench scale, row by row
-  (so mixing N and N*mm, or switching mm for m, does not change the verdict),
+* the equilibrium residual ``G f + w_ext`` is small relative to the wrench scale, forces and
+  torques each against their own scale (so mixing N and N*mm, or switching mm for m, does not
+  change the verdict),
 * every contact force lies in its contact model's *exact* cone, within a tolerance relative
   to the total normal force (this includes ``f_n >= 0``).
 """
@@ -29,8 +30,7 @@ class Tolerances:
     coefficient : float
         Most negative accepted coefficient, relative to the sum of coefficients.
     residual : float
-        Largest accepted equilibrium residual of a wrench row, relative to that row's scale
-        ``|w_ext| + |G| |f|``.
+        Largest accepted equilibrium residual (see :func:`equilibrium_residual`).
     cone : float
         Largest accepted exact-cone violation of any contact, relative to the total normal
         force.
@@ -58,13 +58,23 @@ class Verification:
 
 
 def equilibrium_residual(grasp: Grasp, w_ext: np.ndarray, forces: np.ndarray) -> float:
-    """Largest row-relative residual of ``G f + w_ext`` (0 for exact balance)."""
-    G = grasp.grasp_matrix()
-    f = np.asarray(forces, dtype=float).ravel()
-    res = np.abs(G @ f + w_ext)
-    scale = np.abs(w_ext) + np.abs(G) @ np.abs(f)
-    floor = 1e-12 * max(float(scale.max(initial=0.0)), 1e-300)
-    return float(np.max(res / np.maximum(scale, floor), initial=0.0))
+    """Relative residual of the balance ``G f + w_ext = 0`` (0 for exact balance).
+
+    Forces and torques are judged separately, each against its own scale: the norm of the
+    residual force over ``||F_ext|| + sum_i ||F_i||`` and likewise for torques, where
+    ``F_i`` and ``T_i`` are the force and torque contact ``i`` applies. The measure does
+    not depend on the units of length or force, nor on the orientation of the frame.
+    """
+    f = np.asarray(forces, dtype=float).reshape(grasp.m, 4)
+    per_contact = np.einsum("mij,mj->mi", grasp.contact_matrix_stack, f)  # (m, 6)
+    res = per_contact.sum(axis=0) + w_ext
+    out = 0.0
+    for part in (slice(0, 3), slice(3, 6)):
+        scale = np.linalg.norm(w_ext[part]) + np.linalg.norm(per_contact[:, part], axis=1).sum()
+        err = np.linalg.norm(res[part])
+        if err > 0:
+            out = max(out, err / max(scale, 1e-300))
+    return float(out)
 
 
 def verify_forces(

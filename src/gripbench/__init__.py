@@ -1,7 +1,7 @@
 """gripbench: force analysis of multifingered grasps with soft-finger contacts."""
 
 from . import scenarios
-from .closure import force_closure, force_closure_margin
+from .closure import force_closure, force_closure_margin, wrench_rank
 from .contact import Contact, default_tangent
 from .contact_models import ContactModel, Frictionless, HardFinger, SoftFinger
 from .errors import (
@@ -49,4 +49,5 @@ __all__ = [
     "scenarios",
     "solve",
     "verify_forces",
+    "wrench_rank",
 ]

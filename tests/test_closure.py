@@ -43,9 +43,11 @@ def test_all_contacts_pushing_one_way_is_infeasible():
 def test_verdict_and_margin_do_not_depend_on_units():
     # the same grasp in metres (positions / 1000, mu_s / 1000) and in millimetres
     grasp_mm = flask_like(SOFT)
-    positions_m = [c.position / 1000 for c in grasp_mm.contacts]
-    grasp_m = gb.Grasp.from_arrays(positions_m, [c.normal for c in grasp_mm.contacts],
-                                   gb.SoftFinger(0.2, 0.4 / 1000), [c.tangent for c in grasp_mm.contacts])
+    contacts = grasp_mm.contacts
+    grasp_m = gb.Grasp.from_arrays(
+        [c.position / 1000 for c in contacts], [c.normal for c in contacts],
+        gb.SoftFinger(0.2, 0.4 / 1000), [c.tangent for c in contacts],
+    )
     for J in (3, 10):
         assert gb.force_closure_margin(grasp_m, J, 1) == pytest.approx(
             gb.force_closure_margin(grasp_mm, J, 1), rel=1e-9

@@ -1,0 +1,129 @@
+"""The facets of ``Q = conv(W)``: the vertices of ``Q*`` and the bases that span them.
+
+For a force-closure grasp the polar LP's value is the support function of ``Q*``
+(Theorem 1): ``p(z) = max_f z^T u_f`` over the vertices ``u_f`` of ``Q*``, which are the
+facets ``{w : u_f^T w = 1}`` of ``Q``. :func:`enumerate_facets` finds them once per grasp
+with Qhull (``scipy.spatial.ConvexHull`` in 6-D, row-scaled ``W``).
+
+Qhull triangulates non-simplicial facets (option ``Qt``): a facet with more than six
+vertices, which symmetric grasps such as the flask have, comes back as several simplices
+with one shared hyperplane. They are grouped back into true faces by their hyperplane. For
+each simplex the polar point is recomputed from its own six wrenches (``u = Ws_B^{-T} 1``)
+and kept only when it is feasible (``Ws^T u <= 1``) and the simplex is not flat; the
+remaining simplices of a face still cover it, so a wrench whose optimal face has many
+wrenches lies in the cone of one of them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError
+
+from ._dual_simplex import FEAS_TOL
+
+__all__ = ["FacetTable", "enumerate_facets"]
+
+COND_MAX = 1e10
+"""Simplices whose 6 x 6 wrench matrix has a larger condition number are dropped (flat)."""
+
+
+@dataclass(frozen=True, eq=False)
+class FacetTable:
+    """Facets of ``conv(Ws)`` as dual-feasible bases, grouped into faces.
+
+    Attributes
+    ----------
+    bases : ndarray of int, shape (P, 6)
+        Column indices of each kept simplex.
+    inverses : ndarray, shape (P, 6, 6)
+        ``Ws_B^{-1}`` of each simplex.
+    u : ndarray, shape (P, 6)
+        Polar point of each simplex (row-scaled space).
+    face_u : ndarray, shape (F, 6)
+        One polar point per face (the face's first simplex).
+    members : ndarray of int, shape (F, k_max)
+        Simplices of each face, padded by repeating the face's first simplex.
+    n_members : ndarray of int, shape (F,)
+    face_size : ndarray of int, shape (F,)
+        Number of primitive wrenches on each face.
+    n_simplices_qhull : int
+        Simplices Qhull returned (before dropping flat or infeasible ones).
+    """
+
+    bases: np.ndarray
+    inverses: np.ndarray
+    u: np.ndarray
+    face_u: np.ndarray
+    members: np.ndarray
+    n_members: np.ndarray
+    face_size: np.ndarray
+    n_simplices_qhull: int
+
+    @property
+    def face_u_T(self) -> np.ndarray:
+        """``face_u`` transposed (6, F), C-contiguous for the per-wrench product."""
+        return self._face_u_T
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_face_u_T", np.ascontiguousarray(self.face_u.T))
+
+    @property
+    def n_faces(self) -> int:
+        """Number of distinct faces (vertices of ``Q*``)."""
+        return len(self.face_u)
+
+    @property
+    def n_simplices(self) -> int:
+        """Number of kept simplices."""
+        return len(self.bases)
+
+
+def enumerate_facets(Ws: np.ndarray, qhull_options: str = "Qt Qx") -> FacetTable:
+    """Enumerate the facets of ``conv(Ws)`` (6, N), a polytope with the origin inside.
+
+    Raises
+    ------
+    scipy.spatial.QhullError
+        When Qhull fails (precision trouble on large, nearly degenerate inputs).
+    ValueError
+        When no usable facet remains.
+    """
+    hull = ConvexHull(Ws.T, qhull_options=qhull_options)
+    simplices = np.sort(hull.simplices, axis=1)
+    mats = Ws[:, simplices].transpose(1, 0, 2)  # (P, 6, 6): columns are the wrenches
+    cond = np.linalg.cond(mats)
+    flat = ~np.isfinite(cond) | (cond > COND_MAX)
+    keep = np.flatnonzero(~flat)
+    inverses = np.linalg.inv(mats[keep])
+    u = inverses.sum(axis=1)  # Ws_B^{-T} 1: column sums of the inverse
+    feasible = (u @ Ws).max(axis=1) <= 1.0 + FEAS_TOL
+    keep, inverses, u = keep[feasible], inverses[feasible], u[feasible]
+    if keep.size == 0:
+        raise ValueError("Qhull returned no usable facet")
+    # group by Qhull's hyperplane (identical for the simplices of one triangulated facet)
+    _, face_of = np.unique(hull.equations[keep], axis=0, return_inverse=True)
+    face_of = face_of.ravel()
+    order = np.argsort(face_of, kind="stable")
+    keep, inverses, u, face_of = keep[order], inverses[order], u[order], face_of[order]
+    starts = np.flatnonzero(np.r_[True, face_of[1:] != face_of[:-1]])
+    counts = np.diff(np.r_[starts, len(face_of)])
+    k_max = int(counts.max())
+    offsets = np.minimum(np.arange(k_max)[None, :], counts[:, None] - 1)
+    members = starts[:, None] + offsets
+    face_u = u[starts]
+    face_size = ((face_u @ Ws) >= 1.0 - 1e-9).sum(axis=1)
+    return FacetTable(
+        bases=simplices[keep],
+        inverses=inverses,
+        u=u,
+        face_u=face_u,
+        members=members,
+        n_members=counts,
+        face_size=face_size,
+        n_simplices_qhull=len(simplices),
+    )
+
+
+__all__ += ["QhullError"]

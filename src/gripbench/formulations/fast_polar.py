@@ -1,0 +1,447 @@
+"""A fast, exact solver of the paper's polar LP (24): facet tables and a warm dual simplex.
+
+Registered as ``compile(grasp, "polar_lp", backend="fast")``; the paper's HiGHS model stays
+the default backend of ``polar_lp``. The optimum is the same linearized DFD optimum
+``s_min = p(-w_ext)`` (to round-off), with edge coefficients and forces verified like every
+other backend's. Two routes (``method=``):
+
+``"facets"``
+    Once per grasp, Qhull enumerates the facets of ``Q = conv(W)`` (row-scaled ``W``, see
+    :mod:`._polar_facets`); each is a vertex ``u_f`` of ``Q*``, kept with the 6 x 6 inverses
+    of the simplices that triangulate it. Per wrench ``z = -w_ext`` the polar LP's value is
+    ``max_f z^T u_f`` (Theorem 1): one matrix product and an argmax over the faces. The
+    coefficients follow from the face's simplices, ``lambda_B = Ws_B^{-1} z``, taking the
+    simplex whose ``lambda_B`` is non-negative (one always is; ties on ridges are harmless:
+    every maximizing face is optimal).
+``"active_set"``
+    No enumeration. A pool of optimal bases grows as wrenches are solved: each wrench first
+    tries the pool basis with the largest ``z^T u`` and, when its ``lambda_B`` has a negative
+    entry, runs a dense dual simplex (:mod:`._dual_simplex`) from it. Along a smooth
+    trajectory the optimal face rarely changes, so most wrenches cost one 6 x 6 product.
+``"auto"`` (default)
+    ``"facets"`` when the grasp has at most :data:`AUTO_MAX_PRIMITIVES` primitive wrenches
+    and Qhull succeeds with at most :data:`AUTO_MAX_SIMPLICES` simplices, else
+    ``"active_set"``. The route used is :attr:`FastPolarLP.route` and
+    ``Solution.extras["route"]``.
+
+Exactness. Every accepted answer carries its own optimality certificate: a basis ``B``
+whose polar point ``u = Ws_B^{-T} 1`` satisfies ``Ws^T u <= 1`` (to 1e-11) and whose
+``lambda_B`` is ``>= 0`` (to 1e-12 of its sum), so that ``1^T lambda = z^T u`` is both a
+primal and a dual value. A wrench that cannot be certified (pivot limit, a singular basis)
+falls back to the kept HiGHS polar LP and a basis of its vertex, then NNLS on the face;
+``extras["route"]`` then says ``"highs"``.
+
+Timing. ``solve_many`` works on the whole (n, 6) array at once: the face or pool look-up,
+the coefficients, the forces and the verification (:mod:`._batch_verify`, the criteria of
+:func:`~gripbench.verify.verify_forces`) are array operations; only the misses of the pool
+and the :class:`~gripbench.Solution` objects are per wrench. Each solution's
+``solve_time`` is the batch's wall time (``perf_counter``, from input validation to the
+last Solution) divided by ``n``, the honest amortized time; ``extras["batch_time"]`` and
+``extras["batch_size"]`` hold the totals. ``solve`` times one call.
+
+The grasp must be force-closure under the linearization (the origin inside ``Q``), as for
+the paper's algorithm; otherwise :class:`~gripbench.NotForceClosureError` is raised (use
+``polar_lp`` with ``require_force_closure=False``, or ``primal_lp``).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from ..closure import force_closure_margin
+from ..errors import InputError, NotForceClosureError, SolverError
+from ..grasp import Grasp
+from ..solution import Solution, Status
+from ..validation import as_wrench, as_wrench_array
+from ..verify import Tolerances
+from . import register
+from ._batch_verify import BatchVerifier
+from ._dual_simplex import X_TOL, basis_from_vertex, dual_simplex
+from ._highs import INF, HighsLP
+from ._polar_facets import FacetTable, QhullError, enumerate_facets
+from .base import CompiledProblem, RawResult
+from .recovery import active_face, recover_nnls
+
+__all__ = ["AUTO_MAX_PRIMITIVES", "AUTO_MAX_SIMPLICES", "METHODS", "FastPolarLP"]
+
+METHODS = ("auto", "facets", "active_set")
+AUTO_MAX_PRIMITIVES = 64
+"""``method="auto"`` enumerates facets only up to this many primitive wrenches."""
+AUTO_MAX_SIMPLICES = 20_000
+"""... and only when Qhull returns at most this many simplices."""
+
+# route codes (per wrench) and their names in Solution.extras["route"]
+_FACET, _POOL, _PIVOT, _HIGHS, _FAILED = 0, 1, 2, 3, 4
+ROUTE_NAMES = ("facets", "active_set", "dual_simplex", "highs", "failed")
+
+
+class _BasisPool:
+    """A growing set of optimal (hence dual-feasible) bases with their inverses."""
+
+    def __init__(self, capacity: int) -> None:
+        self.capacity = capacity
+        self.bases = np.zeros((capacity, 6), dtype=np.intp)
+        self.inverses = np.zeros((capacity, 6, 6))
+        self.u = np.zeros((capacity, 6))
+        self.size = 0
+        self._known: dict[bytes, int] = {}
+
+    def add(self, basis: np.ndarray, inverse: np.ndarray, u: np.ndarray) -> int:
+        """Add a basis (if new and there is room); returns its slot, or -1."""
+        key = np.sort(basis).tobytes()
+        if key in self._known:
+            return self._known[key]
+        if self.size >= self.capacity:
+            return -1
+        k = self.size
+        self.bases[k], self.inverses[k], self.u[k] = basis, inverse, u
+        self._known[key] = k
+        self.size += 1
+        return k
+
+
+@register("polar_lp", "fast")
+class FastPolarLP(CompiledProblem):
+    """The polar LP solved by facet tables or a warm-started dual simplex (exact).
+
+    Parameters
+    ----------
+    grasp : Grasp
+        Must be force-closure under the ``(J, K)`` linearization.
+    J, K : int
+        Linearization resolution.
+    method : {"auto", "facets", "active_set"}
+        Route; see the module docstring.
+    tolerances : Tolerances, optional
+        Verification tolerances.
+    max_pivots : int
+        Dual simplex pivot limit per wrench before the HiGHS fallback.
+    pool_capacity : int
+        Most bases the active-set pool keeps.
+    qhull_options : str
+        Options for Qhull (``Qt`` is always on in scipy).
+    """
+
+    formulation = "polar_lp"
+    backend = "fast"
+
+    def __init__(
+        self,
+        grasp: Grasp,
+        *,
+        J: int = 10,
+        K: int = 1,
+        method: str = "auto",
+        tolerances: Tolerances | None = None,
+        max_pivots: int = 200,
+        pool_capacity: int = 4096,
+        qhull_options: str = "Qt Qx",
+    ) -> None:
+        super().__init__(grasp, J=J, K=K, tolerances=tolerances)
+        if method not in METHODS:
+            raise InputError(f"method must be one of {METHODS}, got {method!r}")
+        if isinstance(max_pivots, bool) or not isinstance(max_pivots, (int, np.integer)) \
+                or max_pivots < 1:
+            raise InputError(f"max_pivots must be a positive integer, got {max_pivots!r}")
+        if isinstance(pool_capacity, bool) or not isinstance(pool_capacity, (int, np.integer)) \
+                or pool_capacity < 1:
+            raise InputError(f"pool_capacity must be a positive integer, got {pool_capacity!r}")
+        self.method = method
+        self.max_pivots = int(max_pivots)
+        self.lin = grasp.linearize(self.J, self.K)
+        margin = force_closure_margin(grasp, J=self.J, K=self.K)
+        if margin <= 0:
+            raise NotForceClosureError(
+                f"the grasp is not force-closure under the (J={self.J}, K={self.K}) "
+                f"linearization (margin {margin:.3g}); the fast polar LP needs one. Use "
+                "polar_lp with backend='highs' and require_force_closure=False, or primal_lp."
+            )
+        W = self.lin.W
+        self.n_prim = W.shape[1]
+        row_scale = np.linalg.norm(W, axis=1)
+        self.row_scale = row_scale
+        self.Ws = W / row_scale[:, None]
+        self._neg_inv_scale = -1.0 / row_scale  # z_s = -w_ext / row_scale
+        self.WsT = self.Ws.T.copy()
+        self.S_T = np.asarray(self.lin.edge_matrix).T.copy()  # (N, 4m)
+        self.verifier = BatchVerifier(grasp, self.tolerances)
+        self.facets: FacetTable | None = None
+        self.facet_time = float("nan")
+        self.facet_error = ""
+        self._highs: HighsLP | None = None
+        self.pool = _BasisPool(int(pool_capacity))
+        self.route = self._choose_route(method, qhull_options)
+        if self.route == "active_set":
+            self._seed_pool()
+
+    # ------------------------------------------------------------------ set-up
+    def _choose_route(self, method: str, qhull_options: str) -> str:
+        if method == "active_set":
+            return "active_set"
+        if method == "auto" and self.n_prim > AUTO_MAX_PRIMITIVES:
+            self.facet_error = f"{self.n_prim} primitive wrenches > {AUTO_MAX_PRIMITIVES}"
+            return "active_set"
+        start = time.perf_counter()
+        try:
+            table = enumerate_facets(self.Ws, qhull_options)
+        except (QhullError, ValueError) as exc:
+            if method == "facets":
+                raise SolverError(f"facet enumeration failed: {exc}") from exc
+            self.facet_error = f"Qhull failed: {str(exc).splitlines()[0]}"
+            return "active_set"
+        finally:
+            self.facet_time = time.perf_counter() - start
+        if method == "auto" and table.n_simplices > AUTO_MAX_SIMPLICES:
+            self.facet_error = f"{table.n_simplices} simplices > {AUTO_MAX_SIMPLICES}"
+            return "active_set"
+        self.facets = table
+        self._first_member = table.members[:, 0].tolist()
+        return "facets"
+
+    def _seed_pool(self) -> None:
+        """One optimal basis to start from, for an arbitrary wrench direction."""
+        z0 = self.Ws.sum(axis=1) + self.Ws[:, 0]
+        code, basis, inv, _, u, _ = self._fallback(z0)
+        if code == _HIGHS and basis is not None:
+            self.pool.add(basis, inv, u)
+
+    @property
+    def solver(self) -> str:
+        return "qhull+numpy" if self.route == "facets" else "numpy-dual-simplex"
+
+    @property
+    def facet_counts(self) -> dict[str, Any]:
+        """Facet statistics: faces (vertices of Q*), simplices, Qhull time; pool size."""
+        t = self.facets
+        return {
+            "route": self.route,
+            "n_primitives": self.n_prim,
+            "n_faces": None if t is None else t.n_faces,
+            "n_simplices": None if t is None else t.n_simplices,
+            "n_simplices_qhull": None if t is None else t.n_simplices_qhull,
+            "max_face_size": None if t is None else int(t.face_size.max()),
+            "facet_time": self.facet_time,
+            "facet_error": self.facet_error,
+            "pool_size": self.pool.size,
+        }
+
+    # ------------------------------------------------------------------ core
+    def _highs_model(self) -> HighsLP:
+        if self._highs is None:
+            self._highs = HighsLP(
+                c=np.zeros(6), A=self.WsT, row_lo=np.full(self.n_prim, -INF),
+                row_hi=np.ones(self.n_prim), col_lo=np.full(6, -INF), col_hi=np.full(6, INF),
+            )
+        return self._highs
+
+    def _fallback(self, zs: np.ndarray) -> tuple:
+        """HiGHS polar vertex -> basis -> dual simplex; NNLS on the face as a last resort.
+
+        Returns (route code, basis, inverse, x, u, pivots); x may be a full-length lambda
+        (N,) when NNLS was used (basis is then None).
+        """
+        lp = self._highs_model()
+        lp.set_cost(-zs)
+        status, _, iters = lp.run()
+        if status is not Status.OPTIMAL:
+            return _FAILED, None, None, None, None, iters
+        u = lp.primal()
+        basis = basis_from_vertex(self.Ws, u)
+        if basis is not None:
+            res = dual_simplex(self.Ws, zs, basis, max_pivots=self.max_pivots)
+            if res.optimal:
+                return _HIGHS, res.basis, res.inverse, res.x, res.u, iters + res.pivots
+        face = active_face(self.Ws, u, self.tolerances.active)
+        lam = recover_nnls(self.Ws, face, -zs)  # W lam = -w_ext = z
+        return _HIGHS, None, None, lam, u, iters
+
+    def _lookup_facets(self, Zs: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Best face per wrench and a simplex of it whose cone holds z: (slot, x, certified).
+
+        The face's first simplex is tried for every wrench; only wrenches on faces with
+        several simplices whose first one fails try the others.
+        """
+        t = self.facets
+        face = np.argmax(Zs @ t.face_u_T, axis=1)
+        slot = t.members[face, 0]
+        X = np.einsum("nij,nj->ni", t.inverses[slot], Zs)
+        ok = X.min(axis=1) >= -X_TOL * np.abs(X).sum(axis=1)
+        retry = np.flatnonzero(~ok & (t.n_members[face] > 1))
+        if retry.size:
+            k = int(t.n_members[face[retry]].max())
+            cand = t.members[face[retry], 1:k]  # (r, k - 1)
+            Xr = np.einsum("rkij,rj->rki", t.inverses[cand], Zs[retry])
+            score = Xr.min(axis=2) / np.maximum(np.abs(Xr).sum(axis=2), 1e-300)
+            best = np.argmax(score, axis=1)
+            rows = np.arange(retry.size)
+            slot[retry] = cand[rows, best]
+            X[retry] = Xr[rows, best]
+            ok[retry] = score[rows, best] >= -X_TOL
+        return slot, X, ok
+
+    def _lookup_pool(self, Zs: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Pool basis with the largest z^T u per wrench: (slot, x, certified)."""
+        p = self.pool
+        if p.size == 0:
+            n = len(Zs)
+            return np.zeros(n, dtype=np.intp), np.zeros((n, 6)), np.zeros(n, dtype=bool)
+        slot = np.argmax(Zs @ p.u[: p.size].T, axis=1)
+        X = np.matmul(p.inverses[slot], Zs[:, :, None])[..., 0]
+        score = X.min(axis=1) / np.maximum(np.abs(X).sum(axis=1), 1e-300)
+        return slot, X, score >= -X_TOL
+
+    def _solve_batch(self, Zs: np.ndarray) -> dict[str, np.ndarray]:
+        """Optimal lambda (n, N), polar values, route codes and pivots for scaled z (n, 6)."""
+        n = len(Zs)
+        facets = self.route == "facets"
+        if facets:
+            slot, X, ok = self._lookup_facets(Zs)
+            bases = self.facets.bases[slot]
+            U = self.facets.u[slot]
+            code = np.full(n, _FACET, dtype=np.int8)
+        else:
+            slot, X, ok = self._lookup_pool(Zs)
+            bases = self.pool.bases[slot]
+            U = self.pool.u[slot]
+            code = np.full(n, _POOL, dtype=np.int8)
+        pivots = np.zeros(n, dtype=np.int64)
+        lam = np.zeros((n, self.n_prim))
+        extra_full: dict[int, np.ndarray] = {}
+        for i in np.flatnonzero(~ok):
+            start_basis = bases[i]
+            if not facets and self.pool.size:
+                s, x, good = self._lookup_pool(Zs[i : i + 1])
+                start_basis = self.pool.bases[s[0]]
+                if good[0]:
+                    X[i], bases[i], U[i], code[i] = x[0], start_basis, self.pool.u[s[0]], _POOL
+                    continue
+            res = dual_simplex(self.Ws, Zs[i], start_basis, max_pivots=self.max_pivots)
+            if res.optimal:
+                X[i], bases[i], U[i], code[i], pivots[i] = res.x, res.basis, res.u, _PIVOT, \
+                    res.pivots
+                if not facets:
+                    self.pool.add(res.basis, res.inverse, res.u)
+                continue
+            c, basis, inv, x, u, piv = self._fallback(Zs[i])
+            code[i], pivots[i] = c, res.pivots + piv
+            if c == _FAILED:
+                X[i] = np.nan
+                continue
+            U[i] = u
+            if basis is None:
+                extra_full[int(i)] = x
+                X[i] = 0.0
+            else:
+                X[i], bases[i] = x, basis
+                if not facets:
+                    self.pool.add(basis, inv, u)
+        np.maximum(X, 0.0, out=X)  # certified x >= -1e-12 |x|: clip the round-off
+        np.put_along_axis(lam, bases, X, axis=1)
+        for i, full in extra_full.items():
+            lam[i] = full
+        return {"lam": lam, "polar": np.einsum("ij,ij->i", Zs, U), "code": code,
+                "pivots": pivots}
+
+    # ------------------------------------------------------------------ API
+    def _solve(self, w_ext: np.ndarray) -> RawResult:
+        out = self._solve_batch((w_ext * self._neg_inv_scale)[None, :])
+        lam = out["lam"][0]
+        code = int(out["code"][0])
+        extras = {"route": ROUTE_NAMES[code], "pivots": int(out["pivots"][0]),
+                  "polar_value": float(out["polar"][0])}
+        if code == _FAILED:
+            return RawResult(Status.SOLVER_FAILED, "failed", iterations=0, extras=extras,
+                             message="dual simplex and HiGHS fallback both failed")
+        return RawResult(Status.OPTIMAL, "optimal", forces=(self.S_T.T @ lam).reshape(-1, 4),
+                         coefficients=lam, iterations=int(out["pivots"][0]), extras=extras)
+
+    def solve(self, w_ext: Any) -> Solution:
+        """Solve for one external wrench (6,); ``solve_time`` is this call's wall time."""
+        start = time.perf_counter()
+        w = as_wrench(w_ext)
+        sol = self._solve_one(w)
+        if sol is None:  # not certified by the table or pool: the general path
+            sol = self._solve_wrenches(w[None, :])[0]
+        sol.solve_time = time.perf_counter() - start
+        return sol
+
+    def solve_many(self, wrenches: Any) -> list[Solution]:
+        """Solve for each row of an (n, 6) array at once.
+
+        Every solution's ``solve_time`` is the batch's wall time divided by ``n``
+        (``extras["batch_size"]`` is ``n``).
+        """
+        start = time.perf_counter()
+        sols = self._solve_wrenches(as_wrench_array(wrenches))
+        each = (time.perf_counter() - start) / max(len(sols), 1)
+        for sol in sols:
+            sol.solve_time = each
+        return sols
+
+    def _solve_one(self, w: np.ndarray) -> Solution | None:
+        """One wrench with as few array operations as possible; None if not certified."""
+        zs = w * self._neg_inv_scale
+        if self.route == "facets":
+            t = self.facets
+            slot = self._first_member[int(np.argmax(t.face_u @ zs))]
+            inverses, bases, us = t.inverses, t.bases, t.u
+        else:
+            p = self.pool
+            if p.size == 0:
+                return None
+            slot = int(np.argmax(p.u[: p.size] @ zs))
+            inverses, bases, us = p.inverses, p.bases, p.u
+        x = inverses[slot] @ zs
+        xl = x.tolist()
+        l1 = sum(abs(v) for v in xl)
+        if min(xl) < -X_TOL * l1:
+            return None
+        np.maximum(x, 0.0, out=x)
+        lam = np.zeros(self.n_prim)
+        lam[bases[slot]] = x
+        forces = (lam @ self.S_T).reshape(self.grasp.m, 4)
+        check = self.verifier.one(w, forces, lam)
+        if check is None:
+            return None
+        total, residual, cone = check
+        extras = {"route": ROUTE_NAMES[_FACET if self.route == "facets" else _POOL],
+                  "pivots": 0, "polar_value": float(us[slot] @ zs), "batch_size": 1}
+        return Solution(self.formulation, self.backend, self.solver, True, Status.OPTIMAL,
+                        "optimal", forces, lam, total, residual, cone, self.build_time, 0.0, 0,
+                        "", extras)
+
+    def _solve_wrenches(self, W_ext: np.ndarray) -> list[Solution]:
+        n = len(W_ext)
+        out = self._solve_batch(W_ext * self._neg_inv_scale)
+        lam = out["lam"]
+        forces = (lam @ self.S_T).reshape(n, self.grasp.m, 4)
+        check = self.verifier(W_ext, forces, lam)
+        formulation, backend, solver, build = self.formulation, self.backend, self.solver, \
+            self.build_time
+        codes, pivots, polar = out["code"].tolist(), out["pivots"].tolist(), \
+            out["polar"].tolist()
+        ok_all, total = check.ok.tolist(), check.total_normal_force.tolist()
+        residual, cone = check.residual.tolist(), check.cone_violation.tolist()
+        names = ROUTE_NAMES
+        sols: list[Solution] = []
+        append = sols.append
+        for i in range(n):
+            c = codes[i]
+            extras = {"route": names[c], "pivots": pivots[i], "polar_value": polar[i],
+                      "batch_size": n}
+            if ok_all[i]:
+                append(Solution(formulation, backend, solver, True, Status.OPTIMAL, "optimal",
+                                forces[i], lam[i], total[i], residual[i], cone[i], build, 0.0,
+                                pivots[i], "", extras))
+                continue
+            if c == _FAILED:
+                raw = RawResult(Status.SOLVER_FAILED, "failed", extras=extras,
+                                message="dual simplex and HiGHS fallback both failed")
+            else:
+                raw = RawResult(Status.OPTIMAL, "optimal", forces=forces[i],
+                                coefficients=lam[i], iterations=pivots[i], extras=extras)
+            append(self._finish(W_ext[i], raw))  # verify_forces gives the reasons
+        return sols

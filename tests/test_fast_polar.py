@@ -1,0 +1,312 @@
+"""The fast polar LP (facet tables, warm dual simplex) against HiGHS's primal LP."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+import gripbench as gb
+from factories import random_sphere_grasp, random_wrenches, square_grasp
+from gripbench.formulations import default_backend
+from gripbench.formulations._batch_verify import BatchVerifier, verify_batch
+from gripbench.formulations._dual_simplex import basis_from_vertex, certify, dual_simplex
+from gripbench.formulations.fast_polar import ROUTE_NAMES, FastPolarLP
+
+METHODS = ("facets", "active_set")
+SOFT = gb.SoftFinger(0.5, 0.2)
+
+
+def optima(problem, wrenches):
+    sols = problem.solve_many(wrenches)
+    assert all(s.found for s in sols), [s.message for s in sols if not s.found][:3]
+    return np.array([s.total_normal_force for s in sols]), sols
+
+
+def assert_verified(grasp, wrenches, sols):
+    """The Solution claims and an independent re-check of every returned force."""
+    for sol, w_ext in zip(sols, wrenches):
+        assert sol.found and sol.status is gb.Status.OPTIMAL
+        assert np.all(sol.coefficients >= 0.0)
+        check = gb.verify_forces(grasp, w_ext, sol.forces, sol.coefficients)
+        assert check.ok, check.reasons
+        assert sol.total_normal_force == pytest.approx(sol.coefficients.sum(), rel=1e-12)
+        assert sol.extras["route"] in ROUTE_NAMES
+
+
+@pytest.fixture(scope="module")
+def flask_case():
+    flask = gb.scenarios.whirling_flask("linear")
+    _, wrenches = flask.trajectory(n_points=300)
+    primal, _ = optima(gb.compile(flask.grasp, "primal_lp", J=10, K=1), wrenches)
+    return flask.grasp, wrenches, primal
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_flask_trajectory_optima_equal_the_primal_lp(flask_case, method):
+    grasp, wrenches, primal = flask_case
+    fast = gb.compile(grasp, "polar_lp", "fast", J=10, K=1, method=method)
+    assert fast.route == method
+    values, sols = optima(fast, wrenches)
+    np.testing.assert_allclose(values, primal, rtol=1e-9)
+    np.testing.assert_allclose([s.extras["polar_value"] for s in sols], primal, rtol=1e-9)
+    assert_verified(grasp, wrenches, sols)
+    # one-at-a-time solves give the same optima
+    single = np.array([fast.solve(w).total_normal_force for w in wrenches[::7]])
+    np.testing.assert_allclose(single, values[::7], rtol=1e-12)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_elliptical_flask_with_finer_rings(method):
+    flask = gb.scenarios.whirling_flask("elliptical")
+    _, wrenches = flask.trajectory(n_points=120)
+    primal, _ = optima(gb.compile(flask.grasp, "primal_lp", J=8, K=2), wrenches)
+    fast = gb.compile(flask.grasp, "polar_lp", "fast", J=8, K=2, method=method)
+    values, sols = optima(fast, wrenches)
+    np.testing.assert_allclose(values, primal, rtol=1e-9)
+    assert_verified(flask.grasp, wrenches, sols)
+
+
+def test_auto_picks_facets_for_the_flask_and_the_active_set_for_many_primitives():
+    grasp = gb.scenarios.whirling_flask("elliptical").grasp
+    small = gb.compile(grasp, "polar_lp", "fast", J=10, K=1)
+    assert small.route == "facets"
+    counts = small.facet_counts
+    assert counts["n_primitives"] == 36 and counts["n_faces"] > 100
+    assert counts["max_face_size"] > 6  # the symmetric flask has non-simplicial facets
+    big = gb.compile(grasp, "polar_lp", "fast", J=10, K=4)
+    assert big.n_prim > 64 and big.route == "active_set"
+    assert big.facet_counts["n_faces"] is None and big.facet_counts["facet_error"]
+    assert "polar_lp" in gb.formulations() and "fast" in gb.backends("polar_lp")
+    assert default_backend("polar_lp") == "highs"
+
+
+@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("method", METHODS)
+def test_random_mixed_grasps_match_the_primal_lp(seed, method):
+    rng = np.random.default_rng(100 + seed)
+    m = int(rng.integers(3, 7))
+    pool = [gb.HardFinger(0.6), gb.SoftFinger(0.4, 0.05), gb.SoftFinger(0.5, 0.1, "elliptical"),
+            gb.Frictionless()]
+    models = [pool[i] for i in rng.integers(0, len(pool), m)]
+    models[:2] = [gb.SoftFinger(0.5, 0.1), gb.HardFinger(0.7)]
+    grasp = random_sphere_grasp(rng, m, models, J=5, K=1)
+    wrenches = random_wrenches(rng, 40, torque_scale=float(rng.choice([0.1, 1.0, 5.0])))
+    primal, _ = optima(gb.compile(grasp, "primal_lp", J=5, K=1), wrenches)
+    fast = gb.compile(grasp, "polar_lp", "fast", J=5, K=1, method=method)
+    values, sols = optima(fast, wrenches)
+    np.testing.assert_allclose(values, primal, rtol=1e-9)
+    assert_verified(grasp, wrenches, sols)
+
+
+def _ridge_wrenches(grasp, J, rng):
+    """Wrenches whose -w_ext points at vertices, ridges and face centroids of conv(W)."""
+    W = grasp.primitive_wrenches(J, 1)
+    n = W.shape[1]
+    picks = [W[:, j] for j in rng.choice(n, 6, replace=False)]  # vertices
+    for _ in range(6):  # midpoints of pairs (ridges or interiors)
+        a, b = rng.choice(n, 2, replace=False)
+        picks.append(W[:, a] + W[:, b])
+    return -np.array(picks)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_degenerate_faces_of_a_symmetric_four_finger_grasp(method):
+    grasp = square_grasp(SOFT)
+    on_face = np.array([-1.0, -1.0, 0.0, 0.0, 0.0, -1.0])
+    paper = gb.solve(grasp, on_face, "polar_lp", J=8, K=1)
+    assert paper.extras["face_size"] > 6  # the oracle says: a face with > 6 wrenches
+    rng = np.random.default_rng(7)
+    wrenches = np.vstack([on_face, 2.5 * on_face, _ridge_wrenches(grasp, 8, rng),
+                          random_wrenches(rng, 10)])
+    primal, _ = optima(gb.compile(grasp, "primal_lp", J=8, K=1), wrenches)
+    fast = gb.compile(grasp, "polar_lp", "fast", J=8, K=1, method=method)
+    values, sols = optima(fast, wrenches)
+    np.testing.assert_allclose(values, primal, rtol=1e-9)
+    assert_verified(grasp, wrenches, sols)
+    assert fast.solve(on_face).total_normal_force == pytest.approx(primal[0], rel=1e-9)
+
+
+def test_flask_wrenches_aimed_at_its_largest_faces(flask_case):
+    grasp = flask_case[0]
+    fast = gb.compile(grasp, "polar_lp", "fast", J=10, K=1, method="facets")
+    table = fast.facets
+    big = np.flatnonzero(table.face_size > 6)
+    assert big.size > 0
+    Ws, W = fast.Ws, grasp.primitive_wrenches(10, 1)
+    wrenches = []
+    for f in big[:8]:
+        on = np.flatnonzero(table.face_u[f] @ Ws >= 1 - 1e-9)
+        wrenches.append(-W[:, on].sum(axis=1))  # the face's centroid direction
+        wrenches.append(-W[:, on[:2]].sum(axis=1))  # an edge of the face
+    wrenches = np.array(wrenches)
+    primal, _ = optima(gb.compile(grasp, "primal_lp", J=10, K=1), wrenches)
+    values, sols = optima(fast, wrenches)
+    np.testing.assert_allclose(values, primal, rtol=1e-9)
+    assert_verified(grasp, wrenches, sols)
+
+
+FLASK_FAST = {}
+
+
+def _flask_fast(method):
+    if method not in FLASK_FAST:
+        grasp = gb.scenarios.whirling_flask("linear").grasp
+        FLASK_FAST[method] = (
+            gb.compile(grasp, "polar_lp", "fast", J=6, K=1, method=method),
+            gb.compile(grasp, "primal_lp", J=6, K=1),
+        )
+    return FLASK_FAST[method]
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(w=arrays(float, 6, elements=st.floats(-50, 50, allow_subnormal=False)),
+       method=st.sampled_from(METHODS), single=st.booleans())
+def test_any_wrench_matches_the_primal_lp(w, method, single):
+    assume(np.abs(w).max() >= 0.01)  # HiGHS's absolute tolerances swallow tinier wrenches
+    fast, primal = _flask_fast(method)
+    ref = primal.solve(w)
+    sol = fast.solve(w) if single else fast.solve_many(w[None, :])[0]
+    assert sol.found and ref.found
+    assert sol.total_normal_force == pytest.approx(ref.total_normal_force, rel=1e-9, abs=1e-12)
+    assert np.all(sol.coefficients >= 0)
+
+
+def test_zero_wrench_needs_no_force():
+    fast = gb.compile(square_grasp(SOFT), "polar_lp", "fast", J=6, K=1)
+    sol = fast.solve(np.zeros(6))
+    assert sol.found and sol.total_normal_force == 0.0
+    assert np.all(sol.forces == 0.0)
+
+
+def test_solve_many_assigns_the_amortized_time():
+    fast = gb.compile(square_grasp(SOFT), "polar_lp", "fast", J=6, K=1)
+    sols = fast.solve_many(random_wrenches(np.random.default_rng(3), 25))
+    times = {s.solve_time for s in sols}
+    assert len(times) == 1 and times.pop() > 0.0
+    assert all(s.extras["batch_size"] == 25 for s in sols)
+    assert fast.solve_many(np.empty((0, 6))) == []
+
+
+def test_a_tight_pivot_limit_falls_back_to_highs_and_stays_exact():
+    rng = np.random.default_rng(11)
+    grasp = random_sphere_grasp(rng, 5, SOFT, J=6)
+    wrenches = random_wrenches(rng, 30)
+    primal, _ = optima(gb.compile(grasp, "primal_lp", J=6, K=1), wrenches)
+    fast = gb.compile(grasp, "polar_lp", "fast", J=6, K=1, method="active_set", max_pivots=1)
+    values, sols = optima(fast, wrenches)
+    np.testing.assert_allclose(values, primal, rtol=1e-9)
+    routes = {s.extras["route"] for s in sols}
+    assert "highs" in routes  # random wrenches are far apart: one pivot is not enough
+
+
+def test_not_force_closure_is_refused():
+    with pytest.raises(gb.NotForceClosureError, match="not force-closure"):
+        gb.compile(square_grasp(gb.Frictionless()), "polar_lp", "fast", J=4)
+
+
+@pytest.mark.parametrize(
+    "options, match",
+    [({"method": "simplex"}, "method"), ({"max_pivots": 0}, "max_pivots"),
+     ({"pool_capacity": -1}, "pool_capacity"), ({"J": 2}, "J")],
+)
+def test_bad_options_raise_input_error(options, match):
+    with pytest.raises(gb.InputError, match=match):
+        gb.compile(square_grasp(SOFT), "polar_lp", "fast", **options)
+
+
+@pytest.mark.parametrize(
+    "w_ext, match",
+    [(np.ones(5), "shape"), (np.full(6, np.nan), "finite"), ("up", "numeric")],
+)
+def test_bad_wrenches_raise_input_error(w_ext, match):
+    fast = gb.compile(square_grasp(SOFT), "polar_lp", "fast", J=4)
+    with pytest.raises(gb.InputError, match=match):
+        fast.solve(w_ext)
+    with pytest.raises(gb.InputError):
+        fast.solve_many(np.ones((3, 7)))
+    with pytest.raises(gb.InputError, match="finite"):
+        fast.solve_many(np.array([[0.0] * 6, [np.inf] + [0.0] * 5]))
+
+
+# ------------------------------------------------------- the pieces: simplex, verification
+
+
+def test_dual_simplex_reaches_the_optimum_from_any_facet_with_either_rule():
+    rng = np.random.default_rng(5)
+    grasp = random_sphere_grasp(rng, 4, SOFT, J=6)
+    fast = gb.compile(grasp, "polar_lp", "fast", J=6, K=1, method="facets")
+    primal = gb.compile(grasp, "primal_lp", J=6, K=1)
+    table = fast.facets
+    for w in random_wrenches(rng, 10):
+        zs = -w / fast.row_scale
+        start = table.bases[rng.integers(table.n_simplices)]
+        ref = primal.solve(w).total_normal_force
+        for bland_after in (0, 1000):
+            res = dual_simplex(fast.Ws, zs, start, bland_after=bland_after)
+            assert res.optimal and certify(fast.Ws, res.x, res.u)
+            assert res.x.sum() == pytest.approx(ref, rel=1e-9)
+            assert zs @ res.u == pytest.approx(ref, rel=1e-9)
+
+
+def test_basis_from_vertex_and_infeasible_wrench():
+    fast = gb.compile(square_grasp(SOFT), "polar_lp", "fast", J=6, K=1, method="facets")
+    u = fast.facets.u[0]
+    basis = basis_from_vertex(fast.Ws, u)
+    assert basis is not None and np.allclose(u @ fast.Ws[:, basis], 1.0)
+    assert basis_from_vertex(fast.Ws, 0.5 * u) is None  # not a vertex: empty face
+    # outside the cone of a sub-matrix: the simplex reports infeasibility
+    sub = fast.Ws[:, basis]
+    res = dual_simplex(sub, -sub.sum(axis=1), np.arange(6))
+    assert not res.optimal and "infeasible" in res.message
+
+
+def _forces_cases(rng):
+    grasp = random_sphere_grasp(rng, 4, [SOFT, gb.HardFinger(0.6), gb.SoftFinger(
+        0.3, 0.1, "elliptical"), gb.Frictionless()], J=6)
+    primal = gb.compile(grasp, "primal_lp", J=6, K=1)
+    wrenches = random_wrenches(rng, 30)
+    sols = primal.solve_many(wrenches)
+    forces = np.array([s.forces for s in sols])
+    lam = np.array([s.coefficients for s in sols])
+    # perturb a third of them so that some fail each criterion
+    forces[::3] += rng.normal(scale=1e-3, size=forces[::3].shape)
+    forces[1::9, :, 1] += 5.0  # tangential force far outside the cone
+    lam[2::6, 0] = -1.0  # a negative coefficient
+    forces[4] = np.nan
+    return grasp, wrenches, forces, lam
+
+
+def test_batch_verification_agrees_with_verify_forces():
+    grasp, wrenches, forces, lam = _forces_cases(np.random.default_rng(2))
+    batch = verify_batch(grasp, wrenches, forces, lam)
+    verifier = BatchVerifier(grasp)
+    verdicts = []
+    for i, w in enumerate(wrenches):
+        ref = gb.verify_forces(grasp, w, forces[i], lam[i])
+        verdicts.append(ref.ok)
+        assert batch.ok[i] == ref.ok
+        one = verifier.one(w, forces[i], lam[i])
+        assert (one is not None) == ref.ok
+        if np.isfinite(ref.residual):
+            assert batch.residual[i] == pytest.approx(ref.residual, rel=1e-9, abs=1e-15)
+            assert batch.cone_violation[i] == pytest.approx(ref.cone_violation, rel=1e-9,
+                                                            abs=1e-15)
+            assert batch.total_normal_force[i] == pytest.approx(ref.total_normal_force)
+        if one is not None:
+            assert one == pytest.approx((ref.total_normal_force, ref.residual,
+                                         ref.cone_violation), rel=1e-9, abs=1e-15)
+    assert any(verdicts) and not all(verdicts)  # both verdicts were exercised
+
+
+def test_rejected_forces_get_the_reasons_of_verify_forces():
+    fast = gb.compile(square_grasp(SOFT), "polar_lp", "fast", J=6, K=1)
+    strict = FastPolarLP(square_grasp(SOFT), J=6, K=1,
+                         tolerances=gb.Tolerances(residual=-1.0))  # nothing can pass
+    w = np.array([0.3, -1.0, 0.2, 0.1, 0.0, -0.4])
+    assert fast.solve(w).found
+    for sol in (strict.solve(w), strict.solve_many(w[None, :])[0]):
+        assert not sol.found and sol.status is gb.Status.VERIFICATION_FAILED
+        assert "equilibrium residual" in sol.message and sol.forces is None

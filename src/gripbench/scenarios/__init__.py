@@ -1,5 +1,23 @@
 """Reference grasping scenarios."""
 
+from .files import load_grasp, load_grasps, load_wrenches, save_grasp
 from .flask import WhirlingFlask, whirling_flask
+from .random_grasps import RandomGeometry, random_geometry, random_grasp, random_wrenches
+from .registry import Case, get_scenario, register_scenario, scenarios
 
-__all__ = ["WhirlingFlask", "whirling_flask"]
+__all__ = [
+    "Case",
+    "RandomGeometry",
+    "WhirlingFlask",
+    "get_scenario",
+    "load_grasp",
+    "load_grasps",
+    "load_wrenches",
+    "random_geometry",
+    "random_grasp",
+    "random_wrenches",
+    "register_scenario",
+    "save_grasp",
+    "scenarios",
+    "whirling_flask",
+]

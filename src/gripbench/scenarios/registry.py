@@ -1,0 +1,140 @@
+"""Benchmark scenarios registered by name: seeded factories of grasp cases.
+
+A scenario is a function ``factory(*, seed=0, **params) -> list[Case]``. Each
+:class:`Case` holds an id, an ``(n, 6)`` array of external wrenches, and either one fixed
+grasp or a grasp factory keyed by contact-model name (``"linear"``, ``"elliptical"``,
+``"mixed"``...), so that one geometry can be swept over several contact models.
+Randomness comes only from ``np.random.default_rng(seed)``: the same name, parameters and
+seed give the same cases.
+
+>>> @register_scenario("tiny")
+... def tiny(*, seed=0):
+...     ...
+>>> get_scenario("flask", n_points=10)    # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError, UnknownNameError
+from ..grasp import Grasp
+from ..validation import as_wrench_array
+
+__all__ = ["Case", "get_scenario", "register_scenario", "scenarios"]
+
+GIVEN = "given"
+"""Model name of a case whose grasp is fixed (its contact models are part of the case)."""
+
+ScenarioFactory = Callable[..., list["Case"]]
+_SCENARIOS: dict[str, ScenarioFactory] = {}
+
+
+@dataclass(frozen=True, eq=False)
+class Case:
+    """One grasp geometry of a scenario with its external wrenches.
+
+    Attributes
+    ----------
+    id : str
+        Unique within its scenario (used in result rows and task keys).
+    wrenches : ndarray, shape (n, 6)
+        External wrenches on the object (force; torque about the object origin).
+    grasps : Mapping[str, Grasp | Callable[[], Grasp]]
+        The grasp for each contact-model name; a value may be a zero-argument factory,
+        called on demand. A case with a single fixed grasp uses the key ``"given"``.
+    info : dict
+        Scenario details (times of a trajectory, number of fingers, draw parameters...).
+    """
+
+    id: str
+    wrenches: np.ndarray
+    grasps: Mapping[str, Grasp | Callable[[], Grasp]]
+    info: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.id, str) or not self.id:
+            raise InputError(f"case id must be a non-empty string, got {self.id!r}")
+        W = as_wrench_array(self.wrenches, f"wrenches of case {self.id!r}")
+        W.setflags(write=False)
+        object.__setattr__(self, "wrenches", W)
+        if not self.grasps:
+            raise InputError(f"case {self.id!r} has no grasp")
+        object.__setattr__(self, "grasps", dict(self.grasps))
+
+    @property
+    def models(self) -> tuple[str, ...]:
+        """The contact-model names this case can provide a grasp for."""
+        return tuple(self.grasps)
+
+    def grasp(self, model: str | None = None) -> Grasp:
+        """The grasp under contact model ``model`` (the only one when omitted)."""
+        if model is None:
+            if len(self.grasps) != 1:
+                raise InputError(
+                    f"case {self.id!r} has grasps for {self.models}; name the model"
+                )
+            model = next(iter(self.grasps))
+        if model not in self.grasps:
+            raise UnknownNameError(
+                f"case {self.id!r} has no grasp for model {model!r}; known: "
+                f"{', '.join(self.models)}"
+            )
+        value = self.grasps[model]
+        grasp = value if isinstance(value, Grasp) else value()
+        if not isinstance(grasp, Grasp):
+            raise InputError(f"grasp factory of case {self.id!r} returned {type(grasp)!r}")
+        return grasp
+
+
+def register_scenario(name: str) -> Callable[[ScenarioFactory], ScenarioFactory]:
+    """Decorator registering a scenario factory under ``name`` (replacing any previous one).
+
+    The factory takes keyword parameters (at least ``seed``) and returns a list of
+    :class:`Case`.
+    """
+    if not isinstance(name, str) or not name:
+        raise InputError(f"scenario name must be a non-empty string, got {name!r}")
+
+    def decorate(factory: ScenarioFactory) -> ScenarioFactory:
+        _SCENARIOS[name] = factory
+        return factory
+
+    return decorate
+
+
+def scenarios() -> list[str]:
+    """Names of the registered scenarios."""
+    _load_builtin()
+    return sorted(_SCENARIOS)
+
+
+def get_scenario(name: str, **params: Any) -> list[Case]:
+    """Build the cases of scenario ``name`` with ``params`` (``seed`` among them).
+
+    Raises
+    ------
+    UnknownNameError
+        When no scenario has that name.
+    """
+    _load_builtin()
+    if name not in _SCENARIOS:
+        raise UnknownNameError(f"unknown scenario {name!r}; known: {', '.join(scenarios())}")
+    cases = list(_SCENARIOS[name](**params))
+    ids = [c.id for c in cases]
+    if len(set(ids)) != len(ids):
+        raise InputError(f"scenario {name!r} returned duplicate case ids")
+    for case in cases:
+        if not isinstance(case, Case):
+            raise InputError(f"scenario {name!r} returned {type(case)!r}, not a Case")
+    return cases
+
+
+def _load_builtin() -> None:
+    # The built-in scenarios register themselves on import.
+    from . import builtin  # noqa: F401
+

@@ -65,9 +65,16 @@ def test_random_grasps_are_force_closure(m, model):
     grasp = random_grasp(m, rng, model=model)
     assert grasp.m == m
     assert gb.force_closure(grasp, J=4, K=1)
-    # nested refinement keeps force closure; the exact test agrees (inscribed cones)
+    # nested refinement keeps force closure
     assert gb.force_closure(grasp, J=8, K=2)
-    assert gb.force_closure(grasp, exact=True)
+
+
+@pytest.mark.parametrize("model", ["linear", "elliptical", "mixed"])
+def test_random_grasps_pass_the_exact_test(model):
+    pytest.importorskip("gripbench.exact_closure")
+    for m in (2, 3, 10):
+        grasp = random_grasp(m, np.random.default_rng(m), model=model)
+        assert gb.force_closure(grasp, exact=True)  # inscribed cones: linearized yes => yes
 
 
 def test_random_geometry_frames_and_coefficients():

@@ -115,17 +115,19 @@ class BatchVerifier:
         if not (math.isfinite(total) and math.isfinite(biggest)):
             return None
         scale = max(abs(total), biggest, 1e-300)
-        per_contact = np.einsum("mij,mj->mi", self.stack, forces)  # (m, 6)
-        res = (per_contact.sum(axis=0) + w_ext).tolist()
-        parts = np.sqrt((per_contact * per_contact).reshape(-1, 2, 3).sum(axis=2)).sum(axis=0)
+        per_contact = np.matmul(self.stack, forces[:, :, None])[..., 0].tolist()  # (m, 6)
         wl = w_ext.tolist()
+        res = [sum(col) + wl[k] for k, col in enumerate(zip(*per_contact))]
         residual = 0.0
-        for k, contact_scale in enumerate(parts.tolist()):
-            a, b, c = res[3 * k : 3 * k + 3]
+        for k in (0, 3):
+            a, b, c = res[k : k + 3]
             err = math.sqrt(a * a + b * b + c * c)
             if err > 0:
-                p, q, r = wl[3 * k : 3 * k + 3]
-                part_scale = math.sqrt(p * p + q * q + r * r) + contact_scale
+                p, q, r = wl[k : k + 3]
+                part_scale = math.sqrt(p * p + q * q + r * r) + sum(
+                    math.sqrt(row[k] * row[k] + row[k + 1] * row[k + 1] + row[k + 2] * row[k + 2])
+                    for row in per_contact
+                )
                 residual = max(residual, err / max(part_scale, 1e-300))
         if residual > tol.residual:
             return None
@@ -137,8 +139,9 @@ class BatchVerifier:
         if cone > tol.cone:
             return None
         if coefficients is not None:
-            lam_scale = max(float(np.abs(coefficients).sum()), 1e-300)
-            if min(float(coefficients.min()), 0.0) / lam_scale < -tol.coefficient:
+            lam = coefficients.tolist()
+            lam_scale = max(sum(abs(v) for v in lam), 1e-300)
+            if min(min(lam), 0.0) / lam_scale < -tol.coefficient:
                 return None
         return total, residual, cone
 

@@ -78,6 +78,24 @@ _FACET, _POOL, _PIVOT, _HIGHS, _FAILED = 0, 1, 2, 3, 4
 ROUTE_NAMES = ("facets", "active_set", "dual_simplex", "highs", "failed")
 
 
+_BLAS_SERIAL = 262_143
+"""OpenBLAS runs a product ``(a x k) @ (k x b)`` on one thread when ``a k b`` is below
+262144; on two busy cores its threads cost far more than these skinny products, so the
+per-wrench products are cut into row blocks below that size."""
+
+
+def _argmax_rows(Z: np.ndarray, UT: np.ndarray) -> np.ndarray:
+    """``argmax(Z @ UT, axis=1)`` for Z (n, 6) and UT (6, F), in serial-size row blocks."""
+    n, F = len(Z), UT.shape[1]
+    block = max(1, _BLAS_SERIAL // (6 * F))
+    if n <= block:
+        return np.argmax(Z @ UT, axis=1)
+    out = np.empty(n, dtype=np.intp)
+    for s in range(0, n, block):
+        out[s : s + block] = np.argmax(Z[s : s + block] @ UT, axis=1)
+    return out
+
+
 class _BasisPool:
     """A growing set of optimal (hence dual-feasible) bases with their inverses."""
 
@@ -265,7 +283,7 @@ class FastPolarLP(CompiledProblem):
         several simplices whose first one fails try the others.
         """
         t = self.facets
-        face = np.argmax(Zs @ t.face_u_T, axis=1)
+        face = _argmax_rows(Zs, t.face_u_T)
         slot = t.members[face, 0]
         X = np.einsum("nij,nj->ni", t.inverses[slot], Zs)
         ok = X.min(axis=1) >= -X_TOL * np.abs(X).sum(axis=1)
@@ -288,7 +306,7 @@ class FastPolarLP(CompiledProblem):
         if p.size == 0:
             n = len(Zs)
             return np.zeros(n, dtype=np.intp), np.zeros((n, 6)), np.zeros(n, dtype=bool)
-        slot = np.argmax(Zs @ p.u[: p.size].T, axis=1)
+        slot = _argmax_rows(Zs, p.u[: p.size].T)
         X = np.matmul(p.inverses[slot], Zs[:, :, None])[..., 0]
         score = X.min(axis=1) / np.maximum(np.abs(X).sum(axis=1), 1e-300)
         return slot, X, score >= -X_TOL
@@ -340,10 +358,12 @@ class FastPolarLP(CompiledProblem):
                     self.pool.add(basis, inv, u)
         np.maximum(X, 0.0, out=X)  # certified x >= -1e-12 |x|: clip the round-off
         np.put_along_axis(lam, bases, X, axis=1)
+        forces = np.einsum("nk,nkj->nj", X, self.S_T[bases])  # lambda has 6 nonzeros
         for i, full in extra_full.items():
             lam[i] = full
-        return {"lam": lam, "polar": np.einsum("ij,ij->i", Zs, U), "code": code,
-                "pivots": pivots}
+            forces[i] = full @ self.S_T
+        return {"lam": lam, "forces": forces, "polar": np.einsum("ij,ij->i", Zs, U),
+                "code": code, "pivots": pivots}
 
     # ------------------------------------------------------------------ API
     def _solve(self, w_ext: np.ndarray) -> RawResult:
@@ -355,7 +375,7 @@ class FastPolarLP(CompiledProblem):
         if code == _FAILED:
             return RawResult(Status.SOLVER_FAILED, "failed", iterations=0, extras=extras,
                              message="dual simplex and HiGHS fallback both failed")
-        return RawResult(Status.OPTIMAL, "optimal", forces=(self.S_T.T @ lam).reshape(-1, 4),
+        return RawResult(Status.OPTIMAL, "optimal", forces=out["forces"][0].reshape(-1, 4),
                          coefficients=lam, iterations=int(out["pivots"][0]), extras=extras)
 
     def solve(self, w_ext: Any) -> Solution:
@@ -386,13 +406,13 @@ class FastPolarLP(CompiledProblem):
         zs = w * self._neg_inv_scale
         if self.route == "facets":
             t = self.facets
-            slot = self._first_member[int(np.argmax(t.face_u @ zs))]
+            slot = self._first_member[int(_argmax_rows(zs[None, :], t.face_u_T)[0])]
             inverses, bases, us = t.inverses, t.bases, t.u
         else:
             p = self.pool
             if p.size == 0:
                 return None
-            slot = int(np.argmax(p.u[: p.size] @ zs))
+            slot = int(_argmax_rows(zs[None, :], p.u[: p.size].T)[0])
             inverses, bases, us = p.inverses, p.bases, p.u
         x = inverses[slot] @ zs
         xl = x.tolist()
@@ -400,9 +420,10 @@ class FastPolarLP(CompiledProblem):
         if min(xl) < -X_TOL * l1:
             return None
         np.maximum(x, 0.0, out=x)
+        basis = bases[slot]
         lam = np.zeros(self.n_prim)
-        lam[bases[slot]] = x
-        forces = (lam @ self.S_T).reshape(self.grasp.m, 4)
+        lam[basis] = x
+        forces = (x @ self.S_T[basis]).reshape(self.grasp.m, 4)
         check = self.verifier.one(w, forces, lam)
         if check is None:
             return None
@@ -417,7 +438,7 @@ class FastPolarLP(CompiledProblem):
         n = len(W_ext)
         out = self._solve_batch(W_ext * self._neg_inv_scale)
         lam = out["lam"]
-        forces = (lam @ self.S_T).reshape(n, self.grasp.m, 4)
+        forces = out["forces"].reshape(n, self.grasp.m, 4)
         check = self.verifier(W_ext, forces, lam)
         formulation, backend, solver, build = self.formulation, self.backend, self.solver, \
             self.build_time

@@ -1,0 +1,176 @@
+"""The classic minimum-norm force distribution over the linearized cones, via qpsolvers.
+
+    minimize 1/2 ||lambda||^2   subject to   W lambda = -w_ext,  lambda >= 0
+
+A QP baseline: its forces lie in the inscribed polyhedral cones (so in the exact ones), but
+its sum of normal forces is above the LP optimum (that gap is the price of the quadratic
+objective). The solver is chosen by name among ``qpsolvers.available_solvers``: OSQP by
+default, with tolerances tight enough for gripbench's verification (SCS gets tight ones
+too; other solvers run on their own defaults). The rows of ``W`` are scaled to unit norm
+(the equality is unchanged; forces in N and torques in N mm then weigh alike in the
+solver's residuals). ``P``, ``A`` and the bounds are built once per grasp; qpsolvers sets
+the solver up again on every call, and that setup is part of the per-wrench time
+(``extras["backend_setup_time"]``; ``extras["backend_solve_time"]`` is the solve alone).
+"""
+
+from __future__ import annotations
+
+import warnings
+from typing import Any
+
+import numpy as np
+import qpsolvers
+import scipy.sparse as sp
+
+from ..errors import SolverNotFoundError
+from ..grasp import Grasp
+from ..solution import Status
+from ..verify import Tolerances
+from . import register
+from .base import CompiledProblem, RawResult
+from .socp_clarabel import map_clarabel_status
+
+__all__ = ["MinNormQP", "default_solver_options"]
+
+_OSQP_STATUS = {
+    "solved": Status.OPTIMAL,
+    "solved inaccurate": Status.INACCURATE,
+    "primal infeasible": Status.UNBALANCEABLE,
+    "primal infeasible inaccurate": Status.INACCURATE,
+}
+_SCS_STATUS = {
+    "solved": Status.OPTIMAL,
+    "solved_inaccurate": Status.INACCURATE,
+    "infeasible": Status.UNBALANCEABLE,
+    "infeasible_inaccurate": Status.INACCURATE,
+}
+
+
+def default_solver_options(solver: str) -> dict[str, Any]:
+    """Settings gripbench uses for ``solver`` unless overridden (tight for OSQP)."""
+    if solver == "osqp":
+        import osqp
+
+        major = int(str(getattr(osqp, "__version__", "1")).split(".")[0])
+        polish_key = "polishing" if major >= 1 else "polish"
+        return {"eps_abs": 1e-10, "eps_rel": 1e-10, polish_key: True, "max_iter": 200_000}
+    if solver == "scs":
+        return {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iters": 200_000}
+    return {}
+
+
+def _status(solver: str, solution: qpsolvers.Solution) -> tuple[Status, str]:
+    """Map a qpsolvers solution to (gripbench status, backend status text)."""
+    extras = solution.extras or {}
+    if solver == "osqp" and "info" in extras:
+        text = str(extras["info"].status)
+        status = _OSQP_STATUS.get(text, Status.SOLVER_FAILED)
+    elif solver == "clarabel" and "status" in extras:
+        text = str(extras["status"])
+        status = map_clarabel_status(extras["status"])
+    elif solver == "scs" and "status" in extras:
+        text = str(extras["status"])
+        status = _SCS_STATUS.get(text, Status.SOLVER_FAILED)
+    else:
+        text = "found" if solution.found else "not found"
+        status = Status.OPTIMAL if solution.found else Status.SOLVER_FAILED
+    if status is Status.OPTIMAL and not solution.found:
+        status = Status.SOLVER_FAILED
+    return status, text
+
+
+def _iterations(solver: str, solution: qpsolvers.Solution) -> int | None:
+    extras = solution.extras or {}
+    if solver == "osqp" and "info" in extras:
+        return int(extras["info"].iter)
+    for key in ("iter", "iterations", "num_iters"):
+        if key in extras:
+            return int(extras[key])
+    return None
+
+
+@register("qp", "qpsolvers", default=True)
+class MinNormQP(CompiledProblem):
+    """Minimum-norm edge coefficients through ``qpsolvers.solve_problem``.
+
+    Parameters
+    ----------
+    grasp : Grasp
+    J, K : int
+        Linearization resolution.
+    solver : str
+        A name in ``qpsolvers.available_solvers``; ``"osqp"`` by default.
+    solver_options : dict, optional
+        Backend settings, merged over :func:`default_solver_options`.
+    tolerances : Tolerances, optional
+
+    Raises
+    ------
+    SolverNotFoundError
+        If ``solver`` is not installed (the message lists the available ones).
+    """
+
+    formulation = "qp"
+    backend = "qpsolvers"
+
+    def __init__(
+        self,
+        grasp: Grasp,
+        *,
+        J: int = 10,
+        K: int = 1,
+        solver: str = "osqp",
+        solver_options: dict | None = None,
+        tolerances: Tolerances | None = None,
+    ) -> None:
+        super().__init__(grasp, J=J, K=K, tolerances=tolerances)
+        available = list(qpsolvers.available_solvers)
+        if solver not in available:
+            raise SolverNotFoundError(
+                f"QP solver {solver!r} is not available; qpsolvers.available_solvers: "
+                f"{', '.join(sorted(available))}"
+            )
+        self.qp_solver = solver
+        self.options = {**default_solver_options(solver), **(solver_options or {})}
+        self.lin = grasp.linearize(self.J, self.K)
+        W = self.lin.W
+        scale = np.linalg.norm(W, axis=1)
+        scale[scale == 0] = 1.0
+        self._row_scale = 1.0 / scale
+        n_prim = W.shape[1]
+        self._P = sp.identity(n_prim, format="csc")
+        self._q = np.zeros(n_prim)
+        self._A = sp.csc_matrix(W * self._row_scale[:, None])
+        self._lb = np.zeros(n_prim)
+
+    @property
+    def solver(self) -> str:
+        return self.qp_solver
+
+    def _solve(self, w_ext: np.ndarray) -> RawResult:
+        problem = qpsolvers.Problem(
+            P=self._P, q=self._q, A=self._A, b=-w_ext * self._row_scale, lb=self._lb
+        )
+        try:
+            with warnings.catch_warnings():  # the status is reported, not warned
+                warnings.simplefilter("ignore")
+                result = qpsolvers.solve_problem(problem, solver=self.qp_solver, **self.options)
+        except Exception as exc:  # never let a backend exception escape solve()
+            return RawResult(Status.SOLVER_FAILED, "exception", message=f"{self.qp_solver}: {exc}")
+        status, text = _status(self.qp_solver, result)
+        extras = {
+            "backend_solve_time": getattr(result, "solve_time", None),
+            "backend_setup_time": getattr(result, "build_time", None),
+        }
+        iters = _iterations(self.qp_solver, result)
+        if status is not Status.OPTIMAL or result.x is None:
+            return RawResult(
+                status, text, iterations=iters, extras=extras,
+                message=f"{self.qp_solver} stopped with status {text!r}",
+            )
+        lam = np.asarray(result.x, dtype=float)
+        extras["objective"] = 0.5 * float(lam @ lam)
+        return RawResult(
+            status, text, forces=self.lin.forces(lam), coefficients=lam, iterations=iters,
+            extras=extras,
+        )

@@ -1,0 +1,154 @@
+"""Exact DFD as an SOCP on a kept ``clarabel.DefaultSolver``: the fast exact path.
+
+    minimize   sum_i f_n,i
+    subject to G E x = -w_ext,   every contact force in its exact cone
+
+with the cones of :mod:`.socp_model`. Clarabel's standard form is
+``min q^T x  s.t.  A x + s = b, s in K``; here ``P = 0``, ``q`` the normal-force cost,
+``A = [S G E; -D]``, ``b = [-S w_ext; 0]`` and ``K = {0}^6 x (nonnegative and
+second-order cones)``, where ``S`` scales the six equilibrium rows to unit norm (so forces
+in N and torques in N mm weigh alike). The solver is built once per grasp from sparse
+matrices; per wrench only the first six entries of ``b`` change (``solver.update(b=...)``,
+which needs presolve off).
+
+Timing. ``extras["backend_solve_time"]`` is ``time.perf_counter`` around the update and
+``solve()`` calls. Clarabel's own ``solution.solve_time`` (kept as
+``extras["clarabel_solve_time"]``) adds the one-off setup done at compile time
+(equilibration, KKT initialization) to every solve of a kept solver, so it overstates the
+per-wrench cost of this backend; for the cvxpy backend, which sets Clarabel up afresh for
+every wrench, that sum is the real per-wrench cost.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import clarabel
+import numpy as np
+import scipy.sparse as sp
+
+from ..errors import InputError
+from ..grasp import Grasp
+from ..solution import Status
+from ..verify import Tolerances
+from . import register
+from .base import CompiledProblem, RawResult
+from .socp_model import SOCPModel, build_socp_model
+
+__all__ = ["ClarabelSOCP", "clarabel_cones", "map_clarabel_status"]
+
+_STATUS = {
+    "Solved": Status.OPTIMAL,
+    "AlmostSolved": Status.INACCURATE,
+    "PrimalInfeasible": Status.UNBALANCEABLE,
+    "AlmostPrimalInfeasible": Status.INACCURATE,
+    "AlmostDualInfeasible": Status.INACCURATE,
+}
+
+
+def map_clarabel_status(status: Any) -> Status:
+    """gripbench status for a ``clarabel.SolverStatus`` (anything unexpected is a failure).
+
+    ``DualInfeasible`` cannot occur for a bounded objective such as ``sum f_n >= 0`` and is
+    a failure like the iteration and time limits and numerical errors.
+    """
+    return _STATUS.get(str(status), Status.SOLVER_FAILED)
+
+
+def clarabel_cones(kinds: list[tuple[str, int]]) -> list:
+    """Clarabel cone objects for ``(kind, size)`` blocks (``zero``, ``nonneg``, ``soc``)."""
+    make = {
+        "zero": clarabel.ZeroConeT,
+        "nonneg": clarabel.NonnegativeConeT,
+        "soc": clarabel.SecondOrderConeT,
+    }
+    return [make[kind](size) for kind, size in kinds]
+
+
+def clarabel_settings(options: dict | None = None) -> clarabel.DefaultSettings:
+    """Quiet settings with presolve off (so that ``update`` is allowed), plus ``options``."""
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.presolve_enable = False
+    settings.input_sparse_dropzeros = False
+    for key, value in (options or {}).items():
+        if not hasattr(settings, key):
+            raise InputError(f"unknown Clarabel setting {key!r}")
+        setattr(settings, key, value)
+    return settings
+
+
+@register("socp", "clarabel", default=True)
+class ClarabelSOCP(CompiledProblem):
+    """Exact SOCP on a ``clarabel.DefaultSolver`` built once per grasp.
+
+    Parameters
+    ----------
+    grasp : Grasp
+    J, K : int
+        Recorded only (the exact cones need no resolution).
+    tolerances : Tolerances, optional
+        Verification tolerances.
+    settings : dict, optional
+        Clarabel settings (``tol_gap_rel``, ``max_iter``...); ``presolve_enable`` must stay
+        False for the per-wrench update.
+    """
+
+    formulation = "socp"
+    backend = "clarabel"
+
+    def __init__(
+        self,
+        grasp: Grasp,
+        *,
+        J: int = 10,
+        K: int = 1,
+        tolerances: Tolerances | None = None,
+        settings: dict | None = None,
+    ) -> None:
+        super().__init__(grasp, J=J, K=K, tolerances=tolerances)
+        self.model: SOCPModel = build_socp_model(grasp)
+        D, kinds = self.model.stacked_cones()
+        n = self.model.n_vars
+        self._row_scale = self.model.equilibrium_row_scale()
+        eq = self.model.equilibrium / self._row_scale[:, None]
+        A = sp.vstack([sp.csr_matrix(eq), -D], format="csc")
+        self._b = np.zeros(A.shape[0])
+        P = sp.csc_matrix((n, n))
+        cones = clarabel_cones([("zero", 6), *kinds])
+        self._solver = clarabel.DefaultSolver(
+            P, self.model.cost.copy(), A, self._b.copy(), cones, clarabel_settings(settings)
+        )
+
+    @property
+    def solver(self) -> str:
+        return "clarabel"
+
+    def _solve(self, w_ext: np.ndarray) -> RawResult:
+        self._b[:6] = -w_ext / self._row_scale
+        try:
+            start = time.perf_counter()
+            self._solver.update(b=self._b)
+            result = self._solver.solve()
+            elapsed = time.perf_counter() - start
+        except Exception as exc:  # never let a backend exception escape solve()
+            return RawResult(Status.SOLVER_FAILED, "exception", message=f"Clarabel: {exc}")
+        status = map_clarabel_status(result.status)
+        extras = {
+            "backend_solve_time": elapsed,
+            "clarabel_solve_time": float(result.solve_time),
+        }
+        iters = int(result.iterations)
+        if status is not Status.OPTIMAL:
+            text = str(result.status)
+            return RawResult(
+                status, text, iterations=iters, extras=extras,
+                message=f"Clarabel stopped with status {text!r}",
+            )
+        x = np.asarray(result.x)
+        extras["objective"] = float(result.obj_val)
+        return RawResult(
+            status, str(result.status), forces=self.model.forces(x), iterations=iters,
+            extras=extras,
+        )

@@ -1,0 +1,192 @@
+"""The exact friction cones of a grasp as second-order-cone blocks, described once.
+
+Both SOCP backends (cvxpy and Clarabel) and the exact force-closure test read the cone
+structure from :func:`build_socp_model`, so the bookkeeping lives in one place.
+
+Variables. Each contact contributes only the components it can transmit, plus, for the
+soft-finger linear model, one auxiliary ``a``:
+
+==========================  ==========================  ===================================
+contact                     variables                   cone blocks (``D x`` in the cone)
+==========================  ==========================  ===================================
+Frictionless                ``f_n``                     ``f_n >= 0``
+HardFinger(mu)              ``f_n, f_o, f_t``           ``||(f_o, f_t)|| <= mu f_n``
+SoftFinger linear           ``f_n, f_o, f_t, g, a``     ``||(f_o, f_t)|| <= mu a``,
+                                                        ``|g| <= f_n - a`` (2 rows)
+SoftFinger elliptical       ``f_n, f_o, f_t, g``        ``||(f_o/mu, f_t/mu, g)|| <= f_n``
+SoftFinger, ``mu_s = 0``    ``f_n, f_o, f_t``           as HardFinger (no spin moment)
+==========================  ==========================  ===================================
+
+The spin variable is ``g = f_s / mu_s``, a force: every variable is then in force units,
+whatever the unit of length (the spin column of ``G E`` is ``mu_s n``, a length times a
+direction like the ``r x n`` of the other torque columns), which keeps the solvers'
+scaling the same in mm and in m. ``|g| <= f_n - a`` is ``|f_s| <= mu_s (f_n - a)``.
+
+The soft-linear bicone ``f_n >= ||(f_o, f_t)|| / mu + |f_s| / mu_s`` is exactly the
+projection of its two blocks onto ``f`` (take ``a = ||(f_o, f_t)|| / mu``). Components a
+contact cannot transmit are not variables at all, so they are exactly zero.
+
+Every block is an affine map ``s = D x`` of the variable vector that must lie in a cone:
+``"nonneg"`` (every entry ``>= 0``) or ``"soc"`` (``s_0 >= ||s_1:||``). The equilibrium
+``G E x = -w_ext`` (``E`` maps variables to the stacked forces) is kept apart because only
+its right-hand side changes from wrench to wrench.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..contact_models import Frictionless, HardFinger
+from ..grasp import Grasp
+
+__all__ = ["ConeBlock", "SOCPModel", "build_socp_model"]
+
+_N, _O, _T, _S = 0, 1, 2, 3  # components of f = [f_n, f_o, f_t, f_s]
+
+
+@dataclass(frozen=True)
+class ConeBlock:
+    """One cone constraint ``D x in K`` of one contact.
+
+    Attributes
+    ----------
+    kind : {"nonneg", "soc"}
+        ``"nonneg"``: every row ``>= 0``; ``"soc"``: ``row_0 >= ||rows_1:||``.
+    D : scipy.sparse.csr_matrix, shape (rows, n_vars)
+    contact : int
+        Index of the contact the block belongs to.
+    """
+
+    kind: Literal["nonneg", "soc"]
+    D: sp.csr_matrix
+    contact: int
+
+    @property
+    def size(self) -> int:
+        """Number of rows of the block."""
+        return self.D.shape[0]
+
+
+@dataclass(frozen=True, eq=False)
+class SOCPModel:
+    """The exact-cone model of a grasp.
+
+    Attributes
+    ----------
+    n_vars : int
+        Number of variables ``x``.
+    force_map : scipy.sparse.csr_matrix, shape (4 m, n_vars)
+        ``E``: stacked forces ``f.ravel() = E x``.
+    equilibrium : ndarray, shape (6, n_vars)
+        ``G E``: the wrench the forces apply, ``G E x``.
+    normal_index : ndarray of int, shape (m,)
+        Variable index of each contact's ``f_n``.
+    cost : ndarray, shape (n_vars,)
+        ``1`` on every ``f_n``, so ``cost @ x`` is the total normal force.
+    blocks : tuple of ConeBlock
+        The cone constraints, contact by contact.
+    """
+
+    n_vars: int
+    force_map: sp.csr_matrix
+    equilibrium: np.ndarray
+    normal_index: np.ndarray
+    cost: np.ndarray
+    blocks: tuple[ConeBlock, ...]
+
+    def equilibrium_row_scale(self) -> np.ndarray:
+        """Row norms of ``G E`` (1 for a zero row): dividing both sides of the equilibrium
+        by them leaves it unchanged and makes force and torque rows weigh alike."""
+        scale = np.linalg.norm(self.equilibrium, axis=1)
+        scale[scale == 0] = 1.0
+        return scale
+
+    def forces(self, x: np.ndarray) -> np.ndarray:
+        """Contact forces (m, 4) from a variable vector ``x``."""
+        return (self.force_map @ np.asarray(x, dtype=float)).reshape(-1, 4)
+
+    def stacked_cones(self) -> tuple[sp.csr_matrix, list[tuple[str, int]]]:
+        """All blocks stacked: ``D`` (rows, n_vars) and the ``(kind, size)`` of each block."""
+        D = sp.vstack([blk.D for blk in self.blocks], format="csr")
+        return D, [(blk.kind, blk.size) for blk in self.blocks]
+
+    def shift_column(self) -> np.ndarray:
+        """Column ``d`` with ``D x + t d`` = the blocks after ``f_n -> f_n - t`` at every contact.
+
+        Used by the exact force-closure margin: a force ``f`` whose shifted version
+        ``f - t e_n`` still lies in its cone lies at least ``t`` inside it along the normal.
+        """
+        D, _ = self.stacked_cones()
+        return -np.asarray(D[:, self.normal_index].sum(axis=1)).ravel()
+
+
+_Layout = tuple[list[tuple[int, float]], list[tuple[str, list[dict[int, float]]]]]
+
+
+def _contact_rows(model) -> _Layout:
+    """Variables and cone blocks of one contact.
+
+    Variables are ``(component, scale)`` pairs: the force component ``f[component]`` is
+    ``scale`` times the variable (component -1: the auxiliary ``a``, no force). Blocks are
+    ``(kind, rows)`` with each row a dict ``{local variable: coefficient}``.
+    """
+    if isinstance(model, Frictionless):
+        return [(_N, 1.0)], [("nonneg", [{0: 1.0}])]
+    friction_vars = [(_N, 1.0), (_O, 1.0), (_T, 1.0)]
+    if isinstance(model, HardFinger) or model.mu_s == 0:
+        return friction_vars, [("soc", [{0: model.mu}, {1: 1.0}, {2: 1.0}])]
+    mu, mu_s = model.mu, model.mu_s
+    if model.model == "linear":
+        # local variables: 0 f_n, 1 f_o, 2 f_t, 3 g = f_s / mu_s, 4 a
+        friction = ("soc", [{4: mu}, {1: 1.0}, {2: 1.0}])
+        spin = ("nonneg", [{0: 1.0, 4: -1.0, 3: -1.0}, {0: 1.0, 4: -1.0, 3: 1.0}])
+        return [*friction_vars, (_S, mu_s), (-1, 0.0)], [friction, spin]
+    return [*friction_vars, (_S, mu_s)], [
+        ("soc", [{0: 1.0}, {1: 1.0 / mu}, {2: 1.0 / mu}, {3: 1.0}])
+    ]
+
+
+def build_socp_model(grasp: Grasp) -> SOCPModel:
+    """Describe the exact cones of every contact of ``grasp`` as SOC blocks.
+
+    Parameters
+    ----------
+    grasp : Grasp
+
+    Returns
+    -------
+    SOCPModel
+    """
+    layouts = []
+    offset = 0
+    for c in grasp.contacts:
+        comps, blocks = _contact_rows(c.model)
+        layouts.append((offset, comps, blocks))
+        offset += len(comps)
+    n_vars = offset
+
+    E = sp.lil_matrix((4 * grasp.m, n_vars))
+    normal_index = np.zeros(grasp.m, dtype=int)
+    cone_blocks: list[ConeBlock] = []
+    for i, (start, comps, blocks) in enumerate(layouts):
+        for local, (comp, scale) in enumerate(comps):
+            if comp >= 0:
+                E[4 * i + comp, start + local] = scale
+        normal_index[i] = start  # f_n is always the first local variable
+        for kind, rows in blocks:
+            D = sp.lil_matrix((len(rows), n_vars))
+            for r, row in enumerate(rows):
+                for local, coef in row.items():
+                    D[r, start + local] = coef
+            cone_blocks.append(ConeBlock(kind, D.tocsr(), i))
+    E = E.tocsr()
+    equilibrium = np.asarray(grasp.grasp_matrix() @ E.toarray())
+    cost = np.zeros(n_vars)
+    cost[normal_index] = 1.0
+    for arr in (equilibrium, normal_index, cost):
+        arr.setflags(write=False)
+    return SOCPModel(n_vars, E, equilibrium, normal_index, cost, tuple(cone_blocks))

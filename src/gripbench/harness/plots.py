@@ -1,0 +1,122 @@
+"""PNG plots of a sweep: error against J, solve time against edges and against fingers.
+
+Each function takes the tidy rows of a sweep, draws on a fresh
+:class:`matplotlib.figure.Figure` (no global pyplot state) and returns it; the caller
+saves it. Nothing is drawn for an empty selection: the functions return None then.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+from .metrics import error_summary
+from .tasks import is_exact
+
+__all__ = ["plot_error_vs_J", "plot_time_vs_edges", "plot_time_vs_fingers"]
+
+
+def plot_error_vs_J(
+    df: pd.DataFrame, *, scenario: str, method: str = "polar_lp/highs", stat: str = "median"
+) -> Figure | None:
+    """Linearization error against ``J``, one line per ``K``, one panel per model (log y)."""
+    summary = error_summary(df[(df["scenario"] == scenario) & (df["method"] == method)])
+    if summary.empty:
+        return None
+    models = sorted(summary["model"].unique())
+    fig = Figure(figsize=(5.0 * len(models), 4.0), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(1, len(models), sharey=True))
+    for ax, model in zip(axes, models):
+        part = summary[summary["model"] == model]
+        for K, rows in part.groupby("K"):
+            rows = rows.sort_values("J")
+            positive = rows[rows[stat] > 0]
+            ax.plot(positive["J"], positive[stat], marker="o", label=f"K = {K}")
+        ax.set_xscale("log", base=2)
+        ax.set_yscale("log")
+        ax.set_xticks(sorted(part["J"].unique()), [str(j) for j in sorted(part["J"].unique())])
+        ax.set_xlabel("J (edges per ring)")
+        ax.set_title(f"{scenario}, soft-{model}" if model in ("linear", "elliptical")
+                     else f"{scenario}, {model}")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend()
+    axes[0].set_ylabel(f"{stat} relative excess of LP optimum")
+    fig.suptitle(f"Linearization error, {method} (nested J -> 2J, K -> 2K lower it)")
+    return fig
+
+
+def _median_us(rows: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
+    timed = rows[rows["timing"] & rows["solve_time"].notna()]
+    return (timed.groupby(keys)["solve_time"].median() * 1e6).rename("us").reset_index()
+
+
+def plot_time_vs_edges(
+    df: pd.DataFrame, *, scenario: str, model: str = "elliptical"
+) -> Figure | None:
+    """Median solve time per wrench against ``J * K``, one line per method (log-log).
+
+    Exact methods do not depend on ``J * K``; they are drawn as horizontal lines.
+    """
+    rows = df[(df["scenario"] == scenario) & (df["model"] == model)]
+    med = _median_us(rows, ["method", "J", "K"])
+    if med.empty:
+        return None
+    fig = Figure(figsize=(6.5, 4.5), layout="constrained")
+    ax = fig.subplots()
+    lin = med[~med["method"].str.split("/").str[0].map(is_exact)].copy()
+    lin["JK"] = lin["J"] * lin["K"]
+    for method, part in lin.groupby("method"):
+        part = part.groupby("JK")["us"].median().sort_index()
+        ax.plot(part.index, part.values, marker="o", label=method)
+    for method, part in med[med["method"].str.split("/").str[0].map(is_exact)].groupby("method"):
+        ax.axhline(float(part["us"].median()), linestyle="--", color="grey", alpha=0.7)
+        ax.annotate(method, (ax.get_xlim()[0], float(part["us"].median())), fontsize=8,
+                    va="bottom")
+    ax.set_xscale("log", base=2)
+    ax.set_yscale("log")
+    ax.set_xlabel("J * K")
+    ax.set_ylabel("median solve time per wrench (us)")
+    ax.set_title(f"Solve time against J*K ({scenario}, soft-{model})")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def plot_time_vs_fingers(
+    df: pd.DataFrame, *, scenario: str = "random", model: str | None = None,
+    J: int | None = None, K: int | None = None,
+) -> Figure | None:
+    """Median solve time per wrench against the number of fingers ``m``, per method.
+
+    Linearized methods are taken at one resolution (by default the largest ``J`` and
+    ``K`` of the rows); exact methods at their only one.
+    """
+    rows = df[df["scenario"] == scenario]
+    if model is not None:
+        rows = rows[rows["model"] == model]
+    lin_rows = rows[~rows["formulation"].map(is_exact)]
+    if rows.empty:
+        return None
+    if not lin_rows.empty:
+        J = int(lin_rows["J"].max()) if J is None else J
+        K = int(lin_rows.loc[lin_rows["J"] == J, "K"].max()) if K is None else K
+    keep = rows["formulation"].map(is_exact) | ((rows["J"] == J) & (rows["K"] == K))
+    med = _median_us(rows[keep], ["method", "m"])
+    if med.empty:
+        return None
+    fig = Figure(figsize=(6.5, 4.5), layout="constrained")
+    ax = fig.subplots()
+    for method, part in med.groupby("method"):
+        part = part.sort_values("m")
+        style = "--" if is_exact(method.split("/")[0]) else "-"
+        ax.plot(part["m"], part["us"], style, marker="o", label=method)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("number of fingers m")
+    ax.set_ylabel("median solve time per wrench (us)")
+    which = f"soft-{model}" if model in ("linear", "elliptical") else (model or "all models")
+    ax.set_title(f"Solve time against fingers ({scenario}, {which}; LPs at J={J}, K={K})")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig

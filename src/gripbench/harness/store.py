@@ -1,0 +1,233 @@
+"""Crash-safe storage of sweep rows: a CSV file or a Parquet directory, one task at a time.
+
+A sweep appends each finished task's rows at once, so an interrupted sweep keeps every
+task it finished, and running the same command again skips them (:meth:`done_keys`).
+
+CSV (``results.csv``). A task's rows are encoded in memory and written with *one*
+``os.write`` on a file descriptor opened with ``O_APPEND``, then ``fsync``-ed. Every row
+carries ``task_key``, ``task_rows`` (how many rows the task wrote) and ``task_run`` (which
+attempt wrote it), so a task cut short by a crash (a torn last line, or fewer rows than
+``task_rows``) is recognised, ignored when reading, and recomputed on resume. A torn last
+line is cut off before the next append. Text fields are kept on one line.
+
+Parquet (``results.parquet``, a directory). Each task becomes one part file, written
+under a temporary name and ``os.replace``-d into place, so a part is either whole or
+absent.
+
+Either way :meth:`read` returns one tidy :class:`pandas.DataFrame` holding, for each task,
+its last complete attempt.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+import re
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from ..errors import InputError
+from .tasks import COLUMNS
+
+__all__ = ["ResultStore"]
+
+_DTYPES = {"int": "int64", "float": "float64", "bool": "bool", "str": "object"}
+
+
+def _frame(rows: list[Mapping[str, Any]], columns: Mapping[str, str]) -> pd.DataFrame:
+    """Rows as a DataFrame with the declared column types, built once."""
+    data = {}
+    for name, kind in columns.items():
+        values = [row.get(name) for row in rows]
+        if kind == "float":
+            data[name] = np.array(
+                [np.nan if v is None or v == "" else float(v) for v in values], dtype=float
+            )
+        elif kind == "int":
+            data[name] = np.array([int(v) for v in values], dtype=np.int64)
+        elif kind == "bool":
+            data[name] = np.array([_as_bool(v) for v in values], dtype=bool)
+        else:
+            data[name] = np.array([_cell(v) for v in values], dtype=object)
+    return pd.DataFrame(data, columns=list(columns))
+
+
+def _as_bool(value: Any) -> bool:
+    if isinstance(value, str):
+        return value.strip().lower() in ("true", "1", "yes")
+    return bool(value)
+
+
+def _cell(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, (bool, np.bool_)):
+        return "True" if value else "False"
+    if isinstance(value, (float, np.floating)):
+        return repr(float(value))  # shortest repr that round-trips exactly
+    return " ".join(str(value).split())  # one physical line per row
+
+
+class ResultStore:
+    """Rows of a sweep in ``path``: a ``.csv`` file or a ``.parquet`` directory.
+
+    Parameters
+    ----------
+    path : str or Path
+        Ends in ``.csv`` or ``.parquet``.
+    columns : mapping, optional
+        Column names and types (``int``, ``float``, ``bool``, ``str``); the sweep's
+        :data:`~gripbench.harness.tasks.COLUMNS` by default. Must include ``task_key``,
+        ``task_rows``, ``task_run`` and ``status``.
+    """
+
+    def __init__(self, path: str | Path, columns: Mapping[str, str] | None = None) -> None:
+        self.path = Path(path)
+        self.columns = dict(columns or COLUMNS)
+        for need in ("task_key", "task_rows", "task_run", "status"):
+            if need not in self.columns:
+                raise InputError(f"a result store needs a {need!r} column")
+        suffix = self.path.suffix.lower()
+        if suffix not in (".csv", ".parquet"):
+            raise InputError(f"results path must end in .csv or .parquet, got {self.path}")
+        self.format = suffix[1:]
+
+    def __repr__(self) -> str:
+        return f"ResultStore({str(self.path)!r})"
+
+    # -- writing -----------------------------------------------------------------------
+    def append(self, rows: Iterable[Mapping[str, Any]]) -> None:
+        """Append one task's rows atomically (all rows share one ``task_key``)."""
+        rows = list(rows)
+        if not rows:
+            return
+        keys = {row["task_key"] for row in rows}
+        if len(keys) != 1:
+            raise InputError(f"append one task at a time, got task keys {sorted(keys)}")
+        if self.format == "csv":
+            self._append_csv(rows)
+        else:
+            self._append_parquet(rows)
+
+    def _append_csv(self, rows: list[Mapping[str, Any]]) -> None:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._repair_csv()
+        buf = io.StringIO()
+        writer = csv.writer(buf, lineterminator="\n")
+        fresh = not self.path.exists() or self.path.stat().st_size == 0
+        if fresh:
+            writer.writerow(self.columns)
+        for row in rows:
+            writer.writerow([_cell(row.get(name)) for name in self.columns])
+        data = buf.getvalue().encode()
+        fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+        try:
+            written = os.write(fd, data)
+            while written < len(data):  # a regular file takes it whole; be safe anyway
+                written += os.write(fd, data[written:])
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+    def _repair_csv(self) -> None:
+        """Cut a torn last line (a crash mid-write) so the next append starts clean."""
+        if not self.path.exists():
+            return
+        size = self.path.stat().st_size
+        if size == 0:
+            return
+        with open(self.path, "rb+") as fh:
+            fh.seek(size - 1)
+            if fh.read(1) == b"\n":
+                return
+            block = 1 << 16
+            pos = size
+            while pos > 0:
+                start = max(0, pos - block)
+                fh.seek(start)
+                chunk = fh.read(pos - start)
+                cut = chunk.rfind(b"\n")
+                if cut >= 0:
+                    fh.truncate(start + cut + 1)
+                    break
+                pos = start
+            else:
+                fh.truncate(0)
+            fh.flush()
+            os.fsync(fh.fileno())
+
+    def _append_parquet(self, rows: list[Mapping[str, Any]]) -> None:
+        self.path.mkdir(parents=True, exist_ok=True)
+        frame = _frame(rows, self.columns)
+        stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", str(rows[0]["task_key"]))
+        run = re.sub(r"[^A-Za-z0-9]+", "", str(rows[0]["task_run"]))
+        final = self.path / f"part-{stem}-{run}.parquet"
+        tmp = self.path / f".tmp-{stem}-{run}-{os.getpid()}.parquet"
+        frame.to_parquet(tmp, index=False)
+        with open(tmp, "rb") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, final)
+
+    # -- reading -----------------------------------------------------------------------
+    def _raw(self) -> pd.DataFrame:
+        if self.format == "csv":
+            return self._raw_csv()
+        parts = sorted(self.path.glob("part-*.parquet")) if self.path.exists() else []
+        if not parts:
+            return _frame([], self.columns)
+        return pd.concat([pd.read_parquet(p) for p in parts], ignore_index=True)
+
+    def _raw_csv(self) -> pd.DataFrame:
+        if not self.path.exists() or self.path.stat().st_size == 0:
+            return _frame([], self.columns)
+        text = self.path.read_bytes().decode(errors="replace")
+        complete = text[: text.rfind("\n") + 1]  # a torn last line is dropped
+        reader = csv.reader(io.StringIO(complete))
+        header = next(reader, None)
+        if header != list(self.columns):
+            raise InputError(
+                f"{self.path} has other columns than this version of gripbench writes; "
+                "write the sweep to a new file"
+            )
+        width = len(header)
+        rows = [dict(zip(header, rec)) for rec in reader if len(rec) == width]
+        good = []
+        for row in rows:
+            try:
+                int(row["task_rows"])
+            except ValueError:
+                continue
+            good.append(row)
+        return _frame(good, self.columns)
+
+    def _complete(self, raw: pd.DataFrame) -> pd.DataFrame:
+        """Rows of the last complete attempt of each task."""
+        if raw.empty:
+            return raw
+        counts = raw.groupby(["task_key", "task_run"], sort=False)["task_rows"].agg(
+            ["size", "first"]
+        )
+        whole = counts[counts["size"] == counts["first"]].reset_index()
+        # the last complete attempt of each task in file order
+        last = whole.drop_duplicates("task_key", keep="last")[["task_key", "task_run"]]
+        return raw.merge(last, on=["task_key", "task_run"], how="inner")
+
+    def read(self) -> pd.DataFrame:
+        """All complete tasks' rows (the last complete attempt of each task)."""
+        return self._complete(self._raw()).reset_index(drop=True)
+
+    def done_keys(self, include_failed: bool = False) -> set[str]:
+        """Keys of the tasks stored whole; those that failed (status ``error``) only with
+        ``include_failed`` (so that a resumed sweep tries them again)."""
+        rows = self._complete(self._raw())
+        if rows.empty:
+            return set()
+        if include_failed:
+            return set(rows["task_key"])
+        failed = rows.loc[rows["status"] == "error", "task_key"]
+        return set(rows["task_key"]) - set(failed)

@@ -1,0 +1,352 @@
+"""The benchmark sweep: a grid over scenarios, contact models, ``J``, ``K`` and methods.
+
+:class:`SweepConfig` describes the grid (in Python or in a TOML file,
+:func:`load_config`); :func:`build_tasks` turns it into :class:`~.tasks.Task` objects, one
+per (scenario case, contact model); :func:`run_sweep` runs them on an executor and appends
+each finished task's rows to a :class:`~.store.ResultStore`. Running the same sweep into
+the same file again resumes it: finished tasks are skipped.
+
+Timing sweeps (``timing = true``, the default) must run in one process: the rows of one
+task are timed with the methods interleaved wrench by wrench, and tasks run one after
+another, so that time ratios between methods are meaningful. :func:`run_sweep` refuses a
+timing sweep on an executor that is not in-process; set ``timing = false`` to spread an
+accuracy-only sweep over worker processes or Dask.
+
+Example TOML::
+
+    J = [4, 8, 16, 32]
+    K = [1, 2, 4, 8]
+    models = ["linear", "elliptical"]
+    methods = ["polar_lp", "primal_lp", "socp/clarabel", "qp/qpsolvers/osqp"]
+    reference = "socp/clarabel"
+    timing = true
+    seed = 0
+
+    [[scenarios]]
+    name = "flask"
+    n_points = 300
+
+    [[scenarios]]
+    name = "random"
+    m = [3, 10, 50]
+    n_grasps = 3
+    n_wrenches = 20
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from ..errors import InputError
+from ..formulations import backends as _backends
+from ..formulations import default_backend as _default_backend
+from ..formulations import formulations as _formulation_names
+from ..scenarios.files import tomllib
+from ..scenarios.registry import GIVEN, get_scenario
+from ..validation import check_resolution
+from .store import ResultStore, _frame
+from .tasks import COLUMNS, GraspData, Method, Task, failed_rows, run_task_safe
+
+__all__ = [
+    "ScenarioSpec",
+    "SweepConfig",
+    "all_methods",
+    "build_tasks",
+    "config_from_dict",
+    "default_reference",
+    "load_config",
+    "parse_methods",
+    "run_sweep",
+    "with_timing",
+]
+
+
+@dataclass(frozen=True)
+class ScenarioSpec:
+    """A scenario name with its parameters (``seed`` defaults to the sweep's)."""
+
+    name: str
+    params: tuple[tuple[str, Any], ...] = ()
+
+    @classmethod
+    def make(cls, name: str, **params: Any) -> ScenarioSpec:
+        """``ScenarioSpec.make("random", m=[3, 10])``."""
+        frozen = tuple(sorted((k, _freeze(v)) for k, v in params.items()))
+        return cls(name, frozen)
+
+    def kwargs(self) -> dict[str, Any]:
+        """The parameters as keyword arguments."""
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.params}
+
+
+def _freeze(value: Any) -> Any:
+    if isinstance(value, (list, tuple)):
+        return tuple(_freeze(v) for v in value)
+    return value
+
+
+def all_methods() -> tuple[Method, ...]:
+    """Every registered (formulation, backend), with each backend's default solver."""
+    return tuple(
+        Method(f, b) for f in _formulation_names() for b in _backends(f)
+    )
+
+
+def default_reference() -> Method | None:
+    """The exact reference: ``socp`` with its default backend, when registered."""
+    if "socp" not in _formulation_names():
+        return None
+    return Method("socp", _default_backend("socp"))
+
+
+@dataclass(frozen=True)
+class SweepConfig:
+    """The grid of a sweep.
+
+    Attributes
+    ----------
+    scenarios : tuple of ScenarioSpec
+    models : tuple of str or None
+        Contact-model names to run each case under (``linear``, ``elliptical``,
+        ``mixed``...); a case without one of them skips it; cases whose grasp is given
+        (files) always run with their own models. None: every model a case offers.
+    J, K : tuple of int
+        Resolutions. ``K`` applies to grasps with soft-elliptical contacts only.
+    methods : tuple of Method or None
+        None: every registered formulation and backend (:func:`all_methods`).
+    reference : Method or None or "auto"
+        Exact method for the relative errors; ``"auto"``: :func:`default_reference`.
+    timing : bool
+        Whether timings are wanted (then only an in-process executor may run it).
+    seed : int
+        Seed given to scenarios that do not set their own.
+    """
+
+    scenarios: tuple[ScenarioSpec, ...]
+    models: tuple[str, ...] | None = None
+    J: tuple[int, ...] = (4, 8, 16)
+    K: tuple[int, ...] = (1, 2, 4)
+    methods: tuple[Method, ...] | None = None
+    reference: Method | str | None = "auto"
+    timing: bool = True
+    seed: int = 0
+    label: str = field(default="sweep")
+
+    def __post_init__(self) -> None:
+        if not self.scenarios:
+            raise InputError("a sweep needs at least one scenario")
+        if not self.J or not self.K:
+            raise InputError("a sweep needs at least one J and one K")
+        for J in self.J:
+            for K in self.K:
+                check_resolution(J, K)
+        object.__setattr__(self, "J", tuple(int(j) for j in self.J))
+        object.__setattr__(self, "K", tuple(int(k) for k in self.K))
+        if self.models is not None:
+            object.__setattr__(self, "models", tuple(self.models))
+
+    def resolved_methods(self) -> tuple[Method, ...]:
+        """The methods, with None meaning every registered one."""
+        return self.methods if self.methods is not None else all_methods()
+
+    def resolved_reference(self) -> Method | None:
+        """The reference method, with ``"auto"`` resolved."""
+        if self.reference == "auto":
+            return default_reference()
+        if isinstance(self.reference, str):
+            return Method.parse(self.reference)
+        return self.reference
+
+
+def parse_methods(values: Sequence[Any] | None) -> tuple[Method, ...] | None:
+    if values is None:
+        return None
+    out: list[Method] = []
+    for value in values:
+        if isinstance(value, Method):
+            out.append(value)
+        elif isinstance(value, dict):
+            opts = dict(value)
+            text = opts.pop("method")
+            out.append(Method.parse(text, **opts))
+        else:
+            text = str(value)
+            if "/" not in text:  # a bare formulation: all its backends
+                out.extend(Method(text, b) for b in _backends(text))
+            else:
+                out.append(Method.parse(text))
+    return tuple(out)
+
+
+def config_from_dict(data: dict[str, Any]) -> SweepConfig:
+    """A :class:`SweepConfig` from the mapping of a TOML file (see the module docstring)."""
+    data = dict(data.get("sweep", {}), **{k: v for k, v in data.items() if k != "sweep"})
+    known = {"scenarios", "models", "J", "K", "methods", "reference", "timing", "seed", "label"}
+    unknown = set(data) - known
+    if unknown:
+        raise InputError(f"unknown sweep settings {sorted(unknown)}; known: {sorted(known)}")
+    specs = []
+    for entry in data.get("scenarios", []):
+        if isinstance(entry, str):
+            specs.append(ScenarioSpec.make(entry))
+            continue
+        entry = dict(entry)
+        specs.append(ScenarioSpec.make(entry.pop("name"), **entry))
+    reference = data.get("reference", "auto")
+    kwargs: dict[str, Any] = {
+        "scenarios": tuple(specs),
+        "models": data.get("models"),
+        "methods": parse_methods(data.get("methods")),
+        "reference": reference if reference in ("auto", None) else Method.parse(reference),
+        "timing": bool(data.get("timing", True)),
+        "seed": int(data.get("seed", 0)),
+    }
+    for name in ("J", "K", "label"):
+        if name in data:
+            kwargs[name] = tuple(data[name]) if name != "label" else str(data[name])
+    return SweepConfig(**kwargs)
+
+
+def load_config(path: str | Path) -> SweepConfig:
+    """Read a sweep configuration from a TOML file."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"cannot parse {path}: {exc}") from exc
+    return config_from_dict(data)
+
+
+def build_tasks(config: SweepConfig) -> list[Task]:
+    """The tasks of a sweep, in a deterministic order (scenario, case, model)."""
+    methods = config.resolved_methods()
+    reference = config.resolved_reference()
+    tasks = []
+    for spec in config.scenarios:
+        params = {"seed": config.seed, **spec.kwargs()}
+        for case in get_scenario(spec.name, **params):
+            if GIVEN in case.models:
+                names = [GIVEN]
+            elif config.models is None:
+                names = list(case.models)
+            else:
+                names = [m for m in config.models if m in case.models]
+            for model in names:
+                grasp = GraspData.from_grasp(case.grasp(model))
+                tasks.append(
+                    Task(
+                        spec.name, case.id, model, grasp, case.wrenches, config.J, config.K,
+                        methods, reference, config.timing,
+                    )
+                )
+    return tasks
+
+
+def _progress(total: int, initial: int, enabled: bool | None):
+    from tqdm.auto import tqdm
+
+    disable = not sys.stderr.isatty() if enabled is None else not enabled
+    return tqdm(total=total, initial=initial, unit="task", disable=disable, dynamic_ncols=True)
+
+
+def run_sweep(
+    config: SweepConfig,
+    out: str | Path | ResultStore | None = None,
+    *,
+    executor: str = "serial",
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: bool | None = None,
+) -> pd.DataFrame:
+    """Run a sweep and return its rows (one tidy long-format table).
+
+    Parameters
+    ----------
+    config : SweepConfig
+    out : path or ResultStore, optional
+        Where rows are appended as tasks finish (``.csv`` or ``.parquet``); tasks already
+        stored whole are skipped (resume). Without it, rows are kept in memory only.
+    executor, workers, scheduler
+        Passed to :func:`gripbench.harness.executors.make_executor`. A timing sweep needs
+        an in-process executor (``serial``).
+    progress : bool, optional
+        Show a progress bar (by default when stderr is a terminal).
+
+    Returns
+    -------
+    DataFrame
+        The rows of this sweep's tasks (:data:`~.tasks.COLUMNS`).
+    """
+    store = out if isinstance(out, ResultStore) or out is None else ResultStore(out)
+    tasks = build_tasks(config)
+    done = store.done_keys() if store is not None else set()
+    todo = [t for t in tasks if t.key not in done]
+    collected: list[dict[str, Any]] = []
+    with _executor(executor, workers, scheduler, config.timing) as ex:
+        bar = _progress(len(tasks), len(tasks) - len(todo), progress)
+        try:
+            for rows in ex.map_unordered(run_task_safe, todo, on_error=failed_rows):
+                if store is not None:
+                    store.append(rows)
+                else:
+                    collected.extend(rows)
+                bar.update(1)
+        finally:
+            bar.close()
+    keys = {t.key for t in tasks}
+    if store is None:
+        return _frame(collected, COLUMNS)
+    frame = store.read()
+    return frame[frame["task_key"].isin(keys)].reset_index(drop=True)
+
+
+class _SerialLoop:
+    """In-process fallback used when the executors module is not available."""
+
+    in_process = True
+
+    def __enter__(self) -> _SerialLoop:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+    def map_unordered(self, fn, items, *, on_error=None):
+        for item in items:
+            try:
+                result = fn(item)
+            except Exception as exc:
+                if on_error is None:
+                    raise
+                result = on_error(item, exc)
+            yield result
+
+
+def _executor(kind: str, workers: int | None, scheduler: str | None, timing: bool):
+    try:
+        from .executors import make_executor
+    except ImportError:
+        if kind != "serial":
+            raise InputError(f"executor {kind!r} is not available in this install") from None
+        return _SerialLoop()
+    ex = make_executor(kind, workers=workers, scheduler=scheduler)
+    if timing and not getattr(ex, "in_process", False):
+        ex.close()
+        raise InputError(
+            f"this sweep records timings (timing = true), which must be measured in one "
+            f"process with the methods interleaved; the {kind!r} executor runs tasks in other "
+            "processes. Use --executor serial, or set timing = false (accuracy only) to "
+            "distribute the sweep."
+        )
+    return ex
+
+
+def with_timing(config: SweepConfig, timing: bool) -> SweepConfig:
+    """A copy of ``config`` with ``timing`` set."""
+    return replace(config, timing=timing)

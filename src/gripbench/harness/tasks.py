@@ -1,0 +1,422 @@
+"""The sweep's unit of work: one grasp case under one contact model, over its part of the grid.
+
+A :class:`Task` is frozen and picklable (it carries the grasp as plain arrays and models,
+not a :class:`~gripbench.Grasp`), so any executor can run it: :func:`run_task` rebuilds
+the grasp, compiles it once per method and resolution, solves every wrench and returns
+its rows (one per wrench, method and resolution; see :data:`COLUMNS`).
+
+Order of work. The exact reference (the SOCP optimum of the same grasp and wrench) is
+computed once per wrench, not once per ``(J, K)``. The solves are *interleaved*: for each
+wrench, every compiled problem solves it in turn, so that slow drifts of a noisy machine
+hit all methods alike and their time ratios stay meaningful.
+
+Determinism. Nothing in a task depends on the process that runs it: the accuracy columns
+are the same on every executor (timing columns of course are not).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import time
+import traceback
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..closure import force_closure
+from ..contact import Contact
+from ..contact_models import ContactModel, SoftFinger
+from ..errors import GripbenchError, InputError, NotForceClosureError
+from ..formulations import backends as _backends
+from ..formulations import compile as _compile
+from ..formulations import default_backend as _default_backend
+from ..grasp import Grasp
+from ..solution import Solution
+
+__all__ = [
+    "COLUMNS",
+    "EXACT_FORMULATIONS",
+    "GraspData",
+    "Method",
+    "Task",
+    "failed_rows",
+    "is_exact",
+    "run_task",
+    "run_task_safe",
+    "uses_K",
+]
+
+EXACT_FORMULATIONS = frozenset({"socp"})
+"""Formulations on the exact cones, which ignore ``J`` and ``K`` (rows carry ``J = K = 0``)."""
+
+COLUMNS: dict[str, str] = {
+    "task_key": "str",
+    "task_rows": "int",
+    "task_run": "str",
+    "scenario": "str",
+    "case": "str",
+    "model": "str",
+    "m": "int",
+    "wrench": "int",
+    "J": "int",
+    "K": "int",
+    "n_primitives": "int",
+    "method": "str",
+    "formulation": "str",
+    "backend": "str",
+    "solver": "str",
+    "found": "bool",
+    "status": "str",
+    "optimum": "float",
+    "residual": "float",
+    "cone_violation": "float",
+    "build_time": "float",
+    "solve_time": "float",
+    "iterations": "float",
+    "exact_optimum": "float",
+    "rel_error": "float",
+    "force_diff": "float",
+    "fc_linearized": "float",
+    "fc_exact": "float",
+    "timing": "bool",
+    "message": "str",
+}
+"""Columns of a result row and their types (``int``, ``float``, ``bool``, ``str``).
+
+``optimum`` is the total normal force of the solution; ``rel_error`` is
+``(optimum - exact_optimum) / exact_optimum``; ``force_diff`` is the largest contact-force
+difference to the exact solution over the contacts, relative to ``exact_optimum``;
+``fc_linearized`` / ``fc_exact`` are the force-closure verdicts (1, 0, or NaN when
+unknown) of the linearized test at the row's ``(J, K)`` and of the exact test. Times are
+seconds; ``solve_time`` includes gripbench's verification of the forces.
+"""
+
+
+def is_exact(formulation: str) -> bool:
+    """Whether a formulation works on the exact cones (and so ignores ``J`` and ``K``)."""
+    return formulation in EXACT_FORMULATIONS
+
+
+def uses_K(grasp: Grasp) -> bool:
+    """Whether ``K`` changes the linearization of ``grasp`` (some soft-elliptical contact)."""
+    return any(isinstance(m, SoftFinger) and m.model == "elliptical" for m in grasp.models)
+
+
+@dataclass(frozen=True)
+class Method:
+    """One formulation / backend (/ solver) combination of the grid.
+
+    Attributes
+    ----------
+    formulation, backend : str
+    solver : str
+        Solver name passed as ``solver=`` (the QP formulation); empty when not applicable.
+    options : tuple of (str, value)
+        Further keyword options of :func:`gripbench.compile`, as sorted pairs.
+    """
+
+    formulation: str
+    backend: str
+    solver: str = ""
+    options: tuple[tuple[str, Any], ...] = ()
+
+    @property
+    def label(self) -> str:
+        """``formulation/backend`` or ``formulation/backend/solver``."""
+        parts = [self.formulation, self.backend] + ([self.solver] if self.solver else [])
+        return "/".join(parts)
+
+    @property
+    def exact(self) -> bool:
+        """Whether the method ignores ``J`` and ``K``."""
+        return is_exact(self.formulation)
+
+    @classmethod
+    def parse(cls, text: str, **options: Any) -> Method:
+        """``"polar_lp"``, ``"socp/clarabel"`` or ``"qp/qpsolvers/osqp"`` as a method."""
+        parts = [p for p in str(text).split("/") if p]
+        if not 1 <= len(parts) <= 3:
+            raise InputError(f"a method is formulation[/backend[/solver]], got {text!r}")
+        formulation = parts[0]
+        backend = parts[1] if len(parts) > 1 else _default_backend(formulation)
+        if backend not in _backends(formulation):
+            raise InputError(
+                f"unknown backend {backend!r} for {formulation!r}; known: "
+                f"{', '.join(_backends(formulation))}"
+            )
+        solver = parts[2] if len(parts) > 2 else ""
+        return cls(formulation, backend, solver, tuple(sorted(options.items())))
+
+    def compile(self, grasp: Grasp, J: int, K: int):
+        """``gripbench.compile`` of this method at ``(J, K)``."""
+        opts = dict(self.options)
+        if self.solver:
+            opts["solver"] = self.solver
+        return _compile(grasp, self.formulation, self.backend, J=J, K=K, **opts)
+
+
+@dataclass(frozen=True, eq=False)
+class GraspData:
+    """A grasp as plain, picklable data: positions, normals, tangents and models."""
+
+    positions: np.ndarray
+    normals: np.ndarray
+    tangents: np.ndarray
+    models: tuple[ContactModel, ...]
+
+    @classmethod
+    def from_grasp(cls, grasp: Grasp) -> GraspData:
+        """Capture a grasp's contacts."""
+        cs = grasp.contacts
+        return cls(
+            np.array([c.position for c in cs]),
+            np.array([c.normal for c in cs]),
+            np.array([c.tangent for c in cs]),
+            tuple(c.model for c in cs),
+        )
+
+    def to_grasp(self) -> Grasp:
+        """Rebuild the grasp."""
+        return Grasp(
+            Contact(p, n, o, model=mdl)
+            for p, n, o, mdl in zip(self.positions, self.normals, self.tangents, self.models)
+        )
+
+    def digest(self) -> bytes:
+        """Bytes identifying the grasp exactly (for task keys)."""
+        h = hashlib.sha1()
+        for arr in (self.positions, self.normals, self.tangents):
+            h.update(np.ascontiguousarray(arr, dtype=float).tobytes())
+        h.update(repr(self.models).encode())
+        return h.digest()
+
+
+@dataclass(frozen=True, eq=False)
+class Task:
+    """One grasp case under one contact model, with its part of the sweep grid.
+
+    Attributes
+    ----------
+    scenario, case, model : str
+        Names recorded in the rows.
+    grasp : GraspData
+    wrenches : ndarray, shape (n, 6)
+    J, K : tuple of int
+        Resolutions for the methods that depend on them; ``K`` collapses to ``(1,)`` for a
+        grasp without soft-elliptical contacts (the only model that ``K`` refines).
+    methods : tuple of Method
+        What to run and record.
+    reference : Method or None
+        The method whose optimum the relative errors are taken against, normally the exact
+        SOCP (solved once per wrench); a resolution-dependent reference is compared at the
+        same ``(J, K)``. It runs even if it is not among ``methods`` (then its rows are not
+        recorded).
+    timing : bool
+        Whether the rows are meant for timing (recorded in every row; executors other
+        than the serial one must not run timing tasks).
+    key : str
+        Identifies the task and its whole content (set automatically).
+    """
+
+    scenario: str
+    case: str
+    model: str
+    grasp: GraspData
+    wrenches: np.ndarray
+    J: tuple[int, ...]
+    K: tuple[int, ...]
+    methods: tuple[Method, ...]
+    reference: Method | None = None
+    timing: bool = True
+    key: str = field(default="", init=False)
+
+    def __post_init__(self) -> None:
+        W = np.array(self.wrenches, dtype=float)
+        W.setflags(write=False)
+        object.__setattr__(self, "wrenches", W)
+        h = hashlib.sha1()
+        h.update(self.grasp.digest())
+        h.update(np.ascontiguousarray(W).tobytes())
+        h.update(repr((self.J, self.K, self.methods, self.reference, self.timing)).encode())
+        key = f"{self.scenario}|{self.case}|{self.model}|{h.hexdigest()[:12]}"
+        object.__setattr__(self, "key", key)
+
+    @property
+    def n_wrenches(self) -> int:
+        """Number of wrenches."""
+        return len(self.wrenches)
+
+    def resolutions(self, grasp: Grasp | None = None) -> list[tuple[int, int]]:
+        """The ``(J, K)`` pairs this task runs for resolution-dependent methods."""
+        grasp = grasp or self.grasp.to_grasp()
+        Ks = self.K if uses_K(grasp) else (1,)
+        return [(J, K) for K in sorted(set(Ks)) for J in sorted(set(self.J))]
+
+
+def _verdict(fn, *args: Any, **kwargs: Any) -> float:
+    try:
+        return 1.0 if fn(*args, **kwargs) else 0.0
+    except (GripbenchError, ImportError):
+        return float("nan")
+
+
+@dataclass
+class _Slot:
+    """One compiled problem (or its compile failure) at one resolution."""
+
+    method: Method
+    J: int
+    K: int
+    n_primitives: int
+    fc_linearized: float
+    problem: Any = None
+    status: str = ""
+    message: str = ""
+    build_time: float = float("nan")
+
+
+def _compile_slot(method: Method, grasp: Grasp, J: int, K: int, fc: float) -> _Slot:
+    n_prim = 0 if method.exact else grasp.n_primitives(J, K)
+    slot = _Slot(method, 0 if method.exact else J, 0 if method.exact else K, n_prim, fc)
+    try:
+        slot.problem = method.compile(grasp, J, K)
+        slot.build_time = slot.problem.build_time
+    except NotForceClosureError as exc:
+        slot.status, slot.message = "not_force_closure", str(exc)
+    except GripbenchError as exc:
+        slot.status, slot.message = "build_error", f"{type(exc).__name__}: {exc}"
+    return slot
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())[:500]
+
+
+def run_task(task: Task) -> list[dict[str, Any]]:
+    """Run one task and return its rows (see :data:`COLUMNS`), all with ``task_key``.
+
+    Compile failures (a grasp not force-closure under a coarse linearization, a missing
+    solver) become rows with that status for every wrench; solver failures are rows with
+    ``found = False``. Anything else raises (see :func:`run_task_safe`).
+    """
+    grasp = task.grasp.to_grasp()
+    fc_exact = _verdict(force_closure, grasp, exact=True)
+    resolutions = task.resolutions(grasp)
+    fc_lin = {jk: _verdict(force_closure, grasp, J=jk[0], K=jk[1]) for jk in resolutions}
+    slots: list[_Slot] = []
+    for method in task.methods:
+        if method.exact:
+            slots.append(_compile_slot(method, grasp, *resolutions[0], fc_exact))
+    for J, K in resolutions:
+        for method in task.methods:
+            if not method.exact:
+                slots.append(_compile_slot(method, grasp, J, K, fc_lin[(J, K)]))
+    # the reference: one slot for an exact method, else one per resolution (same J, K)
+    refs: dict[tuple[int, int], _Slot] = {}
+    if task.reference is not None:
+        ref = task.reference
+        for J, K in [(0, 0)] if ref.exact else resolutions:
+            found = [s for s in slots if s.method == ref and (s.J, s.K) == (J, K)]
+            refs[(J, K)] = found[0] if found else _compile_slot(
+                ref, grasp, *(resolutions[0] if ref.exact else (J, K)), fc_exact)
+
+    rows: list[dict[str, Any]] = []
+    for i, w in enumerate(task.wrenches):
+        ref_sols = {jk: (r.problem.solve(w) if r.problem is not None else None)
+                    for jk, r in refs.items()}
+        by_slot = {id(r): ref_sols[jk] for jk, r in refs.items()}
+        for slot in slots:
+            if id(slot) in by_slot:
+                sol = by_slot[id(slot)]
+            elif slot.problem is not None:
+                sol = slot.problem.solve(w)
+            else:
+                sol = None
+            ref_sol = ref_sols.get((0, 0) if task.reference is not None
+                                   and task.reference.exact else (slot.J, slot.K))
+            rows.append(_row(task, grasp.m, i, slot, sol, ref_sol, fc_exact))
+    run = f"{time.time_ns():x}"
+    for row in rows:
+        row.update(task_key=task.key, task_rows=len(rows), task_run=run)
+    return rows
+
+
+def _row(
+    task: Task,
+    m: int,
+    wrench: int,
+    slot: _Slot,
+    sol: Solution | None,
+    ref: Solution | None,
+    fc_exact: float,
+) -> dict[str, Any]:
+    nan = float("nan")
+    row: dict[str, Any] = {
+        "scenario": task.scenario,
+        "case": task.case,
+        "model": task.model,
+        "m": m,
+        "wrench": wrench,
+        "J": slot.J,
+        "K": slot.K,
+        "n_primitives": slot.n_primitives,
+        "method": slot.method.label,
+        "formulation": slot.method.formulation,
+        "backend": slot.method.backend,
+        "solver": slot.method.solver,
+        "fc_linearized": slot.fc_linearized if not slot.method.exact else nan,
+        "fc_exact": fc_exact,
+        "timing": task.timing,
+        "build_time": slot.build_time,
+        "exact_optimum": nan,
+        "rel_error": nan,
+        "force_diff": nan,
+    }
+    if sol is None:
+        row.update(
+            found=False, status=slot.status, optimum=nan, residual=nan, cone_violation=nan,
+            solve_time=nan, iterations=nan, message=_one_line(slot.message),
+        )
+    else:
+        row.update(
+            solver=slot.method.solver or sol.solver,
+            found=bool(sol.found),
+            status=sol.status.value,
+            optimum=float(sol.total_normal_force),
+            residual=float(sol.residual),
+            cone_violation=float(sol.cone_violation),
+            solve_time=float(sol.solve_time),
+            iterations=nan if sol.iterations is None else float(sol.iterations),
+            message=_one_line(sol.message),
+        )
+    if ref is not None and ref.found:
+        exact = float(ref.total_normal_force)
+        row["exact_optimum"] = exact
+        if sol is not None and sol.found and exact > 0:
+            row["rel_error"] = (float(sol.total_normal_force) - exact) / exact
+            diff = np.linalg.norm(sol.forces - ref.forces, axis=1).max()
+            row["force_diff"] = float(diff) / exact
+    return row
+
+
+def failed_rows(task: Task, exc: BaseException) -> list[dict[str, Any]]:
+    """The single row standing for a task that raised ``exc`` (status ``"error"``)."""
+    text = "".join(traceback.format_exception_only(type(exc), exc))
+    nan = float("nan")
+    row = {name: nan if kind == "float" else "" for name, kind in COLUMNS.items()}
+    row.update(
+        task_key=task.key, task_rows=1, task_run=f"{time.time_ns():x}",
+        scenario=task.scenario, case=task.case, model=task.model, m=len(task.grasp.models),
+        wrench=-1, J=0, K=0, n_primitives=0, found=False, status="error", timing=task.timing,
+        message=_one_line(text),
+    )
+    return [row]
+
+
+def run_task_safe(task: Task) -> list[dict[str, Any]]:
+    """:func:`run_task`, with any exception turned into :func:`failed_rows`."""
+    try:
+        return run_task(task)
+    except Exception as exc:
+        return failed_rows(task, exc)

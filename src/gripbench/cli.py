@@ -1,0 +1,198 @@
+"""The ``gripbench`` command line: ``report``, ``bench``, ``flask`` and ``speed``.
+
+Examples::
+
+    gripbench report --out reports            # the default report (a few minutes)
+    gripbench report --quick --out /tmp/r     # small settings (seconds)
+    gripbench bench --scenario flask --J 4 8 16 --K 1 2 --out results.csv
+    gripbench bench --config sweep.toml --out results.parquet
+    gripbench bench --scenario random --m 3 10 --no-timing --executor processes --workers 2
+    gripbench flask --out reports             # the paper's Fig. 3 (PNG + CSV)
+
+``bench`` resumes: run the same command again into the same ``--out`` and the tasks
+already stored are skipped.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from .errors import GripbenchError
+
+__all__ = ["main"]
+
+
+def _add_progress(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="gripbench",
+        description="Force analysis of multifingered grasps: benchmark sweeps and reports.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    rep = sub.add_parser("report", help="run the default sweep and write the Markdown report")
+    rep.add_argument("--out", default="reports", help="output folder (default: reports)")
+    rep.add_argument("--quick", action="store_true", help="small settings (seconds)")
+    rep.add_argument("--resume", action="store_true",
+                     help="keep rows already in <out>/results.csv")
+    _add_progress(rep)
+
+    bench = sub.add_parser("bench", help="run a sweep and append its rows to a CSV/Parquet")
+    bench.add_argument("--config", type=Path, help="sweep TOML file (flags below override)")
+    bench.add_argument("--scenario", action="append", dest="scenarios",
+                       help="scenario name (repeatable): flask, random, file...")
+    bench.add_argument("--models", nargs="+", help="contact models (linear elliptical mixed)")
+    bench.add_argument("--J", nargs="+", type=int, help="edges per ring")
+    bench.add_argument("--K", nargs="+", type=int, help="rings (soft-elliptical only)")
+    bench.add_argument("--methods", nargs="+",
+                       help="formulation[/backend[/solver]] (default: all registered)")
+    bench.add_argument("--reference", help="exact reference method (default socp/<default>)")
+    bench.add_argument("--n-points", type=int, help="flask: points over one period")
+    bench.add_argument("--m", nargs="+", type=int, help="random: numbers of fingers")
+    bench.add_argument("--n-grasps", type=int, help="random: grasps per number of fingers")
+    bench.add_argument("--n-wrenches", type=int, help="random: wrenches per grasp")
+    bench.add_argument("--grasps", help="file: JSON/TOML grasp file")
+    bench.add_argument("--wrenches", help="file: CSV/.npy wrench file")
+    bench.add_argument("--seed", type=int, help="seed of the random scenarios")
+    bench.add_argument("--no-timing", action="store_true",
+                       help="accuracy only (allows the processes and dask executors)")
+    bench.add_argument("--out", default="results.csv", help="results .csv or .parquet")
+    bench.add_argument("--executor", default="serial", choices=("serial", "processes", "dask"))
+    bench.add_argument("--workers", type=int, help="worker processes")
+    bench.add_argument("--scheduler", help="address of a running Dask scheduler")
+    _add_progress(bench)
+
+    flask = sub.add_parser("flask", help="the paper's Fig. 3 (PNG + CSV)")
+    flask.add_argument("--out", default="reports")
+    flask.add_argument("--model", choices=("linear", "elliptical"), action="append",
+                       help="soft-finger model(s) (default: both)")
+    flask.add_argument("--J", type=int, default=10)
+    flask.add_argument("--K", type=int, default=1)
+    flask.add_argument("--n-points", type=int, default=300)
+
+    speed = sub.add_parser("speed", help="the speed study (gripbench.speed)", add_help=False)
+    speed.add_argument("args", nargs=argparse.REMAINDER)
+    return parser
+
+
+_SCENARIO_FLAGS = {
+    "flask": {"n_points": "n_points"},
+    "random": {"m": "m", "n_grasps": "n_grasps", "n_wrenches": "n_wrenches"},
+    "file": {"grasps": "grasps", "wrenches": "wrenches"},
+}
+
+
+def _bench_config(args: argparse.Namespace):
+    from dataclasses import replace
+
+    from .harness.sweep import (
+        ScenarioSpec,
+        SweepConfig,
+        load_config,
+        parse_methods,
+    )
+    from .harness.tasks import Method
+
+    config = load_config(args.config) if args.config else None
+    if args.scenarios:
+        specs = []
+        for name in args.scenarios:
+            params = {
+                key: getattr(args, flag)
+                for flag, key in _SCENARIO_FLAGS.get(name, {}).items()
+                if getattr(args, flag) is not None
+            }
+            specs.append(ScenarioSpec.make(name, **params))
+        scenarios = tuple(specs)
+    elif config is not None:
+        scenarios = config.scenarios
+    else:
+        raise GripbenchError("name a --scenario (flask, random, file) or give a --config")
+    config = config or SweepConfig(scenarios)
+    changes: dict = {"scenarios": scenarios}
+    if args.models:
+        changes["models"] = tuple(args.models)
+    if args.J:
+        changes["J"] = tuple(args.J)
+    if args.K:
+        changes["K"] = tuple(args.K)
+    if args.methods:
+        changes["methods"] = parse_methods(args.methods)
+    if args.reference:
+        changes["reference"] = Method.parse(args.reference)
+    if args.seed is not None:
+        changes["seed"] = args.seed
+    if args.no_timing:
+        changes["timing"] = False
+    return replace(config, **changes)
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from .harness.metrics import error_summary, timing_summary
+    from .harness.sweep import run_sweep
+
+    config = _bench_config(args)
+    frame = run_sweep(
+        config, args.out, executor=args.executor, workers=args.workers,
+        scheduler=args.scheduler, progress=False if args.no_progress else None,
+    )
+    print(f"{len(frame)} rows in {args.out}")
+    errors = error_summary(frame, by=("scenario", "model", "J", "K"))
+    if not errors.empty:
+        print(errors[["scenario", "model", "J", "K", "n", "median", "max"]].to_string(
+            index=False))
+    if config.timing:
+        times = timing_summary(frame, by=("scenario", "model", "method"))
+        if not times.empty:
+            print(times[["scenario", "model", "method", "n", "success", "median_us",
+                         "sgm_us"]].to_string(index=False))
+    return 0
+
+
+def _cmd_flask(args: argparse.Namespace) -> int:
+    from .flask_figure import reproduce_fig3
+
+    for model in args.model or ["linear", "elliptical"]:
+        paths = reproduce_fig3(args.out, model=model, J=args.J, K=args.K,
+                               n_points=args.n_points)
+        print(f"{model}: {paths['png']} {paths['csv']}")
+    return 0
+
+
+def _cmd_speed(args: argparse.Namespace) -> int:
+    try:
+        from . import speed
+    except ImportError:
+        print("gripbench.speed is not available in this install", file=sys.stderr)
+        return 2
+    return int(speed.main(args.args) or 0)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``gripbench`` command."""
+    args = _parser().parse_args(argv)
+    try:
+        if args.command == "report":
+            from .report import write_report
+
+            write_report(args.out, quick=args.quick, resume=args.resume,
+                         progress=False if args.no_progress else None)
+            return 0
+        if args.command == "bench":
+            return _cmd_bench(args)
+        if args.command == "flask":
+            return _cmd_flask(args)
+        return _cmd_speed(args)
+    except GripbenchError as exc:
+        print(f"gripbench: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,199 @@
+"""Write the notebooks of this folder (run: ``python notebooks/make_notebooks.py``).
+
+The notebooks only call gripbench; they hold no copy of its code. Each has a parameter
+cell reading ``GRIPBENCH_QUICK`` (set to 1 for the small settings the tests use). They are
+stored without outputs.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import nbformat
+from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
+
+HERE = Path(__file__).resolve().parent
+
+PARAMS = """\
+# Parameters: GRIPBENCH_QUICK=1 gives small settings (used by the tests and CI).
+import os
+import tempfile
+
+QUICK = os.environ.get("GRIPBENCH_QUICK", "0") not in ("", "0")
+OUT = Path(os.environ.get("GRIPBENCH_NOTEBOOK_OUT") or tempfile.mkdtemp(prefix="gripbench-"))
+OUT.mkdir(parents=True, exist_ok=True)
+"""
+
+SHOW = """\
+def show(fig, name):
+    \"\"\"Save a matplotlib Figure under OUT and display it.\"\"\"
+    path = OUT / name
+    fig.savefig(path, dpi=100)
+    return Image(filename=str(path))
+"""
+
+FLASK = [
+    new_markdown_cell(
+        "# The whirling flask: reproducing Zheng & Qian's Fig. 3\n\n"
+        "A soft three-fingered hand holds a conical flask that whirls about the vertical while "
+        "spinning about its own axis. We compute the dynamic force distribution over one "
+        "period with the paper's polar LP (eq. 24), check it against the exact SOCP on the "
+        "true soft-finger cones, and plot the fingertip forces (Fig. 3)."
+    ),
+    new_code_cell("from pathlib import Path\n\nfrom IPython.display import Image\n\n"
+                  "import gripbench as gb\nfrom gripbench.flask_figure import plot_fig3, "
+                  "solve_flask\nfrom gripbench.harness import metrics, sweep\n"
+                  "from gripbench.report import flask_facts"),
+    new_code_cell(PARAMS + "N_POINTS = 30 if QUICK else 300\n"),
+    new_code_cell(SHOW),
+    new_markdown_cell("## Foundation facts\n\nThe linearized soft-linear model at the "
+                      "paper's J = 10 has 3 x (J + 2) = 36 primitive wrenches."),
+    new_code_cell(
+        "facts = flask_facts(n_points=N_POINTS)\n"
+        "print('primitive wrenches:', facts['W'].shape[1])\n"
+        "print('force closure (linearized, J=10):', facts['force_closure'], "
+        "'margin', round(facts['margin'], 4))\n"
+        "print('force closure (exact):', facts['exact_force_closure'])\n"
+        "print('total normal force over one period (polar LP):', facts['lp_range'])\n"
+        "print('total normal force over one period (exact SOCP):', facts['exact_range'])\n"
+        "assert facts['W'].shape[1] == 36 and facts['force_closure']"
+    ),
+    new_markdown_cell("## Fig. 3: fingertip forces over one period"),
+    new_code_cell(
+        "frames = {}\n"
+        "for model in ('linear', 'elliptical'):\n"
+        "    frames[model] = solve_flask(model=model, J=10, K=4, n_points=N_POINTS)\n"
+        "    assert frames[model]['found'].all()\n"
+        "show(plot_fig3(frames['linear'], 'soft-linear model, polar LP, J = 10'), "
+        "'fig3_linear.png')"
+    ),
+    new_code_cell(
+        "show(plot_fig3(frames['elliptical'], 'soft-elliptical model, polar LP, J = 10, "
+        "K = 4'), 'fig3_elliptical.png')"
+    ),
+    new_markdown_cell(
+        "## How far is the LP from the exact optimum?\n\n"
+        "The same period through the benchmark sweep: the polar LP at a few resolutions and "
+        "the exact SOCP, solved wrench by wrench in one process."
+    ),
+    new_code_cell(
+        "config = sweep.SweepConfig(\n"
+        "    (sweep.ScenarioSpec.make('flask', n_points=N_POINTS),),\n"
+        "    J=(4, 10, 16) if QUICK else (4, 8, 10, 16, 32), K=(1, 4),\n"
+        "    methods=sweep.parse_methods(['polar_lp/highs', 'socp']),\n"
+        ")\n"
+        "rows = sweep.run_sweep(config, progress=False)\n"
+        "metrics.error_summary(rows, by=('model', 'J', 'K'))"
+    ),
+    new_code_cell(
+        "from matplotlib.figure import Figure\n\n"
+        "fig = Figure(figsize=(8, 3.5), layout='constrained')\n"
+        "axes = fig.subplots(1, 2, sharey=True)\n"
+        "times = gb.scenarios.get_scenario('flask', n_points=N_POINTS)[0].info['times']\n"
+        "for ax, model in zip(axes, ('linear', 'elliptical')):\n"
+        "    part = rows[rows.model == model]\n"
+        "    exact = part[part.formulation == 'socp'].groupby('wrench')['optimum'].first()\n"
+        "    lp = part[(part.method == 'polar_lp/highs') & (part.J == 10) & (part.K == "
+        "part.K.max())]\n"
+        "    ax.plot(times, exact.values, label='exact SOCP')\n"
+        "    ax.plot(times, lp.groupby('wrench')['optimum'].first().values, '--', "
+        "label='polar LP, J = 10')\n"
+        "    ax.set_title(f'soft-{model}')\n"
+        "    ax.set_xlabel('t (s)')\n"
+        "axes[0].set_ylabel('total normal force (N)')\n"
+        "axes[0].legend()\n"
+        "show(fig, 'total_normal_force.png')"
+    ),
+]
+
+ERROR = [
+    new_markdown_cell(
+        "# Linearization error study\n\n"
+        "How much does replacing the soft-finger cones by inscribed polyhedral cones (eq. 9, "
+        "J edges per ring, K rings) cost? First the geometry of the linearized sections alone, "
+        "then the excess of the LP optimum over the exact SOCP optimum on the whirling flask "
+        "and on random force-closure grasps, then where the linearization refuses grasps or "
+        "wrenches that the exact cones accept."
+    ),
+    new_code_cell("from pathlib import Path\n\nfrom IPython.display import Image\n\n"
+                  "import gripbench as gb\nfrom gripbench.harness import geometry, metrics, "
+                  "plots, sweep"),
+    new_code_cell(PARAMS + "Js = (4, 8) if QUICK else (4, 6, 8, 12, 16, 24, 32)\n"
+                  "Ks = (1, 2) if QUICK else (1, 2, 3, 4, 6, 8)\n"
+                  "N_POINTS = 12 if QUICK else 100\n"),
+    new_code_cell(SHOW),
+    new_markdown_cell(
+        "## Geometry of the linearized section\n\n"
+        "rho is the largest factor with rho S inside the polytope; the volume fraction is "
+        "vol(P) / vol(S). Neither depends on mu or mu_s. Only nested refinements "
+        "(J -> 2J, K -> 2K) are guaranteed to enlarge the polytope."
+    ),
+    new_code_cell(
+        "models = {'soft-linear': gb.SoftFinger(0.2, 0.4, 'linear'),\n"
+        "          'soft-elliptical': gb.SoftFinger(0.2, 0.4, 'elliptical')}\n"
+        "geo = geometry.geometry_table(models, Js, Ks)\n"
+        "geo.pivot_table(index=['model', 'K'], columns='J', values='rho').round(4)"
+    ),
+    new_code_cell("geo.pivot_table(index=['model', 'K'], columns='J', "
+                  "values='volume_fraction').round(4)"),
+    new_markdown_cell("## Error of the LP optimum on the flask"),
+    new_code_cell(
+        "config = sweep.SweepConfig((sweep.ScenarioSpec.make('flask', n_points=N_POINTS),),\n"
+        "                           J=Js, K=Ks,\n"
+        "                           methods=sweep.parse_methods(['polar_lp/highs', 'socp']))\n"
+        "flask_rows = sweep.run_sweep(config, progress=False)\n"
+        "metrics.error_pivot(flask_rows, scenario='flask', model='elliptical', "
+        "method='polar_lp/highs')"
+    ),
+    new_code_cell("show(plots.plot_error_vs_J(flask_rows, scenario='flask'), "
+                  "'flask_error_vs_J.png')"),
+    new_markdown_cell(
+        "Nested refinement never raises the LP optimum; a non-nested one may. Count the "
+        "wrenches where the finer grid did worse:"
+    ),
+    new_code_cell(
+        "opt = flask_rows[(flask_rows.method == 'polar_lp/highs') & (flask_rows.model == "
+        "'elliptical')].pivot_table(index='wrench', columns=['J', 'K'], values='optimum')\n"
+        "pairs = [((j, k), (2 * j, k)) for j in Js for k in Ks if 2 * j in Js]\n"
+        "pairs += [((j, k), (j, 2 * k)) for j in Js for k in Ks if 2 * k in Ks]\n"
+        "worse = {f'{a} -> {b}': int((opt[b] > opt[a] * (1 + 1e-9)).sum()) for a, b in pairs}\n"
+        "assert not any(worse.values())\n"
+        "worse"
+    ),
+    new_markdown_cell("## Random force-closure grasps"),
+    new_code_cell(
+        "m = [3, 10] if QUICK else [2, 3, 5, 10, 20, 50]\n"
+        "config = sweep.SweepConfig(\n"
+        "    (sweep.ScenarioSpec.make('random', m=m, n_grasps=1 if QUICK else 3, "
+        "n_wrenches=4 if QUICK else 10,\n"
+        "                            models=['linear', 'elliptical', 'mixed']),),\n"
+        "    J=(4, 8) if QUICK else (4, 8, 16), K=(1, 2) if QUICK else (1, 2, 4),\n"
+        "    methods=sweep.parse_methods(['primal_lp/highs', 'socp/clarabel']),\n"
+        ")\n"
+        "random_rows = sweep.run_sweep(config, progress=False)\n"
+        "metrics.error_summary(random_rows, by=('model', 'J', 'K'))"
+    ),
+    new_code_cell("metrics.closure_disagreements(random_rows, by=('model', 'J', 'K'))"),
+]
+
+
+def write(name: str, cells: list) -> Path:
+    """Write one notebook (python3 kernel, no outputs)."""
+    nb = new_notebook(cells=cells)
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3",
+                                 "language": "python"}
+    nb.metadata["language_info"] = {"name": "python"}
+    path = HERE / name
+    nbformat.write(nb, path)
+    return path
+
+
+def main() -> None:
+    """Write both notebooks."""
+    for name, cells in (("flask_reproduction.ipynb", FLASK),
+                        ("linearization_error.ipynb", ERROR)):
+        print(write(name, cells))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,51 @@
+"""The notebooks run end to end (small settings) on this interpreter's kernel."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import nbformat
+import pytest
+from nbclient import NotebookClient
+
+NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
+
+
+@pytest.fixture
+def kernel_name(tmp_path, monkeypatch) -> str:
+    """A kernelspec that runs ipykernel with ``sys.executable`` (the venv's interpreter)."""
+    name = "gripbench-test"
+    spec_dir = tmp_path / "jupyter" / "kernels" / name
+    spec_dir.mkdir(parents=True)
+    spec = {"argv": [sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"],
+            "display_name": "gripbench test", "language": "python"}
+    (spec_dir / "kernel.json").write_text(json.dumps(spec))
+    monkeypatch.setenv("JUPYTER_PATH", str(tmp_path / "jupyter"))
+    monkeypatch.setenv("GRIPBENCH_QUICK", "1")
+    monkeypatch.setenv("GRIPBENCH_NOTEBOOK_OUT", str(tmp_path / "out"))
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    return name
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["flask_reproduction.ipynb", "linearization_error.ipynb"])
+def test_notebook_runs(name, kernel_name, tmp_path):
+    nb = nbformat.read(NOTEBOOKS / name, as_version=4)
+    assert all(not cell.get("outputs") for cell in nb.cells if cell.cell_type == "code")
+    client = NotebookClient(nb, timeout=300, kernel_name=kernel_name,
+                            resources={"metadata": {"path": str(tmp_path)}})
+    client.execute()
+    outputs = [o for cell in nb.cells if cell.cell_type == "code" for o in cell.outputs]
+    assert not [o for o in outputs if o.output_type == "error"]
+    images = [o for o in outputs if "image/png" in o.get("data", {})]
+    assert images
+    assert list((tmp_path / "out").glob("*.png"))
+
+
+def test_notebooks_call_the_library():
+    for path in NOTEBOOKS.glob("*.ipynb"):
+        source = "\n".join(c.source for c in nbformat.read(path, as_version=4).cells)
+        assert "import gripbench" in source
+        assert "def " not in source.replace("def show(", "")  # no copied library code

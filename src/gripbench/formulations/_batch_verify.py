@@ -28,7 +28,10 @@ import numpy as np
 from ..grasp import Grasp
 from ..verify import Tolerances
 
-__all__ = ["BatchVerification", "verify_batch"]
+__all__ = ["BatchVerification", "BatchVerifier", "verify_batch"]
+
+BLOCK_MAX_CONTACTS = 16
+"""Up to this many contacts the per-contact wrenches come from one block-diagonal product."""
 
 
 @dataclass(frozen=True)
@@ -57,6 +60,12 @@ class BatchVerifier:
         self.grasp = grasp
         self.tol = tol or Tolerances()
         self.stack = np.asarray(grasp.contact_matrix_stack, dtype=float)  # (m, 6, 4)
+        m = grasp.m
+        self.block: np.ndarray | None = None
+        if m <= BLOCK_MAX_CONTACTS:  # block-diagonal (4m, 6m): f (n, 4m) -> P (n, 6m)
+            self.block = np.zeros((4 * m, 6 * m))
+            for i, G in enumerate(self.stack):
+                self.block[4 * i : 4 * i + 4, 6 * i : 6 * i + 6] = G.T
         self.groups = _model_groups(grasp)
 
     def __call__(
@@ -73,16 +82,18 @@ class BatchVerifier:
         abs_f = np.abs(flat)
         total = forces[:, :, 0].sum(axis=1)
         scale = np.maximum(np.maximum(np.abs(total), abs_f.max(axis=1, initial=0.0)), 1e-300)
-        per_contact = np.einsum("mij,nmj->nmi", self.stack, forces)  # (n, m, 6)
+        if self.block is not None:  # one small product instead of m tiny ones
+            per_contact = (flat @ self.block).reshape(n, m, 6)
+        else:
+            per_contact = np.einsum("mij,nmj->nmi", self.stack, forces)  # (n, m, 6)
         res = per_contact.sum(axis=1) + wrenches
-        residual = np.zeros(n)
-        for part in (slice(0, 3), slice(3, 6)):
-            part_scale = np.sqrt((wrenches[:, part] ** 2).sum(axis=1)) + np.sqrt(
-                (per_contact[:, :, part] ** 2).sum(axis=2)
-            ).sum(axis=1)
-            err = np.sqrt((res[:, part] ** 2).sum(axis=1))
-            ratio = np.where(err > 0, err / np.maximum(part_scale, 1e-300), 0.0)
-            np.maximum(residual, ratio, out=residual)
+        # force and torque parts: norms of 3-vectors from one pass of squares
+        contact_norms = np.sqrt((per_contact * per_contact).reshape(n, m, 2, 3).sum(axis=3))
+        part_scale = np.sqrt((wrenches * wrenches).reshape(n, 2, 3).sum(axis=2)) + \
+            contact_norms.sum(axis=1)
+        err = np.sqrt((res * res).reshape(n, 2, 3).sum(axis=2))
+        ratio = np.where(err > 0, err / np.maximum(part_scale, 1e-300), 0.0)
+        residual = ratio.max(axis=1)
         worst = np.zeros(n)
         for model, idx in self.groups:
             viol = model.cone_violation(forces[:, idx, :])

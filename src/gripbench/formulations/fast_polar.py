@@ -72,6 +72,8 @@ AUTO_MAX_PRIMITIVES = 64
 """``method="auto"`` enumerates facets only up to this many primitive wrenches."""
 AUTO_MAX_SIMPLICES = 20_000
 """... and only when Qhull returns at most this many simplices."""
+TIE_TOL = 1e-10
+"""Pool bases whose ``z^T u`` is within this (relative) of the best are tied."""
 
 # route codes (per wrench) and their names in Solution.extras["route"]
 _FACET, _POOL, _PIVOT, _HIGHS, _FAILED = 0, 1, 2, 3, 4
@@ -311,6 +313,39 @@ class FastPolarLP(CompiledProblem):
         score = X.min(axis=1) / np.maximum(np.abs(X).sum(axis=1), 1e-300)
         return slot, X, score >= -X_TOL
 
+    def _pool_ties(self, zs: np.ndarray) -> tuple[int, np.ndarray, bool]:
+        """Among the pool bases tied for the largest z^T u, one whose x is >= 0 if any.
+
+        Returns (slot, x, certified); when none is certified, slot is the first maximizer.
+        """
+        p = self.pool
+        values = p.u[: p.size] @ zs
+        top = float(values.max())
+        cand = np.flatnonzero(values >= top - TIE_TOL * max(abs(top), 1e-300))
+        X = p.inverses[cand] @ zs
+        score = X.min(axis=1) / np.maximum(np.abs(X).sum(axis=1), 1e-300)
+        best = int(np.argmax(score))
+        if score[best] >= -X_TOL:
+            return int(cand[best]), X[best], True
+        first = int(np.argmax(values))
+        return first, p.inverses[first] @ zs, False
+
+    def _spread(self, k: int, rest: np.ndarray, Zs: np.ndarray, X: np.ndarray,
+                bases: np.ndarray, U: np.ndarray, ok: np.ndarray) -> None:
+        """Certify pool basis ``k`` for the later misses it also solves (in place).
+
+        Along a trajectory one basis is optimal for a run of consecutive wrenches, so each
+        new basis is tried on all of them at once.
+        """
+        rest = rest[~ok[rest]]
+        if rest.size == 0:
+            return
+        p = self.pool
+        Xr = Zs[rest] @ p.inverses[k].T
+        good = Xr.min(axis=1) >= -X_TOL * np.abs(Xr).sum(axis=1)
+        hit = rest[good]
+        X[hit], bases[hit], U[hit], ok[hit] = Xr[good], p.bases[k], p.u[k], True
+
     def _solve_batch(self, Zs: np.ndarray) -> dict[str, np.ndarray]:
         """Optimal lambda (n, N), polar values, route codes and pivots for scaled z (n, 6)."""
         n = len(Zs)
@@ -328,20 +363,28 @@ class FastPolarLP(CompiledProblem):
         pivots = np.zeros(n, dtype=np.int64)
         lam = np.zeros((n, self.n_prim))
         extra_full: dict[int, np.ndarray] = {}
-        for i in np.flatnonzero(~ok):
-            start_basis = bases[i]
-            if not facets and self.pool.size:
-                s, x, good = self._lookup_pool(Zs[i : i + 1])
-                start_basis = self.pool.bases[s[0]]
-                if good[0]:
-                    X[i], bases[i], U[i], code[i] = x[0], start_basis, self.pool.u[s[0]], _POOL
+        source = self.facets if facets else self.pool
+        misses = np.flatnonzero(~ok)
+        for pos, i in enumerate(misses):
+            if ok[i]:  # certified meanwhile by a basis found for an earlier wrench
+                continue
+            start_slot = slot[i]
+            if not facets:  # the pool may have grown; ties share one vertex u
+                start_slot, x, good = self._pool_ties(Zs[i])
+                if good:
+                    X[i], bases[i], U[i], ok[i] = x, self.pool.bases[start_slot], \
+                        self.pool.u[start_slot], True
+                    self._spread(start_slot, misses[pos + 1 :], Zs, X, bases, U, ok)
                     continue
-            res = dual_simplex(self.Ws, Zs[i], start_basis, max_pivots=self.max_pivots)
+            res = dual_simplex(self.Ws, Zs[i], source.bases[start_slot],
+                               source.inverses[start_slot], max_pivots=self.max_pivots)
             if res.optimal:
-                X[i], bases[i], U[i], code[i], pivots[i] = res.x, res.basis, res.u, _PIVOT, \
-                    res.pivots
+                X[i], bases[i], U[i], code[i], pivots[i], ok[i] = res.x, res.basis, res.u, \
+                    _PIVOT, res.pivots, True
                 if not facets:
-                    self.pool.add(res.basis, res.inverse, res.u)
+                    k = self.pool.add(res.basis, res.inverse, res.u)
+                    if k >= 0:
+                        self._spread(k, misses[pos + 1 :], Zs, X, bases, U, ok)
                 continue
             c, basis, inv, x, u, piv = self._fallback(Zs[i])
             code[i], pivots[i] = c, res.pivots + piv

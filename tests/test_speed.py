@@ -1,0 +1,92 @@
+"""The speed study's machinery (gripbench.speed); speeds are reported, never asserted."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import gripbench as gb
+from gripbench import speed
+
+
+@pytest.fixture(scope="module")
+def tiny_flask():
+    return speed.flask_speed_ratio(n_points=12, repeats=1)
+
+
+@pytest.fixture(scope="module")
+def tiny_scaling():
+    return speed.scaling_study(ms=(3, 4), Js=(4,), Ks=(1, 2), n_points=8)
+
+
+def test_flask_table_has_every_path_and_agreeing_optima(tiny_flask):
+    paths = set(tiny_flask.path)
+    assert {speed.FAST_MANY, speed.FAST_ONE, "polar_lp/highs", speed.PRIMAL} <= paths
+    if "clarabel" in gb.backends("socp"):
+        assert {speed.CLARABEL, speed.CLARABEL_CALL} <= paths
+        assert np.isfinite(tiny_flask.attrs["ratio"]) and tiny_flask.attrs["ratio"] > 0
+    assert tiny_flask.all_found.all()
+    linear = tiny_flask[~tiny_flask.path.str.startswith("socp")]
+    assert (linear.max_rel_diff <= 1e-9).all()
+    assert (tiny_flask.n_samples == 12).all()  # one round of 12 wrenches per path
+    assert tiny_flask.attrs["route"] == "facets"
+    assert tiny_flask.attrs["facet_counts"]["n_primitives"] == 36
+    text = speed.format_flask(tiny_flask)
+    assert "ratio socp/clarabel / polar_lp/fast solve_many" in text
+
+
+def test_measure_paths_interleaves_rounds_and_records_builds():
+    flask = gb.scenarios.whirling_flask("linear")
+    _, wrenches = flask.trajectory(5)
+    paths = [p for p in speed.PATHS if p.formulation != "socp"]
+    samples = speed.measure_paths(flask.grasp, wrenches, repeats=2, paths=paths, warmup=False)
+    assert len(samples) == 2 * 5 * len(paths)
+    assert set(samples["round"]) == {0, 1}
+    assert (samples.time_s > 0).all() and (samples.build_s > 0).all()
+    many = samples[samples.path == speed.FAST_MANY]
+    # solve_many's per-wrench time is the amortized batch time: one value per round
+    assert many.groupby("round").time_s.nunique().eq(1).all()
+
+
+def test_fit_exponent_recovers_a_power_law():
+    sizes = np.array([3, 5, 10, 20, 50])
+    slope, r2 = speed.fit_exponent(sizes, 7.0 * sizes**1.5)
+    assert slope == pytest.approx(1.5) and r2 == pytest.approx(1.0)
+    noisy = 2.0 * sizes * np.exp(np.random.default_rng(0).normal(scale=0.05, size=5))
+    assert speed.fit_exponent(sizes, noisy)[0] == pytest.approx(1.0, abs=0.15)
+    assert np.isnan(speed.fit_exponent([4, 4], [1.0, 2.0])[0])
+
+
+def test_smooth_wrenches_are_a_closed_smooth_curve():
+    w = speed.smooth_wrenches(200, np.random.default_rng(1), radius=2.0)
+    assert w.shape == (200, 6)
+    steps = np.linalg.norm(np.diff(np.vstack([w, w[:1]]), axis=0), axis=1)
+    assert steps.max() < 0.2 * np.linalg.norm(w, axis=1).max()  # closes on itself smoothly
+
+
+def test_scaling_study_tables_fits_and_crossover(tiny_scaling):
+    res = tiny_scaling
+    assert set(res.fingers.m) == {3, 4}
+    assert set(zip(res.resolution.J, res.resolution.K)) == {(4, 1), (4, 2)}
+    assert res.fingers.all_found.all() and res.resolution.all_found.all()
+    linear = res.fingers[~res.fingers.path.str.startswith("socp")]
+    assert (linear.max_rel_diff <= 1e-9).all()
+    assert {speed.FACETS_MANY, speed.ACTIVE_MANY} <= set(res.fingers.path)
+    assert set(res.fits.study) == {"fingers (J=10, K=1)", "resolution (flask)"}
+    assert len(res.routes) == 4 and res.routes.n_faces.notna().all()
+    assert set(res.crossover) >= {"active_set_faster_from", "facets_faster_up_to", "note"}
+
+
+def test_markdown_and_plots(tiny_flask, tiny_scaling, tmp_path):
+    text = speed.speed_markdown(tiny_flask, tiny_scaling)
+    assert text.count("**") >= 10  # every table under a one-line bold title
+    assert "Growth exponents" in text and "Crossover" in text
+    files = speed.speed_plots(tmp_path, tiny_flask, tiny_scaling)
+    assert len(files) == 3 and all(f.exists() and f.stat().st_size > 1000 for f in files)
+
+
+def test_main_prints_the_medians_and_the_ratio(capsys):
+    assert speed.main(["--n-points", "6", "--repeats", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "Per-wrench medians" in out and "polar_lp/fast solve_many" in out
+    assert "ratio" in out

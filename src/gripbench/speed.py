@@ -16,8 +16,10 @@ construction:
 :func:`flask_speed_ratio` measures them side by side in one process: after one untimed
 warm-up pass, each of ``repeats`` rounds compiles every path afresh (its build time is
 recorded apart) and solves the whole trajectory, the paths taking turns in a rotating
-order. The headline ratio is ``median(socp/clarabel) / median(polar_lp/fast solve_many)``
-over all per-wrench times. Optima of the linearized paths are checked against the primal
+order. As in :mod:`timeit`, the garbage collector is run before and paused during each
+timed trajectory, so that no path is charged for a collection of the others' garbage.
+The headline ratio is ``median(socp/clarabel) / median(polar_lp/fast solve_many)`` over
+all per-wrench times. Optima of the linearized paths are checked against the primal
 LP's in the same run (largest relative difference).
 
 :func:`scaling_study` repeats the measurement over the number of fingers ``m`` (seeded
@@ -35,6 +37,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+import gc
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -44,6 +47,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from .errors import GripbenchError
 from .formulations import backends
 from .formulations import compile as compile_problem
 from .grasp import Grasp
@@ -169,7 +173,12 @@ def measure_paths(
     for r in rounds:
         shift = r % max(len(paths), 1)
         for path in paths[shift:] + paths[:shift]:
-            res = _run_path(path, grasp, wrenches, J, K)
+            gc.collect()
+            gc.disable()  # as timeit does: no collector pauses inside a timed run
+            try:
+                res = _run_path(path, grasp, wrenches, J, K)
+            finally:
+                gc.enable()
             if r < 0:
                 continue
             series = [(path.name, res["time"])]
@@ -364,17 +373,20 @@ class ScalingResult:
 def _summaries(grasp: Grasp, wrenches: np.ndarray, J: int, K: int, repeats: int,
                facet_max: int) -> tuple[pd.DataFrame, dict]:
     n_prim = grasp.n_primitives(J, K)
-    paths = [p for p in SCALING_PATHS if p.name != FACETS_MANY or n_prim <= facet_max]
-    samples = measure_paths(grasp, wrenches, J=J, K=K, repeats=repeats, paths=paths)
-    table = summarize(samples)
-    table.insert(0, "n_primitives", n_prim)
-    counts = {}
+    counts: dict = {}
     if n_prim <= facet_max:
         try:
             counts = compile_problem(grasp, "polar_lp", "fast", J=J, K=K,
                                      method="facets").facet_counts
-        except Exception as exc:  # Qhull trouble is a finding, not a crash of the study
-            counts = {"facet_error": str(exc).splitlines()[0]}
+        except GripbenchError as exc:  # Qhull trouble is a finding, not a crash of the study
+            counts = {"facet_error": str(exc).splitlines()[0][:120]}
+    else:
+        counts = {"facet_error": f"not run: N > {facet_max}"}
+    run_facets = counts.get("n_faces") is not None
+    paths = [p for p in SCALING_PATHS if p.name != FACETS_MANY or run_facets]
+    samples = measure_paths(grasp, wrenches, J=J, K=K, repeats=repeats, paths=paths)
+    table = summarize(samples)
+    table.insert(0, "n_primitives", n_prim)
     return table, counts
 
 

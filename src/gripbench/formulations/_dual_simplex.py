@@ -121,50 +121,49 @@ def dual_simplex(
     """
     basis = np.array(basis, dtype=np.intp)
     inv = _invert(Ws, basis) if inverse is None else np.array(inverse, dtype=float)
-    n_prim = Ws.shape[1]
     if inv is None:
         return SimplexResult(basis, np.full((6, 6), np.nan), np.full(6, np.nan),
                              np.full(6, np.nan), 0, False, "singular starting basis")
     pivots = 0
     fresh = inverse is None
-    ones = np.ones(6)
     while True:
         x = inv @ z
-        scale = max(float(np.abs(x).sum()), 1e-300)
-        negative = x < -X_TOL * scale
-        if not negative.any():
+        xl = x.tolist()
+        threshold = -X_TOL * max(sum(abs(v) for v in xl), 1e-300)
+        negative = [i for i, v in enumerate(xl) if v < threshold]
+        if not negative:
             if not fresh:  # re-invert once and look again before claiming optimality
                 inv = _invert(Ws, basis)
                 fresh = True
                 if inv is None:
                     break
                 continue
-            u = inv.T @ ones
+            u = inv.sum(axis=0)  # Ws_B^{-T} 1
             ok = certify(Ws, x, u)
             msg = "" if ok else "final basis is not dual feasible"
             return SimplexResult(basis, inv, x, u, pivots, ok, msg)
         if pivots >= max_pivots:
-            return SimplexResult(basis, inv, x, inv.T @ ones, pivots, False,
+            return SimplexResult(basis, inv, x, inv.sum(axis=0), pivots, False,
                                  f"pivot limit {max_pivots} reached")
         bland = pivots >= bland_after
-        rows = np.flatnonzero(negative)
-        r = rows[np.argmin(basis[rows])] if bland else int(np.argmin(x))
-        u = inv.T @ ones
-        d = np.maximum(1.0 - u @ Ws, 0.0)
-        alpha = inv[r] @ Ws
-        in_basis = np.zeros(n_prim, dtype=bool)
-        in_basis[basis] = True
-        cand = np.flatnonzero((alpha < -PIVOT_TOL * np.abs(alpha).max()) & ~in_basis)
+        if bland:
+            r = min(negative, key=lambda i: basis[i])
+        else:
+            r = min(negative, key=xl.__getitem__)
+        # reduced costs d = 1 - Ws^T u and the pivot row alpha = (Ws_B^{-1} Ws)_r at once
+        both = np.stack((inv.sum(axis=0), inv[r])) @ Ws
+        alpha = both[1]
+        alpha[basis] = 0.0  # basic columns: exactly 0 (and 1 at r, never a candidate)
+        cand = np.flatnonzero(alpha < -PIVOT_TOL * float(np.abs(alpha).max()))
         if cand.size == 0:
-            return SimplexResult(basis, inv, x, u, pivots, False,
+            return SimplexResult(basis, inv, x, inv.sum(axis=0), pivots, False,
                                  "infeasible: the wrench is outside the primitive cone")
-        ratio = d[cand] / -alpha[cand]
-        ties = cand[ratio <= ratio.min() + RATIO_TIE]
-        q = int(ties.min()) if bland else int(ties[np.argmax(-alpha[ties])])
+        step = np.maximum(1.0 - both[0, cand], 0.0) / -alpha[cand]
+        ties = cand[step <= float(step.min()) + RATIO_TIE]
+        q = int(ties.min()) if bland else int(ties[np.argmin(alpha[ties])])
         col = inv @ Ws[:, q]
-        piv = col[r]
-        new_r = inv[r] / piv
-        inv = inv - np.outer(col, new_r)
+        new_r = inv[r] / col[r]
+        inv -= np.outer(col, new_r)
         inv[r] = new_r
         basis[r] = q
         fresh = False

@@ -142,7 +142,9 @@ class FastPolarLP(CompiledProblem):
     pool_capacity : int
         Most bases the active-set pool keeps.
     qhull_options : str
-        Options for Qhull (``Qt`` is always on in scipy).
+        Options for Qhull (``Qt``: triangulated output; ``Q12``: accept the wide merges that
+        nearly degenerate symmetric inputs cause). When Qhull fails with them, ``QJ``
+        (joggled input) is tried once; every facet is re-checked either way.
     """
 
     formulation = "polar_lp"
@@ -158,7 +160,7 @@ class FastPolarLP(CompiledProblem):
         tolerances: Tolerances | None = None,
         max_pivots: int = 200,
         pool_capacity: int = 4096,
-        qhull_options: str = "Qt Qx",
+        qhull_options: str = "Qt Qx Q12",
     ) -> None:
         super().__init__(grasp, J=J, K=K, tolerances=tolerances)
         if method not in METHODS:
@@ -206,7 +208,10 @@ class FastPolarLP(CompiledProblem):
             return "active_set"
         start = time.perf_counter()
         try:
-            table = enumerate_facets(self.Ws, qhull_options)
+            try:
+                table = enumerate_facets(self.Ws, qhull_options)
+            except QhullError:
+                table = enumerate_facets(self.Ws, "QJ")
         except (QhullError, ValueError) as exc:
             if method == "facets":
                 raise SolverError(f"facet enumeration failed: {exc}") from exc
@@ -449,18 +454,28 @@ class FastPolarLP(CompiledProblem):
         zs = w * self._neg_inv_scale
         if self.route == "facets":
             t = self.facets
-            slot = self._first_member[int(_argmax_rows(zs[None, :], t.face_u_T)[0])]
+            face = int(_argmax_rows(zs[None, :], t.face_u_T)[0])
             inverses, bases, us = t.inverses, t.bases, t.u
+            slot = self._first_member[face]
+            x = inverses[slot] @ zs
+            xl = x.tolist()
+            if min(xl) < -X_TOL * sum(abs(v) for v in xl) and t.n_members[face] > 1:
+                cand = t.members[face, 1 : t.n_members[face]]
+                X = inverses[cand] @ zs
+                score = X.min(axis=1) / np.maximum(np.abs(X).sum(axis=1), 1e-300)
+                best = int(np.argmax(score))
+                slot, x = int(cand[best]), X[best]
+                xl = x.tolist()
         else:
             p = self.pool
             if p.size == 0:
                 return None
-            slot = int(_argmax_rows(zs[None, :], p.u[: p.size].T)[0])
-            inverses, bases, us = p.inverses, p.bases, p.u
-        x = inverses[slot] @ zs
-        xl = x.tolist()
-        l1 = sum(abs(v) for v in xl)
-        if min(xl) < -X_TOL * l1:
+            slot, x, good = self._pool_ties(zs)
+            if not good:
+                return None
+            bases, us = p.bases, p.u
+            xl = x.tolist()
+        if min(xl) < -X_TOL * sum(abs(v) for v in xl):
             return None
         np.maximum(x, 0.0, out=x)
         basis = bases[slot]

@@ -67,18 +67,20 @@ def force_closure_margin(
     n_prim = W.shape[1]
     if wrench_rank(W) < 6:
         return 0.0
-    # variables x = [lambda (N), t]; maximize t
+    # Substitute lambda = t + mu (mu >= 0, t >= 0): the bounds lambda >= t, lambda >= 0
+    # become plain variable bounds, so the LP has 7 rows whatever N (a dense N x N block
+    # of inequalities took tens of seconds at N ~ 2500). Variables x = [mu (N), t].
+    Wn = _row_normalized(W)
     c = np.zeros(n_prim + 1)
     c[-1] = -1.0
     A_eq = np.zeros((7, n_prim + 1))
-    A_eq[:6, :n_prim] = _row_normalized(W)
+    A_eq[:6, :n_prim] = Wn
+    A_eq[:6, -1] = Wn.sum(axis=1)
     A_eq[6, :n_prim] = 1.0
+    A_eq[6, -1] = n_prim
     b_eq = np.zeros(7)
     b_eq[6] = 1.0
-    A_ub = np.hstack([-np.eye(n_prim), np.ones((n_prim, 1))])  # t - lambda_i <= 0
-    bounds = [(0, None)] * n_prim + [(None, None)]
-    res = linprog(c, A_ub=A_ub, b_ub=np.zeros(n_prim), A_eq=A_eq, b_eq=b_eq,
-                  bounds=bounds, method="highs")
+    res = linprog(c, A_eq=A_eq, b_eq=b_eq, bounds=(0, None), method="highs")
     if res.status == 2:  # infeasible: origin not even in conv(W)
         return -np.inf
     if res.status != 0:

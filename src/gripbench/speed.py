@@ -331,6 +331,9 @@ def fit_exponent(sizes: Sequence[float], times: Sequence[float]) -> tuple[float,
     return float(slope), float(1 - (resid ** 2).sum() / ss) if ss > 0 else float("nan")
 
 
+SCALING_POINTS = 150
+"""Wrenches per trajectory in the report's scaling study."""
+
 FACETS_MANY = "polar_lp/fast facets"
 ACTIVE_MANY = "polar_lp/fast active_set"
 
@@ -370,21 +373,28 @@ class ScalingResult:
     crossover: dict
 
 
+def _facet_counts(grasp: Grasp, J: int, K: int) -> dict:
+    """Facet statistics of the fast backend's facet route (or why there are none)."""
+    try:
+        return compile_problem(grasp, "polar_lp", "fast", J=J, K=K,
+                               method="facets").facet_counts
+    except GripbenchError as exc:  # Qhull trouble is a finding, not a crash of the study
+        return {"facet_error": str(exc).splitlines()[0][:120]}
+
+
 def _summaries(grasp: Grasp, wrenches: np.ndarray, J: int, K: int, repeats: int,
-               facet_max: int) -> tuple[pd.DataFrame, dict]:
+               facet_max: int, count_max: int) -> tuple[pd.DataFrame, dict]:
     n_prim = grasp.n_primitives(J, K)
-    counts: dict = {}
-    if n_prim <= facet_max:
-        try:
-            counts = compile_problem(grasp, "polar_lp", "fast", J=J, K=K,
-                                     method="facets").facet_counts
-        except GripbenchError as exc:  # Qhull trouble is a finding, not a crash of the study
-            counts = {"facet_error": str(exc).splitlines()[0][:120]}
+    if n_prim <= count_max:
+        counts = _facet_counts(grasp, J, K)
     else:
-        counts = {"facet_error": f"not run: N > {facet_max}"}
-    run_facets = counts.get("n_faces") is not None
+        counts = {"facet_error": f"not enumerated: N > {count_max}"}
+    run_facets = n_prim <= facet_max and counts.get("n_faces") is not None
+    if counts.get("n_faces") is not None and not run_facets:
+        counts["facet_error"] = f"route not timed: N > {facet_max}"
     paths = [p for p in SCALING_PATHS if p.name != FACETS_MANY or run_facets]
-    samples = measure_paths(grasp, wrenches, J=J, K=K, repeats=repeats, paths=paths)
+    samples = measure_paths(grasp, wrenches, J=J, K=K, repeats=repeats, paths=paths,
+                            warmup=False)
     table = summarize(samples)
     table.insert(0, "n_primitives", n_prim)
     return table, counts
@@ -397,6 +407,7 @@ def scaling_study(
     n_points: int = 100,
     repeats: int = 1,
     facet_max: int = 200,
+    count_max: int = 400,
     seed: int = 0,
 ) -> ScalingResult:
     """Per-wrench time of every path against ``m`` and against ``(J, K)``, with fits.
@@ -412,8 +423,10 @@ def scaling_study(
     repeats : int
         Timed rounds per size.
     facet_max : int
-        Largest number of primitive wrenches for which the facet route is run (Qhull's
+        Largest number of primitive wrenches for which the facet route is timed (Qhull's
         time and the facet count explode beyond).
+    count_max : int
+        Largest number of primitive wrenches for which the facets are still counted.
     seed : int
 
     Returns
@@ -425,7 +438,7 @@ def scaling_study(
         rng = np.random.default_rng([seed, m])
         grasp = random_grasp(int(m), rng, "linear")
         wrenches = smooth_wrenches(n_points, rng)
-        table, counts = _summaries(grasp, wrenches, 10, 1, repeats, facet_max)
+        table, counts = _summaries(grasp, wrenches, 10, 1, repeats, facet_max, count_max)
         table.insert(0, "m", m)
         finger_rows.append(table)
         route_rows.append(_route_row(table, counts, study="fingers", m=m, J=10, K=1))
@@ -434,7 +447,8 @@ def scaling_study(
     res_rows = []
     for J in Js:
         for K in Ks:
-            table, counts = _summaries(flask.grasp, wrenches, J, K, repeats, facet_max)
+            table, counts = _summaries(flask.grasp, wrenches, J, K, repeats, facet_max,
+                                       count_max)
             table.insert(0, "K", K)
             table.insert(0, "J", J)
             res_rows.append(table)
@@ -443,20 +457,25 @@ def scaling_study(
     resolution = pd.concat(res_rows, ignore_index=True)
     fits = _fits(fingers, resolution)
     routes = pd.DataFrame(route_rows)
-    return ScalingResult(fingers, resolution, fits, routes, _crossover(routes))
+    return ScalingResult(fingers, resolution, fits, routes, _crossover(routes, n_points))
 
 
 def _route_row(table: pd.DataFrame, counts: dict, **key: Any) -> dict:
     med = dict(zip(table.path, table.median_us))
     build = dict(zip(table.path, table.build_ms))
     auto = table.loc[table.path == FAST_ONE, "route"]
+    f_us, a_us = med.get(FACETS_MANY, np.nan), med.get(ACTIVE_MANY, np.nan)
+    f_ms, a_ms = build.get(FACETS_MANY, np.nan), build.get(ACTIVE_MANY, np.nan)
+    # wrenches after which the facet table's extra build time has paid for itself
+    break_even = (f_ms - a_ms) * 1e3 / (a_us - f_us) if a_us > f_us else np.nan
     return {
         **key,
         "n_primitives": int(table.n_primitives.iloc[0]),
-        "facets_us": med.get(FACETS_MANY, np.nan),
-        "active_set_us": med.get(ACTIVE_MANY, np.nan),
-        "facets_build_ms": build.get(FACETS_MANY, np.nan),
-        "active_set_build_ms": build.get(ACTIVE_MANY, np.nan),
+        "facets_us": f_us,
+        "active_set_us": a_us,
+        "facets_build_ms": f_ms,
+        "active_set_build_ms": a_ms,
+        "break_even_wrenches": max(break_even, 0.0) if np.isfinite(break_even) else np.nan,
         "auto_route": auto.iloc[0] if len(auto) else "",
         "n_faces": counts.get("n_faces"),
         "n_simplices": counts.get("n_simplices"),
@@ -478,20 +497,24 @@ def _fits(fingers: pd.DataFrame, resolution: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _crossover(routes: pd.DataFrame) -> dict:
+def _crossover(routes: pd.DataFrame, n_points: int) -> dict:
     both = routes.dropna(subset=["facets_us", "active_set_us"]).sort_values("n_primitives")
     faster = both[both.active_set_us < both.facets_us]
     slower = both[both.active_set_us >= both.facets_us]
-    out = {
+    total_f = both.facets_build_ms * 1e3 + n_points * both.facets_us
+    total_a = both.active_set_build_ms * 1e3 + n_points * both.active_set_us
+    cheaper = both[total_f <= total_a]
+    return {
         "sizes_compared": len(both),
         "active_set_faster_from": int(faster.n_primitives.min()) if len(faster) else None,
         "facets_faster_up_to": int(slower.n_primitives.max()) if len(slower) else None,
+        "facets_cheaper_incl_build_up_to": int(cheaper.n_primitives.max())
+        if len(cheaper) else None,
+        "n_points": n_points,
+        "note": "per-wrench medians of solve_many on freshly compiled problems (the active "
+                "set learns its bases along the trajectory); 'incl. build' adds each route's "
+                "build time to one trajectory of n_points wrenches",
     }
-    out["note"] = (
-        "per-wrench medians of solve_many on cold (freshly compiled) problems; the facet "
-        "route also pays its Qhull build time per grasp"
-    )
-    return out
 
 
 # ------------------------------------------------------------------------ report output
@@ -508,7 +531,7 @@ def default_results(quick: bool = False) -> tuple[pd.DataFrame, ScalingResult]:
         scaling = scaling_study(ms=(3, 10), Js=(4, 8), Ks=(1, 2), n_points=30)
     else:
         flask = flask_speed_ratio(n_points=300, repeats=5)
-        scaling = scaling_study(n_points=60)
+        scaling = scaling_study(n_points=SCALING_POINTS, repeats=2)
     return flask, scaling
 
 
@@ -576,15 +599,20 @@ def speed_markdown(
                      "log(N), N = number of primitive wrenches (the paper claims O(m l))"),
               _md_table(scaling.fits, ".2f"), ""]
     rt = scaling.routes[["study", "m", "J", "K", "n_primitives", "facets_us", "active_set_us",
-                         "facets_build_ms", "active_set_build_ms", "auto_route", "n_faces",
-                         "n_simplices", "max_face_size", "facet_note"]]
+                         "facets_build_ms", "active_set_build_ms", "break_even_wrenches",
+                         "auto_route", "n_faces", "n_simplices", "max_face_size",
+                         "facet_note"]]
     co = scaling.crossover
     parts += [_title("Fast backend routes: facet table vs active set (per-wrench us, build ms, "
                      "facet counts)"),
               _md_table(rt), "",
-              f"Crossover: the active set is faster per wrench from N = "
-              f"{co.get('active_set_faster_from')} primitive wrenches; the facet table is "
-              f"faster up to N = {co.get('facets_faster_up_to')} ({co.get('note')})."]
+              f"Crossover: per wrench, the active set is faster from N = "
+              f"{co.get('active_set_faster_from')} primitive wrenches and the facet table up "
+              f"to N = {co.get('facets_faster_up_to')}; counting the build time into one "
+              f"trajectory of {co.get('n_points')} wrenches, the facet table is cheaper up to "
+              f"N = {co.get('facets_cheaper_incl_build_up_to')} ({co.get('note')}). "
+              "break_even_wrenches: wrenches after which the facet table's longer build has "
+              "paid for itself."]
     return "\n".join(parts)
 
 
@@ -673,7 +701,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     scaling = None
     if args.scaling or args.out is not None:
         scaling = (scaling_study(ms=(3, 10), Js=(4, 8), Ks=(1, 2), n_points=30)
-                   if args.quick else scaling_study(n_points=60))
+                   if args.quick else scaling_study(n_points=SCALING_POINTS, repeats=2))
         print()
         print(_md_table(scaling.fits, ".2f"))
         print(scaling.crossover)

@@ -66,6 +66,7 @@ __all__ = [
     "format_flask",
     "main",
     "measure_paths",
+    "report_scaling",
     "scaling_study",
     "smooth_wrenches",
     "speed_markdown",
@@ -331,8 +332,11 @@ def fit_exponent(sizes: Sequence[float], times: Sequence[float]) -> tuple[float,
     return float(slope), float(1 - (resid ** 2).sum() / ss) if ss > 0 else float("nan")
 
 
-SCALING_POINTS = 150
+SCALING_POINTS = 100
 """Wrenches per trajectory in the report's scaling study."""
+SCALING_ROUNDS = 3
+"""Timed rounds per size: a batch path gives one time per round, so three make its median
+robust to one disturbed round."""
 
 FACETS_MANY = "polar_lp/fast facets"
 ACTIVE_MANY = "polar_lp/fast active_set"
@@ -520,19 +524,24 @@ def _crossover(routes: pd.DataFrame, n_points: int) -> dict:
 # ------------------------------------------------------------------------ report output
 
 
+def report_scaling(quick: bool = False) -> ScalingResult:
+    """The report's scaling study: the full grids, or a small one with ``quick``."""
+    if quick:
+        return scaling_study(ms=(3, 10), Js=(4, 8), Ks=(1, 2), n_points=30)
+    return scaling_study(n_points=SCALING_POINTS, repeats=SCALING_ROUNDS)
+
+
 @functools.lru_cache(maxsize=2)
 def default_results(quick: bool = False) -> tuple[pd.DataFrame, ScalingResult]:
     """The report's study (cached per ``quick``): the flask ratio and the scaling study.
 
-    ``quick=False`` runs in about a minute on two cores; ``quick=True`` in seconds.
+    ``quick=False`` takes about a minute on two cores; ``quick=True`` a few seconds.
     """
     if quick:
         flask = flask_speed_ratio(n_points=100, repeats=2)
-        scaling = scaling_study(ms=(3, 10), Js=(4, 8), Ks=(1, 2), n_points=30)
     else:
         flask = flask_speed_ratio(n_points=300, repeats=5)
-        scaling = scaling_study(n_points=SCALING_POINTS, repeats=2)
-    return flask, scaling
+    return flask, report_scaling(quick)
 
 
 def _md_table(frame: pd.DataFrame, floatfmt: str = ".3g") -> str:
@@ -700,8 +709,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(format_flask(flask))
     scaling = None
     if args.scaling or args.out is not None:
-        scaling = (scaling_study(ms=(3, 10), Js=(4, 8), Ks=(1, 2), n_points=30)
-                   if args.quick else scaling_study(n_points=SCALING_POINTS, repeats=2))
+        scaling = report_scaling(args.quick)
         print()
         print(_md_table(scaling.fits, ".2f"))
         print(scaling.crossover)

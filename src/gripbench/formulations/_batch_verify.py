@@ -30,6 +30,8 @@ from ..verify import Tolerances
 
 __all__ = ["BatchVerification", "BatchVerifier", "verify_batch"]
 
+_PARTS = np.repeat(np.eye(2), 3, axis=0)  # (6, 2): sums the force and the torque part
+
 BLOCK_MAX_CONTACTS = 16
 """Up to this many contacts the per-contact wrenches come from one block-diagonal product."""
 
@@ -88,12 +90,14 @@ class BatchVerifier:
             per_contact = np.einsum("mij,nmj->nmi", self.stack, forces)  # (n, m, 6)
         res = per_contact.sum(axis=1) + wrenches
         # force and torque parts: norms of 3-vectors from one pass of squares
-        contact_norms = np.sqrt((per_contact * per_contact).reshape(n, m, 2, 3).sum(axis=3))
-        part_scale = np.sqrt((wrenches * wrenches).reshape(n, 2, 3).sum(axis=2)) + \
-            contact_norms.sum(axis=1)
-        err = np.sqrt((res * res).reshape(n, 2, 3).sum(axis=2))
+        # (the sums of three squares as products with a 6 x 2 selector: numpy reduces a
+        # length-3 axis one element at a time)
+        sq = (per_contact * per_contact).reshape(n * m, 6)
+        contact_norms = np.sqrt(sq @ _PARTS).reshape(n, m, 2)
+        part_scale = np.sqrt((wrenches * wrenches) @ _PARTS) + contact_norms.sum(axis=1)
+        err = np.sqrt((res * res) @ _PARTS)
         ratio = np.where(err > 0, err / np.maximum(part_scale, 1e-300), 0.0)
-        residual = ratio.max(axis=1)
+        residual = np.maximum(ratio[:, 0], ratio[:, 1])
         worst = np.zeros(n)
         for model, idx in self.groups:
             viol = model.cone_violation(forces[:, idx, :])
@@ -117,11 +121,13 @@ class BatchVerifier:
         """The same verdict for one wrench with few array operations.
 
         Returns ``(total_normal_force, residual, cone_violation)`` when the forces (m, 4)
-        pass, None when they fail (the caller then asks ``verify_forces`` why).
+        pass, None when they fail (the caller then asks ``verify_forces`` why). Only the
+        nonzero coefficients need to be passed: the criterion,
+        ``min(lambda, 0) / sum |lambda|``, does not see the zeros.
         """
         tol = self.tol
         flat = forces.ravel().tolist()
-        total = float(forces[:, 0].sum())
+        total = float(forces[:, 0].sum())  # as verify_forces sums, to the last bit
         biggest = max(abs(v) for v in flat)
         if not (math.isfinite(total) and math.isfinite(biggest)):
             return None

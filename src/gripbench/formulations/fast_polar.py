@@ -98,6 +98,21 @@ def _argmax_rows(Z: np.ndarray, UT: np.ndarray) -> np.ndarray:
     return out
 
 
+_ONES6 = np.ones(6)
+
+
+def _score(X: np.ndarray) -> np.ndarray:
+    """``min(x) / ||x||_1`` over the last axis (length 6) of X: >= -X_TOL means x >= 0.
+
+    numpy reduces a length-6 last axis one element at a time; five elementwise minima and
+    a matrix-vector product are 10-20 times faster on the (n, k, 6) arrays used here.
+    """
+    low = np.minimum(X[..., 0], X[..., 1])
+    for j in range(2, 6):
+        np.minimum(low, X[..., j], out=low)
+    return low / np.maximum(np.abs(X) @ _ONES6, 1e-300)
+
+
 class _BasisPool:
     """A growing set of optimal (hence dual-feasible) bases with their inverses."""
 
@@ -293,13 +308,13 @@ class FastPolarLP(CompiledProblem):
         face = _argmax_rows(Zs, t.face_u_T)
         slot = t.members[face, 0]
         X = np.einsum("nij,nj->ni", t.inverses[slot], Zs)
-        ok = X.min(axis=1) >= -X_TOL * np.abs(X).sum(axis=1)
+        ok = _score(X) >= -X_TOL
         retry = np.flatnonzero(~ok & (t.n_members[face] > 1))
         if retry.size:
             k = int(t.n_members[face[retry]].max())
             cand = t.members[face[retry], 1:k]  # (r, k - 1)
             Xr = np.einsum("rkij,rj->rki", t.inverses[cand], Zs[retry])
-            score = Xr.min(axis=2) / np.maximum(np.abs(Xr).sum(axis=2), 1e-300)
+            score = _score(Xr)
             best = np.argmax(score, axis=1)
             rows = np.arange(retry.size)
             slot[retry] = cand[rows, best]
@@ -315,7 +330,7 @@ class FastPolarLP(CompiledProblem):
             return np.zeros(n, dtype=np.intp), np.zeros((n, 6)), np.zeros(n, dtype=bool)
         slot = _argmax_rows(Zs, p.u[: p.size].T)
         X = np.matmul(p.inverses[slot], Zs[:, :, None])[..., 0]
-        score = X.min(axis=1) / np.maximum(np.abs(X).sum(axis=1), 1e-300)
+        score = _score(X)
         return slot, X, score >= -X_TOL
 
     def _pool_ties(self, zs: np.ndarray) -> tuple[int, np.ndarray, bool]:
@@ -328,7 +343,7 @@ class FastPolarLP(CompiledProblem):
         top = float(values.max())
         cand = np.flatnonzero(values >= top - TIE_TOL * max(abs(top), 1e-300))
         X = p.inverses[cand] @ zs
-        score = X.min(axis=1) / np.maximum(np.abs(X).sum(axis=1), 1e-300)
+        score = _score(X)
         best = int(np.argmax(score))
         if score[best] >= -X_TOL:
             return int(cand[best]), X[best], True
@@ -347,7 +362,7 @@ class FastPolarLP(CompiledProblem):
             return
         p = self.pool
         Xr = Zs[rest] @ p.inverses[k].T
-        good = Xr.min(axis=1) >= -X_TOL * np.abs(Xr).sum(axis=1)
+        good = _score(Xr) >= -X_TOL
         hit = rest[good]
         X[hit], bases[hit], U[hit], ok[hit] = Xr[good], p.bases[k], p.u[k], True
 
@@ -462,7 +477,7 @@ class FastPolarLP(CompiledProblem):
             if min(xl) < -X_TOL * sum(abs(v) for v in xl) and t.n_members[face] > 1:
                 cand = t.members[face, 1 : t.n_members[face]]
                 X = inverses[cand] @ zs
-                score = X.min(axis=1) / np.maximum(np.abs(X).sum(axis=1), 1e-300)
+                score = _score(X)
                 best = int(np.argmax(score))
                 slot, x = int(cand[best]), X[best]
                 xl = x.tolist()
@@ -482,7 +497,7 @@ class FastPolarLP(CompiledProblem):
         lam = np.zeros(self.n_prim)
         lam[basis] = x
         forces = (x @ self.S_T[basis]).reshape(self.grasp.m, 4)
-        check = self.verifier.one(w, forces, lam)
+        check = self.verifier.one(w, forces, x)  # lam's nonzeros are x
         if check is None:
             return None
         total, residual, cone = check

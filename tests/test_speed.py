@@ -74,7 +74,8 @@ def test_scaling_study_tables_fits_and_crossover(tiny_scaling):
     assert {speed.FACETS_MANY, speed.ACTIVE_MANY} <= set(res.fingers.path)
     assert set(res.fits.study) == {"fingers (J=10, K=1)", "resolution (flask)"}
     assert len(res.routes) == 4 and res.routes.n_faces.notna().all()
-    assert set(res.crossover) >= {"active_set_faster_from", "facets_faster_up_to", "facets_cheaper_incl_build_up_to", "note"}
+    assert set(res.crossover) >= {"active_set_faster_from", "facets_faster_up_to",
+                                  "facets_cheaper_incl_build_up_to", "note"}
 
 
 def test_markdown_and_plots(tiny_flask, tiny_scaling, tmp_path):

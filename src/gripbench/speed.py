@@ -700,6 +700,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--scaling", action="store_true", help="also the scaling study")
     parser.add_argument("--out", type=Path, default=None,
                         help="write speed.md and the plots here")
+    argv = list(argv) if argv is not None else None
+    if argv and argv[0] == "--":  # ``gripbench speed -- --quick`` passes the separator on
+        argv = argv[1:]
     args = parser.parse_args(argv)
     n_points = args.n_points or (100 if args.quick else 300)
     repeats = args.repeats or (2 if args.quick else 5)

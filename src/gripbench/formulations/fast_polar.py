@@ -69,7 +69,14 @@ __all__ = ["AUTO_MAX_PRIMITIVES", "AUTO_MAX_SIMPLICES", "METHODS", "FastPolarLP"
 
 METHODS = ("auto", "facets", "active_set")
 AUTO_MAX_PRIMITIVES = 64
-"""``method="auto"`` enumerates facets only up to this many primitive wrenches."""
+"""``method="auto"`` enumerates facets only up to this many primitive wrenches.
+
+Measured by :func:`gripbench.speed.scaling_study` (two busy cores): per wrench the facet
+table beats the active set at every size compared (N = 18 to 186; 5-20 us against
+25-120 us on freshly compiled problems), but its build (Qhull and the 6 x 6 inverses)
+grows from 4-15 ms at N <= 42 to 60 ms at N = 54-60 and 300-500 ms at N = 100-186, so it
+pays for itself within about 30-1400 wrenches up to N = 60 and only after 2000-30000
+wrenches beyond."""
 AUTO_MAX_SIMPLICES = 20_000
 """... and only when Qhull returns at most this many simplices."""
 TIE_TOL = 1e-10

@@ -34,7 +34,7 @@ def test_quick_report_writes_markdown_plots_and_headline(tmp_path, capsys):
     w = pd.read_csv(tmp_path / "flask_primitive_wrenches.csv", index_col=0)
     assert w.shape == (6, 36)
     results = pd.read_csv(tmp_path / "results.csv")
-    assert {"flask", "random"} == set(results["scenario"])
+    assert {"flask", "random", "random-exact"} == set(results["scenario"])
 
 
 def test_sections_are_composable(tmp_path):

@@ -193,3 +193,13 @@ def test_file_scenario(tmp_path):
     (case,) = get_scenario("file", grasps=tmp_path / "flask.json", wrenches=tmp_path / "w.npy")
     assert case.models == ("given",)
     np.testing.assert_array_equal(case.wrenches, W)
+
+
+def test_random_exact_scenario_keeps_grasps_the_coarse_linearization_refuses():
+    pytest.importorskip("gripbench.exact_closure")
+    cases = get_scenario("random-exact", m=[3], n_grasps=10, n_wrenches=1,
+                         models=["linear"])
+    grasps = [c.grasp("linear") for c in cases]
+    assert all(gb.force_closure(g, exact=True) for g in grasps)
+    refused = [g for g in grasps if not gb.force_closure(g, J=4, K=1)]
+    assert refused  # drawn by the exact test only: some fail the linearized one

@@ -43,7 +43,7 @@ from .harness.metrics import (
 )
 from .harness.plots import plot_error_vs_J, plot_time_vs_edges, plot_time_vs_fingers
 from .harness.store import ResultStore
-from .harness.sweep import ScenarioSpec, SweepConfig, run_sweep
+from .harness.sweep import ScenarioSpec, SweepConfig, all_methods, parse_methods, run_sweep
 from .scenarios.flask import whirling_flask
 from .verify import Tolerances
 
@@ -125,32 +125,44 @@ def environment() -> dict[str, str]:
 def default_sweeps(quick: bool = False) -> list[SweepConfig]:
     """The sweeps of the default report.
 
-    Full: the flask over one period (300 points, soft-linear and soft-elliptical) with
-    ``J`` in 4..32 and ``K`` in 1..8; random force-closure grasps of 2, 3, 5, 10, 20 and 50
-    fingers (3 grasps each, 10 wrenches each, soft-linear, soft-elliptical and mixed
-    contacts) with ``J`` in {4, 8, 16} and ``K`` in {1, 2, 4}. Every registered method runs.
-    Quick (tests, CI): 12 flask points, ``J`` in {4, 8}, ``K`` in {1, 2}, random grasps of
-    3 and 10 fingers.
+    Full:
+
+    * ``flask``: the flask over one period (300 points, soft-linear and soft-elliptical)
+      with ``J`` in 4..32 and ``K`` in 1..8, every registered method but the QP (its
+      per-wrench time grows to tens of milliseconds at J = 32, K = 8; it runs in the other
+      sweeps and in the side-by-side comparison);
+    * ``random``: random force-closure grasps of 2, 3, 5, 10, 20 and 50 fingers (3 grasps
+      each, 10 wrenches each; soft-linear, soft-elliptical and mixed contacts) with ``J``
+      in {4, 8, 16} and ``K`` in {1, 2, 4}, every registered method;
+    * ``random-exact`` (accuracy only, not timed): grasps kept by the *exact*
+      force-closure test, for the disagreements of the linearized test.
+
+    Quick (tests, CI): the same with 12 flask points, ``J`` in {4, 8}, ``K`` in {1, 2} and
+    a few small random grasps.
     """
+    no_qp = tuple(m for m in all_methods() if m.formulation != "qp")
+    disagree = parse_methods(["primal_lp/highs", "polar_lp/highs", "socp"])
     if quick:
-        flask = SweepConfig(
-            (ScenarioSpec.make("flask", n_points=12),), J=(4, 8), K=(1, 2), label="flask"
-        )
-        rand = SweepConfig(
-            (ScenarioSpec.make("random", m=[3, 10], n_grasps=1, n_wrenches=4),),
-            models=("linear", "elliptical"), J=(4, 8), K=(1, 2), label="random",
-        )
-        return [flask, rand]
-    flask = SweepConfig(
-        (ScenarioSpec.make("flask", n_points=300),),
-        J=(4, 6, 8, 12, 16, 24, 32), K=(1, 2, 3, 4, 6, 8), label="flask",
-    )
-    rand = SweepConfig(
-        (ScenarioSpec.make("random", m=[2, 3, 5, 10, 20, 50], n_grasps=3, n_wrenches=10,
-                           models=["linear", "elliptical", "mixed"]),),
-        J=(4, 8, 16), K=(1, 2, 4), label="random",
-    )
-    return [flask, rand]
+        return [
+            SweepConfig((ScenarioSpec.make("flask", n_points=12),), J=(4, 8), K=(1, 2),
+                        methods=no_qp, label="flask"),
+            SweepConfig((ScenarioSpec.make("random", m=[3, 10], n_grasps=1, n_wrenches=4),),
+                        models=("linear", "elliptical"), J=(4, 8), K=(1, 2), label="random"),
+            SweepConfig((ScenarioSpec.make("random-exact", m=[3], n_grasps=3, n_wrenches=3),),
+                        J=(4, 8), K=(1, 2), methods=disagree, timing=False,
+                        label="random-exact"),
+        ]
+    return [
+        SweepConfig((ScenarioSpec.make("flask", n_points=300),),
+                    J=(4, 6, 8, 12, 16, 24, 32), K=(1, 2, 3, 4, 6, 8), methods=no_qp,
+                    label="flask"),
+        SweepConfig((ScenarioSpec.make("random", m=[2, 3, 5, 10, 20, 50], n_grasps=3,
+                                       n_wrenches=10, models=["linear", "elliptical",
+                                                              "mixed"]),),
+                    J=(4, 8, 16), K=(1, 2, 4), label="random"),
+        SweepConfig((ScenarioSpec.make("random-exact", n_grasps=10),), J=(4, 8, 16),
+                    K=(1, 2, 4), methods=disagree, timing=False, label="random-exact"),
+    ]
 
 
 # -- context -----------------------------------------------------------------------------
@@ -336,23 +348,29 @@ def section_random_error(ctx: ReportContext) -> str | None:
 
 def section_disagreements(ctx: ReportContext) -> str | None:
     """Force-closure and balance disagreements between the linearization and exact cones."""
-    table = closure_disagreements(ctx.results)
+    table = closure_disagreements(ctx.results, by=("scenario", "model", "method", "J", "K"))
     if table.empty:
         return None
     table = table[table["method"].isin([ERROR_METHOD, "primal_lp/highs"])]
-    totals = table.groupby(["scenario", "model", "method"])[
-        ["grasps", "fc_no_exact_yes", "wrenches", "exact_balanced", "unbalanced_exact_yes"]
-    ].sum().reset_index()
-    worst = table[(table["fc_no_exact_yes"] > 0) | (table["unbalanced_exact_yes"] > 0)]
     parts = ["## Where the linearization says no and the exact cones say yes", "",
              "`fc_no_exact_yes`: grasps whose linearized force-closure test at (J, K) fails "
-             "while the exact conic test passes (the polar LP refuses them); "
-             "`unbalanced_exact_yes`: wrenches the method did not balance while the exact "
-             "SOCP did. Counts are summed over the J, K grid.", "",
-             _title("Disagreements summed over the grid, per scenario, model and LP method"),
-             markdown_table(totals)]
-    if not worst.empty:
-        parts += ["", _title("Resolutions with disagreements"), markdown_table(worst)]
+             "while the exact conic test passes (the polar LP refuses them: every wrench "
+             "then counts as unbalanced for it); `unbalanced_exact_yes`: wrenches the "
+             "method did not balance while the exact SOCP did. The `flask` and `random` "
+             "grasps pass the linearized test at J = 4 by construction (and so at every "
+             "nested refinement); `random-exact` grasps were drawn with the exact test "
+             "only.", ""]
+    study = table[table["scenario"] == "random-exact"].drop(columns="scenario")
+    if not study.empty:
+        parts += [_title("random-exact: disagreements by model, LP method, J and K"),
+                  markdown_table(study), ""]
+    rest = table[table["scenario"] != "random-exact"]
+    if not rest.empty:
+        totals = rest.groupby(["scenario", "model", "method"])[
+            ["fc_no_exact_yes", "wrenches", "exact_balanced", "unbalanced_exact_yes"]
+        ].sum().reset_index()
+        parts += [_title("flask and random: disagreements summed over the J, K grid"),
+                  markdown_table(totals)]
     return "\n".join(parts)
 
 

@@ -14,7 +14,7 @@ from .flask import whirling_flask
 from .random_grasps import random_geometry, random_wrenches
 from .registry import GIVEN, Case, register_scenario
 
-__all__ = ["file_scenario", "flask_scenario", "random_scenario"]
+__all__ = ["file_scenario", "flask_scenario", "random_exact_scenario", "random_scenario"]
 
 
 def _flask_grasp(model: str, mu: float, mu_s: float):
@@ -63,6 +63,7 @@ def random_scenario(
     mu_s_range: Sequence[float] = (0.01, 0.1),
     tilt: float = 0.5,
     torque_fraction: float = 0.25,
+    closure: str = "linearized",
 ) -> list[Case]:
     """Seeded random force-closure grasps on a sphere with random external wrenches.
 
@@ -70,6 +71,8 @@ def random_scenario(
     geometries force-closure under every model of ``models`` (``linear``,
     ``elliptical``, ``hard``, ``mixed``), each with ``n_wrenches`` wrenches of which about
     ``torque_fraction`` are torque-dominated. Case ids are ``m{m:02d}-g{k:03d}``.
+    ``closure`` names the force-closure test a draw must pass (``linearized`` at J = 4,
+    or ``exact``; see :func:`~gripbench.scenarios.random_grasps.random_geometry`).
     """
     rng = np.random.default_rng(seed)
     models = tuple(models)
@@ -78,7 +81,7 @@ def random_scenario(
         for k in range(int(n_grasps)):
             geometry = random_geometry(
                 size, rng, models=models, radius=radius, mu_range=tuple(mu_range),
-                mu_s_range=tuple(mu_s_range), tilt=tilt,
+                mu_s_range=tuple(mu_s_range), tilt=tilt, closure=closure,
             )
             wrenches, dominated = random_wrenches(
                 int(n_wrenches), rng, radius=radius, torque_fraction=torque_fraction
@@ -87,6 +90,18 @@ def random_scenario(
             info = {"m": size, "torque_dominated": dominated}
             cases.append(Case(f"m{size:02d}-g{k:03d}", wrenches, grasps, info))
     return cases
+
+
+@register_scenario("random-exact")
+def random_exact_scenario(**params: object) -> list[Case]:
+    """:func:`random_scenario` with draws kept by the *exact* force-closure test.
+
+    Defaults lean towards grasps the coarse linearization refuses: 3 to 5 fingers, low
+    friction (``mu`` in 0.1..0.4) and normals tilted up to 0.9 of the friction angle.
+    """
+    defaults = {"m": (3, 4, 5), "n_grasps": 5, "n_wrenches": 5, "mu_range": (0.1, 0.4),
+                "tilt": 0.9}
+    return random_scenario(**{**defaults, **params, "closure": "exact"})
 
 
 @register_scenario("file")

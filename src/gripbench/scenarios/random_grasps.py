@@ -12,7 +12,9 @@ since ``mu_s`` is a length).
 Force closure. A draw is kept only when the grasp is force-closure under the
 *linearized* test at a coarse resolution (``closure_J``, ``K = 1``) for every contact
 model asked for; since the polyhedral cones are inscribed in the exact ones, this implies
-exact force closure, and it also holds at every nested refinement ``J -> 2 J``.
+exact force closure, and it also holds at every nested refinement ``J -> 2 J``. With
+``closure="exact"`` the exact conic test decides instead, so that some kept grasps are
+refused by the linearized test (the disagreement the benchmark counts).
 
 Contact models. ``"linear"`` and ``"elliptical"`` put the same soft finger model on every
 contact; ``"hard"`` drops the spin moment; ``"mixed"`` draws each contact's type among
@@ -150,6 +152,7 @@ def random_geometry(
     mu_s_range: tuple[float, float] = (0.01, 0.1),
     tilt: float = 0.5,
     closure_J: int = 4,
+    closure: str = "linearized",
     max_tries: int = 500,
 ) -> RandomGeometry:
     """Draw a random grasp geometry that is force-closure under every model in ``models``.
@@ -171,6 +174,11 @@ def random_geometry(
         Largest normal tilt as a fraction of the friction angle ``atan(mu)``, in [0, 1).
     closure_J : int
         Resolution of the rejection test.
+    closure : {"linearized", "exact"}
+        Which force-closure test a draw must pass: the linearized one at
+        ``(closure_J, 1)`` (then every nested refinement passes it too), or the exact conic
+        one (then the linearized test may still refuse the grasp at coarse resolutions:
+        the draws for studying that disagreement).
     max_tries : int
         Draws before giving up.
 
@@ -190,9 +198,13 @@ def random_geometry(
     for model in models:
         if model not in MODELS:
             raise UnknownNameError(f"unknown random-grasp model {model!r}; known: {MODELS}")
+    if closure not in ("linearized", "exact"):
+        raise InputError(f"closure must be 'linearized' or 'exact', got {closure!r}")
+    exact = closure == "exact"
     for _ in range(int(max_tries)):
         geometry = _draw_geometry(int(m), rng, float(radius), mu_range, mu_s_range, tilt)
-        if all(force_closure(geometry.grasp(model), J=closure_J, K=1) for model in models):
+        if all(force_closure(geometry.grasp(model), J=closure_J, K=1, exact=exact)
+               for model in models):
             return geometry
     raise InputError(
         f"no force-closure grasp of {m} contacts under {models} in {max_tries} draws "

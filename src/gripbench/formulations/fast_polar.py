@@ -15,9 +15,13 @@ other backend's. Two routes (``method=``):
     every maximizing face is optimal).
 ``"active_set"``
     No enumeration. A pool of optimal bases grows as wrenches are solved: each wrench first
-    tries the pool basis with the largest ``z^T u`` and, when its ``lambda_B`` has a negative
-    entry, runs a dense dual simplex (:mod:`._dual_simplex`) from it. Along a smooth
-    trajectory the optimal face rarely changes, so most wrenches cost one 6 x 6 product.
+    tries the pool basis with the largest ``z^T u`` (and the bases tied with it, which share
+    a degenerate vertex) and, when none has ``lambda_B >= 0``, runs a dense dual simplex
+    (:mod:`._dual_simplex`) from it; a new basis is at once tried on all the later
+    wrenches of the batch. Along a smooth trajectory the optimal face rarely changes, so
+    most wrenches cost one 6 x 6 product. The pool persists across calls: the optimum never
+    depends on the history, but on a degenerate face which optimal ``lambda`` comes back
+    may.
 ``"auto"`` (default)
     ``"facets"`` when the grasp has at most :data:`AUTO_MAX_PRIMITIVES` primitive wrenches
     and Qhull succeeds with at most :data:`AUTO_MAX_SIMPLICES` simplices, else
@@ -36,8 +40,8 @@ the coefficients, the forces and the verification (:mod:`._batch_verify`, the cr
 :func:`~gripbench.verify.verify_forces`) are array operations; only the misses of the pool
 and the :class:`~gripbench.Solution` objects are per wrench. Each solution's
 ``solve_time`` is the batch's wall time (``perf_counter``, from input validation to the
-last Solution) divided by ``n``, the honest amortized time; ``extras["batch_time"]`` and
-``extras["batch_size"]`` hold the totals. ``solve`` times one call.
+last Solution) divided by ``n``, the honest amortized time (``extras["batch_size"]`` is
+``n``). ``solve`` times one call, validation and verification included.
 
 The grasp must be force-closure under the linearization (the origin inside ``Q``), as for
 the paper's algorithm; otherwise :class:`~gripbench.NotForceClosureError` is raised (use

@@ -1,0 +1,1 @@
+"""The benchmark harness: sweep tasks, result store, executors, sweep driver and report."""

@@ -46,7 +46,7 @@ def _parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="run a sweep and append its rows to a CSV/Parquet")
     bench.add_argument("--config", type=Path, help="sweep TOML file (flags below override)")
     bench.add_argument("--scenario", action="append", dest="scenarios",
-                       help="scenario name (repeatable): flask, random, file...")
+                       help="scenario name (repeatable): flask, random, random-exact, file")
     bench.add_argument("--models", nargs="+", help="contact models (linear elliptical mixed)")
     bench.add_argument("--J", nargs="+", type=int, help="edges per ring")
     bench.add_argument("--K", nargs="+", type=int, help="rings (soft-elliptical only)")
@@ -84,6 +84,7 @@ def _parser() -> argparse.ArgumentParser:
 _SCENARIO_FLAGS = {
     "flask": {"n_points": "n_points"},
     "random": {"m": "m", "n_grasps": "n_grasps", "n_wrenches": "n_wrenches"},
+    "random-exact": {"m": "m", "n_grasps": "n_grasps", "n_wrenches": "n_wrenches"},
     "file": {"grasps": "grasps", "wrenches": "wrenches"},
 }
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
+from matplotlib.ticker import NullFormatter
 
 from .metrics import error_summary
 from .tasks import is_exact
@@ -69,10 +70,10 @@ def plot_time_vs_edges(
     for method, part in lin.groupby("method"):
         part = part.groupby("JK")["us"].median().sort_index()
         ax.plot(part.index, part.values, marker="o", label=method)
-    for method, part in med[med["method"].str.split("/").str[0].map(is_exact)].groupby("method"):
-        ax.axhline(float(part["us"].median()), linestyle="--", color="grey", alpha=0.7)
-        ax.annotate(method, (ax.get_xlim()[0], float(part["us"].median())), fontsize=8,
-                    va="bottom")
+    exact = med[med["method"].str.split("/").str[0].map(is_exact)]
+    for (method, part), color in zip(exact.groupby("method"), ("grey", "black", "brown")):
+        ax.axhline(float(part["us"].median()), linestyle="--", color=color, alpha=0.7,
+                   label=f"{method} (exact, no J, K)")
     ax.set_xscale("log", base=2)
     ax.set_yscale("log")
     ax.set_xlabel("J * K")
@@ -113,6 +114,9 @@ def plot_time_vs_fingers(
         ax.plot(part["m"], part["us"], style, marker="o", label=method)
     ax.set_xscale("log")
     ax.set_yscale("log")
+    ms = sorted(int(m) for m in med["m"].unique())
+    ax.set_xticks(ms, [str(m) for m in ms])
+    ax.xaxis.set_minor_formatter(NullFormatter())
     ax.set_xlabel("number of fingers m")
     ax.set_ylabel("median solve time per wrench (us)")
     which = f"soft-{model}" if model in ("linear", "elliptical") else (model or "all models")

@@ -11,9 +11,9 @@ from hypothesis.extra.numpy import arrays
 import gripbench as gb
 from factories import random_sphere_grasp, random_wrenches, square_grasp
 from gripbench.formulations import default_backend
-from gripbench.formulations._batch_verify import BatchVerifier, verify_batch
 from gripbench.formulations._dual_simplex import basis_from_vertex, certify, dual_simplex
 from gripbench.formulations.fast_polar import ROUTE_NAMES, FastPolarLP
+from gripbench.verify import Verifier, verify_batch
 
 METHODS = ("facets", "active_set")
 SOFT = gb.SoftFinger(0.5, 0.2)
@@ -282,7 +282,7 @@ def _forces_cases(rng):
 def test_batch_verification_agrees_with_verify_forces():
     grasp, wrenches, forces, lam = _forces_cases(np.random.default_rng(2))
     batch = verify_batch(grasp, wrenches, forces, lam)
-    verifier = BatchVerifier(grasp)
+    verifier = Verifier(grasp)
     verdicts = []
     for i, w in enumerate(wrenches):
         ref = gb.verify_forces(grasp, w, forces[i], lam[i])

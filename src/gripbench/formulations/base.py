@@ -20,7 +20,7 @@ import numpy as np
 from ..grasp import Grasp
 from ..solution import Solution, Status
 from ..validation import as_wrench, as_wrench_array, check_resolution
-from ..verify import Tolerances, verify_forces
+from ..verify import Tolerances, Verifier, verify_forces
 
 __all__ = ["CompiledProblem", "RawResult"]
 
@@ -63,6 +63,7 @@ class CompiledProblem(ABC):
         self.grasp = grasp
         self.J, self.K = check_resolution(J, K)
         self.tolerances = tolerances or Tolerances()
+        self.verifier = Verifier(grasp, self.tolerances)
         self.build_time = 0.0
 
     @property
@@ -108,20 +109,22 @@ class CompiledProblem(ABC):
                 sol.status = Status.SOLVER_FAILED
                 sol.message = sol.message or "backend reported success but returned no forces"
             return sol
-        check = verify_forces(self.grasp, w_ext, raw.forces, raw.coefficients, self.tolerances)
-        sol.residual = check.residual
-        sol.cone_violation = check.cone_violation
-        if not check.ok:
+        forces = np.asarray(raw.forces, dtype=float).reshape(self.grasp.m, 4)
+        passed = self.verifier.one(w_ext, forces, raw.coefficients)
+        if passed is None:
+            check = verify_forces(self.grasp, w_ext, forces, raw.coefficients, self.tolerances)
+            sol.residual = check.residual
+            sol.cone_violation = check.cone_violation
             sol.status = Status.VERIFICATION_FAILED
             sol.message = "; ".join(check.reasons)
-            sol.extras["rejected_forces"] = np.asarray(raw.forces, dtype=float)
+            sol.extras["rejected_forces"] = forces
             if raw.coefficients is not None:
                 sol.extras["rejected_coefficients"] = np.asarray(raw.coefficients)
             return sol
+        sol.total_normal_force, sol.residual, sol.cone_violation = passed
         sol.found = True
-        sol.forces = np.asarray(raw.forces, dtype=float).reshape(self.grasp.m, 4)
+        sol.forces = forces
         sol.coefficients = raw.coefficients
-        sol.total_normal_force = check.total_normal_force
         return sol
 
     def __repr__(self) -> str:

@@ -36,8 +36,8 @@ falls back to the kept HiGHS polar LP and a basis of its vertex, then NNLS on th
 ``extras["route"]`` then says ``"highs"``.
 
 Timing. ``solve_many`` works on the whole (n, 6) array at once: the face or pool look-up,
-the coefficients, the forces and the verification (:mod:`._batch_verify`, the criteria of
-:func:`~gripbench.verify.verify_forces`) are array operations; only the misses of the pool
+the coefficients, the forces and the verification (:class:`gripbench.verify.Verifier`, the
+one implementation of gripbench's criteria) are array operations; only the misses of the pool
 and the :class:`~gripbench.Solution` objects are per wrench. Each solution's
 ``solve_time`` is the batch's wall time (``perf_counter``, from input validation to the
 last Solution) divided by ``n``, the honest amortized time (``extras["batch_size"]`` is
@@ -62,7 +62,6 @@ from ..solution import Solution, Status
 from ..validation import as_wrench, as_wrench_array
 from ..verify import Tolerances
 from . import register
-from ._batch_verify import BatchVerifier
 from ._dual_simplex import X_TOL, basis_from_vertex, dual_simplex
 from ._highs import INF, HighsLP
 from ._polar_facets import FacetTable, QhullError, enumerate_facets
@@ -215,7 +214,6 @@ class FastPolarLP(CompiledProblem):
         self._neg_inv_scale = -1.0 / row_scale  # z_s = -w_ext / row_scale
         self.WsT = self.Ws.T.copy()
         self.S_T = np.asarray(self.lin.edge_matrix).T.copy()  # (N, 4m)
-        self.verifier = BatchVerifier(grasp, self.tolerances)
         self.facets: FacetTable | None = None
         self.facet_time = float("nan")
         self.facet_error = ""

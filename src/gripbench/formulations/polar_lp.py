@@ -25,7 +25,7 @@ from ..closure import force_closure_margin
 from ..errors import InputError, NotForceClosureError
 from ..grasp import Grasp
 from ..solution import Status
-from ..verify import Tolerances, verify_forces
+from ..verify import Tolerances
 from . import register
 from ._highs import INF, HighsLP
 from .base import CompiledProblem, RawResult
@@ -132,7 +132,6 @@ class PolarLP(CompiledProblem):
         if self.recovery == "duals":
             return duals, "duals"
         lam = np.maximum(duals, 0.0)  # clip round-off; verification still checks balance
-        check = verify_forces(self.grasp, w_ext, self.lin.forces(lam), lam, self.tolerances)
-        if check.ok:
+        if self.verifier.one(w_ext, self.lin.forces(lam), lam) is not None:
             return lam, "duals"
         return recover_nnls(W, face, w_ext), "nnls"

@@ -61,3 +61,13 @@ def test_console_script_help():
                           capture_output=True, text=True, check=True)
     for command in ("report", "bench", "flask", "speed"):
         assert command in done.stdout
+
+
+def test_speed_passes_its_arguments_through(capsys):
+    import pytest
+
+    pytest.importorskip("gripbench.speed")
+    with pytest.raises(SystemExit) as done:
+        main(["speed", "--help"])
+    assert done.value.code == 0
+    assert "--scaling" in capsys.readouterr().out

@@ -5,10 +5,12 @@ from __future__ import annotations
 import re
 
 import pandas as pd
+import pytest
 
 from gripbench.report import SECTIONS, ReportContext, markdown_table, write_report
 
 
+@pytest.mark.slow
 def test_quick_report_writes_markdown_plots_and_headline(tmp_path, capsys):
     report = write_report(tmp_path, quick=True, progress=False)
     text = report.read_text()

@@ -76,8 +76,8 @@ def _parser() -> argparse.ArgumentParser:
     flask.add_argument("--K", type=int, default=1)
     flask.add_argument("--n-points", type=int, default=300)
 
-    speed = sub.add_parser("speed", help="the speed study (gripbench.speed)", add_help=False)
-    speed.add_argument("args", nargs=argparse.REMAINDER)
+    sub.add_parser("speed", help="the speed study (gripbench.speed; its own options)",
+                   add_help=False)
     return parser
 
 
@@ -166,17 +166,20 @@ def _cmd_flask(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_speed(args: argparse.Namespace) -> int:
+def _cmd_speed(rest: list[str]) -> int:
     try:
         from . import speed
     except ImportError:
         print("gripbench.speed is not available in this install", file=sys.stderr)
         return 2
-    return int(speed.main(args.args) or 0)
+    return int(speed.main(rest) or 0)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``gripbench`` command."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["speed"]:  # everything after it belongs to gripbench.speed
+        return _cmd_speed(argv[1:])
     args = _parser().parse_args(argv)
     try:
         if args.command == "report":
@@ -187,9 +190,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 0
         if args.command == "bench":
             return _cmd_bench(args)
-        if args.command == "flask":
-            return _cmd_flask(args)
-        return _cmd_speed(args)
+        return _cmd_flask(args)
     except GripbenchError as exc:
         print(f"gripbench: error: {exc}", file=sys.stderr)
         return 2

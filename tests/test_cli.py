@@ -6,6 +6,7 @@ import subprocess
 import sys
 
 import pandas as pd
+import pytest
 
 from gripbench.cli import main
 
@@ -64,8 +65,6 @@ def test_console_script_help():
 
 
 def test_speed_passes_its_arguments_through(capsys):
-    import pytest
-
     pytest.importorskip("gripbench.speed")
     with pytest.raises(SystemExit) as done:
         main(["speed", "--help"])

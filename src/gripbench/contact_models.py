@@ -31,7 +31,7 @@ from typing import ClassVar, Literal
 import numpy as np
 
 from .errors import InputError
-from .validation import check_resolution
+from .validation import as_scalar, check_resolution
 
 __all__ = [
     "ContactModel",
@@ -48,21 +48,6 @@ def _snap(values: np.ndarray) -> np.ndarray:
     values = np.asarray(values, dtype=float)
     values[np.abs(values) < _SNAP] = 0.0
     return values
-
-
-def _check_coefficient(name: str, value: float, allow_zero: bool) -> float:
-    if isinstance(value, bool):
-        raise InputError(f"{name} must be a number, got {value!r}")
-    try:
-        val = float(value)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"{name} must be a number, got {value!r}") from exc
-    if not np.isfinite(val):
-        raise InputError(f"{name} must be finite, got {val}")
-    if val < 0 or (val == 0 and not allow_zero):
-        bound = ">= 0" if allow_zero else "> 0"
-        raise InputError(f"{name} must be {bound}, got {val}")
-    return val
 
 
 def ring_vertices(J: int, mu: float, mu_spin: float, k: int, K: int) -> np.ndarray:
@@ -129,7 +114,7 @@ class HardFinger:
     transmits: ClassVar[tuple[bool, bool, bool, bool]] = (True, True, True, False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "mu", _check_coefficient("mu", self.mu, allow_zero=False))
+        object.__setattr__(self, "mu", as_scalar(self.mu, "mu", lower=0.0))
 
     def n_edges(self, J: int, K: int) -> int:
         """Number of linearization edges, ``J``."""
@@ -175,8 +160,8 @@ class SoftFinger:
     transmits: ClassVar[tuple[bool, bool, bool, bool]] = (True, True, True, True)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "mu", _check_coefficient("mu", self.mu, allow_zero=False))
-        object.__setattr__(self, "mu_s", _check_coefficient("mu_s", self.mu_s, allow_zero=True))
+        object.__setattr__(self, "mu", as_scalar(self.mu, "mu", lower=0.0))
+        object.__setattr__(self, "mu_s", as_scalar(self.mu_s, "mu_s", lower=0.0, strict=False))
         if self.model not in ("linear", "elliptical"):
             raise InputError(
                 f"SoftFinger model must be 'linear' or 'elliptical', got {self.model!r}"

@@ -27,23 +27,11 @@ from typing import Any
 import numpy as np
 
 from .errors import InputError
-from .validation import as_finite_array
+from .validation import as_finite_array, as_scalar
 
 __all__ = ["RigidBody", "solid_cone_inertia"]
 
 _ROTATION_TOL = 1e-8
-
-
-def _positive(value: Any, name: str) -> float:
-    if isinstance(value, bool):
-        raise InputError(f"{name} must be a number, got {value!r}")
-    try:
-        val = float(value)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"{name} must be a number, got {value!r}") from exc
-    if not np.isfinite(val) or val <= 0:
-        raise InputError(f"{name} must be finite and > 0, got {val}")
-    return val
 
 
 def _batch(value: Any, tail: tuple[int, ...], name: str) -> np.ndarray:
@@ -80,9 +68,9 @@ def solid_cone_inertia(mass: float, radius: float, height: float) -> np.ndarray:
         ``diag(I_xx, I_yy, I_zz)`` with ``I_zz = 3/10 M r^2`` and
         ``I_xx = I_yy = 3/20 M r^2 + 3/80 M h^2``, in ``mass * length^2`` units.
     """
-    M = _positive(mass, "mass")
-    r = _positive(radius, "radius")
-    h = _positive(height, "height")
+    M = as_scalar(mass, "mass", lower=0.0)
+    r = as_scalar(radius, "radius", lower=0.0)
+    h = as_scalar(height, "height", lower=0.0)
     transverse = 3.0 / 20.0 * M * r**2 + 3.0 / 80.0 * M * h**2
     return np.diag([transverse, transverse, 3.0 / 10.0 * M * r**2])
 
@@ -103,7 +91,7 @@ class RigidBody:
     inertia: np.ndarray
 
     def __post_init__(self) -> None:
-        mass = _positive(self.mass, "mass")
+        mass = as_scalar(self.mass, "mass", lower=0.0)
         inertia = as_finite_array(self.inertia, (3, 3), "inertia")
         scale = float(np.max(np.abs(inertia)))
         if not np.allclose(inertia, inertia.T, rtol=0.0, atol=1e-9 * scale):

@@ -10,6 +10,7 @@ from .errors import InputError
 
 __all__ = [
     "as_finite_array",
+    "as_scalar",
     "as_unit_vector",
     "as_wrench",
     "as_wrench_array",
@@ -31,6 +32,21 @@ def as_finite_array(value: Any, shape: tuple[int, ...], name: str) -> np.ndarray
     if not np.all(np.isfinite(arr)):
         raise InputError(f"{name} must be finite (no NaN or inf), got {arr.tolist()}")
     return arr
+
+
+def as_scalar(value: Any, name: str, lower: float | None = None, strict: bool = True) -> float:
+    """A finite real number; with ``lower``, it must be ``> lower`` (``>=`` if not strict)."""
+    if isinstance(value, bool):
+        raise InputError(f"{name} must be a number, got {value!r}")
+    try:
+        val = float(value)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{name} must be a number, got {value!r}") from exc
+    if not np.isfinite(val):
+        raise InputError(f"{name} must be finite, got {val}")
+    if lower is not None and (val < lower or (strict and val == lower)):
+        raise InputError(f"{name} must be {'>' if strict else '>='} {lower:g}, got {val}")
+    return val
 
 
 def as_unit_vector(value: Any, name: str, tol: float = UNIT_TOL) -> np.ndarray:

@@ -52,6 +52,7 @@ from ..contact_models import SoftFinger
 from ..dynamics import RigidBody, solid_cone_inertia
 from ..errors import InputError
 from ..grasp import Grasp
+from ..validation import as_scalar
 
 __all__ = ["CONTACT_POSITIONS_MM", "WhirlingFlask", "whirling_flask"]
 
@@ -78,18 +79,6 @@ def _flask_grasp(model: str, mu: float, mu_s: float) -> Grasp:
             Contact(r, -radial / np.linalg.norm(radial), _E3, model=finger)
         )
     return Grasp(contacts)
-
-
-def _real(value: Any, name: str) -> float:
-    if isinstance(value, bool):
-        raise InputError(f"{name} must be a number, got {value!r}")
-    try:
-        val = float(value)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"{name} must be a number, got {value!r}") from exc
-    if not np.isfinite(val):
-        raise InputError(f"{name} must be finite, got {val}")
-    return val
 
 
 def _times(t: Any) -> np.ndarray:
@@ -151,7 +140,7 @@ class WhirlingFlask:
 
     def __post_init__(self) -> None:
         for name in ("a", "phi", "whirl_rate", "spin_rate", "g"):
-            object.__setattr__(self, name, _real(getattr(self, name), name))
+            object.__setattr__(self, name, as_scalar(getattr(self, name), name))
         if self.a < 0:
             raise InputError(f"a must be >= 0, got {self.a}")
         if self.spin_rate == 0:

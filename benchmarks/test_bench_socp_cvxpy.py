@@ -2,25 +2,16 @@
 
 from __future__ import annotations
 
-import pytest
-
 import gripbench as gb
 from _bench_cases import J, K, check_solutions
 
 FORMULATION, BACKEND = "socp", "cvxpy"
 OPTIONS = {"J": J, "K": K}
 
-pytestmark = pytest.mark.skipif(
-    FORMULATION not in gb.formulations() or BACKEND not in gb.backends(FORMULATION),
-    reason=f"{FORMULATION}/{BACKEND} is not registered",
-)
-
-
 def test_build(case, run_bench, benchmark):
     benchmark.group = f"build {case.name}"
     problem = run_bench(gb.compile, case.grasp, FORMULATION, BACKEND, **OPTIONS)
     assert problem.build_time > 0
-
 
 def test_solve(case, run_bench, benchmark):
     benchmark.group = f"solve {case.name}"

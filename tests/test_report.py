@@ -7,7 +7,8 @@ import re
 import pandas as pd
 import pytest
 
-from gripbench.report import SECTIONS, ReportContext, markdown_table, write_report
+from gripbench.markdown import markdown_table
+from gripbench.report import SECTIONS, ReportContext, write_report
 
 
 @pytest.mark.slow

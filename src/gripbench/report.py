@@ -16,7 +16,6 @@ that two reports diff cleanly.
 from __future__ import annotations
 
 import datetime as _dt
-import importlib
 import importlib.metadata
 import platform
 import sys
@@ -29,8 +28,11 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from . import speed
 from .closure import force_closure, force_closure_margin
+from .comparison import compare_on_flask, summarize_comparison
 from .contact_models import HardFinger, SoftFinger
+from .flask_figure import reproduce_fig3
 from .formulations import compile as compile_problem
 from .formulations import formulations
 from .harness.geometry import geometry_table
@@ -44,6 +46,7 @@ from .harness.metrics import (
 from .harness.plots import plot_error_vs_J, plot_time_vs_edges, plot_time_vs_fingers
 from .harness.store import ResultStore
 from .harness.sweep import ScenarioSpec, SweepConfig, all_methods, parse_methods, run_sweep
+from .markdown import markdown_table, title
 from .scenarios.flask import whirling_flask
 from .verify import Tolerances
 
@@ -53,7 +56,6 @@ __all__ = [
     "default_sweeps",
     "environment",
     "flask_facts",
-    "markdown_table",
     "write_report",
 ]
 
@@ -68,31 +70,6 @@ _PACKAGES = (
 
 
 # -- small helpers -----------------------------------------------------------------------
-def _fmt(value: Any, floatfmt: str) -> str:
-    if isinstance(value, (bool, np.bool_)):
-        return "yes" if value else "no"
-    if isinstance(value, (int, np.integer)):
-        return str(int(value))
-    if isinstance(value, (float, np.floating)):
-        if np.isnan(value):
-            return ""
-        return format(float(value), floatfmt)
-    return str(value).replace("|", "\\|")
-
-
-def markdown_table(
-    frame: pd.DataFrame, floatfmt: str = ".4g", index: bool = False
-) -> str:
-    """A DataFrame as a GitHub Markdown table (no extra dependency)."""
-    if index:
-        frame = frame.reset_index()
-    cols = [str(c) for c in frame.columns]
-    lines = ["| " + " | ".join(cols) + " |", "|" + "|".join("---" for _ in cols) + "|"]
-    for row in frame.itertuples(index=False):
-        lines.append("| " + " | ".join(_fmt(v, floatfmt) for v in row) + " |")
-    return "\n".join(lines)
-
-
 def _cpu() -> str:
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -188,10 +165,6 @@ class ReportContext:
         return f"![{name}]({name})"
 
 
-def _title(text: str) -> str:
-    return f"**{text}**\n\n"
-
-
 # -- sections ----------------------------------------------------------------------------
 def flask_facts(J: int = 10, K: int = 1, n_points: int = 300) -> dict[str, Any]:
     """The flask's foundation facts: primitive wrenches, force closure, total force range.
@@ -270,7 +243,7 @@ def section_foundation(ctx: ReportContext) -> str:
         + ("" if facts["exact_range"] is None else
            f", {facts['exact_range'][0]:.4f} .. {facts['exact_range'][1]:.4f} N (exact SOCP)"),
     ]
-    lines += ["", _title("Primitive wrenches of the flask (columns of W; contact.edge)"),
+    lines += ["", title("Primitive wrenches of the flask (columns of W; contact.edge)"),
               markdown_table(compact, ".4g")]
     return "\n".join(lines)
 
@@ -303,12 +276,12 @@ def section_flask_error(ctx: ReportContext) -> str | None:
         )
         table.index.name = "model / J"
         table.columns = [f"J={j}" for j in table.columns]
-        parts += [_title(f"Flask: {stat} relative error of the LP optimum, by model, J and K"),
+        parts += [title(f"Flask: {stat} relative error of the LP optimum, by model, J and K"),
                   markdown_table(table, ".3e", index=True), ""]
     summary = error_summary(flask[flask["method"] == ERROR_METHOD],
                             by=("model", "J", "K"))
     summary.to_csv(ctx.out / "flask_error_summary.csv", index=False)
-    parts += [_title("Flask: error statistics over one period, and contact-force difference "
+    parts += [title("Flask: error statistics over one period, and contact-force difference "
                      "(max over contacts of |f_LP - f_exact|, relative to the exact optimum)"),
               markdown_table(summary, ".3e")]
     fig = ctx.save(plot_error_vs_J(flask, scenario="flask", method=ERROR_METHOD),
@@ -333,10 +306,10 @@ def section_random_error(ctx: ReportContext) -> str | None:
              f"Seeded random force-closure grasps on a sphere ({rows['case'].nunique()} "
              f"grasps, {rows['m'].min()} to {rows['m'].max()} fingers), random wrenches, "
              f"some torque-dominated; method {ERROR_METHOD}. " + _NESTED_NOTE, "",
-             _title("Random grasps: relative error of the LP optimum over all grasps and "
+             title("Random grasps: relative error of the LP optimum over all grasps and "
                     "wrenches"),
              markdown_table(summary, ".3e"), "",
-             _title("Random grasps: relative error by number of fingers at the finest "
+             title("Random grasps: relative error by number of fingers at the finest "
                     "resolution"),
              markdown_table(finest, ".3e")]
     fig = ctx.save(plot_error_vs_J(rand, scenario="random", method=ERROR_METHOD),
@@ -362,14 +335,14 @@ def section_disagreements(ctx: ReportContext) -> str | None:
              "only.", ""]
     study = table[table["scenario"] == "random-exact"].drop(columns="scenario")
     if not study.empty:
-        parts += [_title("random-exact: disagreements by model, LP method, J and K"),
+        parts += [title("random-exact: disagreements by model, LP method, J and K"),
                   markdown_table(study), ""]
     rest = table[table["scenario"] != "random-exact"]
     if not rest.empty:
         totals = rest.groupby(["scenario", "model", "method"])[
             ["fc_no_exact_yes", "wrenches", "exact_balanced", "unbalanced_exact_yes"]
         ].sum().reset_index()
-        parts += [_title("flask and random: disagreements summed over the J, K grid"),
+        parts += [title("flask and random: disagreements summed over the J, K grid"),
                   markdown_table(totals)]
     return "\n".join(parts)
 
@@ -395,7 +368,7 @@ def section_geometry(ctx: ReportContext) -> str:
     for col, label in (("rho", "inscribed ratio rho"), ("volume_fraction", "volume fraction")):
         table = geo.pivot_table(index=["model", "K"], columns="J", values=col)
         table.columns = [f"J={j}" for j in table.columns]
-        parts += [_title(f"Linearized section: {label} by model, K and J"),
+        parts += [title(f"Linearized section: {label} by model, K and J"),
                   markdown_table(table, ".4f", index=True), ""]
     return "\n".join(parts)
 
@@ -432,7 +405,7 @@ def section_timing(ctx: ReportContext) -> str | None:
         mid_k = 2 if 2 in Ks else Ks[len(Ks) // 2]
         picks = sorted({(mid_j, 1), (mid_j, mid_k), (Js[-1], 1), (Js[-1], Ks[-1])})
         table = _timing_rows(flask, picks).drop(columns="scenario")
-        parts += [_title("Flask: per-wrench solve time (us) and per-grasp build time (ms) by "
+        parts += [title("Flask: per-wrench solve time (us) and per-grasp build time (ms) by "
                          "method, at selected resolutions"),
                   markdown_table(table, ".3g"), ""]
         for fig_model in ("elliptical",):
@@ -449,7 +422,7 @@ def section_timing(ctx: ReportContext) -> str | None:
         table = by_m[keep & (by_m["model"] == "elliptical")].drop(columns="scenario")
         if table.empty:
             table = by_m[keep].drop(columns="scenario")
-        parts += [_title(f"Random grasps (soft-elliptical): solve time by number of fingers "
+        parts += [title(f"Random grasps (soft-elliptical): solve time by number of fingers "
                          f"(LPs at J={J}, K={K})"),
                   markdown_table(table.drop(columns=["ratio_to_exact"], errors="ignore"),
                                  ".3g"), ""]
@@ -460,12 +433,8 @@ def section_timing(ctx: ReportContext) -> str | None:
     return "\n".join(parts)
 
 
-def section_fig3(ctx: ReportContext) -> str | None:
-    """(d) The paper's Fig. 3: flask contact forces over one period."""
-    try:
-        from .flask_figure import reproduce_fig3
-    except ImportError:
-        return None
+def section_fig3(ctx: ReportContext) -> str:
+    """The paper's Fig. 3: flask contact forces over one period."""
     n_points = 60 if ctx.quick else 300
     parts = ["## The flask's contact forces over one period (the paper's Fig. 3)", ""]
     for model in ("linear", "elliptical"):
@@ -478,50 +447,28 @@ def section_fig3(ctx: ReportContext) -> str | None:
     return "\n".join(parts)
 
 
-def section_comparison(ctx: ReportContext) -> str | None:
-    """(b) Formulations side by side on the flask (gripbench.comparison), when present."""
-    try:
-        comparison = importlib.import_module("gripbench.comparison")
-    except ImportError:
-        return None
+def section_comparison(ctx: ReportContext) -> str:
+    """Formulations side by side on the flask (:mod:`gripbench.comparison`)."""
     n_points = 12 if ctx.quick else 300
-    table = comparison.compare_on_flask(n_points=n_points)
-    summary = comparison.summarize_comparison(table)
+    table = compare_on_flask(n_points=n_points)
+    summary = summarize_comparison(table)
     summary.to_csv(ctx.out / "flask_comparison.csv", index=False)
     return "\n".join([
         "## Formulations side by side on the flask", "",
-        _title(f"Flask, J = 10, K = 1, {n_points} wrenches: optimum range and median "
-               "per-wrench time (s) by formulation and backend"),
+        title(f"Flask, J = 10, K = 1, {n_points} wrenches: optimum range and median "
+              "per-wrench time (s) by formulation and backend"),
         markdown_table(summary, ".4g"),
     ])
 
 
-def section_speed(ctx: ReportContext) -> str | None:
-    """(c) The speed study (gripbench.speed), when present."""
-    try:
-        speed = importlib.import_module("gripbench.speed")
-    except ImportError:
-        return None
-    markdown = getattr(speed, "speed_markdown", None)
-    if markdown is None:
-        return None
-    text = markdown(quick=ctx.quick) if _accepts(markdown, "quick") else markdown()
-    plots = getattr(speed, "speed_plots", None)
-    if plots is not None:
-        paths = plots(ctx.out, quick=ctx.quick) if _accepts(plots, "quick") else plots(ctx.out)
-        for path in paths or []:
-            ctx.figures.append(Path(path))
-            text += f"\n\n![{Path(path).name}]({Path(path).name})"
+def section_speed(ctx: ReportContext) -> str:
+    """The speed study (:mod:`gripbench.speed`), measured once for its tables and plots."""
+    flask, scaling = speed.default_results(ctx.quick)
+    text = speed.speed_markdown(flask, scaling)
+    for path in speed.speed_plots(ctx.out, flask, scaling):
+        ctx.figures.append(Path(path))
+        text += f"\n\n![{Path(path).name}]({Path(path).name})"
     return text
-
-
-def _accepts(fn: Callable[..., Any], name: str) -> bool:
-    import inspect
-
-    try:
-        return name in inspect.signature(fn).parameters
-    except (TypeError, ValueError):
-        return False
 
 
 SECTIONS: list[Callable[[ReportContext], str | None]] = [
@@ -549,10 +496,10 @@ def _header(ctx: ReportContext, seconds: float) -> str:
                       f"methods: {', '.join(m.label for m in cfg.resolved_methods())}")
     return "\n".join([
         "# gripbench benchmark report" + (" (quick)" if ctx.quick else ""), "",
-        _title("Environment"), markdown_table(head), "",
+        title("Environment"), markdown_table(head), "",
         f"Sweep wall time {ctx.sweep_seconds:.1f} s; report wall time {seconds:.1f} s. "
         f"Rows: {len(ctx.results)} in [results.csv](results.csv).", "",
-        _title("Sweeps"), *sweeps,
+        title("Sweeps"), *sweeps,
     ])
 
 

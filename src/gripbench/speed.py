@@ -51,6 +51,7 @@ from .errors import GripbenchError
 from .formulations import backends
 from .formulations import compile as compile_problem
 from .grasp import Grasp
+from .markdown import markdown_table, title
 from .scenarios.flask import whirling_flask
 from .scenarios.random_grasps import random_grasp
 
@@ -544,26 +545,6 @@ def default_results(quick: bool = False) -> tuple[pd.DataFrame, ScalingResult]:
     return flask, report_scaling(quick)
 
 
-def _md_table(frame: pd.DataFrame, floatfmt: str = ".3g") -> str:
-    cols = list(frame.columns)
-    lines = ["| " + " | ".join(cols) + " |", "|" + "|".join("---" for _ in cols) + "|"]
-    for row in frame.itertuples(index=False):
-        cells = []
-        for v in row:
-            if isinstance(v, (float, np.floating)):
-                cells.append("" if np.isnan(v) else format(float(v), floatfmt))
-            elif v is None:
-                cells.append("")
-            else:
-                cells.append(str(v))
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
-
-
-def _title(text: str) -> str:
-    return f"**{text}**\n\n"
-
-
 def speed_markdown(
     flask: pd.DataFrame | None = None,
     scaling: ScalingResult | None = None,
@@ -585,9 +566,9 @@ def speed_markdown(
     parts = [
         "## Speed: the fast linearized DFD against the exact SOCP", "",
         "Command: `python -m gripbench.speed` (add `--scaling` for the tables below).", "",
-        _title(f"Per-wrench time on the flask ({a.get('setup', '')}), microseconds; speedup "
+        title(f"Per-wrench time on the flask ({a.get('setup', '')}), microseconds; speedup "
                "= median socp/clarabel / median of the path"),
-        _md_table(flask[cols]), "",
+        markdown_table(flask[cols]), "",
         f"Ratio socp/clarabel over polar_lp/fast solve_many: **{a.get('ratio', np.nan):.1f}**; "
         f"over polar_lp/fast solve: {a.get('ratio_single', np.nan):.1f}; Clarabel's bare "
         f"solver call over fast solve_many: {a.get('ratio_solver_call', np.nan):.1f}. "
@@ -597,24 +578,24 @@ def speed_markdown(
     ]
     fcols = ["m", "n_primitives", "path", "median_us", "speedup", "all_found", "max_rel_diff",
              "build_ms"]
-    parts += [_title("Per-wrench time (us) against the number of fingers m (random soft-linear "
+    parts += [title("Per-wrench time (us) against the number of fingers m (random soft-linear "
                      "grasps, J = 10, K = 1, smooth trajectory)"),
-              _md_table(scaling.fingers[fcols]), ""]
+              markdown_table(scaling.fingers[fcols]), ""]
     rcols = ["J", "K", "n_primitives", "path", "median_us", "speedup", "all_found",
              "max_rel_diff", "build_ms"]
-    parts += [_title("Per-wrench time (us) against J and K (flask, soft-elliptical)"),
-              _md_table(scaling.resolution[rcols]), ""]
-    parts += [_title("Growth exponents: least-squares slope of log(median time) on log(m) or "
+    parts += [title("Per-wrench time (us) against J and K (flask, soft-elliptical)"),
+              markdown_table(scaling.resolution[rcols]), ""]
+    parts += [title("Growth exponents: least-squares slope of log(median time) on log(m) or "
                      "log(N), N = number of primitive wrenches (the paper claims O(m l))"),
-              _md_table(scaling.fits, ".2f"), ""]
+              markdown_table(scaling.fits, ".2f"), ""]
     rt = scaling.routes[["study", "m", "J", "K", "n_primitives", "facets_us", "active_set_us",
                          "facets_build_ms", "active_set_build_ms", "break_even_wrenches",
                          "auto_route", "n_faces", "n_simplices", "max_face_size",
                          "facet_note"]]
     co = scaling.crossover
-    parts += [_title("Fast backend routes: facet table vs active set (per-wrench us, build ms, "
+    parts += [title("Fast backend routes: facet table vs active set (per-wrench us, build ms, "
                      "facet counts)"),
-              _md_table(rt), "",
+              markdown_table(rt), "",
               f"Crossover: per wrench, the active set is faster from N = "
               f"{co.get('active_set_faster_from')} primitive wrenches and the facet table up "
               f"to N = {co.get('facets_faster_up_to')}; counting the build time into one "
@@ -714,7 +695,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.scaling or args.out is not None:
         scaling = report_scaling(args.quick)
         print()
-        print(_md_table(scaling.fits, ".2f"))
+        print(markdown_table(scaling.fits, ".2f"))
         print(scaling.crossover)
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)

@@ -8,6 +8,7 @@ can import them.
 from __future__ import annotations
 
 import itertools
+import subprocess
 import sys
 from collections.abc import Iterator
 from pathlib import Path
@@ -247,3 +248,20 @@ def test_only_the_serial_executor_runs_in_process(process_executor: ProcessExecu
     assert process_executor.name == "processes"
     assert process_executor.n_workers == 2
     assert not DaskExecutor.in_process
+
+
+@pytest.mark.parametrize("kind", PARALLEL)
+def test_a_script_without_main_guard_fails_fast_with_a_hint(kind: str, tmp_path: Path) -> None:
+    # spawned workers re-import the script, which starts workers again: they die on start-up
+    script = tmp_path / "unguarded.py"
+    script.write_text(
+        "from gripbench.harness.executors import make_executor\n"
+        f"executor = make_executor({kind!r}, workers=2)\n"
+        "print(list(executor.map_unordered(abs, [-1, -2], on_error=lambda i, e: None)))\n"
+    )
+    done = subprocess.run(
+        [sys.executable, str(script)], capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode != 0
+    assert "GripbenchError" in done.stderr
+    assert "if __name__ == '__main__':" in done.stderr

@@ -268,6 +268,7 @@ class ProcessExecutor(Executor):
         self._workers = workers if workers is not None else (os.cpu_count() or 1)
         self._context = multiprocessing.get_context(start_method)
         self._pool: cf.ProcessPoolExecutor | None = None
+        self._started: Any = None  # event of the current pool, see _start_worker
 
     @property
     def n_workers(self) -> int:
@@ -275,11 +276,12 @@ class ProcessExecutor(Executor):
         return self._workers
 
     def _new_pool(self) -> cf.ProcessPoolExecutor:
+        self._started = self._context.Event()  # set by the first worker that starts
         return cf.ProcessPoolExecutor(
             max_workers=self._workers,
             mp_context=self._context,
-            initializer=_exit_with_parent,
-            initargs=(os.getpid(),),
+            initializer=_start_worker,
+            initargs=(os.getpid(), self._started),
         )
 
     def _restart_pool(self) -> cf.ProcessPoolExecutor:
@@ -340,6 +342,12 @@ class ProcessExecutor(Executor):
                         results.append(future.result())
                     elif isinstance(exc, BrokenProcessPool):
                         if gen == generation:  # the current pool died: start a new one
+                            if not self._started.is_set():
+                                raise GripbenchError(
+                                    "the worker processes died while starting, before any "
+                                    "task ran (a script using the processes executor must "
+                                    "keep its work under `if __name__ == '__main__':`)"
+                                ) from exc
                             self._restart_pool()
                             generation += 1
                         losses += int(alone)
@@ -440,13 +448,20 @@ class DaskExecutor(Executor):
                 "distributed.scheduler.worker-saturation": 1.0,
             }
             with dask.config.set(config):
-                self._cluster = distributed.LocalCluster(
-                    n_workers=n,
-                    threads_per_worker=1,
-                    processes=True,
-                    dashboard_address=None,
-                    silence_logs=logging.ERROR,
-                )
+                try:
+                    self._cluster = distributed.LocalCluster(
+                        n_workers=n,
+                        threads_per_worker=1,
+                        processes=True,
+                        dashboard_address=None,
+                        silence_logs=logging.ERROR,
+                    )
+                except RuntimeError as exc:  # "Nanny failed to start."
+                    raise GripbenchError(
+                        f"could not start a Dask LocalCluster of {n} workers: {exc} (a script "
+                        "using the dask executor must keep its work under "
+                        "`if __name__ == '__main__':`)"
+                    ) from exc
             try:
                 self._client = distributed.Client(self._cluster, set_as_default=False)
             except BaseException:
@@ -616,13 +631,16 @@ def _import_distributed() -> Any:
     return distributed
 
 
-def _exit_with_parent(parent_pid: int, interval: float = 0.5) -> None:
-    """Worker initializer: exit when the driver process is gone.
+def _start_worker(parent_pid: int, started: Any, interval: float = 0.5) -> None:
+    """Initializer of a pool's workers: say it started, and exit when the driver is gone.
 
-    A pool's workers wait for work on a queue whose write end they hold themselves, so they
-    would outlive a driver killed with SIGKILL. A daemon thread checks every ``interval``
-    seconds whether the worker has been re-parented (POSIX) and then exits the process at once.
+    ``started`` (an event) tells the driver that a broken pool broke while running tasks, not
+    on start-up. A pool's workers wait for work on a queue whose write end they hold
+    themselves, so they would outlive a driver killed with SIGKILL: a daemon thread checks
+    every ``interval`` seconds whether the worker has been re-parented (POSIX) and then exits
+    the process at once.
     """
+    started.set()
     if os.name != "posix":
         return
 

@@ -141,7 +141,8 @@ def test_interrupted_sweep_resumes_to_the_same_table(
 ) -> None:
     out = tmp_path / "results.csv"
     done, code = _interrupt_mid_way(_sweep_command(out, *executor), out, sig)
-    assert code == -sig  # killed, or interrupted by KeyboardInterrupt: not finished
+    # killed, or interrupted: the CLI turns KeyboardInterrupt into the shell's 128 + SIGINT
+    assert code == (128 + signal.SIGINT if sig == signal.SIGINT else -sig)
     runs = ResultStore(out).read().groupby("task_key")["task_run"].first()
     assert done <= set(runs.index)
     assert len(runs) < N_TASKS

@@ -194,6 +194,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except GripbenchError as exc:
         print(f"gripbench: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("gripbench: interrupted; finished rows are kept; run the same command again "
+              "to resume", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":  # pragma: no cover

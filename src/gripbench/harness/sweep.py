@@ -50,6 +50,7 @@ from ..formulations import formulations as _formulation_names
 from ..scenarios.files import tomllib
 from ..scenarios.registry import GIVEN, get_scenario
 from ..validation import check_resolution
+from .executors import make_executor
 from .store import ResultStore, _frame
 from .tasks import COLUMNS, GraspData, Method, Task, failed_rows, run_task_safe
 
@@ -306,37 +307,9 @@ def run_sweep(
     return frame[frame["task_key"].isin(keys)].reset_index(drop=True)
 
 
-class _SerialLoop:
-    """In-process fallback used when the executors module is not available."""
-
-    in_process = True
-
-    def __enter__(self) -> _SerialLoop:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        return None
-
-    def map_unordered(self, fn, items, *, on_error=None):
-        for item in items:
-            try:
-                result = fn(item)
-            except Exception as exc:
-                if on_error is None:
-                    raise
-                result = on_error(item, exc)
-            yield result
-
-
 def _executor(kind: str, workers: int | None, scheduler: str | None, timing: bool):
-    try:
-        from .executors import make_executor
-    except ImportError:
-        if kind != "serial":
-            raise InputError(f"executor {kind!r} is not available in this install") from None
-        return _SerialLoop()
     ex = make_executor(kind, workers=workers, scheduler=scheduler)
-    if timing and not getattr(ex, "in_process", False):
+    if timing and not ex.in_process:
         ex.close()
         raise InputError(
             f"this sweep records timings (timing = true), which must be measured in one "

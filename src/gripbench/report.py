@@ -34,7 +34,6 @@ from .comparison import compare_on_flask, summarize_comparison
 from .contact_models import HardFinger, SoftFinger
 from .flask_figure import reproduce_fig3
 from .formulations import compile as compile_problem
-from .formulations import formulations
 from .harness.geometry import geometry_table
 from .harness.metrics import (
     SGM_SHIFT_US,
@@ -171,9 +170,9 @@ def flask_facts(J: int = 10, K: int = 1, n_points: int = 300) -> dict[str, Any]:
 
     Returns a dict with ``W`` (6, N) for the soft-linear model at ``(J, K)`` (36 columns at
     the paper's ``J = 10``), the linearized ``margin`` and ``force_closure`` verdict, the
-    ``exact_force_closure`` verdict (None when unavailable), and the range of the total
-    normal force over one period from the polar LP (``lp_range``) and, when registered,
-    the exact SOCP (``exact_range``), each as (min, max) in N.
+    ``exact_force_closure`` verdict, and the range of the total normal force over one period
+    from the polar LP (``lp_range``) and the exact SOCP (``exact_range``), each as (min, max)
+    in N (None when no wrench was solved).
     """
     flask = whirling_flask("linear")
     grasp = flask.grasp
@@ -186,19 +185,14 @@ def flask_facts(J: int = 10, K: int = 1, n_points: int = 300) -> dict[str, Any]:
         "margin": force_closure_margin(grasp, J=J, K=K),
         "force_closure": force_closure(grasp, J=J, K=K),
     }
-    try:
-        facts["exact_force_closure"] = force_closure(grasp, exact=True)
-    except ImportError:
-        facts["exact_force_closure"] = None
+    facts["exact_force_closure"] = force_closure(grasp, exact=True)
     sols = compile_problem(grasp, "polar_lp", J=J, K=K).solve_many(wrenches)
     totals = np.array([s.total_normal_force for s in sols if s.found])
     facts["lp_found"] = (len(totals), len(sols))
     facts["lp_range"] = (float(totals.min()), float(totals.max())) if len(totals) else None
-    facts["exact_range"] = None
-    if "socp" in formulations():
-        exact = compile_problem(grasp, "socp").solve_many(wrenches)
-        et = np.array([s.total_normal_force for s in exact if s.found])
-        facts["exact_range"] = (float(et.min()), float(et.max())) if len(et) else None
+    exact = compile_problem(grasp, "socp").solve_many(wrenches)
+    et = np.array([s.total_normal_force for s in exact if s.found])
+    facts["exact_range"] = (float(et.min()), float(et.max())) if len(et) else None
     return facts
 
 
@@ -226,7 +220,7 @@ def section_foundation(ctx: ReportContext) -> str:
         "[flask_primitive_wrenches.csv](flask_primitive_wrenches.csv).",
         f"- Force closure (linearized, J = 10): **{'yes' if facts['force_closure'] else 'no'}**"
         f" (margin {facts['margin']:.4g}); exact conic test: **"
-        + ("unavailable" if exact_fc is None else ("yes" if exact_fc else "no")) + "**.",
+        + ("yes" if exact_fc else "no") + "**.",
         f"- Total normal force over one period ({n_points} points, polar LP, J = 10): "
         f"**{lp_lo:.4f} N to {lp_hi:.4f} N** ({facts['lp_found'][0]}/{facts['lp_found'][1]} "
         "solved)",
@@ -235,10 +229,10 @@ def section_foundation(ctx: ReportContext) -> str:
         lo, hi = facts["exact_range"]
         lines[-1] += f"; exact SOCP: **{lo:.4f} N to {hi:.4f} N**."
     ctx.headline += [
-        f"flask: {W.shape[1]} primitive wrenches (soft-linear, J=10)",
+        f"flask: {W.shape[1]} primitive wrenches (soft-linear, J=10), one per line:",
+        compact.to_string(index=False, float_format=lambda v: f"{v:.4g}"),
         f"flask: force closure {'yes' if facts['force_closure'] else 'no'} (linearized, "
-        f"margin {facts['margin']:.4g}); exact: "
-        + ("unavailable" if exact_fc is None else ("yes" if exact_fc else "no")),
+        f"margin {facts['margin']:.4g}); exact: " + ("yes" if exact_fc else "no"),
         f"flask: total normal force {lp_lo:.4f} .. {lp_hi:.4f} N over one period (polar LP)"
         + ("" if facts["exact_range"] is None else
            f", {facts['exact_range'][0]:.4f} .. {facts['exact_range'][1]:.4f} N (exact SOCP)"),

@@ -596,14 +596,28 @@ def speed_markdown(
     parts += [title("Fast backend routes: facet table vs active set (per-wrench us, build ms, "
                      "facet counts)"),
               markdown_table(rt), "",
-              f"Crossover: per wrench, the active set is faster from N = "
-              f"{co.get('active_set_faster_from')} primitive wrenches and the facet table up "
-              f"to N = {co.get('facets_faster_up_to')}; counting the build time into one "
-              f"trajectory of {co.get('n_points')} wrenches, the facet table is cheaper up to "
-              f"N = {co.get('facets_cheaper_incl_build_up_to')} ({co.get('note')}). "
+              _crossover_sentence(co),
               "break_even_wrenches: wrenches after which the facet table's longer build has "
               "paid for itself."]
     return "\n".join(parts)
+
+
+def _crossover_sentence(co: dict[str, Any]) -> str:
+    """The crossover of the two fast routes in words (sizes where none was timed say so)."""
+    faster = co.get("active_set_faster_from")
+    per_wrench = (
+        f"per wrench, the active set is faster from N = {faster} primitive wrenches"
+        if faster is not None
+        else "per wrench, the facet table is faster at every size where both were timed"
+    )
+    upto = co.get("facets_faster_up_to")
+    if upto is not None:
+        per_wrench += f" (facet table faster up to N = {upto})"
+    cheaper = co.get("facets_cheaper_incl_build_up_to")
+    incl = (f"the facet table is cheaper up to N = {cheaper}" if cheaper is not None
+            else "the active set is cheaper at every size")
+    return (f"Crossover: {per_wrench}; counting the build time into one trajectory of "
+            f"{co.get('n_points')} wrenches, {incl} ({co.get('note')}). ")
 
 
 def speed_plots(

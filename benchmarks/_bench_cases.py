@@ -15,7 +15,9 @@ Two modes:
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pytest
@@ -64,3 +66,25 @@ def check_solutions(case: BenchCase, solutions: list[gb.Solution]) -> None:
     assert len(solutions) == len(case.wrenches)
     bad = [s for s in solutions if not s.found]
     assert not bad, f"{case.name}: {len(bad)} not found, first: {bad[0]!r}"
+
+
+def suite(formulation: str, backend: str, **options: Any) -> tuple[Callable, Callable]:
+    """The two benchmarks of a formulation/backend file: ``test_build`` and ``test_solve``.
+
+    ``test_build`` times ``gb.compile`` on each case; ``test_solve`` times ``solve_many`` on
+    the case's wrenches and checks every solution. ``options`` go to ``gb.compile`` (J and K
+    default to this module's).
+    """
+    options = {"J": J, "K": K} | options
+
+    def test_build(case: BenchCase, run_bench: Callable, benchmark: Any) -> None:
+        benchmark.group = f"build {case.name}"
+        problem = run_bench(gb.compile, case.grasp, formulation, backend, **options)
+        assert problem.build_time > 0
+
+    def test_solve(case: BenchCase, run_bench: Callable, benchmark: Any) -> None:
+        benchmark.group = f"solve {case.name}"
+        problem = gb.compile(case.grasp, formulation, backend, **options)
+        check_solutions(case, run_bench(problem.solve_many, case.wrenches))
+
+    return test_build, test_solve

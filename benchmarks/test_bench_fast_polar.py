@@ -11,21 +11,18 @@ import numpy as np
 import pytest
 
 import gripbench as gb
-from _bench_cases import J, K, check_solutions
+from _bench_cases import J, K, suite
 
 FORMULATION, BACKEND = "polar_lp", "fast"
 OPTIONS = {"J": J, "K": K}
+_, test_solve = suite(FORMULATION, BACKEND)
+
 
 def test_build(case, run_bench, benchmark):
     benchmark.group = f"build {case.name}"
     problem = run_bench(gb.compile, case.grasp, FORMULATION, BACKEND, **OPTIONS)
     assert problem.build_time > 0 and problem.route in ("facets", "active_set")
 
-def test_solve(case, run_bench, benchmark):
-    benchmark.group = f"solve {case.name}"
-    problem = gb.compile(case.grasp, FORMULATION, BACKEND, **OPTIONS)
-    solutions = run_bench(problem.solve_many, case.wrenches)
-    check_solutions(case, solutions)
 
 @pytest.fixture(scope="module")
 def flask_j10():
@@ -34,10 +31,12 @@ def flask_j10():
     primal = gb.compile(flask.grasp, "primal_lp", J=10, K=1).solve_many(wrenches)
     return flask.grasp, wrenches, np.array([s.total_normal_force for s in primal])
 
+
 def _check_flask(solutions, reference):
     assert all(s.found for s in solutions)
     values = np.array([s.total_normal_force for s in solutions])
     np.testing.assert_allclose(values, reference, rtol=1e-9)
+
 
 @pytest.mark.parametrize("method", ["auto", "facets", "active_set"])
 def test_flask_j10_solve_many(flask_j10, run_bench, benchmark, method):
@@ -46,6 +45,7 @@ def test_flask_j10_solve_many(flask_j10, run_bench, benchmark, method):
     problem = gb.compile(grasp, FORMULATION, BACKEND, J=10, K=1, method=method)
     solutions = run_bench(problem.solve_many, wrenches)
     _check_flask(solutions, reference)
+
 
 def test_flask_j10_solve_one_by_one(flask_j10, run_bench, benchmark):
     benchmark.group = "flask J=10 K=1, 300 wrenches"

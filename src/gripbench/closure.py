@@ -17,10 +17,10 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import linprog
 
-from .errors import SolverError
+from .errors import NotForceClosureError, SolverError
 from .grasp import Grasp
 
-__all__ = ["force_closure", "force_closure_margin", "wrench_rank"]
+__all__ = ["force_closure", "force_closure_margin", "require_force_closure", "wrench_rank"]
 
 RANK_TOL = 1e-9
 
@@ -98,3 +98,18 @@ def force_closure(
     the polyhedral cones are inscribed, a linearized yes implies an exact yes.
     """
     return force_closure_margin(grasp, J=J, K=K, exact=exact) > tol
+
+
+def require_force_closure(grasp: Grasp, J: int, K: int, who: str, instead: str) -> float:
+    """Raise :class:`NotForceClosureError` unless the grasp is linearized force-closure.
+
+    ``who`` names what needs it (in the message), ``instead`` what to use otherwise.
+    Returns the margin.
+    """
+    margin = force_closure_margin(grasp, J=J, K=K)
+    if margin <= 0:
+        raise NotForceClosureError(
+            f"the grasp is not force-closure under the (J={J}, K={K}) linearization "
+            f"(margin {margin:.3g}); {who} needs one. {instead}"
+        )
+    return margin

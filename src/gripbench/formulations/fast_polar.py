@@ -55,8 +55,8 @@ from typing import Any
 
 import numpy as np
 
-from ..closure import force_closure_margin
-from ..errors import InputError, NotForceClosureError, SolverError
+from ..closure import require_force_closure
+from ..errors import InputError, SolverError
 from ..grasp import Grasp
 from ..solution import Solution, Status
 from ..validation import as_wrench, as_wrench_array
@@ -199,13 +199,10 @@ class FastPolarLP(CompiledProblem):
         self.method = method
         self.max_pivots = int(max_pivots)
         self.lin = grasp.linearize(self.J, self.K)
-        margin = force_closure_margin(grasp, J=self.J, K=self.K)
-        if margin <= 0:
-            raise NotForceClosureError(
-                f"the grasp is not force-closure under the (J={self.J}, K={self.K}) "
-                f"linearization (margin {margin:.3g}); the fast polar LP needs one. Use "
-                "polar_lp with backend='highs' and require_force_closure=False, or primal_lp."
-            )
+        require_force_closure(
+            grasp, self.J, self.K, "the fast polar LP",
+            "Use polar_lp with backend='highs' and require_force_closure=False, or primal_lp.",
+        )
         W = self.lin.W
         self.n_prim = W.shape[1]
         row_scale = np.linalg.norm(W, axis=1)

@@ -21,8 +21,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..closure import force_closure_margin
-from ..errors import InputError, NotForceClosureError
+from .. import closure
+from ..errors import InputError
 from ..grasp import Grasp
 from ..solution import Status
 from ..verify import Tolerances
@@ -78,13 +78,10 @@ class PolarLP(CompiledProblem):
         self.lin = grasp.linearize(self.J, self.K)
         W = self.lin.W
         if require_force_closure:
-            margin = force_closure_margin(grasp, J=self.J, K=self.K)
-            if margin <= 0:
-                raise NotForceClosureError(
-                    f"the grasp is not force-closure under the (J={self.J}, K={self.K}) "
-                    f"linearization (margin {margin:.3g}); the paper's DFD needs one. Pass "
-                    "require_force_closure=False, or use formulation='primal_lp'."
-                )
+            closure.require_force_closure(
+                grasp, self.J, self.K, "the paper's DFD",
+                "Pass require_force_closure=False, or use formulation='primal_lp'.",
+            )
         n_prim = W.shape[1]
         self.lp = HighsLP(
             c=np.zeros(6),

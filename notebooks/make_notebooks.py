@@ -116,8 +116,8 @@ ERROR = [
         "wrenches that the exact cones accept."
     ),
     new_code_cell("from pathlib import Path\n\nfrom IPython.display import Image\n\n"
-                  "import gripbench as gb\nfrom gripbench.harness import geometry, metrics, "
-                  "plots, sweep"),
+                  "import gripbench as gb\nfrom gripbench import geometry\n"
+                  "from gripbench.harness import metrics, plots, sweep"),
     new_code_cell(PARAMS + "Js = (4, 8) if QUICK else (4, 6, 8, 12, 16, 24, 32)\n"
                   "Ks = (1, 2) if QUICK else (1, 2, 3, 4, 6, 8)\n"
                   "N_POINTS = 12 if QUICK else 100\n"),

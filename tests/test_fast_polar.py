@@ -10,9 +10,9 @@ from hypothesis.extra.numpy import arrays
 
 import gripbench as gb
 from factories import random_sphere_grasp, random_wrenches, square_grasp
-from gripbench.formulations import default_backend
-from gripbench.formulations._dual_simplex import basis_from_vertex, certify, dual_simplex
-from gripbench.formulations.fast_polar import ROUTE_NAMES, FastPolarLP
+from gripbench.programs import default_backend
+from gripbench.programs._dual_simplex import basis_from_vertex, certify, dual_simplex
+from gripbench.programs.fast_polar import ROUTE_NAMES, FastPolarLP
 from gripbench.verify import Verifier, verify_batch
 
 METHODS = ("facets", "active_set")

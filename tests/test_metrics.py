@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import gripbench as gb
-from gripbench.harness.geometry import (
+from gripbench.geometry import (
     exact_volume,
     geometry_table,
     inscribed_ratio,

@@ -9,9 +9,9 @@ from hypothesis import strategies as st
 
 import gripbench as gb
 from _grasps import antipodal, flask_grasp
-from gripbench.formulations.socp_clarabel import map_clarabel_status
-from gripbench.formulations.socp_cvxpy import map_cvxpy_status
-from gripbench.formulations.socp_model import build_socp_model
+from gripbench.programs.socp_clarabel import map_clarabel_status
+from gripbench.programs.socp_cvxpy import map_cvxpy_status
+from gripbench.programs.socp_model import build_socp_model
 
 BACKENDS = ("clarabel", "cvxpy")
 FAST = settings(max_examples=20, deadline=None)

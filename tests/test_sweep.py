@@ -78,7 +78,7 @@ def test_nested_refinement_never_raises_the_lp_optimum():
 
 
 def test_exact_reference_once_per_wrench_and_lp_above_it():
-    pytest.importorskip("gripbench.formulations.socp_clarabel")
+    pytest.importorskip("gripbench.programs.socp_clarabel")
     config = _flask_config(methods=(*LP, Method("socp", "clarabel")),
                            reference=Method("socp", "clarabel"), models=("linear",))
     rows = pd.DataFrame(run_task(build_tasks(config)[0]))

@@ -13,8 +13,8 @@ from .errors import (
     SolverNotFoundError,
     UnknownNameError,
 )
-from .formulations import backends, compile, formulations, solve
 from .grasp import Grasp, Linearization
+from .programs import backends, compile, formulations, solve
 from .solution import Solution, Status
 from .verify import Tolerances, Verification, verify_forces
 

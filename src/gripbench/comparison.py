@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from .formulations import backends, compile, formulations
+from .programs import backends, compile, formulations
 from .scenarios import whirling_flask
 
 __all__ = ["COLUMNS", "compare_on_flask", "summarize_comparison"]

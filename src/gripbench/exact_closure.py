@@ -49,9 +49,9 @@ import scipy.sparse as sp
 
 from .closure import wrench_rank
 from .errors import SolverError
-from .formulations.socp_clarabel import clarabel_cones, clarabel_settings
-from .formulations.socp_model import build_socp_model
 from .grasp import Grasp
+from .programs.socp_clarabel import clarabel_cones, clarabel_settings
+from .programs.socp_model import build_socp_model
 
 __all__ = ["exact_force_closure_margin", "transmitted_wrenches"]
 

@@ -11,7 +11,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from .errors import GripbenchWarning
-from .formulations import compile as compile_problem
+from .programs import compile as compile_problem
 from .scenarios.flask import whirling_flask
 
 __all__ = ["FORCE_COLUMNS", "plot_fig3", "reproduce_fig3", "solve_flask"]

@@ -33,8 +33,7 @@ from .closure import force_closure, force_closure_margin
 from .comparison import compare_on_flask, summarize_comparison
 from .contact_models import HardFinger, SoftFinger
 from .flask_figure import reproduce_fig3
-from .formulations import compile as compile_problem
-from .harness.geometry import geometry_table
+from .geometry import geometry_table
 from .harness.metrics import (
     SGM_SHIFT_US,
     closure_disagreements,
@@ -46,6 +45,7 @@ from .harness.plots import plot_error_vs_J, plot_time_vs_edges, plot_time_vs_fin
 from .harness.store import ResultStore
 from .harness.sweep import ScenarioSpec, SweepConfig, all_methods, parse_methods, run_sweep
 from .markdown import markdown_table, title
+from .programs import compile as compile_problem
 from .scenarios.flask import whirling_flask
 from .verify import Tolerances
 

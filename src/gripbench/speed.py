@@ -4,7 +4,7 @@ Every path is timed through gripbench's own API, so that each per-wrench time in
 same input validation, verification (exact cones, equilibrium) and :class:`Solution`
 construction:
 
-* ``polar_lp/fast solve_many``: :mod:`gripbench.formulations.fast_polar` on the whole
+* ``polar_lp/fast solve_many``: :mod:`gripbench.programs.fast_polar` on the whole
   trajectory at once; its per-wrench time is the batch wall time over ``n``.
 * ``polar_lp/fast solve``: the same backend, one ``solve`` call per wrench.
 * ``polar_lp/highs``, ``primal_lp/highs``: the paper's polar LP and the primal LP on kept
@@ -48,10 +48,10 @@ import numpy as np
 import pandas as pd
 
 from .errors import GripbenchError
-from .formulations import backends
-from .formulations import compile as compile_problem
 from .grasp import Grasp
 from .markdown import markdown_table, title
+from .programs import backends
+from .programs import compile as compile_problem
 from .scenarios.flask import whirling_flask
 from .scenarios.random_grasps import random_grasp
 

@@ -44,9 +44,9 @@ from typing import Any
 import pandas as pd
 
 from ..errors import InputError
-from ..formulations import backends as _backends
-from ..formulations import default_backend as _default_backend
-from ..formulations import formulations as _formulation_names
+from ..programs import backends as _backends
+from ..programs import default_backend as _default_backend
+from ..programs import formulations as _formulation_names
 from ..scenarios.files import tomllib
 from ..scenarios.registry import GIVEN, get_scenario
 from ..validation import check_resolution

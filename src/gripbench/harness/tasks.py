@@ -28,10 +28,10 @@ from ..closure import force_closure
 from ..contact import Contact
 from ..contact_models import ContactModel, SoftFinger
 from ..errors import GripbenchError, InputError, NotForceClosureError
-from ..formulations import backends as _backends
-from ..formulations import compile as _compile
-from ..formulations import default_backend as _default_backend
 from ..grasp import Grasp
+from ..programs import backends as _backends
+from ..programs import compile as _compile
+from ..programs import default_backend as _default_backend
 from ..solution import Solution
 
 __all__ = [

@@ -43,9 +43,9 @@ import numpy as np
 import pandas as pd
 from scipy.spatial import ConvexHull
 
-from ..contact_models import HardFinger, SoftFinger
-from ..errors import InputError
-from ..validation import check_resolution
+from .contact_models import HardFinger, SoftFinger
+from .errors import InputError
+from .validation import check_resolution
 
 __all__ = [
     "exact_volume",

@@ -122,6 +122,24 @@ def test_register_a_user_scenario():
     assert "test-antipodal" in scenarios()
 
 
+def test_registering_a_taken_scenario_name_is_an_error_unless_replace(monkeypatch):
+    from gripbench.scenarios import registry
+
+    monkeypatch.setattr(registry, "_SCENARIOS", dict(registry._SCENARIOS))
+    assert {"flask", "random", "random-exact", "file"} <= set(scenarios())
+
+    flask = registry._SCENARIOS["flask"]
+
+    def other(*, seed=0):
+        return flask(n_points=2)
+
+    with pytest.raises(gb.InputError, match="already registered"):
+        register_scenario("flask")(other)
+    register_scenario("flask", replace=True)(other)
+    (case,) = get_scenario("flask")
+    assert case.wrenches.shape == (2, 6)
+
+
 def test_case_rejects_bad_wrenches():
     grasp = gb.scenarios.whirling_flask().grasp
     with pytest.raises(gb.InputError):

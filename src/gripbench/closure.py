@@ -15,29 +15,12 @@ not depend on the units (mm or m, N or kN).
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import linprog
 
 from .errors import NotForceClosureError, SolverError
 from .grasp import Grasp
+from .wrenches import row_normalized, wrench_rank
 
 __all__ = ["force_closure", "force_closure_margin", "require_force_closure", "wrench_rank"]
-
-RANK_TOL = 1e-9
-
-
-def _row_normalized(W: np.ndarray) -> np.ndarray:
-    scale = np.linalg.norm(W, axis=1)
-    scale[scale == 0] = 1.0
-    return W / scale[:, None]
-
-
-def wrench_rank(W: np.ndarray, tol: float = RANK_TOL) -> int:
-    """Rank of a (6, N) wrench matrix after scaling each row to unit norm."""
-    if W.size == 0:
-        return 0
-    sv = np.linalg.svd(_row_normalized(W), compute_uv=False)
-    return int(np.sum(sv > tol * max(sv[0], 1e-300)))
-
 
 def force_closure_margin(
     grasp: Grasp, J: int = 10, K: int = 1, exact: bool = False
@@ -63,6 +46,8 @@ def force_closure_margin(
         from .exact_closure import exact_force_closure_margin
 
         return exact_force_closure_margin(grasp)
+    from scipy.optimize import linprog  # scipy.optimize is slow to import; load on use
+
     W = grasp.primitive_wrenches(J, K)
     n_prim = W.shape[1]
     if wrench_rank(W) < 6:
@@ -70,7 +55,7 @@ def force_closure_margin(
     # Substitute lambda = t + mu (mu >= 0, t >= 0): the bounds lambda >= t, lambda >= 0
     # become plain variable bounds, so the LP has 7 rows whatever N (a dense N x N block
     # of inequalities took tens of seconds at N ~ 2500). Variables x = [mu (N), t].
-    Wn = _row_normalized(W)
+    Wn = row_normalized(W)
     c = np.zeros(n_prim + 1)
     c[-1] = -1.0
     A_eq = np.zeros((7, n_prim + 1))

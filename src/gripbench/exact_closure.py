@@ -43,15 +43,13 @@ the exact margin is at least ``(m min_i l_i / N)`` times the linearized margin `
 
 from __future__ import annotations
 
-import clarabel
 import numpy as np
 import scipy.sparse as sp
 
-from .closure import wrench_rank
 from .errors import SolverError
 from .grasp import Grasp
-from .programs.socp_clarabel import clarabel_cones, clarabel_settings
 from .programs.socp_model import build_socp_model
+from .wrenches import row_normalized, wrench_rank
 
 __all__ = ["exact_force_closure_margin", "transmitted_wrenches"]
 
@@ -84,14 +82,17 @@ def exact_force_closure_margin(grasp: Grasp) -> float:
     GE = np.asarray(model.equilibrium)
     if wrench_rank(GE) < 6:
         return 0.0
-    row_scale = np.linalg.norm(GE, axis=1)
-    row_scale[row_scale == 0] = 1.0
+    # Clarabel is loaded on first use (``import gripbench`` loads no solver).
+    import clarabel
+
+    from .programs.socp_clarabel import clarabel_cones, clarabel_settings
+
     n = model.n_vars
     # variables [x (n), t]; cones: G E x = 0 (6), sum f_n = 1 (1), D x + t d in K
     D, kinds = model.stacked_cones()
     d = model.shift_column()
     A_eq = np.zeros((7, n + 1))
-    A_eq[:6, :n] = GE / row_scale[:, None]
+    A_eq[:6, :n] = row_normalized(GE)
     A_eq[6, model.normal_index] = 1.0
     A_cone = sp.hstack([D, sp.csr_matrix(d[:, None])])
     A = sp.vstack([sp.csr_matrix(A_eq), -A_cone], format="csc")

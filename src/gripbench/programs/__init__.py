@@ -2,58 +2,142 @@
 
 ``compile(grasp, formulation, backend)`` builds a :class:`~.base.CompiledProblem` once per
 grasp; its ``solve`` / ``solve_many`` return verified :class:`~gripbench.Solution` objects.
-Backend modules register themselves with :func:`register` when imported; a backend whose
-optional dependency is missing simply does not register.
+
+The registry is lazy: it maps ``(formulation, backend)`` to either a class or a
+``"module:Class"`` path, and a backend's module (with its solver package: HiGHS, Clarabel,
+cvxpy, qpsolvers) is imported on first use, so ``import gripbench`` loads no solver.
+The built-in backends are listed in :data:`BUILTIN_BACKENDS`; outside code adds its own
+with :func:`register` (a class decorator) or :func:`register_path` (a ``"module:Class"``
+path, imported when first compiled).
 """
 
 from __future__ import annotations
 
 import importlib
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
-from ..errors import UnknownNameError
+from ..errors import InputError, UnknownNameError
 from ..grasp import Grasp
 from .base import CompiledProblem, RawResult
 
 __all__ = [
+    "BUILTIN_BACKENDS",
     "CompiledProblem",
     "RawResult",
+    "backend_class",
     "backends",
     "compile",
+    "default_backend",
     "formulations",
     "register",
+    "register_path",
     "solve",
 ]
 
-_REGISTRY: dict[str, dict[str, type[CompiledProblem]]] = {}
+BUILTIN_BACKENDS: Mapping[tuple[str, str], str] = {
+    ("polar_lp", "highs"): "gripbench.programs.polar_lp:PolarLP",
+    ("polar_lp", "fast"): "gripbench.programs.fast_polar:FastPolarLP",
+    ("primal_lp", "highs"): "gripbench.programs.primal_lp:PrimalLP",
+    ("socp", "clarabel"): "gripbench.programs.socp_clarabel:ClarabelSOCP",
+    ("socp", "cvxpy"): "gripbench.programs.socp_cvxpy:CvxpySOCP",
+    ("qp", "qpsolvers"): "gripbench.programs.qp:MinNormQP",
+}
+"""The built-in backends: ``(formulation, backend) -> "module:Class"``."""
+
+_BUILTIN_DEFAULTS = {"polar_lp": "highs", "primal_lp": "highs", "socp": "clarabel",
+                     "qp": "qpsolvers"}
+
+_REGISTRY: dict[str, dict[str, type[CompiledProblem] | str]] = {}
 _DEFAULT_BACKEND: dict[str, str] = {}
 
-_BACKEND_MODULES = ("polar_lp", "primal_lp", "socp_cvxpy", "socp_clarabel", "qp", "fast_polar")
+
+def _add(
+    formulation: str, backend: str, target: type[CompiledProblem] | str, default: bool,
+    replace: bool,
+) -> None:
+    for what, name in (("formulation", formulation), ("backend", backend)):
+        if not isinstance(name, str) or not name:
+            raise InputError(f"{what} name must be a non-empty string, got {name!r}")
+    table = _REGISTRY.setdefault(formulation, {})
+    current = table.get(backend)
+    same = current is not None and _describe(current) == _describe(target)
+    if current is not None and not replace and not same:
+        raise InputError(
+            f"backend {backend!r} of {formulation!r} is already registered "
+            f"({_describe(current)}); pass replace=True to replace it"
+        )
+    if not (same and isinstance(current, type)):
+        table[backend] = target
+    if default or formulation not in _DEFAULT_BACKEND:
+        _DEFAULT_BACKEND[formulation] = backend
+
+
+def _describe(target: type[CompiledProblem] | str) -> str:
+    if isinstance(target, str):
+        return target
+    return f"{target.__module__}:{target.__qualname__}"
 
 
 def register(
-    formulation: str, backend: str, default: bool = False
+    formulation: str, backend: str, default: bool = False, replace: bool = False
 ) -> Callable[[type[CompiledProblem]], type[CompiledProblem]]:
-    """Class decorator registering a :class:`CompiledProblem` under (formulation, backend)."""
+    """Class decorator registering a :class:`CompiledProblem` under (formulation, backend).
+
+    Parameters
+    ----------
+    formulation, backend : str
+        The names :func:`compile` takes.
+    default : bool
+        Make it the formulation's default backend (the first one registered is the default
+        otherwise).
+    replace : bool
+        Allow replacing a backend already registered under these names (an error
+        otherwise).
+
+    Returns
+    -------
+    Callable
+        The decorator; it returns the class unchanged.
+    """
 
     def decorate(cls: type[CompiledProblem]) -> type[CompiledProblem]:
-        _REGISTRY.setdefault(formulation, {})[backend] = cls
-        if default or formulation not in _DEFAULT_BACKEND:
-            _DEFAULT_BACKEND[formulation] = backend
+        if not (isinstance(cls, type) and issubclass(cls, CompiledProblem)):
+            raise InputError(f"{cls!r} is not a CompiledProblem subclass")
+        _add(formulation, backend, cls, default, replace)
         return cls
 
     return decorate
 
 
-def _load_backends() -> None:
-    for name in _BACKEND_MODULES:
-        try:
-            importlib.import_module(f"{__name__}.{name}")
-        except ModuleNotFoundError as exc:
-            if exc.name != f"{__name__}.{name}":
-                raise
+def register_path(
+    formulation: str, backend: str, path: str, default: bool = False, replace: bool = False
+) -> None:
+    """Register a backend by its ``"module:Class"`` path, imported on first use.
+
+    Nothing is imported here, so a package can list its backends without loading their
+    solvers. Parameters as in :func:`register`; ``path`` names a :class:`CompiledProblem`
+    subclass, e.g. ``"mypkg.backends:MyLP"``.
+    """
+    module, sep, name = path.partition(":") if isinstance(path, str) else ("", "", "")
+    if not (module and sep and name):
+        raise InputError(f"backend path must look like 'module:Class', got {path!r}")
+    _add(formulation, backend, path, default, replace)
+
+
+def _load(formulation: str, backend: str) -> type[CompiledProblem]:
+    target = _REGISTRY[formulation][backend]
+    if not isinstance(target, str):
+        return target
+    module_name, _, attr = target.partition(":")
+    obj: Any = importlib.import_module(module_name)
+    for part in attr.split("."):
+        obj = getattr(obj, part)
+    if not (isinstance(obj, type) and issubclass(obj, CompiledProblem)):
+        raise InputError(f"backend {target!r} is not a CompiledProblem subclass")
+    _REGISTRY[formulation][backend] = obj
+    return obj
 
 
 def formulations() -> list[str]:
@@ -72,7 +156,24 @@ def default_backend(formulation: str) -> str:
     return _DEFAULT_BACKEND[formulation]
 
 
-def _lookup(formulation: str) -> dict[str, type[CompiledProblem]]:
+def backend_class(formulation: str, backend: str | None = None) -> type[CompiledProblem]:
+    """The :class:`CompiledProblem` subclass of a backend, importing its module if needed.
+
+    Raises
+    ------
+    UnknownNameError
+        When the formulation or the backend is not registered.
+    """
+    table = _lookup(formulation)
+    backend = backend or _DEFAULT_BACKEND[formulation]
+    if backend not in table:
+        raise UnknownNameError(
+            f"unknown backend {backend!r} for {formulation!r}; known: {', '.join(sorted(table))}"
+        )
+    return _load(formulation, backend)
+
+
+def _lookup(formulation: str) -> dict[str, type[CompiledProblem] | str]:
     if formulation not in _REGISTRY:
         raise UnknownNameError(
             f"unknown formulation {formulation!r}; known: {', '.join(formulations())}"
@@ -91,6 +192,7 @@ def compile(
     Parameters
     ----------
     grasp : Grasp
+        The grasp to compile.
     formulation : str
         One of :func:`formulations` (``polar_lp``, ``primal_lp``, ``socp``, ``qp``...).
     backend : str, optional
@@ -104,14 +206,9 @@ def compile(
     CompiledProblem
         With ``build_time`` (seconds) set.
     """
-    table = _lookup(formulation)
-    backend = backend or _DEFAULT_BACKEND[formulation]
-    if backend not in table:
-        raise UnknownNameError(
-            f"unknown backend {backend!r} for {formulation!r}; known: {', '.join(sorted(table))}"
-        )
+    cls = backend_class(formulation, backend)
     start = time.perf_counter()
-    problem = table[backend](grasp, **options)
+    problem = cls(grasp, **options)
     problem.build_time = time.perf_counter() - start
     return problem
 
@@ -127,4 +224,10 @@ def solve(
     return compile(grasp, formulation, backend, **options).solve(w_ext)
 
 
-_load_backends()
+def _register_builtin() -> None:
+    for (formulation, backend), path in BUILTIN_BACKENDS.items():
+        register_path(formulation, backend, path,
+                      default=_BUILTIN_DEFAULTS.get(formulation) == backend)
+
+
+_register_builtin()

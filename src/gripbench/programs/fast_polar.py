@@ -61,7 +61,6 @@ from ..grasp import Grasp
 from ..solution import Solution, Status
 from ..validation import as_wrench, as_wrench_array
 from ..verify import Tolerances
-from . import register
 from ._dual_simplex import X_TOL, basis_from_vertex, dual_simplex
 from ._highs import INF, HighsLP
 from ._polar_facets import FacetTable, QhullError, enumerate_facets
@@ -148,7 +147,6 @@ class _BasisPool:
         return k
 
 
-@register("polar_lp", "fast")
 class FastPolarLP(CompiledProblem):
     """The polar LP solved by facet tables or a warm-started dual simplex (exact).
 

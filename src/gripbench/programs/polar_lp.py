@@ -26,7 +26,6 @@ from ..errors import InputError
 from ..grasp import Grasp
 from ..solution import Status
 from ..verify import Tolerances
-from . import register
 from ._highs import INF, HighsLP
 from .base import CompiledProblem, RawResult
 from .recovery import active_face, recover_nnls, recover_pinv
@@ -36,7 +35,6 @@ __all__ = ["PolarLP"]
 RECOVERIES = ("auto", "duals", "nnls", "pinv")
 
 
-@register("polar_lp", "highs", default=True)
 class PolarLP(CompiledProblem):
     """The paper's polar LP with a kept HiGHS model and verified face recovery.
 

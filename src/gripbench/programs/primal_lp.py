@@ -13,14 +13,12 @@ import numpy as np
 
 from ..grasp import Grasp
 from ..verify import Tolerances
-from . import register
 from ._highs import INF, HighsLP
 from .base import CompiledProblem, RawResult
 
 __all__ = ["PrimalLP"]
 
 
-@register("primal_lp", "highs", default=True)
 class PrimalLP(CompiledProblem):
     """``min 1^T lambda, W lambda = -w_ext, lambda >= 0`` with a kept HiGHS model.
 

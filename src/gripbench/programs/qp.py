@@ -26,7 +26,6 @@ from ..errors import SolverNotFoundError
 from ..grasp import Grasp
 from ..solution import Status
 from ..verify import Tolerances
-from . import register
 from .base import CompiledProblem, RawResult
 from .socp_clarabel import map_clarabel_status
 
@@ -89,7 +88,6 @@ def _iterations(solver: str, solution: qpsolvers.Solution) -> int | None:
     return None
 
 
-@register("qp", "qpsolvers", default=True)
 class MinNormQP(CompiledProblem):
     """Minimum-norm edge coefficients through ``qpsolvers.solve_problem``.
 

@@ -32,7 +32,6 @@ from ..errors import InputError
 from ..grasp import Grasp
 from ..solution import Status
 from ..verify import Tolerances
-from . import register
 from .base import CompiledProblem, RawResult
 from .socp_model import SOCPModel, build_socp_model
 
@@ -79,7 +78,6 @@ def clarabel_settings(options: dict | None = None) -> clarabel.DefaultSettings:
     return settings
 
 
-@register("socp", "clarabel", default=True)
 class ClarabelSOCP(CompiledProblem):
     """Exact SOCP on a ``clarabel.DefaultSolver`` built once per grasp.
 

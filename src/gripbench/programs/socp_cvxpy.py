@@ -18,7 +18,6 @@ from ..errors import InputError
 from ..grasp import Grasp
 from ..solution import Status
 from ..verify import Tolerances
-from . import register
 from .base import CompiledProblem, RawResult
 from .socp_model import SOCPModel, build_socp_model
 
@@ -38,7 +37,6 @@ def map_cvxpy_status(status: str | None) -> Status:
     return _STATUS.get(status, Status.SOLVER_FAILED)
 
 
-@register("socp", "cvxpy")
 class CvxpySOCP(CompiledProblem):
     """Exact SOCP in cvxpy (DPP, the wrench a ``cp.Parameter``) solved by ``cp.CLARABEL``.
 

@@ -1,7 +1,8 @@
 """The exact friction cones of a grasp as second-order-cone blocks, described once.
 
 Both SOCP backends (cvxpy and Clarabel) and the exact force-closure test read the cone
-structure from :func:`build_socp_model`, so the bookkeeping lives in one place.
+structure from :func:`build_socp_model`, which stacks the blocks each contact model
+describes (:meth:`~gripbench.ContactModel.soc_layout`), so the bookkeeping lives in one place.
 
 Variables. Each contact contributes only the components it can transmit, plus, for the
 soft-finger linear model, one auxiliary ``a``:
@@ -40,13 +41,9 @@ from typing import Literal
 import numpy as np
 import scipy.sparse as sp
 
-from ..contact_models import Frictionless, HardFinger
 from ..grasp import Grasp
 
 __all__ = ["ConeBlock", "SOCPModel", "build_socp_model"]
-
-_N, _O, _T, _S = 0, 1, 2, 3  # components of f = [f_n, f_o, f_t, f_s]
-
 
 @dataclass(frozen=True)
 class ConeBlock:
@@ -124,32 +121,6 @@ class SOCPModel:
         return -np.asarray(D[:, self.normal_index].sum(axis=1)).ravel()
 
 
-_Layout = tuple[list[tuple[int, float]], list[tuple[str, list[dict[int, float]]]]]
-
-
-def _contact_rows(model) -> _Layout:
-    """Variables and cone blocks of one contact.
-
-    Variables are ``(component, scale)`` pairs: the force component ``f[component]`` is
-    ``scale`` times the variable (component -1: the auxiliary ``a``, no force). Blocks are
-    ``(kind, rows)`` with each row a dict ``{local variable: coefficient}``.
-    """
-    if isinstance(model, Frictionless):
-        return [(_N, 1.0)], [("nonneg", [{0: 1.0}])]
-    friction_vars = [(_N, 1.0), (_O, 1.0), (_T, 1.0)]
-    if isinstance(model, HardFinger) or model.mu_s == 0:
-        return friction_vars, [("soc", [{0: model.mu}, {1: 1.0}, {2: 1.0}])]
-    mu, mu_s = model.mu, model.mu_s
-    if model.model == "linear":
-        # local variables: 0 f_n, 1 f_o, 2 f_t, 3 g = f_s / mu_s, 4 a
-        friction = ("soc", [{4: mu}, {1: 1.0}, {2: 1.0}])
-        spin = ("nonneg", [{0: 1.0, 4: -1.0, 3: -1.0}, {0: 1.0, 4: -1.0, 3: 1.0}])
-        return [*friction_vars, (_S, mu_s), (-1, 0.0)], [friction, spin]
-    return [*friction_vars, (_S, mu_s)], [
-        ("soc", [{0: 1.0}, {1: 1.0 / mu}, {2: 1.0 / mu}, {3: 1.0}])
-    ]
-
-
 def build_socp_model(grasp: Grasp) -> SOCPModel:
     """Describe the exact cones of every contact of ``grasp`` as SOC blocks.
 
@@ -164,7 +135,8 @@ def build_socp_model(grasp: Grasp) -> SOCPModel:
     layouts = []
     offset = 0
     for c in grasp.contacts:
-        comps, blocks = _contact_rows(c.model)
+        layout = c.model.soc_layout()
+        comps, blocks = layout.variables, layout.blocks
         layouts.append((offset, comps, blocks))
         offset += len(comps)
     n_vars = offset

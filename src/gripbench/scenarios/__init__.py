@@ -1,5 +1,10 @@
-"""Reference grasping scenarios."""
+"""Reference grasping scenarios.
 
+The built-in scenarios (``flask``, ``random``, ``random-exact``, ``file``) are registered
+when this package is imported.
+"""
+
+from . import builtin as _builtin  # noqa: F401  (registers the built-in scenarios)
 from .files import load_grasp, load_grasps, load_wrenches, save_grasp
 from .flask import WhirlingFlask, whirling_flask
 from .random_grasps import RandomGeometry, random_geometry, random_grasp, random_wrenches

@@ -91,16 +91,34 @@ class Case:
         return grasp
 
 
-def register_scenario(name: str) -> Callable[[ScenarioFactory], ScenarioFactory]:
-    """Decorator registering a scenario factory under ``name`` (replacing any previous one).
+def register_scenario(
+    name: str, *, replace: bool = False
+) -> Callable[[ScenarioFactory], ScenarioFactory]:
+    """Decorator registering a scenario factory under ``name``.
 
     The factory takes keyword parameters (at least ``seed``) and returns a list of
     :class:`Case`.
+
+    Parameters
+    ----------
+    name : str
+        The scenario's name (what :func:`get_scenario` and ``gripbench bench`` take).
+    replace : bool
+        Allow replacing a scenario already registered under ``name``.
+
+    Raises
+    ------
+    InputError
+        When ``name`` is empty, or taken and ``replace`` is false.
     """
     if not isinstance(name, str) or not name:
         raise InputError(f"scenario name must be a non-empty string, got {name!r}")
 
     def decorate(factory: ScenarioFactory) -> ScenarioFactory:
+        if name in _SCENARIOS and not replace and _SCENARIOS[name] is not factory:
+            raise InputError(
+                f"scenario {name!r} is already registered; pass replace=True to replace it"
+            )
         _SCENARIOS[name] = factory
         return factory
 
@@ -109,7 +127,6 @@ def register_scenario(name: str) -> Callable[[ScenarioFactory], ScenarioFactory]
 
 def scenarios() -> list[str]:
     """Names of the registered scenarios."""
-    _load_builtin()
     return sorted(_SCENARIOS)
 
 
@@ -121,7 +138,6 @@ def get_scenario(name: str, **params: Any) -> list[Case]:
     UnknownNameError
         When no scenario has that name.
     """
-    _load_builtin()
     if name not in _SCENARIOS:
         raise UnknownNameError(f"unknown scenario {name!r}; known: {', '.join(scenarios())}")
     cases = list(_SCENARIOS[name](**params))
@@ -132,9 +148,4 @@ def get_scenario(name: str, **params: Any) -> list[Case]:
         if not isinstance(case, Case):
             raise InputError(f"scenario {name!r} returned {type(case)!r}, not a Case")
     return cases
-
-
-def _load_builtin() -> None:
-    # The built-in scenarios register themselves on import.
-    from . import builtin  # noqa: F401
 

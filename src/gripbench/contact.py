@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from .contact_models import ContactModel, Frictionless, HardFinger, SoftFinger
+from .contact_models import ContactModel
 from .errors import InputError
 from .validation import UNIT_TOL, as_finite_array, as_unit_vector
 
@@ -45,7 +45,8 @@ class Contact:
         :func:`default_tangent` builds one.
     model : ContactModel
         :class:`~gripbench.Frictionless`, :class:`~gripbench.HardFinger` or
-        :class:`~gripbench.SoftFinger` (keyword only).
+        :class:`~gripbench.SoftFinger`, or any other :class:`~gripbench.ContactModel`
+        (keyword only).
     """
 
     position: np.ndarray
@@ -67,7 +68,7 @@ class Contact:
                 )
             o = o - dot * n
             o = o / np.linalg.norm(o)
-        if not isinstance(self.model, (Frictionless, HardFinger, SoftFinger)):
+        if not isinstance(self.model, ContactModel):
             raise InputError(
                 "model must be Frictionless(), HardFinger(mu) or SoftFinger(mu, mu_s, model), "
                 f"got {self.model!r}"

@@ -43,7 +43,7 @@ import numpy as np
 import pandas as pd
 from scipy.spatial import ConvexHull
 
-from .contact_models import HardFinger, SoftFinger
+from .contact_models import ContactModel
 from .errors import InputError
 from .validation import check_resolution
 
@@ -56,50 +56,44 @@ __all__ = [
     "volume_fraction",
 ]
 
-GeometryModel = HardFinger | SoftFinger
+
+def _check(model: ContactModel) -> None:
+    if not isinstance(model, ContactModel):
+        raise InputError(f"geometry needs a contact model, got {model!r}")
 
 
-def _check(model: GeometryModel) -> None:
-    if not isinstance(model, (HardFinger, SoftFinger)):
-        raise InputError(f"geometry needs a HardFinger or SoftFinger model, got {model!r}")
-    if isinstance(model, SoftFinger) and model.mu_s <= 0:
-        raise InputError("a soft finger's section is flat when mu_s = 0 (use HardFinger)")
+def section_vertices(model: ContactModel, J: int, K: int = 1) -> np.ndarray:
+    """The vertices ``t_jk`` of eq. (9): (l, 3) for a soft finger, (J, 2) for a hard one.
 
-
-def section_vertices(model: GeometryModel, J: int, K: int = 1) -> np.ndarray:
-    """The vertices ``t_jk`` of eq. (9): (l, 3) for a soft finger, (J, 2) for a hard one."""
+    See :meth:`~gripbench.ContactModel.section_vertices`.
+    """
     _check(model)
     J, K = check_resolution(J, K)
-    t = model.edges(J, K)[:, 1:]
-    return t[:, :2] if isinstance(model, HardFinger) else t
+    return model.section_vertices(J, K)
 
 
-def support(model: GeometryModel, directions: np.ndarray) -> np.ndarray:
-    """The support function ``h_S(a)`` of the exact section for each row of ``directions``."""
+def support(model: ContactModel, directions: np.ndarray) -> np.ndarray:
+    """The support function ``h_S(a)`` of the exact section for each row of ``directions``.
+
+    See :meth:`~gripbench.ContactModel.support`; rows of length 2 are directions in the
+    plane of a hard finger's disk.
+    """
     _check(model)
-    a = np.atleast_2d(np.asarray(directions, dtype=float))
-    radial = np.hypot(a[:, 0], a[:, 1])
-    if isinstance(model, HardFinger):
-        return model.mu * radial
-    if model.model == "elliptical":
-        return np.hypot(model.mu * radial, model.mu_s * a[:, 2])
-    return np.maximum(model.mu * radial, model.mu_s * np.abs(a[:, 2]))
+    model._require_section()
+    return model.support(np.atleast_2d(np.asarray(directions, dtype=float)))
 
 
-def exact_volume(model: GeometryModel) -> float:
+def exact_volume(model: ContactModel) -> float:
     """Volume of the exact section (area of the disk for a hard finger)."""
     _check(model)
-    if isinstance(model, HardFinger):
-        return float(np.pi * model.mu**2)
-    factor = 4.0 / 3.0 if model.model == "elliptical" else 2.0 / 3.0
-    return float(factor * np.pi * model.mu**2 * model.mu_s)
+    return model.section_volume()
 
 
-def _hull(model: GeometryModel, J: int, K: int) -> ConvexHull:
+def _hull(model: ContactModel, J: int, K: int) -> ConvexHull:
     return ConvexHull(section_vertices(model, J, K))
 
 
-def inscribed_ratio(model: GeometryModel, J: int, K: int = 1) -> float:
+def inscribed_ratio(model: ContactModel, J: int, K: int = 1) -> float:
     """The largest ``rho`` with ``rho S`` inside the polytope of the linearization."""
     hull = _hull(model, J, K)
     normals = hull.equations[:, :-1]  # unit outward normals a
@@ -107,24 +101,23 @@ def inscribed_ratio(model: GeometryModel, J: int, K: int = 1) -> float:
     return float(np.min(offsets / support(model, normals)))
 
 
-def volume_fraction(model: GeometryModel, J: int, K: int = 1) -> float:
+def volume_fraction(model: ContactModel, J: int, K: int = 1) -> float:
     """``vol(P) / vol(S)``: the polytope's share of the exact section."""
     return float(_hull(model, J, K).volume / exact_volume(model))
 
 
 def geometry_table(
-    models: dict[str, GeometryModel],
+    models: dict[str, ContactModel],
     Js: Iterable[int],
     Ks: Iterable[int] = (1,),
 ) -> pd.DataFrame:
     """The inscribed ratio ``rho`` and the volume fraction per model, ``J`` and ``K``.
 
-    ``K`` is used only for soft-elliptical models (the others get ``K = 1``).
+    ``K`` is used only for models it refines (soft-elliptical; the others get ``K = 1``).
     """
     rows = []
     for name, model in models.items():
-        refines_K = isinstance(model, SoftFinger) and model.model == "elliptical"
-        ks = sorted(set(Ks)) if refines_K else [1]
+        ks = sorted(set(Ks)) if model.refines_K else [1]
         for K in ks:
             for J in sorted(set(Js)):
                 rho = inscribed_ratio(model, J, K)

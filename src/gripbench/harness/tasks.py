@@ -26,7 +26,7 @@ import numpy as np
 
 from ..closure import force_closure
 from ..contact import Contact
-from ..contact_models import ContactModel, SoftFinger
+from ..contact_models import ContactModel
 from ..errors import GripbenchError, InputError, NotForceClosureError
 from ..grasp import Grasp
 from ..programs import backends as _backends
@@ -100,7 +100,7 @@ def is_exact(formulation: str) -> bool:
 
 def uses_K(grasp: Grasp) -> bool:
     """Whether ``K`` changes the linearization of ``grasp`` (some soft-elliptical contact)."""
-    return any(isinstance(m, SoftFinger) and m.model == "elliptical" for m in grasp.models)
+    return any(m.refines_K for m in grasp.models)
 
 
 @dataclass(frozen=True)

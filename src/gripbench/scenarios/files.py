@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from ..contact import Contact
-from ..contact_models import ContactModel, Frictionless, HardFinger, SoftFinger
+from ..contact_models import ContactModel, model_from_dict
 from ..errors import InputError
 from ..grasp import Grasp
 from ..validation import as_wrench_array
@@ -52,38 +52,9 @@ __all__ = [
 ]
 
 
-def model_from_dict(spec: Any) -> ContactModel:
-    """A contact model from its file description (a dict, or a bare type name)."""
-    if isinstance(spec, str):
-        spec = {"type": spec}
-    if not isinstance(spec, dict) or "type" not in spec:
-        raise InputError(f"a contact model needs a 'type', got {spec!r}")
-    kind = str(spec["type"]).lower()
-    friction = spec.get("friction", "linear")
-    if kind.startswith("soft-"):
-        kind, friction = "soft", kind.removeprefix("soft-")
-    try:
-        if kind == "frictionless":
-            return Frictionless()
-        if kind == "hard":
-            return HardFinger(spec["mu"])
-        if kind == "soft":
-            return SoftFinger(spec["mu"], spec["mu_s"], friction)
-    except KeyError as exc:
-        raise InputError(f"contact model {spec!r} misses {exc.args[0]!r}") from exc
-    raise InputError(
-        f"unknown contact model type {spec['type']!r}; use frictionless, hard, soft, "
-        "soft-linear or soft-elliptical"
-    )
-
-
 def model_to_dict(model: ContactModel) -> dict[str, Any]:
     """The file description of a contact model (inverse of :func:`model_from_dict`)."""
-    if isinstance(model, SoftFinger):
-        return {"type": "soft", "mu": model.mu, "mu_s": model.mu_s, "friction": model.model}
-    if isinstance(model, HardFinger):
-        return {"type": "hard", "mu": model.mu}
-    return {"type": "frictionless"}
+    return model.to_dict()
 
 
 def grasp_to_dict(grasp: Grasp) -> dict[str, Any]:

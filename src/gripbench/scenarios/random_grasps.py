@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..closure import force_closure
-from ..contact_models import ContactModel, HardFinger, SoftFinger
+from ..contact_models import ContactModel, model_from_dict
 from ..errors import InputError, UnknownNameError
 from ..grasp import Grasp
 
@@ -85,10 +85,12 @@ class RandomGeometry:
         )
 
 
+_FILE_TYPE = {"hard": "hard", "linear": "soft-linear", "elliptical": "soft-elliptical"}
+"""The contact-model file type of each per-contact random-grasp model name."""
+
+
 def _make_model(kind: str, mu: float, mu_s: float) -> ContactModel:
-    if kind == "hard":
-        return HardFinger(float(mu))
-    return SoftFinger(float(mu), float(mu_s), kind)
+    return model_from_dict({"type": _FILE_TYPE[kind], "mu": float(mu), "mu_s": float(mu_s)})
 
 
 def _unit(v: np.ndarray) -> np.ndarray:

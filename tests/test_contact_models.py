@@ -109,3 +109,104 @@ def test_bad_resolution_raises_input_error(J, K):
 def test_models_are_immutable():
     with pytest.raises(AttributeError):
         HARD.mu = 1.0  # type: ignore[misc]
+
+
+ALL_MODELS = [gb.Frictionless(), HARD, SOFT_L, SOFT_E, gb.SoftFinger(0.3, 0.0, "elliptical")]
+
+
+def _boundary_samples(model, n: int = 400) -> np.ndarray:
+    """Points of the exact section's boundary (its extreme points), sampled densely."""
+    theta = 2 * np.pi * np.arange(n) / n
+    if isinstance(model, gb.Frictionless):
+        return np.zeros((1, 3))
+    rim = np.column_stack([model.mu * np.cos(theta), model.mu * np.sin(theta), np.zeros(n)])
+    if isinstance(model, gb.HardFinger) or model.mu_s == 0:
+        return rim
+    if model.model == "linear":  # extreme points: the rim circle and the two poles
+        return np.vstack([rim, [[0, 0, model.mu_s], [0, 0, -model.mu_s]]])
+    phi = np.linspace(-np.pi / 2, np.pi / 2, n // 2)
+    T, P = np.meshgrid(theta, phi)
+    return np.column_stack([(model.mu * np.cos(T) * np.cos(P)).ravel(),
+                            (model.mu * np.sin(T) * np.cos(P)).ravel(),
+                            (model.mu_s * np.sin(P)).ravel()])
+
+
+@pytest.mark.parametrize("model", ALL_MODELS, ids=lambda m: m.label)
+def test_support_function_matches_the_maximum_over_the_boundary(model):
+    c = np.random.default_rng(3).normal(size=(50, 3)) * [1.0, 2.0, 5.0]
+    sampled = (c @ _boundary_samples(model).T).max(axis=1)
+    sigma = model.support(c)
+    assert sigma.shape == (50,)
+    assert np.all(sigma >= sampled - 1e-12)
+    np.testing.assert_allclose(sigma, sampled, rtol=2e-4, atol=1e-12)
+    np.testing.assert_allclose(model.support(3.0 * c), 3.0 * sigma)  # positively homogeneous
+    assert model.support(c[0]).shape == ()
+
+
+@pytest.mark.parametrize("model", [SOFT_L, SOFT_E], ids=lambda m: m.label)
+def test_support_function_matches_an_socp(model):
+    import cvxpy as cp
+    c = np.array([0.3, -1.2, 2.5])
+    f = cp.Variable(4)
+    cons = [f[0] == 1]
+    if model.model == "linear":
+        cons.append(cp.norm(f[1:3]) / model.mu + cp.abs(f[3]) / model.mu_s <= f[0])
+    else:
+        cons.append(cp.norm(cp.hstack([f[1] / model.mu, f[2] / model.mu, f[3] / model.mu_s]))
+                    <= f[0])
+    value = cp.Problem(cp.Maximize(c @ f[1:]), cons).solve(solver="CLARABEL")
+    assert model.support(c) == pytest.approx(value, rel=1e-6)
+
+
+@pytest.mark.parametrize("model", [HARD, SOFT_L, SOFT_E], ids=lambda m: m.label)
+def test_section_volume_is_the_limit_of_the_inscribed_polytopes(model):
+    from scipy.spatial import ConvexHull
+
+    fine = ConvexHull(model.section_vertices(256, 64)).volume
+    assert fine < model.section_volume() < fine * 1.002
+
+
+def test_flat_or_point_sections_have_no_volume():
+    for model in (gb.Frictionless(), gb.SoftFinger(0.3, 0.0)):
+        with pytest.raises(gb.InputError):
+            model.section_volume()
+
+
+def test_only_the_elliptical_model_is_refined_by_K():
+    assert [m.refines_K for m in ALL_MODELS] == [False, False, False, True, True]
+    for model in ALL_MODELS:
+        assert (model.n_edges(6, 3) != model.n_edges(6, 1)) == model.refines_K
+
+
+@pytest.mark.parametrize("model", ALL_MODELS, ids=lambda m: m.label)
+def test_file_description_round_trips(model):
+    spec = model.to_dict()
+    back = gb.contact_models.model_from_dict(spec)
+    assert back == model and type(back) is type(model)
+
+
+def test_file_types_and_bad_descriptions():
+    from_dict = gb.contact_models.model_from_dict
+    assert from_dict({"type": "soft-elliptical", "mu": 0.3, "mu_s": 0.5}) == SOFT_E
+    assert from_dict("frictionless") == gb.Frictionless()
+    for bad in ({"type": "glue"}, {"mu": 0.3}, {"type": "hard"}, {"type": "soft-cubic",
+                "mu": 0.3, "mu_s": 0.1}, 3):
+        with pytest.raises(gb.InputError):
+            from_dict(bad)
+
+
+def test_friction_is_an_alias_of_model():
+    alias = gb.SoftFinger(0.3, 0.5, friction="elliptical")
+    assert alias == SOFT_E and alias.friction == alias.model == "elliptical"
+    assert gb.SoftFinger(0.3, 0.5, "linear", friction="linear") == SOFT_L
+    assert gb.SoftFinger(0.3, 0.5) == SOFT_L
+    with pytest.raises(gb.InputError, match="friction"):
+        gb.SoftFinger(0.3, 0.5, "linear", friction="elliptical")
+
+
+def test_models_pickle_and_hash():
+    import pickle
+
+    for model in ALL_MODELS:
+        assert pickle.loads(pickle.dumps(model)) == model
+    assert len({SOFT_L, gb.SoftFinger(0.3, 0.5, "linear"), SOFT_E}) == 2

@@ -65,7 +65,6 @@ def test_console_script_help():
 
 
 def test_speed_passes_its_arguments_through(capsys):
-    pytest.importorskip("gripbench.speed")
     with pytest.raises(SystemExit) as done:
         main(["speed", "--help"])
     assert done.value.code == 0

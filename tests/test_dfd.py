@@ -9,7 +9,6 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 import gripbench as gb
-from factories import random_sphere_grasp, random_wrenches, square_grasp
 
 MODELS = {
     "soft-linear": gb.SoftFinger(0.2, 0.4, "linear"),
@@ -36,7 +35,9 @@ def test_polar_and_primal_lp_agree_on_the_flask_trajectory(model, K):
 
 
 @pytest.mark.parametrize("seed", range(6))
-def test_polar_and_primal_lp_agree_on_random_mixed_grasps(seed):
+def test_polar_and_primal_lp_agree_on_random_mixed_grasps(
+    random_sphere_grasp, random_wrenches, seed,
+):
     rng = np.random.default_rng(seed)
     m = int(rng.integers(3, 9))
     pool = [gb.HardFinger(0.6), gb.SoftFinger(0.4, 0.05), gb.SoftFinger(0.5, 0.1, "elliptical"),
@@ -50,7 +51,7 @@ def test_polar_and_primal_lp_agree_on_random_mixed_grasps(seed):
     np.testing.assert_allclose(polar, primal, rtol=1e-9)
 
 
-def test_pinv_step_fails_on_a_symmetric_face_while_the_default_recovers():
+def test_pinv_step_fails_on_a_symmetric_face_while_the_default_recovers(square_grasp):
     grasp = square_grasp(gb.SoftFinger(0.5, 0.2))
     w_ext = np.array([-1.0, -1.0, 0.0, 0.0, 0.0, -1.0])
     paper = gb.solve(grasp, w_ext, "polar_lp", J=8, K=1, recovery="pinv")
@@ -68,13 +69,13 @@ def test_pinv_step_fails_on_a_symmetric_face_while_the_default_recovers():
     assert nnls.found and nnls.total_normal_force == pytest.approx(primal.total_normal_force)
 
 
-def test_dfd_refuses_a_grasp_that_is_not_force_closure():
+def test_dfd_refuses_a_grasp_that_is_not_force_closure(square_grasp):
     grasp = square_grasp(gb.Frictionless())
     with pytest.raises(gb.NotForceClosureError, match="not force-closure"):
         gb.compile(grasp, "polar_lp", J=4, K=1)
 
 
-def test_unresistible_wrench_is_unbalanceable_in_both_lps():
+def test_unresistible_wrench_is_unbalanceable_in_both_lps(square_grasp):
     grasp = square_grasp(gb.Frictionless())
     w_ext = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])  # frictionless planar contacts: no f_z
     for problem in (gb.compile(grasp, "polar_lp", J=4, require_force_closure=False),
@@ -87,7 +88,7 @@ def test_unresistible_wrench_is_unbalanceable_in_both_lps():
     assert ok.found and ok.total_normal_force == pytest.approx(1.0)
 
 
-def test_solver_failure_is_reported_distinctly():
+def test_solver_failure_is_reported_distinctly(square_grasp):
     grasp = square_grasp(gb.SoftFinger(0.5, 0.2))
     w_ext = np.array([0.3, -1.0, 0.2, 0.1, 0.0, -0.4])
     for form in ("polar_lp", "primal_lp"):
@@ -101,7 +102,7 @@ def test_solver_failure_is_reported_distinctly():
     [(np.ones(5), "shape"), (np.full(6, np.nan), "finite"), ([1, 2, 3, 4, 5, np.inf], "finite"),
      ("up", "numeric")],
 )
-def test_bad_wrenches_raise_input_error(w_ext, match):
+def test_bad_wrenches_raise_input_error(square_grasp, w_ext, match):
     problem = gb.compile(square_grasp(gb.SoftFinger(0.5, 0.2)), "polar_lp", J=4)
     with pytest.raises(gb.InputError, match=match):
         problem.solve(w_ext)
@@ -109,7 +110,7 @@ def test_bad_wrenches_raise_input_error(w_ext, match):
         problem.solve_many(np.ones((3, 7)))
 
 
-def test_unknown_names_raise():
+def test_unknown_names_raise(square_grasp):
     grasp = square_grasp(gb.SoftFinger(0.5, 0.2))
     with pytest.raises(gb.UnknownNameError, match="unknown formulation"):
         gb.compile(grasp, "simplex")
@@ -124,8 +125,9 @@ def test_unknown_names_raise():
 PROPERTY = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
-def _random_case(seed: int, model_name: str, J: int = 4, K: int = 2):
+def _random_case(builders, seed: int, model_name: str, J: int = 4, K: int = 2):
     """A random grasp that is force-closure at (J, K), hence at every nested refinement."""
+    random_sphere_grasp, random_wrenches = builders
     rng = np.random.default_rng(seed)
     grasp = random_sphere_grasp(rng, int(rng.integers(3, 6)), MODELS[model_name], J=J, K=K)
     return rng, grasp, random_wrenches(rng, 4)
@@ -134,8 +136,10 @@ def _random_case(seed: int, model_name: str, J: int = 4, K: int = 2):
 @PROPERTY
 @given(seed=st.integers(0, 2**31), model=st.sampled_from(sorted(MODELS)),
        rotvec=st.tuples(*[st.floats(-3, 3)] * 3), shift=st.tuples(*[st.floats(-5, 5)] * 3))
-def test_optimum_is_invariant_under_a_rigid_motion(seed, model, rotvec, shift):
-    _, grasp, wrenches = _random_case(seed, model)
+def test_optimum_is_invariant_under_a_rigid_motion(
+    random_sphere_grasp, random_wrenches, seed, model, rotvec, shift,
+):
+    _, grasp, wrenches = _random_case((random_sphere_grasp, random_wrenches), seed, model)
     R, p = Rotation.from_rotvec(rotvec).as_matrix(), np.array(shift)
     moved = grasp.moved(R, p)
     force = wrenches[:, :3] @ R.T
@@ -148,8 +152,10 @@ def test_optimum_is_invariant_under_a_rigid_motion(seed, model, rotvec, shift):
 @PROPERTY
 @given(seed=st.integers(0, 2**31), model=st.sampled_from(sorted(MODELS)),
        J=st.sampled_from([3, 4, 5, 6]), K=st.sampled_from([1, 2, 3]))
-def test_optimum_never_rises_when_J_or_K_doubles(seed, model, J, K):
-    _, grasp, wrenches = _random_case(seed, model, J, K)
+def test_optimum_never_rises_when_J_or_K_doubles(
+    random_sphere_grasp, random_wrenches, seed, model, J, K,
+):
+    _, grasp, wrenches = _random_case((random_sphere_grasp, random_wrenches), seed, model, J, K)
     coarse, _ = optima(gb.compile(grasp, "primal_lp", J=J, K=K), wrenches)
     finer_j, _ = optima(gb.compile(grasp, "primal_lp", J=2 * J, K=K), wrenches)
     finer_k, _ = optima(gb.compile(grasp, "primal_lp", J=J, K=2 * K), wrenches)
@@ -160,8 +166,10 @@ def test_optimum_never_rises_when_J_or_K_doubles(seed, model, J, K):
 @PROPERTY
 @given(seed=st.integers(0, 2**31), model=st.sampled_from(sorted(MODELS)),
        recovery=st.sampled_from(["auto", "duals", "nnls"]))
-def test_forces_always_lie_in_the_exact_cones(seed, model, recovery):
-    _, grasp, wrenches = _random_case(seed, model, J=5, K=2)
+def test_forces_always_lie_in_the_exact_cones(
+    random_sphere_grasp, random_wrenches, seed, model, recovery,
+):
+    _, grasp, wrenches = _random_case((random_sphere_grasp, random_wrenches), seed, model, J=5, K=2)
     _, sols = optima(gb.compile(grasp, "polar_lp", J=5, K=2, recovery=recovery), wrenches)
     for sol, w_ext in zip(sols, wrenches):
         scale = sol.total_normal_force

@@ -9,7 +9,6 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 import gripbench as gb
-from _grasps import KINDS, antipodal, flask_grasp, random_grasp, random_wrenches, tilted_tripod
 from gripbench.exact_closure import exact_force_closure_margin, transmitted_wrenches
 
 
@@ -18,7 +17,7 @@ def margin(grasp: gb.Grasp) -> float:
 
 
 @pytest.mark.parametrize("model", ["linear", "elliptical"])
-def test_equal_shares_balance_gives_margin_one(model):
+def test_equal_shares_balance_gives_margin_one(flask_grasp, antipodal, model):
     # f_i = e_n / m balances for the flask and for two antipodal soft fingers, so the
     # largest normal shift is t = 1/m and the margin m t = 1.
     assert margin(flask_grasp(model)) == pytest.approx(1.0, abs=1e-6)
@@ -29,7 +28,7 @@ def test_equal_shares_balance_gives_margin_one(model):
 @settings(max_examples=25, deadline=None)
 @given(tilt=st.floats(0.0, 1.2), mu=st.floats(0.1, 1.5),
        kind=st.sampled_from(["hard", "linear", "elliptical"]))
-def test_tilted_tripod_closed_form(tilt, mu, kind):
+def test_tilted_tripod_closed_form(antipodal, tilted_tripod, tilt, mu, kind):
     # Three contacts at 120 degrees with normals tilted up by `tilt`: by symmetry the best
     # forces are equal, f_n = 1/3 and f_o = -f_n tan(tilt) (vertical balance), so
     # f - t e_n is in the cone for t = f_n (1 - tan(tilt) / mu): margin 1 - tan(tilt) / mu.
@@ -42,13 +41,15 @@ def test_tilted_tripod_closed_form(tilt, mu, kind):
 
 
 @pytest.mark.parametrize(
-    "grasp",
-    [antipodal(gb.HardFinger(0.5)), antipodal(gb.Frictionless()),
-     antipodal(gb.SoftFinger(0.5, 0.0)),
-     gb.Grasp.from_arrays([(-1, 0, 0)], [(1, 0, 0)], gb.Frictionless())],
+    "make",
+    [lambda antipodal: antipodal(gb.HardFinger(0.5)),
+     lambda antipodal: antipodal(gb.Frictionless()),
+     lambda antipodal: antipodal(gb.SoftFinger(0.5, 0.0)),
+     lambda _: gb.Grasp.from_arrays([(-1, 0, 0)], [(1, 0, 0)], gb.Frictionless())],
     ids=["two-hard", "two-frictionless", "two-soft-no-spin", "one-frictionless"],
 )
-def test_rank_deficient_grasps_are_not_closure(grasp):
+def test_rank_deficient_grasps_are_not_closure(antipodal, make):
+    grasp = make(antipodal)
     assert np.linalg.matrix_rank(transmitted_wrenches(grasp)) < 6
     assert margin(grasp) == 0.0
     assert not gb.force_closure(grasp, exact=True)
@@ -80,7 +81,7 @@ def test_six_frictionless_contacts_cannot_balance_at_all():
     assert margin(grasp) == -np.inf
 
 
-def test_units_and_frame_invariance():
+def test_units_and_frame_invariance(flask_grasp, tilted_tripod):
     grasp = flask_grasp("elliptical")
     base = exact_force_closure_margin(tilted_tripod(gb.SoftFinger(0.4, 0.05), 0.25))
     # metres instead of millimetres: positions and mu_s (a length) scale together
@@ -92,12 +93,12 @@ def test_units_and_frame_invariance():
 
 
 @pytest.mark.parametrize("seed", range(12))
-def test_agrees_with_linearized_test(seed):
+def test_agrees_with_linearized_test(random_mixed_grasp, random_wrenches, seed):
     # A linearized yes implies an exact yes, and quantitatively the exact margin is at
     # least (m min_i l_i / N) times the linearized margin (module docstring).
     rng = np.random.default_rng(100 + seed)
     m = int(rng.integers(2, 6))
-    grasp = random_grasp(rng, m, KINDS)
+    grasp = random_mixed_grasp(rng, m)
     J = 6
     lin = gb.force_closure_margin(grasp, J=J, K=1)
     exact = margin(grasp)
@@ -107,12 +108,12 @@ def test_agrees_with_linearized_test(seed):
         assert exact > 0
         assert exact >= factor * lin - 1e-6
     if exact > 1e-6:  # an exact yes: every wrench must be balanceable in the exact cones
-        wrenches = random_wrenches(seed, 4)
+        wrenches = random_wrenches(seed, 4, torque_scale=50.0)
         sols = gb.compile(grasp, "socp").solve_many(wrenches)
         assert all(s.found for s in sols)
 
 
-def test_exact_yes_where_coarse_linearization_says_no():
+def test_exact_yes_where_coarse_linearization_says_no(tilted_tripod):
     # Tilt between atan(mu cos(pi/3)) and atan(mu): the J = 3 triangle does not reach the
     # needed friction in every direction, the exact cone does.
     mu = 0.5

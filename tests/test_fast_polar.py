@@ -9,7 +9,6 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 import gripbench as gb
-from factories import random_sphere_grasp, random_wrenches, square_grasp
 from gripbench.programs import default_backend
 from gripbench.programs._dual_simplex import basis_from_vertex, certify, dual_simplex
 from gripbench.programs.fast_polar import ROUTE_NAMES, FastPolarLP
@@ -85,7 +84,9 @@ def test_auto_picks_facets_for_the_flask_and_the_active_set_for_many_primitives(
 
 @pytest.mark.parametrize("seed", range(8))
 @pytest.mark.parametrize("method", METHODS)
-def test_random_mixed_grasps_match_the_primal_lp(seed, method):
+def test_random_mixed_grasps_match_the_primal_lp(
+    random_sphere_grasp, random_wrenches, seed, method,
+):
     rng = np.random.default_rng(100 + seed)
     m = int(rng.integers(3, 7))
     pool = [gb.HardFinger(0.6), gb.SoftFinger(0.4, 0.05), gb.SoftFinger(0.5, 0.1, "elliptical"),
@@ -113,7 +114,7 @@ def _ridge_wrenches(grasp, J, rng):
 
 
 @pytest.mark.parametrize("method", METHODS)
-def test_degenerate_faces_of_a_symmetric_four_finger_grasp(method):
+def test_degenerate_faces_of_a_symmetric_four_finger_grasp(square_grasp, random_wrenches, method):
     grasp = square_grasp(SOFT)
     on_face = np.array([-1.0, -1.0, 0.0, 0.0, 0.0, -1.0])
     paper = gb.solve(grasp, on_face, "polar_lp", J=8, K=1)
@@ -174,14 +175,14 @@ def test_any_wrench_matches_the_primal_lp(w, method, single):
     assert np.all(sol.coefficients >= 0)
 
 
-def test_zero_wrench_needs_no_force():
+def test_zero_wrench_needs_no_force(square_grasp):
     fast = gb.compile(square_grasp(SOFT), "polar_lp", "fast", J=6, K=1)
     sol = fast.solve(np.zeros(6))
     assert sol.found and sol.total_normal_force == 0.0
     assert np.all(sol.forces == 0.0)
 
 
-def test_solve_many_assigns_the_amortized_time():
+def test_solve_many_assigns_the_amortized_time(square_grasp, random_wrenches):
     fast = gb.compile(square_grasp(SOFT), "polar_lp", "fast", J=6, K=1)
     sols = fast.solve_many(random_wrenches(np.random.default_rng(3), 25))
     times = {s.solve_time for s in sols}
@@ -190,7 +191,9 @@ def test_solve_many_assigns_the_amortized_time():
     assert fast.solve_many(np.empty((0, 6))) == []
 
 
-def test_a_tight_pivot_limit_falls_back_to_highs_and_stays_exact():
+def test_a_tight_pivot_limit_falls_back_to_highs_and_stays_exact(
+    random_sphere_grasp, random_wrenches,
+):
     rng = np.random.default_rng(11)
     grasp = random_sphere_grasp(rng, 5, SOFT, J=6)
     wrenches = random_wrenches(rng, 30)
@@ -202,7 +205,7 @@ def test_a_tight_pivot_limit_falls_back_to_highs_and_stays_exact():
     assert "highs" in routes  # random wrenches are far apart: one pivot is not enough
 
 
-def test_not_force_closure_is_refused():
+def test_not_force_closure_is_refused(square_grasp):
     with pytest.raises(gb.NotForceClosureError, match="not force-closure"):
         gb.compile(square_grasp(gb.Frictionless()), "polar_lp", "fast", J=4)
 
@@ -212,7 +215,7 @@ def test_not_force_closure_is_refused():
     [({"method": "simplex"}, "method"), ({"max_pivots": 0}, "max_pivots"),
      ({"pool_capacity": -1}, "pool_capacity"), ({"J": 2}, "J")],
 )
-def test_bad_options_raise_input_error(options, match):
+def test_bad_options_raise_input_error(square_grasp, options, match):
     with pytest.raises(gb.InputError, match=match):
         gb.compile(square_grasp(SOFT), "polar_lp", "fast", **options)
 
@@ -221,7 +224,7 @@ def test_bad_options_raise_input_error(options, match):
     "w_ext, match",
     [(np.ones(5), "shape"), (np.full(6, np.nan), "finite"), ("up", "numeric")],
 )
-def test_bad_wrenches_raise_input_error(w_ext, match):
+def test_bad_wrenches_raise_input_error(square_grasp, w_ext, match):
     fast = gb.compile(square_grasp(SOFT), "polar_lp", "fast", J=4)
     with pytest.raises(gb.InputError, match=match):
         fast.solve(w_ext)
@@ -234,7 +237,9 @@ def test_bad_wrenches_raise_input_error(w_ext, match):
 # ------------------------------------------------------- the pieces: simplex, verification
 
 
-def test_dual_simplex_reaches_the_optimum_from_any_facet_with_either_rule():
+def test_dual_simplex_reaches_the_optimum_from_any_facet_with_either_rule(
+    random_sphere_grasp, random_wrenches,
+):
     rng = np.random.default_rng(5)
     grasp = random_sphere_grasp(rng, 4, SOFT, J=6)
     fast = gb.compile(grasp, "polar_lp", "fast", J=6, K=1, method="facets")
@@ -251,7 +256,7 @@ def test_dual_simplex_reaches_the_optimum_from_any_facet_with_either_rule():
             assert zs @ res.u == pytest.approx(ref, rel=1e-9)
 
 
-def test_basis_from_vertex_and_infeasible_wrench():
+def test_basis_from_vertex_and_infeasible_wrench(square_grasp):
     fast = gb.compile(square_grasp(SOFT), "polar_lp", "fast", J=6, K=1, method="facets")
     u = fast.facets.u[0]
     basis = basis_from_vertex(fast.Ws, u)
@@ -263,7 +268,7 @@ def test_basis_from_vertex_and_infeasible_wrench():
     assert not res.optimal and "infeasible" in res.message
 
 
-def _forces_cases(rng):
+def _forces_cases(random_sphere_grasp, random_wrenches, rng):
     grasp = random_sphere_grasp(rng, 4, [SOFT, gb.HardFinger(0.6), gb.SoftFinger(
         0.3, 0.1, "elliptical"), gb.Frictionless()], J=6)
     primal = gb.compile(grasp, "primal_lp", J=6, K=1)
@@ -279,8 +284,10 @@ def _forces_cases(rng):
     return grasp, wrenches, forces, lam
 
 
-def test_batch_verification_agrees_with_verify_forces():
-    grasp, wrenches, forces, lam = _forces_cases(np.random.default_rng(2))
+def test_batch_verification_agrees_with_verify_forces(random_sphere_grasp, random_wrenches):
+    grasp, wrenches, forces, lam = _forces_cases(
+        random_sphere_grasp, random_wrenches, np.random.default_rng(2)
+    )
     batch = verify_batch(grasp, wrenches, forces, lam)
     verifier = Verifier(grasp)
     verdicts = []
@@ -301,7 +308,7 @@ def test_batch_verification_agrees_with_verify_forces():
     assert any(verdicts) and not all(verdicts)  # both verdicts were exercised
 
 
-def test_rejected_forces_get_the_reasons_of_verify_forces():
+def test_rejected_forces_get_the_reasons_of_verify_forces(square_grasp):
     fast = gb.compile(square_grasp(SOFT), "polar_lp", "fast", J=6, K=1)
     strict = FastPolarLP(square_grasp(SOFT), J=6, K=1,
                          tolerances=gb.Tolerances(residual=-1.0))  # nothing can pass

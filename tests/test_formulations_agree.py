@@ -8,7 +8,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import gripbench as gb
-from _grasps import KINDS, antipodal, random_fc_grasp, random_wrenches
 
 REL = 1e-6
 
@@ -31,9 +30,9 @@ def test_cvxpy_and_clarabel_agree_on_the_flask(flask):
 
 
 @pytest.mark.parametrize("seed", range(6))
-def test_cvxpy_and_clarabel_agree_on_random_grasps(seed):
+def test_cvxpy_and_clarabel_agree_on_random_grasps(random_fc_grasp, random_wrenches, seed):
     grasp = random_fc_grasp(seed, m=int(3 + seed % 3))
-    wrenches = random_wrenches(seed, 6)
+    wrenches = random_wrenches(seed, 6, torque_scale=50.0)
     direct = gb.compile(grasp, "socp", "clarabel").solve_many(wrenches)
     modelled = gb.compile(grasp, "socp", "cvxpy").solve_many(wrenches)
     np.testing.assert_allclose(totals(modelled), totals(direct), rtol=REL)
@@ -54,9 +53,9 @@ def test_lp_never_below_exact_on_the_flask(model, J, K):
 
 
 @pytest.mark.parametrize("seed", range(8))
-def test_lp_never_below_exact_on_random_grasps(seed):
+def test_lp_never_below_exact_on_random_grasps(random_fc_grasp, random_wrenches, seed):
     grasp = random_fc_grasp(1000 + seed, m=int(3 + seed % 3))
-    wrenches = random_wrenches(seed, 8)
+    wrenches = random_wrenches(seed, 8, torque_scale=50.0)
     exact = totals(gb.compile(grasp, "socp").solve_many(wrenches))
     for J, K in [(6, 1), (12, 2)]:
         lp = totals(gb.compile(grasp, "primal_lp", J=J, K=K).solve_many(wrenches))
@@ -86,9 +85,11 @@ def test_linearized_forces_lie_in_the_exact_cones(flask, formulation):
 
 
 @pytest.mark.parametrize("seed", range(4))
-def test_mixed_contact_grasps_solve_in_all_four_formulations(seed):
-    grasp = random_fc_grasp(2000 + seed, m=5, kinds=KINDS)
-    wrenches = random_wrenches(seed, 5)
+def test_mixed_contact_grasps_solve_in_all_four_formulations(
+    random_fc_grasp, random_wrenches, seed,
+):
+    grasp = random_fc_grasp(2000 + seed, m=5)
+    wrenches = random_wrenches(seed, 5, torque_scale=50.0)
     J, K = 8, 2
     results = {
         "polar_lp": gb.compile(grasp, "polar_lp", J=J, K=K).solve_many(wrenches),
@@ -105,15 +106,16 @@ def test_mixed_contact_grasps_solve_in_all_four_formulations(seed):
 
 
 OUTSIDE = [
-    pytest.param(antipodal(gb.Frictionless()), [0, 1.0, 0, 0, 0, 0], id="frictionless-side"),
-    pytest.param(antipodal(gb.HardFinger(0.5)), [0, 0, 0, 2.0, 0, 0], id="hard-axis-twist"),
-    pytest.param(antipodal(gb.SoftFinger(0.5, 0.0, "elliptical")), [0, 0, 0, 1.0, 0, 0],
+    pytest.param(gb.Frictionless(), [0, 1.0, 0, 0, 0, 0], id="frictionless-side"),
+    pytest.param(gb.HardFinger(0.5), [0, 0, 0, 2.0, 0, 0], id="hard-axis-twist"),
+    pytest.param(gb.SoftFinger(0.5, 0.0, "elliptical"), [0, 0, 0, 1.0, 0, 0],
                  id="soft-no-spin-twist"),
 ]
 
 
-@pytest.mark.parametrize(("grasp", "w"), OUTSIDE)
-def test_wrench_outside_the_exact_cone_is_unbalanceable_everywhere(grasp, w):
+@pytest.mark.parametrize(("model", "w"), OUTSIDE)
+def test_wrench_outside_the_exact_cone_is_unbalanceable_everywhere(antipodal, model, w):
+    grasp = antipodal(model)
     problems = [
         gb.compile(grasp, "polar_lp", require_force_closure=False),
         gb.compile(grasp, "primal_lp"),
@@ -149,7 +151,7 @@ def test_inside_the_exact_cone_but_outside_the_polyhedral_one():
 @settings(max_examples=25, deadline=None)
 @given(F=st.floats(0.1, 50.0), theta=st.floats(0.0, 2 * np.pi), mu=st.floats(0.1, 1.2),
        J=st.integers(3, 16))
-def test_lp_on_antipodal_squeeze_matches_the_polygon_closed_form(F, theta, mu, J):
+def test_lp_on_antipodal_squeeze_matches_the_polygon_closed_form(antipodal, F, theta, mu, J):
     # Each finger carries half the tangential force in direction phi of its (o, t) frame;
     # the inscribed J-gon reaches mu cos(pi/J) / cos(delta) there, delta the angle to the
     # middle of its edge. The two fingers see mirrored angles (the J-gon is symmetric).

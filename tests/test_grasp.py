@@ -7,7 +7,6 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 import gripbench as gb
-from factories import flask_like, random_sphere_grasp
 
 SOFT = gb.SoftFinger(mu=0.2, mu_s=0.4)
 
@@ -59,12 +58,12 @@ def test_primitive_wrenches_are_G_times_edges(J, K):
         np.testing.assert_allclose(lin.W[:, col], expected, rtol=0, atol=1e-14)
 
 
-def test_flask_has_36_primitive_wrenches_at_J10_K1():
-    assert flask_like(SOFT).primitive_wrenches(J=10, K=1).shape == (6, 36)
+def test_flask_has_36_primitive_wrenches_at_J10_K1(flask_grasp):
+    assert flask_grasp(SOFT).primitive_wrenches(J=10, K=1).shape == (6, 36)
 
 
-def test_forces_from_coefficients_reproduce_W_lambda():
-    grasp = flask_like(gb.SoftFinger(0.2, 0.4, "elliptical"))
+def test_forces_from_coefficients_reproduce_W_lambda(flask_grasp):
+    grasp = flask_grasp(gb.SoftFinger(0.2, 0.4, "elliptical"))
     lin = grasp.linearize(6, 2)
     lam = np.random.default_rng(3).uniform(0, 1, lin.n_primitives)
     forces = lin.forces(lam)
@@ -75,7 +74,7 @@ def test_forces_from_coefficients_reproduce_W_lambda():
         assert forces[i, 0] == pytest.approx(lam[lin.contact_of_column == i].sum())
 
 
-def test_moved_grasp_transforms_wrenches_as_a_rigid_motion():
+def test_moved_grasp_transforms_wrenches_as_a_rigid_motion(random_sphere_grasp):
     rng = np.random.default_rng(0)
     grasp = random_sphere_grasp(rng, 4, gb.HardFinger(0.6))
     R = Rotation.from_rotvec([0.3, -0.5, 0.9]).as_matrix()
@@ -107,15 +106,29 @@ def test_bad_contacts_raise_input_error(kwargs, match):
         gb.Contact(**args)
 
 
-def test_bad_grasps_raise_input_error():
+def test_bad_grasps_raise_input_error(flask_grasp):
     with pytest.raises(gb.InputError, match="at least one"):
         gb.Grasp([])
     with pytest.raises(gb.InputError, match=r"gripbench\.Contact"):
         gb.Grasp([(0, 0, 0)])
-    grasp = flask_like(SOFT)
+    grasp = flask_grasp(SOFT)
     with pytest.raises(gb.InputError, match="rotation"):
         grasp.moved(np.diag([1.0, 1.0, -1.0]), np.zeros(3))
     with pytest.raises(gb.InputError, match="shape"):
         grasp.linearize(10, 1).forces(np.ones(5))
     with pytest.raises(gb.InputError, match="shape"):
         grasp.wrench(np.ones((2, 4)))
+
+
+def test_grasp_pickles_without_its_caches():
+    import pickle
+
+    grasp = gb.scenarios.whirling_flask("elliptical").grasp
+    W = grasp.primitive_wrenches(16, 8)
+    G = grasp.grasp_matrix()
+    clone = pickle.loads(pickle.dumps(grasp))
+    assert clone is not grasp and len(pickle.dumps(grasp)) < W.nbytes
+    np.testing.assert_array_equal(clone.primitive_wrenches(16, 8), W)
+    np.testing.assert_array_equal(clone.grasp_matrix(), G)
+    assert clone.models == grasp.models
+    assert clone.linearize(16, 8) is clone.linearize(16, 8)  # cached again after unpickling

@@ -7,7 +7,6 @@ import pytest
 import qpsolvers
 
 import gripbench as gb
-from _grasps import antipodal, random_fc_grasp, random_wrenches
 
 
 @pytest.fixture(scope="module")
@@ -73,9 +72,9 @@ def test_qp_pays_for_its_objective_but_stays_in_the_cones(flask):
 
 
 @pytest.mark.parametrize("seed", range(4))
-def test_random_grasps(seed):
+def test_random_grasps(random_fc_grasp, random_wrenches, seed):
     grasp = random_fc_grasp(seed)
-    wrenches = random_wrenches(seed, 5)
+    wrenches = random_wrenches(seed, 5, torque_scale=50.0)
     qp = gb.compile(grasp, "qp", J=6).solve_many(wrenches)
     lp = gb.compile(grasp, "primal_lp", J=6).solve_many(wrenches)
     for q, p in zip(qp, lp):
@@ -83,7 +82,7 @@ def test_random_grasps(seed):
         assert q.total_normal_force >= p.total_normal_force * (1 - 1e-7)
 
 
-def test_infeasible_wrench_is_unbalanceable():
+def test_infeasible_wrench_is_unbalanceable(antipodal):
     # Two hard fingers cannot resist a torque about the line through them.
     grasp = antipodal(gb.HardFinger(0.5))
     sol = gb.solve(grasp, [0, 0, 0, 1.0, 0, 0], "qp")

@@ -71,7 +71,6 @@ def test_random_grasps_are_force_closure(m, model):
 
 @pytest.mark.parametrize("model", ["linear", "elliptical", "mixed"])
 def test_random_grasps_pass_the_exact_test(model):
-    pytest.importorskip("gripbench.exact_closure")
     for m in (2, 3, 10):
         grasp = random_grasp(m, np.random.default_rng(m), model=model)
         assert gb.force_closure(grasp, exact=True)  # inscribed cones: linearized yes => yes
@@ -214,7 +213,6 @@ def test_file_scenario(tmp_path):
 
 
 def test_random_exact_scenario_keeps_grasps_the_coarse_linearization_refuses():
-    pytest.importorskip("gripbench.exact_closure")
     cases = get_scenario("random-exact", m=[3], n_grasps=10, n_wrenches=1,
                          models=["linear"])
     grasps = [c.grasp("linear") for c in cases]

@@ -8,7 +8,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import gripbench as gb
-from _grasps import antipodal, flask_grasp
 from gripbench.programs.socp_clarabel import map_clarabel_status
 from gripbench.programs.socp_cvxpy import map_cvxpy_status
 from gripbench.programs.socp_model import build_socp_model
@@ -17,14 +16,14 @@ BACKENDS = ("clarabel", "cvxpy")
 FAST = settings(max_examples=20, deadline=None)
 
 
-def test_registered_names():
+def test_registered_names(flask_grasp):
     assert {"polar_lp", "primal_lp", "socp", "qp"} <= set(gb.formulations())
     assert set(BACKENDS) <= set(gb.backends("socp"))
     problem = gb.compile(flask_grasp(), "socp")  # default backend
     assert problem.backend == "clarabel"
 
 
-def test_cvxpy_problem_is_dpp_and_canonicalized_once():
+def test_cvxpy_problem_is_dpp_and_canonicalized_once(flask_grasp):
     problem = gb.compile(flask_grasp(), "socp", "cvxpy")
     assert problem.problem.is_dpp()
     assert problem.problem.parameters() == [problem.w_ext]
@@ -38,7 +37,7 @@ def test_cvxpy_problem_is_dpp_and_canonicalized_once():
     mu=st.floats(0.1, 1.5),
     d=st.floats(0.5, 200.0),
 )
-def test_antipodal_hard_squeeze_closed_form(backend, F, theta, mu, d):
+def test_antipodal_hard_squeeze_closed_form(antipodal, backend, F, theta, mu, d):
     # External force F in the tangent plane (y, z): each finger takes half of it in
     # friction, so each needs f_n >= F / (2 mu) and the optimum is F / mu.
     grasp = antipodal(gb.HardFinger(mu), d)
@@ -54,7 +53,7 @@ def test_antipodal_hard_squeeze_closed_form(backend, F, theta, mu, d):
 @pytest.mark.parametrize("model", ["linear", "elliptical"])
 @FAST
 @given(tau=st.floats(-50.0, 50.0).filter(lambda v: abs(v) > 1e-3), mu_s=st.floats(0.01, 2.0))
-def test_single_axis_twist_closed_form(backend, model, tau, mu_s):
+def test_single_axis_twist_closed_form(antipodal, backend, model, tau, mu_s):
     # Torque tau about the common normal axis x: only the spin moments can resist it,
     # f_s1 - f_s2 = -tau, best split |tau| / 2 each: optimum |tau| / mu_s for both models.
     grasp = antipodal(gb.SoftFinger(0.5, mu_s, model))
@@ -69,7 +68,7 @@ def test_single_axis_twist_closed_form(backend, model, tau, mu_s):
 @FAST
 @given(F=st.floats(0.1, 20.0), tau=st.floats(0.1, 20.0), mu=st.floats(0.1, 1.0),
        mu_s=st.floats(0.05, 2.0))
-def test_force_and_twist_distinguish_linear_from_elliptical(backend, F, tau, mu, mu_s):
+def test_force_and_twist_distinguish_linear_from_elliptical(antipodal, backend, F, tau, mu, mu_s):
     # Force F along o (= z) and torque tau about x: per finger f_o = -F/2, f_s = -+tau/2.
     w = np.array([0.0, 0.0, F, tau, 0.0, 0.0])
     linear = gb.solve(antipodal(gb.SoftFinger(mu, mu_s, "linear")), w, "socp", backend)
@@ -80,7 +79,7 @@ def test_force_and_twist_distinguish_linear_from_elliptical(backend, F, tau, mu,
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
-def test_frictionless_push(backend):
+def test_frictionless_push(antipodal, backend):
     grasp = antipodal(gb.Frictionless())
     sol = gb.solve(grasp, [3.0, 0, 0, 0, 0, 0], "socp", backend)
     assert sol.found
@@ -89,7 +88,7 @@ def test_frictionless_push(backend):
 
 @pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("model", ["linear", "elliptical"])
-def test_soft_finger_without_spin(backend, model):
+def test_soft_finger_without_spin(antipodal, backend, model):
     # mu_s = 0: the soft finger is a hard finger; no spin moment, a twist is unbalanceable.
     grasp = antipodal(gb.SoftFinger(0.4, 0.0, model))
     push = gb.solve(grasp, [0, 0, 2.0, 0, 0, 0], "socp", backend)
@@ -136,7 +135,7 @@ def test_solution_fields_and_timing(backend):
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
-def test_kept_solver_recovers_after_infeasible(backend):
+def test_kept_solver_recovers_after_infeasible(antipodal, backend):
     grasp = antipodal(gb.HardFinger(0.5))
     problem = gb.compile(grasp, "socp", backend)
     first = problem.solve([0, 0, 1.0, 0, 0, 0])
@@ -161,7 +160,7 @@ def test_iteration_limit_is_not_found(backend, opts):
     assert sol.backend_status in sol.message
 
 
-def test_unknown_clarabel_setting():
+def test_unknown_clarabel_setting(flask_grasp):
     with pytest.raises(gb.InputError, match="Clarabel setting"):
         gb.compile(flask_grasp(), "socp", "clarabel", settings={"no_such_setting": 1})
 

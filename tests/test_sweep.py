@@ -9,6 +9,7 @@ import pandas as pd
 import pytest
 
 import gripbench as gb
+from _sweep_funcs import FailingFinger
 from gripbench.harness.sweep import (
     ScenarioSpec,
     SweepConfig,
@@ -17,7 +18,7 @@ from gripbench.harness.sweep import (
     load_config,
     run_sweep,
 )
-from gripbench.harness.tasks import GraspData, Method, Task, run_task, run_task_safe
+from gripbench.harness.tasks import Method, Task, run_task, run_task_safe
 
 LP = (Method("polar_lp", "highs"), Method("primal_lp", "highs"))
 
@@ -78,7 +79,6 @@ def test_nested_refinement_never_raises_the_lp_optimum():
 
 
 def test_exact_reference_once_per_wrench_and_lp_above_it():
-    pytest.importorskip("gripbench.programs.socp_clarabel")
     config = _flask_config(methods=(*LP, Method("socp", "clarabel")),
                            reference=Method("socp", "clarabel"), models=("linear",))
     rows = pd.DataFrame(run_task(build_tasks(config)[0]))
@@ -103,7 +103,7 @@ def test_not_force_closure_grasp_gives_status_rows():
     grasp = gb.Grasp.from_arrays([(-1, 0, 0), (1, 0, 0)], [(1, 0, 0), (-1, 0, 0)],
                                  gb.HardFinger(0.5))
     W = np.array([[0.0, 0, 1, 0, 0, 0], [1.0, 0, 0, 0, 0, 0]])
-    task = Task("t", "pair", "given", GraspData.from_grasp(grasp), W, (4,), (1,), LP,
+    task = Task("t", "pair", "given", grasp, W, (4,), (1,), LP,
                 Method("primal_lp", "highs"), False)
     rows = pd.DataFrame(run_task(task))
     polar = rows[rows.method == "polar_lp/highs"]
@@ -114,14 +114,15 @@ def test_not_force_closure_grasp_gives_status_rows():
 
 def test_exceptions_become_error_rows():
     flask = gb.scenarios.whirling_flask()
-    data = GraspData.from_grasp(flask.grasp)
-    bad = GraspData(data.positions, data.normals * 2.0, data.tangents, data.models)
+    cs = flask.grasp.contacts
+    bad = gb.Grasp([cs[0], cs[1], gb.Contact(cs[2].position, cs[2].normal, cs[2].tangent,
+                                             model=FailingFinger(0.5))])
     task = Task("t", "bad", "linear", bad, np.zeros((2, 6)), (4,), (1,), LP, None, False)
-    with pytest.raises(gb.InputError):
+    with pytest.raises(RuntimeError, match="injected failure"):
         run_task(task)
     (row,) = run_task_safe(task)
     assert row["status"] == "error" and row["task_key"] == task.key and row["task_rows"] == 1
-    assert "unit vector" in row["message"]
+    assert "injected failure" in row["message"]
 
 
 def test_sweep_in_memory_and_into_a_store_agree(tmp_path):

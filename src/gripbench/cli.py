@@ -167,11 +167,8 @@ def _cmd_flask(args: argparse.Namespace) -> int:
 
 
 def _cmd_speed(rest: list[str]) -> int:
-    try:
-        from . import speed
-    except ImportError:
-        print("gripbench.speed is not available in this install", file=sys.stderr)
-        return 2
+    from . import speed
+
     return int(speed.main(rest) or 0)
 
 

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from functools import cached_property, lru_cache
+from functools import cached_property
 from typing import Any
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from .contact import Contact
-from .contact_models import SoftFinger, model_label
+from .contact_models import ContactModel
 from .errors import InputError
 from .validation import as_finite_array, check_resolution
 
@@ -81,8 +81,11 @@ class Grasp:
     Notes
     -----
     Wrenches are ``[force (3), torque (3)]`` with torques about the object-frame origin.
-    Primitive wrenches are cached per ``(J, K)``; a grasp is immutable.
+    Primitive wrenches are cached per ``(J, K)`` (the 32 most recent); a grasp is immutable
+    and picklable (the caches are not pickled, they are rebuilt on use).
     """
+
+    _CACHE_SIZE = 32
 
     def __init__(self, contacts: Iterable[Contact]) -> None:
         contacts = tuple(contacts)
@@ -92,7 +95,14 @@ class Grasp:
             if not isinstance(c, Contact):
                 raise InputError(f"contact {idx} must be a gripbench.Contact, got {type(c)!r}")
         self._contacts = contacts
-        self._linearize = lru_cache(maxsize=32)(self._build_linearization)
+        self._linearizations: dict[tuple[int, int], Linearization] = {}
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {"_contacts": self._contacts}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self._contacts = state["_contacts"]
+        self._linearizations = {}
 
     @property
     def contacts(self) -> tuple[Contact, ...]:
@@ -108,11 +118,11 @@ class Grasp:
         return self.m
 
     def __repr__(self) -> str:
-        kinds = ", ".join(model_label(c.model) for c in self._contacts)
+        kinds = ", ".join(c.model.label for c in self._contacts)
         return f"Grasp(m={self.m}: {kinds})"
 
     @property
-    def models(self) -> tuple:
+    def models(self) -> tuple[ContactModel, ...]:
         """The contact model of each contact."""
         return tuple(c.model for c in self._contacts)
 
@@ -140,7 +150,14 @@ class Grasp:
     def linearize(self, J: int = 10, K: int = 1) -> Linearization:
         """The linearization at resolution ``(J, K)`` (cached)."""
         J, K = check_resolution(J, K)
-        return self._linearize(J, K)
+        cache = self._linearizations
+        if (J, K) in cache:
+            cache[(J, K)] = cache.pop((J, K))  # most recently used last
+        else:
+            if len(cache) >= self._CACHE_SIZE:
+                del cache[next(iter(cache))]
+            cache[(J, K)] = self._build_linearization(J, K)
+        return cache[(J, K)]
 
     def _build_linearization(self, J: int, K: int) -> Linearization:
         edges = tuple(c.model.edges(J, K) for c in self._contacts)
@@ -171,11 +188,6 @@ class Grasp:
         """Per contact, how far ``forces`` (m, 4) lie outside the exact cones (>= 0)."""
         f = np.asarray(forces, dtype=float).reshape(self.m, 4)
         return np.array([c.model.cone_violation(fi) for c, fi in zip(self._contacts, f)])
-
-    @property
-    def has_spin(self) -> bool:
-        """Whether any contact is a soft finger."""
-        return any(isinstance(c.model, SoftFinger) for c in self._contacts)
 
     def moved(self, rotation: Any, translation: Any) -> Grasp:
         """The same grasp after the rigid motion ``x -> R x + p`` of every contact.

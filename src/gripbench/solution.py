@@ -80,11 +80,6 @@ class Solution:
     message: str = ""
     extras: dict[str, Any] = field(default_factory=dict)
 
-    @property
-    def normal_forces(self) -> np.ndarray | None:
-        """The normal force of each contact, or None."""
-        return None if self.forces is None else self.forces[:, 0]
-
     def __repr__(self) -> str:
         core = f"{self.formulation}/{self.backend}"
         if self.found:
@@ -93,20 +88,3 @@ class Solution:
                 f"residual={self.residual:.2g})"
             )
         return f"Solution({core}, {self.status.value}, found=False, message={self.message!r})"
-
-    def as_record(self) -> dict[str, Any]:
-        """A flat dict of the scalar fields (for tables)."""
-        return {
-            "formulation": self.formulation,
-            "backend": self.backend,
-            "solver": self.solver,
-            "found": self.found,
-            "status": self.status.value,
-            "backend_status": self.backend_status,
-            "total_normal_force": self.total_normal_force,
-            "residual": self.residual,
-            "cone_violation": self.cone_violation,
-            "build_time": self.build_time,
-            "solve_time": self.solve_time,
-            "iterations": self.iterations,
-        }

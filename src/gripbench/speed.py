@@ -50,7 +50,6 @@ import pandas as pd
 from .errors import GripbenchError
 from .grasp import Grasp
 from .markdown import markdown_table, title
-from .programs import backends
 from .programs import compile as compile_problem
 from .scenarios.flask import whirling_flask
 from .scenarios.random_grasps import random_grasp
@@ -100,18 +99,7 @@ PATHS: tuple[TimedPath, ...] = (
     TimedPath(PRIMAL, "primal_lp", "highs", False),
     TimedPath(CLARABEL, "socp", "clarabel", False),
 )
-"""The paths of the flask comparison (the SOCP one only when that backend is installed)."""
-
-
-def _available(paths: Sequence[TimedPath]) -> list[TimedPath]:
-    out = []
-    for p in paths:
-        try:
-            if p.backend in backends(p.formulation):
-                out.append(p)
-        except KeyError:  # unknown formulation (UnknownNameError is a KeyError)
-            continue
-    return out
+"""The paths of the flask comparison."""
 
 
 def _run_path(path: TimedPath, grasp: Grasp, wrenches: np.ndarray, J: int, K: int) -> dict:
@@ -168,7 +156,6 @@ def measure_paths(
         ``time_s``, ``objective``, ``found``, ``build_s``, ``route``; ``socp`` paths add a
         ``... (solver call)`` row set with the backend's own solve time.
     """
-    paths = _available(paths)
     n = len(wrenches)
     frames: list[pd.DataFrame] = []
     rounds = range(-1 if warmup else 0, int(repeats))

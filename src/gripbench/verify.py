@@ -24,7 +24,6 @@ __all__ = [
     "Tolerances",
     "Verification",
     "Verifier",
-    "equilibrium_residual",
     "verify_batch",
     "verify_forces",
 ]
@@ -44,7 +43,7 @@ class Tolerances:
     coefficient : float
         Most negative accepted coefficient, relative to the sum of coefficients.
     residual : float
-        Largest accepted equilibrium residual (see :func:`equilibrium_residual`).
+        Largest accepted equilibrium residual (see :class:`Verifier`).
     cone : float
         Largest accepted exact-cone violation of any contact, relative to the total normal
         force.
@@ -69,19 +68,6 @@ class Verification:
     min_normal_force: float
     total_normal_force: float
     reasons: tuple[str, ...] = field(default_factory=tuple)
-
-
-def equilibrium_residual(grasp: Grasp, w_ext: np.ndarray, forces: np.ndarray) -> float:
-    """Relative residual of the balance ``G f + w_ext = 0`` (0 for exact balance).
-
-    Forces and torques are judged separately, each against its own scale: the norm of the
-    residual force over ``||F_ext|| + sum_i ||F_i||`` and likewise for torques, where
-    ``F_i`` and ``T_i`` are the force and torque contact ``i`` applies. The measure does
-    not depend on the units of length or force, nor on the orientation of the frame.
-    """
-    w = np.asarray(w_ext, dtype=float).reshape(1, 6)
-    f = np.asarray(forces, dtype=float).reshape(1, grasp.m, 4)
-    return float(Verifier(grasp)(w, f).residual[0])
 
 
 def verify_forces(

@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -52,7 +52,7 @@ from ..scenarios.registry import GIVEN, get_scenario
 from ..validation import check_resolution
 from .executors import make_executor
 from .store import ResultStore, _frame
-from .tasks import COLUMNS, GraspData, Method, Task, failed_rows, run_task_safe
+from .tasks import COLUMNS, Method, Task, failed_rows, run_task_safe
 
 __all__ = [
     "ScenarioSpec",
@@ -64,7 +64,6 @@ __all__ = [
     "load_config",
     "parse_methods",
     "run_sweep",
-    "with_timing",
 ]
 
 
@@ -239,7 +238,7 @@ def build_tasks(config: SweepConfig) -> list[Task]:
             else:
                 names = [m for m in config.models if m in case.models]
             for model in names:
-                grasp = GraspData.from_grasp(case.grasp(model))
+                grasp = case.grasp(model)
                 tasks.append(
                     Task(
                         spec.name, case.id, model, grasp, case.wrenches, config.J, config.K,
@@ -318,8 +317,3 @@ def _executor(kind: str, workers: int | None, scheduler: str | None, timing: boo
             "distribute the sweep."
         )
     return ex
-
-
-def with_timing(config: SweepConfig, timing: bool) -> SweepConfig:
-    """A copy of ``config`` with ``timing`` set."""
-    return replace(config, timing=timing)

@@ -25,8 +25,6 @@ from typing import Any
 import numpy as np
 
 from ..closure import force_closure
-from ..contact import Contact
-from ..contact_models import ContactModel
 from ..errors import GripbenchError, InputError, NotForceClosureError
 from ..grasp import Grasp
 from ..programs import backends as _backends
@@ -37,10 +35,10 @@ from ..solution import Solution
 __all__ = [
     "COLUMNS",
     "EXACT_FORMULATIONS",
-    "GraspData",
     "Method",
     "Task",
     "failed_rows",
+    "grasp_digest",
     "is_exact",
     "run_task",
     "run_task_safe",
@@ -156,40 +154,14 @@ class Method:
         return _compile(grasp, self.formulation, self.backend, J=J, K=K, **opts)
 
 
-@dataclass(frozen=True, eq=False)
-class GraspData:
-    """A grasp as plain, picklable data: positions, normals, tangents and models."""
-
-    positions: np.ndarray
-    normals: np.ndarray
-    tangents: np.ndarray
-    models: tuple[ContactModel, ...]
-
-    @classmethod
-    def from_grasp(cls, grasp: Grasp) -> GraspData:
-        """Capture a grasp's contacts."""
-        cs = grasp.contacts
-        return cls(
-            np.array([c.position for c in cs]),
-            np.array([c.normal for c in cs]),
-            np.array([c.tangent for c in cs]),
-            tuple(c.model for c in cs),
-        )
-
-    def to_grasp(self) -> Grasp:
-        """Rebuild the grasp."""
-        return Grasp(
-            Contact(p, n, o, model=mdl)
-            for p, n, o, mdl in zip(self.positions, self.normals, self.tangents, self.models)
-        )
-
-    def digest(self) -> bytes:
-        """Bytes identifying the grasp exactly (for task keys)."""
-        h = hashlib.sha1()
-        for arr in (self.positions, self.normals, self.tangents):
-            h.update(np.ascontiguousarray(arr, dtype=float).tobytes())
-        h.update(repr(self.models).encode())
-        return h.digest()
+def grasp_digest(grasp: Grasp) -> bytes:
+    """Bytes identifying a grasp exactly: its contact frames and models (for task keys)."""
+    h = hashlib.sha1()
+    cs = grasp.contacts
+    for arr in ([c.position for c in cs], [c.normal for c in cs], [c.tangent for c in cs]):
+        h.update(np.ascontiguousarray(arr, dtype=float).tobytes())
+    h.update(repr(grasp.models).encode())
+    return h.digest()
 
 
 @dataclass(frozen=True, eq=False)
@@ -200,7 +172,8 @@ class Task:
     ----------
     scenario, case, model : str
         Names recorded in the rows.
-    grasp : GraspData
+    grasp : Grasp
+        Pickled to the workers as it is (a grasp pickles without its caches).
     wrenches : ndarray, shape (n, 6)
     J, K : tuple of int
         Resolutions for the methods that depend on them; ``K`` collapses to ``(1,)`` for a
@@ -222,7 +195,7 @@ class Task:
     scenario: str
     case: str
     model: str
-    grasp: GraspData
+    grasp: Grasp
     wrenches: np.ndarray
     J: tuple[int, ...]
     K: tuple[int, ...]
@@ -236,7 +209,7 @@ class Task:
         W.setflags(write=False)
         object.__setattr__(self, "wrenches", W)
         h = hashlib.sha1()
-        h.update(self.grasp.digest())
+        h.update(grasp_digest(self.grasp))
         h.update(np.ascontiguousarray(W).tobytes())
         h.update(repr((self.J, self.K, self.methods, self.reference, self.timing)).encode())
         key = f"{self.scenario}|{self.case}|{self.model}|{h.hexdigest()[:12]}"
@@ -249,7 +222,7 @@ class Task:
 
     def resolutions(self, grasp: Grasp | None = None) -> list[tuple[int, int]]:
         """The ``(J, K)`` pairs this task runs for resolution-dependent methods."""
-        grasp = grasp or self.grasp.to_grasp()
+        grasp = grasp or self.grasp
         Ks = self.K if uses_K(grasp) else (1,)
         return [(J, K) for K in sorted(set(Ks)) for J in sorted(set(self.J))]
 
@@ -257,7 +230,7 @@ class Task:
 def _verdict(fn, *args: Any, **kwargs: Any) -> float:
     try:
         return 1.0 if fn(*args, **kwargs) else 0.0
-    except (GripbenchError, ImportError):
+    except GripbenchError:
         return float("nan")
 
 
@@ -300,7 +273,7 @@ def run_task(task: Task) -> list[dict[str, Any]]:
     solver) become rows with that status for every wrench; solver failures are rows with
     ``found = False``. Anything else raises (see :func:`run_task_safe`).
     """
-    grasp = task.grasp.to_grasp()
+    grasp = task.grasp
     fc_exact = _verdict(force_closure, grasp, exact=True)
     resolutions = task.resolutions(grasp)
     fc_lin = {jk: _verdict(force_closure, grasp, J=jk[0], K=jk[1]) for jk in resolutions}

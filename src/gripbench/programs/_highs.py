@@ -2,16 +2,12 @@
 
 from __future__ import annotations
 
+import highspy
 import numpy as np
 import scipy.sparse as sp
 
 from ..errors import SolverError
 from ..solution import Status
-
-try:
-    import highspy
-except ImportError as exc:  # pragma: no cover - highspy is a hard dependency
-    raise SolverError("highspy is required for the LP formulations") from exc
 
 __all__ = ["INF", "HighsLP", "map_model_status"]
 

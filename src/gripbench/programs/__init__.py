@@ -42,6 +42,7 @@ BUILTIN_BACKENDS: Mapping[tuple[str, str], str] = {
     ("primal_lp", "highs"): "gripbench.programs.primal_lp:PrimalLP",
     ("socp", "clarabel"): "gripbench.programs.socp_clarabel:ClarabelSOCP",
     ("socp", "cvxpy"): "gripbench.programs.socp_cvxpy:CvxpySOCP",
+    ("socp", "batch"): "gripbench.programs.socp_batch:BatchSOCP",
     ("qp", "qpsolvers"): "gripbench.programs.qp:MinNormQP",
 }
 """The built-in backends: ``(formulation, backend) -> "module:Class"``."""

@@ -1,4 +1,4 @@
-"""pytest-benchmark suite: socp / batch (vectorized interior point) on the flask and random grasps."""
+"""pytest-benchmark suite: socp / batch (vectorized interior point), flask and random grasps."""
 
 from _bench_cases import suite
 

@@ -43,20 +43,22 @@ FLASK = [
     new_code_cell("from pathlib import Path\n\nfrom IPython.display import Image\n\n"
                   "import gripbench as gb\nfrom gripbench.flask_figure import plot_fig3, "
                   "solve_flask\nfrom gripbench.harness import metrics, sweep\n"
-                  "from gripbench.report import flask_facts"),
+                  "from gripbench.report.runs import run_flask_facts"),
     new_code_cell(PARAMS + "N_POINTS = 30 if QUICK else 300\n"),
     new_code_cell(SHOW),
     new_markdown_cell("## Foundation facts\n\nThe linearized soft-linear model at the "
                       "paper's J = 10 has 3 x (J + 2) = 36 primitive wrenches."),
     new_code_cell(
-        "facts = flask_facts(n_points=N_POINTS)\n"
-        "print('primitive wrenches:', facts['W'].shape[1])\n"
-        "print('force closure (linearized, J=10):', facts['force_closure'], "
-        "'margin', round(facts['margin'], 4))\n"
-        "print('force closure (exact):', facts['exact_force_closure'])\n"
-        "print('total normal force over one period (polar LP):', facts['lp_range'])\n"
-        "print('total normal force over one period (exact SOCP):', facts['exact_range'])\n"
-        "assert facts['W'].shape[1] == 36 and facts['force_closure']"
+        "tables = run_flask_facts({'J': 10, 'K': 1, 'n_points': N_POINTS}, None)\n"
+        "facts = tables['flask_facts'].iloc[0]\n"
+        "print('primitive wrenches:', int(facts.n_primitives))\n"
+        "print('force closure (linearized, J=10):', bool(facts.force_closure), "
+        "'margin', round(facts.margin, 4))\n"
+        "print('force closure (exact):', bool(facts.exact_force_closure))\n"
+        "print('total normal force over one period (polar LP):', facts.lp_min, facts.lp_max)\n"
+        "print('total normal force over one period (exact SOCP):', facts.exact_min, "
+        "facts.exact_max)\n"
+        "assert facts.n_primitives == 36 and facts.force_closure"
     ),
     new_markdown_cell("## Fig. 3: fingertip forces over one period"),
     new_code_cell(

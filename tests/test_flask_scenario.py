@@ -218,10 +218,17 @@ def test_reproduce_fig3_writes_a_plausible_table_and_a_png(flask, tmp_path):
     assert set(paths) == {"csv", "png"}
     assert paths["png"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
-    frame = pd.read_csv(paths["csv"])
-    assert list(frame.columns) == ["t", "contact", "f_n", "f_o", "f_t", "f_s",
-                                   "total_normal_force", "found"]
+    both = pd.read_csv(paths["csv"])
+    assert list(both.columns) == ["model", "formulation", "J", "K", "t", "contact", "f_n",
+                                  "f_o", "f_t", "f_s", "total_normal_force", "found"]
+    assert set(both["formulation"]) == {"polar_lp", "socp"}  # the LP and the exact overlay
+    exact = both[both["formulation"] == "socp"]
+    frame = both[both["formulation"] == "polar_lp"]
     assert len(frame) == 3 * n and frame["found"].all()
+    # the exact SOCP optimum is never above the LP's (inscribed cones)
+    lp_total = frame.groupby("t")["total_normal_force"].first().to_numpy()
+    ex_total = exact.groupby("t")["total_normal_force"].first().to_numpy()
+    assert np.all(ex_total <= lp_total * (1 + 1e-7))
     assert sorted(frame["contact"].unique()) == [1, 2, 3]
 
     times, w_ext = flask.trajectory(n)
@@ -243,3 +250,22 @@ def test_reproduce_fig3_writes_a_plausible_table_and_a_png(flask, tmp_path):
                       method="highs")
         assert ref.status == 0
         assert total[k] == pytest.approx(ref.fun, rel=1e-6)
+
+
+def test_smoothness_measures_steps_and_total_variation():
+    from gripbench.flask_figure import smoothness
+
+    t = np.repeat([0.0, 1.0, 2.0], 2)
+    frame = pd.DataFrame({
+        "model": "linear", "formulation": "polar_lp", "t": t, "contact": [1, 2] * 3,
+        # contact 1 steps (3, 4, 0) then nothing; contact 2 moves 1 N along f_o twice
+        "f_n": [0.0, 1.0, 3.0, 1.0, 3.0, 1.0], "f_o": [0.0, 0.0, 4.0, 1.0, 4.0, 2.0],
+        "f_t": 0.0, "f_s": [0.0, 0.0, 2.0, 0.0, 2.0, 0.0],
+        "total_normal_force": np.repeat([1.0, 4.0, 4.0], 2),
+    })
+    row = smoothness(frame).iloc[0]
+    assert row.largest_step_N == pytest.approx(5.0)
+    assert row.total_variation_N == pytest.approx(5.0 + 2.0)
+    assert row.largest_spin_step_Nmm == pytest.approx(2.0)
+    assert row.largest_total_step_N == pytest.approx(3.0)
+    assert row.points == 3

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 
 import gripbench as gb
-from gripbench import speed
+from gripbench import speed, speed_report, speed_scaling
 
 
 @pytest.fixture(scope="module")
@@ -16,49 +17,67 @@ def tiny_flask():
 
 @pytest.fixture(scope="module")
 def tiny_scaling():
-    return speed.scaling_study(ms=(3, 4), Js=(4,), Ks=(1, 2), n_points=8)
+    return speed_scaling.scaling_study(ms=(3, 4), Js=(4,), Ks=(1, 2), n_points=8)
 
 
-def test_flask_table_has_every_path_and_agreeing_optima(tiny_flask):
-    paths = set(tiny_flask.path)
-    assert {speed.FAST_MANY, speed.FAST_ONE, "polar_lp/highs", speed.PRIMAL} <= paths
-    if "clarabel" in gb.backends("socp"):
-        assert {speed.CLARABEL, speed.CLARABEL_CALL} <= paths
-        assert np.isfinite(tiny_flask.attrs["ratio"]) and tiny_flask.attrs["ratio"] > 0
+def _tables(flask, res):
+    return {"speed_flask": flask, "speed_fingers": res.fingers,
+            "speed_resolution": res.resolution, "speed_fits": res.fits,
+            "speed_routes": res.routes, "speed_crossover": pd.DataFrame([res.crossover])}
+
+
+def test_flask_table_has_every_path_in_both_modes_and_agreeing_optima(tiny_flask):
+    pairs = set(zip(tiny_flask.path, tiny_flask["mode"]))
+    assert {(speed.FAST, "batch"), (speed.FAST, "single"), ("polar_lp/highs", "single"),
+            (speed.PRIMAL, "single"), (speed.CLARABEL, "single"), (speed.CLARABEL, "batch"),
+            (speed.CLARABEL_CALL, "single")} <= pairs
     assert tiny_flask.all_found.all()
     linear = tiny_flask[~tiny_flask.path.str.startswith("socp")]
     assert (linear.max_rel_diff <= 1e-9).all()
     assert (tiny_flask.n_samples == 12).all()  # one round of 12 wrenches per path
-    assert tiny_flask.attrs["route"] == "facets"
-    assert tiny_flask.attrs["facet_counts"]["n_primitives"] == 36
-    text = speed.format_flask(tiny_flask)
-    assert "ratio socp/clarabel / polar_lp/fast solve_many" in text
+    assert set(tiny_flask.route[tiny_flask.path == speed.FAST]) == {"facets"}
+    assert (tiny_flask.n_primitives == 36).all()
+    fast = tiny_flask[tiny_flask.path == speed.FAST]
+    assert fast.vectorized.all()  # the fast backend has a batch path of its own
 
 
-def test_measure_paths_interleaves_rounds_and_records_builds():
+def test_like_ratios_compare_single_with_single_and_batch_with_batch(tiny_flask):
+    ratios = speed_report.like_ratios(tiny_flask)
+    assert set(ratios["mode"]) == {"single", "batch"}
+    for r in ratios.itertuples():
+        same = tiny_flask[tiny_flask["mode"] == r.mode]
+        exact = same[same.path.str.startswith("socp") & ~same.path.str.contains("call")]
+        fast = same[same.path == speed.FAST].median_us.iloc[0]
+        assert r.exact_us == exact.median_us.min()
+        assert r.ratio == pytest.approx(exact.median_us.min() / fast)
+    text = speed_report.format_flask(tiny_flask)
+    assert "ratio linear single" in text and "ratio linear batch" in text
+
+
+def test_measure_paths_rotates_rounds_and_records_builds():
     flask = gb.scenarios.whirling_flask("linear")
     _, wrenches = flask.trajectory(5)
-    paths = [p for p in speed.PATHS if p.formulation != "socp"]
+    paths = [p for p in speed.flask_paths() if p.formulation != "socp"]
     samples = speed.measure_paths(flask.grasp, wrenches, repeats=2, paths=paths, warmup=False)
     assert len(samples) == 2 * 5 * len(paths)
     assert set(samples["round"]) == {0, 1}
     assert (samples.time_s > 0).all() and (samples.build_s > 0).all()
-    many = samples[samples.path == speed.FAST_MANY]
+    many = samples[(samples.path == speed.FAST) & (samples["mode"] == "batch")]
     # solve_many's per-wrench time is the amortized batch time: one value per round
     assert many.groupby("round").time_s.nunique().eq(1).all()
 
 
 def test_fit_exponent_recovers_a_power_law():
     sizes = np.array([3, 5, 10, 20, 50])
-    slope, r2 = speed.fit_exponent(sizes, 7.0 * sizes**1.5)
+    slope, r2 = speed_scaling.fit_exponent(sizes, 7.0 * sizes**1.5)
     assert slope == pytest.approx(1.5) and r2 == pytest.approx(1.0)
     noisy = 2.0 * sizes * np.exp(np.random.default_rng(0).normal(scale=0.05, size=5))
-    assert speed.fit_exponent(sizes, noisy)[0] == pytest.approx(1.0, abs=0.15)
-    assert np.isnan(speed.fit_exponent([4, 4], [1.0, 2.0])[0])
+    assert speed_scaling.fit_exponent(sizes, noisy)[0] == pytest.approx(1.0, abs=0.15)
+    assert np.isnan(speed_scaling.fit_exponent([4, 4], [1.0, 2.0])[0])
 
 
 def test_smooth_wrenches_are_a_closed_smooth_curve():
-    w = speed.smooth_wrenches(200, np.random.default_rng(1), radius=2.0)
+    w = speed_scaling.smooth_wrenches(200, np.random.default_rng(1), radius=2.0)
     assert w.shape == (200, 6)
     steps = np.linalg.norm(np.diff(np.vstack([w, w[:1]]), axis=0), axis=1)
     assert steps.max() < 0.2 * np.linalg.norm(w, axis=1).max()  # closes on itself smoothly
@@ -71,23 +90,25 @@ def test_scaling_study_tables_fits_and_crossover(tiny_scaling):
     assert res.fingers.all_found.all() and res.resolution.all_found.all()
     linear = res.fingers[~res.fingers.path.str.startswith("socp")]
     assert (linear.max_rel_diff <= 1e-9).all()
-    assert {speed.FACETS_MANY, speed.ACTIVE_MANY} <= set(res.fingers.path)
+    assert {speed_scaling.FACETS_MANY, speed_scaling.ACTIVE_MANY} <= set(res.fingers.path)
     assert set(res.fits.study) == {"fingers (J=10, K=1)", "resolution (flask)"}
+    assert {"single", "batch"} <= set(res.fits["mode"])
     assert len(res.routes) == 4 and res.routes.n_faces.notna().all()
     assert set(res.crossover) >= {"active_set_faster_from", "facets_faster_up_to",
                                   "facets_cheaper_incl_build_up_to", "note"}
 
 
-def test_markdown_and_plots(tiny_flask, tiny_scaling, tmp_path):
-    text = speed.speed_markdown(tiny_flask, tiny_scaling)
+def test_markdown_and_plots_from_tables(tiny_flask, tiny_scaling, tmp_path):
+    tables = _tables(tiny_flask, tiny_scaling)
+    text = speed_report.speed_markdown(tables)
     assert text.count("**") >= 10  # every table under a one-line bold title
-    assert "Growth exponents" in text and "Crossover" in text
-    files = speed.speed_plots(tmp_path, tiny_flask, tiny_scaling)
+    assert "Growth exponents" in text and "Crossover" in text and "Like against like" in text
+    files = speed_report.speed_plots(tmp_path, tables)
     assert len(files) == 3 and all(f.exists() and f.stat().st_size > 1000 for f in files)
 
 
-def test_main_prints_the_medians_and_the_ratio(capsys):
-    assert speed.main(["--n-points", "6", "--repeats", "1"]) == 0
+def test_main_prints_the_medians_and_the_ratios(capsys):
+    assert speed_report.main(["--n-points", "6", "--repeats", "1", "--model", "linear"]) == 0
     out = capsys.readouterr().out
-    assert "Per-wrench medians" in out and "polar_lp/fast solve_many" in out
-    assert "ratio" in out
+    assert "Per-wrench medians" in out and "polar_lp/fast" in out
+    assert "ratio linear single" in out

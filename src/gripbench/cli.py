@@ -1,9 +1,12 @@
-"""The ``gripbench`` command line: ``report``, ``bench``, ``flask`` and ``speed``.
+"""The ``gripbench`` command line: ``report``, ``compare``, ``bench``, ``flask``, ``speed``.
 
 Examples::
 
-    gripbench report --out reports            # the default report (a few minutes)
+    gripbench report --out reports            # run the studies, render (a few minutes)
     gripbench report --quick --out /tmp/r     # small settings (seconds)
+    gripbench report --from reports --out r2  # render again from stored tables (seconds)
+    gripbench report --from results.csv       # a report of any bench sweep
+    gripbench compare reports r_other         # two runs: time ratios, optimum changes
     gripbench bench --scenario flask --J 4 8 16 --K 1 2 --out results.csv
     gripbench bench --config sweep.toml --out results.parquet
     gripbench bench --scenario random --m 3 10 --no-timing --executor processes --workers 2
@@ -36,12 +39,27 @@ def _parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", required=True)
 
-    rep = sub.add_parser("report", help="run the default sweep and write the Markdown report")
-    rep.add_argument("--out", default="reports", help="output folder (default: reports)")
+    rep = sub.add_parser("report", help="run the studies and render the Markdown report, or "
+                                        "render one from stored tables (--from)")
+    rep.add_argument("--out", default=None, help="output folder (default: reports, or the "
+                                                 "--from folder)")
+    rep.add_argument("--from", dest="source", default=None,
+                     help="render only, from a report folder or a results .csv/.parquet")
     rep.add_argument("--quick", action="store_true", help="small settings (seconds)")
+    rep.add_argument("--fresh", action="store_true",
+                     help="replace the studies stored in --out (default: resume those with "
+                          "the same configuration, refuse others)")
     rep.add_argument("--resume", action="store_true",
-                     help="keep rows already in <out>/results.csv")
+                     help="resume stored studies (the default; kept for old scripts)")
+    rep.add_argument("--only", nargs="+", help="run only these studies")
     _add_progress(rep)
+
+    cmp = sub.add_parser("compare", help="compare two runs (report folders or results tables)")
+    cmp.add_argument("a", help="first run (the reference)")
+    cmp.add_argument("b", help="second run")
+    cmp.add_argument("--out", default=None, help="Markdown file (default: compare.md)")
+    cmp.add_argument("--rtol", type=float, default=1e-6,
+                     help="flag optima that moved by more than this (relative)")
 
     bench = sub.add_parser("bench", help="run a sweep and append its rows to a CSV/Parquet")
     bench.add_argument("--config", type=Path, help="sweep TOML file (flags below override)")
@@ -60,6 +78,8 @@ def _parser() -> argparse.ArgumentParser:
     bench.add_argument("--grasps", help="file: JSON/TOML grasp file")
     bench.add_argument("--wrenches", help="file: CSV/.npy wrench file")
     bench.add_argument("--seed", type=int, help="seed of the random scenarios")
+    bench.add_argument("--modes", nargs="+", choices=("single", "batch"),
+                       help="timing modes: single (one solve per wrench), batch (solve_many)")
     bench.add_argument("--no-timing", action="store_true",
                        help="accuracy only (allows the processes and dask executors)")
     bench.add_argument("--out", default="results.csv", help="results .csv or .parquet")
@@ -68,7 +88,8 @@ def _parser() -> argparse.ArgumentParser:
     bench.add_argument("--scheduler", help="address of a running Dask scheduler")
     _add_progress(bench)
 
-    flask = sub.add_parser("flask", help="the paper's Fig. 3 (PNG + CSV)")
+    flask = sub.add_parser("flask", help="the paper's Fig. 3 (PNG + CSV), the report's figure: "
+                                         "polar LP with the exact SOCP dashed")
     flask.add_argument("--out", default="reports")
     flask.add_argument("--model", choices=("linear", "elliptical"), action="append",
                        help="soft-finger model(s) (default: both)")
@@ -131,6 +152,8 @@ def _bench_config(args: argparse.Namespace):
         changes["seed"] = args.seed
     if args.no_timing:
         changes["timing"] = False
+    if args.modes:
+        changes["modes"] = tuple(args.modes)
     return replace(config, **changes)
 
 
@@ -151,7 +174,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     if config.timing:
         times = timing_summary(frame, by=("scenario", "model", "method"))
         if not times.empty:
-            print(times[["scenario", "model", "method", "n", "success", "median_us",
+            print(times[["scenario", "model", "method", "mode", "n", "success", "median_us",
                          "sgm_us"]].to_string(index=False))
     return 0
 
@@ -167,9 +190,34 @@ def _cmd_flask(args: argparse.Namespace) -> int:
 
 
 def _cmd_speed(rest: list[str]) -> int:
-    from . import speed
+    from .speed_report import main as speed_main
 
-    return int(speed.main(rest) or 0)
+    return int(speed_main(rest) or 0)
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    if args.source is not None:
+        from .report import render_report
+
+        render_report(args.source, args.out)
+        return 0
+    from .report import write_report
+
+    write_report(args.out or "reports", quick=args.quick, fresh=args.fresh,
+                 progress=False if args.no_progress else None, only=args.only)
+    return 0
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from .report.compare import compare_markdown, compare_results, load_results
+
+    table = compare_results(load_results(args.a), load_results(args.b), rtol=args.rtol)
+    text = compare_markdown(table, args.a, args.b, args.rtol)
+    out = Path(args.out or "compare.md")
+    out.write_text(text + "\n")
+    print(text)
+    print(f"\nwritten to {out}")
+    return 0
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -180,11 +228,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         if args.command == "report":
-            from .report import write_report
-
-            write_report(args.out, quick=args.quick, resume=args.resume,
-                         progress=False if args.no_progress else None)
-            return 0
+            return _cmd_report(args)
+        if args.command == "compare":
+            return _cmd_compare(args)
         if args.command == "bench":
             return _cmd_bench(args)
         return _cmd_flask(args)

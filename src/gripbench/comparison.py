@@ -1,10 +1,11 @@
 """Every formulation and backend side by side on the whirling flask, in one process.
 
 :func:`compare_on_flask` compiles every registered (formulation, backend) pair once per
-soft-finger model and solves the flask trajectory wrench by wrench, interleaved: for each
-wrench every problem is solved before the next wrench, and the order of the problems
-rotates from one wrench to the next, so that slow drifts of the machine (frequency, cache,
-other load) fall on all of them alike and the timing ratios are fair.
+soft-finger model and times the flask trajectory with the one timing method of
+:mod:`gripbench.harness.timing` in mode ``single`` (one ``solve`` call per wrench): after a
+one-wrench warm-up, every problem solves a wrench before the next wrench, the order of the
+problems rotating from one wrench to the next, with the collector paused inside each timed
+call, so that slow drifts of the machine fall on all of them alike.
 :func:`summarize_comparison` reduces the tidy table to optima ranges and median per-wrench
 solve times.
 """
@@ -16,6 +17,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from .harness.timing import TimedPath, measure
 from .programs import backends, compile, formulations
 from .scenarios import whirling_flask
 
@@ -38,6 +40,7 @@ COLUMNS = (
     "solve_time",
     "backend_solve_time",
     "iterations",
+    "mode",
 )
 """Columns of the table returned by :func:`compare_on_flask`."""
 
@@ -76,7 +79,7 @@ def compare_on_flask(
     -------
     pandas.DataFrame
         One row per model x wrench x (formulation, backend), with :data:`COLUMNS`. Times
-        are seconds: ``solve_time`` is gripbench's per-wrench time (solve and
+        are seconds: ``solve_time`` is one ``solve`` call (mode ``single``, solve and
         verification), ``backend_solve_time`` the backend's own, ``build_time`` the
         per-grasp compile time.
     """
@@ -89,31 +92,31 @@ def compare_on_flask(
         problems = [
             compile(flask.grasp, f, b, J=J, K=K, **options.get((f, b), {})) for f, b in chosen
         ]
-        n_prob = len(problems)
-        for idx, w in enumerate(wrenches):
-            for shift in range(n_prob):
-                prob = problems[(idx + shift) % n_prob]
-                sol = prob.solve(w)
-                rows.append(
-                    {
-                        "model": model,
-                        "index": idx,
-                        "time": float(times[idx]),
-                        "formulation": sol.formulation,
-                        "backend": sol.backend,
-                        "solver": sol.solver,
-                        "found": sol.found,
-                        "status": sol.status.value,
-                        "backend_status": sol.backend_status,
-                        "total_normal_force": sol.total_normal_force,
-                        "residual": sol.residual,
-                        "cone_violation": sol.cone_violation,
-                        "build_time": sol.build_time,
-                        "solve_time": sol.solve_time,
-                        "backend_solve_time": sol.extras.get("backend_solve_time", np.nan),
-                        "iterations": sol.iterations,
-                    }
-                )
+        paths = [TimedPath(str(k), "single", (lambda p=p: p)) for k, p in enumerate(problems)]
+        for block in measure(paths, wrenches, rounds=1, warmup=1, chunk=1):
+            idx = block.start
+            sol = block.solutions[0]
+            rows.append(
+                {
+                    "model": model,
+                    "index": idx,
+                    "time": float(times[idx]),
+                    "formulation": sol.formulation,
+                    "backend": sol.backend,
+                    "solver": sol.solver,
+                    "found": sol.found,
+                    "status": sol.status.value,
+                    "backend_status": sol.backend_status,
+                    "total_normal_force": sol.total_normal_force,
+                    "residual": sol.residual,
+                    "cone_violation": sol.cone_violation,
+                    "build_time": sol.build_time,
+                    "solve_time": float(block.times[0]),
+                    "backend_solve_time": sol.extras.get("backend_solve_time", np.nan),
+                    "iterations": sol.iterations,
+                    "mode": "single",
+                }
+            )
     frame = pd.DataFrame.from_records(rows, columns=list(COLUMNS))
     frame["backend_solve_time"] = frame["backend_solve_time"].astype(float)
     order = ["model", "formulation", "backend", "index"]
@@ -143,6 +146,7 @@ def summarize_comparison(table: pd.DataFrame) -> pd.DataFrame:
         work.groupby(["model", "formulation", "backend"], sort=True)
         .agg(
             solver=("solver", "first"),
+            mode=("mode", "first"),
             n=("index", "size"),
             n_found=("found", "sum"),
             min_total=("found_total", "min"),

@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-__all__ = ["markdown_table", "title"]
+__all__ = ["dash_exact", "markdown_table", "title"]
 
 
 def _fmt(value: Any, floatfmt: str) -> str:
@@ -38,3 +38,13 @@ def markdown_table(frame: pd.DataFrame, floatfmt: str = ".4g", index: bool = Fal
 def title(text: str) -> str:
     """The one-line bold title that stands above every table."""
     return f"**{text}**\n\n"
+
+
+def dash_exact(frame: pd.DataFrame) -> pd.DataFrame:
+    """``J`` and ``K`` shown as "-" on rows of exact methods (stored as 0: no J, K)."""
+    out = frame.copy()
+    for col in ("J", "K"):
+        if col in out.columns:
+            out[col] = [("-" if int(v) == 0 else str(int(v))) if pd.notna(v) else "-"
+                        for v in out[col]]
+    return out

@@ -21,7 +21,7 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
-from .tasks import is_exact
+from .columns import is_exact
 
 __all__ = [
     "LP_FORMULATIONS",
@@ -141,12 +141,15 @@ def timing_summary(
     ``sgm_us`` (shifted geometric mean of all solve times, failed ones included, shift
     ``shift_us``), ``build_ms`` (median over grasps of the per-grasp build time), and
     ``ratio_to_exact``: ``sgm_us`` over the smallest ``sgm_us`` of an exact method in the
-    same scenario and model (the fastest exact path of the same run).
+    same scenario, model and mode (the fastest exact path of the same run, like against
+    like: single against single, batch against batch). Rows are grouped by ``mode`` too.
     """
     rows = df[df["timing"] & df["solve_time"].notna()]
     if rows.empty:
         return pd.DataFrame()
     keys = list(by)
+    if "mode" in rows.columns and "mode" not in keys:
+        keys.append("mode")
     us = rows.assign(us=rows["solve_time"] * 1e6)
     grouped = us.groupby(keys, sort=True)
     out = pd.DataFrame(
@@ -161,7 +164,7 @@ def timing_summary(
     builds = us.drop_duplicates([*keys, "case"]).groupby(keys)["build_time"].median()
     out["build_ms"] = builds * 1e3
     out = out.reset_index()
-    scope = [k for k in ("scenario", "model") if k in keys]
+    scope = [k for k in ("scenario", "model", "mode") if k in keys]
     exact = out[out["method"].str.split("/").str[0].map(is_exact)]
     if scope and not exact.empty:
         best = exact.groupby(scope)["sgm_us"].min().rename("exact_sgm_us")

@@ -12,8 +12,8 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter
 
+from .columns import is_exact
 from .metrics import error_summary
-from .tasks import is_exact
 
 __all__ = ["plot_error_vs_J", "plot_time_vs_edges", "plot_time_vs_fingers"]
 
@@ -37,56 +37,81 @@ def plot_error_vs_J(
         ax.set_xscale("log", base=2)
         ax.set_yscale("log")
         ax.set_xticks(sorted(part["J"].unique()), [str(j) for j in sorted(part["J"].unique())])
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel("J (edges per ring)")
-        ax.set_title(f"{scenario}, soft-{model}" if model in ("linear", "elliptical")
-                     else f"{scenario}, {model}")
+        ks = sorted(part["K"].unique())
+        ax.set_title(f"{scenario}, {_model_name(model)} (K = {', '.join(map(str, ks))})",
+                     fontsize=9)
         ax.grid(True, which="both", alpha=0.3)
         ax.legend()
     axes[0].set_ylabel(f"{stat} relative excess of LP optimum")
-    fig.suptitle(f"Linearization error, {method} (nested J -> 2J, K -> 2K lower it)")
+    fig.suptitle(f"Linearization error of {method}, one line per K (nested J -> 2J, "
+                 "K -> 2K never raise it)")
     return fig
 
 
 def _median_us(rows: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
-    timed = rows[rows["timing"] & rows["solve_time"].notna()]
+    timed = rows[rows["timing"].astype(bool) & rows["solve_time"].notna()]
     return (timed.groupby(keys)["solve_time"].median() * 1e6).rename("us").reset_index()
 
 
-def plot_time_vs_edges(
-    df: pd.DataFrame, *, scenario: str, model: str = "elliptical"
-) -> Figure | None:
-    """Median solve time per wrench against ``J * K``, one line per method (log-log).
+def _model_name(model: str | None) -> str:
+    if model in ("linear", "elliptical"):
+        return f"soft-{model}"
+    return model or "all models"
 
-    Exact methods do not depend on ``J * K``; they are drawn as horizontal lines.
+
+def _modes(rows: pd.DataFrame, mode: str | None) -> tuple[pd.DataFrame, str]:
+    if mode is None or "mode" not in rows.columns:
+        return rows, ""
+    return rows[rows["mode"] == mode], f", mode {mode}"
+
+
+def plot_time_vs_edges(
+    df: pd.DataFrame, *, scenario: str, model: str = "elliptical", mode: str | None = None
+) -> Figure | None:
+    """Median solve time per wrench against the number of edges, one panel per LP method.
+
+    The x axis counts edges: primitive wrenches over all contacts (``n_primitives``). Each
+    panel has one line per ``K`` (along ``J``); exact methods, which have no edges, are
+    dashed horizontal lines in every panel.
     """
-    rows = df[(df["scenario"] == scenario) & (df["model"] == model)]
-    med = _median_us(rows, ["method", "J", "K"])
+    rows, mode_text = _modes(df[(df["scenario"] == scenario) & (df["model"] == model)], mode)
+    med = _median_us(rows, ["method", "J", "K", "n_primitives"])
     if med.empty:
         return None
-    fig = Figure(figsize=(6.5, 4.5), layout="constrained")
-    ax = fig.subplots()
-    lin = med[~med["method"].str.split("/").str[0].map(is_exact)].copy()
-    lin["JK"] = lin["J"] * lin["K"]
-    for method, part in lin.groupby("method"):
-        part = part.groupby("JK")["us"].median().sort_index()
-        ax.plot(part.index, part.values, marker="o", label=method)
-    exact = med[med["method"].str.split("/").str[0].map(is_exact)]
-    for (method, part), color in zip(exact.groupby("method"), ("grey", "black", "brown")):
-        ax.axhline(float(part["us"].median()), linestyle="--", color=color, alpha=0.7,
-                   label=f"{method} (exact, no J, K)")
-    ax.set_xscale("log", base=2)
-    ax.set_yscale("log")
-    ax.set_xlabel("J * K")
-    ax.set_ylabel("median solve time per wrench (us)")
-    ax.set_title(f"Solve time against J*K ({scenario}, soft-{model})")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
+    exact_mask = med["method"].str.split("/").str[0].map(is_exact)
+    lin, exact = med[~exact_mask], med[exact_mask]
+    methods = sorted(lin["method"].unique()) or ["exact"]
+    fig = Figure(figsize=(4.2 * len(methods), 4.2), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(1, len(methods), sharey=True))
+    for ax, method in zip(axes, methods):
+        for K, part in lin[lin["method"] == method].groupby("K"):
+            part = part.sort_values("n_primitives")
+            ax.plot(part["n_primitives"], part["us"], marker="o", label=f"K = {K}")
+        for (name, part), color in zip(exact.groupby("method"), ("grey", "black", "brown")):
+            ax.axhline(float(part["us"].median()), linestyle="--", color=color, alpha=0.7,
+                       label=f"{name} (exact)")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ticks = sorted(int(v) for v in lin["n_primitives"].unique())
+        if ticks:
+            shown = ticks if len(ticks) <= 6 else ticks[:: max(1, len(ticks) // 6)]
+            ax.set_xticks(shown, [str(t) for t in shown])
+            ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set_xlabel("edges (primitive wrenches over all contacts)")
+        ax.set_title(method, fontsize=9)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
+    axes[0].set_ylabel("median solve time per wrench (us)")
+    fig.suptitle(f"Solve time against edges ({scenario}, {_model_name(model)}{mode_text}; "
+                 "one line per K along J)")
     return fig
 
 
 def plot_time_vs_fingers(
     df: pd.DataFrame, *, scenario: str = "random", model: str | None = None,
-    J: int | None = None, K: int | None = None,
+    J: int | None = None, K: int | None = None, mode: str | None = None,
 ) -> Figure | None:
     """Median solve time per wrench against the number of fingers ``m``, per method.
 
@@ -96,6 +121,7 @@ def plot_time_vs_fingers(
     rows = df[df["scenario"] == scenario]
     if model is not None:
         rows = rows[rows["model"] == model]
+    rows, mode_text = _modes(rows, mode)
     lin_rows = rows[~rows["formulation"].map(is_exact)]
     if rows.empty:
         return None
@@ -119,8 +145,8 @@ def plot_time_vs_fingers(
     ax.xaxis.set_minor_formatter(NullFormatter())
     ax.set_xlabel("number of fingers m")
     ax.set_ylabel("median solve time per wrench (us)")
-    which = f"soft-{model}" if model in ("linear", "elliptical") else (model or "all models")
-    ax.set_title(f"Solve time against fingers ({scenario}, {which}; LPs at J={J}, K={K})")
+    ax.set_title(f"Solve time against fingers ({scenario}, {_model_name(model)}; LPs at "
+                 f"J={J}, K={K}{mode_text})", fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     return fig

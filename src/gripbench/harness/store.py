@@ -32,7 +32,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import InputError
-from .tasks import COLUMNS
+from .columns import COLUMNS
 
 __all__ = ["ResultStore"]
 

@@ -20,6 +20,7 @@ Example TOML::
     methods = ["polar_lp", "primal_lp", "socp/clarabel", "qp/qpsolvers/osqp"]
     reference = "socp/clarabel"
     timing = true
+    modes = ["single", "batch"]   # one solve per wrench, and solve_many over a case
     seed = 0
 
     [[scenarios]]
@@ -53,6 +54,7 @@ from ..validation import check_resolution
 from .executors import make_executor
 from .store import ResultStore, _frame
 from .tasks import COLUMNS, Method, Task, failed_rows, run_task_safe
+from .timing import MODES
 
 __all__ = [
     "ScenarioSpec",
@@ -126,6 +128,10 @@ class SweepConfig:
         Whether timings are wanted (then only an in-process executor may run it).
     seed : int
         Seed given to scenarios that do not set their own.
+    modes : tuple of str
+        Timing modes of every method: ``single`` (one ``solve`` call per wrench) and/or
+        ``batch`` (``solve_many`` over a case's wrenches); see
+        :mod:`gripbench.harness.timing`.
     """
 
     scenarios: tuple[ScenarioSpec, ...]
@@ -137,6 +143,7 @@ class SweepConfig:
     timing: bool = True
     seed: int = 0
     label: str = field(default="sweep")
+    modes: tuple[str, ...] = ("single",)
 
     def __post_init__(self) -> None:
         if not self.scenarios:
@@ -150,6 +157,10 @@ class SweepConfig:
         object.__setattr__(self, "K", tuple(int(k) for k in self.K))
         if self.models is not None:
             object.__setattr__(self, "models", tuple(self.models))
+        modes = tuple(dict.fromkeys(str(m) for m in self.modes))
+        if not modes or set(modes) - set(MODES):
+            raise InputError(f"modes must be some of {list(MODES)}, got {list(self.modes)}")
+        object.__setattr__(self, "modes", modes)
 
     def resolved_methods(self) -> tuple[Method, ...]:
         """The methods, with None meaning every registered one."""
@@ -187,7 +198,8 @@ def parse_methods(values: Sequence[Any] | None) -> tuple[Method, ...] | None:
 def config_from_dict(data: dict[str, Any]) -> SweepConfig:
     """A :class:`SweepConfig` from the mapping of a TOML file (see the module docstring)."""
     data = dict(data.get("sweep", {}), **{k: v for k, v in data.items() if k != "sweep"})
-    known = {"scenarios", "models", "J", "K", "methods", "reference", "timing", "seed", "label"}
+    known = {"scenarios", "models", "J", "K", "methods", "reference", "timing", "seed", "label",
+             "modes"}
     unknown = set(data) - known
     if unknown:
         raise InputError(f"unknown sweep settings {sorted(unknown)}; known: {sorted(known)}")
@@ -207,6 +219,8 @@ def config_from_dict(data: dict[str, Any]) -> SweepConfig:
         "timing": bool(data.get("timing", True)),
         "seed": int(data.get("seed", 0)),
     }
+    if "modes" in data:
+        kwargs["modes"] = tuple(data["modes"])
     for name in ("J", "K", "label"):
         if name in data:
             kwargs[name] = tuple(data[name]) if name != "label" else str(data[name])
@@ -242,17 +256,18 @@ def build_tasks(config: SweepConfig) -> list[Task]:
                 tasks.append(
                     Task(
                         spec.name, case.id, model, grasp, case.wrenches, config.J, config.K,
-                        methods, reference, config.timing,
+                        methods, reference, config.timing, config.modes,
                     )
                 )
     return tasks
 
 
-def _progress(total: int, initial: int, enabled: bool | None):
+def _progress(total: int, initial: int, enabled: bool | None, label: str = "sweep"):
     from tqdm.auto import tqdm
 
     disable = not sys.stderr.isatty() if enabled is None else not enabled
-    return tqdm(total=total, initial=initial, unit="task", disable=disable, dynamic_ncols=True)
+    return tqdm(total=total, initial=initial, unit="task", disable=disable, dynamic_ncols=True,
+                desc=label)
 
 
 def run_sweep(
@@ -289,7 +304,7 @@ def run_sweep(
     todo = [t for t in tasks if t.key not in done]
     collected: list[dict[str, Any]] = []
     with _executor(executor, workers, scheduler, config.timing) as ex:
-        bar = _progress(len(tasks), len(tasks) - len(todo), progress)
+        bar = _progress(len(tasks), len(tasks) - len(todo), progress, config.label)
         try:
             for rows in ex.map_unordered(run_task_safe, todo, on_error=failed_rows):
                 if store is not None:

@@ -31,6 +31,8 @@ from ..programs import backends as _backends
 from ..programs import compile as _compile
 from ..programs import default_backend as _default_backend
 from ..solution import Solution
+from .columns import COLUMNS, EXACT_FORMULATIONS, is_exact
+from .timing import TimedPath, measure
 
 __all__ = [
     "COLUMNS",
@@ -44,57 +46,6 @@ __all__ = [
     "run_task_safe",
     "uses_K",
 ]
-
-EXACT_FORMULATIONS = frozenset({"socp"})
-"""Formulations on the exact cones, which ignore ``J`` and ``K`` (rows carry ``J = K = 0``)."""
-
-COLUMNS: dict[str, str] = {
-    "task_key": "str",
-    "task_rows": "int",
-    "task_run": "str",
-    "scenario": "str",
-    "case": "str",
-    "model": "str",
-    "m": "int",
-    "wrench": "int",
-    "J": "int",
-    "K": "int",
-    "n_primitives": "int",
-    "method": "str",
-    "formulation": "str",
-    "backend": "str",
-    "solver": "str",
-    "found": "bool",
-    "status": "str",
-    "optimum": "float",
-    "residual": "float",
-    "cone_violation": "float",
-    "build_time": "float",
-    "solve_time": "float",
-    "iterations": "float",
-    "exact_optimum": "float",
-    "rel_error": "float",
-    "force_diff": "float",
-    "fc_linearized": "float",
-    "fc_exact": "float",
-    "timing": "bool",
-    "message": "str",
-}
-"""Columns of a result row and their types (``int``, ``float``, ``bool``, ``str``).
-
-``optimum`` is the total normal force of the solution; ``rel_error`` is
-``(optimum - exact_optimum) / exact_optimum``; ``force_diff`` is the largest contact-force
-difference to the exact solution over the contacts, relative to ``exact_optimum``;
-``fc_linearized`` / ``fc_exact`` are the force-closure verdicts (1, 0, or NaN when
-unknown) of the linearized test at the row's ``(J, K)`` and of the exact test. Times are
-seconds; ``solve_time`` includes gripbench's verification of the forces.
-"""
-
-
-def is_exact(formulation: str) -> bool:
-    """Whether a formulation works on the exact cones (and so ignores ``J`` and ``K``)."""
-    return formulation in EXACT_FORMULATIONS
-
 
 def uses_K(grasp: Grasp) -> bool:
     """Whether ``K`` changes the linearization of ``grasp`` (some soft-elliptical contact)."""
@@ -188,6 +139,10 @@ class Task:
     timing : bool
         Whether the rows are meant for timing (recorded in every row; executors other
         than the serial one must not run timing tasks).
+    modes : tuple of str
+        How each method is fed the wrenches, one row set per mode: ``single`` (one
+        ``solve`` call per wrench) and/or ``batch`` (one ``solve_many`` call over the
+        task's wrenches); see :mod:`gripbench.harness.timing`.
     key : str
         Identifies the task and its whole content (set automatically).
     """
@@ -202,6 +157,7 @@ class Task:
     methods: tuple[Method, ...]
     reference: Method | None = None
     timing: bool = True
+    modes: tuple[str, ...] = ("single",)
     key: str = field(default="", init=False)
 
     def __post_init__(self) -> None:
@@ -211,7 +167,9 @@ class Task:
         h = hashlib.sha1()
         h.update(grasp_digest(self.grasp))
         h.update(np.ascontiguousarray(W).tobytes())
-        h.update(repr((self.J, self.K, self.methods, self.reference, self.timing)).encode())
+        extra = () if self.modes == ("single",) else (self.modes,)
+        h.update(repr((self.J, self.K, self.methods, self.reference, self.timing, *extra))
+                 .encode())
         key = f"{self.scenario}|{self.case}|{self.model}|{h.hexdigest()[:12]}"
         object.__setattr__(self, "key", key)
 
@@ -294,25 +252,45 @@ def run_task(task: Task) -> list[dict[str, Any]]:
             refs[(J, K)] = found[0] if found else _compile_slot(
                 ref, grasp, *(resolutions[0] if ref.exact else (J, K)), fc_exact)
 
+    # every compiled problem (references included) is a timed path in each mode; the
+    # paths take turns block by block (harness.timing), the exact reference solved once
+    unique = list({id(s): s for s in [*slots, *refs.values()] if s.problem is not None}
+                  .values())
+    paths = [TimedPath(f"{k}:{mode}", mode, (lambda p=slot.problem: p))
+             for k, slot in enumerate(unique) for mode in task.modes]
+    blocks = measure(paths, task.wrenches, rounds=1, warmup=1, chunk=TIMING_CHUNK)
+    sols: dict[tuple[int, str], list] = {}
+    times: dict[tuple[int, str], list] = {}
+    for block in blocks:
+        key = (int(block.path.name.split(":")[0]), block.path.mode)
+        sols.setdefault(key, []).extend(block.solutions)
+        times.setdefault(key, []).extend(block.times)
+    index = {id(slot): k for k, slot in enumerate(unique)}
+    ref_mode = "single" if "single" in task.modes else task.modes[0]
+    exact_ref = task.reference is not None and task.reference.exact
+
     rows: list[dict[str, Any]] = []
-    for i, w in enumerate(task.wrenches):
-        ref_sols = {jk: (r.problem.solve(w) if r.problem is not None else None)
-                    for jk, r in refs.items()}
-        by_slot = {id(r): ref_sols[jk] for jk, r in refs.items()}
+    for mode in task.modes:
         for slot in slots:
-            if id(slot) in by_slot:
-                sol = by_slot[id(slot)]
-            elif slot.problem is not None:
-                sol = slot.problem.solve(w)
-            else:
-                sol = None
-            ref_sol = ref_sols.get((0, 0) if task.reference is not None
-                                   and task.reference.exact else (slot.J, slot.K))
-            rows.append(_row(task, grasp.m, i, slot, sol, ref_sol, fc_exact))
+            k = index.get(id(slot))
+            for i in range(task.n_wrenches):
+                sol = None if k is None else sols[(k, mode)][i]
+                seconds = float("nan") if k is None else float(times[(k, mode)][i])
+                ref_slot = refs.get((0, 0) if exact_ref else (slot.J, slot.K))
+                ref_k = None if ref_slot is None else index.get(id(ref_slot))
+                ref_sol = None if ref_k is None else sols[(ref_k, ref_mode)][i]
+                row = _row(task, grasp.m, i, slot, sol, ref_sol, fc_exact)
+                row.update(mode=mode, solve_time=seconds)
+                rows.append(row)
     run = f"{time.time_ns():x}"
     for row in rows:
         row.update(task_key=task.key, task_rows=len(rows), task_run=run)
     return rows
+
+
+TIMING_CHUNK = 50
+"""Wrenches per timed block in a sweep task: the compiled problems take turns every
+``TIMING_CHUNK`` wrenches (rotating order), with the collector paused inside a block."""
 
 
 def _row(
@@ -359,7 +337,6 @@ def _row(
             optimum=float(sol.total_normal_force),
             residual=float(sol.residual),
             cone_violation=float(sol.cone_violation),
-            solve_time=float(sol.solve_time),
             iterations=nan if sol.iterations is None else float(sol.iterations),
             message=_one_line(sol.message),
         )
@@ -382,6 +359,7 @@ def failed_rows(task: Task, exc: BaseException) -> list[dict[str, Any]]:
         task_key=task.key, task_rows=1, task_run=f"{time.time_ns():x}",
         scenario=task.scenario, case=task.case, model=task.model, m=len(task.grasp.models),
         wrench=-1, J=0, K=0, n_primitives=0, found=False, status="error", timing=task.timing,
+        mode=",".join(task.modes),
         message=_one_line(text),
     )
     return [row]

@@ -1,0 +1,63 @@
+"""The schema of a sweep's result rows, importable without any solver package.
+
+The renderer (:mod:`gripbench.report`) and the metrics read stored tables through these
+names only, so that a report renders from stored results on a machine where no solver can
+be imported.
+"""
+
+from __future__ import annotations
+
+__all__ = ["COLUMNS", "EXACT_FORMULATIONS", "is_exact"]
+
+EXACT_FORMULATIONS = frozenset({"socp"})
+"""Formulations on the exact cones, which ignore ``J`` and ``K`` (rows carry ``J = K = 0``)."""
+
+COLUMNS: dict[str, str] = {
+    "task_key": "str",
+    "task_rows": "int",
+    "task_run": "str",
+    "scenario": "str",
+    "case": "str",
+    "model": "str",
+    "m": "int",
+    "wrench": "int",
+    "J": "int",
+    "K": "int",
+    "n_primitives": "int",
+    "method": "str",
+    "formulation": "str",
+    "backend": "str",
+    "solver": "str",
+    "mode": "str",
+    "found": "bool",
+    "status": "str",
+    "optimum": "float",
+    "residual": "float",
+    "cone_violation": "float",
+    "build_time": "float",
+    "solve_time": "float",
+    "iterations": "float",
+    "exact_optimum": "float",
+    "rel_error": "float",
+    "force_diff": "float",
+    "fc_linearized": "float",
+    "fc_exact": "float",
+    "timing": "bool",
+    "message": "str",
+}
+"""Columns of a result row and their types (``int``, ``float``, ``bool``, ``str``).
+
+``optimum`` is the total normal force of the solution; ``rel_error`` is
+``(optimum - exact_optimum) / exact_optimum``; ``force_diff`` is the largest contact-force
+difference to the exact solution over the contacts, relative to ``exact_optimum``;
+``fc_linearized`` / ``fc_exact`` are the force-closure verdicts (1, 0, or NaN when
+unknown) of the linearized test at the row's ``(J, K)`` and of the exact test. Times are
+seconds (:mod:`gripbench.harness.timing`); ``solve_time`` includes gripbench's verification
+of the forces; ``mode`` is ``single`` (one ``solve`` call per wrench, timed alone) or
+``batch`` (``solve_many`` over the task's wrenches, its wall time over ``n``).
+"""
+
+
+def is_exact(formulation: str) -> bool:
+    """Whether a formulation works on the exact cones (and so ignores ``J`` and ``K``)."""
+    return formulation in EXACT_FORMULATIONS

@@ -1,0 +1,80 @@
+"""The built-in studies of the default report, registered in report order.
+
+Each entry names its settings (``config(quick)``), its experiment
+(``gripbench.report.runs:run_...``, imported only when it runs) and its section
+(:mod:`gripbench.report.sections`, :mod:`gripbench.speed_report`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ..speed_report import render_speed
+from .sections import (
+    render_comparison,
+    render_degenerate,
+    render_fig3,
+    render_flask_facts,
+    render_geometry,
+    render_sweeps,
+)
+from .study import Study, register_study
+
+__all__ = ["BUILTIN"]
+
+_RUNS = "gripbench.report.runs"
+
+
+def _sweeps(quick: bool) -> dict[str, Any]:
+    from .runs import default_sweeps, describe_sweeps
+
+    return {"quick": quick, "sweeps": describe_sweeps(default_sweeps(quick))}
+
+
+def _flask(quick: bool) -> dict[str, Any]:
+    return {"J": 10, "K": 1, "n_points": 12 if quick else 300}
+
+
+def _fig3(quick: bool) -> dict[str, Any]:
+    return {"models": ["linear", "elliptical"], "J": 10, "K": 1,
+            "n_points": 60 if quick else 300}
+
+
+def _geometry(quick: bool) -> dict[str, Any]:
+    return {"J": [4, 8, 10] if quick else [4, 6, 8, 10, 12, 16, 24, 32],
+            "K": [1, 2] if quick else [1, 2, 3, 4, 6, 8]}
+
+
+def _comparison(quick: bool) -> dict[str, Any]:
+    return {"J": 10, "K": 1, "n_points": 12 if quick else 300}
+
+
+def _speed(quick: bool) -> dict[str, Any]:
+    if quick:
+        return {"n_points": 30, "rounds": 1,
+                "scaling": {"m": [3, 10], "J": [4, 8], "K": [1, 2], "n_points": 20,
+                            "rounds": 1}}
+    return {"n_points": 300, "rounds": 5,
+            "scaling": {"m": [3, 5, 10, 20, 50], "J": [4, 8, 16, 32], "K": [1, 2, 4, 8],
+                        "n_points": 100, "rounds": 3}}
+
+
+def _degenerate(quick: bool) -> dict[str, Any]:
+    return {"mu": 0.5, "mu_s": 0.2, "J": 8, "K": 1, "w_ext": [-1.0, -1.0, 0.0, 0.0, 0.0, -1.0]}
+
+
+BUILTIN = [
+    Study("flask", "flask facts", _flask, f"{_RUNS}:run_flask_facts", render_flask_facts, 10),
+    Study("sweeps", "sweeps", _sweeps, f"{_RUNS}:run_sweeps", render_sweeps, 20),
+    Study("degenerate", "step 4 on a degenerate face", _degenerate,
+          f"{_RUNS}:run_degenerate", render_degenerate, 30),
+    Study("geometry", "geometry", _geometry, f"{_RUNS}:run_geometry", render_geometry, 40),
+    Study("fig3", "Fig. 3 trajectories", _fig3, f"{_RUNS}:run_fig3", render_fig3, 50),
+    Study("comparison", "side by side", _comparison, f"{_RUNS}:run_comparison",
+          render_comparison, 60),
+    Study("speed", "speed and scaling", _speed, f"{_RUNS}:run_speed", render_speed, 70),
+]
+"""The default report's studies (registered on import)."""
+
+for _study in BUILTIN:
+    register_study(_study, replace=True)

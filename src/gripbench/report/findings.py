@@ -1,0 +1,248 @@
+"""The Findings at the top of the report: each claim of the paper beside what was measured.
+
+Every number comes from the stored tables of the studies (never typed); each finding links
+to the section that shows it. :func:`findings` returns :class:`Finding` objects whose
+``values`` hold the numbers the sentence states (the report stores them in
+``findings.csv``, so that they can be checked against the study tables).
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from ..harness.metrics import closure_disagreements
+from ..speed_report import like_ratios
+from .sweep_sections import ERROR_METHOD
+
+__all__ = ["Finding", "anchor", "findings", "findings_markdown", "nesting_check"]
+
+SPEED = "Speed: the linearized DFD against the exact SOCP, single and batch"
+FLASK_ERR = "Linearization error on the flask"
+DISAGREE = "Where the linearization says no and the exact cones say yes"
+DEGENERATE = "Step 4 of the paper on a degenerate face"
+GEOMETRY = "Geometry of the linearization (no grasp involved)"
+FIG3 = "The flask's contact forces over one period (the paper's Fig. 3)"
+
+
+def anchor(heading: str) -> str:
+    """The GitHub anchor of a Markdown heading."""
+    text = re.sub(r"[^\w\- ]", "", heading.strip().lower())
+    return "#" + text.replace(" ", "-")
+
+
+@dataclass
+class Finding:
+    """One claim, what was measured (one or two sentences), the section, the numbers."""
+
+    claim: str
+    measured: str
+    section: str
+    values: dict[str, Any] = field(default_factory=dict)
+
+
+def _g(v: float, digits: int = 3) -> str:
+    return f"{v:.{digits}g}"
+
+
+def _speed(t: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
+    if "speed" not in t:
+        return []
+    out = []
+    ratios = like_ratios(t["speed"]["speed_flask"])
+    bits, values = [], {}
+    for r in ratios.itertuples():
+        loop = ("" if r.exact_vectorized or r.mode == "single"
+                else " (no batch path: its solve_many loops over solve)")
+        bits.append(f"{r.model} {r.mode}: {_g(r.fast_us)} us against {_g(r.exact_us)} us "
+                    f"for {r.exact}{loop}, **{_g(r.ratio)}x**")
+        values[f"{r.model}_{r.mode}_ratio"] = r.ratio
+        values[f"{r.model}_{r.mode}_fast_us"] = r.fast_us
+        values[f"{r.model}_{r.mode}_exact_us"] = r.exact_us
+    if bits:
+        out.append(Finding(
+            "Linearization makes dynamic force distribution fast because it is an LP.",
+            "Per-wrench medians on the flask (J = 10, K = 1), polar_lp/fast against the "
+            "fastest exact SOCP path of the same mode: " + "; ".join(bits) + ".",
+            SPEED, values))
+    fits = t["speed"]["speed_fits"]
+    rows, values = [], {}
+    for r in fits[fits["study"].str.startswith("fingers")].itertuples():
+        if r.path.startswith("polar_lp/fast") or r.path.startswith("socp/"):
+            rows.append(f"{r.path} {r.mode} m^{_g(r.exponent, 2)} (r^2 = {_g(r.r2, 2)})")
+            values[f"{r.path}_{r.mode}_exponent_m"] = r.exponent
+            values[f"{r.path}_{r.mode}_r2_m"] = r.r2
+    res = fits[fits["study"].str.startswith("resolution")]
+    for r in res[res.path == "polar_lp/fast"].itertuples():
+        rows.append(f"{r.path} {r.mode} against N: N^{_g(r.exponent, 2)} "
+                    f"(r^2 = {_g(r.r2, 2)})")
+        values[f"{r.path}_{r.mode}_exponent_N"] = r.exponent
+        values[f"{r.path}_{r.mode}_r2_N"] = r.r2
+    if rows:
+        out.append(Finding("The cost grows as O(m l) (fingers times edges).",
+                           "Fitted log-log growth of the per-wrench median: "
+                           + "; ".join(rows) + ".", SPEED, values))
+    return out
+
+
+def nesting_check(results: pd.DataFrame, method: str = ERROR_METHOD) -> dict[str, Any]:
+    """Wrench-by-wrench: do refinements of (J, K) ever raise the LP optimum?
+
+    Over every pair of resolutions ``(J, K) -> (J', K')`` with ``J' >= J``, ``K' >= K``
+    of the flask and random rows of ``method``: ``nested_rises`` counts wrenches whose
+    optimum rose (beyond 1e-9 relative) under a nested refinement (``J | J'``, ``K | K'``),
+    ``non_nested_rises`` under the others, ``worst`` describes the largest rise.
+    """
+    rows = results[(results["method"] == method) & results["found"].astype(bool)
+                   & results["scenario"].isin(["flask", "random"])]
+    key = ["scenario", "case", "model", "wrench"]
+    wide = rows.pivot_table(index=key, columns=["J", "K"], values="optimum")
+    pairs = [(a, b) for a in wide.columns for b in wide.columns
+             if a != b and b[0] >= a[0] and b[1] >= a[1]]
+    out: dict[str, Any] = {"nested_pairs": 0, "nested_rises": 0, "non_nested_pairs": 0,
+                           "non_nested_rises": 0, "worst_rise": 0.0, "worst": ""}
+    for a, b in pairs:
+        nested = b[0] % a[0] == 0 and b[1] % a[1] == 0
+        rise = (wide[b] - wide[a]) / wide[a].abs()
+        rose = rise > 1e-9
+        kind = "nested" if nested else "non_nested"
+        out[f"{kind}_pairs"] += int(rise.notna().sum())
+        out[f"{kind}_rises"] += int(rose.sum())
+        if not nested and rose.any() and rise.max() > out["worst_rise"]:
+            where = rise.idxmax()
+            out["worst_rise"] = float(rise.max())
+            out["worst"] = (f"{where[1]} ({where[2]}), wrench {where[3]}: "
+                            f"J, K = {a[0]}, {a[1]} -> {b[0]}, {b[1]}")
+    return out
+
+
+def _errors(t: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
+    if "sweeps" not in t:
+        return []
+    res = t["sweeps"]["results"]
+    flask = res[(res["scenario"] == "flask") & (res["method"] == ERROR_METHOD)
+                & res["rel_error"].notna()]
+    out = []
+    if not flask.empty:
+        ell = flask[flask["model"] == "elliptical"]
+        med = ell.groupby(["J", "K"])["rel_error"].median()
+        (j0, k0), (j1, k1) = min(med.index), max(med.index)
+        nest = nesting_check(res)
+        values = {"coarse_median": med[(j0, k0)], "fine_median": med[(j1, k1)], **{
+            k: v for k, v in nest.items() if k != "worst"}}
+        text = (f"Flask, soft-elliptical, median relative error of the LP optimum: "
+                f"{_g(med[(j0, k0)])} at J = {j0}, K = {k0} against {_g(med[(j1, k1)])} "
+                f"at J = {j1}, K = {k1}. Nested refinements raised the optimum for "
+                f"{nest['nested_rises']} of {nest['nested_pairs']} wrench comparisons; "
+                f"non-nested ones for {nest['non_nested_rises']} of "
+                f"{nest['non_nested_pairs']}")
+        text += (f", worst {_g(nest['worst_rise'])} relative ({nest['worst']})."
+                 if nest["non_nested_rises"] else ".")
+        out.append(Finding("Greater J and K improve the linearization.", text, FLASK_ERR,
+                           values))
+        out += _bicone(res, med)
+    table = closure_disagreements(res, by=("scenario", "method", "J"))
+    study = table[(table["scenario"] == "random-exact") & (table["method"] == ERROR_METHOD)]
+    if not study.empty:
+        bits = [f"J = {r.J}: {int(r.fc_no_exact_yes)} of {int(r.grasps)}"
+                for r in study.itertuples()]
+        values = {f"refused_J{r.J}": int(r.fc_no_exact_yes) for r in study.itertuples()}
+        out.append(Finding(
+            "The linearized force-closure test refuses grasps that the exact test accepts.",
+            "Grasp evaluations (grasp, model, K) of the random-exact scenario refused by the "
+            "linearized test although the exact conic test accepts them: "
+            + "; ".join(bits) + ".", DISAGREE, values))
+    return out
+
+
+def _bicone(res: pd.DataFrame, med: pd.Series) -> list[Finding]:
+    """Elliptical K = 1 against the soft-linear bicone: same LP optima, error plateau."""
+    rows = res[(res["scenario"] == "flask") & (res["method"] == ERROR_METHOD)
+               & res["found"].astype(bool)]
+    lin = rows[rows["model"] == "linear"].set_index(["J", "wrench"])["optimum"]
+    ell = rows[(rows["model"] == "elliptical") & (rows["K"] == 1)].set_index(
+        ["J", "wrench"])["optimum"]
+    both = pd.concat([lin.rename("lin"), ell.rename("ell")], axis=1, join="inner")
+    if both.empty or 1 not in med.index.get_level_values("K"):
+        return []
+    diff = float(((both.ell - both.lin).abs() / both.lin.abs()).max())
+    k1 = med.xs(1, level="K")
+    jmax = int(k1.index.max())
+    (j1, k_fine) = max(med.index)
+    values = {"optimum_max_rel_diff": diff, "ell_K1_median_Jmax": float(k1[jmax]),
+              "ell_finest_median": float(med[(j1, k_fine)])}
+    return [Finding(
+        "Elliptical K = 1 is the bicone (the same edges) and plateaus.",
+        f"On the flask the elliptical LP optima at K = 1 equal the soft-linear ones to "
+        f"{_g(diff)} relative over {len(both)} (J, wrench) pairs; its median error stays at "
+        f"{_g(float(k1[jmax]))} at J = {jmax} (K = 1) against "
+        f"{_g(float(med[(j1, k_fine)]))} at J = {j1}, K = {k_fine}.", FLASK_ERR, values)]
+
+
+def _degenerate(t: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
+    if "degenerate" not in t:
+        return []
+    d = t["degenerate"]["degenerate_face"].set_index("recovery")
+    p, a = d.loc["pinv"], d.loc["auto"]
+    values = {"face_size": int(p.face_size), "face_rank": int(p.face_rank),
+              "pinv_min_coefficient": float(p.min_coefficient),
+              "pinv_min_normal_force": float(p.min_normal_force),
+              "auto_total": float(a.total_normal_force), "primal": float(a.primal_optimum)}
+    return [Finding(
+        "Step 4 recovers the forces with lambda_1 = -pinv(W_1) w_ext.",
+        f"On the symmetric square grasp the supporting face holds {int(p.face_size)} "
+        f"primitive wrenches of rank {int(p.face_rank)}: pinv gives coefficients down to "
+        f"{_g(float(p.min_coefficient))} and a normal force of "
+        f"{_g(float(p.min_normal_force))} N, rejected as `{p.status}`; gripbench's default "
+        f"(`{a.used}`) returns {_g(float(a.total_normal_force), 6)} N, the primal LP's "
+        f"optimum {_g(float(a.primal_optimum), 6)} N.", DEGENERATE, values)]
+
+
+def _smooth(t: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
+    if "fig3" not in t:
+        return []
+    s = t["fig3"]["fig3_smoothness"]
+    bits, values = [], {}
+    for model, part in s.groupby("model", sort=False):
+        lp = part[part.formulation == "polar_lp"].iloc[0]
+        ex = part[part.formulation == "socp"].iloc[0]
+        bits.append(f"{model}: largest step {_g(lp.largest_step_N)} N (LP) against "
+                    f"{_g(ex.largest_step_N)} N (exact), total variation "
+                    f"{_g(lp.total_variation_N)} N against {_g(ex.total_variation_N)} N")
+        values.update({f"{model}_lp_step": lp.largest_step_N,
+                       f"{model}_exact_step": ex.largest_step_N,
+                       f"{model}_lp_tv": lp.total_variation_N,
+                       f"{model}_exact_tv": ex.total_variation_N})
+    return [Finding("Fig. 3: the LP's contact forces over the period (smoothness not shown).",
+                    f"Over {int(s.points.iloc[0])} points of one period: " + "; ".join(bits)
+                    + ".", FIG3, values)]
+
+
+def findings(tables: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
+    """The findings that the stored studies support (a study not run gives none)."""
+    return [*_speed(tables), *_errors(tables), *_degenerate(tables), *_smooth(tables)]
+
+
+def findings_markdown(found: list[Finding]) -> str:
+    """The Findings section: one bullet per claim, the measurement and a section link."""
+    lines = ["## Findings", "",
+             "Each claim of the paper beside what this run measured (numbers from the stored "
+             "tables; see [findings.csv](findings.csv)).", ""]
+    for f in found:
+        lines.append(f"- **Paper:** {f.claim} **Measured:** {f.measured} "
+                     f"([section]({anchor(f.section)}))")
+    if not found:
+        lines.append("- No study that supports a finding was run.")
+    return "\n".join(lines)
+
+
+def findings_table(found: list[Finding]) -> pd.DataFrame:
+    """One row per stated number: ``claim``, ``name``, ``value``."""
+    rows = [{"claim": f.claim, "name": k, "value": float(v)}
+            for f in found for k, v in f.values.items()
+            if isinstance(v, (int, float, np.integer, np.floating))]
+    return pd.DataFrame(rows, columns=["claim", "name", "value"])

@@ -1,0 +1,42 @@
+"""Progress output of the report: a labelled bar per study on a terminal, else one line each.
+
+:func:`set_progress` is called once by the command line (``--no-progress``); studies ask
+:func:`progress_enabled` (what the sweep's own bar takes) and open :func:`bar` for their
+steps; :func:`announce` prints the line of a finished study (above a running bar).
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Any
+
+__all__ = ["announce", "bar", "progress_enabled", "set_progress"]
+
+_ENABLED: bool | None = None
+
+
+def set_progress(enabled: bool | None) -> None:
+    """True: bars; False: none; None: bars when stderr is a terminal."""
+    global _ENABLED
+    _ENABLED = enabled
+
+
+def progress_enabled() -> bool:
+    """Whether bars are drawn now."""
+    return sys.stderr.isatty() if _ENABLED is None else bool(_ENABLED)
+
+
+def bar(total: int, label: str, unit: str = "step") -> Any:
+    """A tqdm bar labelled ``label`` (disabled when bars are off)."""
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc=label, unit=unit, disable=not progress_enabled(),
+                dynamic_ncols=True, leave=False)
+
+
+def announce(line: str) -> None:
+    """One line on stdout, written above a running bar when there is one."""
+    from tqdm.auto import tqdm
+
+    tqdm.write(line, file=sys.stdout)
+    sys.stdout.flush()

@@ -1,0 +1,236 @@
+"""The experiments of the built-in studies: each ``run(config, out)`` returns its tables.
+
+This is the only report module that solves problems (it is imported when a study runs,
+never when a report is rendered). Each function takes the JSON-able configuration its
+study's ``config(quick)`` made (:mod:`gripbench.report.builtin`) and returns
+``{table name: DataFrame}``; :func:`gripbench.report.study.run_studies` stores them.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from ..closure import force_closure, force_closure_margin
+from ..contact_models import HardFinger, SoftFinger
+from ..flask_figure import fig3_tables
+from ..geometry import geometry_table
+from ..grasp import Grasp
+from ..harness.store import ResultStore
+from ..harness.sweep import ScenarioSpec, SweepConfig, all_methods, parse_methods, run_sweep
+from ..programs import compile as compile_problem
+from ..scenarios.flask import whirling_flask
+from .progress import progress_enabled
+
+__all__ = [
+    "default_sweeps",
+    "describe_sweeps",
+    "run_comparison",
+    "run_degenerate",
+    "run_fig3",
+    "run_flask_facts",
+    "run_geometry",
+    "run_speed",
+    "run_sweeps",
+    "square_grasp",
+]
+
+FLASK_J = (4, 6, 8, 10, 12, 16, 24, 32)
+"""The flask error grid's J (the paper's J = 10 included)."""
+FLASK_K = (1, 2, 3, 4, 6, 8)
+
+
+# -- sweeps --------------------------------------------------------------------------------
+def default_sweeps(quick: bool = False) -> list[SweepConfig]:
+    """The sweeps of the default report.
+
+    Full:
+
+    * ``flask``: the flask over one period (300 points, soft-linear and soft-elliptical)
+      with ``J`` in 4..32 (the paper's 10 included) and ``K`` in 1..8, every registered
+      method but the QP (tens of milliseconds per wrench at J = 32, K = 8; it runs in the
+      other sweeps and in the side-by-side comparison);
+    * ``random``: random force-closure grasps of 2, 3, 5, 10, 20 and 50 fingers (3 grasps
+      each, 10 wrenches each; soft-linear, soft-elliptical and mixed contacts) with ``J``
+      in {4, 8, 16} and ``K`` in {1, 2, 4}, every registered method, single and batch;
+    * ``random-exact`` (accuracy only, not timed): grasps kept by the *exact*
+      force-closure test, for the disagreements of the linearized test.
+
+    Quick (tests, CI): the same with 12 flask points, ``J`` in {4, 8, 10}, ``K`` in
+    {1, 2} and a few small random grasps.
+    """
+    no_qp = tuple(m for m in all_methods() if m.formulation != "qp")
+    disagree = parse_methods(["primal_lp/highs", "polar_lp/highs", "socp"])
+    both = ("single", "batch")
+    if quick:
+        return [
+            SweepConfig((ScenarioSpec.make("flask", n_points=12),), J=(4, 8, 10), K=(1, 2),
+                        methods=no_qp, label="flask"),
+            SweepConfig((ScenarioSpec.make("random", m=[3, 10], n_grasps=1, n_wrenches=4),),
+                        models=("linear", "elliptical"), J=(4, 8), K=(1, 2), label="random",
+                        modes=both),
+            SweepConfig((ScenarioSpec.make("random-exact", m=[3], n_grasps=3, n_wrenches=3),),
+                        J=(4, 8), K=(1, 2), methods=disagree, timing=False,
+                        label="random-exact"),
+        ]
+    return [
+        SweepConfig((ScenarioSpec.make("flask", n_points=300),), J=FLASK_J, K=FLASK_K,
+                    methods=no_qp, label="flask"),
+        SweepConfig((ScenarioSpec.make("random", m=[2, 3, 5, 10, 20, 50], n_grasps=3,
+                                       n_wrenches=10, models=["linear", "elliptical",
+                                                              "mixed"]),),
+                    J=(4, 8, 16), K=(1, 2, 4), label="random", modes=both),
+        SweepConfig((ScenarioSpec.make("random-exact", n_grasps=10),), J=(4, 8, 16),
+                    K=(1, 2, 4), methods=disagree, timing=False, label="random-exact"),
+    ]
+
+
+def describe_sweeps(sweeps: list[SweepConfig]) -> list[dict[str, Any]]:
+    """JSON-able description of sweeps (the study's configuration; equal ones resume)."""
+    out = []
+    for cfg in sweeps:
+        reference = cfg.resolved_reference()
+        out.append({
+            "label": cfg.label,
+            "scenarios": [{"name": s.name, **s.kwargs()} for s in cfg.scenarios],
+            "models": None if cfg.models is None else list(cfg.models),
+            "J": list(cfg.J), "K": list(cfg.K),
+            "methods": [m.label for m in cfg.resolved_methods()],
+            "reference": None if reference is None else reference.label,
+            "timing": cfg.timing, "modes": list(cfg.modes), "seed": cfg.seed,
+        })
+    return out
+
+
+def run_sweeps(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame | None]:
+    """Run the default sweeps into ``<out>/results.csv`` (resumed task by task)."""
+    store = ResultStore(Path(out) / "results.csv")
+    for cfg in default_sweeps(config["quick"]):
+        run_sweep(cfg, store, progress=progress_enabled())
+    return {"results": None}
+
+
+# -- flask facts ---------------------------------------------------------------------------
+def run_flask_facts(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
+    """The flask's primitive wrenches, closure verdicts and total normal force range."""
+    J, K, n_points = config["J"], config["K"], config["n_points"]
+    flask = whirling_flask("linear")
+    grasp = flask.grasp
+    lin = grasp.linearize(J, K)
+    _, wrenches = flask.trajectory(n_points)
+    W = lin.W
+    shown = np.where(np.abs(W) < 1e-12 * np.abs(W).max(), 0.0, W)  # round-off zeros
+    wrench_table = pd.DataFrame(shown.T, columns=["f_x", "f_y", "f_z", "tau_x", "tau_y",
+                                                  "tau_z"])
+    wrench_table.insert(0, "wrench", [f"w{i + 1}.{j + 1}" for i, j in
+                                      zip(lin.contact_of_column, lin.edge_of_column)])
+    facts = {"J": J, "K": K, "n_points": n_points, "n_primitives": W.shape[1],
+             "m": grasp.m, "margin": force_closure_margin(grasp, J=J, K=K),
+             "force_closure": int(force_closure(grasp, J=J, K=K)),
+             "exact_force_closure": int(force_closure(grasp, exact=True))}
+    for name, formulation in (("lp", "polar_lp"), ("exact", "socp")):
+        sols = compile_problem(grasp, formulation, J=J, K=K).solve_many(wrenches)
+        totals = np.array([s.total_normal_force for s in sols if s.found])
+        facts[f"{name}_found"] = len(totals)
+        facts[f"{name}_min"] = float(totals.min()) if len(totals) else np.nan
+        facts[f"{name}_max"] = float(totals.max()) if len(totals) else np.nan
+    return {"flask_primitive_wrenches": wrench_table, "flask_facts": pd.DataFrame([facts])}
+
+
+# -- Fig. 3 --------------------------------------------------------------------------------
+def run_fig3(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
+    """Fig. 3 forces (polar LP and exact SOCP, per model) and their smoothness."""
+    forces, smooth = fig3_tables(config["models"], J=config["J"], K=config["K"],
+                                 n_points=config["n_points"])
+    return {"fig3_forces": forces, "fig3_smoothness": smooth}
+
+
+# -- geometry ------------------------------------------------------------------------------
+def run_geometry(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
+    """rho and the volume fraction per model, J and K (grasp-independent)."""
+    models = {
+        "hard": HardFinger(0.2),
+        "soft-linear": SoftFinger(0.2, 0.4, "linear"),
+        "soft-elliptical": SoftFinger(0.2, 0.4, "elliptical"),
+    }
+    return {"geometry": geometry_table(models, config["J"], config["K"])}
+
+
+# -- side by side --------------------------------------------------------------------------
+def run_comparison(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
+    """Every formulation and backend side by side on the flask (one timing method)."""
+    from ..comparison import compare_on_flask, summarize_comparison
+
+    table = compare_on_flask(J=config["J"], K=config["K"], n_points=config["n_points"])
+    return {"flask_comparison": summarize_comparison(table)}
+
+
+# -- speed and scaling ---------------------------------------------------------------------
+def run_speed(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
+    """The speed study: flask per-wrench times per path and mode, and the scaling study."""
+    from ..speed import flask_speed_ratio
+    from ..speed_scaling import scaling_study
+
+    flask = pd.concat([flask_speed_ratio(n_points=config["n_points"],
+                                         repeats=config["rounds"], model=model)
+                       for model in ("linear", "elliptical")], ignore_index=True)
+    sc = config["scaling"]
+    res = scaling_study(ms=sc["m"], Js=sc["J"], Ks=sc["K"], n_points=sc["n_points"],
+                        repeats=sc["rounds"])
+    return {"speed_flask": flask, "speed_fingers": res.fingers,
+            "speed_resolution": res.resolution, "speed_fits": res.fits,
+            "speed_routes": res.routes, "speed_crossover": pd.DataFrame([res.crossover])}
+
+
+# -- the paper's step 4 on a degenerate face -----------------------------------------------
+def square_grasp(mu: float = 0.5, mu_s: float = 0.2) -> Grasp:
+    """Four soft-linear contacts at 90 degrees on the unit circle (z = 0), normals inward.
+
+    Its supporting faces hold more than six primitive wrenches (the grasp is symmetric).
+    """
+    ang = np.arange(4) * np.pi / 2
+    pos = np.column_stack([np.cos(ang), np.sin(ang), np.zeros(4)])
+    return Grasp.from_arrays(pos, -pos, SoftFinger(mu, mu_s), tangents=[(0, 0, 1)] * 4)
+
+
+def run_degenerate(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
+    """The paper's pinv recovery against gripbench's default and NNLS on the square grasp."""
+    grasp = square_grasp(config["mu"], config["mu_s"])
+    w_ext = np.asarray(config["w_ext"], dtype=float)
+    J, K = config["J"], config["K"]
+    primal = compile_problem(grasp, "primal_lp", J=J, K=K).solve(w_ext)
+    rows = []
+    for recovery in ("pinv", "auto", "nnls"):
+        sol = compile_problem(grasp, "polar_lp", J=J, K=K, recovery=recovery).solve(w_ext)
+        forces = sol.forces if sol.found else sol.extras.get("rejected_forces")
+        coef = sol.coefficients if sol.found else sol.extras.get("rejected_coefficients")
+        face = sol.extras.get("face_size")
+        rows.append({
+            "recovery": recovery,
+            "used": sol.extras.get("recovery", recovery),
+            "face_size": face,
+            "face_rank": _face_rank(grasp, J, K, w_ext),
+            "found": bool(sol.found),
+            "status": sol.status.value,
+            "min_coefficient": float(np.min(coef)) if coef is not None else np.nan,
+            "min_normal_force": float(np.min(forces[:, 0])) if forces is not None else np.nan,
+            "total_normal_force": float(forces[:, 0].sum()) if forces is not None else np.nan,
+            "primal_optimum": float(primal.total_normal_force),
+            "residual": float(sol.residual),
+        })
+    return {"degenerate_face": pd.DataFrame(rows)}
+
+
+def _face_rank(grasp: Grasp, J: int, K: int, w_ext: np.ndarray) -> int:
+    """Rank of the supporting face's primitive wrenches (at most 6)."""
+    from ..programs.recovery import active_face
+
+    lin = grasp.linearize(J, K)
+    problem = compile_problem(grasp, "polar_lp", J=J, K=K)
+    problem.solve(w_ext)
+    u = problem.lp.primal()
+    face = active_face(lin.W, u, problem.tolerances.active)
+    return int(np.linalg.matrix_rank(lin.W[:, face]))

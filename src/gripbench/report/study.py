@@ -1,0 +1,356 @@
+"""Studies write tables; the report renders them. The pattern every study follows.
+
+A :class:`Study` has a ``name``, a ``config(quick) -> dict`` (JSON-able settings), a
+``run(config, out) -> dict[str, DataFrame]`` that does the experiments and returns its
+tables, and a ``render(tables, ctx) -> str | None`` that turns the stored tables into a
+Markdown section (None: nothing to show). ``run`` is given as ``"module:function"`` and
+imported only when the study runs, so rendering never imports a solver package.
+
+:func:`run_studies` runs each registered study into an output folder, writes each table
+with :func:`write_table` (CSV, LaTeX beside it, Parquet for large tables) and records the
+study's configuration, wall time and tables in ``manifest.json``. A study whose
+configuration matches the manifest is kept (resumed); one whose configuration differs is
+refused with a clear message, never overwritten silently (``fresh=True`` replaces it).
+
+Adding a study::
+
+    from gripbench.report.study import Study, register_study
+
+    register_study(Study(
+        name="quality",
+        title="Grasp quality",
+        config=lambda quick: {"J": [4, 8] if quick else [4, 8, 16]},
+        run="gripbench.quality_study:run",          # run(config, out) -> {"quality": df}
+        render=render_quality,                      # render(tables, ctx) -> Markdown
+    ))
+
+See ``docs/report.md``.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import importlib
+import importlib.metadata
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from ..errors import GripbenchError
+
+__all__ = [
+    "MANIFEST",
+    "PACKAGES",
+    "RenderContext",
+    "Study",
+    "StudyConflictError",
+    "environment",
+    "read_manifest",
+    "read_tables",
+    "register_study",
+    "run_studies",
+    "studies",
+    "write_table",
+]
+
+MANIFEST = "manifest.json"
+"""The output folder's manifest: environment, and per study its config, wall time, tables."""
+
+PACKAGES = (
+    "gripbench", "numpy", "scipy", "pandas", "highspy", "cvxpy", "clarabel", "osqp",
+    "qpsolvers", "matplotlib", "tqdm", "pyarrow",
+)
+"""Packages whose versions the manifest records."""
+
+PARQUET_ROWS = 200_000
+"""Tables with more rows than this are written as Parquet (when pyarrow is installed)."""
+
+
+class StudyConflictError(GripbenchError):
+    """An output folder holds a study run with another configuration."""
+
+
+@dataclass
+class RenderContext:
+    """What a section's ``render`` gets besides its tables.
+
+    Attributes
+    ----------
+    out : Path
+        Where the report and its plots are written.
+    source : Path
+        The folder the tables were read from.
+    manifest : dict
+        The source folder's manifest.
+    figures : list of Path
+        Plots written so far (:meth:`save` appends).
+    """
+
+    out: Path
+    source: Path
+    manifest: dict[str, Any]
+    figures: list[Path] = field(default_factory=list)
+
+    def save(self, fig: Any, name: str) -> str | None:
+        """Save a matplotlib figure as ``<out>/<name>``; return its Markdown image line."""
+        if fig is None:
+            return None
+        path = self.out / name
+        fig.savefig(path, dpi=120)
+        self.figures.append(path)
+        return f"![{name}]({name})"
+
+    def table(self, frame: pd.DataFrame, name: str) -> str:
+        """Write a derived table beside the report (CSV + LaTeX); return a Markdown link."""
+        write_table(self.out, name, frame)
+        return f"[{name}.csv]({name}.csv)"
+
+
+@dataclass(frozen=True)
+class Study:
+    """A study: what it runs, with which settings, and how its section renders.
+
+    Attributes
+    ----------
+    name : str
+        Key in the manifest (and prefix of nothing: tables carry their own names).
+    title : str
+        Shown in the progress output.
+    config : callable
+        ``config(quick: bool) -> dict`` of JSON-able settings; equal configs resume.
+    run : str
+        ``"module:function"``; ``function(config, out) -> dict[str, DataFrame]``.
+    render : callable
+        ``render(tables, ctx) -> str | None`` from the stored tables alone (no solver).
+    order : int
+        Position of the section in the report (smaller first).
+    """
+
+    name: str
+    title: str
+    config: Callable[[bool], dict[str, Any]]
+    run: str
+    render: Callable[[dict[str, pd.DataFrame], RenderContext], str | None]
+    order: int = 100
+
+    def runner(self) -> Callable[[dict[str, Any], Path], Mapping[str, pd.DataFrame]]:
+        """The run function, imported now."""
+        module, _, func = self.run.partition(":")
+        return getattr(importlib.import_module(module), func)
+
+
+_STUDIES: dict[str, Study] = {}
+
+
+def register_study(study: Study, replace: bool = False) -> Study:
+    """Add a study to the report (``replace=True`` to redefine a registered name)."""
+    if study.name in _STUDIES and not replace:
+        raise GripbenchError(f"a study named {study.name!r} is already registered")
+    _STUDIES[study.name] = study
+    return study
+
+
+def studies() -> list[Study]:
+    """The registered studies, in report order."""
+    return sorted(_STUDIES.values(), key=lambda s: (s.order, s.name))
+
+
+# -- environment and manifest --------------------------------------------------------------
+def _cpu() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def _git_commit() -> str | None:
+    here = Path(__file__).resolve().parent
+    try:
+        res = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True,
+                             text=True, timeout=5, check=False)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return res.stdout.strip() or None if res.returncode == 0 else None
+
+
+def environment() -> dict[str, Any]:
+    """Date, CPU, platform, Python, package versions and the git commit (when there is one)."""
+    versions = {}
+    for name in PACKAGES:
+        try:
+            versions[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            versions[name] = "not installed"
+    return {
+        "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC"),
+        "cpu": f"{_cpu()} ({os.cpu_count()} cores)",
+        "platform": platform.platform(),
+        "python": platform.python_version(),
+        "versions": versions,
+        "git_commit": _git_commit(),
+    }
+
+
+def read_manifest(folder: str | Path) -> dict[str, Any]:
+    """The folder's manifest (an empty one when there is none)."""
+    path = Path(folder) / MANIFEST
+    if not path.exists():
+        return {"studies": {}}
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise GripbenchError(f"{path} is not valid JSON: {exc}") from exc
+    data.setdefault("studies", {})
+    return data
+
+
+def _write_manifest(folder: Path, data: dict[str, Any]) -> None:
+    tmp = folder / (MANIFEST + ".tmp")
+    tmp.write_text(json.dumps(data, indent=2, sort_keys=True, default=str) + "\n")
+    tmp.replace(folder / MANIFEST)
+
+
+# -- tables --------------------------------------------------------------------------------
+def _latex(frame: pd.DataFrame) -> str:
+    shown = frame.copy()
+    for col in shown.columns:
+        if pd.api.types.is_float_dtype(shown[col]):
+            shown[col] = shown[col].map(lambda v: "-" if pd.isna(v) else f"{v:.4g}")
+    styler = shown.style.hide(axis="index")
+    return styler.to_latex(hrules=True)  # booktabs rules: toprule, midrule, bottomrule
+
+
+def write_table(folder: str | Path, name: str, frame: pd.DataFrame) -> list[Path]:
+    """Write ``frame`` as ``<name>.csv`` (``.parquet`` when large) and ``<name>.tex``.
+
+    The LaTeX file (booktabs, through pandas' Styler) holds at most 2000 rows.
+    """
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    if len(frame) > PARQUET_ROWS and importlib.util.find_spec("pyarrow") is not None:
+        path = folder / f"{name}.parquet"
+        frame.to_parquet(path, index=False)
+    else:
+        path = folder / f"{name}.csv"
+        frame.to_csv(path, index=False)
+    paths.append(path)
+    if len(frame) <= 2000:
+        tex = folder / f"{name}.tex"
+        tex.write_text(_latex(frame))
+        paths.append(tex)
+    return paths
+
+
+def read_table(folder: str | Path, name: str) -> pd.DataFrame:
+    """Read a table written by :func:`write_table` (CSV or Parquet)."""
+    folder = Path(folder)
+    if (folder / f"{name}.parquet").exists():
+        return pd.read_parquet(folder / f"{name}.parquet")
+    path = folder / f"{name}.csv"
+    if not path.exists():
+        raise GripbenchError(f"table {name!r} is missing from {folder}")
+    return pd.read_csv(path, keep_default_na=True)
+
+
+def read_tables(folder: str | Path, study: str, manifest: dict[str, Any] | None = None
+                ) -> dict[str, pd.DataFrame] | None:
+    """The stored tables of one study, or None when the study was not run there."""
+    manifest = read_manifest(folder) if manifest is None else manifest
+    entry = manifest["studies"].get(study)
+    if entry is None:
+        return None
+    return {name: read_table(folder, name) for name in entry.get("tables", [])}
+
+
+# -- running -------------------------------------------------------------------------------
+def _same(a: Any, b: Any) -> bool:
+    return json.dumps(a, sort_keys=True, default=str) == json.dumps(b, sort_keys=True,
+                                                                   default=str)
+
+
+def _check(folder: Path, study: Study, config: dict[str, Any], entry: dict[str, Any] | None,
+           fresh: bool) -> bool:
+    """True when the stored study can be kept as it is."""
+    if fresh:
+        return False
+    if entry is None:
+        if not (folder / MANIFEST).exists() and any(folder.glob("*.csv")):
+            raise StudyConflictError(
+                f"{folder} holds tables that no gripbench report wrote (no {MANIFEST}); "
+                "gripbench does not overwrite stored results: choose another --out folder, "
+                "render them with --from, or pass --fresh to replace them."
+            )
+        return False
+    if not _same(entry.get("config"), config):
+        raise StudyConflictError(
+            f"{folder} holds the study {study.name!r} run with another configuration "
+            f"({json.dumps(entry.get('config'), sort_keys=True)}), not "
+            f"({json.dumps(config, sort_keys=True)}); gripbench does not overwrite stored "
+            "results: choose another --out folder, or pass --fresh to replace them."
+        )
+    return entry.get("complete", False) and all(
+        (folder / f"{t}.csv").exists() or (folder / f"{t}.parquet").exists()
+        for t in entry.get("tables", []))
+
+
+def run_studies(
+    out: str | Path,
+    *,
+    quick: bool = False,
+    fresh: bool = False,
+    only: list[str] | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> dict[str, Any]:
+    """Run every registered study (or ``only`` those) into ``out``; return the manifest.
+
+    A study stored with the same configuration is kept; with another configuration it is
+    refused (:class:`StudyConflictError`) unless ``fresh``. ``progress(line)`` is called
+    with one line per finished study.
+    """
+    folder = Path(out)
+    folder.mkdir(parents=True, exist_ok=True)
+    manifest = read_manifest(folder)
+    chosen = [s for s in studies() if only is None or s.name in only]
+    configs = {s.name: s.config(quick) for s in chosen}
+    kept = {s.name: _check(folder, s, configs[s.name], manifest["studies"].get(s.name),
+                           fresh) for s in chosen}  # refuse before running anything
+    manifest["environment"] = environment()
+    manifest["quick"] = quick
+    for study in chosen:
+        if kept[study.name]:
+            if progress:
+                progress(f"{study.name}: kept (same configuration in {folder})")
+            continue
+        config = configs[study.name]
+        manifest["studies"][study.name] = {"config": config, "complete": False,
+                                           "tables": []}
+        _write_manifest(folder, manifest)
+        start = time.perf_counter()
+        tables = dict(study.runner()(config, folder))
+        for name, frame in tables.items():
+            if frame is not None:  # None: a table the study stored itself (results.csv)
+                write_table(folder, name, frame)
+        seconds = time.perf_counter() - start
+        manifest["studies"][study.name] = {
+            "title": study.title, "config": config, "complete": True,
+            "tables": sorted(tables), "wall_time_s": round(seconds, 3),
+        }
+        _write_manifest(folder, manifest)
+        if progress:
+            progress(f"{study.name}: {len(tables)} tables in {seconds:.1f} s")
+    _write_manifest(folder, manifest)
+    sys.stdout.flush()
+    return manifest

@@ -14,6 +14,11 @@ exactly). Then ``lambda_1 >= 0`` with ``W_1 lambda_1 = -w_ext`` is wanted:
 
 Any non-negative combination on the face is optimal: ``1^T lambda = u_b^T W_1 lambda =
 -u_b^T w_ext = p(-w_ext)``.
+
+An empty face (the zero wrench, or a cost below the LP solver's tolerances, for which the
+polar optimum is ``u = 0``) gives ``lambda = 0``; the verification then decides whether zero
+forces balance ``w_ext``. Neither NNLS nor the pseudo-inverse is called on a matrix with no
+columns (scipy's NNLS aborts the interpreter on one).
 """
 
 from __future__ import annotations
@@ -32,13 +37,16 @@ def active_face(W: np.ndarray, u: np.ndarray, tol: float) -> np.ndarray:
 def recover_pinv(W: np.ndarray, face: np.ndarray, w_ext: np.ndarray) -> np.ndarray:
     """The paper's eq. (20): ``lambda_1 = -pinv(W_1) w_ext``, ``lambda_2 = 0``."""
     lam = np.zeros(W.shape[1])
-    lam[face] = -np.linalg.pinv(W[:, face]) @ w_ext
+    if face.size:
+        lam[face] = -np.linalg.pinv(W[:, face]) @ w_ext
     return lam
 
 
 def recover_nnls(W: np.ndarray, face: np.ndarray, w_ext: np.ndarray) -> np.ndarray:
     """Non-negative least squares on the face: ``min ||W_1 lam + w_ext||, lam >= 0``."""
     lam = np.zeros(W.shape[1])
+    if face.size == 0 or not np.any(w_ext):
+        return lam
     W1 = W[:, face]
     row_scale = np.linalg.norm(W1, axis=1)
     row_scale[row_scale == 0] = 1.0

@@ -5,7 +5,9 @@ A solution is accepted only when
 * its coefficients (where the formulation has them) are ``>= -tol`` relative to their sum,
 * the equilibrium residual ``G f + w_ext`` is small relative to the wrench scale, forces and
   torques each against their own scale (so mixing N and N*mm, or switching mm for m, does not
-  change the verdict),
+  change the verdict); the torque scale is the size of the products the torques are summed
+  from (``||r_i|| ||F_i||`` and the spin moments), so a part that is zero in exact arithmetic
+  is judged against its round-off, not against zero,
 * every contact force lies in its contact model's *exact* cone, within a tolerance relative
   to the total normal force (this includes ``f_n >= 0``).
 """
@@ -14,10 +16,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
+from .errors import InputError
 from .grasp import Grasp
+from .validation import as_wrench, as_wrench_array
 
 __all__ = [
     "BatchVerification",
@@ -56,6 +61,18 @@ class Tolerances:
     cone: float = 1e-6
     active: float = 1e-7
 
+    def __post_init__(self) -> None:
+        for name in ("coefficient", "residual", "cone", "active"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating,
+                                                                  np.integer)):
+                raise InputError(f"Tolerances.{name} must be a number, got {value!r}")
+            if not (0.0 <= float(value) < 1.0):  # NaN fails too
+                raise InputError(
+                    f"Tolerances.{name} must be in [0, 1) (it is relative), got {value!r}"
+                )
+            object.__setattr__(self, name, float(value))
+
 
 @dataclass(frozen=True)
 class Verification:
@@ -68,6 +85,60 @@ class Verification:
     min_normal_force: float
     total_normal_force: float
     reasons: tuple[str, ...] = field(default_factory=tuple)
+
+
+def _checked_tolerances(tol: Any) -> Tolerances:
+    if tol is None:
+        return Tolerances()
+    if not isinstance(tol, Tolerances):
+        raise InputError(f"tol must be a gripbench.Tolerances, got {tol!r}")
+    return tol
+
+
+def _checked_forces(grasp: Grasp, forces: Any, n: int | None = None) -> np.ndarray:
+    """Forces as a float array (m, 4), or (n, m, 4) for ``n`` wrenches; NaN is allowed."""
+    if not isinstance(grasp, Grasp):
+        raise InputError(f"verification needs a gripbench.Grasp, got {grasp!r}")
+    shape = (grasp.m, 4) if n is None else (n, grasp.m, 4)
+    try:
+        arr = np.asarray(forces, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"forces must be numeric with shape {shape}: {exc}") from exc
+    if arr.shape != shape:
+        raise InputError(f"forces must have shape {shape} ([f_n, f_o, f_t, f_s] per contact), "
+                         f"got shape {arr.shape}")
+    return arr
+
+
+def _checked_coefficients(grasp: Grasp, coefficients: Any, n: int) -> np.ndarray | None:
+    if coefficients is None:
+        return None
+    try:
+        lam = np.asarray(coefficients, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"coefficients must be numeric: {exc}") from exc
+    if lam.ndim != (1 if n == 0 else 2) or (n and len(lam) != n):
+        want = "(N,)" if n == 0 else f"({n}, N)"
+        raise InputError(f"coefficients must have shape {want}, got shape {lam.shape}")
+    return lam.reshape(max(n, 1), -1)
+
+
+def _common_unit(
+    wrenches: np.ndarray, forces: np.ndarray, coefficients: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray]:
+    """Wrenches (n, 6), forces (n, m, 4) and coefficients divided by one unit per row.
+
+    Every criterion is homogeneous of degree zero (relative residual, relative cone
+    violation, relative coefficients), so the verdict is unchanged, and the squares in it
+    neither overflow nor underflow. Returns the divided arrays and the units (n,).
+    """
+    n = len(wrenches)
+    with np.errstate(invalid="ignore"):
+        unit = np.maximum(np.abs(wrenches).max(axis=1),
+                          np.abs(forces.reshape(n, -1)).max(axis=1, initial=0.0))
+    unit = np.where(np.isfinite(unit) & (unit > 0), unit, 1.0)
+    lam = None if coefficients is None else coefficients / unit[:, None]
+    return wrenches / unit[:, None], forces / unit[:, None, None], lam, unit
 
 
 def verify_forces(
@@ -96,10 +167,11 @@ def verify_forces(
     -------
     Verification
     """
-    tol = tol or Tolerances()
-    w = np.asarray(w_ext, dtype=float).reshape(1, 6)
-    f = np.asarray(forces, dtype=float).reshape(1, grasp.m, 4)
-    lam = None if coefficients is None else np.asarray(coefficients, dtype=float).reshape(1, -1)
+    tol = _checked_tolerances(tol)
+    w = as_wrench(w_ext).reshape(1, 6)
+    f = _checked_forces(grasp, forces).reshape(1, grasp.m, 4)
+    lam = _checked_coefficients(grasp, coefficients, 0)
+    w, f, lam, unit = _common_unit(w, f, lam)
     batch = Verifier(grasp, tol)(w, f, lam)
     residual, cone = float(batch.residual[0]), float(batch.cone_violation[0])
     min_coef = float(batch.min_coefficient[0])
@@ -121,7 +193,7 @@ def verify_forces(
         cone_violation=cone,
         min_coefficient=min_coef,
         min_normal_force=float(f[0, :, 0].min()) / scale,
-        total_normal_force=float(batch.total_normal_force[0]),
+        total_normal_force=float(batch.total_normal_force[0] * unit[0]),
         reasons=tuple(reasons),
     )
 
@@ -159,6 +231,7 @@ class Verifier:
             for i, G in enumerate(self.stack):
                 self.block[4 * i : 4 * i + 4, 6 * i : 6 * i + 6] = G.T
         self.groups = _model_groups(grasp)
+        self.radius = np.array([float(np.linalg.norm(c.position)) for c in grasp.contacts])
 
     def __call__(
         self,
@@ -183,8 +256,10 @@ class Verifier:
         # (the sums of three squares as products with a 6 x 2 selector: numpy reduces a
         # length-3 axis one element at a time)
         sq = (per_contact * per_contact).reshape(n * m, 6)
-        contact_norms = np.sqrt(sq @ _PARTS).reshape(n, m, 2)
-        part_scale = np.sqrt((wrenches * wrenches) @ _PARTS) + contact_norms.sum(axis=1)
+        force_norms = np.sqrt(sq @ _PARTS[:, 0]).reshape(n, m)
+        part_scale = np.sqrt((wrenches * wrenches) @ _PARTS)
+        part_scale[:, 0] += force_norms.sum(axis=1)
+        part_scale[:, 1] += force_norms @ self.radius + np.abs(forces[:, :, 3]).sum(axis=1)
         err = np.sqrt((res * res) @ _PARTS)
         ratio = np.where(err > 0, err / np.maximum(part_scale, 1e-300), 0.0)
         residual = np.maximum(ratio[:, 0], ratio[:, 1])
@@ -224,16 +299,20 @@ class Verifier:
         per_contact = np.matmul(self.stack, forces[:, :, None])[..., 0].tolist()  # (m, 6)
         wl = w_ext.tolist()
         res = [sum(col) + wl[k] for k, col in enumerate(zip(*per_contact))]
+        force_norms = [math.sqrt(row[0] * row[0] + row[1] * row[1] + row[2] * row[2])
+                       for row in per_contact]
+        contact_scale = (
+            sum(force_norms),
+            sum(fn * r for fn, r in zip(force_norms, self.radius.tolist()))
+            + sum(abs(v) for v in flat[3::4]),
+        )
         residual = 0.0
-        for k in (0, 3):
+        for part, k in enumerate((0, 3)):
             a, b, c = res[k : k + 3]
             err = math.sqrt(a * a + b * b + c * c)
             if err > 0:
                 p, q, r = wl[k : k + 3]
-                part_scale = math.sqrt(p * p + q * q + r * r) + sum(
-                    math.sqrt(row[k] * row[k] + row[k + 1] * row[k + 1] + row[k + 2] * row[k + 2])
-                    for row in per_contact
-                )
+                part_scale = math.sqrt(p * p + q * q + r * r) + contact_scale[part]
                 residual = max(residual, err / max(part_scale, 1e-300))
         if residual > tol.residual:
             return None
@@ -274,8 +353,11 @@ def verify_batch(
     -------
     BatchVerification
     """
-    wrenches = np.asarray(wrenches, dtype=float)
-    forces = np.asarray(forces, dtype=float).reshape(len(wrenches), grasp.m, 4)
-    if coefficients is not None:
-        coefficients = np.asarray(coefficients, dtype=float).reshape(len(wrenches), -1)
-    return Verifier(grasp, tol)(wrenches, forces, coefficients)
+    wrenches = as_wrench_array(wrenches)
+    forces = _checked_forces(grasp, forces, len(wrenches))
+    coefficients = _checked_coefficients(grasp, coefficients, len(wrenches))
+    tol = _checked_tolerances(tol)
+    wrenches, forces, coefficients, unit = _common_unit(wrenches, forces, coefficients)
+    out = Verifier(grasp, tol)(wrenches, forces, coefficients)
+    return BatchVerification(out.ok, out.residual, out.cone_violation, out.min_coefficient,
+                             out.total_normal_force * unit)

@@ -468,8 +468,10 @@ class FastPolarLP(CompiledProblem):
             sol.solve_time = each
         return sols
 
-    def _solve_one(self, w: np.ndarray) -> Solution | None:
+    def _solve_one(self, w_ext: np.ndarray) -> Solution | None:
         """One wrench with as few array operations as possible; None if not certified."""
+        unit = float(self.wrench_scale(w_ext)[0]) or 1.0  # see CompiledProblem.wrench_scale
+        w = w_ext / unit
         zs = w * self._neg_inv_scale
         if self.route == "facets":
             t = self.facets
@@ -506,22 +508,28 @@ class FastPolarLP(CompiledProblem):
             return None
         total, residual, cone = check
         extras = {"route": ROUTE_NAMES[_FACET if self.route == "facets" else _POOL],
-                  "pivots": 0, "polar_value": float(us[slot] @ zs), "batch_size": 1}
+                  "pivots": 0, "polar_value": float(us[slot] @ zs) * unit, "batch_size": 1}
         return Solution(self.formulation, self.backend, self.solver, True, Status.OPTIMAL,
-                        "optimal", forces, lam, total, residual, cone, self.build_time, 0.0, 0,
-                        "", extras)
+                        "optimal", forces * unit, lam * unit, total * unit, residual, cone,
+                        self.build_time, 0.0, 0, "", extras)
 
-    def _solve_wrenches(self, W_ext: np.ndarray) -> list[Solution]:
-        n = len(W_ext)
+    def _solve_wrenches(self, W_given: np.ndarray) -> list[Solution]:
+        n = len(W_given)
+        units = self.wrench_scale(W_given)
+        units[units == 0.0] = 1.0  # the zero wrench gives zero forces on every route
+        W_ext = W_given / units[:, None]  # normalized: see CompiledProblem.wrench_scale
         out = self._solve_batch(W_ext * self._neg_inv_scale)
         lam = out["lam"]
         forces = out["forces"].reshape(n, self.grasp.m, 4)
         check = self.verifier(W_ext, forces, lam)
+        lam_given, forces_given = lam * units[:, None], forces * units[:, None, None]
+        polar_given = out["polar"] * units
+        total_given = check.total_normal_force * units
         formulation, backend, solver, build = self.formulation, self.backend, self.solver, \
             self.build_time
         codes, pivots, polar = out["code"].tolist(), out["pivots"].tolist(), \
-            out["polar"].tolist()
-        ok_all, total = check.ok.tolist(), check.total_normal_force.tolist()
+            polar_given.tolist()
+        ok_all, total = check.ok.tolist(), total_given.tolist()
         residual, cone = check.residual.tolist(), check.cone_violation.tolist()
         names = ROUTE_NAMES
         sols: list[Solution] = []
@@ -532,8 +540,8 @@ class FastPolarLP(CompiledProblem):
                       "batch_size": n}
             if ok_all[i]:
                 append(Solution(formulation, backend, solver, True, Status.OPTIMAL, "optimal",
-                                forces[i], lam[i], total[i], residual[i], cone[i], build, 0.0,
-                                pivots[i], "", extras))
+                                forces_given[i], lam_given[i], total[i], residual[i], cone[i],
+                                build, 0.0, pivots[i], "", extras))
                 continue
             if c == _FAILED:
                 raw = RawResult(Status.SOLVER_FAILED, "failed", extras=extras,
@@ -541,5 +549,6 @@ class FastPolarLP(CompiledProblem):
             else:
                 raw = RawResult(Status.OPTIMAL, "optimal", forces=forces[i],
                                 coefficients=lam[i], iterations=pivots[i], extras=extras)
-            append(self._finish(W_ext[i], raw))  # verify_forces gives the reasons
+            extras["polar_value"] = float(out["polar"][i])  # _finish scales it back
+            append(self._finish(W_ext[i], raw, float(units[i])))  # with verify_forces' reasons
         return sols

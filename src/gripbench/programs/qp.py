@@ -6,9 +6,13 @@ A QP baseline: its forces lie in the inscribed polyhedral cones (so in the exact
 its sum of normal forces is above the LP optimum (that gap is the price of the quadratic
 objective). The solver is chosen by name among ``qpsolvers.available_solvers``: OSQP by
 default, with tolerances tight enough for gripbench's verification (SCS gets tight ones
-too; other solvers run on their own defaults). The rows of ``W`` are scaled to unit norm
-(the equality is unchanged; forces in N and torques in N mm then weigh alike in the
-solver's residuals). ``P``, ``A`` and the bounds are built once per grasp; qpsolvers sets
+too; other solvers run on their own defaults). The equality is conditioned in two exact
+steps: torques are taken about the contacts' centroid ``c`` instead of the object origin
+(both sides mapped by ``[F; T] -> [F; T - c x F]``, which is invertible), then the rows are
+scaled to unit norm (forces in N and torques in N mm weigh alike in the solver's
+residuals). Without the first step an object origin far from the contacts makes the torque
+rows nearly ``c x`` the force rows, and OSQP declares feasible problems primal infeasible.
+``P``, ``A`` and the bounds are built once per grasp; qpsolvers sets
 the solver up again on every call, and that setup is part of the per-wrench time
 (``extras["backend_setup_time"]``; ``extras["backend_solve_time"]`` is the solve alone).
 """
@@ -16,7 +20,7 @@ the solver up again on every call, and that setup is part of the per-wrench time
 from __future__ import annotations
 
 import warnings
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import qpsolvers
@@ -29,7 +33,7 @@ from ..verify import Tolerances
 from .base import CompiledProblem, RawResult
 from .socp_clarabel import map_clarabel_status
 
-__all__ = ["MinNormQP", "default_solver_options"]
+__all__ = ["MinNormQP", "centroid_shift", "default_solver_options"]
 
 _OSQP_STATUS = {
     "solved": Status.OPTIMAL,
@@ -56,6 +60,15 @@ def default_solver_options(solver: str) -> dict[str, Any]:
     if solver == "scs":
         return {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iters": 200_000}
     return {}
+
+
+def centroid_shift(grasp: Grasp) -> np.ndarray:
+    """The 6 x 6 map ``[F; T] -> [F; T - c x F]``: torques about the contacts' centroid."""
+    c = np.mean([contact.position for contact in grasp.contacts], axis=0)
+    skew = np.array([[0.0, -c[2], c[1]], [c[2], 0.0, -c[0]], [-c[1], c[0], 0.0]])
+    shift = np.eye(6)
+    shift[3:, :3] = -skew
+    return shift
 
 
 def _status(solver: str, solution: qpsolvers.Solution) -> tuple[Status, str]:
@@ -110,6 +123,7 @@ class MinNormQP(CompiledProblem):
 
     formulation = "qp"
     backend = "qpsolvers"
+    scaled_extras: ClassVar[dict[str, int]] = {"objective": 2}  # 1/2 ||lambda||^2
 
     def __init__(
         self,
@@ -131,7 +145,8 @@ class MinNormQP(CompiledProblem):
         self.qp_solver = solver
         self.options = {**default_solver_options(solver), **(solver_options or {})}
         self.lin = grasp.linearize(self.J, self.K)
-        W = self.lin.W
+        self._shift = centroid_shift(grasp)
+        W = self._shift @ self.lin.W
         scale = np.linalg.norm(W, axis=1)
         scale[scale == 0] = 1.0
         self._row_scale = 1.0 / scale
@@ -147,14 +162,16 @@ class MinNormQP(CompiledProblem):
 
     def _solve(self, w_ext: np.ndarray) -> RawResult:
         problem = qpsolvers.Problem(
-            P=self._P, q=self._q, A=self._A, b=-w_ext * self._row_scale, lb=self._lb
+            P=self._P, q=self._q, A=self._A, b=-(self._shift @ w_ext) * self._row_scale,
+            lb=self._lb,
         )
         try:
             with warnings.catch_warnings():  # the status is reported, not warned
                 warnings.simplefilter("ignore")
                 result = qpsolvers.solve_problem(problem, solver=self.qp_solver, **self.options)
         except Exception as exc:  # never let a backend exception escape solve()
-            return RawResult(Status.SOLVER_FAILED, "exception", message=f"{self.qp_solver}: {exc}")
+            return RawResult(Status.SOLVER_FAILED, "exception",
+                             message=f"{self.qp_solver} raised {type(exc).__name__}: {exc}")
         status, text = _status(self.qp_solver, result)
         extras = {
             "backend_solve_time": getattr(result, "solve_time", None),

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import NotForceClosureError, SolverError
+from .errors import InputError, NotForceClosureError, SolverError
 from .grasp import Grasp
 from .wrenches import row_normalized, wrench_rank
 
@@ -42,6 +42,8 @@ def force_closure_margin(
         Linearized: ``N t*`` from the LP above (in (-inf, 1]), or ``0.0`` when ``rank W < 6``.
         Exact: the conic margin documented in :mod:`gripbench.exact_closure`.
     """
+    if not isinstance(grasp, Grasp):
+        raise InputError(f"force-closure tests need a gripbench.Grasp, got {grasp!r}")
     if exact:
         from .exact_closure import exact_force_closure_margin
 

@@ -88,6 +88,8 @@ class Grasp:
     _CACHE_SIZE = 32
 
     def __init__(self, contacts: Iterable[Contact]) -> None:
+        if isinstance(contacts, (str, bytes)) or not isinstance(contacts, Iterable):
+            raise InputError(f"a grasp needs an iterable of gripbench.Contact, got {contacts!r}")
         contacts = tuple(contacts)
         if not contacts:
             raise InputError("a grasp needs at least one contact")
@@ -210,8 +212,13 @@ class Grasp:
         tangents: Sequence | None = None,
     ) -> Grasp:
         """Build a grasp from stacked arrays; ``models`` may be one model for all contacts."""
-        positions = np.asarray(positions, dtype=float)
-        normals = np.asarray(normals, dtype=float)
+        try:
+            positions = np.asarray(positions, dtype=float)
+            normals = np.asarray(normals, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise InputError(
+                f"positions and normals must be numeric (m, 3) arrays: {exc}"
+            ) from exc
         if positions.ndim != 2 or positions.shape != normals.shape or positions.shape[1] != 3:
             raise InputError(
                 f"positions and normals must both be (m, 3), got {positions.shape} and "

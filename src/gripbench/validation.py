@@ -17,6 +17,9 @@ __all__ = [
     "check_resolution",
 ]
 
+MAX_FRICTION = 1e12
+"""Largest accepted friction coefficient ``mu`` or ``mu_s`` (larger ones are input errors)."""
+
 UNIT_TOL = 1e-6
 """Largest accepted deviation of a direction's norm from 1, and of a dot product from 0."""
 
@@ -34,8 +37,18 @@ def as_finite_array(value: Any, shape: tuple[int, ...], name: str) -> np.ndarray
     return arr
 
 
-def as_scalar(value: Any, name: str, lower: float | None = None, strict: bool = True) -> float:
-    """A finite real number; with ``lower``, it must be ``> lower`` (``>=`` if not strict)."""
+def as_scalar(
+    value: Any,
+    name: str,
+    lower: float | None = None,
+    strict: bool = True,
+    upper: float | None = None,
+) -> float:
+    """A finite real number; with ``lower``, it must be ``> lower`` (``>=`` if not strict).
+
+    With ``upper`` it must also be ``<= upper`` (for values whose squares and products
+    would overflow into wrong verdicts long before they mean anything physical).
+    """
     if isinstance(value, bool):
         raise InputError(f"{name} must be a number, got {value!r}")
     try:
@@ -46,6 +59,8 @@ def as_scalar(value: Any, name: str, lower: float | None = None, strict: bool = 
         raise InputError(f"{name} must be finite, got {val}")
     if lower is not None and (val < lower or (strict and val == lower)):
         raise InputError(f"{name} must be {'>' if strict else '>='} {lower:g}, got {val}")
+    if upper is not None and val > upper:
+        raise InputError(f"{name} must be <= {upper:g}, got {val:g}")
     return val
 
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .errors import InputError
+
 __all__ = ["RANK_TOL", "row_normalized", "wrench_rank"]
 
 RANK_TOL = 1e-9
@@ -42,7 +44,20 @@ def wrench_rank(W: np.ndarray, tol: float = RANK_TOL) -> int:
     -------
     int
         The numerical rank (0 for an empty matrix).
+
+    Raises
+    ------
+    InputError
+        If ``W`` is not a finite numeric (6, N) matrix.
     """
+    try:
+        W = np.asarray(W, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"wrench_rank needs a numeric (6, N) matrix: {exc}") from exc
+    if W.ndim != 2 or (W.size and W.shape[0] != 6):
+        raise InputError(f"wrench_rank needs a (6, N) matrix, got shape {W.shape}")
+    if not np.all(np.isfinite(W)):
+        raise InputError("wrench_rank needs finite entries (no NaN or inf)")
     if W.size == 0:
         return 0
     sv = np.linalg.svd(row_normalized(W), compute_uv=False)

@@ -234,6 +234,12 @@ def model_from_dict(spec: Any) -> ContactModel:
         spec = {"type": spec}
     if not isinstance(spec, Mapping) or "type" not in spec:
         raise InputError(f"a contact model needs a 'type', got {spec!r}")
+    unknown = sorted(set(spec) - {"type", "mu", "mu_s", "friction"})
+    if unknown:
+        raise InputError(
+            f"contact model {spec!r}: unknown key(s) {', '.join(map(repr, unknown))}; "
+            "known: type, mu, mu_s, friction"
+        )
     kind, _, variant = str(spec["type"]).lower().partition("-")
     cls = ContactModel._TYPES.get(kind)
     if cls is None:

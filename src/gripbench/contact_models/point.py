@@ -9,7 +9,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ..errors import InputError
-from ..validation import as_scalar, check_resolution
+from ..validation import MAX_FRICTION, as_scalar, check_resolution
 from .base import (
     F_N,
     ContactModel,
@@ -80,7 +80,7 @@ class HardFinger(ContactModel):
     transmits: ClassVar[tuple[bool, bool, bool, bool]] = (True, True, True, False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "mu", as_scalar(self.mu, "mu", lower=0.0))
+        object.__setattr__(self, "mu", as_scalar(self.mu, "mu", lower=0.0, upper=MAX_FRICTION))
 
     def n_edges(self, J: int, K: int) -> int:
         """Number of linearization edges, ``J``."""

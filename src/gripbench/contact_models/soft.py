@@ -9,7 +9,7 @@ from typing import Any, ClassVar, Literal
 import numpy as np
 
 from ..errors import InputError
-from ..validation import as_scalar, check_resolution
+from ..validation import MAX_FRICTION, as_scalar, check_resolution
 from .base import (
     AUXILIARY,
     F_N,
@@ -67,8 +67,9 @@ class SoftFinger(ContactModel):
         choice = "linear" if choice is None else choice
         if choice not in _FRICTIONS:
             raise InputError(f"SoftFinger model must be 'linear' or 'elliptical', got {choice!r}")
-        object.__setattr__(self, "mu", as_scalar(mu, "mu", lower=0.0))
-        object.__setattr__(self, "mu_s", as_scalar(mu_s, "mu_s", lower=0.0, strict=False))
+        object.__setattr__(self, "mu", as_scalar(mu, "mu", lower=0.0, upper=MAX_FRICTION))
+        object.__setattr__(self, "mu_s", as_scalar(mu_s, "mu_s", lower=0.0, strict=False,
+                                                   upper=MAX_FRICTION))
         object.__setattr__(self, "model", choice)
 
     @property

@@ -14,6 +14,7 @@ path, imported when first compiled).
 from __future__ import annotations
 
 import importlib
+import inspect
 import time
 from collections.abc import Callable, Mapping
 from typing import Any
@@ -174,6 +175,12 @@ def backend_class(formulation: str, backend: str | None = None) -> type[Compiled
     return _load(formulation, backend)
 
 
+def options_of(formulation: str, backend: str | None = None) -> list[str]:
+    """The keyword options a (formulation, backend) accepts (``J``, ``K``, ...)."""
+    params = inspect.signature(backend_class(formulation, backend).__init__).parameters
+    return [p.name for p in params.values() if p.kind is inspect.Parameter.KEYWORD_ONLY]
+
+
 def _lookup(formulation: str) -> dict[str, type[CompiledProblem] | str]:
     if formulation not in _REGISTRY:
         raise UnknownNameError(
@@ -207,7 +214,23 @@ def compile(
     CompiledProblem
         With ``build_time`` (seconds) set.
     """
+    if not isinstance(grasp, Grasp):
+        raise InputError(f"compile needs a gripbench.Grasp, got {grasp!r}")
+    if not isinstance(formulation, str):
+        raise InputError(
+            f"formulation must be a name (str), got {formulation!r}; known: "
+            f"{', '.join(formulations())}"
+        )
+    if backend is not None and not isinstance(backend, str):
+        raise InputError(f"backend must be a name (str) or None, got {backend!r}")
     cls = backend_class(formulation, backend)
+    known = options_of(formulation, backend)
+    unknown = sorted(set(options) - set(known))
+    if unknown:
+        raise InputError(
+            f"unknown option(s) {', '.join(map(repr, unknown))} for {formulation}/"
+            f"{backend or default_backend(formulation)}; known: {', '.join(known)}"
+        )
     start = time.perf_counter()
     problem = cls(grasp, **options)
     problem.build_time = time.perf_counter() - start

@@ -1,12 +1,22 @@
-"""A thin wrapper around a kept ``highspy.Highs`` LP model (shared by the LP backends)."""
+"""A thin wrapper around a kept ``highspy.Highs`` LP model (shared by the LP backends).
+
+HiGHS prints its banner to the process's standard output (file descriptor 1, below Python)
+when the first ``Highs`` object of a process is constructed, before any option can turn
+output off; :func:`_new_highs` builds that first one with descriptor 1 pointed at the null
+device, so that ``gripbench bench ... | head`` and scripts that parse stdout see only what
+gripbench prints.
+"""
 
 from __future__ import annotations
+
+import os
+import sys
 
 import highspy
 import numpy as np
 import scipy.sparse as sp
 
-from ..errors import SolverError
+from ..errors import InputError, SolverError
 from ..solution import Status
 
 __all__ = ["INF", "HighsLP", "map_model_status"]
@@ -19,6 +29,29 @@ _STATUS = {
     highspy.HighsModelStatus.kUnbounded: Status.UNBALANCEABLE,
     highspy.HighsModelStatus.kUnboundedOrInfeasible: Status.UNBALANCEABLE,
 }
+
+
+_banner_shown = False
+
+
+def _new_highs() -> highspy.Highs:
+    """A silent ``highspy.Highs`` (the first of the process built with stdout muted)."""
+    global _banner_shown
+    if _banner_shown:
+        highs = highspy.Highs()
+    else:
+        sys.stdout.flush()
+        saved = os.dup(1)
+        try:
+            with open(os.devnull, "w") as null:
+                os.dup2(null.fileno(), 1)
+                highs = highspy.Highs()
+        finally:
+            os.dup2(saved, 1)
+            os.close(saved)
+        _banner_shown = True
+    highs.setOptionValue("output_flag", False)
+    return highs
 
 
 def map_model_status(status: highspy.HighsModelStatus) -> Status:
@@ -60,10 +93,20 @@ class HighsLP:
         self.n_col, self.n_row = n_col, n_row
         self._cols = np.arange(n_col, dtype=np.int32)
         self._rows = np.arange(n_row, dtype=np.int32)
-        self.highs = highspy.Highs()
-        self.highs.setOptionValue("output_flag", False)
+        self.highs = _new_highs()
+        self.message = ""
+        if options is not None and not isinstance(options, dict):
+            raise InputError(f"highs_options must be a dict, got {options!r}")
         for key, value in (options or {}).items():
-            self.highs.setOptionValue(key, value)
+            try:
+                ok = self.highs.setOptionValue(key, value) != highspy.HighsStatus.kError
+            except (TypeError, ValueError) as exc:
+                raise InputError(f"HiGHS option {key}={value!r}: {exc}") from exc
+            if not ok:
+                raise InputError(
+                    f"HiGHS rejected the option {key}={value!r} (unknown name, or a value of "
+                    "the wrong type or range; see the HiGHS options list)"
+                )
         status = self.highs.passModel(lp)
         if status == highspy.HighsStatus.kError:
             raise SolverError(f"HiGHS rejected the LP model: {status}")
@@ -82,15 +125,24 @@ class HighsLP:
         )
 
     def run(self) -> tuple[Status, str, int]:
-        """Solve; returns (status, HiGHS status text, simplex iterations)."""
+        """Solve; returns (status, HiGHS status text, simplex iterations).
+
+        When the status is not optimal, :attr:`message` says what HiGHS reported.
+        """
         try:
-            self.highs.run()
+            run_status = self.highs.run()
         except Exception as exc:
+            self.message = f"HiGHS raised {type(exc).__name__}: {exc}"
             return Status.SOLVER_FAILED, f"exception: {exc}", 0
         model_status = self.highs.getModelStatus()
         text = self.highs.modelStatusToString(model_status)
         iters = int(self.highs.getInfo().simplex_iteration_count)
-        return map_model_status(model_status), text, iters
+        status = map_model_status(model_status)
+        self.message = "" if status is Status.OPTIMAL else (
+            f"HiGHS stopped with model status {text!r} (run status "
+            f"{getattr(run_status, 'name', run_status)}, {iters} simplex iterations)"
+        )
+        return status, text, iters
 
     def primal(self) -> np.ndarray:
         """Column values of the last solve."""

@@ -101,7 +101,8 @@ class PolarLP(CompiledProblem):
         status, text, iters = self.lp.run()
         extras = {"backend_solve_time": self.lp.run_time() - t0}
         if status is not Status.OPTIMAL:
-            return RawResult(status, text, iterations=iters, extras=extras)
+            return RawResult(status, text, iterations=iters, extras=extras,
+                             message=self.lp.message)
         u = self.lp.primal()
         W = self.lin.W
         face = active_face(W, u, self.tolerances.active)

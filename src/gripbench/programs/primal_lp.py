@@ -66,7 +66,8 @@ class PrimalLP(CompiledProblem):
         status, text, iters = self.lp.run()
         extras = {"backend_solve_time": self.lp.run_time() - t0}
         if status.value != "optimal":
-            return RawResult(status, text, iterations=iters, extras=extras)
+            return RawResult(status, text, iterations=iters, extras=extras,
+                             message=self.lp.message)
         lam = self.lp.primal()
         return RawResult(
             status, text, forces=self.lin.forces(lam), coefficients=lam, iterations=iters,

@@ -71,10 +71,16 @@ def clarabel_settings(options: dict | None = None) -> clarabel.DefaultSettings:
     settings.verbose = False
     settings.presolve_enable = False
     settings.input_sparse_dropzeros = False
+    if options is not None and not isinstance(options, dict):
+        raise InputError(f"Clarabel settings must be a dict, got {options!r}")
     for key, value in (options or {}).items():
         if not hasattr(settings, key):
             raise InputError(f"unknown Clarabel setting {key!r}")
-        setattr(settings, key, value)
+        try:
+            setattr(settings, key, value)
+        except (TypeError, ValueError) as exc:
+            raise InputError(f"Clarabel setting {key}={value!r} has the wrong type: {exc}") \
+                from exc
     return settings
 
 

@@ -97,6 +97,9 @@ class CvxpySOCP(CompiledProblem):
                 self.problem.solve(solver=cp.CLARABEL, **self.solver_options)
         except cp.error.SolverError as exc:
             return RawResult(Status.SOLVER_FAILED, "solver_error", message=f"cvxpy: {exc}")
+        except Exception as exc:  # never let a backend exception escape solve()
+            return RawResult(Status.SOLVER_FAILED, "exception",
+                             message=f"cvxpy: {type(exc).__name__}: {exc}")
         stats = self.problem.solver_stats
         extras = {"backend_solve_time": stats.solve_time}
         iters = None if stats.num_iters is None else int(stats.num_iters)

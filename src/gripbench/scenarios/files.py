@@ -23,7 +23,9 @@ line of column names is skipped).
 
 from __future__ import annotations
 
+import csv
 import json
+import re
 import sys
 from pathlib import Path
 from typing import Any
@@ -50,6 +52,19 @@ __all__ = [
     "model_to_dict",
     "save_grasp",
 ]
+
+
+_CONTACT_KEYS = ("position", "normal", "tangent", "model")
+_GRASP_KEYS = ("id", "model", "contacts")
+_FILE_KEYS = ("id", "model", "contacts", "grasps")
+
+
+def _no_unknown_keys(spec: dict, known: tuple[str, ...], where: str) -> None:
+    unknown = sorted(set(spec) - set(known))
+    if unknown:
+        raise InputError(
+            f"{where}: unknown key(s) {', '.join(map(repr, unknown))}; known: {', '.join(known)}"
+        )
 
 
 def model_to_dict(model: ContactModel) -> dict[str, Any]:
@@ -80,6 +95,7 @@ def _grasp_from_dict(spec: Any, default_model: Any, where: str) -> Grasp:
     for idx, c in enumerate(spec["contacts"]):
         if not isinstance(c, dict):
             raise InputError(f"{where}: contact {idx} must be a table/object")
+        _no_unknown_keys(c, _CONTACT_KEYS, f"{where}: contact {idx}")
         model_spec = c.get("model", default_model)
         if model_spec is None:
             raise InputError(f"{where}: contact {idx} has no model and there is no default")
@@ -98,13 +114,17 @@ def _grasp_from_dict(spec: Any, default_model: Any, where: str) -> Grasp:
 
 def _read_mapping(path: Path) -> dict[str, Any]:
     suffix = path.suffix.lower()
+    if suffix not in (".json", ".toml"):
+        raise InputError(f"grasp file must be .json or .toml, got {path.name!r}")
     try:
-        if suffix == ".json":
-            data = json.loads(path.read_text())
-        elif suffix == ".toml":
-            data = tomllib.loads(path.read_text())
-        else:
-            raise InputError(f"grasp file must be .json or .toml, got {path.name!r}")
+        text = path.read_text(encoding="utf-8-sig")
+        data = json.loads(text) if suffix == ".json" else tomllib.loads(text)
+    except FileNotFoundError as exc:
+        raise InputError(f"grasp file {path} does not exist") from exc
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{path} is not a UTF-8 text file ({exc.reason})") from exc
+    except OSError as exc:
+        raise InputError(f"cannot read {path}: {exc}") from exc
     except (json.JSONDecodeError, tomllib.TOMLDecodeError) as exc:
         raise InputError(f"cannot parse {path}: {exc}") from exc
     if not isinstance(data, dict):
@@ -116,6 +136,7 @@ def load_grasps(path: str | Path) -> dict[str, Grasp]:
     """All grasps of a JSON/TOML file, by id (``"grasp"`` for a single-grasp file)."""
     path = Path(path)
     data = _read_mapping(path)
+    _no_unknown_keys(data, _FILE_KEYS, str(path))
     default_model = data.get("model")
     if "grasps" in data:
         if not isinstance(data["grasps"], list) or not data["grasps"]:
@@ -125,6 +146,8 @@ def load_grasps(path: str | Path) -> dict[str, Grasp]:
             gid = str(spec.get("id", f"grasp{idx}")) if isinstance(spec, dict) else str(idx)
             if gid in out:
                 raise InputError(f"{path}: duplicate grasp id {gid!r}")
+            if isinstance(spec, dict):
+                _no_unknown_keys(spec, _GRASP_KEYS, f"{path} grasp {gid!r}")
             out[gid] = _grasp_from_dict(spec, default_model, f"{path} grasp {gid!r}")
         return out
     return {"grasp": _grasp_from_dict(data, default_model, str(path))}
@@ -146,27 +169,81 @@ def save_grasp(grasp: Grasp, path: str | Path) -> Path:
 
 
 def load_wrenches(path: str | Path) -> np.ndarray:
-    """An ``(n, 6)`` wrench array from a ``.npy`` or CSV file."""
+    """An ``(n, 6)`` wrench array from a ``.npy`` or CSV file.
+
+    CSV: six comma-separated numbers a line (quoted cells are fine, blank lines and lines
+    starting with ``#`` are skipped, a UTF-8 byte-order mark is ignored). The first line is
+    a header only when none of its cells is a number, so a typo in the first data row is an
+    error that names it, never a row silently dropped.
+    """
     path = Path(path)
     suffix = path.suffix.lower()
+    if not path.is_file():
+        raise InputError(f"wrench file {path} does not exist (or is not a file)")
     if suffix == ".npy":
-        arr = np.load(path, allow_pickle=False)
-    elif suffix in (".csv", ".txt"):
-        lines = [ln for ln in path.read_text().splitlines() if ln.strip()]
-        if lines and not _is_numeric_line(lines[0]):
-            lines = lines[1:]
         try:
-            arr = np.array([[float(x) for x in ln.split(",")] for ln in lines])
-        except ValueError as exc:
-            raise InputError(f"{path}: wrench rows must be six numbers: {exc}") from exc
+            arr = np.load(path, allow_pickle=False)
+        except ValueError as exc:  # object arrays and pickles
+            raise InputError(f"{path}: not a numeric .npy array ({exc})") from exc
+        except OSError as exc:
+            raise InputError(f"cannot read {path}: {exc}") from exc
+        if arr.dtype.kind not in "iuf":
+            raise InputError(f"{path}: the .npy array must be numeric, got dtype {arr.dtype}")
+    elif suffix in (".csv", ".txt"):
+        arr = _read_wrench_csv(path)
     else:
         raise InputError(f"wrench file must be .npy or .csv, got {path.name!r}")
     return as_wrench_array(arr, f"wrenches in {path.name}")
 
 
-def _is_numeric_line(line: str) -> bool:
+def _read_wrench_csv(path: Path) -> np.ndarray:
     try:
-        [float(x) for x in line.split(",")]
+        text = path.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{path} is not a UTF-8 text file ({exc.reason})") from exc
+    except OSError as exc:
+        raise InputError(f"cannot read {path}: {exc}") from exc
+    rows = [
+        (number, cells)
+        for number, cells in enumerate(csv.reader(text.splitlines()), start=1)
+        if cells and any(c.strip() for c in cells) and not cells[0].lstrip().startswith("#")
+    ]
+    if rows and not any(_holds_a_number(c) for c in rows[0][1]):
+        number, header = rows.pop(0)
+        if len(header) != 6:
+            raise InputError(
+                f"{path} line {number}: the header has {len(header)} column(s) "
+                f"{header!r}; a wrench file has six (fx, fy, fz, tx, ty, tz)"
+            )
+    if not rows:
+        raise InputError(f"{path} holds no wrench rows")
+    out = np.empty((len(rows), 6))
+    for k, (number, cells) in enumerate(rows):
+        if len(cells) != 6:
+            hint = ""
+            if len(cells) == 1 and (";" in cells[0] or len(cells[0].split()) > 1):
+                hint = " (separate the six numbers with commas)"
+            elif cells and not cells[-1].strip():
+                hint = " (a trailing comma adds an empty seventh cell)"
+            raise InputError(
+                f"{path} line {number}: expected 6 comma-separated numbers, got "
+                f"{len(cells)} cell(s) {cells!r}{hint}"
+            )
+        bad = [c for c in cells if not _is_number(c)]
+        if bad:
+            raise InputError(f"{path} line {number}: not a number: {bad[0]!r} in {cells!r}")
+        out[k] = [float(c) for c in cells]
+    return out
+
+
+def _holds_a_number(cell: str) -> bool:
+    """Whether a cell is, or holds (space or semicolon separated), a number."""
+    return any(_is_number(part) for part in re.split(r"[\s;]+", cell) if part)
+
+
+def _is_number(cell: str) -> bool:
+    try:
+        float(cell)
     except ValueError:
         return False
     return True

@@ -1,0 +1,53 @@
+"""Group 6 of the hostile-input review: no input loses data or becomes unreadable.
+
+Wrench files: a first data row with a typo, or a file that starts with a UTF-8 byte-order
+mark (as spreadsheet programs write), must never be taken for a header and dropped.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import gripbench as gb
+from gripbench.scenarios.files import load_wrenches
+
+ROWS = np.array([[0.1, 0.0, -0.98, 0.0, -0.65, 0.0], [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]])
+
+
+def _csv(rows: np.ndarray) -> str:
+    return "".join(",".join(repr(float(v)) for v in row) + "\n" for row in rows)
+
+
+def test_bom_file_keeps_its_first_row(tmp_path):
+    path = tmp_path / "w.csv"
+    path.write_bytes(b"\xef\xbb\xbf" + _csv(ROWS).encode())
+    np.testing.assert_array_equal(load_wrenches(path), ROWS)
+
+
+def test_bom_file_with_header_keeps_every_row(tmp_path):
+    path = tmp_path / "w.csv"
+    path.write_bytes(b"\xef\xbb\xbffx,fy,fz,tx,ty,tz\r\n" + _csv(ROWS).encode())
+    np.testing.assert_array_equal(load_wrenches(path), ROWS)
+
+
+def test_typo_in_the_first_row_is_an_error_not_a_header(tmp_path):
+    path = tmp_path / "w.csv"
+    path.write_text("0.1,0,-0.98,0,-O.65,0\n" + _csv(ROWS[1:]))
+    with pytest.raises(gb.InputError, match=r"line 1: not a number: '-O.65'"):
+        load_wrenches(path)
+
+
+def test_quoted_cells_and_comments_are_read(tmp_path):
+    path = tmp_path / "w.csv"
+    path.write_text('# exported\n"fx","fy","fz","tx","ty","tz"\n'
+                    + "".join(",".join(f'"{float(v)!r}"' for v in row) + "\n" for row in ROWS))
+    np.testing.assert_array_equal(load_wrenches(path), ROWS)
+
+
+def test_unknown_keys_in_a_grasp_file_are_refused(tmp_path):
+    path = tmp_path / "g.json"
+    path.write_text('{"model": {"type": "hard", "mu": 0.5}, "contacts": ['
+                    '{"position": [1, 0, 0], "normal": [-1, 0, 0], "tangnet": [0, 0, 1]}]}')
+    with pytest.raises(gb.InputError, match="'tangnet'"):
+        gb.scenarios.files.load_grasps(path)

@@ -12,60 +12,61 @@ import numpy as np
 import pytest
 
 import gripbench as gb
-from factories import flask_like
-
-GRASP = flask_like(gb.SoftFinger(0.5, 0.3))
 
 
 @pytest.mark.parametrize(("call", "words"), [
-    (lambda: gb.Grasp(None), "iterable"),
-    (lambda: gb.Grasp(5), "iterable"),
-    (lambda: gb.Grasp.from_arrays([["a", "b", "c"]], [[1, 0, 0]], gb.HardFinger(0.5)),
+    (lambda g: gb.Grasp(None), "iterable"),
+    (lambda g: gb.Grasp(5), "iterable"),
+    (lambda g: gb.Grasp.from_arrays([["a", "b", "c"]], [[1, 0, 0]], gb.HardFinger(0.5)),
      "numeric"),
-    (lambda: gb.Grasp.from_arrays([[1, 0, 0], [1, 0]], [[1, 0, 0], [0, 1, 0]],
+    (lambda g: gb.Grasp.from_arrays([[1, 0, 0], [1, 0]], [[1, 0, 0], [0, 1, 0]],
                                   gb.HardFinger(0.5)), "numeric"),
-    (lambda: gb.compile(GRASP, ["socp"]), "formulation must be a name"),
-    (lambda: gb.compile(GRASP, "socp", ["clarabel"]), "backend must be a name"),
-    (lambda: gb.compile(None, "polar_lp"), "gripbench.Grasp"),
-    (lambda: gb.compile(GRASP, "polar_lp", recovry="nnls"), "recovry"),
-    (lambda: gb.compile(GRASP, "socp", tolerances={"residual": 1e-3}), "Tolerances"),
-    (lambda: gb.compile(GRASP, "socp", "clarabel", settings={"max_iter": "many"}), "max_iter"),
-    (lambda: gb.compile(GRASP, "socp", "clarabel", settings=["max_iter"]), "dict"),
-    (lambda: gb.compile(GRASP, "primal_lp", highs_options={"no_such_option": 1}),
+    (lambda g: gb.compile(g, ["socp"]), "formulation must be a name"),
+    (lambda g: gb.compile(g, "socp", ["clarabel"]), "backend must be a name"),
+    (lambda g: gb.compile(None, "polar_lp"), "gripbench.Grasp"),
+    (lambda g: gb.compile(g, "polar_lp", recovry="nnls"), "recovry"),
+    (lambda g: gb.compile(g, "socp", tolerances={"residual": 1e-3}), "Tolerances"),
+    (lambda g: gb.compile(g, "socp", "clarabel", settings={"max_iter": "many"}), "max_iter"),
+    (lambda g: gb.compile(g, "socp", "clarabel", settings=["max_iter"]), "dict"),
+    (lambda g: gb.compile(g, "primal_lp", highs_options={"no_such_option": 1}),
      "no_such_option"),
-    (lambda: gb.force_closure(None), "gripbench.Grasp"),
-    (lambda: gb.verify_forces(GRASP, np.zeros(6), np.zeros((2, 4))), "shape"),
-    (lambda: gb.verify_forces(GRASP, np.zeros(5), np.zeros((3, 4))), "shape"),
-    (lambda: gb.verify_forces(GRASP, np.zeros(6), [["a"] * 4] * 3), "numeric"),
-    (lambda: gb.wrench_rank([["a"]]), "numeric"),
-    (lambda: gb.wrench_rank(np.ones((5, 3))), "(6, N)"),
-    (lambda: gb.Tolerances(residual=float("nan")), "residual"),
-    (lambda: gb.Tolerances(cone=-1e-6), "cone"),
-    (lambda: gb.Tolerances(coefficient="small"), "coefficient"),
-    (lambda: gb.SoftFinger(1e300, 0.1), "mu"),
-    (lambda: gb.SoftFinger(0.5, 1e300), "mu_s"),
-    (lambda: gb.HardFinger(1e300), "mu"),
+    (lambda g: gb.force_closure(None), "gripbench.Grasp"),
+    (lambda g: gb.verify_forces(g, np.zeros(6), np.zeros((2, 4))), "shape"),
+    (lambda g: gb.verify_forces(g, np.zeros(5), np.zeros((3, 4))), "shape"),
+    (lambda g: gb.verify_forces(g, np.zeros(6), [["a"] * 4] * 3), "numeric"),
+    (lambda g: gb.wrench_rank([["a"]]), "numeric"),
+    (lambda g: gb.wrench_rank(np.ones((5, 3))), "(6, N)"),
+    (lambda g: gb.Tolerances(residual=float("nan")), "residual"),
+    (lambda g: gb.Tolerances(cone=-1e-6), "cone"),
+    (lambda g: gb.Tolerances(coefficient="small"), "coefficient"),
+    (lambda g: gb.SoftFinger(1e300, 0.1), "mu"),
+    (lambda g: gb.SoftFinger(0.5, 1e300), "mu_s"),
+    (lambda g: gb.HardFinger(1e300), "mu"),
 ])
-def test_bad_api_input_is_an_input_error(call, words):
+def test_bad_api_input_is_an_input_error(flask_grasp, call, words):
+    g = flask_grasp(gb.SoftFinger(0.5, 0.3))
     with pytest.raises(gb.InputError) as info:
-        call()
+        call(g)
     assert words in str(info.value)
 
 
-def test_unknown_option_lists_the_known_ones():
+def test_unknown_option_lists_the_known_ones(flask_grasp):
+    g = flask_grasp()
     with pytest.raises(gb.InputError, match=r"known: .*recovery"):
-        gb.compile(GRASP, "polar_lp", recovry="nnls")
+        gb.compile(g, "polar_lp", recovry="nnls")
 
 
-def test_valid_tolerances_still_work():
+def test_valid_tolerances_still_work(flask_grasp):
+    g = flask_grasp()
     tol = gb.Tolerances(residual=1e-9, cone=0, coefficient=1e-12, active=1e-6)
     assert tol.cone == 0.0
-    sol = gb.solve(GRASP, [0.1, 0, -0.98, 0, -0.65, 0], "primal_lp", tolerances=tol)
+    sol = gb.solve(g, [0.1, 0, -0.98, 0, -0.65, 0], "primal_lp", tolerances=tol)
     assert sol.found, sol.message
 
 
-def test_cvxpy_backend_exception_becomes_a_failed_solution(monkeypatch):
-    prob = gb.compile(GRASP, "socp", "cvxpy")
+def test_cvxpy_backend_exception_becomes_a_failed_solution(flask_grasp, monkeypatch):
+    g = flask_grasp()
+    prob = gb.compile(g, "socp", "cvxpy")
 
     def broken(*args, **kwargs):
         raise ArithmeticError("backend blew up")

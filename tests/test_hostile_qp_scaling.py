@@ -15,7 +15,6 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 import gripbench as gb
-from factories import random_sphere_grasp, random_wrenches
 
 
 def test_far_origin_case_of_the_review_is_balanced():
@@ -39,7 +38,9 @@ def test_far_origin_case_of_the_review_is_balanced():
 @settings(max_examples=15, deadline=None)
 @given(seed=st.integers(0, 2**31), distance=st.sampled_from([1e2, 1e3, 1e4]),
        rotvec=st.tuples(*[st.floats(-3, 3)] * 3))
-def test_qp_is_invariant_when_the_grasp_moves_far_from_the_origin(seed, distance, rotvec):
+def test_qp_is_invariant_when_the_grasp_moves_far_from_the_origin(
+    random_sphere_grasp, random_wrenches, seed, distance, rotvec
+):
     rng = np.random.default_rng(seed)
     grasp = random_sphere_grasp(rng, 3, gb.SoftFinger(0.5, 0.05), J=8)
     wrenches = random_wrenches(rng, 3)

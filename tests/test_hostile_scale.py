@@ -14,19 +14,18 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import gripbench as gb
-from factories import flask_like
 
 METHODS = [("polar_lp", "highs"), ("polar_lp", "fast"), ("primal_lp", "highs"),
            ("socp", "clarabel"), ("socp", "cvxpy"), ("qp", "qpsolvers")]
-GRASP = flask_like(gb.SoftFinger(0.5, 0.3))
 WRENCHES = np.array([[0.1, 0.0, -0.98, 0.0, -0.65, 0.0],
                      [0.3, -0.2, -1.0, 4.0, 2.0, -1.5],
                      [-0.5, 0.4, 0.2, -3.0, 10.0, 0.7]])
 
 
 @pytest.fixture(scope="module")
-def problems():
-    return {m: gb.compile(GRASP, *m, J=8) for m in METHODS}
+def problems(flask_grasp):
+    grasp = flask_grasp(gb.SoftFinger(0.5, 0.3))
+    return {m: gb.compile(grasp, *m, J=8) for m in METHODS}
 
 
 @pytest.fixture(scope="module")
@@ -45,7 +44,7 @@ def _check_scaled(prob, method, idx, alpha, unit_optima):
     expected = alpha * unit_optima[method][idx]
     assert sol.total_normal_force == pytest.approx(expected, rel=1e-6), (method, alpha)
     np.testing.assert_allclose(sol.forces[:, 0].sum(), sol.total_normal_force, rtol=1e-9)
-    check = gb.verify_forces(GRASP, alpha * WRENCHES[idx], sol.forces)
+    check = gb.verify_forces(prob.grasp, alpha * WRENCHES[idx], sol.forces)
     assert check.ok, (method, alpha, check.reasons)
 
 
@@ -83,9 +82,10 @@ def test_solve_many_scales_each_row(problems, unit_optima):
 
 @pytest.mark.parametrize("alpha", [1e-300, 1e300])
 def test_verify_forces_neither_overflows_nor_underflows(problems, alpha):
-    sol = problems[("primal_lp", "highs")].solve(WRENCHES[1])
-    check = gb.verify_forces(GRASP, alpha * WRENCHES[1], alpha * sol.forces)
+    prob = problems[("primal_lp", "highs")]
+    sol = prob.solve(WRENCHES[1])
+    check = gb.verify_forces(prob.grasp, alpha * WRENCHES[1], alpha * sol.forces)
     assert check.ok, check.reasons
     assert check.total_normal_force == pytest.approx(alpha * sol.total_normal_force, rel=1e-12)
     wrong = alpha * sol.forces * 0.5  # half the forces: never balanced at any magnitude
-    assert not gb.verify_forces(GRASP, alpha * WRENCHES[1], wrong).ok
+    assert not gb.verify_forces(prob.grasp, alpha * WRENCHES[1], wrong).ok

@@ -9,10 +9,8 @@ import numpy as np
 import pytest
 
 import gripbench as gb
-from factories import flask_like
 from gripbench.scenarios.files import load_wrenches
 
-GRASP = flask_like(gb.SoftFinger(0.5, 0.3))
 W = [0.1, 0.0, -0.98, 0.0, -0.65, 0.0]
 
 
@@ -28,8 +26,8 @@ def test_highs_prints_nothing_to_stdout():
 
 
 @pytest.mark.parametrize("formulation", ["polar_lp", "primal_lp"])
-def test_highs_failure_says_what_happened(formulation):
-    sol = gb.solve(GRASP, W, formulation, highs_options={"simplex_iteration_limit": 0})
+def test_highs_failure_says_what_happened(flask_grasp, formulation):
+    sol = gb.solve(flask_grasp(), W, formulation, highs_options={"simplex_iteration_limit": 0})
     assert not sol.found
     assert sol.status is gb.Status.SOLVER_FAILED
     assert "HiGHS stopped with model status" in sol.message

@@ -126,6 +126,27 @@ def _cone_layout(kinds: list[tuple[str, int]]) -> np.ndarray:
     return index
 
 
+def _pairs_as_soc2(D: np.ndarray, kinds: list[tuple[str, int]]) -> tuple[np.ndarray, list]:
+    """Rewrite each two-row ``nonneg`` block as one cone of dimension 2.
+
+    ``x, y >= 0`` is ``((x + y) / 2, (y - x) / 2)`` in the second-order cone of dimension 2,
+    so the soft-linear spin rows ``f_n - a -+ g >= 0`` become ``(f_n - a, g)``: one cone
+    instead of two, which pads better next to the friction cones.
+    """
+    D = D.copy()
+    out = []
+    offset = 0
+    for kind, size in kinds:
+        if kind == "nonneg" and size == 2:
+            lo, hi = D[offset].copy(), D[offset + 1].copy()
+            D[offset], D[offset + 1] = 0.5 * (lo + hi), 0.5 * (hi - lo)
+            out.append(("soc", 2))
+        else:
+            out.append((kind, size))
+        offset += size
+    return D, out
+
+
 def conic_data(model: SOCPModel) -> ConicData:
     """The padded standard conic form of a grasp's exact model.
 
@@ -144,7 +165,7 @@ def conic_data(model: SOCPModel) -> ConicData:
         invertible), which the change of variables needs.
     """
     D_sparse, kinds = model.stacked_cones()
-    D = D_sparse.toarray()
+    D, kinds = _pairs_as_soc2(D_sparse.toarray(), kinds)
     if D.shape[0] != D.shape[1] or np.linalg.matrix_rank(D) < D.shape[0]:
         raise InputError(
             "the batch SOCP backend needs cone blocks with one row per variable "
@@ -303,19 +324,17 @@ def _inv_circ(lam: np.ndarray, r: np.ndarray) -> np.ndarray:
     return z
 
 
-def _max_step(lam: np.ndarray, lam_norm: np.ndarray, dirn: np.ndarray) -> np.ndarray:
+def _max_step(sc: _Scaling, dirn: np.ndarray) -> np.ndarray:
     """Largest ``t`` with ``lam + t dirn`` in every cone, per wrench (inf if unbounded).
 
     With ``rho = P(lam^-1/2) dirn`` (the direction seen from ``lam`` scaled to ``e``),
     ``lam + t dirn`` stays in cone ``j`` while ``1 + t (rho_0 - ||rho_1||) >= 0`` (the line
-    search of ECOS). ``lam_norm`` is ``sqrt(det(lam))``.
+    search of ECOS); ``sc`` holds ``lam / sqrt(det(lam))`` and ``sqrt(det(lam))``.
     """
-    lb = lam / lam_norm
+    lb = sc.lam_bar
     prod = lb[0] * dirn[0] - (lb[1:] * dirn[1:]).sum(axis=0)
-    factor = (prod + dirn[0]) / (lb[0] + 1.0)
-    rho1 = dirn[1:] - factor * lb[1:]
-    worst = (np.sqrt((rho1 * rho1).sum(axis=0)) - prod) / lam_norm
-    worst = worst.max(axis=0)
+    rho1 = dirn[1:] - ((prod + dirn[0]) * sc.lam_bar_den) * lb[1:]
+    worst = ((np.sqrt((rho1 * rho1).sum(axis=0)) - prod) / sc.lam_norm).max(axis=0)
     out = np.full(worst.shape, np.inf)
     np.divide(1.0, worst, out=out, where=worst > 0)
     return out
@@ -381,6 +400,8 @@ class _Scaling:
         self.jv = sign * v
         self.lam = self.W(u)
         self.lam_norm = np.sqrt(_det(self.lam))
+        self.lam_bar = self.lam / self.lam_norm
+        self.lam_bar_den = 1.0 / (self.lam_bar[0] + 1.0)
 
     def W(self, z: np.ndarray) -> np.ndarray:
         """``W z``."""
@@ -445,11 +466,17 @@ class _Newton:
         ds = (c[:, None] * dtau - eta * it.rd - AT @ dy).reshape(self.shape)  # dual rows
         dxs = sc.W(dx)
         dss = sc.W_inv(ds)
-        alpha = np.minimum(_max_step(sc.lam, sc.lam_norm, dxs),
-                           _max_step(sc.lam, sc.lam_norm, dss))
+        alpha = np.minimum(_max_step(sc, dxs), _max_step(sc, dss))
         alpha = np.minimum(alpha, np.where(dtau < 0, -it.tau / dtau, np.inf))
         alpha = np.minimum(alpha, np.where(dkappa < 0, -it.kappa / dkappa, np.inf))
         return dx, dy, dtau, dkappa, ds, dxs, dss, alpha
+
+
+def _into_cone(x: np.ndarray) -> np.ndarray:
+    """``x`` shifted along ``e`` into every cone's interior (by ``1 + ||x_1|| - x_0``)."""
+    gap = np.sqrt((x[1:] * x[1:]).sum(axis=0)) - x[0]
+    x[0] += np.where(gap >= 0, 1.0 + gap, 0.0)
+    return x
 
 
 class _Iterate:
@@ -458,10 +485,13 @@ class _Iterate:
     def __init__(self, data: ConicData, b: np.ndarray, index: np.ndarray) -> None:
         d, q, n = data.d, data.q, b.shape[1]
         self.index, self.b = index, b
-        self.u = np.zeros((d, q, n))
-        self.u[0] = 1.0
-        self.s = self.u.copy()
-        self.y = np.zeros((data.rank, n))
+        # ECOS's start: least-norm u and least-squares s (A has orthonormal rows), pushed
+        # into the cones' interior
+        self.u = _into_cone((data.A.T @ b).reshape(d, q, n))
+        y = np.broadcast_to((data.A @ data.c)[:, None], (data.rank, n))
+        self.s = _into_cone(np.broadcast_to((data.c - data.A.T @ y[:, 0]).reshape(d, q, 1),
+                                            (d, q, n)).copy())
+        self.y = y.copy()
         self.tau = np.ones(n)
         self.kappa = np.ones(n)
 

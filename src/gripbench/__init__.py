@@ -9,12 +9,17 @@ from .errors import (
     GripbenchWarning,
     InputError,
     NotForceClosureError,
+    PluginError,
     SolverError,
     SolverNotFoundError,
     UnknownNameError,
 )
 from .grasp import Grasp, Linearization
+from .plugins import load_plugin
 from .programs import backends, compile, formulations, solve
+from .programs import register as register_backend
+from .row_metrics import register_metric
+from .scenarios.registry import register_scenario
 from .solution import Solution, Status
 from .verify import Tolerances, Verification, verify_forces
 
@@ -31,6 +36,7 @@ __all__ = [
     "InputError",
     "Linearization",
     "NotForceClosureError",
+    "PluginError",
     "SoftFinger",
     "Solution",
     "SolverError",
@@ -46,6 +52,10 @@ __all__ = [
     "force_closure",
     "force_closure_margin",
     "formulations",
+    "load_plugin",
+    "register_backend",
+    "register_metric",
+    "register_scenario",
     "scenarios",
     "solve",
     "verify_forces",

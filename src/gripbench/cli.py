@@ -10,6 +10,7 @@ Examples::
     gripbench bench --scenario flask --J 4 8 16 --K 1 2 --out results.csv
     gripbench bench --config sweep.toml --out results.parquet
     gripbench bench --scenario random --m 3 10 --no-timing --executor processes --workers 2
+    gripbench bench --plugin my_backend.py --scenario flask --methods polar_lp/mine socp
     gripbench flask --out reports             # the paper's Fig. 3 (PNG + CSV)
 
 ``bench`` resumes: run the same command again into the same ``--out`` and the tasks
@@ -63,6 +64,10 @@ def _parser() -> argparse.ArgumentParser:
 
     bench = sub.add_parser("bench", help="run a sweep and append its rows to a CSV/Parquet")
     bench.add_argument("--config", type=Path, help="sweep TOML file (flags below override)")
+    bench.add_argument("--plugin", action="append", dest="plugins", default=[],
+                       metavar="MODULE_OR_FILE",
+                       help="import a module or .py file first, here and in every worker "
+                            "(repeatable; adds backends, scenarios, metrics)")
     bench.add_argument("--scenario", action="append", dest="scenarios",
                        help="scenario name (repeatable): flask, random, random-exact, file")
     bench.add_argument("--models", nargs="+", help="contact models (linear elliptical mixed)")
@@ -120,8 +125,10 @@ def _bench_config(args: argparse.Namespace):
         parse_methods,
     )
     from .harness.tasks import Method
+    from .plugins import load_plugins
 
-    config = load_config(args.config) if args.config else None
+    plugins = load_plugins(args.plugins)  # first: methods and scenarios may be theirs
+    config = load_config(args.config, plugins=plugins) if args.config else None
     if args.scenarios:
         specs = []
         for name in args.scenarios:
@@ -137,7 +144,8 @@ def _bench_config(args: argparse.Namespace):
     else:
         raise GripbenchError("name a --scenario (flask, random, file) or give a --config")
     config = config or SweepConfig(scenarios)
-    changes: dict = {"scenarios": scenarios}
+    changes: dict = {"scenarios": scenarios,
+                     "plugins": tuple(dict.fromkeys((*plugins, *config.plugins)))}
     if args.models:
         changes["models"] = tuple(args.models)
     if args.J:
@@ -160,6 +168,7 @@ def _bench_config(args: argparse.Namespace):
 def _cmd_bench(args: argparse.Namespace) -> int:
     from .harness.metrics import error_summary, timing_summary
     from .harness.sweep import run_sweep
+    from .row_metrics import metric_summary
 
     config = _bench_config(args)
     frame = run_sweep(
@@ -176,6 +185,10 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         if not times.empty:
             print(times[["scenario", "model", "method", "mode", "n", "success", "median_us",
                          "sgm_us"]].to_string(index=False))
+    extra = metric_summary(frame)
+    if not extra.empty:
+        print("per-row metrics (mean):")
+        print(extra.to_string(index=False))
     return 0
 
 

@@ -14,6 +14,7 @@ __all__ = [
     "GripbenchWarning",
     "InputError",
     "NotForceClosureError",
+    "PluginError",
     "SolverError",
     "SolverNotFoundError",
     "UnknownNameError",
@@ -41,6 +42,10 @@ class SolverNotFoundError(UnknownNameError):
 
 class NotForceClosureError(GripbenchError):
     """An operation that needs a force-closure grasp was given one that is not."""
+
+
+class PluginError(GripbenchError):
+    """A plugin (a module, a ``.py`` file or an entry point) could not be loaded."""
 
 
 class SolverError(GripbenchError):

@@ -22,6 +22,7 @@ Example TOML::
     timing = true
     modes = ["single", "batch"]   # one solve per wrench, and solve_many over a case
     seed = 0
+    plugins = ["my_backend.py"]     # modules or .py files (relative to this file), optional
 
     [[scenarios]]
     name = "flask"
@@ -44,7 +45,8 @@ from typing import Any
 
 import pandas as pd
 
-from ..errors import InputError
+from ..errors import InputError, PluginError
+from ..plugins import load_plugins, with_plugins
 from ..programs import backends as _backends
 from ..programs import default_backend as _default_backend
 from ..programs import formulations as _formulation_names
@@ -132,6 +134,9 @@ class SweepConfig:
         Timing modes of every method: ``single`` (one ``solve`` call per wrench) and/or
         ``batch`` (``solve_many`` over a case's wrenches); see
         :mod:`gripbench.harness.timing`.
+    plugins : tuple of str
+        Plugin modules or ``.py`` files (:func:`gripbench.plugins.load_plugin`) imported
+        before the sweep, in this process and in every worker of the executor.
     """
 
     scenarios: tuple[ScenarioSpec, ...]
@@ -144,8 +149,10 @@ class SweepConfig:
     seed: int = 0
     label: str = field(default="sweep")
     modes: tuple[str, ...] = ("single",)
+    plugins: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "plugins", load_plugins(self.plugins))
         if not self.scenarios:
             raise InputError("a sweep needs at least one scenario")
         if not self.J or not self.K:
@@ -195,29 +202,41 @@ def parse_methods(values: Sequence[Any] | None) -> tuple[Method, ...] | None:
     return tuple(out)
 
 
-def config_from_dict(data: dict[str, Any]) -> SweepConfig:
-    """A :class:`SweepConfig` from the mapping of a TOML file (see the module docstring)."""
+def config_from_dict(
+    data: dict[str, Any], base: str | Path | None = None, plugins: Sequence[str] = ()
+) -> SweepConfig:
+    """A :class:`SweepConfig` from the mapping of a TOML file (see the module docstring).
+
+    ``plugins`` (more plugin specs, e.g. from the command line) and the mapping's own
+    ``plugins`` are loaded first, so that its methods may name their backends; relative
+    plugin file paths of the mapping are taken relative to ``base`` (the TOML's folder).
+    """
     data = dict(data.get("sweep", {}), **{k: v for k, v in data.items() if k != "sweep"})
     known = {"scenarios", "models", "J", "K", "methods", "reference", "timing", "seed", "label",
-             "modes"}
+             "modes", "plugins"}
     unknown = set(data) - known
     if unknown:
         raise InputError(f"unknown sweep settings {sorted(unknown)}; known: {sorted(known)}")
-    specs = []
+    listed = data.get("plugins", [])
+    if isinstance(listed, str) or not isinstance(listed, (list, tuple)):
+        raise InputError(f"plugins must be a list of modules or .py files, got {listed!r}")
+    specs = load_plugins([*plugins, *(_relative_to(base, str(p)) for p in listed)])
+    scenario_specs = []
     for entry in data.get("scenarios", []):
         if isinstance(entry, str):
-            specs.append(ScenarioSpec.make(entry))
+            scenario_specs.append(ScenarioSpec.make(entry))
             continue
         entry = dict(entry)
-        specs.append(ScenarioSpec.make(entry.pop("name"), **entry))
+        scenario_specs.append(ScenarioSpec.make(entry.pop("name"), **entry))
     reference = data.get("reference", "auto")
     kwargs: dict[str, Any] = {
-        "scenarios": tuple(specs),
+        "scenarios": tuple(scenario_specs),
         "models": data.get("models"),
         "methods": parse_methods(data.get("methods")),
         "reference": reference if reference in ("auto", None) else Method.parse(reference),
         "timing": bool(data.get("timing", True)),
         "seed": int(data.get("seed", 0)),
+        "plugins": specs,
     }
     if "modes" in data:
         kwargs["modes"] = tuple(data["modes"])
@@ -227,14 +246,21 @@ def config_from_dict(data: dict[str, Any]) -> SweepConfig:
     return SweepConfig(**kwargs)
 
 
-def load_config(path: str | Path) -> SweepConfig:
-    """Read a sweep configuration from a TOML file."""
+def _relative_to(base: str | Path | None, spec: str) -> str:
+    """A relative plugin file path taken from ``base``; module names as they are."""
+    if base is None or not (spec.endswith(".py") or "/" in spec) or Path(spec).is_absolute():
+        return spec
+    return str(Path(base) / spec)
+
+
+def load_config(path: str | Path, plugins: Sequence[str] = ()) -> SweepConfig:
+    """Read a sweep configuration from a TOML file (loading ``plugins`` first)."""
     path = Path(path)
     try:
         data = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"cannot parse {path}: {exc}") from exc
-    return config_from_dict(data)
+    return config_from_dict(data, base=path.parent, plugins=plugins)
 
 
 def build_tasks(config: SweepConfig) -> list[Task]:
@@ -306,7 +332,8 @@ def run_sweep(
     with _executor(executor, workers, scheduler, config.timing) as ex:
         bar = _progress(len(tasks), len(tasks) - len(todo), progress, config.label)
         try:
-            for rows in ex.map_unordered(run_task_safe, todo, on_error=failed_rows):
+            run = with_plugins(run_task_safe, config.plugins)
+            for rows in ex.map_unordered(run, todo, on_error=_failed_rows_or_plugin_error):
                 if store is not None:
                     store.append(rows)
                 else:
@@ -319,6 +346,13 @@ def run_sweep(
         return _frame(collected, COLUMNS)
     frame = store.read()
     return frame[frame["task_key"].isin(keys)].reset_index(drop=True)
+
+
+def _failed_rows_or_plugin_error(task: Task, exc: BaseException) -> list[dict[str, Any]]:
+    """A task's failed rows, except that a plugin a worker cannot import stops the sweep."""
+    if isinstance(exc, PluginError):
+        raise PluginError(f"in a worker of the sweep: {exc}") from exc
+    return failed_rows(task, exc)
 
 
 def _executor(kind: str, workers: int | None, scheduler: str | None, timing: bool):

@@ -9,6 +9,8 @@ cvxpy, qpsolvers) is imported on first use, so ``import gripbench`` loads no sol
 The built-in backends are listed in :data:`BUILTIN_BACKENDS`; outside code adds its own
 with :func:`register` (a class decorator) or :func:`register_path` (a ``"module:Class"``
 path, imported when first compiled).
+Backends of installed packages (the ``gripbench.backends`` entry points, see
+:mod:`gripbench.plugins`) are added the first time a listing or a look-up needs them.
 """
 
 from __future__ import annotations
@@ -142,8 +144,15 @@ def _load(formulation: str, backend: str) -> type[CompiledProblem]:
     return obj
 
 
+def _discover_plugins() -> None:
+    from ..plugins import discover
+
+    discover("backends")
+
+
 def formulations() -> list[str]:
-    """Names of the registered formulations."""
+    """Names of the registered formulations (entry-point plugins included)."""
+    _discover_plugins()
     return sorted(_REGISTRY)
 
 
@@ -182,6 +191,7 @@ def options_of(formulation: str, backend: str | None = None) -> list[str]:
 
 
 def _lookup(formulation: str) -> dict[str, type[CompiledProblem] | str]:
+    _discover_plugins()
     if formulation not in _REGISTRY:
         raise UnknownNameError(
             f"unknown formulation {formulation!r}; known: {', '.join(formulations())}"

@@ -125,8 +125,16 @@ def register_scenario(
     return decorate
 
 
+def _discover_plugins() -> None:
+    # installed packages' scenarios: the ``gripbench.scenarios`` entry points
+    from ..plugins import discover
+
+    discover("scenarios")
+
+
 def scenarios() -> list[str]:
-    """Names of the registered scenarios."""
+    """Names of the registered scenarios (entry-point plugins included)."""
+    _discover_plugins()
     return sorted(_SCENARIOS)
 
 
@@ -138,6 +146,7 @@ def get_scenario(name: str, **params: Any) -> list[Case]:
     UnknownNameError
         When no scenario has that name.
     """
+    _discover_plugins()
     if name not in _SCENARIOS:
         raise UnknownNameError(f"unknown scenario {name!r}; known: {', '.join(scenarios())}")
     cases = list(_SCENARIOS[name](**params))
@@ -148,4 +157,3 @@ def get_scenario(name: str, **params: Any) -> list[Case]:
         if not isinstance(case, Case):
             raise InputError(f"scenario {name!r} returned {type(case)!r}, not a Case")
     return cases
-

@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: venv report test bench lint clean flask
+.PHONY: venv report test bench lint clean flask notebooks
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -29,6 +29,13 @@ bench: $(STAMP)
 ## The paper's Fig. 3 alone (PNG + CSV in reports/).
 flask: $(STAMP)
 	$(BIN)/gripbench flask --out reports
+
+## The notebooks executed, with their outputs, as HTML in reports/notebooks/.
+notebooks: $(STAMP)
+	mkdir -p reports/notebooks
+	MPLBACKEND=Agg GRIPBENCH_NOTEBOOK_OUT=reports/notebooks $(BIN)/jupyter nbconvert \
+		--to html --execute --ExecutePreprocessor.timeout=1800 \
+		--output-dir reports/notebooks notebooks/*.ipynb
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks

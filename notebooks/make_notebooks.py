@@ -2,7 +2,10 @@
 
 The notebooks only call gripbench; they hold no copy of its code. Each has a parameter
 cell reading ``GRIPBENCH_QUICK`` (set to 1 for the small settings the tests use). They are
-stored without outputs.
+stored without outputs. Each ends with a *Conclusions* cell that writes its findings as
+Markdown from the tables the notebook computed (no number in it is typed by hand).
+``make notebooks`` executes them and writes them with their outputs as HTML into
+``reports/notebooks/``.
 """
 
 from __future__ import annotations
@@ -106,6 +109,30 @@ FLASK = [
         "axes[0].legend()\n"
         "show(fig, 'total_normal_force.png')"
     ),
+    new_code_cell(
+        "# Conclusions, written from the results above\n"
+        "from IPython.display import Markdown\n\n"
+        "summary = metrics.error_summary(rows, by=('model', 'J', 'K'))\n"
+        "(lp_lo, lp_hi), (ex_lo, ex_hi) = facts['lp_range'], facts['exact_range']\n"
+        "lines = ['## Conclusions', '',\n"
+        "         f\"* The soft-linear flask grasp linearized at J = 10 has {facts['W'].shape[1]} \"\n"
+        "         f\"primitive wrenches; force-closure (linearized): {facts['force_closure']} \"\n"
+        "         f\"(margin {facts['margin']:.4g}), exact: {facts['exact_force_closure']}.\",\n"
+        "         f\"* Over one period ({N_POINTS} points) the polar LP needs {lp_lo:.4g} to \"\n"
+        "         f\"{lp_hi:.4g} N of total normal force, the exact SOCP {ex_lo:.4g} to {ex_hi:.4g} N.\",\n"
+        "         f\"* Fig. 3: every one of the {sum(len(f) for f in frames.values())} solves of \"\n"
+        "         f\"both models found: {all(f['found'].all() for f in frames.values())}.\"]\n"
+        "for r in summary[summary.J == 10].itertuples():\n"
+        "    lines.append(f'* soft-{r.model}, J = 10, K = {r.K}: the LP optimum exceeds the exact '\n"
+        "                 f'one by {100 * r.median:.3g} % (median), at most {100 * r.max:.3g} % '\n"
+        "                 f'({r.n} wrenches).')\n"
+        "worst = summary.loc[summary['max'].idxmax()]\n"
+        "lines.append(f\"* Largest excess on this grid: {100 * worst['max']:.3g} % at J = {worst.J}, \"\n"
+        "             f\"K = {worst.K} (soft-{worst.model}); smallest relative excess \"\n"
+        "             f\"{rows.rel_error.min():.2g} (never below the exact optimum: \"\n"
+        "             f\"{bool(rows.rel_error.min() >= -1e-6)}).\")\n"
+        "Markdown('\\n'.join(lines))"
+    ),
 ]
 
 ERROR = [
@@ -176,6 +203,34 @@ ERROR = [
         "metrics.error_summary(random_rows, by=('model', 'J', 'K'))"
     ),
     new_code_cell("metrics.closure_disagreements(random_rows, by=('model', 'J', 'K'))"),
+    new_code_cell(
+        "# Conclusions, written from the results above\n"
+        "from IPython.display import Markdown\n\n"
+        "geo_lo, geo_hi = geo.loc[geo.J.idxmin()], geo.loc[geo.volume_fraction.idxmax()]\n"
+        "flask_err = metrics.error_summary(flask_rows, by=('model', 'J', 'K'))\n"
+        "rand_err = metrics.error_summary(random_rows, by=('model', 'J', 'K'))\n"
+        "dis = metrics.closure_disagreements(random_rows, by=('model', 'J', 'K'))\n"
+        "lines = ['## Conclusions', '',\n"
+        "         f\"* Geometry: the linearized section keeps {geo.volume_fraction.min():.3g} to \"\n"
+        "         f\"{geo.volume_fraction.max():.3g} of the exact section's volume on this grid \"\n"
+        "         f\"(the largest, {geo_hi.volume_fraction:.3g}, for {geo_hi.model} at J = {geo_hi.J}, \"\n"
+        "         f\"K = {geo_hi.K}).\"]\n"
+        "for model, part in flask_err.groupby('model'):\n"
+        "    a, b = part.loc[part.J.idxmin()], part.loc[part['median'].idxmin()]\n"
+        "    lines.append(f'* Flask, soft-{model}: the median excess of the LP optimum is '\n"
+        "                 f\"{100 * a['median']:.3g} % at J = {a.J}, K = {a.K} and falls to \"\n"
+        "                 f\"{100 * b['median']:.3g} % at J = {b.J}, K = {b.K}.\")\n"
+        "lines.append(f'* Nested refinements that raised the optimum: {sum(worse.values())} '\n"
+        "             f'(over {len(worse)} pairs of resolutions).')\n"
+        "w = rand_err.loc[rand_err['max'].idxmax()]\n"
+        "lines.append(f\"* Random grasps: the largest excess is {100 * w['max']:.3g} % \"\n"
+        "             f\"({w.model}, J = {w.J}, K = {w.K}); median over all LP rows \"\n"
+        "             f\"{100 * random_rows[random_rows.formulation == 'primal_lp'].rel_error.median():.3g} %.\")\n"
+        "lines.append(f\"* The linearization refused {int(dis.fc_no_exact_yes.sum())} grasps \"\n"
+        "             f\"and {int(dis.unbalanced_exact_yes.sum())} wrenches that the exact cones \"\n"
+        "             f\"accept (of {int(dis.exact_balanced.sum())} exactly balanced).\")\n"
+        "Markdown('\\n'.join(lines))"
+    ),
 ]
 
 

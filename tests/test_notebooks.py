@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import json
+import re
 import sys
 from pathlib import Path
 
 import nbformat
 import pytest
 from nbclient import NotebookClient
+from nbconvert import HTMLExporter
 
 NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
 
@@ -42,6 +44,14 @@ def test_notebook_runs(name, kernel_name, tmp_path):
     images = [o for o in outputs if "image/png" in o.get("data", {})]
     assert images
     assert list((tmp_path / "out").glob("*.png"))
+    # the last cell writes the conclusions from the computed tables, as Markdown
+    last = nb.cells[-1].outputs
+    text = "".join(o.get("data", {}).get("text/markdown", "") for o in last)
+    assert text.startswith("## Conclusions") and text.count("\n* ") >= 3, text
+    assert not re.search(r"\bnan\b", text, re.IGNORECASE), text
+    # what `make notebooks` writes: the executed notebook as HTML, outputs included
+    html, _ = HTMLExporter().from_notebook_node(nb)
+    assert "Conclusions" in html and "data:image/png;base64" in html
 
 
 def test_notebooks_call_the_library():

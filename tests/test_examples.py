@@ -39,7 +39,7 @@ import sys
 import gripbench as gb
 assert "gripbench_linprog" not in sys.modules
 assert "linprog" in gb.backends("polar_lp"), gb.backends("polar_lp")
-assert "gripbench_linprog.backend" in sys.modules
+assert "gripbench_linprog.backend" not in sys.modules  # listed by path, not imported
 from gripbench.testing import cases, check_backend
 from gripbench.testing.cases import CLOSED_FORM  # their forces meet a known verify.py bug
 print(check_backend("polar_lp", "linprog", cases=[c for c in cases()

@@ -82,6 +82,8 @@ DISCOVERY = r'''
 import sys
 import gripbench as gb
 assert "gb_throwaway_plugin" not in sys.modules, "entry points loaded at import"
+heavy = [m for m in ("cvxpy", "clarabel", "highspy", "osqp", "qpsolvers") if m in sys.modules]
+assert not heavy, heavy
 assert "throwaway" in gb.backends("primal_lp"), gb.backends("primal_lp")
 assert "tiny" in gb.scenarios.scenarios()
 from gripbench.row_metrics import metrics

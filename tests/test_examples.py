@@ -40,10 +40,8 @@ import gripbench as gb
 assert "gripbench_linprog" not in sys.modules
 assert "linprog" in gb.backends("polar_lp"), gb.backends("polar_lp")
 assert "gripbench_linprog.backend" not in sys.modules  # listed by path, not imported
-from gripbench.testing import cases, check_backend
-from gripbench.testing.cases import CLOSED_FORM  # their forces meet a known verify.py bug
-print(check_backend("polar_lp", "linprog", cases=[c for c in cases()
-                                                  if c.name not in CLOSED_FORM]))
+from gripbench.testing import check_backend
+print(check_backend("polar_lp", "linprog"))
 '''
 
 

@@ -22,19 +22,10 @@ CASES = [c.name for c in cases()]
 
 # Failures of built-in backends that check_backend found, left to the owners of the code
 # (strict: the test fails once they are fixed, so the mark is removed then).
-TORQUE_ROUNDOFF = ("verify.py judges the torque residual against the contacts' own torque "
-                   "scale, which is round-off when every torque cancels exactly: relative "
-                   "residual ~1 for forces that balance to 1e-17")
-SOCP_UNITS = ("Clarabel's absolute tolerances (tol_gap_abs, tol_feas 1e-8) do not follow the "
-              "force unit: wrenches in kN (x1e-3) give optima off by 1e-6..2e-6 relative or "
-              "cone violations above the verification tolerance")
-KNOWN = {
-    **{(m, "pure-force-square"): TORQUE_ROUNDOFF
-       for m in ("polar_lp/fast", "polar_lp/highs", "primal_lp/highs")},
-    **{(m, c): SOCP_UNITS for m in ("socp/clarabel", "socp/cvxpy")
-       for c in ("flask-linear", "random-hard", "random-elliptical", "random-mixed",
-                 "degenerate-square")},
-}
+QP_CENTROID = ("qp/qpsolvers reports 'unbalanceable' for balanceable wrenches of the "
+               "frictionless square whose centre is off the origin (primal_lp and socp balance "
+               "them), since its torques are taken about the contacts' centroid")
+KNOWN = {("qp/qpsolvers", "unbalanceable-square"): QP_CENTROID}
 
 
 def _total(sol) -> float:
@@ -84,8 +75,7 @@ def test_every_builtin_backend_passes_check_backend(method, name):
 @pytest.mark.usefixtures("isolated")
 def test_the_linprog_example_passes_and_the_wrong_one_is_caught():
     gb.load_plugin(EXAMPLES / "linprog_backend.py")
-    assert check_backend("polar_lp", "linprog",
-                         cases=[c for c in cases() if c.name not in CLOSED_FORM]).passed
+    assert check_backend("polar_lp", "linprog").passed
     gb.load_plugin(EXAMPLES / "wrong_backend.py")
     with pytest.raises(AssertionError) as info:
         check_backend("polar_lp", "nnls")
@@ -94,13 +84,6 @@ def test_the_linprog_example_passes_and_the_wrong_one_is_caught():
     failed = {line.split()[1] for line in text.splitlines()[2:] if " FAIL " in line}
     assert failed >= {"optimum", "unbalanceable"} and "verified" not in failed, text
     assert "differs from the LP optimum" in text and "solver_failed" in text
-
-
-@pytest.mark.xfail(raises=AssertionError, strict=True, reason=TORQUE_ROUNDOFF)
-@pytest.mark.usefixtures("isolated")
-def test_the_linprog_example_on_forces_that_cancel_every_torque():
-    gb.load_plugin(EXAMPLES / "linprog_backend.py")
-    check_backend("polar_lp", "linprog", cases=[gb.testing.case("pure-force-square")])
 
 
 def test_check_backend_rejects_bad_arguments():

@@ -182,11 +182,10 @@ class BatchSOCP(CompiledProblem):
         reason = ("verification of the interior-point forces failed"
                   if res.code[i] == IPM_OPTIMAL else
                   f"the interior-point method did not converge in {self.max_iter} steps")
-        clarabel = self.fallback_solver()
-        raw = clarabel._solve(w)
-        sol = self._finish(w, raw)
+        scale = float(self.wrench_scale(w)[0])  # nonzero: zero wrenches need no solve
+        raw = self.fallback_solver()._solve(w / scale)
+        sol = self._finish(w / scale, raw, scale)
         sol.solver = f"{self.solver}+clarabel"
-        sol.extras.update(_certificate(res, i))
         sol.extras.update(fallback=True, fallback_reason=reason, batch_size=n,
                           ipm_iterations=int(res.iterations[i]),
                           backend_solve_time=ipm_each + raw.extras.get("backend_solve_time", 0.0))

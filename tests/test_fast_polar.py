@@ -311,7 +311,7 @@ def test_batch_verification_agrees_with_verify_forces(random_sphere_grasp, rando
 def test_rejected_forces_get_the_reasons_of_verify_forces(square_grasp):
     fast = gb.compile(square_grasp(SOFT), "polar_lp", "fast", J=6, K=1)
     strict = FastPolarLP(square_grasp(SOFT), J=6, K=1,
-                         tolerances=gb.Tolerances(residual=-1.0))  # nothing can pass
+                         tolerances=gb.Tolerances(residual=0.0))  # round-off fails it
     w = np.array([0.3, -1.0, 0.2, 0.1, 0.0, -0.4])
     assert fast.solve(w).found
     for sol in (strict.solve(w), strict.solve_many(w[None, :])[0]):

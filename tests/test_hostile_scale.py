@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 import gripbench as gb
 
 METHODS = [("polar_lp", "highs"), ("polar_lp", "fast"), ("primal_lp", "highs"),
-           ("socp", "clarabel"), ("socp", "cvxpy"), ("qp", "qpsolvers")]
+           ("socp", "clarabel"), ("socp", "cvxpy"), ("socp", "batch"), ("qp", "qpsolvers")]
 WRENCHES = np.array([[0.1, 0.0, -0.98, 0.0, -0.65, 0.0],
                      [0.3, -0.2, -1.0, 4.0, 2.0, -1.5],
                      [-0.5, 0.4, 0.2, -3.0, 10.0, 0.7]])

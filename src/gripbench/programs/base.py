@@ -111,6 +111,17 @@ class CompiledProblem(ABC):
         w = np.abs(np.atleast_2d(wrenches))
         return np.maximum(w[:, :3].max(axis=1), w[:, 3:].max(axis=1) / self.length_scale)
 
+    def unit_wrenches(self, wrenches: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Wrenches (n, 6) divided by :meth:`wrench_scale`, and the scales (n,).
+
+        For the batch paths of backends that override ``solve_many``: the zero wrench keeps
+        the scale 1 (it stays zero). Solve and verify the divided wrenches, then multiply
+        forces, coefficients and total normal force of row ``i`` by ``scales[i]``.
+        """
+        units = self.wrench_scale(wrenches)
+        units[units == 0.0] = 1.0
+        return wrenches / units[:, None], units
+
     def _zero_result(self) -> RawResult:
         """The zero wrench's answer: zero forces (and zero coefficients where there are)."""
         lin = getattr(self, "lin", None)

@@ -515,9 +515,7 @@ class FastPolarLP(CompiledProblem):
 
     def _solve_wrenches(self, W_given: np.ndarray) -> list[Solution]:
         n = len(W_given)
-        units = self.wrench_scale(W_given)
-        units[units == 0.0] = 1.0  # the zero wrench gives zero forces on every route
-        W_ext = W_given / units[:, None]  # normalized: see CompiledProblem.wrench_scale
+        W_ext, units = self.unit_wrenches(W_given)  # zero stays zero: zero forces
         out = self._solve_batch(W_ext * self._neg_inv_scale)
         lam = out["lam"]
         forces = out["forces"].reshape(n, self.grasp.m, 4)

@@ -139,8 +139,10 @@ class BatchSOCP(CompiledProblem):
             sol.solve_time = each
         return sols
 
-    def _solve_wrenches(self, W_ext: np.ndarray) -> list[Solution]:
-        n = len(W_ext)
+    def _solve_wrenches(self, W_given: np.ndarray) -> list[Solution]:
+        n = len(W_given)
+        W_ext, units = self.unit_wrenches(W_given)  # see CompiledProblem.wrench_scale
+        zero = ~W_ext.any(axis=1)
         start = time.perf_counter()
         res = solve_conic_batch(self.data, W_ext, tol=self.tol, max_iter=self.max_iter)
         ipm_each = (time.perf_counter() - start) / max(n, 1)
@@ -152,15 +154,20 @@ class BatchSOCP(CompiledProblem):
         sols: list[Solution] = []
         retry: list[int] = []
         for i in range(n):
-            extras = _certificate(res, i)
+            extras = _certificate(res, i, float(units[i]))
             extras.update(backend_solve_time=ipm_each, batch_size=n, fallback=False)
             common = dict(formulation=self.formulation, backend=self.backend,
                           solver=self.solver, build_time=self.build_time,
                           iterations=iters[i], extras=extras)
-            if codes[i] == IPM_OPTIMAL and ok[i]:
+            if zero[i]:  # zero forces, the unique optimum (as every backend)
+                sols.append(self._finish(W_ext[i], self._zero_result()))
+                sols[-1].extras.update(extras)
+            elif codes[i] == IPM_OPTIMAL and ok[i]:
                 sols.append(Solution(found=True, status=Status.OPTIMAL,
-                                     backend_status="optimal", forces=res.forces[i],
-                                     total_normal_force=total[i], residual=residual[i],
+                                     backend_status="optimal",
+                                     forces=res.forces[i] * units[i],
+                                     total_normal_force=total[i] * units[i],
+                                     residual=residual[i],
                                      cone_violation=cone[i], **common))
             elif codes[i] == IPM_UNBALANCEABLE:
                 sols.append(Solution(found=False, status=Status.UNBALANCEABLE,
@@ -170,21 +177,20 @@ class BatchSOCP(CompiledProblem):
                 sols.append(None)  # type: ignore[arg-type]  # filled in below
                 retry.append(i)
         for i in retry:
-            sols[i] = self._fall_back(W_ext[i], res, i, ipm_each, n)
+            sols[i] = self._fall_back(W_ext[i], res, i, ipm_each, n, float(units[i]))
         for sol in sols:
             sol.extras["fallbacks"] = len(retry)
         self.fallbacks += len(retry)
         return sols
 
     def _fall_back(self, w: np.ndarray, res: BatchResult, i: int, ipm_each: float,
-                   n: int) -> Solution:
+                   n: int, unit: float = 1.0) -> Solution:
         """Solve one wrench with the kept Clarabel solver and verify its answer."""
         reason = ("verification of the interior-point forces failed"
                   if res.code[i] == IPM_OPTIMAL else
                   f"the interior-point method did not converge in {self.max_iter} steps")
-        scale = float(self.wrench_scale(w)[0])  # nonzero: zero wrenches need no solve
-        raw = self.fallback_solver()._solve(w / scale)
-        sol = self._finish(w / scale, raw, scale)
+        raw = self.fallback_solver()._solve(w)  # w is already divided by unit
+        sol = self._finish(w, raw, unit)
         sol.solver = f"{self.solver}+clarabel"
         sol.extras.update(fallback=True, fallback_reason=reason, batch_size=n,
                           ipm_iterations=int(res.iterations[i]),
@@ -195,11 +201,14 @@ class BatchSOCP(CompiledProblem):
 _UNBALANCEABLE = "the grasp cannot balance this wrench (Farkas certificate)"
 
 
-def _certificate(res: BatchResult, i: int) -> dict[str, Any]:
-    """The certificate numbers of wrench ``i`` as ``extras`` entries."""
+def _certificate(res: BatchResult, i: int, unit: float = 1.0) -> dict[str, Any]:
+    """The certificate numbers of wrench ``i`` as ``extras`` entries.
+
+    The residuals and the gap are relative; the objective is scaled back by ``unit``.
+    """
     return {
         "primal_residual": float(res.primal_residual[i]),
         "dual_residual": float(res.dual_residual[i]),
         "gap": float(res.gap[i]),
-        "objective": float(res.objective[i]),
+        "objective": float(res.objective[i]) * unit,
     }

@@ -18,6 +18,7 @@ from .grasp import Grasp, Linearization
 from .plugins import load_plugin
 from .programs import backends, compile, formulations, solve
 from .programs import register as register_backend
+from .quality import Quality, grasp_quality
 from .row_metrics import register_metric
 from .scenarios.registry import register_scenario
 from .solution import Solution, Status
@@ -37,6 +38,7 @@ __all__ = [
     "Linearization",
     "NotForceClosureError",
     "PluginError",
+    "Quality",
     "SoftFinger",
     "Solution",
     "SolverError",
@@ -52,6 +54,7 @@ __all__ = [
     "force_closure",
     "force_closure_margin",
     "formulations",
+    "grasp_quality",
     "load_plugin",
     "register_backend",
     "register_metric",

@@ -26,6 +26,7 @@ __all__ = [
     "as_directions",
     "coulomb_layout",
     "model_from_dict",
+    "radial_unit",
     "ring_vertices",
     "tangential_norm",
 ]
@@ -78,6 +79,13 @@ def ring_vertices(J: int, mu: float, mu_spin: float, k: int, K: int) -> np.ndarr
 
 def tangential_norm(f: np.ndarray) -> np.ndarray:
     return np.hypot(f[..., 1], f[..., 2])
+
+
+def radial_unit(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``r = |(a_1, a_2)|`` and ``(a_1, a_2) / r`` (zero where ``r = 0``) of directions (..., 3)."""
+    r = np.hypot(a[..., 0], a[..., 1])
+    safe = np.where(r > 0, r, 1.0)
+    return r, np.where(r[..., None] > 0, a[..., :2] / safe[..., None], 0.0)
 
 
 def as_directions(directions: Any) -> np.ndarray:
@@ -175,6 +183,17 @@ class ContactModel(ABC):
         -------
         ndarray, shape (...)
             ``sigma(c)`` for each direction; positively homogeneous and convex in ``c``.
+        """
+
+    @abstractmethod
+    def support_point(self, directions: Any) -> np.ndarray:
+        """A point ``t`` of the exact section attaining ``sigma(c) = c . t``, shape (..., 3).
+
+        Closed forms: the origin (frictionless), ``mu (c_1, c_2, 0) / r`` (hard finger,
+        ``r = |(c_1, c_2)|``), the rim point or the pole ``(0, 0, mu_s sign(c_3))``, whichever
+        is higher (soft linear), ``D^2 c / |D c|`` with ``D = diag(mu, mu, mu_s)`` (soft
+        elliptical). Where ``c`` has no preferred point (``r = 0``, ``D c = 0``) the origin of
+        the section's plane is returned.
         """
 
     @abstractmethod

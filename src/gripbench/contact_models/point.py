@@ -16,6 +16,7 @@ from .base import (
     SOCLayout,
     as_directions,
     coulomb_layout,
+    radial_unit,
     ring_vertices,
     tangential_norm,
 )
@@ -55,6 +56,10 @@ class Frictionless(ContactModel):
     def support(self, directions: Any) -> np.ndarray:
         """Support function of the section ``{0}``: zero (see :meth:`ContactModel.support`)."""
         return np.zeros(as_directions(directions).shape[:-1])
+
+    def support_point(self, directions: Any) -> np.ndarray:
+        """The origin (see :meth:`ContactModel.support_point`)."""
+        return np.zeros(as_directions(directions).shape)
 
     def section_dim(self) -> int:
         """0: the section is the origin."""
@@ -107,6 +112,13 @@ class HardFinger(ContactModel):
         """``mu |(c_1, c_2)|``, the disk's support function (see :meth:`ContactModel.support`)."""
         a = as_directions(directions)
         return self.mu * np.hypot(a[..., 0], a[..., 1])
+
+    def support_point(self, directions: Any) -> np.ndarray:
+        """The rim point ``mu (c_1, c_2, 0) / r`` (see :meth:`ContactModel.support_point`)."""
+        a = as_directions(directions)
+        t = np.zeros(a.shape)
+        t[..., :2] = self.mu * radial_unit(a)[1]
+        return t
 
     def section_dim(self) -> int:
         """2: the section is a disk of radius ``mu`` in the ``(t_1, t_2)`` plane."""

@@ -20,6 +20,7 @@ from .base import (
     SOCLayout,
     as_directions,
     coulomb_layout,
+    radial_unit,
     ring_vertices,
     tangential_norm,
 )
@@ -156,6 +157,25 @@ class SoftFinger(ContactModel):
         radial = self.mu * np.hypot(a[..., 0], a[..., 1])
         spin = self.mu_s * np.abs(a[..., 2])
         return np.maximum(radial, spin) if self.model == "linear" else np.hypot(radial, spin)
+
+    def support_point(self, directions: Any) -> np.ndarray:
+        """Rim point or pole (linear), ``D^2 c / |D c|`` (elliptical).
+
+        See :meth:`ContactModel.support_point`.
+        """
+        a = as_directions(directions)
+        if self.model == "elliptical":
+            d2 = np.array([self.mu**2, self.mu**2, self.mu_s**2])
+            scaled = a * d2
+            norm = np.sqrt(np.sum(a * scaled, axis=-1))
+            safe = np.where(norm > 0, norm, 1.0)
+            return np.where(norm[..., None] > 0, scaled / safe[..., None], 0.0)
+        r, unit = radial_unit(a)
+        pole = self.mu_s * np.abs(a[..., 2]) > self.mu * r
+        t = np.zeros(a.shape)
+        t[..., :2] = np.where(pole[..., None], 0.0, self.mu * unit)
+        t[..., 2] = np.where(pole, self.mu_s * np.sign(a[..., 2]), 0.0)
+        return t
 
     def section_dim(self) -> int:
         """3 (a bicone or an ellipsoid); 2 when ``mu_s = 0`` (a flat disk)."""

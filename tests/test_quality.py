@@ -159,3 +159,23 @@ def test_bad_input(flask_grasp):
         grasp_quality(grasp, "volume", exact=True)
     with pytest.raises(gb.GripbenchError):
         grasp_quality(grasp, "volume", J=256, K=1)
+
+
+@pytest.mark.slow
+def test_quality_study_tables_and_section(tmp_path):
+    from gripbench import quality_study
+    from gripbench.report.findings import findings
+    from gripbench.report.study import RenderContext
+
+    cfg = {**quality_study.config(True), "J": [4, 8], "K": [1], "n_grasps": 3}
+    tables = quality_study.run(cfg)
+    for name in ("quality_flask", "quality_random"):
+        t = tables[name]
+        assert np.all(t["linearized"] <= t["exact_upper"] * (1 + 1e-9))
+        assert np.all(t["exact_lower"] <= t["exact_upper"])
+    ranking = tables["quality_ranking"]
+    assert list(ranking["n_grasps"]) == [3, 3] and ranking["kendall_tau"].between(-1, 1).all()
+    text = quality_study.render(tables, RenderContext(tmp_path, tmp_path, {}))
+    assert quality_study.HEADING in text and (tmp_path / "quality_epsilon.png").exists()
+    (found,) = findings({"quality": tables})
+    assert found.values["fine_tau"] == ranking["kendall_tau"].iloc[-1]

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from .. import quality_study
 from ..speed_report import render_speed
 from .sections import (
     render_comparison,
@@ -32,7 +33,8 @@ def _sweeps(quick: bool) -> dict[str, Any]:
 
 
 def _flask(quick: bool) -> dict[str, Any]:
-    return {"J": 10, "K": 1, "n_points": 12 if quick else 300}
+    return {"J": 10, "K": 1, "n_points": 12 if quick else 300,
+            "epsilon_tol": 1e-2 if quick else 1e-3}
 
 
 def _fig3(quick: bool) -> dict[str, Any]:
@@ -69,6 +71,8 @@ BUILTIN = [
     Study("degenerate", "step 4 on a degenerate face", _degenerate,
           f"{_RUNS}:run_degenerate", render_degenerate, 30),
     Study("geometry", "geometry", _geometry, f"{_RUNS}:run_geometry", render_geometry, 40),
+    Study("quality", "grasp quality", quality_study.config, "gripbench.quality_study:run",
+          quality_study.render, 45),
     Study("fig3", "Fig. 3 trajectories", _fig3, f"{_RUNS}:run_fig3", render_fig3, 50),
     Study("comparison", "side by side", _comparison, f"{_RUNS}:run_comparison",
           render_comparison, 60),

@@ -26,6 +26,7 @@ FLASK_ERR = "Linearization error on the flask"
 DISAGREE = "Where the linearization says no and the exact cones say yes"
 DEGENERATE = "Step 4 of the paper on a degenerate face"
 GEOMETRY = "Geometry of the linearization (no grasp involved)"
+QUALITY = "Grasp quality: the Ferrari-Canny epsilon, linearized and exact"
 FIG3 = "The flask's contact forces over one period (the paper's Fig. 3)"
 
 
@@ -222,9 +223,34 @@ def _smooth(t: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
                     + ".", FIG3, values)]
 
 
+def _quality(t: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
+    if "quality" not in t:
+        return []
+    ranking = t["quality"]["quality_ranking"].sort_values(["J", "K"])
+    coarse, fine = ranking.iloc[0], ranking.iloc[-1]
+    values = {"n_grasps": int(fine.n_grasps),
+              "coarse_J": int(coarse.J), "coarse_K": int(coarse.K),
+              "coarse_median_error": float(coarse.median_error),
+              "coarse_tau": float(coarse.kendall_tau),
+              "fine_J": int(fine.J), "fine_K": int(fine.K),
+              "fine_median_error": float(fine.median_error),
+              "fine_tau": float(fine.kendall_tau)}
+    return [Finding(
+        "The linearization makes polyhedral grasp analysis (here: the Ferrari-Canny "
+        "epsilon) applicable to soft fingers.",
+        f"Over {values['n_grasps']} random soft-elliptical grasps the linearized epsilon is "
+        f"below the exact one by a median {_g(100 * values['coarse_median_error'])} % at "
+        f"J = {values['coarse_J']}, K = {values['coarse_K']} and "
+        f"{_g(100 * values['fine_median_error'])} % at J = {values['fine_J']}, "
+        f"K = {values['fine_K']}; it ranks the grasps like the exact epsilon with Kendall "
+        f"tau {_g(values['coarse_tau'])} and {_g(values['fine_tau'])}.",
+        QUALITY, values)]
+
+
 def findings(tables: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
     """The findings that the stored studies support (a study not run gives none)."""
-    return [*_speed(tables), *_errors(tables), *_degenerate(tables), *_smooth(tables)]
+    return [*_speed(tables), *_errors(tables), *_degenerate(tables), *_quality(tables),
+            *_smooth(tables)]
 
 
 def findings_markdown(found: list[Finding]) -> str:

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ..closure import force_closure, force_closure_margin
+from ..closure import force_closure
 from ..contact_models import HardFinger, SoftFinger
 from ..flask_figure import fig3_tables
 from ..geometry import geometry_table
@@ -114,6 +114,20 @@ def run_sweeps(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame | No
 
 
 # -- flask facts ---------------------------------------------------------------------------
+FLASK_TORQUE_SCALE_MM = 100.0
+"""The torque scale ``L`` of the flask's epsilon fact (about the contacts' distance)."""
+
+
+def _flask_epsilon(grasp: Any, J: int, K: int, tol: float) -> dict[str, float]:
+    """The flask's linearized L1 epsilon and the exact bracket (relative width ``tol``)."""
+    from ..quality import grasp_quality
+
+    lin = grasp_quality(grasp, torque_scale=FLASK_TORQUE_SCALE_MM, J=J, K=K)
+    exact = grasp_quality(grasp, torque_scale=FLASK_TORQUE_SCALE_MM, exact=True, tol=tol)
+    return {"torque_scale_mm": FLASK_TORQUE_SCALE_MM, "epsilon": lin.value,
+            "epsilon_exact_lower": exact.lower, "epsilon_exact_upper": exact.upper}
+
+
 def run_flask_facts(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
     """The flask's primitive wrenches, closure verdicts and total normal force range."""
     J, K, n_points = config["J"], config["K"], config["n_points"]
@@ -128,7 +142,7 @@ def run_flask_facts(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame
     wrench_table.insert(0, "wrench", [f"w{i + 1}.{j + 1}" for i, j in
                                       zip(lin.contact_of_column, lin.edge_of_column)])
     facts = {"J": J, "K": K, "n_points": n_points, "n_primitives": W.shape[1],
-             "m": grasp.m, "margin": force_closure_margin(grasp, J=J, K=K),
+             "m": grasp.m, **_flask_epsilon(grasp, J, K, config.get("epsilon_tol", 1e-3)),
              "force_closure": int(force_closure(grasp, J=J, K=K)),
              "exact_force_closure": int(force_closure(grasp, exact=True))}
     for name, formulation in (("lp", "polar_lp"), ("exact", "socp")):

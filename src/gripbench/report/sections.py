@@ -51,7 +51,10 @@ def render_flask_facts(tables: dict[str, pd.DataFrame], ctx: RenderContext) -> s
         f"**{int(f.n_primitives)}** ({int(f.m)} fingers x (J + 2) edges), listed below and "
         "in [flask_primitive_wrenches.csv](flask_primitive_wrenches.csv).",
         f"- Force closure (linearized, J = {int(f.J)}): **{yes[int(f.force_closure)]}** "
-        f"(margin {f.margin:.4g}); exact conic test: **{yes[int(f.exact_force_closure)]}**.",
+        f"(L1 epsilon {f.epsilon:.5g} with L = {f.torque_scale_mm:g} mm); exact conic test: "
+        f"**{yes[int(f.exact_force_closure)]}** (exact epsilon in "
+        f"[{f.epsilon_exact_lower:.5g}, {f.epsilon_exact_upper:.5g}], see the grasp-quality "
+        "section).",
         f"- Total normal force over one period ({int(f.n_points)} points): polar LP "
         f"**{f.lp_min:.4f} N to {f.lp_max:.4f} N** ({int(f.lp_found)}/{int(f.n_points)} "
         f"solved); exact SOCP **{f.exact_min:.4f} N to {f.exact_max:.4f} N** "

@@ -17,8 +17,9 @@ ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
 
 
+@pytest.mark.slow
 @pytest.mark.usefixtures("isolated")
-def test_the_example_sweep_runs_with_its_plugin(tmp_path, capsys):
+def test_the_example_sweep_runs_with_its_plugin_and_its_report_renders(tmp_path, capsys):
     out = tmp_path / "linprog.csv"
     assert main(["bench", "--config", str(EXAMPLES / "sweep.toml"), "--no-progress",
                  "--out", str(out)]) == 0
@@ -32,6 +33,9 @@ def test_the_example_sweep_runs_with_its_plugin(tmp_path, capsys):
     assert (abs(by["linprog"] - by["fast"]) <= 1e-7 * by["fast"]).all()
     assert (lp.rel_error >= -1e-7).all()
     assert "polar_lp/linprog" in printed
+    assert main(["report", "--from", str(out), "--out", str(tmp_path / "report")]) == 0
+    report = (tmp_path / "report" / "report.md").read_text()
+    assert "polar_lp/linprog" in report
 
 
 INSTALLED = r'''

@@ -245,16 +245,17 @@ def _check_case(
 def _same(name: str, rule: str, opt: np.ndarray, found: np.ndarray, sols: list[Solution],
           scale: float, rtol: float) -> Check:
     found2 = np.array([s.found for s in sols])
+    label = "moved" if rule == "rigid_motion" else f"x{scale:g}"
     if not np.array_equal(found, found2):
         i = int(np.flatnonzero(found != found2)[0])
         return Check(name, rule, False,
-                     f"x{scale:g}: wrench {i} found={found[i]} before, {sols[i].status.value} "
+                     f"{label}: wrench {i} found={found[i]} before, {sols[i].status.value} "
                      f"after ({sols[i].message[:80]})")
     opt2 = _optima(sols) / scale
     ok = _close(opt2[found], opt[found], rtol)
     if ok.all():
         return Check(name, rule, True, "same verdicts and optima")
-    return Check(name, rule, False, f"x{scale:g}: " + _worst(opt2[found], opt[found]))
+    return Check(name, rule, False, f"{label}: " + _worst(opt2[found], opt[found]))
 
 
 def check_backend(

@@ -12,7 +12,7 @@ crossover.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -161,6 +161,7 @@ def scaling_study(
     facet_max: int = 200,
     count_max: int = 400,
     seed: int = 0,
+    on_step: Callable[[str], None] | None = None,
 ) -> ScalingResult:
     """Per-wrench time of every path against ``m`` and against ``(J, K)``, with fits.
 
@@ -180,11 +181,14 @@ def scaling_study(
     count_max : int
         Largest number of primitive wrenches for which the facets are still counted.
     seed : int
+    on_step : callable, optional
+        Called with a label after each size (progress bars).
 
     Returns
     -------
     ScalingResult
     """
+    step = on_step or (lambda label: None)
     finger_rows, route_rows = [], []
     for m in ms:
         rng = np.random.default_rng([seed, m])
@@ -194,6 +198,7 @@ def scaling_study(
         table.insert(0, "m", m)
         finger_rows.append(table)
         route_rows.append(_route_row(table, counts, study="fingers", m=m, J=10, K=1))
+        step(f"m = {m}")
     flask = whirling_flask("elliptical")
     _, wrenches = flask.trajectory(n_points=n_points)
     res_rows = []
@@ -205,6 +210,7 @@ def scaling_study(
             table.insert(0, "J", J)
             res_rows.append(table)
             route_rows.append(_route_row(table, counts, study="resolution", m=3, J=J, K=K))
+            step(f"J = {J}, K = {K}")
     fingers = pd.concat(finger_rows, ignore_index=True)
     resolution = pd.concat(res_rows, ignore_index=True)
     fits = _fits(fingers, resolution)

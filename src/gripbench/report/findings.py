@@ -146,12 +146,14 @@ def _errors(t: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
         out.append(Finding("Greater J and K improve the linearization.", text, FLASK_ERR,
                            values))
         out += _bicone(res, med)
-    table = closure_disagreements(res, by=("scenario", "method", "J"))
-    study = table[(table["scenario"] == "random-exact") & (table["method"] == ERROR_METHOD)]
+    table = closure_disagreements(res, by=("scenario", "method", "model", "J", "K"))
+    study = table[(table["scenario"] == "random-exact") & (table["method"] == ERROR_METHOD)] \
+        if not table.empty else table
     if not study.empty:
-        bits = [f"J = {r.J}: {int(r.fc_no_exact_yes)} of {int(r.grasps)}"
-                for r in study.itertuples()]
-        values = {f"refused_J{r.J}": int(r.fc_no_exact_yes) for r in study.itertuples()}
+        per_j = study.groupby("J")[["fc_no_exact_yes", "grasps"]].sum()
+        bits = [f"J = {j}: {int(r.fc_no_exact_yes)} of {int(r.grasps)}"
+                for j, r in per_j.iterrows()]
+        values = {f"refused_J{j}": int(r.fc_no_exact_yes) for j, r in per_j.iterrows()}
         out.append(Finding(
             "The linearized force-closure test refuses grasps that the exact test accepts.",
             "Grasp evaluations (grasp, model, K) of the random-exact scenario refused by the "

@@ -23,7 +23,7 @@ from ..harness.store import ResultStore
 from ..harness.sweep import ScenarioSpec, SweepConfig, all_methods, parse_methods, run_sweep
 from ..programs import compile as compile_problem
 from ..scenarios.flask import whirling_flask
-from .progress import progress_enabled
+from .progress import bar, progress_enabled
 
 __all__ = [
     "default_sweeps",
@@ -188,12 +188,23 @@ def run_speed(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
     from ..speed import flask_speed_ratio
     from ..speed_scaling import scaling_study
 
-    flask = pd.concat([flask_speed_ratio(n_points=config["n_points"],
-                                         repeats=config["rounds"], model=model)
-                       for model in ("linear", "elliptical")], ignore_index=True)
     sc = config["scaling"]
-    res = scaling_study(ms=sc["m"], Js=sc["J"], Ks=sc["K"], n_points=sc["n_points"],
-                        repeats=sc["rounds"])
+    models = ("linear", "elliptical")
+    with bar(len(models) + len(sc["m"]) + len(sc["J"]) * len(sc["K"]), "speed") as steps:
+        frames = []
+        for model in models:
+            frames.append(flask_speed_ratio(n_points=config["n_points"],
+                                            repeats=config["rounds"], model=model))
+            steps.set_postfix_str(f"flask {model}")
+            steps.update(1)
+
+        def step(label: str) -> None:
+            steps.set_postfix_str(label)
+            steps.update(1)
+
+        res = scaling_study(ms=sc["m"], Js=sc["J"], Ks=sc["K"], n_points=sc["n_points"],
+                            repeats=sc["rounds"], on_step=step)
+    flask = pd.concat(frames, ignore_index=True)
     return {"speed_flask": flask, "speed_fingers": res.fingers,
             "speed_resolution": res.resolution, "speed_fits": res.fits,
             "speed_routes": res.routes, "speed_crossover": pd.DataFrame([res.crossover])}

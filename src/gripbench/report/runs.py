@@ -41,6 +41,9 @@ __all__ = [
 FLASK_J = (4, 6, 8, 10, 12, 16, 24, 32)
 """The flask error grid's J (the paper's J = 10 included)."""
 FLASK_K = (1, 2, 3, 4, 6, 8)
+FLASK_POINTS = 100
+"""Points over one period in the flask error sweep (Fig. 3 and the speed study use 300):
+the 48 resolutions x 3 LP methods x 2 models of the grid fit the report's time budget."""
 
 
 # -- sweeps --------------------------------------------------------------------------------
@@ -49,13 +52,14 @@ def default_sweeps(quick: bool = False) -> list[SweepConfig]:
 
     Full:
 
-    * ``flask``: the flask over one period (300 points, soft-linear and soft-elliptical)
+    * ``flask``: the flask over one period (100 points, soft-linear and soft-elliptical)
       with ``J`` in 4..32 (the paper's 10 included) and ``K`` in 1..8, every registered
       method but the QP (tens of milliseconds per wrench at J = 32, K = 8; it runs in the
       other sweeps and in the side-by-side comparison);
     * ``random``: random force-closure grasps of 2, 3, 5, 10, 20 and 50 fingers (3 grasps
       each, 10 wrenches each; soft-linear, soft-elliptical and mixed contacts) with ``J``
-      in {4, 8, 16} and ``K`` in {1, 2, 4}, every registered method, single and batch;
+      in {4, 8, 16} and ``K`` in {1, 2, 4}, every registered method (mode ``single``; the
+      quick sweep and the speed study also time ``batch``);
     * ``random-exact`` (accuracy only, not timed): grasps kept by the *exact*
       force-closure test, for the disagreements of the linearized test.
 
@@ -77,12 +81,12 @@ def default_sweeps(quick: bool = False) -> list[SweepConfig]:
                         label="random-exact"),
         ]
     return [
-        SweepConfig((ScenarioSpec.make("flask", n_points=300),), J=FLASK_J, K=FLASK_K,
+        SweepConfig((ScenarioSpec.make("flask", n_points=FLASK_POINTS),), J=FLASK_J, K=FLASK_K,
                     methods=no_qp, label="flask"),
         SweepConfig((ScenarioSpec.make("random", m=[2, 3, 5, 10, 20, 50], n_grasps=3,
                                        n_wrenches=10, models=["linear", "elliptical",
                                                               "mixed"]),),
-                    J=(4, 8, 16), K=(1, 2, 4), label="random", modes=both),
+                    J=(4, 8, 16), K=(1, 2, 4), label="random"),
         SweepConfig((ScenarioSpec.make("random-exact", n_grasps=10),), J=(4, 8, 16),
                     K=(1, 2, 4), methods=disagree, timing=False, label="random-exact"),
     ]

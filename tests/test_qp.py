@@ -88,7 +88,9 @@ def test_infeasible_wrench_is_unbalanceable(antipodal):
     sol = gb.solve(grasp, [0, 0, 0, 1.0, 0, 0], "qp")
     assert not sol.found
     assert sol.status is gb.Status.UNBALANCEABLE
-    assert sol.backend_status == "primal infeasible"
+    # the torque row about the fingers' line is zero for every primitive wrench: gripbench
+    # answers it without calling OSQP
+    assert sol.backend_status == "unreachable"
     assert sol.forces is None and sol.coefficients is None
 
 

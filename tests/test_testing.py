@@ -22,10 +22,7 @@ CASES = [c.name for c in cases()]
 
 # Failures of built-in backends that check_backend found, left to the owners of the code
 # (strict: the test fails once they are fixed, so the mark is removed then).
-QP_CENTROID = ("qp/qpsolvers reports 'unbalanceable' for balanceable wrenches of the "
-               "frictionless square whose centre is off the origin (primal_lp and socp balance "
-               "them), since its torques are taken about the contacts' centroid")
-KNOWN = {("qp/qpsolvers", "unbalanceable-square"): QP_CENTROID}
+KNOWN: dict[tuple[str, str], str] = {}
 
 
 def _total(sol) -> float:

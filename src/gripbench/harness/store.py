@@ -180,7 +180,23 @@ class ResultStore:
         parts = sorted(self.path.glob("part-*.parquet")) if self.path.exists() else []
         if not parts:
             return _frame([], self.columns)
-        return pd.concat([pd.read_parquet(p) for p in parts], ignore_index=True)
+        return pd.concat([self._read_part(p) for p in parts], ignore_index=True)
+
+    def _read_part(self, part: Path) -> pd.DataFrame:
+        """One part file; a corrupt or foreign one is an error naming it."""
+        try:
+            frame = pd.read_parquet(part)
+        except Exception as exc:  # pyarrow raises its own types for truncated files
+            raise InputError(
+                f"{part} is not a readable Parquet part ({type(exc).__name__}: {exc}); "
+                "move it away (its task is then recomputed on resume)"
+            ) from exc
+        if list(frame.columns) != list(self.columns):
+            raise InputError(
+                f"{part} is not a part of this result store (other columns than this version "
+                "of gripbench writes); move it out of the folder"
+            )
+        return frame
 
     def _raw_csv(self) -> pd.DataFrame:
         if not self.path.exists() or self.path.stat().st_size == 0:
@@ -189,19 +205,36 @@ class ResultStore:
         complete = text[: text.rfind("\n") + 1]  # a torn last line is dropped
         reader = csv.reader(io.StringIO(complete))
         header = next(reader, None)
+        if header is None:  # torn inside the header: no task was stored; resumable
+            return _frame([], self.columns)
         if header != list(self.columns):
             raise InputError(
                 f"{self.path} has other columns than this version of gripbench writes; "
                 "write the sweep to a new file"
             )
         width = len(header)
-        rows = [dict(zip(header, rec)) for rec in reader if len(rec) == width]
+        numeric = [n for n, kind in self.columns.items() if kind in ("int", "float")]
         good = []
-        for row in rows:
+        for rec in reader:
+            if len(rec) != width:
+                continue
+            row = dict(zip(header, rec))
             try:
                 int(row["task_rows"])
             except ValueError:
                 continue
+            for name in numeric:
+                value = row[name]
+                if value == "" and self.columns[name] == "float":
+                    continue
+                try:
+                    int(value) if self.columns[name] == "int" else float(value)
+                except ValueError:
+                    raise InputError(
+                        f"{self.path} line {reader.line_num}: column {name!r} holds "
+                        f"{value!r}, not a number (task {row['task_key']!r}); fix or delete "
+                        "that task's lines and run again to recompute it"
+                    ) from None
             good.append(row)
         return _frame(good, self.columns)
 

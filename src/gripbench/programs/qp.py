@@ -62,6 +62,10 @@ def default_solver_options(solver: str) -> dict[str, Any]:
     return {}
 
 
+ZERO_ROW = 1e-12
+"""An equilibrium row (after the centroid shift) below this relative norm is all zero."""
+
+
 def centroid_shift(grasp: Grasp) -> np.ndarray:
     """The 6 x 6 map ``[F; T] -> [F; T - c x F]``: torques about the contacts' centroid."""
     c = np.mean([contact.position for contact in grasp.contacts], axis=0)
@@ -148,12 +152,16 @@ class MinNormQP(CompiledProblem):
         self._shift = centroid_shift(grasp)
         W = self._shift @ self.lin.W
         scale = np.linalg.norm(W, axis=1)
-        scale[scale == 0] = 1.0
-        self._row_scale = 1.0 / scale
+        # rows no primitive wrench reaches (a planar frictionless grasp's torques about its
+        # centroid) are 0 = b: kept out of the solver, whose residual of an all-zero row
+        # would be the round-off of b; _solve checks that b is zero there
+        self._rows = np.flatnonzero(scale > ZERO_ROW * scale.max())
+        self._dropped = np.setdiff1d(np.arange(6), self._rows)
+        self._row_scale = 1.0 / scale[self._rows]
         n_prim = W.shape[1]
         self._P = sp.identity(n_prim, format="csc")
         self._q = np.zeros(n_prim)
-        self._A = sp.csc_matrix(W * self._row_scale[:, None])
+        self._A = sp.csc_matrix(W[self._rows] * self._row_scale[:, None])
         self._lb = np.zeros(n_prim)
 
     @property
@@ -161,9 +169,15 @@ class MinNormQP(CompiledProblem):
         return self.qp_solver
 
     def _solve(self, w_ext: np.ndarray) -> RawResult:
+        b = -(self._shift @ w_ext)
+        if self._dropped.size and np.abs(b[self._dropped]).max() > ZERO_ROW * max(
+                np.abs(b).max(), self.length_scale):
+            return RawResult(
+                Status.UNBALANCEABLE, "unreachable",
+                message="the wrench has a component that no contact force can produce",
+            )
         problem = qpsolvers.Problem(
-            P=self._P, q=self._q, A=self._A, b=-(self._shift @ w_ext) * self._row_scale,
-            lb=self._lb,
+            P=self._P, q=self._q, A=self._A, b=b[self._rows] * self._row_scale, lb=self._lb,
         )
         try:
             with warnings.catch_warnings():  # the status is reported, not warned
@@ -173,6 +187,8 @@ class MinNormQP(CompiledProblem):
             return RawResult(Status.SOLVER_FAILED, "exception",
                              message=f"{self.qp_solver} raised {type(exc).__name__}: {exc}")
         status, text = _status(self.qp_solver, result)
+        if text == "interrupted":  # OSQP's own SIGINT handler caught a Ctrl-C: pass it on
+            raise KeyboardInterrupt(f"{self.qp_solver} was interrupted")
         extras = {
             "backend_solve_time": getattr(result, "solve_time", None),
             "backend_setup_time": getattr(result, "build_time", None),

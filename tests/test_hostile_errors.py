@@ -8,6 +8,11 @@ names what is wrong.
 
 from __future__ import annotations
 
+import signal
+import subprocess
+import sys
+import time
+
 import numpy as np
 import pytest
 
@@ -76,3 +81,43 @@ def test_cvxpy_backend_exception_becomes_a_failed_solution(flask_grasp, monkeypa
     assert not sol.found
     assert sol.status is gb.Status.SOLVER_FAILED
     assert "backend blew up" in sol.message
+
+
+_QP_LOOP = """
+import sys, time
+import numpy as np
+import gripbench as gb
+rng = np.random.default_rng(3)
+pos = rng.normal(size=(40, 3))
+pos /= np.linalg.norm(pos, axis=1, keepdims=True)
+prob = gb.compile(gb.Grasp.from_arrays(pos, -pos, gb.SoftFinger(0.3, 0.05)), "qp", J=32)
+w = rng.normal(size=(50, 6))
+try:
+    prob.solve(w[0])
+    print("started", flush=True)
+    end, k = time.monotonic() + 120.0, 0
+    while time.monotonic() < end:
+        prob.solve(w[k % len(w)])
+        k += 1
+    print("finished", flush=True)
+except KeyboardInterrupt:
+    sys.exit(130)
+"""
+
+
+def test_ctrl_c_during_an_osqp_solve_stops_the_process():
+    # OSQP installs its own SIGINT handler while it iterates; most of this loop's time is
+    # inside OSQP, so without passing the interrupt on the loop would run to its end
+    proc = subprocess.Popen([sys.executable, "-c", _QP_LOOP], stdout=subprocess.PIPE,
+                            text=True)
+    try:
+        assert proc.stdout.readline().strip() == "started"
+        time.sleep(1.0)
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 130
+    assert "finished" not in out

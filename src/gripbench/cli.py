@@ -189,6 +189,17 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     if not extra.empty:
         print("per-row metrics (mean):")
         print(extra.to_string(index=False))
+    # a crashed task, or a method the sweep's own settings made impossible to build (a
+    # misspelled option or solver); a grasp a method refuses (not force-closure) is a result
+    bad_input = frame["message"].astype(str).str.match(
+        r"(InputError|UnknownNameError|SolverNotFoundError):")
+    failed = frame[(frame["status"] == "error") | ((frame["status"] == "build_error") & bad_input)]
+    if not failed.empty:
+        first = failed.iloc[0]
+        print(f"gripbench: error: {failed['task_key'].nunique()} of {frame['task_key'].nunique()} "
+              f"tasks failed (first: {first['case']} {first['model']} {first['method']}: "
+              f"{first['message']})", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -163,6 +163,8 @@ class SweepConfig:
         object.__setattr__(self, "J", tuple(int(j) for j in self.J))
         object.__setattr__(self, "K", tuple(int(k) for k in self.K))
         if self.models is not None:
+            if isinstance(self.models, str) or not all(isinstance(m, str) for m in self.models):
+                raise InputError(f"models must be a list of names, got {self.models!r}")
             object.__setattr__(self, "models", tuple(self.models))
         modes = tuple(dict.fromkeys(str(m) for m in self.modes))
         if not modes or set(modes) - set(MODES):
@@ -180,6 +182,14 @@ class SweepConfig:
         if isinstance(self.reference, str):
             return Method.parse(self.reference)
         return self.reference
+
+
+def _typed(data: dict[str, Any], key: str, default: Any, kind: type, words: str) -> Any:
+    """``data[key]`` (or ``default``) if it is a ``kind`` (a bool is no int), else an error."""
+    value = data.get(key, default)
+    if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
+        raise InputError(f"sweep setting {key!r} must be {words}, got {value!r}")
+    return value
 
 
 def parse_methods(values: Sequence[Any] | None) -> tuple[Method, ...] | None:
@@ -234,8 +244,8 @@ def config_from_dict(
         "models": data.get("models"),
         "methods": parse_methods(data.get("methods")),
         "reference": reference if reference in ("auto", None) else Method.parse(reference),
-        "timing": bool(data.get("timing", True)),
-        "seed": int(data.get("seed", 0)),
+        "timing": _typed(data, "timing", True, bool, "true or false"),
+        "seed": _typed(data, "seed", 0, int, "an integer"),
         "plugins": specs,
     }
     if "modes" in data:
@@ -266,11 +276,19 @@ def load_config(path: str | Path, plugins: Sequence[str] = ()) -> SweepConfig:
 def build_tasks(config: SweepConfig) -> list[Task]:
     """The tasks of a sweep, in a deterministic order (scenario, case, model)."""
     methods = config.resolved_methods()
+    labels = [m.label + repr(m.options) for m in methods]
+    twice = sorted({m.label for m, lab in zip(methods, labels) if labels.count(lab) > 1})
+    if twice:
+        raise InputError(f"method(s) listed twice: {', '.join(twice)}")
     reference = config.resolved_reference()
+    scenario_cases = [
+        (spec, list(get_scenario(spec.name, **{"seed": config.seed, **spec.kwargs()})))
+        for spec in config.scenarios
+    ]
+    _check_models(config.models, scenario_cases)
     tasks = []
-    for spec in config.scenarios:
-        params = {"seed": config.seed, **spec.kwargs()}
-        for case in get_scenario(spec.name, **params):
+    for spec, cases in scenario_cases:
+        for case in cases:
             if GIVEN in case.models:
                 names = [GIVEN]
             elif config.models is None:
@@ -286,6 +304,24 @@ def build_tasks(config: SweepConfig) -> list[Task]:
                     )
                 )
     return tasks
+
+
+def _check_models(models: tuple[str, ...] | None, scenario_cases: list) -> None:
+    """Every requested model must be offered by some case of the sweep (else: 0 rows)."""
+    if models is None:
+        return
+    offered = {m for _, cases in scenario_cases for case in cases for m in case.models}
+    if offered <= {GIVEN}:
+        raise InputError(
+            "the sweep's grasps come from files with their own contact models; models do not "
+            "apply to them (drop --models / models)"
+        )
+    unknown = sorted(set(models) - offered)
+    if unknown:
+        raise InputError(
+            f"no scenario of this sweep offers the model(s) {', '.join(map(repr, unknown))}; "
+            f"known: {', '.join(sorted(offered - {GIVEN}))}"
+        )
 
 
 def _progress(total: int, initial: int, enabled: bool | None, label: str = "sweep"):

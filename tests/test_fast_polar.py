@@ -284,36 +284,61 @@ def _forces_cases(random_sphere_grasp, random_wrenches, rng):
     return grasp, wrenches, forces, lam
 
 
-def test_batch_verification_agrees_with_verify_forces(random_sphere_grasp, random_wrenches):
+def _reference_verdict(grasp, w, forces, lam, tol):
+    """The criteria of gripbench.verify, written out contact by contact (plain loops)."""
+    if not np.all(np.isfinite(forces)):
+        return False, np.inf, np.inf
+    res = np.array(w, dtype=float)
+    scale_f = np.linalg.norm(w[:3])
+    scale_t = np.linalg.norm(w[3:])
+    for contact, G, f in zip(grasp.contacts, grasp.contact_matrices(), forces):
+        wi = G @ f
+        res += wi
+        scale_f += np.linalg.norm(wi[:3])  # torque: the size of the terms it sums
+        scale_t += np.linalg.norm(contact.position) * np.linalg.norm(wi[:3]) + abs(f[3])
+    residual = max(np.linalg.norm(res[:3]) / max(scale_f, 1e-300),
+                   np.linalg.norm(res[3:]) / max(scale_t, 1e-300))
+    total = sum(f[0] for f in forces)
+    scale = max(abs(total), np.abs(forces).max(), 1e-300)
+    worst = max(float(model.cone_violation(f)) for model, f in zip(grasp.models, forces))
+    cone = max(worst, 0.0) / scale
+    low = min(min(lam), 0.0) / max(sum(abs(v) for v in lam), 1e-300)
+    ok = residual <= tol.residual and cone <= tol.cone and low >= -tol.coefficient
+    return ok, residual, cone
+
+
+def test_batch_verification_agrees_with_a_contact_by_contact_reference(
+    random_sphere_grasp, random_wrenches,
+):
     grasp, wrenches, forces, lam = _forces_cases(
         random_sphere_grasp, random_wrenches, np.random.default_rng(2)
     )
     batch = verify_batch(grasp, wrenches, forces, lam)
-    verifier = Verifier(grasp)
+    tol = gb.Tolerances()
+    verifier = Verifier(grasp, tol)
     verdicts = []
     for i, w in enumerate(wrenches):
-        ref = gb.verify_forces(grasp, w, forces[i], lam[i])
-        verdicts.append(ref.ok)
-        assert batch.ok[i] == ref.ok
-        one = verifier.one(w, forces[i], lam[i])
-        assert (one is not None) == ref.ok
-        if np.isfinite(ref.residual):
-            assert batch.residual[i] == pytest.approx(ref.residual, rel=1e-9, abs=1e-15)
-            assert batch.cone_violation[i] == pytest.approx(ref.cone_violation, rel=1e-9,
-                                                            abs=1e-15)
-            assert batch.total_normal_force[i] == pytest.approx(ref.total_normal_force)
-        if one is not None:
-            assert one == pytest.approx((ref.total_normal_force, ref.residual,
-                                         ref.cone_violation), rel=1e-9, abs=1e-15)
+        ok, residual, cone = _reference_verdict(grasp, w, forces[i], lam[i], tol)
+        verdicts.append(ok)
+        assert batch.ok[i] == ok
+        one = verifier(w[None, :], forces[i][None], lam[i][None])  # a batch of one
+        assert one.ok[0] == ok and verifier.accepts(w, forces[i], lam[i]) == ok
+        assert gb.verify_forces(grasp, w, forces[i], lam[i]).ok == ok
+        for got in (batch.residual[i], one.residual[0]):
+            assert got == pytest.approx(residual, rel=1e-9, abs=1e-15)
+        for got in (batch.cone_violation[i], one.cone_violation[0]):
+            assert got == pytest.approx(cone, rel=1e-9, abs=1e-15)
+        if np.isfinite(residual):
+            assert batch.total_normal_force[i] == pytest.approx(forces[i][:, 0].sum())
     assert any(verdicts) and not all(verdicts)  # both verdicts were exercised
 
 
 def test_rejected_forces_get_the_reasons_of_verify_forces(square_grasp):
     fast = gb.compile(square_grasp(SOFT), "polar_lp", "fast", J=6, K=1)
-    strict = FastPolarLP(square_grasp(SOFT), J=6, K=1,
-                         tolerances=gb.Tolerances(residual=0.0))  # round-off fails it
+    broken = FastPolarLP(square_grasp(SOFT), J=6, K=1)
+    broken.space.S_T *= 1.5  # every force 50% too large: equilibrium must fail
     w = np.array([0.3, -1.0, 0.2, 0.1, 0.0, -0.4])
     assert fast.solve(w).found
-    for sol in (strict.solve(w), strict.solve_many(w[None, :])[0]):
+    for sol in (broken.solve(w), broken.solve_many(w[None, :])[0]):
         assert not sol.found and sol.status is gb.Status.VERIFICATION_FAILED
         assert "equilibrium residual" in sol.message and sol.forces is None

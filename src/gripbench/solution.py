@@ -33,12 +33,14 @@ class Status(str, Enum):
 class Solution:
     """The result of one force-distribution solve.
 
+    Solutions are built by :class:`~gripbench.programs.CompiledProblem` only, which sets
+    ``status`` ``optimal`` exactly when the backend succeeded and the forces passed
+    verification; :attr:`found` is derived from it.
+
     Attributes
     ----------
     formulation, backend, solver : str
         What produced it (``solver`` is the underlying solver, e.g. ``highs``, ``osqp``).
-    found : bool
-        True only when the status is ``optimal`` and verification passed.
     status : Status
     backend_status : str
         The backend's own status string, kept verbatim.
@@ -53,20 +55,25 @@ class Solution:
     cone_violation : float
         Largest exact-cone violation relative to the total normal force.
     build_time, solve_time : float
-        Seconds (``time.perf_counter``): per-grasp compile time, and this wrench's solve
-        time including gripbench's verification.
+        Seconds (``time.perf_counter``): the per-grasp compile time, and this wrench's
+        whole time (input validation, backend, verification, this object). For
+        ``solve_many`` the shared part of a batch is divided evenly among its wrenches.
+    backend_time, verification_time : float
+        The parts of ``solve_time`` spent in the backend and in gripbench's verification
+        (per wrench; amortized over the batch where the backend or the verification works
+        on the whole batch at once).
     iterations : int or None
         The backend's iteration count where it reports one.
     message : str
         Why a solution was not found (verification reasons, backend message).
     extras : dict
-        Backend details: its own solve time, recovery used, rejected attempts...
+        Backend details: its solver's own time, recovery used, rejected attempts...
+        ``batch_size`` is the number of wrenches of the call that produced it.
     """
 
     formulation: str
     backend: str
     solver: str
-    found: bool
     status: Status
     backend_status: str = ""
     forces: np.ndarray | None = None
@@ -76,9 +83,16 @@ class Solution:
     cone_violation: float = float("inf")
     build_time: float = 0.0
     solve_time: float = 0.0
+    backend_time: float = 0.0
+    verification_time: float = 0.0
     iterations: int | None = None
     message: str = ""
     extras: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def found(self) -> bool:
+        """True only when the status is ``optimal`` (solved and verified)."""
+        return self.status is Status.OPTIMAL
 
     def __repr__(self) -> str:
         core = f"{self.formulation}/{self.backend}"

@@ -34,9 +34,9 @@ __all__ = [
 ]
 
 
-_PARTS = np.repeat(np.eye(2), 3, axis=0)  # (6, 2): sums the force and the torque part
 BLOCK_MAX_CONTACTS = 16
-"""Up to this many contacts the contact wrenches come from one block-diagonal product."""
+"""Up to this many contacts the norms of the residual come from one linear map (one product)."""
+_TINY = 1e-300
 
 
 @dataclass(frozen=True)
@@ -150,8 +150,8 @@ def verify_forces(
 ) -> Verification:
     """Check contact forces (m, 4) against equilibrium with ``w_ext`` and the exact cones.
 
-    The numbers come from :class:`Verifier` (the one implementation of the criteria); this
-    function adds the human-readable reasons of a rejection.
+    The numbers come from :class:`Verifier` (the one implementation of the criteria), the
+    reasons of a rejection from :meth:`Verifier.reasons`.
 
     Parameters
     ----------
@@ -172,19 +172,11 @@ def verify_forces(
     f = _checked_forces(grasp, forces).reshape(1, grasp.m, 4)
     lam = _checked_coefficients(grasp, coefficients, 0)
     w, f, lam, unit = _common_unit(w, f, lam)
-    batch = Verifier(grasp, tol)(w, f, lam)
+    verifier = Verifier(grasp, tol)
+    batch = verifier(w, f, lam)
     residual, cone = float(batch.residual[0]), float(batch.cone_violation[0])
     min_coef = float(batch.min_coefficient[0])
-    reasons: list[str] = []
-    if not np.all(np.isfinite(f)):
-        reasons.append("non-finite forces")
-    else:
-        if residual > tol.residual:
-            reasons.append(f"equilibrium residual {residual:.3g} > {tol.residual:g}")
-        if cone > tol.cone:
-            reasons.append(f"exact-cone violation {cone:.3g} > {tol.cone:g} (relative)")
-        if min_coef < -tol.coefficient:
-            reasons.append(f"negative coefficient {min_coef:.3g} (relative)")
+    reasons = verifier.reasons(batch, 0)
     scale = max(abs(float(batch.total_normal_force[0])), float(np.abs(f).max(initial=0.0)),
                 1e-300)
     return Verification(
@@ -194,7 +186,7 @@ def verify_forces(
         min_coefficient=min_coef,
         min_normal_force=float(f[0, :, 0].min()) / scale,
         total_normal_force=float(batch.total_normal_force[0] * unit[0]),
-        reasons=tuple(reasons),
+        reasons=reasons,
     )
 
 
@@ -208,7 +200,11 @@ def _model_groups(grasp: Grasp) -> list[tuple[object, np.ndarray]]:
 
 @dataclass(frozen=True)
 class BatchVerification:
-    """Per-wrench verdicts and numbers of :func:`verify_batch`, each of shape (n,)."""
+    """Per-wrench verdicts and numbers of :class:`Verifier`, each of shape (n,).
+
+    ``residual`` and ``cone_violation`` are ``inf`` for non-finite forces;
+    ``min_coefficient`` is ``nan`` when no coefficients were checked.
+    """
 
     ok: np.ndarray
     residual: np.ndarray
@@ -218,20 +214,78 @@ class BatchVerification:
 
 
 class Verifier:
-    """The verification criteria, with the per-grasp work (contact matrices, groups) done once."""
+    """gripbench's verification criteria for a batch of wrenches, per-grasp work done once.
+
+    For wrenches ``w`` (n, 6), forces ``f`` (n, m, 4) and optional coefficients (n, N):
+
+    * the equilibrium residual is ``max(||r_F|| / s_F, ||r_T|| / s_T)`` where
+      ``r = G f + w``, ``s_F = ||F_ext|| + sum_i ||F_i||`` and
+      ``s_T = ||T_ext|| + sum_i ||p_i|| ||F_i|| + sum_i |f_s,i|`` (``F_i`` is the force
+      contact ``i`` applies at ``p_i``): the size of the terms each part is summed from, so
+      neither the units nor the frame change it and an exactly cancelling part is judged
+      against its round-off;
+    * the cone violation is the largest :meth:`cone_violation` of the contact models over
+      ``max(|sum_i f_n,i|, max |f|)``;
+    * the coefficient criterion is ``min(lambda, 0) / sum |lambda|`` (zeros do not change
+      it, so a caller may pass only the nonzero coefficients).
+
+    A batch of one wrench takes the same path at a fixed number of array operations: up to
+    :data:`BLOCK_MAX_CONTACTS` contacts, every norm the residual needs comes from one linear
+    map of ``[f, w]``, one product with a 0/1 matrix of its squares and one square root.
+    """
 
     def __init__(self, grasp: Grasp, tol: Tolerances | None = None) -> None:
         self.grasp = grasp
         self.tol = tol or Tolerances()
         self.stack = np.asarray(grasp.contact_matrix_stack, dtype=float)  # (m, 6, 4)
-        m = grasp.m
-        self.block: np.ndarray | None = None
-        if m <= BLOCK_MAX_CONTACTS:  # block-diagonal (4m, 6m): f (n, 4m) -> P (n, 6m)
-            self.block = np.zeros((4 * m, 6 * m))
-            for i, G in enumerate(self.stack):
-                self.block[4 * i : 4 * i + 4, 6 * i : 6 * i + 6] = G.T
-        self.groups = _model_groups(grasp)
+        m = self.m = grasp.m
         self.radius = np.array([float(np.linalg.norm(c.position)) for c in grasp.contacts])
+        self._width = 4 * m
+        self.groups = _model_groups(grasp)
+        self._one_model = self.groups[0][0] if len(self.groups) == 1 else None
+        # norms, in this order: ||F_i|| (m), ||r_F||, ||r_T||, ||F_ext||, ||T_ext||, |f_s,i| (m)
+        n_norms = 2 * m + 4
+        agg = np.zeros((n_norms, 4))  # norms -> [||r_F||, ||r_T||, s_F, s_T]
+        agg[m, 0] = agg[m + 1, 1] = 1.0
+        agg[:m, 2] = 1.0
+        agg[m + 2, 2] = 1.0
+        agg[:m, 3] = self.radius
+        agg[m + 3, 3] = 1.0
+        agg[m + 4 :, 3] = 1.0
+        self._aggregate = agg
+        self._offset = np.array([0.0, 0.0, _TINY, _TINY])
+        self._map: np.ndarray | None = None
+        if m <= BLOCK_MAX_CONTACTS:
+            # [f (4m), w (6)] -> [F_i (3m), G f + w (6), w (6), f_s,i (m), sum f_n (1)]
+            L = np.zeros((4 * m + 6, 4 * m + 13))
+            for i, G in enumerate(self.stack):
+                rows = slice(4 * i, 4 * i + 4)
+                L[rows, 3 * i : 3 * i + 3] = G[:3].T
+                L[rows, 3 * m : 3 * m + 6] = G.T
+                L[4 * i + 3, 3 * m + 12 + i] = 1.0
+                L[4 * i, -1] = 1.0
+            L[4 * m :, 3 * m : 3 * m + 6] = np.eye(6)
+            L[4 * m :, 3 * m + 6 : 3 * m + 12] = np.eye(6)
+            self._map = L
+            group = np.concatenate([np.repeat(np.arange(m + 4), 3), m + 4 + np.arange(m)])
+            S = np.zeros((4 * m + 13, n_norms))  # squares -> squared norms (total: no row)
+            S[np.arange(4 * m + 12), group] = 1.0
+            self._square_sums = S
+
+    def _norms(
+        self, wrenches: np.ndarray, flat: np.ndarray, forces: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The norms listed in ``__init__`` (n, 2m + 4) and the total normal forces (n,)."""
+        if self._map is not None:  # one small product instead of m tiny ones
+            V = np.concatenate((flat, wrenches), axis=1) @ self._map
+            return np.sqrt((V * V) @ self._square_sums), V[:, -1]
+        n = len(flat)
+        per = np.einsum("mij,nmj->nmi", self.stack, forces)  # (n, m, 6)
+        res = per.sum(axis=1) + wrenches
+        parts = np.concatenate((per[:, :, :3], res.reshape(n, 2, 3), wrenches.reshape(n, 2, 3)),
+                               axis=1)
+        norms = np.sqrt((parts * parts).sum(axis=2))
+        return np.concatenate((norms, np.abs(forces[:, :, 3])), axis=1), flat[:, 0::4].sum(axis=1)
 
     def __call__(
         self,
@@ -241,94 +295,57 @@ class Verifier:
     ) -> BatchVerification:
         """Verify forces (n, m, 4) against wrenches (n, 6); coefficients (n, N) or None."""
         tol = self.tol
-        n, m = forces.shape[0], self.grasp.m
-        flat = forces.reshape(n, 4 * m)
-        finite = np.isfinite(flat).all(axis=1)
-        abs_f = np.abs(flat)
-        total = forces[:, :, 0].sum(axis=1)
-        scale = np.maximum(np.maximum(np.abs(total), abs_f.max(axis=1, initial=0.0)), 1e-300)
-        if self.block is not None:  # one small product instead of m tiny ones
-            per_contact = (flat @ self.block).reshape(n, m, 6)
-        else:
-            per_contact = np.einsum("mij,nmj->nmi", self.stack, forces)  # (n, m, 6)
-        res = per_contact.sum(axis=1) + wrenches
-        # force and torque parts: norms of 3-vectors from one pass of squares
-        # (the sums of three squares as products with a 6 x 2 selector: numpy reduces a
-        # length-3 axis one element at a time)
-        sq = (per_contact * per_contact).reshape(n * m, 6)
-        force_norms = np.sqrt(sq @ _PARTS[:, 0]).reshape(n, m)
-        part_scale = np.sqrt((wrenches * wrenches) @ _PARTS)
-        part_scale[:, 0] += force_norms.sum(axis=1)
-        part_scale[:, 1] += force_norms @ self.radius + np.abs(forces[:, :, 3]).sum(axis=1)
-        err = np.sqrt((res * res) @ _PARTS)
-        ratio = np.where(err > 0, err / np.maximum(part_scale, 1e-300), 0.0)
+        n = len(wrenches)
+        flat = forces.reshape(n, self._width)
+        norms, total = self._norms(wrenches, flat, forces)
+        parts = norms @ self._aggregate + self._offset  # [||r_F||, ||r_T||, s_F, s_T]
+        ratio = parts[:, :2] / parts[:, 2:]
         residual = np.maximum(ratio[:, 0], ratio[:, 1])
-        worst = np.zeros(n)
-        for model, idx in self.groups:
-            viol = model.cone_violation(forces[:, idx, :])
-            np.maximum(worst, viol.max(axis=1), out=worst)
-        cone = worst / scale
-        ok = finite & (residual <= tol.residual) & (cone <= tol.cone)
+        biggest = np.abs(flat).max(axis=1)  # nan if any force is
+        scale = np.maximum(np.abs(total), biggest) + _TINY
+        if self._one_model is not None:
+            worst = self._one_model.cone_violation(forces)
+        else:
+            worst = np.concatenate(
+                [model.cone_violation(forces[:, idx, :]) for model, idx in self.groups], axis=1
+            )
+        cone = worst.max(axis=1) / scale
+        ok = (residual <= tol.residual) & (cone <= tol.cone)  # False for nan
         if coefficients is None:
             min_coef = np.full(n, np.nan)
         else:
-            lam_scale = np.maximum(np.abs(coefficients).sum(axis=1), 1e-300)
-            min_coef = np.minimum(coefficients.min(axis=1, initial=0.0), 0.0) / lam_scale
+            low = np.minimum(coefficients.min(axis=1, initial=0.0), 0.0)
+            min_coef = low / (np.abs(coefficients).sum(axis=1) + _TINY)
             ok &= min_coef >= -tol.coefficient
-        residual = np.where(finite, residual, np.inf)
-        cone = np.where(finite, cone, np.inf)
+        if not ok.all():  # forces that pass are finite; mark the others
+            finite = np.isfinite(biggest)
+            ok &= finite
+            residual = np.where(finite, residual, np.inf)
+            cone = np.where(finite, cone, np.inf)
         return BatchVerification(ok, residual, cone, min_coef, total)
 
-    def one(
+    def accepts(
         self, w_ext: np.ndarray, forces: np.ndarray, coefficients: np.ndarray | None = None
-    ) -> tuple[float, float, float] | None:
-        """The same verdict for one wrench with few array operations.
+    ) -> bool:
+        """The verdict for one wrench (6,) and its forces (m, 4)."""
+        lam = None if coefficients is None else coefficients.reshape(1, -1)
+        return bool(self(w_ext.reshape(1, 6), forces.reshape(1, self.m, 4), lam).ok[0])
 
-        Returns ``(total_normal_force, residual, cone_violation)`` when the forces (m, 4)
-        pass, None when they fail (the caller then asks ``verify_forces`` why). Only the
-        nonzero coefficients need to be passed: the criterion,
-        ``min(lambda, 0) / sum |lambda|``, does not see the zeros.
-        """
+    def reasons(self, batch: BatchVerification, i: int) -> tuple[str, ...]:
+        """Why wrench ``i`` of a verified batch was rejected (empty when it passed)."""
         tol = self.tol
-        flat = forces.ravel().tolist()
-        total = float(forces[:, 0].sum())  # as verify_forces sums, to the last bit
-        biggest = max(abs(v) for v in flat)
-        if not (math.isfinite(total) and math.isfinite(biggest)):
-            return None
-        scale = max(abs(total), biggest, 1e-300)
-        per_contact = np.matmul(self.stack, forces[:, :, None])[..., 0].tolist()  # (m, 6)
-        wl = w_ext.tolist()
-        res = [sum(col) + wl[k] for k, col in enumerate(zip(*per_contact))]
-        force_norms = [math.sqrt(row[0] * row[0] + row[1] * row[1] + row[2] * row[2])
-                       for row in per_contact]
-        contact_scale = (
-            sum(force_norms),
-            sum(fn * r for fn, r in zip(force_norms, self.radius.tolist()))
-            + sum(abs(v) for v in flat[3::4]),
-        )
-        residual = 0.0
-        for part, k in enumerate((0, 3)):
-            a, b, c = res[k : k + 3]
-            err = math.sqrt(a * a + b * b + c * c)
-            if err > 0:
-                p, q, r = wl[k : k + 3]
-                part_scale = math.sqrt(p * p + q * q + r * r) + contact_scale[part]
-                residual = max(residual, err / max(part_scale, 1e-300))
+        residual, cone = float(batch.residual[i]), float(batch.cone_violation[i])
+        min_coef = float(batch.min_coefficient[i])
+        if not math.isfinite(residual):  # only non-finite forces give an infinite residual
+            return ("non-finite forces",)
+        reasons: list[str] = []
         if residual > tol.residual:
-            return None
-        worst = 0.0
-        for model, idx in self.groups:
-            sub = forces if len(idx) == len(forces) else forces[idx]
-            worst = max(worst, float(model.cone_violation(sub).max()))
-        cone = worst / scale
+            reasons.append(f"equilibrium residual {residual:.3g} > {tol.residual:g}")
         if cone > tol.cone:
-            return None
-        if coefficients is not None:
-            lam = coefficients.tolist()
-            lam_scale = max(sum(abs(v) for v in lam), 1e-300)
-            if min(min(lam), 0.0) / lam_scale < -tol.coefficient:
-                return None
-        return total, residual, cone
+            reasons.append(f"exact-cone violation {cone:.3g} > {tol.cone:g} (relative)")
+        if min_coef < -tol.coefficient:
+            reasons.append(f"negative coefficient {min_coef:.3g} (relative)")
+        return tuple(reasons)
 
 
 def verify_batch(

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import importlib
 import inspect
-import time
 from collections.abc import Callable, Mapping
 from typing import Any
 
@@ -222,7 +221,7 @@ def compile(
     Returns
     -------
     CompiledProblem
-        With ``build_time`` (seconds) set.
+        With ``build_time`` (seconds, measured by the class) set.
     """
     if not isinstance(grasp, Grasp):
         raise InputError(f"compile needs a gripbench.Grasp, got {grasp!r}")
@@ -241,10 +240,7 @@ def compile(
             f"unknown option(s) {', '.join(map(repr, unknown))} for {formulation}/"
             f"{backend or default_backend(formulation)}; known: {', '.join(known)}"
         )
-    start = time.perf_counter()
-    problem = cls(grasp, **options)
-    problem.build_time = time.perf_counter() - start
-    return problem
+    return cls(grasp, **options)
 
 
 def solve(

@@ -1,11 +1,18 @@
-"""The compile-once / solve-many interface every formulation implements.
+"""The compile-once / solve-many contract every backend implements.
 
-A formulation module subclasses :class:`CompiledProblem`, does its per-grasp work in
-``__init__`` (edges, primitive wrenches, the solver model) and implements :meth:`_solve`,
-which returns a :class:`RawResult`. The base class validates wrenches, times each solve with
-``time.perf_counter``, verifies the forces against the exact cones and equilibrium, and
-builds the :class:`~gripbench.solution.Solution`: no formulation can hand back unchecked
-forces.
+A backend subclasses :class:`CompiledProblem`, does its per-grasp work in ``__init__``
+(edges, primitive wrenches, the solver model; the class measures it as ``build_time``) and
+implements :meth:`~CompiledProblem._solve` for one wrench, which returns a
+:class:`RawResult`. A backend that solves many wrenches at once also overrides
+:meth:`~CompiledProblem._solve_batch`, which returns a :class:`RawBatch`; by default it
+loops over ``_solve``.
+
+The public :meth:`~CompiledProblem.solve` and :meth:`~CompiledProblem.solve_many` belong to
+the base class and are not overridden: they validate the wrenches, call the backend, verify
+all its forces in one vectorized pass (:class:`~gripbench.verify.Verifier`) and build every
+:class:`~gripbench.solution.Solution` in one place (:meth:`~CompiledProblem._solution`), so
+no backend can hand back unchecked forces. Times are ``time.perf_counter``: each Solution
+records the backend's and the verification's parts of its ``solve_time`` apart.
 
 Force units. Every formulation's optimum is homogeneous of degree one in the wrench, but
 solvers have absolute tolerances and floating point has a range. So a backend never sees
@@ -19,8 +26,10 @@ called for it.
 
 from __future__ import annotations
 
+import functools
 import time
-from abc import ABC, abstractmethod
+from abc import ABCMeta, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -30,9 +39,11 @@ from ..errors import InputError
 from ..grasp import Grasp
 from ..solution import Solution, Status
 from ..validation import as_wrench, as_wrench_array, check_resolution
-from ..verify import Tolerances, Verifier, verify_forces
+from ..verify import BatchVerification, Tolerances, Verifier
 
-__all__ = ["CompiledProblem", "RawResult"]
+__all__ = ["CompiledProblem", "RawBatch", "RawResult"]
+
+_NO_FORCES = "backend reported success but returned no forces"
 
 
 @dataclass
@@ -40,7 +51,8 @@ class RawResult:
     """What a backend produced for one wrench, before verification.
 
     ``status`` is the backend's verdict mapped onto :class:`Status` (``OPTIMAL`` when the
-    backend claims success); ``forces`` may be None when nothing was found.
+    backend claims success); ``forces`` may be None when nothing was found. ``solver``
+    names the numerical solver when it is not the problem's own (a fallback).
     """
 
     status: Status
@@ -50,9 +62,95 @@ class RawResult:
     iterations: int | None = None
     message: str = ""
     extras: dict[str, Any] = field(default_factory=dict)
+    solver: str | None = None
 
 
-class CompiledProblem(ABC):
+@dataclass
+class RawBatch:
+    """What a backend produced for ``n`` wrenches, before verification.
+
+    Attributes
+    ----------
+    status, backend_status : list
+        Per wrench, as in :class:`RawResult`.
+    forces : ndarray, shape (n, m, 4)
+        Forces per wrench; rows where ``has_forces`` is False are ignored.
+    has_forces : ndarray of bool, shape (n,)
+    coefficients : ndarray, shape (n, N), optional
+    iterations, messages, extras, solvers : list, optional
+        Per wrench (None: no iterations, empty messages, empty extras, the problem's
+        solver).
+    backend_time : ndarray, shape (n,), optional
+        Seconds per wrench when the backend measured them one by one; None when it solved
+        the batch at once (its time is then divided evenly).
+    """
+
+    status: list[Status]
+    backend_status: list[str]
+    forces: np.ndarray
+    has_forces: np.ndarray
+    coefficients: np.ndarray | None = None
+    iterations: list[int | None] | None = None
+    messages: list[str] | None = None
+    extras: list[dict[str, Any]] | None = None
+    solvers: list[str | None] | None = None
+    backend_time: np.ndarray | None = None
+
+    def row(self, i: int) -> RawResult:
+        """Wrench ``i`` as a single result."""
+        has = bool(self.has_forces[i])
+        return RawResult(
+            self.status[i], self.backend_status[i],
+            forces=self.forces[i] if has else None,
+            coefficients=None if self.coefficients is None or not has
+            else self.coefficients[i],
+            iterations=None if self.iterations is None else self.iterations[i],
+            message="" if self.messages is None else self.messages[i],
+            extras={} if self.extras is None else self.extras[i],
+            solver=None if self.solvers is None else self.solvers[i],
+        )
+
+    @classmethod
+    def from_results(
+        cls, results: list[RawResult], m: int, backend_time: np.ndarray | None = None
+    ) -> RawBatch:
+        """Stack per-wrench results (rows without forces or coefficients hold zeros)."""
+        n = len(results)
+        forces = np.zeros((n, m, 4))
+        has = np.zeros(n, dtype=bool)
+        width = next((len(r.coefficients) for r in results if r.coefficients is not None), 0)
+        coefficients = np.zeros((n, width)) if width else None
+        for i, r in enumerate(results):
+            if r.forces is not None:
+                forces[i] = np.asarray(r.forces, dtype=float).reshape(m, 4)
+                has[i] = True
+            if coefficients is not None and r.coefficients is not None:
+                coefficients[i] = r.coefficients
+        return cls(
+            status=[r.status for r in results],
+            backend_status=[r.backend_status for r in results],
+            forces=forces,
+            has_forces=has,
+            coefficients=coefficients,
+            iterations=[r.iterations for r in results],
+            messages=[r.message for r in results],
+            extras=[r.extras for r in results],
+            solvers=[r.solver for r in results],
+            backend_time=backend_time,
+        )
+
+
+class _TimedBuild(ABCMeta):
+    """Measures the construction of every :class:`CompiledProblem` as its ``build_time``."""
+
+    def __call__(cls, *args: Any, **kwargs: Any) -> Any:
+        start = time.perf_counter()
+        problem = super().__call__(*args, **kwargs)
+        problem.build_time = time.perf_counter() - start
+        return problem
+
+
+class CompiledProblem(metaclass=_TimedBuild):
     """A grasp compiled into one formulation and backend, ready to solve many wrenches.
 
     Parameters
@@ -62,6 +160,13 @@ class CompiledProblem(ABC):
         Linearization resolution (ignored by the exact formulations but recorded).
     tolerances : Tolerances, optional
         Verification tolerances.
+
+    Attributes
+    ----------
+    build_time : float
+        Seconds the construction took (``time.perf_counter``), set by the class.
+    verifier : Verifier
+        The verification every returned force passes.
     """
 
     formulation: ClassVar[str]
@@ -88,18 +193,6 @@ class CompiledProblem(ABC):
     def solver(self) -> str:
         """Name of the underlying numerical solver."""
         return self.backend
-
-    @abstractmethod
-    def _solve(self, w_ext: np.ndarray) -> RawResult:
-        """Solve for one validated wrench; must not raise on solver failure."""
-
-    def solve(self, w_ext: Any) -> Solution:
-        """Solve the force distribution for one external wrench (6,)."""
-        return self._solve_checked(as_wrench(w_ext))
-
-    def solve_many(self, wrenches: Any) -> list[Solution]:
-        """Solve for each row of an (n, 6) array of external wrenches."""
-        return [self._solve_checked(w) for w in as_wrench_array(wrenches)]
 
     def wrench_scale(self, wrenches: np.ndarray) -> np.ndarray:
         """The force unit of each wrench: ``max(max_k |F_k|, max_k |T_k| / L)``, shape (n,).
@@ -133,70 +226,227 @@ class CompiledProblem(ABC):
             iterations=0,
         )
 
-    def _solve_checked(self, w_ext: np.ndarray) -> Solution:
-        start = time.perf_counter()
-        scale = float(self.wrench_scale(w_ext)[0])
-        if scale == 0.0:
-            sol = self._finish(w_ext, self._zero_result())
+    # ------------------------------------------------------------ backend hooks
+    @abstractmethod
+    def _solve(self, w_ext: np.ndarray) -> RawResult:
+        """Solve for one validated wrench (6,); must not raise on solver failure."""
+
+    def _solve_batch(self, wrenches: np.ndarray) -> RawBatch:
+        """Solve for validated wrenches (n, 6); by default one :meth:`_solve` per row."""
+        results, times = [], np.empty(len(wrenches))
+        clock = time.perf_counter
+        for i, w in enumerate(wrenches):
+            start = clock()
+            results.append(self._solve(w))
+            times[i] = clock() - start
+        return RawBatch.from_results(results, self.grasp.m, backend_time=times)
+
+    def _solve_some(self, wrenches: np.ndarray, zero: np.ndarray) -> RawBatch:
+        """The batch hook on the nonzero wrenches; zero forces for the zero ones."""
+        rows = np.flatnonzero(~zero)
+        sub = self._solve_batch(wrenches[rows]) if rows.size else None
+        results = [self._zero_result() for _ in range(len(wrenches))]
+        times = np.zeros(len(wrenches))
+        for k, i in enumerate(rows.tolist()):
+            results[i] = sub.row(k)
+            if sub.backend_time is not None:
+                times[i] = sub.backend_time[k]
+        none = sub is None or sub.backend_time is None
+        return RawBatch.from_results(results, self.grasp.m, backend_time=None if none else times)
+
+    # ------------------------------------------------------------ public API
+    def solve(self, w_ext: Any) -> Solution:
+        """Solve the force distribution for one external wrench (6,).
+
+        ``solve_time`` is this call's wall time: validation, backend, verification and the
+        Solution.
+        """
+        clock = time.perf_counter
+        start = clock()
+        w = as_wrench(w_ext)
+        unit = float(self.wrench_scale(w)[0])
+        if unit == 0.0:
+            unit, raw = 1.0, self._zero_result()
         else:
-            w_unit = w_ext / scale
-            sol = self._finish(w_unit, self._solve(w_unit), scale)
-        sol.solve_time = time.perf_counter() - start
+            w = w / unit
+            raw = self._solve(w)
+        backend_done = clock()
+        status, forces, check = raw.status, None, None
+        if status is Status.OPTIMAL and raw.forces is not None:
+            forces = np.asarray(raw.forces, dtype=float).reshape(1, self.grasp.m, 4)
+            lam = raw.coefficients
+            check = self.verifier(
+                w.reshape(1, 6), forces, None if lam is None else lam.reshape(1, -1)
+            )
+        verified = clock()
+        sol = self._solution(
+            None if check is None else _row(check, 0), unit, status=status,
+            backend_status=raw.backend_status, forces=None if forces is None else forces[0],
+            coefficients=raw.coefficients, iterations=raw.iterations, message=raw.message,
+            extras=raw.extras, backend_time=backend_done - start,
+            verification_time=verified - backend_done, batch_size=1,
+            reasons=None if check is None else lambda: self.verifier.reasons(check, 0),
+            solver=raw.solver,
+        )
+        sol.solve_time = clock() - start
         return sol
 
-    def _finish(self, w_ext: np.ndarray, raw: RawResult, scale: float = 1.0) -> Solution:
-        """Verify a raw result and wrap it as a :class:`Solution`.
+    def solve_many(self, wrenches: Any) -> list[Solution]:
+        """Solve for each row of an (n, 6) array of external wrenches.
 
-        ``w_ext`` and the raw result are in normalized units (the wrench divided by
-        ``scale``); forces, coefficients, the total normal force and the homogeneous extras
-        of the solution are scaled back to the caller's units.
+        The backend's :meth:`_solve_batch` gets the whole array and gripbench verifies all
+        its forces at once. Each Solution's ``solve_time`` is its own backend time (when the
+        backend measured wrenches one by one; else the batch's backend time over ``n``)
+        plus ``1/n`` of the shared rest: validation, verification and the Solutions.
         """
-        sol = Solution(
-            formulation=self.formulation,
-            backend=self.backend,
-            solver=self.solver,
-            found=False,
-            status=raw.status,
-            backend_status=raw.backend_status,
-            build_time=self.build_time,
-            iterations=raw.iterations,
-            message=raw.message,
-            extras=dict(raw.extras),
-        )
-        if scale != 1.0:
-            sol.extras["wrench_scale"] = scale
+        clock = time.perf_counter
+        start = clock()
+        W = as_wrench_array(wrenches)
+        n = len(W)
+        if n == 0:
+            return []
+        units = self.wrench_scale(W)
+        zero = units == 0.0
+        units[zero] = 1.0
+        W = W / units[:, None]  # normalized wrenches: see wrench_scale
+        raw = self._solve_batch(W) if not zero.any() else self._solve_some(W, zero)
+        backend_done = clock()
+        claimed = np.array([s is Status.OPTIMAL for s in raw.status]) & raw.has_forces
+        check = None
+        if claimed.any():
+            lam = raw.coefficients
+            if claimed.all():
+                check = self.verifier(W, raw.forces, lam)
+            else:  # verify the claimed rows only, scattered back to the batch's rows
+                rows = np.flatnonzero(claimed)
+                sub = self.verifier(W[rows], raw.forces[rows], None if lam is None else lam[rows])
+                check = _scatter(sub, rows, n)
+        verified = clock()
+        if raw.backend_time is None:
+            backend = np.full(n, (backend_done - start) / n)
+        else:
+            backend = raw.backend_time
+        verification = (verified - backend_done) / n
+        iterations = raw.iterations or [None] * n
+        messages = raw.messages or [""] * n
+        extras = raw.extras or [{} for _ in range(n)]
+        solvers = raw.solvers or [None] * n
+        lam = raw.coefficients
+        has, times, unit = raw.has_forces.tolist(), backend.tolist(), units.tolist()
+        verdicts: list = [None] * n
+        if check is not None:
+            verdicts = list(zip(check.ok.tolist(), check.total_normal_force.tolist(),
+                                check.residual.tolist(), check.cone_violation.tolist()))
+        sols = [
+            self._solution(
+                verdicts[i], unit[i], status=raw.status[i], backend_status=raw.backend_status[i],
+                forces=raw.forces[i] if has[i] else None,
+                coefficients=None if lam is None else lam[i], iterations=iterations[i],
+                message=messages[i], extras=extras[i], backend_time=times[i],
+                verification_time=verification, batch_size=n,
+                reasons=functools.partial(self.verifier.reasons, check, i),
+                solver=solvers[i],
+            )
+            for i in range(n)
+        ]
+        shared = (clock() - start - float(backend.sum())) / n  # validation, checks, Solutions
+        for sol in sols:
+            sol.solve_time = sol.backend_time + shared
+        return sols
+
+    # ------------------------------------------------------------ the one builder
+    def _solution(
+        self,
+        verdict: tuple[bool, float, float, float] | None,
+        unit: float,
+        *,
+        status: Status,
+        backend_status: str,
+        forces: np.ndarray | None,
+        coefficients: np.ndarray | None,
+        iterations: int | None,
+        message: str,
+        extras: dict[str, Any],
+        backend_time: float,
+        verification_time: float,
+        batch_size: int,
+        reasons: Callable[[], tuple[str, ...]] | None = None,
+        solver: str | None = None,
+    ) -> Solution:
+        """The one place Solutions are made: found only if the backend succeeded and passed.
+
+        ``verdict`` is ``(ok, total_normal_force, residual, cone_violation)`` of the forces
+        (None when there are none to check), ``reasons`` says why they were rejected;
+        ``solver`` replaces the problem's solver name (a fallback solver). The backend
+        worked on the wrench divided by ``unit``: forces, coefficients, the total normal
+        force and the homogeneous extras are scaled back to the caller's units.
+        """
+        extras["batch_size"] = batch_size
+        solver = solver or self.solver
+        if unit != 1.0:
+            extras["wrench_scale"] = unit
             with np.errstate(over="ignore"):  # a squared 1e200 is inf, honestly
                 for key, degree in self.scaled_extras.items():
-                    if isinstance(sol.extras.get(key), float):
-                        sol.extras[key] = float(sol.extras[key] * np.float64(scale) ** degree)
-        if raw.status is not Status.OPTIMAL or raw.forces is None:
-            if raw.status is Status.OPTIMAL:
-                sol.status = Status.SOLVER_FAILED
-                sol.message = sol.message or "backend reported success but returned no forces"
-            return sol
-        forces = np.asarray(raw.forces, dtype=float).reshape(self.grasp.m, 4)
-        passed = self.verifier.one(w_ext, forces, raw.coefficients)
-        if passed is None:
-            check = verify_forces(self.grasp, w_ext, forces, raw.coefficients, self.tolerances)
-            sol.residual = check.residual
-            sol.cone_violation = check.cone_violation
-            sol.status = Status.VERIFICATION_FAILED
-            sol.message = "; ".join(check.reasons)
-            sol.extras["rejected_forces"] = forces * scale
-            if raw.coefficients is not None:
-                sol.extras["rejected_coefficients"] = np.asarray(raw.coefficients) * scale
-            return sol
-        total, sol.residual, sol.cone_violation = passed
-        sol.total_normal_force = total * scale
-        sol.found = True
-        sol.forces = forces * scale
-        sol.coefficients = (
-            None if raw.coefficients is None else np.asarray(raw.coefficients) * scale
+                    if isinstance(extras.get(key), float):
+                        extras[key] = float(extras[key] * np.float64(unit) ** degree)
+            if forces is not None:
+                forces = forces * unit
+            if coefficients is not None:
+                coefficients = np.asarray(coefficients) * unit
+        if status is Status.OPTIMAL and forces is not None and verdict is not None:
+            ok, total, residual, cone = verdict
+            if ok:
+                return Solution(
+                    formulation=self.formulation, backend=self.backend, solver=solver,
+                    status=status, backend_status=backend_status, forces=forces,
+                    coefficients=coefficients, total_normal_force=total * unit,
+                    residual=residual,
+                    cone_violation=cone, build_time=self.build_time,
+                    backend_time=backend_time, verification_time=verification_time,
+                    iterations=iterations, message=message, extras=extras,
+                )
+            extras["rejected_forces"] = forces
+            if coefficients is not None:
+                extras["rejected_coefficients"] = np.asarray(coefficients)
+            status = Status.VERIFICATION_FAILED
+            message = "; ".join(reasons()) if reasons is not None else "verification failed"
+        elif status is Status.OPTIMAL:
+            status, message, residual, cone = Status.SOLVER_FAILED, message or _NO_FORCES, \
+                np.inf, np.inf
+        else:
+            residual = cone = np.inf
+        return Solution(
+            formulation=self.formulation, backend=self.backend, solver=solver,
+            status=status, backend_status=backend_status, residual=residual,
+            cone_violation=cone, build_time=self.build_time, backend_time=backend_time,
+            verification_time=verification_time, iterations=iterations, message=message,
+            extras=extras,
         )
-        return sol
 
     def __repr__(self) -> str:
         return (
             f"{type(self).__name__}(grasp={self.grasp!r}, J={self.J}, K={self.K}, "
             f"build_time={self.build_time:.3g}s)"
         )
+
+
+def _row(check: BatchVerification, i: int) -> tuple[bool, float, float, float]:
+    """``(ok, total_normal_force, residual, cone_violation)`` of row ``i``."""
+    return (bool(check.ok[i]), float(check.total_normal_force[i]), float(check.residual[i]),
+            float(check.cone_violation[i]))
+
+
+def _scatter(sub: BatchVerification, rows: np.ndarray, n: int) -> BatchVerification:
+    """A verification of some rows of a batch, placed at those rows of an n-row batch."""
+
+    def put(values: np.ndarray, fill: float | bool) -> np.ndarray:
+        out = np.full(n, fill, dtype=values.dtype)
+        out[rows] = values
+        return out
+
+    return BatchVerification(
+        ok=put(sub.ok, False), residual=put(sub.residual, np.inf),
+        cone_violation=put(sub.cone_violation, np.inf),
+        min_coefficient=put(sub.min_coefficient, np.nan),
+        total_normal_force=put(sub.total_normal_force, np.nan),
+    )

@@ -128,6 +128,6 @@ class PolarLP(CompiledProblem):
         if self.recovery == "duals":
             return duals, "duals"
         lam = np.maximum(duals, 0.0)  # clip round-off; verification still checks balance
-        if self.verifier.one(w_ext, self.lin.forces(lam), lam) is not None:
+        if self.verifier.accepts(w_ext, self.lin.forces(lam), lam):
             return lam, "duals"
         return recover_nnls(W, face, w_ext), "nnls"

@@ -15,9 +15,10 @@ that batch that fell back (``problem.fallbacks`` counts them over the problem's 
 wrench the grasp cannot balance is recognized by a Farkas certificate (``extras["gap"]`` is
 then its relative residual) and reported ``unbalanceable``, not as a failure.
 
-Timing. ``solve_many`` gives every solution the batch's wall time divided by ``n``
-(``extras["batch_size"]`` is ``n``); ``extras["backend_solve_time"]`` is the interior-point
-part of it (also per wrench).
+Timing. The backend implements the batch hook of :class:`~.base.CompiledProblem`, which
+verifies and times ``solve_many`` like every backend's: every solution gets the batch's wall
+time divided by ``n`` (``extras["batch_size"]`` is ``n``); ``extras["backend_solve_time"]``
+is the interior-point part of it (also per wrench).
 """
 
 from __future__ import annotations
@@ -29,8 +30,8 @@ import numpy as np
 
 from ..errors import InputError
 from ..grasp import Grasp
-from ..solution import Solution, Status
-from ..validation import as_scalar, as_wrench, as_wrench_array
+from ..solution import Status
+from ..validation import as_scalar
 from ..verify import Tolerances
 from ._batch_ipm import (
     IPM_OPTIMAL,
@@ -39,7 +40,7 @@ from ._batch_ipm import (
     conic_data,
     solve_conic_batch,
 )
-from .base import CompiledProblem, RawResult
+from .base import CompiledProblem, RawBatch, RawResult
 from .socp_clarabel import ClarabelSOCP
 from .socp_model import build_socp_model
 
@@ -105,110 +106,67 @@ class BatchSOCP(CompiledProblem):
         return self._clarabel
 
     def _solve(self, w_ext: np.ndarray) -> RawResult:
-        res = solve_conic_batch(self.data, w_ext[None, :], tol=self.tol,
-                                max_iter=self.max_iter)
-        code = int(res.code[0])
-        extras = _certificate(res, 0)
-        if code == IPM_OPTIMAL:
-            return RawResult(Status.OPTIMAL, "optimal", forces=res.forces[0],
-                             iterations=int(res.iterations[0]), extras=extras)
-        if code == IPM_UNBALANCEABLE:
-            return RawResult(Status.UNBALANCEABLE, "infeasible",
-                             iterations=int(res.iterations[0]), extras=extras,
-                             message=_UNBALANCEABLE)
-        return RawResult(Status.SOLVER_FAILED, "not converged",
-                         iterations=int(res.iterations[0]), extras=extras,
-                         message=f"no convergence in {self.max_iter} steps")
+        return self._solve_batch(w_ext[None, :]).row(0)
 
-    def solve(self, w_ext: Any) -> Solution:
-        """Solve for one external wrench (6,); ``solve_time`` is this call's wall time."""
-        start = time.perf_counter()
-        sol = self._solve_wrenches(as_wrench(w_ext)[None, :])[0]
-        sol.solve_time = time.perf_counter() - start
-        return sol
+    def _solve_batch(self, wrenches: np.ndarray) -> RawBatch:
+        """All wrenches by the interior-point method; Clarabel for the ones it does not finish.
 
-    def solve_many(self, wrenches: Any) -> list[Solution]:
-        """Solve for each row of an (n, 6) array together.
-
-        Every solution's ``solve_time`` is the batch's wall time divided by ``n``.
+        The forces are checked here too, to send the wrenches whose interior-point forces
+        fail verification to the fallback; the base class verifies every answer again.
         """
+        n = len(wrenches)
         start = time.perf_counter()
-        sols = self._solve_wrenches(as_wrench_array(wrenches))
-        each = (time.perf_counter() - start) / max(len(sols), 1)
-        for sol in sols:
-            sol.solve_time = each
-        return sols
-
-    def _solve_wrenches(self, W_given: np.ndarray) -> list[Solution]:
-        n = len(W_given)
-        W_ext, units = self.unit_wrenches(W_given)  # see CompiledProblem.wrench_scale
-        zero = ~W_ext.any(axis=1)
-        start = time.perf_counter()
-        res = solve_conic_batch(self.data, W_ext, tol=self.tol, max_iter=self.max_iter)
-        ipm_each = (time.perf_counter() - start) / max(n, 1)
-        check = self.verifier(W_ext, res.forces)
+        res = solve_conic_batch(self.data, wrenches, tol=self.tol, max_iter=self.max_iter)
+        ipm_each = (time.perf_counter() - start) / n
+        passed = self.verifier(wrenches, res.forces).ok.tolist()
         codes = res.code.tolist()
-        ok, total = check.ok.tolist(), check.total_normal_force.tolist()
-        residual, cone = check.residual.tolist(), check.cone_violation.tolist()
-        iters = res.iterations.tolist()
-        sols: list[Solution] = []
-        retry: list[int] = []
+        iterations: list[int | None] = list(res.iterations.tolist())
+        forces = np.array(res.forces, dtype=float)
+        has = np.array([c == IPM_OPTIMAL for c in codes])
+        status = [Status.OPTIMAL if c == IPM_OPTIMAL else Status.UNBALANCEABLE for c in codes]
+        backend_status = ["optimal" if c == IPM_OPTIMAL else "infeasible" for c in codes]
+        messages = ["" if c == IPM_OPTIMAL else _UNBALANCEABLE for c in codes]
+        solvers: list[str | None] = [None] * n
+        extras = []
         for i in range(n):
-            extras = _certificate(res, i, float(units[i]))
-            extras.update(backend_solve_time=ipm_each, batch_size=n, fallback=False)
-            common = dict(formulation=self.formulation, backend=self.backend,
-                          solver=self.solver, build_time=self.build_time,
-                          iterations=iters[i], extras=extras)
-            if zero[i]:  # zero forces, the unique optimum (as every backend)
-                sols.append(self._finish(W_ext[i], self._zero_result()))
-                sols[-1].extras.update(extras)
-            elif codes[i] == IPM_OPTIMAL and ok[i]:
-                sols.append(Solution(found=True, status=Status.OPTIMAL,
-                                     backend_status="optimal",
-                                     forces=res.forces[i] * units[i],
-                                     total_normal_force=total[i] * units[i],
-                                     residual=residual[i],
-                                     cone_violation=cone[i], **common))
-            elif codes[i] == IPM_UNBALANCEABLE:
-                sols.append(Solution(found=False, status=Status.UNBALANCEABLE,
-                                     backend_status="infeasible", message=_UNBALANCEABLE,
-                                     **common))
-            else:
-                sols.append(None)  # type: ignore[arg-type]  # filled in below
-                retry.append(i)
+            ex = _certificate(res, i)
+            ex.update(backend_solve_time=ipm_each, fallback=False)
+            extras.append(ex)
+        retry = [i for i, c in enumerate(codes)
+                 if c != IPM_UNBALANCEABLE and not (c == IPM_OPTIMAL and passed[i])]
         for i in retry:
-            sols[i] = self._fall_back(W_ext[i], res, i, ipm_each, n, float(units[i]))
-        for sol in sols:
-            sol.extras["fallbacks"] = len(retry)
+            reason = ("verification of the interior-point forces failed"
+                      if codes[i] == IPM_OPTIMAL else
+                      f"the interior-point method did not converge in {self.max_iter} steps")
+            raw = self.fallback_solver()._solve(wrenches[i])
+            status[i], backend_status[i], messages[i] = raw.status, raw.backend_status, \
+                raw.message
+            has[i] = raw.forces is not None
+            if has[i]:
+                forces[i] = np.asarray(raw.forces, dtype=float).reshape(self.grasp.m, 4)
+            extras[i] = dict(raw.extras)  # Clarabel's own objective, not the certificate
+            extras[i].update(
+                fallback=True, fallback_reason=reason, ipm_iterations=iterations[i],
+                backend_solve_time=ipm_each + raw.extras.get("backend_solve_time", 0.0),
+            )
+            iterations[i] = raw.iterations
+            solvers[i] = f"{self.solver}+clarabel"
+        for ex in extras:
+            ex["fallbacks"] = len(retry)
         self.fallbacks += len(retry)
-        return sols
-
-    def _fall_back(self, w: np.ndarray, res: BatchResult, i: int, ipm_each: float,
-                   n: int, unit: float = 1.0) -> Solution:
-        """Solve one wrench with the kept Clarabel solver and verify its answer."""
-        reason = ("verification of the interior-point forces failed"
-                  if res.code[i] == IPM_OPTIMAL else
-                  f"the interior-point method did not converge in {self.max_iter} steps")
-        raw = self.fallback_solver()._solve(w)  # w is already divided by unit
-        sol = self._finish(w, raw, unit)
-        sol.solver = f"{self.solver}+clarabel"
-        sol.extras.update(fallback=True, fallback_reason=reason, batch_size=n,
-                          ipm_iterations=int(res.iterations[i]),
-                          backend_solve_time=ipm_each + raw.extras.get("backend_solve_time", 0.0))
-        return sol
+        return RawBatch(status=status, backend_status=backend_status, forces=forces,
+                        has_forces=has, iterations=iterations, messages=messages,
+                        extras=extras, solvers=solvers)
 
 
 _UNBALANCEABLE = "the grasp cannot balance this wrench (Farkas certificate)"
 
 
-def _certificate(res: BatchResult, i: int, unit: float = 1.0) -> dict[str, Any]:
-    """The certificate numbers of wrench ``i`` as ``extras`` entries.
-
-    The residuals and the gap are relative; the objective is scaled back by ``unit``.
-    """
+def _certificate(res: BatchResult, i: int) -> dict[str, Any]:
+    """The certificate numbers of wrench ``i`` as ``extras`` entries."""
     return {
         "primal_residual": float(res.primal_residual[i]),
         "dual_residual": float(res.dual_residual[i]),
         "gap": float(res.gap[i]),
-        "objective": float(res.objective[i]) * unit,
+        "objective": float(res.objective[i]),
     }

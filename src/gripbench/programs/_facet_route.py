@@ -1,0 +1,92 @@
+"""The fast polar LP's facet-table route: one product and an argmax per wrench.
+
+Once per grasp, Qhull enumerates the facets of ``Q = conv(Ws)`` (:mod:`._polar_facets`);
+each is a vertex ``u_f`` of ``Q*``, kept with the 6 x 6 inverses of the simplices that
+triangulate it. Per wrench the polar LP's value is ``max_f z^T u_f`` (Theorem 1); the
+coefficients follow from the face's simplices, ``lambda_B = Ws_B^{-1} z``, taking the simplex
+whose ``lambda_B`` is non-negative (one always is; ties on ridges are harmless: every
+maximizing face is optimal). A wrench no simplex certifies (round-off on a ridge) runs the
+dual simplex from its face, then the fallback.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._dual_simplex import X_TOL, dual_simplex
+from ._polar_facets import FacetTable
+from ._polar_space import FACET, PIVOT, PolarSpace, RouteBatch, argmax_rows, score
+
+__all__ = ["FacetRoute"]
+
+
+class FacetRoute:
+    """Answers scaled wrenches from a facet table (exact; certified per wrench)."""
+
+    name = "facets"
+    solver = "qhull+numpy"
+
+    def __init__(self, space: PolarSpace, table: FacetTable) -> None:
+        self.space = space
+        self.table = table
+        self._first_member = table.members[:, 0].tolist()
+        self._several = (table.n_members > 1).tolist()
+
+    def solve_one(self, zs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """``(x, basis, u)`` certified for one scaled wrench (6,), or None."""
+        t = self.table
+        face = int((t.face_u @ zs).argmax())
+        slot = self._first_member[face]
+        x = t.inverses[slot] @ zs
+        xl = x.tolist()
+        if min(xl) < -X_TOL * sum(map(abs, xl)):
+            if not self._several[face]:
+                return None
+            cand = t.members[face, 1 : t.n_members[face]]
+            X = t.inverses[cand] @ zs
+            s = score(X)
+            best = int(s.argmax())
+            if s[best] < -X_TOL:
+                return None
+            slot, x = int(cand[best]), X[best]
+        return np.maximum(x, 0.0), t.bases[slot], t.u[slot]
+
+    def solve(self, Zs: np.ndarray) -> RouteBatch:
+        """Certified answers for scaled wrenches (n, 6)."""
+        t = self.table
+        slot, X, ok = self._lookup(Zs)
+        rb = RouteBatch.start(X, t.bases[slot], t.u[slot], FACET)
+        space = self.space
+        for i in np.flatnonzero(~ok):
+            res = dual_simplex(space.Ws, Zs[i], t.bases[slot[i]], t.inverses[slot[i]],
+                               max_pivots=space.max_pivots)
+            if res.optimal:
+                rb.X[i], rb.bases[i], rb.U[i] = res.x, res.basis, res.u
+                rb.code[i], rb.pivots[i] = PIVOT, res.pivots
+            else:
+                rb.take(i, space.fallback(Zs[i]), res.pivots)
+        return rb
+
+    def _lookup(self, Zs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Best face per wrench and a simplex of it whose cone holds z: (slot, x, certified).
+
+        The face's first simplex is tried for every wrench; only wrenches on faces with
+        several simplices whose first one fails try the others.
+        """
+        t = self.table
+        face = argmax_rows(Zs, t.face_u_T)
+        slot = t.members[face, 0]
+        X = np.einsum("nij,nj->ni", t.inverses[slot], Zs)
+        ok = score(X) >= -X_TOL
+        retry = np.flatnonzero(~ok & (t.n_members[face] > 1))
+        if retry.size:
+            k = int(t.n_members[face[retry]].max())
+            cand = t.members[face[retry], 1:k]  # (r, k - 1)
+            Xr = np.einsum("rkij,rj->rki", t.inverses[cand], Zs[retry])
+            s = score(Xr)
+            best = np.argmax(s, axis=1)
+            rows = np.arange(retry.size)
+            slot[retry] = cand[rows, best]
+            X[retry] = Xr[rows, best]
+            ok[retry] = s[rows, best] >= -X_TOL
+        return slot, X, ok

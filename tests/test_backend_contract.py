@@ -1,0 +1,127 @@
+"""The backend contract of CompiledProblem: verification, statuses, the batch hook, times."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import gripbench as gb
+from gripbench.programs.base import CompiledProblem, RawBatch, RawResult
+from gripbench.programs.fast_polar import FastPolarLP
+
+SOFT = gb.SoftFinger(0.5, 0.2)
+
+
+class ScriptedBackend(CompiledProblem):
+    """Answers each wrench from the primal LP, then applies a scripted change (a test double).
+
+    ``script[i % len(script)]`` says what happens to wrench i: ``"good"`` (the LP's answer),
+    ``"skew"`` (forces scaled by 2: equilibrium fails), ``"none"`` (claims success, no
+    forces), ``"fail"`` (a solver failure), ``"nan"`` (non-finite forces).
+    """
+
+    formulation = "test"
+    backend = "scripted"
+
+    def __init__(self, grasp: gb.Grasp, script: tuple[str, ...], **kw) -> None:
+        super().__init__(grasp, **kw)
+        self.reference = gb.compile(grasp, "primal_lp", J=self.J, K=self.K)
+        self.script = script
+        self.calls = 0
+
+    def _solve(self, w_ext: np.ndarray) -> RawResult:
+        action = self.script[self.calls % len(self.script)]
+        self.calls += 1
+        if action == "fail":
+            return RawResult(gb.Status.SOLVER_FAILED, "boom", message="scripted failure")
+        ref = self.reference.solve(w_ext)
+        forces = ref.forces * {"good": 1.0, "skew": 2.0, "nan": np.nan}.get(action, 1.0)
+        if action == "none":
+            return RawResult(gb.Status.OPTIMAL, "ok")
+        return RawResult(gb.Status.OPTIMAL, "ok", forces=forces, coefficients=ref.coefficients)
+
+
+EXPECTED = {
+    "good": gb.Status.OPTIMAL,
+    "skew": gb.Status.VERIFICATION_FAILED,
+    "none": gb.Status.SOLVER_FAILED,
+    "fail": gb.Status.SOLVER_FAILED,
+    "nan": gb.Status.VERIFICATION_FAILED,
+}
+
+
+@pytest.fixture(scope="module")
+def wrenches(random_wrenches):
+    return random_wrenches(np.random.default_rng(4), 10)
+
+
+@pytest.mark.parametrize("many", [False, True])
+def test_every_claim_is_verified_and_found_follows_the_status(square_grasp, wrenches, many):
+    script = ("good", "skew", "none", "fail", "nan")
+    problem = ScriptedBackend(square_grasp(SOFT), script, J=6)
+    sols = problem.solve_many(wrenches) if many else [problem.solve(w) for w in wrenches]
+    assert [s.status for s in sols] == [EXPECTED[script[i % 5]] for i in range(len(wrenches))]
+    for i, sol in enumerate(sols):
+        assert sol.found == (sol.status is gb.Status.OPTIMAL)
+        assert sol.extras["batch_size"] == (len(wrenches) if many else 1)
+        action = script[i % 5]
+        if action == "good":
+            check = gb.verify_forces(problem.grasp, wrenches[i], sol.forces, sol.coefficients)
+            assert check.ok and sol.total_normal_force == pytest.approx(
+                check.total_normal_force, rel=1e-12)
+        else:
+            assert sol.forces is None and sol.message
+        if action == "skew":
+            assert "equilibrium residual" in sol.message
+            assert sol.extras["rejected_forces"].shape == (4, 4)
+        if action == "nan":
+            assert "non-finite" in sol.message and sol.residual == np.inf
+
+
+def test_a_batch_hook_gets_the_whole_array_verified_at_once(square_grasp, wrenches):
+    seen = []
+
+    class Halved(ScriptedBackend):
+        def _solve_batch(self, W: np.ndarray) -> RawBatch:
+            seen.append(len(W))
+            batch = super()._solve_batch(W)
+            batch.forces[1::2] *= 0.5  # every other answer breaks equilibrium
+            return batch
+
+    problem = Halved(square_grasp(SOFT), ("good",), J=6)
+    sols = problem.solve_many(wrenches)
+    assert seen == [len(wrenches)]
+    assert [s.found for s in sols] == [i % 2 == 0 for i in range(len(wrenches))]
+    assert all("equilibrium residual" in s.message for s in sols[1::2])
+
+
+def test_build_time_is_measured_by_the_class_and_times_add_up(square_grasp, wrenches):
+    fast = FastPolarLP(square_grasp(SOFT), J=6)  # built directly, not through compile
+    assert fast.build_time > 0
+    assert gb.compile(square_grasp(SOFT), "socp").build_time > 0
+    problem = ScriptedBackend(square_grasp(SOFT), ("good",), J=6)
+    for sol in [problem.solve(wrenches[0]), *problem.solve_many(wrenches)]:
+        assert sol.build_time == problem.build_time
+        assert 0 < sol.backend_time and 0 < sol.verification_time
+        assert sol.backend_time + sol.verification_time <= sol.solve_time
+
+
+def test_no_backend_overrides_the_public_solve_methods():
+    from gripbench.programs import BUILTIN_BACKENDS, backend_class
+
+    classes = [backend_class(*names) for names in BUILTIN_BACKENDS]
+    assert FastPolarLP in classes
+    for cls in classes:
+        assert cls.solve is CompiledProblem.solve, cls
+        assert cls.solve_many is CompiledProblem.solve_many, cls
+
+
+def test_raw_batch_from_results_stacks_rows_and_marks_missing_forces():
+    forces = np.arange(8.0).reshape(2, 4)
+    rows = [RawResult(gb.Status.OPTIMAL, "ok", forces=forces, coefficients=np.ones(3)),
+            RawResult(gb.Status.SOLVER_FAILED, "no")]
+    batch = RawBatch.from_results(rows, m=2)
+    assert batch.has_forces.tolist() == [True, False]
+    np.testing.assert_array_equal(batch.forces[0], forces)
+    np.testing.assert_array_equal(batch.coefficients, [[1, 1, 1], [0, 0, 0]])
+    assert batch.status == [gb.Status.OPTIMAL, gb.Status.SOLVER_FAILED]

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 import gripbench as gb
-from gripbench.programs import default_backend
+from gripbench.programs import default_backend, fast_polar
 from gripbench.programs._dual_simplex import basis_from_vertex, certify, dual_simplex
 from gripbench.programs.fast_polar import ROUTE_NAMES, FastPolarLP
 from gripbench.verify import Verifier, verify_batch
@@ -76,7 +76,7 @@ def test_auto_picks_facets_for_the_flask_and_the_active_set_for_many_primitives(
     assert counts["n_primitives"] == 36 and counts["n_faces"] > 100
     assert counts["max_face_size"] > 6  # the symmetric flask has non-simplicial facets
     big = gb.compile(grasp, "polar_lp", "fast", J=10, K=4)
-    assert big.n_prim > 64 and big.route == "active_set"
+    assert big.n_prim > fast_polar.AUTO_MAX_PRIMITIVES and big.route == "active_set"
     assert big.facet_counts["n_faces"] is None and big.facet_counts["facet_error"]
     assert "polar_lp" in gb.formulations() and "fast" in gb.backends("polar_lp")
     assert default_backend("polar_lp") == "highs"
@@ -342,3 +342,28 @@ def test_rejected_forces_get_the_reasons_of_verify_forces(square_grasp):
     for sol in (broken.solve(w), broken.solve_many(w[None, :])[0]):
         assert not sol.found and sol.status is gb.Status.VERIFICATION_FAILED
         assert "equilibrium residual" in sol.message and sol.forces is None
+
+
+def test_auto_builds_the_facet_table_within_its_predicted_budget():
+    grasp = gb.scenarios.random_grasp(6, np.random.default_rng(0))  # N = 72 > the old 64
+    fast = gb.compile(grasp, "polar_lp", "fast", J=10, K=1)
+    assert fast.n_prim > 64 and fast.route == "facets"
+    assert fast_polar.predicted_facet_build(fast.n_prim) <= fast_polar.AUTO_BUILD_BUDGET
+    assert fast_polar.predicted_facet_build(fast_polar.AUTO_MAX_PRIMITIVES + 1) > \
+        fast_polar.AUTO_BUILD_BUDGET
+
+
+def test_route_costs_table_says_which_route_auto_took_and_why_it_loses():
+    from gripbench.route_costs import ROUTE_COLUMNS, route_costs
+
+    table = route_costs(flask_grid=((4, 1), (10, 8)), fingers=(3,), n_wrenches=6, rounds=1,
+                        facet_max=100)
+    assert list(table.columns) == list(ROUTE_COLUMNS) and len(table) == 3
+    assert set(table["auto_route"]) <= {"facets", "active_set"}
+    assert (table[["active_set_us", "auto_us", "socp_clarabel_us", "socp_batch_us"]] > 0).all(
+        axis=None)
+    big = table[(table.J == 10) & (table.K == 8)].iloc[0]
+    assert big.auto_route == "active_set" and "not built" in big.note
+    np.testing.assert_allclose(table["auto_over_exact"],
+                               table["auto_us"] / table[["socp_clarabel_us",
+                                                         "socp_batch_us"]].min(axis=1))

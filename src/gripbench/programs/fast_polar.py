@@ -13,10 +13,11 @@ other backend's. Two routes (``method=``):
     No enumeration: a persistent pool of optimal bases, grown by a warm dual simplex from
     the pool's best basis for each wrench it does not certify.
 ``"auto"`` (default)
-    ``"facets"`` when the grasp has at most :data:`AUTO_MAX_PRIMITIVES` primitive wrenches
-    and Qhull succeeds with at most :data:`AUTO_MAX_SIMPLICES` simplices, else
-    ``"active_set"``. The route used is :attr:`FastPolarLP.route` and
-    ``Solution.extras["route"]``.
+    By a cost model fitted to measurements: ``"facets"`` when the table's predicted build
+    (:data:`FACET_BUILD_COEF`, :data:`FACET_BUILD_EXP`) fits :data:`AUTO_BUILD_BUDGET`
+    (up to :data:`AUTO_MAX_PRIMITIVES` primitive wrenches) and Qhull succeeds with at most
+    :data:`AUTO_MAX_SIMPLICES` simplices, else ``"active_set"``. The route used is
+    :attr:`FastPolarLP.route` and ``Solution.extras["route"]``.
 
 Exactness. Every accepted answer carries its own optimality certificate: a basis ``B``
 whose polar point ``u = Ws_B^{-T} 1`` satisfies ``Ws^T u <= 1`` (to 1e-11) and whose
@@ -55,20 +56,33 @@ from ._polar_facets import FacetTable, QhullError, enumerate_facets
 from ._polar_space import FACET, FAILED, POOL, ROUTE_NAMES, PolarSpace
 from .base import CompiledProblem, RawBatch, RawResult
 
-__all__ = ["AUTO_MAX_PRIMITIVES", "AUTO_MAX_SIMPLICES", "METHODS", "ROUTE_NAMES", "FastPolarLP"]
+__all__ = [
+    "AUTO_BUILD_BUDGET", "AUTO_MAX_PRIMITIVES", "AUTO_MAX_SIMPLICES", "FACET_BUILD_COEF",
+    "FACET_BUILD_EXP", "METHODS", "ROUTE_NAMES", "FastPolarLP", "predicted_facet_build",
+]
 
 METHODS = ("auto", "facets", "active_set")
-AUTO_MAX_PRIMITIVES = 64
-"""``method="auto"`` enumerates facets only up to this many primitive wrenches.
-
-Measured by :func:`gripbench.speed.scaling_study` (two busy cores): per wrench the facet
-table beats the active set at every size compared (N = 18 to 186; 5-20 us against
-25-120 us on freshly compiled problems), but its build (Qhull and the 6 x 6 inverses)
-grows from 4-15 ms at N <= 42 to 60 ms at N = 54-60 and 300-500 ms at N = 100-186, so it
-pays for itself within about 30-1400 wrenches up to N = 60 and only after 2000-30000
-wrenches beyond."""
+FACET_BUILD_COEF, FACET_BUILD_EXP = 3.0e-6, 2.3
+"""Cost model of the facet table's build (Qhull and the 6 x 6 inverses), in seconds:
+``FACET_BUILD_COEF * N ** FACET_BUILD_EXP`` for ``N`` primitive wrenches, fitted (log-log) to
+the builds measured on two busy cores (4-15 ms at N <= 42, 60 ms at N = 54-60, 300-500 ms
+at N = 100-186; :func:`gripbench.route_costs.route_costs` records ``facet_build_s``)."""
+AUTO_BUILD_BUDGET = 0.5
+"""``method="auto"`` builds the facet table when its predicted build is at most this many
+seconds. Per wrench the facet table beat the active set at every size measured (N = 18 to
+186; on 4-finger random grasps 66 us against 248-263 us), so the per-wrench part of the
+cost model always favours it and the build is what limits it."""
+AUTO_MAX_PRIMITIVES = int((AUTO_BUILD_BUDGET / FACET_BUILD_COEF) ** (1.0 / FACET_BUILD_EXP))
+"""The largest ``N`` within :data:`AUTO_BUILD_BUDGET` (186)."""
 AUTO_MAX_SIMPLICES = 20_000
 """... and only when Qhull returns at most this many simplices."""
+
+
+def predicted_facet_build(n_prim: int) -> float:
+    """Predicted seconds to build the facet table for ``n_prim`` primitive wrenches."""
+    return FACET_BUILD_COEF * float(n_prim) ** FACET_BUILD_EXP
+
+
 _FAILED_MESSAGE = "dual simplex and HiGHS fallback both failed"
 
 
@@ -144,8 +158,11 @@ class FastPolarLP(CompiledProblem):
         """The facet table when the route is ``facets``; None (and why) otherwise."""
         if method == "active_set":
             return None
-        if method == "auto" and self.n_prim > AUTO_MAX_PRIMITIVES:
-            self.facet_error = f"{self.n_prim} primitive wrenches > {AUTO_MAX_PRIMITIVES}"
+        if method == "auto" and predicted_facet_build(self.n_prim) > AUTO_BUILD_BUDGET:
+            self.facet_error = (
+                f"{self.n_prim} primitive wrenches > {AUTO_MAX_PRIMITIVES}: predicted facet "
+                f"build {predicted_facet_build(self.n_prim):.2g} s > {AUTO_BUILD_BUDGET} s"
+            )
             return None
         start = time.perf_counter()
         try:

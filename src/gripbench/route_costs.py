@@ -1,0 +1,119 @@
+"""Where the fast polar LP's routes pay, measured: facet table, active set, ``auto``, exact.
+
+:func:`route_costs` times ``solve_many`` (mode ``batch``) of ``polar_lp/fast`` with each
+route forced (``facets``, ``active_set``) and with ``auto``, next to the exact paths
+``socp/clarabel`` and ``socp/batch``, on the flask's ``J x K`` grid and on seeded random
+grasps, with the one timing method of :mod:`gripbench.harness.timing` (warm-up, rotating
+order, collector paused). It returns one row per case: the facet counts, the per-wrench
+medians (microseconds), the route ``auto`` chose, the ratio of ``auto`` to the fastest exact
+path, and, where ``auto`` is slower than an exact path, why (``note``). The numbers behind
+:data:`gripbench.programs.fast_polar.FACET_BUILD_COEF` come from this table's ``facet_build_s``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pandas as pd
+
+from .errors import GripbenchError
+from .grasp import Grasp
+from .harness.timing import TimedPath, iter_path_blocks, measure
+from .programs import compile as compile_problem
+from .scenarios.flask import whirling_flask
+from .scenarios.random_grasps import random_grasp
+from .scenarios.random_grasps import random_wrenches as draw_wrenches
+
+__all__ = ["ROUTE_COLUMNS", "route_costs"]
+
+ROUTE_COLUMNS = (
+    "scenario", "m", "J", "K", "n_primitives", "n_faces", "n_simplices", "facet_build_s",
+    "auto_route", "facets_us", "active_set_us", "auto_us", "socp_clarabel_us",
+    "socp_batch_us", "auto_over_exact", "note",
+)
+"""Columns of :func:`route_costs` (times are per-wrench medians of ``solve_many``)."""
+
+_EXACT = ("socp_clarabel_us", "socp_batch_us")
+
+
+def _case_row(scenario: str, grasp: Grasp, wrenches: np.ndarray, J: int, K: int,
+              facet_max: int, rounds: int) -> dict:
+    n_prim = grasp.n_primitives(J, K)
+    row: dict = {"scenario": scenario, "m": grasp.m, "J": J, "K": K, "n_primitives": n_prim}
+    methods = ["active_set", "auto"]
+    note = ""
+    if n_prim <= facet_max:
+        try:
+            table = compile_problem(grasp, "polar_lp", "fast", J=J, K=K, method="facets")
+            counts = table.facet_counts
+            row.update(n_faces=counts["n_faces"], n_simplices=counts["n_simplices"],
+                       facet_build_s=counts["facet_time"])
+            methods.insert(0, "facets")
+        except GripbenchError as exc:
+            note = f"no facet table: {str(exc).splitlines()[0][:80]}"
+    else:
+        note = f"facet table not built: N = {n_prim} > {facet_max}"
+    paths = [TimedPath(f"fast-{m}", "batch",
+                       lambda m=m: compile_problem(grasp, "polar_lp", "fast", J=J, K=K,
+                                                   method=m)) for m in methods]
+    paths += [TimedPath(f"socp-{b}", "batch", lambda b=b: compile_problem(grasp, "socp", b))
+              for b in ("clarabel", "batch")]
+    blocks = measure(paths, wrenches, rounds=rounds, warmup=min(len(wrenches), 20))
+    for path in paths:
+        times = np.concatenate([b.times for b in iter_path_blocks(blocks, path.name)])
+        key = path.name.replace("fast-", "").replace("socp-", "socp_") + "_us"
+        row[key] = float(np.median(times) * 1e6)
+        if path.name == "fast-auto":
+            row["auto_route"] = next(iter_path_blocks(blocks, path.name)).problem.route
+    exact = min(row[k] for k in _EXACT)
+    row["auto_over_exact"] = row["auto_us"] / exact
+    if row["auto_over_exact"] > 1.0 and not note:
+        note = (f"auto ({row['auto_route']}) slower than the exact path: "
+                f"{row['n_primitives']} primitive wrenches")
+    row["note"] = note
+    return row
+
+
+def route_costs(
+    flask_grid: Sequence[tuple[int, int]] = ((4, 1), (8, 1), (10, 1), (8, 2), (16, 1),
+                                              (16, 2), (8, 4), (32, 1)),
+    fingers: Sequence[int] = (3, 4, 6, 8, 10),
+    n_wrenches: int = 100,
+    facet_max: int = 300,
+    rounds: int = 2,
+    seed: int = 0,
+) -> pd.DataFrame:
+    """Per-wrench ``solve_many`` cost of each fast route and of the exact paths.
+
+    Parameters
+    ----------
+    flask_grid : sequence of (J, K)
+        Resolutions of the elliptical flask (its trajectory of ``n_wrenches`` points).
+    fingers : sequence of int
+        Finger counts of the seeded random soft-finger grasps (``J = 10, K = 1``,
+        ``n_wrenches`` random wrenches each).
+    n_wrenches : int
+    facet_max : int
+        The forced facet route is built only up to this many primitive wrenches (beyond,
+        Qhull's time in 6-D is the reason, recorded in ``note``).
+    rounds : int
+        Timed rounds (paths in rotating order).
+    seed : int
+
+    Returns
+    -------
+    DataFrame
+        Columns :data:`ROUTE_COLUMNS`, one row per case.
+    """
+    rows = []
+    flask = whirling_flask("elliptical")
+    _, trajectory = flask.trajectory(n_points=n_wrenches)
+    for J, K in flask_grid:
+        rows.append(_case_row("flask", flask.grasp, trajectory, J, K, facet_max, rounds))
+    rng = np.random.default_rng(seed)
+    for m in fingers:
+        grasp = random_grasp(m, rng)
+        wrenches, _ = draw_wrenches(n_wrenches, rng)
+        rows.append(_case_row("random", grasp, wrenches, 10, 1, facet_max, rounds))
+    return pd.DataFrame(rows, columns=list(ROUTE_COLUMNS))

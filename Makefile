@@ -4,7 +4,8 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: venv report test bench lint clean flask notebooks
+.PHONY: venv report test test-fast lint typecheck bench bench-baseline bench-compare clean flask \
+	notebooks
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -18,13 +19,33 @@ venv: $(STAMP)
 report: $(STAMP)
 	$(BIN)/gripbench report --out reports
 
-## The test suite (what CI runs): unit, property, notebook and short benchmark tests.
-test: $(STAMP)
+## What CI runs: ruff (style and docstrings), mypy (types), then the whole test suite
+## (unit, property, notebook and short benchmark tests).
+test: lint typecheck
 	$(BIN)/python -m pytest
+
+## A quick loop: the tests without the slow marks (no lint, no type check).
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -m "not slow" -q
 
 ## Full pytest-benchmark suites; JSON saved under .benchmarks/.
 bench: $(STAMP)
 	$(BIN)/python -m pytest benchmarks --benchmark-only --benchmark-autosave
+
+## Save the full suites' results as the baseline bench-compare compares against.
+BENCH        ?= benchmarks
+BENCH_BASE   ?= .benchmarks/baseline.json
+BENCH_SLOWER ?= 25
+bench-baseline: $(STAMP)
+	mkdir -p $(dir $(BENCH_BASE))
+	$(BIN)/python -m pytest $(BENCH) --benchmark-only --benchmark-json=$(BENCH_BASE)
+
+## Run the full suites again and compare each benchmark's median with the baseline's:
+## the table shows both and their ratio; fails if one is more than BENCH_SLOWER % slower.
+bench-compare: $(STAMP)
+	$(BIN)/python -m pytest $(BENCH) --benchmark-only --benchmark-compare=$(BENCH_BASE) \
+		--benchmark-compare-fail=median:$(BENCH_SLOWER)% \
+		--benchmark-columns=median,min,max,rounds --benchmark-sort=name
 
 ## The paper's Fig. 3 alone (PNG + CSV in reports/).
 flask: $(STAMP)
@@ -39,6 +60,9 @@ notebooks: $(STAMP)
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
+
+typecheck: $(STAMP)
+	$(BIN)/mypy
 
 clean:
 	rm -rf $(VENV) reports .benchmarks

@@ -72,8 +72,11 @@ def suite(formulation: str, backend: str, **options: Any) -> tuple[Callable, Cal
     """The two benchmarks of a formulation/backend file: ``test_build`` and ``test_solve``.
 
     ``test_build`` times ``gb.compile`` on each case; ``test_solve`` times ``solve_many`` on
-    the case's wrenches and checks every solution. ``options`` go to ``gb.compile`` (J and K
-    default to this module's).
+    the case's wrenches, on a freshly compiled problem every round (the backends keep state
+    between solves: warm-started HiGHS and OSQP models, the fast backend's basis pool), and
+    checks every solution. ``options`` go to ``gb.compile`` (J and K default to this
+    module's). A file assigns them to names that carry the formulation and the backend
+    (``test_solve_socp_clarabel``), so that every benchmark's name says what it measures.
     """
     options = {"J": J, "K": K} | options
 
@@ -82,9 +85,12 @@ def suite(formulation: str, backend: str, **options: Any) -> tuple[Callable, Cal
         problem = run_bench(gb.compile, case.grasp, formulation, backend, **options)
         assert problem.build_time > 0
 
-    def test_solve(case: BenchCase, run_bench: Callable, benchmark: Any) -> None:
+    def test_solve(case: BenchCase, run_fresh: Callable, benchmark: Any) -> None:
         benchmark.group = f"solve {case.name}"
-        problem = gb.compile(case.grasp, formulation, backend, **options)
-        check_solutions(case, run_bench(problem.solve_many, case.wrenches))
+        solutions = run_fresh(
+            lambda: gb.compile(case.grasp, formulation, backend, **options),
+            lambda problem: problem.solve_many(case.wrenches),
+        )
+        check_solutions(case, solutions)
 
     return test_build, test_solve

@@ -9,6 +9,9 @@ import pytest
 
 from _bench_cases import CASES, BenchCase, full_mode, make_case
 
+FULL_ROUNDS = 10
+"""Rounds of a fresh-setup benchmark in full mode (each compiles its problem anew)."""
+
 
 @pytest.fixture(scope="session")
 def bench_full(request: pytest.FixtureRequest) -> bool:
@@ -30,6 +33,22 @@ def run_bench(benchmark: Any, bench_full: bool) -> Callable[..., Any]:
         if bench_full:
             return benchmark(fn, *args, **kwargs)
         return benchmark.pedantic(fn, args=args, kwargs=kwargs, rounds=1, iterations=1,
+                                  warmup_rounds=0)
+
+    return run
+
+
+@pytest.fixture
+def run_fresh(benchmark: Any, bench_full: bool) -> Callable[..., Any]:
+    """``run_fresh(setup, fn)``: benchmark ``fn(setup())`` with a fresh ``setup()`` per round.
+
+    For stateful objects (compiled problems warm-start from their previous solve): only
+    ``fn`` is timed, and every round starts from a new object. One round in short mode.
+    """
+
+    def run(setup: Callable[[], Any], fn: Callable[[Any], Any]) -> Any:
+        return benchmark.pedantic(fn, setup=lambda: ((setup(),), {}),
+                                  rounds=FULL_ROUNDS if bench_full else 1, iterations=1,
                                   warmup_rounds=0)
 
     return run

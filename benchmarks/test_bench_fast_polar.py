@@ -15,10 +15,10 @@ from _bench_cases import J, K, suite
 
 FORMULATION, BACKEND = "polar_lp", "fast"
 OPTIONS = {"J": J, "K": K}
-_, test_solve = suite(FORMULATION, BACKEND)
+_, test_solve_polar_lp_fast = suite(FORMULATION, BACKEND)
 
 
-def test_build(case, run_bench, benchmark):
+def test_build_polar_lp_fast(case, run_bench, benchmark):
     benchmark.group = f"build {case.name}"
     problem = run_bench(gb.compile, case.grasp, FORMULATION, BACKEND, **OPTIONS)
     assert problem.build_time > 0 and problem.route in ("facets", "active_set")
@@ -39,17 +39,21 @@ def _check_flask(solutions, reference):
 
 
 @pytest.mark.parametrize("method", ["auto", "facets", "active_set"])
-def test_flask_j10_solve_many(flask_j10, run_bench, benchmark, method):
+def test_polar_lp_fast_flask_j10_solve_many(flask_j10, run_fresh, benchmark, method):
     benchmark.group = "flask J=10 K=1, 300 wrenches"
     grasp, wrenches, reference = flask_j10
-    problem = gb.compile(grasp, FORMULATION, BACKEND, J=10, K=1, method=method)
-    solutions = run_bench(problem.solve_many, wrenches)
+    solutions = run_fresh(
+        lambda: gb.compile(grasp, FORMULATION, BACKEND, J=10, K=1, method=method),
+        lambda problem: problem.solve_many(wrenches),
+    )
     _check_flask(solutions, reference)
 
 
-def test_flask_j10_solve_one_by_one(flask_j10, run_bench, benchmark):
+def test_polar_lp_fast_flask_j10_solve_one_by_one(flask_j10, run_fresh, benchmark):
     benchmark.group = "flask J=10 K=1, 300 wrenches"
     grasp, wrenches, reference = flask_j10
-    problem = gb.compile(grasp, FORMULATION, BACKEND, J=10, K=1)
-    solutions = run_bench(lambda: [problem.solve(w) for w in wrenches])
+    solutions = run_fresh(
+        lambda: gb.compile(grasp, FORMULATION, BACKEND, J=10, K=1),
+        lambda problem: [problem.solve(w) for w in wrenches],
+    )
     _check_flask(solutions, reference)

@@ -2,4 +2,4 @@
 
 from _bench_cases import suite
 
-test_build, test_solve = suite("polar_lp", "highs")
+test_build_polar_lp_highs, test_solve_polar_lp_highs = suite("polar_lp", "highs")

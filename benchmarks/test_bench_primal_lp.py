@@ -2,4 +2,4 @@
 
 from _bench_cases import suite
 
-test_build, test_solve = suite("primal_lp", "highs")
+test_build_primal_lp_highs, test_solve_primal_lp_highs = suite("primal_lp", "highs")

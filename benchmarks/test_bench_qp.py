@@ -2,4 +2,4 @@
 
 from _bench_cases import suite
 
-test_build, test_solve = suite("qp", "qpsolvers", solver="osqp")
+test_build_qp_qpsolvers, test_solve_qp_qpsolvers = suite("qp", "qpsolvers", solver="osqp")

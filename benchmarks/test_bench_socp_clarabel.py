@@ -2,4 +2,4 @@
 
 from _bench_cases import suite
 
-test_build, test_solve = suite("socp", "clarabel")
+test_build_socp_clarabel, test_solve_socp_clarabel = suite("socp", "clarabel")

@@ -2,4 +2,4 @@
 
 from _bench_cases import suite
 
-test_build, test_solve = suite("socp", "cvxpy")
+test_build_socp_cvxpy, test_solve_socp_cvxpy = suite("socp", "cvxpy")

@@ -71,8 +71,10 @@ def _sweep_command(out: Path, *executor: str) -> list[str]:
 
 
 def _interrupt_mid_way(command: list[str], out: Path, sig: int) -> tuple[set[str], int]:
-    """Start ``command`` in a process group of its own, and send ``sig`` to the whole group
-    (as Ctrl-C at a terminal does) once some but not all tasks are stored.
+    """Start ``command`` in a process group of its own and signal the group mid-way.
+
+    ``sig`` goes to the whole group (as Ctrl-C at a terminal does) once some but not all
+    tasks are stored.
 
     Returns the keys stored before the signal and the exit code; checks that no worker
     process outlives the command.

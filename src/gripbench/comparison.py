@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 
 from .harness.timing import TimedPath, measure
-from .programs import backends, compile, formulations
+from .programs import backends, compile, formulations  # noqa: A004
 from .scenarios import whirling_flask
 
 __all__ = ["COLUMNS", "compare_on_flask", "summarize_comparison"]

@@ -51,7 +51,7 @@ class Contact:
 
     position: np.ndarray
     normal: np.ndarray
-    tangent: np.ndarray | None = None
+    tangent: Any = None  # an ndarray after __post_init__ (default_tangent when None)
     model: ContactModel = field(kw_only=True)
 
     def __post_init__(self) -> None:
@@ -95,7 +95,7 @@ class Contact:
         return np.vstack([top, bottom])
 
     def moved(self, rotation: Any, translation: Any) -> Contact:
-        """This contact after the rigid motion ``x -> R x + p`` of the object frame."""
+        """The contact after the rigid motion ``x -> R x + p`` of the object frame."""
         R = as_finite_array(rotation, (3, 3), "rotation")
         p = as_finite_array(translation, (3,), "translation")
         return Contact(

@@ -1,4 +1,4 @@
-"""Newton-Euler dynamics of a rigid body: the wrench a hand must supply to move it.
+r"""Newton-Euler dynamics of a rigid body: the wrench a hand must supply to move it.
 
 For a body of mass ``M`` and inertia tensor ``I`` (about its mass centre, in body axes)
 whose body frame sits at the mass centre, with orientation ``R`` (body to world), body

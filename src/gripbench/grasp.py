@@ -206,33 +206,31 @@ class Grasp:
     @classmethod
     def from_arrays(
         cls,
-        positions: Sequence,
-        normals: Sequence,
-        models: Sequence | Any,
+        positions: Any,
+        normals: Any,
+        models: Sequence[ContactModel] | ContactModel,
         tangents: Sequence | None = None,
     ) -> Grasp:
         """Build a grasp from stacked arrays; ``models`` may be one model for all contacts."""
         try:
-            positions = np.asarray(positions, dtype=float)
-            normals = np.asarray(normals, dtype=float)
+            pos = np.asarray(positions, dtype=float)
+            nrm = np.asarray(normals, dtype=float)
         except (TypeError, ValueError) as exc:
             raise InputError(
                 f"positions and normals must be numeric (m, 3) arrays: {exc}"
             ) from exc
-        if positions.ndim != 2 or positions.shape != normals.shape or positions.shape[1] != 3:
+        if pos.ndim != 2 or pos.shape != nrm.shape or pos.shape[1] != 3:
             raise InputError(
-                f"positions and normals must both be (m, 3), got {positions.shape} and "
-                f"{normals.shape}"
+                f"positions and normals must both be (m, 3), got {pos.shape} and {nrm.shape}"
             )
-        m = len(positions)
-        if not isinstance(models, (list, tuple)):
-            models = [models] * m
-        if len(models) != m:
-            raise InputError(f"need {m} contact models, got {len(models)}")
-        tangents = [None] * m if tangents is None else list(tangents)
-        if len(tangents) != m:
-            raise InputError(f"need {m} tangents, got {len(tangents)}")
+        m = len(pos)
+        model_list: list[Any] = list(models) if isinstance(models, (list, tuple)) else [models] * m
+        if len(model_list) != m:
+            raise InputError(f"need {m} contact models, got {len(model_list)}")
+        tangent_list: list[Any] = [None] * m if tangents is None else list(tangents)
+        if len(tangent_list) != m:
+            raise InputError(f"need {m} tangents, got {len(tangent_list)}")
         return cls(
             Contact(position=p, normal=n, tangent=o, model=mdl)
-            for p, n, o, mdl in zip(positions, normals, tangents, models)
+            for p, n, o, mdl in zip(pos, nrm, tangent_list, model_list)
         )

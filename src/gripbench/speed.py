@@ -1,4 +1,4 @@
-"""The speed study: does the linearized DFD earn its place against the exact SOCP?
+"""The speed study: whether the linearized DFD earns its place against the exact SOCP.
 
 Every path is timed through gripbench's own API with the one timing method of
 :mod:`gripbench.harness.timing` (warm-up, rotating order, collector paused inside each

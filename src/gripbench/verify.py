@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from .contact_models import ContactModel
 from .errors import InputError
 from .grasp import Grasp
 from .validation import as_wrench, as_wrench_array
@@ -190,9 +191,9 @@ def verify_forces(
     )
 
 
-def _model_groups(grasp: Grasp) -> list[tuple[object, np.ndarray]]:
+def _model_groups(grasp: Grasp) -> list[tuple[ContactModel, np.ndarray]]:
     """Contacts grouped by (equal) contact model: [(model, contact indices)]."""
-    groups: dict[object, list[int]] = {}
+    groups: dict[ContactModel, list[int]] = {}
     for idx, model in enumerate(grasp.models):
         groups.setdefault(model, []).append(idx)
     return [(model, np.array(idx)) for model, idx in groups.items()]

@@ -78,6 +78,7 @@ def ring_vertices(J: int, mu: float, mu_spin: float, k: int, K: int) -> np.ndarr
 
 
 def tangential_norm(f: np.ndarray) -> np.ndarray:
+    """The magnitude ``||(f_o, f_t)||`` of the tangential force of forces (..., 4)."""
     return np.hypot(f[..., 1], f[..., 2])
 
 
@@ -89,6 +90,7 @@ def radial_unit(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def as_directions(directions: Any) -> np.ndarray:
+    """Directions ``c`` as an (..., 3) array; (..., 2) rows get ``c_3 = 0``."""
     a = np.asarray(directions, dtype=float)
     if a.ndim == 0 or a.shape[-1] not in (2, 3):
         raise InputError(f"support directions need shape (..., 3), got {a.shape}")

@@ -58,9 +58,9 @@ class SoftFinger(ContactModel):
         self,
         mu: float,
         mu_s: float,
-        model: Literal["linear", "elliptical"] | None = None,
+        model: str | None = None,
         *,
-        friction: Literal["linear", "elliptical"] | None = None,
+        friction: str | None = None,
     ) -> None:
         if model is not None and friction is not None and model != friction:
             raise InputError(f"SoftFinger got model={model!r} and friction={friction!r}")

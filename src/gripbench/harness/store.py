@@ -24,7 +24,7 @@ import csv
 import io
 import os
 import re
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -39,7 +39,7 @@ __all__ = ["ResultStore"]
 _DTYPES = {"int": "int64", "float": "float64", "bool": "bool", "str": "object"}
 
 
-def _frame(rows: list[Mapping[str, Any]], columns: Mapping[str, str]) -> pd.DataFrame:
+def _frame(rows: Sequence[Mapping[str, Any]], columns: Mapping[str, str]) -> pd.DataFrame:
     """Rows as a DataFrame with the declared column types, built once."""
     data = {}
     for name, kind in columns.items():
@@ -49,7 +49,7 @@ def _frame(rows: list[Mapping[str, Any]], columns: Mapping[str, str]) -> pd.Data
                 [np.nan if v is None or v == "" else float(v) for v in values], dtype=float
             )
         elif kind == "int":
-            data[name] = np.array([int(v) for v in values], dtype=np.int64)
+            data[name] = np.array([int(v) for v in values], dtype=np.int64)  # type: ignore[arg-type]
         elif kind == "bool":
             data[name] = np.array([_as_bool(v) for v in values], dtype=bool)
         else:
@@ -255,8 +255,11 @@ class ResultStore:
         return self._complete(self._raw()).reset_index(drop=True)
 
     def done_keys(self, include_failed: bool = False) -> set[str]:
-        """Keys of the tasks stored whole; those that failed (status ``error``) only with
-        ``include_failed`` (so that a resumed sweep tries them again)."""
+        """Keys of the tasks stored whole.
+
+        Those that failed (status ``error``) only with ``include_failed``, so that a
+        resumed sweep tries them again.
+        """
         rows = self._complete(self._raw())
         if rows.empty:
             return set()

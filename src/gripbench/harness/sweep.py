@@ -193,6 +193,7 @@ def _typed(data: dict[str, Any], key: str, default: Any, kind: type, words: str)
 
 
 def parse_methods(values: Sequence[Any] | None) -> tuple[Method, ...] | None:
+    """Methods from ``"formulation[/backend[/solver]]"`` strings or mappings (None: all)."""
     if values is None:
         return None
     out: list[Method] = []

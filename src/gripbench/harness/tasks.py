@@ -344,6 +344,7 @@ def _row(
         exact = float(ref.total_normal_force)
         row["exact_optimum"] = exact
         if sol is not None and sol.found and exact > 0:
+            assert sol.forces is not None and ref.forces is not None  # found: forces kept
             row["rel_error"] = (float(sol.total_normal_force) - exact) / exact
             diff = np.linalg.norm(sol.forces - ref.forces, axis=1).max()
             row["force_diff"] = float(diff) / exact

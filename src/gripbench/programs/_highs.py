@@ -55,7 +55,7 @@ def _new_highs() -> highspy.Highs:
 
 
 def map_model_status(status: highspy.HighsModelStatus) -> Status:
-    """gripbench status for a HiGHS model status (anything unexpected is a failure)."""
+    """The gripbench status for a HiGHS model status (anything unexpected is a failure)."""
     return _STATUS.get(status, Status.SOLVER_FAILED)
 
 

@@ -189,6 +189,7 @@ class FastPolarLP(CompiledProblem):
 
     @property
     def solver(self) -> str:
+        """The solver that runs (see :attr:`CompiledProblem.solver`)."""
         return self._route.solver
 
     @property

@@ -93,6 +93,7 @@ class PolarLP(CompiledProblem):
 
     @property
     def solver(self) -> str:
+        """The solver that runs (see :attr:`CompiledProblem.solver`)."""
         return "highs"
 
     def _solve(self, w_ext: np.ndarray) -> RawResult:

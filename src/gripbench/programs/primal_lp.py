@@ -58,6 +58,7 @@ class PrimalLP(CompiledProblem):
 
     @property
     def solver(self) -> str:
+        """The solver that runs (see :attr:`CompiledProblem.solver`)."""
         return "highs"
 
     def _solve(self, w_ext: np.ndarray) -> RawResult:

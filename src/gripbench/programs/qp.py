@@ -166,6 +166,7 @@ class MinNormQP(CompiledProblem):
 
     @property
     def solver(self) -> str:
+        """The solver that runs (see :attr:`CompiledProblem.solver`)."""
         return self.qp_solver
 
     def _solve(self, w_ext: np.ndarray) -> RawResult:

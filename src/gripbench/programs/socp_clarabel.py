@@ -47,7 +47,7 @@ _STATUS = {
 
 
 def map_clarabel_status(status: Any) -> Status:
-    """gripbench status for a ``clarabel.SolverStatus`` (anything unexpected is a failure).
+    """The gripbench status for a ``clarabel.SolverStatus`` (anything unexpected is a failure).
 
     ``DualInfeasible`` cannot occur for a bounded objective such as ``sum f_n >= 0`` and is
     a failure like the iteration and time limits and numerical errors.
@@ -127,6 +127,7 @@ class ClarabelSOCP(CompiledProblem):
 
     @property
     def solver(self) -> str:
+        """The solver that runs (see :attr:`CompiledProblem.solver`)."""
         return "clarabel"
 
     def _solve(self, w_ext: np.ndarray) -> RawResult:

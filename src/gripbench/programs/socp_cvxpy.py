@@ -33,8 +33,8 @@ _STATUS = {
 
 
 def map_cvxpy_status(status: str | None) -> Status:
-    """gripbench status for a cvxpy problem status (anything unexpected is a failure)."""
-    return _STATUS.get(status, Status.SOLVER_FAILED)
+    """The gripbench status for a cvxpy problem status (anything unexpected is a failure)."""
+    return Status.SOLVER_FAILED if status is None else _STATUS.get(status, Status.SOLVER_FAILED)
 
 
 class CvxpySOCP(CompiledProblem):
@@ -87,6 +87,7 @@ class CvxpySOCP(CompiledProblem):
 
     @property
     def solver(self) -> str:
+        """The solver that runs (see :attr:`CompiledProblem.solver`)."""
         return "clarabel"
 
     def _solve(self, w_ext: np.ndarray) -> RawResult:

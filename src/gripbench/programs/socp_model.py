@@ -96,8 +96,11 @@ class SOCPModel:
     blocks: tuple[ConeBlock, ...]
 
     def equilibrium_row_scale(self) -> np.ndarray:
-        """Row norms of ``G E`` (1 for a zero row): dividing both sides of the equilibrium
-        by them leaves it unchanged and makes force and torque rows weigh alike."""
+        """Row norms of ``G E`` (1 for a zero row).
+
+        Dividing both sides of the equilibrium by them leaves it unchanged and makes force
+        and torque rows weigh alike.
+        """
         scale = np.linalg.norm(self.equilibrium, axis=1)
         scale[scale == 0] = 1.0
         return scale

@@ -42,7 +42,7 @@ units of the paper's Fig. 3. Kinematic helpers (:meth:`WhirlingFlask.mass_centre
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -125,7 +125,7 @@ class WhirlingFlask:
         The three soft-finger contacts in the body frame (mm).
     """
 
-    model: Literal["linear", "elliptical"] = "linear"
+    model: str = "linear"
     mu: float = 0.2
     mu_s: float = 0.4
     inertia: np.ndarray | None = None
@@ -245,7 +245,7 @@ class WhirlingFlask:
 
 
 def whirling_flask(
-    model: Literal["linear", "elliptical"] = "linear",
+    model: str = "linear",
     mu: float = 0.2,
     mu_s: float = 0.4,
     inertia: Any = None,

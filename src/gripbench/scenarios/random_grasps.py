@@ -24,7 +24,9 @@ same for every resolution).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -115,7 +117,7 @@ def _tilt(rng: np.random.Generator, n: np.ndarray, max_angle: np.ndarray) -> np.
     return _unit(out)
 
 
-def _check_range(name: str, bounds: tuple[float, float], low: float) -> tuple[float, float]:
+def _check_range(name: str, bounds: Sequence[float], low: float) -> tuple[float, float]:
     lo, hi = (float(b) for b in bounds)
     if not (np.isfinite(lo) and np.isfinite(hi)) or lo < low or hi < lo:
         raise InputError(f"{name} must be (low, high) with {low} <= low <= high, got {bounds}")
@@ -150,8 +152,8 @@ def random_geometry(
     *,
     models: tuple[str, ...] = ("linear",),
     radius: float = 1.0,
-    mu_range: tuple[float, float] = (0.2, 0.8),
-    mu_s_range: tuple[float, float] = (0.01, 0.1),
+    mu_range: Sequence[float] = (0.2, 0.8),
+    mu_s_range: Sequence[float] = (0.01, 0.1),
     tilt: float = 0.5,
     closure_J: int = 4,
     closure: str = "linearized",
@@ -215,7 +217,7 @@ def random_geometry(
 
 
 def random_grasp(
-    m: int, rng: np.random.Generator, model: str = "linear", **options: object
+    m: int, rng: np.random.Generator, model: str = "linear", **options: Any
 ) -> Grasp:
     """A random force-closure grasp of ``m`` contacts (see :func:`random_geometry`).
 

@@ -2,4 +2,4 @@
 
 from _bench_cases import suite
 
-test_build, test_solve = suite("socp", "batch")
+test_build_socp_batch, test_solve_socp_batch = suite("socp", "batch")

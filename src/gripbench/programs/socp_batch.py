@@ -94,6 +94,7 @@ class BatchSOCP(CompiledProblem):
 
     @property
     def solver(self) -> str:
+        """The solver that runs (see :attr:`CompiledProblem.solver`)."""
         return "numpy-ipm"
 
     def fallback_solver(self) -> ClarabelSOCP:

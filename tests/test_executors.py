@@ -200,7 +200,7 @@ def test_an_abandoned_map_leaves_the_process_executor_usable(
 def test_existing_scheduler_is_used_and_left_running(dask_executor: DaskExecutor) -> None:
     address = dask_executor.client.scheduler.address
     with make_executor("dask", scheduler=address) as executor:
-        assert address in executor.describe()
+        assert address in repr(executor)
         assert executor.n_workers == 2
         assert sorted(executor.map_unordered(funcs.square, range(10))) == [
             x * x for x in range(10)

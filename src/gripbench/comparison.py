@@ -92,7 +92,8 @@ def compare_on_flask(
         problems = [
             compile(flask.grasp, f, b, J=J, K=K, **options.get((f, b), {})) for f, b in chosen
         ]
-        paths = [TimedPath(str(k), "single", (lambda p=p: p)) for k, p in enumerate(problems)]
+        paths = [TimedPath(str(k), "single", (lambda p=p: p))  # type: ignore[misc]
+                 for k, p in enumerate(problems)]
         for block in measure(paths, wrenches, rounds=1, warmup=1, chunk=1):
             idx = block.start
             sol = block.solutions[0]

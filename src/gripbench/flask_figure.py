@@ -34,7 +34,7 @@ _PANELS = (
 
 
 def solve_flask(
-    model: Literal["linear", "elliptical"] = "linear",
+    model: str = "linear",
     J: int = 10,
     K: int = 1,
     n_points: int = 300,

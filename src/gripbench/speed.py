@@ -253,7 +253,7 @@ def flask_speed_ratio(
     _, wrenches = flask.trajectory(n_points=n_points)
     samples = measure_paths(flask.grasp, wrenches, J=J, K=K, repeats=repeats)
     table = summarize(samples)
-    fc = compile_problem(flask.grasp, "polar_lp", "fast", J=J, K=K).facet_counts
+    fc = compile_problem(flask.grasp, "polar_lp", "fast", J=J, K=K).facet_counts  # type: ignore[attr-defined]
     setup = {"model": model, "J": J, "K": K, "n_points": n_points, "rounds": repeats}
     for key in ("n_faces", "n_simplices", "max_face_size", "n_primitives"):
         setup[key] = fc.get(key)

@@ -86,20 +86,20 @@ def format_flask(table: pd.DataFrame) -> str:
 
 
 def _crossover_sentence(co: dict[str, Any]) -> str:
-    faster = co.get("active_set_faster_from")
+    faster: Any = co.get("active_set_faster_from")
     per_wrench = (
         f"per wrench, the active set is faster from N = {int(faster)} primitive wrenches"
         if pd.notna(faster)
         else "per wrench, the facet table is faster at every size where both were timed"
     )
-    upto = co.get("facets_faster_up_to")
+    upto: Any = co.get("facets_faster_up_to")
     if pd.notna(upto):
         per_wrench += f" (facet table faster up to N = {int(upto)})"
-    cheaper = co.get("facets_cheaper_incl_build_up_to")
+    cheaper: Any = co.get("facets_cheaper_incl_build_up_to")
     incl = (f"the facet table is cheaper up to N = {int(cheaper)}" if pd.notna(cheaper)
             else "the active set is cheaper at every size")
     return (f"Crossover: {per_wrench}; counting the build time into one trajectory of "
-            f"{int(co.get('n_points'))} wrenches, {incl} ({co.get('note')}).")
+            f"{int(co['n_points'])} wrenches, {incl} ({co.get('note')}).")
 
 
 def speed_markdown(tables: dict[str, pd.DataFrame]) -> str:

@@ -129,7 +129,7 @@ def _facet_counts(grasp: Grasp, J: int, K: int) -> dict:
     """Facet statistics of the fast backend's facet route (or why there are none)."""
     try:
         return compile_problem(grasp, "polar_lp", "fast", J=J, K=K,
-                               method="facets").facet_counts
+                               method="facets").facet_counts  # type: ignore[attr-defined]
     except GripbenchError as exc:  # Qhull trouble is a finding, not a crash of the study
         return {"facet_error": str(exc).splitlines()[0][:120]}
 

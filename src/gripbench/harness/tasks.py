@@ -256,7 +256,7 @@ def run_task(task: Task) -> list[dict[str, Any]]:
     # paths take turns block by block (harness.timing), the exact reference solved once
     unique = list({id(s): s for s in [*slots, *refs.values()] if s.problem is not None}
                   .values())
-    paths = [TimedPath(f"{k}:{mode}", mode, (lambda p=slot.problem: p))
+    paths = [TimedPath(f"{k}:{mode}", mode, (lambda p=slot.problem: p))  # type: ignore[misc]
              for k, slot in enumerate(unique) for mode in task.modes]
     blocks = measure(paths, task.wrenches, rounds=1, warmup=1, chunk=TIMING_CHUNK)
     sols: dict[tuple[int, str], list] = {}

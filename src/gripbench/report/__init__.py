@@ -121,7 +121,7 @@ def _render_results(source: Path, out: Path) -> tuple[str, RenderContext]:
         raise GripbenchError(f"{source} holds no result rows")
     manifest = {"studies": {"bench": {"config": {"results": str(source.name)}}}}
     ctx = RenderContext(out, source.parent, manifest)
-    parts = [f"## The sweep in {source.name}", "",
+    parts: list[str | None] = [f"## The sweep in {source.name}", "",
              f"{len(rows)} rows: scenarios {', '.join(sorted(rows['scenario'].unique()))}; "
              f"methods {', '.join(sorted(rows['method'].unique()))}; modes "
              f"{', '.join(sorted(rows['mode'].astype(str).unique()))}."]

@@ -91,7 +91,7 @@ def _speed(t: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
 
 
 def nesting_check(results: pd.DataFrame, method: str = ERROR_METHOD) -> dict[str, Any]:
-    """Wrench-by-wrench: do refinements of (J, K) ever raise the LP optimum?
+    """Wrench-by-wrench: whether refinements of (J, K) ever raise the LP optimum.
 
     Over every pair of resolutions ``(J, K) -> (J', K')`` with ``J' >= J``, ``K' >= K``
     of the flask and random rows of ``method``: ``nested_rises`` counts wrenches whose

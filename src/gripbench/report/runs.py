@@ -168,7 +168,7 @@ def run_fig3(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
 
 # -- geometry ------------------------------------------------------------------------------
 def run_geometry(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
-    """rho and the volume fraction per model, J and K (grasp-independent)."""
+    """The inscribed ratio rho and the volume fraction per model, J and K (grasp-independent)."""
     models = {
         "hard": HardFinger(0.2),
         "soft-linear": SoftFinger(0.2, 0.4, "linear"),
@@ -260,6 +260,6 @@ def _face_rank(grasp: Grasp, J: int, K: int, w_ext: np.ndarray) -> int:
     lin = grasp.linearize(J, K)
     problem = compile_problem(grasp, "polar_lp", J=J, K=K)
     problem.solve(w_ext)
-    u = problem.lp.primal()
+    u = problem.lp.primal()  # type: ignore[attr-defined]  # the polar LP's kept HiGHS model
     face = active_face(lin.W, u, problem.tolerances.active)
     return int(np.linalg.matrix_rank(lin.W[:, face]))

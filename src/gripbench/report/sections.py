@@ -65,7 +65,7 @@ def render_flask_facts(tables: dict[str, pd.DataFrame], ctx: RenderContext) -> s
 
 
 def render_geometry(tables: dict[str, pd.DataFrame], ctx: RenderContext) -> str:
-    """rho and the volume fraction of the linearized sections."""
+    """The inscribed ratio rho and the volume fraction of the linearized sections."""
     geo = tables["geometry"]
     parts = ["## Geometry of the linearization (no grasp involved)", "",
              "rho: the largest rho with rho S inside the polytope P of eq. (9); volume: "

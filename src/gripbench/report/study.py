@@ -32,6 +32,7 @@ from __future__ import annotations
 import datetime as _dt
 import importlib
 import importlib.metadata
+import importlib.util
 import json
 import os
 import platform

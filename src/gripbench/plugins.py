@@ -136,10 +136,10 @@ def _register_entry_point(kind: str, ep: metadata.EntryPoint) -> None:
 
         if not (inspect.isclass(obj) and issubclass(obj, CompiledProblem)):
             raise PluginError(f"the {where} is neither a module nor a CompiledProblem class")
-        formulation = getattr(obj, "formulation", None)
-        backend = getattr(obj, "backend", None)
-        if not isinstance(formulation, str) or not isinstance(backend, str):
+        names = (getattr(obj, "formulation", None), getattr(obj, "backend", None))
+        if not all(isinstance(name, str) for name in names):
             raise PluginError(f"the {where} names a class without formulation/backend names")
+        formulation, backend = str(names[0]), str(names[1])
         _register(where, register(formulation, backend), obj)
     elif kind == "scenarios":
         from .scenarios.registry import register_scenario

@@ -222,7 +222,7 @@ def _closed_form(name: str) -> np.ndarray:
 
 @cache
 def _exact_optima(name: str) -> np.ndarray:
-    from ..programs import compile
+    from ..programs import compile  # noqa: A004
 
     if name in CLOSED_FORM:
         return _closed_form(name)
@@ -233,7 +233,7 @@ def _exact_optima(name: str) -> np.ndarray:
 
 @cache
 def _lp_optima(name: str, J: int, K: int) -> np.ndarray:
-    from ..programs import compile
+    from ..programs import compile  # noqa: A004
 
     if name in CLOSED_FORM:
         return _closed_form(name)

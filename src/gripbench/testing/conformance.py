@@ -148,7 +148,7 @@ def _check_case(
     case: ReferenceCase, formulation: str, backend: str | None, kind: str, rtol: float,
     options: dict[str, Any],
 ) -> list[Check]:
-    from ..programs import compile
+    from ..programs import compile  # noqa: A004
 
     J, K = options.pop("J", case.J), options.pop("K", case.K)
     name = case.name
@@ -175,7 +175,9 @@ def _check_case(
     missing = np.flatnonzero(expected & ~found)
     bad = []
     for i in np.flatnonzero(found):
-        check = verify_forces(case.grasp, case.wrenches[i], sols[i].forces,
+        forces = sols[i].forces
+        assert forces is not None  # found
+        check = verify_forces(case.grasp, case.wrenches[i], forces,
                               sols[i].coefficients, problem.tolerances)
         if not check.ok:
             bad.append(f"{i}: {'; '.join(check.reasons)}")

@@ -313,7 +313,8 @@ def grasp_quality(
     if exact:
         groups = [np.vstack([g, _seed_points(grasp, M, combine, i)]) for i, g in enumerate(groups)]
     bracket = bracket_min_support(
-        groups, oracle, combine=combine, tol=tol, exact_model=not exact, max_boxes=max_boxes,
+        groups, oracle, combine=combine,  # type: ignore[arg-type]  # "max" or "sum", set above
+        tol=tol, exact_model=not exact, max_boxes=max_boxes,
     )
     return _from_bracket(bracket, metric, J, K, L, exact, tol)
 

@@ -161,13 +161,13 @@ def backends(formulation: str) -> list[str]:
 
 
 def default_backend(formulation: str) -> str:
-    """The backend used when none is named."""
+    """Return the backend used when none is named."""
     _lookup(formulation)
     return _DEFAULT_BACKEND[formulation]
 
 
 def backend_class(formulation: str, backend: str | None = None) -> type[CompiledProblem]:
-    """The :class:`CompiledProblem` subclass of a backend, importing its module if needed.
+    """Return the :class:`CompiledProblem` subclass of a backend, importing its module if needed.
 
     Raises
     ------
@@ -184,7 +184,7 @@ def backend_class(formulation: str, backend: str | None = None) -> type[Compiled
 
 
 def options_of(formulation: str, backend: str | None = None) -> list[str]:
-    """The keyword options a (formulation, backend) accepts (``J``, ``K``, ...)."""
+    """List the keyword options a (formulation, backend) accepts (``J``, ``K``, ...)."""
     params = inspect.signature(backend_class(formulation, backend).__init__).parameters
     return [p.name for p in params.values() if p.kind is inspect.Parameter.KEYWORD_ONLY]
 

@@ -148,7 +148,7 @@ def _pairs_as_soc2(D: np.ndarray, kinds: list[tuple[str, int]]) -> tuple[np.ndar
 
 
 def conic_data(model: SOCPModel) -> ConicData:
-    """The padded standard conic form of a grasp's exact model.
+    """Build the padded standard conic form of a grasp's exact model.
 
     Parameters
     ----------
@@ -297,7 +297,7 @@ def solve_conic_batch(
 
 
 def _sign(d: int) -> np.ndarray:
-    """The diagonal of ``J = diag(1, -1, ..., -1)`` as a (d, 1, 1) column."""
+    """Return the diagonal of ``J = diag(1, -1, ..., -1)`` as a (d, 1, 1) column."""
     out = -np.ones((d, 1, 1))
     out[0] = 1.0
     return out
@@ -552,7 +552,7 @@ def _record(out: dict[str, np.ndarray], it: _Iterate, res: dict[str, np.ndarray]
 
 def _iterate(data: ConicData, b: np.ndarray, index: np.ndarray, tol: float, max_iter: int,
              out: dict[str, np.ndarray]) -> None:
-    """The homogeneous interior-point iterations for unit right-hand sides ``b`` (r, n)."""
+    """Run the homogeneous interior-point iterations for unit right-hand sides ``b`` (r, n)."""
     AT = np.ascontiguousarray(data.A.T)
     sign = _sign(data.d)
     nu = data.q + 1

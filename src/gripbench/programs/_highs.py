@@ -35,7 +35,7 @@ _banner_shown = False
 
 
 def _new_highs() -> highspy.Highs:
-    """A silent ``highspy.Highs`` (the first of the process built with stdout muted)."""
+    """Make a silent ``highspy.Highs`` (the first of the process built with stdout muted)."""
     global _banner_shown
     if _banner_shown:
         highs = highspy.Highs()
@@ -55,7 +55,7 @@ def _new_highs() -> highspy.Highs:
 
 
 def map_model_status(status: highspy.HighsModelStatus) -> Status:
-    """The gripbench status for a HiGHS model status (anything unexpected is a failure)."""
+    """Map a HiGHS model status to a gripbench status (anything unexpected is a failure)."""
     return _STATUS.get(status, Status.SOLVER_FAILED)
 
 

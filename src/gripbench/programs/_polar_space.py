@@ -92,7 +92,7 @@ class RouteBatch:
 
     @classmethod
     def start(cls, X: np.ndarray, bases: np.ndarray, U: np.ndarray, code: int) -> RouteBatch:
-        """A batch whose every wrench is answered by ``code`` until told otherwise."""
+        """Start a batch whose every wrench is answered by ``code`` until told otherwise."""
         n = len(X)
         return cls(X, bases, U, np.full(n, code, dtype=np.int8), np.zeros(n, dtype=np.int64))
 

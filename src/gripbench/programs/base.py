@@ -195,7 +195,7 @@ class CompiledProblem(metaclass=_TimedBuild):
         return self.backend
 
     def wrench_scale(self, wrenches: np.ndarray) -> np.ndarray:
-        """The force unit of each wrench: ``max(max_k |F_k|, max_k |T_k| / L)``, shape (n,).
+        """Return the force unit of each wrench: ``max(max_k |F_k|, max_k |T_k| / L)``, shape (n,).
 
         ``L`` is the largest distance of a contact from the object origin (1 if all sit at
         it), so the scale does not depend on the length unit; maxima of absolute values
@@ -216,7 +216,7 @@ class CompiledProblem(metaclass=_TimedBuild):
         return wrenches / units[:, None], units
 
     def _zero_result(self) -> RawResult:
-        """The zero wrench's answer: zero forces (and zero coefficients where there are)."""
+        """Return the zero wrench's answer: zero forces (and zero coefficients where there are)."""
         lin = getattr(self, "lin", None)
         return RawResult(
             Status.OPTIMAL,
@@ -242,7 +242,7 @@ class CompiledProblem(metaclass=_TimedBuild):
         return RawBatch.from_results(results, self.grasp.m, backend_time=times)
 
     def _solve_some(self, wrenches: np.ndarray, zero: np.ndarray) -> RawBatch:
-        """The batch hook on the nonzero wrenches; zero forces for the zero ones."""
+        """Run the batch hook on the nonzero wrenches; give zero forces for the zero ones."""
         rows = np.flatnonzero(~zero)
         sub = self._solve_batch(wrenches[rows]) if rows.size else None
         results = [self._zero_result() for _ in range(len(wrenches))]
@@ -373,7 +373,7 @@ class CompiledProblem(metaclass=_TimedBuild):
         reasons: Callable[[], tuple[str, ...]] | None = None,
         solver: str | None = None,
     ) -> Solution:
-        """The one place Solutions are made: found only if the backend succeeded and passed.
+        """Build a Solution (made only here): found only if the backend succeeded and passed.
 
         ``verdict`` is ``(ok, total_normal_force, residual, cone_violation)`` of the forces
         (None when there are none to check), ``reasons`` says why they were rejected;
@@ -424,6 +424,7 @@ class CompiledProblem(metaclass=_TimedBuild):
         )
 
     def __repr__(self) -> str:
+        """Show the backend class, its grasp, J, K and build time."""
         return (
             f"{type(self).__name__}(grasp={self.grasp!r}, J={self.J}, K={self.K}, "
             f"build_time={self.build_time:.3g}s)"
@@ -437,7 +438,7 @@ def _row(check: BatchVerification, i: int) -> tuple[bool, float, float, float]:
 
 
 def _scatter(sub: BatchVerification, rows: np.ndarray, n: int) -> BatchVerification:
-    """A verification of some rows of a batch, placed at those rows of an n-row batch."""
+    """Place a verification of some rows of a batch at those rows of an n-row batch."""
 
     def put(values: np.ndarray, fill: float | bool) -> np.ndarray:
         out = np.full(n, fill, dtype=values.dtype)

@@ -155,7 +155,7 @@ class FastPolarLP(CompiledProblem):
 
     # ------------------------------------------------------------------ set-up
     def _facet_table(self, method: str, qhull_options: str) -> FacetTable | None:
-        """The facet table when the route is ``facets``; None (and why) otherwise."""
+        """Return the facet table when the route is ``facets``; None (and why) otherwise."""
         if method == "active_set":
             return None
         if method == "auto" and predicted_facet_build(self.n_prim) > AUTO_BUILD_BUDGET:

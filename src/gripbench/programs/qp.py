@@ -50,7 +50,7 @@ _SCS_STATUS = {
 
 
 def default_solver_options(solver: str) -> dict[str, Any]:
-    """Settings gripbench uses for ``solver`` unless overridden (tight for OSQP)."""
+    """Return the settings gripbench uses for ``solver`` unless overridden (tight for OSQP)."""
     if solver == "osqp":
         import osqp
 
@@ -67,7 +67,7 @@ ZERO_ROW = 1e-12
 
 
 def centroid_shift(grasp: Grasp) -> np.ndarray:
-    """The 6 x 6 map ``[F; T] -> [F; T - c x F]``: torques about the contacts' centroid."""
+    """Return the 6 x 6 map ``[F; T] -> [F; T - c x F]``: torques about the contacts' centroid."""
     c = np.mean([contact.position for contact in grasp.contacts], axis=0)
     skew = np.array([[0.0, -c[2], c[1]], [c[2], 0.0, -c[0]], [-c[1], c[0], 0.0]])
     shift = np.eye(6)

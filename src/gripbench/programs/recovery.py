@@ -30,12 +30,12 @@ __all__ = ["active_face", "recover_nnls", "recover_pinv"]
 
 
 def active_face(W: np.ndarray, u: np.ndarray, tol: float) -> np.ndarray:
-    """Indices of the primitive wrenches on the supporting hyperplane ``u^T w = 1``."""
+    """Return the indices of the primitive wrenches on the supporting hyperplane ``u^T w = 1``."""
     return np.flatnonzero(W.T @ u >= 1.0 - tol)
 
 
 def recover_pinv(W: np.ndarray, face: np.ndarray, w_ext: np.ndarray) -> np.ndarray:
-    """The paper's eq. (20): ``lambda_1 = -pinv(W_1) w_ext``, ``lambda_2 = 0``."""
+    """Recover by the paper's eq. (20): ``lambda_1 = -pinv(W_1) w_ext``, ``lambda_2 = 0``."""
     lam = np.zeros(W.shape[1])
     if face.size:
         lam[face] = -np.linalg.pinv(W[:, face]) @ w_ext

@@ -98,7 +98,7 @@ class BatchSOCP(CompiledProblem):
         return "numpy-ipm"
 
     def fallback_solver(self) -> ClarabelSOCP:
-        """The kept Clarabel solver of the fallback (built on first use)."""
+        """Return the kept Clarabel solver of the fallback (built on first use)."""
         if self._clarabel is None:
             self._clarabel = ClarabelSOCP(self.grasp, J=self.J, K=self.K,
                                           tolerances=self.tolerances,
@@ -164,7 +164,7 @@ _UNBALANCEABLE = "the grasp cannot balance this wrench (Farkas certificate)"
 
 
 def _certificate(res: BatchResult, i: int) -> dict[str, Any]:
-    """The certificate numbers of wrench ``i`` as ``extras`` entries."""
+    """Return the certificate numbers of wrench ``i`` as ``extras`` entries."""
     return {
         "primal_residual": float(res.primal_residual[i]),
         "dual_residual": float(res.dual_residual[i]),

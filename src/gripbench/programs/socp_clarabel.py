@@ -47,7 +47,7 @@ _STATUS = {
 
 
 def map_clarabel_status(status: Any) -> Status:
-    """The gripbench status for a ``clarabel.SolverStatus`` (anything unexpected is a failure).
+    """Map a ``clarabel.SolverStatus`` to a gripbench status (anything unexpected is a failure).
 
     ``DualInfeasible`` cannot occur for a bounded objective such as ``sum f_n >= 0`` and is
     a failure like the iteration and time limits and numerical errors.

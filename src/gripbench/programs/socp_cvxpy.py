@@ -33,7 +33,7 @@ _STATUS = {
 
 
 def map_cvxpy_status(status: str | None) -> Status:
-    """The gripbench status for a cvxpy problem status (anything unexpected is a failure)."""
+    """Map a cvxpy problem status to a gripbench status (anything unexpected is a failure)."""
     return Status.SOLVER_FAILED if status is None else _STATUS.get(status, Status.SOLVER_FAILED)
 
 

@@ -26,6 +26,7 @@ METHODS = ["polar_lp/linprog", "polar_lp/fast", "socp/clarabel"]
 
 @pytest.mark.parametrize("method", METHODS)
 def test_solve_many(benchmark, gripbench_case, method):
+    """Time ``solve_many`` of each method on a case and check its optima."""
     formulation, backend = method.split("/")
     try:
         problem = gb.compile(gripbench_case.grasp, formulation, backend,

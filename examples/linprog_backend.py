@@ -1,4 +1,4 @@
-"""A third-party backend as a plugin file: the paper's polar LP on scipy.optimize.linprog.
+r"""A third-party backend as a plugin file: the paper's polar LP on scipy.optimize.linprog.
 
 The polar LP (eq. 24 of Zheng & Qian) of a grasp with primitive wrenches ``W`` (6 x N) is
 
@@ -8,7 +8,7 @@ whose optimum is the least total normal force of the linearized problem; the opt
 coefficients ``lambda`` are the LP's row duals. This file registers it as the backend
 ``linprog`` of the formulation ``polar_lp``, using only gripbench's public API:
 
-    gripbench bench --plugin examples/linprog_backend.py --scenario flask \\
+    gripbench bench --plugin examples/linprog_backend.py --scenario flask \
         --methods polar_lp/linprog polar_lp/fast socp/clarabel --J 8 --K 1
 
 or, in Python, ``gb.load_plugin("examples/linprog_backend.py")`` and then
@@ -63,6 +63,7 @@ class LinprogPolarLP(CompiledProblem):
 
     @property
     def solver(self):
+        """The solver's name: ``scipy-`` and the linprog method."""
         return f"scipy-{self.method}"
 
     def _solve(self, w_ext):

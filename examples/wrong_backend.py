@@ -1,4 +1,4 @@
-"""A deliberately wrong backend, for ``gripbench.testing.check_backend`` to catch.
+r"""A deliberately wrong backend, for ``gripbench.testing.check_backend`` to catch.
 
 It balances each wrench with non-negative least squares over the primitive wrenches
 (``min ||W lambda + w_ext||, lambda >= 0``): the forces are balanced and lie in the
@@ -9,7 +9,7 @@ cones, so gripbench verifies them, but
 * a wrench it cannot balance is reported ``solver_failed``, not ``unbalanceable``, so the
   ``unbalanceable`` rule fails.
 
-    python -c "import gripbench as gb, gripbench.testing as t; \\
+    python -c "import gripbench as gb, gripbench.testing as t; \
         gb.load_plugin('examples/wrong_backend.py'); t.check_backend('polar_lp', 'nnls')"
 
 raises ``AssertionError`` with the table of failed checks.

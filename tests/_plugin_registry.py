@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from gripbench import plugins, programs, row_metrics
+from gripbench import entry_points, plugins, programs, row_metrics
 from gripbench.scenarios import registry as scenario_registry
 
 
@@ -16,7 +16,7 @@ def isolated(monkeypatch):
     programs.formulations(), scenario_registry.scenarios(), row_metrics.metrics()  # built-ins
     for module, name in [(programs, "_REGISTRY"), (programs, "_DEFAULT_BACKEND"),
                          (scenario_registry, "_SCENARIOS"), (row_metrics, "_METRICS"),
-                         (plugins, "_loaded"), (plugins, "_discovered")]:
+                         (plugins, "_loaded"), (entry_points, "_discovered")]:
         value = getattr(module, name)
         copy = ({k: dict(v) for k, v in value.items()} if name == "_REGISTRY"
                 else type(value)(value))

@@ -14,7 +14,7 @@ import pytest
 
 import gripbench as gb
 from _plugin_registry import isolated  # noqa: F401
-from gripbench import plugins, row_metrics
+from gripbench import entry_points, row_metrics
 from gripbench.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -114,7 +114,7 @@ def test_an_installed_distribution_is_found_through_its_entry_points(tmp_path):
 def test_a_broken_entry_point_is_an_error_naming_it(tmp_path):
     broken = "[gripbench.backends]\nbroken = gb_no_such_module_here:Backend\n"
     sys.path.insert(0, str(_install_throwaway(tmp_path / "site", broken)))
-    plugins._discovered.clear()  # the fixture's copy: read the entry points again
+    entry_points._discovered.clear()  # the fixture's copy: read the entry points again
     with pytest.raises(gb.PluginError, match=r"'broken'.*throwaway-plugin 0\.1"):
         gb.formulations()
 

@@ -31,10 +31,11 @@ Entry points (an installed package, found without any import): declare, in its
     [project.entry-points."gripbench.metrics"]
     max_normal_share = "my_package.metrics:max_normal_share"
 
-The groups are read with :mod:`importlib.metadata` the first time a listing or a look-up
-needs them (``gb.formulations()``, ``gb.backends()``, ``gb.compile``, scenario and metric
-look-ups), never at ``import gripbench``. An entry point may name a module (imported: it
-registers itself with the decorators), a :class:`~gripbench.programs.CompiledProblem`
+The groups are read with :mod:`importlib.metadata` (by :mod:`gripbench.entry_points`,
+for each registry) the first time a listing or a look-up needs them (``gb.formulations()``,
+``gb.backends()``, ``gb.compile``, scenario and metric look-ups), never at
+``import gripbench``. An entry point may name a module (imported: it registers itself with
+the decorators), a :class:`~gripbench.programs.CompiledProblem`
 subclass (registered under its ``formulation`` and ``backend`` attributes), or, for the
 scenario and metric groups, a function registered under the entry point's name. A backend
 entry point named ``"formulation/backend"`` is registered by its ``module:Class`` path
@@ -55,19 +56,17 @@ from __future__ import annotations
 import hashlib
 import importlib
 import importlib.util
-import inspect
 import sys
 import threading
 from collections.abc import Callable, Iterable, Sequence
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+from .entry_points import ENTRY_POINT_GROUPS
 from .errors import InputError, PluginError
 
 __all__ = [
     "ENTRY_POINT_GROUPS",
-    "discover",
     "load_plugin",
     "load_plugins",
     "loaded_plugins",
@@ -75,91 +74,8 @@ __all__ = [
     "with_plugins",
 ]
 
-ENTRY_POINT_GROUPS = {
-    "backends": "gripbench.backends",
-    "scenarios": "gripbench.scenarios",
-    "metrics": "gripbench.metrics",
-}
-"""The entry-point groups gripbench reads, by the kind of thing they add."""
-
 _lock = threading.RLock()
-_discovered: set[str] = set()
-_loading: set[str] = set()
 _loaded: dict[str, str] = {}  # plugin spec -> module name
-
-
-def _entry_points(group: str) -> list[metadata.EntryPoint]:
-    return sorted(metadata.entry_points(group=group), key=lambda ep: ep.name)
-
-
-def discover(kind: str) -> None:
-    """Load the entry points of one group (``backends``, ``scenarios`` or ``metrics``) once.
-
-    Called by the registries' listings and look-ups; cheap after the first call. A
-    failing entry point raises :class:`PluginError` (and is tried again on the next call).
-    """
-    group = ENTRY_POINT_GROUPS[kind]
-    with _lock:
-        if group in _discovered or group in _loading:
-            return
-        _loading.add(group)
-        try:
-            for ep in _entry_points(group):
-                _register_entry_point(kind, ep)
-            _discovered.add(group)
-        finally:
-            _loading.discard(group)
-
-
-def _register_entry_point(kind: str, ep: metadata.EntryPoint) -> None:
-    where = f"entry point {ep.name!r} = {ep.value!r} of group {ep.group!r}"
-    dist = getattr(ep, "dist", None)
-    if dist is not None:
-        where += f" (package {dist.name} {dist.version})"
-    if kind == "backends" and "/" in ep.name:  # "formulation/backend": imported on first use
-        from .programs import register_path
-
-        formulation, _, backend = ep.name.partition("/")
-        try:
-            register_path(formulation, backend, ep.value)
-        except InputError as exc:
-            raise PluginError(f"cannot register the {where}: {exc}") from exc
-        return
-    try:
-        obj = ep.load()
-    except Exception as exc:
-        raise PluginError(f"cannot load the {where}: {type(exc).__name__}: {exc}") from exc
-    if inspect.ismodule(obj):
-        return  # importing it registered what it defines
-    if kind == "backends":
-        from .programs import CompiledProblem, register
-
-        if not (inspect.isclass(obj) and issubclass(obj, CompiledProblem)):
-            raise PluginError(f"the {where} is neither a module nor a CompiledProblem class")
-        names = (getattr(obj, "formulation", None), getattr(obj, "backend", None))
-        if not all(isinstance(name, str) for name in names):
-            raise PluginError(f"the {where} names a class without formulation/backend names")
-        formulation, backend = str(names[0]), str(names[1])
-        _register(where, register(formulation, backend), obj)
-    elif kind == "scenarios":
-        from .scenarios.registry import register_scenario
-
-        if not callable(obj):
-            raise PluginError(f"the {where} is neither a module nor a scenario factory")
-        _register(where, register_scenario(ep.name), obj)
-    else:
-        from .row_metrics import register_metric
-
-        if not callable(obj):
-            raise PluginError(f"the {where} is neither a module nor a metric function")
-        _register(where, register_metric(ep.name), obj)
-
-
-def _register(where: str, decorator: Callable[[Any], Any], obj: Any) -> None:
-    try:
-        decorator(obj)
-    except InputError as exc:  # a name already taken by another backend or scenario
-        raise PluginError(f"cannot register the {where}: {exc}") from exc
 
 
 def plugin_spec(spec: str | Path) -> str:

@@ -20,7 +20,8 @@ import inspect
 from collections.abc import Callable, Mapping
 from typing import Any
 
-from ..errors import InputError, UnknownNameError
+from .. import entry_points
+from ..errors import InputError, PluginError, UnknownNameError
 from ..grasp import Grasp
 from .base import CompiledProblem, RawResult
 
@@ -144,9 +145,28 @@ def _load(formulation: str, backend: str) -> type[CompiledProblem]:
 
 
 def _discover_plugins() -> None:
-    from ..plugins import discover
+    entry_points.discover("backends", _register_entry_point)
 
-    discover("backends")
+
+def _register_entry_point(ep: Any) -> None:
+    """Register one ``gripbench.backends`` entry point (see :mod:`gripbench.plugins`)."""
+    if "/" in ep.name:  # "formulation/backend" = "module:Class": imported on first use
+        formulation, _, backend = ep.name.partition("/")
+        try:
+            register_path(formulation, backend, ep.value)
+        except InputError as exc:
+            raise PluginError(f"cannot register the {entry_points.describe(ep)}: {exc}") from exc
+        return
+    obj = entry_points.load(ep)
+    if inspect.ismodule(obj):
+        return  # importing it registered what it defines
+    where = entry_points.describe(ep)
+    if not (inspect.isclass(obj) and issubclass(obj, CompiledProblem)):
+        raise PluginError(f"the {where} is neither a module nor a CompiledProblem class")
+    names = (getattr(obj, "formulation", None), getattr(obj, "backend", None))
+    if not all(isinstance(name, str) for name in names):
+        raise PluginError(f"the {where} names a class without formulation/backend names")
+    entry_points.register_with(ep, register(str(names[0]), str(names[1])), obj)
 
 
 def formulations() -> list[str]:

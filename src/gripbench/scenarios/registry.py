@@ -15,13 +15,15 @@ seed give the same cases.
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from ..errors import InputError, UnknownNameError
+from .. import entry_points
+from ..errors import InputError, PluginError, UnknownNameError
 from ..grasp import Grasp
 from ..validation import as_wrench_array
 
@@ -127,9 +129,19 @@ def register_scenario(
 
 def _discover_plugins() -> None:
     # installed packages' scenarios: the ``gripbench.scenarios`` entry points
-    from ..plugins import discover
+    entry_points.discover("scenarios", _register_entry_point)
 
-    discover("scenarios")
+
+def _register_entry_point(ep: Any) -> None:
+    """Register one ``gripbench.scenarios`` entry point: a module or a scenario factory."""
+    obj = entry_points.load(ep)
+    if inspect.ismodule(obj):
+        return  # importing it registered what it defines
+    if not callable(obj):
+        raise PluginError(
+            f"the {entry_points.describe(ep)} is neither a module nor a scenario factory"
+        )
+    entry_points.register_with(ep, register_scenario(ep.name), obj)
 
 
 def scenarios() -> list[str]:

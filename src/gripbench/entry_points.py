@@ -1,0 +1,75 @@
+"""Read the entry points installed packages declare for gripbench, once per group.
+
+The low level of :mod:`gripbench.plugins`: each registry (backends in
+:mod:`gripbench.programs`, scenarios in :mod:`gripbench.scenarios.registry`, metrics in
+:mod:`gripbench.row_metrics`) calls :func:`discover` with its group and a handler that
+registers one entry point. This module imports no registry, so none of them imports back.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+from importlib import metadata
+from typing import Any
+
+from .errors import InputError, PluginError
+
+__all__ = ["ENTRY_POINT_GROUPS", "describe", "discover", "load", "register_with"]
+
+ENTRY_POINT_GROUPS = {
+    "backends": "gripbench.backends",
+    "scenarios": "gripbench.scenarios",
+    "metrics": "gripbench.metrics",
+}
+"""The entry-point groups gripbench reads, by the kind of thing they add."""
+
+_lock = threading.RLock()
+_discovered: set[str] = set()
+_loading: set[str] = set()
+
+
+def discover(kind: str, handle: Callable[[metadata.EntryPoint], None]) -> None:
+    """Hand each entry point of one group (``backends``, ``scenarios``, ``metrics``) to ``handle``.
+
+    Done once per group and process; cheap after the first call. A failing entry point
+    raises :class:`PluginError` (and the group is read again on the next call).
+    """
+    group = ENTRY_POINT_GROUPS[kind]
+    with _lock:
+        if group in _discovered or group in _loading:
+            return
+        _loading.add(group)
+        try:
+            for ep in sorted(metadata.entry_points(group=group), key=lambda ep: ep.name):
+                handle(ep)
+            _discovered.add(group)
+        finally:
+            _loading.discard(group)
+
+
+def describe(ep: metadata.EntryPoint) -> str:
+    """Name an entry point, its group and the package that declares it, for messages."""
+    where = f"entry point {ep.name!r} = {ep.value!r} of group {ep.group!r}"
+    dist = getattr(ep, "dist", None)
+    if dist is not None:
+        where += f" (package {dist.name} {dist.version})"
+    return where
+
+
+def load(ep: metadata.EntryPoint) -> Any:
+    """Import what an entry point names; a failure is a :class:`PluginError` naming it."""
+    try:
+        return ep.load()
+    except Exception as exc:
+        raise PluginError(
+            f"cannot load the {describe(ep)}: {type(exc).__name__}: {exc}"
+        ) from exc
+
+
+def register_with(ep: metadata.EntryPoint, decorator: Callable[[Any], Any], obj: Any) -> None:
+    """Apply a registry's decorator to ``obj``; a taken name is a :class:`PluginError`."""
+    try:
+        decorator(obj)
+    except InputError as exc:  # a name already taken by another backend or scenario
+        raise PluginError(f"cannot register the {describe(ep)}: {exc}") from exc

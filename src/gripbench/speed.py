@@ -24,7 +24,7 @@ log-log growth exponents against ``m`` and against the number of primitive wrenc
 ``N = sum_i l_i`` (the paper's ``O(m l)``), and compares the fast backend's two routes.
 
 Rendering (Markdown, plots, the command line) is in :mod:`gripbench.speed_report`; run
-``python -m gripbench.speed``.
+``gripbench speed`` (or ``python -m gripbench.speed_report``).
 """
 
 from __future__ import annotations
@@ -260,9 +260,3 @@ def flask_speed_ratio(
     for k, (name, value) in enumerate(setup.items()):
         table.insert(k, name, value)
     return table
-
-
-if __name__ == "__main__":
-    from .speed_report import main
-
-    raise SystemExit(main())

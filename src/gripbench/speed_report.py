@@ -2,7 +2,7 @@
 
 Rendering needs only the stored tables (``speed_flask``, ``speed_fingers``,
 ``speed_resolution``, ``speed_fits``, ``speed_routes``, ``speed_crossover``), never a
-solver; :func:`main` (``python -m gripbench.speed`` / ``gripbench speed``) measures first.
+solver; :func:`main` (``gripbench speed`` / ``python -m gripbench.speed_report``) measures first.
 Every ratio is like against like: the fastest exact path over the fast LP in the same mode.
 """
 
@@ -248,3 +248,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"wrote {args.out / 'speed.md'}")
     print(f"({time.perf_counter() - start:.1f} s)")
     return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

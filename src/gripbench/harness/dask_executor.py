@@ -117,6 +117,7 @@ class DaskExecutor(Executor):
         return max(1, sum(self._client.nthreads().values()))
 
     def __repr__(self) -> str:
+        """Show the executor and where its scheduler runs (a LocalCluster or an address)."""
         where = "LocalCluster" if self._scheduler is None else self._scheduler
         return f"<DaskExecutor dask ({where})>"
 

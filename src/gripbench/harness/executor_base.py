@@ -112,6 +112,7 @@ class Executor(ABC):
         return self._max_in_flight if self._max_in_flight is not None else max(1, default)
 
     def __enter__(self) -> Executor:
+        """Return the executor itself, for ``with``."""
         return self
 
     def __exit__(
@@ -120,9 +121,11 @@ class Executor(ABC):
         exc: BaseException | None,
         tb: TracebackType | None,
     ) -> None:
+        """Close the executor when the ``with`` block ends."""
         self.close()
 
     def __repr__(self) -> str:
+        """Show the executor's class, name and number of workers."""
         n = self.n_workers
         return f"<{type(self).__name__} {self.name} ({n} worker{'s' if n != 1 else ''})>"
 

@@ -98,6 +98,7 @@ class ResultStore:
         self.format = suffix[1:]
 
     def __repr__(self) -> str:
+        """Show the store's path."""
         return f"ResultStore({str(self.path)!r})"
 
     # -- writing -----------------------------------------------------------------------

@@ -85,7 +85,7 @@ class ScenarioSpec:
         return cls(name, frozen)
 
     def kwargs(self) -> dict[str, Any]:
-        """The parameters as keyword arguments."""
+        """Return the parameters as keyword arguments."""
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.params}
 
 
@@ -103,7 +103,7 @@ def all_methods() -> tuple[Method, ...]:
 
 
 def default_reference() -> Method | None:
-    """The exact reference: ``socp`` with its default backend, when registered."""
+    """Return the exact reference: ``socp`` with its default backend, when registered."""
     if "socp" not in _formulation_names():
         return None
     return Method("socp", _default_backend("socp"))
@@ -152,6 +152,7 @@ class SweepConfig:
     plugins: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
+        """Load the plugins and validate scenarios, J, K, models and modes (InputError if bad)."""
         object.__setattr__(self, "plugins", load_plugins(self.plugins))
         if not self.scenarios:
             raise InputError("a sweep needs at least one scenario")
@@ -172,11 +173,11 @@ class SweepConfig:
         object.__setattr__(self, "modes", modes)
 
     def resolved_methods(self) -> tuple[Method, ...]:
-        """The methods, with None meaning every registered one."""
+        """Return the methods, with None meaning every registered one."""
         return self.methods if self.methods is not None else all_methods()
 
     def resolved_reference(self) -> Method | None:
-        """The reference method, with ``"auto"`` resolved."""
+        """Return the reference method, with ``"auto"`` resolved."""
         if self.reference == "auto":
             return default_reference()
         if isinstance(self.reference, str):
@@ -216,7 +217,7 @@ def parse_methods(values: Sequence[Any] | None) -> tuple[Method, ...] | None:
 def config_from_dict(
     data: dict[str, Any], base: str | Path | None = None, plugins: Sequence[str] = ()
 ) -> SweepConfig:
-    """A :class:`SweepConfig` from the mapping of a TOML file (see the module docstring).
+    """Build a :class:`SweepConfig` from the mapping of a TOML file (see the module docstring).
 
     ``plugins`` (more plugin specs, e.g. from the command line) and the mapping's own
     ``plugins`` are loaded first, so that its methods may name their backends; relative
@@ -258,7 +259,7 @@ def config_from_dict(
 
 
 def _relative_to(base: str | Path | None, spec: str) -> str:
-    """A relative plugin file path taken from ``base``; module names as they are."""
+    """Take a relative plugin file path from ``base``; leave module names as they are."""
     if base is None or not (spec.endswith(".py") or "/" in spec) or Path(spec).is_absolute():
         return spec
     return str(Path(base) / spec)
@@ -275,7 +276,7 @@ def load_config(path: str | Path, plugins: Sequence[str] = ()) -> SweepConfig:
 
 
 def build_tasks(config: SweepConfig) -> list[Task]:
-    """The tasks of a sweep, in a deterministic order (scenario, case, model)."""
+    """Build the tasks of a sweep, in a deterministic order (scenario, case, model)."""
     methods = config.resolved_methods()
     labels = [m.label + repr(m.options) for m in methods]
     twice = sorted({m.label for m, lab in zip(methods, labels) if labels.count(lab) > 1})
@@ -386,7 +387,7 @@ def run_sweep(
 
 
 def _failed_rows_or_plugin_error(task: Task, exc: BaseException) -> list[dict[str, Any]]:
-    """A task's failed rows, except that a plugin a worker cannot import stops the sweep."""
+    """Return a task's failed rows, except that a plugin a worker cannot import stops the sweep."""
     if isinstance(exc, PluginError):
         raise PluginError(f"in a worker of the sweep: {exc}") from exc
     return failed_rows(task, exc)

@@ -161,6 +161,7 @@ class Task:
     key: str = field(default="", init=False)
 
     def __post_init__(self) -> None:
+        """Freeze the wrenches and derive the task's key from its grasp, wrenches and settings."""
         W = np.array(self.wrenches, dtype=float)
         W.setflags(write=False)
         object.__setattr__(self, "wrenches", W)
@@ -179,7 +180,7 @@ class Task:
         return len(self.wrenches)
 
     def resolutions(self, grasp: Grasp | None = None) -> list[tuple[int, int]]:
-        """The ``(J, K)`` pairs this task runs for resolution-dependent methods."""
+        """Return the ``(J, K)`` pairs this task runs for resolution-dependent methods."""
         grasp = grasp or self.grasp
         Ks = self.K if uses_K(grasp) else (1,)
         return [(J, K) for K in sorted(set(Ks)) for J in sorted(set(self.J))]
@@ -352,7 +353,7 @@ def _row(
 
 
 def failed_rows(task: Task, exc: BaseException) -> list[dict[str, Any]]:
-    """The single row standing for a task that raised ``exc`` (status ``"error"``)."""
+    """Return the single row standing for a task that raised ``exc`` (status ``"error"``)."""
     text = "".join(traceback.format_exception_only(type(exc), exc))
     nan = float("nan")
     row = {name: nan if kind == "float" else "" for name, kind in COLUMNS.items()}

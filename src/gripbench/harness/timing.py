@@ -63,6 +63,7 @@ class TimedPath:
     make: Callable[[], Any]
 
     def __post_init__(self) -> None:
+        """Reject a mode that is not one of ``MODES`` (ValueError)."""
         if self.mode not in MODES:
             raise ValueError(f"mode must be one of {MODES}, got {self.mode!r}")
 
@@ -101,12 +102,14 @@ class gc_paused:  # a context manager named like a function, as contextlib's are
     """Context manager: ``gc.collect()`` on entry, collector disabled until exit."""
 
     def __enter__(self) -> gc_paused:
+        """Collect garbage, then disable the collector."""
         self._was_enabled = gc.isenabled()
         gc.collect()
         gc.disable()
         return self
 
     def __exit__(self, *exc: object) -> None:
+        """Enable the collector again if it was enabled on entry."""
         if self._was_enabled:
             gc.enable()
 
@@ -233,6 +236,6 @@ def _freeze() -> bool:
 
 
 def iter_path_blocks(blocks: Sequence[Block], name: str) -> Iterator[Block]:
-    """The blocks of one path, in wrench order within each round."""
+    """Yield the blocks of one path, in wrench order within each round."""
     yield from sorted((b for b in blocks if b.path.name == name),
                       key=lambda b: (b.round, b.start))

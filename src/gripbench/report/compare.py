@@ -24,7 +24,7 @@ KEYS = ["scenario", "case", "model", "method", "J", "K", "mode"]
 
 
 def load_results(source: str | Path) -> pd.DataFrame:
-    """The result rows of a report folder or of a results table."""
+    """Load the result rows of a report folder or of a results table."""
     from ..harness.store import ResultStore
 
     path = Path(source)
@@ -74,7 +74,7 @@ def compare_results(a: pd.DataFrame, b: pd.DataFrame, rtol: float = 1e-6) -> pd.
 
 
 def compare_markdown(table: pd.DataFrame, name_a: str, name_b: str, rtol: float) -> str:
-    """The comparison as Markdown: a summary per method and mode, then the flagged rows."""
+    """Render the comparison as Markdown: a summary per method and mode, then the flagged rows."""
     per = table.groupby(["scenario", "method", "mode"], dropna=False).agg(
         rows=("time_ratio", "size"), median_time_ratio=("time_ratio", "median"),
         max_optimum_change=("optimum_rel_change", lambda x: float(np.nanmax(np.abs(x)))

@@ -31,7 +31,7 @@ FIG3 = "The flask's contact forces over one period (the paper's Fig. 3)"
 
 
 def anchor(heading: str) -> str:
-    """The GitHub anchor of a Markdown heading."""
+    """Return the GitHub anchor of a Markdown heading."""
     text = re.sub(r"[^\w\- ]", "", heading.strip().lower())
     return "#" + text.replace(" ", "-")
 
@@ -250,13 +250,13 @@ def _quality(t: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
 
 
 def findings(tables: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
-    """The findings that the stored studies support (a study not run gives none)."""
+    """List the findings that the stored studies support (a study not run gives none)."""
     return [*_speed(tables), *_errors(tables), *_degenerate(tables), *_quality(tables),
             *_smooth(tables)]
 
 
 def findings_markdown(found: list[Finding]) -> str:
-    """The Findings section: one bullet per claim, the measurement and a section link."""
+    """Render the Findings section: one bullet per claim, the measurement and a section link."""
     lines = ["## Findings", "",
              "Each claim of the paper beside what this run measured (numbers from the stored "
              "tables; see [findings.csv](findings.csv)).", ""]

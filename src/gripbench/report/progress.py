@@ -16,7 +16,7 @@ _ENABLED: bool | None = None
 
 
 def set_progress(enabled: bool | None) -> None:
-    """True: bars; False: none; None: bars when stderr is a terminal."""
+    """Turn bars on (True), off (False) or on when stderr is a terminal (None)."""
     global _ENABLED
     _ENABLED = enabled
 
@@ -27,7 +27,7 @@ def progress_enabled() -> bool:
 
 
 def bar(total: int, label: str, unit: str = "step") -> Any:
-    """A tqdm bar labelled ``label`` (disabled when bars are off)."""
+    """Make a tqdm bar labelled ``label`` (disabled when bars are off)."""
     from tqdm.auto import tqdm
 
     return tqdm(total=total, desc=label, unit=unit, disable=not progress_enabled(),

@@ -48,7 +48,7 @@ the 48 resolutions x 3 LP methods x 2 models of the grid fit the report's time b
 
 # -- sweeps --------------------------------------------------------------------------------
 def default_sweeps(quick: bool = False) -> list[SweepConfig]:
-    """The sweeps of the default report.
+    """Return the sweeps of the default report.
 
     Full:
 
@@ -123,7 +123,7 @@ FLASK_TORQUE_SCALE_MM = 100.0
 
 
 def _flask_epsilon(grasp: Any, J: int, K: int, tol: float) -> dict[str, float]:
-    """The flask's linearized L1 epsilon and the exact bracket (relative width ``tol``)."""
+    """Compute the flask's linearized L1 epsilon and the exact bracket (relative width ``tol``)."""
     from ..quality import grasp_quality
 
     lin = grasp_quality(grasp, torque_scale=FLASK_TORQUE_SCALE_MM, J=J, K=K)
@@ -133,7 +133,7 @@ def _flask_epsilon(grasp: Any, J: int, K: int, tol: float) -> dict[str, float]:
 
 
 def run_flask_facts(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
-    """The flask's primitive wrenches, closure verdicts and total normal force range."""
+    """Compute the flask's primitive wrenches, closure verdicts and total normal force range."""
     J, K, n_points = config["J"], config["K"], config["n_points"]
     flask = whirling_flask("linear")
     grasp = flask.grasp
@@ -168,7 +168,7 @@ def run_fig3(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
 
 # -- geometry ------------------------------------------------------------------------------
 def run_geometry(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
-    """The inscribed ratio rho and the volume fraction per model, J and K (grasp-independent)."""
+    """Compute the inscribed ratio rho and volume fraction per model, J, K (grasp-independent)."""
     models = {
         "hard": HardFinger(0.2),
         "soft-linear": SoftFinger(0.2, 0.4, "linear"),
@@ -188,7 +188,7 @@ def run_comparison(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]
 
 # -- speed and scaling ---------------------------------------------------------------------
 def run_speed(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
-    """The speed study: flask per-wrench times per path and mode, and the scaling study."""
+    """Run the speed study: flask per-wrench times per path and mode, and the scaling study."""
     from ..speed import flask_speed_ratio
     from ..speed_scaling import scaling_study
 
@@ -226,7 +226,7 @@ def square_grasp(mu: float = 0.5, mu_s: float = 0.2) -> Grasp:
 
 
 def run_degenerate(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
-    """The paper's pinv recovery against gripbench's default and NNLS on the square grasp."""
+    """Compare the paper's pinv recovery with gripbench's default and NNLS on the square grasp."""
     grasp = square_grasp(config["mu"], config["mu_s"])
     w_ext = np.asarray(config["w_ext"], dtype=float)
     J, K = config["J"], config["K"]

@@ -41,7 +41,7 @@ def render_sweeps(tables: dict[str, pd.DataFrame], ctx: RenderContext) -> str | 
 
 
 def render_flask_facts(tables: dict[str, pd.DataFrame], ctx: RenderContext) -> str:
-    """The flask's primitive wrenches, closure verdicts and total normal force range."""
+    """Render the flask's primitive wrenches, closure verdicts and total normal force range."""
     f = tables["flask_facts"].iloc[0]
     W = tables["flask_primitive_wrenches"]
     yes = {1: "yes", 0: "no"}
@@ -65,7 +65,7 @@ def render_flask_facts(tables: dict[str, pd.DataFrame], ctx: RenderContext) -> s
 
 
 def render_geometry(tables: dict[str, pd.DataFrame], ctx: RenderContext) -> str:
-    """The inscribed ratio rho and the volume fraction of the linearized sections."""
+    """Render the inscribed ratio rho and the volume fraction of the linearized sections."""
     geo = tables["geometry"]
     parts = ["## Geometry of the linearization (no grasp involved)", "",
              "rho: the largest rho with rho S inside the polytope P of eq. (9); volume: "
@@ -117,7 +117,7 @@ def render_comparison(tables: dict[str, pd.DataFrame], ctx: RenderContext) -> st
 
 
 def render_degenerate(tables: dict[str, pd.DataFrame], ctx: RenderContext) -> str:
-    """The paper's step-4 pinv recovery on a degenerate face, and what gripbench does."""
+    """Render the paper's step-4 pinv recovery on a degenerate face, and what gripbench does."""
     t = tables["degenerate_face"]
     return "\n".join([
         "## Step 4 of the paper on a degenerate face", "",

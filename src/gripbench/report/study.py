@@ -144,7 +144,7 @@ class Study:
     order: int = 100
 
     def runner(self) -> Callable[[dict[str, Any], Path], Mapping[str, pd.DataFrame]]:
-        """The run function, imported now."""
+        """Import the run function now and return it."""
         module, _, func = self.run.partition(":")
         return getattr(importlib.import_module(module), func)
 
@@ -161,7 +161,7 @@ def register_study(study: Study, replace: bool = False) -> Study:
 
 
 def studies() -> list[Study]:
-    """The registered studies, in report order."""
+    """Return the registered studies, in report order."""
     return sorted(_STUDIES.values(), key=lambda s: (s.order, s.name))
 
 
@@ -205,7 +205,7 @@ def environment() -> dict[str, Any]:
 
 
 def read_manifest(folder: str | Path) -> dict[str, Any]:
-    """The folder's manifest (an empty one when there is none)."""
+    """Read the folder's manifest (an empty one when there is none)."""
     path = Path(folder) / MANIFEST
     if not path.exists():
         return {"studies": {}}
@@ -268,7 +268,7 @@ def read_table(folder: str | Path, name: str) -> pd.DataFrame:
 
 def read_tables(folder: str | Path, study: str, manifest: dict[str, Any] | None = None
                 ) -> dict[str, pd.DataFrame] | None:
-    """The stored tables of one study, or None when the study was not run there."""
+    """Read the stored tables of one study, or None when the study was not run there."""
     manifest = read_manifest(folder) if manifest is None else manifest
     entry = manifest["studies"].get(study)
     if entry is None:
@@ -284,7 +284,7 @@ def _same(a: Any, b: Any) -> bool:
 
 def _check(folder: Path, study: Study, config: dict[str, Any], entry: dict[str, Any] | None,
            fresh: bool) -> bool:
-    """True when the stored study can be kept as it is."""
+    """Tell whether the stored study can be kept as it is."""
     if fresh:
         return False
     if entry is None:

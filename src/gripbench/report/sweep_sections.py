@@ -78,7 +78,7 @@ def _error_plot(ctx: RenderContext, rows: pd.DataFrame, scenario: str, method: s
 
 def section_errors(rows: pd.DataFrame, ctx: RenderContext, scenario: str,
                    heading: str) -> str | None:
-    """The linearization error of one scenario against J and K, per model (tables + plot)."""
+    """Render the linearization error of one scenario against J and K, per model (tables + plot)."""
     part = rows[rows["scenario"] == scenario]
     method = error_method(part)
     if method is None:

@@ -43,7 +43,7 @@ class BackendCase:
 
 def default_cases(n_wrenches: int = 300, sizes: Sequence[int] = (3, 5, 10, 20, 50),
                   seed: int = 0) -> list[BackendCase]:
-    """The flask (both models, its trajectory) and random grasps of ``sizes`` contacts.
+    """Build the flask (both models, its trajectory) and random grasps of ``sizes`` contacts.
 
     Random grasps come in both soft-finger models, with ``n_wrenches`` seeded wrenches each.
     """

@@ -15,7 +15,7 @@ __all__ = ["Contact", "default_tangent"]
 
 
 def default_tangent(normal: np.ndarray) -> np.ndarray:
-    """The deterministic tangent ``o`` used when a contact is given no tangent.
+    """Return the deterministic tangent ``o`` used when a contact is given no tangent.
 
     ``o`` is the world ``z`` axis projected onto the tangent plane of ``normal`` and
     normalized; when the normal is within about 25 degrees of ``+-z`` (``|n_z| > 0.9``) the
@@ -55,6 +55,7 @@ class Contact:
     model: ContactModel = field(kw_only=True)
 
     def __post_init__(self) -> None:
+        """Validate the position, frame and model (InputError if bad); store read-only arrays."""
         pos = as_finite_array(self.position, (3,), "position")
         n = as_unit_vector(self.normal, "normal")
         if self.tangent is None:
@@ -88,14 +89,14 @@ class Contact:
         return np.column_stack([self.normal, self.tangent, self.binormal])
 
     def contact_matrix(self) -> np.ndarray:
-        """The 6 x 4 matrix ``G_i`` of eq. (3), columns for ``f_n, f_o, f_t, f_s``."""
+        """Return the 6 x 4 matrix ``G_i`` of eq. (3), columns for ``f_n, f_o, f_t, f_s``."""
         n, o, t, r = self.normal, self.tangent, self.binormal, self.position
         top = np.column_stack([n, o, t, np.zeros(3)])
         bottom = np.column_stack([np.cross(r, n), np.cross(r, o), np.cross(r, t), n])
         return np.vstack([top, bottom])
 
     def moved(self, rotation: Any, translation: Any) -> Contact:
-        """The contact after the rigid motion ``x -> R x + p`` of the object frame."""
+        """Return the contact after the rigid motion ``x -> R x + p`` of the object frame."""
         R = as_finite_array(rotation, (3, 3), "rotation")
         p = as_finite_array(translation, (3,), "translation")
         return Contact(
@@ -106,6 +107,7 @@ class Contact:
         )
 
     def __repr__(self) -> str:
+        """Show the position, normal, tangent and contact model."""
         return (
             f"Contact(position={self.position.tolist()}, normal={self.normal.tolist()}, "
             f"tangent={self.tangent.tolist()}, model={self.model!r})"

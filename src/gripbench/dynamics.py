@@ -91,6 +91,7 @@ class RigidBody:
     inertia: np.ndarray
 
     def __post_init__(self) -> None:
+        """Check the mass and that the inertia is symmetric positive definite (else InputError)."""
         mass = as_scalar(self.mass, "mass", lower=0.0)
         inertia = as_finite_array(self.inertia, (3, 3), "inertia")
         scale = float(np.max(np.abs(inertia)))
@@ -112,7 +113,7 @@ class RigidBody:
         dv_b: Any,
         gravity: Any = (0.0, 0.0, -9.81),
     ) -> np.ndarray:
-        """The wrench ``[F; tau]`` the hand must apply, in the body frame, about the mass centre.
+        """Return the wrench ``[F; tau]`` the hand must apply (body frame, about the mass centre).
 
         Every argument but ``gravity`` may carry leading batch dimensions, which broadcast.
 

@@ -32,7 +32,8 @@ class InputError(GripbenchError, ValueError):
 class UnknownNameError(InputError, KeyError):
     """A formulation, backend, scenario or solver name that gripbench does not know."""
 
-    def __str__(self) -> str:  # KeyError quotes its message; keep it readable
+    def __str__(self) -> str:
+        """Return the message as it is (``KeyError`` would quote it)."""
         return str(self.args[0]) if self.args else ""
 
 

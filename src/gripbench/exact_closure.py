@@ -55,7 +55,7 @@ __all__ = ["exact_force_closure_margin", "transmitted_wrenches"]
 
 
 def transmitted_wrenches(grasp: Grasp) -> np.ndarray:
-    """The wrenches (6, n) of the force components the contacts can transmit (``G E``)."""
+    """Return the wrenches (6, n) of the force components the contacts can transmit (``G E``)."""
     return np.asarray(build_socp_model(grasp).equilibrium)
 
 

@@ -178,7 +178,7 @@ def plot_fig3(frame: pd.DataFrame, title: str = "") -> Figure:
 
 
 def fig3_title(model: str, J: int, K: int, n_points: int) -> str:
-    """The one title of the figure, in the report and from ``gripbench flask``."""
+    """Return the one title of the figure, in the report and from ``gripbench flask``."""
     return (f"Whirling flask, soft-finger {model} model: polar LP (J={J}, K={K}, solid) "
             f"and exact SOCP (dashed), {n_points} points")
 

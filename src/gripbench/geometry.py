@@ -63,7 +63,7 @@ def _check(model: ContactModel) -> None:
 
 
 def section_vertices(model: ContactModel, J: int, K: int = 1) -> np.ndarray:
-    """The vertices ``t_jk`` of eq. (9): (l, 3) for a soft finger, (J, 2) for a hard one.
+    """Return the vertices ``t_jk`` of eq. (9): (l, 3) for a soft finger, (J, 2) for a hard one.
 
     See :meth:`~gripbench.ContactModel.section_vertices`.
     """
@@ -73,7 +73,7 @@ def section_vertices(model: ContactModel, J: int, K: int = 1) -> np.ndarray:
 
 
 def support(model: ContactModel, directions: np.ndarray) -> np.ndarray:
-    """The support function ``h_S(a)`` of the exact section for each row of ``directions``.
+    """Evaluate the support function ``h_S(a)`` of the exact section for each row of ``directions``.
 
     See :meth:`~gripbench.ContactModel.support`; rows of length 2 are directions in the
     plane of a hard finger's disk.
@@ -94,7 +94,7 @@ def _hull(model: ContactModel, J: int, K: int) -> ConvexHull:
 
 
 def inscribed_ratio(model: ContactModel, J: int, K: int = 1) -> float:
-    """The largest ``rho`` with ``rho S`` inside the polytope of the linearization."""
+    """Return the largest ``rho`` with ``rho S`` inside the polytope of the linearization."""
     hull = _hull(model, J, K)
     normals = hull.equations[:, :-1]  # unit outward normals a
     offsets = -hull.equations[:, -1]  # a . t <= b with b > 0
@@ -111,7 +111,7 @@ def geometry_table(
     Js: Iterable[int],
     Ks: Iterable[int] = (1,),
 ) -> pd.DataFrame:
-    """The inscribed ratio ``rho`` and the volume fraction per model, ``J`` and ``K``.
+    """Tabulate the inscribed ratio ``rho`` and the volume fraction per model, ``J`` and ``K``.
 
     ``K`` is used only for models it refines (soft-elliptical; the others get ``K = 1``).
     """

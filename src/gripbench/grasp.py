@@ -100,9 +100,11 @@ class Grasp:
         self._linearizations: dict[tuple[int, int], Linearization] = {}
 
     def __getstate__(self) -> dict[str, Any]:
+        """Pickle the contacts only (the linearization cache is rebuilt on demand)."""
         return {"_contacts": self._contacts}
 
     def __setstate__(self, state: dict[str, Any]) -> None:
+        """Restore the contacts, with an empty linearization cache."""
         self._contacts = state["_contacts"]
         self._linearizations = {}
 
@@ -117,9 +119,11 @@ class Grasp:
         return len(self._contacts)
 
     def __len__(self) -> int:
+        """Return the number of contacts ``m``."""
         return self.m
 
     def __repr__(self) -> str:
+        """Show the number of contacts and each contact's model."""
         kinds = ", ".join(c.model.label for c in self._contacts)
         return f"Grasp(m={self.m}: {kinds})"
 
@@ -129,7 +133,7 @@ class Grasp:
         return tuple(c.model for c in self._contacts)
 
     def contact_matrices(self) -> list[np.ndarray]:
-        """The 6 x 4 contact matrices ``G_i`` of eq. (3), one per contact."""
+        """Return the 6 x 4 contact matrices ``G_i`` of eq. (3), one per contact."""
         return [c.contact_matrix() for c in self._contacts]
 
     @cached_property
@@ -146,11 +150,11 @@ class Grasp:
         return G
 
     def grasp_matrix(self) -> np.ndarray:
-        """The 6 x 4m grasp matrix ``[G_1 ... G_m]`` acting on stacked forces (m, 4) ravelled."""
+        """Return the 6 x 4m grasp matrix ``[G_1 ... G_m]``, acting on forces (m, 4) ravelled."""
         return self._grasp_matrix
 
     def linearize(self, J: int = 10, K: int = 1) -> Linearization:
-        """The linearization at resolution ``(J, K)`` (cached)."""
+        """Return the linearization at resolution ``(J, K)`` (cached)."""
         J, K = check_resolution(J, K)
         cache = self._linearizations
         if (J, K) in cache:
@@ -177,12 +181,12 @@ class Grasp:
         return self.linearize(J, K).W
 
     def n_primitives(self, J: int = 10, K: int = 1) -> int:
-        """Number of primitive wrenches at resolution ``(J, K)``."""
+        """Return the number of primitive wrenches at resolution ``(J, K)``."""
         J, K = check_resolution(J, K)
         return sum(c.model.n_edges(J, K) for c in self._contacts)
 
     def wrench(self, forces: Any) -> np.ndarray:
-        """The resultant wrench (6,) that contact forces (m, 4) apply to the object (eq. 2, 4)."""
+        """Return the resultant wrench (6,) of contact forces (m, 4) on the object (eq. 2, 4)."""
         f = as_finite_array(forces, (self.m, 4), "forces")
         return self._grasp_matrix @ f.ravel()
 
@@ -192,7 +196,7 @@ class Grasp:
         return np.array([c.model.cone_violation(fi) for c, fi in zip(self._contacts, f)])
 
     def moved(self, rotation: Any, translation: Any) -> Grasp:
-        """The same grasp after the rigid motion ``x -> R x + p`` of every contact.
+        """Return the same grasp after the rigid motion ``x -> R x + p`` of every contact.
 
         ``rotation`` is a 3 x 3 rotation matrix or a :class:`scipy.spatial.transform.Rotation`.
         """

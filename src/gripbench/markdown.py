@@ -25,7 +25,7 @@ def _fmt(value: Any, floatfmt: str) -> str:
 
 
 def markdown_table(frame: pd.DataFrame, floatfmt: str = ".4g", index: bool = False) -> str:
-    """A DataFrame as a GitHub Markdown table."""
+    """Render a DataFrame as a GitHub Markdown table."""
     if index:
         frame = frame.reset_index()
     cols = [str(c) for c in frame.columns]
@@ -36,7 +36,7 @@ def markdown_table(frame: pd.DataFrame, floatfmt: str = ".4g", index: bool = Fal
 
 
 def title(text: str) -> str:
-    """The one-line bold title that stands above every table."""
+    """Return the one-line bold title that stands above every table."""
     return f"**{text}**\n\n"
 
 

@@ -79,7 +79,7 @@ _loaded: dict[str, str] = {}  # plugin spec -> module name
 
 
 def plugin_spec(spec: str | Path) -> str:
-    """The canonical form of a plugin spec: a module name, or a file's absolute path.
+    """Return the canonical form of a plugin spec: a module name, or a file's absolute path.
 
     A spec ending in ``.py`` or containing a path separator is a file; it must exist.
     """
@@ -163,7 +163,7 @@ def load_plugins(specs: Iterable[str | Path]) -> tuple[str, ...]:
 
 
 def loaded_plugins() -> tuple[str, ...]:
-    """The canonical specs of the plugins loaded in this process, in load order."""
+    """Return the canonical specs of the plugins loaded in this process, in load order."""
     with _lock:
         return tuple(_loaded)
 
@@ -171,7 +171,7 @@ def loaded_plugins() -> tuple[str, ...]:
 def with_plugins(
     fn: Callable[[Any], Any], plugins: Sequence[str]
 ) -> Callable[[Any], Any]:
-    """A picklable function that loads ``plugins`` (once per process) and then calls ``fn``.
+    """Wrap ``fn`` in a picklable function that loads ``plugins`` (once per process) first.
 
     The sweep hands it to the executors, so that worker processes and Dask workers know
     the plugins' backends and metrics before they run a task.

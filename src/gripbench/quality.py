@@ -115,7 +115,7 @@ class Quality:
 
 
 def wrench_scaling(torque_scale: float, center: Any = None) -> np.ndarray:
-    """The 6 x 6 map ``[f; tau] -> [f; (tau - c x f) / L]`` (torques moved to ``c``, scaled)."""
+    """Return the 6 x 6 map ``[f; tau] -> [f; (tau - c x f) / L]``: torques about ``c``, scaled."""
     L = as_scalar(torque_scale, "torque_scale", lower=0.0)
     c = np.zeros(3) if center is None else as_finite_array(center, (3,), "center")
     cross = np.array([[0.0, -c[2], c[1]], [c[2], 0.0, -c[0]], [-c[1], c[0], 0.0]])
@@ -234,7 +234,7 @@ def grasp_quality(
     center: Any = None,
     max_boxes: int = 20000,
 ) -> Quality:
-    """The Ferrari-Canny quality of a grasp, linearized at ``(J, K)`` or exact.
+    """Compute the Ferrari-Canny quality of a grasp, linearized at ``(J, K)`` or exact.
 
     Parameters
     ----------

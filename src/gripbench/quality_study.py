@@ -34,7 +34,7 @@ HEADING = "Grasp quality: the Ferrari-Canny epsilon, linearized and exact"
 
 
 def config(quick: bool) -> dict[str, Any]:
-    """The study's settings (quick: a small population and a looser bracket)."""
+    """Return the study's settings (quick: a small population and a looser bracket)."""
     return {
         "J": [4, 8] if quick else [4, 8, 16],
         "K": [1, 2],
@@ -131,7 +131,7 @@ def _plot(random: pd.DataFrame, ranking: pd.DataFrame) -> Any:
 
 
 def render(tables: dict[str, pd.DataFrame], ctx: Any) -> str | None:
-    """The report section: flask table, random-grasp error and ranking, with a plot."""
+    """Render the report section: flask table, random-grasp error and ranking, with a plot."""
     flask, random, ranking = (tables.get(k) for k in
                               ("quality_flask", "quality_random", "quality_ranking"))
     if flask is None or random is None or ranking is None:

@@ -33,7 +33,7 @@ _METRICS: dict[str, RowMetric] = {}
 
 
 def register_metric(name: str) -> Callable[[RowMetric], RowMetric]:
-    """Decorator registering a per-row metric under ``name`` (replacing any previous one).
+    """Make a decorator that registers a per-row metric under ``name`` (replacing any previous one).
 
     The function takes the rows (DataFrame) and returns one number per row.
     """
@@ -72,7 +72,7 @@ def metrics() -> list[str]:
 
 
 def get_metric(name: str) -> RowMetric:
-    """The metric registered as ``name``."""
+    """Return the metric registered as ``name``."""
     _discover()
     if name not in _METRICS:
         raise UnknownNameError(f"unknown metric {name!r}; known: {', '.join(metrics())}")
@@ -80,7 +80,7 @@ def get_metric(name: str) -> RowMetric:
 
 
 def add_metrics(rows: pd.DataFrame, names: Sequence[str] | None = None) -> pd.DataFrame:
-    """A copy of ``rows`` with one column per metric (every registered one by default).
+    """Return a copy of ``rows`` with one column per metric (every registered one by default).
 
     Raises
     ------

@@ -26,6 +26,7 @@ class Status(str, Enum):
     """The backend claims success but the forces failed gripbench's verification."""
 
     def __str__(self) -> str:
+        """Return the status's value (``"optimal"``, ``"unbalanceable"``, ...)."""
         return self.value
 
 
@@ -95,6 +96,7 @@ class Solution:
         return self.status is Status.OPTIMAL
 
     def __repr__(self) -> str:
+        """Show the method, status and, when found, the total normal force."""
         core = f"{self.formulation}/{self.backend}"
         if self.found:
             return (

@@ -104,7 +104,7 @@ def socp_batch_paths() -> tuple[SpeedPath, ...]:
 
 
 def flask_paths() -> tuple[SpeedPath, ...]:
-    """The paths of the flask comparison (registered exact batch backends included)."""
+    """Return the paths of the flask comparison (registered exact batch backends included)."""
     return (
         SpeedPath(FAST, "polar_lp", "fast", BATCH),
         SpeedPath(FAST, "polar_lp", "fast", SINGLE),
@@ -230,7 +230,7 @@ def flask_speed_ratio(
     repeats: int = 5,
     model: str = "linear",
 ) -> pd.DataFrame:
-    """The flask comparison: per-(path, mode) medians of every path.
+    """Run the flask comparison: per-(path, mode) medians of every path.
 
     Parameters
     ----------

@@ -103,7 +103,7 @@ def _crossover_sentence(co: dict[str, Any]) -> str:
 
 
 def speed_markdown(tables: dict[str, pd.DataFrame]) -> str:
-    """The speed section: Markdown tables, each under a one-line title."""
+    """Render the speed section: Markdown tables, each under a one-line title."""
     flask = tables["speed_flask"]
     cols = ["model", "path", "mode", "vectorized", "median_us", "q25_us", "q75_us",
             "exact_over_path", "all_found", "max_rel_diff", "build_ms", "route"]
@@ -192,7 +192,7 @@ def _save(fig: Figure, path: Path) -> Path:
 
 
 def render_speed(tables: dict[str, pd.DataFrame], ctx: Any) -> str:
-    """The report section (a :class:`~gripbench.report.study.RenderContext` ``ctx``)."""
+    """Render the report section (a :class:`~gripbench.report.study.RenderContext` ``ctx``)."""
     text = speed_markdown(tables)
     for path in speed_plots(ctx.out, tables):
         ctx.figures.append(path)

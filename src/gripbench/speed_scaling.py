@@ -50,7 +50,7 @@ __all__ = [
 
 def smooth_wrenches(n: int, rng: np.random.Generator, radius: float = 1.0,
                     harmonics: int = 2) -> np.ndarray:
-    """A smooth closed trajectory of external wrenches (n, 6), like a periodic motion.
+    """Draw a smooth closed trajectory of external wrenches (n, 6), like a periodic motion.
 
     ``w(t) = c_0 + sum_k a_k cos(k t) + b_k sin(k t)`` over one period, with standard
     normal coefficients (torques times ``radius``).
@@ -280,7 +280,7 @@ def _crossover(routes: pd.DataFrame, n_points: int) -> dict:
 
 
 def report_scaling(quick: bool = False) -> ScalingResult:
-    """The report's scaling study: the full grids, or a small one with ``quick``."""
+    """Run the report's scaling study: the full grids, or a small one with ``quick``."""
     if quick:
         return scaling_study(ms=(3, 10), Js=(4, 8), Ks=(1, 2), n_points=30)
     return scaling_study(n_points=SCALING_POINTS, repeats=SCALING_ROUNDS)

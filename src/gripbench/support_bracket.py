@@ -149,7 +149,7 @@ class _PolarLP:
     def _fresh_solve(
         self, cost: np.ndarray, lo: np.ndarray, hi: np.ndarray, why: str
     ) -> tuple[float, np.ndarray]:
-        """The same LP solved from scratch (the kept model's warm start can stall)."""
+        """Solve the same LP from scratch (the kept model's warm start can stall)."""
         from scipy.optimize import linprog
 
         self.highs.clearSolver()

@@ -44,7 +44,7 @@ def as_scalar(
     strict: bool = True,
     upper: float | None = None,
 ) -> float:
-    """A finite real number; with ``lower``, it must be ``> lower`` (``>=`` if not strict).
+    """Return a finite float; with ``lower`` it must be ``> lower`` (``>=`` if not strict).
 
     With ``upper`` it must also be ``<= upper`` (for values whose squares and products
     would overflow into wrong verdicts long before they mean anything physical).

@@ -63,6 +63,7 @@ class Tolerances:
     active: float = 1e-7
 
     def __post_init__(self) -> None:
+        """Check each tolerance is a number in [0, 1) (else InputError) and store it as a float."""
         for name in ("coefficient", "residual", "cone", "active"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating,
@@ -97,7 +98,7 @@ def _checked_tolerances(tol: Any) -> Tolerances:
 
 
 def _checked_forces(grasp: Grasp, forces: Any, n: int | None = None) -> np.ndarray:
-    """Forces as a float array (m, 4), or (n, m, 4) for ``n`` wrenches; NaN is allowed."""
+    """Return forces as a float array (m, 4), or (n, m, 4) for ``n`` wrenches; NaN is allowed."""
     if not isinstance(grasp, Grasp):
         raise InputError(f"verification needs a gripbench.Grasp, got {grasp!r}")
     shape = (grasp.m, 4) if n is None else (n, grasp.m, 4)
@@ -276,7 +277,7 @@ class Verifier:
     def _norms(
         self, wrenches: np.ndarray, flat: np.ndarray, forces: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
-        """The norms listed in ``__init__`` (n, 2m + 4) and the total normal forces (n,)."""
+        """Compute the norms listed in ``__init__`` (n, 2m + 4) and the total normal forces (n,)."""
         if self._map is not None:  # one small product instead of m tiny ones
             V = np.concatenate((flat, wrenches), axis=1) @ self._map
             return np.sqrt((V * V) @ self._square_sums), V[:, -1]
@@ -328,7 +329,7 @@ class Verifier:
     def accepts(
         self, w_ext: np.ndarray, forces: np.ndarray, coefficients: np.ndarray | None = None
     ) -> bool:
-        """The verdict for one wrench (6,) and its forces (m, 4)."""
+        """Return the verdict for one wrench (6,) and its forces (m, 4)."""
         lam = None if coefficients is None else coefficients.reshape(1, -1)
         return bool(self(w_ext.reshape(1, 6), forces.reshape(1, self.m, 4), lam).ok[0])
 

@@ -78,7 +78,7 @@ def ring_vertices(J: int, mu: float, mu_spin: float, k: int, K: int) -> np.ndarr
 
 
 def tangential_norm(f: np.ndarray) -> np.ndarray:
-    """The magnitude ``||(f_o, f_t)||`` of the tangential force of forces (..., 4)."""
+    """Return the magnitude ``||(f_o, f_t)||`` of the tangential force of forces (..., 4)."""
     return np.hypot(f[..., 1], f[..., 2])
 
 
@@ -130,6 +130,7 @@ class ContactModel(ABC):
     _TYPES: ClassVar[dict[str, type[ContactModel]]] = {}
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
+        """Register a subclass under its ``kind`` (for :func:`model_from_dict`)."""
         super().__init_subclass__(**kwargs)
         kind = cls.__dict__.get("kind")
         if isinstance(kind, str):
@@ -147,7 +148,7 @@ class ContactModel(ABC):
 
     @abstractmethod
     def n_edges(self, J: int, K: int) -> int:
-        """Number of linearization edges at resolution ``(J, K)``."""
+        """Return the number of linearization edges at resolution ``(J, K)``."""
 
     @abstractmethod
     def edges(self, J: int, K: int) -> np.ndarray:
@@ -163,7 +164,7 @@ class ContactModel(ABC):
 
     @abstractmethod
     def soc_layout(self) -> SOCLayout:
-        """The exact cone as variables and second-order-cone blocks (see :class:`SOCLayout`)."""
+        """Describe the exact cone as variables and SOC blocks (see :class:`SOCLayout`)."""
 
     @abstractmethod
     def support(self, directions: Any) -> np.ndarray:
@@ -189,7 +190,7 @@ class ContactModel(ABC):
 
     @abstractmethod
     def support_point(self, directions: Any) -> np.ndarray:
-        """A point ``t`` of the exact section attaining ``sigma(c) = c . t``, shape (..., 3).
+        """Return a point ``t`` of the exact section attaining ``sigma(c) = c . t``, shape (..., 3).
 
         Closed forms: the origin (frictionless), ``mu (c_1, c_2, 0) / r`` (hard finger,
         ``r = |(c_1, c_2)|``), the rim point or the pole ``(0, 0, mu_s sign(c_3))``, whichever
@@ -228,7 +229,7 @@ class ContactModel(ABC):
 
     @abstractmethod
     def to_dict(self) -> dict[str, Any]:
-        """The file description of the model (inverse of :func:`model_from_dict`)."""
+        """Return the file description of the model (inverse of :func:`model_from_dict`)."""
 
     @classmethod
     @abstractmethod
@@ -237,7 +238,7 @@ class ContactModel(ABC):
 
 
 def model_from_dict(spec: Any) -> ContactModel:
-    """A contact model from its file description (a dict, or a bare type name).
+    """Build a contact model from its file description (a dict, or a bare type name).
 
     Parameters
     ----------

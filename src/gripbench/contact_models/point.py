@@ -32,7 +32,7 @@ class Frictionless(ContactModel):
     transmits: ClassVar[tuple[bool, bool, bool, bool]] = (True, False, False, False)
 
     def n_edges(self, J: int, K: int) -> int:
-        """Number of linearization edges (always 1)."""
+        """Return the number of linearization edges (always 1)."""
         check_resolution(J, K)
         return 1
 
@@ -58,7 +58,7 @@ class Frictionless(ContactModel):
         return np.zeros(as_directions(directions).shape[:-1])
 
     def support_point(self, directions: Any) -> np.ndarray:
-        """The origin (see :meth:`ContactModel.support_point`)."""
+        """Return the origin (see :meth:`ContactModel.support_point`)."""
         return np.zeros(as_directions(directions).shape)
 
     def section_dim(self) -> int:
@@ -85,10 +85,11 @@ class HardFinger(ContactModel):
     transmits: ClassVar[tuple[bool, bool, bool, bool]] = (True, True, True, False)
 
     def __post_init__(self) -> None:
+        """Check ``mu`` (positive, finite, at most ``MAX_FRICTION``) and store it as a float."""
         object.__setattr__(self, "mu", as_scalar(self.mu, "mu", lower=0.0, upper=MAX_FRICTION))
 
     def n_edges(self, J: int, K: int) -> int:
-        """Number of linearization edges, ``J``."""
+        """Return the number of linearization edges, ``J``."""
         J, K = check_resolution(J, K)
         return J
 
@@ -114,7 +115,7 @@ class HardFinger(ContactModel):
         return self.mu * np.hypot(a[..., 0], a[..., 1])
 
     def support_point(self, directions: Any) -> np.ndarray:
-        """The rim point ``mu (c_1, c_2, 0) / r`` (see :meth:`ContactModel.support_point`)."""
+        """Return the rim point ``mu (c_1, c_2, 0) / r``; see :meth:`ContactModel.support_point`."""
         a = as_directions(directions)
         t = np.zeros(a.shape)
         t[..., :2] = self.mu * radial_unit(a)[1]

@@ -89,11 +89,11 @@ class SoftFinger(ContactModel):
         return self.model == "elliptical"
 
     def rings(self, K: int) -> int:
-        """The number of rings actually used: 1 for the linear model, ``K`` otherwise."""
+        """Return the number of rings actually used: 1 for the linear model, ``K`` otherwise."""
         return K if self.refines_K else 1
 
     def n_edges(self, J: int, K: int) -> int:
-        """Number of linearization edges, ``2 J K' - J + 2`` with ``K' = rings(K)``."""
+        """Return the number of linearization edges, ``2 J K' - J + 2`` with ``K' = rings(K)``."""
         J, K = check_resolution(J, K)
         k_used = self.rings(K)
         return 2 * J * k_used - J + 2
@@ -124,7 +124,7 @@ class SoftFinger(ContactModel):
         return np.maximum(need - f[..., 0], 0.0)
 
     def soc_layout(self) -> SOCLayout:
-        """The soft-finger cone as SOC blocks, with ``g = f_s / mu_s`` as spin variable.
+        """Describe the soft-finger cone as SOC blocks, with ``g = f_s / mu_s`` as spin variable.
 
         Linear: variables ``f_n, f_o, f_t, g, a`` with ``||(f_o, f_t)|| <= mu a`` and
         ``|g| <= f_n - a`` (the bicone is the projection of these two blocks onto ``f``).

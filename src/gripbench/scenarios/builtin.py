@@ -30,7 +30,7 @@ def flask_scenario(
     mu_s: float = 0.4,
     models: Sequence[str] = ("linear", "elliptical"),
 ) -> list[Case]:
-    """The paper's whirling flask over one period (one case, ``n_points`` wrenches).
+    """Build the paper's whirling flask over one period (one case, ``n_points`` wrenches).
 
     ``seed`` is accepted for uniformity and unused (the scenario is deterministic). The
     case provides the grasp for the soft-finger ``linear`` and ``elliptical`` models; its

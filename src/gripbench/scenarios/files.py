@@ -68,12 +68,12 @@ def _no_unknown_keys(spec: dict, known: tuple[str, ...], where: str) -> None:
 
 
 def model_to_dict(model: ContactModel) -> dict[str, Any]:
-    """The file description of a contact model (inverse of :func:`model_from_dict`)."""
+    """Return the file description of a contact model (inverse of :func:`model_from_dict`)."""
     return model.to_dict()
 
 
 def grasp_to_dict(grasp: Grasp) -> dict[str, Any]:
-    """The file description of a grasp (positions, normals, tangents, models)."""
+    """Return the file description of a grasp (positions, normals, tangents, models)."""
     return {
         "contacts": [
             {
@@ -154,7 +154,7 @@ def load_grasps(path: str | Path) -> dict[str, Grasp]:
 
 
 def load_grasp(path: str | Path) -> Grasp:
-    """The single grasp of a JSON/TOML file."""
+    """Load the single grasp of a JSON/TOML file."""
     grasps = load_grasps(path)
     if len(grasps) != 1:
         raise InputError(f"{path} holds {len(grasps)} grasps; use load_grasps")
@@ -169,7 +169,7 @@ def save_grasp(grasp: Grasp, path: str | Path) -> Path:
 
 
 def load_wrenches(path: str | Path) -> np.ndarray:
-    """An ``(n, 6)`` wrench array from a ``.npy`` or CSV file.
+    """Load an ``(n, 6)`` wrench array from a ``.npy`` or CSV file.
 
     CSV: six comma-separated numbers a line (quoted cells are fine, blank lines and lines
     starting with ``#`` are skipped, a UTF-8 byte-order mark is ignored). The first line is

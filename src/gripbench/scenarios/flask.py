@@ -139,6 +139,7 @@ class WhirlingFlask:
     _body: RigidBody = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
+        """Validate the parameters (InputError if bad), derive the inertia and build the grasp."""
         for name in ("a", "phi", "whirl_rate", "spin_rate", "g"):
             object.__setattr__(self, name, as_scalar(getattr(self, name), name))
         if self.a < 0:
@@ -257,7 +258,7 @@ def whirling_flask(
     spin_rate: float = 2 * np.pi / 3,
     g: float = 9.8,
 ) -> WhirlingFlask:
-    """The paper's whirling flask with soft-finger contacts.
+    """Build the paper's whirling flask with soft-finger contacts.
 
     Parameters
     ----------

@@ -74,14 +74,14 @@ class RandomGeometry:
         return len(self.positions)
 
     def contact_models(self, model: str) -> list[ContactModel]:
-        """The contact model of each contact under the model name ``model``."""
+        """Return the contact model of each contact under the model name ``model``."""
         if model not in MODELS:
             raise UnknownNameError(f"unknown random-grasp model {model!r}; known: {MODELS}")
         kinds = self.mixed_kinds if model == "mixed" else (model,) * self.m
         return [_make_model(k, mu, mu_s) for k, mu, mu_s in zip(kinds, self.mu, self.mu_s)]
 
     def grasp(self, model: str = "linear") -> Grasp:
-        """The grasp with contact model ``model`` (one of :data:`MODELS`)."""
+        """Return the grasp with contact model ``model`` (one of :data:`MODELS`)."""
         return Grasp.from_arrays(
             self.positions, self.normals, self.contact_models(model), list(self.tangents)
         )
@@ -100,7 +100,7 @@ def _unit(v: np.ndarray) -> np.ndarray:
 
 
 def _perpendicular(rng: np.random.Generator, n: np.ndarray) -> np.ndarray:
-    """A random unit vector orthogonal to each row of ``n`` (m, 3)."""
+    """Draw a random unit vector orthogonal to each row of ``n`` (m, 3)."""
     while True:
         v = rng.standard_normal(n.shape)
         v = v - np.sum(v * n, axis=1, keepdims=True) * n
@@ -219,7 +219,7 @@ def random_geometry(
 def random_grasp(
     m: int, rng: np.random.Generator, model: str = "linear", **options: Any
 ) -> Grasp:
-    """A random force-closure grasp of ``m`` contacts (see :func:`random_geometry`).
+    """Draw a random force-closure grasp of ``m`` contacts (see :func:`random_geometry`).
 
     Parameters
     ----------

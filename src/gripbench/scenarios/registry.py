@@ -59,6 +59,7 @@ class Case:
     info: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        """Validate the id, wrenches and grasps (InputError if bad) and freeze the wrenches."""
         if not isinstance(self.id, str) or not self.id:
             raise InputError(f"case id must be a non-empty string, got {self.id!r}")
         W = as_wrench_array(self.wrenches, f"wrenches of case {self.id!r}")
@@ -74,7 +75,7 @@ class Case:
         return tuple(self.grasps)
 
     def grasp(self, model: str | None = None) -> Grasp:
-        """The grasp under contact model ``model`` (the only one when omitted)."""
+        """Return the grasp under contact model ``model`` (the only one when omitted)."""
         if model is None:
             if len(self.grasps) != 1:
                 raise InputError(
@@ -96,7 +97,7 @@ class Case:
 def register_scenario(
     name: str, *, replace: bool = False
 ) -> Callable[[ScenarioFactory], ScenarioFactory]:
-    """Decorator registering a scenario factory under ``name``.
+    """Make a decorator that registers a scenario factory under ``name``.
 
     The factory takes keyword parameters (at least ``seed``) and returns a list of
     :class:`Case`.

@@ -87,6 +87,7 @@ class ReferenceCase:
         return _lp_optima(self.name, self.J if J is None else J, self.K if K is None else K)
 
     def __repr__(self) -> str:
+        """Show the case's name, number of contacts and wrenches, J and K."""
         return (f"ReferenceCase({self.name!r}, m={self.grasp.m}, "
                 f"n_wrenches={len(self.wrenches)}, J={self.J}, K={self.K})")
 
@@ -188,7 +189,7 @@ _BUILDERS: dict[str, tuple[Callable[[], tuple[Grasp, np.ndarray]], int, int, str
 
 @cache
 def case(name: str) -> ReferenceCase:
-    """The reference case called ``name`` (see the module docstring)."""
+    """Return the reference case called ``name`` (see the module docstring)."""
     if name not in _BUILDERS:
         raise UnknownNameError(f"unknown reference case {name!r}; known: {', '.join(_BUILDERS)}")
     build, J, K, text = _BUILDERS[name]

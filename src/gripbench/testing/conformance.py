@@ -103,7 +103,7 @@ class ConformanceReport:
         return not self.failures
 
     def table(self) -> str:
-        """The checks as an aligned text table (case, rule, result, detail)."""
+        """Format the checks as an aligned text table (case, rule, result, detail)."""
         header = ("case", "rule", "result", "detail")
         rows = [header] + [(c.case, c.rule, c.result, c.detail) for c in self.checks]
         widths = [max(len(r[i]) for r in rows) for i in range(3)]
@@ -112,6 +112,7 @@ class ConformanceReport:
         return "\n".join(line.rstrip() for line in lines)
 
     def __str__(self) -> str:
+        """Summarize the verdict (method, kind, rtol, how many checks failed) above the table."""
         verdict = "passes" if self.passed else f"FAILS {len(self.failures)} of"
         return (f"{self.method} ({self.kind}, rtol={self.rtol:g}) {verdict} "
                 f"{len(self.checks)} checks\n{self.table()}")

@@ -131,7 +131,7 @@ def test_solution_fields_and_timing(backend):
         assert sol.build_time == problem.build_time > 0
         assert sol.solve_time > 0 and sol.extras["backend_solve_time"] > 0
         assert sol.iterations is not None and sol.iterations > 0
-        assert sol.extras["objective"] == pytest.approx(sol.total_normal_force, rel=1e-6)
+        assert sol.extras["backend_objective"] == pytest.approx(sol.objective, rel=1e-6)
 
 
 @pytest.mark.parametrize("backend", BACKENDS)

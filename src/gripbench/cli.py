@@ -12,6 +12,8 @@ Examples::
     gripbench bench --scenario random --m 3 10 --no-timing --executor processes --workers 2
     gripbench bench --plugin my_backend.py --scenario flask --methods polar_lp/mine socp
     gripbench flask --out reports             # the paper's Fig. 3 (PNG + CSV)
+    gripbench solvers                         # installed solvers per formulation
+    gripbench matrix --out reports            # the solver matrix (CSV + findings)
 
 ``bench`` resumes: run the same command again into the same ``--out`` and the tasks
 already stored are skipped.
@@ -104,6 +106,17 @@ def _parser() -> argparse.ArgumentParser:
 
     sub.add_parser("speed", help="the speed study (gripbench.speed; its own options)",
                    add_help=False)
+    sub.add_parser("solvers", help="list the installed solvers of each formulation/backend")
+    matrix = sub.add_parser(
+        "matrix", help="objective x formulation x backend/solver matrix (solver_matrix.csv)"
+    )
+    matrix.add_argument("--out", default="reports")
+    matrix.add_argument("--quick", action="store_true", help="fewer wrenches and grasps")
+    matrix.add_argument("--J", type=int, default=8)
+    matrix.add_argument("--K", type=int, default=2)
+    matrix.add_argument("--kept-osqp", type=int, default=0, metavar="N",
+                        help="also time qp/osqp beside qp/qpsolvers+OSQP on N flask "
+                             "wrenches (elliptical, J=16, K=4): kept_osqp.csv")
     return parser
 
 
@@ -213,6 +226,25 @@ def _cmd_flask(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_matrix(args: argparse.Namespace) -> int:
+    import pandas as pd
+
+    from .solver_matrix import kept_osqp_comparison, matrix_findings, write_solver_matrix
+
+    path = write_solver_matrix(args.out, quick=args.quick, J=args.J, K=args.K)
+    table = pd.read_csv(path)
+    print(table.to_string(index=False))
+    print("\n".join(matrix_findings(table)))
+    print(f"written: {path}")
+    if args.kept_osqp > 0:
+        kept = kept_osqp_comparison(n_points=args.kept_osqp)
+        kept_path = Path(args.out) / "kept_osqp.csv"
+        kept.to_csv(kept_path, index=False)
+        print(kept.to_string(index=False))
+        print(f"written: {kept_path}")
+    return 0
+
+
 def _cmd_speed(rest: list[str]) -> int:
     from .speed_report import main as speed_main
 
@@ -257,6 +289,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_compare(args)
         if args.command == "bench":
             return _cmd_bench(args)
+        if args.command == "solvers":
+            from .solvers import format_solver_table
+
+            print(format_solver_table())
+            return 0
+        if args.command == "matrix":
+            return _cmd_matrix(args)
         return _cmd_flask(args)
     except GripbenchError as exc:
         print(f"gripbench: error: {exc}", file=sys.stderr)

@@ -70,6 +70,10 @@ class Solution:
     extras : dict
         Backend details: its solver's own time, recovery used, rejected attempts...
         ``batch_size`` is the number of wrenches of the call that produced it.
+    objective : float
+        The value of the objective the problem was compiled with (``sum_normal``,
+        ``max_normal`` or ``norm2``, see :mod:`gripbench.objectives`), computed from the
+        verified forces; ``nan`` unless found.
     """
 
     formulation: str
@@ -89,6 +93,7 @@ class Solution:
     iterations: int | None = None
     message: str = ""
     extras: dict[str, Any] = field(default_factory=dict)
+    objective: float = float("nan")
 
     @property
     def found(self) -> bool:

@@ -23,6 +23,7 @@ from typing import Any
 from .. import entry_points
 from ..errors import InputError, PluginError, UnknownNameError
 from ..grasp import Grasp
+from ..objectives import check_spin_scale, require_objective
 from .base import CompiledProblem, RawResult
 
 __all__ = [
@@ -34,6 +35,7 @@ __all__ = [
     "compile",
     "default_backend",
     "formulations",
+    "objective_table",
     "register",
     "register_path",
     "solve",
@@ -47,6 +49,7 @@ BUILTIN_BACKENDS: Mapping[tuple[str, str], str] = {
     ("socp", "cvxpy"): "gripbench.programs.socp_cvxpy:CvxpySOCP",
     ("socp", "batch"): "gripbench.programs.socp_batch:BatchSOCP",
     ("qp", "qpsolvers"): "gripbench.programs.qp:MinNormQP",
+    ("qp", "osqp"): "gripbench.programs.qp_osqp:KeptOSQP",
 }
 """The built-in backends: ``(formulation, backend) -> "module:Class"``."""
 
@@ -186,6 +189,15 @@ def default_backend(formulation: str) -> str:
     return _DEFAULT_BACKEND[formulation]
 
 
+def objective_table() -> list[tuple[str, str, tuple[str, ...]]]:
+    """``(formulation, backend, objectives)`` of every registered backend (imports them)."""
+    return [
+        (form, name, _load(form, name).objectives)
+        for form, table in sorted(_REGISTRY.items())
+        for name in sorted(table)
+    ]
+
+
 def backend_class(formulation: str, backend: str | None = None) -> type[CompiledProblem]:
     """Return the :class:`CompiledProblem` subclass of a backend, importing its module if needed.
 
@@ -235,8 +247,10 @@ def compile(
     backend : str, optional
         One of :func:`backends` for that formulation; its default when omitted.
     **options
-        Passed to the backend: ``J``, ``K``, ``tolerances``, and backend settings such as
-        ``recovery`` (polar LP) or ``solver`` (QP).
+        Passed to the backend: ``J``, ``K``, ``tolerances``, ``objective`` (one of
+        :data:`gripbench.objectives.OBJECTIVES` that the backend has; its first by default),
+        ``spin_scale`` (for ``norm2``), and backend settings such as ``recovery`` (polar LP)
+        or ``solver`` (QP).
 
     Returns
     -------
@@ -253,6 +267,13 @@ def compile(
     if backend is not None and not isinstance(backend, str):
         raise InputError(f"backend must be a name (str) or None, got {backend!r}")
     cls = backend_class(formulation, backend)
+    backend = backend or _DEFAULT_BACKEND[formulation]
+    requested = options.pop("objective", None)
+    missing = requested is not None and requested not in cls.objectives
+    objective = require_objective(  # the table imports every backend: only for the message
+        formulation, backend, cls.objectives, requested, objective_table() if missing else ()
+    )
+    spin_scale = check_spin_scale(options.pop("spin_scale", 1.0))
     known = options_of(formulation, backend)
     unknown = sorted(set(options) - set(known))
     if unknown:
@@ -260,6 +281,11 @@ def compile(
             f"unknown option(s) {', '.join(map(repr, unknown))} for {formulation}/"
             f"{backend or default_backend(formulation)}; known: {', '.join(known)}"
         )
+    accepted = inspect.signature(cls.__init__).parameters
+    if "objective" in accepted:
+        options["objective"] = objective
+    if "spin_scale" in accepted:
+        options["spin_scale"] = spin_scale
     return cls(grasp, **options)
 
 

@@ -37,6 +37,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..grasp import Grasp
+from ..objectives import check_spin_scale, objective_value, require_objective
 from ..solution import Solution, Status
 from ..validation import as_wrench, as_wrench_array, check_resolution
 from ..verify import BatchVerification, Tolerances, Verifier
@@ -171,8 +172,13 @@ class CompiledProblem(metaclass=_TimedBuild):
 
     formulation: ClassVar[str]
     backend: ClassVar[str]
-    scaled_extras: ClassVar[dict[str, int]] = {"objective": 1, "polar_value": 1}
-    """Extras that are homogeneous in the wrench, with their degree (scaled back per solve)."""
+    scaled_extras: ClassVar[dict[str, int]] = {
+        "objective": 1, "backend_objective": 1, "polar_value": 1,
+    }
+    """Extras that are homogeneous in the wrench, with their degree (scaled back per solve;
+    ``backend_objective`` is of degree 2 for ``norm2``: see :meth:`_set_objective`)."""
+    objectives: ClassVar[tuple[str, ...]] = ("sum_normal",)
+    """The objectives this backend can optimize (:mod:`gripbench.objectives`); first = default."""
 
     def __init__(
         self, grasp: Grasp, *, J: int = 10, K: int = 1, tolerances: Tolerances | None = None
@@ -188,6 +194,17 @@ class CompiledProblem(metaclass=_TimedBuild):
         self.verifier = Verifier(grasp, self.tolerances)
         self.length_scale = float(self.verifier.radius.max()) or 1.0
         self.build_time = 0.0
+        self.objective = type(self).objectives[0]
+        self.spin_scale = 1.0
+
+    def _set_objective(self, objective: str | None, spin_scale: float = 1.0) -> None:
+        """Check and keep the objective (one of :attr:`objectives`) and ``spin_scale``."""
+        self.objective = require_objective(
+            self.formulation, self.backend, self.objectives, objective
+        )
+        self.spin_scale = check_spin_scale(spin_scale)
+        if self.objective == "norm2":  # the backends' own value is quadratic in the wrench
+            self.scaled_extras = {**type(self).scaled_extras, "backend_objective": 2}
 
     @property
     def solver(self) -> str:
@@ -396,14 +413,16 @@ class CompiledProblem(metaclass=_TimedBuild):
         if status is Status.OPTIMAL and forces is not None and verdict is not None:
             ok, total, residual, cone = verdict
             if ok:
+                total = total * unit
+                value = total if self.objective == "sum_normal" else objective_value(
+                    forces, self.objective, self.spin_scale)
                 return Solution(
                     formulation=self.formulation, backend=self.backend, solver=solver,
                     status=status, backend_status=backend_status, forces=forces,
-                    coefficients=coefficients, total_normal_force=total * unit,
-                    residual=residual,
+                    coefficients=coefficients, total_normal_force=total, residual=residual,
                     cone_violation=cone, build_time=self.build_time,
                     backend_time=backend_time, verification_time=verification_time,
-                    iterations=iterations, message=message, extras=extras,
+                    iterations=iterations, message=message, extras=extras, objective=value,
                 )
             extras["rejected_forces"] = forces
             if coefficients is not None:

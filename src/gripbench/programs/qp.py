@@ -1,36 +1,37 @@
-"""The classic minimum-norm force distribution over the linearized cones, via qpsolvers.
+"""The minimum-norm force distribution over the linearized cones, via qpsolvers.
 
-    minimize 1/2 ||lambda||^2   subject to   W lambda = -w_ext,  lambda >= 0
+    minimize sum_i ||S f_i||^2   subject to   W lambda = -w_ext,  lambda >= 0,  f = E lambda
 
-A QP baseline: its forces lie in the inscribed polyhedral cones (so in the exact ones), but
-its sum of normal forces is above the LP optimum (that gap is the price of the quadratic
-objective). The solver is chosen by name among ``qpsolvers.available_solvers``: OSQP by
-default, with tolerances tight enough for gripbench's verification (SCS gets tight ones
-too; other solvers run on their own defaults). The equality is conditioned in two exact
-steps: torques are taken about the contacts' centroid ``c`` instead of the object origin
-(both sides mapped by ``[F; T] -> [F; T - c x F]``, which is invertible), then the rows are
-scaled to unit norm (forces in N and torques in N mm weigh alike in the solver's
-residuals). Without the first step an object origin far from the contacts makes the torque
-rows nearly ``c x`` the force rows, and OSQP declares feasible problems primal infeasible.
-``P``, ``A`` and the bounds are built once per grasp; qpsolvers sets
-the solver up again on every call, and that setup is part of the per-wrench time
+(the ``norm2`` objective of :mod:`gripbench.objectives` on the contact forces, the spin
+moment divided by ``spin_scale``; the model is :mod:`.qp_model`). A QP baseline: its forces
+lie in the inscribed polyhedral cones (so in the exact ones), and its norm2 value is never
+below the exact conic QP's (``socp`` with ``objective="norm2"``). The solver is chosen by
+name among ``qpsolvers.available_solvers``: Clarabel by default (OSQP, at tolerances tight
+enough for verification, hits its iteration limit on some flask wrenches of this degenerate
+QP; it is still available by name, and kept as a model in ``qp/osqp``), with tolerances tight enough
+for gripbench's verification (SCS gets tight ones too; other solvers run on their own
+defaults). ``P``, ``A`` and the bounds are built once per grasp; qpsolvers sets the solver
+up again on every call, and that setup is part of the per-wrench time
+The equality is conditioned in two exact steps (:mod:`.qp_model`): torques are taken about
+the contacts' centroid instead of the object origin, then the rows are scaled to unit norm.
 (``extras["backend_setup_time"]``; ``extras["backend_solve_time"]`` is the solve alone).
+The kept-model alternative is the ``osqp`` backend (:mod:`.qp_osqp`).
 """
 
 from __future__ import annotations
 
 import warnings
-from typing import Any, ClassVar
+from typing import Any
 
 import numpy as np
 import qpsolvers
-import scipy.sparse as sp
 
 from ..errors import SolverNotFoundError
 from ..grasp import Grasp
 from ..solution import Status
 from ..verify import Tolerances
 from .base import CompiledProblem, RawResult
+from .qp_model import centroid_shift, linearized_norm2_qp, unreachable_result
 from .socp_clarabel import map_clarabel_status
 
 __all__ = ["MinNormQP", "centroid_shift", "default_solver_options"]
@@ -52,27 +53,16 @@ _SCS_STATUS = {
 def default_solver_options(solver: str) -> dict[str, Any]:
     """Return the settings gripbench uses for ``solver`` unless overridden (tight for OSQP)."""
     if solver == "osqp":
-        import osqp
+        from .qp_osqp import tight_settings
 
-        major = int(str(getattr(osqp, "__version__", "1")).split(".")[0])
-        polish_key = "polishing" if major >= 1 else "polish"
-        return {"eps_abs": 1e-10, "eps_rel": 1e-10, polish_key: True, "max_iter": 200_000}
+        return tight_settings()
     if solver == "scs":
         return {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iters": 200_000}
+    if solver == "clarabel":  # a quadratic objective: force errors ~ sqrt(objective gap)
+        return {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-11}
+    if solver == "proxqp":
+        return {"eps_abs": 1e-10, "eps_rel": 0.0}
     return {}
-
-
-ZERO_ROW = 1e-12
-"""An equilibrium row (after the centroid shift) below this relative norm is all zero."""
-
-
-def centroid_shift(grasp: Grasp) -> np.ndarray:
-    """Return the 6 x 6 map ``[F; T] -> [F; T - c x F]``: torques about the contacts' centroid."""
-    c = np.mean([contact.position for contact in grasp.contacts], axis=0)
-    skew = np.array([[0.0, -c[2], c[1]], [c[2], 0.0, -c[0]], [-c[1], c[0], 0.0]])
-    shift = np.eye(6)
-    shift[3:, :3] = -skew
-    return shift
 
 
 def _status(solver: str, solution: qpsolvers.Solution) -> tuple[Status, str]:
@@ -101,12 +91,12 @@ def _iterations(solver: str, solution: qpsolvers.Solution) -> int | None:
         return int(extras["info"].iter)
     for key in ("iter", "iterations", "num_iters"):
         if key in extras:
-            return int(extras[key])
+            return int(np.asarray(extras[key]).ravel()[0])  # quadprog: [iterations, ...]
     return None
 
 
 class MinNormQP(CompiledProblem):
-    """Minimum-norm edge coefficients through ``qpsolvers.solve_problem``.
+    """Minimum-norm contact forces over the linearized cones through ``qpsolvers``.
 
     Parameters
     ----------
@@ -114,10 +104,14 @@ class MinNormQP(CompiledProblem):
     J, K : int
         Linearization resolution.
     solver : str
-        A name in ``qpsolvers.available_solvers``; ``"osqp"`` by default.
+        A name in ``qpsolvers.available_solvers``; ``"clarabel"`` by default.
     solver_options : dict, optional
         Backend settings, merged over :func:`default_solver_options`.
     tolerances : Tolerances, optional
+    objective : {"norm2"}
+        The only objective of the QP (:mod:`gripbench.objectives`).
+    spin_scale : float
+        Length dividing the spin moment.
 
     Raises
     ------
@@ -127,7 +121,7 @@ class MinNormQP(CompiledProblem):
 
     formulation = "qp"
     backend = "qpsolvers"
-    scaled_extras: ClassVar[dict[str, int]] = {"objective": 2}  # 1/2 ||lambda||^2
+    objectives = ("norm2",)
 
     def __init__(
         self,
@@ -135,11 +129,14 @@ class MinNormQP(CompiledProblem):
         *,
         J: int = 10,
         K: int = 1,
-        solver: str = "osqp",
+        solver: str = "clarabel",
         solver_options: dict | None = None,
         tolerances: Tolerances | None = None,
+        objective: str = "norm2",
+        spin_scale: float = 1.0,
     ) -> None:
         super().__init__(grasp, J=J, K=K, tolerances=tolerances)
+        self._set_objective(objective, spin_scale)
         available = list(qpsolvers.available_solvers)
         if solver not in available:
             raise SolverNotFoundError(
@@ -149,20 +146,17 @@ class MinNormQP(CompiledProblem):
         self.qp_solver = solver
         self.options = {**default_solver_options(solver), **(solver_options or {})}
         self.lin = grasp.linearize(self.J, self.K)
-        self._shift = centroid_shift(grasp)
-        W = self._shift @ self.lin.W
-        scale = np.linalg.norm(W, axis=1)
-        # rows no primitive wrench reaches (a planar frictionless grasp's torques about its
-        # centroid) are 0 = b: kept out of the solver, whose residual of an all-zero row
-        # would be the round-off of b; _solve checks that b is zero there
-        self._rows = np.flatnonzero(scale > ZERO_ROW * scale.max())
-        self._dropped = np.setdiff1d(np.arange(6), self._rows)
-        self._row_scale = 1.0 / scale[self._rows]
-        n_prim = W.shape[1]
-        self._P = sp.identity(n_prim, format="csc")
-        self._q = np.zeros(n_prim)
-        self._A = sp.csc_matrix(W[self._rows] * self._row_scale[:, None])
-        self._lb = np.zeros(n_prim)
+        self.qp = linearized_norm2_qp(self.lin, self.spin_scale, centroid_shift(grasp),
+                                     self.length_scale)
+        self._q = np.zeros(self.qp.n)
+        dense = solver in qpsolvers.dense_solvers and solver not in qpsolvers.sparse_solvers
+        self._P = self.qp.P.toarray() if dense else self.qp.P  # e.g. quadprog takes no sparse
+        self._A = self.qp.A.toarray() if dense else self.qp.A
+
+    @classmethod
+    def installed_solvers(cls) -> list[str]:
+        """The solvers ``solver=`` accepts on this machine."""
+        return sorted(qpsolvers.available_solvers)
 
     @property
     def solver(self) -> str:
@@ -170,15 +164,10 @@ class MinNormQP(CompiledProblem):
         return self.qp_solver
 
     def _solve(self, w_ext: np.ndarray) -> RawResult:
-        b = -(self._shift @ w_ext)
-        if self._dropped.size and np.abs(b[self._dropped]).max() > ZERO_ROW * max(
-                np.abs(b).max(), self.length_scale):
-            return RawResult(
-                Status.UNBALANCEABLE, "unreachable",
-                message="the wrench has a component that no contact force can produce",
-            )
+        if self.qp.unreachable(w_ext):
+            return unreachable_result()
         problem = qpsolvers.Problem(
-            P=self._P, q=self._q, A=self._A, b=b[self._rows] * self._row_scale, lb=self._lb,
+            P=self._P, q=self._q, A=self._A, b=self.qp.rhs(w_ext), lb=self.qp.lb
         )
         try:
             with warnings.catch_warnings():  # the status is reported, not warned
@@ -200,8 +189,9 @@ class MinNormQP(CompiledProblem):
                 status, text, iterations=iters, extras=extras,
                 message=f"{self.qp_solver} stopped with status {text!r}",
             )
-        lam = np.asarray(result.x, dtype=float)
-        extras["objective"] = 0.5 * float(lam @ lam)
+        z = np.asarray(result.x, dtype=float)
+        lam = z[: self.qp.n_coefficients]
+        extras["backend_objective"] = 0.5 * float(z @ self.qp.P @ z)
         return RawResult(
             status, text, forces=self.lin.forces(lam), coefficients=lam, iterations=iters,
             extras=extras,

@@ -1,13 +1,15 @@
 """Exact DFD as an SOCP on a kept ``clarabel.DefaultSolver``: the fast exact path.
 
-    minimize   sum_i f_n,i
+    minimize   sum_i f_n,i      (or max_i f_n,i, or sum_i ||f_i||^2: ``objective=``)
     subject to G E x = -w_ext,   every contact force in its exact cone
 
 with the cones of :mod:`.socp_model`. Clarabel's standard form is
-``min q^T x  s.t.  A x + s = b, s in K``; here ``P = 0``, ``q`` the normal-force cost,
-``A = [S G E; -D]``, ``b = [-S w_ext; 0]`` and ``K = {0}^6 x (nonnegative and
-second-order cones)``, where ``S`` scales the six equilibrium rows to unit norm (so forces
-in N and torques in N mm weigh alike). The solver is built once per grasp from sparse
+``min 1/2 x^T P x + q^T x  s.t.  A x + s = b, s in K``; here ``P`` and ``q`` come from
+:mod:`.socp_objective` (``P = 0`` and ``q`` the normal-force cost for ``sum_normal``; a
+conic QP for ``norm2``), ``A = [S G E; -D]``, ``b = [-S w_ext; 0]`` and
+``K = {0}^6 x (nonnegative and second-order cones)``, where ``S`` scales the six
+equilibrium rows to unit norm (so forces in N and torques in N mm weigh alike).
+The solver is built once per grasp from sparse
 matrices; per wrench only the first six entries of ``b`` change (``solver.update(b=...)``,
 which needs presolve off).
 
@@ -30,10 +32,12 @@ import scipy.sparse as sp
 
 from ..errors import InputError
 from ..grasp import Grasp
+from ..objectives import OBJECTIVES
 from ..solution import Status
 from ..verify import Tolerances
 from .base import CompiledProblem, RawResult
 from .socp_model import SOCPModel, build_socp_model
+from .socp_objective import exact_objective
 
 __all__ = ["ClarabelSOCP", "clarabel_cones", "map_clarabel_status"]
 
@@ -97,10 +101,15 @@ class ClarabelSOCP(CompiledProblem):
     settings : dict, optional
         Clarabel settings (``tol_gap_rel``, ``max_iter``...); ``presolve_enable`` must stay
         False for the per-wrench update.
+    objective : {"sum_normal", "max_normal", "norm2"}
+        What is minimized (:mod:`gripbench.objectives`).
+    spin_scale : float
+        Length dividing the spin moment in ``norm2``.
     """
 
     formulation = "socp"
     backend = "clarabel"
+    objectives = OBJECTIVES
 
     def __init__(
         self,
@@ -110,19 +119,27 @@ class ClarabelSOCP(CompiledProblem):
         K: int = 1,
         tolerances: Tolerances | None = None,
         settings: dict | None = None,
+        objective: str = "sum_normal",
+        spin_scale: float = 1.0,
     ) -> None:
         super().__init__(grasp, J=J, K=K, tolerances=tolerances)
+        self._set_objective(objective, spin_scale)
         self.model: SOCPModel = build_socp_model(grasp)
+        goal = exact_objective(self.model, self.objective, self.spin_scale)
         D, kinds = self.model.stacked_cones()
-        n = self.model.n_vars
+        if goal.extra_rows.shape[0]:
+            kinds = [*kinds, ("nonneg", goal.extra_rows.shape[0])]
         self._row_scale = self.model.equilibrium_row_scale()
         eq = self.model.equilibrium / self._row_scale[:, None]
-        A = sp.vstack([sp.csr_matrix(eq), -D], format="csc")
+        A = sp.vstack(
+            [goal.widen(sp.csr_matrix(eq)), -goal.widen(D), -goal.extra_rows], format="csc"
+        )
         self._b = np.zeros(A.shape[0])
-        P = sp.csc_matrix((n, n))
+        self._n_model = self.model.n_vars
         cones = clarabel_cones([("zero", 6), *kinds])
         self._solver = clarabel.DefaultSolver(
-            P, self.model.cost.copy(), A, self._b.copy(), cones, clarabel_settings(settings)
+            sp.triu(goal.P, format="csc"), goal.q.copy(), A, self._b.copy(), cones,
+            clarabel_settings(settings),
         )
 
     @property
@@ -151,8 +168,8 @@ class ClarabelSOCP(CompiledProblem):
                 status, text, iterations=iters, extras=extras,
                 message=f"Clarabel stopped with status {text!r}",
             )
-        x = np.asarray(result.x)
-        extras["objective"] = float(result.obj_val)
+        x = np.asarray(result.x)[: self._n_model]
+        extras["backend_objective"] = float(result.obj_val)
         return RawResult(
             status, str(result.status), forces=self.model.forces(x), iterations=iters,
             extras=extras,

@@ -1,10 +1,13 @@
-"""Exact DFD as an SOCP modelled in cvxpy and solved by Clarabel.
+"""Exact DFD as an SOCP modelled in cvxpy and solved by any installed conic solver.
 
-The same problem as :mod:`.socp_clarabel` (cones from :mod:`.socp_model`), written as a
-``cvxpy.Problem`` whose external wrench is a ``cvxpy.Parameter``. The problem is DPP, so
-cvxpy canonicalizes it once per grasp and, per wrench, only maps the new parameter value
-into the solver data before calling Clarabel. Set side by side with the direct Clarabel
-backend, it measures what the modelling layer costs.
+The same problem as :mod:`.socp_clarabel` (cones from :mod:`.socp_model`, objectives from
+:mod:`.socp_objective`), written as a ``cvxpy.Problem`` whose external wrench is a
+``cvxpy.Parameter``. The problem is DPP, so cvxpy canonicalizes it once per grasp and, per
+wrench, only maps the new parameter value into the solver data before calling the solver.
+Set side by side with the direct Clarabel backend, it measures what the modelling layer
+costs; with ``solver=`` (``"CLARABEL"`` by default, ``"ECOS"``, ``"SCS"``, ``"QOCO"``... any
+conic solver cvxpy has installed that takes second-order cones) it compares solvers on one
+model.
 """
 
 from __future__ import annotations
@@ -14,14 +17,16 @@ import warnings
 import cvxpy as cp
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, SolverNotFoundError
 from ..grasp import Grasp
+from ..objectives import OBJECTIVES
 from ..solution import Status
 from ..verify import Tolerances
 from .base import CompiledProblem, RawResult
 from .socp_model import SOCPModel, build_socp_model
+from .socp_objective import exact_objective
 
-__all__ = ["CvxpySOCP", "map_cvxpy_status"]
+__all__ = ["CvxpySOCP", "default_solver_options", "installed_socp_solvers", "map_cvxpy_status"]
 
 _STATUS = {
     cp.OPTIMAL: Status.OPTIMAL,
@@ -32,13 +37,38 @@ _STATUS = {
 }
 
 
+def default_solver_options(solver: str) -> dict:
+    """Settings gripbench uses for a cvxpy ``solver`` unless overridden.
+
+    SCS, a first-order method, stops at 1e-4 by default, far outside gripbench's
+    verification tolerances; it gets tight ones. The interior-point solvers keep theirs.
+    """
+    if solver == "SCS":
+        return {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iters": 100_000}
+    return {}
+
+
+def installed_socp_solvers() -> list[str]:
+    """cvxpy's installed conic solvers that accept second-order cones.
+
+    ``ECOS_BB`` (ECOS's branch and bound for integer variables) is left out: on this
+    continuous problem it is ECOS again.
+    """
+    from cvxpy.reductions.solvers.defines import INSTALLED_CONIC_SOLVERS, SOLVER_MAP_CONIC
+
+    return sorted(
+        name for name in INSTALLED_CONIC_SOLVERS
+        if cp.SOC in SOLVER_MAP_CONIC[name].SUPPORTED_CONSTRAINTS and name != "ECOS_BB"
+    )
+
+
 def map_cvxpy_status(status: str | None) -> Status:
     """Map a cvxpy problem status to a gripbench status (anything unexpected is a failure)."""
     return Status.SOLVER_FAILED if status is None else _STATUS.get(status, Status.SOLVER_FAILED)
 
 
 class CvxpySOCP(CompiledProblem):
-    """Exact SOCP in cvxpy (DPP, the wrench a ``cp.Parameter``) solved by ``cp.CLARABEL``.
+    """Exact SOCP in cvxpy (DPP, the wrench a ``cp.Parameter``) solved by a conic solver.
 
     Parameters
     ----------
@@ -47,12 +77,26 @@ class CvxpySOCP(CompiledProblem):
         Recorded only (the exact cones need no resolution).
     tolerances : Tolerances, optional
         Verification tolerances.
+    solver : str
+        A cvxpy conic solver that takes second-order cones (:func:`installed_socp_solvers`),
+        case-insensitive; ``"CLARABEL"`` by default.
     solver_options : dict, optional
-        Keyword arguments for ``Problem.solve`` passed on to Clarabel (``tol_gap_rel``...).
+        Keyword arguments for ``Problem.solve`` passed on to the solver (``tol_gap_rel``...),
+        merged over :func:`default_solver_options`.
+    objective : {"sum_normal", "max_normal", "norm2"}
+        What is minimized (:mod:`gripbench.objectives`).
+    spin_scale : float
+        Length dividing the spin moment in ``norm2``.
+
+    Raises
+    ------
+    SolverNotFoundError
+        If ``solver`` is not an installed cvxpy conic solver with second-order cones.
     """
 
     formulation = "socp"
     backend = "cvxpy"
+    objectives = OBJECTIVES
 
     def __init__(
         self,
@@ -61,12 +105,27 @@ class CvxpySOCP(CompiledProblem):
         J: int = 10,
         K: int = 1,
         tolerances: Tolerances | None = None,
+        solver: str = "CLARABEL",
         solver_options: dict | None = None,
+        objective: str = "sum_normal",
+        spin_scale: float = 1.0,
     ) -> None:
         super().__init__(grasp, J=J, K=K, tolerances=tolerances)
+        available = installed_socp_solvers()
+        name = str(solver).upper()
+        if name not in available:
+            raise SolverNotFoundError(
+                f"cvxpy conic solver {solver!r} is not available; installed ones with "
+                f"second-order cones: {', '.join(available)}"
+            )
+        self.conic_solver = name
+        self._set_objective(objective, spin_scale)
         self.model: SOCPModel = build_socp_model(grasp)
-        self.solver_options = dict(solver_options or {})
-        x = cp.Variable(self.model.n_vars, name="x")
+        self.solver_options = {**default_solver_options(name), **(solver_options or {})}
+        goal = exact_objective(self.model, self.objective, self.spin_scale)
+        n = self.model.n_vars
+        xw = cp.Variable(goal.n_vars, name="x")
+        x = xw[:n] if goal.n_extra else xw
         self.w_ext = cp.Parameter(6, name="w_ext")
         inv_scale = 1.0 / self.model.equilibrium_row_scale()  # same row scaling as Clarabel
         eq = self.model.equilibrium * inv_scale[:, None]
@@ -77,26 +136,36 @@ class CvxpySOCP(CompiledProblem):
                 constraints.append(s >= 0)
             else:
                 constraints.append(cp.SOC(s[0], s[1:]))
+        if goal.extra_rows.shape[0]:
+            constraints.append(goal.extra_rows @ xw >= 0)
+        cost = goal.q @ xw
+        if goal.quadratic:
+            cost = cost + cp.sum_squares(goal.weighted_forces @ xw)
         self.x = x
-        self.problem = cp.Problem(cp.Minimize(self.model.cost @ x), constraints)
+        self.problem = cp.Problem(cp.Minimize(cost), constraints)
         if not self.problem.is_dpp():  # pragma: no cover - guards the modelling above
             raise InputError("the cvxpy SOCP is not DPP; it would be recanonicalized per wrench")
         # canonicalize once now, so that build time holds it and solves do not
         self.w_ext.value = np.zeros(6)
-        self.problem.get_problem_data(cp.CLARABEL)
+        self.problem.get_problem_data(self.conic_solver)
+
+    @classmethod
+    def installed_solvers(cls) -> list[str]:
+        """The solvers ``solver=`` accepts on this machine."""
+        return installed_socp_solvers()
 
     @property
     def solver(self) -> str:
         """The solver that runs (see :attr:`CompiledProblem.solver`)."""
-        return "clarabel"
+        return self.conic_solver.lower()
 
     def _solve(self, w_ext: np.ndarray) -> RawResult:
         self.w_ext.value = w_ext
         try:
             with warnings.catch_warnings():  # the status is reported, not warned
                 warnings.simplefilter("ignore")
-                self.problem.solve(solver=cp.CLARABEL, **self.solver_options)
-        except cp.error.SolverError as exc:
+                self.problem.solve(solver=self.conic_solver, **self.solver_options)
+        except (cp.error.SolverError, ValueError, ArithmeticError) as exc:
             return RawResult(Status.SOLVER_FAILED, "solver_error", message=f"cvxpy: {exc}")
         except Exception as exc:  # never let a backend exception escape solve()
             return RawResult(Status.SOLVER_FAILED, "exception",
@@ -109,9 +178,9 @@ class CvxpySOCP(CompiledProblem):
             text = str(self.problem.status)
             return RawResult(
                 status, text, iterations=iters, extras=extras,
-                message=f"cvxpy/Clarabel stopped with status {text!r}",
+                message=f"cvxpy/{self.conic_solver} stopped with status {text!r}",
             )
-        extras["objective"] = float(self.problem.value)
+        extras["backend_objective"] = float(self.problem.value)
         return RawResult(
             status, str(self.problem.status), forces=self.model.forces(self.x.value),
             iterations=iters, extras=extras,

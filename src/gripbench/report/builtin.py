@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 from .. import quality_study
+from ..solver_matrix_report import render_solver_matrix
 from ..speed_report import render_speed
 from .sections import (
     render_comparison,
@@ -65,6 +66,15 @@ def _degenerate(quick: bool) -> dict[str, Any]:
     return {"mu": 0.5, "mu_s": 0.2, "J": 8, "K": 1, "w_ext": [-1.0, -1.0, 0.0, 0.0, 0.0, -1.0]}
 
 
+def _solver_matrix(quick: bool) -> dict[str, Any]:
+    # kept small: the matrix runs every installed objective x formulation x solver
+    if quick:
+        return {"J": 6, "K": 1, "n_flask": 3, "n_random": 1, "n_wrenches": 3, "seed": 2024,
+                "kept": {"n_points": 2, "J": 8, "K": 2, "rounds": 1}}
+    return {"J": 8, "K": 2, "n_flask": 6, "n_random": 2, "n_wrenches": 4, "seed": 2024,
+            "kept": {"n_points": 4, "J": 16, "K": 4, "rounds": 1}}
+
+
 BUILTIN = [
     Study("flask", "flask facts", _flask, f"{_RUNS}:run_flask_facts", render_flask_facts, 10),
     Study("sweeps", "sweeps", _sweeps, f"{_RUNS}:run_sweeps", render_sweeps, 20),
@@ -77,6 +87,8 @@ BUILTIN = [
     Study("comparison", "side by side", _comparison, f"{_RUNS}:run_comparison",
           render_comparison, 60),
     Study("speed", "speed and scaling", _speed, f"{_RUNS}:run_speed", render_speed, 70),
+    Study("solver_matrix", "solver matrix", _solver_matrix, "gripbench.solver_matrix:run_study",
+          render_solver_matrix, 75),
 ]
 """The default report's studies (registered on import)."""
 

@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 
 from ..harness.metrics import closure_disagreements
+from ..solver_matrix_report import MATRIX, kept_sentence, matrix_findings, solver_matrix_values
 from ..speed_report import like_ratios
 from .sweep_sections import ERROR_METHOD
 
@@ -249,10 +250,22 @@ def _quality(t: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
         QUALITY, values)]
 
 
+def _solver_matrix(t: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
+    if "solver_matrix" not in t:
+        return []
+    tables = t["solver_matrix"]
+    text = " ".join(matrix_findings(tables["solver_matrix"]))
+    if "kept_osqp" in tables:
+        text += " " + kept_sentence(tables["kept_osqp"])
+    return [Finding("(Not in the paper, which solves one LP.) Each objective on every "
+                    "formulation and solver that answers it.", text, MATRIX,
+                    solver_matrix_values(tables))]
+
+
 def findings(tables: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
     """List the findings that the stored studies support (a study not run gives none)."""
     return [*_speed(tables), *_errors(tables), *_degenerate(tables), *_quality(tables),
-            *_smooth(tables)]
+            *_smooth(tables), *_solver_matrix(tables)]
 
 
 def findings_markdown(found: list[Finding]) -> str:

@@ -1,0 +1,155 @@
+"""The norm2 QP over the linearized cones on a kept OSQP model (OSQP's own API).
+
+The same problem as the ``qpsolvers`` backend (:mod:`.qp_model`), in OSQP's form
+
+    minimize 1/2 z^T P z   subject to   l <= [A; I] z <= u,   z = [lambda, f]
+
+with ``l = [b(w_ext); lb]`` and ``u = [b(w_ext); inf]``. The solver is set up once per grasp
+(``OSQP.setup``: scaling, the KKT factorization); per wrench only the bounds change
+(``OSQP.update(l=..., u=...)``) and the solve is warm started from the previous wrench's
+primal and dual solution, which on a trajectory of nearby wrenches (the flask) is close.
+qpsolvers instead sets OSQP up again on every call; this backend measures what that costs.
+Polishing is on, so the returned coefficients are the active set's exact solution whenever
+polishing succeeds (``extras["polished"]``).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+import osqp
+import scipy.sparse as sp
+
+from ..grasp import Grasp
+from ..solution import Status
+from ..verify import Tolerances
+from .base import CompiledProblem, RawResult
+from .qp_model import centroid_shift, linearized_norm2_qp, unreachable_result
+
+__all__ = ["KeptOSQP", "default_settings", "tight_settings"]
+
+_STATUS = {
+    "solved": Status.OPTIMAL,
+    "solved inaccurate": Status.INACCURATE,
+    "primal infeasible": Status.UNBALANCEABLE,
+    "primal infeasible inaccurate": Status.INACCURATE,
+}
+_MAJOR = int(str(getattr(osqp, "__version__", "1")).split(".")[0])
+
+
+def tight_settings() -> dict[str, Any]:
+    """OSQP tolerances tight enough for gripbench's verification, polishing on.
+
+    This QP is degenerate (hundreds of nearly parallel edge columns map into ``4 m``
+    forces): at OSQP's own 1e-3, or even 1e-5, polishing often fails and the unpolished
+    coefficients miss the exact cones by more than the verification tolerance, so both QP
+    backends use these settings.
+    """
+    polish_key = "polishing" if _MAJOR >= 1 else "polish"
+    return {"eps_abs": 1e-10, "eps_rel": 1e-10, polish_key: True, "max_iter": 200_000}
+
+
+def default_settings() -> dict[str, Any]:
+    """Settings of the kept model unless overridden: :func:`tight_settings`, quiet, warm."""
+    warm_key = "warm_starting" if _MAJOR >= 1 else "warm_start"
+    return {**tight_settings(), "verbose": False, warm_key: True}
+
+
+class KeptOSQP(CompiledProblem):
+    """The norm2 QP on one ``osqp.OSQP`` object per grasp, updated and warm started per wrench.
+
+    Parameters
+    ----------
+    grasp : Grasp
+    J, K : int
+        Linearization resolution.
+    settings : dict, optional
+        OSQP settings, merged over :func:`default_settings`.
+    tolerances : Tolerances, optional
+    objective : {"norm2"}
+        The only objective of the QP (:mod:`gripbench.objectives`).
+    spin_scale : float
+        Length dividing the spin moment.
+    """
+
+    formulation = "qp"
+    backend = "osqp"
+    objectives = ("norm2",)
+
+    def __init__(
+        self,
+        grasp: Grasp,
+        *,
+        J: int = 10,
+        K: int = 1,
+        settings: dict | None = None,
+        tolerances: Tolerances | None = None,
+        objective: str = "norm2",
+        spin_scale: float = 1.0,
+    ) -> None:
+        super().__init__(grasp, J=J, K=K, tolerances=tolerances)
+        self._set_objective(objective, spin_scale)
+        self.lin = grasp.linearize(self.J, self.K)
+        self.qp = linearized_norm2_qp(self.lin, self.spin_scale, centroid_shift(grasp),
+                                     self.length_scale)
+        n = self.qp.n
+        A = sp.vstack([self.qp.A, sp.identity(n, format="csc")], format="csc")
+        rows = self.qp.A.shape[0]
+        self._l = np.r_[np.zeros(rows), self.qp.lb]
+        self._u = np.r_[np.zeros(rows), np.full(n, np.inf)]
+        self.settings = {**default_settings(), **(settings or {})}
+        self._solve_kwargs = {"raise_error": False} if _MAJOR >= 1 else {}
+        self._osqp = osqp.OSQP()
+        self._osqp.setup(
+            P=sp.triu(self.qp.P, format="csc"), q=np.zeros(n), A=A, l=self._l, u=self._u,
+            **self.settings,
+        )
+
+    @classmethod
+    def installed_solvers(cls) -> list[str]:
+        """Always OSQP itself."""
+        return ["osqp"]
+
+    @property
+    def solver(self) -> str:
+        """Always ``"osqp"``."""
+        return "osqp"
+
+    def _solve(self, w_ext: np.ndarray) -> RawResult:
+        if self.qp.unreachable(w_ext):
+            return unreachable_result()
+        b = self.qp.equilibrium_rhs(w_ext)
+        r = self.qp.n_equilibrium
+        self._l[:r] = b
+        self._u[:r] = b
+        try:
+            start = time.perf_counter()
+            self._osqp.update(l=self._l, u=self._u)
+            result = self._osqp.solve(**self._solve_kwargs)
+            elapsed = time.perf_counter() - start
+        except Exception as exc:  # never let a backend exception escape solve()
+            return RawResult(Status.SOLVER_FAILED, "exception", message=f"OSQP: {exc}")
+        info = result.info
+        text = str(info.status)
+        if text == "interrupted":  # OSQP's own SIGINT handler caught a Ctrl-C: pass it on
+            raise KeyboardInterrupt("OSQP was interrupted")
+        status = _STATUS.get(text, Status.SOLVER_FAILED)
+        extras = {
+            "backend_solve_time": elapsed,
+            "osqp_run_time": float(info.run_time),
+            "polished": int(getattr(info, "status_polish", 0)) == 1,
+        }
+        iters = int(info.iter)
+        if status is not Status.OPTIMAL or result.x is None:
+            return RawResult(
+                status, text, iterations=iters, extras=extras,
+                message=f"OSQP stopped with status {text!r}",
+            )
+        lam = np.asarray(result.x, dtype=float)[: self.qp.n_coefficients]
+        extras["backend_objective"] = float(info.obj_val)
+        return RawResult(
+            status, text, forces=self.lin.forces(lam), coefficients=lam, iterations=iters,
+            extras=extras,
+        )

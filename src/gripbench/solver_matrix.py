@@ -1,0 +1,263 @@
+"""The solver matrix: every objective x formulation x backend/solver, in qpbenchmark's manner.
+
+For each objective (:mod:`gripbench.objectives`) and each formulation/backend/solver that
+answers it (the ``socp/cvxpy`` and ``qp/qpsolvers`` backends once per installed solver),
+on the flask (elliptical model) and on seeded random grasps of mixed contact types:
+
+* ``success``: the share of wrenches solved and verified, among those the reference solves;
+* ``sgm_single_us`` / ``sgm_batch_us``: the shifted geometric mean (shift 10 us, as
+  qpbenchmark) over problems of the per-wrench time, one ``solve`` call per wrench (single)
+  and ``solve_many`` over the problem's wrenches divided by their number (batch); failed
+  solves count with their time;
+* ``max_rel_error``: the largest ``|objective - reference| / |reference|`` over the solved
+  wrenches, against a tight-tolerance reference of the same problem: the linearized optimum
+  (HiGHS primal LP; Clarabel on the QP at 1e-10) for the linearized formulations, the exact
+  one (Clarabel at 1e-10) for the SOCP.
+
+:func:`solver_matrix` returns the table, :func:`write_solver_matrix` stores it as CSV, and
+:func:`~gripbench.solver_matrix_report.matrix_findings` says its conclusions in words, every
+figure read from the table. :func:`run_study` is the report's ``solver_matrix`` study.
+:func:`kept_osqp_comparison` sets the kept OSQP model beside qpsolvers' OSQP on the flask.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from . import programs
+from .grasp import Grasp
+from .harness.metrics import shifted_geometric_mean
+from .objectives import OBJECTIVES
+from .scenarios import random_grasp, random_wrenches, whirling_flask
+from .solver_matrix_report import matrix_findings
+from .solvers import backend_solvers
+
+__all__ = ["MatrixEntry", "kept_osqp_comparison", "matrix_entries", "matrix_findings",
+           "run_study", "solver_matrix", "write_solver_matrix"]
+
+SHIFT_US = 10.0
+"""Shift of the shifted geometric means, microseconds (qpbenchmark's)."""
+
+EXACT = ("socp",)
+_TIGHT_CLARABEL = {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10}
+
+
+@dataclass(frozen=True)
+class MatrixEntry:
+    """One column of the matrix: what is compiled, with which options."""
+
+    objective: str
+    formulation: str
+    backend: str
+    solver: str
+    options: dict[str, Any] = field(default_factory=dict, hash=False, compare=False)
+
+    @property
+    def exact(self) -> bool:
+        """Whether the formulation uses the exact cones."""
+        return self.formulation in EXACT
+
+
+def matrix_entries(objectives: Sequence[str] = OBJECTIVES) -> list[MatrixEntry]:
+    """Every installed objective x formulation x backend/solver combination."""
+    entries = []
+    for form, backend, objs in programs.objective_table():
+        names, _ = backend_solvers(form, backend)
+        by_name = form in ("socp", "qp") and backend in ("cvxpy", "qpsolvers")
+        for objective in objectives:
+            if objective not in objs:
+                continue
+            for name in names if by_name else names[:1]:
+                options = {"solver": name} if by_name else {}
+                entries.append(MatrixEntry(objective, form, backend, name.lower(), options))
+    return entries
+
+
+def _reference(entry: MatrixEntry) -> tuple[str, str, dict[str, Any]]:
+    if entry.exact:
+        return "socp", "clarabel", {"settings": _TIGHT_CLARABEL}
+    if entry.objective == "norm2":
+        return "qp", "qpsolvers", {"solver": "clarabel", "solver_options": {
+            "tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10}}
+    return "primal_lp", "highs", {}
+
+
+def _problems(
+    n_flask: int, n_random: int, n_wrenches: int, seed: int
+) -> list[tuple[str, Grasp, np.ndarray]]:
+    flask = whirling_flask("elliptical")
+    _, wrenches = flask.trajectory(n_flask)
+    cases = [("flask", flask.grasp, wrenches)]
+    rng = np.random.default_rng(seed)
+    for i in range(n_random):
+        grasp = random_grasp(4, rng, model="mixed")
+        w, _ = random_wrenches(n_wrenches, rng)
+        cases.append((f"random-{i}", grasp, w))
+    return cases
+
+
+def _measure(problem: Any, wrenches: np.ndarray) -> tuple[list, np.ndarray, float]:
+    singles, times = [], []
+    for w in wrenches:
+        start = time.perf_counter()
+        singles.append(problem.solve(w))
+        times.append(time.perf_counter() - start)
+    start = time.perf_counter()
+    problem.solve_many(wrenches)
+    batch = (time.perf_counter() - start) / len(wrenches)
+    return singles, np.asarray(times), batch
+
+
+def solver_matrix(
+    quick: bool = False,
+    J: int = 8,
+    K: int = 2,
+    seed: int = 2024,
+    entries: Sequence[MatrixEntry] | None = None,
+    progress: Callable[[str], None] | None = None,
+    n_flask: int | None = None,
+    n_random: int | None = None,
+    n_wrenches: int | None = None,
+) -> pd.DataFrame:
+    """Run the matrix and return one row per objective x formulation x backend x solver.
+
+    Parameters
+    ----------
+    quick : bool
+        Fewer wrenches and random grasps (seconds to a minute instead of minutes).
+    J, K : int
+        Resolution of the linearized formulations.
+    seed : int
+        Seed of the random grasps and wrenches.
+    entries : sequence of MatrixEntry, optional
+        The combinations to run (:func:`matrix_entries` by default).
+    progress : callable, optional
+        Called with a short label before each combination.
+    n_flask, n_random, n_wrenches : int, optional
+        Flask wrenches, random grasps and wrenches per random grasp (4, 2, 3 when quick;
+        20, 4, 10 otherwise).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``objective, formulation, backend, solver, exact, problems, wrenches,
+        success, sgm_single_us, sgm_batch_us, max_rel_error``.
+    """
+    entries = list(matrix_entries() if entries is None else entries)
+    n_flask = (4 if quick else 20) if n_flask is None else n_flask
+    n_random = (2 if quick else 4) if n_random is None else n_random
+    n_wrenches = (3 if quick else 10) if n_wrenches is None else n_wrenches
+    problems = _problems(n_flask, n_random, n_wrenches, seed)
+    references: dict[tuple, list[float]] = {}
+    rows = []
+    for entry in entries:
+        if progress is not None:
+            progress(f"{entry.objective} {entry.formulation}/{entry.backend}/{entry.solver}")
+        ref_form, ref_backend, ref_options = _reference(entry)
+        solved = total = 0
+        single_us, batch_us, errors = [], [], []
+        for name, grasp, wrenches in problems:
+            key = (name, entry.objective, ref_form, ref_backend)
+            if key not in references:
+                ref = programs.compile(grasp, ref_form, ref_backend, J=J, K=K,
+                                       objective=entry.objective, **ref_options)
+                references[key] = [s.objective if s.found else np.nan
+                                   for s in ref.solve_many(wrenches)]
+            ref_values = np.asarray(references[key])
+            problem = programs.compile(grasp, entry.formulation, entry.backend, J=J, K=K,
+                                       objective=entry.objective, **entry.options)
+            sols, times, batch = _measure(problem, wrenches)
+            single_us.append(float(np.mean(times)) * 1e6)
+            batch_us.append(batch * 1e6)
+            for sol, ref_value in zip(sols, ref_values):
+                if not np.isfinite(ref_value):
+                    continue
+                total += 1
+                if sol.found:
+                    solved += 1
+                    errors.append(abs(sol.objective - ref_value) / max(abs(ref_value), 1e-300))
+        rows.append({
+            "objective": entry.objective,
+            "formulation": entry.formulation,
+            "backend": entry.backend,
+            "solver": entry.solver,
+            "exact": entry.exact,
+            "problems": len(problems),
+            "wrenches": total,
+            "success": solved / total if total else np.nan,
+            "sgm_single_us": shifted_geometric_mean(single_us, SHIFT_US),
+            "sgm_batch_us": shifted_geometric_mean(batch_us, SHIFT_US),
+            "max_rel_error": max(errors) if errors else np.nan,
+        })
+    return pd.DataFrame(rows)
+
+
+def run_study(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
+    """The report's ``solver_matrix`` study (settings in :mod:`gripbench.report.builtin`):
+    the matrix and the kept-OSQP comparison."""
+    matrix = solver_matrix(J=config["J"], K=config["K"], seed=config["seed"],
+                           n_flask=config["n_flask"], n_random=config["n_random"],
+                           n_wrenches=config["n_wrenches"])
+    kept = kept_osqp_comparison(**config["kept"])
+    return {"solver_matrix": matrix, "kept_osqp": kept}
+
+
+def write_solver_matrix(out: str | Path, quick: bool = False, **options: Any) -> Path:
+    """Run :func:`solver_matrix` and store it as ``solver_matrix.csv`` in ``out``."""
+    folder = Path(out)
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / "solver_matrix.csv"
+    solver_matrix(quick=quick, **options).to_csv(path, index=False)
+    return path
+
+
+def kept_osqp_comparison(
+    n_points: int = 20, J: int = 16, K: int = 4, rounds: int = 2
+) -> pd.DataFrame:
+    """``qp/osqp`` (kept, warm started) beside ``qp/qpsolvers`` with OSQP, in one run.
+
+    On the flask (elliptical) trajectory of ``n_points`` wrenches: the per-wrench time of
+    each backend, single (``solve`` per wrench) and batch (``solve_many``), the best of
+    ``rounds`` rounds, and the largest relative difference of the two optima.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``mode, qpsolvers_us, osqp_us, speedup, max_rel_diff, found``.
+    """
+    flask = whirling_flask("elliptical")
+    _, wrenches = flask.trajectory(n_points)
+    fresh = programs.compile(flask.grasp, "qp", "qpsolvers", J=J, K=K, solver="osqp")
+    kept = programs.compile(flask.grasp, "qp", "osqp", J=J, K=K)
+    rows = []
+    for mode in ("single", "batch"):
+        best: dict[str, float] = {}
+        sols: dict[str, list] = {}
+        for _ in range(rounds):
+            for name, problem in (("qpsolvers", fresh), ("osqp", kept)):
+                start = time.perf_counter()
+                if mode == "single":
+                    out = [problem.solve(w) for w in wrenches]
+                else:
+                    out = problem.solve_many(wrenches)
+                per = (time.perf_counter() - start) / len(wrenches)
+                best[name] = min(best.get(name, np.inf), per)
+                sols[name] = out
+        diffs = [abs(a.objective - b.objective) / abs(a.objective)
+                 for a, b in zip(sols["qpsolvers"], sols["osqp"]) if a.found and b.found]
+        rows.append({
+            "mode": mode,
+            "qpsolvers_us": best["qpsolvers"] * 1e6,
+            "osqp_us": best["osqp"] * 1e6,
+            "speedup": best["qpsolvers"] / best["osqp"],
+            "max_rel_diff": max(diffs) if diffs else np.nan,
+            "found": min(sum(s.found for s in sols[k]) for k in sols) / len(wrenches),
+        })
+    return pd.DataFrame(rows)

@@ -1,0 +1,103 @@
+"""The solver matrix section and its Findings, rendered from the stored tables alone.
+
+Render side of :mod:`gripbench.solver_matrix` (pandas only, no solver import): the
+``solver_matrix`` table (one row per objective x formulation x backend/solver) and the
+``kept_osqp`` table (the kept OSQP model beside qpsolvers' OSQP, single and batch).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pandas as pd
+
+from .markdown import markdown_table, title
+
+__all__ = ["MATRIX", "matrix_findings", "render_solver_matrix", "solver_matrix_values"]
+
+MATRIX = "Solver matrix: every objective on every formulation and solver"
+"""Heading of the section (the Findings link to it)."""
+
+
+def _best(rows: pd.DataFrame, min_success: float) -> pd.Series | None:
+    good = rows[rows["success"] >= min_success]
+    return None if good.empty else good.sort_values("sgm_single_us").iloc[0]
+
+
+def _name(row: Any) -> str:
+    return f"{row['formulation']}/{row['backend']}/{row['solver']}"
+
+
+def matrix_findings(table: pd.DataFrame, min_success: float = 1.0) -> list[str]:
+    """One sentence per objective: the fastest fully successful combination (single mode)
+    and the combinations that fell short of full success, figures from ``table``."""
+    lines = []
+    for objective, rows in table.groupby("objective", sort=False):
+        best = _best(rows, min_success)
+        failing = rows[rows["success"] < min_success]
+        if best is None:
+            lines.append(f"{objective}: no combination solved every wrench.")
+            continue
+        text = (
+            f"{objective}: fastest fully successful combination {_name(best)} "
+            f"({best['sgm_single_us']:.0f} us single, {best['sgm_batch_us']:.0f} us batch, "
+            f"largest relative error {best['max_rel_error']:.1e})"
+        )
+        if not failing.empty:
+            names = ", ".join(
+                f"{r.formulation}/{r.backend}/{r.solver} ({r.success:.0%})"
+                for r in failing.itertuples()
+            )
+            text += f"; below full success: {names}"
+        lines.append(text + ".")
+    return lines
+
+
+def solver_matrix_values(tables: dict[str, pd.DataFrame]) -> dict[str, float]:
+    """The numbers the Findings line states, by name (for ``findings.csv``)."""
+    values: dict[str, float] = {}
+    matrix = tables["solver_matrix"]
+    for objective, rows in matrix.groupby("objective", sort=False):
+        best = _best(rows, 1.0)
+        if best is not None:
+            values[f"{objective}_best_sgm_single_us"] = float(best["sgm_single_us"])
+            values[f"{objective}_best_sgm_batch_us"] = float(best["sgm_batch_us"])
+            values[f"{objective}_best_max_rel_error"] = float(best["max_rel_error"])
+    kept = tables.get("kept_osqp")
+    if kept is not None:
+        for r in kept.itertuples():
+            values[f"kept_osqp_speedup_{r.mode}"] = float(r.speedup)
+    return values
+
+
+def kept_sentence(kept: pd.DataFrame) -> str:
+    """The kept-OSQP comparison in words, figures from ``kept``."""
+    parts = [f"{r.speedup:.2f}x {r.mode}" for r in kept.itertuples()]
+    return (
+        "qp/osqp (one OSQP model per grasp, bounds updated, warm started) against "
+        f"qp/qpsolvers with OSQP at the same tolerances: {', '.join(parts)} per wrench "
+        f"(largest relative difference of the optima {kept['max_rel_diff'].max():.1e})."
+    )
+
+
+def render_solver_matrix(tables: dict[str, pd.DataFrame], ctx: Any) -> str:
+    """The solver matrix section: the table, its findings and the kept-OSQP comparison."""
+    matrix = tables["solver_matrix"]
+    parts = [
+        f"## {MATRIX}", "",
+        "Per objective, formulation, backend and solver, on the flask (elliptical) and seeded "
+        "random grasps of mixed contact types: success (verified solutions among the wrenches "
+        "the reference solves), shifted geometric mean of the per-wrench time (shift 10 us) "
+        "single (`solve`) and batch (`solve_many`), and the largest relative error of the "
+        "objective against a tight-tolerance reference of the same problem (HiGHS for the "
+        "LPs, Clarabel at 1e-10 for the QP and the SOCP).", "",
+        title("Solver matrix (times in us per wrench)"),
+        markdown_table(matrix, ".3g"), "",
+        *[f"- {line}" for line in matrix_findings(matrix)],
+    ]
+    kept = tables.get("kept_osqp")
+    if kept is not None:
+        parts += ["", title("Kept OSQP model against qpsolvers' OSQP on the flask "
+                            "(us per wrench)"),
+                  markdown_table(kept, ".3g"), "", kept_sentence(kept)]
+    return "\n".join(parts)

@@ -1,0 +1,94 @@
+"""The solver matrix study: one row per combination, errors against the tight references."""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+
+from gripbench.cli import main
+from gripbench.solver_matrix import (
+    MatrixEntry,
+    kept_osqp_comparison,
+    matrix_entries,
+    matrix_findings,
+    solver_matrix,
+)
+
+ENTRIES = [
+    MatrixEntry("sum_normal", "polar_lp", "highs", "highs"),
+    MatrixEntry("max_normal", "socp", "cvxpy", "scs", {"solver": "SCS"}),
+    MatrixEntry("norm2", "socp", "clarabel", "clarabel"),
+    MatrixEntry("norm2", "qp", "qpsolvers", "quadprog", {"solver": "quadprog"}),
+]
+
+
+@pytest.fixture(scope="module")
+def table():
+    return solver_matrix(quick=True, J=6, K=1, entries=ENTRIES)
+
+
+def test_every_installed_combination_is_an_entry():
+    entries = matrix_entries()
+    keys = {(e.objective, e.formulation, e.backend) for e in entries}
+    assert ("max_normal", "primal_lp", "highs") in keys
+    assert ("norm2", "qp", "osqp") in keys
+    assert not any(e.formulation == "polar_lp" and e.objective != "sum_normal" for e in entries)
+    cvxpy = {e.solver for e in entries if e.backend == "cvxpy" and e.objective == "norm2"}
+    assert {"clarabel", "scs"} <= cvxpy
+
+
+def test_table_rows_and_errors(table):
+    assert list(table["solver"]) == [e.solver for e in ENTRIES]
+    ok = table[table["solver"] != "quadprog"]
+    assert (ok["success"] == 1.0).all()
+    # HiGHS polar LP vs the primal LP, Clarabel vs tight Clarabel, SCS at 1e-9 tolerances
+    assert (ok["max_rel_error"] < 1e-4).all()
+    assert (table["sgm_single_us"] > 0).all() and (table["sgm_batch_us"] > 0).all()
+    # quadprog needs a positive definite P; the norm2 QP's is only semidefinite
+    quadprog = table[table["solver"] == "quadprog"].iloc[0]
+    assert quadprog["success"] == 0.0 and pd.isna(quadprog["max_rel_error"])
+
+
+def test_findings_read_the_table(table):
+    lines = matrix_findings(table)
+    assert len(lines) == 3
+    norm2 = next(line for line in lines if line.startswith("norm2"))
+    assert "socp/clarabel/clarabel" in norm2 and "qp/qpsolvers/quadprog (0%)" in norm2
+    best = table[(table["objective"] == "norm2") & (table["success"] == 1.0)].iloc[0]
+    assert f"{best['sgm_single_us']:.0f} us single" in norm2
+
+
+def test_cli_writes_the_csv(tmp_path, monkeypatch, capsys):
+    import gripbench.solver_matrix as module
+
+    monkeypatch.setattr(module, "matrix_entries", lambda: ENTRIES[:1])
+    assert main(["matrix", "--quick", "--J", "4", "--K", "1", "--out", str(tmp_path)]) == 0
+    stored = pd.read_csv(tmp_path / "solver_matrix.csv")
+    assert list(stored["formulation"]) == ["polar_lp"]
+    assert "sum_normal: fastest fully successful combination" in capsys.readouterr().out
+
+
+def test_kept_osqp_comparison_is_side_by_side():
+    table = kept_osqp_comparison(n_points=2, J=4, K=1, rounds=1)
+    assert list(table["mode"]) == ["single", "batch"]
+    assert (table["found"] == 1.0).all()
+    assert (table["max_rel_diff"] < 1e-6).all()
+    assert (table["speedup"] == table["qpsolvers_us"] / table["osqp_us"]).all()
+
+
+def test_report_section_and_finding_from_stored_tables(table, tmp_path):
+    from gripbench.report.findings import findings
+    from gripbench.solver_matrix_report import MATRIX, render_solver_matrix
+
+    kept = pd.DataFrame({"mode": ["single", "batch"], "qpsolvers_us": [300.0, 200.0],
+                         "osqp_us": [100.0, 100.0], "speedup": [3.0, 2.0],
+                         "max_rel_diff": [1e-9, 2e-9], "found": [1.0, 1.0]})
+    tables = {"solver_matrix": table, "kept_osqp": kept}
+    section = render_solver_matrix(tables, None)
+    assert section.startswith(f"## {MATRIX}")
+    assert "3.00x single, 2.00x batch" in section
+    (found,) = [f for f in findings({"solver_matrix": tables}) if f.section == MATRIX]
+    assert "qp/qpsolvers/quadprog (0%)" in found.measured
+    assert found.values["kept_osqp_speedup_single"] == 3.0
+    best = table[(table["objective"] == "norm2") & (table["success"] == 1.0)].iloc[0]
+    assert found.values["norm2_best_sgm_single_us"] == best["sgm_single_us"]

@@ -200,8 +200,10 @@ def solver_matrix(
 
 
 def run_study(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
-    """The report's ``solver_matrix`` study (settings in :mod:`gripbench.report.builtin`):
-    the matrix and the kept-OSQP comparison."""
+    """Run the report's ``solver_matrix`` study: the matrix and the kept-OSQP comparison.
+
+    Settings come from :mod:`gripbench.report.builtin`.
+    """
     matrix = solver_matrix(J=config["J"], K=config["K"], seed=config["seed"],
                            n_flask=config["n_flask"], n_random=config["n_random"],
                            n_wrenches=config["n_wrenches"])

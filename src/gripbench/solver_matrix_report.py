@@ -29,8 +29,11 @@ def _name(row: Any) -> str:
 
 
 def matrix_findings(table: pd.DataFrame, min_success: float = 1.0) -> list[str]:
-    """One sentence per objective: the fastest fully successful combination (single mode)
-    and the combinations that fell short of full success, figures from ``table``."""
+    """Write one sentence per objective, figures from ``table``.
+
+    Each names the fastest fully successful combination (single mode) and the
+    combinations that fell short of full success.
+    """
     lines = []
     for objective, rows in table.groupby("objective", sort=False):
         best = _best(rows, min_success)

@@ -19,10 +19,10 @@ __all__ = ["backend_solvers", "format_solver_table", "solver_table"]
 
 def backend_solvers(formulation: str, backend: str) -> tuple[list[str], str]:
     """The solvers ``formulation/backend`` can use here, and its default one."""
-    cls = programs._lookup(formulation)[backend]
+    cls = programs.backend_class(formulation, backend)
     listing = getattr(cls, "installed_solvers", None)
     names = list(listing()) if listing is not None else [backend]
-    param = inspect.signature(cls.__init__).parameters.get("solver")
+    param = inspect.signature(cls).parameters.get("solver")
     default = str(param.default) if param is not None else names[0]
     return names, default
 

@@ -49,7 +49,7 @@ def default_solver_options(solver: str) -> dict:
 
 
 def installed_socp_solvers() -> list[str]:
-    """cvxpy's installed conic solvers that accept second-order cones.
+    """The installed cvxpy conic solvers that accept second-order cones.
 
     ``ECOS_BB`` (ECOS's branch and bound for integer variables) is left out: on this
     continuous problem it is ECOS again.

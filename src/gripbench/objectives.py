@@ -47,7 +47,7 @@ def force_weights(spin_scale: float = 1.0) -> np.ndarray:
 
 
 def objective_value(forces: np.ndarray, objective: str, spin_scale: float = 1.0) -> float:
-    """The value of ``objective`` at contact forces ``forces`` (m, 4).
+    """Return the value of ``objective`` at contact forces ``forces`` (m, 4).
 
     Parameters
     ----------
@@ -84,7 +84,7 @@ def require_objective(
     objective: str | None,
     having: Iterable[tuple[str, str, tuple[str, ...]]] = (),
 ) -> str:
-    """The objective a backend will optimize, or an error for a combination that does not exist.
+    """Return the objective a backend will optimize; a missing combination is an error.
 
     Parameters
     ----------

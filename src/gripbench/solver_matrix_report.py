@@ -57,7 +57,7 @@ def matrix_findings(table: pd.DataFrame, min_success: float = 1.0) -> list[str]:
 
 
 def solver_matrix_values(tables: dict[str, pd.DataFrame]) -> dict[str, float]:
-    """The numbers the Findings line states, by name (for ``findings.csv``)."""
+    """Return the numbers the Findings line states, by name (for ``findings.csv``)."""
     values: dict[str, float] = {}
     matrix = tables["solver_matrix"]
     for objective, rows in matrix.groupby("objective", sort=False):
@@ -74,7 +74,7 @@ def solver_matrix_values(tables: dict[str, pd.DataFrame]) -> dict[str, float]:
 
 
 def kept_sentence(kept: pd.DataFrame) -> str:
-    """The kept-OSQP comparison in words, figures from ``kept``."""
+    """Return the kept-OSQP comparison in words, figures from ``kept``."""
     parts = [f"{r.speedup:.2f}x {r.mode}" for r in kept.itertuples()]
     return (
         "qp/osqp (one OSQP model per grasp, bounds updated, warm started) against "
@@ -84,7 +84,7 @@ def kept_sentence(kept: pd.DataFrame) -> str:
 
 
 def render_solver_matrix(tables: dict[str, pd.DataFrame], ctx: Any) -> str:
-    """The solver matrix section: the table, its findings and the kept-OSQP comparison."""
+    """Return the solver matrix section: the table, its findings and the kept-OSQP comparison."""
     matrix = tables["solver_matrix"]
     parts = [
         f"## {MATRIX}", "",

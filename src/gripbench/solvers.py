@@ -18,7 +18,7 @@ __all__ = ["backend_solvers", "format_solver_table", "solver_table"]
 
 
 def backend_solvers(formulation: str, backend: str) -> tuple[list[str], str]:
-    """The solvers ``formulation/backend`` can use here, and its default one."""
+    """Return the solvers ``formulation/backend`` can use here, and its default one."""
     cls = programs.backend_class(formulation, backend)
     listing = getattr(cls, "installed_solvers", None)
     names = list(listing()) if listing is not None else [backend]

@@ -155,7 +155,7 @@ class MinNormQP(CompiledProblem):
 
     @classmethod
     def installed_solvers(cls) -> list[str]:
-        """The solvers ``solver=`` accepts on this machine."""
+        """Return the solvers ``solver=`` accepts on this machine."""
         return sorted(qpsolvers.available_solvers)
 
     @property

@@ -35,7 +35,7 @@ __all__ = ["LinearizedQP", "centroid_shift", "linearized_norm2_qp", "unreachable
 
 
 def centroid_shift(grasp: Grasp) -> np.ndarray:
-    """The 6 x 6 map ``[F; T] -> [F; T - c x F]``: torques about the contacts' centroid."""
+    """Return the 6 x 6 map ``[F; T] -> [F; T - c x F]``: torques about the contacts' centroid."""
     c = np.mean([contact.position for contact in grasp.contacts], axis=0)
     skew = np.array([[0.0, -c[2], c[1]], [c[2], 0.0, -c[0]], [-c[1], c[0], 0.0]])
     shift = np.eye(6)
@@ -92,7 +92,7 @@ class LinearizedQP:
         return len(self.rows)
 
     def equilibrium_rhs(self, w_ext: np.ndarray) -> np.ndarray:
-        """The right-hand side of the kept equilibrium rows for ``w_ext``."""
+        """Return the right-hand side of the kept equilibrium rows for ``w_ext``."""
         b = -(self.shift @ np.asarray(w_ext, dtype=float))
         return b[self.rows] * self.row_scale
 
@@ -103,7 +103,7 @@ class LinearizedQP:
         return b
 
     def unreachable(self, w_ext: np.ndarray) -> bool:
-        """True if ``w_ext`` has a component in a row no primitive wrench reaches."""
+        """Tell whether ``w_ext`` has a component in a row no primitive wrench reaches."""
         if len(self.rows) == 6:
             return False
         b = self.shift @ np.asarray(w_ext, dtype=float)
@@ -113,7 +113,7 @@ class LinearizedQP:
 
 
 def unreachable_result() -> RawResult:
-    """The answer for a wrench with a component no contact force can produce."""
+    """Return the answer for a wrench with a component no contact force can produce."""
     return RawResult(
         Status.UNBALANCEABLE, "unreachable",
         message="the wrench has a component that no contact force can produce",

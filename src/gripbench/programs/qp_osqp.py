@@ -52,7 +52,7 @@ def tight_settings() -> dict[str, Any]:
 
 
 def default_settings() -> dict[str, Any]:
-    """Settings of the kept model unless overridden: :func:`tight_settings`, quiet, warm."""
+    """Return the kept model's settings unless overridden: :func:`tight_settings`, quiet, warm."""
     warm_key = "warm_starting" if _MAJOR >= 1 else "warm_start"
     return {**tight_settings(), "verbose": False, warm_key: True}
 
@@ -109,12 +109,12 @@ class KeptOSQP(CompiledProblem):
 
     @classmethod
     def installed_solvers(cls) -> list[str]:
-        """Always OSQP itself."""
+        """Return the one solver, OSQP itself."""
         return ["osqp"]
 
     @property
     def solver(self) -> str:
-        """Always ``"osqp"``."""
+        """The solver that runs: always ``"osqp"``."""
         return "osqp"
 
     def _solve(self, w_ext: np.ndarray) -> RawResult:

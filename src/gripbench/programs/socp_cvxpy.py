@@ -38,7 +38,7 @@ _STATUS = {
 
 
 def default_solver_options(solver: str) -> dict:
-    """Settings gripbench uses for a cvxpy ``solver`` unless overridden.
+    """Return settings gripbench uses for a cvxpy ``solver`` unless overridden.
 
     SCS, a first-order method, stops at 1e-4 by default, far outside gripbench's
     verification tolerances; it gets tight ones. The interior-point solvers keep theirs.
@@ -49,7 +49,7 @@ def default_solver_options(solver: str) -> dict:
 
 
 def installed_socp_solvers() -> list[str]:
-    """The installed cvxpy conic solvers that accept second-order cones.
+    """Return the installed cvxpy conic solvers that accept second-order cones.
 
     ``ECOS_BB`` (ECOS's branch and bound for integer variables) is left out: on this
     continuous problem it is ECOS again.
@@ -151,7 +151,7 @@ class CvxpySOCP(CompiledProblem):
 
     @classmethod
     def installed_solvers(cls) -> list[str]:
-        """The solvers ``solver=`` accepts on this machine."""
+        """Return the solvers ``solver=`` accepts on this machine."""
         return installed_socp_solvers()
 
     @property

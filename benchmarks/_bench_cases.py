@@ -69,7 +69,7 @@ def check_solutions(case: BenchCase, solutions: list[gb.Solution]) -> None:
 
 
 def suite(formulation: str, backend: str, **options: Any) -> tuple[Callable, Callable]:
-    """The two benchmarks of a formulation/backend file: ``test_build`` and ``test_solve``.
+    """Make the two benchmarks of a formulation/backend file: ``test_build`` and ``test_solve``.
 
     ``test_build`` times ``gb.compile`` on each case; ``test_solve`` times ``solve_many`` on
     the case's wrenches, on a freshly compiled problem every round (the backends keep state

@@ -15,7 +15,7 @@ FULL_ROUNDS = 10
 
 @pytest.fixture(scope="session")
 def bench_full(request: pytest.FixtureRequest) -> bool:
-    """True in full mode."""
+    """Tell whether the benchmarks run in full mode."""
     return full_mode(request.config)
 
 

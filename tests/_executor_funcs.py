@@ -45,7 +45,7 @@ def square_or_die(x: int) -> int:
 
 
 def die_once(item: tuple[int, str]) -> int:
-    """The worker dies the first time it sees ``x == 13``; ``item`` is ``(x, marker_dir)``.
+    """Kill the worker the first time it sees ``x == 13``; ``item`` is ``(x, marker_dir)``.
 
     The first attempt leaves a marker file in ``marker_dir``, so a rerun succeeds.
     """
@@ -58,7 +58,7 @@ def die_once(item: tuple[int, str]) -> int:
 
 
 def raise_once(item: tuple[int, str]) -> int:
-    """Raises the first time for every ``x``; ``item`` is ``(x, marker_dir)``."""
+    """Raise the first time for every ``x``; ``item`` is ``(x, marker_dir)``."""
     x, marker_dir = item
     marker = Path(marker_dir) / f"raised-{x}"
     if not marker.exists():

@@ -6,12 +6,12 @@ import pandas as pd
 
 
 def run_squares(config: dict, out) -> dict[str, pd.DataFrame]:
-    """The study's experiment: a table of squares."""
+    """Run the study's experiment: a table of squares."""
     n = config["n"]
     return {"squares": pd.DataFrame({"k": range(n), "square": [k * k for k in range(n)]})}
 
 
 def render_squares(tables: dict[str, pd.DataFrame], ctx) -> str:
-    """The study's section, from its stored table alone."""
+    """Render the study's section from its stored table alone."""
     t = tables["squares"]
     return f"## Squares\n\nThe largest square is {int(t['square'].max())}."

@@ -28,7 +28,7 @@ KINDS = ("frictionless", "hard", "linear", "elliptical")
 
 
 def flask_grasp(model: gb.ContactModel | str = "linear") -> gb.Grasp:
-    """The paper's flask contacts (mm): inward horizontal normals, ``o = z``.
+    """Build the paper's flask contacts (mm): inward horizontal normals, ``o = z``.
 
     ``model`` is a contact model, or a soft-finger friction name for ``SoftFinger(0.2, 0.4)``.
     """
@@ -74,7 +74,7 @@ def _unit_rows(rng: np.random.Generator, m: int) -> np.ndarray:
 
 
 def _tilted_inward(rng: np.random.Generator, pos: np.ndarray) -> np.ndarray:
-    """Normals towards the centre, tilted by up to ~20 degrees."""
+    """Draw normals towards the centre, tilted by up to ~20 degrees."""
     normals = -pos + 0.35 * rng.uniform(-1, 1, size=pos.shape)
     return normals / np.linalg.norm(normals, axis=1, keepdims=True)
 
@@ -86,7 +86,7 @@ def random_sphere_grasp(
     J: int = 6,
     K: int = 1,
 ) -> gb.Grasp:
-    """A random grasp of ``m`` contacts on the unit sphere, force-closure at ``(J, K)``.
+    """Draw a random grasp of ``m`` contacts on the unit sphere, force-closure at ``(J, K)``.
 
     Rejection sampled; random tangents; ``model`` is one model for all or one per contact.
     """
@@ -99,7 +99,7 @@ def random_sphere_grasp(
 
 
 def _random_model(rng: np.random.Generator, kind: str, radius: float) -> gb.ContactModel:
-    """A contact model of ``kind`` with random coefficients (``mu_s`` scales with radius)."""
+    """Draw a contact model of ``kind`` with random coefficients (``mu_s`` scales with radius)."""
     mu = float(rng.uniform(0.3, 0.9))
     mu_s = float(rng.uniform(0.02, 0.2)) * radius
     spec = {"type": kind if kind in ("frictionless", "hard") else f"soft-{kind}",
@@ -123,7 +123,7 @@ def random_mixed_grasp(
 def random_fc_grasp(
     seed: int, m: int = 4, kinds: tuple[str, ...] = KINDS, radius: float = 50.0, J: int = 6
 ) -> gb.Grasp:
-    """A seeded :func:`random_mixed_grasp` that is force-closure at ``(J, K = 1)``."""
+    """Draw a seeded :func:`random_mixed_grasp` that is force-closure at ``(J, K = 1)``."""
     rng = np.random.default_rng(seed)
     for _ in range(500):
         grasp = random_mixed_grasp(rng, m, kinds, radius)
@@ -142,7 +142,7 @@ def random_wrenches(
 
 
 def _builder(fn: Callable) -> Callable:
-    """A session fixture returning ``fn`` under its own name."""
+    """Make a session fixture returning ``fn`` under its own name."""
     return pytest.fixture(scope="session", name=fn.__name__)(lambda: fn)
 
 

@@ -126,7 +126,7 @@ PROPERTY = settings(max_examples=25, deadline=None, suppress_health_check=[Healt
 
 
 def _random_case(builders, seed: int, model_name: str, J: int = 4, K: int = 2):
-    """A random grasp that is force-closure at (J, K), hence at every nested refinement."""
+    """Draw a random grasp that is force-closure at (J, K), hence at every nested refinement."""
     random_sphere_grasp, random_wrenches = builders
     rng = np.random.default_rng(seed)
     grasp = random_sphere_grasp(rng, int(rng.integers(3, 6)), MODELS[model_name], J=J, K=K)

@@ -39,7 +39,7 @@ NOT_COMPARED = ["build_time", "solve_time", "task_run"]  # timings, and which at
 
 
 def comparable(frame: pd.DataFrame) -> pd.DataFrame:
-    """A result table without timing columns, in row-key order."""
+    """Return a result table without timing columns, in row-key order."""
     return frame.drop(columns=NOT_COMPARED).sort_values(ROW_KEY).reset_index(drop=True)
 
 

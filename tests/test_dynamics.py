@@ -115,7 +115,7 @@ def test_uniform_circular_motion_needs_centripetal_force():
 
 
 def _motion(t):
-    """An arbitrary smooth motion: orientation and mass-centre position at time(s) t."""
+    """Return an arbitrary smooth motion: orientation and mass-centre position at time(s) t."""
     t = np.asarray(t, dtype=float)
     rotvec = np.stack([np.sin(1.3 * t), 0.5 * t**2, np.cos(0.7 * t) - 1.0], axis=-1)
     R = Rotation.from_rotvec(rotvec.reshape(-1, 3)).as_matrix().reshape(*t.shape, 3, 3)

@@ -25,7 +25,7 @@ def optima(problem, wrenches):
 
 
 def assert_verified(grasp, wrenches, sols):
-    """The Solution claims and an independent re-check of every returned force."""
+    """Check the Solution claims and re-check every returned force independently."""
     for sol, w_ext in zip(sols, wrenches):
         assert sol.found and sol.status is gb.Status.OPTIMAL
         assert np.all(sol.coefficients >= 0.0)
@@ -285,7 +285,7 @@ def _forces_cases(random_sphere_grasp, random_wrenches, rng):
 
 
 def _reference_verdict(grasp, w, forces, lam, tol):
-    """The criteria of gripbench.verify, written out contact by contact (plain loops)."""
+    """Apply the criteria of gripbench.verify, written out contact by contact (plain loops)."""
     if not np.all(np.isfinite(forces)):
         return False, np.inf, np.inf
     res = np.array(w, dtype=float)

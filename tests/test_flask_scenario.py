@@ -201,7 +201,7 @@ def test_non_finite_time_raises(flask):
 
 
 def _friction_lower_bound(w_ext: np.ndarray, mu: float = 0.2, radius_mm: float = 16.0):
-    """A lower bound on the sum of normal forces that balance ``w_ext``.
+    """Compute a lower bound on the sum of normal forces that balance ``w_ext``.
 
     With o_i = z_b and horizontal n_i, t_i, the fingers' z_b force is sum f_o,i and their
     torque about z_b is radius * sum f_t,i (no other column reaches it). Both come from the

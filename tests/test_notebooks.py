@@ -17,7 +17,7 @@ NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
 
 @pytest.fixture
 def kernel_name(tmp_path, monkeypatch) -> str:
-    """A kernelspec that runs ipykernel with ``sys.executable`` (the venv's interpreter)."""
+    """Make a kernelspec that runs ipykernel with ``sys.executable`` (the venv's interpreter)."""
     name = "gripbench-test"
     spec_dir = tmp_path / "jupyter" / "kernels" / name
     spec_dir.mkdir(parents=True)

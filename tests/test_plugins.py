@@ -61,7 +61,7 @@ DIST_INFO = {
 
 
 def _install_throwaway(where: Path, entry_points: str | None = None) -> Path:
-    """A module and its ``.dist-info`` (with entry points) on a folder meant for sys.path."""
+    """Write a module and its ``.dist-info`` (with entry points) on a folder meant for sys.path."""
     where.mkdir(parents=True, exist_ok=True)
     (where / "gb_throwaway_plugin.py").write_text(PLUGIN_MODULE)
     info = where / "throwaway_plugin-0.1.dist-info"

@@ -38,7 +38,7 @@ def test_support_point_lies_in_section_and_attains_support(model):
 
 
 def _exact_h(grasp, L, U):
-    """The exact support function from the models' ``support`` (no support points)."""
+    """Compute the exact support function from the models' ``support`` (no support points)."""
     Gs = np.einsum("ij,mjk->mik", wrench_scaling(L), grasp.contact_matrix_stack)
     C = np.einsum("mij,ni->nmj", Gs, U)
     return np.max(

@@ -27,7 +27,7 @@ SOLVERS = ("cvxpy", "clarabel", "highspy", "osqp", "qpsolvers")
 
 @pytest.fixture(scope="module")
 def cheap(tmp_path_factory):
-    """A report folder of the studies that take well under a second each."""
+    """Build a report folder of the studies that take well under a second each."""
     out = tmp_path_factory.mktemp("cheap")
     write_report(out, quick=True, only=CHEAP, progress=False)
     return out
@@ -35,7 +35,7 @@ def cheap(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def bench_csv(tmp_path_factory):
-    """The results table of a small custom ``gripbench bench`` sweep (single and batch)."""
+    """Run a small custom ``gripbench bench`` sweep (single and batch); give its results table."""
     out = tmp_path_factory.mktemp("bench") / "results.csv"
     assert main(["bench", "--scenario", "flask", "--n-points", "4", "--J", "4", "8",
                  "--K", "1", "2", "--methods", "polar_lp/highs", "polar_lp/fast",

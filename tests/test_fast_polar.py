@@ -268,9 +268,11 @@ def test_basis_from_vertex_and_infeasible_wrench(square_grasp):
     assert not res.optimal and "infeasible" in res.message
 
 
-def _forces_cases(random_sphere_grasp, random_wrenches, rng):
-    grasp = random_sphere_grasp(rng, 4, [SOFT, gb.HardFinger(0.6), gb.SoftFinger(
-        0.3, 0.1, "elliptical"), gb.Frictionless()], J=6)
+_MIXED = [SOFT, gb.HardFinger(0.6), gb.SoftFinger(0.3, 0.1, "elliptical"), gb.Frictionless()]
+
+
+def _forces_cases(random_sphere_grasp, random_wrenches, rng, m=4):
+    grasp = random_sphere_grasp(rng, m, [_MIXED[i % 4] for i in range(m)], J=6)
     primal = gb.compile(grasp, "primal_lp", J=6, K=1)
     wrenches = random_wrenches(rng, 30)
     sols = primal.solve_many(wrenches)
@@ -331,6 +333,55 @@ def test_batch_verification_agrees_with_a_contact_by_contact_reference(
         if np.isfinite(residual):
             assert batch.total_normal_force[i] == pytest.approx(forces[i][:, 0].sum())
     assert any(verdicts) and not all(verdicts)  # both verdicts were exercised
+
+
+@pytest.mark.parametrize("m", [4, 10, 18])  # scalar cones; array cones; no linear map
+def test_single_wrench_verification_agrees_with_the_reference(
+    random_sphere_grasp, random_wrenches, m,
+):
+    grasp, wrenches, forces, lam = _forces_cases(
+        random_sphere_grasp, random_wrenches, np.random.default_rng(m), m
+    )
+    tol = gb.Tolerances()
+    verifier = Verifier(grasp, tol)
+    verdicts = []
+    for i, w in enumerate(wrenches):
+        ok, residual, cone = _reference_verdict(grasp, w, forces[i], lam[i], tol)
+        verdicts.append(ok)
+        got_ok, total, got_res, got_cone = verifier.one(w, forces[i], lam[i])
+        assert got_ok == ok
+        assert got_res == pytest.approx(residual, rel=1e-9, abs=1e-15)
+        assert got_cone == pytest.approx(cone, rel=1e-9, abs=1e-15)
+        if np.isfinite(residual):
+            assert total == pytest.approx(forces[i][:, 0].sum())
+        assert verifier.one(w, forces[i])[0] == (  # without coefficients
+            residual <= tol.residual and cone <= tol.cone)
+    assert any(verdicts) and not all(verdicts)
+
+
+NO_SPIN = [gb.SoftFinger(0.4, 0.0), gb.SoftFinger(0.4, 0.0, "elliptical")]
+
+
+@pytest.mark.parametrize("model", [*_MIXED, *NO_SPIN], ids=lambda m: m.label)
+def test_scalar_cone_violation_is_the_array_one(model):
+    rng = np.random.default_rng(7)
+    forces = rng.normal(size=(200, 4)) * rng.uniform(0.0, 3.0, size=(200, 1))
+    forces[::5, 3] = 0.0  # no spin: the mu_s = 0 models accept these
+    want = model.cone_violation(forces)
+    got = [model.cone_violation_of(*f) for f in forces.tolist()]
+    np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-15)
+
+
+def test_single_solves_in_any_order_equal_the_batch(flask_case):
+    """The facet route tries the previous answer's simplex first; the order must not matter."""
+    grasp, wrenches, primal = flask_case
+    fast = gb.compile(grasp, "polar_lp", "fast", J=10, K=1, method="facets")
+    order = np.random.default_rng(3).permutation(len(wrenches))
+    sols = [fast.solve(wrenches[i]) for i in order]
+    assert_verified(grasp, wrenches[order], sols)
+    np.testing.assert_allclose([s.total_normal_force for s in sols], primal[order], rtol=1e-9)
+    np.testing.assert_allclose([s.extras["polar_value"] for s in sols], primal[order],
+                               rtol=1e-9)
 
 
 def test_rejected_forces_get_the_reasons_of_verify_forces(square_grasp):

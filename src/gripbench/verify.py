@@ -37,6 +37,9 @@ __all__ = [
 
 BLOCK_MAX_CONTACTS = 16
 """Up to this many contacts the norms of the residual come from one linear map (one product)."""
+SCALAR_MAX_CONTACTS = 8
+"""Up to this many contacts :meth:`Verifier.one` checks the cones one contact at a time on
+floats (:meth:`ContactModel.cone_violation_of`); beyond, with the models' array methods."""
 _TINY = 1e-300
 
 
@@ -242,6 +245,8 @@ class Verifier:
         self.stack = np.asarray(grasp.contact_matrix_stack, dtype=float)  # (m, 6, 4)
         m = self.m = grasp.m
         self.radius = np.array([float(np.linalg.norm(c.position)) for c in grasp.contacts])
+        self._radius_list = self.radius.tolist()
+        self._models = list(grasp.models)
         self._width = 4 * m
         self.groups = _model_groups(grasp)
         self._one_model = self.groups[0][0] if len(self.groups) == 1 else None
@@ -326,12 +331,62 @@ class Verifier:
             cone = np.where(finite, cone, np.inf)
         return BatchVerification(ok, residual, cone, min_coef, total)
 
+    def one(
+        self, w_ext: np.ndarray, forces: np.ndarray, coefficients: np.ndarray | None = None
+    ) -> tuple[bool, float, float, float]:
+        """``(ok, total_normal_force, residual, cone_violation)`` for one wrench (6,).
+
+        The criteria of :meth:`__call__` for a single wrench and its forces (m, 4) at a
+        small fixed cost: up to :data:`BLOCK_MAX_CONTACTS` contacts, one product with the
+        linear map of ``__init__`` gives every vector the residual needs, whose norms are
+        then taken on Python floats (:func:`math.hypot`); the cone violation is the
+        contact models' own, on floats up to :data:`SCALAR_MAX_CONTACTS` contacts. Beyond
+        :data:`BLOCK_MAX_CONTACTS` it is ``__call__`` on a batch of one.
+        """
+        f = forces.reshape(self.m, 4)
+        if self._map is None:
+            lam = None if coefficients is None else coefficients.reshape(1, -1)
+            check = self(w_ext.reshape(1, 6), f.reshape(1, self.m, 4), lam)
+            return (bool(check.ok[0]), float(check.total_normal_force[0]),
+                    float(check.residual[0]), float(check.cone_violation[0]))
+        flat = f.reshape(-1)
+        fl = flat.tolist()
+        if not all(map(math.isfinite, fl)):
+            return False, float(sum(fl[0::4])), math.inf, math.inf
+        v = (np.concatenate((flat, w_ext)) @ self._map).tolist()
+        hyp, k = math.hypot, 3 * self.m
+        s_f = hyp(v[k + 6], v[k + 7], v[k + 8]) + _TINY
+        s_t = hyp(v[k + 9], v[k + 10], v[k + 11]) + _TINY
+        for i, r in enumerate(self._radius_list):
+            f_i = hyp(v[3 * i], v[3 * i + 1], v[3 * i + 2])
+            s_f += f_i
+            s_t += r * f_i + abs(v[k + 12 + i])
+        residual = max(hyp(v[k], v[k + 1], v[k + 2]) / s_f,
+                       hyp(v[k + 3], v[k + 4], v[k + 5]) / s_t)
+        total = v[-1]
+        scale = max(abs(total), max(map(abs, fl))) + _TINY
+        if self.m <= SCALAR_MAX_CONTACTS:
+            worst = 0.0
+            for i, model in enumerate(self._models):
+                worst = max(worst, model.cone_violation_of(*fl[4 * i : 4 * i + 4]))
+        elif self._one_model is not None:
+            worst = float(self._one_model.cone_violation(f).max())
+        else:
+            worst = max(float(model.cone_violation(f[idx]).max()) for model, idx in self.groups)
+        cone = worst / scale
+        tol = self.tol
+        ok = residual <= tol.residual and cone <= tol.cone
+        if ok and coefficients is not None and coefficients.size:
+            cl = coefficients.tolist()
+            low = min(min(cl), 0.0)
+            ok = low / (sum(map(abs, cl)) + _TINY) >= -tol.coefficient
+        return ok, total, residual, cone
+
     def accepts(
         self, w_ext: np.ndarray, forces: np.ndarray, coefficients: np.ndarray | None = None
     ) -> bool:
         """Return the verdict for one wrench (6,) and its forces (m, 4)."""
-        lam = None if coefficients is None else coefficients.reshape(1, -1)
-        return bool(self(w_ext.reshape(1, 6), forces.reshape(1, self.m, 4), lam).ok[0])
+        return self.one(w_ext, forces, coefficients)[0]
 
     def reasons(self, batch: BatchVerification, i: int) -> tuple[str, ...]:
         """Why wrench ``i`` of a verified batch was rejected (empty when it passed)."""

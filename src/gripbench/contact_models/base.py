@@ -158,6 +158,14 @@ class ContactModel(ABC):
     def cone_violation(self, forces: np.ndarray) -> np.ndarray:
         """How far ``forces`` (..., 4) lie outside the exact cone, in force units (>= 0)."""
 
+    def cone_violation_of(self, f_n: float, f_o: float, f_t: float, f_s: float) -> float:
+        """:meth:`cone_violation` of one finite force given as floats (the single-wrench check).
+
+        Models override it with the same formula on Python floats, which is several times
+        cheaper than array operations for one contact.
+        """
+        return float(self.cone_violation(np.array([f_n, f_o, f_t, f_s])))
+
     def contains(self, forces: np.ndarray, tol: float = 1e-9) -> np.ndarray:
         """Whether each force (..., 4) lies in the exact cone, within ``tol`` force units."""
         return self.cone_violation(forces) <= tol

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
@@ -48,6 +49,10 @@ class Frictionless(ContactModel):
             [-f[..., 0], np.abs(f[..., 1]), np.abs(f[..., 2]), np.abs(f[..., 3]),
              np.zeros(f.shape[:-1])]
         )
+
+    def cone_violation_of(self, f_n: float, f_o: float, f_t: float, f_s: float) -> float:
+        """:meth:`cone_violation` of one force given as floats."""
+        return max(-f_n, abs(f_o), abs(f_t), abs(f_s), 0.0)
 
     def soc_layout(self) -> SOCLayout:
         """One variable ``f_n`` with ``f_n >= 0``."""
@@ -104,6 +109,10 @@ class HardFinger(ContactModel):
         f = np.asarray(forces, dtype=float)
         friction = tangential_norm(f) / self.mu - f[..., 0]
         return np.maximum.reduce([friction, np.abs(f[..., 3]), np.zeros(f.shape[:-1])])
+
+    def cone_violation_of(self, f_n: float, f_o: float, f_t: float, f_s: float) -> float:
+        """:meth:`cone_violation` of one force given as floats."""
+        return max(math.hypot(f_o, f_t) / self.mu - f_n, abs(f_s), 0.0)
 
     def soc_layout(self) -> SOCLayout:
         """Variables ``f_n, f_o, f_t`` with ``||(f_o, f_t)|| <= mu f_n``."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar, Literal
@@ -122,6 +123,17 @@ class SoftFinger(ContactModel):
             spin_term = np.where(spin > 0, np.inf, 0.0)
         need = tang + spin_term if self.model == "linear" else np.hypot(tang, spin_term)
         return np.maximum(need - f[..., 0], 0.0)
+
+    def cone_violation_of(self, f_n: float, f_o: float, f_t: float, f_s: float) -> float:
+        """:meth:`cone_violation` of one force given as floats."""
+        tang = math.hypot(f_o, f_t) / self.mu
+        spin = abs(f_s)
+        if self.mu_s > 0:
+            spin_term = spin / self.mu_s
+        else:
+            spin_term = math.inf if spin > 0 else 0.0
+        need = tang + spin_term if self.model == "linear" else math.hypot(tang, spin_term)
+        return max(need - f_n, 0.0)
 
     def soc_layout(self) -> SOCLayout:
         """Describe the soft-finger cone as SOC blocks, with ``g = f_s / mu_s`` as spin variable.

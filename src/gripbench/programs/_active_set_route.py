@@ -77,15 +77,15 @@ class ActiveSetRoute:
         if fb.code == HIGHS and fb.basis is not None:
             self.pool.add(fb.basis, fb.inverse, fb.u)
 
-    def solve_one(self, zs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-        """``(x, basis, u)`` certified by a pool basis for one scaled wrench, or None."""
+    def solve_one(self, zs: np.ndarray) -> tuple[np.ndarray, np.ndarray, float] | None:
+        """``(x, basis, polar value)`` certified by a pool basis for one wrench, or None."""
         p = self.pool
         if p.size == 0:
             return None
         slot, x, good = p.ties(zs)
         if not good:
             return None
-        return np.maximum(x, 0.0), p.bases[slot], p.u[slot]
+        return np.maximum(x, 0.0), p.bases[slot], float(p.u[slot] @ zs)
 
     def solve(self, Zs: np.ndarray) -> RouteBatch:
         """Certified answers for scaled wrenches (n, 6); the pool grows with the misses."""

@@ -31,25 +31,52 @@ class FacetRoute:
         self.table = table
         self._first_member = table.members[:, 0].tolist()
         self._several = (table.n_members > 1).tolist()
+        # per-simplex views, so that one wrench indexes Python lists, not arrays
+        self._inverses = list(table.inverses)
+        self._bases = list(table.bases)
+        self._last = 0  # the simplex of the previous single-wrench answer
 
-    def solve_one(self, zs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-        """``(x, basis, u)`` certified for one scaled wrench (6,), or None."""
+    def solve_one(self, zs: np.ndarray) -> tuple[np.ndarray, np.ndarray, float] | None:
+        """``(x, basis, polar value)`` certified for one scaled wrench (6,), or None.
+
+        The simplex that answered the previous call is tried first: every simplex of the
+        table is dual feasible, so ``x = Ws_B^{-1} z >= 0`` certifies it optimal whichever
+        face is the argmax (along a trajectory the optimal face rarely changes). Only when
+        it fails are all faces scored.
+        """
+        slot = self._last
+        x = self._inverses[slot] @ zs
+        xl = x.tolist()
+        if min(xl) < -X_TOL * sum(map(abs, xl)):
+            found = self._search(zs)
+            if found is None:
+                return None
+            slot, x = found
+            self._last = slot
+            xl = x.tolist()
+        if min(xl) < 0.0:  # certified to -X_TOL: clip the round-off
+            x = np.maximum(x, 0.0)
+            xl = x.tolist()
+        return x, self._bases[slot], sum(xl)
+
+    def _search(self, zs: np.ndarray) -> tuple[int, np.ndarray] | None:
+        """The best face's certified simplex for one wrench: ``(slot, x)``, or None."""
         t = self.table
         face = int((t.face_u @ zs).argmax())
         slot = self._first_member[face]
-        x = t.inverses[slot] @ zs
+        x = self._inverses[slot] @ zs
         xl = x.tolist()
-        if min(xl) < -X_TOL * sum(map(abs, xl)):
-            if not self._several[face]:
-                return None
-            cand = t.members[face, 1 : t.n_members[face]]
-            X = t.inverses[cand] @ zs
-            s = score(X)
-            best = int(s.argmax())
-            if s[best] < -X_TOL:
-                return None
-            slot, x = int(cand[best]), X[best]
-        return np.maximum(x, 0.0), t.bases[slot], t.u[slot]
+        if min(xl) >= -X_TOL * sum(map(abs, xl)):
+            return slot, x
+        if not self._several[face]:
+            return None
+        cand = t.members[face, 1 : t.n_members[face]]
+        X = t.inverses[cand] @ zs
+        s = score(X)
+        best = int(s.argmax())
+        if s[best] < -X_TOL:
+            return None
+        return int(cand[best]), X[best]
 
     def solve(self, Zs: np.ndarray) -> RouteBatch:
         """Certified answers for scaled wrenches (n, 6)."""

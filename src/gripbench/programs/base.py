@@ -27,6 +27,7 @@ called for it.
 from __future__ import annotations
 
 import functools
+import math
 import time
 from abc import ABCMeta, abstractmethod
 from collections.abc import Callable
@@ -276,37 +277,44 @@ class CompiledProblem(metaclass=_TimedBuild):
         """Solve the force distribution for one external wrench (6,).
 
         ``solve_time`` is this call's wall time: validation, backend, verification and the
-        Solution.
+        Solution. One wrench takes a lean path (scalar force unit, :meth:`Verifier.one
+        <gripbench.verify.Verifier.one>`), with the criteria of :meth:`solve_many`.
         """
         clock = time.perf_counter
         start = clock()
-        w = as_wrench(w_ext)
-        unit = float(self.wrench_scale(w)[0])
+        w, wl = _one_wrench(w_ext)
+        unit = max(abs(wl[0]), abs(wl[1]), abs(wl[2]),
+                   max(abs(wl[3]), abs(wl[4]), abs(wl[5])) / self.length_scale)
         if unit == 0.0:
             unit, raw = 1.0, self._zero_result()
         else:
             w = w / unit
             raw = self._solve(w)
         backend_done = clock()
-        status, forces, check = raw.status, None, None
+        status, forces, verdict, reasons = raw.status, None, None, None
         if status is Status.OPTIMAL and raw.forces is not None:
-            forces = np.asarray(raw.forces, dtype=float).reshape(1, self.grasp.m, 4)
-            lam = raw.coefficients
-            check = self.verifier(
-                w.reshape(1, 6), forces, None if lam is None else lam.reshape(1, -1)
-            )
+            forces = np.asarray(raw.forces, dtype=float).reshape(self.grasp.m, 4)
+            verdict = self.verifier.one(w, forces, raw.coefficients)
+            if not verdict[0]:
+                reasons = functools.partial(self._reasons_one, w, forces, raw.coefficients)
         verified = clock()
         sol = self._solution(
-            None if check is None else _row(check, 0), unit, status=status,
-            backend_status=raw.backend_status, forces=None if forces is None else forces[0],
+            verdict, unit, status=status, backend_status=raw.backend_status, forces=forces,
             coefficients=raw.coefficients, iterations=raw.iterations, message=raw.message,
             extras=raw.extras, backend_time=backend_done - start,
-            verification_time=verified - backend_done, batch_size=1,
-            reasons=None if check is None else lambda: self.verifier.reasons(check, 0),
+            verification_time=verified - backend_done, batch_size=1, reasons=reasons,
             solver=raw.solver,
         )
         sol.solve_time = clock() - start
         return sol
+
+    def _reasons_one(
+        self, w: np.ndarray, forces: np.ndarray, coefficients: np.ndarray | None
+    ) -> tuple[str, ...]:
+        """Why one wrench's forces were rejected (the batch verification's reasons)."""
+        lam = None if coefficients is None else coefficients.reshape(1, -1)
+        check = self.verifier(w.reshape(1, 6), forces.reshape(1, self.grasp.m, 4), lam)
+        return self.verifier.reasons(check, 0)
 
     def solve_many(self, wrenches: Any) -> list[Solution]:
         """Solve for each row of an (n, 6) array of external wrenches.
@@ -402,10 +410,12 @@ class CompiledProblem(metaclass=_TimedBuild):
         solver = solver or self.solver
         if unit != 1.0:
             extras["wrench_scale"] = unit
-            with np.errstate(over="ignore"):  # a squared 1e200 is inf, honestly
-                for key, degree in self.scaled_extras.items():
-                    if isinstance(extras.get(key), float):
-                        extras[key] = float(extras[key] * np.float64(unit) ** degree)
+            for key, degree in self.scaled_extras.items():
+                value = extras.get(key)
+                if isinstance(value, float):
+                    for _ in range(degree):  # float products overflow to inf, honestly
+                        value *= unit
+                    extras[key] = value
             if forces is not None:
                 forces = forces * unit
             if coefficients is not None:
@@ -450,10 +460,14 @@ class CompiledProblem(metaclass=_TimedBuild):
         )
 
 
-def _row(check: BatchVerification, i: int) -> tuple[bool, float, float, float]:
-    """``(ok, total_normal_force, residual, cone_violation)`` of row ``i``."""
-    return (bool(check.ok[i]), float(check.total_normal_force[i]), float(check.residual[i]),
-            float(check.cone_violation[i]))
+def _one_wrench(w_ext: Any) -> tuple[np.ndarray, list[float]]:
+    """One validated wrench (6,) and its entries as floats (:func:`as_wrench`'s checks)."""
+    if type(w_ext) is np.ndarray and w_ext.shape == (6,) and w_ext.dtype == np.float64:
+        wl = w_ext.tolist()
+        if all(map(math.isfinite, wl)):
+            return w_ext, wl
+    w = as_wrench(w_ext)
+    return w, w.tolist()
 
 
 def _scatter(sub: BatchVerification, rows: np.ndarray, n: int) -> BatchVerification:

@@ -151,7 +151,7 @@ class FastPolarLP(CompiledProblem):
             self._route = FacetRoute(self.space, self.facets)
         else:
             self._route = ActiveSetRoute(self.space, capacity)
-        self._one_code = FACET if self.facets is not None else POOL
+        self._one_name = ROUTE_NAMES[FACET if self.facets is not None else POOL]
 
     # ------------------------------------------------------------------ set-up
     def _facet_table(self, method: str, qhull_options: str) -> FacetTable | None:
@@ -225,14 +225,12 @@ class FastPolarLP(CompiledProblem):
         one = self._route.solve_one(zs)
         if one is None:  # not certified by the table or the pool: the general path
             return self._solve_batch(w_ext.reshape(1, 6)).row(0)
-        x, basis, u = one
+        x, basis, value = one
         lam = np.zeros(self.n_prim)
         lam[basis] = x
-        forces = x @ self.space.S_T[basis]
-        extras = {"route": ROUTE_NAMES[self._one_code], "pivots": 0,
-                  "polar_value": float(u @ zs)}
-        return RawResult(Status.OPTIMAL, "optimal", forces=forces, coefficients=lam,
-                         iterations=0, extras=extras)
+        extras = {"route": self._one_name, "pivots": 0, "polar_value": value}
+        return RawResult(Status.OPTIMAL, "optimal", forces=lam @ self.space.S_T,
+                         coefficients=lam, iterations=0, extras=extras)
 
     def _solve_batch(self, wrenches: np.ndarray) -> RawBatch:
         n = len(wrenches)

@@ -334,7 +334,7 @@ class Verifier:
     def one(
         self, w_ext: np.ndarray, forces: np.ndarray, coefficients: np.ndarray | None = None
     ) -> tuple[bool, float, float, float]:
-        """``(ok, total_normal_force, residual, cone_violation)`` for one wrench (6,).
+        """Return ``(ok, total_normal_force, residual, cone_violation)`` for one wrench (6,).
 
         The criteria of :meth:`__call__` for a single wrench and its forces (m, 4) at a
         small fixed cost: up to :data:`BLOCK_MAX_CONTACTS` contacts, one product with the

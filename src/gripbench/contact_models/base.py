@@ -159,7 +159,7 @@ class ContactModel(ABC):
         """How far ``forces`` (..., 4) lie outside the exact cone, in force units (>= 0)."""
 
     def cone_violation_of(self, f_n: float, f_o: float, f_t: float, f_s: float) -> float:
-        """:meth:`cone_violation` of one finite force given as floats (the single-wrench check).
+        """Return :meth:`cone_violation` of one finite force given as floats (for one wrench).
 
         Models override it with the same formula on Python floats, which is several times
         cheaper than array operations for one contact.

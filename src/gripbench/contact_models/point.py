@@ -51,7 +51,7 @@ class Frictionless(ContactModel):
         )
 
     def cone_violation_of(self, f_n: float, f_o: float, f_t: float, f_s: float) -> float:
-        """:meth:`cone_violation` of one force given as floats."""
+        """Return :meth:`cone_violation` of one force given as floats."""
         return max(-f_n, abs(f_o), abs(f_t), abs(f_s), 0.0)
 
     def soc_layout(self) -> SOCLayout:
@@ -111,7 +111,7 @@ class HardFinger(ContactModel):
         return np.maximum.reduce([friction, np.abs(f[..., 3]), np.zeros(f.shape[:-1])])
 
     def cone_violation_of(self, f_n: float, f_o: float, f_t: float, f_s: float) -> float:
-        """:meth:`cone_violation` of one force given as floats."""
+        """Return :meth:`cone_violation` of one force given as floats."""
         return max(math.hypot(f_o, f_t) / self.mu - f_n, abs(f_s), 0.0)
 
     def soc_layout(self) -> SOCLayout:

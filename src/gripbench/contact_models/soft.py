@@ -125,7 +125,7 @@ class SoftFinger(ContactModel):
         return np.maximum(need - f[..., 0], 0.0)
 
     def cone_violation_of(self, f_n: float, f_o: float, f_t: float, f_s: float) -> float:
-        """:meth:`cone_violation` of one force given as floats."""
+        """Return :meth:`cone_violation` of one force given as floats."""
         tang = math.hypot(f_o, f_t) / self.mu
         spin = abs(f_s)
         if self.mu_s > 0:

@@ -60,7 +60,7 @@ class FacetRoute:
         return x, self._bases[slot], sum(xl)
 
     def _search(self, zs: np.ndarray) -> tuple[int, np.ndarray] | None:
-        """The best face's certified simplex for one wrench: ``(slot, x)``, or None."""
+        """Find the best face's certified simplex for one wrench: ``(slot, x)``, or None."""
         t = self.table
         face = int((t.face_u @ zs).argmax())
         slot = self._first_member[face]

@@ -311,7 +311,7 @@ class CompiledProblem(metaclass=_TimedBuild):
     def _reasons_one(
         self, w: np.ndarray, forces: np.ndarray, coefficients: np.ndarray | None
     ) -> tuple[str, ...]:
-        """Why one wrench's forces were rejected (the batch verification's reasons)."""
+        """Say why one wrench's forces were rejected (the batch verification's reasons)."""
         lam = None if coefficients is None else coefficients.reshape(1, -1)
         check = self.verifier(w.reshape(1, 6), forces.reshape(1, self.grasp.m, 4), lam)
         return self.verifier.reasons(check, 0)
@@ -461,7 +461,7 @@ class CompiledProblem(metaclass=_TimedBuild):
 
 
 def _one_wrench(w_ext: Any) -> tuple[np.ndarray, list[float]]:
-    """One validated wrench (6,) and its entries as floats (:func:`as_wrench`'s checks)."""
+    """Return one validated wrench (6,) and its entries as floats (:func:`as_wrench`'s checks)."""
     if type(w_ext) is np.ndarray and w_ext.shape == (6,) and w_ext.dtype == np.float64:
         wl = w_ext.tolist()
         if all(map(math.isfinite, wl)):

@@ -12,6 +12,7 @@ path, and, where ``auto`` is slower than an exact path, why (``note``). The numb
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 
 import numpy as np
@@ -21,6 +22,7 @@ from .errors import GripbenchError
 from .grasp import Grasp
 from .harness.timing import TimedPath, iter_path_blocks, measure
 from .programs import compile as compile_problem
+from .programs.fast_polar import FastPolarLP
 from .scenarios.flask import whirling_flask
 from .scenarios.random_grasps import random_grasp
 from .scenarios.random_grasps import random_wrenches as draw_wrenches
@@ -45,7 +47,7 @@ def _case_row(scenario: str, grasp: Grasp, wrenches: np.ndarray, J: int, K: int,
     note = ""
     if n_prim <= facet_max:
         try:
-            table = compile_problem(grasp, "polar_lp", "fast", J=J, K=K, method="facets")
+            table = FastPolarLP(grasp, J=J, K=K, method="facets")
             counts = table.facet_counts
             row.update(n_faces=counts["n_faces"], n_simplices=counts["n_simplices"],
                        facet_build_s=counts["facet_time"])
@@ -54,10 +56,9 @@ def _case_row(scenario: str, grasp: Grasp, wrenches: np.ndarray, J: int, K: int,
             note = f"no facet table: {str(exc).splitlines()[0][:80]}"
     else:
         note = f"facet table not built: N = {n_prim} > {facet_max}"
-    paths = [TimedPath(f"fast-{m}", "batch",
-                       lambda m=m: compile_problem(grasp, "polar_lp", "fast", J=J, K=K,
-                                                   method=m)) for m in methods]
-    paths += [TimedPath(f"socp-{b}", "batch", lambda b=b: compile_problem(grasp, "socp", b))
+    paths = [TimedPath(f"fast-{m}", "batch", functools.partial(
+        compile_problem, grasp, "polar_lp", "fast", J=J, K=K, method=m)) for m in methods]
+    paths += [TimedPath(f"socp-{b}", "batch", functools.partial(compile_problem, grasp, "socp", b))
               for b in ("clarabel", "batch")]
     blocks = measure(paths, wrenches, rounds=rounds, warmup=min(len(wrenches), 20))
     for path in paths:

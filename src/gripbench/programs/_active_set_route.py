@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._dual_simplex import X_TOL, dual_simplex
-from ._polar_space import FAILED, HIGHS, PIVOT, POOL, PolarSpace, RouteBatch, argmax_rows, score
+from ._polar_space import PIVOT, POOL, PolarSpace, RouteBatch, argmax_rows, score
 
 __all__ = ["TIE_TOL", "ActiveSetRoute", "BasisPool"]
 
@@ -73,9 +73,9 @@ class ActiveSetRoute:
         self.space = space
         self.pool = BasisPool(capacity)
         z0 = space.Ws.sum(axis=1) + space.Ws[:, 0]  # one basis for an arbitrary direction
-        fb = space.fallback(z0)
-        if fb.code == HIGHS and fb.basis is not None:
-            self.pool.add(fb.basis, fb.inverse, fb.u)
+        found = space.fallback(z0).certified_basis()
+        if found is not None:
+            self.pool.add(*found)
 
     def solve_one(self, zs: np.ndarray) -> tuple[np.ndarray, np.ndarray, float] | None:
         """``(x, basis, polar value)`` certified by a pool basis for one wrench, or None."""
@@ -93,7 +93,7 @@ class ActiveSetRoute:
         slot, X, ok = self._lookup(Zs)
         rb = RouteBatch.start(X, p.bases[slot], p.u[slot], POOL)
         misses = np.flatnonzero(~ok)
-        for pos, i in enumerate(misses):
+        for pos, i in enumerate(misses.tolist()):
             if ok[i]:  # certified meanwhile by a basis found for an earlier wrench
                 continue
             later = misses[pos + 1 :]
@@ -120,8 +120,9 @@ class ActiveSetRoute:
     def _fall_back(self, i: int, zs: np.ndarray, rb: RouteBatch, pivots: int) -> None:
         fb = self.space.fallback(zs)
         rb.take(i, fb, pivots)
-        if fb.code != FAILED and fb.basis is not None:
-            self.pool.add(fb.basis, fb.inverse, fb.u)
+        found = fb.certified_basis()
+        if found is not None:
+            self.pool.add(*found)
 
     def _lookup(self, Zs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Pool basis with the largest z^T u per wrench: (slot, x, certified)."""

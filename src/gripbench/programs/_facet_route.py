@@ -84,7 +84,7 @@ class FacetRoute:
         slot, X, ok = self._lookup(Zs)
         rb = RouteBatch.start(X, t.bases[slot], t.u[slot], FACET)
         space = self.space
-        for i in np.flatnonzero(~ok):
+        for i in np.flatnonzero(~ok).tolist():
             res = dual_simplex(space.Ws, Zs[i], t.bases[slot[i]], t.inverses[slot[i]],
                                max_pivots=space.max_pivots)
             if res.optimal:

@@ -16,7 +16,7 @@ wrenches lies in the cone of one of them.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
@@ -60,6 +60,7 @@ class FacetTable:
     n_members: np.ndarray
     face_size: np.ndarray
     n_simplices_qhull: int
+    _face_u_T: np.ndarray = field(init=False, repr=False)
 
     @property
     def face_u_T(self) -> np.ndarray:

@@ -73,6 +73,12 @@ class Fallback:
     x: np.ndarray | None = None
     u: np.ndarray | None = None
 
+    def certified_basis(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """Return ``(basis, inverse, u)`` when the answer is a basis, else None."""
+        if self.code == FAILED or self.basis is None or self.inverse is None or self.u is None:
+            return None
+        return self.basis, self.inverse, self.u
+
 
 @dataclass
 class RouteBatch:
@@ -99,8 +105,8 @@ class RouteBatch:
     def take(self, i: int, fb: Fallback, pivots: int = 0) -> None:
         """Record the fallback's answer for wrench ``i`` (after ``pivots`` failed ones)."""
         self.code[i], self.pivots[i] = fb.code, pivots + fb.pivots
-        if fb.code == FAILED:
-            self.X[i] = np.nan
+        if fb.code == FAILED or fb.u is None or fb.x is None:  # no answer
+            self.code[i], self.X[i] = FAILED, np.nan
             return
         self.U[i] = fb.u
         if fb.basis is None:

@@ -173,7 +173,7 @@ class CompiledProblem(metaclass=_TimedBuild):
 
     formulation: ClassVar[str]
     backend: ClassVar[str]
-    scaled_extras: ClassVar[dict[str, int]] = {
+    scaled_extras: dict[str, int] = {  # noqa: RUF012 (an instance may extend it)
         "objective": 1, "backend_objective": 1, "polar_value": 1,
     }
     """Extras that are homogeneous in the wrench, with their degree (scaled back per solve;
@@ -262,15 +262,17 @@ class CompiledProblem(metaclass=_TimedBuild):
     def _solve_some(self, wrenches: np.ndarray, zero: np.ndarray) -> RawBatch:
         """Run the batch hook on the nonzero wrenches; give zero forces for the zero ones."""
         rows = np.flatnonzero(~zero)
-        sub = self._solve_batch(wrenches[rows]) if rows.size else None
         results = [self._zero_result() for _ in range(len(wrenches))]
-        times = np.zeros(len(wrenches))
+        if not rows.size:
+            return RawBatch.from_results(results, self.grasp.m)
+        sub = self._solve_batch(wrenches[rows])
         for k, i in enumerate(rows.tolist()):
             results[i] = sub.row(k)
-            if sub.backend_time is not None:
-                times[i] = sub.backend_time[k]
-        none = sub is None or sub.backend_time is None
-        return RawBatch.from_results(results, self.grasp.m, backend_time=None if none else times)
+        times = None
+        if sub.backend_time is not None:
+            times = np.zeros(len(wrenches))
+            times[rows] = sub.backend_time
+        return RawBatch.from_results(results, self.grasp.m, backend_time=times)
 
     # ------------------------------------------------------------ public API
     def solve(self, w_ext: Any) -> Solution:
@@ -369,7 +371,8 @@ class CompiledProblem(metaclass=_TimedBuild):
                 coefficients=None if lam is None else lam[i], iterations=iterations[i],
                 message=messages[i], extras=extras[i], backend_time=times[i],
                 verification_time=verification, batch_size=n,
-                reasons=functools.partial(self.verifier.reasons, check, i),
+                reasons=None if check is None else functools.partial(self.verifier.reasons,
+                                                                      check, i),
                 solver=solvers[i],
             )
             for i in range(n)

@@ -70,17 +70,30 @@ def _sweep_command(out: Path, *executor: str) -> list[str]:
     return [sys.executable, "-m", "gripbench.cli", *SWEEP, "--out", str(out), *executor]
 
 
-def _interrupt_mid_way(command: list[str], out: Path, sig: int) -> tuple[set[str], int]:
+def _default_sigint() -> None:
+    """In the child before ``exec``: SIGINT's default action, whatever the test runner's.
+
+    A runner started in the background of a non-interactive shell (``make test &``, nohup)
+    ignores SIGINT, and a child inherits an ignored SIGINT across ``exec``; the command
+    would then never see the signal and run to its end (exit 0).
+    """
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def _interrupt_mid_way(
+    command: list[str], out: Path, sig: int
+) -> tuple[set[str], int, str]:
     """Start ``command`` in a process group of its own and signal the group mid-way.
 
     ``sig`` goes to the whole group (as Ctrl-C at a terminal does) once some but not all
     tasks are stored.
 
-    Returns the keys stored before the signal and the exit code; checks that no worker
-    process outlives the command.
+    Returns the keys stored before the signal, the exit code and the command's stderr;
+    checks that no worker process outlives the command.
     """
     proc = subprocess.Popen(
-        command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True
+        command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True,
+        preexec_fn=_default_sigint, text=True,
     )
     try:
         store = ResultStore(out)
@@ -98,14 +111,15 @@ def _interrupt_mid_way(command: list[str], out: Path, sig: int) -> tuple[set[str
         workers = psutil.Process(proc.pid).children(recursive=True)
         assert workers, "the sweep runs its tasks in worker processes"
         os.killpg(proc.pid, sig)
-        code = proc.wait(timeout=60)
+        _, err = proc.communicate(timeout=60)
         _, alive = psutil.wait_procs(workers, timeout=30)
         assert alive == []
-        return done, code
+        return done, proc.returncode, err
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+        assert proc.stderr is not None
         proc.stderr.close()
 
 
@@ -127,27 +141,14 @@ def test_a_timing_sweep_is_refused_on_dask(scheduler: str) -> None:
         run_sweep(config, executor="dask", scheduler=scheduler, progress=False)
 
 
-# Known defect (issue 10, group 7, still open): in some full-suite runs the interrupted sweep
-# exits 0 instead of 130 (a Ctrl-C swallowed in the driver); run alone, both cases pass.
-# Not strict, so a pass is not an error; the resume half of the test runs whenever the
-# exit code is right.
-_CTRL_C_IN_FULL_RUNS = pytest.mark.xfail(
-    strict=False, reason="issue 10: a Ctrl-C is sometimes swallowed in the sweep driver"
-)
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize(
     ("sig", "executor"),
     [
         (signal.SIGKILL, ["--executor", "dask", "--workers", "2"]),
-        pytest.param(
-            signal.SIGINT, ["--executor", "dask", "--workers", "2"], marks=_CTRL_C_IN_FULL_RUNS
-        ),
+        (signal.SIGINT, ["--executor", "dask", "--workers", "2"]),
         (signal.SIGKILL, ["--executor", "processes", "--workers", "2"]),
-        pytest.param(
-            signal.SIGINT, ["--executor", "processes", "--workers", "2"], marks=_CTRL_C_IN_FULL_RUNS
-        ),
+        (signal.SIGINT, ["--executor", "processes", "--workers", "2"]),
     ],
     ids=["sigkill-dask", "ctrl-c-dask", "sigkill-processes", "ctrl-c-processes"],
 )
@@ -155,10 +156,17 @@ def test_interrupted_sweep_resumes_to_the_same_table(
     sig: int, executor: list[str], scheduler: str, serial_table: pd.DataFrame, tmp_path: Path
 ) -> None:
     out = tmp_path / "results.csv"
-    done, code = _interrupt_mid_way(_sweep_command(out, *executor), out, sig)
+    done, code, err = _interrupt_mid_way(_sweep_command(out, *executor), out, sig)
     # killed, or interrupted: the CLI turns KeyboardInterrupt into the shell's 128 + SIGINT
-    assert code == (128 + signal.SIGINT if sig == signal.SIGINT else -sig)
-    runs = ResultStore(out).read().groupby("task_key")["task_run"].first()
+    assert code == (128 + signal.SIGINT if sig == signal.SIGINT else -sig), err
+    if sig == signal.SIGINT:  # one line from the driver; no worker died of it, none spoke
+        assert err.strip().splitlines() == [
+            "gripbench: interrupted; finished rows are kept; run the same command again to "
+            "resume"
+        ]
+    stored = ResultStore(out).read()
+    assert (stored["status"] != "error").all()  # nothing false: no row of a stopped task
+    runs = stored.groupby("task_key")["task_run"].first()
     assert done <= set(runs.index)
     assert len(runs) < N_TASKS
     # the same command again (on the module's cluster: results do not depend on where)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 import os
+import socket
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any, TypeVar
 
@@ -16,6 +17,7 @@ T = TypeVar("T")
 R = TypeVar("R")
 
 _DASK_HINT = "pip install gripbench[dask]"
+_WORKER_SETUP = "gripbench.harness.dask_worker_setup"
 
 
 class DaskExecutor(Executor):
@@ -68,6 +70,7 @@ class DaskExecutor(Executor):
 
         self._scheduler = scheduler
         self._cluster: Any = None
+        self._client: Any = None
         if scheduler is None:
             n = workers if workers is not None else (os.cpu_count() or 1)
             config = {
@@ -76,27 +79,17 @@ class DaskExecutor(Executor):
                 # worker that dies then takes only the task it was running down with it
                 "distributed.scheduler.worker-saturation": 1.0,
             }
-            with dask.config.set(config):
-                try:
-                    self._cluster = distributed.LocalCluster(
-                        n_workers=n,
-                        threads_per_worker=1,
-                        processes=True,
-                        dashboard_address=None,
-                        silence_logs=logging.ERROR,
-                    )
-                except RuntimeError as exc:  # "Nanny failed to start."
-                    raise GripbenchError(
-                        f"could not start a Dask LocalCluster of {n} workers: {exc} (a script "
-                        "using the dask executor must keep its work under "
-                        "`if __name__ == '__main__':`)"
-                    ) from exc
             try:
-                self._client = distributed.Client(self._cluster, set_as_default=False)
-            except BaseException:
-                self._cluster.close()
+                with dask.config.set(config):
+                    self._cluster = _local_cluster(distributed, n)
+                    self._client = distributed.Client(self._cluster, set_as_default=False)
+            except BaseException:  # also a Ctrl-C delivered as the block ends
+                self.close()
                 raise
         else:
+            # before Client(): a Client that failed to connect hangs the interpreter's exit
+            # for a minute (its __del__ waits for a close that cannot happen)
+            _check_scheduler(scheduler, connect_timeout)
             try:
                 timeout = {} if connect_timeout is None else {"timeout": connect_timeout}
                 self._client = distributed.Client(scheduler, set_as_default=False, **timeout)
@@ -186,6 +179,56 @@ class DaskExecutor(Executor):
             self._cluster.close()
             self._cluster = None
 
+
+def _local_cluster(distributed: Any, n: int) -> Any:
+    """An embedded LocalCluster of ``n`` single-threaded worker processes."""
+    try:
+        return distributed.LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            # no dashboard, but the scheduler's HTTP routes on a free port, not on 8787
+            # with a warning when another cluster holds it
+            scheduler_kwargs={"dashboard_address": ":0"},
+            # CRITICAL: a worker's heartbeat racing the scheduler's shutdown (a Ctrl-C) logs
+            # an ERROR with a traceback; a task's own failure comes back as its exception
+            silence_logs=logging.CRITICAL,
+            # every worker (a restarted one too) ignores Ctrl-C: the driver handles it and
+            # closes the cluster, with no KeyboardInterrupt traceback from each worker
+            preload=[_WORKER_SETUP],
+        )
+    except RuntimeError as exc:  # "Nanny failed to start."
+        raise GripbenchError(
+            f"could not start a Dask LocalCluster of {n} workers: {exc} (a script using the "
+            "dask executor must keep its work under `if __name__ == '__main__':`)"
+        ) from exc
+
+
+def _check_scheduler(address: str, timeout: float | None) -> None:
+    """Raise :class:`InputError` unless ``address`` names a TCP/TLS server that answers.
+
+    Other Dask transports (``inproc``, ``ucx``, ...) are only parsed.
+    """
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    try:
+        scheme, location = parse_address(address)
+        if scheme not in ("tcp", "tls"):
+            return
+        host, port = parse_host_port(location)
+    except (TypeError, ValueError) as exc:
+        raise InputError(
+            f"not a Dask scheduler address: {address!r} ({exc}); expected tcp://host:port, "
+            "e.g. tcp://127.0.0.1:8786"
+        ) from None
+    try:
+        socket.create_connection((host, port), timeout=10 if timeout is None else timeout).close()
+    except OSError as exc:
+        raise InputError(
+            f"cannot connect to the Dask scheduler {address!r}: nothing answers at "
+            f"{host}:{port} ({exc}); is the scheduler running?"
+        ) from None
 
 
 def _import_distributed() -> Any:

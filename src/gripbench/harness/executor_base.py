@@ -6,14 +6,25 @@ See :mod:`gripbench.harness.executors` for the kinds, the failure rules and
 
 from __future__ import annotations
 
+import os
+import signal
+import threading
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
 from types import TracebackType
 from typing import TypeVar
 
 from ..errors import GripbenchError, InputError
 
-__all__ = ["DEFAULT_WORKER_FAILURES", "Executor", "WorkerLostError", "check_count", "give_up"]
+__all__ = [
+    "DEFAULT_WORKER_FAILURES",
+    "Executor",
+    "WorkerLostError",
+    "check_count",
+    "give_up",
+    "sigint_ignored_by_children",
+]
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -129,6 +140,26 @@ class Executor(ABC):
         n = self.n_workers
         return f"<{type(self).__name__} {self.name} ({n} worker{'s' if n != 1 else ''})>"
 
+
+@contextmanager
+def sigint_ignored_by_children() -> Iterator[None]:
+    """Start worker processes inside this block: they ignore SIGINT from their first moment.
+
+    A terminal sends Ctrl-C to the whole process group; only the driver acts on it (it
+    stops its workers). A process keeps an ignored SIGINT across ``exec`` and Python then
+    installs no ``KeyboardInterrupt`` handler, so a worker started here prints no traceback
+    even when the signal comes while it starts up. The driver ignores SIGINT too for the
+    block, so keep it to the start of processes (milliseconds). Main thread, POSIX only;
+    elsewhere a no-op.
+    """
+    if os.name != "posix" or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def give_up(

@@ -6,9 +6,9 @@ is the one it lost, and only that task is charged. It is run again on a fresh wo
 to ``worker_failures`` times, then fails with :class:`WorkerLostError`. The driver owns
 its processes, so it can stop them (an abandoned map, Ctrl-C) without a pool's internals.
 
-Workers ignore SIGINT: Ctrl-C at a terminal reaches the whole process group, and only the
-driver acts on it (it stops the workers and re-raises). A worker exits by itself when the
-driver process is gone, even killed with SIGKILL.
+Workers ignore SIGINT from their start: Ctrl-C at a terminal reaches the whole process
+group, and only the driver acts on it (it stops the workers and re-raises). A worker exits
+by itself when the driver process is gone, even killed with SIGKILL.
 """
 
 from __future__ import annotations
@@ -24,7 +24,13 @@ from multiprocessing.connection import Connection, wait
 from typing import Any, TypeVar
 
 from ..errors import GripbenchError, InputError
-from .executor_base import Executor, WorkerLostError, check_count, give_up
+from .executor_base import (
+    Executor,
+    WorkerLostError,
+    check_count,
+    give_up,
+    sigint_ignored_by_children,
+)
 
 __all__ = ["ProcessExecutor"]
 
@@ -42,7 +48,8 @@ class _Worker:
         self.process = context.Process(
             target=_worker_main, args=(child, os.getpid()), name="gripbench-worker", daemon=True
         )
-        self.process.start()
+        with sigint_ignored_by_children():  # Ctrl-C is the driver's, also while it starts
+            self.process.start()
         child.close()
         self.ready = False
         self.task: tuple[Any, int, int] | None = None  # (item, failures, losses)

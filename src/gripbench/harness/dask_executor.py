@@ -181,7 +181,7 @@ class DaskExecutor(Executor):
 
 
 def _local_cluster(distributed: Any, n: int) -> Any:
-    """An embedded LocalCluster of ``n`` single-threaded worker processes."""
+    """Start an embedded LocalCluster of ``n`` single-threaded worker processes."""
     try:
         return distributed.LocalCluster(
             n_workers=n,

@@ -120,6 +120,22 @@ def test_a_broken_entry_point_is_an_error_naming_it(tmp_path):
 
 
 @pytest.mark.usefixtures("isolated")
+@pytest.mark.parametrize(("group", "listing", "what"), [
+    ("scenarios", lambda: gb.scenarios.scenarios(), "scenario factory"),
+    ("metrics", lambda: row_metrics.metrics(), "metric function"),
+])
+def test_an_entry_point_naming_neither_a_module_nor_a_function_is_an_error(
+        tmp_path, group, listing, what):
+    not_callable = f"[gripbench.{group}]\nnot_callable = math:pi\n"
+    sys.path.insert(0, str(_install_throwaway(tmp_path / "site", not_callable)))
+    entry_points._discovered.clear()  # the fixture's copy: read the entry points again
+    for _ in range(2):  # a failed group is read again on the next call, and fails again
+        with pytest.raises(gb.PluginError,
+                           match=rf"'not_callable'.*throwaway-plugin 0\.1.* nor a {what}"):
+            listing()
+
+
+@pytest.mark.usefixtures("isolated")
 def test_decorators_register_a_backend_scenario_and_metric():
     gb.load_plugin(LINPROG)
     assert "linprog" in gb.backends("polar_lp")

@@ -8,6 +8,7 @@ registers one entry point. This module imports no registry, so none of them impo
 
 from __future__ import annotations
 
+import inspect
 import threading
 from collections.abc import Callable
 from importlib import metadata
@@ -15,7 +16,9 @@ from typing import Any
 
 from .errors import InputError, PluginError
 
-__all__ = ["ENTRY_POINT_GROUPS", "describe", "discover", "load", "register_with"]
+__all__ = [
+    "ENTRY_POINT_GROUPS", "describe", "discover", "load", "register_named", "register_with",
+]
 
 ENTRY_POINT_GROUPS = {
     "backends": "gripbench.backends",
@@ -73,3 +76,20 @@ def register_with(ep: metadata.EntryPoint, decorator: Callable[[Any], Any], obj:
         decorator(obj)
     except InputError as exc:  # a name already taken by another backend or scenario
         raise PluginError(f"cannot register the {describe(ep)}: {exc}") from exc
+
+
+def register_named(
+    ep: metadata.EntryPoint, register: Callable[[str], Callable[[Any], Any]], what: str
+) -> None:
+    """Register what an entry point names under the entry point's name.
+
+    A module registers what it defines by being imported; anything else must be callable
+    and goes to ``register(ep.name)`` (a registry's decorator factory). ``what`` names the
+    callable a registry expects, for the :class:`PluginError` of anything else.
+    """
+    obj = load(ep)
+    if inspect.ismodule(obj):
+        return  # importing it registered what it defines
+    if not callable(obj):
+        raise PluginError(f"the {describe(ep)} is neither a module nor a {what}")
+    register_with(ep, register(ep.name), obj)

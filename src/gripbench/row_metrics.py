@@ -13,14 +13,13 @@ method) or with :func:`add_metrics`, so they can be added after the sweep ran.
 
 from __future__ import annotations
 
-import inspect
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from . import entry_points
-from .errors import InputError, PluginError, UnknownNameError
+from .errors import InputError, UnknownNameError
 
 if TYPE_CHECKING:  # pandas is imported by the harness, not by ``import gripbench``
     import pandas as pd
@@ -55,14 +54,7 @@ def _discover() -> None:
 
 def _register_entry_point(ep: Any) -> None:
     """Register one ``gripbench.metrics`` entry point: a module or a metric function."""
-    obj = entry_points.load(ep)
-    if inspect.ismodule(obj):
-        return  # importing it registered what it defines
-    if not callable(obj):
-        raise PluginError(
-            f"the {entry_points.describe(ep)} is neither a module nor a metric function"
-        )
-    entry_points.register_with(ep, register_metric(ep.name), obj)
+    entry_points.register_named(ep, register_metric, "metric function")
 
 
 def metrics() -> list[str]:

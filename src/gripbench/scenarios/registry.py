@@ -15,7 +15,6 @@ seed give the same cases.
 
 from __future__ import annotations
 
-import inspect
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -23,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from .. import entry_points
-from ..errors import InputError, PluginError, UnknownNameError
+from ..errors import InputError, UnknownNameError
 from ..grasp import Grasp
 from ..validation import as_wrench_array
 
@@ -135,14 +134,7 @@ def _discover_plugins() -> None:
 
 def _register_entry_point(ep: Any) -> None:
     """Register one ``gripbench.scenarios`` entry point: a module or a scenario factory."""
-    obj = entry_points.load(ep)
-    if inspect.ismodule(obj):
-        return  # importing it registered what it defines
-    if not callable(obj):
-        raise PluginError(
-            f"the {entry_points.describe(ep)} is neither a module nor a scenario factory"
-        )
-    entry_points.register_with(ep, register_scenario(ep.name), obj)
+    entry_points.register_named(ep, register_scenario, "scenario factory")
 
 
 def scenarios() -> list[str]:

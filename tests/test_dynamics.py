@@ -194,6 +194,15 @@ def test_required_wrench_rejects_bad_inputs(override):
         body.required_wrench(**args)
 
 
+def test_required_wrench_errors_name_the_batch_shape():
+    body = RigidBody(1.0, np.eye(3))
+    shape = r"rotation must have shape \(\.\.\., 3, 3\), got shape \(2, 2\)"
+    with pytest.raises(InputError, match=shape):
+        body.required_wrench(np.eye(2), ZERO, ZERO, ZERO, ZERO)
+    with pytest.raises(InputError, match=r"v_b must be finite"):
+        body.required_wrench(np.eye(3), ZERO, ZERO, [np.nan, 0.0, 0.0], ZERO)
+
+
 def test_rigid_body_is_immutable():
     body = RigidBody(1.0, np.eye(3))
     with pytest.raises(ValueError, match="read-only"):

@@ -34,20 +34,6 @@ __all__ = ["RigidBody", "solid_cone_inertia"]
 _ROTATION_TOL = 1e-8
 
 
-def _batch(value: Any, tail: tuple[int, ...], name: str) -> np.ndarray:
-    """``value`` as a finite float array of shape ``(..., *tail)``."""
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"{name} must be numeric with shape (..., {tail}), got {value!r}") from exc
-    if arr.shape[arr.ndim - len(tail) :] != tail:
-        raise InputError(f"{name} must have shape (..., {', '.join(map(str, tail))}), "
-                         f"got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise InputError(f"{name} must be finite (no NaN or inf)")
-    return arr
-
-
 def solid_cone_inertia(mass: float, radius: float, height: float) -> np.ndarray:
     """Inertia tensor of a homogeneous solid right circular cone about its mass centre.
 
@@ -134,9 +120,9 @@ class RigidBody:
             ``F = M (dv_b + omega_b x v_b) - M R^T g`` and
             ``tau = I domega_b + omega_b x (I omega_b)``.
         """
-        R = _batch(rotation, (3, 3), "rotation")
+        R = as_finite_array(rotation, (3, 3), "rotation", batch=True)
         w, dw, v, dv = (
-            _batch(x, (3,), name)
+            as_finite_array(x, (3,), name, batch=True)
             for x, name in ((omega_b, "omega_b"), (domega_b, "domega_b"), (v_b, "v_b"),
                             (dv_b, "dv_b"))
         )

@@ -24,16 +24,24 @@ UNIT_TOL = 1e-6
 """Largest accepted deviation of a direction's norm from 1, and of a dot product from 0."""
 
 
-def as_finite_array(value: Any, shape: tuple[int, ...], name: str) -> np.ndarray:
-    """Return ``value`` as a float array of exactly ``shape`` with finite entries."""
+def as_finite_array(
+    value: Any, shape: tuple[int, ...], name: str, *, batch: bool = False
+) -> np.ndarray:
+    """Return ``value`` as a float array of exactly ``shape`` with finite entries.
+
+    With ``batch``, any leading dimensions may come first: the shape is ``(..., *shape)``
+    (and a non-finite entry is not listed in the error).
+    """
+    want = f"(..., {', '.join(map(str, shape))})" if batch else str(shape)
     try:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise InputError(f"{name} must be numeric with shape {shape}, got {value!r}") from exc
-    if arr.shape != shape:
-        raise InputError(f"{name} must have shape {shape}, got shape {arr.shape}")
+        raise InputError(f"{name} must be numeric with shape {want}, got {value!r}") from exc
+    if (arr.shape[arr.ndim - len(shape) :] if batch else arr.shape) != shape:
+        raise InputError(f"{name} must have shape {want}, got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        raise InputError(f"{name} must be finite (no NaN or inf), got {arr.tolist()}")
+        got = "" if batch else f", got {arr.tolist()}"
+        raise InputError(f"{name} must be finite (no NaN or inf){got}")
     return arr
 
 

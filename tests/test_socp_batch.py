@@ -174,3 +174,20 @@ def test_iterations_cap_leaves_wrenches_not_converged_in_the_core(flask_grasp, r
     res = solve_conic_batch(data, random_wrenches(2, 4, torque_scale=20.0), max_iter=2)
     assert np.all(res.code == IPM_FAILED)
     assert np.all(res.iterations == 2)
+
+
+def test_batched_spd_inverse_against_numpy_and_non_definite_matrices_give_nan():
+    from gripbench.programs._cone_algebra import inverse_spd, spd_solve
+
+    rng = np.random.default_rng(5)
+    B = rng.normal(size=(40, 6, 9)) * np.logspace(-4, 4, 40)[:, None, None]
+    M = B @ B.transpose(0, 2, 1)  # SPD, condition numbers up to ~1e3 each, scales 1e-8..1e8
+    M[-1] = -np.eye(6)  # not positive definite
+    got = inverse_spd(np.ascontiguousarray(M.transpose(1, 2, 0))).transpose(2, 0, 1)
+    want = np.linalg.inv(M[:-1])
+    np.testing.assert_allclose(got[:-1], want, rtol=1e-8, atol=1e-12 * np.abs(want).max())
+    assert np.isnan(got[-1]).all()
+    rhs = rng.normal(size=(6, 40))
+    x = spd_solve(np.ascontiguousarray(got.transpose(1, 2, 0)), rhs)
+    np.testing.assert_allclose(np.einsum("nij,jn->in", M[:-1], x[:, :-1]), rhs[:, :-1],
+                               rtol=1e-7, atol=1e-9)

@@ -154,13 +154,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true",
                         help="60 wrenches, sizes 3 and 20, one repeat")
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--sizes", type=int, nargs="+", default=[3, 5, 10, 20, 50],
+                        help="contact counts of the random grasps (default: 3 5 10 20 50)")
+    parser.add_argument("--wrenches", type=int, default=300, help="wrenches per case")
     parser.add_argument("--out", help="also write the table to this CSV file")
     args = parser.parse_args(argv)
     if args.quick:
         cases = default_cases(60, sizes=(3, 20))
         table = measure_batch_socp(cases, repeats=1, n_single=10)
     else:
-        table = measure_batch_socp(repeats=args.repeats)
+        table = measure_batch_socp(default_cases(args.wrenches, sizes=args.sizes),
+                                   repeats=args.repeats)
     if args.out:
         table.to_csv(args.out, index=False)
     with pd.option_context("display.width", 200, "display.max_columns", 20):

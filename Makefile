@@ -59,7 +59,7 @@ notebooks: $(STAMP)
 		--output-dir reports/notebooks notebooks/*.ipynb
 
 lint: $(STAMP)
-	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/ruff check src tests benchmarks examples
 
 typecheck: $(STAMP)
 	$(BIN)/mypy

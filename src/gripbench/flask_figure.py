@@ -17,6 +17,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from .errors import GripbenchWarning
+from .harness.plots import figure, save_png
 
 __all__ = ["FORCE_COLUMNS", "fig3_tables", "fig3_title", "plot_fig3", "reproduce_fig3",
            "smoothness",
@@ -155,7 +156,7 @@ def plot_fig3(frame: pd.DataFrame, title: str = "") -> Figure:
     With a ``formulation`` column, the polar LP's forces are solid lines and the exact
     SOCP's dashed lines of the same colour on top.
     """
-    fig = Figure(figsize=(9.0, 6.5), layout="constrained")
+    fig = figure(9.0, 6.5, top=0.5, wspace=0.25, hspace=0.12)
     axes = fig.subplots(2, 2, sharex=True)
     parts = ([("polar_lp", "-", "LP"), ("socp", "--", "exact SOCP")]
              if "formulation" in frame.columns else [(None, "-", "")])
@@ -173,7 +174,7 @@ def plot_fig3(frame: pd.DataFrame, title: str = "") -> Figure:
         ax.set_xlabel("time $t$ (s)")
     axes[0, 0].legend(fontsize=7, ncol=2 if len(parts) > 1 else 1)
     if title:
-        fig.suptitle(title)
+        fig.suptitle(title, fontsize=10)
     return fig
 
 
@@ -216,5 +217,5 @@ def reproduce_fig3(
     stem = f"flask_fig3_{model}"
     paths = {"csv": out / f"{stem}.csv", "png": out / f"{stem}.png"}
     frame.to_csv(paths["csv"], index=False)
-    plot_fig3(frame, fig3_title(model, J, K, n_points)).savefig(paths["png"], dpi=150)
+    save_png(plot_fig3(frame, fig3_title(model, J, K, n_points)), paths["png"])
     return paths

@@ -102,12 +102,10 @@ def run(cfg: dict[str, Any], out: Path | None = None) -> dict[str, pd.DataFrame]
 
 
 def _plot(random: pd.DataFrame, ranking: pd.DataFrame) -> Any:
-    import matplotlib
+    from .harness.plots import figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(9, 3.4))
+    fig = figure(9, 3.4, top=0.3, wspace=0.35)
+    ax1, ax2 = fig.subplots(1, 2)
     for K, group in random.groupby("K"):
         stats = group.groupby("J")["error"].agg(["median", "max"])
         ax1.plot(stats.index, stats["median"], "o-", label=f"K = {K}, median")
@@ -126,7 +124,6 @@ def _plot(random: pd.DataFrame, ranking: pd.DataFrame) -> Any:
     ax2.set_ylabel("Kendall tau")
     ax2.set_title("ranking agreement with exact")
     ax2.legend(fontsize=7)
-    fig.tight_layout()
     return fig
 
 

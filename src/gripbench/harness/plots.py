@@ -3,9 +3,16 @@
 Each function takes the tidy rows of a sweep, draws on a fresh
 :class:`matplotlib.figure.Figure` (no global pyplot state) and returns it; the caller
 saves it. Nothing is drawn for an empty selection: the functions return None then.
+
+Every plot of gripbench (these, the report's, the speed study's, Fig. 3) starts from
+:func:`figure`: fixed margins in inches instead of a layout engine, so that saving draws
+the figure once (a constrained layout draws it two more times to measure its labels), and
+is saved by :func:`save_png` at :data:`DPI`.
 """
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -15,7 +22,46 @@ from matplotlib.ticker import NullFormatter
 from .columns import is_exact
 from .metrics import error_summary
 
-__all__ = ["plot_error_vs_J", "plot_time_vs_edges", "plot_time_vs_fingers"]
+__all__ = [
+    "DPI",
+    "figure",
+    "plot_error_vs_J",
+    "plot_time_vs_edges",
+    "plot_time_vs_fingers",
+    "save_png",
+]
+
+DPI = 100
+"""Resolution of the saved PNGs (dots per inch)."""
+
+
+def save_png(fig: Figure, path: str | Path) -> Path:
+    """Save ``fig`` as a PNG at :data:`DPI` (fast zlib level: the files are plots)."""
+    path = Path(path)
+    fig.savefig(path, dpi=DPI, pil_kwargs={"compress_level": 1})
+    return path
+
+
+def figure(
+    width: float,
+    height: float,
+    *,
+    left: float = 1.0,
+    right: float = 0.15,
+    bottom: float = 0.55,
+    top: float = 0.45,
+    wspace: float = 0.08,
+    hspace: float = 0.3,
+) -> Figure:
+    """A figure of ``width x height`` inches with fixed margins (inches), no layout engine.
+
+    ``wspace`` and ``hspace`` are the gaps between panels as fractions of a panel's size
+    (as in :meth:`~matplotlib.figure.Figure.subplots_adjust`).
+    """
+    fig = Figure(figsize=(width, height))
+    fig.subplots_adjust(left=left / width, right=1 - right / width, bottom=bottom / height,
+                        top=1 - top / height, wspace=wspace, hspace=hspace)
+    return fig
 
 
 def plot_error_vs_J(
@@ -26,7 +72,7 @@ def plot_error_vs_J(
     if summary.empty:
         return None
     models = sorted(summary["model"].unique())
-    fig = Figure(figsize=(5.0 * len(models), 4.0), layout="constrained")
+    fig = figure(5.0 * len(models), 4.0, top=0.6)
     axes = np.atleast_1d(fig.subplots(1, len(models), sharey=True))
     for ax, model in zip(axes, models):
         part = summary[summary["model"] == model]
@@ -46,7 +92,7 @@ def plot_error_vs_J(
         ax.legend()
     axes[0].set_ylabel(f"{stat} relative excess of LP optimum")
     fig.suptitle(f"Linearization error of {method}, one line per K (nested J -> 2J, "
-                 "K -> 2K never raise it)")
+                 "K -> 2K never raise it)", fontsize=10)
     return fig
 
 
@@ -83,7 +129,7 @@ def plot_time_vs_edges(
     exact_mask = med["method"].str.split("/").str[0].map(is_exact)
     lin, exact = med[~exact_mask], med[exact_mask]
     methods = sorted(lin["method"].unique()) or ["exact"]
-    fig = Figure(figsize=(4.2 * len(methods), 4.2), layout="constrained")
+    fig = figure(4.2 * len(methods), 4.2, top=0.6)
     axes = np.atleast_1d(fig.subplots(1, len(methods), sharey=True))
     for ax, method in zip(axes, methods):
         for K, part in lin[lin["method"] == method].groupby("K"):
@@ -105,7 +151,7 @@ def plot_time_vs_edges(
         ax.legend(fontsize=7)
     axes[0].set_ylabel("median solve time per wrench (us)")
     fig.suptitle(f"Solve time against edges ({scenario}, {_model_name(model)}{mode_text}; "
-                 "one line per K along J)")
+                 "one line per K along J)", fontsize=10)
     return fig
 
 
@@ -132,7 +178,7 @@ def plot_time_vs_fingers(
     med = _median_us(rows[keep], ["method", "m"])
     if med.empty:
         return None
-    fig = Figure(figsize=(6.5, 4.5), layout="constrained")
+    fig = figure(6.5, 4.5, top=0.35)
     ax = fig.subplots()
     for method, part in med.groupby("method"):
         part = part.sort_values("m")

@@ -34,7 +34,7 @@ def render_sweeps(tables: dict[str, pd.DataFrame], ctx: RenderContext) -> str | 
         section_errors(rows, ctx, "flask", "Linearization error on the flask"),
         section_errors(rows, ctx, "random", "Linearization error on random grasps"),
         section_disagreements(rows, ctx),
-        section_timing(rows[rows["scenario"] != "random-exact"], ctx),
+        section_timing(rows[rows["scenario"] != "random-exact"], ctx, plots=False),
         section_status(rows, ctx),
     ]
     return "\n\n".join(p for p in parts if p)

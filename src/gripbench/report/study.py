@@ -105,8 +105,9 @@ class RenderContext:
         """Save a matplotlib figure as ``<out>/<name>``; return its Markdown image line."""
         if fig is None:
             return None
-        path = self.out / name
-        fig.savefig(path, dpi=120)
+        from ..harness.plots import save_png
+
+        path = save_png(fig, self.out / name)
         self.figures.append(path)
         return f"![{name}]({name})"
 
@@ -339,7 +340,7 @@ def run_studies(
         manifest["studies"][study.name] = {"config": config, "complete": False,
                                            "tables": []}
         _write_manifest(folder, manifest)
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         tables = dict(study.runner()(config, folder))
         for name, frame in tables.items():
             if frame is not None:  # None: a table the study stored itself (results.csv)
@@ -348,10 +349,12 @@ def run_studies(
         manifest["studies"][study.name] = {
             "title": study.title, "config": config, "complete": True,
             "tables": sorted(tables), "wall_time_s": round(seconds, 3),
+            "cpu_time_s": round(time.process_time() - cpu, 3),
         }
         _write_manifest(folder, manifest)
         if progress:
-            progress(f"{study.name}: {len(tables)} tables in {seconds:.1f} s")
+            progress(f"{study.name}: {len(tables)} tables in {seconds:.1f} s "
+                     f"({manifest['studies'][study.name]['cpu_time_s']:.1f} s CPU)")
     _write_manifest(folder, manifest)
     sys.stdout.flush()
     return manifest

@@ -130,8 +130,12 @@ def section_status(rows: pd.DataFrame, ctx: RenderContext) -> str:
                       markdown_table(counts), "", f"Table: {link}."])
 
 
-def section_timing(rows: pd.DataFrame, ctx: RenderContext) -> str | None:
-    """Per-wrench solve times by method and mode, at selected resolutions, with plots."""
+def section_timing(rows: pd.DataFrame, ctx: RenderContext, plots: bool = True) -> str | None:
+    """Per-wrench solve times by method and mode, at selected resolutions, with plots.
+
+    ``plots=False``: the tables only (the default report draws its timing plots in the
+    speed section).
+    """
     summary = timing_summary(rows)
     if summary.empty:
         return None
@@ -143,7 +147,9 @@ def section_timing(rows: pd.DataFrame, ctx: RenderContext) -> str | None:
              "`solve_many` over a case's wrenches, its wall time over n. Times include "
              f"gripbench's verification. sgm: shifted geometric mean (shift {SGM_SHIFT_US:g} "
              "us); ratio_to_exact: sgm over the fastest exact path's of the same scenario, "
-             f"model and mode; build: median per-grasp compile time. Full table: {link}.", ""]
+             f"model and mode; build: median per-grasp compile time. Full table: {link}."
+             + ("" if plots else " The speed section plots the per-wrench times against "
+                "the number of fingers and of primitive wrenches."), ""]
     for scenario, part in summary.groupby("scenario", sort=True):
         Js = sorted(j for j in part["J"].unique() if j > 0)
         Ks = sorted(k for k in part["K"].unique() if k > 0)
@@ -156,6 +162,8 @@ def section_timing(rows: pd.DataFrame, ctx: RenderContext) -> str | None:
         lines += [title(f"{scenario}: per-wrench solve time (us) and per-grasp build time "
                         "(ms) by method and mode, at selected resolutions"),
                   markdown_table(table, ".3g"), ""]
+        if not plots:
+            continue
         scen_rows = rows[rows["scenario"] == scenario]
         models = sorted(scen_rows["model"].unique())
         for model in ["elliptical"] if "elliptical" in models else models[:1]:

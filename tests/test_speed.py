@@ -22,8 +22,7 @@ def tiny_scaling():
 
 def _tables(flask, res):
     return {"speed_flask": flask, "speed_fingers": res.fingers,
-            "speed_resolution": res.resolution, "speed_fits": res.fits,
-            "speed_routes": res.routes, "speed_crossover": pd.DataFrame([res.crossover])}
+            "speed_resolution": res.resolution, "speed_fits": res.fits}
 
 
 def test_flask_table_has_every_path_in_both_modes_and_agreeing_optima(tiny_flask):
@@ -83,28 +82,71 @@ def test_smooth_wrenches_are_a_closed_smooth_curve():
     assert steps.max() < 0.2 * np.linalg.norm(w, axis=1).max()  # closes on itself smoothly
 
 
-def test_scaling_study_tables_fits_and_crossover(tiny_scaling):
+def test_scaling_study_tables_and_fits(tiny_scaling):
     res = tiny_scaling
     assert set(res.fingers.m) == {3, 4}
-    assert set(zip(res.resolution.J, res.resolution.K)) == {(4, 1), (4, 2)}
     assert res.fingers.all_found.all() and res.resolution.all_found.all()
     linear = res.fingers[~res.fingers.path.str.startswith("socp")]
     assert (linear.max_rel_diff <= 1e-9).all()
-    assert {speed_scaling.FACETS_MANY, speed_scaling.ACTIVE_MANY} <= set(res.fingers.path)
+    every = {(p.name, p.mode) for p in speed_scaling.scaling_paths()}
+    for _, part in res.fingers.groupby("m"):  # every path at every m
+        assert every <= set(zip(part.path, part["mode"]))
+    # J x K: the linearized paths at each resolution, the exact ones once (J = K = 0)
+    lin = {(p.name, p.mode) for p in speed_scaling.linearized_paths()}
+    exact_rows = res.resolution[res.resolution.J == 0]
+    assert set(zip(exact_rows.path, exact_rows["mode"])) >= {
+        (p.name, p.mode) for p in speed_scaling.exact_paths()}
+    assert exact_rows.groupby(["path", "mode"]).size().eq(1).all()
+    for _, part in res.resolution[res.resolution.J > 0].groupby(["J", "K"]):
+        assert set(zip(part.path, part["mode"])) == lin
+    assert set(zip(res.resolution.J, res.resolution.K)) == {(0, 0), (4, 1), (4, 2)}
+    # ratios at every resolution divide by the exact paths' medians of the same mode
+    best = exact_rows[~exact_rows.path.str.contains("call")].groupby("mode").median_us.min()
+    rows = res.resolution[res.resolution.J > 0]
+    np.testing.assert_allclose(rows.exact_over_path, rows["mode"].map(best) / rows.median_us)
     assert set(res.fits.study) == {"fingers (J=10, K=1)", "resolution (flask)"}
     assert {"single", "batch"} <= set(res.fits["mode"])
-    assert len(res.routes) == 4 and res.routes.n_faces.notna().all()
-    assert set(res.crossover) >= {"active_set_faster_from", "facets_faster_up_to",
-                                  "facets_cheaper_incl_build_up_to", "note"}
+    against_n = res.fits[res.fits.study.str.startswith("resolution")]
+    assert not against_n.path.str.startswith("socp").any()  # timed once: no fit against N
+
+
+def test_single_paths_can_solve_a_subset_of_the_wrenches():
+    flask = gb.scenarios.whirling_flask("linear")
+    _, wrenches = flask.trajectory(9)
+    paths = [p for p in speed.flask_paths()
+             if p.formulation != "socp" or p.backend == "clarabel"]
+    samples = speed.measure_paths(flask.grasp, wrenches, repeats=1, paths=paths,
+                                  warmup=False, single_every=3)
+    single = samples[samples["mode"] == "single"]
+    batch = samples[samples["mode"] == "batch"]
+    assert set(single.wrench) == {0, 3, 6} and set(batch.wrench) == set(range(9))
+    table = speed.summarize(samples)
+    assert (table.loc[table["mode"] == "single", "n_samples"] == 3).all()
+    linear = table[~table.path.str.startswith("socp")]
+    assert (linear.max_rel_diff <= 1e-9).all()  # compared wrench by wrench, same indices
+
+
+def test_route_summary_counts_the_cases_where_auto_loses():
+    table = pd.DataFrame({
+        "scenario": ["flask", "flask", "random"], "m": [3, 3, 8], "J": [4, 32, 10],
+        "K": [1, 8, 1], "n_primitives": [18, 768, 96], "auto_route": ["facets",
+                                                                      "active_set", "facets"],
+        "facets_us": [10.0, np.nan, 30.0], "active_set_us": [20.0, 50.0, 20.0],
+        "auto_over_exact": [0.1, 1.5, 0.2], "note": ["", "facet table not built", ""]})
+    s = speed_report.route_summary(table)
+    assert (s["cases"], s["auto_facets"], s["both_timed"], s["facets_faster"]) == (3, 2, 2, 1)
+    assert s["auto_loses"] == 1 and "J = 32, K = 8" in s["losing"][0]
+    assert (s["auto_over_exact_min"], s["auto_over_exact_max"]) == (0.1, 1.5)
 
 
 def test_markdown_and_plots_from_tables(tiny_flask, tiny_scaling, tmp_path):
     tables = _tables(tiny_flask, tiny_scaling)
     text = speed_report.speed_markdown(tables)
     assert text.count("**") >= 10  # every table under a one-line bold title
-    assert "Growth exponents" in text and "Crossover" in text and "Like against like" in text
+    assert "Growth exponents" in text and "Like against like" in text
+    assert "against the number of fingers m: fastest exact" in text
     files = speed_report.speed_plots(tmp_path, tables)
-    assert len(files) == 3 and all(f.exists() and f.stat().st_size > 1000 for f in files)
+    assert len(files) == 2 and all(f.exists() and f.stat().st_size > 1000 for f in files)
 
 
 def test_main_prints_the_medians_and_the_ratios(capsys):

@@ -122,7 +122,8 @@ def _timed(path: SpeedPath, grasp: Grasp, J: int, K: int) -> TimedPath:
         grasp, path.formulation, path.backend, J=J, K=K, **options))
 
 
-def _frames(spec: dict[str, SpeedPath], blocks: list[Block]) -> list[pd.DataFrame]:
+def _frames(spec: dict[str, SpeedPath], blocks: list[Block], every: int = 1
+            ) -> list[pd.DataFrame]:
     frames = []
     for block in blocks:
         path = spec[block.path.name]
@@ -130,7 +131,7 @@ def _frames(spec: dict[str, SpeedPath], blocks: list[Block]) -> list[pd.DataFram
         n = len(sols)
         base = {
             "path": path.name, "mode": path.mode, "round": block.round,
-            "wrench": block.start + np.arange(n),
+            "wrench": (block.start + np.arange(n)) * every,
             "objective": [s.total_normal_force for s in sols],
             "found": [s.found for s in sols], "build_s": block.build_time,
             "route": getattr(block.problem, "route", ""),
@@ -144,6 +145,10 @@ def _frames(spec: dict[str, SpeedPath], blocks: list[Block]) -> list[pd.DataFram
     return frames
 
 
+WARMUP_WRENCHES = 10
+"""Wrenches of the untimed warm-up of every path (imports, caches, first-call costs)."""
+
+
 def measure_paths(
     grasp: Grasp,
     wrenches: np.ndarray,
@@ -153,6 +158,7 @@ def measure_paths(
     repeats: int = 5,
     paths: Sequence[SpeedPath] | None = None,
     warmup: bool = True,
+    single_every: int = 1,
 ) -> pd.DataFrame:
     """Per-wrench times of several paths, timed by :func:`gripbench.harness.timing.measure`.
 
@@ -168,21 +174,36 @@ def measure_paths(
     paths : sequence of SpeedPath, optional
         :func:`flask_paths` by default.
     warmup : bool
-        One untimed round first (imports, caches, first-call costs).
+        An untimed pass over the first :data:`WARMUP_WRENCHES` wrenches first.
+    single_every : int
+        Mode ``single`` paths solve every ``single_every``-th wrench only (a single call's
+        time does not depend on how many calls follow; a batch path's per-wrench time
+        does, so batch paths always solve the whole trajectory). The single paths take
+        turns among themselves and the batch paths among themselves: every ratio of
+        like against like comes from one rotation.
 
     Returns
     -------
     pandas.DataFrame
         Long format, one row per (path, mode, round, wrench): ``path``, ``mode``,
-        ``round``, ``wrench``, ``time_s``, ``objective``, ``found``, ``build_s``,
-        ``route``, ``vectorized``; the Clarabel single path adds a ``... (solver call)``
-        row set with the backend's own solve time.
+        ``round``, ``wrench`` (index in ``wrenches``), ``time_s``, ``objective``,
+        ``found``, ``build_s``, ``route``, ``vectorized``; the Clarabel single path adds a
+        ``... (solver call)`` row set with the backend's own solve time.
     """
     paths = list(flask_paths() if paths is None else paths)
     spec = {p.key: p for p in paths}
-    blocks = measure([_timed(p, grasp, J, K) for p in paths], wrenches, rounds=int(repeats),
-                     warmup=None if warmup else 0, fresh=True)
-    return pd.concat(_frames(spec, blocks), ignore_index=True)
+    every = max(1, int(single_every))
+    groups = [(paths, wrenches, 1)] if every == 1 else [
+        ([p for p in paths if p.mode == BATCH], wrenches, 1),
+        ([p for p in paths if p.mode == SINGLE], wrenches[::every], every)]
+    frames: list[pd.DataFrame] = []
+    for group, part, step in groups:
+        if not group:
+            continue
+        blocks = measure([_timed(p, grasp, J, K) for p in group], part, rounds=int(repeats),
+                         warmup=WARMUP_WRENCHES if warmup else 0, fresh=True)
+        frames += _frames(spec, blocks, step)
+    return pd.concat(frames, ignore_index=True)
 
 
 def summarize(samples: pd.DataFrame, reference: str = PRIMAL) -> pd.DataFrame:
@@ -229,6 +250,7 @@ def flask_speed_ratio(
     K: int = 1,
     repeats: int = 5,
     model: str = "linear",
+    single_every: int = 1,
 ) -> pd.DataFrame:
     """Run the flask comparison: per-(path, mode) medians of every path.
 
@@ -241,20 +263,25 @@ def flask_speed_ratio(
         Timed rounds (see :func:`measure_paths`).
     model : {"linear", "elliptical"}
         Soft-finger model of the flask.
+    single_every : int
+        Mode ``single`` paths solve every ``single_every``-th wrench (see
+        :func:`measure_paths`).
 
     Returns
     -------
     pandas.DataFrame
         :func:`summarize`'s table with the set-up columns ``model``, ``J``, ``K``,
-        ``n_points``, ``rounds`` and the fast backend's facet counts (``n_faces``,
+        ``n_points``, ``rounds``, ``single_every`` and the fast backend's facet counts (``n_faces``,
         ``n_simplices``, ``max_face_size``, ``n_primitives``).
     """
     flask = whirling_flask(model)
     _, wrenches = flask.trajectory(n_points=n_points)
-    samples = measure_paths(flask.grasp, wrenches, J=J, K=K, repeats=repeats)
+    samples = measure_paths(flask.grasp, wrenches, J=J, K=K, repeats=repeats,
+                            single_every=single_every)
     table = summarize(samples)
     fc = compile_problem(flask.grasp, "polar_lp", "fast", J=J, K=K).facet_counts  # type: ignore[attr-defined]
-    setup = {"model": model, "J": J, "K": K, "n_points": n_points, "rounds": repeats}
+    setup = {"model": model, "J": J, "K": K, "n_points": n_points, "rounds": repeats,
+             "single_every": max(1, int(single_every))}
     for key in ("n_faces", "n_simplices", "max_face_size", "n_primitives"):
         setup[key] = fc.get(key)
     for k, (name, value) in enumerate(setup.items()):

@@ -1,7 +1,7 @@
 """The speed study rendered from its tables (Markdown, plots) and its command line.
 
 Rendering needs only the stored tables (``speed_flask``, ``speed_fingers``,
-``speed_resolution``, ``speed_fits``, ``speed_routes``, ``speed_crossover``), never a
+``speed_resolution``, ``speed_fits``), never a
 solver; :func:`main` (``gripbench speed`` / ``python -m gripbench.speed_report``) measures first.
 Every ratio is like against like: the fastest exact path over the fast LP in the same mode.
 """
@@ -17,23 +17,27 @@ from typing import Any
 import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
+from matplotlib.ticker import NullFormatter
 
-from .markdown import markdown_table, title
+from .harness.plots import figure, save_png
+from .markdown import dash_exact, markdown_table, title
 
 __all__ = [
     "SPEED_TABLES",
+    "fingers_ratios",
     "format_flask",
     "like_ratios",
     "main",
+    "render_routes",
     "render_speed",
+    "route_summary",
     "speed_markdown",
     "speed_plots",
 ]
 
 FAST = "polar_lp/fast"
 SINGLE, BATCH = "single", "batch"
-SPEED_TABLES = ("speed_flask", "speed_fingers", "speed_resolution", "speed_fits",
-                "speed_routes", "speed_crossover")
+SPEED_TABLES = ("speed_flask", "speed_fingers", "speed_resolution", "speed_fits")
 
 
 def _exact(part: pd.DataFrame) -> pd.DataFrame:
@@ -85,30 +89,28 @@ def format_flask(table: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
-def _crossover_sentence(co: dict[str, Any]) -> str:
-    faster: Any = co.get("active_set_faster_from")
-    per_wrench = (
-        f"per wrench, the active set is faster from N = {int(faster)} primitive wrenches"
-        if pd.notna(faster)
-        else "per wrench, the facet table is faster at every size where both were timed"
-    )
-    upto: Any = co.get("facets_faster_up_to")
-    if pd.notna(upto):
-        per_wrench += f" (facet table faster up to N = {int(upto)})"
-    cheaper: Any = co.get("facets_cheaper_incl_build_up_to")
-    incl = (f"the facet table is cheaper up to N = {int(cheaper)}" if pd.notna(cheaper)
-            else "the active set is cheaper at every size")
-    return (f"Crossover: {per_wrench}; counting the build time into one trajectory of "
-            f"{int(co['n_points'])} wrenches, {incl} ({co.get('note')}).")
+def fingers_ratios(fingers: pd.DataFrame) -> pd.DataFrame:
+    """:func:`like_ratios` at each number of fingers ``m`` of the scaling study."""
+    frames = [like_ratios(part).assign(m=m) for m, part in fingers.groupby("m", sort=True)]
+    frames = [f for f in frames if not f.empty]
+    if not frames:
+        return pd.DataFrame(columns=["m", "mode", "exact", "exact_us", "fast_us", "ratio"])
+    out = pd.concat(frames, ignore_index=True)
+    return out[["m", "mode", "exact", "exact_us", "fast_us", "ratio", "exact_vectorized"]]
 
 
 def speed_markdown(tables: dict[str, pd.DataFrame]) -> str:
     """Render the speed section: Markdown tables, each under a one-line title."""
     flask = tables["speed_flask"]
     cols = ["model", "path", "mode", "vectorized", "median_us", "q25_us", "q75_us",
-            "exact_over_path", "all_found", "max_rel_diff", "build_ms", "route"]
+            "n_samples", "exact_over_path", "all_found", "max_rel_diff", "build_ms", "route"]
     ratios = like_ratios(flask)
     head = flask.iloc[0]
+    every = head.get("single_every", 1)
+    every = int(every) if pd.notna(every) else 1
+    per_round = len(range(0, int(head.n_points), every))
+    subset = (f"; mode single solves every {every}th wrench, {per_round} per round"
+              if every > 1 else "")
     parts = [
         "## Speed: the linearized DFD against the exact SOCP, single and batch", "",
         "Command: `gripbench speed` (`--scaling` for the scaling tables). Mode `single`: one "
@@ -116,40 +118,54 @@ def speed_markdown(tables: dict[str, pd.DataFrame]) -> str:
         "exact_over_path: the fastest exact path of the same mode over this path. "
         "vectorized: whether the backend's solve_many is a batch path of its own.", "",
         title(f"Per-wrench time on the flask (J = {head.J}, K = {head.K}, {head.n_points} "
-              f"wrenches, {head.rounds} rounds), microseconds, by model, path and mode"),
-        markdown_table(flask[cols]), "",
+              f"wrenches, {head.rounds} rounds{subset}), microseconds, by model, path and "
+              "mode"),
+        markdown_table(flask[[c for c in cols if c in flask.columns]]), "",
         title("Like against like: fastest exact path over polar_lp/fast, per model and mode"),
         markdown_table(ratios, ".3g"), "",
     ]
+    fingers, resolution = tables["speed_fingers"], tables["speed_resolution"]
+    parts += [title("Like against like against the number of fingers m: fastest exact path "
+                    "over polar_lp/fast, per mode (random soft-linear grasps, J = 10, K = 1)"),
+              markdown_table(fingers_ratios(fingers), ".3g"), ""]
     fcols = ["m", "n_primitives", "path", "mode", "median_us", "exact_over_path",
              "all_found", "max_rel_diff", "build_ms"]
     parts += [title("Per-wrench time (us) against the number of fingers m (random soft-linear "
                     "grasps, J = 10, K = 1, smooth trajectory)"),
-              markdown_table(tables["speed_fingers"][fcols]), ""]
+              markdown_table(fingers[fcols]), ""]
     rcols = ["J", "K", "n_primitives", "path", "mode", "median_us", "exact_over_path",
              "all_found", "max_rel_diff", "build_ms"]
-    parts += [title("Per-wrench time (us) against J and K (flask, soft-elliptical)"),
-              markdown_table(tables["speed_resolution"][rcols]), ""]
+    parts += [title("Per-wrench time (us) against J and K (flask, soft-elliptical; the exact "
+                    "paths, which ignore J and K, timed once)"),
+              markdown_table(dash_exact(resolution[rcols])), ""]
     parts += [title("Growth exponents: least-squares slope of log(median time) on log(m) or "
                     "log(N), N = number of primitive wrenches (the paper claims O(m l))"),
-              markdown_table(tables["speed_fits"], ".2f"), ""]
-    co = tables["speed_crossover"].iloc[0].to_dict()
-    parts += [title("Fast backend routes: facet table vs active set (per-wrench us, build ms, "
-                    "facet counts)"),
-              markdown_table(tables["speed_routes"]), "", _crossover_sentence(co),
-              " break_even_wrenches: wrenches after which the facet table's longer build has "
-              "paid for itself."]
+              markdown_table(tables["speed_fits"], ".2f")]
     return "\n".join(parts)
 
 
-def speed_plots(out_dir: str | Path, tables: dict[str, pd.DataFrame]) -> list[Path]:
-    """PNG plots of the study in ``out_dir``; returns their paths."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    paths: list[Path] = []
-    flask = tables["speed_flask"]
+_STYLE = {SINGLE: "-", BATCH: "--"}
+
+
+def _colors(frames: Sequence[pd.DataFrame]) -> dict[tuple[str, str], Any]:
+    """One colour per (path, mode) across the panels."""
+    keys = list(dict.fromkeys(k for f in frames for k in zip(f.path, f["mode"])))
+    cycle = [f"C{i}" for i in range(10)]
+    return {k: cycle[i % len(cycle)] for i, k in enumerate(keys)}
+
+
+def _log_axes(ax: Any, ticks: Sequence[int] | None = None) -> None:
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    if ticks is not None:
+        ax.set_xticks(list(ticks), [str(t) for t in ticks])
+        ax.xaxis.set_minor_formatter(NullFormatter())
+    ax.grid(True, which="major", alpha=0.3)
+
+
+def _plot_flask(flask: pd.DataFrame) -> Figure:
     models = list(dict.fromkeys(flask.model))
-    fig = Figure(figsize=(7.5, 1.2 + 0.35 * len(flask)), layout="constrained")
+    fig = figure(7.5, 1.0 + 0.3 * len(flask), left=2.6, top=0.3, hspace=0.35)
     axes = np.atleast_1d(fig.subplots(len(models), 1, sharex=True))
     for ax, model in zip(axes, models):
         part = flask[flask.model == model].sort_values("median_us")
@@ -161,34 +177,60 @@ def speed_plots(out_dir: str | Path, tables: dict[str, pd.DataFrame]) -> list[Pa
         ax.set_title(f"flask, soft-{model}, J = {part.J.iloc[0]}, K = {part.K.iloc[0]}: "
                      "blue single, orange batch", fontsize=9)
         ax.tick_params(axis="y", labelsize=8)
+        ax.grid(True, axis="x", alpha=0.3)
     axes[-1].set_xlabel("per-wrench time (us, median and IQR)")
-    paths.append(_save(fig, out / "speed_flask.png"))
-    for frame, var, name, label in (
-        (tables["speed_fingers"], "m", "speed_vs_fingers.png", "fingers m (J = 10, K = 1)"),
-        (tables["speed_resolution"], "n_primitives", "speed_vs_primitives.png",
-         "primitive wrenches N (flask, soft-elliptical, J x K grid)"),
-    ):
-        fig = Figure(figsize=(6.8, 4.3), layout="constrained")
-        ax = fig.subplots()
-        for (path, mode), grp in frame.groupby(["path", "mode"], sort=False):
-            grp = grp.groupby(var, as_index=False).median_us.median().sort_values(var)
-            ax.plot(grp[var], grp.median_us, "--" if mode == BATCH else "-", marker="o",
-                    label=f"{path} ({mode})")
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_xlabel(label)
-        ax.set_ylabel("per-wrench time (us, median)")
-        ax.set_title(f"Per-wrench time against {var} (solid single, dashed batch)",
-                     fontsize=9)
-        ax.legend(fontsize=7)
-        ax.grid(True, which="both", alpha=0.3)
-        paths.append(_save(fig, out / name))
-    return paths
+    return fig
 
 
-def _save(fig: Figure, path: Path) -> Path:
-    fig.savefig(path, dpi=110)
-    return path
+def _plot_growth(fingers: pd.DataFrame, resolution: pd.DataFrame) -> Figure:
+    """Time against m, time against N, and the like-for-like ratio against m."""
+    fig = figure(15.0, 5.0, left=0.7, right=0.2, top=0.5, bottom=1.3, wspace=0.3)
+    ax_m, ax_n, ax_r = fig.subplots(1, 3)
+    color = _colors([fingers, resolution])
+    for (path, mode), grp in fingers.groupby(["path", "mode"], sort=False):
+        grp = grp.sort_values("m")
+        ax_m.plot(grp.m, grp.median_us, _STYLE.get(mode, "-"), marker="o", markersize=3,
+                  color=color[(path, mode)], label=f"{path} ({mode})")
+    _log_axes(ax_m, sorted(int(m) for m in fingers.m.unique()))
+    ax_m.set_xlabel("fingers m (random soft-linear grasps, J = 10, K = 1)")
+    ax_m.set_ylabel("per-wrench time (us, median)")
+    ax_m.set_title("against m: every path", fontsize=9)
+    for (path, mode), grp in resolution.groupby(["path", "mode"], sort=False):
+        if (grp.n_primitives == 0).all():  # an exact path, timed once: a level line
+            ax_n.axhline(float(grp.median_us.iloc[0]), linestyle=":",
+                         color=color[(path, mode)], label=f"{path} ({mode}), exact")
+            continue
+        grp = grp.groupby("n_primitives", as_index=False).median_us.median()
+        ax_n.plot(grp.n_primitives, grp.median_us, _STYLE.get(mode, "-"), marker="o",
+                  markersize=3, color=color[(path, mode)])
+    sizes = sorted(int(n) for n in resolution.n_primitives.unique() if n > 0)
+    _log_axes(ax_n, sizes[:: max(1, -(-len(sizes) // 6))])
+    ax_n.set_xlabel("primitive wrenches N (flask, soft-elliptical, J x K grid)")
+    ax_n.set_title("against N: linearized paths (exact dotted)", fontsize=9)
+    ratios = fingers_ratios(fingers)
+    for mode, part in ratios.groupby("mode", sort=False):
+        ax_r.plot(part.m, part.ratio, _STYLE.get(mode, "-"), marker="o", color="black"
+                  if mode == SINGLE else "tab:orange", label=f"{mode}")
+    ax_r.axhline(1.0, color="grey", linewidth=0.8)
+    _log_axes(ax_r, sorted(int(m) for m in fingers.m.unique()))
+    ax_r.set_xlabel("fingers m")
+    ax_r.set_ylabel("fastest exact / polar_lp/fast")
+    ax_r.set_title("like against like: > 1 where the LP is faster", fontsize=9)
+    ax_r.legend(fontsize=8)
+    handles, labels = ax_m.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=8, frameon=False)
+    fig.suptitle("Per-wrench time: solid single, dashed batch", fontsize=10)
+    return fig
+
+
+def speed_plots(out_dir: str | Path, tables: dict[str, pd.DataFrame]) -> list[Path]:
+    """Write the study's PNG plots in ``out_dir``; return their paths."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    figs = {"speed_flask.png": _plot_flask(tables["speed_flask"]),
+            "speed_growth.png": _plot_growth(tables["speed_fingers"],
+                                             tables["speed_resolution"])}
+    return [save_png(fig, out / name) for name, fig in figs.items()]
 
 
 def render_speed(tables: dict[str, pd.DataFrame], ctx: Any) -> str:
@@ -198,6 +240,59 @@ def render_speed(tables: dict[str, pd.DataFrame], ctx: Any) -> str:
         ctx.figures.append(path)
         text += f"\n\n![{path.name}]({path.name})"
     return text
+
+
+ROUTES_HEADING = "The fast backend's routes against the exact SOCP"
+
+
+def route_summary(table: pd.DataFrame) -> dict[str, Any]:
+    """The numbers the routes section and its finding state, from the ``route_costs`` table.
+
+    ``cases``; ``auto_facets`` (cases where ``auto`` took the facet table); ``both_timed``
+    and ``facets_faster`` (cases where both forced routes were timed, and where the facet
+    table was faster per wrench); ``auto_over_exact_min`` / ``_max``; ``auto_loses``
+    (cases where ``auto`` was slower than the fastest exact path) and ``losing`` (their
+    descriptions with the table's ``note``).
+    """
+    both = table.dropna(subset=["facets_us", "active_set_us"])
+    lose = table[table.auto_over_exact > 1.0]
+    return {
+        "cases": len(table),
+        "auto_facets": int((table.auto_route == "facets").sum()),
+        "both_timed": len(both),
+        "facets_faster": int((both.facets_us < both.active_set_us).sum()),
+        "auto_over_exact_min": float(table.auto_over_exact.min()),
+        "auto_over_exact_max": float(table.auto_over_exact.max()),
+        "auto_loses": len(lose),
+        "losing": [f"{r.scenario} m = {r.m}, J = {r.J}, K = {r.K} (N = {r.n_primitives}): "
+                   f"{r.note}" for r in lose.itertuples()],
+    }
+
+
+def render_routes(tables: dict[str, pd.DataFrame], ctx: Any) -> str:
+    """The routes section: each fast route and ``auto`` against the exact batch paths."""
+    t = tables["route_costs"]
+    s = route_summary(t)
+    where = ("; ".join(s["losing"]) if s["losing"]
+             else "nowhere in these cases")
+    return "\n".join([
+        f"## {ROUTES_HEADING}", "",
+        "`polar_lp/fast` `solve_many` (mode batch) with each route forced (`facets`: the "
+        "facet table, `active_set`: the warm dual active set) and with `auto` (the route "
+        "chosen by the backend's cost model), next to the exact batch paths "
+        "`socp/clarabel` (its solve_many loops over solve) and `socp/batch`, one rotation "
+        "per case (`gripbench.route_costs`). Per-wrench medians in microseconds; "
+        "facet_build_s: the facet table's build time; auto_over_exact: auto over the "
+        "fastest exact path.", "",
+        f"`auto` took the facet table in {s['auto_facets']} of {s['cases']} cases; where "
+        f"both routes were timed ({s['both_timed']} cases) the facet table was faster per "
+        f"wrench in {s['facets_faster']}. auto over the fastest exact path: "
+        f"{s['auto_over_exact_min']:.3g} to {s['auto_over_exact_max']:.3g}; auto was slower "
+        f"than the exact path {where}.", "",
+        title("Fast backend routes against the exact paths, per case (flask J x K grid, "
+              "random soft-finger grasps at J = 10, K = 1)"),
+        markdown_table(t, ".3g"),
+    ])
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -233,8 +328,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.scaling or args.out is not None:
         res = report_scaling(args.quick)
         tables = {"speed_flask": flask, "speed_fingers": res.fingers,
-                  "speed_resolution": res.resolution, "speed_fits": res.fits,
-                  "speed_routes": res.routes, "speed_crossover": pd.DataFrame([res.crossover])}
+                  "speed_resolution": res.resolution, "speed_fits": res.fits}
         print()
         print(markdown_table(res.fits, ".2f"))
         if args.out is not None:

@@ -5,28 +5,27 @@
 number of fingers ``m`` (seeded random soft-linear grasps, ``J = 10, K = 1``, a smooth
 random wrench trajectory) and over the resolution ``(J, K)`` of the elliptical flask, fits
 log-log growth exponents of the per-wrench median against ``m`` and against the number of
-primitive wrenches ``N = sum_i l_i`` (the paper's ``O(m l)``), per path and mode, and
-compares the two routes of the fast backend (facet table vs active set) to find their
-crossover.
+primitive wrenches ``N = sum_i l_i`` (the paper's ``O(m l)``), per path and mode. The
+exact paths do not depend on ``(J, K)``: they are timed at every ``m`` but once on the
+flask. The fast backend's forced routes (facet table, active set) against ``auto`` and the
+exact paths are the routes study's (:func:`gripbench.route_costs.route_costs`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from .errors import GripbenchError
 from .grasp import Grasp
-from .programs import compile as compile_problem
 from .scenarios.flask import whirling_flask
 from .scenarios.random_grasps import random_grasp
 from .speed import (
     BATCH,
     CLARABEL,
+    CLARABEL_CALL,
     FAST,
     PRIMAL,
     SINGLE,
@@ -37,10 +36,12 @@ from .speed import (
 )
 
 __all__ = [
-    "ACTIVE_MANY",
-    "FACETS_MANY",
+    "SCALING_POINTS",
+    "SCALING_ROUNDS",
     "ScalingResult",
+    "exact_paths",
     "fit_exponent",
+    "linearized_paths",
     "report_scaling",
     "scaling_paths",
     "scaling_study",
@@ -79,25 +80,37 @@ def fit_exponent(sizes: Sequence[float], times: Sequence[float]) -> tuple[float,
 
 SCALING_POINTS = 100
 """Wrenches per trajectory in the report's scaling study."""
-SCALING_ROUNDS = 3
-"""Timed rounds per size: a batch path gives one time per round, so three make its median
-robust to one disturbed round."""
+SCALING_ROUNDS = 1
+"""Timed rounds per size: one (the study's answer is the growth over sizes, and the fits
+use every size; the flask comparison has the repeated rounds)."""
 
-FACETS_MANY = "polar_lp/fast facets"
-ACTIVE_MANY = "polar_lp/fast active_set"
 
-def scaling_paths() -> tuple[SpeedPath, ...]:
-    """Paths of the scaling study; the facet route only up to ``facet_max`` primitives."""
+def linearized_paths() -> tuple[SpeedPath, ...]:
+    """The linearized paths of the scaling study (they depend on ``J`` and ``K``)."""
     return (
-        SpeedPath(FACETS_MANY, "polar_lp", "fast", BATCH, (("method", "facets"),)),
-        SpeedPath(ACTIVE_MANY, "polar_lp", "fast", BATCH, (("method", "active_set"),)),
+        SpeedPath(FAST, "polar_lp", "fast", BATCH),
         SpeedPath(FAST, "polar_lp", "fast", SINGLE),
         SpeedPath("polar_lp/highs", "polar_lp", "highs", SINGLE),
         SpeedPath(PRIMAL, "primal_lp", "highs", SINGLE),
+    )
+
+
+def exact_paths() -> tuple[SpeedPath, ...]:
+    """The exact paths of the scaling study: Clarabel in both modes, every batch backend.
+
+    A batch backend's ``single`` mode (one interior-point run per wrench) is timed in the
+    flask comparison only: it is never the fastest exact single path.
+    """
+    return (
         SpeedPath(CLARABEL, "socp", "clarabel", SINGLE),
         SpeedPath(CLARABEL, "socp", "clarabel", BATCH),
-        *socp_batch_paths(),
+        *(p for p in socp_batch_paths() if p.mode == BATCH),
     )
+
+
+def scaling_paths() -> tuple[SpeedPath, ...]:
+    """Every path of the scaling study (:func:`linearized_paths` and :func:`exact_paths`)."""
+    return linearized_paths() + exact_paths()
 
 
 @dataclass
@@ -107,49 +120,33 @@ class ScalingResult:
     Attributes
     ----------
     fingers : DataFrame
-        One row per (m, path): ``m``, ``n_primitives``, summary columns.
+        One row per (m, path, mode): ``m``, ``n_primitives``, summary columns.
     resolution : DataFrame
-        One row per (J, K, path): ``J``, ``K``, ``n_primitives``, summary columns.
+        One row per (J, K, path, mode): ``J``, ``K``, ``n_primitives``, summary columns;
+        the exact paths (which ignore ``J`` and ``K``) once, with ``J = K = 0``.
     fits : DataFrame
-        Growth exponents: ``path``, ``study``, ``variable``, ``exponent``, ``r2``, ``points``.
-    routes : DataFrame
-        Facet table vs active set per size: per-wrench medians, build times, facet counts.
-    crossover : dict
-        ``n_primitives`` from which the active set is faster per wrench, and notes.
+        Growth exponents: ``path``, ``mode``, ``study``, ``variable``, ``exponent``,
+        ``r2``, ``points``, ``range``.
     """
 
     fingers: pd.DataFrame
     resolution: pd.DataFrame
     fits: pd.DataFrame
-    routes: pd.DataFrame
-    crossover: dict
 
 
-def _facet_counts(grasp: Grasp, J: int, K: int) -> dict:
-    """Facet statistics of the fast backend's facet route (or why there are none)."""
-    try:
-        return compile_problem(grasp, "polar_lp", "fast", J=J, K=K,
-                               method="facets").facet_counts  # type: ignore[attr-defined]
-    except GripbenchError as exc:  # Qhull trouble is a finding, not a crash of the study
-        return {"facet_error": str(exc).splitlines()[0][:120]}
-
-
-def _summaries(grasp: Grasp, wrenches: np.ndarray, J: int, K: int, repeats: int,
-               facet_max: int, count_max: int) -> tuple[pd.DataFrame, dict]:
-    n_prim = grasp.n_primitives(J, K)
-    if n_prim <= count_max:
-        counts = _facet_counts(grasp, J, K)
-    else:
-        counts = {"facet_error": f"not enumerated: N > {count_max}"}
-    run_facets = n_prim <= facet_max and counts.get("n_faces") is not None
-    if counts.get("n_faces") is not None and not run_facets:
-        counts["facet_error"] = f"route not timed: N > {facet_max}"
-    paths = [p for p in scaling_paths() if p.name != FACETS_MANY or run_facets]
+def _summary(grasp: Grasp, wrenches: np.ndarray, J: int, K: int, repeats: int,
+             paths: Sequence[SpeedPath]) -> pd.DataFrame:
     samples = measure_paths(grasp, wrenches, J=J, K=K, repeats=repeats, paths=paths,
                             warmup=False)
     table = summarize(samples)
-    table.insert(0, "n_primitives", n_prim)
-    return table, counts
+    table.insert(0, "n_primitives", grasp.n_primitives(J, K))
+    return table
+
+
+def _exact_over(table: pd.DataFrame, exact: pd.DataFrame) -> pd.Series:
+    """The fastest exact path's median of the same mode over each row's median."""
+    best = exact[~exact.path.str.endswith("(solver call)")].groupby("mode").median_us.min()
+    return table["mode"].map(best) / table.median_us
 
 
 def scaling_study(
@@ -158,8 +155,6 @@ def scaling_study(
     Ks: Sequence[int] = (1, 2, 4, 8),
     n_points: int = 100,
     repeats: int = 1,
-    facet_max: int = 200,
-    count_max: int = 400,
     seed: int = 0,
     on_step: Callable[[str], None] | None = None,
 ) -> ScalingResult:
@@ -168,18 +163,17 @@ def scaling_study(
     Parameters
     ----------
     ms : sequence of int
-        Finger counts of the seeded random soft-linear grasps (``J = 10, K = 1``).
+        Finger counts of the seeded random soft-linear grasps (``J = 10, K = 1``); every
+        path of :func:`scaling_paths` at each.
     Js, Ks : sequence of int
-        Resolutions of the elliptical flask (its soft-linear model ignores ``K``).
+        Resolutions of the elliptical flask (its soft-linear model ignores ``K``): the
+        :func:`linearized_paths` at each; the :func:`exact_paths`, which do not depend on
+        ``J`` and ``K``, once, in the same rotation as the first resolution (their
+        ``exact_over_path`` ratios at the other resolutions divide by those times).
     n_points : int
         Wrenches per trajectory.
     repeats : int
         Timed rounds per size.
-    facet_max : int
-        Largest number of primitive wrenches for which the facet route is timed (Qhull's
-        time and the facet count explode beyond).
-    count_max : int
-        Largest number of primitive wrenches for which the facets are still counted.
     seed : int
     on_step : callable, optional
         Called with a label after each size (progress bars).
@@ -189,58 +183,33 @@ def scaling_study(
     ScalingResult
     """
     step = on_step or (lambda label: None)
-    finger_rows, route_rows = [], []
+    finger_rows = []
     for m in ms:
         rng = np.random.default_rng([seed, m])
         grasp = random_grasp(int(m), rng, "linear")
         wrenches = smooth_wrenches(n_points, rng)
-        table, counts = _summaries(grasp, wrenches, 10, 1, repeats, facet_max, count_max)
+        table = _summary(grasp, wrenches, 10, 1, repeats, scaling_paths())
         table.insert(0, "m", m)
         finger_rows.append(table)
-        route_rows.append(_route_row(table, counts, study="fingers", m=m, J=10, K=1))
         step(f"m = {m}")
     flask = whirling_flask("elliptical")
     _, wrenches = flask.trajectory(n_points=n_points)
     res_rows = []
-    for J in Js:
-        for K in Ks:
-            table, counts = _summaries(flask.grasp, wrenches, J, K, repeats, facet_max,
-                                       count_max)
-            table.insert(0, "K", K)
-            table.insert(0, "J", J)
-            res_rows.append(table)
-            route_rows.append(_route_row(table, counts, study="resolution", m=3, J=J, K=K))
-            step(f"J = {J}, K = {K}")
+    exact_names = {p.name for p in exact_paths()} | {CLARABEL_CALL}
+    for k, (J, K) in enumerate((J, K) for J in Js for K in Ks):
+        paths = linearized_paths() + (exact_paths() if k == 0 else ())
+        table = _summary(flask.grasp, wrenches, J, K, repeats, paths)
+        table.insert(0, "K", K)
+        table.insert(0, "J", J)
+        exact = table.path.isin(exact_names)
+        table.loc[exact, ["J", "K", "n_primitives"]] = 0
+        res_rows.append(table)
+        step(f"J = {J}, K = {K}")
     fingers = pd.concat(finger_rows, ignore_index=True)
     resolution = pd.concat(res_rows, ignore_index=True)
-    fits = _fits(fingers, resolution)
-    routes = pd.DataFrame(route_rows)
-    return ScalingResult(fingers, resolution, fits, routes, _crossover(routes, n_points))
-
-
-def _route_row(table: pd.DataFrame, counts: dict, **key: Any) -> dict:
-    batch = table[table["mode"] == BATCH]
-    med = dict(zip(batch.path, batch.median_us))
-    build = dict(zip(batch.path, batch.build_ms))
-    auto = table.loc[(table.path == FAST) & (table["mode"] == SINGLE), "route"]
-    f_us, a_us = med.get(FACETS_MANY, np.nan), med.get(ACTIVE_MANY, np.nan)
-    f_ms, a_ms = build.get(FACETS_MANY, np.nan), build.get(ACTIVE_MANY, np.nan)
-    # wrenches after which the facet table's extra build time has paid for itself
-    break_even = (f_ms - a_ms) * 1e3 / (a_us - f_us) if a_us > f_us else np.nan
-    return {
-        **key,
-        "n_primitives": int(table.n_primitives.iloc[0]),
-        "facets_us": f_us,
-        "active_set_us": a_us,
-        "facets_build_ms": f_ms,
-        "active_set_build_ms": a_ms,
-        "break_even_wrenches": max(break_even, 0.0) if np.isfinite(break_even) else np.nan,
-        "auto_route": auto.iloc[0] if len(auto) else "",
-        "n_faces": counts.get("n_faces"),
-        "n_simplices": counts.get("n_simplices"),
-        "max_face_size": counts.get("max_face_size"),
-        "facet_note": counts.get("facet_error", "") or "",
-    }
+    exact = resolution[resolution.path.isin(exact_names)]
+    resolution["exact_over_path"] = _exact_over(resolution, exact)
+    return ScalingResult(fingers, resolution, _fits(fingers, resolution))
 
 
 def _fits(fingers: pd.DataFrame, resolution: pd.DataFrame) -> pd.DataFrame:
@@ -249,6 +218,8 @@ def _fits(fingers: pd.DataFrame, resolution: pd.DataFrame) -> pd.DataFrame:
                               ("resolution (flask)", resolution, "n_primitives")):
         for (path, mode), grp in frame.groupby(["path", "mode"], sort=False):
             grp = grp.sort_values(var)
+            if grp[var].nunique() < 2:  # exact paths: timed once against N
+                continue
             slope, r2 = fit_exponent(grp[var], grp.median_us)
             rows.append({"path": path, "mode": mode, "study": study, "variable": var,
                          "exponent": slope,
@@ -257,30 +228,9 @@ def _fits(fingers: pd.DataFrame, resolution: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _crossover(routes: pd.DataFrame, n_points: int) -> dict:
-    both = routes.dropna(subset=["facets_us", "active_set_us"]).sort_values("n_primitives")
-    faster = both[both.active_set_us < both.facets_us]
-    slower = both[both.active_set_us >= both.facets_us]
-    total_f = both.facets_build_ms * 1e3 + n_points * both.facets_us
-    total_a = both.active_set_build_ms * 1e3 + n_points * both.active_set_us
-    cheaper = both[total_f <= total_a]
-    return {
-        "sizes_compared": len(both),
-        "active_set_faster_from": int(faster.n_primitives.min()) if len(faster) else None,
-        "facets_faster_up_to": int(slower.n_primitives.max()) if len(slower) else None,
-        "facets_cheaper_incl_build_up_to": int(cheaper.n_primitives.max())
-        if len(cheaper) else None,
-        "n_points": n_points,
-        "note": "per-wrench medians of solve_many on freshly compiled problems (the active "
-                "set learns its bases along the trajectory); 'incl. build' adds each route's "
-                "build time to one trajectory of n_points wrenches",
-    }
-
-
-
-
 def report_scaling(quick: bool = False) -> ScalingResult:
     """Run the report's scaling study: the full grids, or a small one with ``quick``."""
     if quick:
         return scaling_study(ms=(3, 10), Js=(4, 8), Ks=(1, 2), n_points=30)
     return scaling_study(n_points=SCALING_POINTS, repeats=SCALING_ROUNDS)
+

@@ -11,7 +11,7 @@ from typing import Any
 
 from .. import quality_study
 from ..solver_matrix_report import render_solver_matrix
-from ..speed_report import render_speed
+from ..speed_report import render_routes, render_speed
 from .sections import (
     render_comparison,
     render_degenerate,
@@ -49,17 +49,26 @@ def _geometry(quick: bool) -> dict[str, Any]:
 
 
 def _comparison(quick: bool) -> dict[str, Any]:
-    return {"J": 10, "K": 1, "n_points": 12 if quick else 300}
+    return {"J": 10, "K": 1, "n_points": 12 if quick else 100}
 
 
 def _speed(quick: bool) -> dict[str, Any]:
     if quick:
-        return {"n_points": 30, "rounds": 1,
+        return {"n_points": 30, "rounds": 1, "single_every": 1,
                 "scaling": {"m": [3, 10], "J": [4, 8], "K": [1, 2], "n_points": 20,
                             "rounds": 1}}
-    return {"n_points": 300, "rounds": 5,
+    return {"n_points": 300, "rounds": 5, "single_every": 5,
             "scaling": {"m": [3, 5, 10, 20, 50], "J": [4, 8, 16, 32], "K": [1, 2, 4, 8],
-                        "n_points": 100, "rounds": 3}}
+                        "n_points": 100, "rounds": 1}}
+
+
+def _routes(quick: bool) -> dict[str, Any]:
+    if quick:
+        return {"flask_grid": [[4, 1], [10, 1]], "fingers": [3], "n_wrenches": 20,
+                "rounds": 1}
+    return {"flask_grid": [[4, 1], [8, 1], [10, 1], [8, 2], [16, 1], [16, 2], [8, 4],
+                           [32, 1]],
+            "fingers": [3, 4, 6, 8, 10], "n_wrenches": 100, "rounds": 1}
 
 
 def _degenerate(quick: bool) -> dict[str, Any]:
@@ -87,6 +96,7 @@ BUILTIN = [
     Study("comparison", "side by side", _comparison, f"{_RUNS}:run_comparison",
           render_comparison, 60),
     Study("speed", "speed and scaling", _speed, f"{_RUNS}:run_speed", render_speed, 70),
+    Study("routes", "fast backend routes", _routes, f"{_RUNS}:run_routes", render_routes, 72),
     Study("solver_matrix", "solver matrix", _solver_matrix, "gripbench.solver_matrix:run_study",
           render_solver_matrix, 75),
 ]

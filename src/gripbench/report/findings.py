@@ -17,7 +17,7 @@ import pandas as pd
 
 from ..harness.metrics import closure_disagreements
 from ..solver_matrix_report import MATRIX, kept_sentence, matrix_findings, solver_matrix_values
-from ..speed_report import like_ratios
+from ..speed_report import ROUTES_HEADING, like_ratios, route_summary
 from .sweep_sections import ERROR_METHOD
 
 __all__ = ["Finding", "anchor", "findings", "findings_markdown", "nesting_check"]
@@ -91,6 +91,23 @@ def _speed(t: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
     return out
 
 
+def _routes(t: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
+    if "routes" not in t:
+        return []
+    s = route_summary(t["routes"]["route_costs"])
+    where = ("it was slower in " + "; ".join(s["losing"]) if s["losing"]
+             else "it was never slower")
+    values = {k: s[k] for k in ("cases", "auto_facets", "auto_over_exact_min",
+                                "auto_over_exact_max", "auto_loses")}
+    return [Finding(
+        "The linearized DFD beats the exact SOCP in batch (here: polar_lp/fast, route "
+        "chosen automatically).",
+        f"Over {s['cases']} cases (flask J x K grid, random grasps up to 10 fingers), "
+        f"solve_many with auto took {_g(s['auto_over_exact_min'])} to "
+        f"{_g(s['auto_over_exact_max'])} of the fastest exact path's per-wrench time; "
+        f"{where}.", ROUTES_HEADING, values)]
+
+
 def nesting_check(results: pd.DataFrame, method: str = ERROR_METHOD) -> dict[str, Any]:
     """Wrench-by-wrench: whether refinements of (J, K) ever raise the LP optimum.
 
@@ -103,22 +120,31 @@ def nesting_check(results: pd.DataFrame, method: str = ERROR_METHOD) -> dict[str
                    & results["scenario"].isin(["flask", "random"])]
     key = ["scenario", "case", "model", "wrench"]
     wide = rows.pivot_table(index=key, columns=["J", "K"], values="optimum")
-    pairs = [(a, b) for a in wide.columns for b in wide.columns
-             if a != b and b[0] >= a[0] and b[1] >= a[1]]
+    cols = list(wide.columns)
+    values = wide.to_numpy(dtype=float)
     out: dict[str, Any] = {"nested_pairs": 0, "nested_rises": 0, "non_nested_pairs": 0,
                            "non_nested_rises": 0, "worst_rise": 0.0, "worst": ""}
-    for a, b in pairs:
-        nested = b[0] % a[0] == 0 and b[1] % a[1] == 0
-        rise = (wide[b] - wide[a]) / wide[a].abs()
-        rose = rise > 1e-9
-        kind = "nested" if nested else "non_nested"
-        out[f"{kind}_pairs"] += int(rise.notna().sum())
-        out[f"{kind}_rises"] += int(rose.sum())
-        if not nested and rose.any() and rise.max() > out["worst_rise"]:
-            where = rise.idxmax()
-            out["worst_rise"] = float(rise.max())
-            out["worst"] = (f"{where[1]} ({where[2]}), wrench {where[3]}: "
-                            f"J, K = {a[0]}, {a[1]} -> {b[0]}, {b[1]}")
+    for i, a in enumerate(cols):
+        finer = [j for j, b in enumerate(cols) if j != i and b[0] >= a[0] and b[1] >= a[1]]
+        if not finer:
+            continue
+        base = values[:, i:i + 1]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            rise = (values[:, finer] - base) / np.abs(base)  # (wrenches, finer columns)
+        known = ~np.isnan(rise)
+        rose = np.where(known, rise, -np.inf) > 1e-9
+        for c, j in enumerate(finer):
+            b = cols[j]
+            kind = "nested" if b[0] % a[0] == 0 and b[1] % a[1] == 0 else "non_nested"
+            out[f"{kind}_pairs"] += int(known[:, c].sum())
+            out[f"{kind}_rises"] += int(rose[:, c].sum())
+            if kind == "non_nested" and rose[:, c].any():
+                r = int(np.nanargmax(np.where(known[:, c], rise[:, c], -np.inf)))
+                if rise[r, c] > out["worst_rise"]:
+                    where = wide.index[r]
+                    out["worst_rise"] = float(rise[r, c])
+                    out["worst"] = (f"{where[1]} ({where[2]}), wrench {where[3]}: "
+                                    f"J, K = {a[0]}, {a[1]} -> {b[0]}, {b[1]}")
     return out
 
 
@@ -264,8 +290,8 @@ def _solver_matrix(t: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
 
 def findings(tables: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
     """List the findings that the stored studies support (a study not run gives none)."""
-    return [*_speed(tables), *_errors(tables), *_degenerate(tables), *_quality(tables),
-            *_smooth(tables), *_solver_matrix(tables)]
+    return [*_speed(tables), *_routes(tables), *_errors(tables), *_degenerate(tables),
+            *_quality(tables), *_smooth(tables), *_solver_matrix(tables)]
 
 
 def findings_markdown(found: list[Finding]) -> str:

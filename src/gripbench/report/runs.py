@@ -21,6 +21,7 @@ from ..geometry import geometry_table
 from ..grasp import Grasp
 from ..harness.store import ResultStore
 from ..harness.sweep import ScenarioSpec, SweepConfig, all_methods, parse_methods, run_sweep
+from ..harness.tasks import Method
 from ..programs import compile as compile_problem
 from ..scenarios.flask import whirling_flask
 from .progress import bar, progress_enabled
@@ -33,6 +34,7 @@ __all__ = [
     "run_fig3",
     "run_flask_facts",
     "run_geometry",
+    "run_routes",
     "run_speed",
     "run_sweeps",
     "square_grasp",
@@ -42,32 +44,45 @@ FLASK_J = (4, 6, 8, 10, 12, 16, 24, 32)
 """The flask error grid's J (the paper's J = 10 included)."""
 FLASK_K = (1, 2, 3, 4, 6, 8)
 FLASK_POINTS = 100
-"""Points over one period in the flask error sweep (Fig. 3 and the speed study use 300):
-the 48 resolutions x 3 LP methods x 2 models of the grid fit the report's time budget."""
+"""Points over one period in the flask error sweep (Fig. 3 and the speed study use 300)."""
+RANDOM_M = (2, 3, 5, 10, 20, 50)
+"""Finger counts of the random sweep."""
+OTHERS_M = (2, 3, 5, 10)
+"""Finger counts at which the random sweep also runs :data:`OTHER_METHODS`."""
+ACCURACY_METHODS = ("polar_lp/highs", "primal_lp/highs", "socp/clarabel", "socp/cvxpy")
+"""The full flask and random sweeps' methods: the paper's polar LP, the primal LP, and
+the exact SOCP on Clarabel (the reference) and through cvxpy (on the random grasps up to
+10 fingers only)."""
+OTHER_METHODS = ("polar_lp/fast", "qp/qpsolvers")
+"""Run on the random grasps up to 10 fingers at ``J`` in {4, 8}, ``K = 1`` (the QP costs
+up to seconds per wrench beyond; the fast backend is timed over the whole range by the
+speed and routes studies)."""
 
 
 # -- sweeps --------------------------------------------------------------------------------
 def default_sweeps(quick: bool = False) -> list[SweepConfig]:
-    """Return the sweeps of the default report.
+    """The sweeps of the default report.
 
-    Full:
+    Full (every method in mode ``single``; the speed and routes studies time the batch
+    paths, every backend of the fast LP and the vectorized exact SOCP, like against like):
 
     * ``flask``: the flask over one period (100 points, soft-linear and soft-elliptical)
-      with ``J`` in 4..32 (the paper's 10 included) and ``K`` in 1..8, every registered
-      method but the QP (tens of milliseconds per wrench at J = 32, K = 8; it runs in the
-      other sweeps and in the side-by-side comparison);
+      with ``J`` in 4..32 (the paper's 10 included) and ``K`` in 1..8, the methods of
+      :data:`ACCURACY_METHODS`;
     * ``random``: random force-closure grasps of 2, 3, 5, 10, 20 and 50 fingers (3 grasps
-      each, 10 wrenches each; soft-linear, soft-elliptical and mixed contacts) with ``J``
-      in {4, 8, 16} and ``K`` in {1, 2, 4}, every registered method (mode ``single``; the
-      quick sweep and the speed study also time ``batch``);
+      each, 8 wrenches each; soft-linear, soft-elliptical and mixed contacts) with ``J``
+      in {4, 8, 16} and ``K`` in {1, 2, 4}, the polar and primal LPs and Clarabel;
+    * ``random-others``: the same grasps up to 10 fingers (the same seed draws them) at
+      ``J`` in {4, 8}, ``K = 1``, with cvxpy, the fast backend and the QP
+      (:data:`OTHER_METHODS`);
     * ``random-exact`` (accuracy only, not timed): grasps kept by the *exact*
       force-closure test, for the disagreements of the linearized test.
 
-    Quick (tests, CI): the same with 12 flask points, ``J`` in {4, 8, 10}, ``K`` in
-    {1, 2} and a few small random grasps.
+    Quick (tests, CI): every registered method but the QP on the flask at 12 points,
+    ``J`` in {4, 8, 10}, ``K`` in {1, 2}; a few small random grasps in both modes.
     """
     no_qp = tuple(m for m in all_methods() if m.formulation != "qp")
-    disagree = parse_methods(["primal_lp/highs", "polar_lp/highs", "socp"])
+    disagree = parse_methods(["primal_lp/highs", "polar_lp/highs", "socp/clarabel"])
     both = ("single", "batch")
     if quick:
         return [
@@ -80,13 +95,18 @@ def default_sweeps(quick: bool = False) -> list[SweepConfig]:
                         J=(4, 8), K=(1, 2), methods=disagree, timing=False,
                         label="random-exact"),
         ]
+    models = ["linear", "elliptical", "mixed"]
+    accuracy = tuple(Method.parse(m) for m in ACCURACY_METHODS)
     return [
         SweepConfig((ScenarioSpec.make("flask", n_points=FLASK_POINTS),), J=FLASK_J, K=FLASK_K,
-                    methods=no_qp, label="flask"),
-        SweepConfig((ScenarioSpec.make("random", m=[2, 3, 5, 10, 20, 50], n_grasps=3,
-                                       n_wrenches=10, models=["linear", "elliptical",
-                                                              "mixed"]),),
-                    J=(4, 8, 16), K=(1, 2, 4), label="random"),
+                    methods=accuracy, label="flask"),
+        SweepConfig((ScenarioSpec.make("random", m=list(RANDOM_M), n_grasps=3, n_wrenches=8,
+                                       models=models),),
+                    J=(4, 8, 16), K=(1, 2, 4), methods=accuracy[:3], label="random"),
+        SweepConfig((ScenarioSpec.make("random", m=list(OTHERS_M), n_grasps=3, n_wrenches=8,
+                                       models=models),),
+                    J=(4, 8), K=(1,), methods=parse_methods(["socp/cvxpy", *OTHER_METHODS]),
+                    label="random-others"),
         SweepConfig((ScenarioSpec.make("random-exact", n_grasps=10),), J=(4, 8, 16),
                     K=(1, 2, 4), methods=disagree, timing=False, label="random-exact"),
     ]
@@ -198,7 +218,8 @@ def run_speed(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
         frames = []
         for model in models:
             frames.append(flask_speed_ratio(n_points=config["n_points"],
-                                            repeats=config["rounds"], model=model))
+                                            repeats=config["rounds"], model=model,
+                                            single_every=config.get("single_every", 1)))
             steps.set_postfix_str(f"flask {model}")
             steps.update(1)
 
@@ -210,8 +231,20 @@ def run_speed(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
                             repeats=sc["rounds"], on_step=step)
     flask = pd.concat(frames, ignore_index=True)
     return {"speed_flask": flask, "speed_fingers": res.fingers,
-            "speed_resolution": res.resolution, "speed_fits": res.fits,
-            "speed_routes": res.routes, "speed_crossover": pd.DataFrame([res.crossover])}
+            "speed_resolution": res.resolution, "speed_fits": res.fits}
+
+
+# -- the fast backend's routes -------------------------------------------------------------
+def run_routes(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
+    """Each route of polar_lp/fast (forced and ``auto``) against the exact batch paths."""
+    from ..route_costs import route_costs
+
+    grid = [tuple(jk) for jk in config["flask_grid"]]
+    with bar(1, "routes") as steps:
+        table = route_costs(flask_grid=grid, fingers=config["fingers"],
+                            n_wrenches=config["n_wrenches"], rounds=config["rounds"])
+        steps.update(1)
+    return {"route_costs": table}
 
 
 # -- the paper's step 4 on a degenerate face -----------------------------------------------

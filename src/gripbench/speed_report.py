@@ -246,7 +246,7 @@ ROUTES_HEADING = "The fast backend's routes against the exact SOCP"
 
 
 def route_summary(table: pd.DataFrame) -> dict[str, Any]:
-    """The numbers the routes section and its finding state, from the ``route_costs`` table.
+    """Count what the routes section and its finding state, from the ``route_costs`` table.
 
     ``cases``; ``auto_facets`` (cases where ``auto`` took the facet table); ``both_timed``
     and ``facets_faster`` (cases where both forced routes were timed, and where the facet
@@ -270,7 +270,7 @@ def route_summary(table: pd.DataFrame) -> dict[str, Any]:
 
 
 def render_routes(tables: dict[str, pd.DataFrame], ctx: Any) -> str:
-    """The routes section: each fast route and ``auto`` against the exact batch paths."""
+    """Render the routes section: each fast route and ``auto`` against the exact paths."""
     t = tables["route_costs"]
     s = route_summary(t)
     where = ("; ".join(s["losing"]) if s["losing"]

@@ -86,7 +86,7 @@ use every size; the flask comparison has the repeated rounds)."""
 
 
 def linearized_paths() -> tuple[SpeedPath, ...]:
-    """The linearized paths of the scaling study (they depend on ``J`` and ``K``)."""
+    """Return the linearized paths of the scaling study (they depend on ``J`` and ``K``)."""
     return (
         SpeedPath(FAST, "polar_lp", "fast", BATCH),
         SpeedPath(FAST, "polar_lp", "fast", SINGLE),
@@ -96,7 +96,7 @@ def linearized_paths() -> tuple[SpeedPath, ...]:
 
 
 def exact_paths() -> tuple[SpeedPath, ...]:
-    """The exact paths of the scaling study: Clarabel in both modes, every batch backend.
+    """Return the exact paths of the scaling study: Clarabel in both modes, batch backends.
 
     A batch backend's ``single`` mode (one interior-point run per wrench) is timed in the
     flask comparison only: it is never the fastest exact single path.
@@ -144,7 +144,7 @@ def _summary(grasp: Grasp, wrenches: np.ndarray, J: int, K: int, repeats: int,
 
 
 def _exact_over(table: pd.DataFrame, exact: pd.DataFrame) -> pd.Series:
-    """The fastest exact path's median of the same mode over each row's median."""
+    """Divide the fastest exact path's median of the same mode by each row's median."""
     best = exact[~exact.path.str.endswith("(solver call)")].groupby("mode").median_us.min()
     return table["mode"].map(best) / table.median_us
 

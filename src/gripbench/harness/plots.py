@@ -53,7 +53,7 @@ def figure(
     wspace: float = 0.08,
     hspace: float = 0.3,
 ) -> Figure:
-    """A figure of ``width x height`` inches with fixed margins (inches), no layout engine.
+    """Make a figure of ``width x height`` inches with fixed margins (inches), no layout.
 
     ``wspace`` and ``hspace`` are the gaps between panels as fractions of a panel's size
     (as in :meth:`~matplotlib.figure.Figure.subplots_adjust`).

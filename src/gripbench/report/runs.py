@@ -61,7 +61,7 @@ speed and routes studies)."""
 
 # -- sweeps --------------------------------------------------------------------------------
 def default_sweeps(quick: bool = False) -> list[SweepConfig]:
-    """The sweeps of the default report.
+    """Return the sweeps of the default report.
 
     Full (every method in mode ``single``; the speed and routes studies time the batch
     paths, every backend of the fast LP and the vectorized exact SOCP, like against like):

@@ -2,11 +2,13 @@
 
 :func:`measure_batch_socp` times both backends on the same grasps and wrenches in one run,
 like against like: ``solve_many`` over the whole batch (mode ``batch``) and one ``solve``
-call per wrench (mode ``single``). The two backends alternate within each repeat and the
-fastest repeat counts, so both see the same machine load. Cases: the whirling flask with
-both soft-finger models, and seeded random soft-finger grasps of growing size ``m`` (the
-per-wrench growth with ``m``). :func:`speed_ratios` turns the table into one row per case
-and mode with the ratio ``clarabel / batch`` (above 1: the batch backend is faster).
+call per wrench (mode ``single``), with the timing protocol of
+:mod:`gripbench.harness.timing` (warm-up, rotating order, collector paused; single solves
+in blocks of 10 wrenches taking turns); the fastest of the timed rounds counts, so both see
+the same machine load. Cases: the whirling flask with both soft-finger models, and seeded
+random soft-finger grasps of growing size ``m`` (the per-wrench growth with ``m``).
+:func:`speed_ratios` turns the table into one row per case and mode with the ratio
+``clarabel / batch`` (above 1: the batch backend is faster).
 
 ``python -m gripbench.batch_speed [--quick]`` prints both tables.
 """
@@ -14,14 +16,15 @@ and mode with the ratio ``clarabel / batch`` (above 1: the batch backend is fast
 from __future__ import annotations
 
 import argparse
-import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
 from .grasp import Grasp
+from .harness.timing import Block, TimedPath, iter_path_blocks, measure
 from .programs import compile as compile_problem
 from .scenarios import random_grasp, random_wrenches, whirling_flask
 
@@ -61,16 +64,20 @@ def default_cases(n_wrenches: int = 300, sizes: Sequence[int] = (3, 5, 10, 20, 5
     return cases
 
 
-def _time_batch(problem, wrenches: np.ndarray) -> tuple[float, list]:
-    start = time.perf_counter()
-    sols = problem.solve_many(wrenches)
-    return (time.perf_counter() - start) / len(wrenches), sols
+def _kept(problem: Any) -> Callable[[], Any]:
+    """Return a recipe that gives back an already compiled problem (compiled once)."""
+    return lambda: problem
 
 
-def _time_single(problem, wrenches: np.ndarray) -> tuple[float, list]:
-    start = time.perf_counter()
-    sols = [problem.solve(w) for w in wrenches]
-    return (time.perf_counter() - start) / len(wrenches), sols
+def _best_round(blocks: list[Block], name: str) -> tuple[float, list]:
+    """Return the fastest round's time per wrench of one path, and its solutions."""
+    mine = list(iter_path_blocks(blocks, name))
+    per_round: dict[int, list[float]] = {}
+    for block in mine:
+        per_round.setdefault(block.round, []).extend(block.times.tolist())
+    best = min(float(np.mean(times)) for times in per_round.values())
+    sols = [s for block in mine if block.round == 0 for s in block.solutions]
+    return best, sols
 
 
 def measure_batch_socp(
@@ -103,14 +110,15 @@ def measure_batch_socp(
     rows = []
     for case in cases:
         problems = {b: compile_problem(case.grasp, "socp", b) for b in BACKENDS}
-        for mode, timer, wrenches in (("batch", _time_batch, case.wrenches),
-                                      ("single", _time_single, case.wrenches[:n_single])):
-            best = {b: np.inf for b in BACKENDS}
+        for mode, wrenches, chunk in (("batch", case.wrenches, None),
+                                      ("single", case.wrenches[:n_single], 10)):
+            paths = [TimedPath(b, mode, _kept(problems[b])) for b in BACKENDS]
+            blocks = measure(paths, wrenches, rounds=repeats, warmup=min(len(wrenches), 20),
+                             chunk=chunk)
+            best: dict[str, float] = {}
             sols: dict[str, list] = {}
-            for _ in range(repeats):
-                for b in BACKENDS:  # alternate, so both see the same load
-                    t, sols[b] = timer(problems[b], wrenches)
-                    best[b] = min(best[b], t)
+            for b in BACKENDS:
+                best[b], sols[b] = _best_round(blocks, b)
             ref = np.array([s.total_normal_force if s.found else np.nan for s in sols["clarabel"]])
             for b in BACKENDS:
                 got = np.array([s.total_normal_force if s.found else np.nan for s in sols[b]])

@@ -39,22 +39,27 @@ def test_every_installed_combination_is_an_entry():
 
 def test_table_rows_and_errors(table):
     assert list(table["solver"]) == [e.solver for e in ENTRIES]
-    ok = table[table["solver"] != "quadprog"]
-    assert (ok["success"] == 1.0).all()
-    # HiGHS polar LP vs the primal LP, Clarabel vs tight Clarabel, SCS at 1e-9 tolerances
-    assert (ok["max_rel_error"] < 1e-4).all()
+    assert (table["success"] == 1.0).all()
+    # HiGHS polar LP vs the primal LP, Clarabel vs tight Clarabel, SCS at 1e-9 tolerances,
+    # quadprog (the QP's Hessian is positive definite) vs Clarabel on the same QP
+    assert (table["max_rel_error"] < 1e-4).all()
     assert (table["sgm_single_us"] > 0).all() and (table["sgm_batch_us"] > 0).all()
-    # quadprog needs a positive definite P; the norm2 QP's is only semidefinite
-    quadprog = table[table["solver"] == "quadprog"].iloc[0]
-    assert quadprog["success"] == 0.0 and pd.isna(quadprog["max_rel_error"])
+
+
+def _with_a_failure(table):
+    """The table with quadprog's success rate set to one half (a stored table to read)."""
+    failing = table.copy()
+    failing.loc[failing["solver"] == "quadprog", "success"] = 0.5
+    return failing
 
 
 def test_findings_read_the_table(table):
-    lines = matrix_findings(table)
+    failing = _with_a_failure(table)
+    lines = matrix_findings(failing)
     assert len(lines) == 3
     norm2 = next(line for line in lines if line.startswith("norm2"))
-    assert "socp/clarabel/clarabel" in norm2 and "qp/qpsolvers/quadprog (0%)" in norm2
-    best = table[(table["objective"] == "norm2") & (table["success"] == 1.0)].iloc[0]
+    assert "socp/clarabel/clarabel" in norm2 and "qp/qpsolvers/quadprog (50%)" in norm2
+    best = failing[(failing["objective"] == "norm2") & (failing["success"] == 1.0)].iloc[0]
     assert f"{best['sgm_single_us']:.0f} us single" in norm2
 
 
@@ -83,12 +88,13 @@ def test_report_section_and_finding_from_stored_tables(table, tmp_path):
     kept = pd.DataFrame({"mode": ["single", "batch"], "qpsolvers_us": [300.0, 200.0],
                          "osqp_us": [100.0, 100.0], "speedup": [3.0, 2.0],
                          "max_rel_diff": [1e-9, 2e-9], "found": [1.0, 1.0]})
+    table = _with_a_failure(table)
     tables = {"solver_matrix": table, "kept_osqp": kept}
     section = render_solver_matrix(tables, None)
     assert section.startswith(f"## {MATRIX}")
     assert "3.00x single, 2.00x batch" in section
     (found,) = [f for f in findings({"solver_matrix": tables}) if f.section == MATRIX]
-    assert "qp/qpsolvers/quadprog (0%)" in found.measured
+    assert "qp/qpsolvers/quadprog (50%)" in found.measured
     assert found.values["kept_osqp_speedup_single"] == 3.0
     best = table[(table["objective"] == "norm2") & (table["success"] == 1.0)].iloc[0]
     assert found.values["norm2_best_sgm_single_us"] == best["sgm_single_us"]

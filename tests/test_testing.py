@@ -22,10 +22,7 @@ CASES = [c.name for c in cases()]
 
 # Failures of built-in backends that check_backend found, left to the owners of the code
 # (strict: the test fails once they are fixed, so the mark is removed then).
-KNOWN: dict[tuple[str, str], str] = {
-    ("qp/osqp", "flask-elliptical"): "qp/osqp (OSQP at the tolerances verification needs) "
-    "hits its iteration limit on some flask wrenches of the degenerate norm2 QP",
-}
+KNOWN: dict[tuple[str, str], str] = {}
 
 
 def _total(sol) -> float:

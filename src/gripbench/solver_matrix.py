@@ -22,7 +22,6 @@ figure read from the table. :func:`run_study` is the report's ``solver_matrix`` 
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,6 +33,15 @@ import pandas as pd
 from . import programs
 from .grasp import Grasp
 from .harness.metrics import shifted_geometric_mean
+from .harness.timing import (
+    MODES,
+    TimedPath,
+    gc_paused,
+    iter_path_blocks,
+    measure,
+    time_batch,
+    time_single,
+)
 from .objectives import OBJECTIVES
 from .scenarios import random_grasp, random_wrenches, whirling_flask
 from .solver_matrix_report import matrix_findings
@@ -104,15 +112,12 @@ def _problems(
 
 
 def _measure(problem: Any, wrenches: np.ndarray) -> tuple[list, np.ndarray, float]:
-    singles, times = [], []
-    for w in wrenches:
-        start = time.perf_counter()
-        singles.append(problem.solve(w))
-        times.append(time.perf_counter() - start)
-    start = time.perf_counter()
-    problem.solve_many(wrenches)
-    batch = (time.perf_counter() - start) / len(wrenches)
-    return singles, np.asarray(times), batch
+    """Time one problem single and batch (:mod:`gripbench.harness.timing`'s timers)."""
+    with gc_paused():
+        times, singles = time_single(problem, wrenches)
+    with gc_paused():
+        batch, _ = time_batch(problem, wrenches)
+    return singles, times, float(batch[0])
 
 
 def solver_matrix(
@@ -223,35 +228,40 @@ def write_solver_matrix(out: str | Path, quick: bool = False, **options: Any) ->
 def kept_osqp_comparison(
     n_points: int = 20, J: int = 16, K: int = 4, rounds: int = 2
 ) -> pd.DataFrame:
-    """``qp/osqp`` (kept, warm started) beside ``qp/qpsolvers`` with OSQP, in one run.
+    """Time ``qp/osqp`` (kept, warm started) beside ``qp/qpsolvers`` with OSQP, in one run.
 
-    On the flask (elliptical) trajectory of ``n_points`` wrenches: the per-wrench time of
-    each backend, single (``solve`` per wrench) and batch (``solve_many``), the best of
-    ``rounds`` rounds, and the largest relative difference of the two optima.
+    On the flask (elliptical) trajectory of ``n_points`` wrenches, with the protocol of
+    :mod:`gripbench.harness.timing` (warm-up, rotating order, the collector paused; every
+    path compiled afresh each round, so the kept model's warm start begins anew): the mean
+    per-wrench time of each backend, single (``solve`` per wrench) and batch
+    (``solve_many``), the best of ``rounds`` rounds, and the largest relative difference of
+    the two optima.
 
     Returns
     -------
     pandas.DataFrame
-        Columns ``mode, qpsolvers_us, osqp_us, speedup, max_rel_diff, found``.
+        Columns ``mode, qpsolvers_us, osqp_us, speedup, max_rel_diff, found,
+        qpsolvers_iterations, osqp_iterations`` (median OSQP iterations per wrench).
     """
     flask = whirling_flask("elliptical")
     _, wrenches = flask.trajectory(n_points)
-    fresh = programs.compile(flask.grasp, "qp", "qpsolvers", J=J, K=K, solver="osqp")
-    kept = programs.compile(flask.grasp, "qp", "osqp", J=J, K=K)
+    makers = {
+        "qpsolvers": lambda: programs.compile(flask.grasp, "qp", "qpsolvers", J=J, K=K,
+                                              solver="osqp"),
+        "osqp": lambda: programs.compile(flask.grasp, "qp", "osqp", J=J, K=K),
+    }
+    paths = [TimedPath(f"{name}/{mode}", mode, make)
+             for mode in MODES for name, make in makers.items()]
+    blocks = measure(paths, wrenches, rounds=rounds, warmup=min(2, len(wrenches)), fresh=True)
     rows = []
-    for mode in ("single", "batch"):
+    for mode in MODES:
         best: dict[str, float] = {}
         sols: dict[str, list] = {}
-        for _ in range(rounds):
-            for name, problem in (("qpsolvers", fresh), ("osqp", kept)):
-                start = time.perf_counter()
-                if mode == "single":
-                    out = [problem.solve(w) for w in wrenches]
-                else:
-                    out = problem.solve_many(wrenches)
-                per = (time.perf_counter() - start) / len(wrenches)
-                best[name] = min(best.get(name, np.inf), per)
-                sols[name] = out
+        for name in makers:
+            for block in iter_path_blocks(blocks, f"{name}/{mode}"):
+                per = float(np.mean(block.times))
+                if per < best.get(name, np.inf):
+                    best[name], sols[name] = per, block.solutions
         diffs = [abs(a.objective - b.objective) / abs(a.objective)
                  for a, b in zip(sols["qpsolvers"], sols["osqp"]) if a.found and b.found]
         rows.append({
@@ -261,5 +271,7 @@ def kept_osqp_comparison(
             "speedup": best["qpsolvers"] / best["osqp"],
             "max_rel_diff": max(diffs) if diffs else np.nan,
             "found": min(sum(s.found for s in sols[k]) for k in sols) / len(wrenches),
+            **{f"{k}_iterations": float(np.median([s.iterations or 0 for s in sols[k]]))
+               for k in makers},
         })
     return pd.DataFrame(rows)

@@ -1,19 +1,16 @@
 """The minimum-norm force distribution over the linearized cones, via qpsolvers.
 
-    minimize sum_i ||S f_i||^2   subject to   W lambda = -w_ext,  lambda >= 0,  f = E lambda
+    minimize sum_i ||S f_i||^2   subject to   G f = -w_ext,  A_i f_i <= 0
 
 (the ``norm2`` objective of :mod:`gripbench.objectives` on the contact forces, the spin
-moment divided by ``spin_scale``; the model is :mod:`.qp_model`). A QP baseline: its forces
-lie in the inscribed polyhedral cones (so in the exact ones), and its norm2 value is never
-below the exact conic QP's (``socp`` with ``objective="norm2"``). The solver is chosen by
-name among ``qpsolvers.available_solvers``: Clarabel by default (OSQP, at tolerances tight
-enough for verification, hits its iteration limit on some flask wrenches of this degenerate
-QP; it is still available by name, and kept as a model in ``qp/osqp``), with tolerances tight enough
-for gripbench's verification (SCS gets tight ones too; other solvers run on their own
-defaults). ``P``, ``A`` and the bounds are built once per grasp; qpsolvers sets the solver
-up again on every call, and that setup is part of the per-wrench time
-The equality is conditioned in two exact steps (:mod:`.qp_model`): torques are taken about
-the contacts' centroid instead of the object origin, then the rows are scaled to unit norm.
+moment divided by ``spin_scale``; ``A_i f_i <= 0`` are the facets of contact i's polyhedral
+cone, the model is :mod:`.qp_model`). A QP baseline: its forces lie in the inscribed
+polyhedral cones (so in the exact ones), and its norm2 value is never below the exact conic
+QP's (``socp`` with ``objective="norm2"``). The solver is chosen by name among
+``qpsolvers.available_solvers``: Clarabel by default, with tolerances tight enough for
+gripbench's verification (OSQP and SCS get tight ones too; other solvers run on their own
+defaults). ``P``, ``A`` and ``G`` are built once per grasp; qpsolvers sets the solver up
+again on every call, and that setup is part of the per-wrench time
 (``extras["backend_setup_time"]``; ``extras["backend_solve_time"]`` is the solve alone).
 The kept-model alternative is the ``osqp`` backend (:mod:`.qp_osqp`).
 """
@@ -145,13 +142,14 @@ class MinNormQP(CompiledProblem):
             )
         self.qp_solver = solver
         self.options = {**default_solver_options(solver), **(solver_options or {})}
-        self.lin = grasp.linearize(self.J, self.K)
-        self.qp = linearized_norm2_qp(self.lin, self.spin_scale, centroid_shift(grasp),
+        self.qp = linearized_norm2_qp(grasp, self.J, self.K, self.spin_scale,
                                      self.length_scale)
         self._q = np.zeros(self.qp.n)
+        self._h = np.zeros(self.qp.n_cone)
         dense = solver in qpsolvers.dense_solvers and solver not in qpsolvers.sparse_solvers
-        self._P = self.qp.P.toarray() if dense else self.qp.P  # e.g. quadprog takes no sparse
-        self._A = self.qp.A.toarray() if dense else self.qp.A
+        convert = (lambda M: M.toarray()) if dense else (lambda M: M)  # quadprog: no sparse
+        self._P, self._A, self._G = convert(self.qp.P), convert(self.qp.A_eq), \
+            convert(self.qp.A_cone)
 
     @classmethod
     def installed_solvers(cls) -> list[str]:
@@ -167,7 +165,8 @@ class MinNormQP(CompiledProblem):
         if self.qp.unreachable(w_ext):
             return unreachable_result()
         problem = qpsolvers.Problem(
-            P=self._P, q=self._q, A=self._A, b=self.qp.rhs(w_ext), lb=self.qp.lb
+            P=self._P, q=self._q, G=self._G, h=self._h, A=self._A,
+            b=self.qp.equilibrium_rhs(w_ext),
         )
         try:
             with warnings.catch_warnings():  # the status is reported, not warned
@@ -189,10 +188,8 @@ class MinNormQP(CompiledProblem):
                 status, text, iterations=iters, extras=extras,
                 message=f"{self.qp_solver} stopped with status {text!r}",
             )
-        z = np.asarray(result.x, dtype=float)
-        lam = z[: self.qp.n_coefficients]
-        extras["backend_objective"] = 0.5 * float(z @ self.qp.P @ z)
+        x = np.asarray(result.x, dtype=float)
+        extras["backend_objective"] = 0.5 * float(x @ (self.qp.P @ x))
         return RawResult(
-            status, text, forces=self.lin.forces(lam), coefficients=lam, iterations=iters,
-            extras=extras,
+            status, text, forces=self.qp.forces(x), iterations=iters, extras=extras,
         )

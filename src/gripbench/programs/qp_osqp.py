@@ -2,15 +2,15 @@
 
 The same problem as the ``qpsolvers`` backend (:mod:`.qp_model`), in OSQP's form
 
-    minimize 1/2 z^T P z   subject to   l <= [A; I] z <= u,   z = [lambda, f]
+    minimize 1/2 g^T P g   subject to   l <= [A_eq; A_cone] g <= u
 
-with ``l = [b(w_ext); lb]`` and ``u = [b(w_ext); inf]``. The solver is set up once per grasp
-(``OSQP.setup``: scaling, the KKT factorization); per wrench only the bounds change
-(``OSQP.update(l=..., u=...)``) and the solve is warm started from the previous wrench's
-primal and dual solution, which on a trajectory of nearby wrenches (the flask) is close.
-qpsolvers instead sets OSQP up again on every call; this backend measures what that costs.
-Polishing is on, so the returned coefficients are the active set's exact solution whenever
-polishing succeeds (``extras["polished"]``).
+with ``l = [b(w_ext); -inf]`` and ``u = [b(w_ext); 0]`` (the form qpsolvers hands OSQP too).
+The solver is set up once per grasp (``OSQP.setup``: scaling, the KKT factorization); per
+wrench only the equality's bounds change (``OSQP.update(l=..., u=...)``) and the solve is
+warm started from the previous wrench's primal and dual solution. qpsolvers instead sets
+OSQP up again on every call; this backend measures what that costs. Polishing is on, so the
+returned forces are the active set's exact solution whenever polishing succeeds
+(``extras["polished"]``).
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from ..grasp import Grasp
 from ..solution import Status
 from ..verify import Tolerances
 from .base import CompiledProblem, RawResult
-from .qp_model import centroid_shift, linearized_norm2_qp, unreachable_result
+from .qp_model import linearized_norm2_qp, unreachable_result
 
 __all__ = ["KeptOSQP", "default_settings", "tight_settings"]
 
@@ -42,10 +42,10 @@ _MAJOR = int(str(getattr(osqp, "__version__", "1")).split(".")[0])
 def tight_settings() -> dict[str, Any]:
     """OSQP tolerances tight enough for gripbench's verification, polishing on.
 
-    This QP is degenerate (hundreds of nearly parallel edge columns map into ``4 m``
-    forces): at OSQP's own 1e-3, or even 1e-5, polishing often fails and the unpolished
-    coefficients miss the exact cones by more than the verification tolerance, so both QP
-    backends use these settings.
+    Even in H-form (identity Hessian) OSQP needs hundreds of iterations on the flask and
+    its polishing fails on some wrenches at OSQP's own 1e-3 (and, more rarely, at 1e-5);
+    the unpolished forces then miss the exact cones by more than the verification
+    tolerance, so both QP backends use these settings.
     """
     polish_key = "polishing" if _MAJOR >= 1 else "polish"
     return {"eps_abs": 1e-10, "eps_rel": 1e-10, polish_key: True, "max_iter": 200_000}
@@ -91,19 +91,18 @@ class KeptOSQP(CompiledProblem):
     ) -> None:
         super().__init__(grasp, J=J, K=K, tolerances=tolerances)
         self._set_objective(objective, spin_scale)
-        self.lin = grasp.linearize(self.J, self.K)
-        self.qp = linearized_norm2_qp(self.lin, self.spin_scale, centroid_shift(grasp),
+        self.qp = linearized_norm2_qp(grasp, self.J, self.K, self.spin_scale,
                                      self.length_scale)
-        n = self.qp.n
-        A = sp.vstack([self.qp.A, sp.identity(n, format="csc")], format="csc")
-        rows = self.qp.A.shape[0]
-        self._l = np.r_[np.zeros(rows), self.qp.lb]
-        self._u = np.r_[np.zeros(rows), np.full(n, np.inf)]
+        A = sp.vstack([self.qp.A_eq, self.qp.A_cone], format="csc")
+        rows = self.qp.n_equilibrium
+        self._l = np.r_[np.zeros(rows), np.full(self.qp.n_cone, -np.inf)]
+        self._u = np.zeros(A.shape[0])
         self.settings = {**default_settings(), **(settings or {})}
         self._solve_kwargs = {"raise_error": False} if _MAJOR >= 1 else {}
         self._osqp = osqp.OSQP()
         self._osqp.setup(
-            P=sp.triu(self.qp.P, format="csc"), q=np.zeros(n), A=A, l=self._l, u=self._u,
+            P=sp.triu(self.qp.P, format="csc"), q=np.zeros(self.qp.n), A=A, l=self._l,
+            u=self._u,
             **self.settings,
         )
 
@@ -147,9 +146,7 @@ class KeptOSQP(CompiledProblem):
                 status, text, iterations=iters, extras=extras,
                 message=f"OSQP stopped with status {text!r}",
             )
-        lam = np.asarray(result.x, dtype=float)[: self.qp.n_coefficients]
+        g = np.asarray(result.x, dtype=float)
         extras["backend_objective"] = float(info.obj_val)
-        return RawResult(
-            status, text, forces=self.lin.forces(lam), coefficients=lam, iterations=iters,
-            extras=extras,
-        )
+        return RawResult(status, text, forces=self.qp.forces(g), iterations=iters,
+                         extras=extras)

@@ -56,7 +56,7 @@ def test_every_available_solver_finds_the_min_norm_point(flask, solver):
 
 
 def _edge_form_qp(grasp, w_ext, J, K):
-    """The same QP over the edge coefficients (V-form), written out in cvxpy."""
+    """Solve the same QP over the edge coefficients (V-form), written out in cvxpy."""
     lin = grasp.linearize(J, K)
     lam = cp.Variable(lin.n_primitives, nonneg=True)
     problem = cp.Problem(cp.Minimize(cp.sum_squares(lin.edge_matrix @ lam)),

@@ -47,7 +47,7 @@ def test_table_rows_and_errors(table):
 
 
 def _with_a_failure(table):
-    """The table with quadprog's success rate set to one half (a stored table to read)."""
+    """Return the table with quadprog's success rate set to one half (a table to read)."""
     failing = table.copy()
     failing.loc[failing["solver"] == "quadprog", "success"] = 0.5
     return failing

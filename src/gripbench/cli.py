@@ -22,6 +22,7 @@ already stored are skipped.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -72,7 +73,10 @@ def _parser() -> argparse.ArgumentParser:
                             "(repeatable; adds backends, scenarios, metrics)")
     bench.add_argument("--scenario", action="append", dest="scenarios",
                        help="scenario name (repeatable): flask, random, random-exact, file")
-    bench.add_argument("--models", nargs="+", help="contact models (linear elliptical mixed)")
+    bench.add_argument("--models", nargs="+",
+                       help="contact models: linear, elliptical (flask, random); a random "
+                            "scenario of a --config offers hard and mixed too with its own "
+                            "models = [...]")
     bench.add_argument("--J", nargs="+", type=int, help="edges per ring")
     bench.add_argument("--K", nargs="+", type=int, help="rings (soft-elliptical only)")
     bench.add_argument("--methods", nargs="+",
@@ -218,7 +222,13 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 def _cmd_flask(args: argparse.Namespace) -> int:
     from .flask_figure import reproduce_fig3
+    from .output_paths import check_writable_folder
+    from .validation import check_resolution
 
+    check_resolution(args.J, args.K)
+    if args.n_points < 1:
+        raise GripbenchError(f"--n-points must be at least 1, got {args.n_points}")
+    check_writable_folder(args.out)
     for model in args.model or ["linear", "elliptical"]:
         paths = reproduce_fig3(args.out, model=model, J=args.J, K=args.K,
                                n_points=args.n_points)
@@ -252,6 +262,10 @@ def _cmd_speed(rest: list[str]) -> int:
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
+    from .output_paths import check_writable_folder
+
+    if args.out is not None or args.source is None:
+        check_writable_folder(args.out or "reports", "report folder")
     if args.source is not None:
         from .report import render_report
 
@@ -276,13 +290,41 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+#: Exit code when stdout's reader went away (``gripbench ... | head``): 128 + SIGPIPE, as
+#: a shell reports a command a broken pipe stopped.
+SIGPIPE_EXIT = 141
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``gripbench`` command."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    if argv[:1] == ["speed"]:  # everything after it belongs to gripbench.speed
-        return _cmd_speed(argv[1:])
-    args = _parser().parse_args(argv)
     try:
+        try:
+            return _run(argv)
+        finally:  # in here, so that a reader gone (| head) is seen here, not at exit
+            sys.stdout.flush()
+    except BrokenPipeError:
+        _stdout_to_devnull()
+        return SIGPIPE_EXIT
+
+
+def _stdout_to_devnull() -> None:
+    """Point stdout at ``os.devnull``: the interpreter's last flush then has no pipe to fail."""
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):  # replaced by a non-file (captured)
+        return
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, fd)
+    os.close(devnull)
+
+
+def _run(argv: list[str]) -> int:
+    """Run one command; gripbench's errors and Ctrl-C become messages and exit codes."""
+    try:
+        if argv[:1] == ["speed"]:  # everything after it belongs to gripbench.speed
+            return _cmd_speed(argv[1:])
+        args = _parser().parse_args(argv)
         if args.command == "report":
             return _cmd_report(args)
         if args.command == "compare":

@@ -1,0 +1,85 @@
+"""Groups 7/8 of the hostile-input review: output whose reader is gone, or unwritable.
+
+``gripbench ... | head -1`` ended in a ``BrokenPipeError`` traceback once ``head`` had its
+line; the commands run in a subprocess whose stdout's reader is gone before they print (what
+``head`` does after its first line, without the race of when it exits). An ``--out`` that
+cannot be written, and bad ``speed`` flags, are errors before any work.
+"""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+
+import pytest
+
+SIGPIPE_EXIT = 128 + signal.SIGPIPE  # what a shell reports for a command a pipe stopped
+
+BENCH = ["bench", "--scenario", "flask", "--n-points", "2", "--J", "4", "--K", "1",
+         "--methods", "polar_lp", "--no-progress"]
+
+
+@pytest.mark.parametrize("command", [["solvers"], BENCH], ids=["solvers", "bench"])
+def test_a_reader_gone_from_stdout_ends_quietly(command, tmp_path):
+    args = [*command, "--out", str(tmp_path / "r.csv")] if command is BENCH else command
+    proc = subprocess.Popen([sys.executable, "-m", "gripbench.cli", *args],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert proc.stdout is not None and proc.stderr is not None
+    proc.stdout.close()  # the reader is gone before anything is printed
+    err = proc.stderr.read()
+    proc.stderr.close()
+    assert proc.wait(timeout=120) == SIGPIPE_EXIT
+    assert err == ""  # no traceback, no "Exception ignored"
+    if command is BENCH:  # the work was done and kept: only the summary had nowhere to go
+        assert (tmp_path / "r.csv").stat().st_size > 0
+
+
+def _a_file(tmp_path):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder\n")
+    return blocker
+
+
+@pytest.mark.parametrize(("command", "work"), [
+    (["bench", "--scenario", "flask", "--n-points", "2", "--J", "4", "--K", "1",
+      "--methods", "polar_lp", "--no-progress", "--out", "{out}/r.csv"],
+     "gripbench.harness.sweep.make_executor"),
+    (["flask", "--n-points", "2", "--out", "{out}"], "gripbench.flask_figure.reproduce_fig3"),
+    (["report", "--quick", "--no-progress", "--out", "{out}"], "gripbench.report.write_report"),
+    (["speed", "--quick", "--out", "{out}"], "gripbench.speed.flask_speed_ratio"),
+], ids=["bench", "flask", "report", "speed"])
+def test_an_unwritable_out_is_an_error_before_any_work(command, work, tmp_path, monkeypatch,
+                                                       capsys):
+    from gripbench import cli
+
+    started = []
+    monkeypatch.setattr(work, lambda *a, **k: started.append(a) or pytest.fail("work began"))
+    out = _a_file(tmp_path) / "sub"  # under a regular file: no one can create it
+    args = [a.replace("{out}", str(out)) for a in command]
+    if command[0] == "speed":  # its own parser: a usage error
+        with pytest.raises(SystemExit) as stop:
+            cli.main(args)
+        code = stop.value.code
+    else:
+        code = cli.main(args)
+    assert code == 2
+    assert started == []
+    err = capsys.readouterr().err
+    assert "cannot write to the" in err or "is a file, not a folder" in err
+
+
+@pytest.mark.parametrize(("flags", "words"), [
+    (["-J", "2"], "J must be >= 3, got 2"),
+    (["--repeats", "-1"], "--repeats must be at least 1, got -1"),
+    (["--n-points", "0"], "--n-points must be at least 1, got 0"),
+])
+def test_bad_speed_flags_are_errors_before_any_timing(flags, words, monkeypatch, capsys):
+    from gripbench import cli
+
+    monkeypatch.setattr("gripbench.speed.flask_speed_ratio",
+                        lambda *a, **k: pytest.fail("timing began"))
+    with pytest.raises(SystemExit) as stop:
+        cli.main(["speed", *flags])
+    assert stop.value.code == 2
+    assert words in capsys.readouterr().err

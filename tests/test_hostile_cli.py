@@ -50,3 +50,50 @@ def test_a_sweep_with_failed_tasks_exits_nonzero(tmp_path, capsys):
     assert code == 1
     err = capsys.readouterr().err
     assert "1 of 1 tasks failed" in err and "recovry" in err
+
+
+@pytest.mark.parametrize(("change", "words"), [
+    ({"J": 4}, "'J' must be a list"),
+    ({"methods": "polar_lp"}, "'methods' must be a list of methods"),
+    ({"reference": 3}, "'reference' must be a method name"),
+    ({"modes": "single"}, "'modes' must be a list"),
+    ({"label": 3}, "'label' must be a string"),
+    ({"scenarios": [{"n_points": 2}]}, r"scenario 1 .* needs a name"),
+    ({"scenarios": [3]}, "scenario 1 must be a name or a table"),
+    ({"scenarios": [{"name": "flask", "npoints": 2}]},
+     "has no parameter.* 'npoints'; known: seed, n_points"),
+    ({"scenarios": [{"name": "flask", "n_points": "x"}]}, "scenario 'flask': invalid literal"),
+])
+def test_toml_values_of_the_wrong_type_are_input_errors(change, words):
+    with pytest.raises(gb.InputError, match=words):
+        build_tasks(config_from_dict({**FLASK, **change}))
+
+
+def test_a_file_scenario_without_its_files_is_an_input_error(tmp_path, capsys):
+    code = cli.main(["bench", "--scenario", "file", "--out", str(tmp_path / "r.csv")])
+    assert code == 2
+    assert "'grasps', 'wrenches' (--grasps and --wrenches" in capsys.readouterr().err
+
+
+def _models_help() -> str:
+    bench = next(a for a in cli._parser()._actions if a.dest == "command").choices["bench"]
+    return next(a for a in bench._actions if a.dest == "models").help
+
+
+def test_the_models_the_help_lists_are_accepted(tmp_path):
+    known = ("linear", "elliptical", "hard", "mixed")
+    flags, *config_clauses = _models_help().split(";")
+    on_the_command_line = [m for m in known if m in flags]
+    assert on_the_command_line
+    for model in on_the_command_line:  # as the help says: --scenario flask/random --models m
+        assert cli.main(["bench", "--scenario", "flask", "--n-points", "2", "--scenario",
+                         "random", "--m", "3", "--n-grasps", "1", "--n-wrenches", "1",
+                         "--models", model, "--J", "4", "--K", "1", "--methods", "polar_lp",
+                         "--no-timing", "--no-progress", "--out",
+                         str(tmp_path / f"{model}.csv")]) == 0
+    for model in (m for m in known if any(m in clause for clause in config_clauses)):
+        random = {"name": "random", "m": [3], "n_grasps": 1, "n_wrenches": 1,
+                  "models": [model]}
+        tasks = build_tasks(config_from_dict({**FLASK, "scenarios": [random],
+                                              "models": [model]}))
+        assert [t.model for t in tasks] == [model]

@@ -295,6 +295,23 @@ def render_routes(tables: dict[str, pd.DataFrame], ctx: Any) -> str:
     ])
 
 
+def _check_flags(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """Refuse bad flags and an unwritable ``--out`` before any timing starts (exit 2)."""
+    from .errors import InputError
+    from .output_paths import check_writable_folder
+    from .validation import check_resolution
+
+    for flag, value in (("--n-points", args.n_points), ("--repeats", args.repeats)):
+        if value is not None and value < 1:
+            parser.error(f"{flag} must be at least 1, got {value}")
+    try:
+        check_resolution(args.J, args.K)
+        if args.out is not None:
+            check_writable_folder(args.out)
+    except InputError as exc:
+        parser.error(str(exc))
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """``gripbench speed``: measure the flask paths and print the medians and ratios."""
     from .speed import flask_speed_ratio
@@ -317,8 +334,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if argv and argv[0] == "--":  # ``gripbench speed -- --quick`` passes the separator on
         argv = argv[1:]
     args = parser.parse_args(argv)
-    n_points = args.n_points or (100 if args.quick else 300)
-    repeats = args.repeats or (2 if args.quick else 5)
+    _check_flags(parser, args)
+    n_points = args.n_points if args.n_points is not None else (100 if args.quick else 300)
+    repeats = args.repeats if args.repeats is not None else (2 if args.quick else 5)
     start = time.perf_counter()
     flask = pd.concat([flask_speed_ratio(n_points=n_points, J=args.J, K=args.K,
                                          repeats=repeats, model=model)

@@ -32,6 +32,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import InputError
+from ..output_paths import check_writable_file, check_writable_folder
 from .columns import COLUMNS
 
 __all__ = ["ResultStore"]
@@ -102,6 +103,13 @@ class ResultStore:
         return f"ResultStore({str(self.path)!r})"
 
     # -- writing -----------------------------------------------------------------------
+    def check_writable(self) -> None:
+        """Raise :class:`InputError` unless rows can be appended here (before any work)."""
+        if self.format == "csv":
+            check_writable_file(self.path, "results file")
+        else:
+            check_writable_folder(self.path, "results folder")
+
     def append(self, rows: Iterable[Mapping[str, Any]]) -> None:
         """Append one task's rows atomically (all rows share one ``task_key``)."""
         rows = list(rows)

@@ -233,29 +233,47 @@ def config_from_dict(
     if isinstance(listed, str) or not isinstance(listed, (list, tuple)):
         raise InputError(f"plugins must be a list of modules or .py files, got {listed!r}")
     specs = load_plugins([*plugins, *(_relative_to(base, str(p)) for p in listed)])
-    scenario_specs = []
-    for entry in data.get("scenarios", []):
-        if isinstance(entry, str):
-            scenario_specs.append(ScenarioSpec.make(entry))
-            continue
-        entry = dict(entry)
-        scenario_specs.append(ScenarioSpec.make(entry.pop("name"), **entry))
+    scenario_specs = [
+        _scenario_entry(entry, i)
+        for i, entry in enumerate(_typed(data, "scenarios", [], list, "a list of scenarios"))
+    ]
+    methods = data.get("methods")
+    if methods is not None:
+        _typed(data, "methods", None, list, "a list of methods")
     reference = data.get("reference", "auto")
+    if reference is not None and not isinstance(reference, str):
+        raise InputError(f"sweep setting 'reference' must be a method name, got {reference!r}")
     kwargs: dict[str, Any] = {
         "scenarios": tuple(scenario_specs),
         "models": data.get("models"),
-        "methods": parse_methods(data.get("methods")),
+        "methods": parse_methods(methods),
         "reference": reference if reference in ("auto", None) else Method.parse(reference),
         "timing": _typed(data, "timing", True, bool, "true or false"),
         "seed": _typed(data, "seed", 0, int, "an integer"),
         "plugins": specs,
     }
-    if "modes" in data:
-        kwargs["modes"] = tuple(data["modes"])
-    for name in ("J", "K", "label"):
+    for name in ("J", "K", "modes"):
         if name in data:
-            kwargs[name] = tuple(data[name]) if name != "label" else str(data[name])
+            kwargs[name] = tuple(_typed(data, name, None, list, "a list"))
+    if "label" in data:
+        kwargs["label"] = _typed(data, "label", None, str, "a string")
     return SweepConfig(**kwargs)
+
+
+def _scenario_entry(entry: Any, index: int) -> ScenarioSpec:
+    """One ``[[scenarios]]`` entry (a name, or a table with ``name`` and parameters)."""
+    if isinstance(entry, str):
+        return ScenarioSpec.make(entry)
+    if not isinstance(entry, dict):
+        raise InputError(f"scenario {index + 1} must be a name or a table, got {entry!r}")
+    params = dict(entry)
+    name = params.pop("name", None)
+    if not isinstance(name, str):
+        raise InputError(
+            f"scenario {index + 1} ({entry!r}) needs a name = \"...\" (e.g. flask, random, "
+            "file)"
+        )
+    return ScenarioSpec.make(name, **params)
 
 
 def _relative_to(base: str | Path | None, spec: str) -> str:
@@ -364,6 +382,8 @@ def run_sweep(
     """
     store = out if isinstance(out, ResultStore) or out is None else ResultStore(out)
     tasks = build_tasks(config)
+    if store is not None:
+        store.check_writable()
     done = store.done_keys() if store is not None else set()
     todo = [t for t in tasks if t.key not in done]
     collected: list[dict[str, Any]] = []

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from .. import entry_points
-from ..errors import InputError, UnknownNameError
+from ..errors import GripbenchError, InputError, UnknownNameError
 from ..grasp import Grasp
 from ..validation import as_wrench_array
 
@@ -143,6 +143,31 @@ def scenarios() -> list[str]:
     return sorted(_SCENARIOS)
 
 
+def _check_parameters(name: str, factory: Any, params: dict[str, Any]) -> None:
+    """Raise :class:`InputError` for a parameter ``factory`` does not take, or one missing."""
+    try:
+        signature = inspect.signature(factory)
+    except (TypeError, ValueError):  # a callable without a signature: nothing to check
+        return
+    accepted = signature.parameters.values()
+    if any(p.kind is p.VAR_KEYWORD for p in accepted):
+        return
+    names = [p.name for p in accepted if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)]
+    unknown = sorted(set(params) - set(names))
+    if unknown:
+        raise InputError(
+            f"scenario {name!r} has no parameter(s) {', '.join(map(repr, unknown))}; "
+            f"known: {', '.join(names)}"
+        )
+    missing = [p.name for p in accepted if p.default is p.empty and p.name not in params
+               and p.kind is not p.VAR_POSITIONAL]
+    if missing:
+        raise InputError(
+            f"scenario {name!r} needs the parameter(s) {', '.join(map(repr, missing))}"
+            + (" (--grasps and --wrenches on the command line)" if name == "file" else "")
+        )
+
+
 def get_scenario(name: str, **params: Any) -> list[Case]:
     """Build the cases of scenario ``name`` with ``params`` (``seed`` among them).
 
@@ -154,7 +179,14 @@ def get_scenario(name: str, **params: Any) -> list[Case]:
     _discover_plugins()
     if name not in _SCENARIOS:
         raise UnknownNameError(f"unknown scenario {name!r}; known: {', '.join(scenarios())}")
-    cases = list(_SCENARIOS[name](**params))
+    factory = _SCENARIOS[name]
+    _check_parameters(name, factory, params)
+    try:
+        cases = list(factory(**params))
+    except GripbenchError:
+        raise
+    except (TypeError, ValueError) as exc:  # a parameter of the wrong type or value
+        raise InputError(f"scenario {name!r}: {exc}") from exc
     ids = [c.id for c in cases]
     if len(set(ids)) != len(ids):
         raise InputError(f"scenario {name!r} returned duplicate case ids")

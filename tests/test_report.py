@@ -91,6 +91,22 @@ def test_findings_numbers_are_the_stored_tables_values(cheap):
     assert f"{int(face.loc['pinv', 'face_size'])} primitive wrenches" in text
 
 
+def test_nesting_check_counts_rises_of_nested_and_non_nested_refinements():
+    from gripbench.report.findings import nesting_check
+
+    optima = {(4, 1): [1.0, 2.0], (6, 1): [1.01, 2.0], (8, 1): [0.99, 1.9]}
+    rows = pd.DataFrame([
+        {"scenario": "flask", "case": "c", "model": "elliptical", "wrench": w, "J": J,
+         "K": K, "method": "polar_lp/highs", "found": True, "optimum": v[w]}
+        for (J, K), v in optima.items() for w in (0, 1)])
+    out = nesting_check(rows)
+    # 4 -> 8 is nested (no rise); 4 -> 6 (one rise, wrench 0) and 6 -> 8 are not
+    assert (out["nested_pairs"], out["nested_rises"]) == (2, 0)
+    assert (out["non_nested_pairs"], out["non_nested_rises"]) == (4, 1)
+    assert out["worst_rise"] == pytest.approx(0.01)
+    assert out["worst"] == "c (elliptical), wrench 0: J, K = 4, 1 -> 6, 1"  # case (model)
+
+
 def _eager_solver_import() -> bool:
     code = f"import sys, gripbench; print(any(m in sys.modules for m in {SOLVERS!r}))"
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
@@ -238,6 +254,14 @@ def test_quick_report_runs_every_study_and_states_their_numbers(tmp_path):
     for r in ratios.itertuples():
         assert values[f"{r.model}_{r.mode}_ratio"] == pytest.approx(r.ratio, rel=1e-12)
         assert f"**{r.ratio:.3g}x**" in text
+    from gripbench.speed_report import fingers_ratios
+
+    by_m = fingers_ratios(pd.read_csv(tmp_path / "speed_fingers.csv"))
+    for r in by_m[by_m.m == by_m.m.max()].itertuples():
+        assert values[f"{r.mode}_ratio_m{r.m}"] == pytest.approx(r.ratio, rel=1e-12)
+    routes = pd.read_csv(tmp_path / "route_costs.csv")
+    assert values["auto_over_exact_max"] == pytest.approx(routes.auto_over_exact.max())
+    assert values["cases"] == len(routes) and "## The fast backend's routes" in text
     smooth = pd.read_csv(tmp_path / "fig3_smoothness.csv")
     lp = smooth[(smooth.model == "linear") & (smooth.formulation == "polar_lp")].iloc[0]
     assert values["linear_lp_step"] == pytest.approx(lp.largest_step_N, rel=1e-12)

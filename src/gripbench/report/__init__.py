@@ -154,12 +154,16 @@ def render_report(source: str | Path, out: str | Path | None = None) -> Path:
         raise GripbenchError(f"{source} does not exist")
     out = Path(out) if out is not None else (source if source.is_dir() else source.parent)
     out.mkdir(parents=True, exist_ok=True)
-    if source.is_dir():
-        body, ctx = _render_folder(source, out)
-        manifest = ctx.manifest
-    else:
-        body, ctx = _render_results(source, out)
-        manifest = {"environment": {}, "studies": {}}
+    import matplotlib
+
+    # titles at a fixed height: matplotlib then skips measuring every axis for them
+    with matplotlib.rc_context({"axes.titley": 1.0}):
+        if source.is_dir():
+            body, ctx = _render_folder(source, out)
+            manifest = ctx.manifest
+        else:
+            body, ctx = _render_results(source, out)
+            manifest = {"environment": {}, "studies": {}}
     seconds = time.perf_counter() - start
     if source.is_dir() and source.resolve() != out.resolve():
         (out / MANIFEST).write_text((source / MANIFEST).read_text())

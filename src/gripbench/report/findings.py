@@ -17,7 +17,7 @@ import pandas as pd
 
 from ..harness.metrics import closure_disagreements
 from ..solver_matrix_report import MATRIX, kept_sentence, matrix_findings, solver_matrix_values
-from ..speed_report import ROUTES_HEADING, like_ratios, route_summary
+from ..speed_report import ROUTES_HEADING, fingers_ratios, like_ratios, route_summary
 from .sweep_sections import ERROR_METHOD
 
 __all__ = ["Finding", "anchor", "findings", "findings_markdown", "nesting_check"]
@@ -84,10 +84,21 @@ def _speed(t: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
                     f"(r^2 = {_g(r.r2, 2)})")
         values[f"{r.path}_{r.mode}_exponent_N"] = r.exponent
         values[f"{r.path}_{r.mode}_r2_N"] = r.r2
+    text = "Fitted log-log growth of the per-wrench median: " + "; ".join(rows) + "."
+    by_m = fingers_ratios(t["speed"]["speed_fingers"])
+    bits = []
+    for mode, part in by_m.groupby("mode", sort=False):
+        lo, hi = part.loc[part.m.idxmin()], part.loc[part.m.idxmax()]
+        bits.append(f"{mode} {_g(lo.ratio)}x at m = {int(lo.m)} and {_g(hi.ratio)}x at "
+                    f"m = {int(hi.m)}")
+        values[f"{mode}_ratio_m{int(lo.m)}"] = lo.ratio
+        values[f"{mode}_ratio_m{int(hi.m)}"] = hi.ratio
+    if bits:
+        text += (" Like against like, the fastest exact path over polar_lp/fast: "
+                 + "; ".join(bits) + " (the exact paths do not depend on N).")
     if rows:
-        out.append(Finding("The cost grows as O(m l) (fingers times edges).",
-                           "Fitted log-log growth of the per-wrench median: "
-                           + "; ".join(rows) + ".", SPEED, values))
+        out.append(Finding("The cost grows as O(m l) (fingers times edges).", text, SPEED,
+                           values))
     return out
 
 

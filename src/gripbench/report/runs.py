@@ -45,15 +45,14 @@ FLASK_J = (4, 6, 8, 10, 12, 16, 24, 32)
 FLASK_K = (1, 2, 3, 4, 6, 8)
 FLASK_POINTS = 100
 """Points over one period in the flask error sweep (Fig. 3 and the speed study use 300)."""
-RANDOM_M = (2, 3, 5, 10, 20, 50)
-"""Finger counts of the random sweep."""
-OTHERS_M = (2, 3, 5, 10)
-"""Finger counts at which the random sweep also runs :data:`OTHER_METHODS`."""
-ACCURACY_METHODS = ("polar_lp/highs", "primal_lp/highs", "socp/clarabel", "socp/cvxpy")
-"""The full flask and random sweeps' methods: the paper's polar LP, the primal LP, and
-the exact SOCP on Clarabel (the reference) and through cvxpy (on the random grasps up to
-10 fingers only)."""
-OTHER_METHODS = ("polar_lp/fast", "qp/qpsolvers")
+RANDOM_M = (2, 3, 5, 10)
+"""Finger counts of the random sweep (3 grasps each; :data:`LARGE_M` 2 grasps each)."""
+LARGE_M = (20, 50)
+"""Finger counts of the random sweep's large grasps."""
+ACCURACY_METHODS = ("polar_lp/highs", "primal_lp/highs", "socp/clarabel")
+"""The random sweep's methods: the paper's polar LP, the primal LP and the exact SOCP on
+Clarabel (the reference); the flask sweep runs the polar LP, Clarabel and cvxpy."""
+OTHER_METHODS = ("socp/cvxpy", "polar_lp/fast", "qp/qpsolvers")
 """Run on the random grasps up to 10 fingers at ``J`` in {4, 8}, ``K = 1`` (the QP costs
 up to seconds per wrench beyond; the fast backend is timed over the whole range by the
 speed and routes studies)."""
@@ -67,13 +66,15 @@ def default_sweeps(quick: bool = False) -> list[SweepConfig]:
     paths, every backend of the fast LP and the vectorized exact SOCP, like against like):
 
     * ``flask``: the flask over one period (100 points, soft-linear and soft-elliptical)
-      with ``J`` in 4..32 (the paper's 10 included) and ``K`` in 1..8, the methods of
-      :data:`ACCURACY_METHODS`;
-    * ``random``: random force-closure grasps of 2, 3, 5, 10, 20 and 50 fingers (3 grasps
-      each, 8 wrenches each; soft-linear, soft-elliptical and mixed contacts) with ``J``
-      in {4, 8, 16} and ``K`` in {1, 2, 4}, the polar and primal LPs and Clarabel;
-    * ``random-others``: the same grasps up to 10 fingers (the same seed draws them) at
-      ``J`` in {4, 8}, ``K = 1``, with cvxpy, the fast backend and the QP
+      with ``J`` in 4..32 (the paper's 10 included) and ``K`` in 1..8: the polar LP,
+      Clarabel and cvxpy (the primal LP reaches the polar LP's optima; the speed study
+      times it on the same grid);
+    * ``random``: random force-closure grasps of 2, 3, 5 and 10 fingers (3 grasps each)
+      and of 20 and 50 fingers (``random-large``, 2 grasps each), 8 wrenches each,
+      soft-linear, soft-elliptical and mixed contacts, ``J`` in {4, 8, 16} and ``K`` in
+      {1, 2, 4}, the methods of :data:`ACCURACY_METHODS`;
+    * ``random-others``: the grasps up to 10 fingers (the same seed draws them) at ``J``
+      in {4, 8}, ``K = 1``, with cvxpy, the fast backend and the QP
       (:data:`OTHER_METHODS`);
     * ``random-exact`` (accuracy only, not timed): grasps kept by the *exact*
       force-closure test, for the disagreements of the linearized test.
@@ -97,15 +98,20 @@ def default_sweeps(quick: bool = False) -> list[SweepConfig]:
         ]
     models = ["linear", "elliptical", "mixed"]
     accuracy = tuple(Method.parse(m) for m in ACCURACY_METHODS)
+    flask_methods = tuple(Method.parse(m) for m in ("polar_lp/highs", "socp/clarabel",
+                                                     "socp/cvxpy"))
     return [
         SweepConfig((ScenarioSpec.make("flask", n_points=FLASK_POINTS),), J=FLASK_J, K=FLASK_K,
-                    methods=accuracy, label="flask"),
+                    methods=flask_methods, label="flask"),
         SweepConfig((ScenarioSpec.make("random", m=list(RANDOM_M), n_grasps=3, n_wrenches=8,
                                        models=models),),
-                    J=(4, 8, 16), K=(1, 2, 4), methods=accuracy[:3], label="random"),
-        SweepConfig((ScenarioSpec.make("random", m=list(OTHERS_M), n_grasps=3, n_wrenches=8,
+                    J=(4, 8, 16), K=(1, 2, 4), methods=accuracy, label="random"),
+        SweepConfig((ScenarioSpec.make("random", m=list(LARGE_M), n_grasps=2, n_wrenches=8,
                                        models=models),),
-                    J=(4, 8), K=(1,), methods=parse_methods(["socp/cvxpy", *OTHER_METHODS]),
+                    J=(4, 8, 16), K=(1, 2, 4), methods=accuracy, label="random-large"),
+        SweepConfig((ScenarioSpec.make("random", m=list(RANDOM_M), n_grasps=3, n_wrenches=8,
+                                       models=models),),
+                    J=(4, 8), K=(1,), methods=tuple(Method.parse(m) for m in OTHER_METHODS),
                     label="random-others"),
         SweepConfig((ScenarioSpec.make("random-exact", n_grasps=10),), J=(4, 8, 16),
                     K=(1, 2, 4), methods=disagree, timing=False, label="random-exact"),

@@ -343,13 +343,12 @@ class Verifier:
         contact models' own, on floats up to :data:`SCALAR_MAX_CONTACTS` contacts. Beyond
         :data:`BLOCK_MAX_CONTACTS` it is ``__call__`` on a batch of one.
         """
-        f = forces.reshape(self.m, 4)
         if self._map is None:
             lam = None if coefficients is None else coefficients.reshape(1, -1)
-            check = self(w_ext.reshape(1, 6), f.reshape(1, self.m, 4), lam)
+            check = self(w_ext.reshape(1, 6), forces.reshape(1, self.m, 4), lam)
             return (bool(check.ok[0]), float(check.total_normal_force[0]),
                     float(check.residual[0]), float(check.cone_violation[0]))
-        flat = f.reshape(-1)
+        flat = forces.reshape(-1)
         fl = flat.tolist()
         if not all(map(math.isfinite, fl)):
             return False, float(sum(fl[0::4])), math.inf, math.inf
@@ -369,9 +368,8 @@ class Verifier:
             worst = 0.0
             for i, model in enumerate(self._models):
                 worst = max(worst, model.cone_violation_of(*fl[4 * i : 4 * i + 4]))
-        elif self._one_model is not None:
-            worst = float(self._one_model.cone_violation(f).max())
         else:
+            f = forces.reshape(self.m, 4)
             worst = max(float(model.cone_violation(f[idx]).max()) for model, idx in self.groups)
         cone = worst / scale
         tol = self.tol

@@ -194,6 +194,7 @@ class CompiledProblem(metaclass=_TimedBuild):
         self.tolerances = tolerances or Tolerances()
         self.verifier = Verifier(grasp, self.tolerances)
         self.length_scale = float(self.verifier.radius.max()) or 1.0
+        self._shape = (grasp.m, 4)  # forces of one wrench
         self.build_time = 0.0
         self.objective = type(self).objectives[0]
         self.spin_scale = 1.0
@@ -295,7 +296,10 @@ class CompiledProblem(metaclass=_TimedBuild):
         backend_done = clock()
         status, forces, verdict, reasons = raw.status, None, None, None
         if status is Status.OPTIMAL and raw.forces is not None:
-            forces = np.asarray(raw.forces, dtype=float).reshape(self.grasp.m, 4)
+            forces = raw.forces
+            if type(forces) is not np.ndarray or forces.dtype != np.float64:
+                forces = np.asarray(forces, dtype=float)
+            forces = forces.reshape(self._shape)
             verdict = self.verifier.one(w, forces, raw.coefficients)
             if not verdict[0]:
                 reasons = functools.partial(self._reasons_one, w, forces, raw.coefficients)

@@ -27,8 +27,8 @@ from ..errors import SolverNotFoundError
 from ..grasp import Grasp
 from ..solution import Status
 from ..verify import Tolerances
-from .base import CompiledProblem, RawResult
-from .qp_model import centroid_shift, linearized_norm2_qp, unreachable_result
+from .base import RawResult
+from .qp_model import NormQPBackend, centroid_shift, unreachable_result
 from .socp_clarabel import map_clarabel_status
 
 __all__ = ["MinNormQP", "centroid_shift", "default_solver_options"]
@@ -92,7 +92,7 @@ def _iterations(solver: str, solution: qpsolvers.Solution) -> int | None:
     return None
 
 
-class MinNormQP(CompiledProblem):
+class MinNormQP(NormQPBackend):
     """Minimum-norm contact forces over the linearized cones through ``qpsolvers``.
 
     Parameters
@@ -116,9 +116,7 @@ class MinNormQP(CompiledProblem):
         If ``solver`` is not installed (the message lists the available ones).
     """
 
-    formulation = "qp"
     backend = "qpsolvers"
-    objectives = ("norm2",)
 
     def __init__(
         self,
@@ -133,7 +131,6 @@ class MinNormQP(CompiledProblem):
         spin_scale: float = 1.0,
     ) -> None:
         super().__init__(grasp, J=J, K=K, tolerances=tolerances)
-        self._set_objective(objective, spin_scale)
         available = list(qpsolvers.available_solvers)
         if solver not in available:
             raise SolverNotFoundError(
@@ -142,8 +139,7 @@ class MinNormQP(CompiledProblem):
             )
         self.qp_solver = solver
         self.options = {**default_solver_options(solver), **(solver_options or {})}
-        self.qp = linearized_norm2_qp(grasp, self.J, self.K, self.spin_scale,
-                                     self.length_scale)
+        self._build_qp(objective, spin_scale)
         self._q = np.zeros(self.qp.n)
         self._h = np.zeros(self.qp.n_cone)
         dense = solver in qpsolvers.dense_solvers and solver not in qpsolvers.sparse_solvers

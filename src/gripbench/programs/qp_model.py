@@ -41,10 +41,11 @@ from scipy.spatial import ConvexHull
 from ..contact_models import ContactModel
 from ..grasp import Grasp
 from ..solution import Status
-from .base import RawResult
+from .base import CompiledProblem, RawResult
 
 __all__ = [
     "LinearizedQP",
+    "NormQPBackend",
     "centroid_shift",
     "cone_facets",
     "linearized_norm2_qp",
@@ -240,3 +241,17 @@ def _cone_size(model: ContactModel, J: int, K: int, n: int) -> np.ndarray:
     size = np.abs(edges[:, :n] / edges[:, :1]).max(axis=0)
     size[0] = 1.0
     return size
+
+
+class NormQPBackend(CompiledProblem):
+    """Base of the QP backends: the one objective, ``norm2``, on :func:`linearized_norm2_qp`."""
+
+    formulation = "qp"
+    objectives = ("norm2",)
+    qp: LinearizedQP
+
+    def _build_qp(self, objective: str, spin_scale: float) -> None:
+        """Check the objective and ``spin_scale``, then build :attr:`qp` for the grasp."""
+        self._set_objective(objective, spin_scale)
+        self.qp = linearized_norm2_qp(self.grasp, self.J, self.K, self.spin_scale,
+                                      self.length_scale)

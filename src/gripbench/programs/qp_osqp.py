@@ -25,8 +25,8 @@ import scipy.sparse as sp
 from ..grasp import Grasp
 from ..solution import Status
 from ..verify import Tolerances
-from .base import CompiledProblem, RawResult
-from .qp_model import linearized_norm2_qp, unreachable_result
+from .base import RawResult
+from .qp_model import NormQPBackend, unreachable_result
 
 __all__ = ["KeptOSQP", "default_settings", "tight_settings"]
 
@@ -57,7 +57,7 @@ def default_settings() -> dict[str, Any]:
     return {**tight_settings(), "verbose": False, warm_key: True}
 
 
-class KeptOSQP(CompiledProblem):
+class KeptOSQP(NormQPBackend):
     """The norm2 QP on one ``osqp.OSQP`` object per grasp, updated and warm started per wrench.
 
     Parameters
@@ -74,9 +74,7 @@ class KeptOSQP(CompiledProblem):
         Length dividing the spin moment.
     """
 
-    formulation = "qp"
     backend = "osqp"
-    objectives = ("norm2",)
 
     def __init__(
         self,
@@ -90,9 +88,7 @@ class KeptOSQP(CompiledProblem):
         spin_scale: float = 1.0,
     ) -> None:
         super().__init__(grasp, J=J, K=K, tolerances=tolerances)
-        self._set_objective(objective, spin_scale)
-        self.qp = linearized_norm2_qp(grasp, self.J, self.K, self.spin_scale,
-                                     self.length_scale)
+        self._build_qp(objective, spin_scale)
         A = sp.vstack([self.qp.A_eq, self.qp.A_cone], format="csc")
         rows = self.qp.n_equilibrium
         self._l = np.r_[np.zeros(rows), np.full(self.qp.n_cone, -np.inf)]

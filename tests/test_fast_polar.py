@@ -309,11 +309,12 @@ def _reference_verdict(grasp, w, forces, lam, tol):
     return ok, residual, cone
 
 
-def test_batch_verification_agrees_with_a_contact_by_contact_reference(
-    random_sphere_grasp, random_wrenches,
+@pytest.mark.parametrize("m", [4, 10, 18])  # one verifier: scalar cones; array cones; no map
+def test_batch_and_single_verification_agree_with_a_contact_by_contact_reference(
+    random_sphere_grasp, random_wrenches, m,
 ):
     grasp, wrenches, forces, lam = _forces_cases(
-        random_sphere_grasp, random_wrenches, np.random.default_rng(2)
+        random_sphere_grasp, random_wrenches, np.random.default_rng(m), m
     )
     batch = verify_batch(grasp, wrenches, forces, lam)
     tol = gb.Tolerances()
@@ -324,39 +325,18 @@ def test_batch_verification_agrees_with_a_contact_by_contact_reference(
         verdicts.append(ok)
         assert batch.ok[i] == ok
         one = verifier(w[None, :], forces[i][None], lam[i][None])  # a batch of one
-        assert one.ok[0] == ok and verifier.accepts(w, forces[i], lam[i]) == ok
+        single_ok, total, single_res, single_cone = verifier.one(w, forces[i], lam[i])
+        assert one.ok[0] == ok and single_ok == ok and verifier.accepts(w, forces[i], lam[i]) == ok
         assert gb.verify_forces(grasp, w, forces[i], lam[i]).ok == ok
-        for got in (batch.residual[i], one.residual[0]):
+        assert verifier.one(w, forces[i])[0] == (residual <= tol.residual and cone <= tol.cone)
+        for got in (batch.residual[i], one.residual[0], single_res):
             assert got == pytest.approx(residual, rel=1e-9, abs=1e-15)
-        for got in (batch.cone_violation[i], one.cone_violation[0]):
+        for got in (batch.cone_violation[i], one.cone_violation[0], single_cone):
             assert got == pytest.approx(cone, rel=1e-9, abs=1e-15)
         if np.isfinite(residual):
             assert batch.total_normal_force[i] == pytest.approx(forces[i][:, 0].sum())
-    assert any(verdicts) and not all(verdicts)  # both verdicts were exercised
-
-
-@pytest.mark.parametrize("m", [4, 10, 18])  # scalar cones; array cones; no linear map
-def test_single_wrench_verification_agrees_with_the_reference(
-    random_sphere_grasp, random_wrenches, m,
-):
-    grasp, wrenches, forces, lam = _forces_cases(
-        random_sphere_grasp, random_wrenches, np.random.default_rng(m), m
-    )
-    tol = gb.Tolerances()
-    verifier = Verifier(grasp, tol)
-    verdicts = []
-    for i, w in enumerate(wrenches):
-        ok, residual, cone = _reference_verdict(grasp, w, forces[i], lam[i], tol)
-        verdicts.append(ok)
-        got_ok, total, got_res, got_cone = verifier.one(w, forces[i], lam[i])
-        assert got_ok == ok
-        assert got_res == pytest.approx(residual, rel=1e-9, abs=1e-15)
-        assert got_cone == pytest.approx(cone, rel=1e-9, abs=1e-15)
-        if np.isfinite(residual):
             assert total == pytest.approx(forces[i][:, 0].sum())
-        assert verifier.one(w, forces[i])[0] == (  # without coefficients
-            residual <= tol.residual and cone <= tol.cone)
-    assert any(verdicts) and not all(verdicts)
+    assert any(verdicts) and not all(verdicts)  # both verdicts were exercised
 
 
 NO_SPIN = [gb.SoftFinger(0.4, 0.0), gb.SoftFinger(0.4, 0.0, "elliptical")]

@@ -13,6 +13,7 @@ from gripbench.solver_matrix import (
     matrix_findings,
     solver_matrix,
 )
+from gripbench.solver_matrix_report import kept_sentence
 
 ENTRIES = [
     MatrixEntry("sum_normal", "polar_lp", "highs", "highs"),
@@ -79,6 +80,10 @@ def test_kept_osqp_comparison_is_side_by_side():
     assert (table["found"] == 1.0).all()
     assert (table["max_rel_diff"] < 1e-6).all()
     assert (table["speedup"] == table["qpsolvers_us"] / table["osqp_us"]).all()
+    assert (table["speedup_cold"] == table["qpsolvers_us"] / table["osqp_cold_us"]).all()
+    assert (table[["qpsolvers_iterations", "osqp_iterations", "osqp_cold_iterations"]] > 0
+            ).all(axis=None)
+    assert "without the warm start" in kept_sentence(table)
 
 
 def test_report_section_and_finding_from_stored_tables(table, tmp_path):

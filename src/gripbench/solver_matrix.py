@@ -232,7 +232,8 @@ def kept_osqp_comparison(
 
     On the flask (elliptical) trajectory of ``n_points`` wrenches, with the protocol of
     :mod:`gripbench.harness.timing` (warm-up, rotating order, the collector paused; every
-    path compiled afresh each round, so the kept model's warm start begins anew): the mean
+    path compiled afresh each round, so the kept model's warm start begins anew), and the
+    kept model with the warm start off, to tell its share from the saved setup's: the mean
     per-wrench time of each backend, single (``solve`` per wrench) and batch
     (``solve_many``), the best of ``rounds`` rounds, and the largest relative difference of
     the two optima.
@@ -240,15 +241,21 @@ def kept_osqp_comparison(
     Returns
     -------
     pandas.DataFrame
-        Columns ``mode, qpsolvers_us, osqp_us, speedup, max_rel_diff, found,
-        qpsolvers_iterations, osqp_iterations`` (median OSQP iterations per wrench).
+        Columns ``mode, qpsolvers_us, osqp_us, speedup, osqp_cold_us, speedup_cold,
+        max_rel_diff, found, qpsolvers_iterations, osqp_iterations,
+        osqp_cold_iterations`` (``osqp_cold``: the kept model without the warm start;
+        iterations: the median per wrench).
     """
+    from .programs.qp_osqp import cold_settings  # imports OSQP
+
     flask = whirling_flask("elliptical")
     _, wrenches = flask.trajectory(n_points)
     makers = {
         "qpsolvers": lambda: programs.compile(flask.grasp, "qp", "qpsolvers", J=J, K=K,
                                               solver="osqp"),
         "osqp": lambda: programs.compile(flask.grasp, "qp", "osqp", J=J, K=K),
+        "osqp_cold": lambda: programs.compile(flask.grasp, "qp", "osqp", J=J, K=K,
+                                              settings=cold_settings()),
     }
     paths = [TimedPath(f"{name}/{mode}", mode, make)
              for mode in MODES for name, make in makers.items()]
@@ -263,12 +270,15 @@ def kept_osqp_comparison(
                 if per < best.get(name, np.inf):
                     best[name], sols[name] = per, block.solutions
         diffs = [abs(a.objective - b.objective) / abs(a.objective)
-                 for a, b in zip(sols["qpsolvers"], sols["osqp"]) if a.found and b.found]
+                 for other in ("osqp", "osqp_cold")
+                 for a, b in zip(sols["qpsolvers"], sols[other]) if a.found and b.found]
         rows.append({
             "mode": mode,
             "qpsolvers_us": best["qpsolvers"] * 1e6,
             "osqp_us": best["osqp"] * 1e6,
             "speedup": best["qpsolvers"] / best["osqp"],
+            "osqp_cold_us": best["osqp_cold"] * 1e6,
+            "speedup_cold": best["qpsolvers"] / best["osqp_cold"],
             "max_rel_diff": max(diffs) if diffs else np.nan,
             "found": min(sum(s.found for s in sols[k]) for k in sols) / len(wrenches),
             **{f"{k}_iterations": float(np.median([s.iterations or 0 for s in sols[k]]))

@@ -70,17 +70,29 @@ def solver_matrix_values(tables: dict[str, pd.DataFrame]) -> dict[str, float]:
     if kept is not None:
         for r in kept.itertuples():
             values[f"kept_osqp_speedup_{r.mode}"] = float(r.speedup)
+            if "speedup_cold" in kept:
+                values[f"kept_osqp_cold_speedup_{r.mode}"] = float(r.speedup_cold)
     return values
 
 
 def kept_sentence(kept: pd.DataFrame) -> str:
     """Return the kept-OSQP comparison in words, figures from ``kept``."""
     parts = [f"{r.speedup:.2f}x {r.mode}" for r in kept.itertuples()]
-    return (
+    text = (
         "qp/osqp (one OSQP model per grasp, bounds updated, warm started) against "
         f"qp/qpsolvers with OSQP at the same tolerances: {', '.join(parts)} per wrench "
-        f"(largest relative difference of the optima {kept['max_rel_diff'].max():.1e})."
+        f"(largest relative difference of the optima {kept['max_rel_diff'].max():.1e})"
     )
+    if "speedup_cold" in kept and "osqp_iterations" in kept:
+        cold = [f"{r.speedup_cold:.2f}x {r.mode}" for r in kept.itertuples()]
+        first = kept.iloc[0]
+        text += (
+            f"; without the warm start {', '.join(cold)}; median OSQP iterations per wrench "
+            f"{first['qpsolvers_iterations']:.0f} (qpsolvers), "
+            f"{first['osqp_iterations']:.0f} (kept, warm), "
+            f"{first['osqp_cold_iterations']:.0f} (kept, cold)"
+        )
+    return text + "."
 
 
 def render_solver_matrix(tables: dict[str, pd.DataFrame], ctx: Any) -> str:

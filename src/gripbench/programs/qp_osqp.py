@@ -28,7 +28,7 @@ from ..verify import Tolerances
 from .base import RawResult
 from .qp_model import NormQPBackend, unreachable_result
 
-__all__ = ["KeptOSQP", "default_settings", "tight_settings"]
+__all__ = ["KeptOSQP", "cold_settings", "default_settings", "tight_settings"]
 
 _STATUS = {
     "solved": Status.OPTIMAL,
@@ -55,6 +55,11 @@ def default_settings() -> dict[str, Any]:
     """Return the kept model's settings unless overridden: :func:`tight_settings`, quiet, warm."""
     warm_key = "warm_starting" if _MAJOR >= 1 else "warm_start"
     return {**tight_settings(), "verbose": False, warm_key: True}
+
+
+def cold_settings() -> dict[str, Any]:
+    """Return the settings override that turns the warm start off (each solve starts cold)."""
+    return {"warm_starting" if _MAJOR >= 1 else "warm_start": False}
 
 
 class KeptOSQP(NormQPBackend):

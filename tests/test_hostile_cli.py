@@ -11,6 +11,7 @@ import pytest
 
 import gripbench as gb
 from gripbench import cli
+from gripbench.harness.store import ResultStore
 from gripbench.harness.sweep import ScenarioSpec, SweepConfig, build_tasks, config_from_dict
 
 FLASK = {"scenarios": [{"name": "flask", "n_points": 2}], "J": [4], "K": [1]}
@@ -40,17 +41,36 @@ def test_models_for_file_grasps_are_refused(tmp_path):
         build_tasks(SweepConfig((spec,), models=("linear",), J=(4,), K=(1,)))
 
 
-def test_a_sweep_with_failed_tasks_exits_nonzero(tmp_path, capsys):
-    config = tmp_path / "sweep.toml"  # a misspelled option: every task fails
+def test_methods_that_cannot_be_built_are_an_error_before_any_work(tmp_path, capsys):
+    config = tmp_path / "sweep.toml"  # a misspelled option and a misspelled solver
     config.write_text('J = [4]\nK = [1]\ntiming = false\nmodels = ["linear"]\n'
-                      'methods = [{method = "polar_lp/highs", recovry = "nnls"}]\n'
-                      '[[scenarios]]\nname = "flask"\nn_points = 2\n')
-    code = cli.main(["bench", "--config", str(config), "--out", str(tmp_path / "r.csv"),
-                     "--no-progress"])
+                      'methods = [{method = "polar_lp/highs", recovry = "nnls"}, '
+                      '"qp/qpsolvers/osqpp", "primal_lp"]\n'
+                      '[[scenarios]]\nname = "flask"\nn_points = 2\n'
+                      '[[scenarios]]\nname = "random"\nm = [3]\nn_grasps = 1\n'
+                      'n_wrenches = 1\n')
+    out = tmp_path / "r.csv"
+    code = cli.main(["bench", "--config", str(config), "--out", str(out), "--no-progress"])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "cannot be built, nothing was run" in err
+    assert "'recovry' for polar_lp/highs; known: J, K, recovery" in err
+    assert "'osqpp' is not available" in err and "osqp" in err.split("'osqpp'")[1]
+    assert "primal_lp" not in err  # the good method is not blamed
+    assert not out.exists()  # no task ran
+
+
+def test_a_sweep_with_failed_tasks_exits_nonzero(tmp_path, capsys):
+    import _sweep_funcs  # registers a scenario whose grasps make their tasks crash
+
+    out = tmp_path / "r.csv"
+    code = cli.main(["bench", "--scenario", _sweep_funcs.POISON_SCENARIO, "--J", "4", "--K",
+                     "1", "--methods", "primal_lp", "--no-timing", "--no-progress", "--out",
+                     str(out)])
     assert code == 1
     err = capsys.readouterr().err
-    assert "1 of 1 tasks failed" in err and "recovry" in err
-
+    assert "2 of 5 tasks failed" in err and "injected failure" in err
+    assert len(ResultStore(out).done_keys()) == 3  # the other tasks are kept
 
 @pytest.mark.parametrize(("change", "words"), [
     ({"J": 4}, "'J' must be a list"),

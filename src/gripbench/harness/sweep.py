@@ -54,6 +54,7 @@ from ..scenarios.files import tomllib
 from ..scenarios.registry import GIVEN, get_scenario
 from ..validation import check_resolution
 from .executors import make_executor
+from .preflight import preflight
 from .store import ResultStore, _frame
 from .tasks import COLUMNS, Method, Task, failed_rows, run_task_safe
 from .timing import MODES
@@ -382,6 +383,7 @@ def run_sweep(
     """
     store = out if isinstance(out, ResultStore) or out is None else ResultStore(out)
     tasks = build_tasks(config)
+    preflight(tasks)
     if store is not None:
         store.check_writable()
     done = store.done_keys() if store is not None else set()

@@ -7,6 +7,7 @@ fail exited 0.
 
 from __future__ import annotations
 
+import pandas as pd
 import pytest
 
 import gripbench as gb
@@ -117,3 +118,24 @@ def test_the_models_the_help_lists_are_accepted(tmp_path):
         tasks = build_tasks(config_from_dict({**FLASK, "scenarios": [random],
                                               "models": [model]}))
         assert [t.model for t in tasks] == [model]
+
+
+def _bench(out, *flags):
+    return cli.main(["bench", "--scenario", "flask", "--n-points", "2", "--K", "1",
+                     "--methods", "polar_lp/highs", "--no-timing", "--no-progress", "--out",
+                     str(out), *flags])
+
+
+@pytest.mark.parametrize("name", ["r.csv", "r.parquet"])
+def test_a_sweep_of_another_configuration_does_not_mix_into_a_store(name, tmp_path, capsys):
+    out = tmp_path / name
+    assert _bench(out, "--J", "4") == 0
+    before = ResultStore(out).read()
+    assert _bench(out, "--J", "4") == 0  # the same sweep resumes (nothing to do)
+    capsys.readouterr()
+    assert _bench(out, "--J", "4", "8") == 2
+    err = capsys.readouterr().err
+    assert "holds rows of the sweep 'sweep' with another configuration (J [4] there, [4, 8] " \
+           "now)" in err and "another --out" in err
+    pd.testing.assert_frame_equal(ResultStore(out).read(), before)  # nothing was added
+    assert _bench(tmp_path / ("new" + out.suffix), "--J", "4", "8") == 0  # a new file is fine

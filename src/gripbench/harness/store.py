@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 import os
 import re
 from collections.abc import Iterable, Mapping, Sequence
@@ -109,6 +110,65 @@ class ResultStore:
             check_writable_file(self.path, "results file")
         else:
             check_writable_folder(self.path, "results folder")
+
+    @property
+    def sweeps_path(self) -> Path:
+        """The file naming the sweeps whose rows are here (next to a CSV, in a Parquet folder)."""
+        if self.format == "csv":
+            return self.path.with_name(self.path.name + ".sweeps.json")
+        return self.path / "sweeps.json"
+
+    def claim(self, label: str, description: Mapping[str, Any]) -> None:
+        """Record that the sweep ``label`` (``description``) writes here, before its first task.
+
+        Rows of different configurations never mix silently: if the store already holds
+        rows and names a sweep ``label`` described differently, nothing is written and an
+        error names the differences. Sweeps of other labels may share the store (the
+        report's several sweeps do). A store without rows starts afresh; one written before
+        this record existed is adopted.
+
+        Raises
+        ------
+        InputError
+            If the store holds rows of a sweep of this label with another configuration.
+        """
+        described = json.loads(json.dumps(description))
+        sweeps: dict[str, Any] = {}
+        if self._has_rows() and self.sweeps_path.exists():
+            try:
+                sweeps = json.loads(self.sweeps_path.read_text())
+            except (OSError, ValueError) as exc:
+                raise InputError(f"{self.sweeps_path} is not readable: {exc}") from None
+        before = sweeps.get(label)
+        if before == described:
+            return
+        if before is not None:
+            changed = [
+                f"{key} {before.get(key)!r} there, {described.get(key)!r} now"
+                for key in dict.fromkeys([*before, *described])
+                if before.get(key) != described.get(key)
+            ]
+            raise InputError(
+                f"{self.path} holds rows of the sweep {label!r} with another configuration ("
+                + "; ".join(changed)
+                + f"); write this sweep to another --out, or delete {self.path} and "
+                f"{self.sweeps_path} to start it afresh"
+            )
+        sweeps[label] = described
+        tmp = self.sweeps_path.with_name(self.sweeps_path.name + f".tmp-{os.getpid()}")
+        tmp.parent.mkdir(parents=True, exist_ok=True)
+        tmp.write_text(json.dumps(sweeps, indent=1) + "\n")
+        os.replace(tmp, self.sweeps_path)
+
+    def _has_rows(self) -> bool:
+        """Whether any row has been written (a CSV past its header, or a Parquet part)."""
+        if self.format == "parquet":
+            return self.path.is_dir() and any(self.path.glob("part-*.parquet"))
+        if not self.path.is_file():
+            return False
+        with open(self.path, "rb") as fh:
+            fh.readline()
+            return bool(fh.readline())
 
     def append(self, rows: Iterable[Mapping[str, Any]]) -> None:
         """Append one task's rows atomically (all rows share one ``task_key``)."""

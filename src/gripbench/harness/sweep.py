@@ -173,6 +173,19 @@ class SweepConfig:
             raise InputError(f"modes must be some of {list(MODES)}, got {list(self.modes)}")
         object.__setattr__(self, "modes", modes)
 
+    def describe(self) -> dict[str, Any]:
+        """Return a JSON-able description of the grid (equal descriptions: the same sweep)."""
+        reference = self.resolved_reference()
+        return {
+            "label": self.label,
+            "scenarios": [{"name": s.name, **s.kwargs()} for s in self.scenarios],
+            "models": None if self.models is None else list(self.models),
+            "J": list(self.J), "K": list(self.K),
+            "methods": [_method_name(m) for m in self.resolved_methods()],
+            "reference": None if reference is None else _method_name(reference),
+            "timing": self.timing, "modes": list(self.modes), "seed": self.seed,
+        }
+
     def resolved_methods(self) -> tuple[Method, ...]:
         """Return the methods, with None meaning every registered one."""
         return self.methods if self.methods is not None else all_methods()
@@ -184,6 +197,13 @@ class SweepConfig:
         if isinstance(self.reference, str):
             return Method.parse(self.reference)
         return self.reference
+
+
+def _method_name(method: Method) -> str:
+    """``formulation/backend[/solver]``, with its options when it has some."""
+    if not method.options:
+        return method.label
+    return method.label + " " + ", ".join(f"{k}={v!r}" for k, v in method.options)
 
 
 def _typed(data: dict[str, Any], key: str, default: Any, kind: type, words: str) -> Any:
@@ -386,6 +406,7 @@ def run_sweep(
     preflight(tasks)
     if store is not None:
         store.check_writable()
+        store.claim(config.label, config.describe())
     done = store.done_keys() if store is not None else set()
     todo = [t for t in tasks if t.key not in done]
     collected: list[dict[str, Any]] = []

@@ -120,19 +120,7 @@ def default_sweeps(quick: bool = False) -> list[SweepConfig]:
 
 def describe_sweeps(sweeps: list[SweepConfig]) -> list[dict[str, Any]]:
     """JSON-able description of sweeps (the study's configuration; equal ones resume)."""
-    out = []
-    for cfg in sweeps:
-        reference = cfg.resolved_reference()
-        out.append({
-            "label": cfg.label,
-            "scenarios": [{"name": s.name, **s.kwargs()} for s in cfg.scenarios],
-            "models": None if cfg.models is None else list(cfg.models),
-            "J": list(cfg.J), "K": list(cfg.K),
-            "methods": [m.label for m in cfg.resolved_methods()],
-            "reference": None if reference is None else reference.label,
-            "timing": cfg.timing, "modes": list(cfg.modes), "seed": cfg.seed,
-        })
-    return out
+    return [cfg.describe() for cfg in sweeps]
 
 
 def run_sweeps(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame | None]:

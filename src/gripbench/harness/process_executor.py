@@ -102,6 +102,7 @@ class ProcessExecutor(Executor):
         self._workers = workers if workers is not None else (os.cpu_count() or 1)
         self._context = multiprocessing.get_context(start_method)
         self._pool: list[_Worker] = []
+        self._started = False  # some worker has started (so a failed start is a lost worker)
 
     @property
     def n_workers(self) -> int:
@@ -171,20 +172,24 @@ class ProcessExecutor(Executor):
                 kind, value = worker.conn.recv()
                 if kind != _READY:
                     break
-                worker.ready = True
+                worker.ready = self._started = True
                 if not worker.conn.poll():
                     return []  # started; the task still runs
         except (EOFError, OSError):  # the worker died
-            if not worker.ready:
+            worker.process.join()
+            if not worker.ready and not self._started:  # no worker ever started
                 raise GripbenchError(
-                    "the worker processes died while starting, before any task ran (a "
-                    "script using the processes executor must keep its work under "
+                    f"the worker processes died while starting (exit code "
+                    f"{worker.process.exitcode}), before any task ran (a script using the "
+                    "processes executor must keep its work under "
                     "`if __name__ == '__main__':`)"
                 ) from None
-            worker.process.join()
+            # one that died while it started, after others had started (killed, out of
+            # memory), is lost like one that died running its task
             cause = ChildProcessError(
                 f"worker process {worker.process.pid} exited with code "
-                f"{worker.process.exitcode} while running a task"
+                f"{worker.process.exitcode} while "
+                + ("running a task" if worker.ready else "starting, the task sent to it")
             )
             self._replace(worker, workers)
             if losses < self.worker_failures:

@@ -11,7 +11,7 @@ from typing import Any, TypeVar
 from ..errors import GripbenchError, InputError
 from .executor_base import Executor, WorkerLostError, check_count, give_up
 
-__all__ = ["DaskExecutor"]
+__all__ = ["DaskExecutor", "check_scheduler"]
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -89,7 +89,7 @@ class DaskExecutor(Executor):
         else:
             # before Client(): a Client that failed to connect hangs the interpreter's exit
             # for a minute (its __del__ waits for a close that cannot happen)
-            _check_scheduler(scheduler, connect_timeout)
+            check_scheduler(scheduler, connect_timeout)
             try:
                 timeout = {} if connect_timeout is None else {"timeout": connect_timeout}
                 self._client = distributed.Client(scheduler, set_as_default=False, **timeout)
@@ -205,11 +205,12 @@ def _local_cluster(distributed: Any, n: int) -> Any:
         ) from exc
 
 
-def _check_scheduler(address: str, timeout: float | None) -> None:
+def check_scheduler(address: str, timeout: float | None = None) -> None:
     """Raise :class:`InputError` unless ``address`` names a TCP/TLS server that answers.
 
     Other Dask transports (``inproc``, ``ucx``, ...) are only parsed.
     """
+    _import_distributed()  # a clear error when Dask is not installed
     from distributed.comm.addressing import parse_address, parse_host_port
 
     try:

@@ -113,10 +113,11 @@ class ResultStore:
 
     @property
     def sweeps_path(self) -> Path:
-        """The file naming the sweeps whose rows are here (next to a CSV, in a Parquet folder)."""
-        if self.format == "csv":
-            return self.path.with_name(self.path.name + ".sweeps.json")
-        return self.path / "sweeps.json"
+        """The file naming the sweeps whose rows are here, next to it (``<name>.sweeps.json``).
+
+        Outside a Parquet folder, which ``pandas.read_parquet`` reads whole.
+        """
+        return self.path.with_name(self.path.name + ".sweeps.json")
 
     def claim(self, label: str, description: Mapping[str, Any]) -> None:
         """Record that the sweep ``label`` (``description``) writes here, before its first task.

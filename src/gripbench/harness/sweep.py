@@ -53,6 +53,7 @@ from ..programs import formulations as _formulation_names
 from ..scenarios.files import tomllib
 from ..scenarios.registry import GIVEN, get_scenario
 from ..validation import check_resolution
+from .dask_executor import check_scheduler
 from .executors import make_executor
 from .preflight import preflight
 from .store import ResultStore, _frame
@@ -402,6 +403,8 @@ def run_sweep(
         The rows of this sweep's tasks (:data:`~.tasks.COLUMNS`).
     """
     store = out if isinstance(out, ResultStore) or out is None else ResultStore(out)
+    if executor == "dask" and scheduler is not None:  # at once, before any other work
+        check_scheduler(scheduler)
     tasks = build_tasks(config)
     preflight(tasks)
     if store is not None:

@@ -148,3 +148,17 @@ def test_sum_normal_objective_is_the_total_normal_force(form, backend, random_fc
     for sol in sols:
         assert sol.found, sol.message
         assert sol.objective == pytest.approx(sol.total_normal_force, rel=1e-12)
+
+
+@pytest.mark.parametrize("backend", ["clarabel", "cvxpy"])
+def test_tiny_spin_scale_is_an_input_error_not_a_false_unbalanceable(backend, antipodal):
+    # spin_scale 1e-10 on a unit grasp weights f_s by 1e20 in P: Clarabel called the
+    # balanceable twist below "PrimalInfeasible", i.e. found=False, status unbalanceable.
+    grasp = antipodal(gb.SoftFinger(0.5, 0.2, "elliptical"))
+    w = np.array([0.0, 0.0, 1.0, 0.1, 0.0, 0.0])
+    assert gb.solve(grasp, w, "socp", backend, objective="sum_normal").found
+    with pytest.raises(gb.InputError, match=r"spin_scale .* length scale"):
+        gb.compile(grasp, "socp", backend, objective="norm2", spin_scale=1e-10)
+    sol = gb.solve(grasp, w, "socp", backend, objective="norm2", spin_scale=1e-6)
+    assert sol.found, sol.message
+    assert sol.objective == pytest.approx(objective_value(sol.forces, "norm2", 1e-6), rel=1e-9)

@@ -57,3 +57,11 @@ def test_cli_lists_every_backend_with_its_solvers(capsys):
             assert (form, backend) in lines
     assert all(name in lines[("socp", "cvxpy")] for name in CONIC)
     assert "max_normal" in lines[("primal_lp", "highs")]
+
+
+@pytest.mark.parametrize("form,backend,key", [("socp", "cvxpy", "solver_options"),
+                                              ("qp", "qpsolvers", "solver_options"),
+                                              ("qp", "osqp", "settings")])
+def test_solver_options_that_are_not_a_dict_are_an_input_error(mixed_case, form, backend, key):
+    with pytest.raises(gb.InputError, match=f"{key} must be a dict"):
+        gb.compile(mixed_case[0], form, backend, **{key: 5})

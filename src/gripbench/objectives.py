@@ -26,6 +26,7 @@ from .validation import as_scalar
 
 __all__ = [
     "OBJECTIVES",
+    "SPIN_SCALE_FLOOR",
     "check_spin_scale",
     "force_weights",
     "objective_value",
@@ -36,9 +37,27 @@ OBJECTIVES = ("sum_normal", "max_normal", "norm2")
 """Every objective gripbench knows, in the order tables list them."""
 
 
-def check_spin_scale(spin_scale: float) -> float:
-    """``spin_scale`` as a positive finite float, or an :class:`InputError`."""
-    return as_scalar(spin_scale, "spin_scale", lower=0.0)
+SPIN_SCALE_FLOOR = 1e-6
+"""Smallest ``spin_scale`` accepted for ``norm2``, relative to the grasp's length scale.
+
+Below it the spin weight ``1 / spin_scale`` makes the quadratic term so ill-conditioned
+that the conic solvers report a balanceable wrench as infeasible (at 1e-10 on a unit grasp).
+"""
+
+
+def check_spin_scale(spin_scale: float, length_scale: float | None = None) -> float:
+    """``spin_scale`` as a positive finite float, or an :class:`InputError`.
+
+    With ``length_scale`` (the grasp's, for ``norm2``) it must also be at least
+    :data:`SPIN_SCALE_FLOOR` times it.
+    """
+    value = as_scalar(spin_scale, "spin_scale", lower=0.0)
+    if length_scale is not None and value < SPIN_SCALE_FLOOR * length_scale:
+        raise InputError(
+            f"spin_scale {value:g} is below {SPIN_SCALE_FLOOR:g} of the grasp's length scale "
+            f"{length_scale:g}: the norm2 problem would be too ill-conditioned to solve"
+        )
+    return value
 
 
 def force_weights(spin_scale: float = 1.0) -> np.ndarray:

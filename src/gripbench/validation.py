@@ -10,6 +10,7 @@ from .errors import InputError
 
 __all__ = [
     "as_finite_array",
+    "as_option_dict",
     "as_scalar",
     "as_unit_vector",
     "as_wrench",
@@ -70,6 +71,15 @@ def as_scalar(
     if upper is not None and val > upper:
         raise InputError(f"{name} must be <= {upper:g}, got {val:g}")
     return val
+
+
+def as_option_dict(value: Any, name: str) -> dict:
+    """Return a backend's options as a dict (None is empty); anything else is an InputError."""
+    if value is None:
+        return {}
+    if not isinstance(value, dict):
+        raise InputError(f"{name} must be a dict, got {value!r}")
+    return value
 
 
 def as_unit_vector(value: Any, name: str, tol: float = UNIT_TOL) -> np.ndarray:

@@ -204,8 +204,9 @@ class CompiledProblem(metaclass=_TimedBuild):
         self.objective = require_objective(
             self.formulation, self.backend, self.objectives, objective
         )
-        self.spin_scale = check_spin_scale(spin_scale)
-        if self.objective == "norm2":  # the backends' own value is quadratic in the wrench
+        norm2 = self.objective == "norm2"
+        self.spin_scale = check_spin_scale(spin_scale, self.length_scale if norm2 else None)
+        if norm2:  # the backends' own value is quadratic in the wrench
             self.scaled_extras = {**type(self).scaled_extras, "backend_objective": 2}
 
     @property

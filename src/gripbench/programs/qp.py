@@ -26,6 +26,7 @@ import qpsolvers
 from ..errors import SolverNotFoundError
 from ..grasp import Grasp
 from ..solution import Status
+from ..validation import as_option_dict
 from ..verify import Tolerances
 from .base import RawResult
 from .qp_model import NormQPBackend, centroid_shift, unreachable_result
@@ -138,7 +139,8 @@ class MinNormQP(NormQPBackend):
                 f"{', '.join(sorted(available))}"
             )
         self.qp_solver = solver
-        self.options = {**default_solver_options(solver), **(solver_options or {})}
+        options = as_option_dict(solver_options, "solver_options")
+        self.options = {**default_solver_options(solver), **options}
         self._build_qp(objective, spin_scale)
         self._q = np.zeros(self.qp.n)
         self._h = np.zeros(self.qp.n_cone)

@@ -24,6 +24,7 @@ import scipy.sparse as sp
 
 from ..grasp import Grasp
 from ..solution import Status
+from ..validation import as_option_dict
 from ..verify import Tolerances
 from .base import RawResult
 from .qp_model import NormQPBackend, unreachable_result
@@ -98,7 +99,7 @@ class KeptOSQP(NormQPBackend):
         rows = self.qp.n_equilibrium
         self._l = np.r_[np.zeros(rows), np.full(self.qp.n_cone, -np.inf)]
         self._u = np.zeros(A.shape[0])
-        self.settings = {**default_settings(), **(settings or {})}
+        self.settings = {**default_settings(), **as_option_dict(settings, "settings")}
         self._solve_kwargs = {"raise_error": False} if _MAJOR >= 1 else {}
         self._osqp = osqp.OSQP()
         self._osqp.setup(

@@ -21,6 +21,7 @@ from ..errors import InputError, SolverNotFoundError
 from ..grasp import Grasp
 from ..objectives import OBJECTIVES
 from ..solution import Status
+from ..validation import as_option_dict
 from ..verify import Tolerances
 from .base import CompiledProblem, RawResult
 from .socp_model import SOCPModel, build_socp_model
@@ -121,7 +122,8 @@ class CvxpySOCP(CompiledProblem):
         self.conic_solver = name
         self._set_objective(objective, spin_scale)
         self.model: SOCPModel = build_socp_model(grasp)
-        self.solver_options = {**default_solver_options(name), **(solver_options or {})}
+        options = as_option_dict(solver_options, "solver_options")
+        self.solver_options = {**default_solver_options(name), **options}
         goal = exact_objective(self.model, self.objective, self.spin_scale)
         n = self.model.n_vars
         xw = cp.Variable(goal.n_vars, name="x")

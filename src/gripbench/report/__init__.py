@@ -60,23 +60,45 @@ __all__ = [
 ]
 
 
+def _compact(value: Any) -> str:
+    return json.dumps(value, sort_keys=True, separators=(", ", ": "))
+
+
+def _what_ran(name: str, config: Any) -> list[str]:
+    """One line per study (one per sweep for the sweeps) saying what it ran."""
+    if name == "sweeps" and isinstance(config, dict) and "sweeps" in config:
+        lines = []
+        for sw in config["sweeps"]:
+            scen = "; ".join(f"{s.get('name')} " + _compact(
+                {k: v for k, v in s.items() if k != "name"}) for s in sw.get("scenarios", []))
+            lines.append(f"- `sweeps` / `{sw.get('label')}`: {scen}; models "
+                         f"{sw.get('models') or 'all'}; J {sw.get('J')}; K {sw.get('K')}; "
+                         f"methods {', '.join(sw.get('methods', []))}; modes "
+                         f"{', '.join(sw.get('modes', []))}"
+                         + ("" if sw.get("timing", True) else " (accuracy only, not timed)"))
+        return lines
+    return [f"- `{name}`: {_compact(config)}"]
+
+
 def _header(manifest: dict[str, Any], seconds: float, source: str) -> str:
     env = manifest.get("environment", {})
     info = {k: env.get(k) for k in ("date", "cpu", "platform", "python", "git_commit")}
     info.update(env.get("versions", {}))
     head = pd.DataFrame({"": list(info), "value": [str(v) for v in info.values()]})
-    runs = []
+    runs, ran = [], []
     for name, entry in manifest.get("studies", {}).items():
-        wall = entry.get("wall_time_s")
-        runs.append({"study": name, "wall_time_s": wall,
-                     "config": json.dumps(entry.get("config"), sort_keys=True)[:160]})
+        runs.append({"study": name, "wall_time_s": entry.get("wall_time_s"),
+                     "cpu_time_s": entry.get("cpu_time_s")})
+        ran += _what_ran(name, entry.get("config"))
     parts = ["# gripbench benchmark report" + (" (quick)" if manifest.get("quick") else ""),
              "", f"Rendered in {seconds:.1f} s from the stored tables of {source} "
              f"([{MANIFEST}]({MANIFEST}) holds the full configuration).", "",
              title("Environment"), markdown_table(head)]
     if runs:
-        parts += ["", title("Studies: wall time (s) and configuration"),
-                  markdown_table(pd.DataFrame(runs), ".1f")]
+        total = pd.DataFrame(runs)
+        parts += ["", title("Studies: wall time and CPU time (s) of each run"),
+                  markdown_table(total, ".1f"), "", "What each study ran (its configuration):",
+                  "", *ran]
     return "\n".join(parts)
 
 

@@ -83,7 +83,7 @@ def default_sweeps(quick: bool = False) -> list[SweepConfig]:
     ``J`` in {4, 8, 10}, ``K`` in {1, 2}; a few small random grasps in both modes.
     """
     no_qp = tuple(m for m in all_methods() if m.formulation != "qp")
-    disagree = parse_methods(["primal_lp/highs", "polar_lp/highs", "socp/clarabel"])
+    disagree = parse_methods(["polar_lp/highs", "socp/clarabel"])
     both = ("single", "batch")
     if quick:
         return [

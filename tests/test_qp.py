@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import cvxpy as cp
 import numpy as np
 import pytest
@@ -172,3 +175,17 @@ def test_kept_osqp_iteration_limit_is_not_found(flask):
                    settings={"max_iter": 3})
     assert not sol.found and sol.status is gb.Status.SOLVER_FAILED
     assert sol.forces is None
+
+
+def test_highs_via_qpsolvers_prints_nothing():
+    # HiGHS prints a banner on the first Highs() of a process; via qpsolvers it reached the
+    # user's stdout (e.g. in the middle of `gripbench matrix` output). A fresh process.
+    code = (
+        "import gripbench as gb\n"
+        "g = gb.Grasp.from_arrays([(-1, 0, 0), (1, 0, 0)], [(1, 0, 0), (-1, 0, 0)],\n"
+        "                         gb.HardFinger(0.5), tangents=[(0, 0, 1)] * 2)\n"
+        "assert gb.solve(g, [0, 0, 1.0, 0, 0, 0], 'qp', 'qpsolvers', solver='highs').found\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert out.stdout == ""

@@ -139,6 +139,10 @@ class MinNormQP(NormQPBackend):
                 f"{', '.join(sorted(available))}"
             )
         self.qp_solver = solver
+        if solver == "highs":  # its banner goes to stdout on the process's first Highs()
+            from ._highs import _new_highs
+
+            _new_highs()
         options = as_option_dict(solver_options, "solver_options")
         self.options = {**default_solver_options(solver), **options}
         self._build_qp(objective, spin_scale)

@@ -365,6 +365,9 @@ class CompiledProblem(metaclass=_TimedBuild):
         solvers = raw.solvers or [None] * n
         lam = raw.coefficients
         has, times, unit = raw.has_forces.tolist(), backend.tolist(), units.tolist()
+        with np.errstate(over="ignore", invalid="ignore"):  # rows without forces may be nan
+            forces_all = raw.forces * units[:, None, None]  # back to the caller's units
+            lam_all = None if lam is None else lam * units[:, None]
         verdicts: list = [None] * n
         if check is not None:
             verdicts = list(zip(check.ok.tolist(), check.total_normal_force.tolist(),
@@ -372,13 +375,13 @@ class CompiledProblem(metaclass=_TimedBuild):
         sols = [
             self._solution(
                 verdicts[i], unit[i], status=raw.status[i], backend_status=raw.backend_status[i],
-                forces=raw.forces[i] if has[i] else None,
-                coefficients=None if lam is None else lam[i], iterations=iterations[i],
-                message=messages[i], extras=extras[i], backend_time=times[i],
-                verification_time=verification, batch_size=n,
+                forces=forces_all[i] if has[i] else None,
+                coefficients=None if lam_all is None else lam_all[i],
+                iterations=iterations[i], message=messages[i], extras=extras[i],
+                backend_time=times[i], verification_time=verification, batch_size=n,
                 reasons=None if check is None else functools.partial(self.verifier.reasons,
                                                                       check, i),
-                solver=solvers[i],
+                solver=solvers[i], scaled=True,
             )
             for i in range(n)
         ]
@@ -405,6 +408,7 @@ class CompiledProblem(metaclass=_TimedBuild):
         batch_size: int,
         reasons: Callable[[], tuple[str, ...]] | None = None,
         solver: str | None = None,
+        scaled: bool = False,
     ) -> Solution:
         """Build a Solution (made only here): found only if the backend succeeded and passed.
 
@@ -412,7 +416,8 @@ class CompiledProblem(metaclass=_TimedBuild):
         (None when there are none to check), ``reasons`` says why they were rejected;
         ``solver`` replaces the problem's solver name (a fallback solver). The backend
         worked on the wrench divided by ``unit``: forces, coefficients, the total normal
-        force and the homogeneous extras are scaled back to the caller's units.
+        force and the homogeneous extras are scaled back to the caller's units (``scaled``:
+        the caller has already multiplied forces and coefficients by ``unit``).
         """
         extras["batch_size"] = batch_size
         solver = solver or self.solver
@@ -424,9 +429,9 @@ class CompiledProblem(metaclass=_TimedBuild):
                     for _ in range(degree):  # float products overflow to inf, honestly
                         value *= unit
                     extras[key] = value
-            if forces is not None:
+            if forces is not None and not scaled:
                 forces = forces * unit
-            if coefficients is not None:
+            if coefficients is not None and not scaled:
                 coefficients = np.asarray(coefficients) * unit
         if status is Status.OPTIMAL and forces is not None and verdict is not None:
             ok, total, residual, cone = verdict

@@ -24,7 +24,6 @@ is the interior-point part of it (also per wrench).
 from __future__ import annotations
 
 import time
-from typing import Any
 
 import numpy as np
 
@@ -36,7 +35,6 @@ from ..verify import Tolerances
 from ._batch_ipm import (
     IPM_OPTIMAL,
     IPM_UNBALANCEABLE,
-    BatchResult,
     conic_data,
     solve_conic_batch,
 )
@@ -128,11 +126,12 @@ class BatchSOCP(CompiledProblem):
         backend_status = ["optimal" if c == IPM_OPTIMAL else "infeasible" for c in codes]
         messages = ["" if c == IPM_OPTIMAL else _UNBALANCEABLE for c in codes]
         solvers: list[str | None] = [None] * n
-        extras = []
-        for i in range(n):
-            ex = _certificate(res, i)
-            ex.update(backend_solve_time=ipm_each, fallback=False)
-            extras.append(ex)
+        extras = [
+            {"primal_residual": p, "dual_residual": d, "gap": g, "objective": o,
+             "backend_solve_time": ipm_each, "fallback": False}
+            for p, d, g, o in zip(res.primal_residual.tolist(), res.dual_residual.tolist(),
+                                  res.gap.tolist(), res.objective.tolist())
+        ]
         retry = [i for i, c in enumerate(codes)
                  if c != IPM_UNBALANCEABLE and not (c == IPM_OPTIMAL and passed[i])]
         for i in retry:
@@ -161,13 +160,3 @@ class BatchSOCP(CompiledProblem):
 
 
 _UNBALANCEABLE = "the grasp cannot balance this wrench (Farkas certificate)"
-
-
-def _certificate(res: BatchResult, i: int) -> dict[str, Any]:
-    """Return the certificate numbers of wrench ``i`` as ``extras`` entries."""
-    return {
-        "primal_residual": float(res.primal_residual[i]),
-        "dual_residual": float(res.dual_residual[i]),
-        "gap": float(res.gap[i]),
-        "objective": float(res.objective[i]),
-    }

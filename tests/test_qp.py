@@ -42,6 +42,12 @@ def test_unknown_solver_lists_available(flask):
     assert isinstance(info.value, gb.UnknownNameError)
 
 
+def test_solver_names_are_case_insensitive_as_for_cvxpy(flask):
+    # socp/cvxpy took "clarabel" for CLARABEL; qp/qpsolvers refused "CLARABEL"
+    assert gb.compile(flask.grasp, "qp", solver="CLARABEL").solver == "clarabel"
+    assert gb.compile(flask.grasp, "socp", "cvxpy", solver="clarabel").solver == "clarabel"
+
+
 @pytest.mark.parametrize("solver", sorted(qpsolvers.available_solvers))
 def test_every_available_solver_finds_the_min_norm_point(flask, solver):
     # The Hessian is 2 I on the forces: the QP is strictly convex, its optimum unique, so

@@ -133,9 +133,11 @@ class MinNormQP(NormQPBackend):
     ) -> None:
         super().__init__(grasp, J=J, K=K, tolerances=tolerances)
         available = list(qpsolvers.available_solvers)
+        asked = solver
+        solver = solver.lower() if isinstance(solver, str) else solver  # as socp/cvxpy
         if solver not in available:
             raise SolverNotFoundError(
-                f"QP solver {solver!r} is not available; qpsolvers.available_solvers: "
+                f"QP solver {asked!r} is not available; qpsolvers.available_solvers: "
                 f"{', '.join(sorted(available))}"
             )
         self.qp_solver = solver

@@ -103,3 +103,16 @@ def test_report_section_and_finding_from_stored_tables(table, tmp_path):
     assert found.values["kept_osqp_speedup_single"] == 3.0
     best = table[(table["objective"] == "norm2") & (table["success"] == 1.0)].iloc[0]
     assert found.values["norm2_best_sgm_single_us"] == best["sgm_single_us"]
+
+
+@pytest.mark.parametrize("extra", [["--kept-osqp", "-3"], ["--J", "2"], ["--out-is-a-file"]])
+def test_matrix_cli_checks_its_arguments_before_any_work(tmp_path, capsys, extra):
+    # --kept-osqp -3 was silently ignored after the whole matrix ran; --out naming a file
+    # ended in a FileExistsError traceback; --J 2 left an empty output folder behind.
+    out = tmp_path / "m"
+    if extra == ["--out-is-a-file"]:
+        out.write_text("")
+        extra = []
+    assert main(["matrix", "--quick", "--out", str(out), *extra]) == 2
+    assert "gripbench: error:" in capsys.readouterr().err
+    assert not out.is_dir()  # nothing made

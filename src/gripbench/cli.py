@@ -239,8 +239,14 @@ def _cmd_flask(args: argparse.Namespace) -> int:
 def _cmd_matrix(args: argparse.Namespace) -> int:
     import pandas as pd
 
+    from .output_paths import check_writable_folder
     from .solver_matrix import kept_osqp_comparison, matrix_findings, write_solver_matrix
+    from .validation import check_resolution
 
+    check_resolution(args.J, args.K)  # before any work
+    if args.kept_osqp < 0:
+        raise GripbenchError(f"--kept-osqp must be >= 0, got {args.kept_osqp}")
+    check_writable_folder(args.out)
     path = write_solver_matrix(args.out, quick=args.quick, J=args.J, K=args.K)
     table = pd.read_csv(path)
     print(table.to_string(index=False))

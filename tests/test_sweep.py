@@ -173,3 +173,14 @@ def test_config_from_toml(tmp_path):
     assert len(build_tasks(config)) == 2  # random offers linear and elliptical
     with pytest.raises(gb.InputError, match="unknown sweep settings"):
         config_from_dict({"scenarios": ["flask"], "Jay": [4]})
+
+
+def test_a_method_with_another_objective_is_refused():
+    # primal_lp/highs with objective=max_normal ran, labelled "primal_lp/highs" like the
+    # default, its optimum column the total normal force against the sum_normal reference.
+    with pytest.raises(gb.InputError, match="gripbench matrix"):
+        config_from_dict({"scenarios": ["flask"], "methods": [
+            {"method": "primal_lp/highs", "objective": "max_normal"}]})
+    default = config_from_dict({"scenarios": ["flask"], "methods": [
+        {"method": "primal_lp/highs", "objective": "sum_normal"}, "qp/qpsolvers"]})
+    assert [m.label for m in default.methods] == ["primal_lp/highs", "qp/qpsolvers"]

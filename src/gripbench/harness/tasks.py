@@ -95,6 +95,7 @@ class Method:
                 f"{', '.join(_backends(formulation))}"
             )
         solver = parts[2] if len(parts) > 2 else ""
+        _check_objective(formulation, backend, options.get("objective"))
         return cls(formulation, backend, solver, tuple(sorted(options.items())))
 
     def compile(self, grasp: Grasp, J: int, K: int):
@@ -103,6 +104,26 @@ class Method:
         if self.solver:
             opts["solver"] = self.solver
         return _compile(grasp, self.formulation, self.backend, J=J, K=K, **opts)
+
+
+def _check_objective(formulation: str, backend: str, objective: Any) -> None:
+    """Refuse an objective other than the backend's default in a sweep method.
+
+    Rows carry the total normal force against the exact sum_normal optimum, and the label
+    does not name options: another objective would give rows indistinguishable from the
+    default's, with a meaningless linearization error.
+    """
+    if objective is None:
+        return
+    from ..programs import backend_class
+
+    default = backend_class(formulation, backend).objectives[0]
+    if objective != default:
+        raise InputError(
+            f"sweep methods use each backend's default objective ({formulation}/{backend}: "
+            f"{default!r}), got objective={objective!r}; `gripbench matrix` compares "
+            "objectives"
+        )
 
 
 def grasp_digest(grasp: Grasp) -> bytes:

@@ -70,14 +70,18 @@ def _sweep_command(out: Path, *executor: str) -> list[str]:
     return [sys.executable, "-m", "gripbench.cli", *SWEEP, "--out", str(out), *executor]
 
 
-def _default_sigint() -> None:
-    """In the child before ``exec``: SIGINT's default action, whatever the test runner's.
+# The interrupted command restores Python's Ctrl-C handler first: a test runner started in the
+# background of a non-interactive shell (``make test &``, nohup) ignores SIGINT, a child
+# inherits an ignored SIGINT across ``exec``, and the command would never see the signal and
+# run to its end (exit 0). (Not ``preexec_fn``: unsafe in this process, which has threads.)
+_WITH_CTRL_C = ("import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+                "from gripbench.cli import main; sys.exit(main())")
 
-    A runner started in the background of a non-interactive shell (``make test &``, nohup)
-    ignores SIGINT, and a child inherits an ignored SIGINT across ``exec``; the command
-    would then never see the signal and run to its end (exit 0).
-    """
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+def _interruptible(command: list[str]) -> list[str]:
+    """``command`` (``python -m gripbench.cli ...``) with SIGINT's handler restored first."""
+    assert command[1:3] == ["-m", "gripbench.cli"]
+    return [command[0], "-c", _WITH_CTRL_C, *command[3:]]
 
 
 def _interrupt_mid_way(
@@ -92,8 +96,8 @@ def _interrupt_mid_way(
     checks that no worker process outlives the command.
     """
     proc = subprocess.Popen(
-        command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True,
-        preexec_fn=_default_sigint, text=True,
+        _interruptible(command), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+        start_new_session=True, text=True,
     )
     try:
         store = ResultStore(out)

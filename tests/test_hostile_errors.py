@@ -84,13 +84,15 @@ def test_cvxpy_backend_exception_becomes_a_failed_solution(flask_grasp, monkeypa
 
 
 _QP_LOOP = """
-import sys, time
+import signal, sys, time
+signal.signal(signal.SIGINT, signal.default_int_handler)  # not inherited as ignored
 import numpy as np
 import gripbench as gb
 rng = np.random.default_rng(3)
 pos = rng.normal(size=(40, 3))
 pos /= np.linalg.norm(pos, axis=1, keepdims=True)
-prob = gb.compile(gb.Grasp.from_arrays(pos, -pos, gb.SoftFinger(0.3, 0.05)), "qp", J=32)
+prob = gb.compile(gb.Grasp.from_arrays(pos, -pos, gb.SoftFinger(0.3, 0.05)), "qp",
+                  solver="osqp", J=32)
 w = rng.normal(size=(50, 6))
 try:
     prob.solve(w[0])

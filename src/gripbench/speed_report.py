@@ -350,7 +350,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print()
         print(markdown_table(res.fits, ".2f"))
         if args.out is not None:
-            from .report.study import write_table
+            from .tables import write_table
 
             for name, frame in tables.items():
                 write_table(args.out, name, frame)

@@ -47,6 +47,7 @@ from typing import Any
 import pandas as pd
 
 from ..errors import GripbenchError
+from ..tables import read_table, write_table
 
 __all__ = [
     "MANIFEST",
@@ -72,8 +73,6 @@ PACKAGES = (
 )
 """Packages whose versions the manifest records."""
 
-PARQUET_ROWS = 200_000
-"""Tables with more rows than this are written as Parquet (when pyarrow is installed)."""
 
 
 class StudyConflictError(GripbenchError):
@@ -225,48 +224,6 @@ def _write_manifest(folder: Path, data: dict[str, Any]) -> None:
 
 
 # -- tables --------------------------------------------------------------------------------
-def _latex(frame: pd.DataFrame) -> str:
-    shown = frame.copy()
-    for col in shown.columns:
-        if pd.api.types.is_float_dtype(shown[col]):
-            shown[col] = shown[col].map(lambda v: "-" if pd.isna(v) else f"{v:.4g}")
-    styler = shown.style.hide(axis="index")
-    return styler.to_latex(hrules=True)  # booktabs rules: toprule, midrule, bottomrule
-
-
-def write_table(folder: str | Path, name: str, frame: pd.DataFrame) -> list[Path]:
-    """Write ``frame`` as ``<name>.csv`` (``.parquet`` when large) and ``<name>.tex``.
-
-    The LaTeX file (booktabs, through pandas' Styler) holds at most 2000 rows.
-    """
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = []
-    if len(frame) > PARQUET_ROWS and importlib.util.find_spec("pyarrow") is not None:
-        path = folder / f"{name}.parquet"
-        frame.to_parquet(path, index=False)
-    else:
-        path = folder / f"{name}.csv"
-        frame.to_csv(path, index=False)
-    paths.append(path)
-    if len(frame) <= 2000:
-        tex = folder / f"{name}.tex"
-        tex.write_text(_latex(frame))
-        paths.append(tex)
-    return paths
-
-
-def read_table(folder: str | Path, name: str) -> pd.DataFrame:
-    """Read a table written by :func:`write_table` (CSV or Parquet)."""
-    folder = Path(folder)
-    if (folder / f"{name}.parquet").exists():
-        return pd.read_parquet(folder / f"{name}.parquet")
-    path = folder / f"{name}.csv"
-    if not path.exists():
-        raise GripbenchError(f"table {name!r} is missing from {folder}")
-    return pd.read_csv(path, keep_default_na=True)
-
-
 def read_tables(folder: str | Path, study: str, manifest: dict[str, Any] | None = None
                 ) -> dict[str, pd.DataFrame] | None:
     """Read the stored tables of one study, or None when the study was not run there."""

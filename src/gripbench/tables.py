@@ -1,0 +1,61 @@
+"""Stored tables: each written as CSV (Parquet when large) with a LaTeX copy beside it.
+
+The studies of :mod:`gripbench.report` and the speed study's command line write their
+tables with :func:`write_table`; the renderer reads them back with :func:`read_table`.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import pandas as pd
+
+from .errors import GripbenchError
+
+__all__ = ["PARQUET_ROWS", "read_table", "write_table"]
+
+PARQUET_ROWS = 200_000
+"""Tables with more rows than this are written as Parquet (when pyarrow is installed)."""
+
+
+def _latex(frame: pd.DataFrame) -> str:
+    shown = frame.copy()
+    for col in shown.columns:
+        if pd.api.types.is_float_dtype(shown[col]):
+            shown[col] = shown[col].map(lambda v: "-" if pd.isna(v) else f"{v:.4g}")
+    styler = shown.style.hide(axis="index")
+    return styler.to_latex(hrules=True)  # booktabs rules: toprule, midrule, bottomrule
+
+
+def write_table(folder: str | Path, name: str, frame: pd.DataFrame) -> list[Path]:
+    """Write ``frame`` as ``<name>.csv`` (``.parquet`` when large) and ``<name>.tex``.
+
+    The LaTeX file (booktabs, through pandas' Styler) holds at most 2000 rows.
+    """
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    if len(frame) > PARQUET_ROWS and importlib.util.find_spec("pyarrow") is not None:
+        path = folder / f"{name}.parquet"
+        frame.to_parquet(path, index=False)
+    else:
+        path = folder / f"{name}.csv"
+        frame.to_csv(path, index=False)
+    paths.append(path)
+    if len(frame) <= 2000:
+        tex = folder / f"{name}.tex"
+        tex.write_text(_latex(frame))
+        paths.append(tex)
+    return paths
+
+
+def read_table(folder: str | Path, name: str) -> pd.DataFrame:
+    """Read a table written by :func:`write_table` (CSV or Parquet)."""
+    folder = Path(folder)
+    if (folder / f"{name}.parquet").exists():
+        return pd.read_parquet(folder / f"{name}.parquet")
+    path = folder / f"{name}.csv"
+    if not path.exists():
+        raise GripbenchError(f"table {name!r} is missing from {folder}")
+    return pd.read_csv(path, keep_default_na=True)

@@ -31,7 +31,6 @@ import math
 import time
 from abc import ABCMeta, abstractmethod
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
@@ -42,104 +41,11 @@ from ..objectives import check_spin_scale, objective_value, require_objective
 from ..solution import Solution, Status
 from ..validation import as_wrench, as_wrench_array, check_resolution
 from ..verify import BatchVerification, Tolerances, Verifier
+from .raw_result import RawBatch, RawResult
 
 __all__ = ["CompiledProblem", "RawBatch", "RawResult"]
 
 _NO_FORCES = "backend reported success but returned no forces"
-
-
-@dataclass
-class RawResult:
-    """What a backend produced for one wrench, before verification.
-
-    ``status`` is the backend's verdict mapped onto :class:`Status` (``OPTIMAL`` when the
-    backend claims success); ``forces`` may be None when nothing was found. ``solver``
-    names the numerical solver when it is not the problem's own (a fallback).
-    """
-
-    status: Status
-    backend_status: str
-    forces: np.ndarray | None = None
-    coefficients: np.ndarray | None = None
-    iterations: int | None = None
-    message: str = ""
-    extras: dict[str, Any] = field(default_factory=dict)
-    solver: str | None = None
-
-
-@dataclass
-class RawBatch:
-    """What a backend produced for ``n`` wrenches, before verification.
-
-    Attributes
-    ----------
-    status, backend_status : list
-        Per wrench, as in :class:`RawResult`.
-    forces : ndarray, shape (n, m, 4)
-        Forces per wrench; rows where ``has_forces`` is False are ignored.
-    has_forces : ndarray of bool, shape (n,)
-    coefficients : ndarray, shape (n, N), optional
-    iterations, messages, extras, solvers : list, optional
-        Per wrench (None: no iterations, empty messages, empty extras, the problem's
-        solver).
-    backend_time : ndarray, shape (n,), optional
-        Seconds per wrench when the backend measured them one by one; None when it solved
-        the batch at once (its time is then divided evenly).
-    """
-
-    status: list[Status]
-    backend_status: list[str]
-    forces: np.ndarray
-    has_forces: np.ndarray
-    coefficients: np.ndarray | None = None
-    iterations: list[int | None] | None = None
-    messages: list[str] | None = None
-    extras: list[dict[str, Any]] | None = None
-    solvers: list[str | None] | None = None
-    backend_time: np.ndarray | None = None
-
-    def row(self, i: int) -> RawResult:
-        """Wrench ``i`` as a single result."""
-        has = bool(self.has_forces[i])
-        return RawResult(
-            self.status[i], self.backend_status[i],
-            forces=self.forces[i] if has else None,
-            coefficients=None if self.coefficients is None or not has
-            else self.coefficients[i],
-            iterations=None if self.iterations is None else self.iterations[i],
-            message="" if self.messages is None else self.messages[i],
-            extras={} if self.extras is None else self.extras[i],
-            solver=None if self.solvers is None else self.solvers[i],
-        )
-
-    @classmethod
-    def from_results(
-        cls, results: list[RawResult], m: int, backend_time: np.ndarray | None = None
-    ) -> RawBatch:
-        """Stack per-wrench results (rows without forces or coefficients hold zeros)."""
-        n = len(results)
-        forces = np.zeros((n, m, 4))
-        has = np.zeros(n, dtype=bool)
-        width = next((len(r.coefficients) for r in results if r.coefficients is not None), 0)
-        coefficients = np.zeros((n, width)) if width else None
-        for i, r in enumerate(results):
-            if r.forces is not None:
-                forces[i] = np.asarray(r.forces, dtype=float).reshape(m, 4)
-                has[i] = True
-            if coefficients is not None and r.coefficients is not None:
-                coefficients[i] = r.coefficients
-        return cls(
-            status=[r.status for r in results],
-            backend_status=[r.backend_status for r in results],
-            forces=forces,
-            has_forces=has,
-            coefficients=coefficients,
-            iterations=[r.iterations for r in results],
-            messages=[r.message for r in results],
-            extras=[r.extras for r in results],
-            solvers=[r.solver for r in results],
-            backend_time=backend_time,
-        )
 
 
 class _TimedBuild(ABCMeta):

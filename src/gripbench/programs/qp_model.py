@@ -125,6 +125,8 @@ class LinearizedQP:
         of the solver, whose residual of an all-zero row would be the round-off of ``b``).
     row_scale : ndarray, shape (r,)
         ``1 / ||(shift G diag(unit))_r||`` of the kept rows.
+    dropped : ndarray of int
+        The other equilibrium rows (none for a grasp that reaches every direction).
     shift : ndarray, shape (6, 6)
     m : int
         Number of contacts.
@@ -139,6 +141,7 @@ class LinearizedQP:
     unit: np.ndarray
     rows: np.ndarray
     row_scale: np.ndarray
+    dropped: np.ndarray
     shift: np.ndarray
     m: int
     length_scale: float = 1.0
@@ -165,12 +168,11 @@ class LinearizedQP:
 
     def unreachable(self, w_ext: np.ndarray) -> bool:
         """Tell whether ``w_ext`` has a component in a row no contact force reaches."""
-        if len(self.rows) == 6:
+        if not len(self.dropped):
             return False
         b = self.shift @ np.asarray(w_ext, dtype=float)
-        dropped = np.setdiff1d(np.arange(6), self.rows)
-        return bool(np.abs(b[dropped]).max() > ZERO_ROW * max(np.abs(b).max(),
-                                                              self.length_scale))
+        return bool(np.abs(b[self.dropped]).max() > ZERO_ROW * max(np.abs(b).max(),
+                                                                   self.length_scale))
 
     def forces(self, x: np.ndarray) -> np.ndarray:
         """Return the contact forces (m, 4) of a solution ``x``."""
@@ -226,8 +228,9 @@ def linearized_norm2_qp(
     row_scale = 1.0 / scale[kept]
     A_eq = sp.csc_matrix(G[kept] * row_scale[:, None])
     P = sp.diags(2.0 * (units * weights) ** 2, format="csc")
-    return LinearizedQP(P, A_eq, A_cone, free_ix, units, kept, row_scale, shift, grasp.m,
-                        length_scale)
+    dropped = np.setdiff1d(np.arange(6), kept)
+    return LinearizedQP(P, A_eq, A_cone, free_ix, units, kept, row_scale, dropped, shift,
+                        grasp.m, length_scale)
 
 
 def _cone_size(model: ContactModel, J: int, K: int, n: int) -> np.ndarray:

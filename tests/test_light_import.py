@@ -20,7 +20,7 @@ from gripbench.programs import (
 )
 from gripbench.programs.base import CompiledProblem
 
-HEAVY = ("cvxpy", "clarabel", "highspy", "osqp", "qpsolvers")
+HEAVY = ("cvxpy", "clarabel", "highspy", "osqp", "qpsolvers", "numba")
 
 _BLOCKER = textwrap.dedent(
     """

@@ -327,6 +327,7 @@ def test_batch_and_single_verification_agree_with_a_contact_by_contact_reference
         one = verifier(w[None, :], forces[i][None], lam[i][None])  # a batch of one
         single_ok, total, single_res, single_cone = verifier.one(w, forces[i], lam[i])
         assert one.ok[0] == ok and single_ok == ok and verifier.accepts(w, forces[i], lam[i]) == ok
+        assert verifier.one_floats(w, forces[i], lam[i])[0] == ok  # the path without numba
         assert gb.verify_forces(grasp, w, forces[i], lam[i]).ok == ok
         assert verifier.one(w, forces[i])[0] == (residual <= tol.residual and cone <= tol.cone)
         for got in (batch.residual[i], one.residual[0], single_res):
@@ -340,6 +341,89 @@ def test_batch_and_single_verification_agree_with_a_contact_by_contact_reference
 
 
 NO_SPIN = [gb.SoftFinger(0.4, 0.0), gb.SoftFinger(0.4, 0.0, "elliptical")]
+
+
+def _hostile_forces(rng, grasp, n):
+    """Draw forces (n, m, 4) around the cones' boundaries and tolerances, some non-finite."""
+    m = grasp.m
+    forces = rng.normal(size=(n, m, 4))
+    forces[..., 0] = np.abs(forces[..., 0]) * rng.uniform(0.5, 3.0, size=(n, m))
+    # scale each contact to sit just inside / on / just outside its exact cone
+    for k in range(n):
+        for i, model in enumerate(grasp.models):
+            f = forces[k, i]
+            over = float(model.cone_violation(f))
+            if over > 0 and k % 3:
+                f[1:] *= (1.0 - rng.choice([1e-3, 1e-7, 0.0, -1e-7])) * \
+                    max(f[0] - 1e-12, 0.0) / max(f[0] + over, 1e-300)
+    forces[n - 1, 0, 2] = np.nan
+    forces[n - 2, m - 1, 0] = np.inf
+    forces[n - 3] = 0.0
+    return forces
+
+
+@pytest.mark.parametrize("kinds", [("frictionless",), ("hard",), ("linear",), ("elliptical",),
+                                   ("frictionless", "hard", "linear", "elliptical")],
+                         ids=lambda k: "-".join(k))
+@pytest.mark.parametrize("m", [3, 7, 20])
+def test_compiled_single_verification_equals_the_numpy_batch(kinds, m):
+    """Verifier.one (compiled) against Verifier.__call__ (numpy) on a batch of one, per wrench."""
+    rng = np.random.default_rng(m + 10 * len(kinds))
+    positions = rng.normal(size=(m, 3)) * 40.0
+    normals = rng.normal(size=(m, 3))
+    models = [gb.contact_models.model_from_dict(
+        {"type": k if k in ("frictionless", "hard") else f"soft-{k}",
+         "mu": float(rng.uniform(0.2, 0.9)), "mu_s": float(rng.uniform(0.0, 5.0)) * (j % 3 > 0)})
+        for j, k in enumerate(rng.choice(kinds, size=m))]
+    grasp = gb.Grasp.from_arrays(positions, normals / np.linalg.norm(normals, axis=1)[:, None],
+                                 models)
+    n = 60
+    forces = _hostile_forces(rng, grasp, n)
+    wrenches = -np.einsum("mij,nmj->ni", grasp.contact_matrix_stack, forces)
+    wrenches[~np.isfinite(wrenches)] = 1.0
+    wrenches[::4] += rng.normal(scale=10.0 ** rng.uniform(-9, -5), size=(15, 6))  # near tol
+    N = 5 * m
+    lam = np.abs(rng.normal(size=(n, N)))
+    lam[::5, 0] = -1e-8 * lam[::5].sum(axis=1) * rng.uniform(0.5, 2.0, size=12)
+    lam[7, 3] = np.nan
+    verifier = Verifier(grasp)
+    assert verifier.packed is not None
+    verdicts = []
+    for i in range(n):
+        for coefficients in (lam[i], None):
+            with np.errstate(invalid="ignore"):  # inf forces: the reference's nan products
+                ref = verifier(wrenches[i][None], forces[i][None],
+                               None if coefficients is None else coefficients[None])
+            ok, total, residual, cone = verifier.one(wrenches[i], forces[i], coefficients)
+            assert ok == bool(ref.ok[0])
+            verdicts.append(ok)
+            if np.isfinite(ref.residual[0]):
+                assert residual == pytest.approx(ref.residual[0], rel=1e-9, abs=1e-15)
+                assert cone == pytest.approx(ref.cone_violation[0], rel=1e-9, abs=1e-15)
+                assert total == pytest.approx(ref.total_normal_force[0], rel=1e-12, abs=1e-300)
+            else:
+                assert residual == cone == np.inf
+    assert any(verdicts) and not all(verdicts)
+
+
+def test_a_plugin_contact_model_is_verified_by_its_own_cone_on_floats():
+    class Stricter(gb.SoftFinger):  # a subclass: not one of the compiled models
+        def cone_violation(self, forces):
+            return super().cone_violation(forces) + 1.0
+
+        def cone_violation_of(self, f_n, f_o, f_t, f_s):
+            return super().cone_violation_of(f_n, f_o, f_t, f_s) + 1.0
+
+    flask = gb.scenarios.whirling_flask("linear")
+    grasp, w = flask.grasp, flask.trajectory(3)[1][1]
+    positions = [c.position for c in grasp.contacts]
+    normals = [c.normal for c in grasp.contacts]
+    strict = gb.Grasp.from_arrays(positions, normals, [Stricter(0.5, 0.2)] * grasp.m)
+    sol = gb.compile(grasp, "polar_lp", "fast", J=6, K=1).solve(w)
+    verifier = Verifier(strict)
+    assert verifier.packed is None and Verifier(grasp).packed is not None
+    assert Verifier(grasp).one(w, sol.forces)[0]
+    assert not verifier.one(w, sol.forces)[0]
 
 
 @pytest.mark.parametrize("model", [*_MIXED, *NO_SPIN], ids=lambda m: m.label)
@@ -398,3 +482,43 @@ def test_route_costs_table_says_which_route_auto_took_and_why_it_loses():
     np.testing.assert_allclose(table["auto_over_exact"],
                                table["auto_us"] / table[["socp_clarabel_us",
                                                          "socp_batch_us"]].min(axis=1))
+
+
+@pytest.mark.parametrize("kinds", [("frictionless", "hard"), ("hard",), ("linear",),
+                                   ("elliptical",), ("frictionless", "hard", "linear",
+                                                     "elliptical")],
+                         ids=lambda k: "-".join(k))
+def test_compiled_facet_lookup_equals_the_numpy_rule(random_fc_grasp, random_wrenches, kinds):
+    """fill_one (compiled) and solve_one (numpy) pick the same simplex, lambda and forces."""
+    grasp = random_fc_grasp(len(kinds), m=5, kinds=kinds)
+    fast = FastPolarLP(grasp, J=6, K=1, method="facets")
+    route, space = fast._route, fast.space
+    wrenches = random_wrenches(4, 80)
+    wrenches[40:] = wrenches[40] + 1e-3 * np.cumsum(wrenches[40:], axis=0)  # a trajectory
+    out = np.empty(route.out_width)
+    n = fast.n_prim
+    for w in wrenches:
+        want = route.solve_one(w * space.neg_inv_scale)
+        value = route.fill_one(w, out)
+        if want is None:
+            assert np.isnan(value)
+            continue
+        x, basis, ref_value = want
+        lam = np.zeros(n)
+        lam[basis] = x
+        assert value == pytest.approx(ref_value, rel=1e-12)
+        np.testing.assert_allclose(out[:n], lam, rtol=1e-12, atol=1e-14 * lam.sum())
+        np.testing.assert_allclose(out[n:], lam @ space.S_T, rtol=1e-10,
+                                   atol=1e-13 * lam.sum())
+    assert route._ints[3] == route._last  # both remember the same simplex
+
+
+def test_a_wrench_the_compiled_lookup_cannot_certify_takes_the_general_path(flask_case):
+    grasp, wrenches, primal = flask_case
+    fast = gb.compile(grasp, "polar_lp", "fast", J=10, K=1, method="facets")
+    fast._route.fill_one(wrenches[0], np.empty(fast._route.out_width))  # load the kernel
+    fast._route._floats[6:6 + 36 * fast.facets.n_simplices] *= -1.0  # x < 0: none holds z
+    assert np.isnan(fast._route.fill_one(wrenches[1], np.empty(fast._route.out_width)))
+    sols = [fast.solve(w) for w in wrenches[:5]]
+    assert_verified(grasp, wrenches[:5], sols)
+    np.testing.assert_allclose([s.total_normal_force for s in sols], primal[:5], rtol=1e-9)

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from .contact_models import ContactModel
+from .contact_models import ContactModel, Frictionless, HardFinger, SoftFinger
 from .errors import InputError
 from .grasp import Grasp
 from .validation import as_wrench, as_wrench_array
@@ -41,6 +41,32 @@ SCALAR_MAX_CONTACTS = 8
 """Up to this many contacts :meth:`Verifier.one` checks the cones one contact at a time on
 floats (:meth:`ContactModel.cone_violation_of`); beyond, with the models' array methods."""
 _TINY = 1e-300
+_NO_COEFFICIENTS = np.empty(0)
+_KERNEL: Any = None  # gripbench._verify_kernel once loaded; False when numba is missing
+
+
+def _kernel() -> Any:
+    """Return the compiled single-wrench verification module (imported on first use)."""
+    global _KERNEL
+    if _KERNEL is None:
+        try:
+            from . import _verify_kernel
+        except ImportError:  # numba missing: the float path of Verifier.one
+            _KERNEL = False
+        else:
+            _KERNEL = _verify_kernel
+    return _KERNEL
+
+
+def _model_code(model: ContactModel) -> tuple[float, float, float] | None:
+    """``(kind, mu, mu_s)`` of a built-in model for the compiled verification, else None."""
+    if type(model) is Frictionless:
+        return 0.0, 0.0, 0.0
+    if type(model) is HardFinger:
+        return 1.0, model.mu, 0.0
+    if type(model) is SoftFinger:
+        return (2.0 if model.model == "linear" else 3.0), model.mu, model.mu_s
+    return None  # a model of a plugin: its own cone_violation, on floats
 
 
 @dataclass(frozen=True)
@@ -261,6 +287,7 @@ class Verifier:
         agg[m + 4 :, 3] = 1.0
         self._aggregate = agg
         self._offset = np.array([0.0, 0.0, _TINY, _TINY])
+        self.packed = self._pack()
         self._map: np.ndarray | None = None
         if m <= BLOCK_MAX_CONTACTS:
             # [f (4m), w (6)] -> [F_i (3m), G f + w (6), w (6), f_s,i (m), sum f_n (1)]
@@ -278,6 +305,23 @@ class Verifier:
             S = np.zeros((4 * m + 13, n_norms))  # squares -> squared norms (total: no row)
             S[np.arange(4 * m + 12), group] = 1.0
             self._square_sums = S
+
+    def _pack(self) -> np.ndarray | None:
+        """Pack the grasp and tolerances for :mod:`gripbench._verify_kernel` (or return None).
+
+        None when a contact model is not one of the built-in ones (frictionless, hard
+        finger, soft finger): :meth:`one` then checks its cone with the model's own method.
+        """
+        codes = [_model_code(model) for model in self._models]
+        if any(code is None for code in codes):
+            return None
+        rows = np.zeros((self.m, 28))
+        for i, code in enumerate(codes):
+            rows[i, :3] = code
+            rows[i, 3] = self.radius[i]
+            rows[i, 4:] = self.stack[i].reshape(-1)
+        head = [self.tol.residual, self.tol.cone, self.tol.coefficient, float(self.m)]
+        return np.concatenate((head, rows.reshape(-1)))
 
     def _norms(
         self, wrenches: np.ndarray, flat: np.ndarray, forces: np.ndarray
@@ -336,11 +380,25 @@ class Verifier:
     ) -> tuple[bool, float, float, float]:
         """Return ``(ok, total_normal_force, residual, cone_violation)`` for one wrench (6,).
 
-        The criteria of :meth:`__call__` for a single wrench and its forces (m, 4) at a
-        small fixed cost: up to :data:`BLOCK_MAX_CONTACTS` contacts, one product with the
-        linear map of ``__init__`` gives every vector the residual needs, whose norms are
-        then taken on Python floats (:func:`math.hypot`); the cone violation is the
-        contact models' own, on floats up to :data:`SCALAR_MAX_CONTACTS` contacts. Beyond
+        The criteria of :meth:`__call__` for a single wrench and its forces (m, 4) in one
+        compiled call (:func:`gripbench._verify_kernel.verify_one`) when every contact model
+        is a built-in one; otherwise (or without numba) :meth:`one_floats`.
+        """
+        kernel = _kernel() if self.packed is not None else None
+        if not kernel:
+            return self.one_floats(w_ext, forces, coefficients)
+        lam = _NO_COEFFICIENTS if coefficients is None else _flat_floats(coefficients)
+        return kernel.verify_one(_flat_floats(w_ext), _flat_floats(forces), lam, self.packed)
+
+    def one_floats(
+        self, w_ext: np.ndarray, forces: np.ndarray, coefficients: np.ndarray | None = None
+    ) -> tuple[bool, float, float, float]:
+        """:meth:`one` without the compiled kernel: numpy for the map, floats for the rest.
+
+        Up to :data:`BLOCK_MAX_CONTACTS` contacts, one product with the linear map of
+        ``__init__`` gives every vector the residual needs, whose norms are then taken on
+        Python floats (:func:`math.hypot`); the cone violation is the contact models' own,
+        on floats up to :data:`SCALAR_MAX_CONTACTS` contacts. Beyond
         :data:`BLOCK_MAX_CONTACTS` it is ``__call__`` on a batch of one.
         """
         if self._map is None:
@@ -401,6 +459,13 @@ class Verifier:
         if min_coef < -tol.coefficient:
             reasons.append(f"negative coefficient {min_coef:.3g} (relative)")
         return tuple(reasons)
+
+
+def _flat_floats(values: np.ndarray) -> np.ndarray:
+    """``values`` as a C-contiguous 1-D float64 array (a view when it already is one)."""
+    if type(values) is np.ndarray and values.dtype == np.float64 and values.flags.c_contiguous:
+        return values.reshape(-1)
+    return np.ascontiguousarray(values, dtype=np.float64).reshape(-1)
 
 
 def verify_batch(

@@ -7,9 +7,15 @@ coefficients follow from the face's simplices, ``lambda_B = Ws_B^{-1} z``, takin
 whose ``lambda_B`` is non-negative (one always is; ties on ridges are harmless: every
 maximizing face is optimal). A wrench no simplex certifies (round-off on a ridge) runs the
 dual simplex from its face, then the fallback.
+
+One wrench at a time, :meth:`FacetRoute.fill_one` does the look-up, the coefficients and
+the forces in one compiled call (:mod:`._facet_kernel`); :meth:`FacetRoute.solve_one` is
+the same rule in numpy, its reference.
 """
 
 from __future__ import annotations
+
+from typing import Any
 
 import numpy as np
 
@@ -34,7 +40,30 @@ class FacetRoute:
         # per-simplex views, so that one wrench indexes Python lists, not arrays
         self._inverses = list(table.inverses)
         self._bases = list(table.bases)
-        self._last = 0  # the simplex of the previous single-wrench answer
+        self._last = 0  # the simplex of the previous single-wrench answer (numpy path)
+        self._kernel: Any = None  # ._facet_kernel, imported on the first fill_one
+        self._floats = self._ints = np.empty(0)  # the packed table, with the kernel
+        self.out_width = space.n_prim + space.S_T.shape[1]
+        """Length of :meth:`fill_one`'s output: coefficients (N), then forces (4m)."""
+
+    def fill_one(self, w: np.ndarray, out: np.ndarray) -> float:
+        """Answer one wrench ``w`` (6,, unscaled) in one compiled call; return its polar value.
+
+        ``out`` (:attr:`out_width`,) receives the coefficients and then the forces. NaN
+        when no simplex of the table certifies the wrench (``out`` is then undefined): the
+        caller takes the general path. The rule is :meth:`solve_one`'s, with its own memory
+        of the previous answer's simplex.
+        """
+        if self._kernel is None:
+            from . import _facet_kernel
+
+            t = self.table
+            self._kernel = _facet_kernel
+            self._floats, self._ints = _facet_kernel.pack_table(
+                self.space.neg_inv_scale, t.inverses, t.face_u, t.bases, t.members,
+                t.n_members)
+        return float(self._kernel.facet_one(w, self._floats, self._ints, self.space.S_T, X_TOL,
+                                            out))
 
     def solve_one(self, zs: np.ndarray) -> tuple[np.ndarray, np.ndarray, float] | None:
         """``(x, basis, polar value)`` certified for one scaled wrench (6,), or None.

@@ -53,7 +53,7 @@ from ..verify import Tolerances
 from ._active_set_route import ActiveSetRoute
 from ._facet_route import FacetRoute
 from ._polar_facets import FacetTable, QhullError, enumerate_facets
-from ._polar_space import FACET, FAILED, POOL, ROUTE_NAMES, PolarSpace
+from ._polar_space import FAILED, POOL, ROUTE_NAMES, PolarSpace
 from .base import CompiledProblem, RawBatch, RawResult
 
 __all__ = [
@@ -151,7 +151,6 @@ class FastPolarLP(CompiledProblem):
             self._route = FacetRoute(self.space, self.facets)
         else:
             self._route = ActiveSetRoute(self.space, capacity)
-        self._one_name = ROUTE_NAMES[FACET if self.facets is not None else POOL]
 
     # ------------------------------------------------------------------ set-up
     def _facet_table(self, method: str, qhull_options: str) -> FacetTable | None:
@@ -221,16 +220,27 @@ class FastPolarLP(CompiledProblem):
 
     # ------------------------------------------------------------------ backend hooks
     def _solve(self, w_ext: np.ndarray) -> RawResult:
-        zs = w_ext * self.space.neg_inv_scale
-        one = self._route.solve_one(zs)
-        if one is None:  # not certified by the table or the pool: the general path
-            return self._solve_batch(w_ext.reshape(1, 6)).row(0)
-        x, basis, value = one
-        lam = np.zeros(self.n_prim)
-        lam[basis] = x
-        extras = {"route": self._one_name, "pivots": 0, "polar_value": value}
-        return RawResult(Status.OPTIMAL, "optimal", forces=lam @ self.space.S_T,
-                         coefficients=lam, iterations=0, extras=extras)
+        route = self._route
+        if isinstance(route, FacetRoute):  # one compiled call: simplex, lambda, forces
+            out = np.empty(route.out_width)
+            value = route.fill_one(w_ext, out)
+            if value == value:
+                n = self.n_prim
+                return RawResult(Status.OPTIMAL, "optimal", forces=out[n:],
+                                 coefficients=out[:n], iterations=0,
+                                 extras={"route": "facets", "pivots": 0, "polar_value": value})
+        else:
+            one = route.solve_one(w_ext * self.space.neg_inv_scale)
+            if one is not None:
+                x, basis, value = one
+                lam = np.zeros(self.n_prim)
+                lam[basis] = x
+                return RawResult(Status.OPTIMAL, "optimal", forces=lam @ self.space.S_T,
+                                 coefficients=lam, iterations=0,
+                                 extras={"route": ROUTE_NAMES[POOL], "pivots": 0,
+                                         "polar_value": value})
+        # not certified by the table or the pool: the general path
+        return self._solve_batch(w_ext.reshape(1, 6)).row(0)
 
     def _solve_batch(self, wrenches: np.ndarray) -> RawBatch:
         n = len(wrenches)

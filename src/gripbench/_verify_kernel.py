@@ -1,0 +1,113 @@
+"""Compiled verification of one wrench's forces: the criteria of :class:`~.verify.Verifier`.
+
+:func:`verify_one` is the single-wrench verdict of :meth:`Verifier.one
+<gripbench.verify.Verifier.one>` in one compiled call (numba, cached on disk): equilibrium
+residual, exact cone membership of every contact and the coefficient criterion, computed
+contact by contact on the packed grasp data of :func:`pack_grasp`. The batch verification
+(:meth:`Verifier.__call__ <gripbench.verify.Verifier.__call__>`, numpy) is its reference in
+the tests. numba is imported here only; :mod:`gripbench.verify` imports this module on the
+first single-wrench verification.
+
+Packed layout (one float array): ``[residual tol, cone tol, coefficient tol, m]``, then per
+contact ``[kind, mu, mu_s, |p_i|, G_i (6 x 4, row-major)]`` (:data:`CONTACT_WIDTH` floats).
+Kinds: :data:`FRICTIONLESS`, :data:`HARD_FINGER`, :data:`SOFT_LINEAR`,
+:data:`SOFT_ELLIPTICAL`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = [
+    "CONTACT_WIDTH", "FRICTIONLESS", "HARD_FINGER", "HEADER", "SOFT_ELLIPTICAL", "SOFT_LINEAR",
+    "cone_violation_kernel", "verify_one",
+]
+
+FRICTIONLESS, HARD_FINGER, SOFT_LINEAR, SOFT_ELLIPTICAL = 0.0, 1.0, 2.0, 3.0
+HEADER = 4
+CONTACT_WIDTH = 28
+_TINY = 1e-300
+
+
+@njit(cache=True)
+def cone_violation_kernel(kind: float, mu: float, mu_s: float, f_n: float, f_o: float,
+                          f_t: float, f_s: float) -> float:
+    """Return the contact models' ``cone_violation`` of one finite force (>= 0)."""
+    if kind == FRICTIONLESS:
+        return max(-f_n, abs(f_o), abs(f_t), abs(f_s), 0.0)
+    tang = math.hypot(f_o, f_t) / mu
+    if kind == HARD_FINGER:
+        return max(tang - f_n, abs(f_s), 0.0)
+    spin = abs(f_s)
+    if mu_s > 0.0:
+        spin_term = spin / mu_s
+    else:  # no spin moment allowed: any spin is an outright violation
+        spin_term = math.inf if spin > 0.0 else 0.0
+    need = tang + spin_term if kind == SOFT_LINEAR else math.hypot(tang, spin_term)
+    return max(need - f_n, 0.0)
+
+
+@njit(cache=True)
+def verify_one(w: np.ndarray, f: np.ndarray, lam: np.ndarray,
+               packed: np.ndarray) -> tuple[bool, float, float, float]:
+    """``(ok, total_normal_force, residual, cone_violation)`` of forces ``f`` (4m,) for ``w`` (6,).
+
+    ``lam`` are the coefficients (an empty array: none to check); ``packed`` is
+    :func:`gripbench.verify.Verifier`'s packed grasp (see the module docstring). Non-finite
+    forces give ``(False, sum f_n, inf, inf)``.
+    """
+    m = int(packed[3])
+    total = 0.0
+    biggest = 0.0
+    finite = True
+    for j in range(4 * m):
+        v = f[j]
+        if not math.isfinite(v):
+            finite = False
+        if abs(v) > biggest:
+            biggest = abs(v)
+    for i in range(m):
+        total += f[4 * i]
+    if not finite:
+        return False, total, math.inf, math.inf
+    r = np.empty(6)
+    for k in range(6):
+        r[k] = w[k]
+    s_f = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) + _TINY
+    s_t = math.sqrt(w[3] * w[3] + w[4] * w[4] + w[5] * w[5]) + _TINY
+    worst = 0.0
+    for i in range(m):
+        base = HEADER + CONTACT_WIDTH * i
+        f_n, f_o, f_t, f_s = f[4 * i], f[4 * i + 1], f[4 * i + 2], f[4 * i + 3]
+        norm_f = 0.0
+        for k in range(6):
+            g = base + 4 + 4 * k
+            v = packed[g] * f_n + packed[g + 1] * f_o + packed[g + 2] * f_t + packed[g + 3] * f_s
+            r[k] += v
+            if k < 3:
+                norm_f += v * v
+        norm_f = math.sqrt(norm_f)
+        s_f += norm_f
+        s_t += packed[base + 3] * norm_f + abs(f_s)
+        viol = cone_violation_kernel(packed[base], packed[base + 1], packed[base + 2],
+                                     f_n, f_o, f_t, f_s)
+        if viol > worst:
+            worst = viol
+    res_f = math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]) / s_f
+    res_t = math.sqrt(r[3] * r[3] + r[4] * r[4] + r[5] * r[5]) / s_t
+    residual = max(res_f, res_t)
+    cone = worst / (max(abs(total), biggest) + _TINY)
+    ok = residual <= packed[0] and cone <= packed[1]
+    if ok and lam.size:
+        low, size = 0.0, 0.0
+        for v in lam:
+            if v != v:  # nan
+                return False, total, residual, cone
+            if v < low:
+                low = v
+            size += abs(v)
+        ok = low / (size + _TINY) >= -packed[2]
+    return ok, total, residual, cone

@@ -522,3 +522,34 @@ def test_a_wrench_the_compiled_lookup_cannot_certify_takes_the_general_path(flas
     sols = [fast.solve(w) for w in wrenches[:5]]
     assert_verified(grasp, wrenches[:5], sols)
     np.testing.assert_allclose([s.total_normal_force for s in sols], primal[:5], rtol=1e-9)
+
+
+def test_the_lean_single_path_gives_the_solution_of_the_general_path(flask_case, monkeypatch):
+    """solve() through _solve_flat and through _solve (the batch path): the same fields."""
+    grasp, wrenches, _ = flask_case
+    lean = gb.compile(grasp, "polar_lp", "fast", J=10, K=1)
+    general = gb.compile(grasp, "polar_lp", "fast", J=10, K=1)
+    monkeypatch.setattr(general, "_solve_flat", lambda w: None)
+    for w in [*wrenches[::37], 1e-200 * wrenches[3], 1e200 * wrenches[4]]:
+        a, b = lean.solve(w), general.solve(w)
+        assert a.found and b.found
+        for name in ("formulation", "backend", "solver", "status", "backend_status",
+                     "iterations", "message", "build_time"):
+            assert getattr(a, name) == getattr(b, name) or name == "build_time"
+        for name in ("total_normal_force", "objective"):
+            assert getattr(a, name) == pytest.approx(getattr(b, name), rel=1e-12)
+        np.testing.assert_allclose(a.forces, b.forces, rtol=1e-9, atol=1e-12 * np.abs(
+            b.forces).max())
+        np.testing.assert_allclose(a.coefficients, b.coefficients, rtol=1e-9,
+                                   atol=1e-12 * b.coefficients.max())
+        assert a.residual <= 1e-9 and a.cone_violation <= 1e-9
+        assert a.extras.keys() == b.extras.keys() >= {"route", "pivots", "polar_value",
+                                                      "batch_size", "wrench_scale"}
+        assert a.extras["polar_value"] == pytest.approx(b.extras["polar_value"], rel=1e-12)
+        assert a.extras["wrench_scale"] == b.extras["wrench_scale"]
+        assert a.solve_time >= a.backend_time + a.verification_time > 0
+    broken = gb.compile(grasp, "polar_lp", "fast", J=10, K=1)
+    broken.space.S_T *= 1.5  # the lean path's forces fail verification: the reasons
+    sol = broken.solve(wrenches[0])
+    assert sol.status is gb.Status.VERIFICATION_FAILED and "equilibrium residual" in sol.message
+    assert sol.extras["rejected_forces"].shape == (grasp.m, 4)

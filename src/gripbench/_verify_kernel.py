@@ -32,7 +32,7 @@ CONTACT_WIDTH = 28
 _TINY = 1e-300
 
 
-@njit(cache=True)
+@njit("f8(f8, f8, f8, f8, f8, f8, f8)", cache=True)
 def cone_violation_kernel(kind: float, mu: float, mu_s: float, f_n: float, f_o: float,
                           f_t: float, f_s: float) -> float:
     """Return the contact models' ``cone_violation`` of one finite force (>= 0)."""
@@ -50,7 +50,7 @@ def cone_violation_kernel(kind: float, mu: float, mu_s: float, f_n: float, f_o: 
     return max(need - f_n, 0.0)
 
 
-@njit(cache=True)
+@njit("Tuple((b1, f8, f8, f8))(f8[::1], f8[::1], f8[::1], f8[::1])", cache=True)
 def verify_one(w: np.ndarray, f: np.ndarray, lam: np.ndarray,
                packed: np.ndarray) -> tuple[bool, float, float, float]:
     """``(ok, total_normal_force, residual, cone_violation)`` of forces ``f`` (4m,) for ``w`` (6,).

@@ -288,6 +288,7 @@ class Verifier:
         self._aggregate = agg
         self._offset = np.array([0.0, 0.0, _TINY, _TINY])
         self.packed = self._pack()
+        self._compiled: Any = None  # the compiled verify_one once looked up; False: none
         self._map: np.ndarray | None = None
         if m <= BLOCK_MAX_CONTACTS:
             # [f (4m), w (6)] -> [F_i (3m), G f + w (6), w (6), f_s,i (m), sum f_n (1)]
@@ -384,11 +385,18 @@ class Verifier:
         compiled call (:func:`gripbench._verify_kernel.verify_one`) when every contact model
         is a built-in one; otherwise (or without numba) :meth:`one_floats`.
         """
-        kernel = _kernel() if self.packed is not None else None
-        if not kernel:
+        compiled = self._compiled
+        if compiled is None:
+            kernel = _kernel() if self.packed is not None else None
+            compiled = self._compiled = kernel.verify_one if kernel else False
+        if not compiled:
             return self.one_floats(w_ext, forces, coefficients)
-        lam = _NO_COEFFICIENTS if coefficients is None else _flat_floats(coefficients)
-        return kernel.verify_one(_flat_floats(w_ext), _flat_floats(forces), lam, self.packed)
+        lam = _NO_COEFFICIENTS if coefficients is None else coefficients
+        try:  # compiled for C-contiguous float64 arrays only
+            return compiled(w_ext, forces.reshape(-1), lam, self.packed)
+        except TypeError:
+            return compiled(_flat_floats(w_ext), _flat_floats(forces), _flat_floats(lam),
+                            self.packed)
 
     def one_floats(
         self, w_ext: np.ndarray, forces: np.ndarray, coefficients: np.ndarray | None = None

@@ -7,7 +7,8 @@ the tests): the simplex of the previous answer first (every table simplex is dua
 so ``x = Ws_B^{-1} z >= 0`` certifies it), else the best face's simplices; the certified
 ``x`` (clipped at zero), scattered into the coefficients, and the forces ``S^T lambda`` from
 the six basic columns. numba is imported here only; the facet route imports this module on
-its first single solve.
+its first single solve. The kernels are compiled for C-contiguous arrays of the packed
+dtypes only (explicit signatures), never again at run time.
 
 Packed layout. Floats (:func:`pack_table`): ``[-1 / row_scale (6), inverses (P x 36),
 face polar points (F x 6)]``. Integers: ``[P, F, k_max, last slot, bases (P x 6),
@@ -39,7 +40,7 @@ def pack_table(neg_inv_scale: np.ndarray, inverses: np.ndarray, face_u: np.ndarr
     return np.ascontiguousarray(floats, dtype=np.float64), ints
 
 
-@njit(cache=True)
+@njit("void(f8[::1], i8, f8[::1], f8[::1])", cache=True)
 def _solve_simplex(floats: np.ndarray, slot: int, z: np.ndarray, x: np.ndarray) -> None:
     """``x = Ws_B^{-1} z`` for simplex ``slot``."""
     base = 6 + 36 * slot
@@ -50,7 +51,7 @@ def _solve_simplex(floats: np.ndarray, slot: int, z: np.ndarray, x: np.ndarray) 
         x[i] = acc
 
 
-@njit(cache=True)
+@njit("UniTuple(f8, 2)(f8[::1])", cache=True)
 def _low_and_size(x: np.ndarray) -> tuple[float, float]:
     low, size = x[0], 0.0
     for v in x:
@@ -60,7 +61,7 @@ def _low_and_size(x: np.ndarray) -> tuple[float, float]:
     return low, size
 
 
-@njit(cache=True)
+@njit("f8(f8[::1], f8[::1], i8[::1], f8[:, ::1], f8, f8[::1])", cache=True)
 def facet_one(w: np.ndarray, floats: np.ndarray, ints: np.ndarray, S_T: np.ndarray,
               x_tol: float, out: np.ndarray) -> float:
     """Answer one wrench ``w`` (6,); return the polar value, NaN when no simplex certifies.

@@ -41,7 +41,7 @@ class FacetRoute:
         self._inverses = list(table.inverses)
         self._bases = list(table.bases)
         self._last = 0  # the simplex of the previous single-wrench answer (numpy path)
-        self._kernel: Any = None  # ._facet_kernel, imported on the first fill_one
+        self._kernel: Any = None  # ._facet_kernel.facet_one, imported on the first fill_one
         self._floats = self._ints = np.empty(0)  # the packed table, with the kernel
         self.out_width = space.n_prim + space.S_T.shape[1]
         """Length of :meth:`fill_one`'s output: coefficients (N), then forces (4m)."""
@@ -58,12 +58,11 @@ class FacetRoute:
             from . import _facet_kernel
 
             t = self.table
-            self._kernel = _facet_kernel
+            self._kernel = _facet_kernel.facet_one
             self._floats, self._ints = _facet_kernel.pack_table(
                 self.space.neg_inv_scale, t.inverses, t.face_u, t.bases, t.members,
                 t.n_members)
-        return float(self._kernel.facet_one(w, self._floats, self._ints, self.space.S_T, X_TOL,
-                                            out))
+        return self._kernel(w, self._floats, self._ints, self.space.S_T, X_TOL, out)
 
     def solve_one(self, zs: np.ndarray) -> tuple[np.ndarray, np.ndarray, float] | None:
         """``(x, basis, polar value)`` certified for one scaled wrench (6,), or None.

@@ -157,6 +157,17 @@ class CompiledProblem(metaclass=_TimedBuild):
     def _solve(self, w_ext: np.ndarray) -> RawResult:
         """Solve for one validated wrench (6,); must not raise on solver failure."""
 
+    def _solve_flat(self, w_ext: np.ndarray) -> tuple[np.ndarray, int, dict[str, Any]] | None:
+        """Answer one wrench on a lean path, ``(out, n_coefficients, extras)``, or return None.
+
+        A backend with a fast path for one wrench returns a fresh flat array ``out`` that
+        the caller then owns: its first ``n_coefficients`` entries are the coefficients (none
+        when 0), the rest the forces (4m,), for a backend status ``"optimal"`` and no
+        iterations. None (the default) sends the wrench to :meth:`_solve`. The forces are
+        verified like every other backend's.
+        """
+        return None
+
     def _solve_batch(self, wrenches: np.ndarray) -> RawBatch:
         """Solve for validated wrenches (n, 6); by default one :meth:`_solve` per row."""
         results, times = [], np.empty(len(wrenches))
@@ -199,6 +210,9 @@ class CompiledProblem(metaclass=_TimedBuild):
             unit, raw = 1.0, self._zero_result()
         else:
             w = w / unit
+            flat = self._solve_flat(w)
+            if flat is not None:
+                return self._solution_flat(w, unit, flat, start)
             raw = self._solve(w)
         backend_done = clock()
         status, forces, verdict, reasons = raw.status, None, None, None
@@ -218,6 +232,44 @@ class CompiledProblem(metaclass=_TimedBuild):
             verification_time=verified - backend_done, batch_size=1, reasons=reasons,
             solver=raw.solver,
         )
+        sol.solve_time = clock() - start
+        return sol
+
+    def _solution_flat(
+        self, w: np.ndarray, unit: float, flat: tuple[np.ndarray, int, dict[str, Any]],
+        start: float,
+    ) -> Solution:
+        """Verify and wrap the answer of :meth:`_solve_flat` for the wrench ``w`` (unit-free)."""
+        clock = time.perf_counter
+        backend_done = clock()
+        out, n, extras = flat
+        forces = out[n:].reshape(self._shape)
+        coefficients = out[:n] if n else None
+        verdict = self.verifier.one(w, forces, coefficients)
+        verified = clock()
+        ok, total, residual, cone = verdict
+        if ok and self.objective == "sum_normal":
+            if unit != 1.0:  # scaled back in place: forces and coefficients are views of out
+                out *= unit
+                total *= unit
+                self._scale_extras(extras, unit)
+            extras["batch_size"] = 1
+            sol = Solution(  # what _solution builds for it, without its general branches
+                formulation=self.formulation, backend=self.backend, solver=self.solver,
+                status=Status.OPTIMAL, backend_status="optimal", forces=forces,
+                coefficients=coefficients, total_normal_force=total, residual=residual,
+                cone_violation=cone, build_time=self.build_time,
+                backend_time=backend_done - start, verification_time=verified - backend_done,
+                iterations=0, extras=extras, objective=total)
+        else:
+            reasons = None if ok else functools.partial(self._reasons_one, w, forces,
+                                                         coefficients)
+            sol = self._solution(
+                verdict, unit, status=Status.OPTIMAL, backend_status="optimal", forces=forces,
+                coefficients=coefficients, iterations=0, message="", extras=extras,
+                backend_time=backend_done - start, verification_time=verified - backend_done,
+                batch_size=1, reasons=reasons,
+            )
         sol.solve_time = clock() - start
         return sol
 
@@ -297,6 +349,16 @@ class CompiledProblem(metaclass=_TimedBuild):
         return sols
 
     # ------------------------------------------------------------ the one builder
+    def _scale_extras(self, extras: dict[str, Any], unit: float) -> None:
+        """Scale the homogeneous extras (:attr:`scaled_extras`) back by ``unit``, in place."""
+        extras["wrench_scale"] = unit
+        for key, degree in self.scaled_extras.items():
+            value = extras.get(key)
+            if isinstance(value, float):
+                for _ in range(degree):  # float products overflow to inf, honestly
+                    value *= unit
+                extras[key] = value
+
     def _solution(
         self,
         verdict: tuple[bool, float, float, float] | None,
@@ -316,7 +378,10 @@ class CompiledProblem(metaclass=_TimedBuild):
         solver: str | None = None,
         scaled: bool = False,
     ) -> Solution:
-        """Build a Solution (made only here): found only if the backend succeeded and passed.
+        """Build a Solution: found only if the backend succeeded and passed verification.
+
+        Solutions are made here only, but for the verified answers of :meth:`_solve_flat`
+        (:meth:`_solution_flat` builds those itself, with the same fields).
 
         ``verdict`` is ``(ok, total_normal_force, residual, cone_violation)`` of the forces
         (None when there are none to check), ``reasons`` says why they were rejected;
@@ -328,13 +393,7 @@ class CompiledProblem(metaclass=_TimedBuild):
         extras["batch_size"] = batch_size
         solver = solver or self.solver
         if unit != 1.0:
-            extras["wrench_scale"] = unit
-            for key, degree in self.scaled_extras.items():
-                value = extras.get(key)
-                if isinstance(value, float):
-                    for _ in range(degree):  # float products overflow to inf, honestly
-                        value *= unit
-                    extras[key] = value
+            self._scale_extras(extras, unit)
             if forces is not None and not scaled:
                 forces = forces * unit
             if coefficients is not None and not scaled:

@@ -219,28 +219,28 @@ class FastPolarLP(CompiledProblem):
         }
 
     # ------------------------------------------------------------------ backend hooks
-    def _solve(self, w_ext: np.ndarray) -> RawResult:
+    def _solve_flat(self, w_ext: np.ndarray) -> tuple[np.ndarray, int, dict[str, Any]] | None:
         route = self._route
-        if isinstance(route, FacetRoute):  # one compiled call: simplex, lambda, forces
-            out = np.empty(route.out_width)
-            value = route.fill_one(w_ext, out)
-            if value == value:
-                n = self.n_prim
-                return RawResult(Status.OPTIMAL, "optimal", forces=out[n:],
-                                 coefficients=out[:n], iterations=0,
-                                 extras={"route": "facets", "pivots": 0, "polar_value": value})
-        else:
-            one = route.solve_one(w_ext * self.space.neg_inv_scale)
-            if one is not None:
-                x, basis, value = one
-                lam = np.zeros(self.n_prim)
-                lam[basis] = x
-                return RawResult(Status.OPTIMAL, "optimal", forces=lam @ self.space.S_T,
-                                 coefficients=lam, iterations=0,
-                                 extras={"route": ROUTE_NAMES[POOL], "pivots": 0,
-                                         "polar_value": value})
-        # not certified by the table or the pool: the general path
-        return self._solve_batch(w_ext.reshape(1, 6)).row(0)
+        if not isinstance(route, FacetRoute):
+            return None
+        out = np.empty(route.out_width)  # one compiled call: simplex, lambda, forces
+        value = route.fill_one(w_ext, out)
+        if value != value:  # NaN: no simplex of the table certifies it
+            return None
+        return out, self.n_prim, {"route": "facets", "pivots": 0, "polar_value": value}
+
+    def _solve(self, w_ext: np.ndarray) -> RawResult:
+        route = self._route  # the facet route's single path is _solve_flat
+        one = None if isinstance(route, FacetRoute) else route.solve_one(
+            w_ext * self.space.neg_inv_scale)
+        if one is None:  # not certified by the table or the pool: the general path
+            return self._solve_batch(w_ext.reshape(1, 6)).row(0)
+        x, basis, value = one
+        lam = np.zeros(self.n_prim)
+        lam[basis] = x
+        extras = {"route": ROUTE_NAMES[POOL], "pivots": 0, "polar_value": value}
+        return RawResult(Status.OPTIMAL, "optimal", forces=lam @ self.space.S_T,
+                         coefficients=lam, iterations=0, extras=extras)
 
     def _solve_batch(self, wrenches: np.ndarray) -> RawBatch:
         n = len(wrenches)

@@ -256,6 +256,50 @@ def test_dual_simplex_reaches_the_optimum_from_any_facet_with_either_rule(
             assert zs @ res.u == pytest.approx(ref, rel=1e-9)
 
 
+@pytest.mark.parametrize("kinds", [("frictionless", "hard"), ("hard",), ("linear",),
+                                   ("elliptical",), ("frictionless", "hard", "linear",
+                                                     "elliptical")],
+                         ids=lambda k: "-".join(k))
+def test_compiled_dual_simplex_equals_the_numpy_one(random_fc_grasp, random_wrenches, kinds):
+    """Same verdict and optimum from the same start (bases may differ on degenerate ties)."""
+    from gripbench.programs._simplex_kernel import dual_simplex_compiled
+
+    grasp = random_fc_grasp(7 + len(kinds), m=5, kinds=kinds)
+    fast = FastPolarLP(grasp, J=6, K=2, method="facets")
+    table, Ws = fast.facets, fast.Ws
+    rng = np.random.default_rng(len(kinds))
+    wrenches = random_wrenches(rng, 40)
+    wrenches[-1] = np.r_[0.0, 0.0, 0.0, 0.0, 0.0, 1.0] + 1e-9  # may be outside the cone
+    outcomes = set()
+    for w in wrenches:
+        zs = -w / fast.row_scale
+        slot = int(rng.integers(table.n_simplices))
+        for inverse in (table.inverses[slot], None):
+            for bland_after, limit in ((30, 200), (0, 200), (1000, 2)):
+                kw = {"max_pivots": limit, "bland_after": bland_after}
+                ref = dual_simplex(Ws, zs, table.bases[slot], inverse, **kw)
+                got = dual_simplex_compiled(Ws, zs, table.bases[slot], inverse, **kw)
+                assert got.optimal == ref.optimal and got.message == ref.message
+                outcomes.add(ref.message)
+                if ref.optimal:
+                    assert got.x.sum() == pytest.approx(ref.x.sum(), rel=1e-10)
+                    assert certify(Ws, got.x, got.u)
+                    np.testing.assert_allclose(got.inverse @ Ws[:, got.basis], np.eye(6),
+                                               atol=1e-9)
+                assert got.pivots <= limit
+    assert "" in outcomes and "pivot limit 2 reached" in outcomes
+
+
+def test_compiled_dual_simplex_reports_a_singular_start(square_grasp):
+    from gripbench.programs._simplex_kernel import dual_simplex_compiled
+
+    fast = gb.compile(square_grasp(SOFT), "polar_lp", "fast", J=6, K=1, method="facets")
+    basis = np.array([0, 0, 1, 2, 3, 4])  # a repeated column
+    for solver in (dual_simplex, dual_simplex_compiled):
+        res = solver(fast.Ws, -fast.Ws[:, :6].sum(axis=1), basis)
+        assert not res.optimal and res.message == "singular starting basis"
+
+
 def test_basis_from_vertex_and_infeasible_wrench(square_grasp):
     fast = gb.compile(square_grasp(SOFT), "polar_lp", "fast", J=6, K=1, method="facets")
     u = fast.facets.u[0]
@@ -266,6 +310,9 @@ def test_basis_from_vertex_and_infeasible_wrench(square_grasp):
     sub = fast.Ws[:, basis]
     res = dual_simplex(sub, -sub.sum(axis=1), np.arange(6))
     assert not res.optimal and "infeasible" in res.message
+    from gripbench.programs._simplex_kernel import dual_simplex_compiled
+
+    assert dual_simplex_compiled(sub, -sub.sum(axis=1), np.arange(6)).message == res.message
 
 
 _MIXED = [SOFT, gb.HardFinger(0.6), gb.SoftFinger(0.3, 0.1, "elliptical"), gb.Frictionless()]

@@ -3,17 +3,18 @@
 No enumeration. A pool of optimal bases grows as wrenches are solved: each wrench first
 tries the pool basis with the largest ``z^T u`` (and the bases tied with it, which share a
 degenerate vertex) and, when none has ``lambda_B >= 0``, runs a dense dual simplex
-(:mod:`._dual_simplex`) from it; a new basis is at once tried on all the later wrenches of
-the batch. Along a smooth trajectory the optimal face rarely changes, so most wrenches cost
-one 6 x 6 product. The pool persists across calls: the optimum never depends on the
-history, but on a degenerate face which optimal ``lambda`` comes back may.
+(:mod:`._dual_simplex`, compiled in :mod:`._simplex_kernel`) from it; a new basis is at
+once tried on all the later wrenches of the batch. Along a smooth trajectory the optimal
+face rarely changes, so most wrenches cost one 6 x 6 product. The pool persists across
+calls: the optimum never depends on the history, but on a degenerate face which optimal
+``lambda`` comes back may.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ._dual_simplex import X_TOL, dual_simplex
+from ._dual_simplex import X_TOL
 from ._polar_space import PIVOT, POOL, PolarSpace, RouteBatch, argmax_rows, score
 
 __all__ = ["TIE_TOL", "ActiveSetRoute", "BasisPool"]
@@ -105,8 +106,7 @@ class ActiveSetRoute:
                 rb.X[i], rb.bases[i], rb.U[i], ok[i] = x, p.bases[k], p.u[k], True
                 self._spread(k, later, Zs, rb, ok)
                 continue
-            res = dual_simplex(space.Ws, Zs[i], p.bases[k], p.inverses[k],
-                               max_pivots=space.max_pivots)
+            res = space.simplex(Zs[i], p.bases[k], p.inverses[k])
             if res.optimal:
                 rb.X[i], rb.bases[i], rb.U[i], ok[i] = res.x, res.basis, res.u, True
                 rb.code[i], rb.pivots[i] = PIVOT, res.pivots

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from ._dual_simplex import X_TOL, dual_simplex
+from ._dual_simplex import X_TOL
 from ._polar_facets import FacetTable
 from ._polar_space import FACET, PIVOT, PolarSpace, RouteBatch, argmax_rows, score
 
@@ -113,8 +113,7 @@ class FacetRoute:
         rb = RouteBatch.start(X, t.bases[slot], t.u[slot], FACET)
         space = self.space
         for i in np.flatnonzero(~ok).tolist():
-            res = dual_simplex(space.Ws, Zs[i], t.bases[slot[i]], t.inverses[slot[i]],
-                               max_pivots=space.max_pivots)
+            res = space.simplex(Zs[i], t.bases[slot[i]], t.inverses[slot[i]])
             if res.optimal:
                 rb.X[i], rb.bases[i], rb.U[i] = res.x, res.basis, res.u
                 rb.code[i], rb.pivots[i] = PIVOT, res.pivots

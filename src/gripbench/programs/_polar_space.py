@@ -12,12 +12,13 @@ face as a last resort.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from ..grasp import Linearization
 from ..solution import Status
-from ._dual_simplex import basis_from_vertex, dual_simplex
+from ._dual_simplex import SimplexResult, basis_from_vertex
 from ._highs import INF, HighsLP
 from .recovery import active_face, recover_nnls
 
@@ -138,6 +139,20 @@ class PolarSpace:
         self.active_tol = active_tol
         self.max_pivots = max_pivots
         self._highs: HighsLP | None = None
+        self._simplex: Any = None  # ._simplex_kernel.dual_simplex_compiled, on first use
+
+    def simplex(self, zs: np.ndarray, basis: np.ndarray,
+                inverse: np.ndarray | None = None) -> SimplexResult:
+        """Run the (compiled) dual simplex from a dual-feasible basis for one scaled wrench.
+
+        :func:`._simplex_kernel.dual_simplex_compiled`: the rules and result of
+        :func:`._dual_simplex.dual_simplex`, with this space's pivot limit.
+        """
+        if self._simplex is None:
+            from ._simplex_kernel import dual_simplex_compiled
+
+            self._simplex = dual_simplex_compiled
+        return self._simplex(self.Ws, zs, basis, inverse, max_pivots=self.max_pivots)
 
     def _highs_model(self) -> HighsLP:
         if self._highs is None:
@@ -157,7 +172,7 @@ class PolarSpace:
         u = lp.primal()
         basis = basis_from_vertex(self.Ws, u)
         if basis is not None:
-            res = dual_simplex(self.Ws, zs, basis, max_pivots=self.max_pivots)
+            res = self.simplex(zs, basis)
             if res.optimal:
                 return Fallback(HIGHS, iters + res.pivots, res.basis, res.inverse, res.x, res.u)
         face = active_face(self.Ws, u, self.active_tol)

@@ -11,6 +11,7 @@ from hypothesis.extra.numpy import arrays
 import gripbench as gb
 from gripbench.programs import default_backend, fast_polar
 from gripbench.programs._dual_simplex import basis_from_vertex, certify, dual_simplex
+from gripbench.programs._polar_space import PIVOT, POOL
 from gripbench.programs.fast_polar import ROUTE_NAMES, FastPolarLP
 from gripbench.verify import Verifier, verify_batch
 
@@ -518,9 +519,11 @@ def test_auto_builds_the_facet_table_within_its_predicted_budget():
 def test_route_costs_table_says_which_route_auto_took_and_why_it_loses():
     from gripbench.route_costs import ROUTE_COLUMNS, route_costs
 
-    table = route_costs(flask_grid=((4, 1), (10, 8)), fingers=(3,), n_wrenches=6, rounds=1,
+    table = route_costs(flask_grid=((4, 1), (10, 8)), fingers=(3,),
+                        random_cases=(("hard", 4, 6, 1),), n_wrenches=6, rounds=1,
                         facet_max=100)
-    assert list(table.columns) == list(ROUTE_COLUMNS) and len(table) == 3
+    assert list(table.columns) == list(ROUTE_COLUMNS) and len(table) == 4
+    assert list(table.model) == ["elliptical", "elliptical", "linear", "hard"]
     assert set(table["auto_route"]) <= {"facets", "active_set"}
     assert (table[["active_set_us", "auto_us", "socp_clarabel_us", "socp_batch_us"]] > 0).all(
         axis=None)
@@ -600,3 +603,43 @@ def test_the_lean_single_path_gives_the_solution_of_the_general_path(flask_case,
     sol = broken.solve(wrenches[0])
     assert sol.status is gb.Status.VERIFICATION_FAILED and "equilibrium residual" in sol.message
     assert sol.extras["rejected_forces"].shape == (grasp.m, 4)
+
+
+@pytest.mark.parametrize("model, m, J, K", [("elliptical", 6, 8, 2), ("hard", 5, 10, 1),
+                                            ("mixed", 6, 6, 2), ("linear", 4, 10, 1)])
+def test_compiled_active_set_pass_equals_the_numpy_loop(model, m, J, K):
+    """Solve (compiled misses) and solve_reference (numpy) from fresh pools: same answers."""
+    rng = np.random.default_rng(m * J)
+    grasp = gb.scenarios.random_grasp(m, rng, model=model)
+    wrenches, _ = gb.scenarios.random_wrenches(60, rng)
+    wrenches[30:] = wrenches[30] + 0.02 * np.cumsum(wrenches[30:], axis=0)  # a trajectory
+    Zs = wrenches / np.abs(wrenches).max(axis=1)[:, None]
+    routes = [FastPolarLP(grasp, J=J, K=K, method="active_set") for _ in range(2)]
+    Zs = Zs * routes[0].space.neg_inv_scale
+    got, ref = routes[0]._route.solve(Zs), routes[1]._route.solve_reference(Zs)
+    np.testing.assert_allclose(got.X.sum(axis=1), ref.X.sum(axis=1), rtol=1e-10)
+    np.testing.assert_allclose(np.einsum("ij,ij->i", Zs, got.U), got.X.sum(axis=1), rtol=1e-9)
+    assert (got.code == ref.code).mean() >= 0.9 and set(got.code) >= {POOL, PIVOT}
+    Ws = routes[0].Ws
+    for x, u in zip(got.X, got.U):
+        assert certify(Ws, x, u)
+    np.testing.assert_allclose(np.einsum("nij,nj->ni", Ws[:, got.bases].transpose(1, 0, 2),
+                                         got.X), Zs, atol=1e-10)
+    pool = routes[0]._route.pool
+    assert len(pool._known) == pool.size == len({tuple(k) for k in pool.keys[: pool.size]})
+    # the pool persists: the same wrenches again are all answered by it
+    again = routes[0]._route.solve(Zs)
+    assert set(again.code) == {POOL}
+
+
+def test_compiled_active_set_pass_hands_failed_simplices_to_the_fallback():
+    rng = np.random.default_rng(11)
+    grasp = gb.scenarios.random_grasp(6, rng, model="elliptical")
+    wrenches, _ = gb.scenarios.random_wrenches(40, rng)
+    primal, _ = optima(gb.compile(grasp, "primal_lp", J=8, K=2), wrenches)
+    fast = gb.compile(grasp, "polar_lp", "fast", J=8, K=2, method="active_set", max_pivots=1)
+    values, sols = optima(fast, wrenches)
+    np.testing.assert_allclose(values, primal, rtol=1e-9)
+    assert_verified(grasp, wrenches, sols)
+    routes = {s.extras["route"] for s in sols}
+    assert "highs" in routes and "active_set" in routes

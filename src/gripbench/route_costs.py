@@ -2,11 +2,17 @@
 
 :func:`route_costs` times ``solve_many`` (mode ``batch``) of ``polar_lp/fast`` with each
 route forced (``facets``, ``active_set``) and with ``auto``, next to the exact paths
-``socp/clarabel`` and ``socp/batch``, on the flask's ``J x K`` grid and on seeded random
-grasps, with the one timing method of :mod:`gripbench.harness.timing` (warm-up, rotating
-order, collector paused). It returns one row per case: the facet counts, the per-wrench
-medians (microseconds), the route ``auto`` chose, the ratio of ``auto`` to the fastest exact
-path, and, where ``auto`` is slower than an exact path, why (``note``). The numbers behind
+``socp/clarabel`` and ``socp/batch``, on the flask's ``J x K`` grid (a trajectory) and on
+seeded random grasps of every contact type (random wrenches), with the one timing method
+of :mod:`gripbench.harness.timing` (warm-up, rotating order, collector paused). Every
+round compiles every path afresh (``fresh=True``), so that a route that learns (the active
+set's basis pool) is timed from scratch, as a user's new problem runs, and the exact paths
+keep no state either; compiling (the facet table's build included) is not timed, for any
+path, and the build is recorded apart (``facet_build_s``).
+
+It returns one row per case: the facet counts, the per-wrench medians (microseconds), the
+route ``auto`` chose, the ratio of ``auto`` to the fastest exact path, and, where ``auto``
+is slower than an exact path, why (``note``). The numbers behind
 :data:`gripbench.programs.fast_polar.FACET_BUILD_COEF` come from this table's ``facet_build_s``.
 """
 
@@ -27,10 +33,10 @@ from .scenarios.flask import whirling_flask
 from .scenarios.random_grasps import random_grasp
 from .scenarios.random_grasps import random_wrenches as draw_wrenches
 
-__all__ = ["ROUTE_COLUMNS", "route_costs"]
+__all__ = ["RANDOM_CASES", "ROUTE_COLUMNS", "route_costs"]
 
 ROUTE_COLUMNS = (
-    "scenario", "m", "J", "K", "n_primitives", "n_faces", "n_simplices", "facet_build_s",
+    "scenario", "model", "m", "J", "K", "n_primitives", "n_faces", "n_simplices", "facet_build_s",
     "auto_route", "facets_us", "active_set_us", "auto_us", "socp_clarabel_us",
     "socp_batch_us", "auto_over_exact", "note",
 )
@@ -39,10 +45,19 @@ ROUTE_COLUMNS = (
 _EXACT = ("socp_clarabel_us", "socp_batch_us")
 
 
-def _case_row(scenario: str, grasp: Grasp, wrenches: np.ndarray, J: int, K: int,
+RANDOM_CASES: tuple[tuple[str, int, int, int], ...] = (
+    ("elliptical", 10, 8, 2), ("elliptical", 6, 8, 2), ("elliptical", 4, 10, 4),
+    ("hard", 10, 10, 1), ("mixed", 10, 8, 2),
+)
+"""Random grasps beyond the soft-linear ones of ``fingers``: ``(model, m, J, K)`` (the
+benchmark suites' soft-elliptical ten fingers at J = 8, K = 2 first)."""
+
+
+def _case_row(scenario: str, model: str, grasp: Grasp, wrenches: np.ndarray, J: int, K: int,
               facet_max: int, rounds: int) -> dict:
     n_prim = grasp.n_primitives(J, K)
-    row: dict = {"scenario": scenario, "m": grasp.m, "J": J, "K": K, "n_primitives": n_prim}
+    row: dict = {"scenario": scenario, "model": model, "m": grasp.m, "J": J, "K": K,
+                 "n_primitives": n_prim}
     methods = ["active_set", "auto"]
     note = ""
     if n_prim <= facet_max:
@@ -60,7 +75,7 @@ def _case_row(scenario: str, grasp: Grasp, wrenches: np.ndarray, J: int, K: int,
         compile_problem, grasp, "polar_lp", "fast", J=J, K=K, method=m)) for m in methods]
     paths += [TimedPath(f"socp-{b}", "batch", functools.partial(compile_problem, grasp, "socp", b))
               for b in ("clarabel", "batch")]
-    blocks = measure(paths, wrenches, rounds=rounds, warmup=min(len(wrenches), 20))
+    blocks = measure(paths, wrenches, rounds=rounds, warmup=min(len(wrenches), 20), fresh=True)
     for path in paths:
         times = np.concatenate([b.times for b in iter_path_blocks(blocks, path.name)])
         key = path.name.replace("fast-", "").replace("socp-", "socp_") + "_us"
@@ -80,6 +95,7 @@ def route_costs(
     flask_grid: Sequence[tuple[int, int]] = ((4, 1), (8, 1), (10, 1), (8, 2), (16, 1),
                                               (16, 2), (8, 4), (32, 1)),
     fingers: Sequence[int] = (3, 4, 6, 8, 10),
+    random_cases: Sequence[tuple[str, int, int, int]] = RANDOM_CASES,
     n_wrenches: int = 100,
     facet_max: int = 300,
     rounds: int = 2,
@@ -92,8 +108,12 @@ def route_costs(
     flask_grid : sequence of (J, K)
         Resolutions of the elliptical flask (its trajectory of ``n_wrenches`` points).
     fingers : sequence of int
-        Finger counts of the seeded random soft-finger grasps (``J = 10, K = 1``,
+        Finger counts of the seeded random soft-linear grasps (``J = 10, K = 1``,
         ``n_wrenches`` random wrenches each).
+    random_cases : sequence of (model, m, J, K)
+        Further seeded random grasps: contact model (``"linear"``, ``"elliptical"``,
+        ``"hard"`` or ``"mixed"``, see :func:`gripbench.scenarios.random_grasp`), fingers
+        and resolution.
     n_wrenches : int
     facet_max : int
         The forced facet route is built only up to this many primitive wrenches (beyond,
@@ -111,10 +131,13 @@ def route_costs(
     flask = whirling_flask("elliptical")
     _, trajectory = flask.trajectory(n_points=n_wrenches)
     for J, K in flask_grid:
-        rows.append(_case_row("flask", flask.grasp, trajectory, J, K, facet_max, rounds))
+        rows.append(_case_row("flask", "elliptical", flask.grasp, trajectory, J, K, facet_max,
+                              rounds))
     rng = np.random.default_rng(seed)
-    for m in fingers:
-        grasp = random_grasp(m, rng)
+    cases = [("linear", m, 10, 1) for m in fingers] + [tuple(c) for c in random_cases]
+    for model, m, J, K in cases:
+        grasp = random_grasp(int(m), rng, model=str(model))
         wrenches, _ = draw_wrenches(n_wrenches, rng)
-        rows.append(_case_row("random", grasp, wrenches, 10, 1, facet_max, rounds))
+        rows.append(_case_row("random", str(model), grasp, wrenches, int(J), int(K),
+                              facet_max, rounds))
     return pd.DataFrame(rows, columns=list(ROUTE_COLUMNS))

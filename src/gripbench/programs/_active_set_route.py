@@ -12,6 +12,8 @@ calls: the optimum never depends on the history, but on a degenerate face which 
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from ._dual_simplex import X_TOL
@@ -29,6 +31,7 @@ class BasisPool:
     def __init__(self, capacity: int) -> None:
         self.capacity = capacity
         self.bases = np.zeros((capacity, 6), dtype=np.intp)
+        self.keys = np.zeros((capacity, 6), dtype=np.intp)  # each basis sorted
         self.inverses = np.zeros((capacity, 6, 6))
         self.u = np.zeros((capacity, 6))
         self.size = 0
@@ -36,16 +39,23 @@ class BasisPool:
 
     def add(self, basis: np.ndarray, inverse: np.ndarray, u: np.ndarray) -> int:
         """Add a basis (if new and there is room); returns its slot, or -1."""
-        key = np.sort(basis).tobytes()
+        sorted_basis = np.sort(basis)
+        key = sorted_basis.tobytes()
         if key in self._known:
             return self._known[key]
         if self.size >= self.capacity:
             return -1
         k = self.size
         self.bases[k], self.inverses[k], self.u[k] = basis, inverse, u
+        self.keys[k] = sorted_basis
         self._known[key] = k
         self.size += 1
         return k
+
+    def sync(self) -> None:
+        """Register the bases a compiled pass appended (slots up to :attr:`size`)."""
+        for k in range(len(self._known), self.size):
+            self._known[self.keys[k].tobytes()] = k
 
     def ties(self, zs: np.ndarray) -> tuple[int, np.ndarray, bool]:
         """Among the bases tied for the largest z^T u, one whose x is >= 0 if any.
@@ -73,6 +83,7 @@ class ActiveSetRoute:
     def __init__(self, space: PolarSpace, capacity: int) -> None:
         self.space = space
         self.pool = BasisPool(capacity)
+        self._serve: Any = None  # ._active_set_kernel.serve_misses, on the first miss
         z0 = space.Ws.sum(axis=1) + space.Ws[:, 0]  # one basis for an arbitrary direction
         found = space.fallback(z0).certified_basis()
         if found is not None:
@@ -89,7 +100,41 @@ class ActiveSetRoute:
         return np.maximum(x, 0.0), p.bases[slot], float(p.u[slot] @ zs)
 
     def solve(self, Zs: np.ndarray) -> RouteBatch:
-        """Certified answers for scaled wrenches (n, 6); the pool grows with the misses."""
+        """Certified answers for scaled wrenches (n, 6); the pool grows with the misses.
+
+        The misses of the pool look-up are served by one compiled pass
+        (:func:`._active_set_kernel.serve_misses`) with the rules of
+        :meth:`solve_reference`; only a wrench whose simplex fails comes back here, for the
+        HiGHS fallback.
+        """
+        p, space = self.pool, self.space
+        slot, X, ok = self._lookup(Zs)
+        rb = RouteBatch.start(np.ascontiguousarray(X), p.bases[slot], p.u[slot], POOL)
+        misses = np.flatnonzero(~ok)
+        if misses.size == 0:
+            return rb
+        if self._serve is None:
+            from ._active_set_kernel import serve_misses
+
+            self._serve = serve_misses
+        Zs = np.ascontiguousarray(Zs)
+        pos, state = 0, np.zeros(1, dtype=np.int64)
+        while pos < misses.size:
+            state[0] = p.size
+            pos = self._serve(space.Ws, Zs, misses, pos, ok, rb.X, rb.bases, rb.U, rb.code,
+                              rb.pivots, p.bases, p.keys, p.inverses, p.u, state,
+                              space.max_pivots,
+                              30, TIE_TOL, PIVOT)
+            p.size = int(state[0])
+            p.sync()
+            if pos < misses.size:  # its simplex failed (or the pool is empty): HiGHS
+                i = int(misses[pos])
+                self._fall_back(i, Zs[i], rb, int(rb.pivots[i]))
+                pos += 1
+        return rb
+
+    def solve_reference(self, Zs: np.ndarray) -> RouteBatch:
+        """:meth:`solve` in numpy, one miss at a time (its reference in the tests)."""
         p, space = self.pool, self.space
         slot, X, ok = self._lookup(Zs)
         rb = RouteBatch.start(X, p.bases[slot], p.u[slot], POOL)

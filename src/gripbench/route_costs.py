@@ -134,10 +134,10 @@ def route_costs(
         rows.append(_case_row("flask", "elliptical", flask.grasp, trajectory, J, K, facet_max,
                               rounds))
     rng = np.random.default_rng(seed)
-    cases = [("linear", m, 10, 1) for m in fingers] + [tuple(c) for c in random_cases]
+    cases: list[tuple[str, int, int, int]] = [("linear", m, 10, 1) for m in fingers]
+    cases += [(str(c[0]), int(c[1]), int(c[2]), int(c[3])) for c in random_cases]
     for model, m, J, K in cases:
-        grasp = random_grasp(int(m), rng, model=str(model))
+        grasp = random_grasp(m, rng, model=model)
         wrenches, _ = draw_wrenches(n_wrenches, rng)
-        rows.append(_case_row("random", str(model), grasp, wrenches, int(J), int(K),
-                              facet_max, rounds))
+        rows.append(_case_row("random", model, grasp, wrenches, J, K, facet_max, rounds))
     return pd.DataFrame(rows, columns=list(ROUTE_COLUMNS))

@@ -1,8 +1,12 @@
 """pytest-benchmark suite: qp / osqp (a kept, warm-started OSQP model) beside qp / qpsolvers.
 
 Besides the common build/solve pair, the flask (elliptical, J = 16, K = 4) is solved by both
-QP backends with OSQP, single (``solve`` per wrench) and batch (``solve_many``), in one group
-per mode so that pytest-benchmark prints them side by side.
+QP backends with OSQP at OSQP's own accuracy (eps 1e-3, polishing on; an answer that is not
+polished or fails the verification is solved again tighter, so every answer is verified),
+single (``solve`` per wrench) and batch (``solve_many``), in one group per mode and
+trajectory so that pytest-benchmark prints them side by side. Two trajectories: the
+300-point one (10 ms steps) and a 3000-point one (1 ms steps; its first 300 wrenches in
+full mode); the kept model's warm start is worth more the closer consecutive wrenches are.
 """
 
 from __future__ import annotations
@@ -14,16 +18,20 @@ import pytest
 
 import gripbench as gb
 from _bench_cases import full_mode, suite
+from gripbench.programs.qp_osqp import accuracy_settings
 from gripbench.scenarios import whirling_flask
 
 test_build, test_solve = suite("qp", "osqp")
 
+STEPS = {"10ms": 300, "1ms": 3000}
+"""Trajectory resolution (points over the flask's period of 3 s) by time step."""
 
-@pytest.fixture(scope="module")
+
+@pytest.fixture(scope="module", params=sorted(STEPS))
 def flask_wrenches(request):
     flask = whirling_flask("elliptical")
-    _, wrenches = flask.trajectory(100 if full_mode(request.config) else 3)
-    return flask.grasp, wrenches
+    _, wrenches = flask.trajectory(STEPS[request.param])
+    return request.param, flask.grasp, wrenches[:300 if full_mode(request.config) else 3]
 
 
 PAIRS = [(b, mode) for mode in ("single", "batch") for b in ("qpsolvers", "osqp")]
@@ -33,9 +41,12 @@ PAIRS = [(b, mode) for mode in ("single", "batch") for b in ("qpsolvers", "osqp"
 def test_qp_flask_elliptical_j16_k4(
     flask_wrenches, backend: str, mode: str, run_bench: Callable, benchmark: Any
 ) -> None:
-    grasp, wrenches = flask_wrenches
-    benchmark.group = f"qp/osqp flask-elliptical J16 K4 {mode}"
-    options = {"solver": "osqp"} if backend == "qpsolvers" else {}
+    step, grasp, wrenches = flask_wrenches
+    benchmark.group = f"qp/osqp flask-elliptical J16 K4 {step} steps {mode}"
+    if backend == "qpsolvers":
+        options: dict[str, Any] = {"solver": "osqp", "solver_options": accuracy_settings()}
+    else:
+        options = {"settings": accuracy_settings()}
     problem = gb.compile(grasp, "qp", backend, J=16, K=4, **options)
     if mode == "single":
         sols = run_bench(lambda: [problem.solve(w) for w in wrenches])

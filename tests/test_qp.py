@@ -12,7 +12,7 @@ import qpsolvers
 from scipy.optimize import nnls
 
 import gripbench as gb
-from gripbench.programs.qp_model import cone_facets
+from gripbench.programs.qp_model import TIGHT_EPS, cone_facets, eps_ladder
 
 
 @pytest.fixture(scope="module")
@@ -195,3 +195,37 @@ def test_highs_via_qpsolvers_prints_nothing():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
     assert out.stdout == ""
+
+
+def test_eps_ladder_goes_down_to_the_tight_tolerance():
+    assert eps_ladder(1e-3) == pytest.approx([1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10])
+    assert eps_ladder(3e-10) == pytest.approx([1e-10])
+    assert eps_ladder(TIGHT_EPS) == []
+
+
+@pytest.mark.parametrize("backend", ["osqp", "qpsolvers"])
+def test_loose_osqp_answers_that_fail_verification_are_solved_again(flask, backend):
+    # At eps 0.1 some polished answers keep a facet too many and miss the cones by more
+    # than the verification allows: those wrenches are solved again at tighter
+    # tolerances, so every answer is still verified, and the optimum is within OSQP's
+    # accuracy of the tight Clarabel one.
+    _, wrenches = flask.trajectory(n_points=12)
+    loose = {"eps_abs": 0.1, "eps_rel": 0.1}
+    options = {"settings": loose} if backend == "osqp" else {"solver": "osqp",
+                                                             "solver_options": loose}
+    sols = gb.compile(flask.grasp, "qp", backend, **options).solve_many(wrenches)
+    ref = gb.compile(flask.grasp, "qp", "qpsolvers", solver="clarabel").solve_many(wrenches)
+    resolved = [s.extras["resolves"] for s in sols]
+    assert any(resolved), resolved
+    for a, b in zip(ref, sols):
+        assert a.found and b.found, b.message
+        assert b.objective == pytest.approx(a.objective, rel=0.1)
+
+
+def test_kept_osqp_keeps_its_tolerance_after_a_resolve(flask):
+    _, wrenches = flask.trajectory(n_points=12)
+    kept = gb.compile(flask.grasp, "qp", "osqp", settings={"eps_abs": 0.1, "eps_rel": 0.1})
+    sols = kept.solve_many(wrenches)
+    assert any(s.extras["resolves"] for s in sols)
+    settings = kept._osqp.settings  # the next wrench starts at the loose tolerance again
+    assert (settings.eps_abs, settings.eps_rel) == (0.1, 0.1)

@@ -75,15 +75,35 @@ def test_cli_writes_the_csv(tmp_path, monkeypatch, capsys):
 
 
 def test_kept_osqp_comparison_is_side_by_side():
-    table = kept_osqp_comparison(n_points=2, J=4, K=1, rounds=1)
+    table = kept_osqp_comparison(n_points=300, count=3, J=4, K=1, rounds=1)
     assert list(table["mode"]) == ["single", "batch"]
+    assert (table["n_points"] == 300).all() and (table["wrenches"] == 3).all()
     assert (table["found"] == 1.0).all()
-    assert (table["max_rel_diff"] < 1e-6).all()
+    # both at OSQP's own accuracy (eps 1e-3, polishing on): the same optimum within 1e-3,
+    # of each other and of OSQP at 1e-10
+    assert (table["eps"] == 1e-3).all()
+    assert (table["max_rel_diff"] < 1e-3).all() and (table["max_rel_error"] < 1e-3).all()
     assert (table["speedup"] == table["qpsolvers_us"] / table["osqp_us"]).all()
     assert (table["speedup_cold"] == table["qpsolvers_us"] / table["osqp_cold_us"]).all()
     assert (table[["qpsolvers_iterations", "osqp_iterations", "osqp_cold_iterations"]] > 0
             ).all(axis=None)
-    assert "without the warm start" in kept_sentence(table)
+    resolves = table[["qpsolvers_resolves", "osqp_resolves", "osqp_cold_resolves"]]
+    assert ((resolves >= 0) & (resolves <= 1)).all(axis=None)
+    text = kept_sentence(table)
+    assert "without the warm start" in text and "along the 300-point trajectory" in text
+    assert f"{table['speedup'].iloc[0]:.2f}x single" in text
+
+
+def test_kept_sentence_states_every_trajectory():
+    rows = [{"mode": mode, "n_points": n, "wrenches": 5, "eps": 1e-3, "qpsolvers_us": 10.0,
+             "osqp_us": 10.0 / speed, "speedup": speed, "max_rel_diff": 1e-5,
+             "max_rel_error": 2e-5}
+            for n, speeds in ((300, (3.0, 4.0)), (3000, (6.0, 7.0)))
+            for mode, speed in zip(("single", "batch"), speeds)]
+    text = kept_sentence(pd.DataFrame(rows))
+    assert "300-point trajectory (5 consecutive wrenches) 3.00x single, 4.00x batch" in text
+    assert "3000-point trajectory (5 consecutive wrenches) 6.00x single, 7.00x batch" in text
+    assert "both at eps 0.001 with polishing" in text and "at 1e-10 2.0e-05" in text
 
 
 def test_report_section_and_finding_from_stored_tables(table, tmp_path):

@@ -54,6 +54,8 @@ SHIFT_US = 10.0
 """Shift of the shifted geometric means, microseconds (qpbenchmark's)."""
 
 EXACT = ("socp",)
+KEPT_CHUNK = 10
+"""Wrenches per timed block of :func:`kept_osqp_comparison` (the paths take turns)."""
 _TIGHT_CLARABEL = {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10}
 
 
@@ -212,7 +214,8 @@ def run_study(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
     matrix = solver_matrix(J=config["J"], K=config["K"], seed=config["seed"],
                            n_flask=config["n_flask"], n_random=config["n_random"],
                            n_wrenches=config["n_wrenches"])
-    kept = kept_osqp_comparison(**config["kept"])
+    kept = pd.concat([kept_osqp_comparison(**case) for case in config["kept"]],
+                     ignore_index=True)
     return {"solver_matrix": matrix, "kept_osqp": kept}
 
 
@@ -226,62 +229,94 @@ def write_solver_matrix(out: str | Path, quick: bool = False, **options: Any) ->
 
 
 def kept_osqp_comparison(
-    n_points: int = 20, J: int = 16, K: int = 4, rounds: int = 2
+    n_points: int = 300, J: int = 16, K: int = 4, rounds: int = 2, eps: float = 1e-3,
+    count: int | None = None,
 ) -> pd.DataFrame:
     """Time ``qp/osqp`` (kept, warm started) beside ``qp/qpsolvers`` with OSQP, in one run.
 
-    On the flask (elliptical) trajectory of ``n_points`` wrenches, with the protocol of
+    Both at the same OSQP settings: ``eps_abs = eps_rel = eps`` (OSQP's own default 1e-3),
+    polishing on; an answer of either that fails gripbench's verification is solved again
+    at tighter tolerances (:func:`~gripbench.programs.qp_model.eps_ladder`: qpsolvers
+    sets OSQP up again for each rung, the kept model runs on from where it stopped), so
+    every answer is verified and the re-solves are part of the times. On the flask
+    (elliptical) trajectory of ``n_points`` wrenches (the first ``count`` of them when
+    given; consecutive wrenches are one time step apart), with the protocol of
     :mod:`gripbench.harness.timing` (warm-up, rotating order, the collector paused; every
-    path compiled afresh each round, so the kept model's warm start begins anew), and the
+    path compiled afresh each round, so the kept model's warm start begins anew; the paths
+    take turns every :data:`KEPT_CHUNK` wrenches, so that a shared machine's load falls on
+    each alike), and the
     kept model with the warm start off, to tell its share from the saved setup's: the mean
     per-wrench time of each backend, single (``solve`` per wrench) and batch
-    (``solve_many``), the best of ``rounds`` rounds, and the largest relative difference of
-    the two optima.
+    (``solve_many``), the best of ``rounds`` rounds, the largest relative difference of
+    the two optima and the largest relative error against the kept model at tight
+    tolerances (1e-10).
 
     Returns
     -------
     pandas.DataFrame
-        Columns ``mode, qpsolvers_us, osqp_us, speedup, osqp_cold_us, speedup_cold,
-        max_rel_diff, found, qpsolvers_iterations, osqp_iterations,
-        osqp_cold_iterations`` (``osqp_cold``: the kept model without the warm start;
-        iterations: the median per wrench).
+        Columns ``mode, n_points, wrenches, eps, qpsolvers_us, osqp_us, speedup,
+        osqp_cold_us, speedup_cold, max_rel_diff, max_rel_error, found,
+        qpsolvers_iterations, osqp_iterations, osqp_cold_iterations, qpsolvers_resolves,
+        osqp_resolves, osqp_cold_resolves`` (``osqp_cold``: the kept model without the warm
+        start; iterations: the mean per wrench, re-solves included; resolves: the share of
+        wrenches solved again).
     """
-    from .programs.qp_osqp import cold_settings  # imports OSQP
+    from .programs.qp_osqp import cold_settings, tight_settings  # imports OSQP
 
     flask = whirling_flask("elliptical")
     _, wrenches = flask.trajectory(n_points)
+    if count is not None:
+        wrenches = wrenches[:count]
+    accuracy = {**tight_settings(), "eps_abs": eps, "eps_rel": eps}
     makers = {
         "qpsolvers": lambda: programs.compile(flask.grasp, "qp", "qpsolvers", J=J, K=K,
-                                              solver="osqp"),
-        "osqp": lambda: programs.compile(flask.grasp, "qp", "osqp", J=J, K=K),
+                                              solver="osqp", solver_options=accuracy),
+        "osqp": lambda: programs.compile(flask.grasp, "qp", "osqp", J=J, K=K,
+                                         settings=accuracy),
         "osqp_cold": lambda: programs.compile(flask.grasp, "qp", "osqp", J=J, K=K,
-                                              settings=cold_settings()),
+                                              settings={**accuracy, **cold_settings()}),
     }
     paths = [TimedPath(f"{name}/{mode}", mode, make)
              for mode in MODES for name, make in makers.items()]
-    blocks = measure(paths, wrenches, rounds=rounds, warmup=min(2, len(wrenches)), fresh=True)
+    blocks = measure(paths, wrenches, rounds=rounds, warmup=min(2, len(wrenches)), fresh=True,
+                     chunk=KEPT_CHUNK)
+    tight = programs.compile(flask.grasp, "qp", "osqp", J=J, K=K).solve_many(wrenches)
     rows = []
     for mode in MODES:
         best: dict[str, float] = {}
         sols: dict[str, list] = {}
         for name in makers:
-            for block in iter_path_blocks(blocks, f"{name}/{mode}"):
-                per = float(np.mean(block.times))
+            for r in range(rounds):  # a round's blocks: the whole trajectory, in order
+                run = [b for b in iter_path_blocks(blocks, f"{name}/{mode}") if b.round == r]
+                per = float(np.mean(np.concatenate([b.times for b in run])))
                 if per < best.get(name, np.inf):
-                    best[name], sols[name] = per, block.solutions
-        diffs = [abs(a.objective - b.objective) / abs(a.objective)
-                 for other in ("osqp", "osqp_cold")
-                 for a, b in zip(sols["qpsolvers"], sols[other]) if a.found and b.found]
+                    best[name], sols[name] = per, [s for b in run for s in b.solutions]
         rows.append({
             "mode": mode,
+            "n_points": n_points,
+            "wrenches": len(wrenches),
+            "eps": eps,
             "qpsolvers_us": best["qpsolvers"] * 1e6,
             "osqp_us": best["osqp"] * 1e6,
             "speedup": best["qpsolvers"] / best["osqp"],
             "osqp_cold_us": best["osqp_cold"] * 1e6,
             "speedup_cold": best["qpsolvers"] / best["osqp_cold"],
-            "max_rel_diff": max(diffs) if diffs else np.nan,
+            "max_rel_diff": _max_rel_diff(sols["qpsolvers"],
+                                          sols["osqp"] + sols["osqp_cold"]),
+            "max_rel_error": _max_rel_diff(tight, [s for k in makers for s in sols[k]]),
             "found": min(sum(s.found for s in sols[k]) for k in sols) / len(wrenches),
-            **{f"{k}_iterations": float(np.median([s.iterations or 0 for s in sols[k]]))
+            **{f"{k}_iterations": float(np.mean([s.iterations or 0 for s in sols[k]]))
+               for k in makers},
+            **{f"{k}_resolves": float(np.mean([s.extras.get("resolves", 0) > 0
+                                               for s in sols[k]]))
                for k in makers},
         })
     return pd.DataFrame(rows)
+
+
+def _max_rel_diff(reference: list, others: list) -> float:
+    """Largest ``|a - b| / |a|`` of the objectives, ``others`` cycled over ``reference``."""
+    n = len(reference)
+    diffs = [abs(a.objective - b.objective) / abs(a.objective)
+             for i, b in enumerate(others) for a in [reference[i % n]] if a.found and b.found]
+    return max(diffs) if diffs else float("nan")

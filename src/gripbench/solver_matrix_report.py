@@ -69,30 +69,51 @@ def solver_matrix_values(tables: dict[str, pd.DataFrame]) -> dict[str, float]:
     kept = tables.get("kept_osqp")
     if kept is not None:
         for r in kept.itertuples():
-            values[f"kept_osqp_speedup_{r.mode}"] = float(r.speedup)
+            tail = f"_{r.n_points}" if "n_points" in kept else ""
+            values[f"kept_osqp_speedup_{r.mode}{tail}"] = float(r.speedup)
             if "speedup_cold" in kept:
-                values[f"kept_osqp_cold_speedup_{r.mode}"] = float(r.speedup_cold)
+                values[f"kept_osqp_cold_speedup_{r.mode}{tail}"] = float(r.speedup_cold)
     return values
+
+
+def _trajectory_part(rows: pd.DataFrame) -> str:
+    """Say one trajectory's speedups (and what makes them) in words."""
+    text = ", ".join(f"{r.speedup:.2f}x {r.mode}" for r in rows.itertuples())
+    first = rows.iloc[0]
+    if "n_points" in rows:
+        text = (f"along the {first['n_points']}-point trajectory ({first['wrenches']} "
+                f"consecutive wrenches) {text}")
+    if "speedup_cold" in rows:
+        text += "; without the warm start " + ", ".join(
+            f"{r.speedup_cold:.2f}x {r.mode}" for r in rows.itertuples())
+    if "osqp_iterations" in rows:
+        text += (f"; mean OSQP iterations per wrench {first['qpsolvers_iterations']:.0f} "
+                 f"(qpsolvers), {first['osqp_iterations']:.0f} (kept, warm), "
+                 f"{first['osqp_cold_iterations']:.0f} (kept, cold)")
+    if "osqp_resolves" in rows:
+        text += (f"; solved again tighter {first['qpsolvers_resolves']:.0%} (qpsolvers), "
+                 f"{first['osqp_resolves']:.0%} (kept) of the wrenches")
+    return text
 
 
 def kept_sentence(kept: pd.DataFrame) -> str:
     """Return the kept-OSQP comparison in words, figures from ``kept``."""
-    parts = [f"{r.speedup:.2f}x {r.mode}" for r in kept.itertuples()]
+    groups = [rows for _, rows in kept.groupby("n_points", sort=False)] \
+        if "n_points" in kept else [kept]
+    accuracy = "at the same tolerances"
+    if "eps" in kept:
+        accuracy = (f"both at eps {kept['eps'].iloc[0]:g} with polishing (an answer that is "
+                    "not polished or fails the verification is solved again at tighter "
+                    "tolerances)")
     text = (
         "qp/osqp (one OSQP model per grasp, bounds updated, warm started) against "
-        f"qp/qpsolvers with OSQP at the same tolerances: {', '.join(parts)} per wrench "
-        f"(largest relative difference of the optima {kept['max_rel_diff'].max():.1e})"
+        f"qp/qpsolvers with OSQP {accuracy}, per wrench on the flask: "
+        + "; and ".join(_trajectory_part(rows) for rows in groups)
+        + f" (largest relative difference of the optima {kept['max_rel_diff'].max():.1e}"
     )
-    if "speedup_cold" in kept and "osqp_iterations" in kept:
-        cold = [f"{r.speedup_cold:.2f}x {r.mode}" for r in kept.itertuples()]
-        first = kept.iloc[0]
-        text += (
-            f"; without the warm start {', '.join(cold)}; median OSQP iterations per wrench "
-            f"{first['qpsolvers_iterations']:.0f} (qpsolvers), "
-            f"{first['osqp_iterations']:.0f} (kept, warm), "
-            f"{first['osqp_cold_iterations']:.0f} (kept, cold)"
-        )
-    return text + "."
+    if "max_rel_error" in kept:
+        text += f", against OSQP at 1e-10 {kept['max_rel_error'].max():.1e}"
+    return text + ")."
 
 
 def render_solver_matrix(tables: dict[str, pd.DataFrame], ctx: Any) -> str:

@@ -29,7 +29,13 @@ from ..solution import Status
 from ..validation import as_option_dict
 from ..verify import Tolerances
 from .base import RawResult
-from .qp_model import NormQPBackend, centroid_shift, unreachable_result
+from .qp_model import (
+    TIGHT_EPS,
+    NormQPBackend,
+    centroid_shift,
+    eps_ladder,
+    unreachable_result,
+)
 from .socp_clarabel import map_clarabel_status
 
 __all__ = ["MinNormQP", "centroid_shift", "default_solver_options"]
@@ -81,6 +87,16 @@ def _status(solver: str, solution: qpsolvers.Solution) -> tuple[Status, str]:
     if status is Status.OPTIMAL and not solution.found:
         status = Status.SOLVER_FAILED
     return status, text
+
+
+def _times(solution: qpsolvers.Solution) -> list[float | None]:
+    """Return qpsolvers' [setup, solve] seconds of one call (None where it did not say)."""
+    return [getattr(solution, "build_time", None), getattr(solution, "solve_time", None)]
+
+
+def _add(total: list[float | None], more: list[float | None]) -> list[float | None]:
+    """Add the times of one more call (a time is None once a call did not say it)."""
+    return [None if a is None or b is None else a + b for a, b in zip(total, more)]
 
 
 def _iterations(solver: str, solution: qpsolvers.Solution) -> int | None:
@@ -147,6 +163,10 @@ class MinNormQP(NormQPBackend):
             _new_highs()
         options = as_option_dict(solver_options, "solver_options")
         self.options = {**default_solver_options(solver), **options}
+        self._ladder: list[float] = []  # OSQP at a loose tolerance: tighter rungs on failure
+        if solver == "osqp":
+            self._ladder = eps_ladder(max(float(self.options.get("eps_abs", TIGHT_EPS)),
+                                          float(self.options.get("eps_rel", TIGHT_EPS))))
         self._build_qp(objective, spin_scale)
         self._q = np.zeros(self.qp.n)
         self._h = np.zeros(self.qp.n_cone)
@@ -165,28 +185,59 @@ class MinNormQP(NormQPBackend):
         """The solver that runs (see :attr:`CompiledProblem.solver`)."""
         return self.qp_solver
 
-    def _solve(self, w_ext: np.ndarray) -> RawResult:
-        if self.qp.unreachable(w_ext):
-            return unreachable_result()
+    def _call(self, w_ext: np.ndarray, options: dict[str, Any]) -> qpsolvers.Solution:
+        """One qpsolvers call (the solver set up afresh) for the normalized ``w_ext``.
+
+        A Ctrl-C that OSQP's own handler caught is passed on as KeyboardInterrupt.
+        """
         problem = qpsolvers.Problem(
             P=self._P, q=self._q, G=self._G, h=self._h, A=self._A,
             b=self.qp.equilibrium_rhs(w_ext),
         )
+        with warnings.catch_warnings():  # the status is reported, not warned
+            warnings.simplefilter("ignore")
+            result = qpsolvers.solve_problem(problem, solver=self.qp_solver, **options)
+        if _status(self.qp_solver, result)[1] == "interrupted":  # OSQP's SIGINT handler
+            raise KeyboardInterrupt(f"{self.qp_solver} was interrupted")  # caught a Ctrl-C
+        return result
+
+    def _accepted(self, result: qpsolvers.Solution, w_ext: np.ndarray, first: bool) -> bool:
+        """Tell whether a rung's answer stands (else: the next, tighter rung).
+
+        As in the kept model (:meth:`.KeptOSQP._accepted`): solved, verified and, on the
+        first rung, polished.
+        """
+        info = (result.extras or {}).get("info")
+        if first and int(getattr(info, "status_polish", 0)) != 1:
+            return False
+        status, _ = _status(self.qp_solver, result)
+        return (status is Status.OPTIMAL and result.x is not None
+                and self._passes(w_ext, self.qp.forces(np.asarray(result.x, dtype=float))))
+
+    def _solve(self, w_ext: np.ndarray) -> RawResult:
+        if self.qp.unreachable(w_ext):
+            return unreachable_result()
+        resolves = 0
         try:
-            with warnings.catch_warnings():  # the status is reported, not warned
-                warnings.simplefilter("ignore")
-                result = qpsolvers.solve_problem(problem, solver=self.qp_solver, **self.options)
+            result = self._call(w_ext, self.options)
+            times = _times(result)
+            iters = _iterations(self.qp_solver, result)
+            if self._ladder and _status(self.qp_solver, result)[0] is Status.OPTIMAL and \
+                    not self._accepted(result, w_ext, first=True):
+                for eps in self._ladder:  # qpsolvers can only start again, tighter
+                    result = self._call(w_ext, {**self.options, "eps_abs": eps, "eps_rel": eps})
+                    resolves += 1
+                    times = _add(times, _times(result))
+                    iters = (iters or 0) + (_iterations(self.qp_solver, result) or 0)
+                    if self._accepted(result, w_ext, first=False):
+                        break
         except Exception as exc:  # never let a backend exception escape solve()
             return RawResult(Status.SOLVER_FAILED, "exception",
                              message=f"{self.qp_solver} raised {type(exc).__name__}: {exc}")
         status, text = _status(self.qp_solver, result)
-        if text == "interrupted":  # OSQP's own SIGINT handler caught a Ctrl-C: pass it on
-            raise KeyboardInterrupt(f"{self.qp_solver} was interrupted")
-        extras = {
-            "backend_solve_time": getattr(result, "solve_time", None),
-            "backend_setup_time": getattr(result, "build_time", None),
-        }
-        iters = _iterations(self.qp_solver, result)
+        extras: dict[str, Any] = {"backend_solve_time": times[1], "backend_setup_time": times[0]}
+        if self._ladder:
+            extras["resolves"] = resolves
         if status is not Status.OPTIMAL or result.x is None:
             return RawResult(
                 status, text, iterations=iters, extras=extras,

@@ -44,13 +44,18 @@ from ..solution import Status
 from .base import CompiledProblem, RawResult
 
 __all__ = [
+    "TIGHT_EPS",
     "LinearizedQP",
     "NormQPBackend",
     "centroid_shift",
     "cone_facets",
+    "eps_ladder",
     "linearized_norm2_qp",
     "unreachable_result",
 ]
+
+TIGHT_EPS = 1e-10
+"""OSQP tolerance at which every answer on gripbench's test grasps passes verification."""
 
 ZERO_ROW = 1e-12
 """An equilibrium row (after the centroid shift) below this relative norm is all zero."""
@@ -181,6 +186,22 @@ class LinearizedQP:
         return f.reshape(self.m, 4)
 
 
+def eps_ladder(eps: float, factor: float = 0.1, floor: float = TIGHT_EPS) -> list[float]:
+    """Return the tolerances tried after ``eps`` when an answer fails verification.
+
+    Each rung is ``factor`` times the last, down to ``floor`` (:data:`TIGHT_EPS`): an OSQP
+    answer at a loose tolerance whose polishing failed (its active-set guess held a facet
+    too many) misses the cones by more than the verification allows; the next rung runs
+    ADMM further and polishes again. Empty when ``eps`` is at the floor already.
+    """
+    rungs: list[float] = []
+    e = float(eps)
+    while e > floor * (1 + 1e-9):
+        e = max(e * factor, floor)
+        rungs.append(e)
+    return rungs
+
+
 def unreachable_result() -> RawResult:
     """Return the answer for a wrench with a component no contact force can produce."""
     return RawResult(
@@ -258,3 +279,7 @@ class NormQPBackend(CompiledProblem):
         self._set_objective(objective, spin_scale)
         self.qp = linearized_norm2_qp(self.grasp, self.J, self.K, self.spin_scale,
                                       self.length_scale)
+
+    def _passes(self, w_ext: np.ndarray, forces: np.ndarray) -> bool:
+        """Tell whether forces (m, 4) for the normalized ``w_ext`` pass the verification."""
+        return bool(self.verifier.one(w_ext, forces)[0])

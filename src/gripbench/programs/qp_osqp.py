@@ -11,6 +11,12 @@ warm started from the previous wrench's primal and dual solution. qpsolvers inst
 OSQP up again on every call; this backend measures what that costs. Polishing is on, so the
 returned forces are the active set's exact solution whenever polishing succeeds
 (``extras["polished"]``).
+
+At a loose tolerance (:func:`accuracy_settings`, OSQP's own 1e-3) an answer that is not
+polished or fails gripbench's verification is solved again at tighter tolerances
+(:func:`~.qp_model.eps_ladder`): the model runs ADMM on from where it stopped and polishes
+again (``extras["resolves"]`` counts the rungs, ``iterations`` sums them). So every answer
+is verified; at 1e-10 (the default) there is no further rung.
 """
 
 from __future__ import annotations
@@ -27,9 +33,10 @@ from ..solution import Status
 from ..validation import as_option_dict
 from ..verify import Tolerances
 from .base import RawResult
-from .qp_model import NormQPBackend, unreachable_result
+from .qp_model import TIGHT_EPS, NormQPBackend, eps_ladder, unreachable_result
 
-__all__ = ["KeptOSQP", "cold_settings", "default_settings", "tight_settings"]
+__all__ = ["KeptOSQP", "accuracy_settings", "cold_settings", "default_settings",
+           "tight_settings"]
 
 _STATUS = {
     "solved": Status.OPTIMAL,
@@ -46,10 +53,23 @@ def tight_settings() -> dict[str, Any]:
     Even in H-form (identity Hessian) OSQP needs hundreds of iterations on the flask and
     its polishing fails on some wrenches at OSQP's own 1e-3 (and, more rarely, at 1e-5);
     the unpolished forces then miss the exact cones by more than the verification
-    tolerance, so both QP backends use these settings.
+    tolerance, so both QP backends use these settings unless told otherwise (see
+    :func:`accuracy_settings` for the loose tolerance with re-solves).
     """
     polish_key = "polishing" if _MAJOR >= 1 else "polish"
-    return {"eps_abs": 1e-10, "eps_rel": 1e-10, polish_key: True, "max_iter": 200_000}
+    return {"eps_abs": TIGHT_EPS, "eps_rel": TIGHT_EPS, polish_key: True, "max_iter": 200_000}
+
+
+def accuracy_settings() -> dict[str, Any]:
+    """OSQP's own default accuracy (``eps_abs = eps_rel = 1e-3``), polishing on.
+
+    Pass them as ``settings`` (``qp/osqp``) or ``solver_options`` (``qp/qpsolvers`` with
+    OSQP): most polished answers are the active set's exact solution; an answer that fails
+    gripbench's verification is solved again at tighter tolerances
+    (:func:`~gripbench.programs.qp_model.eps_ladder`; ``extras["resolves"]`` counts them),
+    so every answer returned is still verified.
+    """
+    return {**tight_settings(), "eps_abs": 1e-3, "eps_rel": 1e-3}
 
 
 def default_settings() -> dict[str, Any]:
@@ -101,6 +121,8 @@ class KeptOSQP(NormQPBackend):
         self._u = np.zeros(A.shape[0])
         self.settings = {**default_settings(), **as_option_dict(settings, "settings")}
         self._solve_kwargs = {"raise_error": False} if _MAJOR >= 1 else {}
+        self._ladder = eps_ladder(max(float(self.settings.get("eps_abs", TIGHT_EPS)),
+                                      float(self.settings.get("eps_rel", TIGHT_EPS))))
         self._osqp = osqp.OSQP()
         self._osqp.setup(
             P=sp.triu(self.qp.P, format="csc"), q=np.zeros(self.qp.n), A=A, l=self._l,
@@ -118,6 +140,24 @@ class KeptOSQP(NormQPBackend):
         """The solver that runs: always ``"osqp"``."""
         return "osqp"
 
+    def _run(self) -> Any:
+        """Solve from the current iterate; pass a Ctrl-C that OSQP's own handler caught on."""
+        result = self._osqp.solve(**self._solve_kwargs)
+        if str(result.info.status) == "interrupted":
+            raise KeyboardInterrupt("OSQP was interrupted")
+        return result
+
+    def _accepted(self, result: Any, w_ext: np.ndarray, first: bool) -> bool:
+        """Tell whether a rung's answer stands (else: the next, tighter rung).
+
+        It must be solved and pass the verification; on the first rung it must also be
+        polished (an unpolished ADMM answer's objective may be off by about ``eps``).
+        """
+        if first and int(getattr(result.info, "status_polish", 0)) != 1:
+            return False
+        return (str(result.info.status) == "solved" and result.x is not None
+                and self._passes(w_ext, self.qp.forces(result.x)))
+
     def _solve(self, w_ext: np.ndarray) -> RawResult:
         if self.qp.unreachable(w_ext):
             return unreachable_result()
@@ -125,24 +165,35 @@ class KeptOSQP(NormQPBackend):
         r = self.qp.n_equilibrium
         self._l[:r] = b
         self._u[:r] = b
+        resolves = iters = 0
         try:
             start = time.perf_counter()
             self._osqp.update(l=self._l, u=self._u)
-            result = self._osqp.solve(**self._solve_kwargs)
+            result = self._run()
+            iters = int(result.info.iter)
+            if self._ladder and str(result.info.status) == "solved" and \
+                    not self._accepted(result, w_ext, first=True):
+                for eps in self._ladder:  # run ADMM on from where it stopped, polish again
+                    self._osqp.update_settings(eps_abs=eps, eps_rel=eps)
+                    result = self._run()
+                    resolves += 1
+                    iters += int(result.info.iter)
+                    if self._accepted(result, w_ext, first=False):
+                        break
+                self._osqp.update_settings(eps_abs=self.settings["eps_abs"],
+                                           eps_rel=self.settings["eps_rel"])
             elapsed = time.perf_counter() - start
         except Exception as exc:  # never let a backend exception escape solve()
             return RawResult(Status.SOLVER_FAILED, "exception", message=f"OSQP: {exc}")
         info = result.info
         text = str(info.status)
-        if text == "interrupted":  # OSQP's own SIGINT handler caught a Ctrl-C: pass it on
-            raise KeyboardInterrupt("OSQP was interrupted")
         status = _STATUS.get(text, Status.SOLVER_FAILED)
         extras = {
             "backend_solve_time": elapsed,
             "osqp_run_time": float(info.run_time),
             "polished": int(getattr(info, "status_polish", 0)) == 1,
+            "resolves": resolves,
         }
-        iters = int(info.iter)
         if status is not Status.OPTIMAL or result.x is None:
             return RawResult(
                 status, text, iterations=iters, extras=extras,

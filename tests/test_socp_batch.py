@@ -33,6 +33,14 @@ def clarabel_reference(grasp: gb.Grasp, wrenches: np.ndarray) -> list[gb.Solutio
 
 
 def assert_agree(batch: list[gb.Solution], ref: list[gb.Solution], rel: float = 1e-7) -> None:
+    """Assert the same verdicts and optima.
+
+    A wrench Clarabel left undecided at both its tolerances (INACCURATE) is not compared,
+    and such wrenches must stay rare.
+    """
+    decided = [i for i, s in enumerate(ref) if s.status is not gb.Status.INACCURATE]
+    assert len(decided) >= 0.75 * len(ref)
+    batch, ref = [batch[i] for i in decided], [ref[i] for i in decided]
     assert [s.status for s in batch] == [s.status for s in ref]
     for got, want in zip(batch, ref):
         if want.found:
@@ -138,12 +146,12 @@ def test_one_iteration_forces_every_wrench_onto_the_clarabel_fallback(flask_gras
     assert all(s.found and s.extras["fallback"] for s in sols)
     assert all(s.extras["fallbacks"] == len(wrenches) for s in sols)
     assert problem.fallbacks == len(wrenches)
-    assert all(s.solver == "numpy-ipm+clarabel" for s in sols)
+    assert all(s.solver == "compiled-ipm+clarabel" for s in sols)
     assert_agree(sols, clarabel_reference(grasp, wrenches), rel=1e-6)
 
 
 @pytest.mark.parametrize("bad", [{"max_iter": 0}, {"max_iter": 2.5}, {"tol": -1.0},
-                                 {"tol": float("nan")}])
+                                 {"tol": float("nan")}, {"engine": "fortran"}])
 def test_bad_options_are_input_errors(flask_grasp, bad):
     with pytest.raises(gb.InputError):
         gb.compile(flask_grasp(), "socp", "batch", **bad)
@@ -191,3 +199,39 @@ def test_batched_spd_inverse_against_numpy_and_non_definite_matrices_give_nan():
     x = spd_solve(np.ascontiguousarray(got.transpose(1, 2, 0)), rhs)
     np.testing.assert_allclose(np.einsum("nij,jn->in", M[:-1], x[:, :-1]), rhs[:, :-1],
                                rtol=1e-7, atol=1e-9)
+
+
+@settings(max_examples=12, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), m=st.integers(2, 12))
+def test_compiled_and_numpy_engines_run_the_same_method(random_mixed_grasp, random_wrenches,
+                                                         seed, m):
+    # every contact type, wrenches from 1e-6 to 1e6 in one batch: the compiled loop and
+    # the numpy array version take the same steps up to rounding
+    rng = np.random.default_rng(seed)
+    grasp = random_mixed_grasp(rng, m, KINDS)
+    data = conic_data(build_socp_model(grasp))
+    wrenches = random_wrenches(seed % 1000, 30, torque_scale=10.0)
+    wrenches *= np.logspace(-6, 6, len(wrenches))[:, None]
+    got = solve_conic_batch(data, wrenches, engine="compiled")
+    want = solve_conic_batch(data, wrenches, engine="numpy")
+    both = (got.code == IPM_OPTIMAL) & (want.code == IPM_OPTIMAL)
+    # a wrench may stop one step apart, or break down near its end in one of them
+    # (rounding); the backend sends such a wrench to Clarabel
+    assert np.mean(got.code == want.code) >= 0.9
+    assert np.all((got.code == IPM_UNBALANCEABLE) == (want.code == IPM_UNBALANCEABLE))
+    np.testing.assert_allclose(got.objective[both], want.objective[both], rtol=1e-7)
+    assert np.all(np.abs(got.iterations[both] - want.iterations[both]) <= 2)
+    opt = got.code == IPM_OPTIMAL
+    assert np.all(np.maximum(got.primal_residual[opt], got.gap[opt]) <= 1e-9)
+    G = grasp.grasp_matrix()
+    for w, f in zip(wrenches[opt], got.forces[opt]):
+        np.testing.assert_allclose(G @ f.ravel(), -w, atol=1e-7 * np.abs(w).max())
+
+
+def test_numpy_engine_backend_matches_the_compiled_one(flask_grasp, random_wrenches):
+    grasp = flask_grasp("linear")
+    wrenches = random_wrenches(3, 25, torque_scale=20.0)
+    fast = gb.compile(grasp, "socp", "batch").solve_many(wrenches)
+    ref = gb.compile(grasp, "socp", "batch", engine="numpy").solve_many(wrenches)
+    assert {s.solver for s in ref} <= {"numpy-ipm", "numpy-ipm+clarabel"}
+    assert_agree(fast, ref, rel=1e-7)

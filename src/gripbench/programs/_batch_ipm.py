@@ -43,6 +43,7 @@ from ._cone_algebra import (
 from ._conic_form import ConicData, conic_data
 
 __all__ = [
+    "ENGINES",
     "IPM_FAILED",
     "IPM_OPTIMAL",
     "IPM_UNBALANCEABLE",
@@ -89,8 +90,14 @@ class BatchResult:
     gap: np.ndarray
 
 
+ENGINES = ("compiled", "numpy")
+"""How :func:`solve_conic_batch` iterates: one compiled loop per wrench (:mod:`._ipm_kernel`),
+or all wrenches together as numpy array operations (the reference)."""
+
+
 def solve_conic_batch(
-    data: ConicData, wrenches: np.ndarray, *, tol: float = 1e-9, max_iter: int = 50
+    data: ConicData, wrenches: np.ndarray, *, tol: float = 1e-9, max_iter: int = 50,
+    engine: str = "compiled",
 ) -> BatchResult:
     """Solve the exact DFD for every row of ``wrenches`` (n, 6) together.
 
@@ -109,11 +116,15 @@ def solve_conic_batch(
         certificate.
     max_iter : int
         Newton steps before a wrench is given up as not converged.
+    engine : {"compiled", "numpy"}
+        The same method either way (see :data:`ENGINES`); the two agree to rounding.
 
     Returns
     -------
     BatchResult
     """
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
     W_ext = np.asarray(wrenches, dtype=float)
     n = len(W_ext)
     out = {
@@ -139,11 +150,35 @@ def solve_conic_batch(
         out[key][zero] = 0.0
     live = np.flatnonzero(~off_range & ~zero)
     if live.size:
-        _iterate(data, B[:, live] / bnorm[live], live, tol, max_iter, out)
+        run = _iterate_compiled if engine == "compiled" else _iterate
+        run(data, B[:, live] / bnorm[live], live, tol, max_iter, out)
         out["u"][:, live] *= bnorm[live]
         out["objective"][live] *= bnorm[live]
     forces = (data.force_map @ out.pop("u")).T.reshape(n, -1, 4)
     return BatchResult(forces=forces, **out)
+
+
+def _iterate_compiled(data: ConicData, b: np.ndarray, index: np.ndarray, tol: float,
+                      max_iter: int, out: dict[str, np.ndarray]) -> None:
+    """Run :func:`._ipm_kernel.hsde_kernel` for unit right-hand sides ``b`` (r, n)."""
+    from ._ipm_kernel import hsde_kernel
+
+    d, q, n = data.d, data.q, b.shape[1]
+    A3 = np.ascontiguousarray(data.A.reshape(data.rank, d, q).transpose(0, 2, 1))
+    c3 = np.ascontiguousarray(data.c.reshape(d, q).T)
+    code = np.full(n, IPM_FAILED)
+    U = np.full((n, q, d), np.nan)
+    results = {key: np.full(n, np.nan) for key in
+               ("objective", "primal_residual", "dual_residual", "gap")}
+    iterations = np.zeros(n, dtype=np.int64)
+    hsde_kernel(A3, c3, np.ascontiguousarray(b.T), float(tol), int(max_iter), code, U,
+                results["objective"], iterations, results["primal_residual"],
+                results["dual_residual"], results["gap"])
+    out["code"][index] = code
+    out["iterations"][index] = iterations
+    out["u"][:, index] = U.transpose(2, 1, 0).reshape(d * q, n)
+    for key, values in results.items():
+        out[key][index] = values
 
 
 class _Newton:

@@ -1,9 +1,12 @@
-"""Exact DFD for many wrenches at once: a vectorized interior-point method in numpy.
+"""Exact DFD for many wrenches at once: an interior-point method built for its structure.
 
 ``compile(grasp, "socp", backend="batch")`` solves the same exact SOCP as the Clarabel
-backend (the cones of :mod:`.socp_model`), but ``solve_many`` takes the Newton steps of all
-its wrenches together as array operations (:mod:`._batch_ipm`): each step is a 6 x 6 Schur
-complement per wrench, which no general sparse solver exploits.
+backend (the cones of :mod:`.socp_model)`: six equality rows and ``m`` small cones per
+wrench, so each Newton step is a 6 x 6 Schur complement per wrench, which no general sparse
+solver exploits (:mod:`._batch_ipm`). ``engine="compiled"`` (the default) runs the method as
+one compiled loop per wrench (:mod:`._ipm_kernel`, numba, compiled once per install and
+cached); ``engine="numpy"`` takes the steps of all wrenches together as numpy array
+operations (the reference the compiled one is tested against).
 
 Every answer carries its own certificate: ``extras`` holds the relative primal and dual
 residuals and the duality gap at the stop (all ``<= tol``, 1e-9 by default), and the
@@ -33,6 +36,7 @@ from ..solution import Status
 from ..validation import as_scalar
 from ..verify import Tolerances
 from ._batch_ipm import (
+    ENGINES,
     IPM_OPTIMAL,
     IPM_UNBALANCEABLE,
     conic_data,
@@ -61,6 +65,8 @@ class BatchSOCP(CompiledProblem):
         Newton steps before a wrench falls back to Clarabel.
     fallback_settings : dict, optional
         Clarabel settings of the fallback solver (see :class:`~.socp_clarabel.ClarabelSOCP`).
+    engine : {"compiled", "numpy"}
+        How the interior-point method runs (the same method and certificates either way).
     """
 
     formulation = "socp"
@@ -76,6 +82,7 @@ class BatchSOCP(CompiledProblem):
         tol: float = 1e-9,
         max_iter: int = 50,
         fallback_settings: dict | None = None,
+        engine: str = "compiled",
     ) -> None:
         super().__init__(grasp, J=J, K=K, tolerances=tolerances)
         self.tol = as_scalar(tol, "tol", lower=0.0)
@@ -84,6 +91,9 @@ class BatchSOCP(CompiledProblem):
         ):
             raise InputError(f"max_iter must be an integer >= 1, got {max_iter!r}")
         self.max_iter = int(max_iter)
+        if engine not in ENGINES:
+            raise InputError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+        self.engine = engine
         self.model = build_socp_model(grasp)
         self.data = conic_data(self.model)
         self.fallbacks = 0
@@ -93,7 +103,7 @@ class BatchSOCP(CompiledProblem):
     @property
     def solver(self) -> str:
         """The solver that runs (see :attr:`CompiledProblem.solver`)."""
-        return "numpy-ipm"
+        return f"{self.engine}-ipm"
 
     def fallback_solver(self) -> ClarabelSOCP:
         """Return the kept Clarabel solver of the fallback (built on first use)."""
@@ -115,7 +125,8 @@ class BatchSOCP(CompiledProblem):
         """
         n = len(wrenches)
         start = time.perf_counter()
-        res = solve_conic_batch(self.data, wrenches, tol=self.tol, max_iter=self.max_iter)
+        res = solve_conic_batch(self.data, wrenches, tol=self.tol, max_iter=self.max_iter,
+                                engine=self.engine)
         ipm_each = (time.perf_counter() - start) / n
         passed = self.verifier(wrenches, res.forces).ok.tolist()
         codes = res.code.tolist()

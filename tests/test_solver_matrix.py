@@ -6,6 +6,7 @@ import pandas as pd
 import pytest
 
 from gripbench.cli import main
+from gripbench.errors import InputError
 from gripbench.solver_matrix import (
     MatrixEntry,
     kept_osqp_comparison,
@@ -92,6 +93,12 @@ def test_kept_osqp_comparison_is_side_by_side():
     text = kept_sentence(table)
     assert "without the warm start" in text and "along the 300-point trajectory" in text
     assert f"{table['speedup'].iloc[0]:.2f}x single" in text
+
+
+@pytest.mark.parametrize("count", [0, -1, 2.5, True])
+def test_kept_osqp_comparison_refuses_a_bad_count(count):
+    with pytest.raises(InputError, match="count"):
+        kept_osqp_comparison(n_points=300, count=count, J=4, K=1, rounds=1)
 
 
 def test_kept_sentence_states_every_trajectory():

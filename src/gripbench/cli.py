@@ -119,8 +119,9 @@ def _parser() -> argparse.ArgumentParser:
     matrix.add_argument("--J", type=int, default=8)
     matrix.add_argument("--K", type=int, default=2)
     matrix.add_argument("--kept-osqp", type=int, default=0, metavar="N",
-                        help="also time qp/osqp beside qp/qpsolvers+OSQP on N flask "
-                             "wrenches (elliptical, J=16, K=4): kept_osqp.csv")
+                        help="also time qp/osqp beside qp/qpsolvers+OSQP (eps 1e-3, "
+                             "polishing) along the N-point flask trajectory (elliptical, "
+                             "J=16, K=4): kept_osqp.csv")
     return parser
 
 

@@ -31,6 +31,7 @@ import numpy as np
 import pandas as pd
 
 from . import programs
+from .errors import InputError
 from .grasp import Grasp
 from .harness.metrics import shifted_geometric_mean
 from .harness.timing import (
@@ -263,6 +264,9 @@ def kept_osqp_comparison(
     """
     from .programs.qp_osqp import cold_settings, tight_settings  # imports OSQP
 
+    if count is not None and (isinstance(count, bool) or not isinstance(count, int)
+                              or count < 1):
+        raise InputError(f"count must be a positive integer or None, got {count!r}")
     flask = whirling_flask("elliptical")
     _, wrenches = flask.trajectory(n_points)
     if count is not None:

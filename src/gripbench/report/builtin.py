@@ -83,8 +83,8 @@ def _solver_matrix(quick: bool) -> dict[str, Any]:
         return {"J": 6, "K": 1, "n_flask": 3, "n_random": 1, "n_wrenches": 3, "seed": 2024,
                 "kept": [{"n_points": 300, "count": 6, "J": 8, "K": 2, "rounds": 1}]}
     return {"J": 8, "K": 2, "n_flask": 6, "n_random": 2, "n_wrenches": 4, "seed": 2024,
-            "kept": [{"n_points": 300, "count": 150, "J": 16, "K": 4, "rounds": 2},
-                     {"n_points": 3000, "count": 300, "J": 16, "K": 4, "rounds": 2}]}
+            "kept": [{"n_points": 300, "count": 150, "J": 16, "K": 4, "rounds": 1},
+                     {"n_points": 3000, "count": 300, "J": 16, "K": 4, "rounds": 1}]}
 
 
 BUILTIN = [

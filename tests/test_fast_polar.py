@@ -643,3 +643,40 @@ def test_compiled_active_set_pass_hands_failed_simplices_to_the_fallback():
     assert_verified(grasp, wrenches, sols)
     routes = {s.extras["route"] for s in sols}
     assert "highs" in routes and "active_set" in routes
+
+
+def test_auto_measures_both_routes_on_its_first_large_batch_and_keeps_the_cheaper():
+    flask = gb.scenarios.whirling_flask("elliptical")
+    _, wrenches = flask.trajectory(n_points=fast_polar.PROBE_MIN_BATCH + 6)
+    primal, _ = optima(gb.compile(flask.grasp, "primal_lp", J=16, K=1), wrenches)
+    fast = gb.compile(flask.grasp, "polar_lp", "fast", J=16, K=1)
+    assert fast.route == "facets" and fast.route_probe == {}
+    small = fast_polar.PROBE_MIN_BATCH - 1
+    values, _ = optima(fast, wrenches[:small])  # too few wrenches to measure: the table
+    assert fast.route_probe == {} and fast.route == "facets"
+    values, sols = optima(fast, wrenches)
+    probe = fast.facet_counts["route_probe"]
+    assert set(probe) == {"facets", "active_set"} and min(probe.values()) > 0
+    assert fast.route == min(probe, key=probe.get)
+    np.testing.assert_allclose(values, primal, rtol=1e-9)
+    assert_verified(flask.grasp, wrenches, sols)
+    want = {"facets"} if fast.route == "facets" else {"active_set", "dual_simplex"}
+    assert {s.extras["route"] for s in sols} <= want | {"highs"}
+    again, _ = optima(fast, wrenches[::-1])  # the choice stays; no second probe
+    assert fast.facet_counts["route_probe"] == probe
+    np.testing.assert_allclose(again, primal[::-1], rtol=1e-9)
+    assert fast.solve(wrenches[5]).extras["route"] == "facets"  # single solves: the table
+
+
+def test_route_batches_join_with_their_nnls_rows_shifted():
+    from gripbench.programs._polar_space import RouteBatch
+
+    def batch(n, code, full):
+        rb = RouteBatch.start(np.full((n, 6), float(code)), np.zeros((n, 6), dtype=np.intp),
+                              np.zeros((n, 6)), code)
+        rb.full.update(full)
+        return rb
+
+    joined = RouteBatch.concat(batch(2, 0, {1: np.ones(3)}), batch(3, 1, {0: np.zeros(3)}))
+    assert joined.X.shape == (5, 6) and list(joined.code) == [0, 0, 1, 1, 1]
+    assert sorted(joined.full) == [1, 2] and joined.full[2].sum() == 0.0

@@ -80,14 +80,16 @@ class ActiveSetRoute:
     name = "active_set"
     solver = "numpy-dual-simplex"
 
-    def __init__(self, space: PolarSpace, capacity: int) -> None:
+    def __init__(self, space: PolarSpace, capacity: int,
+                 seed: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> None:
         self.space = space
         self.pool = BasisPool(capacity)
         self._serve: Any = None  # ._active_set_kernel.serve_misses, on the first miss
-        z0 = space.Ws.sum(axis=1) + space.Ws[:, 0]  # one basis for an arbitrary direction
-        found = space.fallback(z0).certified_basis()
-        if found is not None:
-            self.pool.add(*found)
+        if seed is None:  # one basis for an arbitrary direction, from HiGHS
+            z0 = space.Ws.sum(axis=1) + space.Ws[:, 0]
+            seed = space.fallback(z0).certified_basis()
+        if seed is not None:  # (basis, inverse, u) of a dual-feasible basis
+            self.pool.add(*seed)
 
     def solve_one(self, zs: np.ndarray) -> tuple[np.ndarray, np.ndarray, float] | None:
         """``(x, basis, polar value)`` certified by a pool basis for one wrench, or None."""
@@ -113,10 +115,7 @@ class ActiveSetRoute:
         misses = np.flatnonzero(~ok)
         if misses.size == 0:
             return rb
-        if self._serve is None:
-            from ._active_set_kernel import serve_misses
-
-            self._serve = serve_misses
+        self.load()
         Zs = np.ascontiguousarray(Zs)
         pos, state = 0, np.zeros(1, dtype=np.int64)
         while pos < misses.size:
@@ -132,6 +131,14 @@ class ActiveSetRoute:
                 self._fall_back(i, Zs[i], rb, int(rb.pivots[i]))
                 pos += 1
         return rb
+
+    def load(self) -> None:
+        """Import the compiled pass (numba) and the compiled simplex, once."""
+        if self._serve is None:
+            from ._active_set_kernel import serve_misses
+
+            self._serve = serve_misses
+            self.space.load_simplex()
 
     def solve_reference(self, Zs: np.ndarray) -> RouteBatch:
         """:meth:`solve` in numpy, one miss at a time (its reference in the tests)."""

@@ -1,18 +1,20 @@
-"""Compiled single-wrench look-up of the facet route: simplex, coefficients and forces.
+"""The facet route's look-up, compiled: simplex, coefficients and forces.
 
 :func:`facet_one` answers one wrench from a facet table in one compiled call (numba, cached
-on disk), with the rules of :meth:`FacetRoute.solve_one_reference
-<gripbench.programs._facet_route.FacetRoute.solve_one_reference>` (its numpy reference in
-the tests): the simplex of the previous answer first (every table simplex is dual feasible,
-so ``x = Ws_B^{-1} z >= 0`` certifies it), else the best face's simplices; the certified
-``x`` (clipped at zero), scattered into the coefficients, and the forces ``S^T lambda`` from
-the six basic columns. numba is imported here only; the facet route imports this module on
-its first single solve. The kernels are compiled for C-contiguous arrays of the packed
-dtypes only (explicit signatures), never again at run time.
+on disk), and :func:`facet_chain` tries the previous answer's simplex on a batch, with the
+rule of
+:meth:`FacetRoute.solve_one <gripbench.programs._facet_route.FacetRoute.solve_one>` (its
+numpy reference in the tests): the simplex of the previous answer first (every table
+simplex is dual feasible, so ``x = Ws_B^{-1} z >= 0`` certifies it; along a trajectory it
+usually holds the next wrench too), else the best face's simplices. :func:`facet_one` then
+scatters the certified ``x`` (clipped at zero) into the coefficients and takes the forces
+``S^T lambda`` from the six basic columns. numba is imported here only; the facet route
+imports this module on its first solve. The kernels are compiled for C-contiguous arrays
+of the packed dtypes only (explicit signatures), never again at run time.
 
-Packed layout. Floats (:func:`pack_table`): ``[-1 / row_scale (6), inverses (P x 36),
-face polar points (F x 6)]``. Integers: ``[P, F, k_max, last slot, bases (P x 6),
-members (F x k_max), n_members (F)]``; the last slot is the kernel's state.
+The table comes packed by :meth:`FacetTable.pack
+<gripbench.programs._polar_facets.FacetTable.pack>`; the last slot in it is the kernels'
+state.
 """
 
 from __future__ import annotations
@@ -22,22 +24,10 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["LAST", "facet_one", "pack_table"]
+from ._polar_facets import PACK_HEAD as _IHEAD
+from ._polar_facets import PACK_LAST as LAST
 
-LAST = 3
-"""Index of the previous answer's simplex in the integer pack."""
-_IHEAD = 4
-
-
-def pack_table(neg_inv_scale: np.ndarray, inverses: np.ndarray, face_u: np.ndarray,
-               bases: np.ndarray, members: np.ndarray,
-               n_members: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Pack a facet table for :func:`facet_one`: ``(floats, integers)``."""
-    floats = np.concatenate((neg_inv_scale, inverses.reshape(-1), face_u.reshape(-1)))
-    head = [len(inverses), len(face_u), members.shape[1], 0]
-    ints = np.concatenate((head, bases.reshape(-1), members.reshape(-1),
-                           n_members.reshape(-1))).astype(np.int64)
-    return np.ascontiguousarray(floats, dtype=np.float64), ints
+__all__ = ["LAST", "facet_chain", "facet_one"]
 
 
 @njit("void(f8[::1], i8, f8[::1], f8[::1])", cache=True)
@@ -61,6 +51,76 @@ def _low_and_size(x: np.ndarray) -> tuple[float, float]:
     return low, size
 
 
+@njit("Tuple((i8, b1))(f8[::1], f8[::1], i8[::1], f8, f8[::1])", cache=True)
+def _find(z: np.ndarray, floats: np.ndarray, ints: np.ndarray, x_tol: float,
+          x: np.ndarray) -> tuple[int, bool]:
+    """Find a table simplex whose cone holds the scaled wrench ``z``: ``(slot, certified)``.
+
+    The previous answer's simplex first, else the best face's simplices; ``x`` receives
+    ``Ws_B^{-1} z`` of the slot returned. Not certified: the slot is the best face's first
+    simplex (a dual-feasible start for the dual simplex). A certified slot is remembered.
+    """
+    P, F, k_max = ints[0], ints[1], ints[2]
+    slot = ints[LAST]
+    _solve_simplex(floats, slot, z, x)
+    low, size = _low_and_size(x)
+    if low >= -x_tol * size:
+        return slot, True
+    face_base = 6 + 36 * P  # the previous simplex does not hold z: the best face's
+    face, best_value = 0, -math.inf
+    for f in range(F):
+        acc = 0.0
+        for k in range(6):
+            acc += floats[face_base + 6 * f + k] * z[k]
+        if acc > best_value:
+            face, best_value = f, acc
+    members = _IHEAD + 6 * P
+    counts = members + F * k_max
+    first = ints[members + face * k_max]
+    _solve_simplex(floats, first, z, x)
+    low, size = _low_and_size(x)
+    if low >= -x_tol * max(size, 1e-300):
+        ints[LAST] = first
+        return first, True
+    best_slot, best_score = -1, -math.inf
+    y = np.empty(6)
+    for c in range(1, ints[counts + face]):
+        cand = ints[members + face * k_max + c]
+        _solve_simplex(floats, cand, z, y)
+        lo, sz = _low_and_size(y)
+        s = lo / max(sz, 1e-300)
+        if s > best_score:
+            best_slot, best_score = cand, s
+    if best_slot < 0 or best_score < -x_tol:
+        _solve_simplex(floats, first, z, x)
+        return first, False
+    _solve_simplex(floats, best_slot, z, x)
+    ints[LAST] = best_slot
+    return best_slot, True
+
+
+@njit("i8(f8[:, ::1], f8[::1], i8[::1], f8, f8[:, ::1], i8[::1], b1[::1])", cache=True)
+def facet_chain(Zs: np.ndarray, floats: np.ndarray, ints: np.ndarray, x_tol: float,
+                X: np.ndarray, slots: np.ndarray, ok: np.ndarray) -> int:
+    """Try the previous answer's simplex on each scaled wrench (rows of ``Zs``); count hits.
+
+    Fills ``X`` and ``slots`` of the rows it certifies and ``ok``; the others need the
+    face search (the caller's, with one matrix product over the faces for all of them).
+    """
+    slot = ints[LAST]
+    x = np.empty(6)
+    hits = 0
+    for i in range(Zs.shape[0]):
+        _solve_simplex(floats, slot, Zs[i], x)
+        low, size = _low_and_size(x)
+        ok[i] = low >= -x_tol * size
+        if ok[i]:
+            X[i, :] = x
+            slots[i] = slot
+            hits += 1
+    return hits
+
+
 @njit("f8(f8[::1], f8[::1], i8[::1], f8[:, ::1], f8, f8[::1])", cache=True)
 def facet_one(w: np.ndarray, floats: np.ndarray, ints: np.ndarray, S_T: np.ndarray,
               x_tol: float, out: np.ndarray) -> float:
@@ -69,43 +129,13 @@ def facet_one(w: np.ndarray, floats: np.ndarray, ints: np.ndarray, S_T: np.ndarr
     ``out`` (N + 4m,) receives the coefficients (N,) and the forces (4m,) of the answer;
     ``S_T`` (N, 4m) maps coefficients to forces.
     """
-    P, F, k_max = ints[0], ints[1], ints[2]
     z = np.empty(6)
     for k in range(6):
         z[k] = w[k] * floats[k]
     x = np.empty(6)
-    slot = ints[LAST]
-    _solve_simplex(floats, slot, z, x)
-    low, size = _low_and_size(x)
-    if low < -x_tol * size:  # the previous simplex does not hold z: the best face's
-        face_base = 6 + 36 * P
-        face, best_value = 0, -math.inf
-        for f in range(F):
-            acc = 0.0
-            for k in range(6):
-                acc += floats[face_base + 6 * f + k] * z[k]
-            if acc > best_value:
-                face, best_value = f, acc
-        members = _IHEAD + 6 * P
-        counts = members + F * k_max
-        slot = ints[members + face * k_max]
-        _solve_simplex(floats, slot, z, x)
-        low, size = _low_and_size(x)
-        if low < -x_tol * max(size, 1e-300):
-            best_slot, best_score = -1, -math.inf
-            y = np.empty(6)
-            for c in range(1, ints[counts + face]):
-                cand = ints[members + face * k_max + c]
-                _solve_simplex(floats, cand, z, y)
-                lo, sz = _low_and_size(y)
-                s = lo / max(sz, 1e-300)
-                if s > best_score:
-                    best_slot, best_score = cand, s
-            if best_slot < 0 or best_score < -x_tol:
-                return math.nan
-            slot = best_slot
-            _solve_simplex(floats, slot, z, x)
-        ints[LAST] = slot
+    slot, certified = _find(z, floats, ints, x_tol, x)
+    if not certified:
+        return math.nan
     n_prim, width = S_T.shape
     for j in range(n_prim + width):
         out[j] = 0.0

@@ -9,8 +9,10 @@ maximizing face is optimal). A wrench no simplex certifies (round-off on a ridge
 dual simplex from its face, then the fallback.
 
 One wrench at a time, :meth:`FacetRoute.fill_one` does the look-up, the coefficients and
-the forces in one compiled call (:mod:`._facet_kernel`); :meth:`FacetRoute.solve_one` is
-the same rule in numpy, its reference.
+the forces in one compiled call (:mod:`._facet_kernel`), trying the previous answer's
+simplex first (:meth:`FacetRoute.solve_one` is the same rule in numpy, its reference); a
+batch, :meth:`FacetRoute.solve`, tries it on every wrench in one compiled pass and looks up
+the faces of the others with one matrix product.
 """
 
 from __future__ import annotations
@@ -41,8 +43,8 @@ class FacetRoute:
         self._inverses = list(table.inverses)
         self._bases = list(table.bases)
         self._last = 0  # the simplex of the previous single-wrench answer (numpy path)
-        self._kernel: Any = None  # ._facet_kernel.facet_one, imported on the first fill_one
-        self._floats = self._ints = np.empty(0)  # the packed table, with the kernel
+        self._kernel: Any = None  # ._facet_kernel, imported on the first solve
+        self._floats, self._ints = table.pack(space.neg_inv_scale)  # for the kernels
         self.out_width = space.n_prim + space.S_T.shape[1]
         """Length of :meth:`fill_one`'s output: coefficients (N), then forces (4m)."""
 
@@ -54,15 +56,15 @@ class FacetRoute:
         caller takes the general path. The rule is :meth:`solve_one`'s, with its own memory
         of the previous answer's simplex.
         """
+        self.load()
+        return self._kernel.facet_one(w, self._floats, self._ints, self.space.S_T, X_TOL, out)
+
+    def load(self) -> None:
+        """Import the compiled kernels (numba), once."""
         if self._kernel is None:
             from . import _facet_kernel
 
-            t = self.table
-            self._kernel = _facet_kernel.facet_one
-            self._floats, self._ints = _facet_kernel.pack_table(
-                self.space.neg_inv_scale, t.inverses, t.face_u, t.bases, t.members,
-                t.n_members)
-        return self._kernel(w, self._floats, self._ints, self.space.S_T, X_TOL, out)
+            self._kernel = _facet_kernel
 
     def solve_one(self, zs: np.ndarray) -> tuple[np.ndarray, np.ndarray, float] | None:
         """``(x, basis, polar value)`` certified for one scaled wrench (6,), or None.
@@ -107,9 +109,25 @@ class FacetRoute:
         return int(cand[best]), X[best]
 
     def solve(self, Zs: np.ndarray) -> RouteBatch:
-        """Certified answers for scaled wrenches (n, 6)."""
+        """Certified answers for scaled wrenches (n, 6).
+
+        One compiled pass tries the previous answer's simplex on every wrench
+        (:func:`._facet_kernel.facet_chain`: along a trajectory it usually holds); the
+        others get their best face by one matrix product over the faces
+        (:meth:`_lookup`). A wrench that no simplex certifies runs the dual simplex from its
+        face, then the fallback.
+        """
         t = self.table
-        slot, X, ok = self._lookup(Zs)
+        self.load()
+        n = len(Zs)
+        Zs = np.ascontiguousarray(Zs, dtype=np.float64)
+        X, slot, ok = np.empty((n, 6)), np.empty(n, dtype=np.int64), np.empty(n, dtype=bool)
+        hits = self._kernel.facet_chain(Zs, self._floats, self._ints, X_TOL, X, slot, ok)
+        if hits < n:
+            rest = np.flatnonzero(~ok)
+            slot[rest], X[rest], ok[rest] = self._lookup(Zs[rest])
+            if ok[rest].any():  # remember the last certified answer's simplex
+                self._ints[self._kernel.LAST] = slot[rest[ok[rest]][-1]]
         rb = RouteBatch.start(X, t.bases[slot], t.u[slot], FACET)
         space = self.space
         for i in np.flatnonzero(~ok).tolist():

@@ -23,8 +23,11 @@ from scipy.spatial import ConvexHull, QhullError
 
 from ._dual_simplex import FEAS_TOL
 
-__all__ = ["FacetTable", "enumerate_facets"]
+__all__ = ["PACK_HEAD", "PACK_LAST", "FacetTable", "enumerate_facets"]
 
+PACK_HEAD, PACK_LAST = 4, 3
+"""Length of the integer pack's header (:meth:`FacetTable.pack`) and the index in it of the
+previous answer's simplex."""
 COND_MAX = 1e10
 """Simplices whose 6 x 6 wrench matrix has a larger condition number are dropped (flat)."""
 
@@ -69,6 +72,21 @@ class FacetTable:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_face_u_T", np.ascontiguousarray(self.face_u.T))
+
+    def pack(self, neg_inv_scale: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Pack the table for the compiled look-up (:mod:`._facet_kernel`): floats, integers.
+
+        Floats: ``[-1 / row_scale (6), inverses (P x 36), face polar points (F x 6)]``.
+        Integers: ``[P, F, k_max, last slot, bases (P x 6), members (F x k_max),
+        n_members (F)]`` (the header is :data:`PACK_HEAD` long; the last slot, at
+        :data:`PACK_LAST`, starts at 0).
+        """
+        floats = np.concatenate((neg_inv_scale, self.inverses.reshape(-1),
+                                 self.face_u.reshape(-1)))
+        head = [len(self.inverses), len(self.face_u), self.members.shape[1], 0]
+        ints = np.concatenate((head, self.bases.reshape(-1), self.members.reshape(-1),
+                               self.n_members.reshape(-1))).astype(np.int64)
+        return np.ascontiguousarray(floats, dtype=np.float64), ints
 
     @property
     def n_faces(self) -> int:

@@ -103,6 +103,17 @@ class RouteBatch:
         n = len(X)
         return cls(X, bases, U, np.full(n, code, dtype=np.int8), np.zeros(n, dtype=np.int64))
 
+    @classmethod
+    def concat(cls, first: RouteBatch, second: RouteBatch) -> RouteBatch:
+        """Join the answers of ``first`` and then ``second`` into one batch."""
+        full = dict(first.full)
+        full.update({len(first.X) + i: lam for i, lam in second.full.items()})
+        return cls(np.concatenate((first.X, second.X)),
+                   np.concatenate((first.bases, second.bases)),
+                   np.concatenate((first.U, second.U)),
+                   np.concatenate((first.code, second.code)),
+                   np.concatenate((first.pivots, second.pivots)), full)
+
     def take(self, i: int, fb: Fallback, pivots: int = 0) -> None:
         """Record the fallback's answer for wrench ``i`` (after ``pivots`` failed ones)."""
         self.code[i], self.pivots[i] = fb.code, pivots + fb.pivots
@@ -141,6 +152,13 @@ class PolarSpace:
         self._highs: HighsLP | None = None
         self._simplex: Any = None  # ._simplex_kernel.dual_simplex_compiled, on first use
 
+    def load_simplex(self) -> None:
+        """Import the compiled dual simplex (numba), once."""
+        if self._simplex is None:
+            from ._simplex_kernel import dual_simplex_compiled
+
+            self._simplex = dual_simplex_compiled
+
     def simplex(self, zs: np.ndarray, basis: np.ndarray,
                 inverse: np.ndarray | None = None) -> SimplexResult:
         """Run the (compiled) dual simplex from a dual-feasible basis for one scaled wrench.
@@ -148,10 +166,7 @@ class PolarSpace:
         :func:`._simplex_kernel.dual_simplex_compiled`: the rules and result of
         :func:`._dual_simplex.dual_simplex`, with this space's pivot limit.
         """
-        if self._simplex is None:
-            from ._simplex_kernel import dual_simplex_compiled
-
-            self._simplex = dual_simplex_compiled
+        self.load_simplex()
         return self._simplex(self.Ws, zs, basis, inverse, max_pivots=self.max_pivots)
 
     def _highs_model(self) -> HighsLP:

@@ -13,11 +13,20 @@ other backend's. Two routes (``method=``):
     No enumeration: a persistent pool of optimal bases, grown by a warm dual simplex from
     the pool's best basis for each wrench it does not certify.
 ``"auto"`` (default)
-    By a cost model fitted to measurements: ``"facets"`` when the table's predicted build
-    (:data:`FACET_BUILD_COEF`, :data:`FACET_BUILD_EXP`) fits :data:`AUTO_BUILD_BUDGET`
-    (up to :data:`AUTO_MAX_PRIMITIVES` primitive wrenches) and Qhull succeeds with at most
-    :data:`AUTO_MAX_SIMPLICES` simplices, else ``"active_set"``. The route used is
-    :attr:`FastPolarLP.route` and ``Solution.extras["route"]``.
+    The facet table is built when its predicted build (:data:`FACET_BUILD_COEF`,
+    :data:`FACET_BUILD_EXP`) fits :data:`AUTO_BUILD_BUDGET` (up to
+    :data:`AUTO_MAX_PRIMITIVES` primitive wrenches) and Qhull succeeds with at most
+    :data:`AUTO_MAX_SIMPLICES` simplices; otherwise the route is ``"active_set"``. With a
+    table, the route of ``solve_many`` is chosen by measured cost: the first batch of at
+    least :data:`PROBE_MIN_BATCH` wrenches solves its first :data:`PROBE_WRENCHES` with
+    both routes (smaller batches before it take the table), timed in CPU time of the
+    calling thread, and that batch and the later ones take the cheaper (the per-wrench costs are in
+    :attr:`FastPolarLP.route_probe`). Which one wins depends on the wrenches as much as
+    on the grasp: along a trajectory the active set pivots a step or two over ``N``
+    columns while the table scans its faces (thousands on fine rings), for scattered
+    wrenches the table's one product beats the pivots. Single solves always use the table
+    (one compiled call). The route is :attr:`FastPolarLP.route` and, per wrench,
+    ``Solution.extras["route"]``.
 
 Exactness. Every accepted answer carries its own optimality certificate: a basis ``B``
 whose polar point ``u = Ws_B^{-T} 1`` satisfies ``Ws^T u <= 1`` (to 1e-11) and whose
@@ -53,12 +62,13 @@ from ..verify import Tolerances
 from ._active_set_route import ActiveSetRoute
 from ._facet_route import FacetRoute
 from ._polar_facets import FacetTable, QhullError, enumerate_facets
-from ._polar_space import FAILED, POOL, ROUTE_NAMES, PolarSpace
+from ._polar_space import FAILED, POOL, ROUTE_NAMES, PolarSpace, RouteBatch
 from .base import CompiledProblem, RawBatch, RawResult
 
 __all__ = [
     "AUTO_BUILD_BUDGET", "AUTO_MAX_PRIMITIVES", "AUTO_MAX_SIMPLICES", "FACET_BUILD_COEF",
-    "FACET_BUILD_EXP", "METHODS", "ROUTE_NAMES", "FastPolarLP", "predicted_facet_build",
+    "FACET_BUILD_EXP", "METHODS", "PROBE_MIN_BATCH", "PROBE_WRENCHES", "ROUTE_NAMES", "FastPolarLP",
+    "predicted_facet_build",
 ]
 
 METHODS = ("auto", "facets", "active_set")
@@ -76,6 +86,12 @@ AUTO_MAX_PRIMITIVES = int((AUTO_BUILD_BUDGET / FACET_BUILD_COEF) ** (1.0 / FACET
 """The largest ``N`` within :data:`AUTO_BUILD_BUDGET` (186)."""
 AUTO_MAX_SIMPLICES = 20_000
 """... and only when Qhull returns at most this many simplices."""
+PROBE_WRENCHES = 8
+"""Wrenches of the first large batch that ``method="auto"`` solves with both routes to
+measure which is cheaper."""
+PROBE_MIN_BATCH = 64
+"""The smallest batch ``method="auto"`` probes on (the loser's probe then costs at most
+an eighth of its time on the batch)."""
 
 
 def predicted_facet_build(n_prim: int) -> float:
@@ -147,10 +163,20 @@ class FastPolarLP(CompiledProblem):
         self.facet_error = ""
         self.facets: FacetTable | None = self._facet_table(method, qhull_options)
         self._route: FacetRoute | ActiveSetRoute
+        self._table: FacetRoute | None = None
         if self.facets is not None:
-            self._route = FacetRoute(self.space, self.facets)
+            self._route = self._table = FacetRoute(self.space, self.facets)
         else:
             self._route = ActiveSetRoute(self.space, capacity)
+        self._capacity = capacity
+        self._batch_route: FacetRoute | ActiveSetRoute = self._route
+        self._probe = method == "auto" and self.facets is not None
+        self._pool: ActiveSetRoute | None = None  # auto's second route, for the probe
+        if self._probe and self.facets is not None:  # a table simplex is dual feasible
+            t = self.facets
+            self._pool = ActiveSetRoute(self.space, capacity, (t.bases[0], t.inverses[0], t.u[0]))
+        self.route_probe: dict[str, float] = {}
+        """Per-wrench CPU seconds of each route in ``auto``'s probe (empty before it)."""
 
     # ------------------------------------------------------------------ set-up
     def _facet_table(self, method: str, qhull_options: str) -> FacetTable | None:
@@ -183,13 +209,13 @@ class FastPolarLP(CompiledProblem):
 
     @property
     def route(self) -> str:
-        """The route in use: ``"facets"`` or ``"active_set"``."""
-        return self._route.name
+        """The route of ``solve_many``: ``"facets"`` or ``"active_set"`` (see ``auto``)."""
+        return self._batch_route.name
 
     @property
     def solver(self) -> str:
         """The solver that runs (see :attr:`CompiledProblem.solver`)."""
-        return self._route.solver
+        return self._batch_route.solver
 
     @property
     def Ws(self) -> np.ndarray:
@@ -205,7 +231,7 @@ class FastPolarLP(CompiledProblem):
     def facet_counts(self) -> dict[str, Any]:
         """Facet statistics: faces (vertices of Q*), simplices, Qhull time; pool size."""
         t = self.facets
-        pool = getattr(self._route, "pool", None)
+        pool = getattr(self._batch_route, "pool", None)
         return {
             "route": self.route,
             "n_primitives": self.n_prim,
@@ -216,6 +242,7 @@ class FastPolarLP(CompiledProblem):
             "facet_time": self.facet_time,
             "facet_error": self.facet_error,
             "pool_size": 0 if pool is None else pool.size,
+            "route_probe": dict(self.route_probe),
         }
 
     # ------------------------------------------------------------------ backend hooks
@@ -245,7 +272,10 @@ class FastPolarLP(CompiledProblem):
     def _solve_batch(self, wrenches: np.ndarray) -> RawBatch:
         n = len(wrenches)
         Zs = wrenches * self.space.neg_inv_scale
-        rb = self._route.solve(Zs)
+        if self._probe and n >= PROBE_MIN_BATCH:
+            rb = self._probe_routes(Zs)
+        else:
+            rb = self._batch_route.solve(Zs)
         lam, forces = self.space.assemble(rb)
         polar = np.einsum("ij,ij->i", Zs, rb.U).tolist()
         codes, pivots = rb.code.tolist(), rb.pivots.tolist()
@@ -262,3 +292,23 @@ class FastPolarLP(CompiledProblem):
             extras=[{"route": ROUTE_NAMES[c], "pivots": p, "polar_value": v}
                     for c, p, v in zip(codes, pivots, polar)],
         )
+
+    def _probe_routes(self, Zs: np.ndarray) -> RouteBatch:
+        """Solve the first wrenches with both routes, keep the cheaper; answer the batch."""
+        self._probe = False
+        table, pool = self._table, self._pool
+        if table is None or pool is None:  # nothing to compare
+            return self._batch_route.solve(Zs)
+        table.load()
+        pool.load()
+        head = Zs[:PROBE_WRENCHES]
+        clock = time.thread_time  # CPU time: what another process takes is not counted
+        answers, costs = {}, {}
+        for route in (table, pool):
+            start = clock()
+            answers[route.name] = route.solve(head)
+            costs[route.name] = (clock() - start) / len(head)
+        self.route_probe = costs
+        winner = pool if costs[pool.name] < costs[table.name] else table
+        self._batch_route = winner
+        return RouteBatch.concat(answers[winner.name], winner.solve(Zs[PROBE_WRENCHES:]))

@@ -11,6 +11,9 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e ".[dev]"
+	@# compile the exact batch backend's kernel once (numba caches it with the package)
+	$(BIN)/python -c "from gripbench.programs.socp_batch import compile_kernel as c; \
+	print(f'compiled kernel ready in {c():.1f} s')"
 	touch $(STAMP)
 
 venv: $(STAMP)

@@ -220,7 +220,8 @@ def test_compiled_and_numpy_engines_run_the_same_method(random_mixed_grasp, rand
     assert np.mean(got.code == want.code) >= 0.9
     assert np.all((got.code == IPM_UNBALANCEABLE) == (want.code == IPM_UNBALANCEABLE))
     np.testing.assert_allclose(got.objective[both], want.objective[both], rtol=1e-7)
-    assert np.all(np.abs(got.iterations[both] - want.iterations[both]) <= 2)
+    steps = np.abs(got.iterations[both] - want.iterations[both])
+    assert np.sum(steps == 0) >= 0.8 * steps.size and np.all(steps <= 5)
     opt = got.code == IPM_OPTIMAL
     assert np.all(np.maximum(got.primal_residual[opt], got.gap[opt]) <= 1e-9)
     G = grasp.grasp_matrix()

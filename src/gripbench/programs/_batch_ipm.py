@@ -164,20 +164,18 @@ def _iterate_compiled(data: ConicData, b: np.ndarray, index: np.ndarray, tol: fl
     from ._ipm_kernel import hsde_kernel
 
     d, q, n = data.d, data.q, b.shape[1]
-    A3 = np.ascontiguousarray(data.A.reshape(data.rank, d, q).transpose(0, 2, 1))
-    c3 = np.ascontiguousarray(data.c.reshape(d, q).T)
     code = np.full(n, IPM_FAILED)
-    U = np.full((n, q, d), np.nan)
-    results = {key: np.full(n, np.nan) for key in
-               ("objective", "primal_residual", "dual_residual", "gap")}
+    U = np.empty((n, q, d))
+    results = np.full((4, n), np.nan)  # objective, primal and dual residuals, gap
     iterations = np.zeros(n, dtype=np.int64)
-    hsde_kernel(A3, c3, np.ascontiguousarray(b.T), float(tol), int(max_iter), code, U,
-                results["objective"], iterations, results["primal_residual"],
-                results["dual_residual"], results["gap"])
+    hsde_kernel(data.A_cones, data.c_cones, np.ascontiguousarray(b.T), float(tol),
+                int(max_iter), code, U, results[0], iterations, results[1], results[2],
+                results[3])
     out["code"][index] = code
     out["iterations"][index] = iterations
-    out["u"][:, index] = U.transpose(2, 1, 0).reshape(d * q, n)
-    for key, values in results.items():
+    opt = code == IPM_OPTIMAL
+    out["u"][:, index[opt]] = U[opt].transpose(2, 1, 0).reshape(d * q, -1)
+    for key, values in zip(("objective", "primal_residual", "dual_residual", "gap"), results):
         out[key][index] = values
 
 

@@ -57,6 +57,13 @@ class ConicData:
     schur_map : ndarray, shape (r * r, d * d * q)
         ``A W^-2 A^T`` (flattened) is ``schur_map @ W^-2`` for the stacked per-cone blocks
         ``W^-2[a, b, j]``.
+    schur_sign : ndarray, shape (r * r, q)
+        ``A_j J A_j^T`` per cone (flattened), the ``-J`` part of ``W^-2``.
+    A_cones : ndarray, shape (r, q, d)
+        ``A`` cone-major (``A_cones[k, j, i]`` is component ``i`` of cone ``j``), for the
+        compiled method.
+    c_cones : ndarray, shape (q, d)
+        ``c`` cone-major.
     """
 
     A: np.ndarray
@@ -69,6 +76,8 @@ class ConicData:
     force_map: np.ndarray
     schur_map: np.ndarray
     schur_sign: np.ndarray
+    A_cones: np.ndarray
+    c_cones: np.ndarray
 
     @property
     def rank(self) -> int:
@@ -161,9 +170,10 @@ def conic_data(model: SOCPModel) -> ConicData:
     schur = np.einsum("iaj,kbj->ikabj", A3, A3).reshape(rank * rank, d * d * q)
     sign = sign_diagonal(d).ravel()
     schur_sign = np.einsum("iaj,a,kaj->ikj", A3, sign, A3).reshape(rank * rank, q)
+    c = padded(D_inv.T @ model.cost)
     arrays = ConicData(
         A=A,
-        c=padded(D_inv.T @ model.cost),
+        c=c,
         q=q,
         d=d,
         rhs_map=-whiten / row_scale[None, :],
@@ -172,8 +182,10 @@ def conic_data(model: SOCPModel) -> ConicData:
         force_map=padded(np.asarray(model.force_map @ D_inv)),
         schur_map=schur,
         schur_sign=schur_sign,
+        A_cones=np.ascontiguousarray(A3.transpose(0, 2, 1)),
+        c_cones=np.ascontiguousarray(c.reshape(d, q).T),
     )
     for name in ("A", "c", "rhs_map", "null_map", "row_scale", "force_map", "schur_map",
-                 "schur_sign"):
+                 "schur_sign", "A_cones", "c_cones"):
         getattr(arrays, name).setflags(write=False)
     return arrays

@@ -1,18 +1,24 @@
-"""The batch interior-point method of :mod:`._batch_ipm`, compiled: one wrench at a time.
+"""The batch interior-point method of :mod:`._batch_ipm`, compiled, in lanes of wrenches.
 
 The numpy version steps all wrenches together as array operations over the wrench axis;
 each of its steps is a few dozen passes over ``(d, q, n)`` arrays, and for the small cones of
 a grasp those passes, not the arithmetic, set the time. This module runs the same method
 (homogeneous self-dual embedding, Nesterov-Todd scaling, Mehrotra's predictor-corrector, the
-same start, step rule, iterative refinement and stopping tests) as one compiled loop per
-wrench. The numpy version stays the reference it is tested against.
+same start, step rule, iterative refinement and stopping tests) as one compiled loop.
 
-Layout. The vectors of one wrench's iteration live in three stacked work arrays, allocated
-once per batch and addressed by the row constants below: cone vectors ``V`` (rows, q, d),
-per-cone scalars ``P`` (rows, q) and equality-row vectors ``R`` (rows, r). The helpers take
-these few arrays and row numbers, not one array per vector: every array a compiled call
-passes costs two reference-count updates, which for vectors of a dozen entries cost more
-than the arithmetic.
+Lanes. One wrench's iteration is a chain of small dependent operations (dot products of a
+dozen entries, a 6 x 6 Cholesky factor, square roots), whose latency, not their arithmetic,
+would set the time. So :data:`LANES` wrenches iterate side by side: every work array has a
+last axis of :data:`LANES` entries, one per wrench, and each operation runs on all lanes at
+once (the compiler turns those innermost loops into vector instructions). A lane whose wrench
+stops takes the next wrench of the batch at once, so lanes stay busy while wrenches need
+different numbers of steps. Lanes never mix: a breakdown (nan) stays in its lane.
+
+Layout. The vectors live in stacked work arrays, allocated once per batch and addressed by
+the row constants below: cone vectors ``V`` (rows, q, d, LANES), per-cone scalars ``P``
+(rows, q, LANES), equality-row vectors ``R`` (rows, r, LANES) and per-wrench scalars ``S``
+(rows, LANES). Helpers take these arrays and row numbers, not one array per vector: each
+array a compiled call passes costs reference-count updates.
 
 numba compiles :func:`hsde_kernel` on its first call ever and caches the machine code beside
 this file (``cache=True``), so later processes load it instead of compiling it again. numba is
@@ -26,7 +32,10 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["hsde_kernel"]
+__all__ = ["LANES", "hsde_kernel"]
+
+LANES = 4
+"""Wrenches that iterate side by side (four doubles: one AVX2 register)."""
 
 _REG = 1e-15
 _STEP = 0.99
@@ -36,11 +45,15 @@ _U, _S, _RD, _YS, _V, _JV, _JW, _LAM, _LB, _X2, _WC, _DX, _DS = range(13)
 _DXS, _DSS, _DXS_A, _DSS_A, _T1, _T2, _T3, _DSV, _C, _S0 = range(13, 23)
 _NV = 23
 # rows of the per-cone scalars P: eta, 1 / eta, eta^-2, sqrt(det lam), 1 / (lam_bar_0 + 1)
-_ETA, _IETA, _IE2, _LN, _LBD = range(5)
-_NP = 5
+_ETA, _IETA, _IE2, _LN, _LBD, _PT = range(6)
+_NP = 6
 # rows of the equality-row vectors R
 _Y, _RP, _Y2, _DY, _RY, _EY, _Y0, _B = range(8)
 _NR = 8
+# rows of the per-wrench scalars S
+_TAU, _KAPPA, _ETAD, _DTK, _RG, _DENOM, _DTAU, _DKAPPA, _ALPHA, _MU, _SIGMA = range(11)
+_DTAU_A, _DKAPPA_A, _CU, _BY, _T, _T2S, _A2, _OK = range(11, 19)
+_NS = 19
 
 _jit = njit(cache=True, nogil=True, error_model="numpy",
             fastmath={"reassoc", "contract", "nsz"})
@@ -48,44 +61,35 @@ _jit = njit(cache=True, nogil=True, error_model="numpy",
 
 
 @_jit
-def _vdot(V: np.ndarray, a: int, b: int) -> float:
-    """Return ``V[a]^T V[b]``."""
-    acc = 0.0
+def _vdot(V: np.ndarray, S: np.ndarray, out: int, a: int, b: int) -> None:
+    """``S[out] = V[a]^T V[b]`` per lane."""
+    S[out] = 0.0
     for j in range(V.shape[1]):
         for i in range(V.shape[2]):
-            acc += V[a, j, i] * V[b, j, i]
-    return acc
+            for n in range(LANES):
+                S[out, n] += V[a, j, i, n] * V[b, j, i, n]
 
 
 @_jit
-def _rdot(R: np.ndarray, a: int, b: int) -> float:
-    """Return ``R[a]^T R[b]``."""
-    acc = 0.0
+def _rdot(R: np.ndarray, S: np.ndarray, out: int, a: int, b: int) -> None:
+    """``S[out] = R[a]^T R[b]`` per lane."""
+    S[out] = 0.0
     for k in range(R.shape[1]):
-        acc += R[a, k] * R[b, k]
-    return acc
+        for n in range(LANES):
+            S[out, n] += R[a, k, n] * R[b, k, n]
 
 
 @_jit
-def _det(V: np.ndarray, a: int, j: int) -> float:
-    """Return ``x_0^2 - ||x_1||^2`` of cone ``j`` of ``V[a]``, as a product."""
-    s = 0.0
+def _det(V: np.ndarray, P: np.ndarray, a: int, j: int) -> None:
+    """``P[_PT, j] = x_0^2 - ||x_1||^2`` of cone ``j`` of ``V[a]``, as a product."""
+    for n in range(LANES):
+        P[_PT, j, n] = 0.0
     for i in range(1, V.shape[2]):
-        s += V[a, j, i] * V[a, j, i]
-    s = math.sqrt(s)
-    return (V[a, j, 0] - s) * (V[a, j, 0] + s)
-
-
-@_jit
-def _into_cone(V: np.ndarray, a: int) -> None:
-    """Shift ``V[a]`` along ``e`` into every cone's interior (by ``1 + ||x_1|| - x_0``)."""
-    for j in range(V.shape[1]):
-        s = 0.0
-        for i in range(1, V.shape[2]):
-            s += V[a, j, i] * V[a, j, i]
-        gap = math.sqrt(s) - V[a, j, 0]
-        if gap >= 0.0:
-            V[a, j, 0] += 1.0 + gap
+        for n in range(LANES):
+            P[_PT, j, n] += V[a, j, i, n] * V[a, j, i, n]
+    for n in range(LANES):
+        s = math.sqrt(P[_PT, j, n])
+        P[_PT, j, n] = (V[a, j, 0, n] - s) * (V[a, j, 0, n] + s)
 
 
 @_jit
@@ -93,40 +97,86 @@ def _apply(V: np.ndarray, P: np.ndarray, out: int, a: int, z: int, scale: int) -
     """``V[out] = P[scale] (2 V[a] (V[a]^T V[z]) - J V[z])`` per cone: W, W^-1 or W^-2."""
     d = V.shape[2]
     for j in range(V.shape[1]):
-        dot = 0.0
+        for n in range(LANES):
+            P[_PT, j, n] = 0.0
         for i in range(d):
-            dot += V[a, j, i] * V[z, j, i]
-        sj = P[scale, j]
-        two = 2.0 * dot
-        V[out, j, 0] = sj * (two * V[a, j, 0] - V[z, j, 0])
+            for n in range(LANES):
+                P[_PT, j, n] += V[a, j, i, n] * V[z, j, i, n]
+        for n in range(LANES):
+            V[out, j, 0, n] = P[scale, j, n] * (2.0 * P[_PT, j, n] * V[a, j, 0, n]
+                                                 - V[z, j, 0, n])
         for i in range(1, d):
-            V[out, j, i] = sj * (two * V[a, j, i] + V[z, j, i])
+            for n in range(LANES):
+                V[out, j, i, n] = P[scale, j, n] * (2.0 * P[_PT, j, n] * V[a, j, i, n]
+                                                     + V[z, j, i, n])
 
 
 @_jit
 def _at(V: np.ndarray, R: np.ndarray, A3: np.ndarray, out: int, y: int) -> None:
     """``V[out] = A^T R[y]``."""
     q, d = V.shape[1], V.shape[2]
-    yk = R[y, 0]
     for j in range(q):
         for i in range(d):
-            V[out, j, i] = A3[0, j, i] * yk
+            for n in range(LANES):
+                V[out, j, i, n] = A3[0, j, i] * R[y, 0, n]
     for k in range(1, A3.shape[0]):
-        yk = R[y, k]
         for j in range(q):
             for i in range(d):
-                V[out, j, i] += A3[k, j, i] * yk
+                a = A3[k, j, i]
+                for n in range(LANES):
+                    V[out, j, i, n] += a * R[y, k, n]
 
 
 @_jit
 def _a(R: np.ndarray, V: np.ndarray, A3: np.ndarray, out: int, x: int) -> None:
     """``R[out] = A V[x]``."""
     for k in range(A3.shape[0]):
-        acc = 0.0
+        for n in range(LANES):
+            R[out, k, n] = 0.0
         for j in range(V.shape[1]):
             for i in range(V.shape[2]):
-                acc += A3[k, j, i] * V[x, j, i]
-        R[out, k] = acc
+                a = A3[k, j, i]
+                for n in range(LANES):
+                    R[out, k, n] += a * V[x, j, i, n]
+
+
+@_jit
+def _cholesky(M: np.ndarray, L: np.ndarray, S: np.ndarray, shift: float) -> None:
+    """Factor ``M + shift * max(diag M) I`` into ``L`` in the lanes where ``S[_OK]`` is 0.
+
+    Sets ``S[_OK]`` to 1 where the factor exists (every pivot positive). The diagonal of
+    ``L`` holds the factor's inverse diagonal (see :func:`_chol_solve`).
+    """
+    r = M.shape[0]
+    for n in range(LANES):
+        S[_T, n] = 0.0
+    for k in range(r):
+        for n in range(LANES):
+            S[_T, n] = max(S[_T, n], M[k, k, n])
+    for n in range(LANES):
+        S[_T2S, n] = 1.0  # factor found so far
+    for k in range(r):
+        for n in range(LANES):
+            acc = M[k, k, n] + shift * S[_T, n]
+            for i in range(k):
+                acc -= L[k, i, n] * L[k, i, n]
+            if not acc > 0.0:
+                S[_T2S, n] = 0.0
+                acc = 1.0
+            S[_A2, n] = 1.0 / math.sqrt(acc)
+        for n in range(LANES):
+            if S[_OK, n] == 0.0:
+                L[k, k, n] = S[_A2, n]
+        for m in range(k + 1, r):
+            for n in range(LANES):
+                acc2 = M[m, k, n]
+                for i in range(k):
+                    acc2 -= L[m, i, n] * L[k, i, n]
+                if S[_OK, n] == 0.0:
+                    L[m, k, n] = acc2 * S[_A2, n]
+    for n in range(LANES):
+        if S[_OK, n] == 0.0:
+            S[_OK, n] = S[_T2S, n]
 
 
 @_jit
@@ -134,53 +184,59 @@ def _chol_solve(L: np.ndarray, R: np.ndarray, out: int, rhs: int) -> None:
     """``R[out] = M^-1 R[rhs]`` from the factor of :func:`_cholesky` (inverse diagonal)."""
     r = L.shape[0]
     for k in range(r):
-        acc = R[rhs, k]
+        for n in range(LANES):
+            R[out, k, n] = R[rhs, k, n]
         for i in range(k):
-            acc -= L[k, i] * R[out, i]
-        R[out, k] = acc * L[k, k]
+            for n in range(LANES):
+                R[out, k, n] -= L[k, i, n] * R[out, i, n]
+        for n in range(LANES):
+            R[out, k, n] *= L[k, k, n]
     for k in range(r - 1, -1, -1):
-        acc = R[out, k]
         for i in range(k + 1, r):
-            acc -= L[i, k] * R[out, i]
-        R[out, k] = acc * L[k, k]
+            for n in range(LANES):
+                R[out, k, n] -= L[i, k, n] * R[out, i, n]
+        for n in range(LANES):
+            R[out, k, n] *= L[k, k, n]
 
 
 @_jit
-def _max_step(V: np.ndarray, P: np.ndarray, dirn: int) -> float:
-    """Return the largest ``t`` with ``lam + t V[dirn]`` in every cone (inf if none).
+def _max_step(V: np.ndarray, P: np.ndarray, S: np.ndarray, out: int, dirn: int) -> None:
+    """``S[out]``: the largest ``t`` with ``lam + t V[dirn]`` in every cone (inf if none).
 
     The line search of ECOS: with ``rho = P(lam^-1/2) dirn``, cone ``j`` holds while
     ``1 + t (rho_0 - ||rho_1||) >= 0``.
     """
     d = V.shape[2]
-    worst = -np.inf
+    for n in range(LANES):
+        S[_T, n] = -np.inf
     for j in range(V.shape[1]):
-        prod = V[_LB, j, 0] * V[dirn, j, 0]
-        for i in range(1, d):
-            prod -= V[_LB, j, i] * V[dirn, j, i]
-        f = (prod + V[dirn, j, 0]) * P[_LBD, j]
-        nrm = 0.0
-        for i in range(1, d):
-            e = V[dirn, j, i] - f * V[_LB, j, i]
-            nrm += e * e
-        w = (math.sqrt(nrm) - prod) / P[_LN, j]
-        if w > worst:
-            worst = w
-    if worst > 0.0:
-        return 1.0 / worst
-    return np.inf
+        for n in range(LANES):
+            prod = V[_LB, j, 0, n] * V[dirn, j, 0, n]
+            for i in range(1, d):
+                prod -= V[_LB, j, i, n] * V[dirn, j, i, n]
+            f = (prod + V[dirn, j, 0, n]) * P[_LBD, j, n]
+            nrm = 0.0
+            for i in range(1, d):
+                e = V[dirn, j, i, n] - f * V[_LB, j, i, n]
+                nrm += e * e
+            S[_T, n] = max(S[_T, n], (math.sqrt(nrm) - prod) / P[_LN, j, n])
+    for n in range(LANES):
+        S[out, n] = 1.0 / S[_T, n] if S[_T, n] > 0.0 else np.inf
 
 
 @_jit
 def _jordan(V: np.ndarray, out: int, a: int, b: int) -> None:
     """``V[out] = V[a] o V[b]`` per cone (the Jordan product)."""
+    d = V.shape[2]
     for j in range(V.shape[1]):
-        dot = 0.0
-        for i in range(V.shape[2]):
-            dot += V[a, j, i] * V[b, j, i]
-        for i in range(1, V.shape[2]):
-            V[out, j, i] = V[a, j, 0] * V[b, j, i] + V[b, j, 0] * V[a, j, i]
-        V[out, j, 0] = dot
+        for i in range(1, d):
+            for n in range(LANES):
+                V[out, j, i, n] = V[a, j, 0, n] * V[b, j, i, n] + V[b, j, 0, n] * V[a, j, i, n]
+        for n in range(LANES):
+            acc = 0.0
+            for i in range(d):
+                acc += V[a, j, i, n] * V[b, j, i, n]
+            V[out, j, 0, n] = acc
 
 
 @_jit
@@ -188,155 +244,169 @@ def _scaling(V: np.ndarray, P: np.ndarray) -> None:
     """Nesterov-Todd scalings ``W = eta (2 v v^T - J)`` of every cone, and ``lam = W u``."""
     d = V.shape[2]
     for j in range(V.shape[1]):
-        un = math.sqrt(_det(V, _U, j))
-        sn = math.sqrt(_det(V, _S, j))
-        dot = 0.0
-        for i in range(d):
-            dot += (V[_U, j, i] / un) * (V[_S, j, i] / sn)
-        two_gamma = 2.0 * math.sqrt(0.5 + 0.5 * dot)
-        # w = (sb + J ub) / (2 gamma): P(w) ub = sb, det(w) = 1; v = (w + e) / sqrt(2 (w_0 + 1))
-        w0 = (V[_S, j, 0] / sn + V[_U, j, 0] / un) / two_gamma
-        nv = math.sqrt(2.0 * (w0 + 1.0))
-        V[_V, j, 0] = (w0 + 1.0) / nv
-        V[_JV, j, 0] = V[_V, j, 0]
-        V[_JW, j, 0] = w0
-        for i in range(1, d):
-            wi = (V[_S, j, i] / sn - V[_U, j, i] / un) / two_gamma
-            V[_V, j, i] = wi / nv
-            V[_JV, j, i] = -wi / nv
-            V[_JW, j, i] = -wi
-        P[_ETA, j] = math.sqrt(sn / un)
-        P[_IETA, j] = 1.0 / P[_ETA, j]
-        P[_IE2, j] = un / sn
+        _det(V, P, _U, j)
+        for n in range(LANES):
+            P[_ETA, j, n] = math.sqrt(P[_PT, j, n])  # sqrt det u, for now
+        _det(V, P, _S, j)
+        for n in range(LANES):
+            un = P[_ETA, j, n]
+            sn = math.sqrt(P[_PT, j, n])
+            dot = 0.0
+            for i in range(d):
+                dot += V[_U, j, i, n] * V[_S, j, i, n]
+            two_gamma = 2.0 * math.sqrt(0.5 + 0.5 * dot / (un * sn))
+            # w = (sb + J ub) / (2 gamma): P(w) ub = sb, det(w) = 1;
+            # v = (w + e) / sqrt(2 (w_0 + 1))
+            w0 = (V[_S, j, 0, n] / sn + V[_U, j, 0, n] / un) / two_gamma
+            nv = math.sqrt(2.0 * (w0 + 1.0))
+            V[_V, j, 0, n] = (w0 + 1.0) / nv
+            V[_JV, j, 0, n] = V[_V, j, 0, n]
+            V[_JW, j, 0, n] = w0
+            for i in range(1, d):
+                wi = (V[_S, j, i, n] / sn - V[_U, j, i, n] / un) / two_gamma
+                V[_V, j, i, n] = wi / nv
+                V[_JV, j, i, n] = -wi / nv
+                V[_JW, j, i, n] = -wi
+            P[_ETA, j, n] = math.sqrt(sn / un)
+            P[_IETA, j, n] = 1.0 / P[_ETA, j, n]
+            P[_IE2, j, n] = un / sn
     _apply(V, P, _LAM, _V, _U, _ETA)
     for j in range(V.shape[1]):
-        ln = math.sqrt(_det(V, _LAM, j))
-        P[_LN, j] = ln
-        for i in range(d):
-            V[_LB, j, i] = V[_LAM, j, i] / ln
-        P[_LBD, j] = 1.0 / (V[_LB, j, 0] + 1.0)
+        _det(V, P, _LAM, j)
+        for n in range(LANES):
+            ln = math.sqrt(P[_PT, j, n])
+            P[_LN, j, n] = ln
+            for i in range(d):
+                V[_LB, j, i, n] = V[_LAM, j, i, n] / ln
+            P[_LBD, j, n] = 1.0 / (V[_LB, j, 0, n] + 1.0)
 
 
 @_jit
-def _schur_factor(V: np.ndarray, P: np.ndarray, A3: np.ndarray, AJA: np.ndarray,
-                  AW: np.ndarray, M: np.ndarray, L: np.ndarray) -> bool:
-    """Factor ``A W^-2 A^T`` (plus a static regularization) into ``L``; False if not PD.
+def _schur_factor(V: np.ndarray, P: np.ndarray, S: np.ndarray, A3: np.ndarray,
+                  AJA: np.ndarray, AW: np.ndarray, M: np.ndarray, L: np.ndarray) -> None:
+    """Factor ``A W^-2 A^T`` plus a static regularization into ``L``; ``S[_OK]`` says where.
 
     ``W_j^-2 = eta_j^-2 (2 (J w_j)(J w_j)^T - J)``, so with ``AW[k, j] = A_kj^T J w_j`` and
-    the constant ``AJA[k, m, j] = A_kj^T J A_mj`` an entry is a sum over the cones.
+    the constant ``AJA[k, m, j] = A_kj^T J A_mj`` an entry is a sum over the cones. The
+    regularization (degenerate optima make the matrix singular to rounding) is raised in a
+    lane whose factorization meets a pivot that is not positive.
     """
     r, q, d = A3.shape
     for k in range(r):
         for j in range(q):
-            acc = 0.0
+            for n in range(LANES):
+                AW[k, j, n] = 0.0
             for i in range(d):
-                acc += A3[k, j, i] * V[_JW, j, i]
-            AW[k, j] = acc
+                a = A3[k, j, i]
+                for n in range(LANES):
+                    AW[k, j, n] += a * V[_JW, j, i, n]
     for k in range(r):
         for m in range(k + 1):
-            acc = 0.0
+            for n in range(LANES):
+                M[k, m, n] = 0.0
             for j in range(q):
-                acc += (2.0 * AW[k, j] * AW[m, j] - AJA[k, m, j]) * P[_IE2, j]
-            M[k, m] = acc
-            M[m, k] = acc
-    big = 0.0
-    for k in range(r):
-        big = max(big, M[k, k])
-    # static regularization (degenerate optima make M singular to rounding), raised
-    # when the factorization meets a pivot that is not positive
+                c = AJA[k, m, j]
+                for n in range(LANES):
+                    M[k, m, n] += (2.0 * AW[k, j, n] * AW[m, j, n] - c) * P[_IE2, j, n]
+            for n in range(LANES):
+                M[m, k, n] = M[k, m, n]
+    for n in range(LANES):
+        S[_OK, n] = 0.0
     reg = _REG
     while reg <= 1e-9:
-        if _cholesky(M, L, reg * big):
-            return True
+        _cholesky(M, L, S, reg)
+        done = True
+        for n in range(LANES):
+            done = done and S[_OK, n] == 1.0
+        if done:
+            return
         reg *= 1e3
-    return False
 
 
 @_jit
-def _cholesky(M: np.ndarray, L: np.ndarray, shift: float) -> bool:
-    """Factor ``M + shift I`` into ``L`` (lower); False at a pivot that is not positive.
+def _direction(V: np.ndarray, P: np.ndarray, R: np.ndarray, S: np.ndarray, A3: np.ndarray,
+               L: np.ndarray, refine: bool, dxs: int, dss: int) -> None:
+    """One Newton direction for the targets ``V[_DSV]`` (scaled) and ``S[_DTK]``.
 
-    The diagonal of ``L`` holds the factor's inverse diagonal (see :func:`_chol_solve`).
-    """
-    r = M.shape[0]
-    for k in range(r):
-        acc = M[k, k] + shift
-        for i in range(k):
-            acc -= L[k, i] * L[k, i]
-        if not acc > 0.0:
-            return False
-        inv = 1.0 / math.sqrt(acc)
-        L[k, k] = inv
-        for m in range(k + 1, r):
-            acc2 = M[m, k]
-            for i in range(k):
-                acc2 -= L[m, i] * L[k, i]
-            L[m, k] = acc2 * inv
-    return True
-
-
-@_jit
-def _direction(V: np.ndarray, P: np.ndarray, R: np.ndarray, A3: np.ndarray, L: np.ndarray,
-               eta: float, d_tk: float, refine: bool, rg: float, tau: float, kappa: float,
-               denom: float, dxs: int, dss: int) -> tuple[float, float, float]:
-    """One Newton direction for the targets ``V[_DSV]`` (scaled) and ``d_tk``.
-
-    Writes ``dx``, ``ds`` (V) and ``dy`` (R), their scaled forms into ``V[dxs]``, ``V[dss]``;
-    returns ``(dtau, dkappa, alpha)``, ``alpha`` the largest step that keeps every cone.
+    The right-hand sides are scaled by ``S[_ETAD]``. Writes ``dx``, ``ds`` (V), ``dy`` (R),
+    the scaled ``V[dxs]``, ``V[dss]``, and ``S[_DTAU]``, ``S[_DKAPPA]``, ``S[_ALPHA]`` (the
+    largest step that keeps every cone).
     """
     q, d = V.shape[1], V.shape[2]
     r = A3.shape[0]
     _apply(V, P, _T1, _V, _DSV, _ETA)  # W d_s
     for j in range(q):
         for i in range(d):
-            V[_T1, j, i] += eta * V[_RD, j, i]
+            for n in range(LANES):
+                V[_T1, j, i, n] += S[_ETAD, n] * V[_RD, j, i, n]
     _apply(V, P, _T2, _JW, _T1, _IE2)  # qv = W^-2 (eta rd + W d_s)
     _a(R, V, A3, _RY, _T2)
     for k in range(r):
-        R[_RY, k] = -eta * R[_RP, k] - R[_RY, k]
+        for n in range(LANES):
+            R[_RY, k, n] = -S[_ETAD, n] * R[_RP, k, n] - R[_RY, k, n]
     _chol_solve(L, R, _DY, _RY)  # y1
     _at(V, R, A3, _T1, _DY)
     _apply(V, P, _DX, _JW, _T1, _IE2)
     for j in range(q):
         for i in range(d):
-            V[_DX, j, i] += V[_T2, j, i]  # x1
-    dtau = (-eta * rg + _vdot(V, _C, _DX) - _rdot(R, _B, _DY) + d_tk / tau) / denom
+            for n in range(LANES):
+                V[_DX, j, i, n] += V[_T2, j, i, n]  # x1
+    _vdot(V, S, _T, _C, _DX)
+    _rdot(R, S, _T2S, _B, _DY)
+    for n in range(LANES):
+        S[_DTAU, n] = (-S[_ETAD, n] * S[_RG, n] + S[_T, n] - S[_T2S, n]
+                       + S[_DTK, n] / S[_TAU, n]) / S[_DENOM, n]
     for j in range(q):
         for i in range(d):
-            V[_DX, j, i] += dtau * V[_X2, j, i]
+            for n in range(LANES):
+                V[_DX, j, i, n] += S[_DTAU, n] * V[_X2, j, i, n]
     for k in range(r):
-        R[_DY, k] += dtau * R[_Y2, k]
+        for n in range(LANES):
+            R[_DY, k, n] += S[_DTAU, n] * R[_Y2, k, n]
     if refine:  # one step of iterative refinement of the primal rows
         _a(R, V, A3, _RY, _DX)
         for k in range(r):
-            R[_RY, k] = -(R[_RY, k] - R[_B, k] * dtau + eta * R[_RP, k])
+            for n in range(LANES):
+                R[_RY, k, n] = -(R[_RY, k, n] - R[_B, k, n] * S[_DTAU, n]
+                                 + S[_ETAD, n] * R[_RP, k, n])
         _chol_solve(L, R, _EY, _RY)
         _at(V, R, A3, _T1, _EY)
         _apply(V, P, _T2, _JW, _T1, _IE2)  # e_x
-        e_tau = (_vdot(V, _C, _T2) - _rdot(R, _B, _EY)) / denom
-        dtau += e_tau
+        _vdot(V, S, _T, _C, _T2)
+        _rdot(R, S, _T2S, _B, _EY)
+        for n in range(LANES):
+            S[_A2, n] = (S[_T, n] - S[_T2S, n]) / S[_DENOM, n]  # e_tau
+            S[_DTAU, n] += S[_A2, n]
         for j in range(q):
             for i in range(d):
-                V[_DX, j, i] += V[_T2, j, i] + e_tau * V[_X2, j, i]
+                for n in range(LANES):
+                    V[_DX, j, i, n] += V[_T2, j, i, n] + S[_A2, n] * V[_X2, j, i, n]
         for k in range(r):
-            R[_DY, k] += R[_EY, k] + e_tau * R[_Y2, k]
-    dkappa = (d_tk - kappa * dtau) / tau
+            for n in range(LANES):
+                R[_DY, k, n] += R[_EY, k, n] + S[_A2, n] * R[_Y2, k, n]
+    for n in range(LANES):
+        S[_DKAPPA, n] = (S[_DTK, n] - S[_KAPPA, n] * S[_DTAU, n]) / S[_TAU, n]
     _at(V, R, A3, _T1, _DY)
     for j in range(q):
         for i in range(d):
-            V[_DS, j, i] = V[_C, j, i] * dtau - eta * V[_RD, j, i] - V[_T1, j, i]
+            for n in range(LANES):
+                V[_DS, j, i, n] = (V[_C, j, i, n] * S[_DTAU, n]
+                                   - S[_ETAD, n] * V[_RD, j, i, n] - V[_T1, j, i, n])
     _apply(V, P, dxs, _V, _DX, _ETA)
     _apply(V, P, dss, _JV, _DS, _IETA)
-    alpha = min(_max_step(V, P, dxs), _max_step(V, P, dss))
-    if dtau < 0.0:
-        alpha = min(alpha, -tau / dtau)
-    if dkappa < 0.0:
-        alpha = min(alpha, -kappa / dkappa)
-    return dtau, dkappa, alpha
+    _max_step(V, P, S, _ALPHA, dxs)
+    _max_step(V, P, S, _A2, dss)
+    for n in range(LANES):
+        alpha = min(S[_ALPHA, n], S[_A2, n])
+        if S[_DTAU, n] < 0.0:
+            alpha = min(alpha, -S[_TAU, n] / S[_DTAU, n])
+        if S[_DKAPPA, n] < 0.0:
+            alpha = min(alpha, -S[_KAPPA, n] / S[_DKAPPA, n])
+        S[_ALPHA, n] = alpha
 
 
 @_jit
-def _corrector_target(V: np.ndarray, sigma_mu: float) -> None:
+def _corrector_target(V: np.ndarray, P: np.ndarray, S: np.ndarray) -> None:
     """Write ``z`` with ``lam o z = -lam o lam - dxs_a o dss_a + sigma mu e`` into V[_DSV].
 
     The corrector's complementarity target: centring plus Mehrotra's second-order term.
@@ -345,16 +415,44 @@ def _corrector_target(V: np.ndarray, sigma_mu: float) -> None:
     _jordan(V, _T1, _LAM, _LAM)
     _jordan(V, _T2, _DXS_A, _DSS_A)
     for j in range(q):
+        _det(V, P, _LAM, j)
         for i in range(d):
-            V[_T3, j, i] = -V[_T1, j, i] - V[_T2, j, i]
-        V[_T3, j, 0] += sigma_mu
-        z0 = V[_LAM, j, 0] * V[_T3, j, 0]
+            for n in range(LANES):
+                V[_T3, j, i, n] = -V[_T1, j, i, n] - V[_T2, j, i, n]
+        for n in range(LANES):
+            V[_T3, j, 0, n] += S[_SIGMA, n] * S[_MU, n]
+            z0 = V[_LAM, j, 0, n] * V[_T3, j, 0, n]
+            for i in range(1, d):
+                z0 -= V[_LAM, j, i, n] * V[_T3, j, i, n]
+            z0 /= P[_PT, j, n]
+            for i in range(1, d):
+                V[_DSV, j, i, n] = (V[_T3, j, i, n] - z0 * V[_LAM, j, i, n]) / V[_LAM, j, 0, n]
+            V[_DSV, j, 0, n] = z0
+
+
+@_jit
+def _load(V: np.ndarray, R: np.ndarray, S: np.ndarray, A3: np.ndarray, B: np.ndarray,
+          w: int, n: int) -> None:
+    """Start wrench ``w`` in lane ``n``: ECOS's start (least-norm u, the shared s and y)."""
+    q, d = V.shape[1], V.shape[2]
+    for k in range(A3.shape[0]):
+        R[_B, k, n] = B[w, k]
+        R[_Y, k, n] = R[_Y0, k, n]
+    for j in range(q):
+        for i in range(d):
+            acc = 0.0
+            for k in range(A3.shape[0]):
+                acc += A3[k, j, i] * B[w, k]
+            V[_U, j, i, n] = acc
+            V[_S, j, i, n] = V[_S0, j, i, n]
+        nrm = 0.0
         for i in range(1, d):
-            z0 -= V[_LAM, j, i] * V[_T3, j, i]
-        z0 /= _det(V, _LAM, j)
-        for i in range(1, d):
-            V[_DSV, j, i] = (V[_T3, j, i] - z0 * V[_LAM, j, i]) / V[_LAM, j, 0]
-        V[_DSV, j, 0] = z0
+            nrm += V[_U, j, i, n] * V[_U, j, i, n]
+        gap = math.sqrt(nrm) - V[_U, j, 0, n]
+        if gap >= 0.0:  # pushed into the cone's interior along e
+            V[_U, j, 0, n] += 1.0 + gap
+    S[_TAU, n] = 1.0
+    S[_KAPPA, n] = 1.0
 
 
 @_jit
@@ -383,13 +481,15 @@ def hsde_kernel(
         ``gap_out`` of an unbalanceable one (its Farkas ratio).
     """
     r, q, d = A3.shape
+    nw = B.shape[0]
     nu = q + 1.0
-    V = np.zeros((_NV, q, d))
-    P = np.zeros((_NP, q))
-    R = np.zeros((_NR, r))
-    M = np.zeros((r, r))
-    L = np.zeros((r, r))
-    AW = np.zeros((r, q))
+    V = np.ones((_NV, q, d, LANES))  # ones: idle lanes compute on harmless numbers
+    P = np.ones((_NP, q, LANES))
+    R = np.zeros((_NR, r, LANES))
+    S = np.ones((_NS, LANES))
+    M = np.zeros((r, r, LANES))
+    L = np.zeros((r, r, LANES))
+    AW = np.zeros((r, q, LANES))
     AJA = np.zeros((r, r, q))
     for k in range(r):
         for m in range(r):
@@ -398,97 +498,169 @@ def hsde_kernel(
                 for i in range(1, d):
                     acc -= A3[k, j, i] * A3[m, j, i]
                 AJA[k, m, j] = acc
-    V[_C] = c3
-    cnorm = max(math.sqrt(_vdot(V, _C, _C)), 1e-300)
-    # ECOS's start: y = A c and s = c - A^T y (A has orthonormal rows), pushed inside
+    for n in range(LANES):
+        V[_C, :, :, n] = c3
+    cnorm = 0.0
+    for j in range(q):
+        for i in range(d):
+            cnorm += c3[j, i] * c3[j, i]
+    cnorm = max(math.sqrt(cnorm), 1e-300)
+    # the shared start of y and s: y = A c, s = c - A^T y pushed into the cones
     _a(R, V, A3, _Y0, _C)
     _at(V, R, A3, _S0, _Y0)
     for j in range(q):
         for i in range(d):
-            V[_S0, j, i] = V[_C, j, i] - V[_S0, j, i]
-    _into_cone(V, _S0)
-    for w in range(B.shape[0]):
-        R[_B] = B[w]
-        _at(V, R, A3, _U, _B)  # least-norm u
-        _into_cone(V, _U)
-        V[_S] = V[_S0]
-        R[_Y] = R[_Y0]
-        tau = 1.0
-        kappa = 1.0
-        for step_no in range(max_iter + 1):
-            cu = _vdot(V, _C, _U)
-            by = _rdot(R, _B, _Y)
-            _a(R, V, A3, _RP, _U)
-            for k in range(r):
-                R[_RP, k] -= R[_B, k] * tau
-            _at(V, R, A3, _YS, _Y)
-            for j in range(q):
-                for i in range(d):
-                    V[_YS, j, i] += V[_S, j, i]
-                    V[_RD, j, i] = V[_YS, j, i] - V[_C, j, i] * tau
-            rg = by - cu - kappa
-            ys_norm = math.sqrt(_vdot(V, _YS, _YS))
-            pres = math.sqrt(_rdot(R, _RP, _RP)) / max(tau, math.sqrt(_vdot(V, _U, _U)))
-            dres = math.sqrt(_vdot(V, _RD, _RD)) / max(tau * cnorm, ys_norm)
-            gap = abs(cu - by) / max(max(abs(cu), abs(by)), 1e-300)
-            optimal = pres <= tol and dres <= tol and gap <= tol
-            infeasible = by > 0.0 and ys_norm <= tol * by and not optimal
-            if optimal or infeasible or not math.isfinite(tau) or step_no == max_iter:
-                iterations[w] = step_no
-                if optimal:
-                    code[w] = 0
-                    primal_residual[w] = pres
-                    dual_residual[w] = dres
-                    gap_out[w] = gap
-                    for j in range(q):
-                        for i in range(d):
-                            U[w, j, i] = V[_U, j, i] / tau
-                    objective[w] = cu / tau
-                elif infeasible:
-                    code[w] = 1
-                    gap_out[w] = ys_norm / by
-                else:
-                    code[w] = 2
-                break
-            mu = (_vdot(V, _U, _S) + tau * kappa) / nu
-            _scaling(V, P)
-            if not _schur_factor(V, P, A3, AJA, AW, M, L):
-                tau = np.nan  # a breakdown: stops this wrench as not converged
+            for n in range(LANES):
+                V[_S0, j, i, n] = V[_C, j, i, n] - V[_S0, j, i, n]
+        for n in range(LANES):
+            nrm = 0.0
+            for i in range(1, d):
+                nrm += V[_S0, j, i, n] * V[_S0, j, i, n]
+            gap = math.sqrt(nrm) - V[_S0, j, 0, n]
+            if gap >= 0.0:
+                V[_S0, j, 0, n] += 1.0 + gap
+    lane_w = np.full(LANES, -1)
+    steps = np.zeros(LANES, dtype=np.int64)
+    pres = np.zeros(LANES)
+    dres = np.zeros(LANES)
+    gap = np.zeros(LANES)
+    ys_norm = np.zeros(LANES)
+    nxt = 0
+    for n in range(LANES):
+        _load(V, R, S, A3, B, min(n, nw - 1), n)  # an idle lane repeats a harmless wrench
+        if nxt < nw:
+            lane_w[n] = nxt
+            nxt += 1
+    active = min(LANES, nw)
+    while active > 0:
+        # residuals of every lane
+        _vdot(V, S, _CU, _C, _U)
+        _rdot(R, S, _BY, _B, _Y)
+        _a(R, V, A3, _RP, _U)
+        for k in range(r):
+            for n in range(LANES):
+                R[_RP, k, n] -= R[_B, k, n] * S[_TAU, n]
+        _at(V, R, A3, _YS, _Y)
+        for j in range(q):
+            for i in range(d):
+                for n in range(LANES):
+                    V[_YS, j, i, n] += V[_S, j, i, n]
+                    V[_RD, j, i, n] = V[_YS, j, i, n] - V[_C, j, i, n] * S[_TAU, n]
+        for n in range(LANES):
+            S[_RG, n] = S[_BY, n] - S[_CU, n] - S[_KAPPA, n]
+        _vdot(V, S, _T, _YS, _YS)
+        _rdot(R, S, _T2S, _RP, _RP)
+        _vdot(V, S, _A2, _U, _U)
+        for n in range(LANES):
+            ys_norm[n] = math.sqrt(S[_T, n])
+            pres[n] = math.sqrt(S[_T2S, n]) / max(S[_TAU, n], math.sqrt(S[_A2, n]))
+        _vdot(V, S, _T, _RD, _RD)
+        for n in range(LANES):
+            dres[n] = math.sqrt(S[_T, n]) / max(S[_TAU, n] * cnorm, ys_norm[n])
+            gap[n] = abs(S[_CU, n] - S[_BY, n]) / max(max(abs(S[_CU, n]), abs(S[_BY, n])),
+                                                      1e-300)
+        # stopping tests, lane by lane; a lane that stops takes the next wrench, and then
+        # the residuals are computed again before the next step
+        reloaded = False
+        for n in range(LANES):
+            w = lane_w[n]
+            if w < 0:
                 continue
-            # the tau column: M y2 = b + A W^-2 c
-            _apply(V, P, _WC, _JW, _C, _IE2)
-            _a(R, V, A3, _RY, _WC)
-            for k in range(r):
-                R[_RY, k] += R[_B, k]
-            _chol_solve(L, R, _Y2, _RY)
-            _at(V, R, A3, _T1, _Y2)
-            _apply(V, P, _X2, _JW, _T1, _IE2)
-            for j in range(q):
-                for i in range(d):
-                    V[_X2, j, i] -= V[_WC, j, i]
-            denom = _rdot(R, _B, _Y2) - _vdot(V, _C, _X2) + kappa / tau
-            # predictor (affine) step: W d_s = -s, i.e. d_s = -lam
-            for j in range(q):
-                for i in range(d):
-                    V[_DSV, j, i] = -V[_LAM, j, i]
-            dtau_a, dkappa_a, alpha_a = _direction(
-                V, P, R, A3, L, 1.0, -tau * kappa, False, rg, tau, kappa, denom,
-                _DXS_A, _DSS_A)
-            sigma = (1.0 - min(alpha_a, 1.0)) ** 3
-            # corrector: centring plus Mehrotra's second-order term
-            _corrector_target(V, sigma * mu)
-            d_tk = sigma * mu - tau * kappa - dtau_a * dkappa_a
-            dtau, dkappa, alpha = _direction(
-                V, P, R, A3, L, 1.0 - sigma, d_tk, True, rg, tau, kappa, denom, _DXS, _DSS)
-            step = min(1.0, _STEP * alpha)
-            if not (math.isfinite(step) and math.isfinite(dtau) and math.isfinite(dkappa)):
-                tau = np.nan
+            tau = S[_TAU, n]
+            by = S[_BY, n]
+            optimal = pres[n] <= tol and dres[n] <= tol and gap[n] <= tol
+            infeasible = by > 0.0 and ys_norm[n] <= tol * by and not optimal
+            if not (optimal or infeasible or not math.isfinite(tau) or steps[n] == max_iter):
                 continue
-            for j in range(q):
-                for i in range(d):
-                    V[_U, j, i] += step * V[_DX, j, i]
-                    V[_S, j, i] += step * V[_DS, j, i]
-            for k in range(r):
-                R[_Y, k] += step * R[_DY, k]
-            tau += step * dtau
-            kappa += step * dkappa
+            iterations[w] = steps[n]
+            if optimal:
+                code[w] = 0
+                primal_residual[w] = pres[n]
+                dual_residual[w] = dres[n]
+                gap_out[w] = gap[n]
+                for j in range(q):
+                    for i in range(d):
+                        U[w, j, i] = V[_U, j, i, n] / tau
+                objective[w] = S[_CU, n] / tau
+            elif infeasible:
+                code[w] = 1
+                gap_out[w] = ys_norm[n] / by
+            else:
+                code[w] = 2
+            if nxt < nw:
+                _load(V, R, S, A3, B, nxt, n)
+                lane_w[n] = nxt
+                steps[n] = 0
+                nxt += 1
+                reloaded = True
+            else:
+                lane_w[n] = -1
+                active -= 1
+                _load(V, R, S, A3, B, w, n)  # idle on a harmless wrench
+        if active == 0:
+            break
+        if reloaded:
+            continue
+        for n in range(LANES):
+            S[_MU, n] = 0.0
+        _vdot(V, S, _MU, _U, _S)
+        for n in range(LANES):
+            S[_MU, n] = (S[_MU, n] + S[_TAU, n] * S[_KAPPA, n]) / nu
+        _scaling(V, P)
+        _schur_factor(V, P, S, A3, AJA, AW, M, L)
+        # the tau column: M y2 = b + A W^-2 c
+        _apply(V, P, _WC, _JW, _C, _IE2)
+        _a(R, V, A3, _RY, _WC)
+        for k in range(r):
+            for n in range(LANES):
+                R[_RY, k, n] += R[_B, k, n]
+        _chol_solve(L, R, _Y2, _RY)
+        _at(V, R, A3, _T1, _Y2)
+        _apply(V, P, _X2, _JW, _T1, _IE2)
+        for j in range(q):
+            for i in range(d):
+                for n in range(LANES):
+                    V[_X2, j, i, n] -= V[_WC, j, i, n]
+        _rdot(R, S, _T, _B, _Y2)
+        _vdot(V, S, _T2S, _C, _X2)
+        for n in range(LANES):
+            S[_DENOM, n] = S[_T, n] - S[_T2S, n] + S[_KAPPA, n] / S[_TAU, n]
+        # predictor (affine) step: W d_s = -s, i.e. d_s = -lam
+        for j in range(q):
+            for i in range(d):
+                for n in range(LANES):
+                    V[_DSV, j, i, n] = -V[_LAM, j, i, n]
+        for n in range(LANES):
+            S[_ETAD, n] = 1.0
+            S[_DTK, n] = -S[_TAU, n] * S[_KAPPA, n]
+        _direction(V, P, R, S, A3, L, False, _DXS_A, _DSS_A)
+        for n in range(LANES):
+            S[_DTAU_A, n] = S[_DTAU, n]
+            S[_DKAPPA_A, n] = S[_DKAPPA, n]
+            S[_SIGMA, n] = (1.0 - min(S[_ALPHA, n], 1.0)) ** 3
+        # corrector: centring plus Mehrotra's second-order term
+        _corrector_target(V, P, S)
+        for n in range(LANES):
+            smu = S[_SIGMA, n] * S[_MU, n]
+            S[_DTK, n] = smu - S[_TAU, n] * S[_KAPPA, n] - S[_DTAU_A, n] * S[_DKAPPA_A, n]
+            S[_ETAD, n] = 1.0 - S[_SIGMA, n]
+        _direction(V, P, R, S, A3, L, True, _DXS, _DSS)
+        for n in range(LANES):
+            step = min(1.0, _STEP * S[_ALPHA, n])
+            if not (math.isfinite(step) and math.isfinite(S[_DTAU, n])
+                    and math.isfinite(S[_DKAPPA, n])) or S[_OK, n] == 0.0:
+                step = 0.0
+                S[_TAU, n] = np.nan  # a breakdown: stops this wrench as not converged
+            S[_A2, n] = step
+            steps[n] += 1
+        for j in range(q):
+            for i in range(d):
+                for n in range(LANES):
+                    V[_U, j, i, n] += S[_A2, n] * V[_DX, j, i, n]
+                    V[_S, j, i, n] += S[_A2, n] * V[_DS, j, i, n]
+        for k in range(r):
+            for n in range(LANES):
+                R[_Y, k, n] += S[_A2, n] * R[_DY, k, n]
+        for n in range(LANES):
+            S[_TAU, n] += S[_A2, n] * S[_DTAU, n]
+            S[_KAPPA, n] += S[_A2, n] * S[_DKAPPA, n]

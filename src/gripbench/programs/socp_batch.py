@@ -46,7 +46,23 @@ from .base import CompiledProblem, RawBatch, RawResult
 from .socp_clarabel import ClarabelSOCP
 from .socp_model import build_socp_model
 
-__all__ = ["BatchSOCP"]
+__all__ = ["BatchSOCP", "compile_kernel"]
+
+
+def compile_kernel() -> float:
+    """Compile (or load) the compiled interior-point kernel; return the seconds it took.
+
+    numba compiles it on its first use ever and caches the machine code with the package,
+    so later processes only load it. ``make venv`` calls this once after installing, so
+    that no command, test or worker process pays the compile.
+    """
+    from ..scenarios import whirling_flask
+
+    start = time.perf_counter()
+    for model in ("linear", "elliptical"):
+        problem = BatchSOCP(whirling_flask(model).grasp)
+        problem.solve_many(np.array([[0.0, 0.0, -9.81, 0.0, 0.0, 0.0]]))
+    return time.perf_counter() - start
 
 
 class BatchSOCP(CompiledProblem):

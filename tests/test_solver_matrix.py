@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -84,8 +85,10 @@ def test_kept_osqp_comparison_is_side_by_side():
     # of each other and of OSQP at 1e-10
     assert (table["eps"] == 1e-3).all()
     assert (table["max_rel_diff"] < 1e-3).all() and (table["max_rel_error"] < 1e-3).all()
-    assert (table["speedup"] == table["qpsolvers_us"] / table["osqp_us"]).all()
-    assert (table["speedup_cold"] == table["qpsolvers_us"] / table["osqp_cold_us"]).all()
+    # (the ratio of the times in seconds, the columns in us: equal up to rounding)
+    assert np.allclose(table["speedup"], table["qpsolvers_us"] / table["osqp_us"], rtol=1e-12)
+    assert np.allclose(table["speedup_cold"], table["qpsolvers_us"] / table["osqp_cold_us"],
+                       rtol=1e-12)
     assert (table[["qpsolvers_iterations", "osqp_iterations", "osqp_cold_iterations"]] > 0
             ).all(axis=None)
     resolves = table[["qpsolvers_resolves", "osqp_resolves", "osqp_cold_resolves"]]
@@ -95,10 +98,18 @@ def test_kept_osqp_comparison_is_side_by_side():
     assert f"{table['speedup'].iloc[0]:.2f}x single" in text
 
 
-@pytest.mark.parametrize("count", [0, -1, 2.5, True])
-def test_kept_osqp_comparison_refuses_a_bad_count(count):
-    with pytest.raises(InputError, match="count"):
-        kept_osqp_comparison(n_points=300, count=count, J=4, K=1, rounds=1)
+@pytest.mark.parametrize(("name", "value"), [("count", 0), ("count", -1), ("count", 2.5),
+                                             ("count", True), ("windows", 0)])
+def test_kept_osqp_comparison_refuses_a_bad_count(name, value):
+    with pytest.raises(InputError, match=name):
+        kept_osqp_comparison(n_points=300, J=4, K=1, rounds=1, **{"count": 3, name: value})
+
+
+def test_kept_osqp_comparison_in_runs_of_consecutive_wrenches():
+    table = kept_osqp_comparison(n_points=40, count=4, windows=2, J=4, K=1, rounds=1)
+    assert (table["wrenches"] == 4).all() and (table["runs"] == 2).all()
+    assert (table["found"] == 1.0).all()
+    assert "(4 wrenches in 2 runs of consecutive ones)" in kept_sentence(table)
 
 
 def test_kept_sentence_states_every_trajectory():

@@ -231,7 +231,7 @@ def write_solver_matrix(out: str | Path, quick: bool = False, **options: Any) ->
 
 def kept_osqp_comparison(
     n_points: int = 300, J: int = 16, K: int = 4, rounds: int = 2, eps: float = 1e-3,
-    count: int | None = None,
+    count: int | None = None, windows: int = 1,
 ) -> pd.DataFrame:
     """Time ``qp/osqp`` (kept, warm started) beside ``qp/qpsolvers`` with OSQP, in one run.
 
@@ -240,8 +240,10 @@ def kept_osqp_comparison(
     at tighter tolerances (:func:`~gripbench.programs.qp_model.eps_ladder`: qpsolvers
     sets OSQP up again for each rung, the kept model runs on from where it stopped), so
     every answer is verified and the re-solves are part of the times. On the flask
-    (elliptical) trajectory of ``n_points`` wrenches (the first ``count`` of them when
-    given; consecutive wrenches are one time step apart), with the protocol of
+    (elliptical) trajectory of ``n_points`` wrenches (``count`` of them when given: the
+    trajectory cut into ``windows`` runs of consecutive wrenches, one time step apart,
+    spread evenly over the period; between runs the kept model jumps as from any other
+    wrench), with the protocol of
     :mod:`gripbench.harness.timing` (warm-up, rotating order, the collector paused; every
     path compiled afresh each round, so the kept model's warm start begins anew; the paths
     take turns every :data:`KEPT_CHUNK` wrenches, so that a shared machine's load falls on
@@ -255,7 +257,7 @@ def kept_osqp_comparison(
     Returns
     -------
     pandas.DataFrame
-        Columns ``mode, n_points, wrenches, eps, qpsolvers_us, osqp_us, speedup,
+        Columns ``mode, n_points, wrenches, runs, eps, qpsolvers_us, osqp_us, speedup,
         osqp_cold_us, speedup_cold, max_rel_diff, max_rel_error, found,
         qpsolvers_iterations, osqp_iterations, osqp_cold_iterations, qpsolvers_resolves,
         osqp_resolves, osqp_cold_resolves`` (``osqp_cold``: the kept model without the warm
@@ -264,13 +266,14 @@ def kept_osqp_comparison(
     """
     from .programs.qp_osqp import cold_settings, tight_settings  # imports OSQP
 
-    if count is not None and (isinstance(count, bool) or not isinstance(count, int)
-                              or count < 1):
-        raise InputError(f"count must be a positive integer or None, got {count!r}")
+    for name, value in (("count", count), ("windows", windows)):
+        if value is not None and (isinstance(value, bool) or not isinstance(value, int)
+                                  or value < 1):
+            raise InputError(f"{name} must be a positive integer, got {value!r}")
     flask = whirling_flask("elliptical")
     _, wrenches = flask.trajectory(n_points)
-    if count is not None:
-        wrenches = wrenches[:count]
+    if count is not None and count < len(wrenches):
+        wrenches = wrenches[_windows(len(wrenches), count, windows)]
     accuracy = {**tight_settings(), "eps_abs": eps, "eps_rel": eps}
     makers = {
         "qpsolvers": lambda: programs.compile(flask.grasp, "qp", "qpsolvers", J=J, K=K,
@@ -299,6 +302,7 @@ def kept_osqp_comparison(
             "mode": mode,
             "n_points": n_points,
             "wrenches": len(wrenches),
+            "runs": min(windows, len(wrenches)) if count is not None and count < n_points else 1,
             "eps": eps,
             "qpsolvers_us": best["qpsolvers"] * 1e6,
             "osqp_us": best["osqp"] * 1e6,
@@ -316,6 +320,15 @@ def kept_osqp_comparison(
                for k in makers},
         })
     return pd.DataFrame(rows)
+
+
+def _windows(n: int, count: int, windows: int) -> np.ndarray:
+    """Return ``count`` of ``n`` wrench indices: ``windows`` runs of consecutive ones, spread."""
+    windows = min(windows, count)
+    sizes = np.full(windows, count // windows)
+    sizes[: count % windows] += 1
+    starts = np.linspace(0, n - sizes.max(), windows).astype(int)
+    return np.concatenate([np.arange(s, s + k) for s, k in zip(starts, sizes)])
 
 
 def _max_rel_diff(reference: list, others: list) -> float:

@@ -81,8 +81,10 @@ def _trajectory_part(rows: pd.DataFrame) -> str:
     text = ", ".join(f"{r.speedup:.2f}x {r.mode}" for r in rows.itertuples())
     first = rows.iloc[0]
     if "n_points" in rows:
-        text = (f"along the {first['n_points']}-point trajectory ({first['wrenches']} "
-                f"consecutive wrenches) {text}")
+        runs = int(first["runs"]) if "runs" in rows else 1
+        which = (f"{first['wrenches']} consecutive wrenches" if runs == 1 else
+                 f"{first['wrenches']} wrenches in {runs} runs of consecutive ones")
+        text = f"along the {first['n_points']}-point trajectory ({which}) {text}"
     if "speedup_cold" in rows:
         text += "; without the warm start " + ", ".join(
             f"{r.speedup_cold:.2f}x {r.mode}" for r in rows.itertuples())

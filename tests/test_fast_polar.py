@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
@@ -525,8 +526,9 @@ def test_route_costs_table_says_which_route_auto_took_and_why_it_loses():
     assert list(table.columns) == list(ROUTE_COLUMNS) and len(table) == 4
     assert list(table.model) == ["elliptical", "elliptical", "linear", "hard"]
     assert set(table["auto_route"]) <= {"facets", "active_set"}
-    assert (table[["active_set_us", "auto_us", "socp_clarabel_us", "socp_batch_us"]] > 0).all(
-        axis=None)
+    assert (table[["active_set_us", "auto_us", "socp_clarabel_us", "socp_batch_us",
+                   "auto_cpu_us", "exact_cpu_us"]] > 0).all(axis=None)
+    np.testing.assert_allclose(table.auto_over_exact_cpu, table.auto_cpu_us / table.exact_cpu_us)
     big = table[(table.J == 10) & (table.K == 8)].iloc[0]
     assert big.auto_route == "active_set" and "not built" in big.note
     np.testing.assert_allclose(table["auto_over_exact"],
@@ -680,3 +682,46 @@ def test_route_batches_join_with_their_nnls_rows_shifted():
     joined = RouteBatch.concat(batch(2, 0, {1: np.ones(3)}), batch(3, 1, {0: np.zeros(3)}))
     assert joined.X.shape == (5, 6) and list(joined.code) == [0, 0, 1, 1, 1]
     assert sorted(joined.full) == [1, 2] and joined.full[2].sum() == 0.0
+
+
+def _route_row(**kw):
+    row = {"scenario": "flask", "model": "elliptical", "m": 3, "J": 16, "K": 1,
+           "n_primitives": 54, "n_faces": 2614.0, "n_simplices": 3736.0,
+           "facet_build_s": 0.1, "auto_route": "active_set", "facets_us": 30.0,
+           "active_set_us": 25.0, "auto_us": 26.0, "socp_clarabel_us": 300.0,
+           "socp_batch_us": 60.0, "note": ""}
+    row.update(kw)
+    row["auto_over_exact"] = row["auto_us"] / min(row["socp_clarabel_us"], row["socp_batch_us"])
+    row.setdefault("auto_cpu_us", row["auto_us"])
+    row.setdefault("exact_cpu_us", min(row["socp_clarabel_us"], row["socp_batch_us"]))
+    row["auto_over_exact_cpu"] = row["auto_cpu_us"] / row["exact_cpu_us"]
+    return row
+
+
+def test_route_finding_says_where_auto_lost_and_why_from_the_table():
+    from gripbench.report.findings import findings
+    from gripbench.route_costs import ROUTE_COLUMNS, _why_slower
+
+    lost_probe = _route_row(J=32, auto_us=70.0, socp_batch_us=60.0)  # active set forced: 25
+    lost_all = _route_row(J=10, K=4, n_primitives=216, facets_us=90.0, active_set_us=80.0,
+                          auto_us=85.0, socp_batch_us=50.0)
+    lost_load = _route_row(J=8, facets_us=70.0, active_set_us=75.0, auto_us=72.0,
+                           socp_batch_us=65.0, auto_cpu_us=30.0, exact_cpu_us=60.0)
+    for row in (lost_probe, lost_all, lost_load):
+        row["note"] = _why_slower(row)
+    assert "active_set forced took 25 us" in lost_probe["note"]
+    assert "every fast route was slower" in lost_all["note"] and "N = 216" in lost_all["note"]
+    assert "1.70x socp/batch" in lost_all["note"] and "CPU" not in lost_all["note"]
+    assert "0.50x in CPU time (30 against 60 us)" in lost_load["note"]
+    table = pd.DataFrame([_route_row(), lost_probe, lost_all, lost_load],
+                         columns=list(ROUTE_COLUMNS))
+    (found,) = findings({"routes": {"route_costs": table}})
+    assert "in 1 of 4 cases" in found.claim
+    for row in (lost_probe, lost_all, lost_load):
+        assert row["note"] in found.measured
+    assert found.values["auto_loses"] == 3
+    assert found.values["auto_over_exact_max"] == pytest.approx(85.0 / 50.0)
+    assert found.values["auto_over_exact_cpu_max"] == pytest.approx(85.0 / 50.0)
+    table = pd.DataFrame([_route_row()], columns=list(ROUTE_COLUMNS))
+    (found,) = findings({"routes": {"route_costs": table}})
+    assert "in every case measured" in found.claim and "never slower" in found.measured

@@ -19,7 +19,9 @@ is slower than an exact path, why (``note``). The numbers behind
 from __future__ import annotations
 
 import functools
+import time
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -38,9 +40,13 @@ __all__ = ["RANDOM_CASES", "ROUTE_COLUMNS", "route_costs"]
 ROUTE_COLUMNS = (
     "scenario", "model", "m", "J", "K", "n_primitives", "n_faces", "n_simplices", "facet_build_s",
     "auto_route", "facets_us", "active_set_us", "auto_us", "socp_clarabel_us",
-    "socp_batch_us", "auto_over_exact", "note",
+    "socp_batch_us", "auto_over_exact", "auto_cpu_us", "exact_cpu_us",
+    "auto_over_exact_cpu", "note",
 )
-"""Columns of :func:`route_costs` (times are per-wrench medians of ``solve_many``)."""
+"""Columns of :func:`route_costs`. Times are per-wrench medians of ``solve_many``: wall
+time (``*_us``, the harness's), and the process's CPU time of the same calls
+(``auto_cpu_us``; ``exact_cpu_us`` of the exact path with the least), which what other
+processes take of a shared machine does not inflate."""
 
 _EXACT = ("socp_clarabel_us", "socp_batch_us")
 
@@ -51,6 +57,31 @@ RANDOM_CASES: tuple[tuple[str, int, int, int], ...] = (
 )
 """Random grasps beyond the soft-linear ones of ``fingers``: ``(model, m, J, K)`` (the
 benchmark suites' soft-elliptical ten fingers at J = 8, K = 2 first)."""
+
+
+class _CpuTimed:
+    """A compiled problem whose ``solve_many`` calls also record their process CPU time."""
+
+    def __init__(self, problem: Any) -> None:
+        self.problem = problem
+        self.build_time = problem.build_time
+        self.cpu: list[float] = []  # per-wrench seconds of each call
+
+    @property
+    def route(self) -> str:
+        """The fast backend's route (see :attr:`FastPolarLP.route`)."""
+        return str(self.problem.route)
+
+    def solve_many(self, wrenches: np.ndarray) -> list:
+        """Solve and record the process CPU seconds per wrench."""
+        start = time.process_time()
+        out = self.problem.solve_many(wrenches)
+        self.cpu.append((time.process_time() - start) / max(len(wrenches), 1))
+        return out
+
+
+def _cpu_timed(*args: Any, **kwargs: Any) -> _CpuTimed:
+    return _CpuTimed(compile_problem(*args, **kwargs))
 
 
 def _case_row(scenario: str, model: str, grasp: Grasp, wrenches: np.ndarray, J: int, K: int,
@@ -72,28 +103,61 @@ def _case_row(scenario: str, model: str, grasp: Grasp, wrenches: np.ndarray, J: 
     else:
         note = f"facet table not built: N = {n_prim} > {facet_max}"
     paths = [TimedPath(f"fast-{m}", "batch", functools.partial(
-        compile_problem, grasp, "polar_lp", "fast", J=J, K=K, method=m)) for m in methods]
-    paths += [TimedPath(f"socp-{b}", "batch", functools.partial(compile_problem, grasp, "socp", b))
+        _cpu_timed, grasp, "polar_lp", "fast", J=J, K=K, method=m)) for m in methods]
+    paths += [TimedPath(f"socp-{b}", "batch", functools.partial(_cpu_timed, grasp, "socp", b))
               for b in ("clarabel", "batch")]
     blocks = measure(paths, wrenches, rounds=rounds, warmup=min(len(wrenches), 20), fresh=True)
+    cpu: dict[str, float] = {}
     for path in paths:
-        times = np.concatenate([b.times for b in iter_path_blocks(blocks, path.name)])
+        mine = list(iter_path_blocks(blocks, path.name))
+        times = np.concatenate([b.times for b in mine])
         key = path.name.replace("fast-", "").replace("socp-", "socp_") + "_us"
         row[key] = float(np.median(times) * 1e6)
+        cpu[key] = float(np.median([b.problem.cpu[-1] for b in mine]) * 1e6)
         if path.name == "fast-auto":
-            row["auto_route"] = next(iter_path_blocks(blocks, path.name)).problem.route
+            row["auto_route"] = mine[0].problem.route
     exact = min(row[k] for k in _EXACT)
     row["auto_over_exact"] = row["auto_us"] / exact
-    if row["auto_over_exact"] > 1.0 and not note:
-        note = (f"auto ({row['auto_route']}) slower than the exact path: "
-                f"{row['n_primitives']} primitive wrenches")
+    row["auto_cpu_us"] = cpu["auto_us"]
+    row["exact_cpu_us"] = min(cpu[k] for k in _EXACT)
+    row["auto_over_exact_cpu"] = row["auto_cpu_us"] / row["exact_cpu_us"]
+    if row["auto_over_exact"] > 1.0:
+        note = "; ".join(filter(None, (note, _why_slower(row))))
     row["note"] = note
     return row
 
 
+def _why_slower(row: dict) -> str:
+    """Say, from a case's row, why ``auto`` was slower than the fastest exact path."""
+    best = min(_EXACT, key=lambda k: row[k])
+    exact_name = best.removesuffix("_us").replace("socp_", "socp/")
+    text = (f"auto ({row['auto_route']}) {row['auto_over_exact']:.2f}x {exact_name} "
+            f"({row['auto_us']:.0f} against {row[best]:.0f} us)")
+    forced: dict[str, float] = {}
+    for key in ("facets", "active_set"):
+        value = row.get(f"{key}_us")
+        if value is not None and np.isfinite(value):
+            forced[key] = float(value)
+    faster = [k for k, v in forced.items() if v < row[best]]
+    cpu = row.get("auto_over_exact_cpu", np.nan)
+    if np.isfinite(cpu) and cpu < 1.0:  # in CPU time it won: other processes' load
+        text += (f", but {cpu:.2f}x in CPU time ({row['auto_cpu_us']:.0f} against "
+                 f"{row['exact_cpu_us']:.0f} us): the wall-time loss is the shared machine's "
+                 "load on the shorter calls")
+    if faster:
+        fastest = min(faster, key=forced.__getitem__)
+        return (f"{text}; {fastest} forced took {forced[fastest]:.0f} us: auto's "
+                "choice or its probe's cost (8 wrenches on both routes) lost it")
+    costs = ", ".join(f"{k} {v:.0f} us" for k, v in forced.items())
+    size = (f"N = {row['n_primitives']} columns per pivot" +
+            (f", {int(row['n_faces'])} faces in the table" if np.isfinite(
+                row.get("n_faces", np.nan)) else ""))
+    return f"{text}; every fast route was slower here ({costs}; {size})"
+
+
 def route_costs(
     flask_grid: Sequence[tuple[int, int]] = ((4, 1), (8, 1), (10, 1), (8, 2), (16, 1),
-                                              (16, 2), (8, 4), (32, 1)),
+                                              (16, 2), (8, 4), (32, 1), (10, 4), (32, 4)),
     fingers: Sequence[int] = (3, 4, 6, 8, 10),
     random_cases: Sequence[tuple[str, int, int, int]] = RANDOM_CASES,
     n_wrenches: int = 100,

@@ -19,8 +19,9 @@ other backend's. Two routes (``method=``):
     :data:`AUTO_MAX_SIMPLICES` simplices; otherwise the route is ``"active_set"``. With a
     table, the route of ``solve_many`` is chosen by measured cost: the first batch of at
     least :data:`PROBE_MIN_BATCH` wrenches solves its first :data:`PROBE_WRENCHES` with
-    both routes (smaller batches before it take the table), timed in CPU time of the
-    calling thread, and that batch and the later ones take the cheaper (the per-wrench costs are in
+    both routes (smaller batches before it take the table), the first of them untimed and
+    the others timed in CPU time of the calling thread, and that batch and the later ones
+    take the cheaper (the per-wrench costs are in
     :attr:`FastPolarLP.route_probe`). Which one wins depends on the wrenches as much as
     on the grasp: along a trajectory the active set pivots a step or two over ``N``
     columns while the table scans its faces (thousands on fine rings), for scattered
@@ -301,9 +302,11 @@ class FastPolarLP(CompiledProblem):
             return self._batch_route.solve(Zs)
         table.load()
         pool.load()
-        head = Zs[:PROBE_WRENCHES]
+        warm, head = Zs[:1], Zs[1:PROBE_WRENCHES]
         clock = time.thread_time  # CPU time: what another process takes is not counted
-        answers, costs = {}, {}
+        first, answers, costs = {}, {}, {}
+        for route in (table, pool):  # one untimed wrench each: caches, first calls
+            first[route.name] = route.solve(warm)
         for route in (table, pool):
             start = clock()
             answers[route.name] = route.solve(head)
@@ -311,4 +314,5 @@ class FastPolarLP(CompiledProblem):
         self.route_probe = costs
         winner = pool if costs[pool.name] < costs[table.name] else table
         self._batch_route = winner
-        return RouteBatch.concat(answers[winner.name], winner.solve(Zs[PROBE_WRENCHES:]))
+        done = RouteBatch.concat(first[winner.name], answers[winner.name])
+        return RouteBatch.concat(done, winner.solve(Zs[PROBE_WRENCHES:]))

@@ -64,11 +64,15 @@ def _speed(quick: bool) -> dict[str, Any]:
 
 def _routes(quick: bool) -> dict[str, Any]:
     if quick:
-        return {"flask_grid": [[4, 1], [10, 1]], "fingers": [3], "n_wrenches": 20,
-                "rounds": 1}
+        return {"flask_grid": [[4, 1], [10, 1]], "fingers": [3],
+                "random_cases": [["elliptical", 4, 8, 2]], "n_wrenches": 20, "rounds": 1}
     return {"flask_grid": [[4, 1], [8, 1], [10, 1], [8, 2], [16, 1], [16, 2], [8, 4],
-                           [32, 1]],
-            "fingers": [3, 4, 6, 8, 10], "n_wrenches": 100, "rounds": 1}
+                           [32, 1], [10, 4], [32, 4]],
+            "fingers": [3, 4, 6, 8, 10],
+            "random_cases": [["elliptical", 10, 8, 2], ["elliptical", 6, 8, 2],
+                             ["elliptical", 4, 10, 4], ["hard", 10, 10, 1],
+                             ["mixed", 10, 8, 2]],
+            "n_wrenches": 300, "rounds": 1}
 
 
 def _degenerate(quick: bool) -> dict[str, Any]:

@@ -106,17 +106,26 @@ def _routes(t: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
     if "routes" not in t:
         return []
     s = route_summary(t["routes"]["route_costs"])
-    where = ("it was slower in " + "; ".join(s["losing"]) if s["losing"]
-             else "it was never slower")
+    if s["losing"]:
+        won = s["cases"] - s["auto_loses"]
+        claim = (f"The linearized DFD beat the exact SOCP in batch in {won} of {s['cases']} "
+                 "cases (polar_lp/fast, route chosen automatically).")
+        where = "It was slower in " + "; ".join(s["losing"])
+    else:
+        claim = ("The linearized DFD beat the exact SOCP in batch in every case measured "
+                 "(polar_lp/fast, route chosen automatically).")
+        where = "It was never slower"
     values = {k: s[k] for k in ("cases", "auto_facets", "auto_over_exact_min",
-                                "auto_over_exact_max", "auto_loses")}
+                                "auto_over_exact_max", "auto_over_exact_cpu_max",
+                                "auto_loses")}
     return [Finding(
-        "The linearized DFD beats the exact SOCP in batch (here: polar_lp/fast, route "
-        "chosen automatically).",
-        f"Over {s['cases']} cases (flask J x K grid, random grasps up to 10 fingers), "
-        f"solve_many with auto took {_g(s['auto_over_exact_min'])} to "
-        f"{_g(s['auto_over_exact_max'])} of the fastest exact path's per-wrench time; "
-        f"{where}.", ROUTES_HEADING, values)]
+        claim,
+        f"Over {s['cases']} cases (flask J x K grid, random grasps of every contact type up "
+        f"to 10 fingers, a fresh problem every round), solve_many with auto took "
+        f"{_g(s['auto_over_exact_min'])} to {_g(s['auto_over_exact_max'])} of the fastest "
+        f"exact path's per-wrench wall time (socp/clarabel or socp/batch, both solve_many), "
+        f"at most {_g(s['auto_over_exact_cpu_max'])} of its process CPU time; {where}.",
+        ROUTES_HEADING, values)]
 
 
 def nesting_check(results: pd.DataFrame, method: str = ERROR_METHOD) -> dict[str, Any]:

@@ -235,7 +235,8 @@ def run_routes(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
 
     grid = [tuple(jk) for jk in config["flask_grid"]]
     with bar(1, "routes") as steps:
-        table = route_costs(flask_grid=grid, fingers=config["fingers"],
+        cases = [tuple(c) for c in config.get("random_cases", [])]
+        table = route_costs(flask_grid=grid, fingers=config["fingers"], random_cases=cases,
                             n_wrenches=config["n_wrenches"], rounds=config["rounds"])
         steps.update(1)
     return {"route_costs": table}

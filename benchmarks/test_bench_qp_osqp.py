@@ -5,8 +5,9 @@ QP backends with OSQP at OSQP's own accuracy (eps 1e-3, polishing on; an answer 
 polished or fails the verification is solved again tighter, so every answer is verified),
 single (``solve`` per wrench) and batch (``solve_many``), in one group per mode and
 trajectory so that pytest-benchmark prints them side by side. Two trajectories: the
-300-point one (10 ms steps) and a 3000-point one (1 ms steps; its first 300 wrenches in
-full mode); the kept model's warm start is worth more the closer consecutive wrenches are.
+300-point one (10 ms steps) and a 3000-point one (1 ms steps; in full mode 300 wrenches of
+each, in ten runs of 30 consecutive ones spread over the period); the kept model's warm
+start is worth more the closer consecutive wrenches are.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import gripbench as gb
 from _bench_cases import full_mode, suite
 from gripbench.programs.qp_osqp import accuracy_settings
 from gripbench.scenarios import whirling_flask
+from gripbench.solver_matrix import trajectory_runs
 
 test_build, test_solve = suite("qp", "osqp")
 
@@ -31,7 +33,8 @@ STEPS = {"10ms": 300, "1ms": 3000}
 def flask_wrenches(request):
     flask = whirling_flask("elliptical")
     _, wrenches = flask.trajectory(STEPS[request.param])
-    return request.param, flask.grasp, wrenches[:300 if full_mode(request.config) else 3]
+    rows = trajectory_runs(len(wrenches), 300 if full_mode(request.config) else 3, 10)
+    return request.param, flask.grasp, wrenches[rows]
 
 
 PAIRS = [(b, mode) for mode in ("single", "batch") for b in ("qpsolvers", "osqp")]

@@ -49,7 +49,7 @@ from .solver_matrix_report import matrix_findings
 from .solvers import backend_solvers
 
 __all__ = ["MatrixEntry", "kept_osqp_comparison", "matrix_entries", "matrix_findings",
-           "run_study", "solver_matrix", "write_solver_matrix"]
+           "run_study", "solver_matrix", "trajectory_runs", "write_solver_matrix"]
 
 SHIFT_US = 10.0
 """Shift of the shifted geometric means, microseconds (qpbenchmark's)."""
@@ -273,7 +273,7 @@ def kept_osqp_comparison(
     flask = whirling_flask("elliptical")
     _, wrenches = flask.trajectory(n_points)
     if count is not None and count < len(wrenches):
-        wrenches = wrenches[_windows(len(wrenches), count, windows)]
+        wrenches = wrenches[trajectory_runs(len(wrenches), count, windows)]
     accuracy = {**tight_settings(), "eps_abs": eps, "eps_rel": eps}
     makers = {
         "qpsolvers": lambda: programs.compile(flask.grasp, "qp", "qpsolvers", J=J, K=K,
@@ -322,8 +322,23 @@ def kept_osqp_comparison(
     return pd.DataFrame(rows)
 
 
-def _windows(n: int, count: int, windows: int) -> np.ndarray:
-    """Return ``count`` of ``n`` wrench indices: ``windows`` runs of consecutive ones, spread."""
+def trajectory_runs(n: int, count: int, windows: int) -> np.ndarray:
+    """Return ``count`` of ``n`` wrench indices: ``windows`` runs of consecutive ones, spread.
+
+    Parameters
+    ----------
+    n : int
+        Wrenches of the trajectory.
+    count : int
+        Indices to return (at most ``n``).
+    windows : int
+        Runs of consecutive indices, as equal as can be, their starts evenly spaced from the
+        first wrench to the last run's end at the last one.
+
+    Returns
+    -------
+    ndarray of int, shape (count,)
+    """
     windows = min(windows, count)
     sizes = np.full(windows, count // windows)
     sizes[: count % windows] += 1

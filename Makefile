@@ -14,6 +14,8 @@ $(STAMP): pyproject.toml
 	@# compile the exact batch backend's kernel once (numba caches it with the package)
 	$(BIN)/python -c "from gripbench.programs.socp_batch import compile_kernel as c; \
 	print(f'compiled kernel ready in {c():.1f} s')"
+	$(BIN)/python -c "from gripbench.programs.fast_polar import compile_kernels as c; \
+	print(f'fast polar LP kernels ready in {c():.1f} s')"
 	touch $(STAMP)
 
 venv: $(STAMP)

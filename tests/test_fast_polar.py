@@ -725,3 +725,12 @@ def test_route_finding_says_where_auto_lost_and_why_from_the_table():
     table = pd.DataFrame([_route_row()], columns=list(ROUTE_COLUMNS))
     (found,) = findings({"routes": {"route_costs": table}})
     assert "in every case measured" in found.claim and "never slower" in found.measured
+
+
+def test_compile_kernels_loads_every_compiled_module_of_the_fast_backend():
+    import sys
+
+    assert fast_polar.compile_kernels() >= 0.0
+    for name in ("gripbench._verify_kernel", "gripbench.programs._facet_kernel",
+                 "gripbench.programs._simplex_kernel", "gripbench.programs._active_set_kernel"):
+        assert name in sys.modules and sys.modules[name].__name__ == name

@@ -68,8 +68,8 @@ from .base import CompiledProblem, RawBatch, RawResult
 
 __all__ = [
     "AUTO_BUILD_BUDGET", "AUTO_MAX_PRIMITIVES", "AUTO_MAX_SIMPLICES", "FACET_BUILD_COEF",
-    "FACET_BUILD_EXP", "METHODS", "PROBE_MIN_BATCH", "PROBE_WRENCHES", "ROUTE_NAMES", "FastPolarLP",
-    "predicted_facet_build",
+    "FACET_BUILD_EXP", "METHODS", "PROBE_MIN_BATCH", "PROBE_WRENCHES", "ROUTE_NAMES",
+    "FastPolarLP", "compile_kernels", "predicted_facet_build",
 ]
 
 METHODS = ("auto", "facets", "active_set")
@@ -93,6 +93,20 @@ measure which is cheaper."""
 PROBE_MIN_BATCH = 64
 """The smallest batch ``method="auto"`` probes on (the loser's probe then costs at most
 an eighth of its time on the batch)."""
+
+
+def compile_kernels() -> float:
+    """Compile (or load) the fast backend's and the verification's kernels; return seconds.
+
+    numba compiles them on their first import ever (explicit signatures) and caches the
+    machine code with the package, so later processes only load them; ``make venv`` calls
+    this once after installing.
+    """
+    start = time.perf_counter()
+    from .. import _verify_kernel  # noqa: F401
+    from . import _active_set_kernel, _facet_kernel, _simplex_kernel  # noqa: F401
+
+    return time.perf_counter() - start
 
 
 def predicted_facet_build(n_prim: int) -> float:

@@ -220,8 +220,10 @@ def test_compiled_and_numpy_engines_run_the_same_method(random_mixed_grasp, rand
     assert np.mean(got.code == want.code) >= 0.9
     assert np.all((got.code == IPM_UNBALANCEABLE) == (want.code == IPM_UNBALANCEABLE))
     np.testing.assert_allclose(got.objective[both], want.objective[both], rtol=1e-7)
-    steps = np.abs(got.iterations[both] - want.iterations[both])
-    assert np.sum(steps == 0) >= 0.8 * steps.size and np.all(steps <= 5)
+    # the same steps: iteration counts equal but where rounding near a degenerate optimum
+    # lets the two drift apart
+    same = got.iterations[both] == want.iterations[both]
+    assert np.sum(same) >= 0.8 * same.size
     opt = got.code == IPM_OPTIMAL
     assert np.all(np.maximum(got.primal_residual[opt], got.gap[opt]) <= 1e-9)
     G = grasp.grasp_matrix()

@@ -53,6 +53,23 @@ def test_like_ratios_compare_single_with_single_and_batch_with_batch(tiny_flask)
     assert "ratio linear single" in text and "ratio linear batch" in text
 
 
+def test_exact_batch_ratios_divide_clarabel_by_the_structured_batch_path(tiny_flask,
+                                                                        tiny_scaling):
+    for table in (tiny_flask, tiny_scaling.fingers):
+        ratios = speed_report.exact_batch_ratios(table)
+        assert len(ratios)
+        batch = table[table["mode"] == "batch"]
+        for r in ratios.to_dict("records"):
+            rows = batch
+            for key in ("model", "m"):
+                if key in r:
+                    rows = rows[rows[key] == r[key]]
+            mine = rows[rows.path == "socp/batch"].median_us.iloc[0]
+            kept = rows[rows.path == "socp/clarabel"].median_us.iloc[0]
+            assert (r["batch_us"], r["clarabel_us"]) == (mine, kept)
+            assert r["ratio"] == pytest.approx(kept / mine)
+
+
 def test_measure_paths_rotates_rounds_and_records_builds():
     flask = gb.scenarios.whirling_flask("linear")
     _, wrenches = flask.trajectory(5)

@@ -24,6 +24,7 @@ from .markdown import dash_exact, markdown_table, title
 
 __all__ = [
     "SPEED_TABLES",
+    "exact_batch_ratios",
     "fingers_ratios",
     "format_flask",
     "like_ratios",
@@ -68,6 +69,31 @@ def like_ratios(table: pd.DataFrame) -> pd.DataFrame:
                          "ratio": float(best.median_us) / f_us,
                          "exact_vectorized": bool(best.vectorized)})
     return pd.DataFrame(rows)
+
+
+STRUCTURED, KEPT = "socp/batch", "socp/clarabel"
+
+
+def exact_batch_ratios(table: pd.DataFrame) -> pd.DataFrame:
+    """The exact SOCP batched by its structure against Clarabel's, batch against batch.
+
+    One row per model (where the table has one) and ``m`` (where it has one):
+    ``batch_us`` (``socp/batch``), ``clarabel_us`` (``socp/clarabel``, both ``solve_many``
+    per-wrench medians) and ``ratio = clarabel_us / batch_us``.
+    """
+    keys = [k for k in ("model", "m") if k in table.columns]
+    part = table[table["mode"] == BATCH]
+    rows = []
+    for key, group in (part.groupby(keys, sort=True) if keys else [((), part)]):
+        key = key if isinstance(key, tuple) else (key,)
+        mine = group[group.path == STRUCTURED]
+        kept = group[group.path == KEPT]
+        if mine.empty or kept.empty:
+            continue
+        b, c = float(mine.median_us.iloc[0]), float(kept.median_us.iloc[0])
+        rows.append({**dict(zip(keys, key)), "batch_us": b, "clarabel_us": c,
+                     "ratio": c / b})
+    return pd.DataFrame(rows, columns=[*keys, "batch_us", "clarabel_us", "ratio"])
 
 
 def format_flask(table: pd.DataFrame) -> str:

@@ -17,7 +17,13 @@ import pandas as pd
 
 from ..harness.metrics import closure_disagreements
 from ..solver_matrix_report import MATRIX, kept_sentence, matrix_findings, solver_matrix_values
-from ..speed_report import ROUTES_HEADING, fingers_ratios, like_ratios, route_summary
+from ..speed_report import (
+    ROUTES_HEADING,
+    exact_batch_ratios,
+    fingers_ratios,
+    like_ratios,
+    route_summary,
+)
 from .sweep_sections import ERROR_METHOD
 
 __all__ = ["Finding", "anchor", "findings", "findings_markdown", "nesting_check"]
@@ -100,6 +106,34 @@ def _speed(t: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
         out.append(Finding("The cost grows as O(m l) (fingers times edges).", text, SPEED,
                            values))
     return out
+
+
+def _exact_batch(t: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
+    if "speed" not in t:
+        return []
+    flask = exact_batch_ratios(t["speed"]["speed_flask"])
+    fingers = exact_batch_ratios(t["speed"]["speed_fingers"])
+    bits, values = [], {}
+    for r in flask.itertuples():
+        model = getattr(r, "model", "flask")
+        bits.append(f"flask {model}: {_g(r.batch_us)} us against {_g(r.clarabel_us)} us, "
+                    f"**{_g(r.ratio)}x**")
+        values[f"flask_{model}_exact_batch_ratio"] = r.ratio
+        values[f"flask_{model}_socp_batch_us"] = r.batch_us
+        values[f"flask_{model}_clarabel_batch_us"] = r.clarabel_us
+    for r in fingers.itertuples():
+        values[f"m{int(r.m)}_exact_batch_ratio"] = r.ratio
+    if not fingers.empty:
+        bits.append("seeded random soft-linear grasps: " + ", ".join(
+            f"{_g(r.ratio)}x at m = {int(r.m)}" for r in fingers.itertuples()))
+    if not bits:
+        return []
+    return [Finding(
+        "(Not in the paper.) The exact SOCP has a structure no general solver uses: six "
+        "equality rows and m small cones per wrench.",
+        "socp/batch (an interior-point method on that structure, compiled, wrenches side by "
+        "side) against socp/clarabel (a kept solver), solve_many against solve_many, "
+        "per-wrench medians: " + "; ".join(bits) + ".", SPEED, values)]
 
 
 def _routes(t: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
@@ -310,7 +344,7 @@ def _solver_matrix(t: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
 
 def findings(tables: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
     """List the findings that the stored studies support (a study not run gives none)."""
-    return [*_speed(tables), *_routes(tables), *_errors(tables), *_degenerate(tables),
+    return [*_speed(tables), *_exact_batch(tables), *_routes(tables), *_errors(tables), *_degenerate(tables),
             *_quality(tables), *_smooth(tables), *_solver_matrix(tables)]
 
 

@@ -75,7 +75,7 @@ STRUCTURED, KEPT = "socp/batch", "socp/clarabel"
 
 
 def exact_batch_ratios(table: pd.DataFrame) -> pd.DataFrame:
-    """The exact SOCP batched by its structure against Clarabel's, batch against batch.
+    """Compare the exact SOCP batched by its structure with Clarabel's, batch against batch.
 
     One row per model (where the table has one) and ``m`` (where it has one):
     ``batch_us`` (``socp/batch``), ``clarabel_us`` (``socp/clarabel``, both ``solve_many``

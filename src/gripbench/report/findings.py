@@ -344,8 +344,8 @@ def _solver_matrix(t: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
 
 def findings(tables: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
     """List the findings that the stored studies support (a study not run gives none)."""
-    return [*_speed(tables), *_exact_batch(tables), *_routes(tables), *_errors(tables), *_degenerate(tables),
-            *_quality(tables), *_smooth(tables), *_solver_matrix(tables)]
+    return [*_speed(tables), *_exact_batch(tables), *_routes(tables), *_errors(tables),
+            *_degenerate(tables), *_quality(tables), *_smooth(tables), *_solver_matrix(tables)]
 
 
 def findings_markdown(found: list[Finding]) -> str:

@@ -659,7 +659,8 @@ def test_auto_measures_both_routes_on_its_first_large_batch_and_keeps_the_cheape
     values, sols = optima(fast, wrenches)
     probe = fast.facet_counts["route_probe"]
     assert set(probe) == {"facets", "active_set"} and min(probe.values()) > 0
-    assert fast.route == min(probe, key=probe.get)
+    keep = probe["facets"] < fast_polar.PROBE_MARGIN * probe["active_set"]
+    assert fast.route == ("facets" if keep else "active_set")
     np.testing.assert_allclose(values, primal, rtol=1e-9)
     assert_verified(flask.grasp, wrenches, sols)
     want = {"facets"} if fast.route == "facets" else {"active_set", "dual_simplex"}

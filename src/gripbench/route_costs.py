@@ -30,7 +30,7 @@ from .errors import GripbenchError
 from .grasp import Grasp
 from .harness.timing import TimedPath, iter_path_blocks, measure
 from .programs import compile as compile_problem
-from .programs.fast_polar import FastPolarLP
+from .programs.fast_polar import PROBE_WARM, PROBE_WRENCHES, FastPolarLP
 from .scenarios.flask import whirling_flask
 from .scenarios.random_grasps import random_grasp
 from .scenarios.random_grasps import random_wrenches as draw_wrenches
@@ -147,7 +147,8 @@ def _why_slower(row: dict) -> str:
     if faster:
         fastest = min(faster, key=forced.__getitem__)
         return (f"{text}; {fastest} forced took {forced[fastest]:.0f} us: auto's "
-                "choice or its probe's cost (8 wrenches on both routes) lost it")
+                f"choice or its probe's cost ({PROBE_WARM + PROBE_WRENCHES} wrenches on both "
+                "routes) lost it")
     costs = ", ".join(f"{k} {v:.0f} us" for k, v in forced.items())
     size = (f"N = {row['n_primitives']} columns per pivot" +
             (f", {int(row['n_faces'])} faces in the table" if np.isfinite(

@@ -18,10 +18,11 @@ other backend's. Two routes (``method=``):
     :data:`AUTO_MAX_PRIMITIVES` primitive wrenches) and Qhull succeeds with at most
     :data:`AUTO_MAX_SIMPLICES` simplices; otherwise the route is ``"active_set"``. With a
     table, the route of ``solve_many`` is chosen by measured cost: the first batch of at
-    least :data:`PROBE_MIN_BATCH` wrenches solves its first :data:`PROBE_WRENCHES` with
-    both routes (smaller batches before it take the table), the first of them untimed and
-    the others timed in CPU time of the calling thread, and that batch and the later ones
-    take the cheaper (the per-wrench costs are in
+    least :data:`PROBE_MIN_BATCH` wrenches solves its first wrenches with both routes
+    (:data:`PROBE_WARM` untimed, then :data:`PROBE_WRENCHES` timed in CPU time of the
+    calling thread; smaller batches before it take the table), and that batch and the
+    later ones take the table only if it cost less than :data:`PROBE_MARGIN` of the active
+    set, else the active set (the per-wrench costs are in
     :attr:`FastPolarLP.route_probe`). Which one wins depends on the wrenches as much as
     on the grasp: along a trajectory the active set pivots a step or two over ``N``
     columns while the table scans its faces (thousands on fine rings), for scattered
@@ -68,7 +69,8 @@ from .base import CompiledProblem, RawBatch, RawResult
 
 __all__ = [
     "AUTO_BUILD_BUDGET", "AUTO_MAX_PRIMITIVES", "AUTO_MAX_SIMPLICES", "FACET_BUILD_COEF",
-    "FACET_BUILD_EXP", "METHODS", "PROBE_MIN_BATCH", "PROBE_WRENCHES", "ROUTE_NAMES",
+    "FACET_BUILD_EXP", "METHODS", "PROBE_MARGIN", "PROBE_MIN_BATCH", "PROBE_WARM",
+    "PROBE_WRENCHES", "ROUTE_NAMES",
     "FastPolarLP", "compile_kernels", "predicted_facet_build",
 ]
 
@@ -87,12 +89,17 @@ AUTO_MAX_PRIMITIVES = int((AUTO_BUILD_BUDGET / FACET_BUILD_COEF) ** (1.0 / FACET
 """The largest ``N`` within :data:`AUTO_BUILD_BUDGET` (186)."""
 AUTO_MAX_SIMPLICES = 20_000
 """... and only when Qhull returns at most this many simplices."""
-PROBE_WRENCHES = 8
-"""Wrenches of the first large batch that ``method="auto"`` solves with both routes to
-measure which is cheaper."""
+PROBE_WARM, PROBE_WRENCHES = 3, 8
+"""The first large batch of ``method="auto"`` solves its first ``PROBE_WARM`` wrenches with
+both routes untimed (caches, first calls, the pool's first bases), then the next
+``PROBE_WRENCHES`` with both, timed, to measure which is cheaper."""
+PROBE_MARGIN = 0.8
+"""The facet table is kept only when its probe cost is below this fraction of the active
+set's: the active set's pool is still learning during the probe, so the probe overstates
+its cost along a trajectory (measured: the flask at J = 16, K = 2 and J = 8, K = 4)."""
 PROBE_MIN_BATCH = 64
 """The smallest batch ``method="auto"`` probes on (the loser's probe then costs at most
-an eighth of its time on the batch)."""
+about a sixth of its time on the batch)."""
 
 
 def compile_kernels() -> float:
@@ -316,17 +323,19 @@ class FastPolarLP(CompiledProblem):
             return self._batch_route.solve(Zs)
         table.load()
         pool.load()
-        warm, head = Zs[:1], Zs[1:PROBE_WRENCHES]
+        end = PROBE_WARM + PROBE_WRENCHES
+        warm, head = Zs[:PROBE_WARM], Zs[PROBE_WARM:end]
         clock = time.thread_time  # CPU time: what another process takes is not counted
         first, answers, costs = {}, {}, {}
-        for route in (table, pool):  # one untimed wrench each: caches, first calls
+        for route in (table, pool):  # untimed: caches, first calls, the pool's first bases
             first[route.name] = route.solve(warm)
         for route in (table, pool):
             start = clock()
             answers[route.name] = route.solve(head)
             costs[route.name] = (clock() - start) / len(head)
         self.route_probe = costs
-        winner = pool if costs[pool.name] < costs[table.name] else table
+        keep_table = costs[table.name] < PROBE_MARGIN * costs[pool.name]
+        winner = table if keep_table else pool
         self._batch_route = winner
         done = RouteBatch.concat(first[winner.name], answers[winner.name])
-        return RouteBatch.concat(done, winner.solve(Zs[PROBE_WRENCHES:]))
+        return RouteBatch.concat(done, winner.solve(Zs[end:]))

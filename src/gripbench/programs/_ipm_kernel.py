@@ -55,9 +55,14 @@ _TAU, _KAPPA, _ETAD, _DTK, _RG, _DENOM, _DTAU, _DKAPPA, _ALPHA, _MU, _SIGMA = ra
 _DTAU_A, _DKAPPA_A, _CU, _BY, _T, _T2S, _A2, _OK = range(11, 19)
 _NS = 19
 
-_jit = njit(cache=True, nogil=True, error_model="numpy",
-            fastmath={"reassoc", "contract", "nsz"})
+_FLAGS = {"cache": True, "nogil": True, "error_model": "numpy",
+          "fastmath": {"reassoc", "contract", "nsz"}}
 """Compiled, cached; sums may be reassociated (vectorized), never assumed free of nan/inf."""
+_jit = njit(**_FLAGS, inline="always")
+"""The helpers: inlined into the kernel, which is then one function. Measured: with calls
+between separately compiled helpers, the kernel loaded from the cache ran about 1.5x slower
+than right after its compilation; inlined, both run alike."""
+_kernel = njit(**_FLAGS)
 
 
 @_jit
@@ -455,7 +460,7 @@ def _load(V: np.ndarray, R: np.ndarray, S: np.ndarray, A3: np.ndarray, B: np.nda
     S[_KAPPA, n] = 1.0
 
 
-@_jit
+@_kernel
 def hsde_kernel(
     A3: np.ndarray, c3: np.ndarray, B: np.ndarray, tol: float, max_iter: int,
     code: np.ndarray, U: np.ndarray, objective: np.ndarray, iterations: np.ndarray,

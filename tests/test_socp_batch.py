@@ -221,9 +221,9 @@ def test_compiled_and_numpy_engines_run_the_same_method(random_mixed_grasp, rand
     assert np.all((got.code == IPM_UNBALANCEABLE) == (want.code == IPM_UNBALANCEABLE))
     np.testing.assert_allclose(got.objective[both], want.objective[both], rtol=1e-7)
     # the same steps: iteration counts equal but where rounding near a degenerate optimum
-    # lets the two drift apart
+    # lets the two drift apart (one such wrench allowed however few are comparable)
     same = got.iterations[both] == want.iterations[both]
-    assert np.sum(same) >= 0.8 * same.size
+    assert np.sum(~same) <= max(1, 0.2 * same.size)
     opt = got.code == IPM_OPTIMAL
     assert np.all(np.maximum(got.primal_residual[opt], got.gap[opt]) <= 1e-9)
     G = grasp.grasp_matrix()

@@ -125,3 +125,44 @@ def test_raw_batch_from_results_stacks_rows_and_marks_missing_forces():
     np.testing.assert_array_equal(batch.forces[0], forces)
     np.testing.assert_array_equal(batch.coefficients, [[1, 1, 1], [0, 0, 0]])
     assert batch.status == [gb.Status.OPTIMAL, gb.Status.SOLVER_FAILED]
+
+
+@pytest.mark.parametrize("formulation, backend", [("socp", "batch"), ("socp", "clarabel"),
+                                                  ("polar_lp", "fast"), ("primal_lp", "highs")])
+def test_lean_batch_rows_give_the_solutions_of_the_general_builder(square_grasp, wrenches,
+                                                                   monkeypatch, formulation,
+                                                                   backend):
+    """solve_many's verified rows (_verified_row) against the same rows through _solution."""
+    W = np.vstack([wrenches, 1e-150 * wrenches[:2], 1e150 * wrenches[2:4]])
+    grasp = square_grasp(SOFT)
+    lean = gb.compile(grasp, formulation, backend, J=6, K=1)
+    general = gb.compile(grasp, formulation, backend, J=6, K=1)
+
+    def through_solution(verdict, unit, backend_status, forces, coefficients, iterations,
+                         message, extras, backend_time, verification_time, batch_size,
+                         solver):
+        return general._solution(
+            verdict, unit, status=gb.Status.OPTIMAL, backend_status=backend_status,
+            forces=forces, coefficients=coefficients, iterations=iterations, message=message,
+            extras=extras, backend_time=backend_time, verification_time=verification_time,
+            batch_size=batch_size, solver=solver, scaled=True)
+
+    monkeypatch.setattr(general, "_verified_row", through_solution)
+    got, want = lean.solve_many(W), general.solve_many(W)
+    assert all(s.found for s in want)
+    for a, b in zip(got, want):
+        for name in ("formulation", "backend", "solver", "status", "backend_status",
+                     "iterations", "message"):
+            assert getattr(a, name) == getattr(b, name)
+        for name in ("total_normal_force", "objective", "residual", "cone_violation"):
+            assert getattr(a, name) == pytest.approx(getattr(b, name), rel=1e-9, abs=1e-300)
+        np.testing.assert_allclose(a.forces, b.forces, rtol=1e-9, atol=1e-12 * np.abs(
+            b.forces).max())
+        if b.coefficients is None:
+            assert a.coefficients is None
+        else:
+            np.testing.assert_allclose(a.coefficients, b.coefficients, rtol=1e-9,
+                                       atol=1e-12 * np.abs(b.coefficients).max())
+        assert a.extras.keys() == b.extras.keys()
+        assert a.extras["batch_size"] == len(W)
+        assert a.extras["wrench_scale"] == b.extras["wrench_scale"]

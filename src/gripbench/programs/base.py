@@ -330,9 +330,19 @@ class CompiledProblem(metaclass=_TimedBuild):
         if check is not None:
             verdicts = list(zip(check.ok.tolist(), check.total_normal_force.tolist(),
                                 check.residual.tolist(), check.cone_violation.tolist()))
-        sols = [
-            self._solution(
-                verdicts[i], unit[i], status=raw.status[i], backend_status=raw.backend_status[i],
+        sols = []
+        lean = self.objective == "sum_normal"
+        for i in range(n):
+            verdict = verdicts[i]
+            if lean and verdict is not None and verdict[0] and has[i] \
+                    and raw.status[i] is Status.OPTIMAL:
+                sols.append(self._verified_row(
+                    verdict, unit[i], raw.backend_status[i], forces_all[i],
+                    None if lam_all is None else lam_all[i], iterations[i], messages[i],
+                    extras[i], times[i], verification, n, solvers[i]))
+                continue
+            sols.append(self._solution(
+                verdict, unit[i], status=raw.status[i], backend_status=raw.backend_status[i],
                 forces=forces_all[i] if has[i] else None,
                 coefficients=None if lam_all is None else lam_all[i],
                 iterations=iterations[i], message=messages[i], extras=extras[i],
@@ -340,13 +350,35 @@ class CompiledProblem(metaclass=_TimedBuild):
                 reasons=None if check is None else functools.partial(self.verifier.reasons,
                                                                       check, i),
                 solver=solvers[i], scaled=True,
-            )
-            for i in range(n)
-        ]
+            ))
         shared = (clock() - start - float(backend.sum())) / n  # validation, checks, Solutions
         for sol in sols:
             sol.solve_time = sol.backend_time + shared
         return sols
+
+    def _verified_row(
+        self, verdict: tuple[bool, float, float, float], unit: float, backend_status: str,
+        forces: np.ndarray, coefficients: np.ndarray | None, iterations: int | None,
+        message: str, extras: dict[str, Any], backend_time: float,
+        verification_time: float, batch_size: int, solver: str | None,
+    ) -> Solution:
+        """Build the Solution of a verified optimal batch row for ``sum_normal``.
+
+        What :meth:`_solution` builds for it (forces and coefficients already in the
+        caller's units), without its general branches: a batch makes one per wrench.
+        """
+        extras["batch_size"] = batch_size
+        if unit != 1.0:
+            self._scale_extras(extras, unit)
+        total = verdict[1] * unit
+        return Solution(
+            formulation=self.formulation, backend=self.backend, solver=solver or self.solver,
+            status=Status.OPTIMAL, backend_status=backend_status, forces=forces,
+            coefficients=coefficients, total_normal_force=total, residual=verdict[2],
+            cone_violation=verdict[3], build_time=self.build_time, backend_time=backend_time,
+            verification_time=verification_time, iterations=iterations, message=message,
+            extras=extras, objective=total,
+        )
 
     # ------------------------------------------------------------ the one builder
     def _scale_extras(self, extras: dict[str, Any], unit: float) -> None:

@@ -606,8 +606,6 @@ def hsde_kernel(
             break
         if reloaded:
             continue
-        for n in range(LANES):
-            S[_MU, n] = 0.0
         _vdot(V, S, _MU, _U, _S)
         for n in range(LANES):
             S[_MU, n] = (S[_MU, n] + S[_TAU, n] * S[_KAPPA, n]) / nu

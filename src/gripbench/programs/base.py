@@ -247,20 +247,13 @@ class CompiledProblem(metaclass=_TimedBuild):
         coefficients = out[:n] if n else None
         verdict = self.verifier.one(w, forces, coefficients)
         verified = clock()
-        ok, total, residual, cone = verdict
+        ok = verdict[0]
         if ok and self.objective == "sum_normal":
             if unit != 1.0:  # scaled back in place: forces and coefficients are views of out
                 out *= unit
-                total *= unit
-                self._scale_extras(extras, unit)
-            extras["batch_size"] = 1
-            sol = Solution(  # what _solution builds for it, without its general branches
-                formulation=self.formulation, backend=self.backend, solver=self.solver,
-                status=Status.OPTIMAL, backend_status="optimal", forces=forces,
-                coefficients=coefficients, total_normal_force=total, residual=residual,
-                cone_violation=cone, build_time=self.build_time,
-                backend_time=backend_done - start, verification_time=verified - backend_done,
-                iterations=0, extras=extras, objective=total)
+            sol = self._verified_row(verdict, unit, "optimal", forces, coefficients, 0, "",
+                                     extras, backend_done - start, verified - backend_done,
+                                     1, None)
         else:
             reasons = None if ok else functools.partial(self._reasons_one, w, forces,
                                                          coefficients)
@@ -362,10 +355,11 @@ class CompiledProblem(metaclass=_TimedBuild):
         message: str, extras: dict[str, Any], backend_time: float,
         verification_time: float, batch_size: int, solver: str | None,
     ) -> Solution:
-        """Build the Solution of a verified optimal batch row for ``sum_normal``.
+        """Build the Solution of a verified optimal answer for ``sum_normal``.
 
         What :meth:`_solution` builds for it (forces and coefficients already in the
-        caller's units), without its general branches: a batch makes one per wrench.
+        caller's units), without its general branches: the lean single path and every
+        verified row of a batch come here.
         """
         extras["batch_size"] = batch_size
         if unit != 1.0:
@@ -412,8 +406,8 @@ class CompiledProblem(metaclass=_TimedBuild):
     ) -> Solution:
         """Build a Solution: found only if the backend succeeded and passed verification.
 
-        Solutions are made here only, but for the verified answers of :meth:`_solve_flat`
-        (:meth:`_solution_flat` builds those itself, with the same fields).
+        Solutions are made here only, but for verified ``sum_normal`` answers, which
+        :meth:`_verified_row` builds with the same fields.
 
         ``verdict`` is ``(ok, total_normal_force, residual, cone_violation)`` of the forces
         (None when there are none to check), ``reasons`` says why they were rejected;

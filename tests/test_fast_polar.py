@@ -177,6 +177,23 @@ def test_any_wrench_matches_the_primal_lp(w, method, single):
     assert np.all(sol.coefficients >= 0)
 
 
+@settings(max_examples=200, deadline=None)
+@given(w=arrays(float, 6, elements=st.floats(allow_nan=True, allow_infinity=True,
+                                             allow_subnormal=True)))
+def test_the_compiled_wrench_unit_is_the_batch_one(w):
+    """One wrench's unit and unit-free wrench (compiled) are those of solve_many's scaling."""
+    fast, _ = _flask_fast("facets")
+    if not np.isfinite(w).all():
+        with pytest.raises(gb.InputError, match="finite"):
+            fast._unit_free(w)
+        return
+    got, unit = fast._unit_free(w)
+    want = float(fast.wrench_scale(w[None, :])[0])
+    assert unit == want
+    with np.errstate(over="ignore", invalid="ignore"):
+        np.testing.assert_array_equal(got, w / unit if unit else w)
+
+
 def test_zero_wrench_needs_no_force(square_grasp):
     fast = gb.compile(square_grasp(SOFT), "polar_lp", "fast", J=6, K=1)
     sol = fast.solve(np.zeros(6))
@@ -446,6 +463,13 @@ def test_compiled_single_verification_equals_the_numpy_batch(kinds, m):
             ok, total, residual, cone = verifier.one(wrenches[i], forces[i], coefficients)
             assert ok == bool(ref.ok[0])
             verdicts.append(ok)
+            flat = np.concatenate(([] if coefficients is None else coefficients,
+                                   forces[i].ravel()))
+            before, unit = flat.copy(), 10.0 ** rng.uniform(-200, 200)
+            nc = 0 if coefficients is None else N
+            np.testing.assert_equal(verifier.one_scaled(wrenches[i], flat, nc, unit),
+                                    (ok, total, residual, cone))
+            np.testing.assert_array_equal(flat, before * unit if ok else before)
             if np.isfinite(ref.residual[0]):
                 assert residual == pytest.approx(ref.residual[0], rel=1e-9, abs=1e-15)
                 assert cone == pytest.approx(ref.cone_violation[0], rel=1e-9, abs=1e-15)
@@ -473,6 +497,12 @@ def test_a_plugin_contact_model_is_verified_by_its_own_cone_on_floats():
     assert verifier.packed is None and Verifier(grasp).packed is not None
     assert Verifier(grasp).one(w, sol.forces)[0]
     assert not verifier.one(w, sol.forces)[0]
+    flat = np.concatenate((sol.coefficients, sol.forces.ravel()))  # the numpy one_scaled
+    before = flat.copy()
+    assert not verifier.one_scaled(w, flat, len(sol.coefficients), 4.0)[0]
+    np.testing.assert_array_equal(flat, before)  # rejected: left in the backend's units
+    assert Verifier(grasp).one_scaled(w, flat, len(sol.coefficients), 4.0)[0]
+    np.testing.assert_array_equal(flat, 4.0 * before)
 
 
 @pytest.mark.parametrize("model", [*_MIXED, *NO_SPIN], ids=lambda m: m.label)
@@ -582,7 +612,10 @@ def test_the_lean_single_path_gives_the_solution_of_the_general_path(flask_case,
     lean = gb.compile(grasp, "polar_lp", "fast", J=10, K=1)
     general = gb.compile(grasp, "polar_lp", "fast", J=10, K=1)
     monkeypatch.setattr(general, "_solve_flat", lambda w: None)
-    for w in [*wrenches[::37], 1e-200 * wrenches[3], 1e200 * wrenches[4]]:
+    strided = np.asfortranarray(wrenches)[5]  # not C-contiguous: the float checks' path
+    assert not strided.flags.c_contiguous
+    for w in [*wrenches[::37], 1e-200 * wrenches[3], 1e200 * wrenches[4], strided,
+              wrenches[6].tolist()]:
         a, b = lean.solve(w), general.solve(w)
         assert a.found and b.found
         for name in ("formulation", "backend", "solver", "status", "backend_status",
@@ -735,3 +768,32 @@ def test_compile_kernels_loads_every_compiled_module_of_the_fast_backend():
     for name in ("gripbench._verify_kernel", "gripbench.programs._facet_kernel",
                  "gripbench.programs._simplex_kernel", "gripbench.programs._active_set_kernel"):
         assert name in sys.modules and sys.modules[name].__name__ == name
+
+
+@pytest.mark.parametrize("kinds", [None, ("hard",), ("linear",), ("elliptical",),
+                                   ("frictionless", "hard", "linear", "elliptical")],
+                         ids=lambda k: "flask" if k is None else "-".join(k))
+def test_walk_over_the_edges_of_the_polar_reaches_the_best_face(random_fc_grasp, kinds):
+    """From any face, the walk to better neighbours ends on a face of the largest z^T u_f."""
+    if kinds is None:
+        fast = FastPolarLP(gb.scenarios.whirling_flask("elliptical").grasp, J=10, K=1,
+                           method="facets")
+    else:
+        fast = FastPolarLP(random_fc_grasp(len(kinds) + 20, m=5, kinds=kinds), J=6, K=2,
+                           method="facets")
+    t, route = fast.facets, fast._route
+    starts, adj = t.adjacency_start, t.adjacency
+    assert starts[0] == 0 and starts[-1] == len(adj) and np.all(np.diff(starts) >= 1)
+    edges = {(f, int(g)) for f in range(t.n_faces) for g in adj[starts[f]:starts[f + 1]]}
+    assert all((g, f) in edges for f, g in edges) and all(f != g for f, g in edges)
+    assert np.array_equal(t.face_of[t.members[:, 0]], np.arange(t.n_faces))
+    rng = np.random.default_rng(3)
+    Z = rng.normal(size=(200, 6))
+    begin = rng.integers(0, t.n_faces, size=len(Z))
+    moved = 0
+    for z, f in zip(Z, begin.tolist()):
+        face = route._walk(z, f)
+        best = (t.face_u @ z).max()
+        assert t.face_u[face] @ z == pytest.approx(best, rel=1e-12, abs=1e-12)
+        moved += face != f
+    assert moved > len(Z) // 2  # the walks did go somewhere

@@ -8,6 +8,10 @@ contact by contact on the packed grasp data of :func:`pack_grasp`. The batch ver
 the tests. numba is imported here only; :mod:`gripbench.verify` imports this module on the
 first single-wrench verification.
 
+The lean single solve of :class:`~gripbench.programs.CompiledProblem` also takes its
+wrench's force unit here (:func:`normalize_one`) and verifies and scales its flat answer in
+one call (:func:`verify_scaled`).
+
 Packed layout (one float array): ``[residual tol, cone tol, coefficient tol, m]``, then per
 contact ``[kind, mu, mu_s, |p_i|, G_i (6 x 4, row-major)]`` (:data:`CONTACT_WIDTH` floats).
 Kinds: :data:`FRICTIONLESS`, :data:`HARD_FINGER`, :data:`SOFT_LINEAR`,
@@ -22,8 +26,16 @@ import numpy as np
 from numba import njit
 
 __all__ = [
-    "CONTACT_WIDTH", "FRICTIONLESS", "HARD_FINGER", "HEADER", "SOFT_ELLIPTICAL", "SOFT_LINEAR",
-    "cone_violation_kernel", "verify_one",
+    "CONTACT_WIDTH",
+    "FRICTIONLESS",
+    "HARD_FINGER",
+    "HEADER",
+    "SOFT_ELLIPTICAL",
+    "SOFT_LINEAR",
+    "cone_violation_kernel",
+    "normalize_one",
+    "verify_one",
+    "verify_scaled",
 ]
 
 FRICTIONLESS, HARD_FINGER, SOFT_LINEAR, SOFT_ELLIPTICAL = 0.0, 1.0, 2.0, 3.0
@@ -111,3 +123,46 @@ def verify_one(w: np.ndarray, f: np.ndarray, lam: np.ndarray,
             size += abs(v)
         ok = low / (size + _TINY) >= -packed[2]
     return ok, total, residual, cone
+
+
+@njit("f8(f8[::1], f8, f8[::1])", cache=True)
+def normalize_one(w: np.ndarray, length_scale: float, out: np.ndarray) -> float:
+    """Return the force unit of ``w`` (6,) and write ``w / unit`` into ``out`` (6,).
+
+    The unit is :meth:`CompiledProblem.wrench_scale
+    <gripbench.programs.CompiledProblem.wrench_scale>`'s, ``max(|f|_inf, |tau|_inf / L)``
+    for the length scale ``L``. NaN when an entry is not finite, 0 for the zero wrench
+    (``out`` is then not written).
+    """
+    force, torque = 0.0, 0.0
+    for k in range(6):
+        v = w[k]
+        if not math.isfinite(v):
+            return math.nan
+        if k < 3:
+            if abs(v) > force:
+                force = abs(v)
+        elif abs(v) > torque:
+            torque = abs(v)
+    unit = max(force, torque / length_scale)
+    if unit == 0.0:
+        return 0.0
+    for k in range(6):
+        out[k] = w[k] / unit
+    return unit
+
+
+@njit("Tuple((b1, f8, f8, f8))(f8[::1], f8[::1], i8, f8, f8[::1])", cache=True)
+def verify_scaled(w: np.ndarray, out: np.ndarray, n: int, unit: float,
+                  packed: np.ndarray) -> tuple[bool, float, float, float]:
+    """:func:`verify_one` of a flat answer ``out = [coefficients (n), forces (4m)]``, then scale.
+
+    The verdict is that of the unit-free wrench ``w`` and answer; when it passes, ``out`` is
+    multiplied by ``unit`` in place (coefficients and forces in the caller's units). The
+    total normal force returned stays unit-free.
+    """
+    verdict = verify_one(w, out[n:], out[:n], packed)
+    if verdict[0] and unit != 1.0:
+        for j in range(out.size):
+            out[j] *= unit
+    return verdict

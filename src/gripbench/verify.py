@@ -289,6 +289,7 @@ class Verifier:
         self._offset = np.array([0.0, 0.0, _TINY, _TINY])
         self.packed = self._pack()
         self._compiled: Any = None  # the compiled verify_one once looked up; False: none
+        self._compiled_scaled: Any = None  # the same for verify_scaled
         self._map: np.ndarray | None = None
         if m <= BLOCK_MAX_CONTACTS:
             # [f (4m), w (6)] -> [F_i (3m), G f + w (6), w (6), f_s,i (m), sum f_n (1)]
@@ -397,6 +398,30 @@ class Verifier:
         except TypeError:
             return compiled(_flat_floats(w_ext), _flat_floats(forces), _flat_floats(lam),
                             self.packed)
+
+    def one_scaled(
+        self, w_ext: np.ndarray, out: np.ndarray, n: int, unit: float
+    ) -> tuple[bool, float, float, float]:
+        """:meth:`one` of a flat answer ``out = [coefficients (n), forces (4m)]``, then scale it.
+
+        ``w_ext`` and ``out`` are unit-free (the wrench divided by its force unit
+        ``unit``); when the verdict passes, ``out`` is multiplied by ``unit`` in place. One
+        compiled call (:func:`gripbench._verify_kernel.verify_scaled`) for built-in contact
+        models and a C-contiguous float64 ``out``; else :meth:`one` and numpy.
+        """
+        compiled = self._compiled_scaled
+        if compiled is None:
+            kernel = _kernel() if self.packed is not None else None
+            compiled = self._compiled_scaled = kernel.verify_scaled if kernel else False
+        if compiled and out.flags.c_contiguous and out.dtype == np.float64:
+            try:  # compiled for a C-contiguous float64 wrench only
+                return compiled(w_ext, out, n, unit, self.packed)
+            except TypeError:
+                return compiled(_flat_floats(w_ext), out, n, unit, self.packed)
+        verdict = self.one(w_ext, out[n:].reshape(self.m, 4), out[:n] if n else None)
+        if verdict[0] and unit != 1.0:
+            out *= unit
+        return verdict
 
     def one_floats(
         self, w_ext: np.ndarray, forces: np.ndarray, coefficients: np.ndarray | None = None

@@ -6,7 +6,9 @@ rule of
 :meth:`FacetRoute.solve_one <gripbench.programs._facet_route.FacetRoute.solve_one>` (its
 numpy reference in the tests): the simplex of the previous answer first (every table
 simplex is dual feasible, so ``x = Ws_B^{-1} z >= 0`` certifies it; along a trajectory it
-usually holds the next wrench too), else the best face's simplices. :func:`facet_one` then
+usually holds the next wrench too), else the simplices of the face that a walk over the
+edges of ``Q*`` reaches from the previous answer's face (:mod:`._polar_facets`), else the
+best face's by scoring them all. :func:`facet_one` then
 scatters the certified ``x`` (clipped at zero) into the coefficients and takes the forces
 ``S^T lambda`` from the six basic columns. numba is imported here only; the facet route
 imports this module on its first solve. The kernels are compiled for C-contiguous arrays
@@ -51,36 +53,55 @@ def _low_and_size(x: np.ndarray) -> tuple[float, float]:
     return low, size
 
 
-@njit("Tuple((i8, b1))(f8[::1], f8[::1], i8[::1], f8, f8[::1])", cache=True)
-def _find(z: np.ndarray, floats: np.ndarray, ints: np.ndarray, x_tol: float,
-          x: np.ndarray) -> tuple[int, bool]:
-    """Find a table simplex whose cone holds the scaled wrench ``z``: ``(slot, certified)``.
+@njit("f8(f8[::1], f8[::1], i8, i8)", cache=True)
+def _face_value(z: np.ndarray, floats: np.ndarray, face_base: int, face: int) -> float:
+    """``z^T u_f`` of face ``face``."""
+    acc = 0.0
+    for k in range(6):
+        acc += floats[face_base + 6 * face + k] * z[k]
+    return acc
 
-    The previous answer's simplex first, else the best face's simplices; ``x`` receives
-    ``Ws_B^{-1} z`` of the slot returned. Not certified: the slot is the best face's first
-    simplex (a dual-feasible start for the dual simplex). A certified slot is remembered.
+
+@njit("i8(f8[::1], f8[::1], i8[::1], i8)", cache=True)
+def _walk(z: np.ndarray, floats: np.ndarray, ints: np.ndarray, face: int) -> int:
+    """From ``face``, move to the best strictly better adjacent face until none is; return it.
+
+    The faces are the vertices of ``Q*`` and ``z^T u`` is linear, so the walk ends at a
+    maximizing face (exact arithmetic; the caller certifies or scores every face).
     """
     P, F, k_max = ints[0], ints[1], ints[2]
-    slot = ints[LAST]
-    _solve_simplex(floats, slot, z, x)
-    low, size = _low_and_size(x)
-    if low >= -x_tol * size:
-        return slot, True
-    face_base = 6 + 36 * P  # the previous simplex does not hold z: the best face's
-    face, best_value = 0, -math.inf
-    for f in range(F):
-        acc = 0.0
-        for k in range(6):
-            acc += floats[face_base + 6 * f + k] * z[k]
-        if acc > best_value:
-            face, best_value = f, acc
+    face_base = 6 + 36 * P
+    starts = _IHEAD + 6 * P + F * k_max + F + P
+    adjacent = starts + F + 1
+    value = _face_value(z, floats, face_base, face)
+    for _ in range(F):  # each move is strictly uphill: at most F - 1 of them
+        best, best_value = -1, value
+        for e in range(ints[starts + face], ints[starts + face + 1]):
+            g = ints[adjacent + e]
+            v = _face_value(z, floats, face_base, g)
+            if v > best_value:
+                best, best_value = g, v
+        if best < 0:
+            break
+        face, value = best, best_value
+    return face
+
+
+@njit("Tuple((i8, b1))(f8[::1], f8[::1], i8[::1], f8, f8[::1], i8)", cache=True)
+def _certify_face(z: np.ndarray, floats: np.ndarray, ints: np.ndarray, x_tol: float,
+                  x: np.ndarray, face: int) -> tuple[int, bool]:
+    """Return a simplex of ``face`` whose cone holds ``z``: ``(slot, certified)``, lambda in ``x``.
+
+    The face's first simplex, else the best scored of the others. Not certified: the slot
+    is the face's first simplex (a dual-feasible start for the dual simplex).
+    """
+    P, F, k_max = ints[0], ints[1], ints[2]
     members = _IHEAD + 6 * P
     counts = members + F * k_max
     first = ints[members + face * k_max]
     _solve_simplex(floats, first, z, x)
     low, size = _low_and_size(x)
     if low >= -x_tol * max(size, 1e-300):
-        ints[LAST] = first
         return first, True
     best_slot, best_score = -1, -math.inf
     y = np.empty(6)
@@ -95,8 +116,44 @@ def _find(z: np.ndarray, floats: np.ndarray, ints: np.ndarray, x_tol: float,
         _solve_simplex(floats, first, z, x)
         return first, False
     _solve_simplex(floats, best_slot, z, x)
-    ints[LAST] = best_slot
     return best_slot, True
+
+
+@njit("Tuple((i8, b1))(f8[::1], f8[::1], i8[::1], f8, f8[::1])", cache=True)
+def _find(z: np.ndarray, floats: np.ndarray, ints: np.ndarray, x_tol: float,
+          x: np.ndarray) -> tuple[int, bool]:
+    """Find a table simplex whose cone holds the scaled wrench ``z``: ``(slot, certified)``.
+
+    The previous answer's simplex first; else the face that the walk over the edges of
+    ``Q*`` reaches from the previous answer's face; else (round-off, a table whose edges
+    miss one) the best face by scoring all of them. ``x`` receives ``Ws_B^{-1} z`` of the
+    slot returned. Not certified: the slot is the best face's first simplex (a
+    dual-feasible start for the dual simplex). A certified slot is remembered.
+    """
+    P, F = ints[0], ints[1]
+    slot = ints[LAST]
+    _solve_simplex(floats, slot, z, x)
+    low, size = _low_and_size(x)
+    if low >= -x_tol * size:
+        return slot, True
+    face_of = _IHEAD + 6 * P + F * ints[2] + F
+    walked = _walk(z, floats, ints, ints[face_of + slot])
+    slot, certified = _certify_face(z, floats, ints, x_tol, x, walked)
+    if certified:
+        ints[LAST] = slot
+        return slot, True
+    face_base = 6 + 36 * P  # every face scored
+    face, best_value = 0, -math.inf
+    for f in range(F):
+        acc = _face_value(z, floats, face_base, f)
+        if acc > best_value:
+            face, best_value = f, acc
+    if face == walked:
+        return slot, False
+    slot, certified = _certify_face(z, floats, ints, x_tol, x, face)
+    if certified:
+        ints[LAST] = slot
+    return slot, certified
 
 
 @njit("i8(f8[:, ::1], f8[::1], i8[::1], f8, f8[:, ::1], i8[::1], b1[::1])", cache=True)

@@ -71,8 +71,8 @@ class FacetRoute:
 
         The simplex that answered the previous call is tried first: every simplex of the
         table is dual feasible, so ``x = Ws_B^{-1} z >= 0`` certifies it optimal whichever
-        face is the argmax (along a trajectory the optimal face rarely changes). Only when
-        it fails are all faces scored.
+        face is the argmax (along a trajectory the optimal face rarely changes). When it
+        fails, :meth:`_search` walks from its face.
         """
         slot = self._last
         x = self._inverses[slot] @ zs
@@ -90,13 +90,40 @@ class FacetRoute:
         return x, self._bases[slot], sum(xl)
 
     def _search(self, zs: np.ndarray) -> tuple[int, np.ndarray] | None:
-        """Find the best face's certified simplex for one wrench: ``(slot, x)``, or None."""
+        """Find a certified simplex for one wrench: ``(slot, x)``, or None.
+
+        The face that the walk over the edges of ``Q*`` reaches from the previous answer's
+        face first (:meth:`_walk`), else the best face by scoring all of them.
+        """
+        walked = self._walk(zs, int(self.table.face_of[self._last]))
+        found = self._certify_face(zs, walked)
+        if found is not None:
+            return found
+        face = int((self.table.face_u @ zs).argmax())
+        return None if face == walked else self._certify_face(zs, face)
+
+    def _walk(self, zs: np.ndarray, face: int) -> int:
+        """Move to the best strictly better adjacent face until none is; return the face."""
         t = self.table
-        face = int((t.face_u @ zs).argmax())
+        value = float(t.face_u[face] @ zs)
+        for _ in range(t.n_faces):
+            nbrs = t.adjacency[t.adjacency_start[face]:t.adjacency_start[face + 1]]
+            if not nbrs.size:
+                break
+            values = t.face_u[nbrs] @ zs
+            k = int(values.argmax())
+            if not values[k] > value:
+                break
+            face, value = int(nbrs[k]), float(values[k])
+        return face
+
+    def _certify_face(self, zs: np.ndarray, face: int) -> tuple[int, np.ndarray] | None:
+        """Return the face's first simplex if it holds ``zs``, else its best scored other one."""
+        t = self.table
         slot = self._first_member[face]
         x = self._inverses[slot] @ zs
         xl = x.tolist()
-        if min(xl) >= -X_TOL * sum(map(abs, xl)):
+        if min(xl) >= -X_TOL * max(sum(map(abs, xl)), 1e-300):
             return slot, x
         if not self._several[face]:
             return None

@@ -12,6 +12,15 @@ each simplex the polar point is recomputed from its own six wrenches (``u = Ws_B
 and kept only when it is feasible (``Ws^T u <= 1``) and the simplex is not flat; the
 remaining simplices of a face still cover it, so a wrench whose optimal face has many
 wrenches lies in the cone of one of them.
+
+The table also keeps the **edges of** ``Q*``: two faces of ``Q`` whose simplices are
+Qhull neighbours (they share a ridge) are adjacent vertices of ``Q*``. The support function
+``max_f z^T u_f`` is a linear program over ``Q*``, so a walk from any vertex to a strictly
+better neighbour, until none is better, ends at a maximizing vertex (the simplex method's
+argument); the look-up starts it from the previous answer's face, which along a trajectory
+is at most a few edges away, instead of scoring every face. The walk is only a way to find a
+simplex to try: the answer is certified by that simplex (``x >= 0``) or the faces are all
+scored.
 """
 
 from __future__ import annotations
@@ -53,6 +62,12 @@ class FacetTable:
         Number of primitive wrenches on each face.
     n_simplices_qhull : int
         Simplices Qhull returned (before dropping flat or infeasible ones).
+    face_of : ndarray of int, shape (P,)
+        Face of each kept simplex.
+    adjacency_start, adjacency : ndarray of int, shapes (F + 1,), (E,)
+        The edges of ``Q*`` in compressed rows: the faces adjacent to face ``f`` are
+        ``adjacency[adjacency_start[f]:adjacency_start[f + 1]]`` (each edge listed from both
+        ends).
     """
 
     bases: np.ndarray
@@ -63,6 +78,9 @@ class FacetTable:
     n_members: np.ndarray
     face_size: np.ndarray
     n_simplices_qhull: int
+    face_of: np.ndarray
+    adjacency_start: np.ndarray
+    adjacency: np.ndarray
     _face_u_T: np.ndarray = field(init=False, repr=False)
 
     @property
@@ -78,14 +96,15 @@ class FacetTable:
 
         Floats: ``[-1 / row_scale (6), inverses (P x 36), face polar points (F x 6)]``.
         Integers: ``[P, F, k_max, last slot, bases (P x 6), members (F x k_max),
-        n_members (F)]`` (the header is :data:`PACK_HEAD` long; the last slot, at
-        :data:`PACK_LAST`, starts at 0).
+        n_members (F), face_of (P), adjacency_start (F + 1), adjacency (E)]`` (the header
+        is :data:`PACK_HEAD` long; the last slot, at :data:`PACK_LAST`, starts at 0).
         """
         floats = np.concatenate((neg_inv_scale, self.inverses.reshape(-1),
                                  self.face_u.reshape(-1)))
         head = [len(self.inverses), len(self.face_u), self.members.shape[1], 0]
         ints = np.concatenate((head, self.bases.reshape(-1), self.members.reshape(-1),
-                               self.n_members.reshape(-1))).astype(np.int64)
+                               self.n_members.reshape(-1), self.face_of,
+                               self.adjacency_start, self.adjacency)).astype(np.int64)
         return np.ascontiguousarray(floats, dtype=np.float64), ints
 
     @property
@@ -133,6 +152,7 @@ def enumerate_facets(Ws: np.ndarray, qhull_options: str = "Qt Qx") -> FacetTable
     members = starts[:, None] + offsets
     face_u = u[starts]
     face_size = ((face_u @ Ws) >= 1.0 - 1e-9).sum(axis=1)
+    start, adjacent = _face_edges(hull, keep, face_of)
     return FacetTable(
         bases=simplices[keep],
         inverses=inverses,
@@ -142,7 +162,40 @@ def enumerate_facets(Ws: np.ndarray, qhull_options: str = "Qt Qx") -> FacetTable
         n_members=counts,
         face_size=face_size,
         n_simplices_qhull=len(simplices),
+        face_of=face_of,
+        adjacency_start=start,
+        adjacency=adjacent,
     )
+
+
+def _face_edges(hull: ConvexHull, keep: np.ndarray, face_of: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Edges of ``Q*`` between the kept faces, in compressed rows ``(start, adjacent)``.
+
+    Qhull's neighbouring simplices share a ridge; on different faces they make an edge. A
+    simplex that was dropped (flat, infeasible) belongs to its hyperplane's face when that
+    face kept another simplex; a face with no simplex kept joins its neighbours pairwise.
+    """
+    _, group = np.unique(hull.equations, axis=0, return_inverse=True)
+    group = group.ravel()
+    face_of_group = np.full(group.max() + 1, -1, dtype=np.int64)
+    face_of_group[group[keep]] = face_of
+    face = face_of_group[group]  # (nsimplex,), -1 where the whole face was dropped
+    nbr = face[hull.neighbors]  # (nsimplex, 7)
+    a = np.repeat(face, nbr.shape[1])
+    b = nbr.ravel()
+    pairs = [np.stack((a, b), axis=1)]
+    for row in np.flatnonzero(face < 0).tolist():  # bridge a face no simplex of was kept
+        ends = np.unique(nbr[row][nbr[row] >= 0])
+        if ends.size > 1:
+            ii, jj = np.meshgrid(ends, ends)
+            pairs.append(np.stack((ii.ravel(), jj.ravel()), axis=1))
+    edges = np.concatenate(pairs)
+    edges = edges[(edges[:, 0] >= 0) & (edges[:, 1] >= 0) & (edges[:, 0] != edges[:, 1])]
+    edges = np.unique(np.concatenate((edges, edges[:, ::-1])), axis=0)  # sorted by row
+    n_faces = len(face_of_group) if face_of.size == 0 else int(face_of.max()) + 1
+    start = np.searchsorted(edges[:, 0], np.arange(n_faces + 1)).astype(np.int64)
+    return start, edges[:, 1].astype(np.int64)
 
 
 __all__ += ["QhullError"]

@@ -41,6 +41,7 @@ from ..objectives import check_spin_scale, objective_value, require_objective
 from ..solution import Solution, Status
 from ..validation import as_wrench, as_wrench_array, check_resolution
 from ..verify import BatchVerification, Tolerances, Verifier
+from ..verify import _kernel as _verify_kernel
 from .raw_result import RawBatch, RawResult
 
 __all__ = ["CompiledProblem", "RawBatch", "RawResult"]
@@ -203,13 +204,10 @@ class CompiledProblem(metaclass=_TimedBuild):
         """
         clock = time.perf_counter
         start = clock()
-        w, wl = _one_wrench(w_ext)
-        unit = max(abs(wl[0]), abs(wl[1]), abs(wl[2]),
-                   max(abs(wl[3]), abs(wl[4]), abs(wl[5])) / self.length_scale)
+        w, unit = self._unit_free(w_ext)
         if unit == 0.0:
             unit, raw = 1.0, self._zero_result()
         else:
-            w = w / unit
             flat = self._solve_flat(w)
             if flat is not None:
                 return self._solution_flat(w, unit, flat, start)
@@ -235,6 +233,28 @@ class CompiledProblem(metaclass=_TimedBuild):
         sol.solve_time = clock() - start
         return sol
 
+    def _unit_free(self, w_ext: Any) -> tuple[np.ndarray, float]:
+        """Validate one wrench; return it divided by its force unit, and the unit.
+
+        The unit is :meth:`wrench_scale`'s; 0 for the zero wrench (returned as given). A
+        C-contiguous float64 wrench (6,) takes one compiled call
+        (:func:`gripbench._verify_kernel.normalize_one`); anything else, and a wrench it
+        finds not finite, :func:`as_wrench`'s checks and errors.
+        """
+        normalize = _normalizer()
+        if normalize and type(w_ext) is np.ndarray and w_ext.dtype == np.float64 \
+                and w_ext.shape == (6,) and w_ext.flags.c_contiguous:
+            out = np.empty(6)
+            unit = normalize(w_ext, self.length_scale, out)
+            if unit > 0.0:
+                return out, unit
+            if unit == 0.0:
+                return w_ext, 0.0
+        w, wl = _one_wrench(w_ext)  # raises InputError for the wrench normalize refused
+        unit = max(abs(wl[0]), abs(wl[1]), abs(wl[2]),
+                   max(abs(wl[3]), abs(wl[4]), abs(wl[5])) / self.length_scale)
+        return (w / unit if unit else w), unit
+
     def _solution_flat(
         self, w: np.ndarray, unit: float, flat: tuple[np.ndarray, int, dict[str, Any]],
         start: float,
@@ -243,14 +263,12 @@ class CompiledProblem(metaclass=_TimedBuild):
         clock = time.perf_counter
         backend_done = clock()
         out, n, extras = flat
+        verdict = self.verifier.one_scaled(w, out, n, unit)  # scales out when it passes
+        verified = clock()
         forces = out[n:].reshape(self._shape)
         coefficients = out[:n] if n else None
-        verdict = self.verifier.one(w, forces, coefficients)
-        verified = clock()
         ok = verdict[0]
         if ok and self.objective == "sum_normal":
-            if unit != 1.0:  # scaled back in place: forces and coefficients are views of out
-                out *= unit
             sol = self._verified_row(verdict, unit, "optimal", forces, coefficients, 0, "",
                                      extras, backend_done - start, verified - backend_done,
                                      1, None)
@@ -261,7 +279,7 @@ class CompiledProblem(metaclass=_TimedBuild):
                 verdict, unit, status=Status.OPTIMAL, backend_status="optimal", forces=forces,
                 coefficients=coefficients, iterations=0, message="", extras=extras,
                 backend_time=backend_done - start, verification_time=verified - backend_done,
-                batch_size=1, reasons=reasons,
+                batch_size=1, reasons=reasons, scaled=ok,
             )
         sol.solve_time = clock() - start
         return sol
@@ -365,13 +383,13 @@ class CompiledProblem(metaclass=_TimedBuild):
         if unit != 1.0:
             self._scale_extras(extras, unit)
         total = verdict[1] * unit
+        # positional, in the order of Solution's fields (a call with 18 keywords costs
+        # about three times as much); the tests compare it with _solution field by field
         return Solution(
-            formulation=self.formulation, backend=self.backend, solver=solver or self.solver,
-            status=Status.OPTIMAL, backend_status=backend_status, forces=forces,
-            coefficients=coefficients, total_normal_force=total, residual=verdict[2],
-            cone_violation=verdict[3], build_time=self.build_time, backend_time=backend_time,
-            verification_time=verification_time, iterations=iterations, message=message,
-            extras=extras, objective=total,
+            self.formulation, self.backend, solver or self.solver, Status.OPTIMAL,
+            backend_status, forces, coefficients, total, verdict[2], verdict[3],
+            self.build_time, 0.0, backend_time, verification_time, iterations, message,
+            extras, total,
         )
 
     # ------------------------------------------------------------ the one builder
@@ -462,6 +480,18 @@ class CompiledProblem(metaclass=_TimedBuild):
             f"{type(self).__name__}(grasp={self.grasp!r}, J={self.J}, K={self.K}, "
             f"build_time={self.build_time:.3g}s)"
         )
+
+
+_NORMALIZE: Any = None
+
+
+def _normalizer() -> Any:
+    """Return the compiled :func:`~gripbench._verify_kernel.normalize_one` (False: no numba)."""
+    global _NORMALIZE
+    if _NORMALIZE is None:
+        kernel = _verify_kernel()
+        _NORMALIZE = kernel.normalize_one if kernel else False
+    return _NORMALIZE
 
 
 def _one_wrench(w_ext: Any) -> tuple[np.ndarray, list[float]]:

@@ -614,7 +614,9 @@ def test_the_lean_single_path_gives_the_solution_of_the_general_path(flask_case,
     monkeypatch.setattr(general, "_solve_flat", lambda w: None)
     strided = np.asfortranarray(wrenches)[5]  # not C-contiguous: the float checks' path
     assert not strided.flags.c_contiguous
-    for w in [*wrenches[::37], 1e-200 * wrenches[3], 1e200 * wrenches[4], strided,
+    frozen = wrenches[7].copy()
+    frozen.flags.writeable = False  # read-only: the float checks' path too
+    for w in [*wrenches[::37], 1e-200 * wrenches[3], 1e200 * wrenches[4], strided, frozen,
               wrenches[6].tolist()]:
         a, b = lean.solve(w), general.solve(w)
         assert a.found and b.found

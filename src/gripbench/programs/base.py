@@ -237,15 +237,19 @@ class CompiledProblem(metaclass=_TimedBuild):
         """Validate one wrench; return it divided by its force unit, and the unit.
 
         The unit is :meth:`wrench_scale`'s; 0 for the zero wrench (returned as given). A
-        C-contiguous float64 wrench (6,) takes one compiled call
-        (:func:`gripbench._verify_kernel.normalize_one`); anything else, and a wrench it
-        finds not finite, :func:`as_wrench`'s checks and errors.
+        writable C-contiguous float64 wrench (6,) takes one compiled call
+        (:func:`gripbench._verify_kernel.normalize_one`); anything else (a read-only or
+        strided array, a list), and a wrench it finds not finite, :func:`as_wrench`'s
+        checks and errors.
         """
         normalize = _normalizer()
         if normalize and type(w_ext) is np.ndarray and w_ext.dtype == np.float64 \
-                and w_ext.shape == (6,) and w_ext.flags.c_contiguous:
+                and w_ext.shape == (6,):
             out = np.empty(6)
-            unit = normalize(w_ext, self.length_scale, out)
+            try:
+                unit = normalize(w_ext, self.length_scale, out)
+            except TypeError:  # compiled for writable C-contiguous arrays only
+                unit = -1.0
             if unit > 0.0:
                 return out, unit
             if unit == 0.0:

@@ -166,3 +166,23 @@ def test_lean_batch_rows_give_the_solutions_of_the_general_builder(square_grasp,
         assert a.extras.keys() == b.extras.keys()
         assert a.extras["batch_size"] == len(W)
         assert a.extras["wrench_scale"] == b.extras["wrench_scale"]
+
+
+@pytest.mark.parametrize("formulation, backend", [("socp", "batch"), ("socp", "clarabel"),
+                                                  ("polar_lp", "fast"), ("primal_lp", "highs"),
+                                                  ("polar_lp", "highs")])
+def test_read_only_wrenches_are_answered_like_writable_ones(square_grasp, wrenches,
+                                                            formulation, backend):
+    """A read-only wrench (a frozen array, a view of one) is no error, zero or not."""
+    problem = gb.compile(square_grasp(SOFT), formulation, backend, J=6, K=1)
+    W = np.vstack([wrenches[:3], np.zeros(6)])
+    frozen = W.copy()
+    frozen.flags.writeable = False
+    for w, w_frozen in zip(W, frozen):
+        a, b = problem.solve(w), problem.solve(w_frozen)
+        assert a.found and b.found
+        assert b.total_normal_force == pytest.approx(a.total_normal_force, rel=1e-9, abs=0.0)
+    many = problem.solve_many(frozen)
+    assert all(s.found for s in many)
+    np.testing.assert_allclose([s.total_normal_force for s in many],
+                               [problem.solve(w).total_normal_force for w in W], rtol=1e-7)

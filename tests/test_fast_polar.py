@@ -635,6 +635,12 @@ def test_the_lean_single_path_gives_the_solution_of_the_general_path(flask_case,
         assert a.extras["polar_value"] == pytest.approx(b.extras["polar_value"], rel=1e-12)
         assert a.extras["wrench_scale"] == b.extras["wrench_scale"]
         assert a.solve_time >= a.backend_time + a.verification_time > 0
+    for zero in (np.zeros(6), [0.0] * 6):  # the zero wrench, also read-only
+        for sol in (lean.solve(zero), lean.solve(np.array(zero).copy())):
+            assert sol.found and sol.total_normal_force == 0.0
+    frozen_zero = np.zeros(6)
+    frozen_zero.flags.writeable = False
+    assert lean.solve(frozen_zero).found
     broken = gb.compile(grasp, "polar_lp", "fast", J=10, K=1)
     broken.space.S_T *= 1.5  # the lean path's forces fail verification: the reasons
     sol = broken.solve(wrenches[0])

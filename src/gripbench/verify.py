@@ -495,9 +495,14 @@ class Verifier:
 
 
 def _flat_floats(values: np.ndarray) -> np.ndarray:
-    """``values`` as a C-contiguous 1-D float64 array (a view when it already is one)."""
+    """``values`` as a writable C-contiguous 1-D float64 array (a view when it is one).
+
+    The compiled kernels' signatures take writable arrays only: a read-only one is copied.
+    """
     if type(values) is np.ndarray and values.dtype == np.float64 and values.flags.c_contiguous:
-        return values.reshape(-1)
+        if values.flags.writeable:
+            return values.reshape(-1)
+        return values.reshape(-1).copy()
     return np.ascontiguousarray(values, dtype=np.float64).reshape(-1)
 
 

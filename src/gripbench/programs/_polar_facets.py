@@ -20,7 +20,10 @@ better neighbour, until none is better, ends at a maximizing vertex (the simplex
 argument); the look-up starts it from the previous answer's face, which along a trajectory
 is at most a few edges away, instead of scoring every face. The walk is only a way to find a
 simplex to try: the answer is certified by that simplex (``x >= 0``) or the faces are all
-scored.
+scored. That fallback also covers the tables on which the walk can stop short: a joggled
+table (Qhull's ``QJ``, tried when the default options fail) can split one vertex of ``Q*``
+into several adjacent faces of equal value, and an edge through a face none of whose
+simplices was kept is only bridged between that face's neighbours of one simplex.
 """
 
 from __future__ import annotations
@@ -174,7 +177,9 @@ def _face_edges(hull: ConvexHull, keep: np.ndarray, face_of: np.ndarray
 
     Qhull's neighbouring simplices share a ridge; on different faces they make an edge. A
     simplex that was dropped (flat, infeasible) belongs to its hyperplane's face when that
-    face kept another simplex; a face with no simplex kept joins its neighbours pairwise.
+    face kept another simplex; a dropped simplex of a face with none kept joins the faces of
+    its own neighbours pairwise (a bridge, not the whole face's: the look-up's full scan
+    covers what the walk then misses).
     """
     _, group = np.unique(hull.equations, axis=0, return_inverse=True)
     group = group.ravel()

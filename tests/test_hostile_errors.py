@@ -47,6 +47,17 @@ import gripbench as gb
     (lambda g: gb.SoftFinger(1e300, 0.1), "mu"),
     (lambda g: gb.SoftFinger(0.5, 1e300), "mu_s"),
     (lambda g: gb.HardFinger(1e300), "mu"),
+    (lambda g: gb.compile(g, "primal_lp").solve([1j, 0, 0, 0, 0, 1]), "real numbers"),
+    (lambda g: gb.compile(g, "primal_lp").solve(["0", "0", "-1", "0", "0", "0"]),
+     "real numbers"),
+    (lambda g: gb.compile(g, "socp").solve_many(np.ones((2, 6), dtype=complex)),
+     "real numbers"),
+    (lambda g: gb.compile(g, "polar_lp").solve_many([["1"] * 6]), "real numbers"),
+    (lambda g: gb.compile(g, "polar_lp").solve([0, 0, -1, 0, 0, None]), "numeric"),
+    (lambda g: gb.Grasp.from_arrays([[1j, 0, 0]], [[1, 0, 0]], gb.HardFinger(0.5)),
+     "real numbers"),
+    (lambda g: gb.Grasp.from_arrays([["1", "0", "0"]], [[1, 0, 0]], gb.HardFinger(0.5)),
+     "real numbers"),
 ])
 def test_bad_api_input_is_an_input_error(flask_grasp, call, words):
     g = flask_grasp(gb.SoftFinger(0.5, 0.3))

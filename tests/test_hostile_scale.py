@@ -89,3 +89,27 @@ def test_verify_forces_neither_overflows_nor_underflows(problems, alpha):
     assert check.total_normal_force == pytest.approx(alpha * sol.total_normal_force, rel=1e-12)
     wrong = alpha * sol.forces * 0.5  # half the forces: never balanced at any magnitude
     assert not gb.verify_forces(prob.grasp, alpha * WRENCHES[1], wrong).ok
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_forces_beyond_float64_in_the_callers_units_are_not_found(problems, method):
+    """A wrench near 1e308 (forces overflow) or 5e-324 (they round away): not found, why."""
+    prob = problems[method]
+    cases = [(1e308 / np.abs(WRENCHES[0]).max(), "overflow"), (5e-324, "underflow")]
+    for alpha, word in cases:
+        w = alpha * WRENCHES[0] if word == "overflow" else np.array([0, 0, -5e-324, 0, 0, 0])
+        for sol in (prob.solve(w), prob.solve_many(np.vstack([w, WRENCHES[0]]))[0]):
+            assert not sol.found, (method, word, sol.total_normal_force)
+            assert sol.status is gb.Status.VERIFICATION_FAILED and word in sol.message
+            assert sol.forces is None and "rejected_forces" in sol.extras
+    tiny = np.array([0, 0, -1e-310, 0, 0, 0])  # subnormal, but still to the tolerance
+    sol = prob.solve(tiny)
+    assert sol.found and gb.verify_forces(prob.grasp, tiny, sol.forces).ok
+
+
+def test_a_tiny_friction_coefficient_overflows_the_forces_not_the_verdict(flask_grasp):
+    prob = gb.compile(flask_grasp(gb.SoftFinger(1e-6, 0.4)), "socp", "batch")
+    w = np.array([0.0, 0.0, -1e305, 0.0, 0.0, 0.0])
+    sols = [prob.solve(w), *prob.solve_many(np.vstack([w, w / 1e305]))]
+    assert [s.found for s in sols] == [False, False, True]
+    assert all("overflow" in s.message for s in sols[:2])

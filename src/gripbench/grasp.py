@@ -13,7 +13,7 @@ from scipy.spatial.transform import Rotation
 from .contact import Contact
 from .contact_models import ContactModel
 from .errors import InputError
-from .validation import as_finite_array, check_resolution
+from .validation import as_finite_array, check_resolution, real_floats
 
 __all__ = ["Grasp", "Linearization"]
 
@@ -216,13 +216,9 @@ class Grasp:
         tangents: Sequence | None = None,
     ) -> Grasp:
         """Build a grasp from stacked arrays; ``models`` may be one model for all contacts."""
-        try:
-            pos = np.asarray(positions, dtype=float)
-            nrm = np.asarray(normals, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise InputError(
-                f"positions and normals must be numeric (m, 3) arrays: {exc}"
-            ) from exc
+        what = "positions and normals must be numeric (m, 3) arrays"
+        pos = real_floats(positions, what)
+        nrm = real_floats(normals, what)
         if pos.ndim != 2 or pos.shape != nrm.shape or pos.shape[1] != 3:
             raise InputError(
                 f"positions and normals must both be (m, 3), got {pos.shape} and {nrm.shape}"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numbers
 from typing import Any
 
 import numpy as np
@@ -16,6 +17,7 @@ __all__ = [
     "as_wrench",
     "as_wrench_array",
     "check_resolution",
+    "real_floats",
 ]
 
 MAX_FRICTION = 1e12
@@ -23,6 +25,33 @@ MAX_FRICTION = 1e12
 
 UNIT_TOL = 1e-6
 """Largest accepted deviation of a direction's norm from 1, and of a dot product from 0."""
+
+
+_REAL_KINDS = frozenset("biuf")
+
+
+def real_floats(value: Any, what: str) -> np.ndarray:
+    """Return ``value`` as a new float array; real numbers only (InputError: ``what``, got ...).
+
+    numpy would turn strings (``"1.5"``) into numbers and drop the imaginary part of complex
+    ones with a warning; here both are errors, like anything else that is not a real number.
+    """
+    if type(value) is np.ndarray and value.dtype.kind in _REAL_KINDS:
+        return np.array(value, dtype=float)
+    try:
+        src = np.asarray(value)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{what}, got {value!r}") from exc
+    kind = src.dtype.kind
+    if kind == "O":
+        if not all(isinstance(v, numbers.Real) for v in src.flat):
+            raise InputError(f"{what} (real numbers), got {value!r}")
+    elif kind not in _REAL_KINDS:
+        raise InputError(f"{what} (real numbers), got dtype {src.dtype}: {value!r}")
+    try:
+        return np.array(src, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{what}, got {value!r}") from exc
 
 
 def as_finite_array(
@@ -34,10 +63,7 @@ def as_finite_array(
     (and a non-finite entry is not listed in the error).
     """
     want = f"(..., {', '.join(map(str, shape))})" if batch else str(shape)
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"{name} must be numeric with shape {want}, got {value!r}") from exc
+    arr = real_floats(value, f"{name} must be numeric with shape {want}")
     if (arr.shape[arr.ndim - len(shape) :] if batch else arr.shape) != shape:
         raise InputError(f"{name} must have shape {want}, got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
@@ -103,10 +129,7 @@ def as_wrench(value: Any, name: str = "w_ext") -> np.ndarray:
 
 def as_wrench_array(value: Any, name: str = "wrenches") -> np.ndarray:
     """Return an (n, 6) array of finite wrenches; a single (6,) wrench becomes (1, 6)."""
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"{name} must be numeric with shape (n, 6), got {value!r}") from exc
+    arr = real_floats(value, f"{name} must be numeric with shape (n, 6)")
     if arr.ndim == 1:
         arr = arr[None, :]
     if arr.ndim != 2 or arr.shape[1] != 6:

@@ -383,10 +383,19 @@ class CompiledProblem(metaclass=_TimedBuild):
         caller's units), without its general branches: the lean single path and every
         verified row of a batch come here.
         """
+        total = verdict[1] * unit
+        if not (_SAFE_LOW <= unit <= _SAFE_HIGH and _SAFE_LOW <= abs(total) <= _SAFE_HIGH):
+            why = self._out_of_range(forces, total)
+            if why:
+                return self._solution(
+                    (False, *verdict[1:]), unit, status=Status.OPTIMAL,
+                    backend_status=backend_status, forces=forces, coefficients=coefficients,
+                    iterations=iterations, message=message, extras=extras,
+                    backend_time=backend_time, verification_time=verification_time,
+                    batch_size=batch_size, reasons=lambda: (why,), solver=solver, scaled=True)
         extras["batch_size"] = batch_size
         if unit != 1.0:
             self._scale_extras(extras, unit)
-        total = verdict[1] * unit
         # positional, in the order of Solution's fields (a call with 18 keywords costs
         # about three times as much); the tests compare it with _solution field by field
         return Solution(
@@ -395,6 +404,27 @@ class CompiledProblem(metaclass=_TimedBuild):
             self.build_time, 0.0, backend_time, verification_time, iterations, message,
             extras, total,
         )
+
+    def _out_of_range(self, forces: np.ndarray, total: float) -> str:
+        """Say why verified forces, scaled back to the caller's units, cannot stand; or "".
+
+        The verification works on the wrench divided by its force unit; scaled back, forces
+        can overflow float64 (a wrench near 1e308, or a tiny friction coefficient) or fall so
+        deep into the subnormal numbers that their rounding alone breaks the equilibrium
+        (a wrench near 5e-324). Checked only when the force unit or the scaled total normal
+        force lies outside ``[_SAFE_LOW, _SAFE_HIGH]`` (a force can only overflow or underflow
+        then: tangential forces are at most ``MAX_FRICTION`` times the normal ones).
+        """
+        if not math.isfinite(total) or not np.isfinite(forces).all():
+            return (f"the forces overflow float64 in the caller's units (total normal force "
+                    f"{total:.3g}); express the wrench in larger units")
+        biggest = float(np.abs(forces).max())
+        floor = _SUBNORMAL_STEP / (_ROUNDING_SHARE * self.tolerances.residual)
+        if 0.0 < biggest < floor:
+            return (f"the forces underflow float64 in the caller's units (largest "
+                    f"{biggest:.3g}, below {floor:.3g} their rounding breaks the equilibrium); "
+                    f"express the wrench in smaller units")
+        return ""
 
     # ------------------------------------------------------------ the one builder
     def _scale_extras(self, extras: dict[str, Any], unit: float) -> None:
@@ -442,12 +472,19 @@ class CompiledProblem(metaclass=_TimedBuild):
         solver = solver or self.solver
         if unit != 1.0:
             self._scale_extras(extras, unit)
-            if forces is not None and not scaled:
-                forces = forces * unit
-            if coefficients is not None and not scaled:
-                coefficients = np.asarray(coefficients) * unit
+            with np.errstate(over="ignore", under="ignore"):  # see _out_of_range
+                if forces is not None and not scaled:
+                    forces = forces * unit
+                if coefficients is not None and not scaled:
+                    coefficients = np.asarray(coefficients) * unit
         if status is Status.OPTIMAL and forces is not None and verdict is not None:
             ok, total, residual, cone = verdict
+            scaled_total = total * unit
+            if ok and not (_SAFE_LOW <= unit <= _SAFE_HIGH
+                           and _SAFE_LOW <= abs(scaled_total) <= _SAFE_HIGH):
+                why = self._out_of_range(forces, scaled_total)
+                if why:
+                    ok, reasons = False, lambda: (why,)
             if ok:
                 total = total * unit
                 value = total if self.objective == "sum_normal" else objective_value(
@@ -487,6 +524,13 @@ class CompiledProblem(metaclass=_TimedBuild):
 
 
 _NORMALIZE: Any = None
+_SAFE_LOW, _SAFE_HIGH = 1e-280, 1e280
+"""Force units and total normal forces between these leave scaled-back forces inside float64's
+normal range (friction coefficients are at most 1e12)."""
+_SUBNORMAL_STEP = 5e-324
+"""Spacing of the subnormal float64 numbers (the rounding step of a scaled-back force)."""
+_ROUNDING_SHARE = 1e-2
+"""Rounding of scaled-back forces may take this share of the residual tolerance."""
 
 
 def _normalizer() -> Any:

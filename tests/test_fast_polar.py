@@ -356,14 +356,16 @@ def _reference_verdict(grasp, w, forces, lam, tol):
     """Apply the criteria of gripbench.verify, written out contact by contact (plain loops)."""
     if not np.all(np.isfinite(forces)):
         return False, np.inf, np.inf
+    c = np.mean([contact.position for contact in grasp.contacts], axis=0)  # torques about c
     res = np.array(w, dtype=float)
     scale_f = np.linalg.norm(w[:3])
-    scale_t = np.linalg.norm(w[3:])
+    scale_t = np.linalg.norm(w[3:] - np.cross(c, w[:3]))
     for contact, G, f in zip(grasp.contacts, grasp.contact_matrices(), forces):
         wi = G @ f
         res += wi
         scale_f += np.linalg.norm(wi[:3])  # torque: the size of the terms it sums
-        scale_t += np.linalg.norm(contact.position) * np.linalg.norm(wi[:3]) + abs(f[3])
+        scale_t += np.linalg.norm(contact.position - c) * np.linalg.norm(wi[:3]) + abs(f[3])
+    res[3:] -= np.cross(c, res[:3])
     residual = max(np.linalg.norm(res[:3]) / max(scale_f, 1e-300),
                    np.linalg.norm(res[3:]) / max(scale_t, 1e-300))
     total = sum(f[0] for f in forces)

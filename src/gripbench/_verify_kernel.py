@@ -12,8 +12,9 @@ The lean single solve of :class:`~gripbench.programs.CompiledProblem` also takes
 wrench's force unit here (:func:`normalize_one`) and verifies and scales its flat answer in
 one call (:func:`verify_scaled`).
 
-Packed layout (one float array): ``[residual tol, cone tol, coefficient tol, m]``, then per
-contact ``[kind, mu, mu_s, |p_i|, G_i (6 x 4, row-major)]`` (:data:`CONTACT_WIDTH` floats).
+Packed layout (one float array): ``[residual tol, cone tol, coefficient tol, m, c (3)]``
+with ``c`` the contacts' centroid, then per contact ``[kind, mu, mu_s, |p_i - c|, G_i (6 x 4,
+row-major, torques about c)]`` (:data:`CONTACT_WIDTH` floats).
 Kinds: :data:`FRICTIONLESS`, :data:`HARD_FINGER`, :data:`SOFT_LINEAR`,
 :data:`SOFT_ELLIPTICAL`.
 """
@@ -39,7 +40,7 @@ __all__ = [
 ]
 
 FRICTIONLESS, HARD_FINGER, SOFT_LINEAR, SOFT_ELLIPTICAL = 0.0, 1.0, 2.0, 3.0
-HEADER = 4
+HEADER = 7
 CONTACT_WIDTH = 28
 _TINY = 1e-300
 
@@ -85,11 +86,14 @@ def verify_one(w: np.ndarray, f: np.ndarray, lam: np.ndarray,
         total += f[4 * i]
     if not finite:
         return False, total, math.inf, math.inf
-    r = np.empty(6)
-    for k in range(6):
-        r[k] = w[k]
+    r = np.empty(6)  # the residual, torques about the contacts' centroid c
+    cx, cy, cz = packed[4], packed[5], packed[6]
+    r[0], r[1], r[2] = w[0], w[1], w[2]
+    r[3] = w[3] - (cy * w[2] - cz * w[1])
+    r[4] = w[4] - (cz * w[0] - cx * w[2])
+    r[5] = w[5] - (cx * w[1] - cy * w[0])
     s_f = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) + _TINY
-    s_t = math.sqrt(w[3] * w[3] + w[4] * w[4] + w[5] * w[5]) + _TINY
+    s_t = math.sqrt(r[3] * r[3] + r[4] * r[4] + r[5] * r[5]) + _TINY
     worst = 0.0
     for i in range(m):
         base = HEADER + CONTACT_WIDTH * i

@@ -15,7 +15,7 @@ from .contact_models import ContactModel
 from .errors import InputError
 from .validation import as_finite_array, check_resolution, real_floats
 
-__all__ = ["Grasp", "Linearization"]
+__all__ = ["Grasp", "Linearization", "centroid_shift"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -234,3 +234,17 @@ class Grasp:
             Contact(position=p, normal=n, tangent=o, model=mdl)
             for p, n, o, mdl in zip(pos, nrm, tangent_list, model_list)
         )
+
+
+def centroid_shift(grasp: Grasp) -> np.ndarray:
+    """Return the 6 x 6 map ``[F; T] -> [F; T - c x F]``: torques about the contacts' centroid.
+
+    The centroid ``c`` moves with the grasp, so wrenches and contact matrices mapped by it do
+    not depend on where the object frame's origin is (the verification's torque residual
+    and the QP's equality rows are taken about it).
+    """
+    c = np.mean([contact.position for contact in grasp.contacts], axis=0)
+    skew = np.array([[0.0, -c[2], c[1]], [c[2], 0.0, -c[0]], [-c[1], c[0], 0.0]])
+    shift = np.eye(6)
+    shift[3:, :3] = -skew
+    return shift

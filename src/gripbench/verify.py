@@ -22,7 +22,7 @@ import numpy as np
 
 from .contact_models import ContactModel, Frictionless, HardFinger, SoftFinger
 from .errors import InputError
-from .grasp import Grasp
+from .grasp import Grasp, centroid_shift
 from .validation import as_wrench, as_wrench_array
 
 __all__ = [
@@ -250,11 +250,14 @@ class Verifier:
     For wrenches ``w`` (n, 6), forces ``f`` (n, m, 4) and optional coefficients (n, N):
 
     * the equilibrium residual is ``max(||r_F|| / s_F, ||r_T|| / s_T)`` where
-      ``r = G f + w``, ``s_F = ||F_ext|| + sum_i ||F_i||`` and
-      ``s_T = ||T_ext|| + sum_i ||p_i|| ||F_i|| + sum_i |f_s,i|`` (``F_i`` is the force
-      contact ``i`` applies at ``p_i``): the size of the terms each part is summed from, so
-      neither the units nor the frame change it and an exactly cancelling part is judged
-      against its round-off;
+      ``r = G f + w`` with torques taken about the contacts' centroid ``c``,
+      ``s_F = ||F_ext|| + sum_i ||F_i||`` and
+      ``s_T = ||T_ext|| + sum_i ||p_i - c|| ||F_i|| + sum_i |f_s,i|`` (``F_i`` is the force
+      contact ``i`` applies at ``p_i``, ``T_ext`` the external torque about ``c``): the size
+      of the terms each part is summed from, so neither the units nor a rigid motion of the
+      grasp change it (torques about the object frame's origin would loosen the check as
+      the grasp moves away from it), and an exactly cancelling part is judged against its
+      round-off;
     * the cone violation is the largest :meth:`cone_violation` of the contact models over
       ``max(|sum_i f_n,i|, max |f|)``;
     * the coefficient criterion is ``min(lambda, 0) / sum |lambda|`` (zeros do not change
@@ -268,9 +271,13 @@ class Verifier:
     def __init__(self, grasp: Grasp, tol: Tolerances | None = None) -> None:
         self.grasp = grasp
         self.tol = tol or Tolerances()
-        self.stack = np.asarray(grasp.contact_matrix_stack, dtype=float)  # (m, 6, 4)
+        # torques about the contacts' centroid: the verdict does not depend on the frame
+        self.shift = centroid_shift(grasp)
+        self.center = np.mean([c.position for c in grasp.contacts], axis=0)
+        self.stack = self.shift @ np.asarray(grasp.contact_matrix_stack, dtype=float)  # (m,6,4)
         m = self.m = grasp.m
-        self.radius = np.array([float(np.linalg.norm(c.position)) for c in grasp.contacts])
+        self.radius = np.array([float(np.linalg.norm(c.position - self.center))
+                                for c in grasp.contacts])
         self._radius_list = self.radius.tolist()
         self._models = list(grasp.models)
         self._width = 4 * m
@@ -300,8 +307,8 @@ class Verifier:
                 L[rows, 3 * m : 3 * m + 6] = G.T
                 L[4 * i + 3, 3 * m + 12 + i] = 1.0
                 L[4 * i, -1] = 1.0
-            L[4 * m :, 3 * m : 3 * m + 6] = np.eye(6)
-            L[4 * m :, 3 * m + 6 : 3 * m + 12] = np.eye(6)
+            L[4 * m :, 3 * m : 3 * m + 6] = self.shift.T  # w about the centroid
+            L[4 * m :, 3 * m + 6 : 3 * m + 12] = self.shift.T
             self._map = L
             group = np.concatenate([np.repeat(np.arange(m + 4), 3), m + 4 + np.arange(m)])
             S = np.zeros((4 * m + 13, n_norms))  # squares -> squared norms (total: no row)
@@ -322,7 +329,8 @@ class Verifier:
             rows[i, :3] = code
             rows[i, 3] = self.radius[i]
             rows[i, 4:] = self.stack[i].reshape(-1)
-        head = [self.tol.residual, self.tol.cone, self.tol.coefficient, float(self.m)]
+        head = [self.tol.residual, self.tol.cone, self.tol.coefficient, float(self.m),
+                *self.center]
         return np.concatenate((head, rows.reshape(-1)))
 
     def _norms(
@@ -333,6 +341,7 @@ class Verifier:
             V = np.concatenate((flat, wrenches), axis=1) @ self._map
             return np.sqrt((V * V) @ self._square_sums), V[:, -1]
         n = len(flat)
+        wrenches = wrenches @ self.shift.T  # about the centroid, as the contact matrices
         per = np.einsum("mij,nmj->nmi", self.stack, forces)  # (n, m, 6)
         res = per.sum(axis=1) + wrenches
         parts = np.concatenate((per[:, :, :3], res.reshape(n, 2, 3), wrenches.reshape(n, 2, 3)),

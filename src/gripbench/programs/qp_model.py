@@ -39,7 +39,7 @@ import scipy.sparse as sp
 from scipy.spatial import ConvexHull
 
 from ..contact_models import ContactModel
-from ..grasp import Grasp
+from ..grasp import Grasp, centroid_shift
 from ..solution import Status
 from .base import CompiledProblem, RawResult
 
@@ -63,15 +63,6 @@ ZERO_ROW = 1e-12
 _FACET_DECIMALS = 10
 """Qhull returns each facet of a polytope as several coplanar triangles: rows equal to
 this many decimals (of unit normals and offsets) are one facet."""
-
-
-def centroid_shift(grasp: Grasp) -> np.ndarray:
-    """Return the 6 x 6 map ``[F; T] -> [F; T - c x F]``: torques about the contacts' centroid."""
-    c = np.mean([contact.position for contact in grasp.contacts], axis=0)
-    skew = np.array([[0.0, -c[2], c[1]], [c[2], 0.0, -c[0]], [-c[1], c[0], 0.0]])
-    shift = np.eye(6)
-    shift[3:, :3] = -skew
-    return shift
 
 
 def cone_facets(model: ContactModel, J: int, K: int) -> tuple[np.ndarray, np.ndarray]:

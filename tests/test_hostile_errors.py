@@ -134,3 +134,26 @@ def test_ctrl_c_during_an_osqp_solve_stops_the_process():
             proc.wait()
     assert proc.returncode == 130
     assert "finished" not in out
+
+
+@pytest.mark.parametrize(("options", "words"), [
+    ({"formulation": "qp", "backend": "osqp", "settings": {"bogus_key": 1}}, "OSQP rejected"),
+    ({"formulation": "qp", "backend": "osqp", "settings": {"max_iter": "abc"}},
+     "OSQP rejected"),
+    ({"formulation": "qp", "backend": "osqp", "settings": {"max_iter": -5}}, "OSQP rejected"),
+    ({"formulation": "qp", "backend": "osqp", "settings": {"eps_abs": "x"}}, "eps_abs"),
+    ({"formulation": "qp", "backend": "qpsolvers", "solver": "osqp",
+      "solver_options": {"eps_abs": "x"}}, "eps_abs"),
+    ({"formulation": "socp", "backend": "clarabel", "settings": {"max_iter": -5}},
+     "max_iter"),
+    ({"formulation": "socp", "backend": "clarabel", "settings": {1: 2}}, "unknown Clarabel"),
+    ({"formulation": "socp", "backend": "cvxpy", "solver_options": {"solver": "ECOS"}},
+     "solver=..."),
+])
+def test_bad_solver_settings_are_input_errors_at_compile(flask_grasp, options, words):
+    """A setting the solver rejects fails compile with gripbench's error, not the solver's."""
+    options = dict(options)
+    formulation, backend = options.pop("formulation"), options.pop("backend")
+    with pytest.raises(gb.InputError, match=words.replace(".", r"\.")):
+        gb.compile(flask_grasp(gb.SoftFinger(0.5, 0.3)), formulation, backend, J=6,
+                   **options)

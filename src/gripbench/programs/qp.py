@@ -26,7 +26,7 @@ import qpsolvers
 from ..errors import SolverNotFoundError
 from ..grasp import Grasp
 from ..solution import Status
-from ..validation import as_option_dict
+from ..validation import as_option_dict, as_scalar
 from ..verify import Tolerances
 from .base import RawResult
 from .qp_model import (
@@ -165,8 +165,9 @@ class MinNormQP(NormQPBackend):
         self.options = {**default_solver_options(solver), **options}
         self._ladder: list[float] = []  # OSQP at a loose tolerance: tighter rungs on failure
         if solver == "osqp":
-            self._ladder = eps_ladder(max(float(self.options.get("eps_abs", TIGHT_EPS)),
-                                          float(self.options.get("eps_rel", TIGHT_EPS))))
+            self._ladder = eps_ladder(max(
+                as_scalar(self.options.get(k, TIGHT_EPS), f"OSQP option {k}", lower=0.0,
+                          strict=False) for k in ("eps_abs", "eps_rel")))
         self._build_qp(objective, spin_scale)
         self._q = np.zeros(self.qp.n)
         self._h = np.zeros(self.qp.n_cone)

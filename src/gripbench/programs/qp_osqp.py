@@ -28,9 +28,10 @@ import numpy as np
 import osqp
 import scipy.sparse as sp
 
+from ..errors import InputError
 from ..grasp import Grasp
 from ..solution import Status
-from ..validation import as_option_dict
+from ..validation import as_option_dict, as_scalar
 from ..verify import Tolerances
 from .base import RawResult
 from .qp_model import TIGHT_EPS, NormQPBackend, eps_ladder, unreachable_result
@@ -83,6 +84,12 @@ def cold_settings() -> dict[str, Any]:
     return {"warm_starting" if _MAJOR >= 1 else "warm_start": False}
 
 
+def _tolerance(settings: dict[str, Any], key: str) -> float:
+    """Return the OSQP tolerance ``key`` of ``settings`` as a float (InputError otherwise)."""
+    return as_scalar(settings.get(key, TIGHT_EPS), f"OSQP setting {key}", lower=0.0,
+                     strict=False)
+
+
 class KeptOSQP(NormQPBackend):
     """The norm2 QP on one ``osqp.OSQP`` object per grasp, updated and warm started per wrench.
 
@@ -121,14 +128,17 @@ class KeptOSQP(NormQPBackend):
         self._u = np.zeros(A.shape[0])
         self.settings = {**default_settings(), **as_option_dict(settings, "settings")}
         self._solve_kwargs = {"raise_error": False} if _MAJOR >= 1 else {}
-        self._ladder = eps_ladder(max(float(self.settings.get("eps_abs", TIGHT_EPS)),
-                                      float(self.settings.get("eps_rel", TIGHT_EPS))))
+        self._ladder = eps_ladder(max(_tolerance(self.settings, "eps_abs"),
+                                      _tolerance(self.settings, "eps_rel")))
         self._osqp = osqp.OSQP()
-        self._osqp.setup(
-            P=sp.triu(self.qp.P, format="csc"), q=np.zeros(self.qp.n), A=A, l=self._l,
-            u=self._u,
-            **self.settings,
-        )
+        try:
+            self._osqp.setup(
+                P=sp.triu(self.qp.P, format="csc"), q=np.zeros(self.qp.n), A=A, l=self._l,
+                u=self._u,
+                **self.settings,
+            )
+        except (ValueError, TypeError, osqp.OSQPException) as exc:  # OSQP's own checks
+            raise InputError(f"OSQP rejected the settings {settings!r}: {exc!r}") from exc
 
     @classmethod
     def installed_solvers(cls) -> list[str]:

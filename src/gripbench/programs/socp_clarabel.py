@@ -78,12 +78,12 @@ def clarabel_settings(options: dict | None = None) -> clarabel.DefaultSettings:
     if options is not None and not isinstance(options, dict):
         raise InputError(f"Clarabel settings must be a dict, got {options!r}")
     for key, value in (options or {}).items():
-        if not hasattr(settings, key):
+        if not isinstance(key, str) or not hasattr(settings, key):
             raise InputError(f"unknown Clarabel setting {key!r}")
         try:
             setattr(settings, key, value)
-        except (TypeError, ValueError) as exc:
-            raise InputError(f"Clarabel setting {key}={value!r} has the wrong type: {exc}") \
+        except (TypeError, ValueError, OverflowError) as exc:  # OverflowError: max_iter < 0
+            raise InputError(f"Clarabel setting {key}={value!r} is not valid: {exc}") \
                 from exc
     return settings
 

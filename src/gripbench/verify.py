@@ -253,7 +253,8 @@ class Verifier:
       ``r = G f + w`` with torques taken about the contacts' centroid ``c``,
       ``s_F = ||F_ext|| + sum_i ||F_i||`` and
       ``s_T = ||T_ext|| + sum_i ||p_i - c|| ||F_i|| + sum_i |f_s,i|`` (``F_i`` is the force
-      contact ``i`` applies at ``p_i``, ``T_ext`` the external torque about ``c``): the size
+      contact ``i`` applies at ``p_i``, ``T_ext`` the external torque about ``c``; when all
+      contacts sit at ``c``, a single contact say, ``||p_i||`` replaces ``||p_i - c||``): the size
       of the terms each part is summed from, so neither the units nor a rigid motion of the
       grasp change it (torques about the object frame's origin would loosen the check as
       the grasp moves away from it), and an exactly cancelling part is judged against its
@@ -278,6 +279,10 @@ class Verifier:
         m = self.m = grasp.m
         self.radius = np.array([float(np.linalg.norm(c.position - self.center))
                                 for c in grasp.contacts])
+        if not self.radius.any():  # one contact (or all at one point): no lever arm about c;
+            # the torque scale then takes the contacts' distances from the frame's origin
+            self.radius = np.array([float(np.linalg.norm(c.position))
+                                    for c in grasp.contacts])
         self._radius_list = self.radius.tolist()
         self._models = list(grasp.models)
         self._width = 4 * m

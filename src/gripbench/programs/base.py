@@ -100,7 +100,10 @@ class CompiledProblem(metaclass=_TimedBuild):
             )
         self.tolerances = tolerances or Tolerances()
         self.verifier = Verifier(grasp, self.tolerances)
-        self.length_scale = float(self.verifier.radius.max()) or 1.0
+        # the torque unit of wrench_scale: the largest distance of a contact from the frame's
+        # origin (the lever arm of the torques the backends see)
+        self.length_scale = max(float(np.linalg.norm(c.position))
+                                for c in grasp.contacts) or 1.0
         self._shape = (grasp.m, 4)  # forces of one wrench
         self.build_time = 0.0
         self.objective = type(self).objectives[0]
@@ -112,7 +115,8 @@ class CompiledProblem(metaclass=_TimedBuild):
             self.formulation, self.backend, self.objectives, objective
         )
         norm2 = self.objective == "norm2"
-        self.spin_scale = check_spin_scale(spin_scale, self.length_scale if norm2 else None)
+        size = float(self.verifier.radius.max()) or 1.0  # the grasp's own size (about c)
+        self.spin_scale = check_spin_scale(spin_scale, size if norm2 else None)
         if norm2:  # the backends' own value is quadratic in the wrench
             self.scaled_extras = {**type(self).scaled_extras, "backend_objective": 2}
 

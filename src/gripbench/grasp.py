@@ -128,6 +128,11 @@ class Grasp:
         return f"Grasp(m={self.m}: {kinds})"
 
     @property
+    def centroid(self) -> np.ndarray:
+        """The mean of the contact positions (3,): a point that moves with the grasp."""
+        return np.mean([c.position for c in self._contacts], axis=0)
+
+    @property
     def models(self) -> tuple[ContactModel, ...]:
         """The contact model of each contact."""
         return tuple(c.model for c in self._contacts)
@@ -243,7 +248,7 @@ def centroid_shift(grasp: Grasp) -> np.ndarray:
     not depend on where the object frame's origin is (the verification's torque residual
     and the QP's equality rows are taken about it).
     """
-    c = np.mean([contact.position for contact in grasp.contacts], axis=0)
+    c = grasp.centroid
     skew = np.array([[0.0, -c[2], c[1]], [c[2], 0.0, -c[0]], [-c[1], c[0], 0.0]])
     shift = np.eye(6)
     shift[3:, :3] = -skew

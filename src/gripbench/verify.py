@@ -274,7 +274,7 @@ class Verifier:
         self.tol = tol or Tolerances()
         # torques about the contacts' centroid: the verdict does not depend on the frame
         self.shift = centroid_shift(grasp)
-        self.center = np.mean([c.position for c in grasp.contacts], axis=0)
+        self.center = grasp.centroid
         self.stack = self.shift @ np.asarray(grasp.contact_matrix_stack, dtype=float)  # (m,6,4)
         m = self.m = grasp.m
         self.radius = np.array([float(np.linalg.norm(c.position - self.center))

@@ -388,15 +388,14 @@ class CompiledProblem(metaclass=_TimedBuild):
         verified row of a batch come here.
         """
         total = verdict[1] * unit
-        if not (_SAFE_LOW <= unit <= _SAFE_HIGH and _SAFE_LOW <= abs(total) <= _SAFE_HIGH):
-            why = self._out_of_range(forces, total)
-            if why:
-                return self._solution(
-                    (False, *verdict[1:]), unit, status=Status.OPTIMAL,
-                    backend_status=backend_status, forces=forces, coefficients=coefficients,
-                    iterations=iterations, message=message, extras=extras,
-                    backend_time=backend_time, verification_time=verification_time,
-                    batch_size=batch_size, reasons=lambda: (why,), solver=solver, scaled=True)
+        why = self._out_of_range(forces, unit, total)
+        if why:
+            return self._solution(
+                (False, *verdict[1:]), unit, status=Status.OPTIMAL,
+                backend_status=backend_status, forces=forces, coefficients=coefficients,
+                iterations=iterations, message=message, extras=extras,
+                backend_time=backend_time, verification_time=verification_time,
+                batch_size=batch_size, reasons=lambda: (why,), solver=solver, scaled=True)
         extras["batch_size"] = batch_size
         if unit != 1.0:
             self._scale_extras(extras, unit)
@@ -409,16 +408,19 @@ class CompiledProblem(metaclass=_TimedBuild):
             extras, total,
         )
 
-    def _out_of_range(self, forces: np.ndarray, total: float) -> str:
+    def _out_of_range(self, forces: np.ndarray, unit: float, total: float) -> str:
         """Say why verified forces, scaled back to the caller's units, cannot stand; or "".
 
         The verification works on the wrench divided by its force unit; scaled back, forces
         can overflow float64 (a wrench near 1e308, or a tiny friction coefficient) or fall so
         deep into the subnormal numbers that their rounding alone breaks the equilibrium
-        (a wrench near 5e-324). Checked only when the force unit or the scaled total normal
-        force lies outside ``[_SAFE_LOW, _SAFE_HIGH]`` (a force can only overflow or underflow
-        then: tangential forces are at most ``MAX_FRICTION`` times the normal ones).
+        (a wrench near 5e-324). ``forces`` and ``total`` are in the caller's units, ``unit``
+        the force unit they were scaled back by. Checked only when ``unit`` or ``total`` lies
+        outside ``[_SAFE_LOW, _SAFE_HIGH]`` (a force can only overflow or underflow then:
+        tangential forces are at most ``MAX_FRICTION`` times the normal ones).
         """
+        if _SAFE_LOW <= unit <= _SAFE_HIGH and _SAFE_LOW <= abs(total) <= _SAFE_HIGH:
+            return ""
         if not math.isfinite(total) or not np.isfinite(forces).all():
             return (f"the forces overflow float64 in the caller's units (total normal force "
                     f"{total:.3g}); express the wrench in larger units")
@@ -483,14 +485,11 @@ class CompiledProblem(metaclass=_TimedBuild):
                     coefficients = np.asarray(coefficients) * unit
         if status is Status.OPTIMAL and forces is not None and verdict is not None:
             ok, total, residual, cone = verdict
-            scaled_total = total * unit
-            if ok and not (_SAFE_LOW <= unit <= _SAFE_HIGH
-                           and _SAFE_LOW <= abs(scaled_total) <= _SAFE_HIGH):
-                why = self._out_of_range(forces, scaled_total)
-                if why:
-                    ok, reasons = False, lambda: (why,)
+            total = total * unit
+            why = self._out_of_range(forces, unit, total) if ok else ""
+            if why:
+                ok, reasons = False, lambda: (why,)
             if ok:
-                total = total * unit
                 value = total if self.objective == "sum_normal" else objective_value(
                     forces, self.objective, self.spin_scale)
                 return Solution(
@@ -531,7 +530,7 @@ _NORMALIZE: Any = None
 _SAFE_LOW, _SAFE_HIGH = 1e-280, 1e280
 """Force units and total normal forces between these leave scaled-back forces inside float64's
 normal range (friction coefficients are at most 1e12)."""
-_SUBNORMAL_STEP = 5e-324
+_SUBNORMAL_STEP = float(np.finfo(np.float64).smallest_subnormal)
 """Spacing of the subnormal float64 numbers (the rounding step of a scaled-back force)."""
 _ROUNDING_SHARE = 1e-2
 """Rounding of scaled-back forces may take this share of the residual tolerance."""

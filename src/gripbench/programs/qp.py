@@ -26,16 +26,10 @@ import qpsolvers
 from ..errors import SolverNotFoundError
 from ..grasp import Grasp
 from ..solution import Status
-from ..validation import as_option_dict, as_scalar
+from ..validation import as_option_dict
 from ..verify import Tolerances
 from .base import RawResult
-from .qp_model import (
-    TIGHT_EPS,
-    NormQPBackend,
-    centroid_shift,
-    eps_ladder,
-    unreachable_result,
-)
+from .qp_model import NormQPBackend, centroid_shift, osqp_ladder, unreachable_result
 from .socp_clarabel import map_clarabel_status
 
 __all__ = ["MinNormQP", "centroid_shift", "default_solver_options"]
@@ -165,9 +159,7 @@ class MinNormQP(NormQPBackend):
         self.options = {**default_solver_options(solver), **options}
         self._ladder: list[float] = []  # OSQP at a loose tolerance: tighter rungs on failure
         if solver == "osqp":
-            self._ladder = eps_ladder(max(
-                as_scalar(self.options.get(k, TIGHT_EPS), f"OSQP option {k}", lower=0.0,
-                          strict=False) for k in ("eps_abs", "eps_rel")))
+            self._ladder = osqp_ladder(self.options)
         self._build_qp(objective, spin_scale)
         self._q = np.zeros(self.qp.n)
         self._h = np.zeros(self.qp.n_cone)

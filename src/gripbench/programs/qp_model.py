@@ -41,6 +41,7 @@ from scipy.spatial import ConvexHull
 from ..contact_models import ContactModel
 from ..grasp import Grasp, centroid_shift
 from ..solution import Status
+from ..validation import as_scalar
 from .base import CompiledProblem, RawResult
 
 __all__ = [
@@ -51,6 +52,7 @@ __all__ = [
     "cone_facets",
     "eps_ladder",
     "linearized_norm2_qp",
+    "osqp_ladder",
     "unreachable_result",
 ]
 
@@ -191,6 +193,17 @@ def eps_ladder(eps: float, factor: float = 0.1, floor: float = TIGHT_EPS) -> lis
         e = max(e * factor, floor)
         rungs.append(e)
     return rungs
+
+
+def osqp_ladder(options: dict) -> list[float]:
+    """Return :func:`eps_ladder` after the looser of OSQP's ``eps_abs`` and ``eps_rel``.
+
+    Missing tolerances count as :data:`TIGHT_EPS`; one that is not a number >= 0 is an
+    InputError.
+    """
+    return eps_ladder(max(
+        as_scalar(options.get(key, TIGHT_EPS), f"OSQP setting {key}", lower=0.0, strict=False)
+        for key in ("eps_abs", "eps_rel")))
 
 
 def unreachable_result() -> RawResult:

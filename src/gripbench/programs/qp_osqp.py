@@ -31,10 +31,10 @@ import scipy.sparse as sp
 from ..errors import InputError
 from ..grasp import Grasp
 from ..solution import Status
-from ..validation import as_option_dict, as_scalar
+from ..validation import as_option_dict
 from ..verify import Tolerances
 from .base import RawResult
-from .qp_model import TIGHT_EPS, NormQPBackend, eps_ladder, unreachable_result
+from .qp_model import TIGHT_EPS, NormQPBackend, osqp_ladder, unreachable_result
 
 __all__ = ["KeptOSQP", "accuracy_settings", "cold_settings", "default_settings",
            "tight_settings"]
@@ -84,12 +84,6 @@ def cold_settings() -> dict[str, Any]:
     return {"warm_starting" if _MAJOR >= 1 else "warm_start": False}
 
 
-def _tolerance(settings: dict[str, Any], key: str) -> float:
-    """Return the OSQP tolerance ``key`` of ``settings`` as a float (InputError otherwise)."""
-    return as_scalar(settings.get(key, TIGHT_EPS), f"OSQP setting {key}", lower=0.0,
-                     strict=False)
-
-
 class KeptOSQP(NormQPBackend):
     """The norm2 QP on one ``osqp.OSQP`` object per grasp, updated and warm started per wrench.
 
@@ -128,8 +122,7 @@ class KeptOSQP(NormQPBackend):
         self._u = np.zeros(A.shape[0])
         self.settings = {**default_settings(), **as_option_dict(settings, "settings")}
         self._solve_kwargs = {"raise_error": False} if _MAJOR >= 1 else {}
-        self._ladder = eps_ladder(max(_tolerance(self.settings, "eps_abs"),
-                                      _tolerance(self.settings, "eps_rel")))
+        self._ladder = osqp_ladder(self.settings)
         self._osqp = osqp.OSQP()
         try:
             self._osqp.setup(

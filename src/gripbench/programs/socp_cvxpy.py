@@ -38,10 +38,6 @@ _STATUS = {
 }
 
 
-_RESERVED_OPTIONS = frozenset({"solver"})
-"""Keywords of ``Problem.solve`` the backend sets itself (``solver=`` of compile chooses it)."""
-
-
 def default_solver_options(solver: str) -> dict:
     """Return settings gripbench uses for a cvxpy ``solver`` unless overridden.
 
@@ -127,11 +123,9 @@ class CvxpySOCP(CompiledProblem):
         self._set_objective(objective, spin_scale)
         self.model: SOCPModel = build_socp_model(grasp)
         options = as_option_dict(solver_options, "solver_options")
-        reserved = sorted(set(options) & _RESERVED_OPTIONS)
-        if reserved:
-            raise InputError(
-                f"solver_options may not set {', '.join(reserved)}: choose the conic solver "
-                "with compile(..., solver=...)")
+        if "solver" in options:  # Problem.solve's own keyword, set from solver=
+            raise InputError("solver_options may not set solver: choose the conic solver "
+                             "with compile(..., solver=...)")
         self.solver_options = {**default_solver_options(name), **options}
         goal = exact_objective(self.model, self.objective, self.spin_scale)
         n = self.model.n_vars

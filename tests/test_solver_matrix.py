@@ -87,14 +87,17 @@ def test_kept_osqp_comparison_is_side_by_side():
     assert (table["max_rel_diff"] < 1e-3).all() and (table["max_rel_error"] < 1e-3).all()
     # (the ratio of the times in seconds, the columns in us: equal up to rounding)
     assert np.allclose(table["speedup"], table["qpsolvers_us"] / table["osqp_us"], rtol=1e-12)
-    assert np.allclose(table["speedup_cold"], table["qpsolvers_us"] / table["osqp_cold_us"],
-                       rtol=1e-12)
-    assert (table[["qpsolvers_iterations", "osqp_iterations", "osqp_cold_iterations"]] > 0
-            ).all(axis=None)
-    resolves = table[["qpsolvers_resolves", "osqp_resolves", "osqp_cold_resolves"]]
+    for part in ("previous", "cold"):
+        assert np.allclose(table[f"speedup_{part}"],
+                           table["qpsolvers_us"] / table[f"osqp_{part}_us"], rtol=1e-12)
+    names = ["qpsolvers", "osqp", "osqp_previous", "osqp_cold"]
+    assert (table[[f"{k}_iterations" for k in names]] > 0).all(axis=None)
+    resolves = table[[f"{k}_resolves" for k in names]]
     assert ((resolves >= 0) & (resolves <= 1)).all(axis=None)
     text = kept_sentence(table)
     assert "without the warm start" in text and "along the 300-point trajectory" in text
+    assert "OSQP's last iterate only (not extrapolated)" in text
+    assert f"{table['osqp_previous_iterations'].iloc[0]:.0f} (kept, last iterate)" in text
     assert f"{table['speedup'].iloc[0]:.2f}x single" in text
 
 

@@ -247,22 +247,23 @@ def kept_osqp_comparison(
     :mod:`gripbench.harness.timing` (warm-up, rotating order, the collector paused; every
     path compiled afresh each round, so the kept model's warm start begins anew; the paths
     take turns every :data:`KEPT_CHUNK` wrenches, so that a shared machine's load falls on
-    each alike), and the
-    kept model with the warm start off, to tell its share from the saved setup's: the mean
+    each alike), and the kept model twice more, to tell the shares of its parts: with
+    OSQP's own warm start only (``osqp_previous``: from the last iterate, not extrapolated
+    along the trajectory, see :func:`~gripbench.programs.qp_osqp.extrapolated_start`) and
+    with the warm start off (``osqp_cold``, the saved setup alone): the mean
     per-wrench time of each backend, single (``solve`` per wrench) and batch
     (``solve_many``), the best of ``rounds`` rounds, the largest relative difference of
-    the two optima and the largest relative error against the kept model at tight
+    the optima and the largest relative error against the kept model at tight
     tolerances (1e-10).
 
     Returns
     -------
     pandas.DataFrame
         Columns ``mode, n_points, wrenches, runs, eps, qpsolvers_us, osqp_us, speedup,
-        osqp_cold_us, speedup_cold, max_rel_diff, max_rel_error, found,
-        qpsolvers_iterations, osqp_iterations, osqp_cold_iterations, qpsolvers_resolves,
-        osqp_resolves, osqp_cold_resolves`` (``osqp_cold``: the kept model without the warm
-        start; iterations: the mean per wrench, re-solves included; resolves: the share of
-        wrenches solved again).
+        osqp_previous_us, speedup_previous, osqp_cold_us, speedup_cold, max_rel_diff,
+        max_rel_error, found`` and, for ``qpsolvers, osqp, osqp_previous, osqp_cold``,
+        ``<name>_iterations`` (the mean per wrench, re-solves included) and
+        ``<name>_resolves`` (the share of wrenches solved again).
     """
     from .programs.qp_osqp import cold_settings, tight_settings  # imports OSQP
 
@@ -280,6 +281,8 @@ def kept_osqp_comparison(
                                               solver="osqp", solver_options=accuracy),
         "osqp": lambda: programs.compile(flask.grasp, "qp", "osqp", J=J, K=K,
                                          settings=accuracy),
+        "osqp_previous": lambda: programs.compile(flask.grasp, "qp", "osqp", J=J, K=K,
+                                                  settings=accuracy, extrapolate=False),
         "osqp_cold": lambda: programs.compile(flask.grasp, "qp", "osqp", J=J, K=K,
                                               settings={**accuracy, **cold_settings()}),
     }
@@ -307,10 +310,13 @@ def kept_osqp_comparison(
             "qpsolvers_us": best["qpsolvers"] * 1e6,
             "osqp_us": best["osqp"] * 1e6,
             "speedup": best["qpsolvers"] / best["osqp"],
+            "osqp_previous_us": best["osqp_previous"] * 1e6,
+            "speedup_previous": best["qpsolvers"] / best["osqp_previous"],
             "osqp_cold_us": best["osqp_cold"] * 1e6,
             "speedup_cold": best["qpsolvers"] / best["osqp_cold"],
             "max_rel_diff": _max_rel_diff(sols["qpsolvers"],
-                                          sols["osqp"] + sols["osqp_cold"]),
+                                          [s for k in makers if k != "qpsolvers"
+                                           for s in sols[k]]),
             "max_rel_error": _max_rel_diff(tight, [s for k in makers for s in sols[k]]),
             "found": min(sum(s.found for s in sols[k]) for k in sols) / len(wrenches),
             **{f"{k}_iterations": float(np.mean([s.iterations or 0 for s in sols[k]]))

@@ -71,8 +71,10 @@ def solver_matrix_values(tables: dict[str, pd.DataFrame]) -> dict[str, float]:
         for r in kept.itertuples():
             tail = f"_{r.n_points}" if "n_points" in kept else ""
             values[f"kept_osqp_speedup_{r.mode}{tail}"] = float(r.speedup)
-            if "speedup_cold" in kept:
-                values[f"kept_osqp_cold_speedup_{r.mode}{tail}"] = float(r.speedup_cold)
+            for part in ("previous", "cold"):
+                if f"speedup_{part}" in kept:
+                    values[f"kept_osqp_{part}_speedup_{r.mode}{tail}"] = \
+                        float(getattr(r, f"speedup_{part}"))
     return values
 
 
@@ -85,12 +87,17 @@ def _trajectory_part(rows: pd.DataFrame) -> str:
         which = (f"{first['wrenches']} consecutive wrenches" if runs == 1 else
                  f"{first['wrenches']} wrenches in {runs} runs of consecutive ones")
         text = f"along the {first['n_points']}-point trajectory ({which}) {text}"
+    if "speedup_previous" in rows:
+        text += "; warm started from OSQP's last iterate only (not extrapolated) " + ", ".join(
+            f"{r.speedup_previous:.2f}x {r.mode}" for r in rows.itertuples())
     if "speedup_cold" in rows:
         text += "; without the warm start " + ", ".join(
             f"{r.speedup_cold:.2f}x {r.mode}" for r in rows.itertuples())
     if "osqp_iterations" in rows:
+        previous = (f"{first['osqp_previous_iterations']:.0f} (kept, last iterate), "
+                    if "osqp_previous_iterations" in rows else "")
         text += (f"; mean OSQP iterations per wrench {first['qpsolvers_iterations']:.0f} "
-                 f"(qpsolvers), {first['osqp_iterations']:.0f} (kept, warm), "
+                 f"(qpsolvers), {first['osqp_iterations']:.0f} (kept, warm), {previous}"
                  f"{first['osqp_cold_iterations']:.0f} (kept, cold)")
     if "osqp_resolves" in rows:
         text += (f"; solved again tighter {first['qpsolvers_resolves']:.0%} (qpsolvers), "

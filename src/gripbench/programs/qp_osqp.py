@@ -7,8 +7,18 @@ The same problem as the ``qpsolvers`` backend (:mod:`.qp_model`), in OSQP's form
 with ``l = [b(w_ext); -inf]`` and ``u = [b(w_ext); 0]`` (the form qpsolvers hands OSQP too).
 The solver is set up once per grasp (``OSQP.setup``: scaling, the KKT factorization); per
 wrench only the equality's bounds change (``OSQP.update(l=..., u=...)``) and the solve is
-warm started from the previous wrench's primal and dual solution. qpsolvers instead sets
-OSQP up again on every call; this backend measures what that costs. Polishing is on, so the
+warm started. qpsolvers instead sets OSQP up again on every call; this backend measures what
+that costs.
+
+The warm start. For a fixed active set the QP's solution ``(x, y)`` is *linear* in the
+equality's right-hand side (the facet rows are homogeneous, ``A_cone x <= 0``), so along a
+straight line of wrenches the pair extrapolated from the last two answers is the new
+optimum until the active set changes. When the new wrench continues the last step
+(:func:`extrapolated_start`: ahead of the last answer on the line through the last two, and
+near that line) the solve starts from that extrapolation (``extras["extrapolated"]``);
+otherwise from OSQP's own last iterate. On the flask's trajectories this cuts the mean
+OSQP iterations per wrench (the report's kept-OSQP table has both, ``osqp`` and
+``osqp_previous``). ``extrapolate=False`` keeps OSQP's own warm start only. Polishing is on, so the
 returned forces are the active set's exact solution whenever polishing succeeds
 (``extras["polished"]``).
 
@@ -37,7 +47,7 @@ from .base import RawResult
 from .qp_model import TIGHT_EPS, NormQPBackend, osqp_ladder, unreachable_result
 
 __all__ = ["KeptOSQP", "accuracy_settings", "cold_settings", "default_settings",
-           "tight_settings"]
+           "extrapolated_start", "tight_settings"]
 
 _STATUS = {
     "solved": Status.OPTIMAL,
@@ -46,6 +56,56 @@ _STATUS = {
     "primal infeasible inaccurate": Status.INACCURATE,
 }
 _MAJOR = int(str(getattr(osqp, "__version__", "1")).split(".")[0])
+_WARM_KEY = "warm_starting" if _MAJOR >= 1 else "warm_start"
+
+REACH = 2.0
+"""Largest multiple of the last step :func:`extrapolated_start` extrapolates along."""
+
+SPREAD = 0.5
+"""Largest distance of the new wrench from the last step's line, as a share of its step."""
+
+Answer = tuple[np.ndarray, np.ndarray, np.ndarray]
+"""An accepted answer the warm start remembers: the (normalized) wrench, ``x`` and ``y``."""
+
+
+def extrapolated_start(
+    before: Answer, last: Answer, w_ext: np.ndarray, equalities: int
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """Return the warm start ``(x, y)`` extrapolated along the last step, or None.
+
+    With the last two answers ``(w0, x0, y0)`` and ``(w1, x1, y1)``, the new wrench ``w``
+    is ``w1 + a (w1 - w0)`` plus an offset ``r`` orthogonal to the step. If ``0 < a <=``
+    :data:`REACH` and ``|r| <=`` :data:`SPREAD` ``|w - w1|`` (the new wrench continues the
+    last step), the start is ``x1 + a (x1 - x0)`` and ``y1 + a (y1 - y0)`` with the facet
+    rows' multipliers kept ``>= 0`` (an active upper bound's sign in OSQP). That is the
+    exact optimum when ``r = 0`` and the active set stays (its multipliers stay positive,
+    the others zero); else None (a jump, a turn back, a repeat).
+
+    Parameters
+    ----------
+    before, last : tuple of ndarray
+        The answers before the last and the last (:data:`Answer`).
+    w_ext : ndarray, shape (6,)
+        The new wrench, in the same (normalized) units.
+    equalities : int
+        The first ``equalities`` entries of ``y`` belong to equality rows (any sign); the
+        others to the facet rows ``A_cone x <= 0``.
+    """
+    (w0, x0, y0), (w1, x1, y1) = before, last
+    step = w1 - w0
+    length = float(step @ step)
+    if length == 0.0:
+        return None
+    ahead = w_ext - w1
+    a = float(ahead @ step) / length
+    if not 0.0 < a <= REACH:
+        return None
+    off = ahead - a * step
+    if float(off @ off) > SPREAD**2 * float(ahead @ ahead):
+        return None
+    y = y1 + a * (y1 - y0)
+    np.maximum(y[equalities:], 0.0, out=y[equalities:])
+    return x1 + a * (x1 - x0), y
 
 
 def tight_settings() -> dict[str, Any]:
@@ -75,13 +135,12 @@ def accuracy_settings() -> dict[str, Any]:
 
 def default_settings() -> dict[str, Any]:
     """Return the kept model's settings unless overridden: :func:`tight_settings`, quiet, warm."""
-    warm_key = "warm_starting" if _MAJOR >= 1 else "warm_start"
-    return {**tight_settings(), "verbose": False, warm_key: True}
+    return {**tight_settings(), "verbose": False, _WARM_KEY: True}
 
 
 def cold_settings() -> dict[str, Any]:
     """Return the settings override that turns the warm start off (each solve starts cold)."""
-    return {"warm_starting" if _MAJOR >= 1 else "warm_start": False}
+    return {_WARM_KEY: False}
 
 
 class KeptOSQP(NormQPBackend):
@@ -99,6 +158,9 @@ class KeptOSQP(NormQPBackend):
         The only objective of the QP (:mod:`gripbench.objectives`).
     spin_scale : float
         Length dividing the spin moment.
+    extrapolate : bool
+        Start from the answer extrapolated along the last step when the new wrench
+        continues it (:func:`extrapolated_start`); only with OSQP's warm start on.
     """
 
     backend = "osqp"
@@ -113,8 +175,11 @@ class KeptOSQP(NormQPBackend):
         tolerances: Tolerances | None = None,
         objective: str = "norm2",
         spin_scale: float = 1.0,
+        extrapolate: bool = True,
     ) -> None:
         super().__init__(grasp, J=J, K=K, tolerances=tolerances)
+        if not isinstance(extrapolate, bool | np.bool_):
+            raise InputError(f"extrapolate must be True or False, got {extrapolate!r}")
         self._build_qp(objective, spin_scale)
         A = sp.vstack([self.qp.A_eq, self.qp.A_cone], format="csc")
         rows = self.qp.n_equilibrium
@@ -123,6 +188,8 @@ class KeptOSQP(NormQPBackend):
         self.settings = {**default_settings(), **as_option_dict(settings, "settings")}
         self._solve_kwargs = {"raise_error": False} if _MAJOR >= 1 else {}
         self._ladder = osqp_ladder(self.settings)
+        self.extrapolate = bool(extrapolate) and bool(self.settings[_WARM_KEY])
+        self._answers: list[Answer] = []  # the last two accepted, for extrapolated_start
         self._osqp = osqp.OSQP()
         try:
             self._osqp.setup(
@@ -169,9 +236,14 @@ class KeptOSQP(NormQPBackend):
         self._l[:r] = b
         self._u[:r] = b
         resolves = iters = 0
+        guess = None
+        if self.extrapolate and len(self._answers) == 2:
+            guess = extrapolated_start(self._answers[0], self._answers[1], w_ext, r)
         try:
             start = time.perf_counter()
             self._osqp.update(l=self._l, u=self._u)
+            if guess is not None:
+                self._osqp.warm_start(x=guess[0], y=guess[1])
             result = self._run()
             iters = int(result.info.iter)
             if self._ladder and str(result.info.status) == "solved" and \
@@ -196,13 +268,18 @@ class KeptOSQP(NormQPBackend):
             "osqp_run_time": float(info.run_time),
             "polished": int(getattr(info, "status_polish", 0)) == 1,
             "resolves": resolves,
+            "extrapolated": guess is not None,
         }
         if status is not Status.OPTIMAL or result.x is None:
+            self._answers.clear()  # the next wrench starts from OSQP's own iterate
             return RawResult(
                 status, text, iterations=iters, extras=extras,
                 message=f"OSQP stopped with status {text!r}",
             )
-        g = np.asarray(result.x, dtype=float)
+        g = np.array(result.x, dtype=float)
+        if self.extrapolate:
+            self._answers = [*self._answers[-1:], (w_ext.copy(), g,
+                                                   np.array(result.y, dtype=float))]
         extras["backend_objective"] = float(info.obj_val)
         return RawResult(status, text, forces=self.qp.forces(g), iterations=iters,
                          extras=extras)

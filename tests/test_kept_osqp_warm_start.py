@@ -76,7 +76,12 @@ def test_extrapolated_warm_start_keeps_the_answers(flask):
     tight = gb.compile(flask.grasp, "qp", "qpsolvers", J=16, K=4,
                        solver="clarabel").solve_many(run)
     used = [s.extras["extrapolated"] for s in sols]
-    assert used[:2] == [False, False] and all(used[2:-1]) and not used[-1]
+    # not the first two, not after a wrench solved at OSQP's first termination check (no
+    # fewer iterations to be had), and not for the jump
+    check = gb.compile(flask.grasp, "qp", "osqp")._osqp.settings.check_termination
+    once = [s.iterations <= check and not s.extras["resolves"] for s in sols]
+    assert used == [False, False] + [not o for o in once[1:-2]] + [False], (used, once)
+    assert any(used) and not all(once[1:-2])
     assert not any(s.extras["extrapolated"] for s in plain)
     for a, b, c in zip(tight, sols, plain):
         assert a.found and b.found and c.found, (b.message, c.message)

@@ -16,7 +16,10 @@ straight line of wrenches the pair extrapolated from the last two answers is the
 optimum until the active set changes. When the new wrench continues the last step
 (:func:`extrapolated_start`: ahead of the last answer on the line through the last two, and
 near that line) the solve starts from that extrapolation (``extras["extrapolated"]``);
-otherwise from OSQP's own last iterate. On the flask's trajectories this cuts the mean
+otherwise from OSQP's own last iterate. It does not when the last wrench was solved at
+OSQP's first termination check (``check_termination`` iterations, no re-solve): fewer
+iterations than one check are not to be had, so the extrapolation would only cost its own
+time (at 1 ms steps most wrenches are such). On the flask's trajectories this cuts the mean
 OSQP iterations per wrench (the report's kept-OSQP table has both, ``osqp`` and
 ``osqp_previous``). ``extrapolate=False`` keeps OSQP's own warm start only. Polishing is on, so the
 returned forces are the active set's exact solution whenever polishing succeeds
@@ -93,19 +96,16 @@ def extrapolated_start(
     """
     (w0, x0, y0), (w1, x1, y1) = before, last
     step = w1 - w0
-    length = float(step @ step)
-    if length == 0.0:
-        return None
     ahead = w_ext - w1
-    a = float(ahead @ step) / length
-    if not 0.0 < a <= REACH:
+    length, along, reach = step.dot(step), ahead.dot(step), ahead.dot(ahead)
+    if not 0.0 < along <= REACH * length:  # also a repeat (length 0)
         return None
-    off = ahead - a * step
-    if float(off @ off) > SPREAD**2 * float(ahead @ ahead):
+    a = along / length
+    if reach - a * along > SPREAD**2 * reach:  # |off|^2 = |ahead|^2 - a (ahead . step)
         return None
-    y = y1 + a * (y1 - y0)
+    y = (1.0 + a) * y1 - a * y0
     np.maximum(y[equalities:], 0.0, out=y[equalities:])
-    return x1 + a * (x1 - x0), y
+    return (1.0 + a) * x1 - a * x0, y
 
 
 def tight_settings() -> dict[str, Any]:
@@ -190,6 +190,7 @@ class KeptOSQP(NormQPBackend):
         self._ladder = osqp_ladder(self.settings)
         self.extrapolate = bool(extrapolate) and bool(self.settings[_WARM_KEY])
         self._answers: list[Answer] = []  # the last two accepted, for extrapolated_start
+        self._converged_at_once = False  # the last wrench: solved at OSQP's first check
         self._osqp = osqp.OSQP()
         try:
             self._osqp.setup(
@@ -199,6 +200,7 @@ class KeptOSQP(NormQPBackend):
             )
         except (ValueError, TypeError, osqp.OSQPException) as exc:  # OSQP's own checks
             raise InputError(f"OSQP rejected the settings {settings!r}: {exc!r}") from exc
+        self._check_every = int(getattr(self._osqp.settings, "check_termination", 0) or 0)
 
     @classmethod
     def installed_solvers(cls) -> list[str]:
@@ -237,7 +239,7 @@ class KeptOSQP(NormQPBackend):
         self._u[:r] = b
         resolves = iters = 0
         guess = None
-        if self.extrapolate and len(self._answers) == 2:
+        if self.extrapolate and len(self._answers) == 2 and not self._converged_at_once:
             guess = extrapolated_start(self._answers[0], self._answers[1], w_ext, r)
         try:
             start = time.perf_counter()
@@ -278,6 +280,7 @@ class KeptOSQP(NormQPBackend):
             )
         g = np.array(result.x, dtype=float)
         if self.extrapolate:
+            self._converged_at_once = resolves == 0 and iters <= self._check_every
             self._answers = [*self._answers[-1:], (w_ext.copy(), g,
                                                    np.array(result.y, dtype=float))]
         extras["backend_objective"] = float(info.obj_val)

@@ -13,6 +13,11 @@ defaults). ``P``, ``A`` and ``G`` are built once per grasp; qpsolvers sets the s
 again on every call, and that setup is part of the per-wrench time
 (``extras["backend_setup_time"]``; ``extras["backend_solve_time"]`` is the solve alone).
 The kept-model alternative is the ``osqp`` backend (:mod:`.qp_osqp`).
+
+When a solver finds no solution without saying why (qpsolvers' ``found`` is False and the
+solver has no status of its own here: DAQP, ECOS, HiGHS, PIQP, ProxQP, quadprog...), HiGHS
+checks the QP's constraints (:meth:`~.qp_model.LinearizedQP.infeasible`): an unbalanceable
+wrench is then ``unbalanceable``, not a solver failure.
 """
 
 from __future__ import annotations
@@ -232,10 +237,13 @@ class MinNormQP(NormQPBackend):
         if self._ladder:
             extras["resolves"] = resolves
         if status is not Status.OPTIMAL or result.x is None:
-            return RawResult(
-                status, text, iterations=iters, extras=extras,
-                message=f"{self.qp_solver} stopped with status {text!r}",
-            )
+            message = f"{self.qp_solver} stopped with status {text!r}"
+            if status is Status.SOLVER_FAILED and text == "not found" \
+                    and self.qp.infeasible(w_ext):  # the solver did not say why: ask HiGHS
+                status = Status.UNBALANCEABLE
+                message += ("; no forces in the linearized cones balance the wrench (HiGHS "
+                            "finds the QP's constraints infeasible)")
+            return RawResult(status, text, iterations=iters, extras=extras, message=message)
         x = np.asarray(result.x, dtype=float)
         extras["backend_objective"] = 0.5 * float(x @ (self.qp.P @ x))
         return RawResult(

@@ -172,6 +172,21 @@ class LinearizedQP:
         return bool(np.abs(b[self.dropped]).max() > ZERO_ROW * max(np.abs(b).max(),
                                                                    self.length_scale))
 
+    def infeasible(self, w_ext: np.ndarray) -> bool:
+        """Tell whether no forces in the linearized cones balance ``w_ext`` (HiGHS says so).
+
+        The feasibility LP of the QP's own constraints, ``A_eq x = b(w_ext)`` and
+        ``A_cone x <= 0``, solved by HiGHS (``scipy.optimize.linprog``): True only when HiGHS
+        reports it infeasible. The QP backends ask it when a solver found no solution
+        without saying why, to tell an unbalanceable wrench from a solver failure.
+        """
+        from scipy.optimize import linprog
+
+        result = linprog(np.zeros(self.n), A_ub=self.A_cone, b_ub=np.zeros(self.n_cone),
+                         A_eq=self.A_eq, b_eq=self.equilibrium_rhs(w_ext),
+                         bounds=(None, None), method="highs")
+        return int(result.status) == 2  # linprog: "the problem appears to be infeasible"
+
     def forces(self, x: np.ndarray) -> np.ndarray:
         """Return the contact forces (m, 4) of a solution ``x``."""
         f = np.zeros(4 * self.m)

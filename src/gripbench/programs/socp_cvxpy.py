@@ -148,6 +148,7 @@ class CvxpySOCP(CompiledProblem):
             cost = cost + cp.sum_squares(goal.weighted_forces @ xw)
         self.x = x
         self.problem = cp.Problem(cp.Minimize(cost), constraints)
+        self._checker: CompiledProblem | None = None  # Clarabel, when a solver failed
         if not self.problem.is_dpp():  # pragma: no cover - guards the modelling above
             raise InputError("the cvxpy SOCP is not DPP; it would be recanonicalized per wrench")
         # canonicalize once now, so that build time holds it and solves do not
@@ -165,6 +166,31 @@ class CvxpySOCP(CompiledProblem):
         return self.conic_solver.lower()
 
     def _solve(self, w_ext: np.ndarray) -> RawResult:
+        raw = self._solve_cvxpy(w_ext)
+        if raw.status is Status.SOLVER_FAILED and self._exactly_unbalanceable(w_ext):
+            return RawResult(
+                Status.UNBALANCEABLE, raw.backend_status, iterations=raw.iterations,
+                extras=raw.extras,
+                message=f"{raw.message}; Clarabel certifies that no forces in the exact "
+                        "cones balance the wrench",
+            )
+        return raw
+
+    def _exactly_unbalanceable(self, w_ext: np.ndarray) -> bool:
+        """Tell whether Clarabel finds ``w_ext`` unbalanceable in the exact cones.
+
+        Asked when the chosen solver failed without saying why (QOCO raises a solver error
+        on an infeasible problem), so that an unbalanceable wrench is not reported as a
+        solver failure. The ``socp/clarabel`` problem is built on first need.
+        """
+        if self._checker is None:
+            from .socp_clarabel import ClarabelSOCP
+
+            self._checker = ClarabelSOCP(self.grasp, J=self.J, K=self.K)
+        return self._checker._solve(w_ext).status is Status.UNBALANCEABLE
+
+    def _solve_cvxpy(self, w_ext: np.ndarray) -> RawResult:
+        """Solve on cvxpy with the chosen solver (the status as it says)."""
         self.w_ext.value = w_ext
         try:
             with warnings.catch_warnings():  # the status is reported, not warned

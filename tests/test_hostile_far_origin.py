@@ -89,3 +89,34 @@ def test_far_from_the_origin_an_answer_is_right_or_not_found(formulation, backen
     else:
         assert sol.status in (gb.Status.VERIFICATION_FAILED, gb.Status.INACCURATE,
                               gb.Status.SOLVER_FAILED) and sol.message
+
+
+@pytest.mark.parametrize("backend", ["clarabel", "cvxpy"])
+@pytest.mark.parametrize("distance", [1e5, 1e6, 1e8])
+def test_the_exact_socp_solves_far_from_the_origin(flask_case, backend, distance):
+    # About a far origin the torque rows are nearly c x the force rows; the SOCP solvers
+    # get torques about the contacts' centroid there (socp_model.solver_equilibrium) and
+    # find the original pose's optimum; the forces (in the contacts' own frames, which move
+    # with the grasp) balance the wrench at the original pose too.
+    grasp, wrenches, _ = flask_case
+    here = gb.compile(grasp, "socp", backend).solve_many(wrenches)
+    R = Rotation.from_rotvec([0.3, -0.2, 0.5]).as_matrix()
+    t = distance * np.array([1.0, -0.7, 0.3])
+    far = grasp.moved(R, t)
+    moved = np.array([_moved(grasp, w, R, t)[1] for w in wrenches])
+    sols = gb.compile(far, "socp", backend).solve_many(moved)
+    assert all(s.found for s in sols), [s.message for s in sols if not s.found]
+    for sol, ref, w in zip(sols, here, wrenches):
+        assert sol.objective == pytest.approx(ref.objective, rel=1e-6)
+        assert gb.verify_forces(grasp, w, sol.forces).ok
+
+
+def test_the_exact_socp_keeps_the_origin_near_the_contacts(flask_case):
+    # Nearer than FAR_ORIGIN spreads the equilibrium is taken about the frame's origin as
+    # given (the flask's own pose: its origin 6.6 spreads from the centroid).
+    from gripbench.programs.socp_model import FAR_ORIGIN, build_socp_model, solver_equilibrium
+
+    grasp = flask_case[0]
+    assert solver_equilibrium(build_socp_model(grasp), grasp)[1] is None
+    far = grasp.moved(np.eye(3), np.array([0.0, 0.0, 20 * FAR_ORIGIN]) * 16.0)
+    assert solver_equilibrium(build_socp_model(far), far)[1] is not None

@@ -36,7 +36,7 @@ from ..objectives import OBJECTIVES
 from ..solution import Status
 from ..verify import Tolerances
 from .base import CompiledProblem, RawResult
-from .socp_model import SOCPModel, build_socp_model
+from .socp_model import SOCPModel, build_socp_model, solver_equilibrium
 from .socp_objective import exact_objective
 
 __all__ = ["ClarabelSOCP", "clarabel_cones", "map_clarabel_status"]
@@ -129,8 +129,7 @@ class ClarabelSOCP(CompiledProblem):
         D, kinds = self.model.stacked_cones()
         if goal.extra_rows.shape[0]:
             kinds = [*kinds, ("nonneg", goal.extra_rows.shape[0])]
-        self._row_scale = self.model.equilibrium_row_scale()
-        eq = self.model.equilibrium / self._row_scale[:, None]
+        eq, self._wrench_map, self._row_scale = solver_equilibrium(self.model, grasp)
         A = sp.vstack(
             [goal.widen(sp.csr_matrix(eq)), -goal.widen(D), -goal.extra_rows], format="csc"
         )
@@ -148,6 +147,8 @@ class ClarabelSOCP(CompiledProblem):
         return "clarabel"
 
     def _solve(self, w_ext: np.ndarray) -> RawResult:
+        if self._wrench_map is not None:  # torques about the centroid (solver_equilibrium)
+            w_ext = self._wrench_map @ w_ext
         self._b[:6] = -w_ext / self._row_scale
         try:
             start = time.perf_counter()

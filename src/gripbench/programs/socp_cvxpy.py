@@ -24,7 +24,7 @@ from ..solution import Status
 from ..validation import as_option_dict
 from ..verify import Tolerances
 from .base import CompiledProblem, RawResult
-from .socp_model import SOCPModel, build_socp_model
+from .socp_model import SOCPModel, build_socp_model, solver_equilibrium
 from .socp_objective import exact_objective
 
 __all__ = ["CvxpySOCP", "default_solver_options", "installed_socp_solvers", "map_cvxpy_status"]
@@ -132,9 +132,11 @@ class CvxpySOCP(CompiledProblem):
         xw = cp.Variable(goal.n_vars, name="x")
         x = xw[:n] if goal.n_extra else xw
         self.w_ext = cp.Parameter(6, name="w_ext")
-        inv_scale = 1.0 / self.model.equilibrium_row_scale()  # same row scaling as Clarabel
-        eq = self.model.equilibrium * inv_scale[:, None]
-        constraints = [eq @ x == -cp.multiply(inv_scale, self.w_ext)]
+        eq, wrench_map, row_scale = solver_equilibrium(self.model, grasp)  # as Clarabel's
+        if wrench_map is None:
+            constraints = [eq @ x == -cp.multiply(1.0 / row_scale, self.w_ext)]
+        else:  # torques about the centroid
+            constraints = [eq @ x == -(wrench_map / row_scale[:, None]) @ self.w_ext]
         for blk in self.model.blocks:
             s = blk.D @ x
             if blk.kind == "nonneg":

@@ -41,7 +41,7 @@ from typing import Literal
 import numpy as np
 import scipy.sparse as sp
 
-from ..grasp import Grasp
+from ..grasp import Grasp, centroid_shift
 
 __all__ = ["ConeBlock", "SOCPModel", "build_socp_model"]
 
@@ -122,6 +122,39 @@ class SOCPModel:
         """
         D, _ = self.stacked_cones()
         return -np.asarray(D[:, self.normal_index].sum(axis=1)).ravel()
+
+
+FAR_ORIGIN = 100.0
+"""Distance of the frame's origin from the contacts' centroid, in contact spreads, beyond
+which the SOCP solvers get torques about the centroid (:func:`solver_equilibrium`)."""
+
+
+def solver_equilibrium(
+    model: SOCPModel, grasp: Grasp
+) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
+    """Return the equilibrium rows as the SOCP solvers get them, the wrench map, the row scale.
+
+    The rows are ``diag(1 / row_scale) M G E`` and a wrench's right-hand side is
+    ``-diag(1 / row_scale) M w_ext``. ``M`` is the identity (returned as None) unless the
+    object frame's origin lies more than :data:`FAR_ORIGIN` times the contacts' spread
+    from their centroid; then ``M`` is :func:`~gripbench.grasp.centroid_shift`, torques
+    about the centroid. Both are exact (``M`` is invertible). Far from the origin the
+    torque rows about it are nearly ``c x`` the force rows: without the shift Clarabel and
+    the cvxpy solvers failed (``inaccurate``, ``verification_failed``) on the flask moved
+    1e5 away, about 6000 spreads. Nearer, the origin is kept as given: shifting the flask
+    at its own pose (origin 6.6 spreads from the centroid) made Clarabel stop
+    ``AlmostSolved`` on one wrench of its trajectory that it solves about the origin.
+    """
+    rows = model.equilibrium
+    centroid = grasp.centroid
+    spread = max(float(np.linalg.norm(c.position - centroid)) for c in grasp.contacts)
+    wrench_map = None
+    if float(np.linalg.norm(centroid)) > FAR_ORIGIN * spread:
+        wrench_map = centroid_shift(grasp)
+        rows = wrench_map @ rows
+    scale = np.linalg.norm(rows, axis=1)
+    scale[scale == 0] = 1.0
+    return rows / scale[:, None], wrench_map, scale
 
 
 def build_socp_model(grasp: Grasp) -> SOCPModel:

@@ -46,6 +46,25 @@ def test_extrapolation_is_the_optimum_while_the_active_set_stays(flask):
                               kept.qp.n_equilibrium) is not None
 
 
+def test_along_a_line_the_extrapolated_start_is_solved_at_the_first_check(flask):
+    # On the line of the test above every wrench from the third on starts at its optimum:
+    # OSQP stops at its first termination check, where its own warm start (the last
+    # answer) needs more.
+    w0 = flask.external_wrench(0.3)
+    step = np.zeros(6)
+    step[np.argsort(np.abs(w0[:3]))[0]] = 1e-4 * np.abs(w0[:3]).max()
+    line = w0 + np.arange(7)[:, None] * step
+    iterations = {}
+    for extrapolate in (True, False):
+        kept = gb.compile(flask.grasp, "qp", "osqp", J=16, K=4, extrapolate=extrapolate)
+        sols = kept.solve_many(line)
+        assert all(s.found for s in sols)
+        iterations[extrapolate] = [s.iterations for s in sols]
+    check = kept._osqp.settings.check_termination
+    assert all(i == check for i in iterations[True][2:]), iterations
+    assert all(i > check for i in iterations[False][2:]), iterations
+
+
 def test_extrapolation_only_when_the_wrench_continues_the_last_step():
     x0, x1 = np.array([1.0, 0.0]), np.array([2.0, 1.0])
     y0, y1 = np.array([5.0, 1.0, 4.0]), np.array([4.0, 2.0, 1.0])
@@ -76,12 +95,14 @@ def test_extrapolated_warm_start_keeps_the_answers(flask):
     tight = gb.compile(flask.grasp, "qp", "qpsolvers", J=16, K=4,
                        solver="clarabel").solve_many(run)
     used = [s.extras["extrapolated"] for s in sols]
-    # not the first two, not after a wrench solved at OSQP's first termination check (no
-    # fewer iterations to be had), and not for the jump
+    # not the first two, not after a wrench that OSQP's own start solved at its first
+    # termination check, and not for the jump
     check = gb.compile(flask.grasp, "qp", "osqp")._osqp.settings.check_termination
     once = [s.iterations <= check and not s.extras["resolves"] for s in sols]
-    assert used == [False, False] + [not o for o in once[1:-2]] + [False], (used, once)
-    assert any(used) and not all(once[1:-2])
+    expected = [False, False] + [not (once[i - 1] and not used[i - 1])
+                                 for i in range(2, len(run) - 1)] + [False]
+    assert used == expected, (used, once)
+    assert any(used[2:-1]) and used[-2]  # the jump follows an extrapolated wrench
     assert not any(s.extras["extrapolated"] for s in plain)
     for a, b, c in zip(tight, sols, plain):
         assert a.found and b.found and c.found, (b.message, c.message)

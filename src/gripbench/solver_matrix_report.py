@@ -97,7 +97,7 @@ def _trajectory_part(rows: pd.DataFrame) -> str:
         previous = (f"{first['osqp_previous_iterations']:.0f} (kept, last iterate), "
                     if "osqp_previous_iterations" in rows else "")
         text += (f"; mean OSQP iterations per wrench {first['qpsolvers_iterations']:.0f} "
-                 f"(qpsolvers), {first['osqp_iterations']:.0f} (kept, warm), {previous}"
+                 f"(qpsolvers), {first['osqp_iterations']:.0f} (kept, extrapolated), {previous}"
                  f"{first['osqp_cold_iterations']:.0f} (kept, cold)")
     if "osqp_resolves" in rows:
         text += (f"; solved again tighter {first['qpsolvers_resolves']:.0%} (qpsolvers), "
@@ -115,7 +115,8 @@ def kept_sentence(kept: pd.DataFrame) -> str:
                     "not polished or fails the verification is solved again at tighter "
                     "tolerances)")
     text = (
-        "qp/osqp (one OSQP model per grasp, bounds updated, warm started) against "
+        "qp/osqp (one OSQP model per grasp, bounds updated, warm started from the answer "
+        "extrapolated along the trajectory where the new wrench continues it) against "
         f"qp/qpsolvers with OSQP {accuracy}, per wrench on the flask: "
         + "; and ".join(_trajectory_part(rows) for rows in groups)
         + f" (largest relative difference of the optima {kept['max_rel_diff'].max():.1e}"

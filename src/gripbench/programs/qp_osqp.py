@@ -10,18 +10,20 @@ wrench only the equality's bounds change (``OSQP.update(l=..., u=...)``) and the
 warm started. qpsolvers instead sets OSQP up again on every call; this backend measures what
 that costs.
 
-The warm start. For a fixed active set the QP's solution ``(x, y)`` is *linear* in the
-equality's right-hand side (the facet rows are homogeneous, ``A_cone x <= 0``), so along a
-straight line of wrenches the pair extrapolated from the last two answers is the new
-optimum until the active set changes. When the new wrench continues the last step
-(:func:`extrapolated_start`: ahead of the last answer on the line through the last two, and
-near that line) the solve starts from that extrapolation (``extras["extrapolated"]``);
-otherwise from OSQP's own last iterate. It does not when the last wrench was solved at
-OSQP's first termination check (``check_termination`` iterations, no re-solve): fewer
-iterations than one check are not to be had, so the extrapolation would only cost its own
-time (at 1 ms steps most wrenches are such). On the flask's trajectories this cuts the mean
-OSQP iterations per wrench (the report's kept-OSQP table has both, ``osqp`` and
-``osqp_previous``). ``extrapolate=False`` keeps OSQP's own warm start only. Polishing is on, so the
+The warm start. On a fixed active set the QP's primal solution ``x`` and (when the active
+rows are independent) its multipliers ``y`` are affine in the equality's right-hand side,
+here linear (the facet rows are homogeneous, ``A_cone x <= 0``), so along a straight line of
+wrenches the pair extrapolated from the last two answers is the new optimum until the active
+set changes. When the new wrench continues the last step (:func:`extrapolated_start`: ahead
+of the last answer on the line through the last two, and near that line) the solve starts
+from that extrapolation (``extras["extrapolated"]``); otherwise from OSQP's own last
+iterate. It does not extrapolate after a wrench that OSQP's own warm start solved at its
+first termination check (``check_termination`` iterations, no re-solve): that start is as
+good as a start gets, and an extrapolation would only add its cost. On the flask's
+trajectories this cuts the mean OSQP iterations per wrench (the report's kept-OSQP table
+has both, ``osqp`` and ``osqp_previous``); it is not a gain on every sequence (OSQP's
+adaptive rho follows another path from other starts, and can settle worse).
+``extrapolate=False`` keeps OSQP's own warm start only. Polishing is on, so the
 returned forces are the active set's exact solution whenever polishing succeeds
 (``extras["polished"]``).
 
@@ -68,7 +70,8 @@ SPREAD = 0.5
 """Largest distance of the new wrench from the last step's line, as a share of its step."""
 
 Answer = tuple[np.ndarray, np.ndarray, np.ndarray]
-"""An accepted answer the warm start remembers: the (normalized) wrench, ``x`` and ``y``."""
+"""A solved answer the warm start remembers: the (normalized) wrench, ``x`` and ``y`` (it
+only seeds a warm start: it need not have passed the verification)."""
 
 
 def extrapolated_start(
@@ -189,8 +192,8 @@ class KeptOSQP(NormQPBackend):
         self._solve_kwargs = {"raise_error": False} if _MAJOR >= 1 else {}
         self._ladder = osqp_ladder(self.settings)
         self.extrapolate = bool(extrapolate) and bool(self.settings[_WARM_KEY])
-        self._answers: list[Answer] = []  # the last two accepted, for extrapolated_start
-        self._converged_at_once = False  # the last wrench: solved at OSQP's first check
+        self._answers: list[Answer] = []  # the last two solved, for extrapolated_start
+        self._own_start_sufficed = False  # the last wrench: OSQP's own start, first check
         self._osqp = osqp.OSQP()
         try:
             self._osqp.setup(
@@ -239,7 +242,7 @@ class KeptOSQP(NormQPBackend):
         self._u[:r] = b
         resolves = iters = 0
         guess = None
-        if self.extrapolate and len(self._answers) == 2 and not self._converged_at_once:
+        if self.extrapolate and len(self._answers) == 2 and not self._own_start_sufficed:
             guess = extrapolated_start(self._answers[0], self._answers[1], w_ext, r)
         try:
             start = time.perf_counter()
@@ -280,7 +283,8 @@ class KeptOSQP(NormQPBackend):
             )
         g = np.array(result.x, dtype=float)
         if self.extrapolate:
-            self._converged_at_once = resolves == 0 and iters <= self._check_every
+            self._own_start_sufficed = guess is None and resolves == 0 \
+                and iters <= self._check_every
             self._answers = [*self._answers[-1:], (w_ext.copy(), g,
                                                    np.array(result.y, dtype=float))]
         extras["backend_objective"] = float(info.obj_val)

@@ -143,7 +143,14 @@ def render_solver_matrix(tables: dict[str, pd.DataFrame], ctx: Any) -> str:
     ]
     kept = tables.get("kept_osqp")
     if kept is not None:
+        work = [c for c in kept.columns if c.endswith(("_iterations", "_resolves"))]
+        keys = [c for c in ("mode", "n_points") if c in kept]
         parts += ["", title("Kept OSQP model against qpsolvers' OSQP on the flask "
                             "(us per wrench)"),
-                  markdown_table(kept, ".3g"), "", kept_sentence(kept)]
+                  markdown_table(kept.drop(columns=work), ".3g")]
+        if work:
+            parts += ["", title("The same runs: mean OSQP iterations per wrench and the share "
+                                "of wrenches solved again"),
+                      markdown_table(kept[keys + work], ".3g")]
+        parts += ["", kept_sentence(kept)]
     return "\n".join(parts)

@@ -120,3 +120,18 @@ def test_the_exact_socp_keeps_the_origin_near_the_contacts(flask_case):
     assert solver_equilibrium(build_socp_model(grasp), grasp)[1] is None
     far = grasp.moved(np.eye(3), np.array([0.0, 0.0, 20 * FAR_ORIGIN]) * 16.0)
     assert solver_equilibrium(build_socp_model(far), far)[1] is not None
+
+
+@pytest.mark.parametrize("backend", ["clarabel", "cvxpy"])
+@pytest.mark.parametrize("count", [1, 2, 4])
+def test_contacts_at_one_point_away_from_the_origin_balance_what_they_can(backend, count):
+    # A hostile tester's case: about one point no contact force makes a torque, so the
+    # torque rows about the centroid are zero and the shifted wrench's torque round-off;
+    # Clarabel called the wrench infeasible. Such grasps keep the origin as given.
+    point, normal = [0.3, -0.7, 0.1], [0.0, 0.6, 0.8]
+    grasp = gb.Grasp.from_arrays([point] * count, [normal] * count, gb.HardFinger(0.5))
+    forces = np.tile([1.0, 0.1, 0.2, 0.0], (count, 1))
+    w = -(grasp.grasp_matrix() @ forces.ravel())
+    sols = gb.compile(grasp, "socp", backend).solve_many(np.array([w, 2 * w]))
+    assert all(s.found for s in sols), [s.message for s in sols]
+    assert sols[1].objective == pytest.approx(2 * sols[0].objective, rel=1e-6)

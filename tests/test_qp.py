@@ -109,6 +109,25 @@ def test_cone_facets_describe_the_edge_cone(model, J, K):
         assert inside == (residual <= 1e-9 * np.linalg.norm(f)), (f, residual)
 
 
+@pytest.mark.parametrize("backend", ["osqp", "qpsolvers"])
+def test_a_flat_soft_finger_section_compiles(backend):
+    # mu_s sixteen orders of magnitude below mu: the section handed to Qhull was flat and
+    # compile raised scipy's QhullError (a hostile tester's case); Qhull now gets it round.
+    model = gb.SoftFinger(1e8, 1e-8)
+    grasp = gb.Grasp.from_arrays([(0, 0, 0.0)], [(0, 0, 1.0)], model, tangents=[(1, 0, 0)])
+    problem = gb.compile(grasp, "qp", backend, J=8, K=2)
+    # every edge of the cone lies on its facets (in the QP's round variables)
+    rows, _ = cone_facets(model, 8, 2)
+    unit = np.array([1.0, 1e8, 1e8, 1e-8])
+    scaled_rows = rows * unit
+    scaled_rows /= np.linalg.norm(scaled_rows, axis=1)[:, None]
+    scaled_edges = model.edges(8, 2) / unit
+    slack = scaled_rows @ scaled_edges.T
+    assert slack.max() <= 1e-12 and np.allclose(slack.max(axis=0), 0.0, atol=1e-12)
+    sol = problem.solve(-(grasp.grasp_matrix() @ [1.0, 1e7, -2e7, 0.0]))
+    assert sol.found or sol.message
+
+
 def test_qp_pays_for_its_objective_but_stays_in_the_cones(flask):
     _, wrenches = flask.trajectory(n_points=40)
     qp = gb.compile(flask.grasp, "qp").solve_many(wrenches)

@@ -36,9 +36,10 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.spatial import ConvexHull
+from scipy.spatial import ConvexHull, QhullError
 
 from ..contact_models import ContactModel
+from ..errors import InputError
 from ..grasp import Grasp, centroid_shift
 from ..solution import Status
 from ..validation import as_scalar
@@ -92,10 +93,15 @@ def cone_facets(model: ContactModel, J: int, K: int) -> tuple[np.ndarray, np.nda
         return normal, components
     edges = model.edges(J, K)
     section = edges[:, 1 : 1 + d] / edges[:, :1]
-    equations = ConvexHull(section).equations  # a . t + e <= 0 with unit a, e = -b < 0
+    extent = np.abs(section).max(axis=0)  # Qhull gets a round section (mu_s << mu is flat)
+    try:
+        equations = ConvexHull(section / extent).equations  # a . u + e <= 0, u = t / extent
+    except QhullError as exc:
+        raise InputError(f"Qhull could not take the facets of the {model!r} cone at "
+                         f"J={J}, K={K}: {str(exc).splitlines()[0]}") from exc
     _, first = np.unique(np.round(equations, _FACET_DECIMALS), axis=0, return_index=True)
     equations = equations[np.sort(first)]
-    rows = np.hstack([equations[:, -1:], equations[:, :-1]])  # a . f_t - b f_n <= 0
+    rows = np.hstack([equations[:, -1:], equations[:, :-1] / extent])  # a . t - b f_n <= 0
     rows /= np.linalg.norm(rows, axis=1)[:, None]
     return np.vstack([rows, normal]), components
 
@@ -176,16 +182,27 @@ class LinearizedQP:
         """Tell whether no forces in the linearized cones balance ``w_ext`` (HiGHS says so).
 
         The feasibility LP of the QP's own constraints, ``A_eq x = b(w_ext)`` and
-        ``A_cone x <= 0``, solved by HiGHS (``scipy.optimize.linprog``): True only when HiGHS
-        reports it infeasible. The QP backends ask it when a solver found no solution
-        without saying why, to tell an unbalanceable wrench from a solver failure.
+        ``A_cone x <= 0``, solved by HiGHS (``scipy.optimize.linprog``) with ``b`` scaled to
+        ``max |b| = 1`` (exact: the cone rows are homogeneous; a right-hand side near HiGHS's
+        own tolerance was declared infeasible): True only when HiGHS reports it infeasible
+        both with and without its presolve (with it alone, a problem of extreme friction
+        coefficients was). The QP backends ask it when a solver found no solution without
+        saying why, to tell an unbalanceable wrench from a solver failure; a problem HiGHS
+        cannot decide stays a solver failure.
         """
         from scipy.optimize import linprog
 
-        result = linprog(np.zeros(self.n), A_ub=self.A_cone, b_ub=np.zeros(self.n_cone),
-                         A_eq=self.A_eq, b_eq=self.equilibrium_rhs(w_ext),
-                         bounds=(None, None), method="highs")
-        return int(result.status) == 2  # linprog: "the problem appears to be infeasible"
+        b = self.equilibrium_rhs(w_ext)
+        top = float(np.abs(b).max()) if b.size else 0.0
+        if top == 0.0:
+            return False  # x = 0
+        for presolve in (True, False):
+            result = linprog(np.zeros(self.n), A_ub=self.A_cone, b_ub=np.zeros(self.n_cone),
+                             A_eq=self.A_eq, b_eq=b / top, bounds=(None, None),
+                             method="highs", options={"presolve": presolve})
+            if int(result.status) != 2:  # linprog: "the problem appears to be infeasible"
+                return False
+        return True
 
     def forces(self, x: np.ndarray) -> np.ndarray:
         """Return the contact forces (m, 4) of a solution ``x``."""

@@ -124,6 +124,9 @@ class SOCPModel:
         return -np.asarray(D[:, self.normal_index].sum(axis=1)).ravel()
 
 
+SHIFTED_ZERO_ROW = 1e-9
+"""A shifted equilibrium row below this share of the largest one counts as zero."""
+
 FAR_ORIGIN = 100.0
 """Distance of the frame's origin from the contacts' centroid, in contact spreads, beyond
 which the SOCP solvers get torques about the centroid (:func:`solver_equilibrium`)."""
@@ -144,14 +147,20 @@ def solver_equilibrium(
     1e5 away, about 6000 spreads. Nearer, the origin is kept as given: shifting the flask
     at its own pose (origin 6.6 spreads from the centroid) made Clarabel stop
     ``AlmostSolved`` on one wrench of its trajectory that it solves about the origin.
+    Nor is it shifted when a row about the centroid is (nearly) zero, as for one contact or
+    contacts at one point (no force makes a torque about them): the shifted wrench's torque
+    there is round-off, not zero, and Clarabel would call a balanceable wrench infeasible.
     """
     rows = model.equilibrium
     centroid = grasp.centroid
     spread = max(float(np.linalg.norm(c.position - centroid)) for c in grasp.contacts)
     wrench_map = None
     if float(np.linalg.norm(centroid)) > FAR_ORIGIN * spread:
-        wrench_map = centroid_shift(grasp)
-        rows = wrench_map @ rows
+        shift = centroid_shift(grasp)
+        shifted = shift @ rows
+        norms = np.linalg.norm(shifted, axis=1)
+        if norms.min() > SHIFTED_ZERO_ROW * norms.max():  # every row still reached
+            wrench_map, rows = shift, shifted
     scale = np.linalg.norm(rows, axis=1)
     scale[scale == 0] = 1.0
     return rows / scale[:, None], wrench_map, scale

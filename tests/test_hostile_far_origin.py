@@ -135,3 +135,21 @@ def test_contacts_at_one_point_away_from_the_origin_balance_what_they_can(backen
     sols = gb.compile(grasp, "socp", backend).solve_many(np.array([w, 2 * w]))
     assert all(s.found for s in sols), [s.message for s in sols]
     assert sols[1].objective == pytest.approx(2 * sols[0].objective, rel=1e-6)
+
+
+def test_contacts_at_one_point_are_judged_like_one_contact():
+    # The centroid of three equal positions is exact only up to round-off (radii 1.1e-16,
+    # not 0), which skipped the one-point torque scale: exactly balanced forces failed with
+    # a residual of 0.287 (a hostile tester's case).
+    def unit(v):
+        return np.asarray(v, dtype=float) / np.linalg.norm(v)
+
+    point = [0.31, -0.72, 0.13]
+    normals = [unit([0, 0.6, 0.8]), unit([0.5, -0.6, 0.3]), unit([-0.7, 0.1, 0.4])]
+    grasp = gb.Grasp.from_arrays([point] * 3, normals, gb.HardFinger(0.5))
+    assert np.any(grasp.centroid != np.array(point))  # the round-off this is about
+    forces = np.array([[1.0, 0.1, 0.0, 0.0], [1.0, 0.0, 0.1, 0.0], [1.0, 0.1, 0.1, 0.0]])
+    w = -(grasp.grasp_matrix() @ forces.ravel())
+    assert gb.verify_forces(grasp, w, forces).ok
+    for k in (2, 4):  # a force and a torque off equilibrium
+        assert not gb.verify_forces(grasp, w + 0.01 * np.eye(6)[k], forces).ok

@@ -34,6 +34,11 @@ __all__ = [
     "verify_forces",
 ]
 
+_ONE_POINT = 64 * float(np.finfo(float).eps)
+"""Contacts whose distances from their centroid are below this share of their distance from
+the frame's origin are at one point (the centroid of equal points is exact only up to
+round-off)."""
+
 
 BLOCK_MAX_CONTACTS = 16
 """Up to this many contacts the norms of the residual come from one linear map (one product)."""
@@ -279,7 +284,9 @@ class Verifier:
         m = self.m = grasp.m
         self.radius = np.array([float(np.linalg.norm(c.position - self.center))
                                 for c in grasp.contacts])
-        if not self.radius.any():  # one contact (or all at one point): no lever arm about c;
+        reach = max(float(np.linalg.norm(c.position)) for c in grasp.contacts)
+        if self.radius.max() <= _ONE_POINT * reach:  # one contact (or all at one point, up
+            # to the mean's round-off): no lever arm about c;
             # the torque scale then takes the contacts' distances from the frame's origin
             self.radius = np.array([float(np.linalg.norm(c.position))
                                     for c in grasp.contacts])

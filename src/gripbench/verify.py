@@ -284,12 +284,11 @@ class Verifier:
         m = self.m = grasp.m
         self.radius = np.array([float(np.linalg.norm(c.position - self.center))
                                 for c in grasp.contacts])
-        reach = max(float(np.linalg.norm(c.position)) for c in grasp.contacts)
-        if self.radius.max() <= _ONE_POINT * reach:  # one contact (or all at one point, up
-            # to the mean's round-off): no lever arm about c;
-            # the torque scale then takes the contacts' distances from the frame's origin
-            self.radius = np.array([float(np.linalg.norm(c.position))
-                                    for c in grasp.contacts])
+        from_origin = np.array([float(np.linalg.norm(c.position)) for c in grasp.contacts])
+        if self.radius.max() <= _ONE_POINT * from_origin.max():  # one contact (or all at one
+            # point, up to the mean's round-off): no lever arm about c; the torque scale then
+            # takes the contacts' distances from the frame's origin
+            self.radius = from_origin
         self._radius_list = self.radius.tolist()
         self._models = list(grasp.models)
         self._width = 4 * m

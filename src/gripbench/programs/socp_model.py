@@ -101,9 +101,7 @@ class SOCPModel:
         Dividing both sides of the equilibrium by them leaves it unchanged and makes force
         and torque rows weigh alike.
         """
-        scale = np.linalg.norm(self.equilibrium, axis=1)
-        scale[scale == 0] = 1.0
-        return scale
+        return _row_scale(self.equilibrium)
 
     def forces(self, x: np.ndarray) -> np.ndarray:
         """Contact forces (m, 4) from a variable vector ``x``."""
@@ -161,9 +159,15 @@ def solver_equilibrium(
         norms = np.linalg.norm(shifted, axis=1)
         if norms.min() > SHIFTED_ZERO_ROW * norms.max():  # every row still reached
             wrench_map, rows = shift, shifted
+    scale = _row_scale(rows)
+    return rows / scale[:, None], wrench_map, scale
+
+
+def _row_scale(rows: np.ndarray) -> np.ndarray:
+    """Row norms of ``rows`` (1 for a zero row): dividing by them makes the rows weigh alike."""
     scale = np.linalg.norm(rows, axis=1)
     scale[scale == 0] = 1.0
-    return rows / scale[:, None], wrench_map, scale
+    return scale
 
 
 def build_socp_model(grasp: Grasp) -> SOCPModel:

@@ -222,28 +222,34 @@ def test_eps_ladder_goes_down_to_the_tight_tolerance():
     assert eps_ladder(TIGHT_EPS) == []
 
 
+@pytest.mark.parametrize("repair", [False, True])
 @pytest.mark.parametrize("backend", ["osqp", "qpsolvers"])
-def test_loose_osqp_answers_that_fail_verification_are_solved_again(flask, backend):
+def test_loose_osqp_answers_that_fail_verification_are_repaired_or_solved_again(
+        flask, backend, repair):
     # At eps 0.1 some polished answers keep a facet too many and miss the cones by more
-    # than the verification allows: those wrenches are solved again at tighter
-    # tolerances, so every answer is still verified, and the optimum is within OSQP's
-    # accuracy of the tight Clarabel one.
+    # than the verification allows, and some are not polished: those wrenches are solved
+    # exactly on OSQP's active-set guess (repair) or solved again at tighter tolerances
+    # (without the repair, or when it fails), so every answer is still verified, and the
+    # optimum is within OSQP's accuracy of the tight Clarabel one (a repaired one up to
+    # round-off).
     _, wrenches = flask.trajectory(n_points=12)
     loose = {"eps_abs": 0.1, "eps_rel": 0.1}
     options = {"settings": loose} if backend == "osqp" else {"solver": "osqp",
                                                              "solver_options": loose}
-    sols = gb.compile(flask.grasp, "qp", backend, **options).solve_many(wrenches)
+    sols = gb.compile(flask.grasp, "qp", backend, repair=repair, **options).solve_many(wrenches)
     ref = gb.compile(flask.grasp, "qp", "qpsolvers", solver="clarabel").solve_many(wrenches)
-    resolved = [s.extras["resolves"] for s in sols]
-    assert any(resolved), resolved
+    fixed = [s.extras["repaired" if repair else "resolves"] for s in sols]
+    assert any(fixed), fixed
     for a, b in zip(ref, sols):
         assert a.found and b.found, b.message
-        assert b.objective == pytest.approx(a.objective, rel=0.1)
+        rel = 1e-7 if b.extras["repaired"] else 0.1
+        assert b.objective == pytest.approx(a.objective, rel=rel)
 
 
 def test_kept_osqp_keeps_its_tolerance_after_a_resolve(flask):
     _, wrenches = flask.trajectory(n_points=12)
-    kept = gb.compile(flask.grasp, "qp", "osqp", settings={"eps_abs": 0.1, "eps_rel": 0.1})
+    kept = gb.compile(flask.grasp, "qp", "osqp", settings={"eps_abs": 0.1, "eps_rel": 0.1},
+                      repair=False)
     sols = kept.solve_many(wrenches)
     assert any(s.extras["resolves"] for s in sols)
     settings = kept._osqp.settings  # the next wrench starts at the loose tolerance again

@@ -236,11 +236,13 @@ def kept_osqp_comparison(
     """Time ``qp/osqp`` (kept, warm started) beside ``qp/qpsolvers`` with OSQP, in one run.
 
     Both at the same OSQP settings: ``eps_abs = eps_rel = eps`` (OSQP's own default 1e-3),
-    polishing on; an answer of either that fails gripbench's verification is solved again
-    at tighter tolerances (:func:`~gripbench.programs.qp_model.eps_ladder`: qpsolvers
-    sets OSQP up again for each rung, the kept model runs on from where it stopped), so
-    every answer is verified and the re-solves are part of the times. On the flask
-    (elliptical) trajectory of ``n_points`` wrenches (``count`` of them when given: the
+    polishing on; an answer of either that is not polished or fails gripbench's
+    verification is solved exactly on OSQP's active-set guess
+    (:class:`~gripbench.programs.qp_repair.ActiveSetRepair`) or, when that fails, solved
+    again at tighter tolerances (:func:`~gripbench.programs.qp_model.eps_ladder`:
+    qpsolvers sets OSQP up again for each rung, the kept model runs on from where it
+    stopped), so every answer is verified and repairs and re-solves are part of the times.
+    On the flask (elliptical) trajectory of ``n_points`` wrenches (``count`` of them when given: the
     trajectory cut into ``windows`` runs of consecutive wrenches, one time step apart,
     spread evenly over the period; between runs the kept model jumps as from any other
     wrench), with the protocol of
@@ -262,8 +264,9 @@ def kept_osqp_comparison(
         Columns ``mode, n_points, wrenches, runs, eps, qpsolvers_us, osqp_us, speedup,
         osqp_previous_us, speedup_previous, osqp_cold_us, speedup_cold, max_rel_diff,
         max_rel_error, found`` and, for ``qpsolvers, osqp, osqp_previous, osqp_cold``,
-        ``<name>_iterations`` (the mean per wrench, re-solves included) and
-        ``<name>_resolves`` (the share of wrenches solved again).
+        ``<name>_iterations`` (the mean per wrench, re-solves included),
+        ``<name>_repaired`` (the share of wrenches repaired) and ``<name>_resolves`` (the
+        share solved again).
     """
     from .programs.qp_osqp import cold_settings, tight_settings  # imports OSQP
 
@@ -320,6 +323,9 @@ def kept_osqp_comparison(
             "max_rel_error": _max_rel_diff(tight, [s for k in makers for s in sols[k]]),
             "found": min(sum(s.found for s in sols[k]) for k in sols) / len(wrenches),
             **{f"{k}_iterations": float(np.mean([s.iterations or 0 for s in sols[k]]))
+               for k in makers},
+            **{f"{k}_repaired": float(np.mean([bool(s.extras.get("repaired", False))
+                                               for s in sols[k]]))
                for k in makers},
             **{f"{k}_resolves": float(np.mean([s.extras.get("resolves", 0) > 0
                                                for s in sols[k]]))

@@ -99,6 +99,9 @@ def _trajectory_part(rows: pd.DataFrame) -> str:
         text += (f"; mean OSQP iterations per wrench {first['qpsolvers_iterations']:.0f} "
                  f"(qpsolvers), {first['osqp_iterations']:.0f} (kept, extrapolated), {previous}"
                  f"{first['osqp_cold_iterations']:.0f} (kept, cold)")
+    if "osqp_repaired" in rows:
+        text += (f"; repaired on OSQP's active-set guess {first['qpsolvers_repaired']:.0%} "
+                 f"(qpsolvers), {first['osqp_repaired']:.0%} (kept)")
     if "osqp_resolves" in rows:
         text += (f"; solved again tighter {first['qpsolvers_resolves']:.0%} (qpsolvers), "
                  f"{first['osqp_resolves']:.0%} (kept) of the wrenches")
@@ -112,8 +115,8 @@ def kept_sentence(kept: pd.DataFrame) -> str:
     accuracy = "at the same tolerances"
     if "eps" in kept:
         accuracy = (f"both at eps {kept['eps'].iloc[0]:g} with polishing (an answer that is "
-                    "not polished or fails the verification is solved again at tighter "
-                    "tolerances)")
+                    "not polished or fails the verification is solved exactly on OSQP's "
+                    "active-set guess, or else again at tighter tolerances)")
     text = (
         "qp/osqp (one OSQP model per grasp, bounds updated, warm started from the answer "
         "extrapolated along the trajectory where the new wrench continues it) against "
@@ -143,14 +146,15 @@ def render_solver_matrix(tables: dict[str, pd.DataFrame], ctx: Any) -> str:
     ]
     kept = tables.get("kept_osqp")
     if kept is not None:
-        work = [c for c in kept.columns if c.endswith(("_iterations", "_resolves"))]
+        work = [c for c in kept.columns
+                if c.endswith(("_iterations", "_repaired", "_resolves"))]
         keys = [c for c in ("mode", "n_points") if c in kept]
         parts += ["", title("Kept OSQP model against qpsolvers' OSQP on the flask "
                             "(us per wrench)"),
                   markdown_table(kept.drop(columns=work), ".3g")]
         if work:
-            parts += ["", title("The same runs: mean OSQP iterations per wrench and the share "
-                                "of wrenches solved again"),
+            parts += ["", title("The same runs: mean OSQP iterations per wrench and the "
+                                "shares of wrenches repaired and solved again"),
                       markdown_table(kept[keys + work], ".3g")]
         parts += ["", kept_sentence(kept)]
     return "\n".join(parts)

@@ -125,6 +125,11 @@ class MinNormQP(NormQPBackend):
         The only objective of the QP (:mod:`gripbench.objectives`).
     spin_scale : float
         Length dividing the spin moment.
+    repair : bool
+        With OSQP at a loose tolerance, an answer that is not polished or not verified is
+        first solved exactly on OSQP's active-set guess
+        (:class:`~gripbench.programs.qp_repair.ActiveSetRepair`, ``extras["repaired"]``),
+        and solved again tighter only when that fails; False: solved again at once.
 
     Raises
     ------
@@ -145,6 +150,7 @@ class MinNormQP(NormQPBackend):
         tolerances: Tolerances | None = None,
         objective: str = "norm2",
         spin_scale: float = 1.0,
+        repair: bool = True,
     ) -> None:
         super().__init__(grasp, J=J, K=K, tolerances=tolerances)
         available = list(qpsolvers.available_solvers)
@@ -165,7 +171,7 @@ class MinNormQP(NormQPBackend):
         self._ladder: list[float] = []  # OSQP at a loose tolerance: tighter rungs on failure
         if solver == "osqp":
             self._ladder = osqp_ladder(self.options)
-        self._build_qp(objective, spin_scale)
+        self._build_qp(objective, spin_scale, repair)
         self._q = np.zeros(self.qp.n)
         self._h = np.zeros(self.qp.n_cone)
         dense = solver in qpsolvers.dense_solvers and solver not in qpsolvers.sparse_solvers
@@ -216,13 +222,15 @@ class MinNormQP(NormQPBackend):
         if self.qp.unreachable(w_ext):
             return unreachable_result()
         resolves = 0
+        repaired = None
         try:
             result = self._call(w_ext, self.options)
             times = _times(result)
             iters = _iterations(self.qp_solver, result)
             if self._ladder and _status(self.qp_solver, result)[0] is Status.OPTIMAL and \
                     not self._accepted(result, w_ext, first=True):
-                for eps in self._ladder:  # qpsolvers can only start again, tighter
+                repaired = self._repaired(w_ext, result.x, result.z)
+                for eps in self._ladder if repaired is None else ():  # set up again, tighter
                     result = self._call(w_ext, {**self.options, "eps_abs": eps, "eps_rel": eps})
                     resolves += 1
                     times = _add(times, _times(result))
@@ -236,6 +244,7 @@ class MinNormQP(NormQPBackend):
         extras: dict[str, Any] = {"backend_solve_time": times[1], "backend_setup_time": times[0]}
         if self._ladder:
             extras["resolves"] = resolves
+            extras["repaired"] = repaired is not None
         if status is not Status.OPTIMAL or result.x is None:
             message = f"{self.qp_solver} stopped with status {text!r}"
             if status is Status.SOLVER_FAILED and text == "not found" \
@@ -244,7 +253,7 @@ class MinNormQP(NormQPBackend):
                 message += ("; no forces in the linearized cones balance the wrench (HiGHS "
                             "finds the QP's constraints infeasible)")
             return RawResult(status, text, iterations=iters, extras=extras, message=message)
-        x = np.asarray(result.x, dtype=float)
+        x = np.asarray(result.x if repaired is None else repaired, dtype=float)
         extras["backend_objective"] = 0.5 * float(x @ (self.qp.P @ x))
         return RawResult(
             status, text, forces=self.qp.forces(x), iterations=iters, extras=extras,

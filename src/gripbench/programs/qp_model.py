@@ -44,6 +44,7 @@ from ..grasp import Grasp, centroid_shift
 from ..solution import Status
 from ..validation import as_scalar
 from .base import CompiledProblem, RawResult
+from .qp_repair import ActiveSetRepair
 
 __all__ = [
     "TIGHT_EPS",
@@ -310,11 +311,33 @@ class NormQPBackend(CompiledProblem):
     objectives = ("norm2",)
     qp: LinearizedQP
 
-    def _build_qp(self, objective: str, spin_scale: float) -> None:
-        """Check the objective and ``spin_scale``, then build :attr:`qp` for the grasp."""
+    def _build_qp(self, objective: str, spin_scale: float, repair: bool = True) -> None:
+        """Check the objective, ``spin_scale`` and ``repair``, then build :attr:`qp`."""
+        if not isinstance(repair, bool | np.bool_):
+            raise InputError(f"repair must be True or False, got {repair!r}")
         self._set_objective(objective, spin_scale)
         self.qp = linearized_norm2_qp(self.grasp, self.J, self.K, self.spin_scale,
                                       self.length_scale)
+        self.repair = bool(repair)
+        self._repairer: ActiveSetRepair | None = None  # built at the first repair
+
+    def _repaired(
+        self, w_ext: np.ndarray, x: np.ndarray | None, duals: np.ndarray | None
+    ) -> np.ndarray | None:
+        """Return the QP's optimum repaired from an answer OSQP did not polish, or None.
+
+        :class:`~gripbench.programs.qp_repair.ActiveSetRepair` on the iterate ``x`` and its
+        facet multipliers ``duals``; None when ``repair`` is off, the repair gives up or its
+        forces fail the verification (the backend then solves again, tighter).
+        """
+        if not self.repair or x is None:
+            return None
+        if self._repairer is None:
+            self._repairer = ActiveSetRepair(self.qp)
+        out = self._repairer.solve(w_ext, np.asarray(x, dtype=float), duals)
+        if out is None or not self._passes(w_ext, self.qp.forces(out)):
+            return None
+        return out
 
     def _passes(self, w_ext: np.ndarray, forces: np.ndarray) -> bool:
         """Tell whether forces (m, 4) for the normalized ``w_ext`` pass the verification."""

@@ -28,10 +28,12 @@ returned forces are the active set's exact solution whenever polishing succeeds
 (``extras["polished"]``).
 
 At a loose tolerance (:func:`accuracy_settings`, OSQP's own 1e-3) an answer that is not
-polished or fails gripbench's verification is solved again at tighter tolerances
-(:func:`~.qp_model.eps_ladder`): the model runs ADMM on from where it stopped and polishes
-again (``extras["resolves"]`` counts the rungs, ``iterations`` sums them). So every answer
-is verified; at 1e-10 (the default) there is no further rung.
+polished or fails gripbench's verification is first solved exactly on OSQP's active-set
+guess (:class:`~.qp_repair.ActiveSetRepair`, ``extras["repaired"]``: OSQP's polish fails at
+degenerate vertices of the cones' sections). When that fails too it is solved again at
+tighter tolerances (:func:`~.qp_model.eps_ladder`): the model runs ADMM on from where it
+stopped and polishes again (``extras["resolves"]`` counts the rungs, ``iterations`` sums
+them). So every answer is verified; at 1e-10 (the default) there is no further rung.
 """
 
 from __future__ import annotations
@@ -128,10 +130,11 @@ def accuracy_settings() -> dict[str, Any]:
     """OSQP's own default accuracy (``eps_abs = eps_rel = 1e-3``), polishing on.
 
     Pass them as ``settings`` (``qp/osqp``) or ``solver_options`` (``qp/qpsolvers`` with
-    OSQP): most polished answers are the active set's exact solution; an answer that fails
-    gripbench's verification is solved again at tighter tolerances
-    (:func:`~gripbench.programs.qp_model.eps_ladder`; ``extras["resolves"]`` counts them),
-    so every answer returned is still verified.
+    OSQP): most polished answers are the active set's exact solution; an answer that is not
+    polished or fails gripbench's verification is repaired on OSQP's active-set guess
+    (:class:`~gripbench.programs.qp_repair.ActiveSetRepair`) or else solved again at
+    tighter tolerances (:func:`~gripbench.programs.qp_model.eps_ladder`;
+    ``extras["resolves"]`` counts them), so every answer returned is still verified.
     """
     return {**tight_settings(), "eps_abs": 1e-3, "eps_rel": 1e-3}
 
@@ -164,6 +167,11 @@ class KeptOSQP(NormQPBackend):
     extrapolate : bool
         Start from the answer extrapolated along the last step when the new wrench
         continues it (:func:`extrapolated_start`); only with OSQP's warm start on.
+    repair : bool
+        At a loose tolerance, an answer that is not polished or not verified is first
+        solved exactly on OSQP's active-set guess
+        (:class:`~gripbench.programs.qp_repair.ActiveSetRepair`, ``extras["repaired"]``),
+        and solved again tighter only when that fails; False: solved again at once.
     """
 
     backend = "osqp"
@@ -179,11 +187,12 @@ class KeptOSQP(NormQPBackend):
         objective: str = "norm2",
         spin_scale: float = 1.0,
         extrapolate: bool = True,
+        repair: bool = True,
     ) -> None:
         super().__init__(grasp, J=J, K=K, tolerances=tolerances)
         if not isinstance(extrapolate, bool | np.bool_):
             raise InputError(f"extrapolate must be True or False, got {extrapolate!r}")
-        self._build_qp(objective, spin_scale)
+        self._build_qp(objective, spin_scale, repair)
         A = sp.vstack([self.qp.A_eq, self.qp.A_cone], format="csc")
         rows = self.qp.n_equilibrium
         self._l = np.r_[np.zeros(rows), np.full(self.qp.n_cone, -np.inf)]
@@ -233,6 +242,25 @@ class KeptOSQP(NormQPBackend):
         return (str(result.info.status) == "solved" and result.x is not None
                 and self._passes(w_ext, self.qp.forces(result.x)))
 
+    def _resolve(self, w_ext: np.ndarray) -> tuple[Any, list[int]]:
+        """Run ADMM on at each tighter rung from where it stopped, polish again.
+
+        Returns the last rung's result (the first accepted one, or the tightest) and the
+        iterations of each rung; the loose tolerance is set back for the next wrench.
+        """
+        iterations: list[int] = []
+        try:
+            for eps in self._ladder:
+                self._osqp.update_settings(eps_abs=eps, eps_rel=eps)
+                result = self._run()
+                iterations.append(int(result.info.iter))
+                if self._accepted(result, w_ext, first=False):
+                    break
+        finally:
+            self._osqp.update_settings(eps_abs=self.settings["eps_abs"],
+                                       eps_rel=self.settings["eps_rel"])
+        return result, iterations
+
     def _solve(self, w_ext: np.ndarray) -> RawResult:
         if self.qp.unreachable(w_ext):
             return unreachable_result()
@@ -241,7 +269,7 @@ class KeptOSQP(NormQPBackend):
         self._l[:r] = b
         self._u[:r] = b
         resolves = iters = 0
-        guess = None
+        guess = repaired = None
         if self.extrapolate and len(self._answers) == 2 and not self._own_start_sufficed:
             guess = extrapolated_start(self._answers[0], self._answers[1], w_ext, r)
         try:
@@ -253,15 +281,10 @@ class KeptOSQP(NormQPBackend):
             iters = int(result.info.iter)
             if self._ladder and str(result.info.status) == "solved" and \
                     not self._accepted(result, w_ext, first=True):
-                for eps in self._ladder:  # run ADMM on from where it stopped, polish again
-                    self._osqp.update_settings(eps_abs=eps, eps_rel=eps)
-                    result = self._run()
-                    resolves += 1
-                    iters += int(result.info.iter)
-                    if self._accepted(result, w_ext, first=False):
-                        break
-                self._osqp.update_settings(eps_abs=self.settings["eps_abs"],
-                                           eps_rel=self.settings["eps_rel"])
+                repaired = self._repaired(w_ext, result.x, result.y[r:])
+                if repaired is None:
+                    result, more = self._resolve(w_ext)
+                    resolves, iters = len(more), iters + sum(more)
             elapsed = time.perf_counter() - start
         except Exception as exc:  # never let a backend exception escape solve()
             return RawResult(Status.SOLVER_FAILED, "exception", message=f"OSQP: {exc}")
@@ -273,6 +296,7 @@ class KeptOSQP(NormQPBackend):
             "osqp_run_time": float(info.run_time),
             "polished": int(getattr(info, "status_polish", 0)) == 1,
             "resolves": resolves,
+            "repaired": repaired is not None,
             "extrapolated": guess is not None,
         }
         if status is not Status.OPTIMAL or result.x is None:
@@ -281,12 +305,13 @@ class KeptOSQP(NormQPBackend):
                 status, text, iterations=iters, extras=extras,
                 message=f"OSQP stopped with status {text!r}",
             )
-        g = np.array(result.x, dtype=float)
+        g = np.array(result.x if repaired is None else repaired, dtype=float)
         if self.extrapolate:
             self._own_start_sufficed = guess is None and resolves == 0 \
                 and iters <= self._check_every
             self._answers = [*self._answers[-1:], (w_ext.copy(), g,
                                                    np.array(result.y, dtype=float))]
-        extras["backend_objective"] = float(info.obj_val)
+        extras["backend_objective"] = float(info.obj_val) if repaired is None \
+            else 0.5 * float(g @ (self.qp.P @ g))
         return RawResult(status, text, forces=self.qp.forces(g), iterations=iters,
                          extras=extras)

@@ -2,7 +2,8 @@
 
 Besides the common build/solve pair, the flask (elliptical, J = 16, K = 4) is solved by both
 QP backends with OSQP at OSQP's own accuracy (eps 1e-3, polishing on; an answer that is not
-polished or fails the verification is solved again tighter, so every answer is verified),
+polished or fails the verification is repaired on OSQP's active-set guess or else solved
+again tighter, so every answer is verified),
 single (``solve`` per wrench) and batch (``solve_many``), in one group per mode and
 trajectory so that pytest-benchmark prints them side by side. Two trajectories: the
 300-point one (10 ms steps) and a 3000-point one (1 ms steps; in full mode 300 wrenches of

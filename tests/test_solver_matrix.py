@@ -92,9 +92,11 @@ def test_kept_osqp_comparison_is_side_by_side():
                            table["qpsolvers_us"] / table[f"osqp_{part}_us"], rtol=1e-12)
     names = ["qpsolvers", "osqp", "osqp_previous", "osqp_cold"]
     assert (table[[f"{k}_iterations" for k in names]] > 0).all(axis=None)
-    resolves = table[[f"{k}_resolves" for k in names]]
-    assert ((resolves >= 0) & (resolves <= 1)).all(axis=None)
+    for share in ("repaired", "resolves"):
+        shares = table[[f"{k}_{share}" for k in names]]
+        assert ((shares >= 0) & (shares <= 1)).all(axis=None)
     text = kept_sentence(table)
+    assert f"{table['osqp_repaired'].iloc[0]:.0%} (kept)" in text
     assert "without the warm start" in text and "along the 300-point trajectory" in text
     assert "OSQP's last iterate only (not extrapolated)" in text
     assert f"{table['osqp_previous_iterations'].iloc[0]:.0f} (kept, last iterate)" in text

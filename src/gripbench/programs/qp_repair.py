@@ -67,7 +67,8 @@ class ActiveSetRepair:
         self._E = E
         self._E_pinv = (Vt[:rank].T / s[:rank]) @ U[:, :rank].T
         self._N = Vt[rank:].T  # (n, n - rank), orthonormal
-        self._F = qp.A_cone.toarray() / self._d  # A_cone x = F u
+        self._A = qp.A_cone.toarray()
+        self._F = self._A / self._d  # A_cone x = F u
         self._FN = self._F @ self._N
 
     def solve(
@@ -97,25 +98,25 @@ class ActiveSetRepair:
         if np.abs(self._E @ u0 - b).max() > _ROUND_OFF * max(1.0, np.abs(b).max()):
             return None  # b is outside the range of the equilibrium rows
         x = np.asarray(x, dtype=float)
-        slack = -(qp.A_cone @ x)
-        near = slack < NEAR * max(1.0, float(np.abs(x).max()))
+        slack = -(self._A @ x)
+        inside = slack < NEAR * max(1.0, float(np.abs(x).max()))
         if duals is not None:
-            near |= slack < np.asarray(duals, dtype=float)
-        working = np.flatnonzero(near)
+            inside |= slack < np.asarray(duals, dtype=float)
         bound = self._F @ u0  # F (u0 + N v) <= 0  <=>  -F N v >= F u0
         for _ in range(ROUNDS):
+            rows = np.flatnonzero(inside)
             u = u0
-            if len(working):
-                u = u0 + self._N @ self._least_distance(-self._FN[working], bound[working])
+            if rows.size:
+                u = u0 + self._N @ self._least_distance(-self._FN[rows], bound[rows])
             if not np.isfinite(u).all():
                 return None
             out = u / self._d
-            excess = qp.A_cone @ out
-            violated = np.flatnonzero(excess > _ROUND_OFF * max(1.0, np.abs(out).max()))
-            new = np.setdiff1d(violated, working, assume_unique=True)
-            if not len(new):
-                return out if not len(violated) else None
-            working = np.union1d(working, new)
+            violated = self._A @ out > _ROUND_OFF * max(1.0, float(np.abs(out).max()))
+            if not violated.any():
+                return out
+            if (violated & inside).any():  # the least-distance solution misses its own rows
+                return None
+            inside |= violated
         return None
 
     @staticmethod

@@ -95,10 +95,11 @@ def test_extrapolated_warm_start_keeps_the_answers(flask):
     tight = gb.compile(flask.grasp, "qp", "qpsolvers", J=16, K=4,
                        solver="clarabel").solve_many(run)
     used = [s.extras["extrapolated"] for s in sols]
-    # not the first two, not after a wrench that OSQP's own start solved at its first
-    # termination check, and not for the jump
+    # not the first two, not after a wrench that OSQP's own start solved (and polished) at
+    # its first termination check, and not for the jump
     check = gb.compile(flask.grasp, "qp", "osqp")._osqp.settings.check_termination
-    once = [s.iterations <= check and not s.extras["resolves"] for s in sols]
+    once = [s.iterations <= check and not s.extras["resolves"] and not s.extras["repaired"]
+            for s in sols]
     expected = [False, False] + [not (once[i - 1] and not used[i - 1])
                                  for i in range(2, len(run) - 1)] + [False]
     assert used == expected, (used, once)

@@ -6,7 +6,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import gripbench as gb
+import gripbench.programs.qp_repair as qp_repair
 from gripbench.errors import InputError
+from gripbench.programs.qp_osqp import accuracy_settings
 from gripbench.programs.qp_repair import ActiveSetRepair
 
 
@@ -26,19 +28,29 @@ def _optimum(kept, w):
     return np.array(kept._osqp.solve(raise_error=False).x), w
 
 
+def _check_kkt(qp, w, x, y):
+    """Assert that ``(x, y)`` satisfy the QP's optimality conditions in OSQP's convention."""
+    r = qp.n_equilibrium
+    scale = max(1.0, np.abs(x).max())
+    assert np.abs(qp.A_eq @ x - qp.equilibrium_rhs(w)).max() < 1e-9 * scale
+    assert (qp.A_cone @ x).max() < 1e-9 * scale
+    assert (y[r:] >= 0).all()
+    assert np.abs(y[r:] * (qp.A_cone @ x)).max() < 1e-9 * scale * max(1.0, np.abs(y).max())
+    gradient = qp.P @ x + qp.A_eq.T @ y[:r] + qp.A_cone.T @ y[r:]
+    assert np.abs(gradient).max() < 1e-7 * max(1.0, np.abs(qp.P @ x).max())
+
+
 def test_from_every_facet_the_repair_is_the_exact_optimum(flask_qp):
     # x = 0 leaves every facet's slack at 0: all facets are in the working set, so the
     # least-distance problem is the whole QP; Clarabel solves the same QP independently.
     _, wrenches, reference, kept = flask_qp
     repair = ActiveSetRepair(kept.qp)
     for w in wrenches[::6]:
-        x = repair.solve(w, np.zeros(kept.qp.n), None)
-        assert x is not None
+        x, y = repair.solve(w, np.zeros(kept.qp.n), None)
         forces = kept.qp.forces(x)
         ref = reference.solve(w)
         assert np.abs(forces - ref.forces).max() < 1e-6 * np.abs(ref.forces).max()
-        assert (kept.qp.A_cone @ x).max() < 1e-9 * np.abs(x).max()
-        assert np.allclose(kept.qp.A_eq @ x, kept.qp.equilibrium_rhs(w), atol=1e-10)
+        _check_kkt(kept.qp, w, x, y)
 
 
 @settings(max_examples=40, deadline=None)
@@ -53,19 +65,93 @@ def test_a_wrong_guess_gives_the_optimum_or_nothing(flask_qp, seed, spread):
     duals = np.abs(rng.standard_normal(kept.qp.n_cone)) * (rng.random(kept.qp.n_cone) < 0.1)
     out = ActiveSetRepair(kept.qp).solve(w, x, duals)
     if out is not None:
-        assert np.abs(out - best).max() < 1e-6 * np.abs(best).max()
+        assert np.abs(out[0] - best).max() < 1e-6 * np.abs(best).max()
+        _check_kkt(kept.qp, w, *out)
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), m=st.integers(3, 6),
+       model=st.sampled_from(["linear", "elliptical", "hard", "mixed"]))
+def test_on_random_grasps_the_repair_matches_clarabel(seed, m, model):
+    # Every contact type, frictionless ones among the mixed: from x = 0 (every facet in the
+    # working set) the repair is the optimum Clarabel finds for the same QP, or None; and
+    # None where Clarabel finds the QP infeasible.
+    rng = np.random.default_rng(seed)
+    grasp = gb.scenarios.random_grasp(m, rng, model=model)
+    w = rng.standard_normal(6)
+    kept = gb.compile(grasp, "qp", "osqp", J=6, K=2)
+    ref = gb.compile(grasp, "qp", "qpsolvers", J=6, K=2, solver="clarabel").solve(w)
+    wn, unit = kept._unit_free(w)
+    out = ActiveSetRepair(kept.qp).solve(wn, np.zeros(kept.qp.n), None)
+    if ref.status is gb.Status.UNBALANCEABLE:
+        assert out is None
+    if ref.found and out is not None:
+        _check_kkt(kept.qp, wn, *out)
+        value = gb.objectives.objective_value(kept.qp.forces(out[0]) * unit, "norm2")
+        assert value == pytest.approx(ref.objective, rel=1e-6)
+
+
+def test_a_force_the_equality_fixes_is_no_constraint_of_the_repair():
+    # Four frictionless contacts, two opposed along x (a hostile review's case): the facet
+    # rows of two contacts lie in the equality's span up to round-off, and read as
+    # constraints they made the repair return forces 234 times the optimum's norm2.
+    n2 = np.array([-0.16972644637305145, 0.25044803771767266, 0.9531362514378219])
+    n3 = np.array([-0.7134698277222231, -0.6533864554112861, 0.25307497864288503])
+    contacts = [gb.Contact([0.05, 0, 0], [-1, 0, 0], model=gb.Frictionless()),
+                gb.Contact([-0.05, 0, 0], [1, 0, 0], model=gb.Frictionless()),
+                gb.Contact(-0.05 * n2, n2, model=gb.Frictionless()),
+                gb.Contact(-0.05 * n3, n3, model=gb.Frictionless())]
+    grasp = gb.Grasp(contacts)
+    w = np.array([0.22622176852523201, 0.0, 0.0, 0.0, 0.0, 0.0])
+    ref = gb.compile(grasp, "qp", "qpsolvers", solver="clarabel").solve(w)
+    kept = gb.compile(grasp, "qp", "osqp", settings=accuracy_settings())
+    wn, _ = kept._unit_free(w)
+    x, y = ActiveSetRepair(kept.qp).solve(wn, np.zeros(kept.qp.n), None)
+    _check_kkt(kept.qp, wn, x, y)
+    for backend, options in (("osqp", {"settings": accuracy_settings()}),
+                             ("qpsolvers", {"solver": "osqp",
+                                            "solver_options": accuracy_settings()})):
+        sol = gb.compile(grasp, "qp", backend, **options).solve(w)
+        assert sol.found
+        assert sol.objective == pytest.approx(ref.objective, rel=1e-6)
 
 
 def test_a_wrench_no_forces_balance_is_not_repaired():
     # One soft finger pushing up (+z) cannot hold an object pushed up: HiGHS finds the QP
-    # infeasible and the repair gives up instead of returning forces.
+    # infeasible, the repair gives up instead of returning forces, and the backend at
+    # OSQP's accuracy reports the wrench unbalanceable.
     grasp = gb.Grasp([gb.Contact([0, 0, 0], [0, 0, 1],
                                   model=gb.SoftFinger(0.5, 0.1, "elliptical"))])
-    kept = gb.compile(grasp, "qp", "osqp", J=8, K=2)
+    kept = gb.compile(grasp, "qp", "osqp", J=8, K=2, settings=accuracy_settings())
     w = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
     assert kept.qp.infeasible(w)
     assert ActiveSetRepair(kept.qp).solve(w, np.zeros(kept.qp.n), None) is None
     assert kept.solve(w).status is gb.Status.UNBALANCEABLE
+
+
+def test_a_working_set_too_large_is_not_repaired(flask_qp, monkeypatch):
+    _, wrenches, _, kept = flask_qp
+    monkeypatch.setattr(qp_repair, "MAX_ENTRIES", kept.qp.n * 5)
+    w, _ = kept._unit_free(wrenches[0])
+    assert ActiveSetRepair(kept.qp).solve(w, np.zeros(kept.qp.n), None) is None
+
+
+@pytest.mark.parametrize("backend", ["osqp", "qpsolvers"])
+def test_when_nnls_fails_the_wrench_is_solved_again(backend, monkeypatch):
+    # NNLS raises at its iteration limit: the repair gives up, the wrench is solved again
+    # at tighter tolerances, and still found.
+    def failing(*args, **kwargs):
+        raise RuntimeError("Maximum number of iterations reached.")
+
+    monkeypatch.setattr(qp_repair, "nnls", failing)
+    flask = gb.scenarios.whirling_flask("elliptical")
+    _, wrenches = flask.trajectory(n_points=60)
+    options = {"settings": accuracy_settings()} if backend == "osqp" else {
+        "solver": "osqp", "solver_options": accuracy_settings()}
+    sols = gb.compile(flask.grasp, "qp", backend, J=16, K=4, **options).solve_many(wrenches)
+    assert all(s.found for s in sols)
+    assert not any(s.extras["repaired"] for s in sols)
+    assert any(s.extras["resolves"] for s in sols)
 
 
 @pytest.mark.parametrize("backend", ["osqp", "qpsolvers"])
@@ -75,9 +161,8 @@ def test_at_osqp_accuracy_failed_polishes_are_repaired_to_the_optimum(backend):
     # round-off where repaired, within OSQP's accuracy where polished.
     flask = gb.scenarios.whirling_flask("elliptical")
     _, wrenches = flask.trajectory(n_points=60)
-    acc = gb.programs.qp_osqp.accuracy_settings()
-    options = {"settings": acc} if backend == "osqp" else {"solver": "osqp",
-                                                           "solver_options": acc}
+    options = {"settings": accuracy_settings()} if backend == "osqp" else {
+        "solver": "osqp", "solver_options": accuracy_settings()}
     sols = gb.compile(flask.grasp, "qp", backend, J=16, K=4, **options).solve_many(wrenches)
     ref = gb.compile(flask.grasp, "qp", "qpsolvers", J=16, K=4,
                      solver="clarabel").solve_many(wrenches)

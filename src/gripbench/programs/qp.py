@@ -22,6 +22,7 @@ wrench is then ``unbalanceable``, not a solver failure.
 
 from __future__ import annotations
 
+import time
 import warnings
 from typing import Any
 
@@ -229,7 +230,9 @@ class MinNormQP(NormQPBackend):
             iters = _iterations(self.qp_solver, result)
             if self._ladder and _status(self.qp_solver, result)[0] is Status.OPTIMAL and \
                     not self._accepted(result, w_ext, first=True):
+                start = time.perf_counter()
                 repaired = self._repaired(w_ext, result.x, result.z)
+                times = _add(times, [0.0, time.perf_counter() - start])  # as the kept model's
                 for eps in self._ladder if repaired is None else ():  # set up again, tighter
                     result = self._call(w_ext, {**self.options, "eps_abs": eps, "eps_rel": eps})
                     resolves += 1
@@ -253,7 +256,7 @@ class MinNormQP(NormQPBackend):
                 message += ("; no forces in the linearized cones balance the wrench (HiGHS "
                             "finds the QP's constraints infeasible)")
             return RawResult(status, text, iterations=iters, extras=extras, message=message)
-        x = np.asarray(result.x if repaired is None else repaired, dtype=float)
+        x = np.asarray(result.x if repaired is None else repaired[0], dtype=float)
         extras["backend_objective"] = 0.5 * float(x @ (self.qp.P @ x))
         return RawResult(
             status, text, forces=self.qp.forces(x), iterations=iters, extras=extras,

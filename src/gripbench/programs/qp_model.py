@@ -323,19 +323,24 @@ class NormQPBackend(CompiledProblem):
 
     def _repaired(
         self, w_ext: np.ndarray, x: np.ndarray | None, duals: np.ndarray | None
-    ) -> np.ndarray | None:
-        """Return the QP's optimum repaired from an answer OSQP did not polish, or None.
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """Return ``(x, y)``, the QP's optimum repaired from an unpolished answer, or None.
 
         :class:`~gripbench.programs.qp_repair.ActiveSetRepair` on the iterate ``x`` and its
-        facet multipliers ``duals``; None when ``repair`` is off, the repair gives up or its
-        forces fail the verification (the backend then solves again, tighter).
+        facet multipliers ``duals``; None when ``repair`` is off, the repair gives up or
+        fails (NNLS can raise at its iteration limit) or its forces fail the verification
+        (the backend then solves again, tighter). ``y`` are the multipliers in OSQP's
+        convention.
         """
         if not self.repair or x is None:
             return None
-        if self._repairer is None:
-            self._repairer = ActiveSetRepair(self.qp)
-        out = self._repairer.solve(w_ext, np.asarray(x, dtype=float), duals)
-        if out is None or not self._passes(w_ext, self.qp.forces(out)):
+        try:
+            if self._repairer is None:
+                self._repairer = ActiveSetRepair(self.qp)
+            out = self._repairer.solve(w_ext, np.asarray(x, dtype=float), duals)
+        except (RuntimeError, ValueError, np.linalg.LinAlgError):
+            return None
+        if out is None or not self._passes(w_ext, self.qp.forces(out[0])):
             return None
         return out
 

@@ -18,14 +18,16 @@ set changes. When the new wrench continues the last step (:func:`extrapolated_st
 of the last answer on the line through the last two, and near that line) the solve starts
 from that extrapolation (``extras["extrapolated"]``); otherwise from OSQP's own last
 iterate. It does not extrapolate after a wrench that OSQP's own warm start solved at its
-first termination check (``check_termination`` iterations, no re-solve): that start is as
-good as a start gets, and an extrapolation would only add its cost. On the flask's
+first termination check (``check_termination`` iterations, polished: no repair, no
+re-solve): that start is as good as a start gets, and an extrapolation would only add its
+cost. A repaired answer is remembered with the repair's multipliers. On the flask's
 trajectories this cuts the mean OSQP iterations per wrench (the report's kept-OSQP table
 has both, ``osqp`` and ``osqp_previous``); it is not a gain on every sequence (OSQP's
 adaptive rho follows another path from other starts, and can settle worse).
 ``extrapolate=False`` keeps OSQP's own warm start only. Polishing is on, so the
 returned forces are the active set's exact solution whenever polishing succeeds
-(``extras["polished"]``).
+(``extras["polished"]``, OSQP's own verdict: a polished answer that fails the verification
+is repaired too, and then both are True).
 
 At a loose tolerance (:func:`accuracy_settings`, OSQP's own 1e-3) an answer that is not
 polished or fails gripbench's verification is first solved exactly on OSQP's active-set
@@ -305,12 +307,14 @@ class KeptOSQP(NormQPBackend):
                 status, text, iterations=iters, extras=extras,
                 message=f"OSQP stopped with status {text!r}",
             )
-        g = np.array(result.x if repaired is None else repaired, dtype=float)
+        if repaired is None:
+            g, y = np.array(result.x, dtype=float), np.array(result.y, dtype=float)
+        else:
+            g, y = repaired
         if self.extrapolate:
-            self._own_start_sufficed = guess is None and resolves == 0 \
+            self._own_start_sufficed = guess is None and resolves == 0 and repaired is None \
                 and iters <= self._check_every
-            self._answers = [*self._answers[-1:], (w_ext.copy(), g,
-                                                   np.array(result.y, dtype=float))]
+            self._answers = [*self._answers[-1:], (w_ext.copy(), g, y)]
         extras["backend_objective"] = float(info.obj_val) if repaired is None \
             else 0.5 * float(g @ (self.qp.P @ g))
         return RawResult(status, text, forces=self.qp.forces(g), iterations=iters,

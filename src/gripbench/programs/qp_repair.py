@@ -20,8 +20,15 @@ Problems*, ch. 23), which one non-negative least-squares problem solves
 optimum is never above the QP's: when it satisfies every facet (up to round-off), it is the
 QP's optimum. A facet it violates joins ``S`` and the problem is solved again, up to
 :data:`ROUNDS` times; then the repair gives up (None) and the backend falls back on its
-tighter re-solves. It never returns forces that are not the QP's optimum on ``S``, and the
-backend still verifies them as any other answer.
+tighter re-solves. The backend still verifies its forces as any other answer.
+
+Round-off must not pose as a constraint: a facet whose value the equality alone fixes (its
+row of ``F N`` is round-off, as for a frictionless contact whose force the wrench
+determines) is left out of the least-distance problem, after a check that the fixed value
+meets the facet; right-hand sides at round-off level are zero. The repair also gives up
+when the multipliers it finds dwarf the forces (rows nearly in the equality's span, where
+the least-distance problem is ill-conditioned), when the working set is larger than
+:data:`MAX_ENTRIES` allows, and when NNLS fails.
 """
 
 from __future__ import annotations
@@ -29,24 +36,39 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
+import scipy.sparse as sp
 from scipy.optimize import nnls
 
 if TYPE_CHECKING:
     from .qp_model import LinearizedQP
 
-__all__ = ["NEAR", "ROUNDS", "ActiveSetRepair"]
+__all__ = ["MAX_ENTRIES", "NEAR", "ROUNDS", "ActiveSetRepair"]
 
 NEAR = 1e-3
-"""A facet whose slack is below this share of the iterate's largest component joins ``S``."""
+"""A facet joins ``S`` when its slack is below this share of ``max(1, max |x|)``."""
 
 ROUNDS = 4
 """Largest number of least-distance solves (each adds the facets the last one violated)."""
+
+MAX_ENTRIES = 2_000_000
+"""Largest working set, in entries of its dense rows (``|S| n``): beyond, the iterate is
+too far from converged for a repair, and the dense solve too large."""
 
 _RANK = 1e-12
 """Singular values of the scaled equilibrium rows below this share of the largest are zero."""
 
 _ROUND_OFF = 1e-9
-"""A facet is violated when ``A_i x`` exceeds this share of ``max |x|``."""
+"""A facet is violated when ``A_i x`` exceeds this share of ``max(1, max |x|)``."""
+
+_DETERMINED = 1e-10
+"""A facet row whose part in the equality's null space is below this share of its norm has
+its value fixed by the equality."""
+
+_TINY = 64 * np.finfo(float).eps
+"""Round-off level of a right-hand side ``F_i u0``, relative to ``||F_i|| ||u0||``."""
+
+_HEALTHY = 1e6
+"""Largest ``||F_S^T mu||`` relative to ``||u||`` the repair trusts."""
 
 
 class ActiveSetRepair:
@@ -55,7 +77,8 @@ class ActiveSetRepair:
     Parameters
     ----------
     qp : LinearizedQP
-        The problem (its dense matrices are built here once per grasp).
+        The problem (its equality's pseudo-inverse and null space are built here, once per
+        grasp; facet rows are taken from the sparse matrix as the working set needs them).
     """
 
     def __init__(self, qp: LinearizedQP) -> None:
@@ -67,14 +90,12 @@ class ActiveSetRepair:
         self._E = E
         self._E_pinv = (Vt[:rank].T / s[:rank]) @ U[:, :rank].T
         self._N = Vt[rank:].T  # (n, n - rank), orthonormal
-        self._A = qp.A_cone.toarray()
-        self._F = self._A / self._d  # A_cone x = F u
-        self._FN = self._F @ self._N
+        self._rows = sp.csr_matrix(qp.A_cone)  # row slices for the working set
 
     def solve(
         self, w_ext: np.ndarray, x: np.ndarray, duals: np.ndarray | None
-    ) -> np.ndarray | None:
-        """Return the QP's optimum ``x`` from a solver's iterate, or None.
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """Return the QP's optimum and multipliers from a solver's iterate, or None.
 
         Parameters
         ----------
@@ -87,10 +108,12 @@ class ActiveSetRepair:
 
         Returns
         -------
-        ndarray of shape (n,) or None
-            The optimum, when the working set's solution satisfies every facet within
+        tuple of ndarray, or None
+            ``x`` (n,), the optimum, and ``y`` (r + c,), multipliers of the equality and
+            facet rows in OSQP's convention (``P x + A_eq^T y_eq + A_cone^T y_cone = 0``,
+            ``y_cone >= 0``), when the working set's solution satisfies every facet within
             :data:`ROUNDS` solves; None when the equality cannot be met (a wrench no force
-            balances, or one outside the equality's range) or the rounds run out.
+            balances, or one outside the equality's range) or the repair gives up.
         """
         qp = self.qp
         b = qp.equilibrium_rhs(w_ext)
@@ -98,39 +121,81 @@ class ActiveSetRepair:
         if np.abs(self._E @ u0 - b).max() > _ROUND_OFF * max(1.0, np.abs(b).max()):
             return None  # b is outside the range of the equilibrium rows
         x = np.asarray(x, dtype=float)
-        slack = -(self._A @ x)
+        slack = -(qp.A_cone @ x)
         inside = slack < NEAR * max(1.0, float(np.abs(x).max()))
         if duals is not None:
             inside |= slack < np.asarray(duals, dtype=float)
-        bound = self._F @ u0  # F (u0 + N v) <= 0  <=>  -F N v >= F u0
         for _ in range(ROUNDS):
             rows = np.flatnonzero(inside)
-            u = u0
-            if rows.size:
-                u = u0 + self._N @ self._least_distance(-self._FN[rows], bound[rows])
-            if not np.isfinite(u).all():
+            if rows.size * qp.n > MAX_ENTRIES:
                 return None
+            found = self._restricted(u0, rows)
+            if found is None:
+                return None
+            u, mu = found
             out = u / self._d
-            violated = self._A @ out > _ROUND_OFF * max(1.0, float(np.abs(out).max()))
+            violated = qp.A_cone @ out > _ROUND_OFF * max(1.0, float(np.abs(out).max()))
             if not violated.any():
-                return out
+                return out, self._multipliers(u, rows, mu)
             if (violated & inside).any():  # the least-distance solution misses its own rows
                 return None
             inside |= violated
         return None
 
-    @staticmethod
-    def _least_distance(G: np.ndarray, h: np.ndarray) -> np.ndarray:
-        """Return ``argmin ||v|| s.t. G v >= h`` (Lawson and Hanson's LDP by NNLS); NaN if none.
+    def _restricted(
+        self, u0: np.ndarray, rows: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """Return ``(u, mu)`` of the QP restricted to the facet ``rows``, or None."""
+        if not rows.size:
+            return u0, np.zeros(0)
+        F = self._rows[rows].toarray() / self._d  # A_S x = F u
+        h = F @ u0  # F (u0 + N v) <= 0  <=>  -F N v >= h
+        G = -(F @ self._N)
+        norms = np.linalg.norm(F, axis=1)
+        h[np.abs(h) <= _TINY * norms * np.linalg.norm(u0)] = 0.0
+        free = np.linalg.norm(G, axis=1) > _DETERMINED * norms  # else fixed by the equality
+        if (h[~free] > _ROUND_OFF * max(1.0, float(np.abs(u0).max()))).any():
+            return None  # a facet the equality alone violates
+        mu = np.zeros(rows.size)
+        v = np.zeros(self._N.shape[1])
+        if free.any():
+            scale = max(1.0, float(np.abs(h[free]).max()))
+            solved = self._least_distance(G[free], h[free] / scale)
+            if solved is None:
+                return None
+            v, mu[free] = solved[0] * scale, solved[1] * scale
+        u = u0 + self._N @ v
+        pull = np.linalg.norm(F.T @ mu)
+        if not np.isfinite(u).all() or pull > _HEALTHY * max(np.linalg.norm(u), _TINY):
+            return None
+        return u, mu
 
-        With ``E = [G^T; h^T]`` and ``f = (0, ..., 0, 1)``, the NNLS residual
-        ``r = E w - f`` gives ``v = -r[:-1] / r[-1]``; ``r = 0`` means no ``v`` is feasible.
+    def _multipliers(self, u: np.ndarray, rows: np.ndarray, mu: np.ndarray) -> np.ndarray:
+        """Return OSQP's ``y`` of the QP ``1/2 x^T P x = ||u||^2`` from the LDP's ``mu``.
+
+        In ``u`` the stationarity is ``u + F_S^T mu + E^T lam = 0`` (of ``1/2 ||u||^2``),
+        so for ``||u||^2`` the multipliers are ``2 mu`` and ``2 lam``.
+        """
+        F = self._rows[rows].toarray() / self._d if rows.size else np.zeros((0, u.size))
+        lam = self._E_pinv.T @ -(u + F.T @ mu)
+        y = np.zeros(self.qp.n_equilibrium + self.qp.n_cone)
+        y[: self.qp.n_equilibrium] = 2.0 * lam
+        y[self.qp.n_equilibrium + rows] = 2.0 * mu
+        return y
+
+    @staticmethod
+    def _least_distance(G: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """Return ``(v, mu)``: ``argmin ||v|| s.t. G v >= h`` and its multipliers; None if none.
+
+        Lawson and Hanson's LDP by NNLS: with ``E = [G^T; h^T]`` and ``f = (0, ..., 0, 1)``,
+        the NNLS solution ``w`` and residual ``r = E w - f`` give ``v = -r[:-1] / r[-1] =
+        G^T mu`` with ``mu = w / -r[-1] >= 0``; ``r[-1] = 0`` means no ``v`` is feasible.
         """
         E = np.vstack([G.T, h[None, :]])
         f = np.zeros(E.shape[0])
         f[-1] = 1.0
         w, _ = nnls(E, f)
         r = E @ w - f
-        if abs(r[-1]) < 1e-12:
-            return np.full(G.shape[1], np.nan)
-        return -r[:-1] / r[-1]
+        if not -r[-1] > 1e-12:
+            return None
+        return -r[:-1] / r[-1], w / -r[-1]

@@ -149,6 +149,12 @@ def test_ctrl_c_during_an_osqp_solve_stops_the_process():
     ({"formulation": "socp", "backend": "clarabel", "settings": {1: 2}}, "unknown Clarabel"),
     ({"formulation": "socp", "backend": "cvxpy", "solver_options": {"solver": "ECOS"}},
      "solver=..."),
+    *[({"formulation": "qp", "backend": "qpsolvers", "solver": solver,
+        "solver_options": {"bogus_key": 1}}, f"{solver} rejected the solver_options")
+      for solver in ("osqp", "clarabel", "daqp", "ecos", "proxqp", "quadprog", "scs")],
+    *[({"formulation": "socp", "backend": "cvxpy", "solver": solver,
+        "solver_options": {"bogus_key": 1}}, f"{solver} rejected the solver_options")
+      for solver in ("CLARABEL", "ECOS", "SCS")],
 ])
 def test_bad_solver_settings_are_input_errors_at_compile(flask_grasp, options, words):
     """A setting the solver rejects fails compile with gripbench's error, not the solver's."""
@@ -157,3 +163,16 @@ def test_bad_solver_settings_are_input_errors_at_compile(flask_grasp, options, w
     with pytest.raises(gb.InputError, match=words.replace(".", r"\.")):
         gb.compile(flask_grasp(gb.SoftFinger(0.5, 0.3)), formulation, backend, J=6,
                    **options)
+
+
+@pytest.mark.parametrize(("backend", "solver"), [("qpsolvers", "osqp"), ("qpsolvers", "daqp"),
+                                                 ("cvxpy", "ECOS"), ("cvxpy", "SCS")])
+def test_known_solver_options_pass_the_check(flask_grasp, backend, solver):
+    """Options the solver knows compile and reach it (a tiny iteration limit shows)."""
+    formulation = "qp" if backend == "qpsolvers" else "socp"
+    limit = {"osqp": {"max_iter": 1}, "daqp": {"iter_limit": 1}, "ECOS": {"max_iters": 0},
+             "SCS": {"max_iters": 1}}[solver]
+    grasp = flask_grasp(gb.SoftFinger(0.5, 0.3))
+    problem = gb.compile(grasp, formulation, backend, J=6, solver=solver, solver_options=limit)
+    sol = problem.solve(np.array([0.0, 0.0, -1.0, 0.0, 0.0, 0.0]))
+    assert not sol.found, sol.status

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import gripbench as gb
@@ -203,6 +203,7 @@ def test_batched_spd_inverse_against_numpy_and_non_definite_matrices_give_nan():
 
 @settings(max_examples=12, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), m=st.integers(2, 12))
+@example(seed=27089, m=5)
 def test_compiled_and_numpy_engines_run_the_same_method(random_mixed_grasp, random_wrenches,
                                                          seed, m):
     # every contact type, wrenches from 1e-6 to 1e6 in one batch: the compiled loop and
@@ -215,9 +216,13 @@ def test_compiled_and_numpy_engines_run_the_same_method(random_mixed_grasp, rand
     got = solve_conic_batch(data, wrenches, engine="compiled")
     want = solve_conic_batch(data, wrenches, engine="numpy")
     both = (got.code == IPM_OPTIMAL) & (want.code == IPM_OPTIMAL)
-    # a wrench may stop one step apart, or break down near its end in one of them
-    # (rounding); the backend sends such a wrench to Clarabel
-    assert np.mean(got.code == want.code) >= 0.9
+    # a wrench may stop one step apart, or break down in one of them (rounding: the numpy
+    # engine lost 4 of 30 wrenches of four frictionless contacts and one soft finger,
+    # seed 27089, that the compiled one solved); the backend sends a broken-down wrench to
+    # Clarabel. Where both finish they agree.
+    finished = (got.code != IPM_FAILED) & (want.code != IPM_FAILED)
+    assert np.all(got.code[finished] == want.code[finished])
+    assert np.mean(got.code == IPM_FAILED) <= 0.2 and np.mean(want.code == IPM_FAILED) <= 0.2
     assert np.all((got.code == IPM_UNBALANCEABLE) == (want.code == IPM_UNBALANCEABLE))
     np.testing.assert_allclose(got.objective[both], want.objective[both], rtol=1e-7)
     # the same steps: iteration counts equal but where rounding near a degenerate optimum

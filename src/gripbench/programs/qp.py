@@ -28,8 +28,9 @@ from typing import Any
 
 import numpy as np
 import qpsolvers
+import scipy.sparse as sp
 
-from ..errors import SolverNotFoundError
+from ..errors import InputError, SolverNotFoundError
 from ..grasp import Grasp
 from ..solution import Status
 from ..validation import as_option_dict
@@ -67,6 +68,28 @@ def default_solver_options(solver: str) -> dict[str, Any]:
     if solver == "proxqp":
         return {"eps_abs": 1e-10, "eps_rel": 0.0}
     return {}
+
+
+def _probe_options(solver: str, options: dict[str, Any], given: dict[str, Any]) -> None:
+    """Solve a one-variable QP with ``options``; a solver that rejects them is an InputError.
+
+    qpsolvers hands the options to the solver as keyword arguments or settings, and most
+    solvers raise on a key they do not know (OSQP ``ValueError``, DAQP, quadprog, ECOS, SCS
+    ``TypeError``, Clarabel ``AttributeError``): at compile, not as a failure of every
+    wrench. A solver that ignores unknown keys (PIQP, HiGHS) cannot be checked this way.
+    ``given`` are the caller's options (the message names them); the probe runs quietly.
+    """
+    dense = solver in qpsolvers.dense_solvers and solver not in qpsolvers.sparse_solvers
+    matrix = np.eye(1) if dense else sp.csc_matrix(np.eye(1))
+    problem = qpsolvers.Problem(P=matrix, q=np.zeros(1), G=matrix, h=np.full(1, 2.0),
+                                A=matrix, b=np.ones(1))
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            qpsolvers.solve_problem(problem, solver=solver, **{**options, "verbose": False})
+    except (TypeError, ValueError, AttributeError, KeyError) as exc:
+        raise InputError(f"{solver} rejected the solver_options {given!r}: "
+                         f"{type(exc).__name__}: {exc}") from exc
 
 
 def _status(solver: str, solution: qpsolvers.Solution) -> tuple[Status, str]:
@@ -169,6 +192,8 @@ class MinNormQP(NormQPBackend):
             _new_highs()
         options = as_option_dict(solver_options, "solver_options")
         self.options = {**default_solver_options(solver), **options}
+        if options:
+            _probe_options(solver, self.options, options)
         self._ladder: list[float] = []  # OSQP at a loose tolerance: tighter rungs on failure
         if solver == "osqp":
             self._ladder = osqp_ladder(self.options)

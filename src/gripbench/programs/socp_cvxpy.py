@@ -38,6 +38,27 @@ _STATUS = {
 }
 
 
+def _probe_options(solver: str, options: dict, given: dict) -> None:
+    """Solve a one-cone problem with ``options``; a solver that rejects them is an InputError.
+
+    cvxpy hands the options to the conic solver, which raises on a key it does not know
+    (Clarabel, ECOS, SCS ``TypeError``): at compile, not as a failure of every wrench. A
+    solver that ignores unknown keys, or fails on the probe itself, is not judged.
+    ``given`` are the caller's options (the message names them); the probe runs quietly.
+    """
+    x = cp.Variable(2)
+    probe = cp.Problem(cp.Minimize(x[0]), [cp.SOC(x[0], x[1:]), x[1] == 1.0])
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            probe.solve(solver=solver, **{**options, "verbose": False})
+    except cp.error.SolverError:
+        return  # the solver failed on the probe itself: that says nothing of the options
+    except (TypeError, ValueError, AttributeError, KeyError) as exc:
+        raise InputError(f"{solver} rejected the solver_options {given!r}: "
+                         f"{type(exc).__name__}: {exc}") from exc
+
+
 def default_solver_options(solver: str) -> dict:
     """Return settings gripbench uses for a cvxpy ``solver`` unless overridden.
 
@@ -127,6 +148,8 @@ class CvxpySOCP(CompiledProblem):
             raise InputError("solver_options may not set solver: choose the conic solver "
                              "with compile(..., solver=...)")
         self.solver_options = {**default_solver_options(name), **options}
+        if options:
+            _probe_options(name, self.solver_options, options)
         goal = exact_objective(self.model, self.objective, self.spin_scale)
         n = self.model.n_vars
         xw = cp.Variable(goal.n_vars, name="x")

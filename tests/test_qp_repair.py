@@ -181,3 +181,77 @@ def test_repair_must_be_a_bool(backend):
     options = {} if backend == "osqp" else {"solver": "osqp"}
     with pytest.raises(InputError, match="repair must be True or False"):
         gb.compile(flask.grasp, "qp", backend, repair="yes", **options)
+
+
+@pytest.mark.parametrize("model", ["linear", "elliptical"])
+def test_a_tiny_spin_coefficient_is_repaired_exactly(model):
+    # mu_s = 1e-4 makes the spin column of A_cone / d 1e4 times the others: a facet's excess
+    # is measured in force units (rows of unit norm), not in the scaled variables, where
+    # round-off looked like a violation and every repair gave up (a hostile tester's case).
+    flask = gb.scenarios.whirling_flask(model, mu=0.2, mu_s=1e-4)
+    _, wrenches = flask.trajectory(n_points=12)
+    loose = {**accuracy_settings(), "eps_abs": 0.1, "eps_rel": 0.1}
+    sols = gb.compile(flask.grasp, "qp", "osqp", J=16, K=4, settings=loose).solve_many(wrenches)
+    ref = gb.compile(flask.grasp, "qp", "qpsolvers", J=16, K=4,
+                     solver="clarabel").solve_many(wrenches)
+    assert sum(s.extras["repaired"] for s in sols) >= len(sols) // 2
+    for a, b in zip(ref, sols):
+        assert b.found and not b.extras["resolves"]
+        assert b.objective == pytest.approx(a.objective, rel=1e-8)
+
+
+def test_an_nnls_answer_short_of_its_optimum_is_not_taken(flask_qp, monkeypatch):
+    # scipy's nnls can stop short of the optimum without saying so (a hostile tester's
+    # case, 16 contacts): the least-distance answer must carry a duality gap at round-off,
+    # else bounded least squares tries again; a short answer is never returned.
+    _, wrenches, _, kept = flask_qp
+    best, w = _optimum(kept, wrenches[3])
+    real = qp_repair.nnls
+
+    def short(E, f):
+        x, _ = real(E, f)
+        return 0.5 * x, 0.0  # feasible for NNLS (>= 0), but not its optimum
+
+    monkeypatch.setattr(qp_repair, "nnls", short)
+    calls = []
+    bounded = qp_repair.lsq_linear
+
+    def counted(*args, **kwargs):
+        calls.append(1)
+        return bounded(*args, **kwargs)
+
+    monkeypatch.setattr(qp_repair, "lsq_linear", counted)
+    out = ActiveSetRepair(kept.qp).solve(w, best, None)
+    assert calls  # the short answer was refused
+    assert out is not None and np.abs(out[0] - best).max() < 1e-6 * np.abs(best).max()
+
+
+def test_an_infeasible_that_highs_does_not_confirm_is_a_solver_failure():
+    # Two elliptical soft fingers of mu 7 to 10 (a hostile tester's draw): OSQP calls every
+    # wrench primal infeasible, HiGHS finds the linearized cones' constraints feasible and
+    # Clarabel solves some: not 'unbalanceable', a solver failure that says why.
+    rng = np.random.default_rng((1, 24))
+    m, model = int(rng.choice([2, 3, 4, 6, 10, 20])), str(rng.choice(
+        ["linear", "elliptical", "hard", "mixed"]))
+    mu = tuple(float(x) for x in sorted(rng.choice(
+        [[1e-3, 1e-2], [0.01, 0.1], [0.2, 0.8], [1, 10], [10, 1000]])))
+    mu_s = tuple(float(x) for x in sorted(rng.choice(
+        [[1e-5, 1e-4], [0.01, 0.1], [1, 10], [100, 1000]])))
+    radius = float(rng.choice([1e-3, 1, 100, 1e4]))
+    J, K = int(rng.choice([3, 4, 8, 16])), int(rng.choice([1, 2, 4, 8]))
+    rng.choice([1e-3, 1e-2, 0.1])
+    grasp = gb.scenarios.random_grasp(m, rng, model, mu_range=mu, mu_s_range=mu_s,
+                                      radius=radius, max_tries=200)
+    wrenches, _ = gb.scenarios.random_wrenches(30, rng, radius=radius)
+    assert (m, model, J, K) == (2, "elliptical", 4, 8)
+    kept = gb.compile(grasp, "qp", "osqp", J=J, K=K)
+    sols = kept.solve_many(wrenches[:5])
+    ref = gb.compile(grasp, "qp", "qpsolvers", J=J, K=K, solver="clarabel").solve_many(
+        wrenches[:5])
+    assert any(r.found for r in ref)
+    assert any(s.backend_status == "primal infeasible" for s in sols)
+    for w, s in zip(wrenches[:5], sols):
+        assert s.status is not gb.Status.UNBALANCEABLE
+        if s.backend_status == "primal infeasible":
+            assert not kept.qp.infeasible(kept._unit_free(w)[0])
+            assert s.status is gb.Status.SOLVER_FAILED and "HiGHS does not confirm" in s.message

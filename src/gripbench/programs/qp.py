@@ -36,7 +36,13 @@ from ..solution import Status
 from ..validation import as_option_dict
 from ..verify import Tolerances
 from .base import RawResult
-from .qp_model import NormQPBackend, centroid_shift, osqp_ladder, unreachable_result
+from .qp_model import (
+    UNCONFIRMED,
+    NormQPBackend,
+    centroid_shift,
+    osqp_ladder,
+    unreachable_result,
+)
 from .socp_clarabel import map_clarabel_status
 
 __all__ = ["MinNormQP", "centroid_shift", "default_solver_options"]
@@ -280,6 +286,9 @@ class MinNormQP(NormQPBackend):
                 status = Status.UNBALANCEABLE
                 message += ("; no forces in the linearized cones balance the wrench (HiGHS "
                             "finds the QP's constraints infeasible)")
+            elif status is Status.UNBALANCEABLE and not self.qp.infeasible(w_ext):
+                status = Status.SOLVER_FAILED
+                message += UNCONFIRMED
             return RawResult(status, text, iterations=iters, extras=extras, message=message)
         x = np.asarray(result.x if repaired is None else repaired[0], dtype=float)
         extras["backend_objective"] = 0.5 * float(x @ (self.qp.P @ x))

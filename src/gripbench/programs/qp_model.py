@@ -212,6 +212,11 @@ class LinearizedQP:
         return f.reshape(self.m, 4)
 
 
+UNCONFIRMED = ("; HiGHS does not confirm it (the QP's constraints are not infeasible to it: "
+               "forces in the linearized cones may balance the wrench), so the solver failed")
+"""Said of a QP solver's "infeasible" that :meth:`LinearizedQP.infeasible` does not confirm."""
+
+
 def eps_ladder(eps: float, factor: float = 0.1, floor: float = TIGHT_EPS) -> list[float]:
     """Return the tolerances tried after ``eps`` when an answer fails verification.
 

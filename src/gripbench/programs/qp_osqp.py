@@ -53,7 +53,13 @@ from ..solution import Status
 from ..validation import as_option_dict
 from ..verify import Tolerances
 from .base import RawResult
-from .qp_model import TIGHT_EPS, NormQPBackend, osqp_ladder, unreachable_result
+from .qp_model import (
+    TIGHT_EPS,
+    UNCONFIRMED,
+    NormQPBackend,
+    osqp_ladder,
+    unreachable_result,
+)
 
 __all__ = ["KeptOSQP", "accuracy_settings", "cold_settings", "default_settings",
            "extrapolated_start", "tight_settings"]
@@ -303,10 +309,11 @@ class KeptOSQP(NormQPBackend):
         }
         if status is not Status.OPTIMAL or result.x is None:
             self._answers.clear()  # the next wrench starts from OSQP's own iterate
-            return RawResult(
-                status, text, iterations=iters, extras=extras,
-                message=f"OSQP stopped with status {text!r}",
-            )
+            message = f"OSQP stopped with status {text!r}"
+            if status is Status.UNBALANCEABLE and not self.qp.infeasible(w_ext):
+                status = Status.SOLVER_FAILED
+                message += UNCONFIRMED
+            return RawResult(status, text, iterations=iters, extras=extras, message=message)
         if repaired is None:
             g, y = np.array(result.x, dtype=float), np.array(result.y, dtype=float)
         else:

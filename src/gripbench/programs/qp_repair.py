@@ -37,7 +37,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.optimize import nnls
+from scipy.optimize import lsq_linear, nnls
 
 if TYPE_CHECKING:
     from .qp_model import LinearizedQP
@@ -50,7 +50,7 @@ NEAR = 1e-3
 ROUNDS = 4
 """Largest number of least-distance solves (each adds the facets the last one violated)."""
 
-MAX_ENTRIES = 2_000_000
+MAX_ENTRIES = 250_000
 """Largest working set, in entries of its dense rows (``|S| n``): beyond, the iterate is
 too far from converged for a repair, and the dense solve too large."""
 
@@ -58,7 +58,8 @@ _RANK = 1e-12
 """Singular values of the scaled equilibrium rows below this share of the largest are zero."""
 
 _ROUND_OFF = 1e-9
-"""A facet is violated when ``A_i x`` exceeds this share of ``max(1, max |x|)``."""
+"""A facet is violated when its excess in ``u`` (its row of ``A_cone / d`` of unit norm: in
+force units) exceeds this share of ``max(1, max |u|)``; also the range check's share."""
 
 _DETERMINED = 1e-10
 """A facet row whose part in the equality's null space is below this share of its norm has
@@ -66,6 +67,10 @@ its value fixed by the equality."""
 
 _TINY = 64 * np.finfo(float).eps
 """Round-off level of a right-hand side ``F_i u0``, relative to ``||F_i|| ||u0||``."""
+
+_GAP = 1e-9
+"""Largest duality gap ``mu^T (G v - h)``, and largest excess of ``h - G v``, of an accepted
+least-distance answer, relative to its size."""
 
 _HEALTHY = 1e6
 """Largest ``||F_S^T mu||`` relative to ``||u||`` the repair trusts."""
@@ -91,6 +96,8 @@ class ActiveSetRepair:
         self._E_pinv = (Vt[:rank].T / s[:rank]) @ U[:, :rank].T
         self._N = Vt[rank:].T  # (n, n - rank), orthonormal
         self._rows = sp.csr_matrix(qp.A_cone)  # row slices for the working set
+        in_u = self._rows @ sp.diags(1.0 / self._d)  # A_cone x = (A_cone / d) u
+        self._u_norms = np.sqrt(np.asarray(in_u.multiply(in_u).sum(axis=1)).ravel())
 
     def solve(
         self, w_ext: np.ndarray, x: np.ndarray, duals: np.ndarray | None
@@ -133,8 +140,9 @@ class ActiveSetRepair:
             if found is None:
                 return None
             u, mu = found
-            out = u / self._d
-            violated = qp.A_cone @ out > _ROUND_OFF * max(1.0, float(np.abs(out).max()))
+            out = u / self._d  # a facet's excess measured in u (the forces, spin over
+            excess = (qp.A_cone @ out) / self._u_norms  # spin_scale), as the verification
+            violated = excess > _ROUND_OFF * max(1.0, float(np.abs(u).max()))
             if not violated.any():
                 return out, self._multipliers(u, rows, mu)
             if (violated & inside).any():  # the least-distance solution misses its own rows
@@ -149,11 +157,12 @@ class ActiveSetRepair:
         if not rows.size:
             return u0, np.zeros(0)
         F = self._rows[rows].toarray() / self._d  # A_S x = F u
+        norms = np.linalg.norm(F, axis=1)
+        F /= norms[:, None]  # the same constraints, rows of unit norm (mu rescaled below)
         h = F @ u0  # F (u0 + N v) <= 0  <=>  -F N v >= h
         G = -(F @ self._N)
-        norms = np.linalg.norm(F, axis=1)
-        h[np.abs(h) <= _TINY * norms * np.linalg.norm(u0)] = 0.0
-        free = np.linalg.norm(G, axis=1) > _DETERMINED * norms  # else fixed by the equality
+        h[np.abs(h) <= _TINY * np.linalg.norm(u0)] = 0.0
+        free = np.linalg.norm(G, axis=1) > _DETERMINED  # else fixed by the equality
         if (h[~free] > _ROUND_OFF * max(1.0, float(np.abs(u0).max()))).any():
             return None  # a facet the equality alone violates
         mu = np.zeros(rows.size)
@@ -168,7 +177,7 @@ class ActiveSetRepair:
         pull = np.linalg.norm(F.T @ mu)
         if not np.isfinite(u).all() or pull > _HEALTHY * max(np.linalg.norm(u), _TINY):
             return None
-        return u, mu
+        return u, mu / norms
 
     def _multipliers(self, u: np.ndarray, rows: np.ndarray, mu: np.ndarray) -> np.ndarray:
         """Return OSQP's ``y`` of the QP ``1/2 x^T P x = ||u||^2`` from the LDP's ``mu``.
@@ -190,12 +199,26 @@ class ActiveSetRepair:
         Lawson and Hanson's LDP by NNLS: with ``E = [G^T; h^T]`` and ``f = (0, ..., 0, 1)``,
         the NNLS solution ``w`` and residual ``r = E w - f`` give ``v = -r[:-1] / r[-1] =
         G^T mu`` with ``mu = w / -r[-1] >= 0``; ``r[-1] = 0`` means no ``v`` is feasible.
+        The answer must carry its certificate: feasible and a duality gap ``mu^T (G v - h)``
+        at round-off (:data:`_GAP`). ``scipy.optimize.nnls`` can stop short of the NNLS
+        optimum without saying so; then the bounded-variable least squares of
+        ``scipy.optimize.lsq_linear`` tries once more, and None if that fails too.
         """
         E = np.vstack([G.T, h[None, :]])
         f = np.zeros(E.shape[0])
         f[-1] = 1.0
-        w, _ = nnls(E, f)
-        r = E @ w - f
-        if not -r[-1] > 1e-12:
-            return None
-        return -r[:-1] / r[-1], w / -r[-1]
+        for attempt in range(2):
+            if attempt == 0:
+                w, _ = nnls(E, f)
+            else:
+                w = lsq_linear(E, f, bounds=(0.0, np.inf), method="bvls", tol=1e-14).x
+            r = E @ w - f
+            if not -r[-1] > 1e-12:
+                return None  # G^T w = 0 and h^T w = 1 with w >= 0: no v is feasible
+            v, mu = -r[:-1] / r[-1], w / -r[-1]
+            excess = h - G @ v  # <= 0 when feasible
+            size = max(float(v @ v), float(np.abs(mu) @ np.abs(h)), _TINY)
+            if excess.max(initial=0.0) <= _GAP * max(1.0, float(np.abs(v).max())) \
+                    and abs(float(mu @ excess)) <= _GAP * size:
+                return v, mu
+        return None

@@ -28,7 +28,9 @@ determines) is left out of the least-distance problem, after a check that the fi
 meets the facet; right-hand sides at round-off level are zero. The repair also gives up
 when the multipliers it finds dwarf the forces (rows nearly in the equality's span, where
 the least-distance problem is ill-conditioned), when the working set is larger than
-:data:`MAX_ENTRIES` allows, and when NNLS fails.
+:data:`MAX_ENTRIES` allows, and when neither NNLS nor bounded least squares gives an answer
+with its certificate (feasible, a duality gap at round-off: ``scipy.optimize.nnls`` can stop
+short of its optimum without saying so).
 """
 
 from __future__ import annotations

@@ -255,3 +255,30 @@ def test_an_infeasible_that_highs_does_not_confirm_is_a_solver_failure():
         if s.backend_status == "primal infeasible":
             assert not kept.qp.infeasible(kept._unit_free(w)[0])
             assert s.status is gb.Status.SOLVER_FAILED and "HiGHS does not confirm" in s.message
+
+
+@pytest.mark.parametrize("backend", ["osqp", "qpsolvers"])
+def test_a_run_stopped_at_its_iteration_limit_is_repaired(backend):
+    # OSQP stopped at max_iter names the active set well enough from its last iterate: at
+    # a loose tolerance that iterate is repaired to the exact optimum, not a failure; without
+    # the repair those wrenches fail.
+    flask = gb.scenarios.whirling_flask("elliptical")
+    _, wrenches = flask.trajectory(n_points=10)
+    short = {**accuracy_settings(), "max_iter": 60}
+    ref = gb.compile(flask.grasp, "qp", "qpsolvers", J=16, K=4,
+                     solver="clarabel").solve_many(wrenches)
+    runs = {}
+    for repair in (True, False):
+        options = {"settings": short} if backend == "osqp" else {"solver": "osqp",
+                                                                 "solver_options": short}
+        runs[repair] = gb.compile(flask.grasp, "qp", backend, J=16, K=4, repair=repair,
+                                  **options).solve_many(wrenches)
+    stopped = [s.backend_status == "maximum iterations reached" for s in runs[False]]
+    assert any(stopped)
+    assert not any(s.found for s, cut in zip(runs[False], stopped) if cut)
+    rescued = [s for s, cut in zip(runs[True], stopped) if cut and s.extras["repaired"]]
+    assert rescued
+    for s, r in zip(runs[True], ref):
+        if s.extras["repaired"]:
+            assert s.found and s.status is gb.Status.OPTIMAL
+            assert s.objective == pytest.approx(r.objective, rel=1e-7)

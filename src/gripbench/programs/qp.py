@@ -38,6 +38,7 @@ from ..verify import Tolerances
 from .base import RawResult
 from .qp_model import (
     UNCONFIRMED,
+    UNFINISHED,
     NormQPBackend,
     centroid_shift,
     osqp_ladder,
@@ -271,10 +272,18 @@ class MinNormQP(NormQPBackend):
                     iters = (iters or 0) + (_iterations(self.qp_solver, result) or 0)
                     if self._accepted(result, w_ext, first=False):
                         break
+            info = (result.extras or {}).get("info")
+            if repaired is None and self._ladder and str(getattr(info, "status", "")) in \
+                    UNFINISHED and result.x is not None:  # the iterate may name the active set
+                start = time.perf_counter()
+                repaired = self._repaired(w_ext, result.x, result.z)
+                times = _add(times, [0.0, time.perf_counter() - start])
         except Exception as exc:  # never let a backend exception escape solve()
             return RawResult(Status.SOLVER_FAILED, "exception",
                              message=f"{self.qp_solver} raised {type(exc).__name__}: {exc}")
         status, text = _status(self.qp_solver, result)
+        if repaired is not None:
+            status = Status.OPTIMAL
         extras: dict[str, Any] = {"backend_solve_time": times[1], "backend_setup_time": times[0]}
         if self._ladder:
             extras["resolves"] = resolves

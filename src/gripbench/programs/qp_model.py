@@ -212,6 +212,10 @@ class LinearizedQP:
         return f.reshape(self.m, 4)
 
 
+UNFINISHED = ("maximum iterations reached", "solved inaccurate", "run time limit reached")
+"""OSQP's words for a run that stopped short: at a loose tolerance its last iterate is
+repaired (:class:`~gripbench.programs.qp_repair.ActiveSetRepair`) before it counts as failed."""
+
 UNCONFIRMED = ("; HiGHS does not confirm it (the QP's constraints are not infeasible to it: "
                "forces in the linearized cones may balance the wrench), so the solver failed")
 """Said of a QP solver's "infeasible" that :meth:`LinearizedQP.infeasible` does not confirm."""

@@ -56,6 +56,7 @@ from .base import RawResult
 from .qp_model import (
     TIGHT_EPS,
     UNCONFIRMED,
+    UNFINISHED,
     NormQPBackend,
     osqp_ladder,
     unreachable_result,
@@ -293,12 +294,16 @@ class KeptOSQP(NormQPBackend):
                 if repaired is None:
                     result, more = self._resolve(w_ext)
                     resolves, iters = len(more), iters + sum(more)
+            if repaired is None and self._ladder and str(result.info.status) in UNFINISHED \
+                    and result.x is not None:  # its iterate may still name the active set
+                repaired = self._repaired(w_ext, result.x, result.y[r:])
             elapsed = time.perf_counter() - start
         except Exception as exc:  # never let a backend exception escape solve()
             return RawResult(Status.SOLVER_FAILED, "exception", message=f"OSQP: {exc}")
         info = result.info
         text = str(info.status)
-        status = _STATUS.get(text, Status.SOLVER_FAILED)
+        status = Status.OPTIMAL if repaired is not None else \
+            _STATUS.get(text, Status.SOLVER_FAILED)
         extras = {
             "backend_solve_time": elapsed,
             "osqp_run_time": float(info.run_time),

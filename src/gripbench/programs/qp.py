@@ -37,7 +37,6 @@ from ..validation import as_option_dict
 from ..verify import Tolerances
 from .base import RawResult
 from .qp_model import (
-    UNCONFIRMED,
     UNFINISHED,
     NormQPBackend,
     centroid_shift,
@@ -260,24 +259,20 @@ class MinNormQP(NormQPBackend):
             result = self._call(w_ext, self.options)
             times = _times(result)
             iters = _iterations(self.qp_solver, result)
-            if self._ladder and _status(self.qp_solver, result)[0] is Status.OPTIMAL and \
-                    not self._accepted(result, w_ext, first=True):
-                start = time.perf_counter()
+            solved = _status(self.qp_solver, result)[0] is Status.OPTIMAL
+            stopped = str(getattr((result.extras or {}).get("info"), "status", "")) in UNFINISHED
+            if self._ladder and (stopped or (solved and not self._accepted(result, w_ext,
+                                                                           first=True))):
+                start = time.perf_counter()  # a stopped run's iterate may name the active set
                 repaired = self._repaired(w_ext, result.x, result.z)
                 times = _add(times, [0.0, time.perf_counter() - start])  # as the kept model's
-                for eps in self._ladder if repaired is None else ():  # set up again, tighter
+                for eps in self._ladder if repaired is None and solved else ():  # set up again
                     result = self._call(w_ext, {**self.options, "eps_abs": eps, "eps_rel": eps})
                     resolves += 1
                     times = _add(times, _times(result))
                     iters = (iters or 0) + (_iterations(self.qp_solver, result) or 0)
                     if self._accepted(result, w_ext, first=False):
                         break
-            info = (result.extras or {}).get("info")
-            if repaired is None and self._ladder and str(getattr(info, "status", "")) in \
-                    UNFINISHED and result.x is not None:  # the iterate may name the active set
-                start = time.perf_counter()
-                repaired = self._repaired(w_ext, result.x, result.z)
-                times = _add(times, [0.0, time.perf_counter() - start])
         except Exception as exc:  # never let a backend exception escape solve()
             return RawResult(Status.SOLVER_FAILED, "exception",
                              message=f"{self.qp_solver} raised {type(exc).__name__}: {exc}")
@@ -289,15 +284,8 @@ class MinNormQP(NormQPBackend):
             extras["resolves"] = resolves
             extras["repaired"] = repaired is not None
         if status is not Status.OPTIMAL or result.x is None:
-            message = f"{self.qp_solver} stopped with status {text!r}"
-            if status is Status.SOLVER_FAILED and text == "not found" \
-                    and self.qp.infeasible(w_ext):  # the solver did not say why: ask HiGHS
-                status = Status.UNBALANCEABLE
-                message += ("; no forces in the linearized cones balance the wrench (HiGHS "
-                            "finds the QP's constraints infeasible)")
-            elif status is Status.UNBALANCEABLE and not self.qp.infeasible(w_ext):
-                status = Status.SOLVER_FAILED
-                message += UNCONFIRMED
+            status, message = self._decided(w_ext, status, text,
+                                            f"{self.qp_solver} stopped with status {text!r}")
             return RawResult(status, text, iterations=iters, extras=extras, message=message)
         x = np.asarray(result.x if repaired is None else repaired[0], dtype=float)
         extras["backend_objective"] = 0.5 * float(x @ (self.qp.P @ x))

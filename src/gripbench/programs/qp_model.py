@@ -216,9 +216,13 @@ UNFINISHED = ("maximum iterations reached", "solved inaccurate", "run time limit
 """OSQP's words for a run that stopped short: at a loose tolerance its last iterate is
 repaired (:class:`~gripbench.programs.qp_repair.ActiveSetRepair`) before it counts as failed."""
 
-UNCONFIRMED = ("; HiGHS does not confirm it (the QP's constraints are not infeasible to it: "
-               "forces in the linearized cones may balance the wrench), so the solver failed")
+_UNCONFIRMED = ("; HiGHS does not confirm it (the QP's constraints are not infeasible to it: "
+                "forces in the linearized cones may balance the wrench), so the solver failed")
 """Said of a QP solver's "infeasible" that :meth:`LinearizedQP.infeasible` does not confirm."""
+
+_CONFIRMED = ("; no forces in the linearized cones balance the wrench (HiGHS finds the QP's "
+              "constraints infeasible)")
+"""Said of a solver's silent failure that :meth:`LinearizedQP.infeasible` explains."""
 
 
 def eps_ladder(eps: float, factor: float = 0.1, floor: float = TIGHT_EPS) -> list[float]:
@@ -352,6 +356,22 @@ class NormQPBackend(CompiledProblem):
         if out is None or not self._passes(w_ext, self.qp.forces(out[0])):
             return None
         return out
+
+    def _decided(
+        self, w_ext: np.ndarray, status: Status, text: str, message: str
+    ) -> tuple[Status, str]:
+        """Return a failed answer's status and message, HiGHS deciding what the solver could not.
+
+        A solver that found nothing without saying why (``text`` "not found") is
+        ``unbalanceable`` when :meth:`LinearizedQP.infeasible` confirms it; a solver's own
+        ``unbalanceable`` stands only then (OSQP calls some balanceable wrenches of extreme
+        friction coefficients primal infeasible), else it is a solver failure.
+        """
+        if status is Status.SOLVER_FAILED and text == "not found" and self.qp.infeasible(w_ext):
+            return Status.UNBALANCEABLE, message + _CONFIRMED
+        if status is Status.UNBALANCEABLE and not self.qp.infeasible(w_ext):
+            return Status.SOLVER_FAILED, message + _UNCONFIRMED
+        return status, message
 
     def _passes(self, w_ext: np.ndarray, forces: np.ndarray) -> bool:
         """Tell whether forces (m, 4) for the normalized ``w_ext`` pass the verification."""

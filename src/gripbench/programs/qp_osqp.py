@@ -55,7 +55,6 @@ from ..verify import Tolerances
 from .base import RawResult
 from .qp_model import (
     TIGHT_EPS,
-    UNCONFIRMED,
     UNFINISHED,
     NormQPBackend,
     osqp_ladder,
@@ -288,15 +287,14 @@ class KeptOSQP(NormQPBackend):
                 self._osqp.warm_start(x=guess[0], y=guess[1])
             result = self._run()
             iters = int(result.info.iter)
-            if self._ladder and str(result.info.status) == "solved" and \
-                    not self._accepted(result, w_ext, first=True):
+            solved = str(result.info.status) == "solved"
+            stopped = str(result.info.status) in UNFINISHED  # the iterate may name the active set
+            if self._ladder and result.x is not None and \
+                    (stopped or (solved and not self._accepted(result, w_ext, first=True))):
                 repaired = self._repaired(w_ext, result.x, result.y[r:])
-                if repaired is None:
+                if repaired is None and solved:
                     result, more = self._resolve(w_ext)
                     resolves, iters = len(more), iters + sum(more)
-            if repaired is None and self._ladder and str(result.info.status) in UNFINISHED \
-                    and result.x is not None:  # its iterate may still name the active set
-                repaired = self._repaired(w_ext, result.x, result.y[r:])
             elapsed = time.perf_counter() - start
         except Exception as exc:  # never let a backend exception escape solve()
             return RawResult(Status.SOLVER_FAILED, "exception", message=f"OSQP: {exc}")
@@ -314,10 +312,8 @@ class KeptOSQP(NormQPBackend):
         }
         if status is not Status.OPTIMAL or result.x is None:
             self._answers.clear()  # the next wrench starts from OSQP's own iterate
-            message = f"OSQP stopped with status {text!r}"
-            if status is Status.UNBALANCEABLE and not self.qp.infeasible(w_ext):
-                status = Status.SOLVER_FAILED
-                message += UNCONFIRMED
+            status, message = self._decided(w_ext, status, text,
+                                            f"OSQP stopped with status {text!r}")
             return RawResult(status, text, iterations=iters, extras=extras, message=message)
         if repaired is None:
             g, y = np.array(result.x, dtype=float), np.array(result.y, dtype=float)

@@ -141,12 +141,12 @@ class ActiveSetRepair:
             found = self._restricted(u0, rows)
             if found is None:
                 return None
-            u, mu = found
+            u, mu, pull = found
             out = u / self._d  # a facet's excess measured in u (the forces, spin over
             excess = (qp.A_cone @ out) / self._u_norms  # spin_scale), as the verification
             violated = excess > _ROUND_OFF * max(1.0, float(np.abs(u).max()))
             if not violated.any():
-                return out, self._multipliers(u, rows, mu)
+                return out, self._multipliers(u, rows, mu, pull)
             if (violated & inside).any():  # the least-distance solution misses its own rows
                 return None
             inside |= violated
@@ -154,10 +154,10 @@ class ActiveSetRepair:
 
     def _restricted(
         self, u0: np.ndarray, rows: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray] | None:
-        """Return ``(u, mu)`` of the QP restricted to the facet ``rows``, or None."""
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """Return ``(u, mu, F_S^T mu)`` of the QP restricted to the facet ``rows``, or None."""
         if not rows.size:
-            return u0, np.zeros(0)
+            return u0, np.zeros(0), np.zeros_like(u0)
         F = self._rows[rows].toarray() / self._d  # A_S x = F u
         norms = np.linalg.norm(F, axis=1)
         F /= norms[:, None]  # the same constraints, rows of unit norm (mu rescaled below)
@@ -176,19 +176,21 @@ class ActiveSetRepair:
                 return None
             v, mu[free] = solved[0] * scale, solved[1] * scale
         u = u0 + self._N @ v
-        pull = np.linalg.norm(F.T @ mu)
-        if not np.isfinite(u).all() or pull > _HEALTHY * max(np.linalg.norm(u), _TINY):
+        pull = F.T @ mu  # the same for the unit rows and mu as for A_S / d and mu / norms
+        if not np.isfinite(u).all() or \
+                np.linalg.norm(pull) > _HEALTHY * max(np.linalg.norm(u), _TINY):
             return None
-        return u, mu / norms
+        return u, mu / norms, pull
 
-    def _multipliers(self, u: np.ndarray, rows: np.ndarray, mu: np.ndarray) -> np.ndarray:
+    def _multipliers(
+        self, u: np.ndarray, rows: np.ndarray, mu: np.ndarray, pull: np.ndarray
+    ) -> np.ndarray:
         """Return OSQP's ``y`` of the QP ``1/2 x^T P x = ||u||^2`` from the LDP's ``mu``.
 
-        In ``u`` the stationarity is ``u + F_S^T mu + E^T lam = 0`` (of ``1/2 ||u||^2``),
-        so for ``||u||^2`` the multipliers are ``2 mu`` and ``2 lam``.
+        In ``u`` the stationarity is ``u + F_S^T mu + E^T lam = 0`` (of ``1/2 ||u||^2``;
+        ``pull = F_S^T mu``), so for ``||u||^2`` the multipliers are ``2 mu`` and ``2 lam``.
         """
-        F = self._rows[rows].toarray() / self._d if rows.size else np.zeros((0, u.size))
-        lam = self._E_pinv.T @ -(u + F.T @ mu)
+        lam = self._E_pinv.T @ -(u + pull)
         y = np.zeros(self.qp.n_equilibrium + self.qp.n_cone)
         y[: self.qp.n_equilibrium] = 2.0 * lam
         y[self.qp.n_equilibrium + rows] = 2.0 * mu
@@ -209,11 +211,10 @@ class ActiveSetRepair:
         E = np.vstack([G.T, h[None, :]])
         f = np.zeros(E.shape[0])
         f[-1] = 1.0
-        for attempt in range(2):
-            if attempt == 0:
-                w, _ = nnls(E, f)
-            else:
-                w = lsq_linear(E, f, bounds=(0.0, np.inf), method="bvls", tol=1e-14).x
+        for solve in (lambda: nnls(E, f)[0],
+                      lambda: lsq_linear(E, f, bounds=(0.0, np.inf), method="bvls",
+                                         tol=1e-14).x):
+            w = solve()
             r = E @ w - f
             if not -r[-1] > 1e-12:
                 return None  # G^T w = 0 and h^T w = 1 with w >= 0: no v is feasible

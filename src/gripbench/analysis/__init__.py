@@ -1,0 +1,4 @@
+"""Analyses of a grasp beyond one force distribution: force checks, friction needs, sensitivities.
+
+Nothing here is imported by ``import gripbench``; each module loads its solvers on first use.
+"""

@@ -29,6 +29,7 @@ __version__ = "0.1.0"
 __all__ = [
     "Contact",
     "ContactModel",
+    "ForceCheck",
     "Frictionless",
     "Grasp",
     "GripbenchError",
@@ -49,6 +50,7 @@ __all__ = [
     "Verification",
     "__version__",
     "backends",
+    "check_forces",
     "compile",
     "default_tangent",
     "force_closure",
@@ -64,3 +66,12 @@ __all__ = [
     "verify_forces",
     "wrench_rank",
 ]
+
+
+def __getattr__(name: str) -> object:
+    """Load ``check_forces`` and ``ForceCheck`` on first use (they import the SOCP path)."""
+    if name in ("check_forces", "ForceCheck"):
+        from .analysis import force_check
+
+        return getattr(force_check, name)
+    raise AttributeError(f"module 'gripbench' has no attribute {name!r}")

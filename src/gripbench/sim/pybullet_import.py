@@ -1,0 +1,180 @@
+"""Import a PyBullet grasp: the contact points of one body, their forces and the wrench.
+
+``getContactPoints(bodyA=object)`` gives, per point, the position on the object, the normal
+on the other body (pointing from it into the object: gripbench's inward normal), the normal
+force and two lateral friction forces along ``lateralFrictionDir1`` and ``...Dir2``, all on
+the object. ``o`` is ``lateralFrictionDir1``. Bullet reports no torsional moment, so every
+contact is a :class:`~gripbench.HardFinger` with the pair's combined lateral friction
+(Bullet's rule: the product of the two bodies' ``lateralFriction``, clamped to 10), or
+:class:`~gripbench.Frictionless` when that product is zero. See ``docs/simulators.md``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+import numpy as np
+
+from ..contact_models import ContactModel, Frictionless, HardFinger
+from ..errors import InputError
+from ..validation import as_finite_array
+from .requirements import require_simulator
+from .simgrasp import SimGrasp, WorldContact, build_sim_grasp
+
+__all__ = ["BULLET_MAX_FRICTION", "from_pybullet"]
+
+BULLET_MAX_FRICTION = 10.0
+"""Bullet clamps the combined friction coefficient to this value."""
+
+
+def _checked_body(pb: Any, body_id: Any, client: int) -> None:
+    if not pb.isConnected(physicsClientId=client):
+        raise InputError(f"PyBullet client {client} is not connected")
+    if isinstance(body_id, bool) or not isinstance(body_id, (int, np.integer)):
+        raise InputError(f"body_id must be a PyBullet body unique id (int), got {body_id!r}")
+    ids = [pb.getBodyUniqueId(i, physicsClientId=client)
+           for i in range(pb.getNumBodies(physicsClientId=client))]
+    if int(body_id) not in ids:
+        raise InputError(f"PyBullet client {client} has no body {body_id}; bodies: {ids}")
+    if pb.getNumJoints(int(body_id), physicsClientId=client) > 0:
+        raise InputError(f"body {body_id} has joints: import a single rigid body (its joint "
+                         "forces would be part of its equilibrium)")
+
+
+def _friction(pb: Any, body: int, link: int, client: int) -> tuple[float, float]:
+    info = pb.getDynamicsInfo(body, link, physicsClientId=client)
+    return float(info[1]), float(info[7])  # lateral, spinning
+
+
+def _model(mu: float) -> ContactModel:
+    mu = min(mu, BULLET_MAX_FRICTION)
+    return HardFinger(mu) if mu > 0 else Frictionless()
+
+
+def _as_pair(value: Any, name: str) -> tuple[np.ndarray, np.ndarray]:
+    if not isinstance(value, Sequence) or len(value) != 2:
+        raise InputError(f"{name} must be a pair (linear, angular) of 3-vectors")
+    return (as_finite_array(value[0], (3,), f"{name}[0]"),
+            as_finite_array(value[1], (3,), f"{name}[1]"))
+
+
+def _wrench(pb: Any, body: int, client: int, R: np.ndarray, velocity_before: Any,
+            dt: float | None, applied: Any, notes: list[str]) -> np.ndarray:
+    params = pb.getPhysicsEngineParameters(physicsClientId=client)
+    gravity = np.array([params["gravityAccelerationX"], params["gravityAccelerationY"],
+                        params["gravityAccelerationZ"]], dtype=float)
+    info = pb.getDynamicsInfo(body, -1, physicsClientId=client)
+    mass, inertia_local = float(info[0]), np.asarray(info[2], dtype=float)
+    if mass <= 0:
+        raise InputError(f"body {body} is static (mass 0): it needs no grasp")
+    inertia = R @ np.diag(inertia_local) @ R.T
+    v1, w1 = (np.asarray(x, dtype=float) for x in pb.getBaseVelocity(body,
+                                                                      physicsClientId=client))
+    force = mass * gravity
+    torque = np.zeros(3)
+    if applied is not None:
+        f_app, t_app = _as_pair(applied, "applied")
+        force, torque = force + f_app, torque + t_app
+    if velocity_before is None:
+        notes.append("no velocity_before given: the object's acceleration is taken as zero")
+        alpha, acc = np.zeros(3), np.zeros(3)
+    else:
+        v0, w0 = _as_pair(velocity_before, "velocity_before")
+        step = float(params["fixedTimeStep"]) if dt is None else float(dt)
+        if not step > 0:
+            raise InputError(f"dt must be positive, got {dt!r}")
+        acc, alpha = (v1 - v0) / step, (w1 - w0) / step
+        if int(params.get("numSubSteps", 0)) > 1:
+            notes.append("numSubSteps > 1: the contact forces are the last substep's, the "
+                         "acceleration the whole step's")
+    force = force - mass * acc
+    torque = torque - (inertia @ alpha + np.cross(w1, inertia @ w1))
+    return np.concatenate([force, torque])
+
+
+def from_pybullet(
+    body_id: int,
+    *,
+    client: int = 0,
+    exclude: Iterable[int] = (),
+    velocity_before: Any = None,
+    dt: float | None = None,
+    applied: Any = None,
+    cone_friction: bool | None = None,
+) -> SimGrasp:
+    """Import the contacts of ``body_id`` (the object) from PyBullet as a :class:`SimGrasp`.
+
+    Call it right after ``stepSimulation`` (the contact points are that step's).
+
+    Parameters
+    ----------
+    body_id : int
+        The grasped object: a single rigid body (no joints). Its frame is PyBullet's base
+        frame, which is the base's inertial frame (origin at the centre of mass).
+    client : int
+        The physics client id.
+    exclude : iterable of int
+        Body ids whose contacts with the object are not contacts of the grasp (a table):
+        their wrench is added to ``w_ext`` instead.
+    velocity_before : (linear, angular), optional
+        ``getBaseVelocity`` of the object before the step; the acceleration is then the
+        velocity change over ``dt`` (default: the engine's ``fixedTimeStep``). Without it the
+        object is taken as not accelerating (fine for a settled hold).
+    applied : (force, torque), optional
+        Forces you applied to the object in this step (``applyExternalForce`` at the centre
+        of mass, ``applyExternalTorque``), world axes: PyBullet does not report them.
+    cone_friction : bool, optional
+        Whether ``enableConeFriction`` is on (PyBullet does not report it); only for the
+        notes.
+
+    Returns
+    -------
+    SimGrasp
+
+    Raises
+    ------
+    InputError
+        Not connected, unknown body, a body with joints, no contacts;
+        :class:`SimulatorNotInstalledError` without pybullet.
+    """
+    pb = require_simulator("pybullet", "pybullet")
+    _checked_body(pb, body_id, client)
+    body = int(body_id)
+    skip = {int(b) for b in exclude}
+    notes = ["PyBullet reports no torsional moment: contacts are hard fingers, spinning "
+             "friction is not represented"]
+    if cone_friction is None:
+        notes.append("enableConeFriction unknown (PyBullet does not report it); with it off, "
+                     "Bullet's square friction pyramid can exceed the cone by sqrt(2)")
+    elif not cone_friction:
+        notes.append("enableConeFriction off: Bullet clamps each lateral direction apart, so "
+                     "forces may exceed the circular cone by up to sqrt(2)")
+    pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=client)
+    R = np.asarray(pb.getMatrixFromQuaternion(orn), dtype=float).reshape(3, 3)
+    com = np.asarray(pos, dtype=float)
+    w_world = _wrench(pb, body, client, R, velocity_before, dt, applied, notes)
+    mu_obj, spin_obj = _friction(pb, body, -1, client)
+    contacts: list[WorldContact] = []
+    for point in pb.getContactPoints(bodyA=body, physicsClientId=client):
+        a, b_id, link_b = int(point[1]), int(point[2]), int(point[4])
+        if a != body or b_id == body:
+            continue
+        p_on, normal = np.asarray(point[5], dtype=float), np.asarray(point[7], dtype=float)
+        d1, d2 = np.asarray(point[11], dtype=float), np.asarray(point[13], dtype=float)
+        handed = 1.0 if np.cross(normal, d1) @ d2 > 0 else -1.0
+        f = np.array([point[9], point[10], handed * point[12], 0.0], dtype=float)
+        if b_id in skip:
+            F = f[0] * normal + point[10] * d1 + point[12] * d2
+            w_world += np.concatenate([F, np.cross(p_on - com, F)])
+            if "excluded contacts' wrench added to w_ext" not in notes:
+                notes.append("excluded contacts' wrench added to w_ext")
+            continue
+        mu_b, spin_b = _friction(pb, b_id, link_b, client)
+        spin_note = ("spinning friction is on for some contacts: its moments are not "
+                     "reported, so the residual carries them")
+        if spin_obj > 0 and spin_b > 0 and spin_note not in notes:
+            notes.append(spin_note)
+        contacts.append(WorldContact(p_on, normal, d1, f, _model(mu_obj * mu_b),
+                                     f"{b_id}:{link_b}"))
+    return build_sim_grasp(contacts, R, com, w_world, notes, "pybullet", str(body))

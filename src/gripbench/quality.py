@@ -61,7 +61,7 @@ from .validation import as_finite_array, as_scalar, check_resolution
 
 __all__ = ["METRICS", "QHULL_MAX_POINTS", "Quality", "grasp_quality", "wrench_scaling"]
 
-METRICS = ("epsilon", "epsilon_linf", "volume")
+METRICS = ("epsilon", "epsilon_linf", "volume", "min_friction", "min_force")
 """Metric names :func:`grasp_quality` knows."""
 
 QHULL_MAX_POINTS = 600
@@ -225,7 +225,7 @@ def _from_bracket(bracket: Any, metric: str, J: int, K: int, L: float, exact: bo
 
 def grasp_quality(
     grasp: Grasp,
-    metric: Literal["epsilon", "epsilon_linf", "volume"] = "epsilon",
+    metric: Literal["epsilon", "epsilon_linf", "volume", "min_friction", "min_force"] = "epsilon",
     torque_scale: float | None = None,
     J: int = 10,
     K: int = 1,
@@ -233,6 +233,7 @@ def grasp_quality(
     tol: float = 1e-6,
     center: Any = None,
     max_boxes: int = 20000,
+    w_ext: Any = None,
 ) -> Quality:
     """Compute the Ferrari-Canny quality of a grasp, linearized at ``(J, K)`` or exact.
 
@@ -256,6 +257,10 @@ def grasp_quality(
         The point torques are taken about (default: the origin of the object frame).
     max_boxes : int
         Cap on the bracket's LPs; a bracket stopped there warns and stays valid.
+    w_ext : array_like (6,), optional
+        For ``metric="min_force"``: the wrench to resist. ``"min_friction"`` and
+        ``"min_force"`` are computed by :mod:`gripbench.analysis.min_friction` (exact or
+        linearized at ``(J, K)``; ``torque_scale`` is NaN, ``n_lps`` counts its tests).
 
     Returns
     -------
@@ -276,6 +281,12 @@ def grasp_quality(
         raise InputError(f"unknown quality metric {metric!r}; known: {METRICS}")
     J, K = check_resolution(J, K)
     tol = as_scalar(tol, "tol", lower=0.0)
+    if metric in ("min_friction", "min_force"):
+        from .analysis.min_friction import dataset_metric
+
+        r = dataset_metric(grasp, metric, w_ext=w_ext, exact=exact, J=J, K=K, tol=tol)
+        return Quality(r.value, r.lower, r.upper, metric, J, K, float("nan"), exact, r.method,
+                       r.tests)
     L = _default_torque_scale(grasp, center) if torque_scale is None else as_scalar(
         torque_scale, "torque_scale", lower=0.0
     )

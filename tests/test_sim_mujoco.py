@@ -30,7 +30,7 @@ def _example():
 
 def _pair_scene(obj: str = "", tip: str = "", pair: str = "", cone: str = "elliptic",
                 extra: str = "") -> str:
-    """A free ball touched by one fixed fingertip (no gravity), for the mapping tests."""
+    """Return a free ball touched by one fixed fingertip (no gravity): the mapping tests."""
     return f"""<mujoco><option gravity="0 0 0" cone="{cone}"/><worldbody>
       <body name="ball"><freejoint/>
         <geom name="ball" type="sphere" size="0.03" mass="0.1" {obj}/></body>
@@ -47,11 +47,11 @@ def _forward(xml: str):
 
 
 def _world_contact_wrench(model, data, body: int) -> np.ndarray:
-    """MuJoCo's own external wrench on ``body`` (contacts + xfrc_applied), [force; torque at COM]."""
+    """Return MuJoCo's contact wrench on ``body``, ``[force; torque about the COM]``."""
     mujoco.mj_rnePostConstraint(model, data)
     torque_force = np.array(data.cfrc_ext[body])  # about subtree_com (= the COM of a leaf body)
-    return np.concatenate([torque_force[3:], torque_force[:3]]) - np.array(
-        data.xfrc_applied[body])[[0, 1, 2, 3, 4, 5]]
+    # cfrc_ext holds the contacts' wrench and xfrc_applied: take the latter away
+    return np.concatenate([torque_force[3:], torque_force[:3]]) - np.array(data.xfrc_applied[body])
 
 
 @pytest.fixture(scope="module")
@@ -106,14 +106,16 @@ def test_a_moving_pushed_spinning_object_balances_with_its_inertial_term():
     </worldbody></mujoco>"""
     model = mujoco.MjModel.from_xml_string(xml)
     data = mujoco.MjData(model)
-    for step in range(400):
-        data.xfrc_applied[1] = [3.0, 1.0, 0.0, 0.0, 0.0, 0.05]
+    data.qvel[3:6] = [0.5, -0.3, 2.0]  # spinning: a gyroscopic term too
+    push = np.array([8.0, 3.0, 0.0, 0.0, 0.0, 0.3])
+    for _ in range(400):
+        data.xfrc_applied[1] = push
         mujoco.mj_step(model, data)
     mujoco.mj_forward(model, data)
     sim = from_mujoco(model, data, "box")
     R = sim.rotation
-    gravity_and_push = np.concatenate([R.T @ (0.5 * model.opt.gravity + [8.0, 3.0, 0.0]),
-                                       R.T @ [0.0, 0.0, 0.3]])
+    gravity_and_push = np.concatenate([R.T @ (0.5 * model.opt.gravity + push[:3]),
+                                       R.T @ push[3:]])
     inertial = sim.w_ext - gravity_and_push
     assert np.linalg.norm(inertial[:3]) > 0.1 * np.linalg.norm(gravity_and_push[:3])
     check = sim.check()
@@ -146,11 +148,13 @@ def test_condim_and_friction_map_to_the_contact_model(obj, tip, pair, expected):
 
 @pytest.mark.parametrize("object_is_geom2", [False, True])
 def test_the_frame_is_inward_and_right_handed_whichever_geom_the_object_is(object_is_geom2):
-    tip_body = '<body name="finger" pos="0.039 0 0"><geom name="tip" type="sphere" size="0.01"/></body>'
+    tip_body = ('<body name="finger" pos="0.039 0 0"><geom name="tip" type="sphere" '
+                'size="0.01"/></body>')
     ball_body = ('<body name="ball"><freejoint/><geom name="ball" type="sphere" size="0.03" '
                  'mass="0.1" condim="4"/></body>')
     bodies = tip_body + ball_body if object_is_geom2 else ball_body + tip_body
-    xml = f'<mujoco><option gravity="0 0 0" cone="elliptic"/><worldbody>{bodies}</worldbody></mujoco>'
+    xml = (f'<mujoco><option gravity="0 0 0" cone="elliptic"/><worldbody>{bodies}'
+           '</worldbody></mujoco>')
     model, data = _forward(xml)
     con = data.contact[0]
     b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "ball")
@@ -175,7 +179,7 @@ def test_condim_6_is_refused_unless_approximate():
 
 def test_pyramidal_cones_are_refused_unless_approximate():
     xml = _pair_scene('condim="4"', "", cone="pyramidal")
-    with pytest.raises(gb.InputError, match="pyramidal.*elliptic"):
+    with pytest.raises(gb.InputError, match=r"pyramidal.*elliptic"):
         from_mujoco(*_forward(xml), "ball")
     sim = from_mujoco(*_forward(xml), "ball", approximate=True)
     assert any("pyramid" in note for note in sim.notes)
@@ -198,7 +202,7 @@ def test_a_pyramidal_hold_lies_inside_the_elliptic_cone():
 
 def test_a_body_that_does_not_exist_is_an_input_error_naming_the_bodies():
     model, data = _forward(_pair_scene())
-    with pytest.raises(gb.InputError, match="no body named 'cup'.*ball"):
+    with pytest.raises(gb.InputError, match=r"no body named 'cup'.*ball"):
         from_mujoco(model, data, "cup")
     with pytest.raises(gb.InputError, match="out of range"):
         from_mujoco(model, data, 17)
@@ -216,7 +220,8 @@ def test_a_body_without_contacts_is_an_input_error_that_says_so():
 
 def test_contacts_between_two_other_bodies_are_ignored():
     other = ('<body name="other" pos="0 0.2 0"><freejoint/><geom type="sphere" size="0.03"/>'
-             '</body><body name="wall" pos="0 0.235 0"><geom type="box" size="0.1 0.01 0.1"/></body>')
+             '</body><body name="wall" pos="0 0.235 0">'
+             '<geom type="box" size="0.1 0.01 0.1"/></body>')
     model, data = _forward(_pair_scene(extra=other))
     assert data.ncon == 2
     sim = from_mujoco(model, data, "ball")
@@ -248,7 +253,8 @@ def test_excluded_contacts_move_into_the_external_wrench():
 def test_merge_by_geom_keeps_one_contact_per_finger_and_the_total_force():
     xml = """<mujoco><option gravity="0 0 -9.81" cone="elliptic" timestep="0.001"/>
       <default><geom condim="4" friction="1 0.01"/></default><worldbody>
-      <body name="block" pos="0 0 0.1"><freejoint/><geom type="box" size="0.03 0.03 0.03" mass="0.2"/></body>
+      <body name="block" pos="0 0 0.1"><freejoint/>
+        <geom type="box" size="0.03 0.03 0.03" mass="0.2"/></body>
       <body name="left" pos="-0.04 0 0.1"><joint name="l" type="slide" axis="1 0 0" damping="5"/>
         <geom name="pad_l" type="box" size="0.01 0.02 0.02" mass="0.05"/></body>
       <body name="right" pos="0.04 0 0.1"><joint name="r" type="slide" axis="-1 0 0" damping="5"/>

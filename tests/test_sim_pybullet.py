@@ -146,4 +146,5 @@ def test_contacts_between_two_other_bodies_are_ignored_and_excluded_ones_join_w_
     assert {p.split(":")[0] for p in both.partners} == {str(upper)}
     assert both.check().force_residual_rel < 1e-3
     assert any("excluded" in note for note in both.notes)
-    assert from_pybullet(other, client=client).m >= 3
+    alone = from_pybullet(other, client=client)
+    assert {p.split(":")[0] for p in alone.partners} == {str(plane)}

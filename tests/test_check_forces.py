@@ -1,0 +1,145 @@
+"""gb.check_forces against hand-made cases with known answers."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import gripbench as gb
+
+
+@pytest.fixture(scope="module")
+def flask():
+    scenario = gb.scenarios.whirling_flask("elliptical")
+    w = scenario.external_wrench(0.4)
+    sol = gb.solve(scenario.grasp, w, "socp")
+    assert sol.found
+    return scenario.grasp, w, sol.forces
+
+
+def _internal(grasp: gb.Grasp) -> np.ndarray:
+    """Equal normal forces of the flask's three coplanar fingers: they balance alone."""
+    f = np.zeros((grasp.m, 4))
+    f[:, 0] = 1.0
+    assert np.allclose(grasp.wrench(f), 0.0, atol=1e-12)
+    return f
+
+
+def test_the_optimum_itself_is_ok_with_squeeze_one(flask):
+    grasp, w, forces = flask
+    check = gb.check_forces(grasp, forces, w)
+    assert isinstance(check, gb.ForceCheck)
+    assert check.ok and check.violating == () and check.reasons == ()
+    assert check.squeeze == pytest.approx(1.0, rel=1e-6)
+    assert check.force_residual_rel < 1e-8 and check.torque_residual_rel < 1e-8
+    assert check.residual.shape == (6,) and check.cone_violation.shape == (3,)
+
+
+def test_added_internal_force_is_the_squeeze_it_adds(flask):
+    grasp, w, forces = flask
+    k = 7.5
+    check = gb.check_forces(grasp, forces + k * _internal(grasp), w,
+                            objectives=("sum_normal", "max_normal", "norm2"))
+    least = float(forces[:, 0].sum())
+    assert check.ok
+    assert check.total_normal_force == pytest.approx(least + 3 * k)
+    assert check.squeeze == pytest.approx((least + 3 * k) / least, rel=1e-6)
+    assert check.max_normal_force == pytest.approx(float(forces[:, 0].max()) + k)
+    for name in ("max_normal", "norm2"):
+        assert check.given[name] >= check.optimal[name]
+        assert check.ratio[name] == pytest.approx(check.given[name] / check.optimal[name])
+    # an independent solver: the linearized LP's optimum is never below the exact one
+    lp = gb.solve(grasp, w, "primal_lp", J=64, K=8)
+    assert check.optimal["sum_normal"] <= lp.total_normal_force * (1 + 1e-9)
+    assert check.optimal["sum_normal"] >= lp.total_normal_force * (1 - 2e-3)
+    assert np.all(check.friction_margin > 0)
+
+
+def test_a_force_outside_its_cone_is_named_with_its_violation_and_margin():
+    mu = 0.5
+    grasp = gb.Grasp([
+        gb.Contact((0, 0, 0), (0, 0, 1), (1, 0, 0), model=gb.HardFinger(mu)),
+        gb.Contact((1, 0, 0), (0, 0, 1), (1, 0, 0), model=gb.HardFinger(mu)),
+        gb.Contact((0, 1, 0), (0, 0, 1), (1, 0, 0), model=gb.HardFinger(mu)),
+    ])
+    forces = np.array([[1.0, 0.3, 0.0, 0.0], [1.0, 0.8, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]])
+    w = -grasp.wrench(forces)  # balanced by construction
+    check = gb.check_forces(grasp, forces, w)
+    assert not check.ok and check.violating == (1,)
+    assert check.cone_violation[1] == pytest.approx(0.8 / mu - 1.0)
+    assert check.cone_violation[0] == 0.0 and check.cone_violation[2] == 0.0
+    np.testing.assert_allclose(check.friction_margin, [1 - 0.3 / mu, 1 - 0.8 / mu, 1.0])
+    assert any("cone" in r for r in check.reasons)
+    assert check.force_residual == pytest.approx(0.0, abs=1e-15)
+    text = str(check)
+    assert "NOT ok" in text and "<- outside its cone" in text
+    assert text.count("outside its cone") == 1
+
+
+def test_an_unbalanced_wrench_shows_in_the_residual(flask):
+    grasp, w, forces = flask
+    delta = np.array([0.0, 0.3, 0.0, 0.0, 0.0, 2.0])
+    check = gb.check_forces(grasp, forces, w + delta)
+    assert not check.ok and any("residual" in r for r in check.reasons)
+    np.testing.assert_allclose(check.residual, delta, atol=1e-8)
+    assert check.force_residual == pytest.approx(0.3, rel=1e-7)
+    assert check.torque_residual == pytest.approx(2.0, rel=1e-7)
+    assert check.violating == ()
+
+
+def test_zero_forces(flask):
+    grasp, w, _ = flask
+    zero = np.zeros((grasp.m, 4))
+    nothing = gb.check_forces(grasp, zero, np.zeros(6), objectives=("sum_normal", "norm2"))
+    assert nothing.ok and nothing.squeeze == 1.0 and nothing.optimal == {"sum_normal": 0.0,
+                                                                          "norm2": 0.0}
+    assert np.all(nothing.friction_margin == 1.0) and nothing.total_normal_force == 0.0
+    loaded = gb.check_forces(grasp, zero, w)
+    assert not loaded.ok
+    np.testing.assert_allclose(loaded.residual, w)
+    assert loaded.force_residual_rel == pytest.approx(1.0)
+    assert loaded.squeeze == 0.0 and loaded.optimal["sum_normal"] > 0
+
+
+def test_a_wrench_no_forces_can_balance_has_an_infinite_optimum():
+    grasp = gb.Grasp([
+        gb.Contact((-1, 0, 0), (1, 0, 0), model=gb.HardFinger(0.5)),
+        gb.Contact((1, 0, 0), (-1, 0, 0), model=gb.HardFinger(0.5)),
+    ])
+    w = np.array([0, 0, 0, 1.0, 0, 0])  # a torque about the line through two hard fingers
+    check = gb.check_forces(grasp, np.zeros((2, 4)), w)
+    assert math.isinf(check.optimal["sum_normal"]) and math.isnan(check.squeeze)
+    assert any("unbalanceable" in n for n in check.notes)
+
+
+@pytest.mark.parametrize(
+    ("forces", "w_ext", "match"),
+    [
+        (np.full((3, 4), np.nan), np.zeros(6), "finite"),
+        (np.zeros((3, 3)), np.zeros(6), "shape"),
+        (np.zeros((4, 4)), np.zeros(6), "shape"),
+        (np.zeros((3, 4)), np.zeros(5), "shape"),
+        (np.zeros((3, 4)), [0, 0, np.inf, 0, 0, 0], "finite"),
+        ("forces", np.zeros(6), "numeric"),
+    ],
+    ids=["nan-forces", "three-columns", "four-contacts", "five-wrench", "inf-wrench", "text"],
+)
+def test_bad_input_is_an_input_error(flask, forces, w_ext, match):
+    grasp = flask[0]
+    with pytest.raises(gb.InputError, match=match):
+        gb.check_forces(grasp, forces, w_ext)
+
+
+def test_bad_options_are_input_errors(flask):
+    grasp, w, forces = flask
+    with pytest.raises(gb.UnknownNameError, match="unknown objective"):
+        gb.check_forces(grasp, forces, w, objectives=("least_squeeze",))
+    with pytest.raises(gb.InputError, match="Tolerances"):
+        gb.check_forces(grasp, forces, w, tol=1e-6)
+    with pytest.raises(gb.InputError, match="Grasp"):
+        gb.check_forces([1, 2], forces, w)
+    loose = gb.check_forces(grasp, forces * (1 + 1e-3), w, tol=gb.Tolerances(residual=1e-2))
+    strict = gb.check_forces(grasp, forces * (1 + 1e-3), w)
+    assert loose.ok and not strict.ok

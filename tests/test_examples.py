@@ -65,3 +65,35 @@ def test_the_example_package_is_found_through_its_entry_point_once_installed(tmp
                          capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr[-3000:]
     assert "polar_lp/linprog (lp, rtol=1e-06) passes" in run.stdout
+
+
+def _run_example(name: str, *args: str) -> str:
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+        [str(ROOT / "src"), os.environ.get("PYTHONPATH", "")])}
+    proc = subprocess.run([sys.executable, str(EXAMPLES / name), *args], capture_output=True,
+                          text=True, timeout=600, env=env)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return proc.stdout
+
+
+def _squeezes(printed: str) -> list[float]:
+    return [float(line.split()[1]) for line in printed.splitlines()
+            if line.startswith("squeeze ")]
+
+
+def test_the_mujoco_example_holds_checks_and_prints_the_squeeze():
+    pytest.importorskip("mujoco")
+    printed = _run_example("mujoco_hold.py", "2", "8")
+    assert printed.count("ForceCheck  ok: balanced and inside every cone") == 2
+    low, high = _squeezes(printed)
+    assert 1 < low < high  # more grip, more squeeze over the least total normal force
+
+
+def test_the_pybullet_example_holds_and_its_pyramid_run_violates_the_cone():
+    pytest.importorskip("pybullet")
+    printed = _run_example("pybullet_hold.py", "3")
+    checks = printed.split("ForceCheck  ")[1:]
+    assert len(checks) == 2
+    assert checks[0].startswith("ok") and "outside its cone" not in checks[0]
+    assert checks[1].startswith("NOT ok") and checks[1].count("<- outside its cone") >= 1
+    assert "enableConeFriction off" in checks[1]

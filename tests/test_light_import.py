@@ -20,7 +20,7 @@ from gripbench.programs import (
 )
 from gripbench.programs.base import CompiledProblem
 
-HEAVY = ("cvxpy", "clarabel", "highspy", "osqp", "qpsolvers", "numba")
+HEAVY = ("cvxpy", "clarabel", "highspy", "osqp", "qpsolvers", "numba", "mujoco", "pybullet")
 
 _BLOCKER = textwrap.dedent(
     """
@@ -55,6 +55,20 @@ def test_import_and_build_a_grasp_with_the_solvers_blocked():
         assert "socp" in gb.formulations() and "cvxpy" in gb.backends("socp")
         assert gb.scenarios.get_scenario("random", m=[3], n_grasps=1, n_wrenches=2)
         assert gb.force_closure(grasp)
+        print(sorted(m for m in sys.modules if m.split(".")[0] in HEAVY))
+        """
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "[]"
+
+
+def test_the_simulator_layer_and_check_forces_load_with_solvers_and_simulators_blocked():
+    proc = _run(
+        """
+        import gripbench as gb
+        import gripbench.sim
+        assert callable(gb.check_forces) and gb.ForceCheck.__name__ == "ForceCheck"
+        assert callable(gripbench.sim.from_mujoco) and callable(gripbench.sim.from_pybullet)
         print(sorted(m for m in sys.modules if m.split(".")[0] in HEAVY))
         """
     )

@@ -150,8 +150,8 @@ def _optima(grasp: Grasp, w: np.ndarray, names: list[str], spin_scale: float,
 
     out = {}
     for name in names:
-        options = {"spin_scale": spin_scale} if name == "norm2" else {}
-        sol = solve(grasp, w, "socp", objective=name, **options)
+        options: dict[str, Any] = {"spin_scale": spin_scale} if name == "norm2" else {}
+        sol = solve(grasp, w, "socp", None, objective=name, **options)
         if sol.found:
             out[name] = float(sol.objective)
         elif sol.status is Status.UNBALANCEABLE:

@@ -137,16 +137,16 @@ class SimGrasp:
             world = [c.frame @ self.forces[i, :3] for c, i in zip(cs, idx)]
             fn = np.array([max(self.forces[i, 0], 0.0) for i in idx])
             weights = fn / fn.sum() if fn.sum() > 0 else np.full(len(idx), 1.0 / len(idx))
-            point = sum(w * c.position for w, c in zip(weights, cs))
-            normal = sum(w * c.normal for w, c in zip(weights, cs))
+            point = np.sum([w * c.position for w, c in zip(weights, cs)], axis=0)
+            normal = np.sum([w * c.normal for w, c in zip(weights, cs)], axis=0)
             normal = normal / np.linalg.norm(normal)
             tangent = cs[0].tangent - (cs[0].tangent @ normal) * normal
             if np.linalg.norm(tangent) < 1e-9:
                 tangent = np.cross(normal, cs[0].binormal)
             tangent = tangent / np.linalg.norm(tangent)
             total = np.sum(world, axis=0)
-            moment = sum(np.cross(c.position - point, F) + self.forces[i, 3] * c.normal
-                         for c, i, F in zip(cs, idx, world))
+            moment = np.sum([np.cross(c.position - point, F) + self.forces[i, 3] * c.normal
+                             for c, i, F in zip(cs, idx, world)], axis=0)
             spin = float(moment @ normal)
             lost = max(lost, float(np.linalg.norm(moment - spin * normal)))
             contact = Contact(point, normal, tangent, model=cs[0].model)

@@ -29,7 +29,10 @@ def build_scene(pb: Any, client: int, *, cone_friction: bool,
                                  numSolverIterations=200, physicsClientId=client)
     ball_shape = pb.createCollisionShape(pb.GEOM_SPHERE, radius=0.03, physicsClientId=client)
     ball = pb.createMultiBody(0.1, ball_shape, basePosition=[0, 0, 0.1], physicsClientId=client)
-    pb.changeDynamics(ball, -1, lateralFriction=1.0, physicsClientId=client)
+    # no velocity damping (Bullet's default is 0.04, which PyBullet does not report): the
+    # imported w_ext then holds every force on the ball, also while it moves
+    pb.changeDynamics(ball, -1, lateralFriction=1.0, linearDamping=0, angularDamping=0,
+                      physicsClientId=client)
     fingers = []
     for k in range(3):
         a = 2 * np.pi * k / 3

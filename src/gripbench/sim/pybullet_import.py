@@ -143,7 +143,9 @@ def from_pybullet(
     body = int(body_id)
     skip = {int(b) for b in exclude}
     notes = ["PyBullet reports no torsional moment: contacts are hard fingers, spinning "
-             "friction is not represented"]
+             "friction is not represented",
+             "PyBullet does not report velocity damping (linearDamping, angularDamping: 0.04 "
+             "by default), so on a moving object it shows in the residual"]
     if cone_friction is None:
         notes.append("enableConeFriction unknown (PyBullet does not report it); with it off, "
                      "Bullet's square friction pyramid can exceed the cone by sqrt(2)")

@@ -212,6 +212,13 @@ def test_a_body_that_does_not_exist_is_an_input_error_naming_the_bodies():
         from_mujoco("model", data, "ball")
 
 
+def test_a_weld_on_the_object_is_noted():
+    xml = _pair_scene().replace("</contact>", '</contact><equality><weld body1="ball"/>'
+                                              "</equality>")
+    sim = from_mujoco(*_forward(xml), "ball")
+    assert any("equality constraint" in note for note in sim.notes)
+
+
 def test_a_body_without_contacts_is_an_input_error_that_says_so():
     xml = _pair_scene().replace('pos="0.039 0 0"', 'pos="0.5 0 0"')
     with pytest.raises(gb.InputError, match="no active contacts"):
@@ -287,14 +294,17 @@ def test_import_gripbench_sim_loads_no_simulator_and_a_missing_one_names_the_ext
         sys.meta_path.insert(0, Block())
         import gripbench, gripbench.sim
         assert "mujoco" not in sys.modules and "pybullet" not in sys.modules
-        try:
-            gripbench.sim.from_mujoco(None, None, "ball")
-        except gripbench.sim.SimulatorNotInstalledError as exc:
-            print(exc)
+        for call in (lambda: gripbench.sim.from_mujoco(None, None, "ball"),
+                     lambda: gripbench.sim.from_pybullet(0)):
+            try:
+                call()
+            except gripbench.sim.SimulatorNotInstalledError as exc:
+                print(exc)
         """
     )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert 'pip install "gripbench[mujoco]"' in proc.stdout
+    assert 'pip install "gripbench[pybullet]"' in proc.stdout
     assert issubclass(SimulatorNotInstalledError, gb.InputError)

@@ -119,6 +119,10 @@ def test_unknown_bodies_bodies_without_contacts_and_jointed_bodies_are_input_err
         physicsClientId=client)
     with pytest.raises(gb.InputError, match="has joints"):
         from_pybullet(finger, client=client)
+    plane = pb.createMultiBody(0, pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=client),
+                               physicsClientId=client)
+    with pytest.raises(gb.InputError, match="static"):
+        from_pybullet(plane, client=client)
     with pytest.raises(gb.InputError, match="not connected"):
         from_pybullet(ball, client=client + 1000)
 

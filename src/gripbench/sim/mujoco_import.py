@@ -118,6 +118,22 @@ def _model_of(mj: Any, model: Any, con: Any, approximate: bool, notes: set[str])
     return SoftFinger(mu, mu_s, "elliptical")
 
 
+def _equalities_on(mj: Any, model: Any, data: Any, b: int) -> list[str]:
+    """Names of the active connect and weld constraints that attach body ``b``."""
+    kinds = {int(mj.mjtEq.mjEQ_CONNECT), int(mj.mjtEq.mjEQ_WELD)}
+    site = int(mj.mjtObj.mjOBJ_SITE)
+    found = []
+    for i in range(int(model.neq)):
+        if not data.eq_active[i] or int(model.eq_type[i]) not in kinds:
+            continue
+        ends = [int(model.eq_obj1id[i]), int(model.eq_obj2id[i])]
+        if int(model.eq_objtype[i]) == site:
+            ends = [int(model.site_bodyid[k]) if k >= 0 else 0 for k in ends]
+        if b in ends:
+            found.append(_name(mj, model, mj.mjtObj.mjOBJ_EQUALITY, i, "equality"))
+    return found
+
+
 def _world_wrench(mj: Any, model: Any, data: Any, b: int, notes: set[str]) -> np.ndarray:
     """Gravity, applied force and ``-(M a)`` on body ``b``: world axes, torque about the COM."""
     vel = np.zeros(6)
@@ -149,6 +165,9 @@ def _world_wrench(mj: Any, model: Any, data: Any, b: int, notes: set[str]) -> np
     if any(float(model.dof_damping[d]) != 0.0 or float(model.dof_armature[d]) != 0.0
            for d in dofs):
         notes.add("damping or armature on the object's free joint is not included in w_ext")
+    for e in _equalities_on(mj, model, data, b):
+        notes.add(f"equality constraint {e!r} acts on the object: its force is not in w_ext "
+                  "(the residual carries it)")
     if float(model.opt.density) != 0.0 or float(model.opt.viscosity) != 0.0:
         notes.add("fluid forces (opt.density, opt.viscosity) are not included in w_ext")
     return np.concatenate([force, torque])

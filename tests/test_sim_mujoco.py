@@ -166,6 +166,15 @@ def test_the_frame_is_inward_and_right_handed_whichever_geom_the_object_is(objec
     assert sim.forces[0, 0] > 0  # the overlap pushes the ball away from the tip
     # MuJoCo puts the point midway through the overlap (ball surface 0.03, tip 0.029)
     np.testing.assert_allclose(c.position, [0.0295, 0, 0], atol=1e-9)
+    # a push along the tangent plane and a twist about the normal: friction and spin respond
+    data.xfrc_applied[b] = [0.0, 0.3, -0.2, 0.004, 0.0, 0.0]
+    mujoco.mj_forward(model, data)
+    sim = from_mujoco(model, data, "ball")
+    assert abs(sim.forces[0, 3]) > 1e-4 and np.hypot(*sim.forces[0, 1:3]) > 0.1
+    G_f = sim.grasp.wrench(sim.forces)
+    mine = np.concatenate([sim.rotation @ G_f[:3], sim.rotation @ G_f[3:]])
+    theirs = _world_contact_wrench(model, data, b)
+    np.testing.assert_allclose(mine, theirs, atol=1e-12)
 
 
 def test_condim_6_is_refused_unless_approximate():

@@ -56,6 +56,9 @@ def _parser() -> argparse.ArgumentParser:
     rep.add_argument("--resume", action="store_true",
                      help="resume stored studies (the default; kept for old scripts)")
     rep.add_argument("--only", nargs="+", help="run only these studies")
+    rep.add_argument("--objects", type=int, default=None, metavar="N",
+                     help="catalogue objects of the real-objects study (default 20; more "
+                          "than the catalogue holds: all of it)")
     _add_progress(rep)
 
     cmp = sub.add_parser("compare", help="compare two runs (report folders or results tables)")
@@ -280,6 +283,10 @@ def _cmd_report(args: argparse.Namespace) -> int:
         return 0
     from .report import write_report
 
+    if args.objects is not None:
+        from .studies.real_objects import set_n_objects
+
+        set_n_objects(args.objects)
     write_report(args.out or "reports", quick=args.quick, fresh=args.fresh,
                  progress=False if args.no_progress else None, only=args.only)
     return 0

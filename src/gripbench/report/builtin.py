@@ -12,6 +12,8 @@ from typing import Any
 from .. import quality_study
 from ..solver_matrix_report import render_solver_matrix
 from ..speed_report import render_routes, render_speed
+from ..studies import real_objects
+from .real_objects_section import render_real_objects
 from .sections import (
     render_comparison,
     render_degenerate,
@@ -108,6 +110,8 @@ BUILTIN = [
     Study("routes", "fast backend routes", _routes, f"{_RUNS}:run_routes", render_routes, 72),
     Study("solver_matrix", "solver matrix", _solver_matrix, "gripbench.solver_matrix:run_study",
           render_solver_matrix, 75),
+    Study("real_objects", "real objects", real_objects.config,
+          "gripbench.studies.real_objects:run", render_real_objects, 80),
 ]
 """The default report's studies (registered on import)."""
 

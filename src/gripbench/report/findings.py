@@ -24,6 +24,7 @@ from ..speed_report import (
     like_ratios,
     route_summary,
 )
+from .real_objects_section import real_objects_findings
 from .sweep_sections import ERROR_METHOD
 
 __all__ = ["Finding", "anchor", "findings", "findings_markdown", "nesting_check"]
@@ -345,7 +346,8 @@ def _solver_matrix(t: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
 def findings(tables: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
     """List the findings that the stored studies support (a study not run gives none)."""
     return [*_speed(tables), *_exact_batch(tables), *_routes(tables), *_errors(tables),
-            *_degenerate(tables), *_quality(tables), *_smooth(tables), *_solver_matrix(tables)]
+            *_degenerate(tables), *_quality(tables), *_smooth(tables), *_solver_matrix(tables),
+            *[Finding(**f) for f in real_objects_findings(tables)]]
 
 
 def findings_markdown(found: list[Finding]) -> str:

@@ -1,4 +1,4 @@
-"""The built-in scenarios: ``flask``, ``random`` and ``file``."""
+"""The built-in scenarios: ``flask``, ``random``, ``file`` and ``objects``."""
 
 from __future__ import annotations
 
@@ -14,7 +14,8 @@ from .flask import whirling_flask
 from .random_grasps import random_geometry, random_wrenches
 from .registry import GIVEN, Case, register_scenario
 
-__all__ = ["file_scenario", "flask_scenario", "random_exact_scenario", "random_scenario"]
+__all__ = ["file_scenario", "flask_scenario", "objects_scenario", "random_exact_scenario",
+           "random_scenario"]
 
 
 def _flask_grasp(model: str, mu: float, mu_s: float):
@@ -117,3 +118,17 @@ def file_scenario(*, seed: int = 0, grasps: str | Path, wrenches: str | Path) ->
         Case(gid, W, {GIVEN: grasp}, {"m": grasp.m, "source": str(grasps)})
         for gid, grasp in load_grasps(grasps).items()
     ]
+
+
+@register_scenario("objects")
+def objects_scenario(**params: object) -> list[Case]:
+    """Grasps sampled on real meshes (the ``objects`` extra): :mod:`gripbench.objects.scenario`.
+
+    Parameters are those of :func:`gripbench.objects.scenario.objects_cases` (``objects``:
+    catalogue names or how many to spread over the catalogue, ``m``, ``n_grasps``,
+    ``n_wrenches``, ``models``, ``mu``, ``patch``, ``method``, ``closure``...). The mesh
+    packages are imported only when the scenario is built.
+    """
+    from ..objects.scenario import objects_cases
+
+    return objects_cases(**params)  # type: ignore[arg-type]

@@ -1,0 +1,34 @@
+"""Real objects: meshes from pybullet_data, their mass properties, and grasps sampled on them.
+
+Needs the ``objects`` extra (``pip install "gripbench[objects]"``: trimesh with its ray and
+proximity accelerators, and pybullet's wheel for its meshes). Importing this package
+imports none of it; the first call that needs a mesh does, and without the extra raises
+:class:`MissingExtraError` (an :class:`~gripbench.InputError`) naming the extra.
+
+>>> import gripbench.objects as go
+>>> obj = go.load("bunny")                                  # doctest: +SKIP
+>>> grasps = go.sample_grasps(obj, n_fingers=3, n=5)        # doctest: +SKIP
+>>> obj.gravity_wrench()                                    # doctest: +SKIP
+
+See ``docs/objects.md``.
+"""
+
+from __future__ import annotations
+
+from .catalog import catalog, load
+from .extra import INSTALL, MissingExtraError
+from .plotting import plot_grasp
+from .rigid import RigidObject
+from .sampling import SamplingError, default_model, sample_grasps
+
+__all__ = [
+    "INSTALL",
+    "MissingExtraError",
+    "RigidObject",
+    "SamplingError",
+    "catalog",
+    "default_model",
+    "load",
+    "plot_grasp",
+    "sample_grasps",
+]

@@ -1,0 +1,277 @@
+"""The catalogue of real meshes (pybullet_data) and loading a mesh as a :class:`RigidObject`.
+
+Catalogue. The wheel of pybullet ships ``pybullet_data``: 1000 procedurally made objects
+``random_urdfs/000`` .. ``999`` (named ``"random/000"`` .. ``"random/999"`` here) and a few
+named ones (:data:`NAMED`). Each catalogue object is read from its URDF with the standard
+library (:mod:`xml.etree`): the visual mesh's file and its ``scale`` (URDF lengths are
+metres, so the objects come in SI units). The URDF's inertial block is not used (in
+pybullet_data it is a placeholder): mass properties come from the mesh and a density.
+
+Checks. A mesh whose mass properties would be wrong is an :class:`~gripbench.InputError`
+saying which check failed: not watertight (boundary or non-manifold edges), inconsistent
+winding, zero volume, or several bodies that are not one rigid object. pybullet_data's
+random objects are convex decompositions (V-HACD pieces, each closed, touching one
+another): such a mesh is accepted as one body when its pieces form one connected group and
+do not overlap (then the mass properties of the pieces add up exactly); pieces apart from
+the rest, or overlapping ones (whose common volume would count twice), are refused.
+"""
+
+from __future__ import annotations
+
+import difflib
+import re
+import warnings
+import xml.etree.ElementTree as ET
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import GripbenchWarning, InputError, UnknownNameError
+from .extra import data_path, require
+from .rigid import RigidObject
+
+__all__ = ["MESH_SUFFIXES", "NAMED", "catalog", "load", "resolve", "urdf_mesh"]
+
+NAMED: dict[str, tuple[str, float | None]] = {
+    "bunny": ("bunny.obj", 0.1),
+    "duck": ("duck_vhacd.urdf", None),
+    "teddy": ("teddy_vhacd.urdf", None),
+    "soccerball": ("soccerball.urdf", None),
+    "cube": ("cube.urdf", None),
+    "jenga": ("jenga/jenga.urdf", None),
+    "domino": ("domino/domino.urdf", None),
+}
+"""Named catalogue objects: file in pybullet_data and, for a mesh without a URDF, its
+scale (the Stanford bunny ships as ``bunny.obj`` alone, about 2 units tall; the catalogue
+takes it at 0.1, a 0.2 m bunny). A URDF's own scale applies to the others."""
+
+MESH_SUFFIXES = (".obj", ".stl", ".ply", ".off", ".glb", ".gltf", ".dae")
+"""File types read as meshes (by trimesh); ``.urdf`` files are read for their mesh."""
+
+SIZE_RANGE = (1e-3, 5.0)
+"""Largest extents (m) outside of which a mesh is probably not in metres (a warning)."""
+
+OVERLAP = 0.02
+"""Depth (fraction of the object's size) beyond which two pieces overlap (an error)."""
+TOUCH = 0.01
+"""Gap (fraction of the object's size) up to which two pieces touch (one body)."""
+
+
+def catalog() -> list[str]:
+    """Return the names of the catalogue's objects (named ones, then ``random/NNN``).
+
+    Raises
+    ------
+    MissingExtraError
+        Without the ``objects`` extra.
+    """
+    root = data_path()
+    named = [n for n, (f, _) in NAMED.items() if (root / f).exists()]
+    folder = root / "random_urdfs"
+    randoms = sorted(p.name for p in folder.iterdir() if (p / f"{p.name}.urdf").exists()) \
+        if folder.is_dir() else []
+    return named + [f"random/{r}" for r in randoms]
+
+
+def _scale_of(text: str | None, where: str) -> np.ndarray:
+    if text is None:
+        return np.ones(3)
+    try:
+        values = np.array([float(v) for v in text.split()])
+    except ValueError as exc:
+        raise InputError(f"{where}: mesh scale {text!r} is not numbers") from exc
+    if values.size == 1:
+        values = np.repeat(values, 3)
+    if values.size != 3:
+        raise InputError(f"{where}: mesh scale {text!r} needs 1 or 3 numbers")
+    return values
+
+
+def urdf_mesh(path: str | Path) -> tuple[Path, np.ndarray]:
+    """Return the mesh file of a URDF's first link (visual, else collision) and its scale."""
+    path = Path(path)
+    try:
+        root = ET.parse(path).getroot()
+    except (ET.ParseError, OSError) as exc:
+        raise InputError(f"{path} is not a readable URDF: {exc}") from exc
+    for tag in ("visual", "collision"):
+        mesh = root.find(f"./link/{tag}/geometry/mesh")
+        if mesh is not None and mesh.get("filename"):
+            name = str(mesh.get("filename")).removeprefix("package://")
+            return path.parent / name, _scale_of(mesh.get("scale"), str(path))
+    raise InputError(f"{path} has no link with a mesh geometry")
+
+
+def resolve(name_or_path: str | Path) -> tuple[str, Path, np.ndarray]:
+    """Return the name, mesh file and default scale of a catalogue name or a file path."""
+    if isinstance(name_or_path, Path) or str(name_or_path).lower().endswith(
+            (*MESH_SUFFIXES, ".urdf")):
+        path = Path(name_or_path)
+        if not path.exists():
+            raise InputError(f"mesh file {str(path)!r} does not exist")
+        if path.suffix.lower() == ".urdf":
+            mesh, scale = urdf_mesh(path)
+            return path.stem, mesh, scale
+        return path.stem, path, np.ones(3)
+    name = str(name_or_path)
+    root = data_path()
+    if name in NAMED and (root / NAMED[name][0]).exists():
+        file, fixed = NAMED[name]
+        if file.endswith(".urdf"):
+            mesh, scale = urdf_mesh(root / file)
+            return name, mesh, scale
+        return name, root / file, np.full(3, fixed if fixed is not None else 1.0)
+    match = re.fullmatch(r"random/(\d{3})", name)
+    if match and (root / "random_urdfs" / match[1] / f"{match[1]}.urdf").exists():
+        mesh, scale = urdf_mesh(root / "random_urdfs" / match[1] / f"{match[1]}.urdf")
+        return name, mesh, scale
+    close = difflib.get_close_matches(name, catalog(), n=5, cutoff=0.6)
+    hint = f"; did you mean {', '.join(map(repr, close))}?" if close else ""
+    raise UnknownNameError(
+        f"{name!r} is neither a catalogue object (gripbench.objects.catalog(): "
+        f"{', '.join(NAMED)}, random/000 .. random/999) nor a mesh file ({', '.join(MESH_SUFFIXES)}"
+        f", .urdf){hint}")
+
+
+def _positive(value: Any, what: str) -> float:
+    try:
+        number = float(value)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{what} must be a positive number, got {value!r}") from exc
+    if not np.isfinite(number) or number <= 0:
+        raise InputError(f"{what} must be positive and finite, got {value!r}")
+    return number
+
+
+def _scale_vector(scale: Any) -> np.ndarray:
+    values = np.atleast_1d(np.asarray(scale, dtype=float)) if not isinstance(scale, str) \
+        else np.array([np.nan])
+    if values.size == 1:
+        values = np.repeat(values, 3)
+    if values.shape != (3,) or not np.all(np.isfinite(values)) or np.any(values <= 0):
+        raise InputError(f"scale must be a positive number or 3 positive numbers, got {scale!r}")
+    return values
+
+
+@lru_cache(maxsize=64)
+def _read(path: str) -> Any:
+    trimesh = require()
+    try:
+        mesh = trimesh.load(path, force="mesh", process=True)
+    except Exception as exc:  # trimesh raises many types on unreadable files
+        raise InputError(f"trimesh could not read {path}: {exc}") from exc
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+        raise InputError(f"{path} holds no triangle mesh")
+    # OBJ files split vertices by texture coordinate and normal: weld them, or the surface
+    # is not closed
+    mesh.merge_vertices(merge_tex=True, merge_norm=True)
+    return mesh
+
+
+def _check_closed(mesh: Any, label: str) -> None:
+    trimesh = require()
+    if not mesh.is_watertight:
+        open_edges = len(trimesh.grouping.group_rows(mesh.edges_sorted, require_count=2))
+        broken = len(mesh.edges_unique) - open_edges
+        raise InputError(
+            f"{label} is not watertight ({broken} of {len(mesh.edges_unique)} edges are not "
+            "shared by exactly two faces): its volume, and so its mass, centre of mass and "
+            "inertia, would be wrong")
+    if not mesh.is_winding_consistent:
+        raise InputError(f"{label} has inconsistent face winding: its signed volume, and so "
+                         "its mass properties, would be wrong")
+
+
+def _pieces(mesh: Any, label: str, size: float) -> list[Any]:
+    """Split into bodies; check they form one connected, non-overlapping group."""
+    pieces = list(mesh.split(only_watertight=False))
+    if len(pieces) <= 1:
+        return [mesh]
+    for k, piece in enumerate(pieces):
+        _check_closed(piece, f"{label} (piece {k})")
+    n = len(pieces)
+    group = list(range(n))
+
+    def find(i: int) -> int:
+        while group[i] != i:
+            group[i] = group[group[i]]
+            i = group[i]
+        return i
+
+    lo = np.array([p.bounds[0] for p in pieces]) - TOUCH * size
+    hi = np.array([p.bounds[1] for p in pieces]) + TOUCH * size
+    for i in range(n):
+        near = np.nonzero(np.all(lo[i] <= hi, axis=1) & np.all(lo <= hi[i], axis=1))[0]
+        for j in near[near > i]:
+            depth = pieces[j].nearest.signed_distance(pieces[i].vertices)  # > 0 inside j
+            if depth.max() > OVERLAP * size:
+                raise InputError(
+                    f"{label} is {n} bodies of which pieces {i} and {j} overlap (by "
+                    f"{depth.max() / size:.1%} of its size): their common volume would count "
+                    "twice in the mass properties")
+            if depth.max() > -TOUCH * size:
+                group[find(i)] = find(j)
+    roots = {find(i) for i in range(n)}
+    if len(roots) > 1:
+        raise InputError(
+            f"{label} is not a single body: its {n} pieces form {len(roots)} separate groups "
+            "(more than one object); split it (mesh.split()) and load each")
+    return pieces
+
+
+def load(name_or_path: str | Path, *, scale: Any = None, density: float = 1000.0
+         ) -> RigidObject:
+    """Load a catalogue object or a mesh file as a :class:`RigidObject` (SI units).
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        A name of :func:`catalog` (``"bunny"``, ``"random/042"``), or a mesh file
+        (``.obj``, ``.stl``, ``.ply``...) or a URDF whose first link holds a mesh.
+    scale : float or 3 floats, optional
+        Multiplies the file's coordinates into metres, replacing the URDF's scale (or the
+        catalogue's); default the URDF's scale, else 1.
+    density : float
+        kg / m^3 (default water's).
+
+    Raises
+    ------
+    InputError
+        A path that does not exist, a bad scale or density, or a mesh whose mass properties
+        would be wrong (see the module's notes); an :class:`~gripbench.UnknownNameError`
+        with close names for a name not in the catalogue; :class:`MissingExtraError`
+        without the ``objects`` extra.
+
+    Warns
+    -----
+    GripbenchWarning
+        When the largest extent is outside 1 mm .. 5 m (a mesh in millimetres passed
+        without ``scale``, say).
+    """
+    density = _positive(density, "density")
+    given = None if scale is None else _scale_vector(scale)
+    name, path, default = resolve(name_or_path)
+    factors = default if given is None else given
+    mesh = _read(str(path)).copy()
+    if not np.allclose(factors, 1.0):
+        transform = np.diag([*factors, 1.0])
+        mesh.apply_transform(transform)
+    label = f"mesh {name!r} ({path.name})"
+    _check_closed(mesh, label)
+    extent = float(mesh.extents.max())
+    if not SIZE_RANGE[0] <= extent <= SIZE_RANGE[1]:
+        hint = " (pass scale=0.001 for a mesh in millimetres)" if extent > SIZE_RANGE[1] \
+            else ""
+        warnings.warn(f"{label}: its largest extent is {extent:.4g} m, outside "
+                      f"{SIZE_RANGE[0]:g} .. {SIZE_RANGE[1]:g} m: is it in metres?{hint}",
+                      GripbenchWarning, stacklevel=2)
+    if mesh.volume < 0:
+        mesh.invert()  # closed, consistent, inside out: the outward orientation is known
+    if not mesh.volume > 1e-9 * extent ** 3:
+        raise InputError(f"{label} has zero volume ({mesh.volume:.3g} m^3): no mass "
+                         "properties")
+    pieces = _pieces(mesh, label, extent)
+    return RigidObject(name=name, mesh=mesh, density=density, source=str(path),
+                       scale=tuple(float(f) for f in factors), pieces=tuple(pieces))

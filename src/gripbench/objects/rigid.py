@@ -1,0 +1,162 @@
+"""A rigid object from a mesh: mass properties (trimesh's), and the wrenches that hold it.
+
+Frames. ``mesh`` is in the file's coordinates, scaled into metres. Grasps sampled on the
+object are in the *object frame*: the mesh's axes with the centre of mass as origin (a
+mesh point ``p`` is at ``p - center_of_mass``). Wrenches are ``[force; torque about the
+centre of mass]`` in that frame, in N and N m.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+
+__all__ = ["RigidObject"]
+
+
+@dataclass(frozen=True, eq=False)
+class RigidObject:
+    """A mesh with a density: one rigid body.
+
+    Attributes
+    ----------
+    name : str
+        Catalogue name or file stem.
+    mesh : trimesh.Trimesh
+        Closed, outward-oriented, in metres (the file's coordinates times ``scale``).
+    density : float
+        kg / m^3.
+    source : str
+        The mesh file.
+    scale : (float, float, float)
+        The factors applied to the file's coordinates.
+    pieces : tuple of trimesh.Trimesh
+        The closed bodies the mesh is made of (one, or the touching pieces of a convex
+        decomposition).
+    """
+
+    name: str
+    mesh: Any
+    density: float
+    source: str = ""
+    scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    pieces: tuple[Any, ...] = field(default=())
+
+    def _properties(self) -> dict[str, Any]:
+        # trimesh integrates the closed surface (mass_properties); per unit density here
+        return self.mesh.mass_properties
+
+    @property
+    def volume(self) -> float:
+        """Volume (m^3)."""
+        return float(self._properties()["volume"])
+
+    @property
+    def mass(self) -> float:
+        """Mass (kg): volume times density."""
+        return self.volume * self.density
+
+    @property
+    def center_of_mass(self) -> np.ndarray:
+        """Centre of mass in the mesh's coordinates (m)."""
+        return np.array(self._properties()["center_mass"], dtype=float)
+
+    @property
+    def inertia(self) -> np.ndarray:
+        """Inertia tensor (kg m^2) about the centre of mass, in the mesh's axes."""
+        return np.array(self._properties()["inertia"], dtype=float) * self.density
+
+    @property
+    def size(self) -> float:
+        """The largest extent of the bounding box (m): the object's length scale."""
+        return float(self.mesh.extents.max())
+
+    @property
+    def weight(self) -> float:
+        """Weight (N) at g = 9.81 m/s^2."""
+        return self.mass * 9.81
+
+    def to_object_frame(self, points: Any) -> np.ndarray:
+        """Mesh coordinates to the object frame (origin at the centre of mass)."""
+        return np.asarray(points, dtype=float) - self.center_of_mass
+
+    def gravity_wrench(self, direction: Any = (0.0, 0.0, -1.0), g: float = 9.81
+                       ) -> np.ndarray:
+        """Return the weight as a wrench on the object, ``[m g d; 0]`` about its centre of mass.
+
+        Parameters
+        ----------
+        direction : array_like, shape (3,)
+            Direction of gravity in the object frame (normalized; nonzero).
+        g : float
+            Gravitational acceleration (m/s^2), ``>= 0``.
+        """
+        d = np.asarray(direction, dtype=float)
+        if d.shape != (3,) or not np.all(np.isfinite(d)) or np.linalg.norm(d) == 0:
+            raise InputError(f"direction must be a nonzero 3-vector, got {direction!r}")
+        if not np.isfinite(g) or g < 0:
+            raise InputError(f"g must be finite and >= 0, got {g!r}")
+        return np.concatenate([self.mass * g * d / np.linalg.norm(d), np.zeros(3)])
+
+    def disturbances(self, n: int, seed: int = 0, force_scale: float = 0.5,
+                     torque_scale: float = 0.5) -> np.ndarray:
+        """Return ``n`` seeded disturbance wrenches scaled to the object's weight and size.
+
+        Each is a force of random direction and magnitude uniform in
+        ``[0, force_scale * weight]`` plus a torque of random direction and magnitude
+        uniform in ``[0, torque_scale * weight * size / 2]`` (a push at the object's edge).
+
+        Returns
+        -------
+        ndarray, shape (n, 6)
+        """
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+            raise InputError(f"n must be an integer >= 1, got {n!r}")
+        for value, what in ((force_scale, "force_scale"), (torque_scale, "torque_scale")):
+            if not np.isfinite(value) or value < 0:
+                raise InputError(f"{what} must be finite and >= 0, got {value!r}")
+        rng = np.random.default_rng(seed)
+        dirs = rng.normal(size=(2, int(n), 3))
+        dirs /= np.linalg.norm(dirs, axis=2, keepdims=True)
+        mag = rng.uniform(size=(2, int(n), 1))
+        force = dirs[0] * mag[0] * force_scale * self.weight
+        torque = dirs[1] * mag[1] * torque_scale * self.weight * self.size / 2
+        return np.hstack([force, torque])
+
+    def held_wrenches(self, n: int, seed: int = 0, force_scale: float = 0.5,
+                      torque_scale: float = 0.5) -> np.ndarray:
+        """Gravity in a random direction (a random orientation) plus a disturbance, ``n`` rows.
+
+        What the fingers must resist to hold the object, in any pose, while it is shaken.
+        """
+        rng = np.random.default_rng([seed, 1])
+        d = rng.normal(size=(int(n), 3)) if isinstance(n, (int, np.integer)) and n > 0 \
+            else np.zeros((0, 3))
+        gravity = np.array([self.gravity_wrench(v) for v in d]).reshape(-1, 6)
+        return gravity + self.disturbances(n, seed, force_scale, torque_scale)
+
+    def is_exterior(self, points: Any, outward: Any, eps: float | None = None) -> np.ndarray:
+        """Whether surface points lie on the outer surface (not where two pieces touch).
+
+        A point is exterior when ``p + eps * outward`` lies in no piece (``eps`` default
+        1 % of the size); always true for a single body.
+        """
+        p = np.asarray(points, dtype=float).reshape(-1, 3)
+        if len(self.pieces) <= 1:
+            return np.ones(len(p), dtype=bool)
+        probe = p + (0.01 * self.size if eps is None else eps) * np.asarray(
+            outward, dtype=float).reshape(-1, 3)
+        inside = np.zeros(len(p), dtype=bool)
+        for piece in self.pieces:
+            inside |= piece.contains(probe)
+        return ~inside
+
+    def describe(self) -> dict[str, Any]:
+        """Name, mass, size, volume, number of faces and of pieces (for tables)."""
+        return {"object": self.name, "mass_kg": self.mass, "size_m": self.size,
+                "volume_m3": self.volume, "faces": len(self.mesh.faces),
+                "pieces": len(self.pieces), "density": self.density}

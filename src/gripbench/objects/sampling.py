@@ -1,0 +1,236 @@
+"""Grasps sampled on a mesh: antipodal pairs by ray casts, or points even by area.
+
+Contacts lie on the mesh surface with the inward normal of the face they lie on, in the
+object frame (mesh axes, origin at the centre of mass). Sampling uses trimesh's own tools:
+``trimesh.sample.sample_surface_even`` (a seeded pool of points spread evenly by area) and
+``mesh.ray.intersects_location`` (Embree when it is installed) for the antipodal partner.
+
+``antipodal``: from a pool point ``p`` a ray is cast into the object along a direction
+drawn inside the friction cone about ``p``'s inward normal; the point ``q`` where it leaves
+the object is kept when ``q``'s inward normal lies inside the friction cone of the line
+``q -> p`` (both contacts can push along the line between them). For more than two
+fingers the pair is the seed and the other contacts are pool points. ``surface``: every
+contact is a pool point.
+
+Soft fingers: ``mu_s`` is a length, the largest spin moment per unit normal force. For a
+circular patch of radius ``a`` under Hertzian pressure it is ``3 pi / 16 * mu * a``
+(``2 / 3 * mu * a`` under uniform pressure). The default model
+(:func:`default_model`) is a soft-elliptical finger with ``mu = 0.5`` and a patch of radius
+5 % of the object's size.
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+from collections import Counter
+from typing import Any
+
+import numpy as np
+
+from ..closure import force_closure
+from ..contact import Contact
+from ..contact_models import ContactModel, SoftFinger
+from ..errors import InputError
+from ..grasp import Grasp
+from .extra import require
+from .rigid import RigidObject
+
+__all__ = ["METHODS", "SamplingError", "default_model", "sample_grasps"]
+
+METHODS = ("antipodal", "surface")
+CLOSURES = ("exact", "linearized", None)
+
+
+class SamplingError(InputError):
+    """``max_tries`` ran out before ``n`` grasps were found (the message says why)."""
+
+
+def default_model(obj: RigidObject, mu: float = 0.5, patch: float = 0.05) -> SoftFinger:
+    """Soft-elliptical finger: ``mu``, and ``mu_s = 3 pi / 16 mu a`` with ``a = patch * size``."""
+    return SoftFinger(mu, 3 * np.pi / 16 * mu * patch * obj.size, "elliptical")
+
+
+def _count(value: Any, what: str, low: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+        raise InputError(f"{what} must be an integer >= {low}, got {value!r}")
+    return int(value)
+
+
+def _cone_direction(rng: np.random.Generator, axis: np.ndarray, half_angle: float
+                    ) -> np.ndarray:
+    """Draw a unit vector within ``half_angle`` of ``axis`` (uniform on the cap)."""
+    cos_t = 1 - rng.uniform() * (1 - np.cos(half_angle))
+    phi = rng.uniform(0, 2 * np.pi)
+    helper = np.array([1.0, 0, 0]) if abs(axis[0]) < 0.9 else np.array([0, 1.0, 0])
+    u = np.cross(axis, helper)
+    u /= np.linalg.norm(u)
+    v = np.cross(axis, u)
+    sin_t = np.sqrt(max(0.0, 1 - cos_t ** 2))
+    return cos_t * axis + sin_t * (np.cos(phi) * u + np.sin(phi) * v)
+
+
+class _Sampler:
+    """The pool, the ray caster and the refusal counts of one ``sample_grasps`` call."""
+
+    def __init__(self, obj: RigidObject, mu: float, rng: np.random.Generator) -> None:
+        trimesh = require()
+        self.obj, self.mu, self.rng = obj, mu, rng
+        self.mesh = obj.mesh
+        self.tol = 1e-6 * obj.size
+        count = max(200, 20 * len(self.mesh.faces)) if len(self.mesh.faces) < 500 else 4000
+        quiet = logging.getLogger("trimesh")
+        level = quiet.level
+        quiet.setLevel(logging.ERROR)  # "only got k/n samples": fewer points, still even
+        try:
+            points, faces = trimesh.sample.sample_surface_even(
+                self.mesh, count, seed=int(rng.integers(2 ** 31)))
+        finally:
+            quiet.setLevel(level)
+        outward = self.mesh.face_normals[faces]
+        keep = obj.is_exterior(points, outward)
+        self.points, self.faces = points[keep], faces[keep]
+        self.refused: Counter[str] = Counter()
+        if len(self.points) == 0:
+            raise InputError(f"no point of {obj.name!r}'s outer surface was sampled")
+
+    def pool_point(self) -> tuple[np.ndarray, np.ndarray]:
+        k = int(self.rng.integers(len(self.points)))
+        return self.points[k], -self.mesh.face_normals[self.faces[k]]
+
+    def partner(self, p: np.ndarray, inward: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray] | None:
+        """Where a ray from ``p`` into the object leaves it, if that point is antipodal."""
+        d = _cone_direction(self.rng, inward, np.arctan(self.mu))
+        locs, _, tri = self.mesh.ray.intersects_location(
+            (p + 10 * self.tol * d)[None], d[None], multiple_hits=True)
+        order = np.argsort((locs - p) @ d)
+        for k in order:
+            q, out_q = locs[k], self.mesh.face_normals[tri[k]]
+            if out_q @ d <= 0 or (q - p) @ d < 1e3 * self.tol:
+                continue  # entering a face, or p itself
+            if not self.obj.is_exterior(q, out_q)[0]:
+                continue  # a face where two pieces touch, inside the object
+            line = (p - q) / np.linalg.norm(p - q)
+            if -out_q @ line < np.cos(np.arctan(self.mu)):
+                self.refused["partner outside the friction cone of the line"] += 1
+                return None
+            return q, -out_q
+        self.refused["ray found no exit point"] += 1
+        return None
+
+    def contacts(self, n_fingers: int, method: str
+                 ) -> list[tuple[np.ndarray, np.ndarray]] | None:
+        chosen: list[tuple[np.ndarray, np.ndarray]] = []
+        if method == "antipodal" and n_fingers >= 2:
+            p, n_p = self.pool_point()
+            pair = self.partner(p, n_p)
+            if pair is None:
+                return None
+            chosen += [(p, n_p), pair]
+        while len(chosen) < n_fingers:
+            chosen.append(self.pool_point())
+        pts = np.array([c[0] for c in chosen])
+        gaps = np.linalg.norm(pts[:, None] - pts[None], axis=2) + np.eye(len(pts)) * 1e300
+        if gaps.min() < 1e-3 * self.obj.size:
+            self.refused["two contacts closer than 0.1 % of the size"] += 1
+            return None
+        return chosen
+
+
+def _grasp(obj: RigidObject, chosen: list[tuple[np.ndarray, np.ndarray]],
+           model: ContactModel) -> Grasp:
+    com = obj.center_of_mass
+    return Grasp([Contact(p - com, n / np.linalg.norm(n), model=model) for p, n in chosen])
+
+
+def sample_grasps(
+    obj: RigidObject,
+    *,
+    n_fingers: int = 3,
+    model: ContactModel | None = None,
+    n: int = 10,
+    seed: int = 0,
+    method: str = "antipodal",
+    closure: str | None = "exact",
+    max_tries: int | None = None,
+    closure_J: int = 4,
+    progress: bool | None = None,
+) -> list[Grasp]:
+    """Sample ``n`` seeded grasps of ``n_fingers`` contacts on ``obj``.
+
+    Parameters
+    ----------
+    obj : RigidObject
+        From :func:`gripbench.objects.load`.
+    n_fingers : int
+        Contacts per grasp, ``>= 1``.
+    model : ContactModel, optional
+        The model of every contact (default :func:`default_model`); ``mu`` (for a soft or
+        hard finger) sets the friction cone of the antipodal test.
+    n : int
+        Grasps to return, ``>= 1``.
+    seed : int
+        The same seed gives the same grasps.
+    method : {"antipodal", "surface"}
+        See the module's notes.
+    closure : {"exact", "linearized", None}
+        The force-closure test a grasp must pass: the exact conic one, the linearized one
+        at ``(closure_J, 1)``, or none.
+    max_tries : int, optional
+        Candidate grasps drawn before giving up (default ``200 * n``).
+    progress : bool, optional
+        A progress bar (by default when stderr is a terminal and ``n >= 20``).
+
+    Returns
+    -------
+    list of Grasp
+        In the object frame: mesh axes, origin at the centre of mass.
+
+    Raises
+    ------
+    InputError
+        Bad arguments; :class:`SamplingError` when ``max_tries`` runs out (how many were
+        found and why the others were refused).
+    """
+    if not isinstance(obj, RigidObject):
+        raise InputError(f"obj must be a RigidObject (gripbench.objects.load), got {obj!r}")
+    n_fingers = _count(n_fingers, "n_fingers", 1)
+    n = _count(n, "n", 1)
+    if method not in METHODS:
+        raise InputError(f"method must be one of {METHODS}, got {method!r}")
+    if closure not in CLOSURES:
+        raise InputError(f"closure must be one of {CLOSURES}, got {closure!r}")
+    if closure is not None and n_fingers == 1:
+        raise InputError("one contact can never be force-closure: pass closure=None to "
+                         "sample single contacts")
+    tries = 200 * n if max_tries is None else _count(max_tries, "max_tries", 1)
+    model = default_model(obj) if model is None else model
+    if not isinstance(model, ContactModel):
+        raise InputError(f"model must be a gripbench ContactModel, got {model!r}")
+    mu = float(getattr(model, "mu", 0.0))
+    if method == "antipodal" and n_fingers >= 2 and mu <= 0:
+        raise InputError("antipodal sampling needs friction (a model with mu > 0)")
+    sampler = _Sampler(obj, mu, np.random.default_rng(seed))
+    from tqdm.auto import tqdm
+
+    show = (sys.stderr.isatty() and n >= 20) if progress is None else bool(progress)
+    grasps: list[Grasp] = []
+    with tqdm(total=n, desc=f"grasps on {obj.name}", disable=not show, leave=False) as bar:
+        for _ in range(tries):
+            chosen = sampler.contacts(n_fingers, method)
+            if chosen is None:
+                continue
+            grasp = _grasp(obj, chosen, model)
+            if closure is not None and not force_closure(
+                    grasp, J=closure_J, K=1, exact=closure == "exact"):
+                sampler.refused[f"not force-closure ({closure} test)"] += 1
+                continue
+            grasps.append(grasp)
+            bar.update(1)
+            if len(grasps) == n:
+                return grasps
+    why = "; ".join(f"{k}: {v}" for k, v in sampler.refused.most_common())
+    raise SamplingError(
+        f"found {len(grasps)} of {n} grasps of {n_fingers} contacts on {obj.name!r} in "
+        f"{tries} tries (max_tries); refused: {why or 'none'}")

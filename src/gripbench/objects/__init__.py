@@ -15,7 +15,7 @@ See ``docs/objects.md``.
 
 from __future__ import annotations
 
-from .catalog import catalog, load
+from .catalog import catalog, from_mesh, load
 from .extra import INSTALL, MissingExtraError
 from .plotting import plot_grasp
 from .rigid import RigidObject
@@ -28,6 +28,7 @@ __all__ = [
     "SamplingError",
     "catalog",
     "default_model",
+    "from_mesh",
     "load",
     "plot_grasp",
     "sample_grasps",

@@ -32,7 +32,7 @@ from ..errors import GripbenchWarning, InputError, UnknownNameError
 from .extra import data_path, require
 from .rigid import RigidObject
 
-__all__ = ["MESH_SUFFIXES", "NAMED", "catalog", "load", "resolve", "urdf_mesh"]
+__all__ = ["MESH_SUFFIXES", "NAMED", "catalog", "from_mesh", "load", "resolve", "urdf_mesh"]
 
 NAMED: dict[str, tuple[str, float | None]] = {
     "bunny": ("bunny.obj", 0.1),
@@ -128,6 +128,9 @@ def resolve(name_or_path: str | Path) -> tuple[str, Path, np.ndarray]:
         mesh, scale = urdf_mesh(root / "random_urdfs" / match[1] / f"{match[1]}.urdf")
         return name, mesh, scale
     close = difflib.get_close_matches(name, catalog(), n=5, cutoff=0.6)
+    number = re.fullmatch(r"random[/_ -]?0*(\d{1,3})", name.strip().lower())
+    if number:  # "random/12", "random_12": the zero-padded name first
+        close = [f"random/{int(number[1]):03d}", *close][:5]
     hint = f"; did you mean {', '.join(map(repr, close))}?" if close else ""
     raise UnknownNameError(
         f"{name!r} is neither a catalogue object (gripbench.objects.catalog(): "
@@ -205,7 +208,8 @@ def _pieces(mesh: Any, label: str, size: float) -> list[Any]:
     for i in range(n):
         near = np.nonzero(np.all(lo[i] <= hi, axis=1) & np.all(lo <= hi[i], axis=1))[0]
         for j in near[near > i]:
-            depth = pieces[j].nearest.signed_distance(pieces[i].vertices)  # > 0 inside j
+            probes = np.vstack([pieces[i].vertices, pieces[i].triangles_center])
+            depth = pieces[j].nearest.signed_distance(probes)  # > 0 inside j
             if depth.max() > OVERLAP * size:
                 raise InputError(
                     f"{label} is {n} bodies of which pieces {i} and {j} overlap (by "
@@ -258,7 +262,23 @@ def load(name_or_path: str | Path, *, scale: Any = None, density: float = 1000.0
     if not np.allclose(factors, 1.0):
         transform = np.diag([*factors, 1.0])
         mesh.apply_transform(transform)
-    label = f"mesh {name!r} ({path.name})"
+    return from_mesh(mesh, name=name, density=density, source=str(path),
+                     scale=tuple(float(f) for f in factors), stacklevel=3)
+
+
+def from_mesh(mesh: Any, *, name: str = "mesh", density: float = 1000.0, source: str = "",
+              scale: tuple[float, float, float] = (1.0, 1.0, 1.0), stacklevel: int = 2
+              ) -> RigidObject:
+    """Check a ``trimesh.Trimesh`` (in metres) and make it a :class:`RigidObject`.
+
+    The checks and warnings of :func:`load`; the mesh is copied (never changed).
+    """
+    trimesh = require()
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+        raise InputError(f"expected a trimesh.Trimesh with faces, got {type(mesh).__name__}")
+    density = _positive(density, "density")
+    mesh = mesh.copy()
+    label = f"mesh {name!r}" + (f" ({Path(source).name})" if source else "")
     _check_closed(mesh, label)
     extent = float(mesh.extents.max())
     if not SIZE_RANGE[0] <= extent <= SIZE_RANGE[1]:
@@ -266,12 +286,12 @@ def load(name_or_path: str | Path, *, scale: Any = None, density: float = 1000.0
             else ""
         warnings.warn(f"{label}: its largest extent is {extent:.4g} m, outside "
                       f"{SIZE_RANGE[0]:g} .. {SIZE_RANGE[1]:g} m: is it in metres?{hint}",
-                      GripbenchWarning, stacklevel=2)
+                      GripbenchWarning, stacklevel=stacklevel)
     if mesh.volume < 0:
         mesh.invert()  # closed, consistent, inside out: the outward orientation is known
     if not mesh.volume > 1e-9 * extent ** 3:
         raise InputError(f"{label} has zero volume ({mesh.volume:.3g} m^3): no mass "
                          "properties")
     pieces = _pieces(mesh, label, extent)
-    return RigidObject(name=name, mesh=mesh, density=density, source=str(path),
-                       scale=tuple(float(f) for f in factors), pieces=tuple(pieces))
+    return RigidObject(name=name, mesh=mesh, density=density, source=source,
+                       scale=scale, pieces=tuple(pieces))

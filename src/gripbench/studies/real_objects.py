@@ -57,7 +57,11 @@ def missing_extra() -> str | None:
     import importlib.util
 
     for module in ("trimesh", "pybullet_data"):
-        if importlib.util.find_spec(module) is None:
+        try:
+            found = importlib.util.find_spec(module) is not None
+        except (ImportError, ValueError):
+            found = False
+        if not found:
             return (f"skipped: {module} is not installed (pip install "
                     '"gripbench[objects]")')
     return None

@@ -123,7 +123,7 @@ def test_a_mesh_in_millimetres_warns_and_scale_fixes_it(tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         obj = go.load(path, scale=0.001)
-    assert obj.size == pytest.approx(0.08)
+    assert obj.size == pytest.approx(np.sqrt(0.08 ** 2 + 0.04 ** 2 + 0.02 ** 2))  # diameter
     assert obj.mass == pytest.approx(1000 * 0.08 * 0.04 * 0.02)
 
 

@@ -9,6 +9,7 @@ centre of mass]`` in that frame, in N and N m.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -70,10 +71,16 @@ class RigidObject:
         """Inertia tensor (kg m^2) about the centre of mass, in the mesh's axes."""
         return np.array(self._properties()["inertia"], dtype=float) * self.density
 
-    @property
+    @cached_property
     def size(self) -> float:
-        """The largest extent of the bounding box (m): the object's length scale."""
-        return float(self.mesh.extents.max())
+        """The object's diameter (m): the largest distance between two of its points.
+
+        Its length scale (of the default finger patch, the disturbance torques and the
+        sampling tolerances); unlike the bounding box it does not change with the mesh's
+        orientation.
+        """
+        hull = self.mesh.convex_hull.vertices
+        return float(max(np.linalg.norm(hull - v, axis=1).max() for v in hull))
 
     @property
     def weight(self) -> float:

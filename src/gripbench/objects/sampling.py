@@ -57,13 +57,16 @@ def _count(value: Any, what: str, low: int) -> int:
     return int(value)
 
 
-def _cone_direction(rng: np.random.Generator, axis: np.ndarray, half_angle: float
-                    ) -> np.ndarray:
-    """Draw a unit vector within ``half_angle`` of ``axis`` (uniform on the cap)."""
+def _cone_direction(rng: np.random.Generator, axis: np.ndarray, half_angle: float,
+                    ref: np.ndarray) -> np.ndarray:
+    """Draw a unit vector within ``half_angle`` of ``axis`` (uniform on the cap).
+
+    The azimuth is measured from ``ref`` (an edge of the face): the draw moves with the
+    mesh, so a rigid motion of the mesh moves the sampled grasps along.
+    """
     cos_t = 1 - rng.uniform() * (1 - np.cos(half_angle))
     phi = rng.uniform(0, 2 * np.pi)
-    helper = np.array([1.0, 0, 0]) if abs(axis[0]) < 0.9 else np.array([0, 1.0, 0])
-    u = np.cross(axis, helper)
+    u = ref - (ref @ axis) * axis
     u /= np.linalg.norm(u)
     v = np.cross(axis, u)
     sin_t = np.sqrt(max(0.0, 1 - cos_t ** 2))
@@ -91,17 +94,20 @@ class _Sampler:
         keep = obj.is_exterior(points, outward)
         self.points, self.faces = points[keep], faces[keep]
         self.refused: Counter[str] = Counter()
+        self.last_face = 0
         if len(self.points) == 0:
             raise InputError(f"no point of {obj.name!r}'s outer surface was sampled")
 
     def pool_point(self) -> tuple[np.ndarray, np.ndarray]:
         k = int(self.rng.integers(len(self.points)))
+        self.last_face = int(self.faces[k])
         return self.points[k], -self.mesh.face_normals[self.faces[k]]
 
     def partner(self, p: np.ndarray, inward: np.ndarray
                 ) -> tuple[np.ndarray, np.ndarray] | None:
         """Where a ray from ``p`` into the object leaves it, if that point is antipodal."""
-        d = _cone_direction(self.rng, inward, np.arctan(self.mu))
+        tri = self.mesh.triangles[self.last_face]
+        d = _cone_direction(self.rng, inward, np.arctan(self.mu), tri[1] - tri[0])
         locs, _, tri = self.mesh.ray.intersects_location(
             (p + 10 * self.tol * d)[None], d[None], multiple_hits=True)
         order = np.argsort((locs - p) @ d)

@@ -77,7 +77,7 @@ def test_non_watertight_mesh_is_an_input_error_that_says_why(tmp_path):
     opened = trimesh.Trimesh(box.vertices, box.faces[:-1], process=False)
     path = tmp_path / "open.stl"
     opened.export(path)
-    with pytest.raises(gb.InputError, match="not watertight.*mass"):
+    with pytest.raises(gb.InputError, match=r"not watertight.*mass"):
         go.load(path)
 
 

@@ -231,7 +231,7 @@ def render_real_objects(tables: dict[str, pd.DataFrame], ctx: Any) -> str | None
     if "real_objects_rows" not in tables:
         return None
     cat, rows = tables["real_objects_catalogue"], tables["real_objects_rows"]
-    used = cat[cat["refused"].fillna("") == ""]
+    used = cat[cat["refused"].isna() | (cat["refused"] == "")]
     err, ref = error_table(rows), refusal_table(rows)
     tt = timing_table(tables["real_objects_timing"])
     eps = epsilon_table(tables["real_objects_epsilon"])

@@ -1,0 +1,135 @@
+"""The "Real objects" study: its tables, section and Findings, and its skip without the extra."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+
+import pandas as pd
+import pytest
+
+import gripbench as gb
+from gripbench.report.real_objects_section import (
+    HEADING,
+    error_table,
+    real_objects_findings,
+    real_objects_observations,
+    refusal_table,
+    render_real_objects,
+)
+from gripbench.studies import real_objects
+
+pytest.importorskip("trimesh")
+
+
+@pytest.fixture(scope="module")
+def tables():
+    cfg = real_objects.config(True)
+    cfg["n_objects"] = 2
+    cfg["timing"]["m"] = [3]
+    cfg["epsilon"]["n_grasps"] = 3
+    return real_objects.run(cfg)
+
+
+@pytest.mark.slow
+def test_the_study_returns_its_tables(tables):
+    assert set(tables) == {"real_objects_catalogue", "real_objects_rows",
+                           "real_objects_epsilon", "real_objects_timing",
+                           "real_objects_grasps"}
+    rows = tables["real_objects_rows"]
+    assert set(rows["scenario"]) == {"objects", "random"}
+    lp = rows[(rows["method"] == "polar_lp/highs") & rows["found"].astype(bool)]
+    assert (lp["rel_error"] >= -1e-7).all()  # inscribed cones: never below the exact optimum
+    assert set(tables["real_objects_timing"]["method"]) == {"polar_lp/fast", "socp/batch",
+                                                           "socp/clarabel"}
+
+
+@pytest.mark.slow
+def test_section_and_findings_come_from_the_stored_tables(tables, tmp_path):
+    from gripbench.report.study import RenderContext
+    from gripbench.tables import read_table, write_table
+
+    for name, frame in tables.items():
+        write_table(tmp_path, name, frame)
+    stored = {name: read_table(tmp_path, name) for name in tables}
+    text = render_real_objects(stored, RenderContext(tmp_path, tmp_path, {}))
+    assert text.startswith(f"## {HEADING}")
+    assert "ratio_of_medians" in text and "kendall_tau" in text
+    found = real_objects_findings({"real_objects": stored})
+    assert found and all(set(f) == {"claim", "measured", "section", "values"} for f in found)
+    err = error_table(stored["real_objects_rows"])
+    ell = err[err["model"] == "elliptical"].sort_values(["J", "K"])
+    first = next(f for f in found if "real meshes" in f["claim"])
+    assert first["values"]["coarse_ratio"] == pytest.approx(ell["ratio_of_medians"].iloc[0])
+    obs = real_objects_observations({"real_objects": stored})
+    assert list(obs.columns) == ["kind", "quote", "where", "verdict", "source"]
+    assert set(obs["kind"]) == {"observation"}
+    gb_found = [f.claim for f in __import__("gripbench.report.findings", fromlist=["x"])
+                .findings({"real_objects": stored})]
+    assert first["claim"] in gb_found
+
+
+def test_refusals_count_exact_yes_linearized_no():
+    rows = pd.DataFrame({
+        "scenario": ["objects"] * 4, "case": ["a", "a", "b", "b"],
+        "model": ["linear"] * 4, "J": [4, 4, 4, 4], "K": [1, 1, 1, 1],
+        "method": ["polar_lp/highs"] * 4, "fc_linearized": [0.0, 0.0, 1.0, 1.0],
+        "fc_exact": [1.0] * 4, "wrench": [0, 1, 0, 1]})
+    table = refusal_table(rows)
+    assert table[["refused", "evaluations"]].values.tolist() == [[1, 2]]
+
+
+def test_a_skipped_study_renders_one_line():
+    reason = 'skipped: trimesh is not installed (pip install "gripbench[objects]")'
+    text = render_real_objects({"real_objects_skipped": pd.DataFrame({"reason": [reason]})},
+                               None)
+    assert text.splitlines()[-1] == reason
+    assert real_objects_findings({"real_objects": {"real_objects_skipped": None}}) == []
+
+
+def test_set_n_objects_reaches_the_config_and_rejects_nonsense():
+    try:
+        real_objects.set_n_objects(150)
+        assert real_objects.config(False)["n_objects"] == 150
+    finally:
+        real_objects.set_n_objects(None)
+    assert real_objects.config(False)["n_objects"] == 20
+    with pytest.raises(gb.InputError):
+        real_objects.set_n_objects(0)
+
+
+def test_cli_report_takes_objects(capsys):
+    from gripbench.cli import main
+
+    with pytest.raises(SystemExit):
+        main(["report", "--objects", "many"])
+    assert "--objects" in capsys.readouterr().err
+    help_text = subprocess.run([sys.executable, "-m", "gripbench.cli", "report", "--help"],
+                               capture_output=True, text=True, timeout=120).stdout
+    assert "--objects N" in help_text
+
+
+@pytest.mark.slow
+def test_without_the_extra_the_report_header_says_the_study_was_skipped(tmp_path):
+    code = textwrap.dedent(f"""
+        import sys
+
+        class Block:
+            def find_spec(self, name, path=None, target=None):
+                if name.split(".")[0] in ("trimesh", "pybullet_data"):
+                    raise ImportError("blocked: " + name)
+                return None
+
+        sys.meta_path.insert(0, Block())
+        from gripbench.report import write_report
+        write_report({str(tmp_path)!r}, quick=True, only=["real_objects"], progress=False)
+    """)
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert 'real_objects: skipped: trimesh is not installed' in proc.stdout
+    report = (tmp_path / "report.md").read_text()
+    header = report.split("## Findings")[0]
+    assert "skipped: trimesh is not installed" in header
+    assert f"## {HEADING}" in report

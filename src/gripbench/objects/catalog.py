@@ -263,7 +263,8 @@ def load(name_or_path: str | Path, *, scale: Any = None, density: float = 1000.0
         transform = np.diag([*factors, 1.0])
         mesh.apply_transform(transform)
     return from_mesh(mesh, name=name, density=density, source=str(path),
-                     scale=tuple(float(f) for f in factors), stacklevel=3)
+                     scale=(float(factors[0]), float(factors[1]), float(factors[2])),
+                     stacklevel=3)
 
 
 def from_mesh(mesh: Any, *, name: str = "mesh", density: float = 1000.0, source: str = "",

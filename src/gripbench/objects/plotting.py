@@ -13,14 +13,14 @@ from .rigid import RigidObject
 __all__ = ["plot_grasp"]
 
 
-def _cone_lines(origin: np.ndarray, inward: np.ndarray, mu: float, length: float
+def _cone_lines(origin: np.ndarray, axis: np.ndarray, mu: float, length: float
                 ) -> list[np.ndarray]:
-    helper = np.array([1.0, 0, 0]) if abs(inward[0]) < 0.9 else np.array([0, 1.0, 0])
-    u = np.cross(inward, helper)
+    helper = np.array([1.0, 0, 0]) if abs(axis[0]) < 0.9 else np.array([0, 1.0, 0])
+    u = np.cross(axis, helper)
     u /= np.linalg.norm(u)
-    v = np.cross(inward, u)
+    v = np.cross(axis, u)
     angles = np.linspace(0, 2 * np.pi, 25)
-    rim = origin + length * (inward[None] + mu * (np.cos(angles)[:, None] * u
+    rim = origin + length * (axis[None] + mu * (np.cos(angles)[:, None] * u
                                                   + np.sin(angles)[:, None] * v)) \
         / np.sqrt(1 + mu ** 2)
     spokes = [np.array([origin, rim[k]]) for k in range(0, 24, 6)]
@@ -62,7 +62,8 @@ def plot_grasp(obj: RigidObject, grasp: Grasp, forces: Any = None, ax: Any = Non
     for c in grasp.contacts:
         mu = float(getattr(c.model, "mu", 0.0))
         ax.scatter(*c.position, color="C3", s=20)
-        for line in _cone_lines(c.position - length * c.normal, c.normal, mu, length):
+        # apex at the contact, opening outside, where the finger's force comes from
+        for line in _cone_lines(c.position, -c.normal, mu, length):
             ax.plot(line[:, 0], line[:, 1], line[:, 2], color="C0", lw=0.7)
     if forces is not None:
         f = np.asarray(forces, dtype=float)

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from ..errors import GripbenchError
 from ..markdown import markdown_table, title
 
 __all__ = [
@@ -198,26 +199,26 @@ def _plot(err: pd.DataFrame, tt: pd.DataFrame) -> Any:
 
 
 def _grasp_pictures(grasps: pd.DataFrame, ctx: Any) -> str | None:
-    """One picture per finger count (needs the mesh: skipped without the extra)."""
-    try:
-        from ..contact import Contact
-        from ..contact_models import SoftFinger
-        from ..grasp import Grasp
-        from ..harness.plots import figure
-        from ..objects import load, plot_grasp
+    """Draw one grasp per finger count (needs the mesh: none without the extra)."""
+    from ..contact import Contact
+    from ..contact_models import SoftFinger
+    from ..grasp import Grasp
+    from ..harness.plots import figure
+    from ..objects import load, plot_grasp
 
+    try:
         obj = load(grasps["object"].iloc[0])
-    except ImportError:
-        return None
-    except Exception:  # the extra missing (MissingExtraError) or the mesh gone
+    except GripbenchError:  # the extra missing (MissingExtraError), or the mesh
         return None
     counts = sorted(grasps["m"].unique())
     fig = figure(3 * len(counts), 3.2, top=0.15)
     for k, m in enumerate(counts):
         g = grasps[grasps["m"] == m]
-        contacts = [Contact((r.x, r.y, r.z), (r.nx, r.ny, r.nz), (r.ox, r.oy, r.oz),
-                            model=SoftFinger(r.mu, r.mu_s, "elliptical"))
-                    for r in g.itertuples()]
+        contacts = [Contact(np.array(r[["x", "y", "z"]], dtype=float),
+                            np.array(r[["nx", "ny", "nz"]], dtype=float),
+                            np.array(r[["ox", "oy", "oz"]], dtype=float),
+                            model=SoftFinger(float(r["mu"]), float(r["mu_s"]), "elliptical"))
+                    for _, r in g.iterrows()]
         forces = g[["f_n", "f_o", "f_t", "f_s"]].to_numpy()
         ax = fig.add_subplot(1, len(counts), k + 1, projection="3d")
         plot_grasp(obj, Grasp(contacts), None if np.isnan(forces).any() else forces, ax=ax)

@@ -195,7 +195,8 @@ def _pictures(cfg: dict[str, Any]) -> pd.DataFrame:
                          **dict(zip(("nx", "ny", "nz"), c.normal)),
                          **dict(zip(("ox", "oy", "oz"), c.tangent)),
                          **dict(zip(("f_n", "f_o", "f_t", "f_s"), forces[i])),
-                         "mu": c.model.mu, "mu_s": c.model.mu_s})
+                         "mu": getattr(c.model, "mu", np.nan),
+                         "mu_s": getattr(c.model, "mu_s", np.nan)})
     return pd.DataFrame(rows)
 
 

@@ -133,3 +133,27 @@ def test_without_the_extra_the_report_header_says_the_study_was_skipped(tmp_path
     header = report.split("## Findings")[0]
     assert "skipped: trimesh is not installed" in header
     assert f"## {HEADING}" in report
+
+
+def test_a_toml_sweep_runs_the_objects_scenario(tmp_path):
+    from gripbench.harness.sweep import load_config, run_sweep
+
+    path = tmp_path / "objects.toml"
+    path.write_text(textwrap.dedent("""
+        J = [8]
+        K = [1]
+        models = ["linear"]
+        methods = ["polar_lp/highs", "socp/clarabel"]
+        timing = false
+
+        [[scenarios]]
+        name = "objects"
+        objects = ["duck"]
+        m = [3]
+        n_wrenches = 2
+        closure = "linearized"
+    """))
+    rows = run_sweep(load_config(path), None, progress=False)
+    assert set(rows["scenario"]) == {"objects"} and set(rows["case"]) == {"duck-m03-g000"}
+    lp = rows[rows["method"] == "polar_lp/highs"]
+    assert lp["found"].astype(bool).all() and (lp["rel_error"] >= -1e-7).all()

@@ -61,7 +61,8 @@ def test_section_and_findings_come_from_the_stored_tables(tables, tmp_path):
     err = error_table(stored["real_objects_rows"])
     ell = err[err["model"] == "elliptical"].sort_values(["J", "K"])
     first = next(f for f in found if "real meshes" in f["claim"])
-    assert first["values"]["coarse_ratio"] == pytest.approx(ell["ratio_of_medians"].iloc[0])
+    coarse = ell["ratio_of_medians"].iloc[0]
+    assert first["values"]["real_objects_coarse_ratio"] == pytest.approx(coarse)
     obs = real_objects_observations({"real_objects": stored})
     assert list(obs.columns) == ["kind", "quote", "where", "verdict", "source"]
     assert set(obs["kind"]) == {"observation"}

@@ -95,7 +95,9 @@ def _have(t: dict[str, dict[str, pd.DataFrame]]) -> dict[str, pd.DataFrame] | No
 
 def _finding(claim: str, measured: str, section: str, values: dict[str, Any]
              ) -> dict[str, Any]:
-    return {"claim": claim, "measured": measured, "section": section, "values": values}
+    # value names carry the study's name: findings.csv is one table for every study
+    return {"claim": claim, "measured": measured, "section": section,
+            "values": {f"real_objects_{k}": v for k, v in values.items()}}
 
 
 def real_objects_findings(t: dict[str, dict[str, pd.DataFrame]]) -> list[dict[str, Any]]:
@@ -233,6 +235,8 @@ def render_real_objects(tables: dict[str, pd.DataFrame], ctx: Any) -> str | None
         return None
     cat, rows = tables["real_objects_catalogue"], tables["real_objects_rows"]
     used = cat[cat["refused"].isna() | (cat["refused"] == "")]
+    cases = rows.loc[rows["scenario"] == "objects", "case"].astype(str)
+    grasped = cases.str.replace(r"-m\d+-g\d+$", "", regex=True).nunique()
     err, ref = error_table(rows), refusal_table(rows)
     tt = timing_table(tables["real_objects_timing"])
     eps = epsilon_table(tables["real_objects_epsilon"])
@@ -240,10 +244,11 @@ def render_real_objects(tables: dict[str, pd.DataFrame], ctx: Any) -> str | None
     link = ctx.table(obs, "real_objects_observations")
     parts = [
         f"## {HEADING}", "",
-        f"{len(used)} of {len(cat)} catalogue objects (pybullet_data meshes, SI units, "
-        f"density 1000 kg/m^3; masses {used['mass_kg'].min():.3g} to "
-        f"{used['mass_kg'].max():.3g} kg) gave grasps; {len(cat) - len(used)} were refused "
-        "by the loader (why: `real_objects_catalogue.csv`). Grasps: antipodal seeds (ray "
+        f"{len(used)} of {len(cat)} catalogue objects loaded (pybullet_data meshes, SI "
+        f"units, density 1000 kg/m^3; masses {used['mass_kg'].min():.3g} to "
+        f"{used['mass_kg'].max():.3g} kg), {len(cat) - len(used)} were refused by the loader "
+        f"(why: `real_objects_catalogue.csv`); {grasped} gave grasps (the others ran out of "
+        "tries). Grasps: antipodal seeds (ray "
         "casts) plus points even by area, kept by the exact force-closure test; wrenches: "
         "gravity in a random direction plus a disturbance of up to half the weight. The "
         "random-sphere grasps are the `random` scenario with the same test, finger count "

@@ -170,6 +170,8 @@ def test_plot_grasp_draws_mesh_contacts_cones_and_forces(bunny):
 
 
 def test_objects_scenario_builds_cases_for_bench():
+    one = gb.scenarios.get_scenario("objects", objects="duck", m=3, n_wrenches=1)
+    assert [c.id for c in one] == ["duck-m03-g000"]
     cases = gb.scenarios.get_scenario("objects", objects=["duck", "random/001"], m=[3],
                                       n_wrenches=2)
     assert [c.id for c in cases] == ["duck-m03-g000", "random-001-m03-g000"]

@@ -158,8 +158,13 @@ def _scale_vector(scale: Any) -> np.ndarray:
     return values
 
 
-@lru_cache(maxsize=64)
 def _read(path: str) -> Any:
+    """Read a mesh file (kept in memory while the file is unchanged)."""
+    return _read_cached(path, Path(path).stat().st_mtime_ns)
+
+
+@lru_cache(maxsize=64)
+def _read_cached(path: str, mtime: int) -> Any:
     trimesh = require()
     try:
         mesh = trimesh.load(path, force="mesh", process=True)

@@ -53,6 +53,8 @@ def objects_cases(
     density: float = 1000.0,
 ) -> list[Case]:
     """Build the cases (see the module's notes); ``objects`` is names or how many to spread."""
+    if isinstance(objects, str):
+        objects = [objects]
     names = pick_objects(objects) if isinstance(objects, (int, np.integer)) else list(objects)
     sizes = [int(m)] if isinstance(m, (int, np.integer)) else [int(x) for x in m]
     unknown = set(models) - {"linear", "elliptical"}

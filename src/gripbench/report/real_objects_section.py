@@ -235,6 +235,8 @@ def render_real_objects(tables: dict[str, pd.DataFrame], ctx: Any) -> str | None
         return None
     cat, rows = tables["real_objects_catalogue"], tables["real_objects_rows"]
     used = cat[cat["refused"].isna() | (cat["refused"] == "")]
+    cfg = ctx.manifest.get("studies", {}).get("real_objects", {}).get("config", {})
+    mu, patch = cfg.get("mu", float("nan")), cfg.get("patch", float("nan"))
     cases = rows.loc[rows["scenario"] == "objects", "case"].astype(str)
     grasped = cases.str.replace(r"-m\d+-g\d+$", "", regex=True).nunique()
     err, ref = error_table(rows), refusal_table(rows)
@@ -252,7 +254,9 @@ def render_real_objects(tables: dict[str, pd.DataFrame], ctx: Any) -> str | None
         "casts) plus points even by area, kept by the exact force-closure test; wrenches: "
         "gravity in a random direction plus a disturbance of up to half the weight. The "
         "random-sphere grasps are the `random` scenario with the same test, finger count "
-        f"and number of grasps. The error counts (`*_n`) grow with J: the LP has no answer "
+        "and number of grasps (its own friction draws, mu in 0.2 .. 0.8; on the objects "
+        f"mu = {mu:g} and mu_s = 3 pi / 16 mu a, a patch of radius a = {patch:g} of the "
+        "object's size). The error counts (`*_n`) grow with J: the LP has no answer "
         "for a grasp the linearized test refuses. Observations as rows: "
         f"{link}.", "",
         title("LP optimum over exact, minus 1: real objects beside random-sphere grasps"),

@@ -143,8 +143,8 @@ def real_objects_findings(t: dict[str, dict[str, pd.DataFrame]]) -> list[dict[st
         e = epsilon_table(eps).sort_values(["J", "K"])
         lo, hi = e.iloc[0], e.iloc[-1]
         out.append(_finding(
-            "(Not in the paper.) The linearized Ferrari-Canny epsilon ranks one object's "
-            "grasps as the exact one does.",
+            "(Not in the paper.) How the linearized Ferrari-Canny epsilon ranks the grasps of "
+            "one object, against the exact epsilon.",
             f"{int(hi.grasps)} grasps of {eps['object'].iloc[0]}: median relative error of "
             f"the linearized epsilon {lo.median_error:.3g} at J = {int(lo.J)}, K = "
             f"{int(lo.K)} and {hi.median_error:.3g} at J = {int(hi.J)}, K = {int(hi.K)}; "
@@ -249,8 +249,9 @@ def render_real_objects(tables: dict[str, pd.DataFrame], ctx: Any) -> str | None
         f"{len(used)} of {len(cat)} catalogue objects loaded (pybullet_data meshes, SI "
         f"units, density 1000 kg/m^3; masses {used['mass_kg'].min():.3g} to "
         f"{used['mass_kg'].max():.3g} kg), {len(cat) - len(used)} were refused by the loader "
-        f"(why: `real_objects_catalogue.csv`); {grasped} gave grasps (the others ran out of "
-        "tries). Grasps: antipodal seeds (ray "
+        f"(why: `real_objects_catalogue.csv`); {grasped} gave grasps"
+        + (" (the others ran out of tries)" if grasped < len(used) else "")
+        + ". Grasps: antipodal seeds (ray "
         "casts) plus points even by area, kept by the exact force-closure test; wrenches: "
         "gravity in a random direction plus a disturbance of up to half the weight. The "
         "random-sphere grasps are the `random` scenario with the same test, finger count "

@@ -136,6 +136,7 @@ def test_without_the_extra_the_report_header_says_the_study_was_skipped(tmp_path
     assert f"## {HEADING}" in report
 
 
+@pytest.mark.slow
 def test_a_toml_sweep_runs_the_objects_scenario(tmp_path):
     from gripbench.harness.sweep import load_config, run_sweep
 

@@ -84,6 +84,28 @@ def test_fresh_compiles_each_round_and_warmup_runs_everything_by_default():
     assert sum(1 for e in log if e[1] == "solve") == 4 * 4
 
 
+@pytest.mark.parametrize("warmup, chunk", [(1, None), (3, 4), (10, 4), (None, 4)])
+def test_a_batch_path_warms_up_on_at_least_one_whole_timed_block(warmup, chunk):
+    """A batch path's warm-up batch is never smaller than a timed block.
+
+    A batch path may branch on its batch's size (the fast backend's route probe runs on 64
+    wrenches or more), so the branch's one-off costs fall in the warm-up, not in a round.
+    """
+    log: list = []
+    wrenches = np.ones((12, 6))
+    blocks = measure(_paths(log, ("batch", "single", "single")), wrenches, rounds=2,
+                     warmup=warmup, chunk=chunk)
+    block = len(wrenches) if chunk is None else chunk
+    warm = [e for e in log[: len(log) - sum(len(b.solutions) if b.path.mode == "single"
+                                            else 1 for b in blocks)]]
+    batches = [e[2] for e in warm if e[1] == "many"]
+    singles = [e for e in warm if e[0] == "b" and e[1] == "solve"]
+    assert batches == [len(wrenches) if warmup is None else max(warmup, block)]
+    assert len(singles) == (len(wrenches) if warmup is None else warmup)
+    timed = [b for b in blocks if b.path.mode == "batch"]
+    assert max(len(b.solutions) for b in timed) <= batches[0]
+
+
 def test_unknown_mode_is_refused():
     with pytest.raises(ValueError, match="mode"):
         TimedPath("x", "parallel", lambda: None)

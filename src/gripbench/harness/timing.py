@@ -7,10 +7,11 @@ benchmarks' reference runs all time their paths here, in the same way:
   ``single`` (one ``solve`` call per wrench, each call timed with
   :func:`time.perf_counter`) or ``batch`` (one ``solve_many`` call over the ``n`` wrenches
   of a block; each wrench is charged the wall time over ``n``);
-* after an untimed **warm-up** (imports, caches, first-call costs), the paths take turns
-  in a **rotating order**: round ``r`` (and block ``b`` of a round cut into blocks of
-  ``chunk`` wrenches) starts with path ``(r + b) mod P``, so that slow drifts of a shared
-  machine fall on every path alike;
+* after an untimed **warm-up** (imports, caches, first-call costs; a batch path warms up
+  on at least one whole timed block, so that branches on the batch's size are warmed
+  too), the paths take turns in a **rotating order**: round ``r`` (and block ``b`` of a
+  round cut into blocks of ``chunk`` wrenches) starts with path ``(r + b) mod P``, so
+  that slow drifts of a shared machine fall on every path alike;
 * as in :mod:`timeit`, the garbage collector runs **before** and is **paused during** each
   timed block, so that no path is charged for collecting another's garbage.
 
@@ -200,9 +201,9 @@ def measure(
     frozen = _freeze()
     try:
         if warmup is None or warmup > 0:
-            head = wrenches if warmup is None else wrenches[: int(warmup)]
             for i in index:
                 problem, _ = problem_of(i)
+                head = _warmup_wrenches(paths[i].mode, wrenches, warmup, step)
                 if len(head):
                     _TIMERS[paths[i].mode](problem, head)
         for r in range(int(rounds)):
@@ -219,6 +220,24 @@ def measure(
         if frozen:
             gc.unfreeze()
     return blocks
+
+
+def _warmup_wrenches(mode: str, wrenches: np.ndarray, warmup: int | None,
+                     step: int) -> np.ndarray:
+    """Return the wrenches of a path's untimed warm-up pass.
+
+    ``single``: the first ``warmup`` wrenches (all when None). ``batch``: at least one
+    whole timed block (``step`` wrenches), because a batch path may branch on the batch's
+    size (the fast backend's route probe runs on batches of 64 wrenches or more and loads
+    the second route's kernels): a warm-up batch smaller than a timed block would leave
+    that one-off cost in the first timed round.
+    """
+    if warmup is None:
+        return wrenches
+    size = int(warmup)
+    if mode == "batch":
+        size = max(size, step)
+    return wrenches[:size]
 
 
 def _freeze() -> bool:

@@ -240,24 +240,23 @@ class CompiledProblem(metaclass=_TimedBuild):
     def _unit_free(self, w_ext: Any) -> tuple[np.ndarray, float]:
         """Validate one wrench; return it divided by its force unit, and the unit.
 
-        The unit is :meth:`wrench_scale`'s; 0 for the zero wrench (returned as given). A
-        writable C-contiguous float64 wrench (6,) takes one compiled call
-        (:func:`gripbench._verify_kernel.normalize_one`); anything else (a read-only or
-        strided array, a list), and a wrench it finds not finite, :func:`as_wrench`'s
-        checks and errors.
+        The unit is :meth:`wrench_scale`'s; 0 for the zero wrench (returned as given). Every
+        wrench takes one compiled call (:func:`gripbench._verify_kernel.normalize_one`),
+        which is compiled for writable C-contiguous float64 arrays: a read-only or strided
+        float64 wrench (``np.load(mmap_mode=...)``, ``DataFrame.to_numpy()``, a column of a
+        larger array) is first copied into a fresh buffer, anything else (a list, another
+        dtype) is validated by :func:`as_wrench` first. A wrench the kernel finds not
+        finite gets :func:`as_wrench`'s error.
         """
         normalize = _normalizer()
-        if normalize and type(w_ext) is np.ndarray and w_ext.dtype == np.float64 \
-                and w_ext.shape == (6,):
+        if normalize:
+            src = _kernel_wrench(w_ext)
             out = np.empty(6)
-            try:
-                unit = normalize(w_ext, self.length_scale, out)
-            except TypeError:  # compiled for writable C-contiguous arrays only
-                unit = -1.0
+            unit = normalize(src, self.length_scale, out)
             if unit > 0.0:
                 return out, unit
             if unit == 0.0:
-                return w_ext, 0.0
+                return src, 0.0
         w, wl = _one_wrench(w_ext)  # raises InputError for the wrench normalize refused
         unit = max(abs(wl[0]), abs(wl[1]), abs(wl[2]),
                    max(abs(wl[3]), abs(wl[4]), abs(wl[5])) / self.length_scale)
@@ -543,6 +542,25 @@ def _normalizer() -> Any:
         kernel = _verify_kernel()
         _NORMALIZE = kernel.normalize_one if kernel else False
     return _NORMALIZE
+
+
+def _kernel_wrench(w_ext: Any) -> np.ndarray:
+    """Return ``w_ext`` as the writable C-contiguous float64 (6,) array the kernels take.
+
+    A writable C-contiguous float64 (6,) array is returned as it is; a read-only or strided
+    one is copied; anything else is validated by :func:`as_wrench` (its InputError) and
+    copied when the result is not such an array.
+    """
+    if type(w_ext) is np.ndarray and w_ext.dtype == np.float64 and w_ext.shape == (6,):
+        flags = w_ext.flags
+        if flags.writeable and flags.c_contiguous:
+            return w_ext
+        return np.array(w_ext)  # a fresh writable C-contiguous copy
+    w = as_wrench(w_ext)
+    flags = w.flags
+    if w.dtype != np.float64 or not (flags.writeable and flags.c_contiguous):
+        w = np.array(w, dtype=np.float64)
+    return w
 
 
 def _one_wrench(w_ext: Any) -> tuple[np.ndarray, list[float]]:

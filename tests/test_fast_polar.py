@@ -761,14 +761,21 @@ def test_route_finding_says_where_auto_lost_and_why_from_the_table():
                          columns=list(ROUTE_COLUMNS))
     (found,) = findings({"routes": {"route_costs": table}})
     assert "in 1 of 4 cases" in found.claim
+    from gripbench.report.findings import MAX_WORDS, word_count
+    from gripbench.speed_report import render_routes
+
+    section = render_routes({"route_costs": table}, None)
     for row in (lost_probe, lost_all, lost_load):
-        assert row["note"] in found.measured
+        assert row["note"] in section  # the section says why; the finding counts and names
+        loss = 100 * (row["auto_over_exact"] - 1)
+        assert f"J = {row['J']}, K = {row['K']}, by {loss:.2g} %" in found.measured
+    assert word_count(found.measured) <= MAX_WORDS
     assert found.values["auto_loses"] == 3
     assert found.values["auto_over_exact_max"] == pytest.approx(85.0 / 50.0)
     assert found.values["auto_over_exact_cpu_max"] == pytest.approx(85.0 / 50.0)
     table = pd.DataFrame([_route_row()], columns=list(ROUTE_COLUMNS))
     (found,) = findings({"routes": {"route_costs": table}})
-    assert "in every case measured" in found.claim and "never slower" in found.measured
+    assert "in every case measured" in found.claim and "slower in none" in found.measured
 
 
 def test_compile_kernels_loads_every_compiled_module_of_the_fast_backend():

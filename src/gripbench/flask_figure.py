@@ -17,7 +17,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from .errors import GripbenchWarning
-from .harness.plots import figure, save_png
+from .harness.plots import figure, legend_below, save_png
 
 __all__ = ["FORCE_COLUMNS", "fig3_tables", "fig3_title", "plot_fig3", "reproduce_fig3",
            "smoothness",
@@ -156,7 +156,7 @@ def plot_fig3(frame: pd.DataFrame, title: str = "") -> Figure:
     With a ``formulation`` column, the polar LP's forces are solid lines and the exact
     SOCP's dashed lines of the same colour on top.
     """
-    fig = figure(9.0, 6.5, top=0.5, wspace=0.25, hspace=0.12)
+    fig = figure(9.0, 6.9, top=0.5, bottom=0.95, wspace=0.25, hspace=0.12)
     axes = fig.subplots(2, 2, sharex=True)
     parts = ([("polar_lp", "-", "LP"), ("socp", "--", "exact SOCP")]
              if "formulation" in frame.columns else [(None, "-", "")])
@@ -172,7 +172,7 @@ def plot_fig3(frame: pd.DataFrame, title: str = "") -> Figure:
         ax.grid(True, alpha=0.3)
     for ax in axes[1]:
         ax.set_xlabel("time $t$ (s)")
-    axes[0, 0].legend(fontsize=7, ncol=2 if len(parts) > 1 else 1)
+    legend_below(fig, axes[0, 0], ncol=3)  # below the panels: it covers no force
     if title:
         fig.suptitle(title, fontsize=10)
     return fig

@@ -102,28 +102,32 @@ def run(cfg: dict[str, Any], out: Path | None = None) -> dict[str, pd.DataFrame]
 
 
 def _plot(random: pd.DataFrame, ranking: pd.DataFrame) -> Any:
-    from .harness.plots import figure
+    from .harness.plots import figure, legend_below, legend_rows, plain_log_ticks
 
-    fig = figure(9, 3.4, top=0.3, wspace=0.35)
+    n_k = random["K"].nunique()
+    fig = figure(9, 3.4 + legend_rows(2 * n_k), top=0.3, wspace=0.35,
+                 bottom=0.6 + legend_rows(2 * n_k))
     ax1, ax2 = fig.subplots(1, 2)
+    colour = {k: f"C{i}" for i, k in enumerate(sorted(random["K"].unique()))}  # one per K
     for K, group in random.groupby("K"):
         stats = group.groupby("J")["error"].agg(["median", "max"])
-        ax1.plot(stats.index, stats["median"], "o-", label=f"K = {K}, median")
-        ax1.plot(stats.index, stats["max"], "x--", label=f"K = {K}, max")
+        ax1.plot(stats.index, stats["median"], "o-", color=colour[K], label=f"K = {K}, median")
+        ax1.plot(stats.index, stats["max"], "x--", color=colour[K], label=f"K = {K}, max")
     ax1.set_xscale("log", base=2)
     ax1.set_yscale("log")
     ax1.set_xlabel("J")
     ax1.set_ylabel("(exact - linearized) / exact")
     ax1.set_title("epsilon error, random grasps")
-    ax1.legend(fontsize=7)
+    plain_log_ticks(ax1)
     for K, group in ranking.groupby("K"):
-        ax2.plot(group["J"], group["kendall_tau"], "o-", label=f"K = {K}")
+        ax2.plot(group["J"], group["kendall_tau"], "o-", color=colour.get(K, "black"))
     ax2.set_xscale("log", base=2)
+    plain_log_ticks(ax2)
     ax2.set_ylim(-0.05, 1.05)
     ax2.set_xlabel("J")
     ax2.set_ylabel("Kendall tau")
-    ax2.set_title("ranking agreement with exact")
-    ax2.legend(fontsize=7)
+    ax2.set_title("ranking agreement with exact (colour: K)")
+    legend_below(fig, ax1)
     return fig
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import argparse
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -19,7 +19,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter
 
-from .harness.plots import figure, save_png
+from .harness.plots import figure, plain_log_ticks, save_figure
 from .markdown import dash_exact, markdown_table, title
 
 __all__ = [
@@ -125,8 +125,19 @@ def fingers_ratios(fingers: pd.DataFrame) -> pd.DataFrame:
     return out[["m", "mode", "exact", "exact_us", "fast_us", "ratio", "exact_vectorized"]]
 
 
-def speed_markdown(tables: dict[str, pd.DataFrame]) -> str:
-    """Render the speed section: Markdown tables, each under a one-line title."""
+def speed_markdown(tables: dict[str, pd.DataFrame],
+                   appendix: Callable[[str, str], str] | None = None) -> str:
+    """Render the speed section: Markdown tables, each under a one-line title.
+
+    ``appendix(heading, markdown) -> link line``, when given, takes the long per-path
+    tables (the report's appendix); without it they stand in the section.
+    """
+
+    def long(short: str, heading: str, table: str) -> list[str]:
+        if appendix is None:
+            return [title(heading), table, ""]
+        return [appendix(short, title(heading) + table), ""]
+
     flask = tables["speed_flask"]
     cols = ["model", "path", "mode", "vectorized", "median_us", "q25_us", "q75_us",
             "n_samples", "exact_over_path", "all_found", "max_rel_diff", "build_ms", "route"]
@@ -143,10 +154,10 @@ def speed_markdown(tables: dict[str, pd.DataFrame]) -> str:
         "`solve` call per wrench; `batch`: one `solve_many` call, wall time over n. "
         "exact_over_path: the fastest exact path of the same mode over this path. "
         "vectorized: whether the backend's solve_many is a batch path of its own.", "",
-        title(f"Per-wrench time on the flask (J = {head.J}, K = {head.K}, {head.n_points} "
-              f"wrenches, {head.rounds} rounds{subset}), microseconds, by model, path and "
-              "mode"),
-        markdown_table(flask[[c for c in cols if c in flask.columns]]), "",
+        *long("Speed: every path on the flask",
+              f"Per-wrench time on the flask (J = {head.J}, K = {head.K}, {head.n_points} "
+               f"wrenches, {head.rounds} rounds{subset}), microseconds, by model, path and "
+               "mode", markdown_table(flask[[c for c in cols if c in flask.columns]])),
         title("Like against like: fastest exact path over polar_lp/fast, per model and mode"),
         markdown_table(ratios, ".3g"), "",
     ]
@@ -156,14 +167,15 @@ def speed_markdown(tables: dict[str, pd.DataFrame]) -> str:
               markdown_table(fingers_ratios(fingers), ".3g"), ""]
     fcols = ["m", "n_primitives", "path", "mode", "median_us", "exact_over_path",
              "all_found", "max_rel_diff", "build_ms"]
-    parts += [title("Per-wrench time (us) against the number of fingers m (random soft-linear "
-                    "grasps, J = 10, K = 1, smooth trajectory)"),
-              markdown_table(fingers[fcols]), ""]
+    parts += long("Speed: every path against m",
+                  "Per-wrench time (us) against the number of fingers m (random soft-linear "
+                  "grasps, J = 10, K = 1, smooth trajectory)", markdown_table(fingers[fcols]))
     rcols = ["J", "K", "n_primitives", "path", "mode", "median_us", "exact_over_path",
              "all_found", "max_rel_diff", "build_ms"]
-    parts += [title("Per-wrench time (us) against J and K (flask, soft-elliptical; the exact "
-                    "paths, which ignore J and K, timed once)"),
-              markdown_table(dash_exact(resolution[rcols])), ""]
+    parts += long("Speed: every path against J and K",
+                  "Per-wrench time (us) against J and K (flask, soft-elliptical; the exact "
+                  "paths, which ignore J and K, timed once)",
+                  markdown_table(dash_exact(resolution[rcols])))
     parts += [title("Growth exponents: least-squares slope of log(median time) on log(m) or "
                     "log(N), N = number of primitive wrenches (the paper claims O(m l))"),
               markdown_table(tables["speed_fits"], ".2f")]
@@ -183,6 +195,7 @@ def _colors(frames: Sequence[pd.DataFrame]) -> dict[tuple[str, str], Any]:
 def _log_axes(ax: Any, ticks: Sequence[int] | None = None) -> None:
     ax.set_xscale("log")
     ax.set_yscale("log")
+    plain_log_ticks(ax)
     if ticks is not None:
         ax.set_xticks(list(ticks), [str(t) for t in ticks])
         ax.xaxis.set_minor_formatter(NullFormatter())
@@ -200,6 +213,7 @@ def _plot_flask(flask: pd.DataFrame) -> Figure:
         colors = ["tab:orange" if m == BATCH else "tab:blue" for m in part["mode"]]
         ax.barh(labels, part.median_us, xerr=err, color=colors)
         ax.set_xscale("log")
+        plain_log_ticks(ax, "x")
         ax.set_title(f"flask, soft-{model}, J = {part.J.iloc[0]}, K = {part.K.iloc[0]}: "
                      "blue single, orange batch", fontsize=9)
         ax.tick_params(axis="y", labelsize=8)
@@ -242,29 +256,32 @@ def _plot_growth(fingers: pd.DataFrame, resolution: pd.DataFrame) -> Figure:
     ax_r.set_xlabel("fingers m")
     ax_r.set_ylabel("fastest exact / polar_lp/fast")
     ax_r.set_title("like against like: > 1 where the LP is faster", fontsize=9)
-    ax_r.legend(fontsize=8)
+    ax_r.legend(fontsize=8, loc="upper left", bbox_to_anchor=(0.0, -0.12), ncol=2,
+                frameon=False)  # below the axes, beside the figure legend
     handles, labels = ax_m.get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=8, frameon=False)
     fig.suptitle("Per-wrench time: solid single, dashed batch", fontsize=10)
     return fig
 
 
-def speed_plots(out_dir: str | Path, tables: dict[str, pd.DataFrame]) -> list[Path]:
-    """Write the study's PNG plots in ``out_dir``; return their paths."""
+def speed_plots(out_dir: str | Path, tables: dict[str, pd.DataFrame],
+                formats: tuple[str, ...] = ("png",)) -> list[Path]:
+    """Write the study's plots in ``out_dir`` (PNG, and ``formats``); return their paths."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     figs = {"speed_flask.png": _plot_flask(tables["speed_flask"]),
             "speed_growth.png": _plot_growth(tables["speed_fingers"],
                                              tables["speed_resolution"])}
-    return [save_png(fig, out / name) for name, fig in figs.items()]
+    return [p for name, fig in figs.items() for p in save_figure(fig, out / name, formats)]
 
 
 def render_speed(tables: dict[str, pd.DataFrame], ctx: Any) -> str:
     """Render the report section (a :class:`~gripbench.report.study.RenderContext` ``ctx``)."""
-    text = speed_markdown(tables)
-    for path in speed_plots(ctx.out, tables):
+    text = speed_markdown(tables, appendix=ctx.to_appendix)
+    for path in speed_plots(ctx.out, tables, ctx.formats):
         ctx.figures.append(path)
-        text += f"\n\n![{path.name}]({path.name})"
+        if path.suffix == ".png":
+            text += f"\n\n![{path.name}]({path.name})"
     return text
 
 

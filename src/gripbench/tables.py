@@ -1,4 +1,4 @@
-"""Stored tables: each written as CSV (Parquet when large) with a LaTeX copy beside it.
+"""Stored tables: each written as CSV (Parquet when large) with a LaTeX table beside it.
 
 The studies of :mod:`gripbench.report` and the speed study's command line write their
 tables with :func:`write_table`; the renderer reads them back with :func:`read_table`.
@@ -12,6 +12,7 @@ from pathlib import Path
 import pandas as pd
 
 from .errors import GripbenchError
+from .harness.latex import latex_table
 
 __all__ = ["PARQUET_ROWS", "read_table", "write_table"]
 
@@ -19,19 +20,12 @@ PARQUET_ROWS = 200_000
 """Tables with more rows than this are written as Parquet (when pyarrow is installed)."""
 
 
-def _latex(frame: pd.DataFrame) -> str:
-    shown = frame.copy()
-    for col in shown.columns:
-        if pd.api.types.is_float_dtype(shown[col]):
-            shown[col] = shown[col].map(lambda v: "-" if pd.isna(v) else f"{v:.4g}")
-    styler = shown.style.hide(axis="index")
-    return styler.to_latex(hrules=True)  # booktabs rules: toprule, midrule, bottomrule
-
-
 def write_table(folder: str | Path, name: str, frame: pd.DataFrame) -> list[Path]:
     """Write ``frame`` as ``<name>.csv`` (``.parquet`` when large) and ``<name>.tex``.
 
-    The LaTeX file (booktabs, through pandas' Styler) holds at most 2000 rows.
+    The LaTeX file (:func:`gripbench.harness.latex.latex_table`: a booktabs float with
+    caption and label, escaped, readable column names with units, only the columns a
+    paper would print) holds at most 2000 rows; the CSV keeps every column.
     """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
@@ -45,7 +39,7 @@ def write_table(folder: str | Path, name: str, frame: pd.DataFrame) -> list[Path
     paths.append(path)
     if len(frame) <= 2000:
         tex = folder / f"{name}.tex"
-        tex.write_text(_latex(frame))
+        tex.write_text(latex_table(frame, name))
         paths.append(tex)
     return paths
 

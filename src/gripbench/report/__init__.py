@@ -15,17 +15,16 @@ the built-in ones are in :mod:`.builtin`. See ``docs/report.md``.
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
-from typing import Any
 
 import pandas as pd
 
 from ..errors import GripbenchError
-from ..markdown import markdown_table, title
+from ..harness.plots import parse_formats
 from . import builtin as _builtin  # noqa: F401 (registers the built-in studies)
 from .findings import findings, findings_markdown, findings_table
+from .front import appendix, assumptions, environment_section, opening
 from .progress import announce, set_progress
 from .study import (
     MANIFEST,
@@ -60,55 +59,13 @@ __all__ = [
 ]
 
 
-def _compact(value: Any) -> str:
-    return json.dumps(value, sort_keys=True, separators=(", ", ": "))
-
-
-def _what_ran(name: str, config: Any) -> list[str]:
-    """One line per study (one per sweep for the sweeps) saying what it ran."""
-    if name == "sweeps" and isinstance(config, dict) and "sweeps" in config:
-        lines = []
-        for sw in config["sweeps"]:
-            scen = "; ".join(f"{s.get('name')} " + _compact(
-                {k: v for k, v in s.items() if k != "name"}) for s in sw.get("scenarios", []))
-            lines.append(f"- `sweeps` / `{sw.get('label')}`: {scen}; models "
-                         f"{sw.get('models') or 'all'}; J {sw.get('J')}; K {sw.get('K')}; "
-                         f"methods {', '.join(sw.get('methods', []))}; modes "
-                         f"{', '.join(sw.get('modes', []))}"
-                         + ("" if sw.get("timing", True) else " (accuracy only, not timed)"))
-        return lines
-    return [f"- `{name}`: {_compact(config)}"]
-
-
-def _header(manifest: dict[str, Any], seconds: float, source: str) -> str:
-    env = manifest.get("environment", {})
-    info = {k: env.get(k) for k in ("date", "cpu", "platform", "python", "git_commit")}
-    info.update(env.get("versions", {}))
-    head = pd.DataFrame({"": list(info), "value": [str(v) for v in info.values()]})
-    runs, ran = [], []
-    for name, entry in manifest.get("studies", {}).items():
-        runs.append({"study": name, "wall_time_s": entry.get("wall_time_s"),
-                     "cpu_time_s": entry.get("cpu_time_s")})
-        ran += _what_ran(name, entry.get("config"))
-    parts = ["# gripbench benchmark report" + (" (quick)" if manifest.get("quick") else ""),
-             "", f"Rendered in {seconds:.1f} s from the stored tables of {source} "
-             f"([{MANIFEST}]({MANIFEST}) holds the full configuration).", "",
-             title("Environment"), markdown_table(head)]
-    if runs:
-        total = pd.DataFrame(runs)
-        parts += ["", title("Studies: wall time and CPU time (s) of each run"),
-                  markdown_table(total, ".1f"), "", "What each study ran (its configuration):",
-                  "", *ran]
-    return "\n".join(parts)
-
-
-def _render_folder(source: Path, out: Path) -> tuple[str, RenderContext]:
-    manifest = read_manifest(source)
+def _render_folder(source: Path, ctx: RenderContext) -> list[str]:
+    """Render a report folder's studies: Findings, assumptions, environment, sections."""
+    manifest = ctx.manifest
     if not manifest["studies"]:
         raise GripbenchError(f"{source} has no {MANIFEST} with studies: run "
                              "`gripbench report --out DIR` first, or give --from a results "
                              "table")
-    ctx = RenderContext(out, source, manifest)
     known = {s.name: s for s in studies()}
     all_tables: dict[str, dict[str, pd.DataFrame]] = {}
     body, skipped = [], []
@@ -125,24 +82,23 @@ def _render_folder(source: Path, out: Path) -> tuple[str, RenderContext]:
                 body.append(text)
     skipped += [n for n in all_tables if n not in known]
     found = findings(all_tables)
-    write_table(out, "findings", findings_table(found))
-    text = findings_markdown(found) + "\n\n" + "\n\n".join(body)
+    write_table(ctx.out, "findings", findings_table(found))
     if skipped:
-        text += "\n\nNot rendered (no study of that name is registered, or it did not " \
-                f"finish): {', '.join(skipped)}."
+        body.append("Not rendered (no study of that name is registered, or it did not "
+                    f"finish): {', '.join(skipped)}.")
     for f in found:
         announce(f"finding: {f.claim} {f.measured}".replace("**", ""))
-    return text, ctx
+    return [findings_markdown(found), assumptions(manifest), environment_section(manifest),
+            *body]
 
 
-def _render_results(source: Path, out: Path) -> tuple[str, RenderContext]:
+def _render_results(source: Path, ctx: RenderContext) -> list[str]:
+    """Render the sections of one results table (any ``gripbench bench``)."""
     from ..harness.store import ResultStore
 
     rows = ResultStore(source).read()
     if rows.empty:
         raise GripbenchError(f"{source} holds no result rows")
-    manifest = {"studies": {"bench": {"config": {"results": str(source.name)}}}}
-    ctx = RenderContext(out, source.parent, manifest)
     parts: list[str | None] = [f"## The sweep in {source.name}", "",
              f"{len(rows)} rows: scenarios {', '.join(sorted(rows['scenario'].unique()))}; "
              f"methods {', '.join(sorted(rows['method'].unique()))}; modes "
@@ -151,10 +107,12 @@ def _render_results(source: Path, out: Path) -> tuple[str, RenderContext]:
         parts.append(section_errors(rows, ctx, scenario, f"Linearization error: {scenario}"))
     parts += [section_disagreements(rows, ctx), section_timing(rows, ctx),
               section_status(rows, ctx)]
-    return "\n\n".join(p for p in parts if p), ctx
+    head = "\n".join(p for p in parts[:3] if p is not None)
+    return [head, *(p for p in parts[3:] if p)]
 
 
-def render_report(source: str | Path, out: str | Path | None = None) -> Path:
+def render_report(source: str | Path, out: str | Path | None = None,
+                  formats: str | tuple[str, ...] | None = None) -> Path:
     """Render ``report.md`` and its plots from stored tables (no solver is imported).
 
     Parameters
@@ -164,6 +122,9 @@ def render_report(source: str | Path, out: str | Path | None = None) -> Path:
         table (``.csv`` / ``.parquet``) of any ``gripbench bench``.
     out : path, optional
         Output folder (default: the source folder, or the table's folder).
+    formats : str or tuple of str, optional
+        Plot formats, e.g. ``"png,pdf"`` (:func:`gripbench.harness.plots.parse_formats`):
+        PNG only at screen resolution by default, every listed format at 300 dpi otherwise.
 
     Returns
     -------
@@ -174,23 +135,33 @@ def render_report(source: str | Path, out: str | Path | None = None) -> Path:
     source = Path(source)
     if not source.exists():
         raise GripbenchError(f"{source} does not exist")
+    try:
+        plot_formats = parse_formats(formats) if not isinstance(formats, tuple) else formats
+    except ValueError as exc:
+        raise GripbenchError(str(exc)) from exc
     out = Path(out) if out is not None else (source if source.is_dir() else source.parent)
     out.mkdir(parents=True, exist_ok=True)
     import matplotlib
 
+    if source.is_dir():
+        manifest = read_manifest(source)
+        ctx = RenderContext(out, source, manifest, formats=plot_formats)
+    else:
+        manifest = {"environment": {}, "studies": {}}
+        ctx = RenderContext(out, source.parent, {
+            "studies": {"bench": {"config": {"results": str(source.name)}}}},
+            formats=plot_formats)
     # titles at a fixed height: matplotlib then skips measuring every axis for them
     with matplotlib.rc_context({"axes.titley": 1.0}):
-        if source.is_dir():
-            body, ctx = _render_folder(source, out)
-            manifest = ctx.manifest
-        else:
-            body, ctx = _render_results(source, out)
-            manifest = {"environment": {}, "studies": {}}
+        parts = _render_folder(source, ctx) if source.is_dir() else _render_results(source,
+                                                                                    ctx)
     seconds = time.perf_counter() - start
     if source.is_dir() and source.resolve() != out.resolve():
         (out / MANIFEST).write_text((source / MANIFEST).read_text())
     report = out / "report.md"
-    report.write_text(_header(manifest, seconds, source.name) + "\n\n" + body + "\n")
+    head = opening(manifest, seconds, source.name, ctx.figures, bool(ctx.appendix))
+    text = "\n\n".join([head, *parts, appendix(ctx.appendix)]).rstrip()
+    report.write_text(text + "\n")
     announce(f"report: {report} ({len(ctx.figures)} plots, rendered in {seconds:.1f} s)")
     return report
 
@@ -202,6 +173,7 @@ def write_report(
     fresh: bool = False,
     progress: bool | None = None,
     only: list[str] | None = None,
+    formats: str | tuple[str, ...] | None = None,
 ) -> Path:
     """Run the registered studies into ``out`` and render ``out/report.md`` from them.
 
@@ -219,16 +191,22 @@ def write_report(
         is printed either way.
     only : list of str, optional
         Run only these studies (the report renders whatever ``out`` holds).
+    formats : str or tuple of str, optional
+        Plot formats (see :func:`render_report`).
 
     Returns
     -------
     Path
         The report file.
     """
+    try:
+        plot_formats = parse_formats(formats) if not isinstance(formats, tuple) else formats
+    except ValueError as exc:  # before any study runs
+        raise GripbenchError(str(exc)) from exc
     set_progress(progress)
     if fresh and (only is None or "sweeps" in only):
         results = Path(out) / "results.csv"
         if results.exists():
             results.unlink()  # asked for explicitly: the sweeps start again
     run_studies(out, quick=quick, fresh=fresh, only=only, progress=announce)
-    return render_report(out, out)
+    return render_report(out, out, plot_formats)

@@ -48,7 +48,8 @@ def render_flask_facts(tables: dict[str, pd.DataFrame], ctx: RenderContext) -> s
     return "\n".join([
         "## Foundation facts: the whirling flask", "",
         f"- Primitive wrenches (soft-linear model, J = {int(f.J)}, K = {int(f.K)}): "
-        f"**{int(f.n_primitives)}** ({int(f.m)} fingers x (J + 2) edges), listed below and "
+        f"**{int(f.n_primitives)}** ({int(f.m)} fingers x (J + 2) edges), listed in the "
+        "appendix and "
         "in [flask_primitive_wrenches.csv](flask_primitive_wrenches.csv).",
         f"- Force closure (linearized, J = {int(f.J)}): **{yes[int(f.force_closure)]}** "
         f"(L1 epsilon {f.epsilon:.5g} with L = {f.torque_scale_mm:g} mm); exact conic test: "
@@ -59,8 +60,9 @@ def render_flask_facts(tables: dict[str, pd.DataFrame], ctx: RenderContext) -> s
         f"**{f.lp_min:.4f} N to {f.lp_max:.4f} N** ({int(f.lp_found)}/{int(f.n_points)} "
         f"solved); exact SOCP **{f.exact_min:.4f} N to {f.exact_max:.4f} N** "
         f"({int(f.exact_found)}/{int(f.n_points)} solved).", "",
-        title("Primitive wrenches of the flask (columns of W; contact.edge; N and N mm)"),
-        markdown_table(W, ".4g"),
+        ctx.to_appendix("Primitive wrenches of the flask",
+                        title("Primitive wrenches of the flask (columns of W; contact.edge; "
+                              "N and N mm)") + markdown_table(W, ".4g")),
     ])
 
 

@@ -48,6 +48,7 @@ import pandas as pd
 
 from ..errors import GripbenchError
 from ..tables import read_table, write_table
+from .headings import anchor
 
 __all__ = [
     "MANIFEST",
@@ -93,22 +94,35 @@ class RenderContext:
         The source folder's manifest.
     figures : list of Path
         Plots written so far (:meth:`save` appends).
+    appendix : list of (str, str)
+        Long tables kept for the report's appendix, as (heading, Markdown)
+        (:meth:`to_appendix` appends).
+    formats : tuple of str
+        File formats of every plot (:meth:`save`): ``png`` (shown in the report) and
+        any of ``pdf``, ``svg`` beside it.
     """
 
     out: Path
     source: Path
     manifest: dict[str, Any]
     figures: list[Path] = field(default_factory=list)
+    appendix: list[tuple[str, str]] = field(default_factory=list)
+    formats: tuple[str, ...] = ("png",)
 
     def save(self, fig: Any, name: str) -> str | None:
         """Save a matplotlib figure as ``<out>/<name>``; return its Markdown image line."""
         if fig is None:
             return None
-        from ..harness.plots import save_png
+        from ..harness.plots import save_figure
 
-        path = save_png(fig, self.out / name)
-        self.figures.append(path)
+        paths = save_figure(fig, self.out / name, self.formats)
+        self.figures += paths
         return f"![{name}]({name})"
+
+    def to_appendix(self, heading: str, text: str) -> str:
+        """Keep a long table (Markdown) for the appendix; return the line that links to it."""
+        self.appendix.append((heading, text))
+        return f"Full table in the appendix: [{heading}]({anchor(heading)})."
 
     def table(self, frame: pd.DataFrame, name: str) -> str:
         """Write a derived table beside the report (CSV + LaTeX); return a Markdown link."""

@@ -93,9 +93,11 @@ def section_errors(rows: pd.DataFrame, ctx: RenderContext, scenario: str,
     by = ("model", "m", "J", "K") if part["m"].nunique() > 1 else ("model", "J", "K")
     summary = error_summary(part[part["method"] == method], by=by)
     link = ctx.table(summary, f"{scenario}_error_summary")
-    lines += [title(f"{scenario}: error statistics ({method}) and contact-force difference "
-                    "(max over contacts of |f_LP - f_exact|, relative to the exact optimum)"),
-              markdown_table(summary, ".3e"), "", f"Table: {link}."]
+    heading = (f"{scenario}: error statistics ({method}) and contact-force difference "
+               "(max over contacts of |f_LP - f_exact|, relative to the exact optimum)")
+    lines += [ctx.to_appendix(f"Error statistics: {scenario}",
+                              title(heading) + markdown_table(summary, ".3e")),
+              "", f"Table: {link}."]
     return "\n".join(lines) + _error_plot(ctx, part, scenario, method)
 
 
@@ -111,9 +113,15 @@ def section_disagreements(rows: pd.DataFrame, ctx: RenderContext) -> str | None:
              "`unbalanced_exact_yes`: wrenches the method did not balance while the exact "
              "SOCP did. `random-exact` grasps were drawn with the exact test only; "
              f"the others pass the linearized test by construction. Table: {link}.", ""]
+    totals = table.groupby("scenario", sort=True)[["fc_no_exact_yes", "grasps"]].sum()
+    lines += [title("Grasp evaluations refused by the linearized test although the exact "
+                    "test accepts them, by scenario (all LP methods, models, J and K)"),
+              markdown_table(totals.reset_index()), ""]
     for scenario, part in table.groupby("scenario", sort=True):
-        lines += [title(f"{scenario}: disagreements by model, LP method, J and K"),
-                  markdown_table(part.drop(columns="scenario")), ""]
+        lines += [ctx.to_appendix(
+            f"Disagreements: {scenario}",
+            title(f"{scenario}: disagreements by model, LP method, J and K")
+            + markdown_table(part.drop(columns="scenario"))), ""]
     return "\n".join(lines)
 
 
@@ -159,9 +167,11 @@ def section_timing(rows: pd.DataFrame, ctx: RenderContext, plots: bool = True) -
             keep |= pd.Series([(j, k) in picks for j, k in zip(part["J"], part["K"])],
                               index=part.index)
         table = dash_exact(part[keep].drop(columns="scenario"))
-        lines += [title(f"{scenario}: per-wrench solve time (us) and per-grasp build time "
-                        "(ms) by method and mode, at selected resolutions"),
-                  markdown_table(table, ".3g"), ""]
+        lines += [ctx.to_appendix(
+            f"Timing: {scenario}",
+            title(f"{scenario}: per-wrench solve time (us) and per-grasp build time (ms) by "
+                  "method and mode, at selected resolutions") + markdown_table(table, ".3g")),
+            ""]
         if not plots:
             continue
         scen_rows = rows[rows["scenario"] == scenario]

@@ -56,6 +56,9 @@ def _parser() -> argparse.ArgumentParser:
     rep.add_argument("--resume", action="store_true",
                      help="resume stored studies (the default; kept for old scripts)")
     rep.add_argument("--only", nargs="+", help="run only these studies")
+    rep.add_argument("--format", dest="formats", default=None, metavar="FORMATS",
+                     help="plot formats for print, comma-separated from png, pdf, svg, e.g. "
+                          "png,pdf (then every plot at 300 dpi; default: PNG for the screen)")
     _add_progress(rep)
 
     cmp = sub.add_parser("compare", help="compare two runs (report folders or results tables)")
@@ -276,12 +279,13 @@ def _cmd_report(args: argparse.Namespace) -> int:
     if args.source is not None:
         from .report import render_report
 
-        render_report(args.source, args.out)
+        render_report(args.source, args.out, args.formats)
         return 0
     from .report import write_report
 
     write_report(args.out or "reports", quick=args.quick, fresh=args.fresh,
-                 progress=False if args.no_progress else None, only=args.only)
+                 progress=False if args.no_progress else None, only=args.only,
+                 formats=args.formats)
     return 0
 
 

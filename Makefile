@@ -59,7 +59,8 @@ flask: $(STAMP)
 ## The notebooks executed, with their outputs, as HTML in reports/notebooks/.
 notebooks: $(STAMP)
 	mkdir -p reports/notebooks
-	MPLBACKEND=Agg GRIPBENCH_NOTEBOOK_OUT=reports/notebooks $(BIN)/jupyter nbconvert \
+	MPLBACKEND=Agg PYDEVD_DISABLE_FILE_VALIDATION=1 GRIPBENCH_NOTEBOOK_OUT=reports/notebooks \
+		$(BIN)/jupyter nbconvert \
 		--to html --execute --ExecutePreprocessor.timeout=1800 \
 		--output-dir reports/notebooks notebooks/*.ipynb
 

@@ -13,6 +13,17 @@ FULL_ROUNDS = 10
 """Rounds of a fresh-setup benchmark in full mode (each compiles its problem anew)."""
 
 
+@pytest.hookimpl(tryfirst=True)
+def pytest_configure(config: pytest.Config) -> None:
+    """In short mode (``make test``, plain ``pytest``) run each benchmark body once as a test.
+
+    ``--benchmark-disable``: the bodies and their assertions run, no timing table is printed
+    (a one-round table measures nothing). Before pytest-benchmark reads its options.
+    """
+    if not full_mode(config) and hasattr(config.option, "benchmark_disable"):
+        config.option.benchmark_disable = True
+
+
 @pytest.fixture(scope="session")
 def bench_full(request: pytest.FixtureRequest) -> bool:
     """Tell whether the benchmarks run in full mode."""

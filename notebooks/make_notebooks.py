@@ -37,100 +37,126 @@ def show(fig, name):
 
 FLASK = [
     new_markdown_cell(
-        "# The whirling flask: reproducing Zheng & Qian's Fig. 3\n\n"
-        "A soft three-fingered hand holds a conical flask that whirls about the vertical while "
-        "spinning about its own axis. We compute the dynamic force distribution over one "
-        "period with the paper's polar LP (eq. 24), check it against the exact SOCP on the "
-        "true soft-finger cones, and plot the fingertip forces (Fig. 3)."
+        "# Force distribution on your own grasp: the whirling flask\n\n"
+        "How to use gripbench on a grasp of your own, step by step: describe the grasp "
+        "(contacts and friction model), give the external wrenches it must resist, **compile "
+        "once** and **solve many**, then plot the fingertip forces. The grasp here is Zheng & "
+        "Qian's soft three-fingered hand holding a whirling conical flask (their Fig. 3); "
+        "replace the arrays with yours."
     ),
-    new_code_cell("from pathlib import Path\n\nfrom IPython.display import Image\n\n"
-                  "import gripbench as gb\nfrom gripbench.flask_figure import plot_fig3, "
-                  "solve_flask\nfrom gripbench.harness import metrics, sweep\n"
-                  "from gripbench.report.runs import run_flask_facts"),
+    new_code_cell("from pathlib import Path\n\nimport numpy as np\n"
+                  "from IPython.display import Image, Markdown\n"
+                  "from matplotlib.figure import Figure\n\nimport gripbench as gb"),
     new_code_cell(PARAMS + "N_POINTS = 30 if QUICK else 300\n"),
     new_code_cell(SHOW),
-    new_markdown_cell("## Foundation facts\n\nThe linearized soft-linear model at the "
-                      "paper's J = 10 has 3 x (J + 2) = 36 primitive wrenches."),
-    new_code_cell(
-        "tables = run_flask_facts({'J': 10, 'K': 1, 'n_points': N_POINTS}, None)\n"
-        "facts = tables['flask_facts'].iloc[0]\n"
-        "print('primitive wrenches:', int(facts.n_primitives))\n"
-        "print('force closure (linearized, J=10):', bool(facts.force_closure), "
-        "'epsilon', round(facts.epsilon, 4))\n"
-        "print('force closure (exact):', bool(facts.exact_force_closure))\n"
-        "print('total normal force over one period (polar LP):', facts.lp_min, facts.lp_max)\n"
-        "print('total normal force over one period (exact SOCP):', facts.exact_min, "
-        "facts.exact_max)\n"
-        "assert facts.n_primitives == 36 and facts.force_closure"
-    ),
-    new_markdown_cell("## Fig. 3: fingertip forces over one period"),
-    new_code_cell(
-        "frames = {}\n"
-        "for model in ('linear', 'elliptical'):\n"
-        "    frames[model] = solve_flask(model=model, J=10, K=4, n_points=N_POINTS)\n"
-        "    assert frames[model]['found'].all()\n"
-        "show(plot_fig3(frames['linear'], 'soft-linear model, polar LP, J = 10'), "
-        "'fig3_linear.png')"
+    new_markdown_cell(
+        "## 1. The grasp\n\n"
+        "Contact positions and inward unit normals as `(m, 3)` arrays (mm here), a tangent "
+        "`o` per contact (optional), and a contact model: `gb.SoftFinger(mu, mu_s, model)` "
+        "with `model='linear'` or `'elliptical'` (also `gb.HardFinger(mu)`, "
+        "`gb.Frictionless()`; one model for all contacts or one each). A grasp can also be "
+        "read from a JSON or TOML file (`gb.scenarios.load_grasp`)."
     ),
     new_code_cell(
-        "show(plot_fig3(frames['elliptical'], 'soft-elliptical model, polar LP, J = 10, "
-        "K = 4'), 'fig3_elliptical.png')"
+        "s3 = np.sqrt(3)\n"
+        "positions = [(16, 0, 105), (-8, -8 * s3, 105), (-8, 8 * s3, 105)]\n"
+        "normals = [(-1, 0, 0), (0.5, s3 / 2, 0), (0.5, -s3 / 2, 0)]\n"
+        "soft = gb.SoftFinger(mu=0.2, mu_s=0.4, model='linear')\n"
+        "grasp = gb.Grasp.from_arrays(positions, normals, soft, tangents=[(0, 0, 1)] * 3)\n"
+        "gb.scenarios.save_grasp(grasp, OUT / 'my_grasp.json')  # and read it back\n"
+        "grasp = gb.scenarios.load_grasp(OUT / 'my_grasp.json')\n"
+        "closed = gb.force_closure(grasp, J=10, K=1), gb.force_closure(grasp, exact=True)\n"
+        "print('primitive wrenches:', grasp.primitive_wrenches(J=10, K=1).shape)\n"
+        "print('force closure, linearized (J = 10) and exact:', closed)\n"
+        "assert all(closed)"
     ),
     new_markdown_cell(
-        "## How far is the LP from the exact optimum?\n\n"
-        "The same period through the benchmark sweep: the polar LP at a few resolutions and "
-        "the exact SOCP, solved wrench by wrench in one process."
+        "## 2. The wrenches\n\n"
+        "An `(n, 6)` array of external wrenches `[force; torque]` on the object, in the "
+        "grasp's units (N and N mm). Here: the flask's over one period of its motion."
     ),
     new_code_cell(
-        "config = sweep.SweepConfig(\n"
-        "    (sweep.ScenarioSpec.make('flask', n_points=N_POINTS),),\n"
-        "    J=(4, 10, 16) if QUICK else (4, 8, 10, 16, 32), K=(1, 4),\n"
-        "    methods=sweep.parse_methods(['polar_lp/highs', 'socp']),\n"
-        ")\n"
-        "rows = sweep.run_sweep(config, progress=False)\n"
-        "metrics.error_summary(rows, by=('model', 'J', 'K'))"
+        "times, wrenches = gb.scenarios.whirling_flask('linear').trajectory(n_points=N_POINTS)\n"
+        "wrenches.shape"
+    ),
+    new_markdown_cell(
+        "## 3. Compile once, solve many\n\n"
+        "`gb.compile` does the per-grasp work once (linearization, facet table, kept solver "
+        "models); `solve_many` answers the whole array, and every answer is verified "
+        "(non-negative coefficients, equilibrium, the exact cones). The paper's polar LP on "
+        "the fast backend, and the exact SOCP on the true soft-finger cones beside it."
     ),
     new_code_cell(
-        "from matplotlib.figure import Figure\n\n"
-        "fig = Figure(figsize=(8, 3.5), layout='constrained')\n"
-        "axes = fig.subplots(1, 2, sharey=True)\n"
-        "times = gb.scenarios.get_scenario('flask', n_points=N_POINTS)[0].info['times']\n"
-        "for ax, model in zip(axes, ('linear', 'elliptical')):\n"
-        "    part = rows[rows.model == model]\n"
-        "    exact = part[part.formulation == 'socp'].groupby('wrench')['optimum'].first()\n"
-        "    lp = part[(part.method == 'polar_lp/highs') & (part.J == 10) & (part.K == "
-        "part.K.max())]\n"
-        "    ax.plot(times, exact.values, label='exact SOCP')\n"
-        "    ax.plot(times, lp.groupby('wrench')['optimum'].first().values, '--', "
-        "label='polar LP, J = 10')\n"
-        "    ax.set_title(f'soft-{model}')\n"
+        "lp = gb.compile(grasp, 'polar_lp', backend='fast', J=10, K=1)\n"
+        "exact = gb.compile(grasp, 'socp')\n"
+        "lp_sols, exact_sols = lp.solve_many(wrenches), exact.solve_many(wrenches)\n"
+        "assert all(s.found for s in lp_sols + exact_sols)\n"
+        "lp_total = np.array([s.total_normal_force for s in lp_sols])\n"
+        "exact_total = np.array([s.total_normal_force for s in exact_sols])\n"
+        "excess = (lp_total - exact_total) / exact_total\n"
+        "lp_us = 1e6 * np.median([s.solve_time for s in lp_sols])\n"
+        "exact_us = 1e6 * np.median([s.solve_time for s in exact_sols])\n"
+        "print(f'per wrench: polar LP {lp_us:.3g} us, exact SOCP {exact_us:.3g} us')\n"
+        "print(f'LP over exact total normal force: median excess {100 * np.median(excess):.3g} %')"
+    ),
+    new_markdown_cell(
+        "## 4. Plot the fingertip forces (the paper's Fig. 3)\n\n"
+        "Each solution's `forces` is an `(m, 4)` array `[f_n, f_o, f_t, f_s]` per contact; "
+        "stacked over the wrenches they are an `(n, m, 4)` array to plot against time."
+    ),
+    new_code_cell(
+        "lp_forces = np.array([s.forces for s in lp_sols])\n"
+        "exact_forces = np.array([s.forces for s in exact_sols])\n"
+        "fig = Figure(figsize=(9, 6), layout='constrained')\n"
+        "axes = fig.subplots(2, 2, sharex=True)\n"
+        "labels = ['f_n (N)', 'f_o (N)', 'f_t (N)', 'f_s (N mm)']\n"
+        "for k, ax in enumerate(axes.flat):\n"
+        "    for i in range(grasp.m):\n"
+        "        ax.plot(times, lp_forces[:, i, k], color=f'C{i}', label=f'finger {i + 1}, LP')\n"
+        "        ax.plot(times, exact_forces[:, i, k], '--', color=f'C{i}',\n"
+        "                label=f'finger {i + 1}, exact')\n"
+        "    ax.set_ylabel(labels[k])\n"
+        "for ax in axes[1]:\n"
         "    ax.set_xlabel('t (s)')\n"
-        "axes[0].set_ylabel('total normal force (N)')\n"
-        "axes[0].legend()\n"
-        "show(fig, 'total_normal_force.png')"
+        "fig.legend(*axes[0, 0].get_legend_handles_labels(), loc='outside lower center', "
+        "ncol=3, fontsize=8)\n"
+        "show(fig, 'fig3_linear.png')"
+    ),
+    new_markdown_cell(
+        "## 5. How fine a linearization?\n\n"
+        "The same grasp with the elliptical model, compiled at a few resolutions `(J, K)`: "
+        "each one compiled once, each solving all the wrenches. The LP optimum is never "
+        "below the exact one (the polyhedral cones are inscribed)."
+    ),
+    new_code_cell(
+        "ell = gb.Grasp.from_arrays(positions, normals, gb.SoftFinger(0.2, 0.4, 'elliptical'),\n"
+        "                           tangents=[(0, 0, 1)] * 3)\n"
+        "ell_exact = np.array([s.total_normal_force\n"
+        "                      for s in gb.compile(ell, 'socp').solve_many(wrenches)])\n"
+        "grid = [(4, 1), (10, 1), (10, 2), (10, 4)] if QUICK else [\n"
+        "    (4, 1), (8, 1), (10, 1), (16, 1), (10, 2), (10, 4), (16, 4), (32, 4)]\n"
+        "errors = {}\n"
+        "for J, K in grid:\n"
+        "    sols = gb.compile(ell, 'polar_lp', backend='fast', J=J, K=K).solve_many(wrenches)\n"
+        "    total = np.array([s.total_normal_force for s in sols])\n"
+        "    errors[(J, K)] = (total - ell_exact) / ell_exact\n"
+        "    print(f'J = {J:2d}, K = {K}: {ell.n_primitives(J, K):3d} primitive wrenches, '\n"
+        "          f'median excess {100 * np.median(errors[(J, K)]):.3g} %')"
     ),
     new_code_cell(
         "# Conclusions, written from the results above\n"
-        "from IPython.display import Markdown\n\n"
-        "summary = metrics.error_summary(rows, by=('model', 'J', 'K'))\n"
-        "lp_lo, lp_hi, ex_lo, ex_hi = facts.lp_min, facts.lp_max, facts.exact_min, facts.exact_max\n"
+        "best = min(errors, key=lambda jk: np.median(errors[jk]))\n"
+        "lowest = min(float(e.min()) for e in errors.values())\n"
         "lines = ['## Conclusions', '',\n"
-        "         f\"* The soft-linear flask grasp linearized at J = 10 has {int(facts.n_primitives)} \"\n"
-        "         f\"primitive wrenches; force-closure (linearized): {bool(facts.force_closure)} \"\n"
-        "         f\"(L1 epsilon {facts.epsilon:.4g}), exact: {bool(facts.exact_force_closure)}.\",\n"
-        "         f\"* Over one period ({N_POINTS} points) the polar LP needs {lp_lo:.4g} to \"\n"
-        "         f\"{lp_hi:.4g} N of total normal force, the exact SOCP {ex_lo:.4g} to {ex_hi:.4g} N.\",\n"
-        "         f\"* Fig. 3: every one of the {sum(len(f) for f in frames.values())} solves of \"\n"
-        "         f\"both models found: {all(f['found'].all() for f in frames.values())}.\"]\n"
-        "for r in summary[summary.J == 10].itertuples():\n"
-        "    lines.append(f'* soft-{r.model}, J = 10, K = {r.K}: the LP optimum exceeds the exact '\n"
-        "                 f'one by {100 * r.median:.3g} % (median), at most {100 * r.max:.3g} % '\n"
-        "                 f'({r.n} wrenches).')\n"
-        "worst = summary.loc[summary['max'].idxmax()]\n"
-        "lines.append(f\"* Largest excess on this grid: {100 * worst['max']:.3g} % at J = {worst.J}, \"\n"
-        "             f\"K = {worst.K} (soft-{worst.model}); smallest relative excess \"\n"
-        "             f\"{rows.rel_error.min():.2g} (never below the exact optimum: \"\n"
-        "             f\"{bool(rows.rel_error.min() >= -1e-6)}).\")\n"
+        "         f'* The grasp is force-closure, linearized at J = 10 and exact: {all(closed)}.',\n"
+        "         f'* Over {len(wrenches)} wrenches, compiled once, the polar LP took {lp_us:.3g} '\n"
+        "         f'us per wrench and the exact SOCP {exact_us:.3g} us (solve_many, verified).',\n"
+        "         f'* Soft-linear, J = 10: the LP needs {100 * np.median(excess):.3g} % more total '\n"
+        "         f'normal force than the exact cones (median), at most {100 * excess.max():.3g} %.',\n"
+        "         f'* Soft-elliptical: the median excess falls from '\n"
+        "         f'{100 * np.median(errors[grid[0]]):.3g} % at J, K = {grid[0][0]}, {grid[0][1]} to '\n"
+        "         f'{100 * np.median(errors[best]):.3g} % at {best[0]}, {best[1]}; smallest relative '\n"
+        "         f'excess {lowest:.2g} (never below the exact optimum: {lowest >= -1e-6}).']\n"
         "Markdown('\\n'.join(lines))"
     ),
 ]
@@ -245,10 +271,16 @@ def write(name: str, cells: list) -> Path:
     return path
 
 
+NOTEBOOKS: dict[str, list] = {
+    "flask_reproduction.ipynb": FLASK,
+    "linearization_error.ipynb": ERROR,
+}
+"""Every notebook of this folder, by file name: add yours here (a list of cells)."""
+
+
 def main() -> None:
-    """Write both notebooks."""
-    for name, cells in (("flask_reproduction.ipynb", FLASK),
-                        ("linearization_error.ipynb", ERROR)):
+    """Write every notebook of :data:`NOTEBOOKS`."""
+    for name, cells in NOTEBOOKS.items():
         print(write(name, cells))
 
 

@@ -123,7 +123,7 @@ def test_speed_is_counted_case_by_case_and_names_where_it_was_slower():
             if f.kind == OBSERVATION and f.source == ("speed_flask", "speed_fingers")]
     assert "Faster in 7 of 8 cases, slower at m = 5 batch, by 2.7 %" in f.measured
     assert "never" not in f.measured and "every" not in f.measured
-    assert f.values["faster"] == 7 and f.values["cases"] == 8
+    assert f.values["speed_faster"] == 7 and f.values["speed_cases"] == 8
     (f,) = [f for f in findings(_speed()) if f.source == ("speed_flask", "speed_fingers")]
     assert "Faster in 8 of 8 cases, slower in none" in f.measured
 

@@ -28,6 +28,7 @@ def kernel_name(tmp_path, monkeypatch) -> str:
     monkeypatch.setenv("GRIPBENCH_QUICK", "1")
     monkeypatch.setenv("GRIPBENCH_NOTEBOOK_OUT", str(tmp_path / "out"))
     monkeypatch.setenv("MPLBACKEND", "Agg")
+    monkeypatch.setenv("PYDEVD_DISABLE_FILE_VALIDATION", "1")  # as `make notebooks`
     return name
 
 
@@ -41,6 +42,9 @@ def test_notebook_runs(name, kernel_name, tmp_path):
     client.execute()
     outputs = [o for cell in nb.cells if cell.cell_type == "code" for o in cell.outputs]
     assert not [o for o in outputs if o.output_type == "error"]
+    # no warning baked into the notebook (a progress widget's, a kernel's): no stderr output
+    noise = [o.text for o in outputs if o.output_type == "stream" and o.name == "stderr"]
+    assert not noise, noise
     images = [o for o in outputs if "image/png" in o.get("data", {})]
     assert images
     assert list((tmp_path / "out").glob("*.png"))
@@ -59,3 +63,9 @@ def test_notebooks_call_the_library():
         source = "\n".join(c.source for c in nbformat.read(path, as_version=4).cells)
         assert "import gripbench" in source
         assert "def " not in source.replace("def show(", "")  # no copied library code
+    # the first notebook teaches the library on a grasp of one's own, not the report
+    source = "\n".join(c.source for c in nbformat.read(
+        NOTEBOOKS / "flask_reproduction.ipynb", as_version=4).cells)
+    for call in ("gb.Grasp.from_arrays(", "gb.compile(", ".solve_many(", "load_grasp("):
+        assert call in source, call
+    assert "gripbench.report" not in source and ".solve(" not in source

@@ -267,3 +267,18 @@ def test_quick_report_runs_every_study_and_states_their_numbers(tmp_path):
     assert values["linear_lp_step"] == pytest.approx(lp.largest_step_N, rel=1e-12)
     forces = pd.read_csv(tmp_path / "fig3_forces.csv")
     assert set(forces.formulation) == {"polar_lp", "socp"}
+    # every finding is short, the claims carry a verdict, the long tables are in the appendix
+    from gripbench.report.findings import MAX_WORDS, findings, word_count
+    from gripbench.report.study import read_tables
+
+    manifest = read_manifest(tmp_path)
+    found = findings({n: read_tables(tmp_path, n, manifest) for n in manifest["studies"]})
+    assert all(word_count(f.measured) <= MAX_WORDS for f in found), [
+        (f.claim, word_count(f.measured)) for f in found if word_count(f.measured) > MAX_WORDS]
+    table = pd.read_csv(tmp_path / "findings.csv")
+    assert {"kind", "quote", "where", "verdict", "source"} <= set(table.columns)
+    assert set(table["kind"]) == {"claim", "observation"}
+    assert text.index("## Findings") < text.index("## Assumptions") < text.index(
+        "## Foundation facts") < text.index("## Appendix: long tables")
+    assert "| w1.1 |" in text.split("## Appendix: long tables", 1)[1]  # primitive wrenches
+    assert "Paper:" not in text

@@ -367,9 +367,11 @@ def _check_models(models: tuple[str, ...] | None, scenario_cases: list) -> None:
 
 
 def _progress(total: int, initial: int, enabled: bool | None, label: str = "sweep"):
-    from tqdm.auto import tqdm
-
     disable = not sys.stderr.isatty() if enabled is None else not enabled
+    if disable:  # a bar never drawn: no notebook probe (tqdm.auto warns in Jupyter)
+        from tqdm import tqdm
+    else:
+        from tqdm.auto import tqdm
     return tqdm(total=total, initial=initial, unit="task", disable=disable, dynamic_ncols=True,
                 desc=label)
 

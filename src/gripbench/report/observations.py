@@ -64,7 +64,7 @@ def _speed(t: Tables) -> list[Finding]:
     if not cases:
         return []
     faster = sum(r >= 1.0 for _, r in cases)
-    values.update(cases=len(cases), faster=faster)
+    values.update(speed_cases=len(cases), speed_faster=faster)
     shown = "; ".join(f"{r.model} {r.mode} **{g(r.ratio)}x**" for r in flask.itertuples())
     text = (f"Faster in {faster} of {len(cases)} cases, {_slower(cases)}. Exact over fast, "
             f"flask (J = 10, K = 1): {shown}.")

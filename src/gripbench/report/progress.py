@@ -27,16 +27,23 @@ def progress_enabled() -> bool:
 
 
 def bar(total: int, label: str, unit: str = "step") -> Any:
-    """Make a tqdm bar labelled ``label`` (disabled when bars are off)."""
-    from tqdm.auto import tqdm
+    """Make a tqdm bar labelled ``label`` (disabled when bars are off).
 
-    return tqdm(total=total, desc=label, unit=unit, disable=not progress_enabled(),
-                dynamic_ncols=True, leave=False)
+    A disabled bar is the console one: ``tqdm.auto`` probes for Jupyter's widgets and, in a
+    notebook without them, writes a warning into the cell's output.
+    """
+    enabled = progress_enabled()
+    if enabled:
+        from tqdm.auto import tqdm
+    else:
+        from tqdm import tqdm
+    return tqdm(total=total, desc=label, unit=unit, disable=not enabled, dynamic_ncols=True,
+                leave=False)
 
 
 def announce(line: str) -> None:
     """One line on stdout, written above a running bar when there is one."""
-    from tqdm.auto import tqdm
+    from tqdm import tqdm  # the console class's write (no notebook probe, no warning)
 
     tqdm.write(line, file=sys.stdout)
     sys.stdout.flush()

@@ -16,6 +16,7 @@ axes carry plain numbers (:func:`plain_log_ticks`), not powers of ten.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -82,13 +83,15 @@ def save_figure(fig: Figure, path: str | Path, formats: tuple[str, ...] = ("png"
     out = []
     for fmt in dict.fromkeys(("png", *formats)):
         target = path.with_suffix(f".{fmt}")
-        kwargs = {"pil_kwargs": {"compress_level": 1}} if fmt == "png" else {}
-        fig.savefig(target, dpi=PRINT_DPI, **kwargs)
+        if fmt == "png":
+            fig.savefig(target, dpi=PRINT_DPI, pil_kwargs={"compress_level": 1})
+        else:
+            fig.savefig(target, dpi=PRINT_DPI)
         out.append(target)
     return out
 
 
-def plain_log_ticks(ax: object, axis: str = "both") -> None:
+def plain_log_ticks(ax: Any, axis: str = "both") -> None:
     """Label the log axes of ``ax`` with plain numbers (``20``, ``0.01``), no minor labels."""
     fmt = FuncFormatter(lambda v, _pos: f"{v:g}")
     for name in ("x", "y") if axis == "both" else (axis,):
@@ -98,7 +101,7 @@ def plain_log_ticks(ax: object, axis: str = "both") -> None:
             target.set_minor_formatter(NullFormatter())
 
 
-def legend_below(fig: Figure, axes: object, ncol: int = 4, fontsize: float = 7) -> None:
+def legend_below(fig: Figure, axes: Any, ncol: int = 4, fontsize: float = 7) -> None:
     """One legend for the figure, centred below the axes (it covers no data).
 
     The labels of every axis are gathered (each label once, so that one parameter keeps

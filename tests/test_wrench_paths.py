@@ -127,3 +127,24 @@ def test_the_sweep_and_the_speed_study_time_the_same_path_alike(flask):
     speed = float(samples["time_s"].median())
     ratio = sweep / speed
     assert 1 / 3 < ratio < 3, (sweep, speed)
+
+
+def test_every_timed_study_warms_up_before_its_timed_rounds(monkeypatch):
+    """Every measurement of the speed and scaling studies runs an untimed warm-up first.
+
+    The scaling study timed its first case cold (1.5 s per wrench against 60 us after).
+    """
+    from gripbench import speed
+    from gripbench.speed_scaling import scaling_study
+
+    warmups: list = []
+    real = speed.measure
+
+    def recording(paths, wrenches, **kwargs):
+        warmups.append(kwargs.get("warmup"))
+        return real(paths, wrenches, **kwargs)
+
+    monkeypatch.setattr(speed, "measure", recording)
+    result = scaling_study(ms=(3,), Js=(4,), Ks=(1,), n_points=4)
+    assert warmups and all(w is None or w > 0 for w in warmups), warmups
+    assert result.fingers["all_found"].all()

@@ -136,8 +136,11 @@ class ScalingResult:
 
 def _summary(grasp: Grasp, wrenches: np.ndarray, J: int, K: int, repeats: int,
              paths: Sequence[SpeedPath]) -> pd.DataFrame:
+    # the warm-up keeps one-off costs (the first call of a compiled kernel in the process:
+    # seconds) out of the timed rounds; without it the first case's batch time was 1.5 s
+    # per wrench against 60 us for the next one
     samples = measure_paths(grasp, wrenches, J=J, K=K, repeats=repeats, paths=paths,
-                            warmup=False)
+                            warmup=True)
     table = summarize(samples)
     table.insert(0, "n_primitives", grasp.n_primitives(J, K))
     return table

@@ -53,10 +53,11 @@ def _comparison(quick: bool) -> dict[str, Any]:
 
 
 def _speed(quick: bool) -> dict[str, Any]:
-    if quick:
-        return {"n_points": 30, "rounds": 1, "single_every": 1,
+    if quick:  # three rounds: a batch path's one block per round is one sample, and one
+        # preemption of a loaded machine would be the whole figure with one round
+        return {"n_points": 30, "rounds": 3, "single_every": 1,
                 "scaling": {"m": [3, 10], "J": [4, 8], "K": [1, 2], "n_points": 20,
-                            "rounds": 1}}
+                            "rounds": 3}}
     return {"n_points": 300, "rounds": 5, "single_every": 10,
             "scaling": {"m": [3, 5, 10, 20, 50], "J": [4, 8, 16, 32], "K": [1, 2, 4, 8],
                         "n_points": 100, "rounds": 1}}

@@ -34,12 +34,17 @@ MAX_LISTED = 3
 """At most this many exceptions are named in a sentence (the tables list them all)."""
 
 
+def _percent(value: float) -> str:
+    """Two significant digits below 10 (``2.6``), whole numbers above (``230``)."""
+    return f"{value:.2g}" if abs(value) < 10 else f"{value:.0f}"
+
+
 def _slower(cases: list[tuple[str, float]]) -> str:
     """Name the cases where the fast path was slower: ``(label, exact over fast)``."""
     worse = [(label, r) for label, r in cases if r < 1.0]
     if not worse:
         return "slower in none"
-    named = "; ".join(f"{label}, by {g(100 * (1 / r - 1), 2)} %"
+    named = "; ".join(f"{label}, by {_percent(100 * (1 / r - 1))} %"
                       for label, r in worse[:MAX_LISTED])
     more = f" and {len(worse) - MAX_LISTED} more" if len(worse) > MAX_LISTED else ""
     return f"slower at {named}{more}"

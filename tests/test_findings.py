@@ -106,6 +106,18 @@ def test_cost_of_refinement_verdict_counts_growing_paths(exponents, verdict):
     assert f.verdict == verdict
 
 
+def test_a_growth_fitted_to_two_sizes_tests_nothing():
+    found = findings(_speed())
+    f = _one(found, "O(ml)")
+    assert f.verdict == SUPPORTED
+    speed = _speed()
+    speed["speed"]["speed_fits"]["points"] = 2  # a quick run: m = 3 and 10 only
+    for part in ("O(ml)", "increase computation cost"):
+        f = _one(findings(speed), part)
+        assert f.verdict == NOT_TESTED and "Only 2 sizes" in f.measured
+        assert word_count(f.measured) <= MAX_WORDS
+
+
 def test_claims_this_run_cannot_test_are_said_so_with_the_paper_numbers():
     found = findings(_speed())
     han = _one(found, "Han et al.")

@@ -18,7 +18,7 @@ from .headings import DEGENERATE, FLASK_ERR, SPEED
 from .sweep_sections import ERROR_METHOD
 from .verdict import CLAIM, CONTRADICTED, NOT_TESTED, PARTLY, SUPPORTED, Finding, g
 
-__all__ = ["GENERAL_LP", "PAPER_MS", "nesting_check", "paper_claims"]
+__all__ = ["GENERAL_LP", "MIN_FIT_POINTS", "PAPER_MS", "nesting_check", "paper_claims"]
 
 Tables = dict[str, dict[str, pd.DataFrame]]
 GENERAL_LP = "polar_lp/highs"
@@ -29,6 +29,8 @@ BELOW_EXACT = -1e-6
 """A linearized optimum this far (relative) below the exact one would contradict inscribing."""
 SAME_VALUE = 1e-6
 """Largest relative difference of two optima that are the same value (round-off)."""
+MIN_FIT_POINTS = 3
+"""A growth exponent fitted to fewer points (a quick run's two sizes) tests nothing."""
 LINEAR_EXP, PARTLY_EXP, GROWS_EXP = 1.2, 1.5, 0.1
 """Growth exponents: at most ``LINEAR_EXP`` is linear (or better), up to ``PARTLY_EXP``
 partly; a cost grows with N when its exponent exceeds ``GROWS_EXP``."""
@@ -149,6 +151,14 @@ def _exponent(fits: pd.DataFrame, path: str, mode: str) -> float | None:
     return None if row.empty else float(row["exponent"].iloc[0])
 
 
+def _too_few(fits: pd.DataFrame) -> str | None:
+    """Say so when the fits rest on fewer than :data:`MIN_FIT_POINTS` sizes, else None."""
+    points = int(fits["points"].min()) if "points" in fits and len(fits) else 0
+    if points >= MIN_FIT_POINTS:
+        return None
+    return f" Only {points} sizes: too few to fit a growth rate."
+
+
 def _cost(t: Tables) -> list[Finding]:
     """Judge "greater J and K increase computation cost".
 
@@ -164,10 +174,12 @@ def _cost(t: Tables) -> list[Finding]:
         return []
     grows = sum(e > GROWS_EXP for e in exps.values())
     verdict = SUPPORTED if grows == len(exps) else PARTLY if grows else CONTRADICTED
-    span = fits["range"].iloc[0]
+    span, few = fits["range"].iloc[0], _too_few(fits)
     text = ("Per-wrench median against the number of primitive wrenches N (flask, N = "
             f"{span}): " + ", ".join(f"{k} N^{g(e, 2)}" for k, e in exps.items())
-            + f"; {grows} of {len(exps)} grow (exponent above {GROWS_EXP}).")
+            + f"; {grows} of {len(exps)} grow (exponent above {GROWS_EXP})."
+            + (few or ""))
+    verdict = NOT_TESTED if few else verdict
     values = {f"{k.replace(' ', '_')}_exponent_N": e for k, e in exps.items()}
     return [_claim("Finer linearizations cost more time.",
                    "Greater J and K ... increase computation cost", "Sec. 2, after eq. (9)",
@@ -235,11 +247,14 @@ def _linear_in_m(t: Tables) -> list[Finding]:
     worst = max(lp.values())
     verdict = SUPPORTED if worst <= LINEAR_EXP else PARTLY if worst <= PARTLY_EXP \
         else CONTRADICTED
+    few = _too_few(fits)
+    verdict = NOT_TESTED if few else verdict
     text = (f"Per-wrench median against m = {fits['range'].iloc[0]} fingers: "
             + ", ".join(f"{k} m^{g(e, 2)}" for k, e in lp.items()) + ".")
     if exact:
         text += " The exact SOCP grows alike: " + ", ".join(
             f"{k} m^{g(e, 2)}" for k, e in exact.items()) + "."
+    text += few or ""
     values = {f"{k.replace(' ', '_')}_exponent_m": e for k, e in {**lp, **exact}.items()}
     return [_claim("The cost is linear in the number of fingers.",
                    "the time complexity of the algorithm is O(ml) and linear with the "

@@ -252,7 +252,7 @@ def _linear_in_m(t: Tables) -> list[Finding]:
     text = (f"Per-wrench median against m = {fits['range'].iloc[0]} fingers: "
             + ", ".join(f"{k} m^{g(e, 2)}" for k, e in lp.items()) + ".")
     if exact:
-        text += " The exact SOCP grows alike: " + ", ".join(
+        text += " The exact SOCP, beside it: " + ", ".join(
             f"{k} m^{g(e, 2)}" for k, e in exact.items()) + "."
     text += few or ""
     values = {f"{k.replace(' ', '_')}_exponent_m": e for k, e in {**lp, **exact}.items()}

@@ -14,7 +14,6 @@ from gripbench.report.real_objects_section import (
     HEADING,
     error_table,
     real_objects_findings,
-    real_objects_observations,
     refusal_table,
     render_real_objects,
 )
@@ -57,18 +56,16 @@ def test_section_and_findings_come_from_the_stored_tables(tables, tmp_path):
     assert text.startswith(f"## {HEADING}")
     assert "ratio_of_medians" in text and "kendall_tau" in text
     found = real_objects_findings({"real_objects": stored})
-    assert found and all(set(f) == {"claim", "measured", "section", "values"} for f in found)
+    assert found and all(f.kind == "observation" and not f.quote and not f.verdict
+                         and f.source for f in found)
     err = error_table(stored["real_objects_rows"])
     ell = err[err["model"] == "elliptical"].sort_values(["J", "K"])
-    first = next(f for f in found if "real meshes" in f["claim"])
+    first = next(f for f in found if "real meshes" in f.claim)
     coarse = ell["ratio_of_medians"].iloc[0]
-    assert first["values"]["real_objects_coarse_ratio"] == pytest.approx(coarse)
-    obs = real_objects_observations({"real_objects": stored})
-    assert list(obs.columns) == ["kind", "quote", "where", "verdict", "source"]
-    assert set(obs["kind"]) == {"observation"}
+    assert first.values["real_objects_coarse_ratio"] == pytest.approx(coarse)
     gb_found = [f.claim for f in __import__("gripbench.report.findings", fromlist=["x"])
                 .findings({"real_objects": stored})]
-    assert first["claim"] in gb_found
+    assert first.claim in gb_found
 
 
 def test_refusals_count_exact_yes_linearized_no():

@@ -59,6 +59,9 @@ def _parser() -> argparse.ArgumentParser:
     rep.add_argument("--objects", type=int, default=None, metavar="N",
                      help="catalogue objects of the real-objects study (default 20; more "
                           "than the catalogue holds: all of it)")
+    rep.add_argument("--format", dest="formats", default=None, metavar="FORMATS",
+                     help="plot formats for print, comma-separated from png, pdf, svg, e.g. "
+                          "png,pdf (then every plot at 300 dpi; default: PNG for the screen)")
     _add_progress(rep)
 
     cmp = sub.add_parser("compare", help="compare two runs (report folders or results tables)")
@@ -279,7 +282,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
     if args.source is not None:
         from .report import render_report
 
-        render_report(args.source, args.out)
+        render_report(args.source, args.out, args.formats)
         return 0
     from .report import write_report
 
@@ -288,7 +291,8 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
         set_n_objects(args.objects)
     write_report(args.out or "reports", quick=args.quick, fresh=args.fresh,
-                 progress=False if args.no_progress else None, only=args.only)
+                 progress=False if args.no_progress else None, only=args.only,
+                 formats=args.formats)
     return 0
 
 

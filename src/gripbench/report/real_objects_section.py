@@ -4,8 +4,8 @@ Reads the tables of :mod:`gripbench.studies.real_objects`: the linearization err
 grasps sampled on meshes beside random-sphere grasps (ratio of medians), the linearized
 test's refusals by ``J``, the Ferrari-Canny epsilon linearized against exact with the
 Kendall tau of one object's ranking, and the per-wrench time against the number of fingers.
-Findings are observations (``kind = observation``); :func:`real_objects_observations`
-gives them with the columns ``kind``, ``quote``, ``where``, ``verdict``, ``source``.
+Its Findings are gripbench's observations (``kind = observation``), none a claim of the
+paper; they join the report's ``findings.csv``.
 """
 
 from __future__ import annotations
@@ -17,13 +17,13 @@ import pandas as pd
 
 from ..errors import GripbenchError
 from ..markdown import markdown_table, title
+from .verdict import OBSERVATION, Finding
 
 __all__ = [
     "HEADING",
     "epsilon_table",
     "error_table",
     "real_objects_findings",
-    "real_objects_observations",
     "refusal_table",
     "render_real_objects",
     "timing_table",
@@ -93,22 +93,23 @@ def _have(t: dict[str, dict[str, pd.DataFrame]]) -> dict[str, pd.DataFrame] | No
     return tables
 
 
-def _finding(claim: str, measured: str, section: str, values: dict[str, Any]
-             ) -> dict[str, Any]:
+def _finding(claim: str, measured: str, section: str, values: dict[str, Any],
+             source: str) -> Finding:
     # value names carry the study's name: findings.csv is one table for every study
-    return {"claim": claim, "measured": measured, "section": section,
-            "values": {f"real_objects_{k}": v for k, v in values.items()}}
+    return Finding(claim, measured, section,
+                   {f"real_objects_{k}": v for k, v in values.items()},
+                   kind=OBSERVATION, source=(f"{source}.csv",))
 
 
-def real_objects_findings(t: dict[str, dict[str, pd.DataFrame]]) -> list[dict[str, Any]]:
-    """Return the study's Findings as the fields of a ``Finding``: claim, measured, section, values.
+def real_objects_findings(t: dict[str, dict[str, pd.DataFrame]]) -> list[Finding]:
+    """Return the study's Findings: gripbench's observations, none of them a claim of the paper.
 
-    Observations, none when the study was not run or was skipped.
+    None when the study was not run or was skipped.
     """
     tables = _have(t)
     if tables is None:
         return []
-    out: list[dict[str, Any]] = []
+    out: list[Finding] = []
     err = error_table(tables["real_objects_rows"]).dropna(subset=["ratio_of_medians"])
     ell = err[err["model"] == "elliptical"] if (err["model"] == "elliptical").any() else err
     if not ell.empty:
@@ -118,12 +119,13 @@ def real_objects_findings(t: dict[str, dict[str, pd.DataFrame]]) -> list[dict[st
                   for s in ("objects", "random")}
         values.update(coarse_ratio=lo.ratio_of_medians, fine_ratio=hi.ratio_of_medians)
         out.append(_finding(
-            "(Not in the paper.) The linearization error on grasps sampled on real meshes.",
+            "The linearization error on grasps sampled on real meshes",
             f"Soft-elliptical, median LP optimum over exact minus 1: real objects "
             f"{lo.objects_median:.3g} against random-sphere {lo.random_median:.3g} at J = "
             f"{int(lo.J)}, K = {int(lo.K)} (ratio of medians **{lo.ratio_of_medians:.3g}**); "
             f"{hi.objects_median:.3g} against {hi.random_median:.3g} at J = {int(hi.J)}, "
-            f"K = {int(hi.K)} (**{hi.ratio_of_medians:.3g}**).", HEADING, values))
+            f"K = {int(hi.K)} (**{hi.ratio_of_medians:.3g}**).", HEADING, values,
+            "real_objects_rows"))
     ref = refusal_table(tables["real_objects_rows"])
     if not ref.empty:
         bits, values = [], {}
@@ -137,42 +139,36 @@ def real_objects_findings(t: dict[str, dict[str, pd.DataFrame]]) -> list[dict[st
             "The linearized force-closure test refuses grasps that the exact test accepts.",
             "Grasp evaluations (grasp, model, K) that the exact test accepts and the "
             "linearized one refuses, real objects against random-sphere: " + "; ".join(bits)
-            + ".", HEADING, values))
+            + ".", HEADING, values, "real_objects_rows"))
     eps = tables.get("real_objects_epsilon")
     if eps is not None and not eps.empty:
         e = epsilon_table(eps).sort_values(["J", "K"])
         lo, hi = e.iloc[0], e.iloc[-1]
         out.append(_finding(
-            "(Not in the paper.) How the linearized Ferrari-Canny epsilon ranks the grasps of "
-            "one object, against the exact epsilon.",
+            "How the linearized Ferrari-Canny epsilon ranks the grasps of one object, against "
+            "the exact epsilon",
             f"{int(hi.grasps)} grasps of {eps['object'].iloc[0]}: median relative error of "
             f"the linearized epsilon {lo.median_error:.3g} at J = {int(lo.J)}, K = "
             f"{int(lo.K)} and {hi.median_error:.3g} at J = {int(hi.J)}, K = {int(hi.K)}; "
             f"Kendall tau {lo.kendall_tau:.3g} and **{hi.kendall_tau:.3g}**.", HEADING,
             {"coarse_median_error": lo.median_error, "fine_median_error": hi.median_error,
-             "coarse_tau": lo.kendall_tau, "fine_tau": hi.kendall_tau}))
+             "coarse_tau": lo.kendall_tau, "fine_tau": hi.kendall_tau},
+            "real_objects_epsilon"))
     timing = tables.get("real_objects_timing")
     if timing is not None and not timing.empty:
         tt = timing_table(timing)
         if "exact_over_fast" in tt.columns:
             lo, hi = tt.iloc[0], tt.iloc[-1]
             out.append(_finding(
-                "Linearization makes dynamic force distribution fast because it is an LP.",
+                "On real-object grasps, polar_lp/fast against the fastest exact path",
                 f"Grasps on {timing['object'].iloc[0]} (J = {int(timing['J'].iloc[0])}, "
-                f"K = {int(timing['K'].iloc[0])}, solve_many, under load): the fastest exact "
+                f"K = {int(timing['K'].iloc[0])}, solve_many): the fastest exact "
                 f"path over polar_lp/fast per wrench, **{lo.exact_over_fast:.3g}x** at m = "
                 f"{int(lo.m)} ({lo.best_exact}) and **{hi.exact_over_fast:.3g}x** at m = "
                 f"{int(hi.m)} ({hi.best_exact}).", HEADING,
-                {f"exact_over_fast_m{int(r.m)}": r.exact_over_fast for r in tt.itertuples()}))
+                {f"exact_over_fast_m{int(r.m)}": r.exact_over_fast for r in tt.itertuples()},
+                "real_objects_timing"))
     return out
-
-
-def real_objects_observations(t: dict[str, dict[str, pd.DataFrame]]) -> pd.DataFrame:
-    """Return the Findings as rows of ``kind``, ``quote``, ``where``, ``verdict``, ``source``."""
-    rows = [{"kind": "observation", "quote": f["claim"], "where": f["section"],
-             "verdict": f["measured"].replace("**", ""), "source": "real_objects"}
-            for f in real_objects_findings(t)]
-    return pd.DataFrame(rows, columns=["kind", "quote", "where", "verdict", "source"])
 
 
 def _plot(err: pd.DataFrame, tt: pd.DataFrame) -> Any:
@@ -242,8 +238,6 @@ def render_real_objects(tables: dict[str, pd.DataFrame], ctx: Any) -> str | None
     err, ref = error_table(rows), refusal_table(rows)
     tt = timing_table(tables["real_objects_timing"])
     eps = epsilon_table(tables["real_objects_epsilon"])
-    obs = real_objects_observations({"real_objects": tables})
-    link = ctx.table(obs, "real_objects_observations")
     parts = [
         f"## {HEADING}", "",
         f"{len(used)} of {len(cat)} catalogue objects loaded (pybullet_data meshes, SI "
@@ -258,8 +252,7 @@ def render_real_objects(tables: dict[str, pd.DataFrame], ctx: Any) -> str | None
         "and number of grasps (its own friction draws, mu in 0.2 .. 0.8; on the objects "
         f"mu = {mu:g} and mu_s = 3 pi / 16 mu a, a patch of radius a = {patch:g} of the "
         "object's size). The error counts (`*_n`) grow with J: the LP has no answer "
-        "for a grasp the linearized test refuses. Observations as rows: "
-        f"{link}.", "",
+        "for a grasp the linearized test refuses.", "",
         title("LP optimum over exact, minus 1: real objects beside random-sphere grasps"),
         markdown_table(err, ".3g"), "",
         title("Exact test accepts, linearized test refuses: grasp evaluations by J"),

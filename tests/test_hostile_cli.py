@@ -97,7 +97,7 @@ def test_a_file_scenario_without_its_files_is_an_input_error(tmp_path, capsys):
 
 
 def _models_help() -> str:
-    bench = next(a for a in cli._parser()._actions if a.dest == "command").choices["bench"]
+    bench = next(a for a in cli.build_parser()._actions if a.dest == "command").choices["bench"]
     return next(a for a in bench._actions if a.dest == "models").help
 
 

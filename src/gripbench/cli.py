@@ -14,6 +14,7 @@ Examples::
     gripbench flask --out reports             # the paper's Fig. 3 (PNG + CSV)
     gripbench solvers                         # installed solvers per formulation
     gripbench matrix --out reports            # the solver matrix (CSV + findings)
+    gripbench warmup                          # compile the numba kernels ahead (minutes, once)
 
 ``bench`` resumes: run the same command again into the same ``--out`` and the tasks
 already stored are skipped.
@@ -26,25 +27,44 @@ import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from .errors import GripbenchError
 
-__all__ = ["main"]
+__all__ = ["build_parser", "main"]
 
 
 def _add_progress(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
 
 
-def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="gripbench",
-        description="Force analysis of multifingered grasps: benchmark sweeps and reports.",
-    )
-    sub = parser.add_subparsers(dest="command", required=True)
+def _sub(sub: Any, name: str, text: str, example: str, **kwargs: Any
+         ) -> argparse.ArgumentParser:
+    """Add a subcommand with its one-line help and an example (the end of its --help)."""
+    return sub.add_parser(name, help=text, description=text[:1].upper() + text[1:] + ".",
+                          epilog=f"example:\n  {example}",
+                          formatter_class=argparse.RawDescriptionHelpFormatter, **kwargs)
 
-    rep = sub.add_parser("report", help="run the studies and render the Markdown report, or "
-                                        "render one from stored tables (--from)")
+
+def _rtol(text: str) -> float:
+    """Parse ``--rtol``: a finite number >= 0."""
+    from .report.compare import check_rtol
+
+    try:
+        return check_rtol(text)
+    except GripbenchError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _study_names() -> list[str]:
+    from .report import studies
+
+    return [s.name for s in studies()]
+
+
+def _report_parser(sub: Any) -> None:
+    rep = _sub(sub, "report", "run the studies and render the Markdown report, or render one "
+               "from stored tables (--from)", "gripbench report --quick --out /tmp/r")
     rep.add_argument("--out", default=None, help="output folder (default: reports, or the "
                                                  "--from folder)")
     rep.add_argument("--from", dest="source", default=None,
@@ -55,17 +75,37 @@ def _parser() -> argparse.ArgumentParser:
                           "the same configuration, refuse others)")
     rep.add_argument("--resume", action="store_true",
                      help="resume stored studies (the default; kept for old scripts)")
-    rep.add_argument("--only", nargs="+", help="run only these studies")
+    rep.add_argument("--only", nargs="+", metavar="STUDY",
+                     help="run only these studies: " + ", ".join(_study_names()))
+    rep.add_argument("--force", action="store_true",
+                     help="with --from: replace another report's files in --out (refused "
+                          "by default, with the list of what would be replaced)")
+    rep.add_argument("--plugin", action="append", dest="plugins", default=[],
+                     metavar="MODULE_OR_FILE",
+                     help="import a module or .py file first (repeatable): the backends it "
+                          "registers run in every sweep of the report and in the "
+                          "side-by-side comparison")
     _add_progress(rep)
 
-    cmp = sub.add_parser("compare", help="compare two runs (report folders or results tables)")
-    cmp.add_argument("a", help="first run (the reference)")
-    cmp.add_argument("b", help="second run")
-    cmp.add_argument("--out", default=None, help="Markdown file (default: compare.md)")
-    cmp.add_argument("--rtol", type=float, default=1e-6,
-                     help="flag optima that moved by more than this (relative)")
 
-    bench = sub.add_parser("bench", help="run a sweep and append its rows to a CSV/Parquet")
+def _compare_parser(sub: Any) -> None:
+    cmp = _sub(sub, "compare", "compare two runs (report folders or results tables)",
+               "gripbench compare reports r_other --out compare.md")
+    cmp.add_argument("a", help="first run (the reference): a report folder or a results "
+                               ".csv/.parquet")
+    cmp.add_argument("b", help="second run (same kinds)")
+    cmp.add_argument("--out", default=None, help="Markdown file (default: compare.md); never "
+                                                 "one of the inputs")
+    cmp.add_argument("--rtol", type=_rtol, default=1e-6,
+                     help="flag optima that moved by more than this (relative, finite, >= 0)")
+    cmp.add_argument("--force", action="store_true",
+                     help="compare runs whose sweeps ran with other settings (refused by "
+                          "default; the differences head the comparison)")
+
+
+def _bench_parser(sub: Any) -> None:
+    bench = _sub(sub, "bench", "run a sweep and append its rows to a CSV/Parquet",
+                 "gripbench bench --scenario flask --J 4 8 16 --K 1 2 --out results.csv")
     bench.add_argument("--config", type=Path, help="sweep TOML file (flags below override)")
     bench.add_argument("--plugin", action="append", dest="plugins", default=[],
                        metavar="MODULE_OR_FILE",
@@ -93,102 +133,73 @@ def _parser() -> argparse.ArgumentParser:
                        help="timing modes: single (one solve per wrench), batch (solve_many)")
     bench.add_argument("--no-timing", action="store_true",
                        help="accuracy only (allows the processes and dask executors)")
-    bench.add_argument("--out", default="results.csv", help="results .csv or .parquet")
-    bench.add_argument("--executor", default="serial", choices=("serial", "processes", "dask"))
-    bench.add_argument("--workers", type=int, help="worker processes")
-    bench.add_argument("--scheduler", help="address of a running Dask scheduler")
+    bench.add_argument("--out", default="results.csv",
+                       help="results .csv or .parquet (appended to; one bench at a time)")
+    bench.add_argument("--executor", default="serial", choices=("serial", "processes", "dask"),
+                       help="where tasks run: serial (in this process, needed for timing), "
+                            "processes (a local pool), dask (a cluster)")
+    bench.add_argument("--workers", type=int, help="worker processes (processes, local dask)")
+    bench.add_argument("--scheduler", help="address of a running Dask scheduler "
+                                           "(tcp://host:8786)")
     _add_progress(bench)
 
-    flask = sub.add_parser("flask", help="the paper's Fig. 3 (PNG + CSV), the report's figure: "
-                                         "polar LP with the exact SOCP dashed")
-    flask.add_argument("--out", default="reports")
-    flask.add_argument("--model", choices=("linear", "elliptical"), action="append",
-                       help="soft-finger model(s) (default: both)")
-    flask.add_argument("--J", type=int, default=10)
-    flask.add_argument("--K", type=int, default=1)
-    flask.add_argument("--n-points", type=int, default=300)
 
-    sub.add_parser("speed", help="the speed study (gripbench.speed; its own options)",
-                   add_help=False)
-    sub.add_parser("solvers", help="list the installed solvers of each formulation/backend")
-    matrix = sub.add_parser(
-        "matrix", help="objective x formulation x backend/solver matrix (solver_matrix.csv)"
-    )
-    matrix.add_argument("--out", default="reports")
+def _other_parsers(sub: Any) -> None:
+    flask = _sub(sub, "flask", "the paper's Fig. 3 (PNG + CSV), the report's figure: polar "
+                 "LP with the exact SOCP dashed", "gripbench flask --out reports --J 10 --K 1")
+    flask.add_argument("--out", default="reports", help="output folder (default: reports)")
+    flask.add_argument("--model", choices=("linear", "elliptical"), action="append",
+                       help="soft-finger model (repeatable; default: both)")
+    flask.add_argument("--J", type=int, default=10, help="edges per ring (default 10)")
+    flask.add_argument("--K", type=int, default=1, help="rings (default 1)")
+    flask.add_argument("--n-points", type=int, default=300,
+                       help="points over one period (default 300)")
+    _sub(sub, "speed", "the speed study (gripbench.speed; its own options, see "
+         "gripbench speed --help)", "gripbench speed --quick", add_help=False)
+    _sub(sub, "solvers", "list the installed solvers of each formulation/backend",
+         "gripbench solvers")
+    _sub(sub, "warmup", "compile the numba kernels now (once per machine and version; "
+         "otherwise the first command that needs them does) and print how long it took",
+         "gripbench warmup")
+    matrix = _sub(sub, "matrix", "objective x formulation x backend/solver matrix "
+                  "(solver_matrix.csv)", "gripbench matrix --quick --out /tmp/m")
+    matrix.add_argument("--out", default="reports", help="output folder (default: reports)")
     matrix.add_argument("--quick", action="store_true", help="fewer wrenches and grasps")
-    matrix.add_argument("--J", type=int, default=8)
-    matrix.add_argument("--K", type=int, default=2)
+    matrix.add_argument("--J", type=int, default=8, help="edges per ring (default 8)")
+    matrix.add_argument("--K", type=int, default=2, help="rings (default 2)")
     matrix.add_argument("--kept-osqp", type=int, default=0, metavar="N",
                         help="also time qp/osqp beside qp/qpsolvers+OSQP (eps 1e-3, "
                              "polishing) along the N-point flask trajectory (elliptical, "
                              "J=16, K=4): kept_osqp.csv")
-    return parser
 
 
-_SCENARIO_FLAGS = {
-    "flask": {"n_points": "n_points"},
-    "random": {"m": "m", "n_grasps": "n_grasps", "n_wrenches": "n_wrenches"},
-    "random-exact": {"m": "m", "n_grasps": "n_grasps", "n_wrenches": "n_wrenches"},
-    "file": {"grasps": "grasps", "wrenches": "wrenches"},
-}
-
-
-def _bench_config(args: argparse.Namespace):
-    from dataclasses import replace
-
-    from .harness.sweep import (
-        ScenarioSpec,
-        SweepConfig,
-        load_config,
-        parse_methods,
+def build_parser() -> argparse.ArgumentParser:
+    """Return the ``gripbench`` argument parser (every subcommand and option)."""
+    parser = argparse.ArgumentParser(
+        prog="gripbench",
+        description="Force analysis of multifingered grasps: benchmark sweeps and reports.",
+        epilog=__doc__.split("Examples::", 1)[1].split("``bench`` resumes")[0].rstrip()
+        if __doc__ else None,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    from .harness.tasks import Method
-    from .plugins import load_plugins
-
-    plugins = load_plugins(args.plugins)  # first: methods and scenarios may be theirs
-    config = load_config(args.config, plugins=plugins) if args.config else None
-    if args.scenarios:
-        specs = []
-        for name in args.scenarios:
-            params = {
-                key: getattr(args, flag)
-                for flag, key in _SCENARIO_FLAGS.get(name, {}).items()
-                if getattr(args, flag) is not None
-            }
-            specs.append(ScenarioSpec.make(name, **params))
-        scenarios = tuple(specs)
-    elif config is not None:
-        scenarios = config.scenarios
-    else:
-        raise GripbenchError("name a --scenario (flask, random, file) or give a --config")
-    config = config or SweepConfig(scenarios)
-    changes: dict = {"scenarios": scenarios,
-                     "plugins": tuple(dict.fromkeys((*plugins, *config.plugins)))}
-    if args.models:
-        changes["models"] = tuple(args.models)
-    if args.J:
-        changes["J"] = tuple(args.J)
-    if args.K:
-        changes["K"] = tuple(args.K)
-    if args.methods:
-        changes["methods"] = parse_methods(args.methods)
-    if args.reference:
-        changes["reference"] = Method.parse(args.reference)
-    if args.seed is not None:
-        changes["seed"] = args.seed
-    if args.no_timing:
-        changes["timing"] = False
-    if args.modes:
-        changes["modes"] = tuple(args.modes)
-    return replace(config, **changes)
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    _report_parser(sub)
+    _compare_parser(sub)
+    _bench_parser(sub)
+    _other_parsers(sub)
+    return parser
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
     from .harness.metrics import error_summary, timing_summary
     from .harness.sweep import run_sweep
+    from .harness.sweep_flags import config_from_flags
+    from .output_paths import check_not_an_input, sweep_inputs
     from .row_metrics import metric_summary
 
-    config = _bench_config(args)
+    config = config_from_flags(args)
+    check_not_an_input(args.out, sweep_inputs(config), "the sweep")
+    _notify_if_cold()
     frame = run_sweep(
         config, args.out, executor=args.executor, workers=args.workers,
         scheduler=args.scheduler, progress=False if args.no_progress else None,
@@ -230,6 +241,7 @@ def _cmd_flask(args: argparse.Namespace) -> int:
     if args.n_points < 1:
         raise GripbenchError(f"--n-points must be at least 1, got {args.n_points}")
     check_writable_folder(args.out)
+    _notify_if_cold()
     for model in args.model or ["linear", "elliptical"]:
         paths = reproduce_fig3(args.out, model=model, J=args.J, K=args.K,
                                n_points=args.n_points)
@@ -248,6 +260,7 @@ def _cmd_matrix(args: argparse.Namespace) -> int:
     if args.kept_osqp < 0:
         raise GripbenchError(f"--kept-osqp must be >= 0, got {args.kept_osqp}")
     check_writable_folder(args.out)
+    _notify_if_cold()
     path = write_solver_matrix(args.out, quick=args.quick, J=args.J, K=args.K)
     table = pd.read_csv(path)
     print(table.to_string(index=False))
@@ -265,36 +278,55 @@ def _cmd_matrix(args: argparse.Namespace) -> int:
 def _cmd_speed(rest: list[str]) -> int:
     from .speed_report import main as speed_main
 
+    if "-h" not in rest and "--help" not in rest:
+        _notify_if_cold()
     return int(speed_main(rest) or 0)
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
     from .output_paths import check_writable_folder
+    from .plugins import load_plugins
 
+    load_plugins(args.plugins)  # before the study names are checked: a plugin may add one
+    _check_only(args.only)
     if args.out is not None or args.source is None:
         check_writable_folder(args.out or "reports", "report folder")
     if args.source is not None:
         from .report import render_report
 
-        render_report(args.source, args.out)
+        render_report(args.source, args.out, force=args.force)
         return 0
     from .report import write_report
 
+    _notify_if_cold()
     write_report(args.out or "reports", quick=args.quick, fresh=args.fresh,
                  progress=False if args.no_progress else None, only=args.only)
     return 0
 
 
-def _cmd_compare(args: argparse.Namespace) -> int:
-    from .report.compare import compare_markdown, compare_results, load_results
+def _check_only(only: list[str] | None) -> None:
+    """Every name given to ``--only`` must be a registered study."""
+    names = _study_names()
+    unknown = [n for n in only or [] if n not in names]
+    if unknown:
+        raise GripbenchError(f"no study named {', '.join(map(repr, unknown))}; the studies: "
+                             f"{', '.join(names)}")
 
-    table = compare_results(load_results(args.a), load_results(args.b), rtol=args.rtol)
-    text = compare_markdown(table, args.a, args.b, args.rtol)
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from .report.compare import compare_command
+
     out = Path(args.out or "compare.md")
-    out.write_text(text + "\n")
-    print(text)
+    print(compare_command(args.a, args.b, out, rtol=args.rtol, force=args.force))
     print(f"\nwritten to {out}")
     return 0
+
+
+def _notify_if_cold() -> None:
+    """One line on stderr when the numba kernels are about to be compiled (first use)."""
+    from .programs.kernel_cache import notify_if_cold
+
+    notify_if_cold()
 
 
 #: Exit code when stdout's reader went away (``gripbench ... | head``): 128 + SIGPIPE, as
@@ -331,7 +363,7 @@ def _run(argv: list[str]) -> int:
     try:
         if argv[:1] == ["speed"]:  # everything after it belongs to gripbench.speed
             return _cmd_speed(argv[1:])
-        args = _parser().parse_args(argv)
+        args = build_parser().parse_args(argv)
         if args.command == "report":
             return _cmd_report(args)
         if args.command == "compare":
@@ -345,6 +377,10 @@ def _run(argv: list[str]) -> int:
             return 0
         if args.command == "matrix":
             return _cmd_matrix(args)
+        if args.command == "warmup":
+            from .programs.kernel_cache import warmup_command
+
+            return warmup_command()
         return _cmd_flask(args)
     except GripbenchError as exc:
         print(f"gripbench: error: {exc}", file=sys.stderr)

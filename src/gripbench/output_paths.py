@@ -8,11 +8,19 @@ from __future__ import annotations
 
 import os
 import tempfile
+from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
 
 from .errors import InputError
 
-__all__ = ["check_writable_file", "check_writable_folder"]
+__all__ = [
+    "check_not_an_input",
+    "check_writable_file",
+    "check_writable_folder",
+    "sweep_inputs",
+    "writes_over",
+]
 
 
 def check_writable_folder(path: str | Path, what: str = "output folder") -> Path:
@@ -61,3 +69,32 @@ def check_writable_file(path: str | Path, what: str = "output file") -> Path:
         except OSError as exc:
             raise InputError(f"cannot write to the {what} {path}: {exc.strerror}") from None
     return path
+
+
+def writes_over(target: str | Path, inputs: Iterable[str | Path]) -> Path | None:
+    """Return the input that writing ``target`` would overwrite (a file, or one in a folder)."""
+    real = Path(target).resolve()
+    for path in inputs:
+        src = Path(path).resolve()
+        if real == src or src in real.parents:
+            return Path(path)
+    return None
+
+
+def check_not_an_input(out: str | Path, inputs: Iterable[str | Path], what: str) -> None:
+    """Raise :class:`InputError` when writing ``out`` would overwrite one of ``inputs``.
+
+    No gripbench command writes over a file it reads.
+    """
+    hit = writes_over(out, inputs)
+    if hit is not None:
+        raise InputError(f"--out {out} is {hit}, which {what} reads; write to another file")
+
+
+def sweep_inputs(config: Any) -> list[Path]:
+    """Return the files a sweep reads: its plugin files, its scenarios' grasps and wrenches."""
+    inputs = [Path(p) for p in config.plugins if str(p).endswith(".py")]
+    for spec in config.scenarios:
+        inputs += [Path(v) for v in spec.kwargs().values()
+                   if isinstance(v, (str, Path)) and Path(v).is_file()]
+    return inputs

@@ -25,7 +25,8 @@ import io
 import json
 import os
 import re
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from contextlib import AbstractContextManager, contextmanager, nullcontext
 from pathlib import Path
 from typing import Any
 
@@ -35,8 +36,9 @@ import pandas as pd
 from ..errors import InputError
 from ..output_paths import check_writable_file, check_writable_folder
 from .columns import COLUMNS
+from .store_lock import StoreLock
 
-__all__ = ["ResultStore"]
+__all__ = ["ResultStore", "writing"]
 
 _DTYPES = {"int": "int64", "float": "float64", "bool": "bool", "str": "object"}
 
@@ -73,6 +75,14 @@ def _cell(value: Any) -> str:
     if isinstance(value, (float, np.floating)):
         return repr(float(value))  # shortest repr that round-trips exactly
     return " ".join(str(value).split())  # one physical line per row
+
+
+def _write_json(path: Path, data: Any) -> None:
+    """Write ``data`` as JSON to ``path`` atomically (a temporary file, then a rename)."""
+    tmp = path.with_name(path.name + f".tmp-{os.getpid()}")
+    tmp.parent.mkdir(parents=True, exist_ok=True)
+    tmp.write_text(json.dumps(data, indent=1) + "\n")
+    os.replace(tmp, path)
 
 
 class ResultStore:
@@ -119,6 +129,53 @@ class ResultStore:
         """
         return self.path.with_name(self.path.name + ".sweeps.json")
 
+    @property
+    def lock_path(self) -> Path:
+        """The lock file of the store's one writer (``<name>.lock``, next to it)."""
+        return self.path.with_name(self.path.name + ".lock")
+
+    @property
+    def environment_path(self) -> Path:
+        """The environment of the last run of each sweep (``<name>.environment.json``)."""
+        return self.path.with_name(self.path.name + ".environment.json")
+
+    @contextmanager
+    def writer(self, label: str, description: Mapping[str, Any],
+               environment: Mapping[str, Any] | None = None) -> Iterator[ResultStore]:
+        """Hold the store's lock, claim it for the sweep ``label``, and yield the store.
+
+        The check of :meth:`claim` and every append of the sweep happen under one lock
+        (:class:`~.store_lock.StoreLock`), so two sweeps run into one store at the same time
+        cannot both pass it: the second gets a :class:`~.store_lock.StoreBusyError` naming
+        the first.
+        """
+        with StoreLock(self.lock_path, str(self.path)):
+            self.claim(label, description)
+            if environment is not None:
+                self._record_environment(label, environment)
+            yield self
+
+    def _record_environment(self, label: str, environment: Mapping[str, Any]) -> None:
+        envs = self.environments()
+        envs[label] = json.loads(json.dumps(environment, default=str))
+        _write_json(self.environment_path, envs)
+
+    def environments(self) -> dict[str, Any]:
+        """Return the environment (date, CPU, versions) of each sweep's last run here, by label."""
+        try:
+            data = json.loads(self.environment_path.read_text())
+        except (OSError, ValueError):
+            return {}
+        return data if isinstance(data, dict) else {}
+
+    def sweeps(self) -> dict[str, Any]:
+        """Return the configurations of the sweeps stored here, by label (empty when unknown)."""
+        try:
+            data = json.loads(self.sweeps_path.read_text())
+        except (OSError, ValueError):
+            return {}
+        return data if isinstance(data, dict) else {}
+
     def claim(self, label: str, description: Mapping[str, Any]) -> None:
         """Record that the sweep ``label`` (``description``) writes here, before its first task.
 
@@ -156,10 +213,7 @@ class ResultStore:
                 f"{self.sweeps_path} to start it afresh"
             )
         sweeps[label] = described
-        tmp = self.sweeps_path.with_name(self.sweeps_path.name + f".tmp-{os.getpid()}")
-        tmp.parent.mkdir(parents=True, exist_ok=True)
-        tmp.write_text(json.dumps(sweeps, indent=1) + "\n")
-        os.replace(tmp, self.sweeps_path)
+        _write_json(self.sweeps_path, sweeps)
 
     def _has_rows(self) -> bool:
         """Whether any row has been written (a CSV past its header, or a Parquet part)."""
@@ -324,6 +378,32 @@ class ResultStore:
         """All complete tasks' rows (the last complete attempt of each task)."""
         return self._complete(self._raw()).reset_index(drop=True)
 
+    def why_empty(self) -> str:
+        """Say why :meth:`read` holds no rows: nothing stored, or tasks cut short (which)."""
+        raw = self._raw()
+        torn = self.format == "csv" and self._torn_tail()
+        if raw.empty and not torn:
+            return "holds no result rows"
+        counts = raw.groupby("task_key", sort=False).agg(rows=("task_rows", "size"),
+                                                         expected=("task_rows", "max"))
+        cut = [f"{key!r} ({row.rows} of {row.expected} rows)" for key, row in counts.iterrows()]
+        parts = []
+        if cut:
+            parts.append(f"task {', '.join(cut)} was cut short" if len(cut) == 1 else
+                         f"tasks {', '.join(cut)} were cut short")
+        if torn:
+            parts.append("its last line is torn (a write stopped mid-line)")
+        return ("holds no complete task: " + "; ".join(parts) + " (a sweep interrupted "
+                "mid-write?); run the same sweep again into it to recompute the task")
+
+    def _torn_tail(self) -> bool:
+        """Whether the CSV's last line lacks its newline (a write stopped mid-line)."""
+        if not self.path.is_file() or self.path.stat().st_size == 0:
+            return False
+        with open(self.path, "rb") as fh:
+            fh.seek(-1, os.SEEK_END)
+            return fh.read(1) != b"\n"
+
     def done_keys(self, include_failed: bool = False) -> set[str]:
         """Keys of the tasks stored whole.
 
@@ -337,3 +417,16 @@ class ResultStore:
             return set(rows["task_key"])
         failed = rows.loc[rows["status"] == "error", "task_key"]
         return set(rows["task_key"]) - set(failed)
+
+
+def writing(store: ResultStore | None, label: str,
+            description: Mapping[str, Any]) -> AbstractContextManager[Any]:
+    """Hold ``store``'s writer lock and claim it for a sweep (nothing without a store).
+
+    The environment (:func:`~.environment.environment`) is recorded beside the rows.
+    """
+    if store is None:
+        return nullcontext()
+    from .environment import environment
+
+    return store.writer(label, description, environment())

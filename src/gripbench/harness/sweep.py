@@ -56,7 +56,7 @@ from ..validation import check_resolution
 from .dask_executor import check_scheduler
 from .executors import make_executor
 from .preflight import preflight
-from .store import ResultStore, _frame
+from .store import ResultStore, _frame, writing
 from .tasks import COLUMNS, Method, Task, failed_rows, run_task_safe
 from .timing import MODES
 
@@ -409,11 +409,11 @@ def run_sweep(
     preflight(tasks)
     if store is not None:
         store.check_writable()
-        store.claim(config.label, config.describe())
-    done = store.done_keys() if store is not None else set()
-    todo = [t for t in tasks if t.key not in done]
-    collected: list[dict[str, Any]] = []
-    with _executor(executor, workers, scheduler, config.timing) as ex:
+    with writing(store, config.label, config.describe()), _executor(
+            executor, workers, scheduler, config.timing) as ex:
+        done = store.done_keys() if store is not None else set()
+        todo = [t for t in tasks if t.key not in done]
+        collected: list[dict[str, Any]] = []
         bar = _progress(len(tasks), len(tasks) - len(todo), progress, config.label)
         try:
             run = with_plugins(run_task_safe, config.plugins)

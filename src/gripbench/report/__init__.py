@@ -27,13 +27,21 @@ from ..markdown import markdown_table, title
 from . import builtin as _builtin  # noqa: F401 (registers the built-in studies)
 from .findings import findings, findings_markdown, findings_table
 from .progress import announce, set_progress
+from .publish import publish, staging
+from .self_contained import owns, record_source, rendered_from
+from .sources import (
+    checked,
+    is_results_table,
+    load_manifest,
+    load_tables,
+    read_results,
+    study_table_files,
+)
 from .study import (
     MANIFEST,
     RenderContext,
     Study,
     StudyConflictError,
-    read_manifest,
-    read_tables,
     register_study,
     run_studies,
     studies,
@@ -84,7 +92,8 @@ def _header(manifest: dict[str, Any], seconds: float, source: str) -> str:
     env = manifest.get("environment", {})
     info = {k: env.get(k) for k in ("date", "cpu", "platform", "python", "git_commit")}
     info.update(env.get("versions", {}))
-    head = pd.DataFrame({"": list(info), "value": [str(v) for v in info.values()]})
+    head = pd.DataFrame({"": list(info), "value": ["not recorded" if v is None else str(v)
+                                                   for v in info.values()]})
     runs, ran = [], []
     for name, entry in manifest.get("studies", {}).items():
         runs.append({"study": name, "wall_time_s": entry.get("wall_time_s"),
@@ -103,7 +112,7 @@ def _header(manifest: dict[str, Any], seconds: float, source: str) -> str:
 
 
 def _render_folder(source: Path, out: Path) -> tuple[str, RenderContext]:
-    manifest = read_manifest(source)
+    manifest = load_manifest(source)
     if not manifest["studies"]:
         raise GripbenchError(f"{source} has no {MANIFEST} with studies: run "
                              "`gripbench report --out DIR` first, or give --from a results "
@@ -116,15 +125,17 @@ def _render_folder(source: Path, out: Path) -> tuple[str, RenderContext]:
         if not entry.get("complete"):
             skipped.append(f"{name} (incomplete)")
             continue
-        tables = read_tables(source, name, manifest)
-        all_tables[name] = tables or {}
+        all_tables[name] = load_tables(source, name, entry)
     for study in studies():
         if study.name in all_tables:
-            text = study.render(all_tables[study.name], ctx)
+            tables = all_tables[study.name]
+            files = study_table_files(source, list(tables))
+            text = checked(f"the study {study.name!r}", files, tables,
+                           lambda s=study, t=tables: s.render(t, ctx))  # type: ignore[misc]
             if text:
                 body.append(text)
     skipped += [n for n in all_tables if n not in known]
-    found = findings(all_tables)
+    found = checked("the findings", [source / MANIFEST], {}, lambda: findings(all_tables))
     write_table(out, "findings", findings_table(found))
     text = findings_markdown(found) + "\n\n" + "\n\n".join(body)
     if skipped:
@@ -136,11 +147,7 @@ def _render_folder(source: Path, out: Path) -> tuple[str, RenderContext]:
 
 
 def _render_results(source: Path, out: Path) -> tuple[str, RenderContext]:
-    from ..harness.store import ResultStore
-
-    rows = ResultStore(source).read()
-    if rows.empty:
-        raise GripbenchError(f"{source} holds no result rows")
+    rows = read_results(source)
     manifest = {"studies": {"bench": {"config": {"results": str(source.name)}}}}
     ctx = RenderContext(out, source.parent, manifest)
     parts: list[str | None] = [f"## The sweep in {source.name}", "",
@@ -154,7 +161,8 @@ def _render_results(source: Path, out: Path) -> tuple[str, RenderContext]:
     return "\n\n".join(p for p in parts if p), ctx
 
 
-def render_report(source: str | Path, out: str | Path | None = None) -> Path:
+def render_report(source: str | Path, out: str | Path | None = None, *,
+                  force: bool = False) -> Path:
     """Render ``report.md`` and its plots from stored tables (no solver is imported).
 
     Parameters
@@ -163,7 +171,12 @@ def render_report(source: str | Path, out: str | Path | None = None) -> Path:
         A folder written by :func:`write_report` (with ``manifest.json``), or a results
         table (``.csv`` / ``.parquet``) of any ``gripbench bench``.
     out : path, optional
-        Output folder (default: the source folder, or the table's folder).
+        Output folder (default: the source folder, or the table's folder). Rendered from a
+        folder into another, it receives the source's manifest and tables too, so that it
+        stands alone (``gripbench compare`` and ``report --from`` read it).
+    force : bool
+        Replace the files of another report in ``out`` (by default that is refused, with
+        the list of what would be replaced). An input of the report is never overwritten.
 
     Returns
     -------
@@ -174,23 +187,24 @@ def render_report(source: str | Path, out: str | Path | None = None) -> Path:
     source = Path(source)
     if not source.exists():
         raise GripbenchError(f"{source} does not exist")
-    out = Path(out) if out is not None else (source if source.is_dir() else source.parent)
-    out.mkdir(parents=True, exist_ok=True)
+    table = is_results_table(source)
+    out = Path(out) if out is not None else (source.parent if table else source)
     import matplotlib
 
-    # titles at a fixed height: matplotlib then skips measuring every axis for them
-    with matplotlib.rc_context({"axes.titley": 1.0}):
-        if source.is_dir():
-            body, ctx = _render_folder(source, out)
-            manifest = ctx.manifest
-        else:
-            body, ctx = _render_results(source, out)
-            manifest = {"environment": {}, "studies": {}}
-    seconds = time.perf_counter() - start
-    if source.is_dir() and source.resolve() != out.resolve():
-        (out / MANIFEST).write_text((source / MANIFEST).read_text())
+    with staging(out) as stage:
+        # titles at a fixed height: matplotlib then skips measuring every axis for them
+        with matplotlib.rc_context({"axes.titley": 1.0}):
+            if table:
+                body, ctx = _render_results(source, stage)
+            else:
+                body, ctx = _render_folder(source, stage)
+        manifest, inputs = record_source(source, out, stage, ctx.manifest, table)
+        seconds = time.perf_counter() - start
+        (stage / "report.md").write_text(_header(manifest, seconds, source.name) + "\n\n"
+                                         + body + "\n")
+        publish(stage, out, inputs=inputs, own=owns(out, source), force=force, source=source,
+                previous=rendered_from(out))
     report = out / "report.md"
-    report.write_text(_header(manifest, seconds, source.name) + "\n\n" + body + "\n")
     announce(f"report: {report} ({len(ctx.figures)} plots, rendered in {seconds:.1f} s)")
     return report
 

@@ -9,7 +9,10 @@ No solver is imported.
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -17,23 +20,74 @@ import pandas as pd
 from ..errors import GripbenchError
 from ..markdown import dash_exact, markdown_table, title
 
-__all__ = ["KEYS", "compare_markdown", "compare_results", "load_results"]
+__all__ = [
+    "KEYS",
+    "RunInfo",
+    "check_rtol",
+    "compare_command",
+    "compare_markdown",
+    "compare_results",
+    "compare_runs",
+    "config_differences",
+    "load_results",
+    "run_info",
+]
 
 KEYS = ["scenario", "case", "model", "method", "J", "K", "mode"]
 """What a compared row is."""
 
 
 def load_results(source: str | Path) -> pd.DataFrame:
-    """Load the result rows of a report folder or of a results table."""
-    from ..harness.store import ResultStore
+    """Load the result rows of a report folder or of a results table (CSV or Parquet)."""
+    from .sources import read_results, results_path
 
-    path = Path(source)
-    if path.is_dir():
-        candidates = [path / "results.csv", path / "results.parquet"]
-        path = next((p for p in candidates if p.exists()), candidates[0])
-    if not path.exists():
-        raise GripbenchError(f"no results table at {path}")
-    return ResultStore(path).read()
+    return read_results(results_path(source))
+
+
+@dataclass
+class RunInfo:
+    """What a run recorded besides its rows: its sweeps' configurations and environment."""
+
+    path: Path
+    sweeps: dict[str, Any] = field(default_factory=dict)
+    environment: dict[str, Any] = field(default_factory=dict)
+
+
+def run_info(source: str | Path) -> RunInfo:
+    """Read the configurations (by sweep label) and the environment of a run."""
+    from ..harness.store import ResultStore
+    from .sources import is_results_table, load_manifest, results_path
+
+    table = results_path(source)
+    store = ResultStore(table)
+    envs = store.environments()
+    env = max(envs.values(), key=lambda e: str(e.get("date", "")), default={})
+    if not env and not is_results_table(source):
+        env = load_manifest(source).get("environment", {})
+    return RunInfo(table, store.sweeps(), env)
+
+
+def config_differences(a: RunInfo, b: RunInfo) -> list[str]:
+    """One line per setting that differs between the sweeps both runs hold (by label)."""
+    lines = []
+    for label in sorted(set(a.sweeps) & set(b.sweeps)):
+        da, db = a.sweeps[label], b.sweeps[label]
+        if not isinstance(da, dict) or not isinstance(db, dict):
+            continue
+        lines += [f"sweep {label!r}: {key} {da.get(key)!r} in A, {db.get(key)!r} in B"
+                  for key in dict.fromkeys([*da, *db]) if da.get(key) != db.get(key)]
+    return lines
+
+
+def check_rtol(rtol: Any) -> float:
+    """Return ``rtol`` as a float, or raise :class:`GripbenchError` unless finite and >= 0."""
+    try:
+        value = float(rtol)
+    except (TypeError, ValueError):
+        raise GripbenchError(f"rtol must be a number, got {rtol!r}") from None
+    if isinstance(rtol, bool) or not math.isfinite(value) or value < 0:
+        raise GripbenchError(f"rtol must be a finite number >= 0, got {rtol!r}")
+    return value
 
 
 def _medians(rows: pd.DataFrame) -> pd.DataFrame:
@@ -55,6 +109,7 @@ def compare_results(a: pd.DataFrame, b: pd.DataFrame, rtol: float = 1e-6) -> pd.
     ``rel_error_change`` (B minus A) and ``optimum_flag`` (the optimum moved by more than
     ``rtol`` relative, or a side found fewer solutions).
     """
+    rtol = check_rtol(rtol)
     ma, mb = _medians(a), _medians(b)
     both = ma.merge(mb, left_index=True, right_index=True, how="inner", suffixes=("_a", "_b"))
     if both.empty:
@@ -73,8 +128,13 @@ def compare_results(a: pd.DataFrame, b: pd.DataFrame, rtol: float = 1e-6) -> pd.
     return out.reset_index()
 
 
-def compare_markdown(table: pd.DataFrame, name_a: str, name_b: str, rtol: float) -> str:
-    """Render the comparison as Markdown: a summary per method and mode, then the flagged rows."""
+def compare_markdown(table: pd.DataFrame, name_a: str, name_b: str, rtol: float,
+                     info: tuple[RunInfo, RunInfo] | None = None) -> str:
+    """Render the comparison as Markdown: a summary per method and mode, then the flagged rows.
+
+    With ``info`` (the two runs' :class:`RunInfo`), the settings and the environment that
+    differ come first.
+    """
     per = table.groupby(["scenario", "method", "mode"], dropna=False).agg(
         rows=("time_ratio", "size"), median_time_ratio=("time_ratio", "median"),
         max_optimum_change=("optimum_rel_change", lambda x: float(np.nanmax(np.abs(x)))
@@ -93,4 +153,73 @@ def compare_markdown(table: pd.DataFrame, name_a: str, name_b: str, rtol: float)
     else:
         lines += [title(f"Rows whose optimum changed beyond {rtol:g} (relative)"),
                   markdown_table(dash_exact(flagged), ".6g")]
+    if info is not None:
+        lines[2:2] = _run_differences(*info, name_a, name_b)
     return "\n".join(lines)
+
+
+def _run_differences(a: RunInfo, b: RunInfo, name_a: str, name_b: str) -> list[str]:
+    from ..harness.environment import environment_differences
+
+    lines = []
+    configs = config_differences(a, b)
+    if configs:
+        lines += [title("The two runs' configurations differ (compared with --force)"), "",
+                  *(f"- {line}" for line in configs), ""]
+    if not a.environment or not b.environment:
+        missing = [n for n, i in ((name_a, a), (name_b, b)) if not i.environment]
+        lines += [f"Environment not recorded for {', '.join(missing)}.", ""]
+        return lines
+    env = environment_differences(a.environment, b.environment)
+    if env:
+        frame = pd.DataFrame(env, columns=["", name_a, name_b])
+        lines += [title("Environment: what differs between the two runs"),
+                  markdown_table(frame), ""]
+    else:
+        lines += ["Same environment (machine, Python, package versions; dates aside).", ""]
+    return lines
+
+
+def compare_runs(a: str | Path, b: str | Path, *, rtol: float = 1e-6,
+                 force: bool = False) -> str:
+    """Compare two runs and return the Markdown of :func:`compare_markdown`.
+
+    Raises
+    ------
+    GripbenchError
+        If the sweeps both runs hold were run with other settings (unless ``force``), or
+        a run cannot be read.
+    """
+    rtol = check_rtol(rtol)
+    info = run_info(a), run_info(b)
+    configs = config_differences(*info)
+    if configs and not force:
+        raise GripbenchError(
+            f"{a} and {b} ran their sweeps with other settings, so their rows may not "
+            "measure the same thing: " + "; ".join(configs)
+            + ". Pass --force to compare them anyway (the differences head the comparison)"
+        )
+    table = compare_results(load_results(a), load_results(b), rtol=rtol)
+    return compare_markdown(table, str(a), str(b), rtol, info)
+
+
+def compare_command(a: str | Path, b: str | Path, out: str | Path, *, rtol: float = 1e-6,
+                    force: bool = False) -> str:
+    """``gripbench compare A B --out OUT``: write the comparison to ``out``, return it.
+
+    ``out`` is checked first: never one of the inputs (their results tables included),
+    and writable (not a folder, not under a file).
+    """
+    from ..output_paths import check_not_an_input, check_writable_file
+    from .sources import results_path
+
+    out = Path(out)
+    inputs = [Path(a), Path(b), *(results_path(p) for p in (a, b))]
+    check_not_an_input(out, inputs, "the comparison")
+    check_writable_file(out, "comparison file")  # before reading anything
+    text = compare_runs(a, b, rtol=rtol, force=force)
+    try:
+        out.write_text(text + "\n")
+    except OSError as exc:
+        raise GripbenchError(f"cannot write {out}: {exc.strerror or exc}") from None
+    return text

@@ -8,6 +8,7 @@ study's ``config(quick)`` made (:mod:`gripbench.report.builtin`) and returns
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -22,6 +23,8 @@ from ..grasp import Grasp
 from ..harness.store import ResultStore
 from ..harness.sweep import ScenarioSpec, SweepConfig, all_methods, parse_methods, run_sweep
 from ..harness.tasks import Method
+from ..plugins import loaded_plugins
+from ..programs import BUILTIN_BACKENDS
 from ..programs import compile as compile_problem
 from ..scenarios.flask import whirling_flask
 from .progress import bar, progress_enabled
@@ -29,6 +32,7 @@ from .progress import bar, progress_enabled
 __all__ = [
     "default_sweeps",
     "describe_sweeps",
+    "plugin_methods",
     "run_comparison",
     "run_degenerate",
     "run_fig3",
@@ -81,7 +85,25 @@ def default_sweeps(quick: bool = False) -> list[SweepConfig]:
 
     Quick (tests, CI): every registered method but the QP on the flask at 12 points,
     ``J`` in {4, 8, 10}, ``K`` in {1, 2}; a few small random grasps in both modes.
+
+    With plugins loaded (``gripbench report --plugin FILE``), every sweep also runs the
+    methods they registered (:func:`plugin_methods`) and records the plugins.
     """
+    sweeps = _default_sweeps(quick)
+    extra, plugins = plugin_methods(), loaded_plugins()
+    if not plugins:
+        return sweeps
+    return [replace(cfg, plugins=plugins, methods=None if cfg.methods is None else
+                    (*cfg.methods, *(m for m in extra if m not in cfg.methods)))
+            for cfg in sweeps]
+
+
+def plugin_methods() -> tuple[Method, ...]:
+    """Return the methods registered beyond gripbench's own (``--plugin`` files, modules)."""
+    return tuple(m for m in all_methods() if (m.formulation, m.backend) not in BUILTIN_BACKENDS)
+
+
+def _default_sweeps(quick: bool) -> list[SweepConfig]:
     no_qp = tuple(m for m in all_methods() if m.formulation != "qp")
     disagree = parse_methods(["polar_lp/highs", "socp/clarabel"])
     both = ("single", "batch")

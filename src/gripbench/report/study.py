@@ -29,14 +29,10 @@ See ``docs/report.md``.
 
 from __future__ import annotations
 
-import datetime as _dt
 import importlib
 import importlib.metadata
 import importlib.util
 import json
-import os
-import platform
-import subprocess
 import sys
 import time
 from collections.abc import Callable, Mapping
@@ -47,6 +43,7 @@ from typing import Any
 import pandas as pd
 
 from ..errors import GripbenchError
+from ..harness.environment import PACKAGES, environment
 from ..tables import read_table, write_table
 
 __all__ = [
@@ -67,11 +64,7 @@ __all__ = [
 MANIFEST = "manifest.json"
 """The output folder's manifest: environment, and per study its config, wall time, tables."""
 
-PACKAGES = (
-    "gripbench", "numpy", "scipy", "pandas", "highspy", "cvxpy", "clarabel", "osqp",
-    "qpsolvers", "matplotlib", "tqdm", "pyarrow",
-)
-"""Packages whose versions the manifest records."""
+
 
 
 
@@ -165,45 +158,7 @@ def studies() -> list[Study]:
     return sorted(_STUDIES.values(), key=lambda s: (s.order, s.name))
 
 
-# -- environment and manifest --------------------------------------------------------------
-def _cpu() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
-def _git_commit() -> str | None:
-    here = Path(__file__).resolve().parent
-    try:
-        res = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True,
-                             text=True, timeout=5, check=False)
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return res.stdout.strip() or None if res.returncode == 0 else None
-
-
-def environment() -> dict[str, Any]:
-    """Date, CPU, platform, Python, package versions and the git commit (when there is one)."""
-    versions = {}
-    for name in PACKAGES:
-        try:
-            versions[name] = importlib.metadata.version(name)
-        except importlib.metadata.PackageNotFoundError:
-            versions[name] = "not installed"
-    return {
-        "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC"),
-        "cpu": f"{_cpu()} ({os.cpu_count()} cores)",
-        "platform": platform.platform(),
-        "python": platform.python_version(),
-        "versions": versions,
-        "git_commit": _git_commit(),
-    }
-
-
+# -- manifest ------------------------------------------------------------------------------
 def read_manifest(folder: str | Path) -> dict[str, Any]:
     """Read the folder's manifest (an empty one when there is none)."""
     path = Path(folder) / MANIFEST

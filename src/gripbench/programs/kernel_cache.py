@@ -1,0 +1,132 @@
+"""Whether numba's cache of gripbench's kernels is warm, and ``gripbench warmup``.
+
+The fast polar LP, the exact batch SOCP and the verification run numba kernels compiled
+on first use and cached beside their source (``__pycache__``, or ``NUMBA_CACHE_DIR``).
+The first use on a machine, or after a change of the source or of numba, compiles them:
+minutes on a loaded laptop, silent, so that a first ``gripbench report`` looked hung.
+:func:`cold_kernels` reads numba's cache index the way numba does (its version and the
+source's hash) without importing the kernels; :func:`notify_if_cold` prints one line on
+stderr before such a compile; :func:`warmup` compiles everything at once.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import pickle
+import sys
+import time
+from pathlib import Path
+from typing import TextIO
+
+__all__ = ["KERNEL_MODULES", "cold_kernels", "notify_if_cold", "warmup", "warmup_command"]
+
+KERNEL_MODULES = (
+    "_verify_kernel",
+    "programs/_facet_kernel",
+    "programs/_simplex_kernel",
+    "programs/_active_set_kernel",
+    "programs/_ipm_kernel",
+)
+"""The modules holding cached numba kernels, relative to the package folder."""
+
+_NOTIFIED = False
+
+
+def _package_dir() -> Path:
+    return Path(__file__).resolve().parent.parent
+
+
+def _cache_dirs(source: Path) -> list[Path]:
+    """Where numba keeps the cache of ``source``, in the order its locators try."""
+    from numba.core import caching, config
+
+    if config.CACHE_DIR:
+        sub = caching.UserProvidedCacheLocator.get_suitable_cache_subpath(str(source))
+        return [Path(config.CACHE_DIR) / sub]
+    dirs = [source.parent / "__pycache__"]
+    wide = getattr(caching, "UserWideCacheLocator", None)
+    if wide is not None:
+        try:
+            from numba.misc.appdirs import AppDirs
+
+            root = AppDirs(appname="numba", appauthor=False).user_cache_dir
+            dirs.append(Path(root) / wide.get_suitable_cache_subpath(str(source)))
+        except (ImportError, AttributeError):
+            pass
+    return dirs
+
+
+def _fresh(index: Path, version: str, stamp: bytes) -> bool:
+    """Whether one numba index file is of this numba and this source (as numba checks)."""
+    try:
+        with open(index, "rb") as fh:
+            if pickle.load(fh) != version:
+                return False
+            saved, overloads = pickle.loads(fh.read())
+    except Exception:  # an unreadable index: numba recompiles
+        return False
+    return saved == stamp and bool(overloads)
+
+
+def cold_kernels() -> list[str]:
+    """Return the kernel modules numba would compile now (no cache, or a stale one)."""
+    import numba
+
+    cold = []
+    for name in KERNEL_MODULES:
+        source = _package_dir() / f"{name}.py"
+        if not source.exists():
+            continue
+        stamp = hashlib.sha256(source.read_bytes()).digest()
+        indexes = [p for d in _cache_dirs(source) for p in d.glob(f"{source.stem}.*.nbi")]
+        if not indexes or not all(_fresh(p, numba.__version__, stamp) for p in indexes):
+            cold.append(name.rpartition("/")[2])
+    return cold
+
+
+def notify_if_cold(stream: TextIO | None = None) -> bool:
+    """Print one line (once per process) when the kernels are about to be compiled.
+
+    Returns
+    -------
+    bool
+        Whether the line was printed.
+    """
+    global _NOTIFIED
+    if _NOTIFIED or os.environ.get("GRIPBENCH_QUIET_COMPILE"):
+        return False
+    cold = cold_kernels()
+    if not cold:
+        return False
+    _NOTIFIED = True
+    print(f"gripbench: compiling the numba kernels on first use ({', '.join(cold)}); this "
+          "takes a few minutes once and is cached (`gripbench warmup` does it ahead)",
+          file=stream or sys.stderr, flush=True)
+    return True
+
+
+def warmup() -> dict[str, float]:
+    """Compile (or load) every kernel; return the seconds each group took.
+
+    ``fast_polar`` is the fast polar LP's and the verification's kernels, ``socp_batch``
+    the exact batch SOCP's interior-point kernel (both run on the flask).
+    """
+    from .fast_polar import compile_kernels
+    from .socp_batch import compile_kernel
+
+    start = time.perf_counter()
+    fast = compile_kernels()
+    batch = compile_kernel()
+    return {"fast_polar": fast, "socp_batch": batch, "total": time.perf_counter() - start}
+
+
+def warmup_command() -> int:
+    """``gripbench warmup``: say what compiles, compile it, print how long it took; 0."""
+    cold = cold_kernels()
+    print("compiling " + ", ".join(cold) if cold else "the kernels' cache is warm; loading",
+          flush=True)
+    seconds = warmup()
+    print(f"numba kernels ready in {seconds['total']:.1f} s (fast polar LP and verification "
+          f"{seconds['fast_polar']:.1f} s, exact batch SOCP {seconds['socp_batch']:.1f} s)")
+    return 0

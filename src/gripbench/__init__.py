@@ -60,7 +60,17 @@ __all__ = [
     "register_metric",
     "register_scenario",
     "scenarios",
+    "solutions_frame",
     "solve",
     "verify_forces",
     "wrench_rank",
 ]
+
+
+def __getattr__(name: str) -> object:
+    """Load :func:`gripbench.analysis.export.solutions_frame` (and pandas) on first use."""
+    if name == "solutions_frame":
+        from .analysis.export import solutions_frame
+
+        return solutions_frame
+    raise AttributeError(f"module 'gripbench' has no attribute {name!r}")

@@ -95,6 +95,23 @@ class Solution:
     extras: dict[str, Any] = field(default_factory=dict)
     objective: float = float("nan")
 
+    def to_dict(self) -> dict[str, Any]:
+        """Return the solution as plain Python values (JSON-able), for export.
+
+        Arrays become nested lists (``forces`` ``[[f_n, f_o, f_t, f_s], ...]`` per contact,
+        None unless found), the status its value, NumPy scalars Python numbers; ``found``
+        is included. ``extras`` is converted the same way.
+        """
+        out: dict[str, Any] = {"formulation": self.formulation, "backend": self.backend,
+                               "solver": self.solver, "status": self.status.value,
+                               "found": self.found}
+        for name in ("backend_status", "forces", "coefficients", "total_normal_force",
+                     "objective", "residual", "cone_violation", "build_time", "solve_time",
+                     "backend_time", "verification_time", "iterations", "message"):
+            out[name] = _plain(getattr(self, name))
+        out["extras"] = _plain(self.extras)
+        return out
+
     @property
     def found(self) -> bool:
         """True only when the status is ``optimal`` (solved and verified)."""
@@ -109,3 +126,18 @@ class Solution:
                 f"residual={self.residual:.2g})"
             )
         return f"Solution({core}, {self.status.value}, found=False, message={self.message!r})"
+
+
+def _plain(value: Any) -> Any:
+    """``value`` with arrays as lists and NumPy scalars as Python ones (recursively)."""
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, Enum):
+        return value.value
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return value

@@ -386,15 +386,12 @@ class ResultStore:
             return "holds no result rows"
         counts = raw.groupby("task_key", sort=False).agg(rows=("task_rows", "size"),
                                                          expected=("task_rows", "max"))
-        cut = [f"{key!r} ({row.rows} of {row.expected} rows)" for key, row in counts.iterrows()]
-        parts = []
-        if cut:
-            parts.append(f"task {', '.join(cut)} was cut short" if len(cut) == 1 else
-                         f"tasks {', '.join(cut)} were cut short")
+        parts = [f"task {key!r} was cut short after {row.rows} of its {row.expected} rows"
+                 for key, row in counts.iterrows()]
         if torn:
-            parts.append("its last line is torn (a write stopped mid-line)")
-        return ("holds no complete task: " + "; ".join(parts) + " (a sweep interrupted "
-                "mid-write?); run the same sweep again into it to recompute the task")
+            parts.append("the last line is torn (a write stopped mid-line)")
+        return ("holds no complete task: " + "; ".join(parts) + ". A sweep stopped "
+                "mid-write? Run the same sweep into it again to recompute the task")
 
     def _torn_tail(self) -> bool:
         """Whether the CSV's last line lacks its newline (a write stopped mid-line)."""

@@ -57,6 +57,7 @@ from .dask_executor import check_scheduler
 from .executors import make_executor
 from .preflight import preflight
 from .store import ResultStore, _frame, writing
+from .sweep_models import check_models
 from .tasks import COLUMNS, Method, Task, failed_rows, run_task_safe
 from .timing import MODES
 
@@ -327,7 +328,7 @@ def build_tasks(config: SweepConfig) -> list[Task]:
         (spec, list(get_scenario(spec.name, **{"seed": config.seed, **spec.kwargs()})))
         for spec in config.scenarios
     ]
-    _check_models(config.models, scenario_cases)
+    check_models(config.models, scenario_cases)
     tasks = []
     for spec, cases in scenario_cases:
         for case in cases:
@@ -346,24 +347,6 @@ def build_tasks(config: SweepConfig) -> list[Task]:
                     )
                 )
     return tasks
-
-
-def _check_models(models: tuple[str, ...] | None, scenario_cases: list) -> None:
-    """Every requested model must be offered by some case of the sweep (else: 0 rows)."""
-    if models is None:
-        return
-    offered = {m for _, cases in scenario_cases for case in cases for m in case.models}
-    if offered <= {GIVEN}:
-        raise InputError(
-            "the sweep's grasps come from files with their own contact models; models do not "
-            "apply to them (drop --models / models)"
-        )
-    unknown = sorted(set(models) - offered)
-    if unknown:
-        raise InputError(
-            f"no scenario of this sweep offers the model(s) {', '.join(map(repr, unknown))}; "
-            f"known: {', '.join(sorted(offered - {GIVEN}))}"
-        )
 
 
 def _progress(total: int, initial: int, enabled: bool | None, label: str = "sweep"):

@@ -1,6 +1,7 @@
 """Grasps from JSON or TOML files, wrenches from CSV or ``.npy`` files.
 
-Grasp file format (JSON shown; TOML has the same keys)::
+Grasp file format (JSON shown; TOML has the same keys, and :func:`save_grasp` writes
+either, by the file's suffix)::
 
     {
       "model": {"type": "soft", "mu": 0.2, "mu_s": 0.4, "friction": "elliptical"},
@@ -162,10 +163,52 @@ def load_grasp(path: str | Path) -> Grasp:
 
 
 def save_grasp(grasp: Grasp, path: str | Path) -> Path:
-    """Write a grasp as JSON (readable by :func:`load_grasp`)."""
+    """Write a grasp as JSON or TOML, by the file's suffix (readable by :func:`load_grasp`).
+
+    Raises
+    ------
+    InputError
+        If the suffix is neither ``.json`` nor ``.toml``, or the file cannot be written.
+    """
     path = Path(path)
-    path.write_text(json.dumps(grasp_to_dict(grasp), indent=2) + "\n")
+    suffix = path.suffix.lower()
+    data = grasp_to_dict(grasp)
+    if suffix == ".json":
+        text = json.dumps(data, indent=2) + "\n"
+    elif suffix == ".toml":
+        text = _grasp_toml(data)
+    else:
+        raise InputError(f"grasp file must be .json or .toml, got {path.name!r}")
+    try:
+        path.write_text(text)
+    except OSError as exc:
+        raise InputError(f"cannot write {path}: {exc.strerror or exc}") from None
     return path
+
+
+def _toml_value(value: Any) -> str:
+    """One TOML value: a number, a string, a list or an inline table (the grasp's kinds)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):
+        v = float(value)
+        return repr(v) if np.isfinite(v) else ("nan" if v != v else ("inf" if v > 0 else "-inf"))
+    if isinstance(value, str):
+        return json.dumps(value)  # a TOML basic string
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{k} = {_toml_value(v)}" for k, v in value.items()) + "}"
+    raise InputError(f"cannot write {value!r} to TOML")
+
+
+def _grasp_toml(data: dict[str, Any]) -> str:
+    """Return the grasp file as TOML: one ``[[contacts]]`` table per contact."""
+    blocks = ["[[contacts]]\n" + "".join(f"{k} = {_toml_value(v)}\n" for k, v in c.items())
+              for c in data["contacts"]]
+    return "\n".join(blocks)
 
 
 def load_wrenches(path: str | Path) -> np.ndarray:

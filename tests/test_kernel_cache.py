@@ -1,0 +1,103 @@
+"""A cold numba cache is seen before the kernels compile, and ``gripbench warmup``."""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import os
+import pickle
+import subprocess
+import sys
+from pathlib import Path
+
+import numba
+import pytest
+
+from gripbench.programs import kernel_cache
+from gripbench.programs.kernel_cache import KERNEL_MODULES, cold_kernels, notify_if_cold
+
+SRC = Path(kernel_cache.__file__).resolve().parent.parent
+ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([str(SRC.parent),
+                                                    os.environ.get("PYTHONPATH", "")])}
+
+
+def _cold_in(cache_dir: Path) -> list[str]:
+    code = ("from gripbench.programs.kernel_cache import cold_kernels; "
+            "print(','.join(cold_kernels()))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          env={**ENV, "NUMBA_CACHE_DIR": str(cache_dir)}, check=True)
+    return [n for n in done.stdout.strip().split(",") if n]
+
+
+def _index_dir(cache_dir: Path, source: Path) -> Path:
+    from numba.core import caching
+
+    return cache_dir / caching.UserProvidedCacheLocator.get_suitable_cache_subpath(str(source))
+
+
+def _write_index(cache_dir: Path, name: str, stamp: bytes) -> None:
+    source = SRC / f"{name}.py"
+    folder = _index_dir(cache_dir, source)
+    folder.mkdir(parents=True, exist_ok=True)
+    with open(folder / f"{source.stem}.kernel-1.py311.nbi", "wb") as fh:
+        pickle.dump(numba.__version__, fh)
+        fh.write(pickle.dumps((stamp, {"sig": "kernel-1.py311.1.nbc"})))
+
+
+def test_an_empty_cache_is_cold_for_every_kernel(tmp_path):
+    assert _cold_in(tmp_path) == [n.rpartition("/")[2] for n in KERNEL_MODULES]
+
+
+def test_an_index_of_this_source_is_warm_and_one_of_another_is_stale(tmp_path):
+    for name in KERNEL_MODULES:
+        digest = hashlib.sha256((SRC / f"{name}.py").read_bytes()).digest()
+        _write_index(tmp_path, name, digest)
+    assert _cold_in(tmp_path) == []
+    _write_index(tmp_path, "_verify_kernel", b"another source")
+    assert _cold_in(tmp_path) == ["_verify_kernel"]
+
+
+def test_the_notice_is_one_line_printed_once(monkeypatch):
+    monkeypatch.setattr(kernel_cache, "cold_kernels", lambda: ["_ipm_kernel"])
+    monkeypatch.setattr(kernel_cache, "_NOTIFIED", False)
+    monkeypatch.delenv("GRIPBENCH_QUIET_COMPILE", raising=False)
+    out = io.StringIO()
+    assert notify_if_cold(out) is True
+    assert notify_if_cold(out) is False
+    lines = out.getvalue().splitlines()
+    assert len(lines) == 1 and "compiling the numba kernels" in lines[0]
+    assert "gripbench warmup" in lines[0]
+
+
+def _report(tmp_path: Path, env: dict) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "gripbench.cli", "report", "--quick", "--only",
+                           "geometry", "--out", str(tmp_path / "r"), "--no-progress"],
+                          capture_output=True, text=True, env=env, timeout=600)
+
+
+def test_the_real_command_says_so_before_it_compiles(tmp_path):
+    cache = tmp_path / "numba-cache"
+    cache.mkdir()
+    done = _report(tmp_path, {**ENV, "NUMBA_CACHE_DIR": str(cache)})
+    assert done.returncode == 0, done.stderr
+    first = done.stderr.splitlines()[0]
+    assert first.startswith("gripbench: compiling the numba kernels on first use")
+
+
+def test_a_warm_cache_prints_no_notice(tmp_path):
+    if cold_kernels():
+        pytest.skip("this checkout's kernels are not compiled yet")
+    done = _report(tmp_path, ENV)
+    assert done.returncode == 0, done.stderr
+    assert "compiling the numba" not in done.stderr
+
+
+@pytest.mark.slow
+def test_warmup_compiles_or_loads_every_kernel_and_says_how_long():
+    if cold_kernels():
+        pytest.skip("would compile for minutes; `make venv` compiles the kernels")
+    done = subprocess.run([sys.executable, "-m", "gripbench.cli", "warmup"],
+                          capture_output=True, text=True, env=ENV, timeout=1200)
+    assert done.returncode == 0, done.stderr
+    assert "cache is warm" in done.stdout and "numba kernels ready in" in done.stdout
+    assert cold_kernels() == []

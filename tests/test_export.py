@@ -1,5 +1,7 @@
-"""Answers exported: ``Solution.to_dict`` and ``gb.solutions_frame``; grasps saved as JSON or
-TOML and read back."""
+"""Answers exported (``Solution.to_dict``, ``gb.solutions_frame``), grasps saved and read back.
+
+Grasps go to JSON or TOML by the file's suffix.
+"""
 
 from __future__ import annotations
 

@@ -1,6 +1,9 @@
-"""What ``report --from`` and ``compare`` read and write: inputs never overwritten, damaged
-inputs named, Parquet read, another report replaced only with ``--force``, rendered folders
-self-contained, environments recorded and compared."""
+"""What ``report --from`` and ``compare`` read and write.
+
+Inputs are never overwritten, damaged inputs are named, Parquet is read, another report is
+replaced only with ``--force``, rendered folders stand alone, environments are recorded and
+compared.
+"""
 
 from __future__ import annotations
 
@@ -36,7 +39,7 @@ def runs(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def folder(tmp_path_factory, runs):
-    """A report folder: two cheap studies, and a sweeps study holding a bench's results."""
+    """Build a report folder: two cheap studies, and a sweeps study holding a bench's rows."""
     out = tmp_path_factory.mktemp("report")
     write_report(out, quick=True, only=["degenerate", "geometry"], progress=False)
     for suffix in ("", ".sweeps.json", ".environment.json"):

@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from _plugin_registry import isolated  # noqa: F401
 
 import gripbench as gb
+from _plugin_registry import isolated  # noqa: F401
 from gripbench.harness.tasks import Method
 from gripbench.report.runs import default_sweeps, plugin_methods
 

@@ -61,7 +61,7 @@ def run_info(source: str | Path) -> RunInfo:
     table = results_path(source)
     store = ResultStore(table)
     envs = store.environments()
-    env = max(envs.values(), key=lambda e: str(e.get("date", "")), default={})
+    env: dict[str, Any] = max(envs.values(), key=lambda e: str(e.get("date", "")), default={})
     if not env and not is_results_table(source):
         env = load_manifest(source).get("environment", {})
     return RunInfo(table, store.sweeps(), env)

@@ -72,7 +72,8 @@ def record_source(source: Path, out: Path, stage: Path, manifest: dict[str, Any]
     if table:
         store = ResultStore(source)
         envs = store.environments()
-        latest = max(envs.values(), key=lambda e: str(e.get("date", "")), default={})
+        latest: dict[str, Any] = max(envs.values(), key=lambda e: str(e.get("date", "")),
+                                     default={})
         recorded = {"rendered_from": str(source.resolve()), "results": str(source.resolve()),
                     "environment": latest, "environments": envs, "sweeps": store.sweeps(),
                     "studies": {}}

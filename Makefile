@@ -11,11 +11,8 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e ".[dev]"
-	@# compile the exact batch backend's kernel once (numba caches it with the package)
-	$(BIN)/python -c "from gripbench.programs.socp_batch import compile_kernel as c; \
-	print(f'compiled kernel ready in {c():.1f} s')"
-	$(BIN)/python -c "from gripbench.programs.fast_polar import compile_kernels as c; \
-	print(f'fast polar LP kernels ready in {c():.1f} s')"
+	@# compile the numba kernels once (numba caches them with the package)
+	$(BIN)/gripbench warmup
 	touch $(STAMP)
 
 venv: $(STAMP)

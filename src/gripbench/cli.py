@@ -178,8 +178,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="gripbench",
         description="Force analysis of multifingered grasps: benchmark sweeps and reports.",
-        epilog=__doc__.split("Examples::", 1)[1].split("``bench`` resumes")[0].rstrip()
-        if __doc__ else None,
+        epilog="examples:" + __doc__.split("Examples::", 1)[1].split("``bench`` resumes")[0]
+        .rstrip() if __doc__ else None,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")

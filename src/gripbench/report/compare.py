@@ -164,8 +164,8 @@ def _run_differences(a: RunInfo, b: RunInfo, name_a: str, name_b: str) -> list[s
     lines = []
     configs = config_differences(a, b)
     if configs:
-        lines += [title("The two runs' configurations differ (compared with --force)"), "",
-                  *(f"- {line}" for line in configs), ""]
+        lines += [title("The two runs' configurations differ (compared with --force)")
+                  + "\n".join(f"- {line}" for line in configs), ""]
     if not a.environment or not b.environment:
         missing = [n for n, i in ((name_a, a), (name_b, b)) if not i.environment]
         lines += [f"Environment not recorded for {', '.join(missing)}.", ""]

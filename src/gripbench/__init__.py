@@ -62,6 +62,7 @@ __all__ = [
     "register_metric",
     "register_scenario",
     "scenarios",
+    "solutions_frame",
     "solve",
     "verify_forces",
     "wrench_rank",
@@ -69,9 +70,17 @@ __all__ = [
 
 
 def __getattr__(name: str) -> object:
-    """Load ``check_forces`` and ``ForceCheck`` on first use (they import the SOCP path)."""
+    """Load the analysis entry points on first use (they import pandas or the SOCP path).
+
+    ``check_forces`` and ``ForceCheck`` (:mod:`gripbench.analysis.force_check`) and
+    ``solutions_frame`` (:mod:`gripbench.analysis.export`).
+    """
     if name in ("check_forces", "ForceCheck"):
         from .analysis import force_check
 
         return getattr(force_check, name)
+    if name == "solutions_frame":
+        from .analysis.export import solutions_frame
+
+        return solutions_frame
     raise AttributeError(f"module 'gripbench' has no attribute {name!r}")

@@ -26,13 +26,21 @@ from . import builtin as _builtin  # noqa: F401 (registers the built-in studies)
 from .findings import findings, findings_markdown, findings_table
 from .front import appendix, assumptions, environment_section, opening
 from .progress import announce, set_progress
+from .publish import publish, staging
+from .self_contained import owns, record_source, rendered_from
+from .sources import (
+    checked,
+    is_results_table,
+    load_manifest,
+    load_tables,
+    read_results,
+    study_table_files,
+)
 from .study import (
     MANIFEST,
     RenderContext,
     Study,
     StudyConflictError,
-    read_manifest,
-    read_tables,
     register_study,
     run_studies,
     studies,
@@ -73,15 +81,17 @@ def _render_folder(source: Path, ctx: RenderContext) -> list[str]:
         if not entry.get("complete"):
             skipped.append(f"{name} (incomplete)")
             continue
-        tables = read_tables(source, name, manifest)
-        all_tables[name] = tables or {}
+        all_tables[name] = load_tables(source, name, entry)
     for study in studies():
         if study.name in all_tables:
-            text = study.render(all_tables[study.name], ctx)
+            tables = all_tables[study.name]
+            files = study_table_files(source, list(tables))
+            text = checked(f"the study {study.name!r}", files, tables,
+                           lambda s=study, t=tables: s.render(t, ctx))  # type: ignore[misc]
             if text:
                 body.append(text)
     skipped += [n for n in all_tables if n not in known]
-    found = findings(all_tables)
+    found = checked("the findings", [source / MANIFEST], {}, lambda: findings(all_tables))
     write_table(ctx.out, "findings", findings_table(found))
     if skipped:
         body.append("Not rendered (no study of that name is registered, or it did not "
@@ -94,11 +104,7 @@ def _render_folder(source: Path, ctx: RenderContext) -> list[str]:
 
 def _render_results(source: Path, ctx: RenderContext) -> list[str]:
     """Render the sections of one results table (any ``gripbench bench``)."""
-    from ..harness.store import ResultStore
-
-    rows = ResultStore(source).read()
-    if rows.empty:
-        raise GripbenchError(f"{source} holds no result rows")
+    rows = read_results(source)
     parts: list[str | None] = [f"## The sweep in {source.name}", "",
              f"{len(rows)} rows: scenarios {', '.join(sorted(rows['scenario'].unique()))}; "
              f"methods {', '.join(sorted(rows['method'].unique()))}; modes "
@@ -112,7 +118,8 @@ def _render_results(source: Path, ctx: RenderContext) -> list[str]:
 
 
 def render_report(source: str | Path, out: str | Path | None = None,
-                  formats: str | tuple[str, ...] | None = None) -> Path:
+                  formats: str | tuple[str, ...] | None = None, *,
+                  force: bool = False) -> Path:
     """Render ``report.md`` and its plots from stored tables (no solver is imported).
 
     Parameters
@@ -121,10 +128,15 @@ def render_report(source: str | Path, out: str | Path | None = None,
         A folder written by :func:`write_report` (with ``manifest.json``), or a results
         table (``.csv`` / ``.parquet``) of any ``gripbench bench``.
     out : path, optional
-        Output folder (default: the source folder, or the table's folder).
+        Output folder (default: the source folder, or the table's folder). Rendered from a
+        folder into another, it receives the source's manifest and tables too, so that it
+        stands alone (``gripbench compare`` and ``report --from`` read it).
     formats : str or tuple of str, optional
         Plot formats, e.g. ``"png,pdf"`` (:func:`gripbench.harness.plots.parse_formats`):
         PNG only at screen resolution by default, every listed format at 300 dpi otherwise.
+    force : bool
+        Replace the files of another report in ``out`` (by default that is refused, with
+        the list of what would be replaced). An input of the report is never overwritten.
 
     Returns
     -------
@@ -139,29 +151,31 @@ def render_report(source: str | Path, out: str | Path | None = None,
         plot_formats = parse_formats(formats) if not isinstance(formats, tuple) else formats
     except ValueError as exc:
         raise GripbenchError(str(exc)) from exc
-    out = Path(out) if out is not None else (source if source.is_dir() else source.parent)
-    out.mkdir(parents=True, exist_ok=True)
+    table = is_results_table(source)
+    out = Path(out) if out is not None else (source.parent if table else source)
     import matplotlib
 
-    if source.is_dir():
-        manifest = read_manifest(source)
-        ctx = RenderContext(out, source, manifest, formats=plot_formats)
-    else:
-        manifest = {"environment": {}, "studies": {}}
-        ctx = RenderContext(out, source.parent, {
-            "studies": {"bench": {"config": {"results": str(source.name)}}}},
-            formats=plot_formats)
-    # titles at a fixed height: matplotlib then skips measuring every axis for them
-    with matplotlib.rc_context({"axes.titley": 1.0}):
-        parts = _render_folder(source, ctx) if source.is_dir() else _render_results(source,
-                                                                                    ctx)
-    seconds = time.perf_counter() - start
-    if source.is_dir() and source.resolve() != out.resolve():
-        (out / MANIFEST).write_text((source / MANIFEST).read_text())
+    with staging(out) as stage:
+        if table:
+            ctx = RenderContext(stage, source.parent, {
+                "studies": {"bench": {"config": {"results": str(source.name)}}}},
+                formats=plot_formats)
+        else:
+            ctx = RenderContext(stage, source, load_manifest(source), formats=plot_formats)
+        # titles at a fixed height: matplotlib then skips measuring every axis for them
+        with matplotlib.rc_context({"axes.titley": 1.0}):
+            parts = _render_results(source, ctx) if table else _render_folder(source, ctx)
+        manifest, inputs = record_source(source, out, stage, ctx.manifest, table)
+        if table:  # the sweep's own environment, as the bench that wrote it recorded it
+            parts.insert(1, environment_section(manifest))
+        seconds = time.perf_counter() - start
+        head = opening(manifest, seconds, source.name, ctx.figures, bool(ctx.appendix),
+                       has_findings=not table)
+        text = "\n\n".join([head, *parts, appendix(ctx.appendix)]).rstrip()
+        (stage / "report.md").write_text(text + "\n")
+        publish(stage, out, inputs=inputs, own=owns(out, source), force=force, source=source,
+                previous=rendered_from(out))
     report = out / "report.md"
-    head = opening(manifest, seconds, source.name, ctx.figures, bool(ctx.appendix))
-    text = "\n\n".join([head, *parts, appendix(ctx.appendix)]).rstrip()
-    report.write_text(text + "\n")
     announce(f"report: {report} ({len(ctx.figures)} plots, rendered in {seconds:.1f} s)")
     return report
 

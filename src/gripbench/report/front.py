@@ -43,14 +43,16 @@ KEY_FIGURES = (
 
 
 def opening(manifest: dict[str, Any], seconds: float, source: str,
-            figures: Iterable[Path], has_appendix: bool) -> str:
+            figures: Iterable[Path], has_appendix: bool, has_findings: bool = True) -> str:
     """Title, one line of links, and the key figures (links, not images)."""
     quick = " (quick)" if manifest.get("quick") else ""
     links = [f"[{ASSUMPTIONS}]({anchor(ASSUMPTIONS)})",
              f"[{ENVIRONMENT}]({anchor(ENVIRONMENT)})"]
     if has_appendix:
         links.append(f"[{APPENDIX}]({anchor(APPENDIX)})")
-    links += ["[findings.csv](findings.csv)", f"[{MANIFEST}]({MANIFEST})"]
+    if has_findings:
+        links.append("[findings.csv](findings.csv)")
+    links.append(f"[{MANIFEST}]({MANIFEST})")
     names = {Path(f).name for f in figures}
     shown = [f"[{label}]({name})" for name, label in KEY_FIGURES if name in names]
     lines = [f"# gripbench benchmark report{quick}", "",
@@ -154,7 +156,8 @@ def environment_section(manifest: dict[str, Any]) -> str:
     env = manifest.get("environment", {})
     info = {k: env.get(k) for k in ("date", "cpu", "platform", "python", "git_commit")}
     info.update(env.get("versions", {}))
-    head = pd.DataFrame({"": list(info), "value": [str(v) for v in info.values()]})
+    head = pd.DataFrame({"": list(info), "value": ["not recorded" if v is None else str(v)
+                                                   for v in info.values()]})
     parts = [f"## {ENVIRONMENT}", "", title("Environment"), markdown_table(head)]
     runs, ran = [], []
     for name, entry in manifest.get("studies", {}).items():

@@ -353,28 +353,40 @@ def _forces_cases(random_sphere_grasp, random_wrenches, rng, m=4):
 
 
 def _reference_verdict(grasp, w, forces, lam, tol):
-    """Apply the criteria of gripbench.verify, written out contact by contact (plain loops)."""
+    """Apply the criteria of gripbench.verify, written out contact by contact (plain loops).
+
+    Returns ``(ok, residual, cone, balanced, sizes)``: ``balanced`` is the equilibrium verdict,
+    ``sizes`` the sizes of the terms the residual sums over the wrench's scale (the
+    round-off allowance is 8 ulps of it).
+    """
     if not np.all(np.isfinite(forces)):
-        return False, np.inf, np.inf
+        return False, np.inf, np.inf, False, np.inf
     c = np.mean([contact.position for contact in grasp.contacts], axis=0)  # torques about c
+    length = max(np.linalg.norm(contact.position - c) for contact in grasp.contacts)
+    assert length > 0  # contacts on a sphere: not at one point
     res = np.array(w, dtype=float)
-    scale_f = np.linalg.norm(w[:3])
-    scale_t = np.linalg.norm(w[3:] - np.cross(c, w[:3]))
+    torque_ext = w[3:] - np.cross(c, w[:3])
+    wrench_scale = max(np.linalg.norm(w[:3]), np.linalg.norm(torque_ext) / length, 1e-300)
+    terms_f = np.linalg.norm(w[:3])  # the sizes of the terms each part sums
+    terms_t = np.linalg.norm(torque_ext)
     for contact, G, f in zip(grasp.contacts, grasp.contact_matrices(), forces):
         wi = G @ f
         res += wi
-        scale_f += np.linalg.norm(wi[:3])  # torque: the size of the terms it sums
-        scale_t += np.linalg.norm(contact.position - c) * np.linalg.norm(wi[:3]) + abs(f[3])
+        terms_f += np.linalg.norm(wi[:3])
+        terms_t += np.linalg.norm(contact.position - c) * np.linalg.norm(wi[:3]) + abs(f[3])
     res[3:] -= np.cross(c, res[:3])
-    residual = max(np.linalg.norm(res[:3]) / max(scale_f, 1e-300),
-                   np.linalg.norm(res[3:]) / max(scale_t, 1e-300))
+    residual = max(np.linalg.norm(res[:3]) / wrench_scale,
+                   np.linalg.norm(res[3:]) / (length * wrench_scale))
+    sizes = max(terms_f / wrench_scale, terms_t / (length * wrench_scale))
+    allowance = 8 * np.finfo(float).eps * sizes
+    balanced = residual <= tol.residual + allowance and allowance <= tol.residual
     total = sum(f[0] for f in forces)
     scale = max(abs(total), np.abs(forces).max(), 1e-300)
     worst = max(float(model.cone_violation(f)) for model, f in zip(grasp.models, forces))
     cone = max(worst, 0.0) / scale
     low = min(min(lam), 0.0) / max(sum(abs(v) for v in lam), 1e-300)
-    ok = residual <= tol.residual and cone <= tol.cone and low >= -tol.coefficient
-    return ok, residual, cone
+    ok = balanced and cone <= tol.cone and low >= -tol.coefficient
+    return ok, residual, cone, balanced, sizes
 
 
 @pytest.mark.parametrize("m", [4, 10, 18])  # one verifier: scalar cones; array cones; no map
@@ -389,7 +401,8 @@ def test_batch_and_single_verification_agree_with_a_contact_by_contact_reference
     verifier = Verifier(grasp, tol)
     verdicts = []
     for i, w in enumerate(wrenches):
-        ok, residual, cone = _reference_verdict(grasp, w, forces[i], lam[i], tol)
+        ok, residual, cone, balanced, sizes = _reference_verdict(grasp, w, forces[i], lam[i],
+                                                                 tol)
         verdicts.append(ok)
         assert batch.ok[i] == ok
         one = verifier(w[None, :], forces[i][None], lam[i][None])  # a batch of one
@@ -397,12 +410,14 @@ def test_batch_and_single_verification_agree_with_a_contact_by_contact_reference
         assert one.ok[0] == ok and single_ok == ok and verifier.accepts(w, forces[i], lam[i]) == ok
         assert verifier.one_floats(w, forces[i], lam[i])[0] == ok  # the path without numba
         assert gb.verify_forces(grasp, w, forces[i], lam[i]).ok == ok
-        assert verifier.one(w, forces[i])[0] == (residual <= tol.residual and cone <= tol.cone)
-        for got in (batch.residual[i], one.residual[0], single_res):
-            assert got == pytest.approx(residual, rel=1e-9, abs=1e-15)
+        assert verifier.one(w, forces[i])[0] == (balanced and cone <= tol.cone)
+        for got in (batch.residual[i], one.residual[0], single_res):  # round-off: 1e-15 of
+            assert got == pytest.approx(residual, rel=1e-9, abs=1e-15 * sizes)  # the terms
         for got in (batch.cone_violation[i], one.cone_violation[0], single_cone):
             assert got == pytest.approx(cone, rel=1e-9, abs=1e-15)
         if np.isfinite(residual):
+            allowance = 8 * np.finfo(float).eps * sizes
+            assert batch.allowance[i] == pytest.approx(allowance, rel=1e-9)
             assert batch.total_normal_force[i] == pytest.approx(forces[i][:, 0].sum())
             assert total == pytest.approx(forces[i][:, 0].sum())
     assert any(verdicts) and not all(verdicts)  # both verdicts were exercised

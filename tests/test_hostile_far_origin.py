@@ -47,8 +47,10 @@ def test_the_verdict_is_invariant_under_a_rigid_motion(flask_case, seed, exponen
     far, w_far = _moved(grasp, w, R, t)
     here = gb.verify_forces(grasp, w, forces[idx])
     there = gb.verify_forces(far, w_far, forces[idx])
-    # moving the wrench rounds its torque by about eps |t| |F|: the only frame dependence
-    noise = 1e-15 * (1.0 + np.linalg.norm(t))
+    # moving the wrench rounds its torque by about eps |t| |F|: the only frame dependence,
+    # beside the round-off of the sums (the residual is relative to the wrench, whose scale
+    # the round-off allowance is given on)
+    noise = 1e-15 * (1.0 + np.linalg.norm(t)) + here.allowance
     assert abs(there.residual - here.residual) <= 1e-3 * here.residual + noise
     tol = gb.Tolerances().residual
     if abs(here.residual - tol) > 1e-3 * tol + noise:  # not on the edge of the tolerance

@@ -12,8 +12,9 @@ The lean single solve of :class:`~gripbench.programs.CompiledProblem` also takes
 wrench's force unit here (:func:`normalize_one`) and verifies and scales its flat answer in
 one call (:func:`verify_scaled`).
 
-Packed layout (one float array): ``[residual tol, cone tol, coefficient tol, m, c (3)]``
-with ``c`` the contacts' centroid, then per contact ``[kind, mu, mu_s, |p_i - c|, G_i (6 x 4,
+Packed layout (one float array): ``[residual tol, cone tol, coefficient tol, m, c (3), L,
+round-off]`` with ``c`` the contacts' centroid, ``L`` the verifier's torque length and
+``round-off`` the allowance factor (``ROUND_OFF_ULPS eps``), then per contact ``[kind, mu, mu_s, |p_i - c|, G_i (6 x 4,
 row-major, torques about c)]`` (:data:`CONTACT_WIDTH` floats).
 Kinds: :data:`FRICTIONLESS`, :data:`HARD_FINGER`, :data:`SOFT_LINEAR`,
 :data:`SOFT_ELLIPTICAL`.
@@ -40,7 +41,7 @@ __all__ = [
 ]
 
 FRICTIONLESS, HARD_FINGER, SOFT_LINEAR, SOFT_ELLIPTICAL = 0.0, 1.0, 2.0, 3.0
-HEADER = 7
+HEADER = 9
 CONTACT_WIDTH = 28
 _TINY = 1e-300
 
@@ -92,8 +93,11 @@ def verify_one(w: np.ndarray, f: np.ndarray, lam: np.ndarray,
     r[3] = w[3] - (cy * w[2] - cz * w[1])
     r[4] = w[4] - (cz * w[0] - cx * w[2])
     r[5] = w[5] - (cx * w[1] - cy * w[0])
-    s_f = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) + _TINY
-    s_t = math.sqrt(r[3] * r[3] + r[4] * r[4] + r[5] * r[5]) + _TINY
+    length = packed[7]
+    s_f = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+    s_t = math.sqrt(r[3] * r[3] + r[4] * r[4] + r[5] * r[5])
+    scale = max(s_f, s_t / length) + _TINY  # the wrench's own scale S
+    torque = length * scale
     worst = 0.0
     for i in range(m):
         base = HEADER + CONTACT_WIDTH * i
@@ -112,11 +116,13 @@ def verify_one(w: np.ndarray, f: np.ndarray, lam: np.ndarray,
                                      f_n, f_o, f_t, f_s)
         if viol > worst:
             worst = viol
-    res_f = math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]) / s_f
-    res_t = math.sqrt(r[3] * r[3] + r[4] * r[4] + r[5] * r[5]) / s_t
+    res_f = math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]) / scale
+    res_t = math.sqrt(r[3] * r[3] + r[4] * r[4] + r[5] * r[5]) / torque
     residual = max(res_f, res_t)
+    allowance = packed[8] * max(s_f / scale, s_t / torque)
     cone = worst / (max(abs(total), biggest) + _TINY)
-    ok = residual <= packed[0] and cone <= packed[1]
+    ok = (residual <= packed[0] + allowance and allowance <= packed[0]
+          and cone <= packed[1])
     if ok and lam.size:
         low, size = 0.0, 0.0
         for v in lam:

@@ -3,11 +3,11 @@
 A solution is accepted only when
 
 * its coefficients (where the formulation has them) are ``>= -tol`` relative to their sum,
-* the equilibrium residual ``G f + w_ext`` is small relative to the wrench scale, forces and
-  torques each against their own scale (so mixing N and N*mm, or switching mm for m, does not
-  change the verdict); the torque scale is the size of the products the torques are summed
-  from (``||r_i|| ||F_i||`` and the spin moments), so a part that is zero in exact arithmetic
-  is judged against its round-off, not against zero,
+* the equilibrium residual ``G f + w_ext`` is small relative to the wrench's own scale (its
+  force, or its torque about the contacts' centroid over the grasp's length), plus the
+  round-off the float64 sums of the given forces can explain (a few ulps of the sizes of
+  the terms they add up); forces so large that this round-off alone exceeds the tolerance
+  cannot be verified and fail (see ``docs/verification.md``),
 * every contact force lies in its contact model's *exact* cone, within a tolerance relative
   to the total normal force (this includes ``f_n >= 0``).
 """
@@ -45,6 +45,10 @@ BLOCK_MAX_CONTACTS = 16
 SCALAR_MAX_CONTACTS = 8
 """Up to this many contacts :meth:`Verifier.one` checks the cones one contact at a time on
 floats (:meth:`ContactModel.cone_violation_of`); beyond, with the models' array methods."""
+ROUND_OFF_ULPS = 8.0
+"""The round-off allowance is this many ulps (float64 epsilons) of the sizes of the terms the
+equilibrium residual sums (see :class:`Verifier`)."""
+_ROUND_OFF = ROUND_OFF_ULPS * float(np.finfo(float).eps)
 _TINY = 1e-300
 _NO_COEFFICIENTS = np.empty(0)
 _KERNEL: Any = None  # gripbench._verify_kernel once loaded; False when numba is missing
@@ -83,7 +87,9 @@ class Tolerances:
     coefficient : float
         Most negative accepted coefficient, relative to the sum of coefficients.
     residual : float
-        Largest accepted equilibrium residual (see :class:`Verifier`).
+        Largest accepted equilibrium residual relative to the wrench (see :class:`Verifier`);
+        also the largest round-off allowance: forces whose round-off could hide more than
+        this cannot be verified.
     cone : float
         Largest accepted exact-cone violation of any contact, relative to the total normal
         force.
@@ -112,7 +118,13 @@ class Tolerances:
 
 @dataclass(frozen=True)
 class Verification:
-    """The outcome of :func:`verify_forces`; ``ok`` is the verdict, the rest says why."""
+    """The outcome of :func:`verify_forces`; ``ok`` is the verdict, the rest says why.
+
+    ``residual`` is the equilibrium residual relative to the wrench's own scale and
+    ``allowance`` the round-off allowance of the given forces on the same scale (see
+    :class:`Verifier`): equilibrium holds when ``residual <= tol + allowance`` and
+    ``allowance <= tol``.
+    """
 
     ok: bool
     residual: float
@@ -121,6 +133,7 @@ class Verification:
     min_normal_force: float
     total_normal_force: float
     reasons: tuple[str, ...] = field(default_factory=tuple)
+    allowance: float = 0.0
 
 
 def _checked_tolerances(tol: Any) -> Tolerances:
@@ -223,6 +236,7 @@ def verify_forces(
         min_normal_force=float(f[0, :, 0].min()) / scale,
         total_normal_force=float(batch.total_normal_force[0] * unit[0]),
         reasons=reasons,
+        allowance=float(batch.allowance[0]),
     )
 
 
@@ -238,8 +252,9 @@ def _model_groups(grasp: Grasp) -> list[tuple[ContactModel, np.ndarray]]:
 class BatchVerification:
     """Per-wrench verdicts and numbers of :class:`Verifier`, each of shape (n,).
 
-    ``residual`` and ``cone_violation`` are ``inf`` for non-finite forces;
-    ``min_coefficient`` is ``nan`` when no coefficients were checked.
+    ``residual``, ``allowance`` (the round-off allowance, see :class:`Verifier`) and
+    ``cone_violation`` are ``inf`` for non-finite forces; ``min_coefficient`` is ``nan`` when
+    no coefficients were checked.
     """
 
     ok: np.ndarray
@@ -247,6 +262,7 @@ class BatchVerification:
     cone_violation: np.ndarray
     min_coefficient: np.ndarray
     total_normal_force: np.ndarray
+    allowance: np.ndarray
 
 
 class Verifier:
@@ -254,16 +270,21 @@ class Verifier:
 
     For wrenches ``w`` (n, 6), forces ``f`` (n, m, 4) and optional coefficients (n, N):
 
-    * the equilibrium residual is ``max(||r_F|| / s_F, ||r_T|| / s_T)`` where
-      ``r = G f + w`` with torques taken about the contacts' centroid ``c``,
+    * the equilibrium residual is ``max(||r_F|| / S, ||r_T|| / (L S))`` where
+      ``r = G f + w`` with torques taken about the contacts' centroid ``c``, ``L`` is
+      :attr:`length` (the grasp's size about ``c``) and ``S = max(||F_ext||, ||T_ext|| / L)``
+      the wrench's own scale (``T_ext`` the external torque about ``c``): neither the units
+      nor a rigid motion of the grasp change it, and forces that squeeze hard cannot hide
+      an imbalance;
+    * the round-off allowance is ``ROUND_OFF_ULPS eps max(s_F / S, s_T / (L S))`` with
       ``s_F = ||F_ext|| + sum_i ||F_i||`` and
-      ``s_T = ||T_ext|| + sum_i ||p_i - c|| ||F_i|| + sum_i |f_s,i|`` (``F_i`` is the force
-      contact ``i`` applies at ``p_i``, ``T_ext`` the external torque about ``c``; when all
-      contacts sit at ``c``, a single contact say, ``||p_i||`` replaces ``||p_i - c||``): the size
-      of the terms each part is summed from, so neither the units nor a rigid motion of the
-      grasp change it (torques about the object frame's origin would loosen the check as
-      the grasp moves away from it), and an exactly cancelling part is judged against its
-      round-off;
+      ``s_T = ||T_ext|| + sum_i r_i ||F_i|| + sum_i |f_s,i|``, the sizes of the terms each
+      part is summed from (``F_i`` is the force contact ``i`` applies at ``p_i``,
+      ``r_i = ||p_i - c||``; when all contacts sit at one point, ``||p_i||``, the size of the
+      round-off of their torques about ``c``): what float64 round-off of the given forces
+      can explain. Equilibrium holds when ``residual <= tol.residual + allowance`` and
+      ``allowance <= tol.residual``: forces whose round-off alone could exceed the
+      tolerance (forces of 1e12 squeezing a unit wrench) cannot be verified;
     * the cone violation is the largest :meth:`cone_violation` of the contact models over
       ``max(|sum_i f_n,i|, max |f|)``;
     * the coefficient criterion is ``min(lambda, 0) / sum |lambda|`` (zeros do not change
@@ -285,10 +306,13 @@ class Verifier:
         self.radius = np.array([float(np.linalg.norm(c.position - self.center))
                                 for c in grasp.contacts])
         from_origin = np.array([float(np.linalg.norm(c.position)) for c in grasp.contacts])
-        if self.radius.max() <= _ONE_POINT * from_origin.max():  # one contact (or all at one
+        one_point = bool(self.radius.max() <= _ONE_POINT * from_origin.max())
+        if one_point:  # one contact (or all at one
             # point, up to the mean's round-off): no lever arm about c; the torque scale then
             # takes the contacts' distances from the frame's origin
             self.radius = from_origin
+        self.length = _torque_length(grasp, float(self.radius.max()), one_point)
+        """The length ``L`` that turns a torque into a force (the grasp's size about ``c``)."""
         self._radius_list = self.radius.tolist()
         self._models = list(grasp.models)
         self._width = 4 * m
@@ -304,7 +328,6 @@ class Verifier:
         agg[m + 3, 3] = 1.0
         agg[m + 4 :, 3] = 1.0
         self._aggregate = agg
-        self._offset = np.array([0.0, 0.0, _TINY, _TINY])
         self.packed = self._pack()
         self._compiled: Any = None  # the compiled verify_one once looked up; False: none
         self._compiled_scaled: Any = None  # the same for verify_scaled
@@ -341,8 +364,18 @@ class Verifier:
             rows[i, 3] = self.radius[i]
             rows[i, 4:] = self.stack[i].reshape(-1)
         head = [self.tol.residual, self.tol.cone, self.tol.coefficient, float(self.m),
-                *self.center]
+                *self.center, self.length, _ROUND_OFF]
         return np.concatenate((head, rows.reshape(-1)))
+
+    def _equilibrium(self, norms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Residuals and round-off allowances (n,) from the norms of :meth:`_norms`."""
+        m, length = self.m, self.length
+        parts = norms @ self._aggregate  # [||r_F||, ||r_T||, s_F, s_T]
+        scale = np.maximum(norms[:, m + 2], norms[:, m + 3] / length) + _TINY  # S
+        torque = length * scale
+        residual = np.maximum(parts[:, 0] / scale, parts[:, 1] / torque)
+        allowance = _ROUND_OFF * np.maximum(parts[:, 2] / scale, parts[:, 3] / torque)
+        return residual, allowance
 
     def _norms(
         self, wrenches: np.ndarray, flat: np.ndarray, forces: np.ndarray
@@ -371,9 +404,7 @@ class Verifier:
         n = len(wrenches)
         flat = forces.reshape(n, self._width)
         norms, total = self._norms(wrenches, flat, forces)
-        parts = norms @ self._aggregate + self._offset  # [||r_F||, ||r_T||, s_F, s_T]
-        ratio = parts[:, :2] / parts[:, 2:]
-        residual = np.maximum(ratio[:, 0], ratio[:, 1])
+        residual, allowance = self._equilibrium(norms)
         biggest = np.abs(flat).max(axis=1)  # nan if any force is
         scale = np.maximum(np.abs(total), biggest) + _TINY
         if self._one_model is not None:
@@ -383,7 +414,8 @@ class Verifier:
                 [model.cone_violation(forces[:, idx, :]) for model, idx in self.groups], axis=1
             )
         cone = worst.max(axis=1) / scale
-        ok = (residual <= tol.residual) & (cone <= tol.cone)  # False for nan
+        ok = ((residual <= tol.residual + allowance) & (allowance <= tol.residual)
+              & (cone <= tol.cone))  # False for nan
         if coefficients is None:
             min_coef = np.full(n, np.nan)
         else:
@@ -394,8 +426,9 @@ class Verifier:
             finite = np.isfinite(biggest)
             ok &= finite
             residual = np.where(finite, residual, np.inf)
+            allowance = np.where(finite, allowance, np.inf)
             cone = np.where(finite, cone, np.inf)
-        return BatchVerification(ok, residual, cone, min_coef, total)
+        return BatchVerification(ok, residual, cone, min_coef, total, allowance)
 
     def one(
         self, w_ext: np.ndarray, forces: np.ndarray, coefficients: np.ndarray | None = None
@@ -464,17 +497,20 @@ class Verifier:
         if not all(map(math.isfinite, fl)):
             return False, float(sum(fl[0::4])), math.inf, math.inf
         v = (np.concatenate((flat, w_ext)) @ self._map).tolist()
-        hyp, k = math.hypot, 3 * self.m
-        s_f = hyp(v[k + 6], v[k + 7], v[k + 8]) + _TINY
-        s_t = hyp(v[k + 9], v[k + 10], v[k + 11]) + _TINY
+        hyp, k, length = math.hypot, 3 * self.m, self.length
+        s_f = hyp(v[k + 6], v[k + 7], v[k + 8])
+        s_t = hyp(v[k + 9], v[k + 10], v[k + 11])
+        scale = max(s_f, s_t / length) + _TINY
+        torque = length * scale
         for i, r in enumerate(self._radius_list):
             f_i = hyp(v[3 * i], v[3 * i + 1], v[3 * i + 2])
             s_f += f_i
             s_t += r * f_i + abs(v[k + 12 + i])
-        residual = max(hyp(v[k], v[k + 1], v[k + 2]) / s_f,
-                       hyp(v[k + 3], v[k + 4], v[k + 5]) / s_t)
+        residual = max(hyp(v[k], v[k + 1], v[k + 2]) / scale,
+                       hyp(v[k + 3], v[k + 4], v[k + 5]) / torque)
+        allowance = _ROUND_OFF * max(s_f / scale, s_t / torque)
         total = v[-1]
-        scale = max(abs(total), max(map(abs, fl))) + _TINY
+        scale = max(abs(total), max(map(abs, fl))) + _TINY  # of the cone violation
         if self.m <= SCALAR_MAX_CONTACTS:
             worst = 0.0
             for i, model in enumerate(self._models):
@@ -484,7 +520,8 @@ class Verifier:
             worst = max(float(model.cone_violation(f[idx]).max()) for model, idx in self.groups)
         cone = worst / scale
         tol = self.tol
-        ok = residual <= tol.residual and cone <= tol.cone
+        ok = (residual <= tol.residual + allowance and allowance <= tol.residual
+              and cone <= tol.cone)
         if ok and coefficients is not None and coefficients.size:
             cl = coefficients.tolist()
             low = min(min(cl), 0.0)
@@ -501,17 +538,39 @@ class Verifier:
         """Why wrench ``i`` of a verified batch was rejected (empty when it passed)."""
         tol = self.tol
         residual, cone = float(batch.residual[i]), float(batch.cone_violation[i])
+        allowance = float(batch.allowance[i])
         min_coef = float(batch.min_coefficient[i])
         if not math.isfinite(residual):  # only non-finite forces give an infinite residual
             return ("non-finite forces",)
         reasons: list[str] = []
-        if residual > tol.residual:
-            reasons.append(f"equilibrium residual {residual:.3g} > {tol.residual:g}")
+        if allowance > tol.residual:
+            reasons.append(
+                f"equilibrium residual {residual:.3g} cannot be verified: the forces are so "
+                f"large against the wrench that their round-off allowance {allowance:.3g} "
+                f"exceeds the tolerance {tol.residual:g}")
+        elif residual > tol.residual + allowance:
+            reasons.append(f"equilibrium residual {residual:.3g} > {tol.residual:g} "
+                           f"(relative to the wrench; round-off allowance {allowance:.2g})")
         if cone > tol.cone:
             reasons.append(f"exact-cone violation {cone:.3g} > {tol.cone:g} (relative)")
         if min_coef < -tol.coefficient:
             reasons.append(f"negative coefficient {min_coef:.3g} (relative)")
         return tuple(reasons)
+
+
+def _torque_length(grasp: Grasp, radius: float, one_point: bool) -> float:
+    """The length ``L`` of :class:`Verifier`: torques over ``L`` are forces.
+
+    The largest distance of a contact from the contacts' centroid; for contacts at one point
+    (one contact, say), which make no torque about it but spin moments, the largest spin
+    length ``mu_s`` of their models, else their distance from the frame's origin, else 1.
+    """
+    if not one_point:
+        return radius
+    spin = max((float(getattr(model, "mu_s", 0.0)) for model in grasp.models), default=0.0)
+    if spin > 0.0:
+        return spin
+    return radius or 1.0
 
 
 def _flat_floats(values: np.ndarray) -> np.ndarray:
@@ -555,4 +614,4 @@ def verify_batch(
     wrenches, forces, coefficients, unit = _common_unit(wrenches, forces, coefficients)
     out = Verifier(grasp, tol)(wrenches, forces, coefficients)
     return BatchVerification(out.ok, out.residual, out.cone_violation, out.min_coefficient,
-                             out.total_normal_force * unit)
+                             out.total_normal_force * unit, out.allowance)

@@ -568,4 +568,5 @@ def _scatter(sub: BatchVerification, rows: np.ndarray, n: int) -> BatchVerificat
         cone_violation=put(sub.cone_violation, np.inf),
         min_coefficient=put(sub.min_coefficient, np.nan),
         total_normal_force=put(sub.total_normal_force, np.nan),
+        allowance=put(sub.allowance, np.inf),
     )

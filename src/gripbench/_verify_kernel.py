@@ -14,8 +14,8 @@ one call (:func:`verify_scaled`).
 
 Packed layout (one float array): ``[residual tol, cone tol, coefficient tol, m, c (3), L,
 round-off]`` with ``c`` the contacts' centroid, ``L`` the verifier's torque length and
-``round-off`` the allowance factor (``ROUND_OFF_ULPS eps``), then per contact ``[kind, mu, mu_s, |p_i - c|, G_i (6 x 4,
-row-major, torques about c)]`` (:data:`CONTACT_WIDTH` floats).
+``round-off`` the allowance factor (``ROUND_OFF_ULPS eps``), then per contact ``[kind, mu,
+mu_s, |p_i - c|, G_i (6 x 4, row-major, torques about c)]`` (:data:`CONTACT_WIDTH` floats).
 Kinds: :data:`FRICTIONLESS`, :data:`HARD_FINGER`, :data:`SOFT_LINEAR`,
 :data:`SOFT_ELLIPTICAL`.
 """

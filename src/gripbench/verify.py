@@ -559,7 +559,7 @@ class Verifier:
 
 
 def _torque_length(grasp: Grasp, radius: float, one_point: bool) -> float:
-    """The length ``L`` of :class:`Verifier`: torques over ``L`` are forces.
+    """Return the length ``L`` of :class:`Verifier` (torques over ``L`` are forces).
 
     The largest distance of a contact from the contacts' centroid; for contacts at one point
     (one contact, say), which make no torque about it but spin moments, the largest spin

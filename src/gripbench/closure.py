@@ -18,6 +18,7 @@ import numpy as np
 
 from .errors import InputError, NotForceClosureError, SolverError
 from .grasp import Grasp
+from .validation import as_scalar
 from .wrenches import row_normalized, wrench_rank
 
 __all__ = ["force_closure", "force_closure_margin", "require_force_closure", "wrench_rank"]
@@ -83,8 +84,21 @@ def force_closure(
     A grasp is force-closure when its contact forces can balance every external wrench;
     the linearized test is the paper's: the origin is an interior point of ``Q``. Because
     the polyhedral cones are inscribed, a linearized yes implies an exact yes.
+
+    ``tol`` is the margin (:func:`force_closure_margin`, at most 1) the grasp must exceed:
+    a number in ``[0, 1)``, else :class:`~gripbench.InputError` (a negative one would call
+    grasps without the rank force-closure, whose margin is 0).
     """
+    tol = _checked_tol(tol)
     return force_closure_margin(grasp, J=J, K=K, exact=exact) > tol
+
+
+def _checked_tol(tol: object) -> float:
+    """Return the force-closure ``tol`` as a float in ``[0, 1)`` (else InputError)."""
+    value = as_scalar(tol, "force_closure tol", lower=0.0, strict=False)
+    if value >= 1.0:
+        raise InputError(f"force_closure tol must be < 1 (the margin is at most 1), got {tol!r}")
+    return value
 
 
 def require_force_closure(grasp: Grasp, J: int, K: int, who: str, instead: str) -> float:

@@ -19,6 +19,8 @@ solvers have absolute tolerances and floating point has a range. So a backend ne
 the wrench as given: :meth:`CompiledProblem.wrench_scale` (the largest force component, or
 torque component over the grasp's length scale) divides it out before the solve, the forces
 are verified in those normalized units, and only the verified answer is scaled back. The
+backend gets its own copy of the wrenches: one it changes in place is still verified
+against the caller's. The
 zero wrench is balanced by zero forces (the unique optimum of every formulation: normal
 forces are non-negative and a cone's only point with ``f_n = 0`` is zero); no backend is
 called for it.
@@ -211,11 +213,11 @@ class CompiledProblem(metaclass=_TimedBuild):
         w, unit = self._unit_free(w_ext)
         if unit == 0.0:
             unit, raw = 1.0, self._zero_result()
-        else:
-            flat = self._solve_flat(w)
+        else:  # the backend gets a copy: the forces are verified against the caller's wrench
+            flat = self._solve_flat(w.copy())
             if flat is not None:
                 return self._solution_flat(w, unit, flat, start)
-            raw = self._solve(w)
+            raw = self._solve(w.copy())
         backend_done = clock()
         status, forces, verdict, reasons = raw.status, None, None, None
         if status is Status.OPTIMAL and raw.forces is not None:
@@ -318,7 +320,9 @@ class CompiledProblem(metaclass=_TimedBuild):
         zero = units == 0.0
         units[zero] = 1.0
         W = W / units[:, None]  # normalized wrenches: see wrench_scale
+        given = W.copy()  # the backend may scribble on its wrenches; verify against these
         raw = self._solve_batch(W) if not zero.any() else self._solve_some(W, zero)
+        W = given
         backend_done = clock()
         claimed = np.array([s is Status.OPTIMAL for s in raw.status]) & raw.has_forces
         check = None

@@ -1,0 +1,230 @@
+"""The verification: equilibrium against the wrench's own scale, round-off and what it sees.
+
+Every answer gripbench returns as found passes :class:`gripbench.verify.Verifier`. The
+equilibrium residual is judged against the wrench's own scale plus a round-off allowance of
+the given forces (``docs/verification.md``), so forces that squeeze hard cannot hide an
+imbalance, and forces too large for float64 to verify fail. References: closed forms
+(opposed contacts whose squeeze cancels exactly), ``|G f + w| / |w|`` computed here, and a
+second solver.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import gripbench as gb
+from _plugin_registry import isolated  # noqa: F401
+from gripbench.programs.primal_lp import PrimalLP
+from gripbench.verify import ROUND_OFF_ULPS, Verifier
+
+TOL = gb.Tolerances().residual
+F = gb.Frictionless()
+
+
+def _pinch() -> gb.Grasp:
+    return gb.Grasp([gb.Contact((1, 0, 0), (-1, 0, 0), model=F),
+                     gb.Contact((-1, 0, 0), (1, 0, 0), model=F)])
+
+
+def _true_residual(grasp: gb.Grasp, w: np.ndarray, forces: np.ndarray) -> float:
+    """``|G f + w| / |w|``, computed here from the grasp matrix."""
+    w = np.asarray(w, dtype=float)
+    return float(np.linalg.norm(grasp.grasp_matrix() @ np.ravel(forces) + w)
+                 / np.linalg.norm(w))
+
+
+def _every_path(grasp: gb.Grasp, w, forces) -> list[bool]:
+    """Return the verdicts of every implementation: numpy batch, floats, compiled."""
+    verifier = Verifier(grasp)
+    w = np.asarray(w, dtype=float)
+    f = np.asarray(forces, dtype=float)
+    return [gb.verify_forces(grasp, w, f).ok,
+            bool(verifier(w[None], f[None]).ok[0]),
+            verifier.one_floats(w, f)[0],
+            verifier.one(w, f)[0]]
+
+
+def test_squeezing_forces_do_not_hide_an_imbalance():
+    # the issue's case: forces 1e12 squeeze along x, the wrench pushes along y, nothing
+    # balances it (|G f + w| / |w| = 1); the old scale ||F_ext|| + sum ||F_i|| said 5e-13
+    g, w = _pinch(), [0, 1, 0, 0, 0, 0]
+    forces = [[1e12, 0, 0, 0], [1e12, 0, 0, 0]]
+    check = gb.verify_forces(g, w, forces)
+    assert _true_residual(g, w, forces) == pytest.approx(1.0)
+    assert not check.ok
+    assert check.residual == pytest.approx(1.0)  # relative to the wrench
+    assert check.allowance > TOL  # the round-off of forces 1e12 times the wrench
+    assert "equilibrium residual" in check.reasons[0]
+    assert not any(_every_path(g, w, forces))
+
+
+def test_forces_of_1e17_balancing_nothing_fail_on_every_path():
+    g, w = _pinch(), np.array([0.0, 0.0, 0.3, 0.0, 0.0, 0.0])
+    for size in (1.0, 1e6, 1e12, 1e17):
+        forces = [[size, 0, 0, 0], [size, 0, 0, 0]]
+        assert not any(_every_path(g, w, forces)), size
+
+
+def _pinches(offsets: np.ndarray) -> gb.Grasp:
+    """Opposed frictionless pairs along x, y and z through the given points (dyadic).
+
+    Each pair's squeeze (equal normal forces) cancels exactly in float64: the normals are
+    axis vectors and the positions dyadic, so the cross products are exact.
+    """
+    positions, normals = [], []
+    for k, p in enumerate(offsets):
+        axis = np.eye(3)[k % 3]
+        positions += [p + axis, p - axis]
+        normals += [-axis, axis]
+    return gb.Grasp.from_arrays(positions, normals, F)
+
+
+_OFFSETS = st.lists(st.tuples(*[st.integers(-8, 8)] * 3), min_size=3, max_size=6)
+
+
+@settings(max_examples=120, deadline=None)
+@given(offsets=_OFFSETS, seed=st.integers(0, 2**31 - 1),
+       log_squeeze=st.floats(0.0, 17.0), log_imbalance=st.floats(-5.0, 0.0))
+def test_squeezing_harder_never_hides_an_unchanged_imbalance(offsets, seed, log_squeeze,
+                                                             log_imbalance):
+    """Balanced forces, plus a squeeze of any size, against the wrench plus an imbalance.
+
+    The imbalance is at least 10 times the tolerance of the wrench's scale: whatever the
+    squeeze (1 to 1e17 times the forces), no implementation accepts the forces.
+    """
+    rng = np.random.default_rng(seed)
+    grasp = _pinches(np.array(offsets, dtype=float) / 4.0)
+    base = np.zeros((grasp.m, 4))
+    base[:, 0] = rng.uniform(0.0, 1.0, size=grasp.m)
+    w = -(grasp.grasp_matrix() @ base.ravel())  # balanced by base
+    imbalance = rng.normal(size=6)
+    imbalance *= 10.0**log_imbalance * np.linalg.norm(w) / np.linalg.norm(imbalance)
+    forces = base.copy()
+    forces[:, 0] += 10.0**log_squeeze  # each pair's squeeze cancels
+    assert not any(_every_path(grasp, w + imbalance, forces))
+
+
+@settings(max_examples=120, deadline=None)
+@given(offsets=_OFFSETS, seed=st.integers(0, 2**31 - 1), log_squeeze=st.floats(-3.0, 17.0))
+def test_a_squeeze_passes_while_its_round_off_allows_and_only_then(offsets, seed,
+                                                                  log_squeeze):
+    """Balanced forces plus a squeeze in the null space of G: round-off decides the verdict.
+
+    While the round-off allowance of the squeezed forces is well below the tolerance the
+    forces pass (they balance up to round-off); once it exceeds the tolerance they cannot
+    be verified and fail, on every path alike.
+    """
+    rng = np.random.default_rng(seed)
+    grasp = _pinches(np.array(offsets, dtype=float) / 4.0)
+    base = np.zeros((grasp.m, 4))
+    base[:, 0] = rng.uniform(0.1, 1.0, size=grasp.m)
+    w = -(grasp.grasp_matrix() @ base.ravel())
+    forces = base.copy()
+    forces[:, 0] += 10.0**log_squeeze
+    check = gb.verify_forces(grasp, w, forces)
+    verdicts = _every_path(grasp, w, forces)
+    assert len(set(verdicts)) == 1, verdicts
+    assert check.allowance > 0.0
+    if check.allowance <= 0.25 * TOL:
+        assert check.ok, check.reasons
+    elif check.allowance > TOL:
+        assert not check.ok
+        assert "cannot be verified" in check.reasons[0]
+
+
+def test_the_allowance_is_a_few_ulps_of_the_summed_terms():
+    g, w = _pinch(), np.array([0.3, 0.0, 0.0, 0.0, 0.0, 0.0])
+    forces = np.array([[0.3 + 5.0, 0, 0, 0], [5.0, 0, 0, 0]])
+    check = gb.verify_forces(g, w, forces)
+    # force terms: |F_ext| + |F_1| + |F_2| = 0.3 + 5.3 + 5 over the wrench's scale 0.3
+    eps = np.finfo(float).eps
+    assert check.allowance == pytest.approx(ROUND_OFF_ULPS * eps * 10.6 / 0.3, rel=1e-12)
+    assert check.ok and check.residual <= 1e-15
+
+
+@pytest.mark.parametrize("backend", ["qpsolvers", "osqp"])
+def test_a_contact_at_the_frame_origin_is_judged_by_its_spin_length(backend):
+    # the issue's case: every lever arm is zero, and the torque scale was the round-off
+    # spin moment itself ("equilibrium residual 1")
+    finger = gb.SoftFinger(0.5, 0.2, "elliptical")
+    g = gb.Grasp([gb.Contact((0, 0, 0), (0, 0, 1), model=finger)])
+    w = -np.array([0.25, 0, 1, 0, 0, 0])
+    sol = gb.solve(g, w, "qp", backend, J=4, K=1)
+    assert sol.found, sol.message
+    assert _true_residual(g, w, sol.forces) <= 1e-12
+    exact = gb.solve(g, w, "socp")
+    assert exact.found and exact.total_normal_force == pytest.approx(1.0, rel=1e-6)
+    # ... and a spin moment it does not balance is still an error
+    off = w + np.array([0, 0, 0, 0, 0, 1e-3])
+    assert not any(_every_path(g, off, sol.forces))
+    assert Verifier(g).length == pytest.approx(0.2)  # the spin length mu_s
+
+
+def test_forces_at_one_point_are_judged_by_the_spin_length_in_any_length_unit():
+    finger = gb.SoftFinger(0.5, 0.2, "elliptical")
+    forces = np.array([[1.0, 0.1, 0.0, 0.05], [1.0, 0.0, 0.1, -0.02]])
+    for unit in (1.0, 1e-3, 1e3):  # positions and mu_s in another length unit
+        model = gb.SoftFinger(0.5, 0.2 * unit, "elliptical")
+        g = gb.Grasp.from_arrays([[0.0, 0.0, 0.0]] * 2, [[0, 0, 1.0], [0, 0, 1.0]], model)
+        f = forces * np.array([1.0, 1.0, 1.0, unit])
+        w = -(g.grasp_matrix() @ f.ravel())
+        assert all(_every_path(g, w, f)), unit
+        assert not any(_every_path(g, w + 1e-4 * unit * np.eye(6)[5], f)), unit
+    assert finger.mu_s == 0.2
+
+
+class _Halving(PrimalLP):
+    """A plugin backend that scribbles on its wrench: it solves for half of it."""
+
+    backend = "halving"
+
+    def _solve(self, w_ext):
+        w_ext *= 0.5
+        return super()._solve(w_ext)
+
+    def _solve_batch(self, wrenches):
+        wrenches *= 0.5
+        return super()._solve_batch(wrenches)
+
+
+@pytest.mark.usefixtures("isolated")
+def test_a_backend_that_changes_its_wrench_is_verified_against_the_callers():
+    halving = "halving"
+    gb.register_backend("primal_lp", halving)(_Halving)
+    flask = gb.scenarios.whirling_flask("linear")
+    w = flask.external_wrench(0.4)
+    given_w = w.copy()
+    ref = gb.solve(flask.grasp, w, "primal_lp", J=8)
+    assert ref.found
+    sol = gb.solve(flask.grasp, w, "primal_lp", halving, J=8)
+    assert not sol.found and sol.status is gb.Status.VERIFICATION_FAILED, sol
+    assert "equilibrium residual" in sol.message
+    np.testing.assert_array_equal(w, given_w)  # the caller's wrench is untouched
+    problem = gb.compile(flask.grasp, "primal_lp", halving, J=8)
+    wrenches = np.array([w, 2 * w])
+    sols = problem.solve_many(wrenches)
+    assert not any(s.found for s in sols)
+    np.testing.assert_array_equal(wrenches, [given_w, 2 * given_w])
+
+
+@pytest.mark.parametrize("tol", [-1, -1e-12, float("nan"), float("inf"), 1.0, 2.5, "x", None,
+                                 True])
+def test_force_closure_tol_must_be_a_number_in_0_1(tol):
+    one = gb.Grasp([gb.Contact((1, 0, 0), (-1, 0, 0), model=gb.HardFinger(0.5))])
+    with pytest.raises(gb.InputError, match="tol"):
+        gb.force_closure(one, tol=tol)
+    with pytest.raises(gb.InputError, match="tol"):
+        gb.force_closure(one, exact=True, tol=tol)
+
+
+def test_force_closure_tol_in_range_keeps_its_meaning(tilted_tripod):
+    one = gb.Grasp([gb.Contact((1, 0, 0), (-1, 0, 0), model=gb.HardFinger(0.5))])
+    assert not gb.force_closure(one, tol=0.0)  # margin 0: no rank, never force-closure
+    grasp = tilted_tripod(gb.SoftFinger(0.5, 0.2), 0.2)
+    margin = gb.force_closure_margin(grasp)
+    assert 0.0 < margin < 1.0
+    assert gb.force_closure(grasp, tol=0.5 * margin)
+    assert not gb.force_closure(grasp, tol=margin)

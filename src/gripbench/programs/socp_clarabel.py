@@ -38,6 +38,7 @@ from ..verify import Tolerances
 from .base import CompiledProblem, RawResult
 from .socp_model import SOCPModel, build_socp_model, solver_equilibrium
 from .socp_objective import exact_objective
+from .socp_within import WithinTolerance
 
 __all__ = ["ClarabelSOCP", "clarabel_cones", "map_clarabel_status"]
 
@@ -140,6 +141,8 @@ class ClarabelSOCP(CompiledProblem):
             sp.triu(goal.P, format="csc"), goal.q.copy(), A, self._b.copy(), cones,
             clarabel_settings(settings),
         )
+        self._goal, self._settings = goal, settings
+        self._within: WithinTolerance | None = None  # built on first need
 
     @property
     def solver(self) -> str:
@@ -147,6 +150,56 @@ class ClarabelSOCP(CompiledProblem):
         return "clarabel"
 
     def _solve(self, w_ext: np.ndarray) -> RawResult:
+        """Solve the exact SOCP; forces it cannot verify, and "infeasible", go to :meth:`decide`."""
+        raw = self._solve_exact(w_ext)
+        if raw.status is Status.OPTIMAL and self.verifier.accepts(w_ext, raw.forces):
+            return raw
+        if raw.backend_status == "exception":
+            return raw
+        return self.decide(w_ext, raw)
+
+    def within_tolerance(self) -> WithinTolerance:
+        """Return the grasp's exact SOCP relaxed to the verification's tolerance (kept)."""
+        if self._within is None:
+            self._within = WithinTolerance(self.model, self._goal, self.verifier,
+                                           clarabel_settings(self._settings))
+        return self._within
+
+    def decide(self, w_ext: np.ndarray, raw: RawResult, rescue: bool = True) -> RawResult:
+        """Settle an exact solve that gave no verified forces with :class:`WithinTolerance`.
+
+        ``raw`` is the exact solve's answer for the unit-free wrench ``w_ext``. Where no
+        forces in the exact cones balance the wrench even to within the verification's
+        tolerance, it is ``unbalanceable`` (whatever ``raw`` said: Clarabel reports some
+        such runs ``Solved``, with forces of 1e17). Where ``raw`` claimed success or
+        infeasibility and ``rescue`` is True, the relaxed problem's verified forces are the
+        answer (``extras["within_tolerance"]``): the least objective among forces that
+        balance the wrench to within the tolerance, as the verification and the LPs read
+        "balanced". Otherwise ``raw`` stands.
+        """
+        start = time.perf_counter()
+        within = self.within_tolerance().solve(w_ext)
+        elapsed = time.perf_counter() - start
+        if within is None:
+            return raw
+        extras = {**raw.extras, "exact_status": raw.backend_status,
+                  "backend_solve_time": raw.extras.get("backend_solve_time", 0.0) + elapsed}
+        said = raw.message or f"the exact solve ended {raw.backend_status!r}"
+        if within.status is Status.UNBALANCEABLE:
+            return RawResult(Status.UNBALANCEABLE, raw.backend_status,
+                             iterations=raw.iterations, extras=extras,
+                             message=f"{said}; {within.message}")
+        if not (rescue and raw.status in (Status.OPTIMAL, Status.UNBALANCEABLE)):
+            return raw
+        if within.forces is None or not self.verifier.accepts(w_ext, within.forces):
+            return raw
+        extras.update(within.extras)
+        return RawResult(Status.OPTIMAL, within.backend_status, forces=within.forces,
+                         iterations=within.iterations, extras=extras, solver="clarabel",
+                         message=f"{within.message}; {said}")
+
+    def _solve_exact(self, w_ext: np.ndarray) -> RawResult:
+        """Solve the exact SOCP for one unit-free wrench (Clarabel's status as it says)."""
         if self._wrench_map is not None:  # torques about the centroid (solver_equilibrium)
             w_ext = self._wrench_map @ w_ext
         self._b[:6] = -w_ext / self._row_scale

@@ -13,6 +13,7 @@ model.
 from __future__ import annotations
 
 import warnings
+from typing import TYPE_CHECKING
 
 import cvxpy as cp
 import numpy as np
@@ -26,6 +27,9 @@ from ..verify import Tolerances
 from .base import CompiledProblem, RawResult
 from .socp_model import SOCPModel, build_socp_model, solver_equilibrium
 from .socp_objective import exact_objective
+
+if TYPE_CHECKING:
+    from .socp_clarabel import ClarabelSOCP
 
 __all__ = ["CvxpySOCP", "default_solver_options", "installed_socp_solvers", "map_cvxpy_status"]
 
@@ -173,7 +177,7 @@ class CvxpySOCP(CompiledProblem):
             cost = cost + cp.sum_squares(goal.weighted_forces @ xw)
         self.x = x
         self.problem = cp.Problem(cp.Minimize(cost), constraints)
-        self._checker: CompiledProblem | None = None  # Clarabel, when a solver failed
+        self._checker: ClarabelSOCP | None = None  # when a solver gave no verified forces
         if not self.problem.is_dpp():  # pragma: no cover - guards the modelling above
             raise InputError("the cvxpy SOCP is not DPP; it would be recanonicalized per wrench")
         # canonicalize once now, so that build time holds it and solves do not
@@ -191,28 +195,27 @@ class CvxpySOCP(CompiledProblem):
         return self.conic_solver.lower()
 
     def _solve(self, w_ext: np.ndarray) -> RawResult:
-        raw = self._solve_cvxpy(w_ext)
-        if raw.status is Status.SOLVER_FAILED and self._exactly_unbalanceable(w_ext):
-            return RawResult(
-                Status.UNBALANCEABLE, raw.backend_status, iterations=raw.iterations,
-                extras=raw.extras,
-                message=f"{raw.message}; Clarabel certifies that no forces in the exact "
-                        "cones balance the wrench",
-            )
-        return raw
+        """Solve on cvxpy; an answer without verified forces is settled by Clarabel.
 
-    def _exactly_unbalanceable(self, w_ext: np.ndarray) -> bool:
-        """Tell whether Clarabel finds ``w_ext`` unbalanceable in the exact cones.
-
-        Asked when the chosen solver failed without saying why (QOCO raises a solver error
-        on an infeasible problem), so that an unbalanceable wrench is not reported as a
-        solver failure. The ``socp/clarabel`` problem is built on first need.
+        When the chosen solver gives no verified forces (it failed without saying why, as
+        QOCO does on an infeasible problem; it called the wrench infeasible; or it reported
+        success with forces that fail verification, as Clarabel's divergent ``Solved``
+        runs), :meth:`ClarabelSOCP.decide <.socp_clarabel.ClarabelSOCP.decide>` asks the
+        exact SOCP relaxed to the verification's tolerance: ``unbalanceable`` where it is
+        infeasible; with the Clarabel solver, its forces where the wrench is balanced to
+        within the tolerance. The ``socp/clarabel`` problem is built on first need.
         """
+        raw = self._solve_cvxpy(w_ext)
+        if raw.status is Status.OPTIMAL and raw.forces is not None \
+                and self.verifier.accepts(w_ext, raw.forces):
+            return raw
         if self._checker is None:
             from .socp_clarabel import ClarabelSOCP
 
-            self._checker = ClarabelSOCP(self.grasp, J=self.J, K=self.K)
-        return self._checker._solve(w_ext).status is Status.UNBALANCEABLE
+            self._checker = ClarabelSOCP(self.grasp, J=self.J, K=self.K,
+                                         tolerances=self.tolerances, objective=self.objective,
+                                         spin_scale=self.spin_scale)
+        return self._checker.decide(w_ext, raw, rescue=self.conic_solver == "CLARABEL")
 
     def _solve_cvxpy(self, w_ext: np.ndarray) -> RawResult:
         """Solve on cvxpy with the chosen solver (the status as it says)."""

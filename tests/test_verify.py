@@ -228,3 +228,123 @@ def test_force_closure_tol_in_range_keeps_its_meaning(tilted_tripod):
     assert 0.0 < margin < 1.0
     assert gb.force_closure(grasp, tol=0.5 * margin)
     assert not gb.force_closure(grasp, tol=margin)
+
+
+# ------------------------------------------------------------------ the exact SOCP backends
+def _inward_sphere(m: int, seed: int) -> gb.Grasp:
+    """``m`` frictionless contacts on the unit sphere, normals through its centre.
+
+    No contact force makes a torque about the centre, so a wrench with such a torque cannot
+    be balanced.
+    """
+    rng = np.random.default_rng(seed)
+    p = rng.normal(size=(m, 3))
+    p /= np.linalg.norm(p, axis=1)[:, None]
+    return gb.Grasp.from_arrays(p, -p, F)
+
+
+def _sphere_wrenches(seed: int) -> np.ndarray:
+    return np.random.default_rng(1000 + seed).normal(size=(20, 6))
+
+
+@pytest.mark.parametrize("options", [{}, {"engine": "numpy"}, {"tol": 1e-12}],
+                         ids=["compiled", "numpy", "tol-1e-12"])
+def test_socp_batch_finds_nothing_for_unbalanceable_wrenches(options):
+    # the hostile pass's case: these came back optimal with forces 1e16-1e17 and a true
+    # residual of about 1e6 |w| (seed 4 of this draw: 4 of its 20 wrenches)
+    grasp, wrenches = _inward_sphere(5, 4), _sphere_wrenches(4)
+    sols = gb.compile(grasp, "socp", "batch", **options).solve_many(wrenches)
+    for sol, w in zip(sols, wrenches):
+        assert not sol.found, (sol.total_normal_force, _true_residual(grasp, w, sol.forces))
+        assert sol.status is gb.Status.UNBALANCEABLE, (sol.status, sol.message)
+
+
+@pytest.mark.parametrize("backend", ["clarabel", "cvxpy"])
+def test_clarabel_divergence_is_not_found_but_unbalanceable(backend):
+    # Clarabel reports some of these "Solved" with forces up to 4e17 (|G f + w| / |w| about
+    # 11), and fails on others ("solver_failed"): every one is unbalanceable
+    grasp, wrenches = _inward_sphere(6, 8), _sphere_wrenches(8)
+    problem = gb.compile(grasp, "socp", backend)
+    sols = problem.solve_many(wrenches)
+    for sol, w in zip(sols, wrenches):
+        assert not sol.found, (sol.total_normal_force, _true_residual(grasp, w, sol.forces))
+        assert sol.status is gb.Status.UNBALANCEABLE, (sol.status, sol.message)
+    single = problem.solve(wrenches[0])
+    assert single.status is gb.Status.UNBALANCEABLE and "Clarabel certifies" in single.message
+
+
+def _out_of_plane() -> tuple[gb.Grasp, np.ndarray]:
+    """Return the kit's unbalanceable square and wrench 1 moved 1e-9 along ten directions."""
+    from gripbench.testing import case
+
+    ref = case("unbalanceable-square")
+    w = np.array(ref.wrenches[1], dtype=float)
+    rng = np.random.default_rng(0)
+    dirs = [*np.eye(6), *rng.normal(size=(4, 6))]
+    return ref.grasp, np.array([w + 1e-9 * d / np.linalg.norm(d) for d in dirs])
+
+
+@pytest.mark.parametrize("backend", ["clarabel", "cvxpy"])
+def test_a_wrench_just_outside_the_balanceable_set_is_found_within_the_tolerance(backend):
+    # an inscribed LP balances these to its own tolerance at 1.5; the exact backends said
+    # "unbalanceable" for some and "optimal" for others, and an exact optimum must never
+    # be above the LP's: they are balanced to within the equilibrium tolerance, at <= 1.5
+    grasp, wrenches = _out_of_plane()
+    lp = gb.compile(grasp, "primal_lp", J=4).solve_many(wrenches)
+    exact = gb.compile(grasp, "socp", backend).solve_many(wrenches)
+    for a, b, w in zip(exact, lp, wrenches):
+        assert b.found and b.total_normal_force == pytest.approx(1.5, rel=1e-9)
+        assert a.found, (a.status, a.message)
+        assert a.total_normal_force <= b.total_normal_force * (1 + 1e-6)
+        assert a.total_normal_force == pytest.approx(1.5, rel=1e-6)
+        assert _true_residual(grasp, w, a.forces) <= TOL
+
+
+def test_socp_batch_never_beaten_by_the_lp_just_outside_the_balanceable_set():
+    grasp, wrenches = _out_of_plane()
+    lp = gb.compile(grasp, "primal_lp", J=4).solve_many(wrenches)
+    for sol, ref in zip(gb.compile(grasp, "socp", "batch").solve_many(wrenches), lp):
+        assert sol.found or sol.status is gb.Status.UNBALANCEABLE, sol.message
+        if sol.found:
+            assert sol.total_normal_force <= ref.total_normal_force * (1 + 1e-6)
+
+
+def test_the_relaxed_solve_is_asked_only_without_verified_forces(flask_grasp):
+    grasp = flask_grasp("elliptical")
+    problem = gb.compile(grasp, "socp", "clarabel")
+    sol = problem.solve(np.array([0.1, 0.0, -0.98, 0.0, -0.65, 0.0]))
+    assert sol.found and "within_tolerance" not in sol.extras
+    assert problem._within is None  # never built: the exact solve was verified
+    grasp, wrenches = _out_of_plane()
+    rescued = gb.compile(grasp, "socp", "clarabel").solve_many(wrenches)
+    assert any(s.extras.get("within_tolerance") for s in rescued)
+    for s in rescued:
+        if s.extras.get("within_tolerance"):
+            assert s.solver == "clarabel" and "within the equilibrium tolerance" in s.message
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), log_distance=st.floats(0.0, 8.0))
+def test_exact_optima_are_never_above_an_inscribed_lps_far_from_the_origin(seed,
+                                                                          log_distance):
+    from scipy.spatial.transform import Rotation
+
+    from conftest import random_mixed_grasp
+
+    rng = np.random.default_rng(seed)
+    grasp = random_mixed_grasp(rng, int(rng.integers(3, 8)))
+    t = rng.normal(size=3)
+    t *= 10.0**log_distance / np.linalg.norm(t)
+    R = Rotation.random(random_state=seed % 2**32).as_matrix()
+    far = grasp.moved(R, t)
+    wrenches = []
+    for w in rng.normal(size=(4, 6)):
+        force = R @ w[:3]
+        wrenches.append(np.r_[force, R @ w[3:] + np.cross(t, force)])
+    lp = gb.compile(far, "primal_lp", J=8, K=2).solve_many(np.array(wrenches))
+    for backend in ("clarabel", "cvxpy", "batch"):
+        exact = gb.compile(far, "socp", backend).solve_many(np.array(wrenches))
+        for a, b in zip(exact, lp):
+            if b.found:
+                assert a.found, (backend, a.status, a.message)
+                assert a.objective <= b.objective * (1 + 1e-6), backend

@@ -152,7 +152,8 @@ class ClarabelSOCP(CompiledProblem):
     def _solve(self, w_ext: np.ndarray) -> RawResult:
         """Solve the exact SOCP; forces it cannot verify, and "infeasible", go to :meth:`decide`."""
         raw = self._solve_exact(w_ext)
-        if raw.status is Status.OPTIMAL and self.verifier.accepts(w_ext, raw.forces):
+        if raw.status is Status.OPTIMAL and raw.forces is not None \
+                and self.verifier.accepts(w_ext, raw.forces):
             return raw
         if raw.backend_status == "exception":
             return raw

@@ -348,3 +348,22 @@ def test_exact_optima_are_never_above_an_inscribed_lps_far_from_the_origin(seed,
             if b.found:
                 assert a.found, (backend, a.status, a.message)
                 assert a.objective <= b.objective * (1 + 1e-6), backend
+
+
+@pytest.mark.parametrize("objective", ["sum_normal", "max_normal", "norm2"])
+@pytest.mark.parametrize(("backend", "options"), [("clarabel", {}), ("cvxpy", {}),
+                                                 ("cvxpy", {"solver": "QOCO"})],
+                         ids=["clarabel", "cvxpy", "cvxpy-qoco"])
+def test_unbalanceable_wrenches_are_unbalanceable_whatever_the_objective(backend, options,
+                                                                         objective):
+    # without the relaxed check some came back "solver_failed", "inaccurate" or (QOCO,
+    # max_normal) "verification_failed"
+    rng = np.random.default_rng(3)
+    p = rng.normal(size=(6, 3))
+    p /= np.linalg.norm(p, axis=1)[:, None]
+    grasp = gb.Grasp.from_arrays(p, -p, F)
+    wrenches = rng.normal(size=(10, 6))
+    sols = gb.compile(grasp, "socp", backend, objective=objective, **options).solve_many(
+        wrenches)
+    assert all(s.status is gb.Status.UNBALANCEABLE for s in sols), \
+        [(s.status.value, s.message) for s in sols if s.status is not gb.Status.UNBALANCEABLE]

@@ -43,7 +43,7 @@ from ..objectives import check_spin_scale, objective_value, require_objective
 from ..solution import Solution, Status
 from ..validation import as_wrench, as_wrench_array, check_resolution
 from ..verify import BatchVerification, Tolerances, Verifier
-from ..verify import _kernel as _verify_kernel
+from ..verify import compiled_kernel as _verify_kernel
 from .raw_result import RawBatch, RawResult
 
 __all__ = ["CompiledProblem", "RawBatch", "RawResult"]

@@ -1,38 +1,24 @@
-"""Verification of contact forces: what every returned solution must pass.
+"""The verification criteria for a grasp, per-grasp work done once: :class:`Verifier`.
 
-A solution is accepted only when
-
-* its coefficients (where the formulation has them) are ``>= -tol`` relative to their sum,
-* the equilibrium residual ``G f + w_ext`` is small relative to the wrench's own scale (its
-  force, or its torque about the contacts' centroid over the grasp's length), plus the
-  round-off the float64 sums of the given forces can explain (a few ulps of the sizes of
-  the terms they add up); forces so large that this round-off alone exceeds the tolerance
-  cannot be verified and fail (see ``docs/verification.md``),
-* every contact force lies in its contact model's *exact* cone, within a tolerance relative
-  to the total normal force (this includes ``f_n >= 0``).
+Three implementations of one criterion: :meth:`Verifier.__call__` (numpy, a batch of
+wrenches), :meth:`Verifier.one_floats` (one wrench on Python floats) and the compiled
+:func:`gripbench._verify_kernel.verify_one` (numba, imported on first use), which the
+tests compare with each other (see ``docs/verification.md``).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from .contact_models import ContactModel, Frictionless, HardFinger, SoftFinger
-from .errors import InputError
-from .grasp import Grasp, centroid_shift
-from .validation import as_wrench, as_wrench_array
+from ..contact_models import ContactModel, Frictionless, HardFinger, SoftFinger
+from ..grasp import Grasp, centroid_shift
+from .records import BatchVerification, Tolerances
 
-__all__ = [
-    "BatchVerification",
-    "Tolerances",
-    "Verification",
-    "Verifier",
-    "verify_batch",
-    "verify_forces",
-]
+__all__ = ["BLOCK_MAX_CONTACTS", "ROUND_OFF_ULPS", "SCALAR_MAX_CONTACTS", "Verifier",
+           "compiled_kernel"]
 
 _ONE_POINT = 64 * float(np.finfo(float).eps)
 """Contacts whose distances from their centroid are below this share of their distance from
@@ -54,12 +40,13 @@ _NO_COEFFICIENTS = np.empty(0)
 _KERNEL: Any = None  # gripbench._verify_kernel once loaded; False when numba is missing
 
 
-def _kernel() -> Any:
+
+def compiled_kernel() -> Any:
     """Return the compiled single-wrench verification module (imported on first use)."""
     global _KERNEL
     if _KERNEL is None:
         try:
-            from . import _verify_kernel
+            from .. import _verify_kernel
         except ImportError:  # numba missing: the float path of Verifier.one
             _KERNEL = False
         else:
@@ -78,168 +65,6 @@ def _model_code(model: ContactModel) -> tuple[float, float, float] | None:
     return None  # a model of a plugin: its own cone_violation, on floats
 
 
-@dataclass(frozen=True)
-class Tolerances:
-    """Tolerances for verification and for the polar LP's active set.
-
-    Attributes
-    ----------
-    coefficient : float
-        Most negative accepted coefficient, relative to the sum of coefficients.
-    residual : float
-        Largest accepted equilibrium residual relative to the wrench (see :class:`Verifier`);
-        also the largest round-off allowance: forces whose round-off could hide more than
-        this cannot be verified.
-    cone : float
-        Largest accepted exact-cone violation of any contact, relative to the total normal
-        force.
-    active : float
-        A primitive wrench joins the supporting face when ``u^T w_ij >= 1 - active``.
-    """
-
-    coefficient: float = 1e-8
-    residual: float = 1e-6
-    cone: float = 1e-6
-    active: float = 1e-7
-
-    def __post_init__(self) -> None:
-        """Check each tolerance is a number in [0, 1) (else InputError) and store it as a float."""
-        for name in ("coefficient", "residual", "cone", "active"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating,
-                                                                  np.integer)):
-                raise InputError(f"Tolerances.{name} must be a number, got {value!r}")
-            if not (0.0 <= float(value) < 1.0):  # NaN fails too
-                raise InputError(
-                    f"Tolerances.{name} must be in [0, 1) (it is relative), got {value!r}"
-                )
-            object.__setattr__(self, name, float(value))
-
-
-@dataclass(frozen=True)
-class Verification:
-    """The outcome of :func:`verify_forces`; ``ok`` is the verdict, the rest says why.
-
-    ``residual`` is the equilibrium residual relative to the wrench's own scale and
-    ``allowance`` the round-off allowance of the given forces on the same scale (see
-    :class:`Verifier`): equilibrium holds when ``residual <= tol + allowance`` and
-    ``allowance <= tol``.
-    """
-
-    ok: bool
-    residual: float
-    cone_violation: float
-    min_coefficient: float
-    min_normal_force: float
-    total_normal_force: float
-    reasons: tuple[str, ...] = field(default_factory=tuple)
-    allowance: float = 0.0
-
-
-def _checked_tolerances(tol: Any) -> Tolerances:
-    if tol is None:
-        return Tolerances()
-    if not isinstance(tol, Tolerances):
-        raise InputError(f"tol must be a gripbench.Tolerances, got {tol!r}")
-    return tol
-
-
-def _checked_forces(grasp: Grasp, forces: Any, n: int | None = None) -> np.ndarray:
-    """Return forces as a float array (m, 4), or (n, m, 4) for ``n`` wrenches; NaN is allowed."""
-    if not isinstance(grasp, Grasp):
-        raise InputError(f"verification needs a gripbench.Grasp, got {grasp!r}")
-    shape = (grasp.m, 4) if n is None else (n, grasp.m, 4)
-    try:
-        arr = np.asarray(forces, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"forces must be numeric with shape {shape}: {exc}") from exc
-    if arr.shape != shape:
-        raise InputError(f"forces must have shape {shape} ([f_n, f_o, f_t, f_s] per contact), "
-                         f"got shape {arr.shape}")
-    return arr
-
-
-def _checked_coefficients(grasp: Grasp, coefficients: Any, n: int) -> np.ndarray | None:
-    if coefficients is None:
-        return None
-    try:
-        lam = np.asarray(coefficients, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"coefficients must be numeric: {exc}") from exc
-    if lam.ndim != (1 if n == 0 else 2) or (n and len(lam) != n):
-        want = "(N,)" if n == 0 else f"({n}, N)"
-        raise InputError(f"coefficients must have shape {want}, got shape {lam.shape}")
-    return lam.reshape(max(n, 1), -1)
-
-
-def _common_unit(
-    wrenches: np.ndarray, forces: np.ndarray, coefficients: np.ndarray | None
-) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray]:
-    """Wrenches (n, 6), forces (n, m, 4) and coefficients divided by one unit per row.
-
-    Every criterion is homogeneous of degree zero (relative residual, relative cone
-    violation, relative coefficients), so the verdict is unchanged, and the squares in it
-    neither overflow nor underflow. Returns the divided arrays and the units (n,).
-    """
-    n = len(wrenches)
-    with np.errstate(invalid="ignore"):
-        unit = np.maximum(np.abs(wrenches).max(axis=1),
-                          np.abs(forces.reshape(n, -1)).max(axis=1, initial=0.0))
-    unit = np.where(np.isfinite(unit) & (unit > 0), unit, 1.0)
-    lam = None if coefficients is None else coefficients / unit[:, None]
-    return wrenches / unit[:, None], forces / unit[:, None, None], lam, unit
-
-
-def verify_forces(
-    grasp: Grasp,
-    w_ext: np.ndarray,
-    forces: np.ndarray,
-    coefficients: np.ndarray | None = None,
-    tol: Tolerances | None = None,
-) -> Verification:
-    """Check contact forces (m, 4) against equilibrium with ``w_ext`` and the exact cones.
-
-    The numbers come from :class:`Verifier` (the one implementation of the criteria), the
-    reasons of a rejection from :meth:`Verifier.reasons`.
-
-    Parameters
-    ----------
-    grasp : Grasp
-    w_ext : ndarray, shape (6,)
-        External wrench on the object; the forces must supply ``-w_ext``.
-    forces : ndarray, shape (m, 4)
-    coefficients : ndarray, optional
-        Edge coefficients ``lambda`` when the formulation has them.
-    tol : Tolerances, optional
-
-    Returns
-    -------
-    Verification
-    """
-    tol = _checked_tolerances(tol)
-    w = as_wrench(w_ext).reshape(1, 6)
-    f = _checked_forces(grasp, forces).reshape(1, grasp.m, 4)
-    lam = _checked_coefficients(grasp, coefficients, 0)
-    w, f, lam, unit = _common_unit(w, f, lam)
-    verifier = Verifier(grasp, tol)
-    batch = verifier(w, f, lam)
-    residual, cone = float(batch.residual[0]), float(batch.cone_violation[0])
-    min_coef = float(batch.min_coefficient[0])
-    reasons = verifier.reasons(batch, 0)
-    scale = max(abs(float(batch.total_normal_force[0])), float(np.abs(f).max(initial=0.0)),
-                1e-300)
-    return Verification(
-        ok=bool(batch.ok[0]),
-        residual=residual,
-        cone_violation=cone,
-        min_coefficient=min_coef,
-        min_normal_force=float(f[0, :, 0].min()) / scale,
-        total_normal_force=float(batch.total_normal_force[0] * unit[0]),
-        reasons=reasons,
-        allowance=float(batch.allowance[0]),
-    )
-
-
 def _model_groups(grasp: Grasp) -> list[tuple[ContactModel, np.ndarray]]:
     """Contacts grouped by (equal) contact model: [(model, contact indices)]."""
     groups: dict[ContactModel, list[int]] = {}
@@ -247,22 +72,6 @@ def _model_groups(grasp: Grasp) -> list[tuple[ContactModel, np.ndarray]]:
         groups.setdefault(model, []).append(idx)
     return [(model, np.array(idx)) for model, idx in groups.items()]
 
-
-@dataclass(frozen=True)
-class BatchVerification:
-    """Per-wrench verdicts and numbers of :class:`Verifier`, each of shape (n,).
-
-    ``residual``, ``allowance`` (the round-off allowance, see :class:`Verifier`) and
-    ``cone_violation`` are ``inf`` for non-finite forces; ``min_coefficient`` is ``nan`` when
-    no coefficients were checked.
-    """
-
-    ok: np.ndarray
-    residual: np.ndarray
-    cone_violation: np.ndarray
-    min_coefficient: np.ndarray
-    total_normal_force: np.ndarray
-    allowance: np.ndarray
 
 
 class Verifier:
@@ -441,7 +250,7 @@ class Verifier:
         """
         compiled = self._compiled
         if compiled is None:
-            kernel = _kernel() if self.packed is not None else None
+            kernel = compiled_kernel() if self.packed is not None else None
             compiled = self._compiled = kernel.verify_one if kernel else False
         if not compiled:
             return self.one_floats(w_ext, forces, coefficients)
@@ -464,7 +273,7 @@ class Verifier:
         """
         compiled = self._compiled_scaled
         if compiled is None:
-            kernel = _kernel() if self.packed is not None else None
+            kernel = compiled_kernel() if self.packed is not None else None
             compiled = self._compiled_scaled = kernel.verify_scaled if kernel else False
         if compiled and out.flags.c_contiguous and out.dtype == np.float64:
             try:  # compiled for a C-contiguous float64 wrench only
@@ -583,35 +392,3 @@ def _flat_floats(values: np.ndarray) -> np.ndarray:
             return values.reshape(-1)
         return values.reshape(-1).copy()
     return np.ascontiguousarray(values, dtype=np.float64).reshape(-1)
-
-
-def verify_batch(
-    grasp: Grasp,
-    wrenches: np.ndarray,
-    forces: np.ndarray,
-    coefficients: np.ndarray | None = None,
-    tol: Tolerances | None = None,
-) -> BatchVerification:
-    """Verify ``n`` force solutions at once with the criteria of ``verify_forces``.
-
-    Parameters
-    ----------
-    grasp : Grasp
-    wrenches : ndarray, shape (n, 6)
-        External wrenches; the forces must supply ``-w_ext``.
-    forces : ndarray, shape (n, m, 4)
-    coefficients : ndarray, shape (n, N), optional
-    tol : Tolerances, optional
-
-    Returns
-    -------
-    BatchVerification
-    """
-    wrenches = as_wrench_array(wrenches)
-    forces = _checked_forces(grasp, forces, len(wrenches))
-    coefficients = _checked_coefficients(grasp, coefficients, len(wrenches))
-    tol = _checked_tolerances(tol)
-    wrenches, forces, coefficients, unit = _common_unit(wrenches, forces, coefficients)
-    out = Verifier(grasp, tol)(wrenches, forces, coefficients)
-    return BatchVerification(out.ok, out.residual, out.cone_violation, out.min_coefficient,
-                             out.total_normal_force * unit, out.allowance)

@@ -40,7 +40,6 @@ _NO_COEFFICIENTS = np.empty(0)
 _KERNEL: Any = None  # gripbench._verify_kernel once loaded; False when numba is missing
 
 
-
 def compiled_kernel() -> Any:
     """Return the compiled single-wrench verification module (imported on first use)."""
     global _KERNEL

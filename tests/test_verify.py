@@ -367,3 +367,25 @@ def test_unbalanceable_wrenches_are_unbalanceable_whatever_the_objective(backend
         wrenches)
     assert all(s.status is gb.Status.UNBALANCEABLE for s in sols), \
         [(s.status.value, s.message) for s in sols if s.status is not gb.Status.UNBALANCEABLE]
+
+
+def test_a_certificate_with_room_to_spare_skips_the_relaxed_solve_and_only_then():
+    # Clarabel's Farkas certificate of the exact problem also rules out the relaxed one
+    # when the relaxation cannot move it; near the edge (1e-9 out) it never can
+    rng = np.random.default_rng(3)
+    p = rng.normal(size=(6, 3))
+    p /= np.linalg.norm(p, axis=1)[:, None]
+    far = gb.Grasp.from_arrays(p, -p, F)
+    edge, near = _out_of_plane()
+    skipped = 0
+    for grasp, wrenches, may_skip in [(far, rng.normal(size=(20, 6)), True),
+                                      (edge, near, False)]:
+        problem = gb.compile(grasp, "socp", "clarabel")
+        units, _ = problem.unit_wrenches(wrenches)
+        for w in units:
+            raw = problem._solve_exact(w)
+            if problem._far_from_balanced(w, raw):
+                assert may_skip
+                skipped += 1
+                assert problem.within_tolerance().solve(w).status is gb.Status.UNBALANCEABLE
+    assert skipped

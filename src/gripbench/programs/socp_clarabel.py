@@ -38,7 +38,7 @@ from ..verify import Tolerances
 from .base import CompiledProblem, RawResult
 from .socp_model import SOCPModel, build_socp_model, solver_equilibrium
 from .socp_objective import exact_objective
-from .socp_within import WithinTolerance
+from .socp_within import TOLERANCE_SHARE, WithinTolerance
 
 __all__ = ["ClarabelSOCP", "clarabel_cones", "map_clarabel_status"]
 
@@ -143,6 +143,7 @@ class ClarabelSOCP(CompiledProblem):
         )
         self._goal, self._settings = goal, settings
         self._within: WithinTolerance | None = None  # built on first need
+        self._certificate: np.ndarray | None = None  # of the last "PrimalInfeasible"
 
     @property
     def solver(self) -> str:
@@ -155,9 +156,35 @@ class ClarabelSOCP(CompiledProblem):
         if raw.status is Status.OPTIMAL and raw.forces is not None \
                 and self.verifier.accepts(w_ext, raw.forces):
             return raw
-        if raw.backend_status == "exception":
+        if raw.backend_status == "exception" or self._far_from_balanced(w_ext, raw):
             return raw
         return self.decide(w_ext, raw)
+
+    def _far_from_balanced(self, w_ext: np.ndarray, raw: RawResult) -> bool:
+        """Tell whether Clarabel's infeasibility certificate also rules out the relaxed problem.
+
+        A certificate ``y`` of ``A x + s = b, s in K`` has ``A^T y = 0``, ``y in K*`` and
+        ``b^T y < 0``; changing the six equilibrium entries of ``b`` by ``d`` keeps it one
+        while ``|d^T y_eq| < -b^T y``. The relaxed problem of :class:`WithinTolerance`
+        changes them by at most its tolerance, so when that bound holds with a factor two
+        to spare, the wrench is unbalanceable without the second solve.
+        """
+        y = self._certificate
+        if raw.status is not Status.UNBALANCEABLE or y is None:
+            return False
+        margin = -float(self._b[:6] @ y)
+        if not margin > 0.0:
+            return False
+        verifier = self.verifier
+        about_c = verifier.shift @ w_ext
+        length = verifier.length
+        scale = max(float(np.linalg.norm(about_c[:3])), float(np.linalg.norm(about_c[3:])) / length)
+        bound_f = TOLERANCE_SHARE * verifier.tol.residual * scale
+        bound_t = bound_f * length  # torques about the centroid, or about the origin:
+        if self._wrench_map is None:
+            bound_t += bound_f * float(np.linalg.norm(verifier.center))
+        bounds = np.r_[np.full(3, bound_f), np.full(3, bound_t)] / self._row_scale
+        return float(np.abs(y) @ bounds) < 0.5 * margin
 
     def within_tolerance(self) -> WithinTolerance:
         """Return the grasp's exact SOCP relaxed to the verification's tolerance (kept)."""
@@ -217,6 +244,9 @@ class ClarabelSOCP(CompiledProblem):
             "clarabel_solve_time": float(result.solve_time),
         }
         iters = int(result.iterations)
+        self._certificate = None
+        if status is Status.UNBALANCEABLE:  # the equilibrium rows of the Farkas certificate
+            self._certificate = np.array(result.z[:6], dtype=float)
         if status is not Status.OPTIMAL:
             text = str(result.status)
             return RawResult(

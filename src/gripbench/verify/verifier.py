@@ -1,38 +1,24 @@
-"""Verification of contact forces: what every returned solution must pass.
+"""The verification criteria for a grasp, per-grasp work done once: :class:`Verifier`.
 
-A solution is accepted only when
-
-* its coefficients (where the formulation has them) are ``>= -tol`` relative to their sum,
-* the equilibrium residual ``G f + w_ext`` is small relative to the wrench scale, forces and
-  torques each against their own scale (so mixing N and N*mm, or switching mm for m, does not
-  change the verdict); the torque scale is the size of the products the torques are summed
-  from (``||r_i|| ||F_i||`` and the spin moments), so a part that is zero in exact arithmetic
-  is judged against its round-off, not against zero,
-* every contact force lies in its contact model's *exact* cone, within a tolerance relative
-  to the total normal force (this includes ``f_n >= 0``).
+Three implementations of one criterion: :meth:`Verifier.__call__` (numpy, a batch of
+wrenches), :meth:`Verifier.one_floats` (one wrench on Python floats) and the compiled
+:func:`gripbench._verify_kernel.verify_one` (numba, imported on first use), which the
+tests compare with each other (see ``docs/verification.md``).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from .contact_models import ContactModel, Frictionless, HardFinger, SoftFinger
-from .errors import InputError
-from .grasp import Grasp, centroid_shift
-from .validation import as_wrench, as_wrench_array
+from ..contact_models import ContactModel, Frictionless, HardFinger, SoftFinger
+from ..grasp import Grasp, centroid_shift
+from .records import BatchVerification, Tolerances
 
-__all__ = [
-    "BatchVerification",
-    "Tolerances",
-    "Verification",
-    "Verifier",
-    "verify_batch",
-    "verify_forces",
-]
+__all__ = ["BLOCK_MAX_CONTACTS", "ROUND_OFF_ULPS", "SCALAR_MAX_CONTACTS", "Verifier",
+           "compiled_kernel"]
 
 _ONE_POINT = 64 * float(np.finfo(float).eps)
 """Contacts whose distances from their centroid are below this share of their distance from
@@ -45,17 +31,21 @@ BLOCK_MAX_CONTACTS = 16
 SCALAR_MAX_CONTACTS = 8
 """Up to this many contacts :meth:`Verifier.one` checks the cones one contact at a time on
 floats (:meth:`ContactModel.cone_violation_of`); beyond, with the models' array methods."""
+ROUND_OFF_ULPS = 8.0
+"""The round-off allowance is this many ulps (float64 epsilons) of the sizes of the terms the
+equilibrium residual sums (see :class:`Verifier`)."""
+_ROUND_OFF = ROUND_OFF_ULPS * float(np.finfo(float).eps)
 _TINY = 1e-300
 _NO_COEFFICIENTS = np.empty(0)
 _KERNEL: Any = None  # gripbench._verify_kernel once loaded; False when numba is missing
 
 
-def _kernel() -> Any:
+def compiled_kernel() -> Any:
     """Return the compiled single-wrench verification module (imported on first use)."""
     global _KERNEL
     if _KERNEL is None:
         try:
-            from . import _verify_kernel
+            from .. import _verify_kernel
         except ImportError:  # numba missing: the float path of Verifier.one
             _KERNEL = False
         else:
@@ -74,158 +64,6 @@ def _model_code(model: ContactModel) -> tuple[float, float, float] | None:
     return None  # a model of a plugin: its own cone_violation, on floats
 
 
-@dataclass(frozen=True)
-class Tolerances:
-    """Tolerances for verification and for the polar LP's active set.
-
-    Attributes
-    ----------
-    coefficient : float
-        Most negative accepted coefficient, relative to the sum of coefficients.
-    residual : float
-        Largest accepted equilibrium residual (see :class:`Verifier`).
-    cone : float
-        Largest accepted exact-cone violation of any contact, relative to the total normal
-        force.
-    active : float
-        A primitive wrench joins the supporting face when ``u^T w_ij >= 1 - active``.
-    """
-
-    coefficient: float = 1e-8
-    residual: float = 1e-6
-    cone: float = 1e-6
-    active: float = 1e-7
-
-    def __post_init__(self) -> None:
-        """Check each tolerance is a number in [0, 1) (else InputError) and store it as a float."""
-        for name in ("coefficient", "residual", "cone", "active"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating,
-                                                                  np.integer)):
-                raise InputError(f"Tolerances.{name} must be a number, got {value!r}")
-            if not (0.0 <= float(value) < 1.0):  # NaN fails too
-                raise InputError(
-                    f"Tolerances.{name} must be in [0, 1) (it is relative), got {value!r}"
-                )
-            object.__setattr__(self, name, float(value))
-
-
-@dataclass(frozen=True)
-class Verification:
-    """The outcome of :func:`verify_forces`; ``ok`` is the verdict, the rest says why."""
-
-    ok: bool
-    residual: float
-    cone_violation: float
-    min_coefficient: float
-    min_normal_force: float
-    total_normal_force: float
-    reasons: tuple[str, ...] = field(default_factory=tuple)
-
-
-def _checked_tolerances(tol: Any) -> Tolerances:
-    if tol is None:
-        return Tolerances()
-    if not isinstance(tol, Tolerances):
-        raise InputError(f"tol must be a gripbench.Tolerances, got {tol!r}")
-    return tol
-
-
-def _checked_forces(grasp: Grasp, forces: Any, n: int | None = None) -> np.ndarray:
-    """Return forces as a float array (m, 4), or (n, m, 4) for ``n`` wrenches; NaN is allowed."""
-    if not isinstance(grasp, Grasp):
-        raise InputError(f"verification needs a gripbench.Grasp, got {grasp!r}")
-    shape = (grasp.m, 4) if n is None else (n, grasp.m, 4)
-    try:
-        arr = np.asarray(forces, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"forces must be numeric with shape {shape}: {exc}") from exc
-    if arr.shape != shape:
-        raise InputError(f"forces must have shape {shape} ([f_n, f_o, f_t, f_s] per contact), "
-                         f"got shape {arr.shape}")
-    return arr
-
-
-def _checked_coefficients(grasp: Grasp, coefficients: Any, n: int) -> np.ndarray | None:
-    if coefficients is None:
-        return None
-    try:
-        lam = np.asarray(coefficients, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"coefficients must be numeric: {exc}") from exc
-    if lam.ndim != (1 if n == 0 else 2) or (n and len(lam) != n):
-        want = "(N,)" if n == 0 else f"({n}, N)"
-        raise InputError(f"coefficients must have shape {want}, got shape {lam.shape}")
-    return lam.reshape(max(n, 1), -1)
-
-
-def _common_unit(
-    wrenches: np.ndarray, forces: np.ndarray, coefficients: np.ndarray | None
-) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray]:
-    """Wrenches (n, 6), forces (n, m, 4) and coefficients divided by one unit per row.
-
-    Every criterion is homogeneous of degree zero (relative residual, relative cone
-    violation, relative coefficients), so the verdict is unchanged, and the squares in it
-    neither overflow nor underflow. Returns the divided arrays and the units (n,).
-    """
-    n = len(wrenches)
-    with np.errstate(invalid="ignore"):
-        unit = np.maximum(np.abs(wrenches).max(axis=1),
-                          np.abs(forces.reshape(n, -1)).max(axis=1, initial=0.0))
-    unit = np.where(np.isfinite(unit) & (unit > 0), unit, 1.0)
-    lam = None if coefficients is None else coefficients / unit[:, None]
-    return wrenches / unit[:, None], forces / unit[:, None, None], lam, unit
-
-
-def verify_forces(
-    grasp: Grasp,
-    w_ext: np.ndarray,
-    forces: np.ndarray,
-    coefficients: np.ndarray | None = None,
-    tol: Tolerances | None = None,
-) -> Verification:
-    """Check contact forces (m, 4) against equilibrium with ``w_ext`` and the exact cones.
-
-    The numbers come from :class:`Verifier` (the one implementation of the criteria), the
-    reasons of a rejection from :meth:`Verifier.reasons`.
-
-    Parameters
-    ----------
-    grasp : Grasp
-    w_ext : ndarray, shape (6,)
-        External wrench on the object; the forces must supply ``-w_ext``.
-    forces : ndarray, shape (m, 4)
-    coefficients : ndarray, optional
-        Edge coefficients ``lambda`` when the formulation has them.
-    tol : Tolerances, optional
-
-    Returns
-    -------
-    Verification
-    """
-    tol = _checked_tolerances(tol)
-    w = as_wrench(w_ext).reshape(1, 6)
-    f = _checked_forces(grasp, forces).reshape(1, grasp.m, 4)
-    lam = _checked_coefficients(grasp, coefficients, 0)
-    w, f, lam, unit = _common_unit(w, f, lam)
-    verifier = Verifier(grasp, tol)
-    batch = verifier(w, f, lam)
-    residual, cone = float(batch.residual[0]), float(batch.cone_violation[0])
-    min_coef = float(batch.min_coefficient[0])
-    reasons = verifier.reasons(batch, 0)
-    scale = max(abs(float(batch.total_normal_force[0])), float(np.abs(f).max(initial=0.0)),
-                1e-300)
-    return Verification(
-        ok=bool(batch.ok[0]),
-        residual=residual,
-        cone_violation=cone,
-        min_coefficient=min_coef,
-        min_normal_force=float(f[0, :, 0].min()) / scale,
-        total_normal_force=float(batch.total_normal_force[0] * unit[0]),
-        reasons=reasons,
-    )
-
-
 def _model_groups(grasp: Grasp) -> list[tuple[ContactModel, np.ndarray]]:
     """Contacts grouped by (equal) contact model: [(model, contact indices)]."""
     groups: dict[ContactModel, list[int]] = {}
@@ -234,36 +72,27 @@ def _model_groups(grasp: Grasp) -> list[tuple[ContactModel, np.ndarray]]:
     return [(model, np.array(idx)) for model, idx in groups.items()]
 
 
-@dataclass(frozen=True)
-class BatchVerification:
-    """Per-wrench verdicts and numbers of :class:`Verifier`, each of shape (n,).
-
-    ``residual`` and ``cone_violation`` are ``inf`` for non-finite forces;
-    ``min_coefficient`` is ``nan`` when no coefficients were checked.
-    """
-
-    ok: np.ndarray
-    residual: np.ndarray
-    cone_violation: np.ndarray
-    min_coefficient: np.ndarray
-    total_normal_force: np.ndarray
-
 
 class Verifier:
     """gripbench's verification criteria for a batch of wrenches, per-grasp work done once.
 
     For wrenches ``w`` (n, 6), forces ``f`` (n, m, 4) and optional coefficients (n, N):
 
-    * the equilibrium residual is ``max(||r_F|| / s_F, ||r_T|| / s_T)`` where
-      ``r = G f + w`` with torques taken about the contacts' centroid ``c``,
+    * the equilibrium residual is ``max(||r_F|| / S, ||r_T|| / (L S))`` where
+      ``r = G f + w`` with torques taken about the contacts' centroid ``c``, ``L`` is
+      :attr:`length` (the grasp's size about ``c``) and ``S = max(||F_ext||, ||T_ext|| / L)``
+      the wrench's own scale (``T_ext`` the external torque about ``c``): neither the units
+      nor a rigid motion of the grasp change it, and forces that squeeze hard cannot hide
+      an imbalance;
+    * the round-off allowance is ``ROUND_OFF_ULPS eps max(s_F / S, s_T / (L S))`` with
       ``s_F = ||F_ext|| + sum_i ||F_i||`` and
-      ``s_T = ||T_ext|| + sum_i ||p_i - c|| ||F_i|| + sum_i |f_s,i|`` (``F_i`` is the force
-      contact ``i`` applies at ``p_i``, ``T_ext`` the external torque about ``c``; when all
-      contacts sit at ``c``, a single contact say, ``||p_i||`` replaces ``||p_i - c||``): the size
-      of the terms each part is summed from, so neither the units nor a rigid motion of the
-      grasp change it (torques about the object frame's origin would loosen the check as
-      the grasp moves away from it), and an exactly cancelling part is judged against its
-      round-off;
+      ``s_T = ||T_ext|| + sum_i r_i ||F_i|| + sum_i |f_s,i|``, the sizes of the terms each
+      part is summed from (``F_i`` is the force contact ``i`` applies at ``p_i``,
+      ``r_i = ||p_i - c||``; when all contacts sit at one point, ``||p_i||``, the size of the
+      round-off of their torques about ``c``): what float64 round-off of the given forces
+      can explain. Equilibrium holds when ``residual <= tol.residual + allowance`` and
+      ``allowance <= tol.residual``: forces whose round-off alone could exceed the
+      tolerance (forces of 1e12 squeezing a unit wrench) cannot be verified;
     * the cone violation is the largest :meth:`cone_violation` of the contact models over
       ``max(|sum_i f_n,i|, max |f|)``;
     * the coefficient criterion is ``min(lambda, 0) / sum |lambda|`` (zeros do not change
@@ -285,10 +114,13 @@ class Verifier:
         self.radius = np.array([float(np.linalg.norm(c.position - self.center))
                                 for c in grasp.contacts])
         from_origin = np.array([float(np.linalg.norm(c.position)) for c in grasp.contacts])
-        if self.radius.max() <= _ONE_POINT * from_origin.max():  # one contact (or all at one
+        one_point = bool(self.radius.max() <= _ONE_POINT * from_origin.max())
+        if one_point:  # one contact (or all at one
             # point, up to the mean's round-off): no lever arm about c; the torque scale then
             # takes the contacts' distances from the frame's origin
             self.radius = from_origin
+        self.length = _torque_length(grasp, float(self.radius.max()), one_point)
+        """The length ``L`` that turns a torque into a force (the grasp's size about ``c``)."""
         self._radius_list = self.radius.tolist()
         self._models = list(grasp.models)
         self._width = 4 * m
@@ -304,7 +136,6 @@ class Verifier:
         agg[m + 3, 3] = 1.0
         agg[m + 4 :, 3] = 1.0
         self._aggregate = agg
-        self._offset = np.array([0.0, 0.0, _TINY, _TINY])
         self.packed = self._pack()
         self._compiled: Any = None  # the compiled verify_one once looked up; False: none
         self._compiled_scaled: Any = None  # the same for verify_scaled
@@ -341,8 +172,18 @@ class Verifier:
             rows[i, 3] = self.radius[i]
             rows[i, 4:] = self.stack[i].reshape(-1)
         head = [self.tol.residual, self.tol.cone, self.tol.coefficient, float(self.m),
-                *self.center]
+                *self.center, self.length, _ROUND_OFF]
         return np.concatenate((head, rows.reshape(-1)))
+
+    def _equilibrium(self, norms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Residuals and round-off allowances (n,) from the norms of :meth:`_norms`."""
+        m, length = self.m, self.length
+        parts = norms @ self._aggregate  # [||r_F||, ||r_T||, s_F, s_T]
+        scale = np.maximum(norms[:, m + 2], norms[:, m + 3] / length) + _TINY  # S
+        torque = length * scale
+        residual = np.maximum(parts[:, 0] / scale, parts[:, 1] / torque)
+        allowance = _ROUND_OFF * np.maximum(parts[:, 2] / scale, parts[:, 3] / torque)
+        return residual, allowance
 
     def _norms(
         self, wrenches: np.ndarray, flat: np.ndarray, forces: np.ndarray
@@ -371,9 +212,7 @@ class Verifier:
         n = len(wrenches)
         flat = forces.reshape(n, self._width)
         norms, total = self._norms(wrenches, flat, forces)
-        parts = norms @ self._aggregate + self._offset  # [||r_F||, ||r_T||, s_F, s_T]
-        ratio = parts[:, :2] / parts[:, 2:]
-        residual = np.maximum(ratio[:, 0], ratio[:, 1])
+        residual, allowance = self._equilibrium(norms)
         biggest = np.abs(flat).max(axis=1)  # nan if any force is
         scale = np.maximum(np.abs(total), biggest) + _TINY
         if self._one_model is not None:
@@ -383,7 +222,8 @@ class Verifier:
                 [model.cone_violation(forces[:, idx, :]) for model, idx in self.groups], axis=1
             )
         cone = worst.max(axis=1) / scale
-        ok = (residual <= tol.residual) & (cone <= tol.cone)  # False for nan
+        ok = ((residual <= tol.residual + allowance) & (allowance <= tol.residual)
+              & (cone <= tol.cone))  # False for nan
         if coefficients is None:
             min_coef = np.full(n, np.nan)
         else:
@@ -394,8 +234,9 @@ class Verifier:
             finite = np.isfinite(biggest)
             ok &= finite
             residual = np.where(finite, residual, np.inf)
+            allowance = np.where(finite, allowance, np.inf)
             cone = np.where(finite, cone, np.inf)
-        return BatchVerification(ok, residual, cone, min_coef, total)
+        return BatchVerification(ok, residual, cone, min_coef, total, allowance)
 
     def one(
         self, w_ext: np.ndarray, forces: np.ndarray, coefficients: np.ndarray | None = None
@@ -408,7 +249,7 @@ class Verifier:
         """
         compiled = self._compiled
         if compiled is None:
-            kernel = _kernel() if self.packed is not None else None
+            kernel = compiled_kernel() if self.packed is not None else None
             compiled = self._compiled = kernel.verify_one if kernel else False
         if not compiled:
             return self.one_floats(w_ext, forces, coefficients)
@@ -431,7 +272,7 @@ class Verifier:
         """
         compiled = self._compiled_scaled
         if compiled is None:
-            kernel = _kernel() if self.packed is not None else None
+            kernel = compiled_kernel() if self.packed is not None else None
             compiled = self._compiled_scaled = kernel.verify_scaled if kernel else False
         if compiled and out.flags.c_contiguous and out.dtype == np.float64:
             try:  # compiled for a C-contiguous float64 wrench only
@@ -464,17 +305,20 @@ class Verifier:
         if not all(map(math.isfinite, fl)):
             return False, float(sum(fl[0::4])), math.inf, math.inf
         v = (np.concatenate((flat, w_ext)) @ self._map).tolist()
-        hyp, k = math.hypot, 3 * self.m
-        s_f = hyp(v[k + 6], v[k + 7], v[k + 8]) + _TINY
-        s_t = hyp(v[k + 9], v[k + 10], v[k + 11]) + _TINY
+        hyp, k, length = math.hypot, 3 * self.m, self.length
+        s_f = hyp(v[k + 6], v[k + 7], v[k + 8])
+        s_t = hyp(v[k + 9], v[k + 10], v[k + 11])
+        scale = max(s_f, s_t / length) + _TINY
+        torque = length * scale
         for i, r in enumerate(self._radius_list):
             f_i = hyp(v[3 * i], v[3 * i + 1], v[3 * i + 2])
             s_f += f_i
             s_t += r * f_i + abs(v[k + 12 + i])
-        residual = max(hyp(v[k], v[k + 1], v[k + 2]) / s_f,
-                       hyp(v[k + 3], v[k + 4], v[k + 5]) / s_t)
+        residual = max(hyp(v[k], v[k + 1], v[k + 2]) / scale,
+                       hyp(v[k + 3], v[k + 4], v[k + 5]) / torque)
+        allowance = _ROUND_OFF * max(s_f / scale, s_t / torque)
         total = v[-1]
-        scale = max(abs(total), max(map(abs, fl))) + _TINY
+        scale = max(abs(total), max(map(abs, fl))) + _TINY  # of the cone violation
         if self.m <= SCALAR_MAX_CONTACTS:
             worst = 0.0
             for i, model in enumerate(self._models):
@@ -484,7 +328,8 @@ class Verifier:
             worst = max(float(model.cone_violation(f[idx]).max()) for model, idx in self.groups)
         cone = worst / scale
         tol = self.tol
-        ok = residual <= tol.residual and cone <= tol.cone
+        ok = (residual <= tol.residual + allowance and allowance <= tol.residual
+              and cone <= tol.cone)
         if ok and coefficients is not None and coefficients.size:
             cl = coefficients.tolist()
             low = min(min(cl), 0.0)
@@ -501,17 +346,39 @@ class Verifier:
         """Why wrench ``i`` of a verified batch was rejected (empty when it passed)."""
         tol = self.tol
         residual, cone = float(batch.residual[i]), float(batch.cone_violation[i])
+        allowance = float(batch.allowance[i])
         min_coef = float(batch.min_coefficient[i])
         if not math.isfinite(residual):  # only non-finite forces give an infinite residual
             return ("non-finite forces",)
         reasons: list[str] = []
-        if residual > tol.residual:
-            reasons.append(f"equilibrium residual {residual:.3g} > {tol.residual:g}")
+        if allowance > tol.residual:
+            reasons.append(
+                f"equilibrium residual {residual:.3g} cannot be verified: the forces are so "
+                f"large against the wrench that their round-off allowance {allowance:.3g} "
+                f"exceeds the tolerance {tol.residual:g}")
+        elif residual > tol.residual + allowance:
+            reasons.append(f"equilibrium residual {residual:.3g} > {tol.residual:g} "
+                           f"(relative to the wrench; round-off allowance {allowance:.2g})")
         if cone > tol.cone:
             reasons.append(f"exact-cone violation {cone:.3g} > {tol.cone:g} (relative)")
         if min_coef < -tol.coefficient:
             reasons.append(f"negative coefficient {min_coef:.3g} (relative)")
         return tuple(reasons)
+
+
+def _torque_length(grasp: Grasp, radius: float, one_point: bool) -> float:
+    """Return the length ``L`` of :class:`Verifier` (torques over ``L`` are forces).
+
+    The largest distance of a contact from the contacts' centroid; for contacts at one point
+    (one contact, say), which make no torque about it but spin moments, the largest spin
+    length ``mu_s`` of their models, else their distance from the frame's origin, else 1.
+    """
+    if not one_point:
+        return radius
+    spin = max((float(getattr(model, "mu_s", 0.0)) for model in grasp.models), default=0.0)
+    if spin > 0.0:
+        return spin
+    return radius or 1.0
 
 
 def _flat_floats(values: np.ndarray) -> np.ndarray:
@@ -524,35 +391,3 @@ def _flat_floats(values: np.ndarray) -> np.ndarray:
             return values.reshape(-1)
         return values.reshape(-1).copy()
     return np.ascontiguousarray(values, dtype=np.float64).reshape(-1)
-
-
-def verify_batch(
-    grasp: Grasp,
-    wrenches: np.ndarray,
-    forces: np.ndarray,
-    coefficients: np.ndarray | None = None,
-    tol: Tolerances | None = None,
-) -> BatchVerification:
-    """Verify ``n`` force solutions at once with the criteria of ``verify_forces``.
-
-    Parameters
-    ----------
-    grasp : Grasp
-    wrenches : ndarray, shape (n, 6)
-        External wrenches; the forces must supply ``-w_ext``.
-    forces : ndarray, shape (n, m, 4)
-    coefficients : ndarray, shape (n, N), optional
-    tol : Tolerances, optional
-
-    Returns
-    -------
-    BatchVerification
-    """
-    wrenches = as_wrench_array(wrenches)
-    forces = _checked_forces(grasp, forces, len(wrenches))
-    coefficients = _checked_coefficients(grasp, coefficients, len(wrenches))
-    tol = _checked_tolerances(tol)
-    wrenches, forces, coefficients, unit = _common_unit(wrenches, forces, coefficients)
-    out = Verifier(grasp, tol)(wrenches, forces, coefficients)
-    return BatchVerification(out.ok, out.residual, out.cone_violation, out.min_coefficient,
-                             out.total_normal_force * unit)

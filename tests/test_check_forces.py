@@ -143,3 +143,78 @@ def test_bad_options_are_input_errors(flask):
     loose = gb.check_forces(grasp, forces * (1 + 1e-3), w, tol=gb.Tolerances(residual=1e-2))
     strict = gb.check_forces(grasp, forces * (1 + 1e-3), w)
     assert loose.ok and not strict.ok
+
+
+def test_a_component_the_contact_cannot_transmit_has_a_negative_margin():
+    """A part a contact cannot transmit makes its margin -inf.
+
+    A frictionless contact with a tangential force, a hard finger with a spin moment: both
+    lie outside their cones, so their margins say so (not the share of the normal force left).
+    """
+    grasp = gb.Grasp([
+        gb.Contact((0, 0, 0), (0, 0, 1), (1, 0, 0), model=gb.Frictionless()),
+        gb.Contact((1, 0, 0), (0, 0, 1), (1, 0, 0), model=gb.HardFinger(0.5)),
+        gb.Contact((0, 1, 0), (0, 0, 1), (1, 0, 0), model=gb.SoftFinger(0.5, 0.0)),
+        gb.Contact((1, 1, 0), (0, 0, 1), (1, 0, 0), model=gb.HardFinger(0.5)),
+    ])
+    forces = np.array([[1.0, 0.3, 0.0, 0.0], [1.0, 0.0, 0.0, 0.2], [1.0, 0.0, 0.1, 0.01],
+                       [1.0, 0.25, 0.0, 0.0]])
+    check = gb.check_forces(grasp, forces, -grasp.wrench(forces))
+    assert check.violating == (0, 1, 2)
+    assert np.all(np.isneginf(check.friction_margin[:3]))
+    assert check.friction_margin[3] == pytest.approx(0.5)
+    # inside its cone exactly when the margin is not negative, whatever the model
+    assert np.array_equal(check.friction_margin >= 0, check.cone_violation == 0)
+
+
+def test_violating_contacts_and_the_verdict_use_the_same_scale():
+    """The contacts named outside their cones are the ones that make ``ok`` False.
+
+    A spin moment large beside the normal force (mu_s in mm): a violation within the
+    verification's tolerance is not named, one beyond it is.
+    """
+    grasp = gb.Grasp([gb.Contact((0, 0, 0), (0, 0, 1), (1, 0, 0),
+                                 model=gb.SoftFinger(0.5, 100.0, "elliptical"))])
+    for excess, inside in ((1e-5, True), (1e-3, False)):
+        forces = np.array([[1.0, 0.0, 0.0, 100.0 * (1 + excess)]])
+        check = gb.check_forces(grasp, forces, -grasp.wrench(forces))
+        verdict = gb.verify_forces(grasp, -grasp.wrench(forces), forces)
+        assert check.ok == verdict.ok == inside
+        assert check.violating == (() if inside else (0,))
+        assert ("outside its cone" in str(check)) != inside
+
+
+def test_relative_residuals_are_the_verifications_and_do_not_depend_on_the_frame(flask):
+    """The relative residuals are those ``ok`` is judged by.
+
+    Torques about the contacts' centroid: the larger is the verification's residual, and
+    moving the grasp and its wrench far from the frame's origin changes neither.
+    """
+    grasp, w, forces = flask
+    delta = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.01])
+    near = gb.check_forces(grasp, forces, w + delta)
+    verdict = gb.verify_forces(grasp, w + delta, forces)
+    assert max(near.force_residual_rel, near.torque_residual_rel) == pytest.approx(
+        verdict.residual, rel=1e-9)
+    shift = np.array([1e4, -3e3, 2e3])
+    moved = gb.Grasp([c.moved(np.eye(3), shift) for c in grasp.contacts])
+    w_far = w + delta
+    w_far = np.concatenate([w_far[:3], w_far[3:] + np.cross(shift, w_far[:3])])
+    far = gb.check_forces(moved, forces, w_far)
+    assert far.ok == near.ok is False
+    assert far.torque_residual_rel == pytest.approx(near.torque_residual_rel, rel=1e-6)
+    assert far.force_residual_rel == pytest.approx(near.force_residual_rel, rel=1e-6, abs=1e-15)
+
+
+@pytest.mark.parametrize("unit", [1e-200, 1e200])
+def test_huge_and_tiny_units_give_the_same_check(flask, unit):
+    grasp, w, forces = flask
+    delta = np.array([0.01, 0.0, 0.0, 0.0, 0.0, 0.0])
+    one = gb.check_forces(grasp, forces, w + delta)
+    scaled = gb.check_forces(grasp, forces * unit, (w + delta) * unit)
+    assert scaled.ok == one.ok
+    assert scaled.force_residual_rel == pytest.approx(one.force_residual_rel, rel=1e-9)
+    assert scaled.torque_residual_rel == pytest.approx(one.torque_residual_rel, rel=1e-9,
+                                                       abs=1e-15)
+    assert scaled.squeeze == pytest.approx(one.squeeze, rel=1e-6)
+    np.testing.assert_allclose(scaled.friction_margin, one.friction_margin, atol=1e-9)

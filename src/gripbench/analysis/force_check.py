@@ -23,9 +23,10 @@ from ..grasp import Grasp
 from ..objectives import OBJECTIVES, objective_value
 from ..solution import Status
 from ..validation import as_finite_array, as_wrench
-from ..verify import Tolerances, verify_forces
+from ..verify import Tolerances, Verifier, verify_forces
 
-__all__ = ["SIM_TOLERANCES", "ForceCheck", "check_forces", "friction_margins"]
+__all__ = ["SIM_TOLERANCES", "ForceCheck", "check_forces", "friction_margins",
+           "relative_residuals"]
 
 SIM_TOLERANCES = Tolerances(residual=1e-4, cone=1e-4)
 """Tolerances :meth:`gripbench.sim.SimGrasp.check` uses by default: a simulator's contact
@@ -39,12 +40,20 @@ def friction_margins(grasp: Grasp, forces: np.ndarray) -> np.ndarray:
 
     ``need`` is the least normal force the contact's cone requires for the force's
     tangential and spin parts (for the built-in models: ``|f_t| / mu``, plus or combined with
-    ``|f_s| / mu_s``). 1 means no friction used, 0 on the cone's surface, negative outside.
-    A contact with ``f_n <= 0`` has margin 1 when it transmits nothing, else ``-inf``.
+    ``|f_s| / mu_s``), and ``inf`` when the force has a part the model does not transmit (a
+    tangential force on a frictionless contact, a spin moment on a hard finger). 1 means no
+    friction used, 0 on the cone's surface, negative outside: the margin is negative exactly
+    when the force lies outside its cone. A contact with ``f_n <= 0`` has margin 1 when it
+    transmits nothing, else ``-inf``.
     """
     out = np.empty(grasp.m)
     for i, (model, f) in enumerate(zip(grasp.models, forces)):
-        need = float(model.cone_violation(np.array([0.0, f[1], f[2], f[3]])))
+        parts = np.where(model.transmits, f, 0.0)
+        if np.any(parts[1:] != f[1:]):
+            need = math.inf
+        else:
+            parts[0] = 0.0
+            need = float(model.cone_violation(parts))
         if f[0] > 0:
             out[i] = (f[0] - need) / f[0]
         else:
@@ -65,12 +74,16 @@ class ForceCheck:
     force_residual, torque_residual : float
         Norms of its force and torque parts.
     force_residual_rel, torque_residual_rel : float
-        The same relative to the forces' own scale (``max(|w_ext force|, sum |F_i|)``) and
-        the torques' (``max(|w_ext torque|, sum |r_i| |F_i| + |f_s,i|)``).
+        The residual relative to its scale, as the verification that decides ``ok`` has it
+        (:func:`relative_residuals`: torques about the contacts' centroid, so neither the
+        units nor the frame's origin change them); ``ok`` needs the larger within
+        ``tol.residual``.
     cone_violation : ndarray (m,)
         How far each contact force lies outside its exact cone, in force units (0 inside).
     violating : tuple of int
-        Contacts whose violation exceeds ``tol.cone`` times the total normal force.
+        Contacts whose violation exceeds ``tol.cone`` times the verification's force scale
+        (``max(|total normal force|, max |f|)``): exactly the contacts that fail ``ok``'s
+        cone criterion.
     friction_margin : ndarray (m,)
         See :func:`friction_margins`.
     total_normal_force, max_normal_force, norm2 : float
@@ -132,6 +145,31 @@ class ForceCheck:
         lines.append(f"squeeze     {self.squeeze:.4g} (given total normal force / least)")
         lines.extend(f"note        {n}" for n in self.notes)
         return "\n".join(lines)
+
+
+def _unit(forces: np.ndarray, w: np.ndarray) -> float:
+    """One force unit for the norms (their squares then neither overflow nor underflow)."""
+    unit = max(float(np.abs(forces).max(initial=0.0)), float(np.abs(w).max()))
+    return unit if unit > 0 else 1.0
+
+
+def relative_residuals(verifier: Verifier, forces: np.ndarray, w: np.ndarray
+                       ) -> tuple[float, float]:
+    """Return the force and torque residuals relative to their scales, as ``verifier`` has them.
+
+    The criteria of :class:`gripbench.verify.Verifier`: torques about the contacts'
+    centroid, ``||r_F|| / (||F_ext|| + sum_i ||F_i||)`` and ``||r_T|| / (||T_ext|| + sum_i
+    ||p_i - c|| ||F_i|| + sum_i |f_s,i|)``; the larger of the two is the residual the
+    verification compares with ``tol.residual``. 0 for an exactly zero residual.
+    """
+    per = np.einsum("mij,mj->mi", verifier.stack, forces)  # (m, 6), about the centroid
+    w_c = verifier.shift @ w
+    r = per.sum(axis=0) + w_c
+    F = np.linalg.norm(per[:, :3], axis=1)
+    s_f = float(np.linalg.norm(w_c[:3]) + F.sum())
+    s_t = float(np.linalg.norm(w_c[3:]) + verifier.radius @ F + np.abs(forces[:, 3]).sum())
+    r_f, r_t = float(np.linalg.norm(r[:3])), float(np.linalg.norm(r[3:]))
+    return r_f / (s_f + _TINY), r_t / (s_t + _TINY)
 
 
 def _ratio(given: float, optimal: float) -> float:
@@ -217,16 +255,14 @@ def check_forces(
             names.append(name)
     verification = verify_forces(grasp, w, f, tol=tol)
     residual = grasp.wrench(f) + w
-    Fw = np.array([c.frame @ fi[:3] for c, fi in zip(grasp.contacts, f)])
-    f_scale = max(float(np.linalg.norm(w[:3])), float(np.linalg.norm(Fw, axis=1).sum()))
-    t_scale = max(float(np.linalg.norm(w[3:])), float(sum(
-        np.linalg.norm(c.position) * np.linalg.norm(F) + abs(fi[3])
-        for c, F, fi in zip(grasp.contacts, Fw, f))))
-    fr, tr = float(np.linalg.norm(residual[:3])), float(np.linalg.norm(residual[3:]))
+    unit = _unit(f, w)
+    fr, tr = (unit * float(np.linalg.norm(residual[k] / unit)) for k in (slice(3), slice(3, 6)))
+    fr_rel, tr_rel = relative_residuals(Verifier(grasp, tol), f / unit, w / unit)
     violation = np.array([float(mdl.cone_violation(fi)) for mdl, fi in zip(grasp.models, f)])
     total = float(f[:, 0].sum())
-    violating = tuple(int(i) for i in np.flatnonzero(violation > tol.cone * max(abs(total),
-                                                                                 _TINY)))
+    # the verification's scale: a violation it accepts is not named, one it rejects is
+    scale = max(abs(total), float(np.abs(f).max(initial=0.0))) + _TINY
+    violating = tuple(int(i) for i in np.flatnonzero(violation > tol.cone * scale))
     notes: list[str] = []
     given = {name: objective_value(f, name, spin_scale) for name in names}
     optimal = _optima(grasp, w, names, spin_scale, notes)
@@ -236,8 +272,8 @@ def check_forces(
         residual=residual,
         force_residual=fr,
         torque_residual=tr,
-        force_residual_rel=fr / f_scale if f_scale > 0 else (0.0 if fr == 0 else math.inf),
-        torque_residual_rel=tr / t_scale if t_scale > 0 else (0.0 if tr == 0 else math.inf),
+        force_residual_rel=fr_rel,
+        torque_residual_rel=tr_rel,
         cone_violation=violation,
         violating=violating,
         friction_margin=friction_margins(grasp, f),

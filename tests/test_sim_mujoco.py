@@ -317,3 +317,36 @@ def test_import_gripbench_sim_loads_no_simulator_and_a_missing_one_names_the_ext
     assert 'pip install "gripbench[mujoco]"' in proc.stdout
     assert 'pip install "gripbench[pybullet]"' in proc.stdout
     assert issubclass(SimulatorNotInstalledError, gb.InputError)
+
+
+def _box_on_floor_with_finger():
+    xml = """<mujoco><option cone="elliptic"/><worldbody>
+      <geom name="floor" type="plane" size="1 1 0.1" condim="4"/>
+      <body name="box" pos="0 0 0.029"><freejoint/>
+        <geom type="box" size="0.03 0.03 0.03" mass="0.5" condim="4"/></body>
+      <body name="finger" pos="0.059 0 0.03"><geom name="tip" type="sphere" size="0.03"/></body>
+    </worldbody></mujoco>"""
+    return _forward(xml)
+
+
+def test_exclude_takes_one_name_or_several_and_refuses_names_the_model_does_not_have():
+    model, data = _box_on_floor_with_finger()
+    assert set(from_mujoco(model, data, "box").partners) == {"floor", "tip"}
+    # a single name is one name, not its letters
+    assert from_mujoco(model, data, "box", exclude="floor").partners == ("tip",)
+    assert from_mujoco(model, data, "box", exclude=["world"]).partners == ("tip",)
+    with pytest.raises(gb.InputError, match=r"no geom or body.*'flor'"):
+        from_mujoco(model, data, "box", exclude=("flor",))
+    for bad in (None, 5):
+        with pytest.raises(gb.InputError, match="exclude"):
+            from_mujoco(model, data, "box", exclude=bad)
+    with pytest.raises(gb.InputError, match=r"no active contacts.*exclude"):
+        from_mujoco(model, data, "box", exclude=("floor", "tip"))
+
+
+def test_data_of_another_model_is_an_input_error():
+    model, data = _box_on_floor_with_finger()
+    bigger, bigger_data = _forward(_pair_scene())
+    for args in ((model, bigger_data), (bigger, data)):
+        with pytest.raises(gb.InputError, match="another model"):
+            from_mujoco(*args, "ball" if args[0] is bigger else "box")

@@ -173,13 +173,37 @@ def _world_wrench(mj: Any, model: Any, data: Any, b: int, notes: set[str]) -> np
     return np.concatenate([force, torque])
 
 
-def _names(values: Iterable[Any]) -> set[str]:
-    out = set()
-    for value in values:
+def _excluded(mj: Any, model: Any, values: Any) -> set[str]:
+    """Return the names in ``exclude`` (one name, or an iterable of them): geoms or bodies."""
+    if isinstance(values, str):
+        values = (values,)
+    try:
+        names = list(values)
+    except TypeError:
+        raise InputError(f"exclude takes a geom or body name or an iterable of them, got "
+                         f"{values!r}") from None
+    unknown = []
+    for value in names:
         if not isinstance(value, str):
             raise InputError(f"exclude takes geom or body names, got {value!r}")
-        out.add(value)
-    return out
+        if (mj.mj_name2id(model, mj.mjtObj.mjOBJ_GEOM, value) < 0
+                and mj.mj_name2id(model, mj.mjtObj.mjOBJ_BODY, value) < 0):
+            unknown.append(value)
+    if unknown:
+        raise InputError(f"exclude names no geom or body of the model: {unknown}")
+    return set(names)
+
+
+def _check_pair(model: Any, data: Any) -> None:
+    """Refuse a ``data`` made for another model (its arrays would be read with wrong sizes)."""
+    own = data.model
+    if own is model:
+        return
+    same = all(getattr(own, n) == getattr(model, n) for n in ("nq", "nv", "nbody", "ngeom"))
+    if not (same and all(np.array_equal(getattr(own, n), getattr(model, n))
+                         for n in ("body_mass", "geom_bodyid", "geom_size", "body_jntadr"))):
+        raise InputError("data was made for another model (mujoco.MjData(model) of a "
+                         "different MjModel): pass the model and its own data")
 
 
 def from_mujoco(
@@ -199,9 +223,10 @@ def from_mujoco(
         ``qacc`` are those of one forward pass); it is read, never written.
     body : str or int
         The grasped object: a body with one free joint and no child bodies.
-    exclude : iterable of str
+    exclude : str or iterable of str
         Geom or body names whose contacts with the object are not contacts of the grasp
-        (a table, say): their wrench is added to ``w_ext`` instead.
+        (a table, say): their wrench is added to ``w_ext`` instead. A name the model does
+        not have is an :class:`~gripbench.InputError` (a typo would keep the table in).
     approximate : bool
         Accept condim 6, pyramidal cones and anisotropic friction with the approximations
         listed in the module docstring, recorded in ``.notes``.
@@ -213,22 +238,25 @@ def from_mujoco(
     Raises
     ------
     InputError
-        Unknown body, a body that is not free, no active contacts, a contact that is not
+        Unknown body, a body that is not free, ``data`` of another model, an unknown name in
+        ``exclude``, no active contacts (besides the excluded ones), a contact that is not
         gripbench's model (without ``approximate``); :class:`SimulatorNotInstalledError`
         without mujoco.
     """
     mj = require_simulator("mujoco", "mujoco")
     if not isinstance(model, mj.MjModel) or not isinstance(data, mj.MjData):
         raise InputError("from_mujoco needs a mujoco.MjModel and its mujoco.MjData")
+    _check_pair(model, data)
     b = _body_id(mj, model, body)
     name = _name(mj, model, mj.mjtObj.mjOBJ_BODY, b, "body")
     _check_free_body(mj, model, b, name)
-    skip = _names(exclude)
+    skip = _excluded(mj, model, exclude)
     notes: set[str] = set()
     R = np.asarray(data.xmat[b], dtype=float).reshape(3, 3)
     com = np.asarray(data.xipos[b], dtype=float)
     w_world = _world_wrench(mj, model, data, b, notes)
     contacts: list[WorldContact] = []
+    excluded = 0
     six = np.zeros(6)
     for i in range(int(data.ncon)):
         con = data.contact[i]
@@ -256,9 +284,13 @@ def from_mujoco(
             F = f[0] * normal + f[1] * o + f[2] * t
             w_world += np.concatenate([F, np.cross(pos - com, F) + f[3] * normal])
             notes.add("excluded contacts' wrench added to w_ext")
+            excluded += 1
             continue
         model_i = _model_of(mj, model, con, approximate, notes)
         if int(con.dim) == 6 and np.any(six[4:6] != 0.0):
             notes.add("condim 6: rolling moments dropped from the forces")
         contacts.append(WorldContact(pos, normal, o, f, model_i, partner))
+    if not contacts and excluded:
+        raise InputError(f"mujoco body {name!r} has no active contacts besides the {excluded} "
+                         f"that exclude={sorted(skip)} removes: a grasp needs at least one")
     return build_sim_grasp(contacts, R, com, w_world, sorted(notes), "mujoco", name)

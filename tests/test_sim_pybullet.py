@@ -152,3 +152,34 @@ def test_contacts_between_two_other_bodies_are_ignored_and_excluded_ones_join_w_
     assert any("excluded" in note for note in both.notes)
     alone = from_pybullet(other, client=client)
     assert {p.split(":")[0] for p in alone.partners} == {str(plane)}
+
+
+def test_bad_options_are_input_errors_and_arrays_are_accepted_as_pairs(client):
+    pb.setGravity(0, 0, -9.81, physicsClientId=client)
+    plane = pb.createMultiBody(0, pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=client),
+                               physicsClientId=client)
+    ball = pb.createMultiBody(0.1, pb.createCollisionShape(pb.GEOM_SPHERE, radius=0.03,
+                                                            physicsClientId=client),
+                              basePosition=[0, 0, 0.03], physicsClientId=client)
+    before = pb.getBaseVelocity(ball, physicsClientId=client)
+    pb.stepSimulation(physicsClientId=client)
+    for options, match in (
+        ({"exclude": ("plane",)}, "body ids"),
+        ({"exclude": 5}, "exclude"),
+        ({"exclude": (plane + 50,)}, "no body"),
+        ({"dt": "a", "velocity_before": before}, "dt"),
+        ({"dt": -1.0, "velocity_before": before}, "dt"),
+        ({"client": "x"}, "client"),
+        ({"velocity_before": np.zeros((3, 3))}, "pair"),
+    ):
+        with pytest.raises(gb.InputError, match=match):
+            from_pybullet(ball, **({"client": client} | options))
+    # a (2, 3) array is a pair (linear, angular), like the tuple getBaseVelocity returns
+    as_tuple = from_pybullet(ball, client=client, velocity_before=before, applied=([0, 0, 0],
+                                                                                   [0, 0, 0]))
+    as_array = from_pybullet(ball, client=client, velocity_before=np.array(before),
+                             applied=np.zeros((2, 3)))
+    np.testing.assert_array_equal(as_array.w_ext, as_tuple.w_ext)
+    # exclude takes one id as well as several
+    with pytest.raises(gb.InputError, match="no active contacts"):
+        from_pybullet(ball, client=client, exclude=plane)

@@ -211,7 +211,7 @@ def from_mujoco(
     data: Any,
     body: str | int,
     *,
-    exclude: Iterable[str] = (),
+    exclude: str | Iterable[str] = (),
     approximate: bool = False,
 ) -> SimGrasp:
     """Import the contacts of ``body`` (the object) from MuJoCo as a :class:`SimGrasp`.

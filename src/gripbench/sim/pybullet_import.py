@@ -11,14 +11,14 @@ contact is a :class:`~gripbench.HardFinger` with the pair's combined lateral fri
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
 
 from ..contact_models import ContactModel, Frictionless, HardFinger
 from ..errors import InputError
-from ..validation import as_finite_array
+from ..validation import as_finite_array, as_scalar
 from .requirements import require_simulator
 from .simgrasp import SimGrasp, WorldContact, build_sim_grasp
 
@@ -28,8 +28,11 @@ BULLET_MAX_FRICTION = 10.0
 """Bullet clamps the combined friction coefficient to this value."""
 
 
-def _checked_body(pb: Any, body_id: Any, client: int) -> None:
-    if not pb.isConnected(physicsClientId=client):
+def _checked_body(pb: Any, body_id: Any, client: Any) -> list[int]:
+    """Check the client and the object; return the client's body ids."""
+    if isinstance(client, bool) or not isinstance(client, (int, np.integer)):
+        raise InputError(f"client must be a PyBullet physics client id (int), got {client!r}")
+    if not pb.isConnected(physicsClientId=int(client)):
         raise InputError(f"PyBullet client {client} is not connected")
     if isinstance(body_id, bool) or not isinstance(body_id, (int, np.integer)):
         raise InputError(f"body_id must be a PyBullet body unique id (int), got {body_id!r}")
@@ -40,6 +43,26 @@ def _checked_body(pb: Any, body_id: Any, client: int) -> None:
     if pb.getNumJoints(int(body_id), physicsClientId=client) > 0:
         raise InputError(f"body {body_id} has joints: import a single rigid body (its joint "
                          "forces would be part of its equilibrium)")
+    return ids
+
+
+def _excluded(values: Any, ids: list[int], client: int) -> set[int]:
+    """Return the body ids in ``exclude`` (one id, or an iterable of them), each a body."""
+    if isinstance(values, (int, np.integer)) and not isinstance(values, bool):
+        values = (values,)
+    try:
+        given = list(values)
+    except TypeError:
+        raise InputError(f"exclude takes a body id or an iterable of body ids, got "
+                         f"{values!r}") from None
+    bad = [v for v in given if isinstance(v, bool) or not isinstance(v, (int, np.integer))]
+    if bad:
+        raise InputError(f"exclude takes PyBullet body ids (int), got {bad}")
+    unknown = [int(v) for v in given if int(v) not in ids]
+    if unknown:
+        raise InputError(f"exclude: PyBullet client {client} has no body {unknown}; "
+                         f"bodies: {ids}")
+    return {int(v) for v in given}
 
 
 def _friction(pb: Any, body: int, link: int, client: int) -> tuple[float, float]:
@@ -53,10 +76,15 @@ def _model(mu: float) -> ContactModel:
 
 
 def _as_pair(value: Any, name: str) -> tuple[np.ndarray, np.ndarray]:
-    if not isinstance(value, Sequence) or len(value) != 2:
-        raise InputError(f"{name} must be a pair (linear, angular) of 3-vectors")
-    return (as_finite_array(value[0], (3,), f"{name}[0]"),
-            as_finite_array(value[1], (3,), f"{name}[1]"))
+    """Return ``(linear, angular)`` from a pair of 3-vectors or a (2, 3) array."""
+    try:
+        pair = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        pair = np.empty(0)
+    if pair.shape != (2, 3):
+        raise InputError(f"{name} must be a pair (linear, angular) of 3-vectors, got {value!r}")
+    return (as_finite_array(pair[0], (3,), f"{name}[0]"),
+            as_finite_array(pair[1], (3,), f"{name}[1]"))
 
 
 def _wrench(pb: Any, body: int, client: int, R: np.ndarray, velocity_before: Any,
@@ -81,9 +109,8 @@ def _wrench(pb: Any, body: int, client: int, R: np.ndarray, velocity_before: Any
         alpha, acc = np.zeros(3), np.zeros(3)
     else:
         v0, w0 = _as_pair(velocity_before, "velocity_before")
-        step = float(params["fixedTimeStep"]) if dt is None else float(dt)
-        if not step > 0:
-            raise InputError(f"dt must be positive, got {dt!r}")
+        step = (float(params["fixedTimeStep"]) if dt is None
+                else as_scalar(dt, "dt (the step's duration)", lower=0.0))
         acc, alpha = (v1 - v0) / step, (w1 - w0) / step
         if int(params.get("numSubSteps", 0)) > 1:
             notes.append("numSubSteps > 1: the contact forces are the last substep's, the "
@@ -97,7 +124,7 @@ def from_pybullet(
     body_id: int,
     *,
     client: int = 0,
-    exclude: Iterable[int] = (),
+    exclude: int | Iterable[int] = (),
     velocity_before: Any = None,
     dt: float | None = None,
     applied: Any = None,
@@ -114,14 +141,15 @@ def from_pybullet(
         frame, which is the base's inertial frame (origin at the centre of mass).
     client : int
         The physics client id.
-    exclude : iterable of int
+    exclude : int or iterable of int
         Body ids whose contacts with the object are not contacts of the grasp (a table):
-        their wrench is added to ``w_ext`` instead.
-    velocity_before : (linear, angular), optional
+        their wrench is added to ``w_ext`` instead. An id the client does not have is an
+        :class:`~gripbench.InputError`.
+    velocity_before : (linear, angular) or array (2, 3), optional
         ``getBaseVelocity`` of the object before the step; the acceleration is then the
         velocity change over ``dt`` (default: the engine's ``fixedTimeStep``). Without it the
         object is taken as not accelerating (fine for a settled hold).
-    applied : (force, torque), optional
+    applied : (force, torque) or array (2, 3), optional
         Forces you applied to the object in this step (``applyExternalForce`` at the centre
         of mass, ``applyExternalTorque``), world axes: PyBullet does not report them.
     cone_friction : bool, optional
@@ -135,13 +163,14 @@ def from_pybullet(
     Raises
     ------
     InputError
-        Not connected, unknown body, a body with joints, no contacts;
+        Not connected, unknown body, a body with joints, no contacts, an unknown or
+        non-integer id in ``exclude``, a bad ``dt``, ``velocity_before`` or ``applied``;
         :class:`SimulatorNotInstalledError` without pybullet.
     """
     pb = require_simulator("pybullet", "pybullet")
-    _checked_body(pb, body_id, client)
-    body = int(body_id)
-    skip = {int(b) for b in exclude}
+    ids = _checked_body(pb, body_id, client)
+    body, client = int(body_id), int(client)
+    skip = _excluded(exclude, ids, client)
     notes = ["PyBullet reports no torsional moment: contacts are hard fingers, spinning "
              "friction is not represented",
              "PyBullet does not report velocity damping (linearDamping, angularDamping: 0.04 "

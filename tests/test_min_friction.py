@@ -164,3 +164,69 @@ def test_the_worst_unit_wrench_needs_one_over_epsilon():
         v = rng.normal(size=6)
         v /= np.linalg.norm(v)
         assert min_force(grasp, -(M_inv @ v)).value <= 1.0 / q.lower * (1 + 1e-6)
+
+
+def test_options_a_metric_does_not_use_are_refused_not_ignored():
+    """w_ext is min_force's only; center and torque_scale belong to the epsilons."""
+    grasp = _two(0.4, gb.SoftFinger(0.5, 0.1, "elliptical"), "V")
+    w = np.array([0.0, 0.0, -1.0, 0.0, 0.0, 0.0])
+    with pytest.raises(gb.InputError, match="w_ext"):
+        gb.grasp_quality(grasp, "epsilon", w_ext=w)
+    for metric, extra in (("min_force", {"w_ext": w}), ("min_friction", {})):
+        with pytest.raises(gb.InputError, match="center"):
+            gb.grasp_quality(grasp, metric, center=(0, 0, 1), **extra)
+        with pytest.raises(gb.InputError, match="torque_scale"):
+            gb.grasp_quality(grasp, metric, torque_scale=2.0, **extra)
+
+
+def _my_closure_margin(grasp: gb.Grasp, s: float) -> float:
+    """Return an independent exact force-closure margin at friction scale ``s``.
+
+    cvxpy on cones written here: max t with f_i - t e_n in C_i(s), G f = 0, sum f_n = 1;
+    positive exactly when the grasp, friction scaled by s, is force-closure.
+    """
+    import cvxpy as cp
+
+    F, t = cp.Variable((grasp.m, 4)), cp.Variable()
+    cons, total = [cp.sum(F[:, 0]) == 1], 0
+    for i, c in enumerate(grasp.contacts):
+        n, o = c.normal, c.tangent
+        b, r = np.cross(n, o), c.position
+        G = np.vstack([np.column_stack([n, o, b, np.zeros(3)]),
+                       np.column_stack([np.cross(r, n), np.cross(r, o), np.cross(r, b), n])])
+        total = total + G @ F[i]
+        g, md = F[i] - cp.hstack([t, 0, 0, 0]), c.model
+        if isinstance(md, gb.HardFinger):
+            cons += [cp.norm(g[1:3]) <= s * md.mu * g[0], F[i, 3] == 0]
+        elif md.model == "elliptical":
+            cons.append(cp.norm(cp.hstack([g[1:3] / (s * md.mu), g[3] / (s * md.mu_s)])) <= g[0])
+        else:
+            cons.append(cp.norm(g[1:3]) / (s * md.mu) + cp.abs(g[3]) / (s * md.mu_s) <= g[0])
+    problem = cp.Problem(cp.Maximize(t), [*cons, total == 0])
+    problem.solve(solver="CLARABEL")
+    assert problem.status == "optimal", problem.status
+    return float(t.value) * grasp.m
+
+
+@pytest.mark.parametrize("seed", [4, 5, 6])
+def test_the_bracket_holds_against_an_independent_exact_test(seed):
+    """The bracket holds against conic cones written independently.
+
+    Mixed contact models, a grasp far from the origin in mm: just below ``lower`` the
+    independent model says not closed, just above ``upper`` it says closed.
+    """
+    rng = np.random.default_rng(seed)
+    models = [gb.HardFinger(0.6), gb.SoftFinger(0.4, 3.0, "linear"),
+              gb.SoftFinger(0.8, 5.0, "elliptical"), gb.SoftFinger(0.5, 2.0, "elliptical")]
+    contacts = []
+    for model in models:
+        p = rng.normal(size=3)
+        p /= np.linalg.norm(p)
+        n = -p + 0.6 * rng.normal(size=3)
+        contacts.append(gb.Contact(50.0 * p + [300.0, -200.0, 100.0], n / np.linalg.norm(n),
+                                   model=model))
+    grasp = gb.Grasp(contacts)
+    result = min_friction(grasp, tol=1e-5)
+    assert 0 < result.lower <= result.upper < math.inf, result.method
+    assert _my_closure_margin(grasp, result.lower * (1 - 1e-4)) < 0
+    assert _my_closure_margin(grasp, result.upper * (1 + 1e-4)) > 0

@@ -80,7 +80,7 @@ class Quality:
     lower, upper : float
         Certified bounds on the metric (equal up to rounding for Qhull values).
     metric : str
-        ``"epsilon"``, ``"epsilon_linf"`` or ``"volume"``.
+        ``"epsilon"``, ``"epsilon_linf"``, ``"volume"``, ``"min_friction"`` or ``"min_force"``.
     J, K : int
         Resolution of the linearization (for ``exact``: one of the inscribed polytopes).
     torque_scale : float
@@ -240,9 +240,10 @@ def grasp_quality(
     Parameters
     ----------
     grasp : Grasp
-    metric : {"epsilon", "epsilon_linf", "volume"}
+    metric : {"epsilon", "epsilon_linf", "volume", "min_friction", "min_force"}
         See the module docstring: L1 epsilon (unit total normal force), L-infinity epsilon
-        (each normal force at most 1), or the volume of the linearized L1 wrench set.
+        (each normal force at most 1), or the volume of the linearized L1 wrench set;
+        ``"min_friction"`` and ``"min_force"`` see ``w_ext``.
     torque_scale : float, optional
         The length ``L`` of ``[f; tau / L]``, in the unit of the contact positions. Default:
         the largest distance of a contact from ``center``; pass one ``L`` for all the grasps
@@ -271,7 +272,9 @@ def grasp_quality(
     Raises
     ------
     InputError
-        Unknown metric, bad ``tol`` or ``torque_scale``, ``volume`` with ``exact``.
+        Unknown metric, bad ``tol`` or ``torque_scale``, ``volume`` with ``exact``, an option
+        the metric does not use (``w_ext`` but for ``min_force``; ``center`` or
+        ``torque_scale`` for ``min_friction`` and ``min_force``).
     GripbenchError
         The volume at a resolution where Qhull is not reliable.
     """
@@ -284,9 +287,18 @@ def grasp_quality(
     if metric in ("min_friction", "min_force"):
         from .analysis.min_friction import dataset_metric
 
+        for name, value in (("center", center), ("torque_scale", torque_scale)):
+            if value is not None:
+                raise InputError(f"{name} is for the epsilons; metric={metric!r} does not use "
+                                 f"it (min_force takes w_ext with its torque about the frame's "
+                                 "origin)")
+
         r = dataset_metric(grasp, metric, w_ext=w_ext, exact=exact, J=J, K=K, tol=tol)
         return Quality(r.value, r.lower, r.upper, metric, J, K, float("nan"), exact, r.method,
                        r.tests)
+    if w_ext is not None:
+        raise InputError(f"w_ext is for metric='min_force'; {metric!r} is a property of the "
+                         "grasp alone")
     L = _default_torque_scale(grasp, center) if torque_scale is None else as_scalar(
         torque_scale, "torque_scale", lower=0.0
     )

@@ -136,6 +136,9 @@ def test_bad_options_are_input_errors(flask):
     grasp, w, forces = flask
     with pytest.raises(gb.UnknownNameError, match="unknown objective"):
         gb.check_forces(grasp, forces, w, objectives=("least_squeeze",))
+    for bad in (None, 5, ("norm2", 5)):
+        with pytest.raises(gb.InputError, match="objective"):
+            gb.check_forces(grasp, forces, w, objectives=bad)
     with pytest.raises(gb.InputError, match="Tolerances"):
         gb.check_forces(grasp, forces, w, tol=1e-6)
     with pytest.raises(gb.InputError, match="Grasp"):

@@ -247,8 +247,14 @@ def check_forces(
         raise InputError(f"tol must be a gripbench.Tolerances, got {tol!r}")
     if isinstance(objectives, str):
         objectives = (objectives,)
+    try:
+        asked = list(objectives)
+    except TypeError:
+        raise InputError(f"objectives must be objective names, got {objectives!r}") from None
     names = ["sum_normal"]
-    for name in objectives:
+    for name in asked:
+        if not isinstance(name, str):
+            raise InputError(f"objectives must be objective names, got {name!r}")
         if name not in OBJECTIVES:
             raise UnknownNameError(f"unknown objective {name!r}; known: {', '.join(OBJECTIVES)}")
         if name not in names:

@@ -183,3 +183,23 @@ def test_bad_options_are_input_errors_and_arrays_are_accepted_as_pairs(client):
     # exclude takes one id as well as several
     with pytest.raises(gb.InputError, match="no active contacts"):
         from_pybullet(ball, client=client, exclude=plane)
+
+
+@pytest.mark.parametrize("on_object", [True, False])
+@pytest.mark.parametrize("kind", ["spinningFriction", "rollingFriction"])
+def test_spinning_or_rolling_friction_of_either_body_is_noted(client, kind, on_object):
+    """Bullet combines them as ``s_a mu_b + s_b mu_a``: one body having it is enough."""
+    pb.setGravity(0, 0, -9.81, physicsClientId=client)
+    plane = pb.createMultiBody(0, pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=client),
+                               physicsClientId=client)
+    ball = pb.createMultiBody(0.1, pb.createCollisionShape(pb.GEOM_SPHERE, radius=0.03,
+                                                            physicsClientId=client),
+                              basePosition=[0, 0, 0.03], physicsClientId=client)
+    pb.stepSimulation(physicsClientId=client)
+    plain = from_pybullet(ball, client=client)
+    word = kind.removesuffix("Friction")
+    assert not any(f"{word} friction is on" in note for note in plain.notes)
+    pb.changeDynamics(ball if on_object else plane, -1, **{kind: 0.01}, physicsClientId=client)
+    pb.stepSimulation(physicsClientId=client)
+    sim = from_pybullet(ball, client=client)
+    assert any(f"{word} friction is on" in note for note in sim.notes), sim.notes

@@ -65,9 +65,9 @@ def _excluded(values: Any, ids: list[int], client: int) -> set[int]:
     return {int(v) for v in given}
 
 
-def _friction(pb: Any, body: int, link: int, client: int) -> tuple[float, float]:
+def _friction(pb: Any, body: int, link: int, client: int) -> tuple[float, float, float]:
     info = pb.getDynamicsInfo(body, link, physicsClientId=client)
-    return float(info[1]), float(info[7])  # lateral, spinning
+    return float(info[1]), float(info[7]), float(info[6])  # lateral, spinning, rolling
 
 
 def _model(mu: float) -> ContactModel:
@@ -185,7 +185,7 @@ def from_pybullet(
     R = np.asarray(pb.getMatrixFromQuaternion(orn), dtype=float).reshape(3, 3)
     com = np.asarray(pos, dtype=float)
     w_world = _wrench(pb, body, client, R, velocity_before, dt, applied, notes)
-    mu_obj, spin_obj = _friction(pb, body, -1, client)
+    mu_obj, spin_obj, roll_obj = _friction(pb, body, -1, client)
     contacts: list[WorldContact] = []
     for point in pb.getContactPoints(bodyA=body, physicsClientId=client):
         a, b_id, link_b = int(point[1]), int(point[2]), int(point[4])
@@ -201,11 +201,13 @@ def from_pybullet(
             if "excluded contacts' wrench added to w_ext" not in notes:
                 notes.append("excluded contacts' wrench added to w_ext")
             continue
-        mu_b, spin_b = _friction(pb, b_id, link_b, client)
-        spin_note = ("spinning friction is on for some contacts: its moments are not "
-                     "reported, so the residual carries them")
-        if spin_obj > 0 and spin_b > 0 and spin_note not in notes:
-            notes.append(spin_note)
+        mu_b, spin_b, roll_b = _friction(pb, b_id, link_b, client)
+        # Bullet's combined spinning and rolling coefficients: s_a mu_b + s_b mu_a
+        for word, a, b_ in (("spinning", spin_obj, spin_b), ("rolling", roll_obj, roll_b)):
+            note = (f"{word} friction is on for some contacts: its moments are not "
+                    "reported, so the residual carries them")
+            if a * mu_b + b_ * mu_obj > 0 and note not in notes:
+                notes.append(note)
         contacts.append(WorldContact(p_on, normal, d1, f, _model(mu_obj * mu_b),
                                      f"{b_id}:{link_b}"))
     return build_sim_grasp(contacts, R, com, w_world, notes, "pybullet", str(body))

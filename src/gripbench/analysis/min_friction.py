@@ -36,6 +36,7 @@ from ..contact_models import ContactModel, Frictionless, HardFinger, SoftFinger
 from ..errors import InputError
 from ..grasp import Grasp
 from ..validation import as_scalar, as_wrench, check_resolution
+from .force_check import friction_margins
 
 __all__ = [
     "MetricValue",
@@ -120,24 +121,14 @@ def infinite_friction_forces(grasp: Grasp, *, frictionless: bool = False) -> np.
 
 
 def _need_ratio(grasp: Grasp, forces: np.ndarray) -> float:
-    ratios = [float(c.model.cone_violation(np.array([0.0, *f[1:]]))) / f[0]
-              for c, f in zip(grasp.contacts, forces)]
-    return max(ratios)
+    """Return the largest ``need_i / f_n,i``: the scale at which ``forces`` touch a cone."""
+    return float(np.max(1.0 - friction_margins(grasp, forces)))
 
 
 def _is_closed(grasp: Grasp, exact: bool, J: int, K: int) -> bool:
-    if exact:
-        from ..exact_closure import exact_force_closure_margin
-
-        return exact_force_closure_margin(grasp) > MARGIN_TOL
     from ..closure import force_closure
 
-    return force_closure(grasp, J=J, K=K)
-
-
-def _result(value: float, lower: float, upper: float, J: int, K: int, exact: bool,
-            method: str, tests: int) -> MetricValue:
-    return MetricValue(value, lower, upper, method, tests, exact)
+    return force_closure(grasp, J=J, K=K, exact=exact, tol=MARGIN_TOL)
 
 
 def min_friction(grasp: Grasp, *, exact: bool = True, J: int = 10, K: int = 1,
@@ -173,17 +164,16 @@ def min_friction(grasp: Grasp, *, exact: bool = True, J: int = 10, K: int = 1,
 
     rank = wrench_rank(transmitted_wrenches(grasp))
     if rank < 6:
-        return _result(math.inf, math.inf, math.inf, J, K, exact,
-                       f"never force-closure: the contacts transmit rank {rank} < 6 at any "
-                       "friction", 0)
+        return MetricValue(math.inf, math.inf, math.inf, "never force-closure: the contacts "
+                           f"transmit rank {rank} < 6 at any friction", 0, exact)
     if infinite_friction_forces(grasp, frictionless=True) is not None:
         # normal forces alone balance with every f_n >= 1: inside every cone at any s > 0
-        return _result(0.0, 0.0, 0.0, J, K, exact,
-                       "force-closure at any positive friction (normal forces balance alone)", 1)
+        return MetricValue(0.0, 0.0, 0.0, "force-closure at any positive friction (normal "
+                           "forces balance alone)", 1, exact)
     limit = infinite_friction_forces(grasp)
     if limit is None:
-        return _result(math.inf, math.inf, math.inf, J, K, exact,
-                       "never force-closure: no forces balance even with infinite friction", 1)
+        return MetricValue(math.inf, math.inf, math.inf, "never force-closure: no forces "
+                           "balance even with infinite friction", 1, exact)
     ratio = _need_ratio(grasp, limit)
     # ratio 0: the limit forces need no friction, yet the frictionless grasp is not closed
     # (its normals alone span less than 6 dimensions): any positive scale is a start
@@ -202,7 +192,7 @@ def min_friction(grasp: Grasp, *, exact: bool = True, J: int = 10, K: int = 1,
         halvings += 1
         upper, lower = lower, lower / 2.0
         if halvings > _MAX_HALVINGS:
-            return _result(0.5 * upper, 0.0, upper, J, K, exact, "bisection", tests)
+            return MetricValue(0.5 * upper, 0.0, upper, "bisection", tests, exact)
     while upper - lower > tol * upper and tests < _MAX_STEPS:
         mid = math.sqrt(lower * upper)
         tests += 1
@@ -210,13 +200,13 @@ def min_friction(grasp: Grasp, *, exact: bool = True, J: int = 10, K: int = 1,
             upper = mid
         else:
             lower = mid
-    return _result(0.5 * (lower + upper), float(lower), float(upper), J, K, exact, "bisection",
-                   tests)
+    return MetricValue(0.5 * (lower + upper), float(lower), float(upper), "bisection", tests,
+                       exact)
 
 
 def min_force(grasp: Grasp, w_ext: Any, *, exact: bool = True, J: int = 10,
               K: int = 1) -> MetricValue:
-    """Return the least total normal force that resists ``w_ext`` (DFD), as a Quality.
+    """Return the least total normal force that resists ``w_ext`` (DFD).
 
     Parameters
     ----------

@@ -350,3 +350,13 @@ def test_data_of_another_model_is_an_input_error():
     for args in ((model, bigger_data), (bigger, data)):
         with pytest.raises(gb.InputError, match="another model"):
             from_mujoco(*args, "ball" if args[0] is bigger else "box")
+
+
+def test_merging_contacts_that_push_from_opposite_sides_is_refused_clearly():
+    model = gb.SoftFinger(1.0, 0.01, "elliptical")
+    grasp = gb.Grasp([gb.Contact((0, 0, 0.01), (0, 0, -1), model=model),
+                      gb.Contact((0, 0, -0.01), (0, 0, 1), model=model)])
+    for forces in (np.zeros((2, 4)), np.array([[1.0, 0, 0, 0], [1.0, 0, 0, 0]])):
+        sim = SimGrasp(grasp, forces, np.zeros(6), ("tip", "tip"))
+        with pytest.raises(gb.InputError, match=r"'tip'.*opposite sides"):
+            sim.merge_by_geom()

@@ -127,18 +127,27 @@ class SimGrasp:
         Returns
         -------
         SimGrasp
+
+        Raises
+        ------
+        InputError
+            A finger whose contacts push from opposite sides (normals that cancel).
         """
         order: dict[str, list[int]] = {}
         for i, name in enumerate(self.partners):
             order.setdefault(name, []).append(i)
         contacts, forces, lost = [], [], 0.0
-        for idx in order.values():
+        for finger, idx in order.items():
             cs = [self.grasp.contacts[i] for i in idx]
             world = [c.frame @ self.forces[i, :3] for c, i in zip(cs, idx)]
             fn = np.array([max(self.forces[i, 0], 0.0) for i in idx])
             weights = fn / fn.sum() if fn.sum() > 0 else np.full(len(idx), 1.0 / len(idx))
             point = np.sum([w * c.position for w, c in zip(weights, cs)], axis=0)
             normal = np.sum([w * c.normal for w, c in zip(weights, cs)], axis=0)
+            if np.linalg.norm(normal) < 1e-6:
+                raise InputError(f"the contacts of finger {finger!r} push from opposite sides "
+                                 "(their weighted normals cancel): they are not one contact "
+                                 "patch and cannot be merged")
             normal = normal / np.linalg.norm(normal)
             tangent = cs[0].tangent - (cs[0].tangent @ normal) * normal
             if np.linalg.norm(tangent) < 1e-9:

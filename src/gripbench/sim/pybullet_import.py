@@ -203,10 +203,10 @@ def from_pybullet(
             continue
         mu_b, spin_b, roll_b = _friction(pb, b_id, link_b, client)
         # Bullet's combined spinning and rolling coefficients: s_a mu_b + s_b mu_a
-        for word, a, b_ in (("spinning", spin_obj, spin_b), ("rolling", roll_obj, roll_b)):
+        for word, s_obj, s_b in (("spinning", spin_obj, spin_b), ("rolling", roll_obj, roll_b)):
             note = (f"{word} friction is on for some contacts: its moments are not "
                     "reported, so the residual carries them")
-            if a * mu_b + b_ * mu_obj > 0 and note not in notes:
+            if s_obj * mu_b + s_b * mu_obj > 0 and note not in notes:
                 notes.append(note)
         contacts.append(WorldContact(p_on, normal, d1, f, _model(mu_obj * mu_b),
                                      f"{b_id}:{link_b}"))

@@ -360,3 +360,40 @@ def test_merging_contacts_that_push_from_opposite_sides_is_refused_clearly():
         sim = SimGrasp(grasp, forces, np.zeros(6), ("tip", "tip"))
         with pytest.raises(gb.InputError, match=r"'tip'.*opposite sides"):
             sim.merge_by_geom()
+
+
+@pytest.mark.parametrize(
+    ("case", "option", "ball", "ctrl", "stiffness"),
+    [
+        ("site-actuator", "", "", 0.5, 0.0),
+        ("tendon-spring", "", "", 0.0, 5.0),
+        ("damping-armature", "", 'damping="2" armature="0.01"', 0.0, 0.0),
+        ("fluid", 'density="1000" viscosity="0.1"', "", 0.0, 0.0),
+    ],
+)
+def test_forces_mujoco_applies_through_the_free_joint_are_in_w_ext(case, option, ball, ctrl,
+                                                                   stiffness):
+    """Actuators on the object's sites, tendons, damping, armature and fluid forces act on
+    the object's free joint: w_ext includes them, so a rolling ball balances."""
+    xml = f"""<mujoco><option cone="elliptic" {option}/><worldbody>
+      <geom name="floor" type="plane" size="1 1 0.1" condim="4"/>
+      <site name="anchor" pos="0.2 0 0.1"/>
+      <body name="ball" pos="0 0 0.03"><joint type="free" {ball}/>
+        <geom type="sphere" size="0.03" mass="0.1" condim="4"/><site name="s" pos="0.01 0 0"/>
+      </body></worldbody>
+      <tendon><spatial stiffness="{stiffness}" springlength="0.05">
+        <site site="anchor"/><site site="s"/></spatial></tendon>
+      <actuator><motor site="s" gear="0.3 0.2 1 0 0.01 0"/></actuator></mujoco>"""
+    model = mujoco.MjModel.from_xml_string(xml)
+    data = mujoco.MjData(model)
+    data.ctrl[:] = ctrl
+    data.qvel[:6] = [0.3, -0.2, 0.0, 4.0, 6.0, 1.0]  # rolling and spinning
+    for _ in range(300):
+        mujoco.mj_step(model, data)
+    mujoco.mj_forward(model, data)
+    sim = from_mujoco(model, data, "ball")
+    check = sim.check()
+    assert check.force_residual_rel < SIM_ACCURACY and check.torque_residual_rel < SIM_ACCURACY
+    assert check.ok
+    assert any("free joint included in w_ext" in note for note in sim.notes), sim.notes
+    assert not any("not included" in note for note in sim.notes), sim.notes

@@ -134,8 +134,35 @@ def _equalities_on(mj: Any, model: Any, data: Any, b: int) -> list[str]:
     return found
 
 
+def _joint_wrench(mj: Any, model: Any, data: Any, b: int, notes: set[str]) -> np.ndarray:
+    """Return what MuJoCo applies through the free joint of ``b`` as a wrench about the COM.
+
+    Actuators (site transmissions), passive forces (damping, tendon springs, fluid, gravity
+    compensation), ``qfrc_applied`` and the armature's ``-armature * qacc``. The free joint's
+    generalized force is ``[F (world); T (body axes, about the body origin)]``, exactly one
+    wrench since its dofs move this body alone.
+    """
+    dofs = slice(int(model.body_dofadr[b]), int(model.body_dofadr[b]) + 6)
+    parts = {
+        "actuators": np.asarray(data.qfrc_actuator[dofs], dtype=float),
+        "passive forces (damping, springs, fluid, gravity compensation)":
+            np.asarray(data.qfrc_passive[dofs], dtype=float),
+        "qfrc_applied": np.asarray(data.qfrc_applied[dofs], dtype=float),
+        "armature": -np.asarray(model.dof_armature[dofs], dtype=float)
+        * np.asarray(data.qacc[dofs], dtype=float),
+    }
+    present = [name for name, q in parts.items() if np.any(q != 0.0)]
+    if not present:
+        return np.zeros(6)
+    notes.add(f"{', '.join(present)} on the object's free joint included in w_ext")
+    q = sum(parts.values())
+    R = np.asarray(data.xmat[b], dtype=float).reshape(3, 3)
+    r = np.asarray(data.xipos[b], dtype=float) - np.asarray(data.xpos[b], dtype=float)
+    return np.concatenate([q[:3], R @ q[3:] - np.cross(r, q[:3])])
+
+
 def _world_wrench(mj: Any, model: Any, data: Any, b: int, notes: set[str]) -> np.ndarray:
-    """Gravity, applied force and ``-(M a)`` on body ``b``: world axes, torque about the COM."""
+    """Gravity, applied forces and ``-(M a)`` on body ``b``: world axes, torque about the COM."""
     vel = np.zeros(6)
     mj.mj_objectVelocity(model, data, mj.mjtObj.mjOBJ_BODY, b, vel, 0)  # from cvel
     omega = vel[:3]
@@ -151,26 +178,15 @@ def _world_wrench(mj: Any, model: Any, data: Any, b: int, notes: set[str]) -> np
     gravity = np.asarray(model.opt.gravity, dtype=float)
     if int(model.opt.disableflags) & int(mj.mjtDisableBit.mjDSBL_GRAVITY):
         gravity = np.zeros(3)
-    gravcomp = float(model.body_gravcomp[b]) if hasattr(model, "body_gravcomp") else 0.0
-    if gravcomp:
-        notes.add(f"gravity compensation {gravcomp} of the body's weight included")
     Ri = np.asarray(data.ximat[b], dtype=float).reshape(3, 3)
     inertia = Ri @ np.diag(np.asarray(model.body_inertia[b], dtype=float)) @ Ri.T
     applied = np.asarray(data.xfrc_applied[b], dtype=float)
-    force = mass * (1.0 - gravcomp) * gravity + applied[:3] - mass * a_lin
+    force = mass * gravity + applied[:3] - mass * a_lin
     torque = applied[3:] - (inertia @ alpha + np.cross(omega, inertia @ omega))
-    dofs = range(adr, adr + 6)
-    if any(float(data.qfrc_applied[d]) != 0.0 for d in dofs):
-        notes.add("qfrc_applied on the object's free joint is not included in w_ext")
-    if any(float(model.dof_damping[d]) != 0.0 or float(model.dof_armature[d]) != 0.0
-           for d in dofs):
-        notes.add("damping or armature on the object's free joint is not included in w_ext")
     for e in _equalities_on(mj, model, data, b):
         notes.add(f"equality constraint {e!r} acts on the object: its force is not in w_ext "
                   "(the residual carries it)")
-    if float(model.opt.density) != 0.0 or float(model.opt.viscosity) != 0.0:
-        notes.add("fluid forces (opt.density, opt.viscosity) are not included in w_ext")
-    return np.concatenate([force, torque])
+    return np.concatenate([force, torque]) + _joint_wrench(mj, model, data, b, notes)
 
 
 def _excluded(mj: Any, model: Any, values: Any) -> set[str]:

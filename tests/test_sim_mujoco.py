@@ -373,8 +373,11 @@ def test_merging_contacts_that_push_from_opposite_sides_is_refused_clearly():
 )
 def test_forces_mujoco_applies_through_the_free_joint_are_in_w_ext(case, option, ball, ctrl,
                                                                    stiffness):
-    """Actuators on the object's sites, tendons, damping, armature and fluid forces act on
-    the object's free joint: w_ext includes them, so a rolling ball balances."""
+    """Forces MuJoCo applies through the object's free joint are in w_ext.
+
+    Actuators on the object's sites, tendons, damping, armature and fluid forces: with them
+    in w_ext a rolling, spinning ball balances.
+    """
     xml = f"""<mujoco><option cone="elliptic" {option}/><worldbody>
       <geom name="floor" type="plane" size="1 1 0.1" condim="4"/>
       <site name="anchor" pos="0.2 0 0.1"/>

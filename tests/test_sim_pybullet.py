@@ -203,3 +203,31 @@ def test_spinning_or_rolling_friction_of_either_body_is_noted(client, kind, on_o
     pb.stepSimulation(physicsClientId=client)
     sim = from_pybullet(ball, client=client)
     assert any(f"{word} friction is on" in note for note in sim.notes), sim.notes
+
+
+def test_a_sliding_spinning_ball_balances_about_the_pose_its_contacts_were_found_at(client):
+    """The lever arms are those of the pose where Bullet found the contacts.
+
+    Bullet finds the contacts, solves, then moves the body: taking the pose after the step
+    put the torque off by 0.18 of its scale.
+    """
+    pb.setGravity(0, 0, -9.81, physicsClientId=client)
+    pb.setPhysicsEngineParameter(enableConeFriction=1, numSolverIterations=300,
+                                 physicsClientId=client)
+    plane = pb.createMultiBody(0, pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=client),
+                               physicsClientId=client)
+    pb.changeDynamics(plane, -1, lateralFriction=0.3, physicsClientId=client)
+    ball = pb.createMultiBody(0.7, pb.createCollisionShape(pb.GEOM_SPHERE, radius=0.03,
+                                                            physicsClientId=client),
+                              basePosition=[0, 0, 0.03], physicsClientId=client)
+    pb.changeDynamics(ball, -1, linearDamping=0, angularDamping=0, physicsClientId=client)
+    pb.resetBaseVelocity(ball, [0.5, 0.2, 0], [0, 0, 3.0], physicsClientId=client)
+    for _ in range(30):
+        before = pb.getBaseVelocity(ball, physicsClientId=client)
+        pb.stepSimulation(physicsClientId=client)
+    speed = np.linalg.norm(pb.getBaseVelocity(ball, physicsClientId=client)[0])
+    assert speed > 0.1  # still sliding
+    check = from_pybullet(ball, client=client, velocity_before=before, cone_friction=True).check()
+    assert check.force_residual_rel < BULLET_ACCURACY
+    assert check.torque_residual_rel < BULLET_ACCURACY
+    assert check.ok

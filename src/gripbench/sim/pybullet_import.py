@@ -109,8 +109,7 @@ def _wrench(pb: Any, body: int, client: int, R: np.ndarray, velocity_before: Any
         alpha, acc = np.zeros(3), np.zeros(3)
     else:
         v0, w0 = _as_pair(velocity_before, "velocity_before")
-        step = (float(params["fixedTimeStep"]) if dt is None
-                else as_scalar(dt, "dt (the step's duration)", lower=0.0))
+        step = float(params["fixedTimeStep"]) if dt is None else dt
         acc, alpha = (v1 - v0) / step, (w1 - w0) / step
         if int(params.get("numSubSteps", 0)) > 1:
             notes.append("numSubSteps > 1: the contact forces are the last substep's, the "
@@ -118,6 +117,27 @@ def _wrench(pb: Any, body: int, client: int, R: np.ndarray, velocity_before: Any
     force = force - mass * acc
     torque = torque - (inertia @ alpha + np.cross(w1, inertia @ w1))
     return np.concatenate([force, torque])
+
+
+def _pose_of_contacts(pb: Any, body: int, client: int,
+                      dt: float | None) -> tuple[np.ndarray, np.ndarray]:
+    """Return the object's rotation and COM at which Bullet found this step's contacts.
+
+    Bullet finds the contacts, solves, then moves the body with its new velocity
+    (``x1 = x0 + v1 h``, ``R1 = exp(w1 h) R0`` over the (last sub)step ``h``): the contacts'
+    lever arms are those of the pose before the move, which this undoes.
+    """
+    from scipy.spatial.transform import Rotation
+
+    pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=client)
+    R1 = np.asarray(pb.getMatrixFromQuaternion(orn), dtype=float).reshape(3, 3)
+    v1, w1 = (np.asarray(x, dtype=float) for x in pb.getBaseVelocity(body,
+                                                                      physicsClientId=client))
+    params = pb.getPhysicsEngineParameters(physicsClientId=client)
+    h = (float(params["fixedTimeStep"]) if dt is None else float(dt)) / max(
+        int(params.get("numSubSteps", 0)), 1)
+    R0 = Rotation.from_rotvec(-w1 * h).as_matrix() @ R1
+    return R0, np.asarray(pos, dtype=float) - v1 * h
 
 
 def from_pybullet(
@@ -138,7 +158,10 @@ def from_pybullet(
     ----------
     body_id : int
         The grasped object: a single rigid body (no joints). Its frame is PyBullet's base
-        frame, which is the base's inertial frame (origin at the centre of mass).
+        frame, which is the base's inertial frame (origin at the centre of mass), at the pose
+        where Bullet found the step's contacts: before the step moved it (``x - v dt``,
+        ``exp(-w dt) R`` with the velocity after the step; the same as after it for a
+        settled hold).
     client : int
         The physics client id.
     exclude : int or iterable of int
@@ -181,9 +204,9 @@ def from_pybullet(
     elif not cone_friction:
         notes.append("enableConeFriction off: Bullet clamps each lateral direction apart, so "
                      "forces may exceed the circular cone by up to sqrt(2)")
-    pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=client)
-    R = np.asarray(pb.getMatrixFromQuaternion(orn), dtype=float).reshape(3, 3)
-    com = np.asarray(pos, dtype=float)
+    if dt is not None:
+        dt = as_scalar(dt, "dt (the step's duration)", lower=0.0)
+    R, com = _pose_of_contacts(pb, body, client, dt)
     w_world = _wrench(pb, body, client, R, velocity_before, dt, applied, notes)
     mu_obj, spin_obj, roll_obj = _friction(pb, body, -1, client)
     contacts: list[WorldContact] = []

@@ -400,3 +400,23 @@ def test_forces_mujoco_applies_through_the_free_joint_are_in_w_ext(case, option,
     assert check.ok
     assert any("free joint included in w_ext" in note for note in sim.notes), sim.notes
     assert not any("not included" in note for note in sim.notes), sim.notes
+
+
+def test_an_excluded_table_with_rolling_friction_moves_its_whole_wrench_into_w_ext():
+    """The table's contact (condim 6) is not a grasp contact: its rolling moments too."""
+    xml = """<mujoco><option cone="elliptic" timestep="0.001"/><worldbody>
+      <geom name="table" type="plane" size="1 1 0.1" condim="6" friction="0.8 0.02 0.01"/>
+      <body name="ball" pos="0 0 0.03"><freejoint/>
+        <geom type="sphere" size="0.03" mass="0.1" condim="4" friction="0.8 0.02"/></body>
+      <body name="finger" pos="0.0399 0 0.03"><geom name="tip" type="sphere" size="0.01"/></body>
+    </worldbody></mujoco>"""
+    model = mujoco.MjModel.from_xml_string(xml)
+    data = mujoco.MjData(model)
+    data.qvel[3:5] = [3.0, 1.0]  # rolling on the table
+    for _ in range(3):
+        mujoco.mj_step(model, data)
+    mujoco.mj_forward(model, data)
+    sim = from_mujoco(model, data, "ball", exclude="table")
+    assert sim.partners == ("tip",)
+    check = sim.check()
+    assert check.force_residual_rel < SIM_ACCURACY and check.torque_residual_rel < SIM_ACCURACY

@@ -296,9 +296,9 @@ def from_mujoco(
         partner_body = _name(mj, model, mj.mjtObj.mjOBJ_BODY, int(model.geom_bodyid[other]),
                              "body")
         if partner in skip or partner_body in skip:
-            t = np.cross(normal, o)
-            F = f[0] * normal + f[1] * o + f[2] * t
-            w_world += np.concatenate([F, np.cross(pos - com, F) + f[3] * normal])
+            # the whole 6-D contact wrench on the object (rolling moments too), as cfrc_ext
+            F, T = sign * (frame.T @ six[:3]), sign * (frame.T @ six[3:])
+            w_world += np.concatenate([F, np.cross(pos - com, F) + T])
             notes.add("excluded contacts' wrench added to w_ext")
             excluded += 1
             continue

@@ -420,3 +420,40 @@ def test_an_excluded_table_with_rolling_friction_moves_its_whole_wrench_into_w_e
     assert sim.partners == ("tip",)
     check = sim.check()
     assert check.force_residual_rel < SIM_ACCURACY and check.torque_residual_rel < SIM_ACCURACY
+
+
+@pytest.mark.parametrize("integrator", ["Euler", "implicitfast", "RK4"])
+def test_w_ext_is_newton_euler_from_mujocos_own_body_acceleration(integrator):
+    """w_ext agrees with an independent route through MuJoCo's own body acceleration.
+
+    mj_objectAcceleration (after mj_rnePostConstraint) at the COM of a rotated, offset,
+    spinning two-geom body, with Newton-Euler written here.
+    """
+    xml = f"""<mujoco><option timestep="0.001" cone="elliptic" integrator="{integrator}"/>
+      <worldbody><geom name="floor" type="plane" size="1 1 0.1" condim="4"/>
+      <body name="box" pos="0 0 0.035" euler="0 0 30"><freejoint/>
+        <geom type="box" size="0.06 0.04 0.03" pos="0.01 0.005 0" mass="0.5" condim="4"/>
+        <geom type="sphere" size="0.03" pos="-0.05 0.02 -0.005" mass="0.2" condim="3"/></body>
+    </worldbody></mujoco>"""
+    model = mujoco.MjModel.from_xml_string(xml)
+    data = mujoco.MjData(model)
+    data.qvel[:6] = [0.3, 0.0, 0.0, 0.0, 0.0, 2.0]
+    for _ in range(200):
+        data.xfrc_applied[1] = [3.0, 1.0, 0.0, 0.01, 0.0, 0.1]
+        mujoco.mj_step(model, data)
+    mujoco.mj_forward(model, data)
+    sim = from_mujoco(model, data, "box")
+    mujoco.mj_rnePostConstraint(model, data)
+    acc, vel = np.zeros(6), np.zeros(6)
+    mujoco.mj_objectAcceleration(model, data, mujoco.mjtObj.mjOBJ_BODY, 1, acc, 0)
+    mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, 1, vel, 0)
+    alpha, a_com = acc[:3], acc[3:] + model.opt.gravity  # MuJoCo's cacc starts from -gravity
+    Ri = data.ximat[1].reshape(3, 3)
+    inertia = Ri @ np.diag(model.body_inertia[1]) @ Ri.T
+    mass, omega, push = model.body_mass[1], vel[:3], data.xfrc_applied[1]
+    theirs = np.concatenate([mass * (model.opt.gravity - a_com) + push[:3],
+                             push[3:] - inertia @ alpha - np.cross(omega, inertia @ omega)])
+    R = sim.rotation
+    mine = np.concatenate([R @ sim.w_ext[:3], R @ sim.w_ext[3:]])
+    np.testing.assert_allclose(mine, theirs, atol=1e-10 * np.abs(theirs).max())
+    assert sim.check().ok

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import gripbench as gb
+from gripbench.testing.cases import case
 
 
 @pytest.fixture(scope="module")
@@ -221,3 +222,79 @@ def test_huge_and_tiny_units_give_the_same_check(flask, unit):
                                                        abs=1e-15)
     assert scaled.squeeze == pytest.approx(one.squeeze, rel=1e-6)
     np.testing.assert_allclose(scaled.friction_margin, one.friction_margin, atol=1e-9)
+
+
+def _frame_matrix(c: gb.Contact) -> np.ndarray:
+    n, o, r = c.normal, c.tangent, c.position
+    t = np.cross(n, o)
+    return np.vstack([np.column_stack([n, o, t, np.zeros(3)]),
+                      np.column_stack([np.cross(r, n), np.cross(r, o), np.cross(r, t), n])])
+
+
+def _cvxpy_cone(model: gb.ContactModel, f):
+    import cvxpy as cp
+
+    if isinstance(model, gb.Frictionless):
+        return [f[0] >= 0, f[1:] == 0]
+    if isinstance(model, gb.HardFinger):
+        return [cp.norm(f[1:3]) <= model.mu * f[0], f[3] == 0]
+    if model.model == "elliptical":
+        return [cp.norm(cp.hstack([f[1:3] / model.mu, f[3] / model.mu_s])) <= f[0]]
+    return [cp.norm(f[1:3]) / model.mu + cp.abs(f[3]) / model.mu_s <= f[0]]
+
+
+@pytest.mark.parametrize("name", ["random-mixed", "flask-linear"])
+def test_optima_agree_with_an_independent_cvxpy_model(name):
+    """Every objective's optimum against cones and contact matrices written here."""
+    import cvxpy as cp
+
+    reference = case(name)
+    grasp, w = reference.grasp, reference.wrenches[1]
+    forces = gb.solve(grasp, w, "socp").forces
+    check = gb.check_forces(grasp, forces + 0.1, w, objectives=("max_normal", "norm2"))
+    F = cp.Variable((grasp.m, 4))
+    cons = [sum(_frame_matrix(c) @ F[i] for i, c in enumerate(grasp.contacts)) == -w]
+    for i, c in enumerate(grasp.contacts):
+        cons += _cvxpy_cone(c.model, F[i])
+    goals = {"sum_normal": cp.sum(F[:, 0]), "max_normal": cp.max(F[:, 0]),
+             "norm2": cp.sum_squares(F)}
+    for objective, goal in goals.items():
+        problem = cp.Problem(cp.Minimize(goal), cons)
+        problem.solve(solver="CLARABEL")
+        assert check.optimal[objective] == pytest.approx(problem.value, rel=1e-5), objective
+    assert check.squeeze == pytest.approx(check.total_normal_force / check.optimal["sum_normal"])
+
+
+def test_the_verdict_agrees_with_criteria_written_here():
+    """``ok`` is the residual and cone test written here.
+
+    Perturbed optima of a mixed grasp moved far from the origin, in a large unit: the
+    residual about the contacts' centroid against its own scale, the cones against
+    ``max(|total normal force|, max |f|)``.
+    """
+    reference = case("random-mixed")
+    shift, unit = np.array([1e3, -2e3, 5e2]), 1e6
+    grasp = gb.Grasp([c.moved(np.eye(3), shift) for c in reference.grasp.contacts])
+    rng = np.random.default_rng(0)
+    verdicts = set()
+    for w0 in reference.wrenches[:3]:
+        base = gb.solve(reference.grasp, w0, "socp").forces
+        w = unit * np.concatenate([w0[:3], w0[3:] + np.cross(shift, w0[:3])])
+        for size in (0.0, 1e-7, 1e-5, 1e-5, 1e-5):
+            f = unit * base * (1 + size * rng.normal(size=base.shape))
+            check = gb.check_forces(grasp, f, w)
+            c0 = np.mean([c.position for c in grasp.contacts], axis=0)
+            r = sum(_frame_matrix(c) @ fi for c, fi in zip(grasp.contacts, f)) + w
+            Fi = [np.linalg.norm(c.frame @ fi[:3]) for c, fi in zip(grasp.contacts, f)]
+            t_ext = w[3:] - np.cross(c0, w[:3])
+            s_f = np.linalg.norm(w[:3]) + sum(Fi)
+            s_t = np.linalg.norm(t_ext) + sum(
+                np.linalg.norm(c.position - c0) * x + abs(fi[3])
+                for c, x, fi in zip(grasp.contacts, Fi, f))
+            residual = max(np.linalg.norm(r[:3]) / s_f,
+                           np.linalg.norm(r[3:] - np.cross(c0, r[:3])) / s_t)
+            scale = max(abs(f[:, 0].sum()), np.abs(f).max())
+            cone = max(float(c.model.cone_violation(fi)) for c, fi in zip(grasp.contacts, f))
+            assert check.ok == (residual <= 1e-6 and cone <= 1e-6 * scale)
+            verdicts.add(check.ok)
+    assert verdicts == {True, False}  # both verdicts were exercised

@@ -155,7 +155,7 @@ def _joint_wrench(mj: Any, model: Any, data: Any, b: int, notes: set[str]) -> np
     if not present:
         return np.zeros(6)
     notes.add(f"{', '.join(present)} on the object's free joint included in w_ext")
-    q = sum(parts.values())
+    q = np.sum(list(parts.values()), axis=0)
     R = np.asarray(data.xmat[b], dtype=float).reshape(3, 3)
     r = np.asarray(data.xipos[b], dtype=float) - np.asarray(data.xpos[b], dtype=float)
     return np.concatenate([q[:3], R @ q[3:] - np.cross(r, q[:3])])

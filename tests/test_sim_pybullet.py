@@ -152,3 +152,82 @@ def test_contacts_between_two_other_bodies_are_ignored_and_excluded_ones_join_w_
     assert any("excluded" in note for note in both.notes)
     alone = from_pybullet(other, client=client)
     assert {p.split(":")[0] for p in alone.partners} == {str(plane)}
+
+
+def test_bad_options_are_input_errors_and_arrays_are_accepted_as_pairs(client):
+    pb.setGravity(0, 0, -9.81, physicsClientId=client)
+    plane = pb.createMultiBody(0, pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=client),
+                               physicsClientId=client)
+    ball = pb.createMultiBody(0.1, pb.createCollisionShape(pb.GEOM_SPHERE, radius=0.03,
+                                                            physicsClientId=client),
+                              basePosition=[0, 0, 0.03], physicsClientId=client)
+    before = pb.getBaseVelocity(ball, physicsClientId=client)
+    pb.stepSimulation(physicsClientId=client)
+    for options, match in (
+        ({"exclude": ("plane",)}, "body ids"),
+        ({"exclude": 5}, "exclude"),
+        ({"exclude": (plane + 50,)}, "no body"),
+        ({"dt": "a", "velocity_before": before}, "dt"),
+        ({"dt": -1.0, "velocity_before": before}, "dt"),
+        ({"client": "x"}, "client"),
+        ({"velocity_before": np.zeros((3, 3))}, "pair"),
+    ):
+        with pytest.raises(gb.InputError, match=match):
+            from_pybullet(ball, **({"client": client} | options))
+    # a (2, 3) array is a pair (linear, angular), like the tuple getBaseVelocity returns
+    as_tuple = from_pybullet(ball, client=client, velocity_before=before, applied=([0, 0, 0],
+                                                                                   [0, 0, 0]))
+    as_array = from_pybullet(ball, client=client, velocity_before=np.array(before),
+                             applied=np.zeros((2, 3)))
+    np.testing.assert_array_equal(as_array.w_ext, as_tuple.w_ext)
+    # exclude takes one id as well as several
+    with pytest.raises(gb.InputError, match="no active contacts"):
+        from_pybullet(ball, client=client, exclude=plane)
+
+
+@pytest.mark.parametrize("on_object", [True, False])
+@pytest.mark.parametrize("kind", ["spinningFriction", "rollingFriction"])
+def test_spinning_or_rolling_friction_of_either_body_is_noted(client, kind, on_object):
+    """Bullet combines them as ``s_a mu_b + s_b mu_a``: one body having it is enough."""
+    pb.setGravity(0, 0, -9.81, physicsClientId=client)
+    plane = pb.createMultiBody(0, pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=client),
+                               physicsClientId=client)
+    ball = pb.createMultiBody(0.1, pb.createCollisionShape(pb.GEOM_SPHERE, radius=0.03,
+                                                            physicsClientId=client),
+                              basePosition=[0, 0, 0.03], physicsClientId=client)
+    pb.stepSimulation(physicsClientId=client)
+    plain = from_pybullet(ball, client=client)
+    word = kind.removesuffix("Friction")
+    assert not any(f"{word} friction is on" in note for note in plain.notes)
+    pb.changeDynamics(ball if on_object else plane, -1, **{kind: 0.01}, physicsClientId=client)
+    pb.stepSimulation(physicsClientId=client)
+    sim = from_pybullet(ball, client=client)
+    assert any(f"{word} friction is on" in note for note in sim.notes), sim.notes
+
+
+def test_a_sliding_spinning_ball_balances_about_the_pose_its_contacts_were_found_at(client):
+    """The lever arms are those of the pose where Bullet found the contacts.
+
+    Bullet finds the contacts, solves, then moves the body: taking the pose after the step
+    put the torque off by 0.18 of its scale.
+    """
+    pb.setGravity(0, 0, -9.81, physicsClientId=client)
+    pb.setPhysicsEngineParameter(enableConeFriction=1, numSolverIterations=300,
+                                 physicsClientId=client)
+    plane = pb.createMultiBody(0, pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=client),
+                               physicsClientId=client)
+    pb.changeDynamics(plane, -1, lateralFriction=0.3, physicsClientId=client)
+    ball = pb.createMultiBody(0.7, pb.createCollisionShape(pb.GEOM_SPHERE, radius=0.03,
+                                                            physicsClientId=client),
+                              basePosition=[0, 0, 0.03], physicsClientId=client)
+    pb.changeDynamics(ball, -1, linearDamping=0, angularDamping=0, physicsClientId=client)
+    pb.resetBaseVelocity(ball, [0.5, 0.2, 0], [0, 0, 3.0], physicsClientId=client)
+    for _ in range(30):
+        before = pb.getBaseVelocity(ball, physicsClientId=client)
+        pb.stepSimulation(physicsClientId=client)
+    speed = np.linalg.norm(pb.getBaseVelocity(ball, physicsClientId=client)[0])
+    assert speed > 0.1  # still sliding
+    check = from_pybullet(ball, client=client, velocity_before=before, cone_friction=True).check()
+    assert check.force_residual_rel < BULLET_ACCURACY
+    assert check.torque_residual_rel < BULLET_ACCURACY
+    assert check.ok

@@ -134,8 +134,35 @@ def _equalities_on(mj: Any, model: Any, data: Any, b: int) -> list[str]:
     return found
 
 
+def _joint_wrench(mj: Any, model: Any, data: Any, b: int, notes: set[str]) -> np.ndarray:
+    """Return what MuJoCo applies through the free joint of ``b`` as a wrench about the COM.
+
+    Actuators (site transmissions), passive forces (damping, tendon springs, fluid, gravity
+    compensation), ``qfrc_applied`` and the armature's ``-armature * qacc``. The free joint's
+    generalized force is ``[F (world); T (body axes, about the body origin)]``, exactly one
+    wrench since its dofs move this body alone.
+    """
+    dofs = slice(int(model.body_dofadr[b]), int(model.body_dofadr[b]) + 6)
+    parts = {
+        "actuators": np.asarray(data.qfrc_actuator[dofs], dtype=float),
+        "passive forces (damping, springs, fluid, gravity compensation)":
+            np.asarray(data.qfrc_passive[dofs], dtype=float),
+        "qfrc_applied": np.asarray(data.qfrc_applied[dofs], dtype=float),
+        "armature": -np.asarray(model.dof_armature[dofs], dtype=float)
+        * np.asarray(data.qacc[dofs], dtype=float),
+    }
+    present = [name for name, q in parts.items() if np.any(q != 0.0)]
+    if not present:
+        return np.zeros(6)
+    notes.add(f"{', '.join(present)} on the object's free joint included in w_ext")
+    q = np.sum(list(parts.values()), axis=0)
+    R = np.asarray(data.xmat[b], dtype=float).reshape(3, 3)
+    r = np.asarray(data.xipos[b], dtype=float) - np.asarray(data.xpos[b], dtype=float)
+    return np.concatenate([q[:3], R @ q[3:] - np.cross(r, q[:3])])
+
+
 def _world_wrench(mj: Any, model: Any, data: Any, b: int, notes: set[str]) -> np.ndarray:
-    """Gravity, applied force and ``-(M a)`` on body ``b``: world axes, torque about the COM."""
+    """Gravity, applied forces and ``-(M a)`` on body ``b``: world axes, torque about the COM."""
     vel = np.zeros(6)
     mj.mj_objectVelocity(model, data, mj.mjtObj.mjOBJ_BODY, b, vel, 0)  # from cvel
     omega = vel[:3]
@@ -151,35 +178,48 @@ def _world_wrench(mj: Any, model: Any, data: Any, b: int, notes: set[str]) -> np
     gravity = np.asarray(model.opt.gravity, dtype=float)
     if int(model.opt.disableflags) & int(mj.mjtDisableBit.mjDSBL_GRAVITY):
         gravity = np.zeros(3)
-    gravcomp = float(model.body_gravcomp[b]) if hasattr(model, "body_gravcomp") else 0.0
-    if gravcomp:
-        notes.add(f"gravity compensation {gravcomp} of the body's weight included")
     Ri = np.asarray(data.ximat[b], dtype=float).reshape(3, 3)
     inertia = Ri @ np.diag(np.asarray(model.body_inertia[b], dtype=float)) @ Ri.T
     applied = np.asarray(data.xfrc_applied[b], dtype=float)
-    force = mass * (1.0 - gravcomp) * gravity + applied[:3] - mass * a_lin
+    force = mass * gravity + applied[:3] - mass * a_lin
     torque = applied[3:] - (inertia @ alpha + np.cross(omega, inertia @ omega))
-    dofs = range(adr, adr + 6)
-    if any(float(data.qfrc_applied[d]) != 0.0 for d in dofs):
-        notes.add("qfrc_applied on the object's free joint is not included in w_ext")
-    if any(float(model.dof_damping[d]) != 0.0 or float(model.dof_armature[d]) != 0.0
-           for d in dofs):
-        notes.add("damping or armature on the object's free joint is not included in w_ext")
     for e in _equalities_on(mj, model, data, b):
         notes.add(f"equality constraint {e!r} acts on the object: its force is not in w_ext "
                   "(the residual carries it)")
-    if float(model.opt.density) != 0.0 or float(model.opt.viscosity) != 0.0:
-        notes.add("fluid forces (opt.density, opt.viscosity) are not included in w_ext")
-    return np.concatenate([force, torque])
+    return np.concatenate([force, torque]) + _joint_wrench(mj, model, data, b, notes)
 
 
-def _names(values: Iterable[Any]) -> set[str]:
-    out = set()
-    for value in values:
+def _excluded(mj: Any, model: Any, values: Any) -> set[str]:
+    """Return the names in ``exclude`` (one name, or an iterable of them): geoms or bodies."""
+    if isinstance(values, str):
+        values = (values,)
+    try:
+        names = list(values)
+    except TypeError:
+        raise InputError(f"exclude takes a geom or body name or an iterable of them, got "
+                         f"{values!r}") from None
+    unknown = []
+    for value in names:
         if not isinstance(value, str):
             raise InputError(f"exclude takes geom or body names, got {value!r}")
-        out.add(value)
-    return out
+        if (mj.mj_name2id(model, mj.mjtObj.mjOBJ_GEOM, value) < 0
+                and mj.mj_name2id(model, mj.mjtObj.mjOBJ_BODY, value) < 0):
+            unknown.append(value)
+    if unknown:
+        raise InputError(f"exclude names no geom or body of the model: {unknown}")
+    return set(names)
+
+
+def _check_pair(model: Any, data: Any) -> None:
+    """Refuse a ``data`` made for another model (its arrays would be read with wrong sizes)."""
+    own = data.model
+    if own is model:
+        return
+    same = all(getattr(own, n) == getattr(model, n) for n in ("nq", "nv", "nbody", "ngeom"))
+    if not (same and all(np.array_equal(getattr(own, n), getattr(model, n))
+                         for n in ("body_mass", "geom_bodyid", "geom_size", "body_jntadr"))):
+        raise InputError("data was made for another model (mujoco.MjData(model) of a "
+                         "different MjModel): pass the model and its own data")
 
 
 def from_mujoco(
@@ -187,7 +227,7 @@ def from_mujoco(
     data: Any,
     body: str | int,
     *,
-    exclude: Iterable[str] = (),
+    exclude: str | Iterable[str] = (),
     approximate: bool = False,
 ) -> SimGrasp:
     """Import the contacts of ``body`` (the object) from MuJoCo as a :class:`SimGrasp`.
@@ -199,9 +239,10 @@ def from_mujoco(
         ``qacc`` are those of one forward pass); it is read, never written.
     body : str or int
         The grasped object: a body with one free joint and no child bodies.
-    exclude : iterable of str
+    exclude : str or iterable of str
         Geom or body names whose contacts with the object are not contacts of the grasp
-        (a table, say): their wrench is added to ``w_ext`` instead.
+        (a table, say): their wrench is added to ``w_ext`` instead. A name the model does
+        not have is an :class:`~gripbench.InputError` (a typo would keep the table in).
     approximate : bool
         Accept condim 6, pyramidal cones and anisotropic friction with the approximations
         listed in the module docstring, recorded in ``.notes``.
@@ -213,22 +254,25 @@ def from_mujoco(
     Raises
     ------
     InputError
-        Unknown body, a body that is not free, no active contacts, a contact that is not
+        Unknown body, a body that is not free, ``data`` of another model, an unknown name in
+        ``exclude``, no active contacts (besides the excluded ones), a contact that is not
         gripbench's model (without ``approximate``); :class:`SimulatorNotInstalledError`
         without mujoco.
     """
     mj = require_simulator("mujoco", "mujoco")
     if not isinstance(model, mj.MjModel) or not isinstance(data, mj.MjData):
         raise InputError("from_mujoco needs a mujoco.MjModel and its mujoco.MjData")
+    _check_pair(model, data)
     b = _body_id(mj, model, body)
     name = _name(mj, model, mj.mjtObj.mjOBJ_BODY, b, "body")
     _check_free_body(mj, model, b, name)
-    skip = _names(exclude)
+    skip = _excluded(mj, model, exclude)
     notes: set[str] = set()
     R = np.asarray(data.xmat[b], dtype=float).reshape(3, 3)
     com = np.asarray(data.xipos[b], dtype=float)
     w_world = _world_wrench(mj, model, data, b, notes)
     contacts: list[WorldContact] = []
+    excluded = 0
     six = np.zeros(6)
     for i in range(int(data.ncon)):
         con = data.contact[i]
@@ -252,13 +296,17 @@ def from_mujoco(
         partner_body = _name(mj, model, mj.mjtObj.mjOBJ_BODY, int(model.geom_bodyid[other]),
                              "body")
         if partner in skip or partner_body in skip:
-            t = np.cross(normal, o)
-            F = f[0] * normal + f[1] * o + f[2] * t
-            w_world += np.concatenate([F, np.cross(pos - com, F) + f[3] * normal])
+            # the whole 6-D contact wrench on the object (rolling moments too), as cfrc_ext
+            F, T = sign * (frame.T @ six[:3]), sign * (frame.T @ six[3:])
+            w_world += np.concatenate([F, np.cross(pos - com, F) + T])
             notes.add("excluded contacts' wrench added to w_ext")
+            excluded += 1
             continue
         model_i = _model_of(mj, model, con, approximate, notes)
         if int(con.dim) == 6 and np.any(six[4:6] != 0.0):
             notes.add("condim 6: rolling moments dropped from the forces")
         contacts.append(WorldContact(pos, normal, o, f, model_i, partner))
+    if not contacts and excluded:
+        raise InputError(f"mujoco body {name!r} has no active contacts besides the {excluded} "
+                         f"that exclude={sorted(skip)} removes: a grasp needs at least one")
     return build_sim_grasp(contacts, R, com, w_world, sorted(notes), "mujoco", name)

@@ -78,13 +78,16 @@ def installed_socp_solvers() -> list[str]:
     """Return the installed cvxpy conic solvers that accept second-order cones.
 
     ``ECOS_BB`` (ECOS's branch and bound for integer variables) is left out: on this
-    continuous problem it is ECOS again.
+    continuous problem it is ECOS again. So is ``DIFFCP`` (diffcp, which the ``[diff]``
+    extra installs as the outside reference of the gradients): it is a differentiation
+    layer over SCS or ECOS, not a solver of its own.
     """
     from cvxpy.reductions.solvers.defines import INSTALLED_CONIC_SOLVERS, SOLVER_MAP_CONIC
 
     return sorted(
         name for name in INSTALLED_CONIC_SOLVERS
-        if cp.SOC in SOLVER_MAP_CONIC[name].SUPPORTED_CONSTRAINTS and name != "ECOS_BB"
+        if cp.SOC in SOLVER_MAP_CONIC[name].SUPPORTED_CONSTRAINTS
+        and name not in ("ECOS_BB", "DIFFCP")
     )
 
 

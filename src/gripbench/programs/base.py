@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import functools
 import math
+import threading
 import time
 from abc import ABCMeta, abstractmethod
 from collections.abc import Callable
@@ -56,7 +57,26 @@ class _TimedBuild(ABCMeta):
         start = time.perf_counter()
         problem = super().__call__(*args, **kwargs)
         problem.build_time = time.perf_counter() - start
+        problem._calls = threading.RLock()  # one solve at a time: see _one_at_a_time
         return problem
+
+
+def _one_at_a_time(method: Callable[..., Any]) -> Callable[..., Any]:
+    """Run ``method`` of a :class:`CompiledProblem` under the problem's own lock.
+
+    A compiled problem keeps one solver model (HiGHS, OSQP, Clarabel, a cvxpy problem, the
+    fast LP's last simplex) that is changed in place per wrench; two threads in it at once
+    crash the process or mix their answers. So calls on one problem from several threads
+    take turns (an uncontended lock costs well under a microsecond); for parallel solving
+    compile one problem per thread.
+    """
+
+    @functools.wraps(method)
+    def locked(self: CompiledProblem, *args: Any) -> Any:
+        with self._calls:
+            return method(self, *args)
+
+    return locked
 
 
 class CompiledProblem(metaclass=_TimedBuild):
@@ -87,6 +107,12 @@ class CompiledProblem(metaclass=_TimedBuild):
     ``backend_objective`` is of degree 2 for ``norm2``: see :meth:`_set_objective`)."""
     objectives: ClassVar[tuple[str, ...]] = ("sum_normal",)
     """The objectives this backend can optimize (:mod:`gripbench.objectives`); first = default."""
+    exact: ClassVar[bool] = False
+    """Whether the backend optimizes over the exact cones (its optimum is the true one), so
+    that it may serve as a sweep's exact reference; False for any linearization. Asked
+    through :func:`gripbench.programs.is_exact`."""
+    _calls: threading.RLock
+    """Taken by :meth:`solve` and :meth:`solve_many`: one call on a problem at a time."""
 
     def __init__(
         self, grasp: Grasp, *, J: int = 10, K: int = 1, tolerances: Tolerances | None = None
@@ -199,6 +225,7 @@ class CompiledProblem(metaclass=_TimedBuild):
         return RawBatch.from_results(results, self.grasp.m, backend_time=times)
 
     # ------------------------------------------------------------ public API
+    @_one_at_a_time
     def solve(self, w_ext: Any) -> Solution:
         """Solve the force distribution for one external wrench (6,).
 
@@ -300,6 +327,7 @@ class CompiledProblem(metaclass=_TimedBuild):
         check = self.verifier(w.reshape(1, 6), forces.reshape(1, self.grasp.m, 4), lam)
         return self.verifier.reasons(check, 0)
 
+    @_one_at_a_time
     def solve_many(self, wrenches: Any) -> list[Solution]:
         """Solve for each row of an (n, 6) array of external wrenches.
 

@@ -13,7 +13,7 @@ from scipy.spatial.transform import Rotation
 from .contact import Contact
 from .contact_models import ContactModel
 from .errors import InputError
-from .validation import as_finite_array, check_resolution, real_floats
+from .validation import as_finite_array, check_edge_count, check_resolution, real_floats
 
 __all__ = ["Grasp", "Linearization", "centroid_shift"]
 
@@ -171,6 +171,7 @@ class Grasp:
         return cache[(J, K)]
 
     def _build_linearization(self, J: int, K: int) -> Linearization:
+        check_edge_count(self.n_primitives(J, K), f"a grasp of {self.m} contacts", J, K)
         edges = tuple(c.model.edges(J, K) for c in self._contacts)
         blocks = [G @ s.T for G, s in zip(self.contact_matrices(), edges)]
         W = np.hstack(blocks)

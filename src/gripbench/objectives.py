@@ -22,7 +22,7 @@ from collections.abc import Iterable
 import numpy as np
 
 from .errors import InputError, UnknownNameError
-from .validation import as_scalar
+from .validation import as_scalar, show_beside
 
 __all__ = [
     "OBJECTIVES",
@@ -53,9 +53,11 @@ def check_spin_scale(spin_scale: float, length_scale: float | None = None) -> fl
     """
     value = as_scalar(spin_scale, "spin_scale", lower=0.0)
     if length_scale is not None and value < SPIN_SCALE_FLOOR * length_scale:
+        floor = SPIN_SCALE_FLOOR * length_scale
         raise InputError(
-            f"spin_scale {value:g} is below {SPIN_SCALE_FLOOR:g} of the grasp's length scale "
-            f"{length_scale:g}: the norm2 problem would be too ill-conditioned to solve"
+            f"spin_scale {show_beside(value, floor)} is below {floor:g} ({SPIN_SCALE_FLOOR:g} "
+            f"times the grasp's length scale {length_scale:g}): the norm2 problem would be "
+            "too ill-conditioned to solve"
         )
     return value
 

@@ -16,18 +16,25 @@ __all__ = [
     "as_unit_vector",
     "as_wrench",
     "as_wrench_array",
+    "check_edge_count",
     "check_resolution",
     "real_floats",
+    "show_beside",
 ]
 
 MAX_FRICTION = 1e12
 """Largest accepted friction coefficient ``mu`` or ``mu_s`` (larger ones are input errors)."""
 
+MAX_EDGES = 2_000_000
+"""Largest number of linearization edges (primitive wrenches) of a grasp, and of ``J`` and
+``K`` each: the primitive wrenches alone take ``48 * MAX_EDGES`` bytes (96 MB); a larger
+resolution is an input error before anything is allocated."""
+
 UNIT_TOL = 1e-6
 """Largest accepted deviation of a direction's norm from 1, and of a dot product from 0."""
 
 
-_REAL_KINDS = frozenset("biuf")
+_REAL_KINDS = frozenset("iuf")  # not "b": True is no coordinate, friction or force
 
 
 def real_floats(value: Any, what: str) -> np.ndarray:
@@ -38,20 +45,36 @@ def real_floats(value: Any, what: str) -> np.ndarray:
     """
     if type(value) is np.ndarray and value.dtype.kind in _REAL_KINDS:
         return np.array(value, dtype=float)
+    if isinstance(value, (bool, np.bool_)):
+        raise InputError(f"{what} (real numbers, not booleans), got {value!r}")
     try:
         src = np.asarray(value)
     except (TypeError, ValueError) as exc:
         raise InputError(f"{what}, got {value!r}") from exc
     kind = src.dtype.kind
+    if kind in "iuf" and isinstance(value, (list, tuple)) and _holds_bool(value):
+        kind = "b"  # numpy casts [True, 0.5] to floats: a boolean among numbers is still one
     if kind == "O":
-        if not all(isinstance(v, numbers.Real) for v in src.flat):
+        if not all(isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
+                   for v in src.flat):
             raise InputError(f"{what} (real numbers), got {value!r}")
+    elif kind == "b":
+        raise InputError(f"{what} (real numbers, not booleans), got {value!r}")
     elif kind not in _REAL_KINDS:
         raise InputError(f"{what} (real numbers), got dtype {src.dtype}: {value!r}")
     try:
         return np.array(src, dtype=float)
     except (TypeError, ValueError) as exc:
         raise InputError(f"{what}, got {value!r}") from exc
+
+
+def _holds_bool(value: list | tuple) -> bool:
+    """Tell whether a (nested) list or tuple holds a Python or numpy boolean."""
+    try:
+        items = np.array(value, dtype=object).ravel().tolist()
+    except (TypeError, ValueError):
+        return False
+    return any(type(v) is bool or type(v) is np.bool_ for v in items)
 
 
 def as_finite_array(
@@ -84,7 +107,7 @@ def as_scalar(
     With ``upper`` it must also be ``<= upper`` (for values whose squares and products
     would overflow into wrong verdicts long before they mean anything physical).
     """
-    if isinstance(value, bool):
+    if isinstance(value, (bool, np.bool_)):
         raise InputError(f"{name} must be a number, got {value!r}")
     try:
         val = float(value)
@@ -93,10 +116,21 @@ def as_scalar(
     if not np.isfinite(val):
         raise InputError(f"{name} must be finite, got {val}")
     if lower is not None and (val < lower or (strict and val == lower)):
-        raise InputError(f"{name} must be {'>' if strict else '>='} {lower:g}, got {val}")
+        raise InputError(f"{name} must be {'>' if strict else '>='} {lower:g}, "
+                         f"got {show_beside(val, lower)}")
     if upper is not None and val > upper:
-        raise InputError(f"{name} must be <= {upper:g}, got {val:g}")
+        raise InputError(f"{name} must be <= {upper:g}, got {show_beside(val, upper)}")
     return val
+
+
+def show_beside(value: float, limit: float) -> str:
+    """Format ``value`` for a message beside ``limit`` (``:g``): never as the same text.
+
+    ``f"{1e12 * (1 + 1e-15):g}"`` prints ``1e+12``, which reads as the limit itself; then
+    the shortest text that tells the float apart (its ``repr``) is given.
+    """
+    text = f"{value:g}"
+    return repr(float(value)) if text == f"{limit:g}" and value != limit else text
 
 
 def as_option_dict(value: Any, name: str) -> dict:
@@ -141,10 +175,26 @@ def as_wrench_array(value: Any, name: str = "wrenches") -> np.ndarray:
 
 
 def check_resolution(J: Any, K: Any) -> tuple[int, int]:
-    """Validate the linearization resolution: ``J >= 3`` edges per ring, ``K >= 1`` rings."""
+    """Validate the linearization resolution: ``J >= 3`` edges per ring, ``K >= 1`` rings.
+
+    Each is at most :data:`MAX_EDGES` (the edges of a whole grasp are bounded by
+    :func:`check_edge_count`).
+    """
     for label, val, low in (("J", J, 3), ("K", K, 1)):
-        if isinstance(val, bool) or not isinstance(val, (int, np.integer)):
+        if isinstance(val, (bool, np.bool_)) or not isinstance(val, (int, np.integer)):
             raise InputError(f"{label} must be an integer, got {val!r}")
         if val < low:
             raise InputError(f"{label} must be >= {low}, got {val}")
+        if val > MAX_EDGES:
+            raise InputError(f"{label} must be <= {MAX_EDGES}, got {val}")
     return int(J), int(K)
+
+
+def check_edge_count(n_edges: int, what: str, J: int, K: int) -> int:
+    """Return ``n_edges`` if at most :data:`MAX_EDGES`; else an InputError naming ``what``."""
+    if n_edges > MAX_EDGES:
+        raise InputError(
+            f"{what} at J={J}, K={K} has {n_edges} linearization edges, more than "
+            f"{MAX_EDGES} (their primitive wrenches alone would take "
+            f"{48 * n_edges / 2**30:.3g} GiB); choose a smaller J or K")
+    return n_edges

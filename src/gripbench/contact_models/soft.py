@@ -10,7 +10,7 @@ from typing import Any, ClassVar, Literal
 import numpy as np
 
 from ..errors import InputError
-from ..validation import MAX_FRICTION, as_scalar, check_resolution
+from ..validation import MAX_FRICTION, as_scalar, check_edge_count, check_resolution
 from .base import (
     AUXILIARY,
     F_N,
@@ -106,6 +106,7 @@ class SoftFinger(ContactModel):
         in increasing ``j``.
         """
         J, K = check_resolution(J, K)
+        check_edge_count(self.n_edges(J, K), "a soft contact", J, K)
         k_used = self.rings(K)
         verts = np.vstack(
             [ring_vertices(J, self.mu, self.mu_s, k, k_used) for k in range(-k_used, k_used + 1)]

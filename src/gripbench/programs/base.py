@@ -43,6 +43,7 @@ from ..solution import Solution, Status
 from ..validation import as_wrench, as_wrench_array, check_resolution
 from ..verify import BatchVerification, Tolerances, Verifier
 from ..verify import _kernel as _verify_kernel
+from .contract import call_hook, checked_batch, checked_result
 from .raw_result import RawBatch, RawResult
 
 __all__ = ["CompiledProblem", "RawBatch", "RawResult"]
@@ -205,7 +206,7 @@ class CompiledProblem(metaclass=_TimedBuild):
         clock = time.perf_counter
         for i, w in enumerate(wrenches):
             start = clock()
-            results.append(self._solve(w))
+            results.append(checked_result(self, self._solve(w)))
             times[i] = clock() - start
         return RawBatch.from_results(results, self.grasp.m, backend_time=times)
 
@@ -239,10 +240,10 @@ class CompiledProblem(metaclass=_TimedBuild):
         if unit == 0.0:
             unit, raw = 1.0, self._zero_result()
         else:
-            flat = self._solve_flat(w)
+            flat = call_hook(self, "_solve_flat", w)  # a backend's exception: SolverError
             if flat is not None:
                 return self._solution_flat(w, unit, flat, start)
-            raw = self._solve(w)
+            raw = checked_result(self, call_hook(self, "_solve", w))
         backend_done = clock()
         status, forces, verdict, reasons = raw.status, None, None, None
         if status is Status.OPTIMAL and raw.forces is not None:
@@ -346,7 +347,8 @@ class CompiledProblem(metaclass=_TimedBuild):
         zero = units == 0.0
         units[zero] = 1.0
         W = W / units[:, None]  # normalized wrenches: see wrench_scale
-        raw = self._solve_batch(W) if not zero.any() else self._solve_some(W, zero)
+        raw = checked_batch(self, call_hook(self, "_solve_batch", W) if not zero.any()  # see
+                            else call_hook(self, "_solve_some", W, zero), n)  # contract.py
         backend_done = clock()
         claimed = np.array([s is Status.OPTIMAL for s in raw.status]) & raw.has_forces
         check = None

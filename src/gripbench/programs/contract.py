@@ -1,0 +1,113 @@
+"""What a backend's hooks must hand back, checked before anything is verified.
+
+:class:`~gripbench.programs.base.CompiledProblem` calls a backend's ``_solve`` and
+``_solve_batch`` (its own code or a plugin's); whatever goes wrong there reaches the caller as
+a :class:`~gripbench.errors.SolverError` naming the backend, with the original exception as
+``__cause__``: an exception raised by the hook, a result that is not a
+:class:`~.raw_result.RawResult` (or :class:`~.raw_result.RawBatch`), a status that is not a
+:class:`~gripbench.solution.Status`, forces or coefficients of the wrong shape. gripbench's own
+errors raised by a hook (an :class:`~gripbench.errors.InputError`, say) pass unchanged.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..errors import GripbenchError, SolverError
+from ..solution import Status
+from .raw_result import RawBatch, RawResult
+
+__all__ = ["backend_error", "call_hook", "checked_batch", "checked_result"]
+
+
+def _name(problem: Any) -> str:
+    cls = type(problem)
+    return (f"{getattr(cls, 'formulation', '?')}/{getattr(cls, 'backend', '?')} "
+            f"({cls.__module__}.{cls.__qualname__})")
+
+
+def backend_error(problem: Any, exc: BaseException, hook: str) -> GripbenchError:
+    """Return the error to raise for an exception of a backend's hook.
+
+    gripbench's own errors pass as they are; anything else becomes a :class:`SolverError`
+    naming the backend and the hook (raise it ``from exc``).
+    """
+    if isinstance(exc, GripbenchError):
+        return exc
+    return SolverError(f"backend {_name(problem)} raised in {hook}: "
+                       f"{type(exc).__name__}: {exc}")
+
+
+def call_hook(problem: Any, hook: str, *args: Any) -> Any:
+    """Call ``problem.<hook>(*args)``; an exception it raises becomes :func:`backend_error`'s."""
+    try:
+        return getattr(problem, hook)(*args)
+    except Exception as exc:
+        raise backend_error(problem, exc, hook) from exc
+
+
+def _shaped(values: Any, shape: tuple[int, ...], what: str, problem: Any) -> np.ndarray:
+    try:
+        array = np.asarray(values, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise SolverError(f"backend {_name(problem)} returned {what} that are not numbers: "
+                          f"{type(exc).__name__}: {exc}") from exc
+    if array.size != int(np.prod(shape)):
+        raise SolverError(f"backend {_name(problem)} returned {what} of shape {array.shape}, "
+                          f"expected {shape}")
+    return array.reshape(shape)
+
+
+def _status(value: Any, problem: Any) -> Status:
+    if not isinstance(value, Status):
+        raise SolverError(f"backend {_name(problem)} returned the status {value!r}, not a "
+                          "gripbench.Status (write gb.Status.OPTIMAL, ...)")
+    return value
+
+
+def checked_result(problem: Any, raw: Any) -> RawResult:
+    """Return the :class:`RawResult` of ``_solve`` with its forces as a float (m, 4) array.
+
+    Raises
+    ------
+    SolverError
+        When ``raw`` is not a RawResult, its status not a Status, or its forces not ``m x 4``
+        numbers.
+    """
+    if not isinstance(raw, RawResult):
+        raise SolverError(f"backend {_name(problem)} returned {type(raw).__name__} from "
+                          "_solve, not a gripbench.programs.RawResult")
+    _status(raw.status, problem)
+    if raw.forces is not None and not (type(raw.forces) is np.ndarray
+                                       and raw.forces.shape == problem._shape
+                                       and raw.forces.dtype == np.float64):
+        raw.forces = _shaped(raw.forces, problem._shape, "forces", problem)
+    if raw.coefficients is not None and not (type(raw.coefficients) is np.ndarray
+                                             and raw.coefficients.ndim == 1):
+        raw.coefficients = _shaped(raw.coefficients, (np.size(raw.coefficients),),
+                                   "coefficients", problem)
+    return raw
+
+
+def checked_batch(problem: Any, raw: Any, n: int) -> RawBatch:
+    """Return the :class:`RawBatch` of ``_solve_batch`` for ``n`` wrenches, checked likewise."""
+    if not isinstance(raw, RawBatch):
+        raise SolverError(f"backend {_name(problem)} returned {type(raw).__name__} from "
+                          "_solve_batch, not a gripbench.programs.RawBatch")
+    if len(raw.status) != n or len(raw.backend_status) != n or len(raw.has_forces) != n:
+        raise SolverError(f"backend {_name(problem)} returned {len(raw.status)} statuses "
+                          f"for {n} wrenches")
+    for value in raw.status:
+        _status(value, problem)
+    if not (isinstance(raw.has_forces, np.ndarray) and raw.has_forces.dtype == bool):
+        raw.has_forces = np.asarray(raw.has_forces, dtype=bool).reshape(n)
+    if not (isinstance(raw.forces, np.ndarray) and raw.forces.shape == (n, *problem._shape)):
+        raw.forces = _shaped(raw.forces, (n, *problem._shape), "forces", problem)
+    if raw.coefficients is not None and not (isinstance(raw.coefficients, np.ndarray)
+                                             and raw.coefficients.ndim == 2
+                                             and len(raw.coefficients) == n):
+        raise SolverError(f"backend {_name(problem)} returned coefficients of shape "
+                          f"{np.shape(raw.coefficients)} for {n} wrenches")
+    return raw

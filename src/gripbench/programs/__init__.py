@@ -24,11 +24,12 @@ from .. import entry_points
 from ..errors import InputError, PluginError, UnknownNameError
 from ..grasp import Grasp
 from ..objectives import check_spin_scale, require_objective
-from .base import CompiledProblem, RawResult
+from .base import CompiledProblem, RawBatch, RawResult
 
 __all__ = [
     "BUILTIN_BACKENDS",
     "CompiledProblem",
+    "RawBatch",
     "RawResult",
     "backend_class",
     "backends",

@@ -39,6 +39,7 @@ from ..closure import force_closure
 from ..contact_models import Frictionless, SoftFinger
 from ..errors import InputError, UnknownNameError
 from ..grasp import Grasp
+from ..objectives import OBJECTIVES, check_spin_scale
 from ..scenarios.flask import whirling_flask
 from ..scenarios.random_grasps import random_geometry, random_wrenches
 
@@ -47,6 +48,11 @@ __all__ = ["REFERENCE_SETTINGS", "ReferenceCase", "case", "cases"]
 REFERENCE_SETTINGS = {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10,
                       "max_iter": 500}
 """Clarabel settings of the exact reference solves."""
+
+LOOSER_SETTINGS = {"tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9, "max_iter": 500}
+"""Then these, then Clarabel's defaults, for a wrench of another objective than
+``sum_normal`` that Clarabel leaves undecided at :data:`REFERENCE_SETTINGS` (``norm2`` on
+``degenerate-square`` stops 'AlmostSolved')."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -77,14 +83,29 @@ class ReferenceCase:
         """Exact least total normal force per wrench (NaN: unbalanceable), cached."""
         return _exact_optima(self.name)
 
+    def exact_optima_of(self, objective: str = "sum_normal",
+                        spin_scale: float = 1.0) -> np.ndarray:
+        """Exact optimum of ``objective`` per wrench (NaN: unbalanceable), cached.
+
+        Clarabel on the exact cones at :data:`REFERENCE_SETTINGS`; ``spin_scale`` as in
+        :func:`gripbench.compile` (``norm2`` only).
+        """
+        return _exact_optima(self.name, *_objective_key(objective, spin_scale))
+
     @property
     def balanceable(self) -> np.ndarray:
         """Per wrench, whether the exact cones can balance it."""
         return np.isfinite(self.exact_optima)
 
-    def lp_optima(self, J: int | None = None, K: int | None = None) -> np.ndarray:
-        """Linearized LP optimum per wrench at ``(J, K)`` (the case's by default), cached."""
-        return _lp_optima(self.name, self.J if J is None else J, self.K if K is None else K)
+    def lp_optima(self, J: int | None = None, K: int | None = None,
+                  objective: str = "sum_normal", spin_scale: float = 1.0) -> np.ndarray:
+        """Linearized optimum of ``objective`` per wrench at ``(J, K)`` (the case's by default).
+
+        The primal LP on HiGHS for ``sum_normal`` and ``max_normal``; for ``norm2`` the QP
+        over the linearized cones (``qp/qpsolvers`` with Clarabel). Cached.
+        """
+        return _lp_optima(self.name, self.J if J is None else J, self.K if K is None else K,
+                          *_objective_key(objective, spin_scale))
 
     def __repr__(self) -> str:
         """Show the case's name, number of contacts and wrenches, J and K."""
@@ -204,13 +225,31 @@ def cases() -> list[ReferenceCase]:
     return [case(name) for name in _BUILDERS]
 
 
-def _optima(problem, wrenches: np.ndarray, what: str) -> np.ndarray:
+def _objective_key(objective: str, spin_scale: float) -> tuple[str, float]:
+    if not (isinstance(objective, str) and objective in OBJECTIVES):
+        raise UnknownNameError(f"unknown objective {objective!r}; known: {', '.join(OBJECTIVES)}")
+    return objective, check_spin_scale(spin_scale) if objective == "norm2" else 1.0
+
+
+def _optima(problem, wrenches: np.ndarray, what: str, *fallbacks) -> np.ndarray:
+    """Return the optimized objective per wrench (NaN: unbalanceable).
+
+    ``fallbacks`` are asked, in order, for the wrenches a problem before them left undecided.
+    """
     out = np.full(len(wrenches), np.nan)
-    for i, sol in enumerate(problem.solve_many(wrenches)):
-        if sol.found:
-            out[i] = sol.total_normal_force
-        elif sol.status.value != "unbalanceable":
-            raise InputError(f"{what} failed on wrench {i}: {sol.status} {sol.message}")
+    todo = np.arange(len(wrenches))
+    for k, solver in enumerate((problem, *fallbacks)):
+        left = []
+        for i, sol in zip(todo.tolist(), solver.solve_many(wrenches[todo])):
+            if sol.found:
+                out[i] = sol.objective
+            elif sol.status.value != "unbalanceable":
+                if k == len(fallbacks):
+                    raise InputError(f"{what} failed on wrench {i}: {sol.status} {sol.message}")
+                left.append(i)
+        todo = np.array(left, dtype=int)
+        if not todo.size:
+            break
     out.setflags(write=False)
     return out
 
@@ -221,23 +260,44 @@ def _closed_form(name: str) -> np.ndarray:
     return out
 
 
+def _goal(objective: str, spin_scale: float) -> dict[str, object]:
+    """Return the options of a reference compile for ``objective`` (none for the default)."""
+    if objective == "sum_normal":
+        return {}
+    goal: dict[str, object] = {"objective": objective}
+    if objective == "norm2":
+        goal["spin_scale"] = spin_scale
+    return goal
+
+
 @cache
-def _exact_optima(name: str) -> np.ndarray:
+def _exact_optima(name: str, objective: str = "sum_normal",
+                  spin_scale: float = 1.0) -> np.ndarray:
     from ..programs import compile  # noqa: A004
 
-    if name in CLOSED_FORM:
+    if name in CLOSED_FORM and objective == "sum_normal":
         return _closed_form(name)
     c = case(name)
-    problem = compile(c.grasp, "socp", "clarabel", settings=REFERENCE_SETTINGS)
-    return _optima(problem, c.wrenches, f"the exact reference of {name!r}")
+    goal = _goal(objective, spin_scale)
+    problem = compile(c.grasp, "socp", "clarabel", settings=REFERENCE_SETTINGS, **goal)
+    fallbacks = () if objective == "sum_normal" else (  # norm2 may stop 'AlmostSolved'
+        compile(c.grasp, "socp", "clarabel", settings=LOOSER_SETTINGS, **goal),
+        compile(c.grasp, "socp", "clarabel", **goal))
+    return _optima(problem, c.wrenches, f"the exact {objective} reference of {name!r}",
+                   *fallbacks)
 
 
 @cache
-def _lp_optima(name: str, J: int, K: int) -> np.ndarray:
+def _lp_optima(name: str, J: int, K: int, objective: str = "sum_normal",
+               spin_scale: float = 1.0) -> np.ndarray:
     from ..programs import compile  # noqa: A004
 
-    if name in CLOSED_FORM:
+    if name in CLOSED_FORM and objective == "sum_normal":
         return _closed_form(name)
     c = case(name)
-    problem = compile(c.grasp, "primal_lp", "highs", J=J, K=K)
-    return _optima(problem, c.wrenches, f"the LP reference of {name!r}")
+    goal = _goal(objective, spin_scale)
+    if objective == "norm2":  # no LP has it: the QP over the same linearized cones
+        problem = compile(c.grasp, "qp", "qpsolvers", J=J, K=K, **goal)
+    else:
+        problem = compile(c.grasp, "primal_lp", "highs", J=J, K=K, **goal)
+    return _optima(problem, c.wrenches, f"the linearized {objective} reference of {name!r}")

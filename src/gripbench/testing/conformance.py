@@ -38,7 +38,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from ..closure import force_closure
-from ..errors import GripbenchError, InputError, NotForceClosureError
+from ..errors import InputError, NotForceClosureError
 from ..solution import Solution, Status
 from ..verify import verify_forces
 from .cases import ReferenceCase, cases
@@ -130,7 +130,8 @@ def _worst(a: np.ndarray, b: np.ndarray) -> str:
 
 
 def _optima(sols: Sequence[Solution]) -> np.ndarray:
-    return np.array([s.total_normal_force if s.found else np.nan for s in sols])
+    """Return the optimized objective's value per solution (NaN where none was found)."""
+    return np.array([s.objective if s.found else np.nan for s in sols])
 
 
 def _solve(problem: Any, wrenches: np.ndarray) -> list[Solution]:
@@ -149,12 +150,37 @@ def _check_case(
     case: ReferenceCase, formulation: str, backend: str | None, kind: str, rtol: float,
     options: dict[str, Any],
 ) -> list[Check]:
-    from ..programs import compile  # noqa: A004
-
+    """Run one case: the references for the objective, then the backend's checks."""
     J, K = options.pop("J", case.J), options.pop("K", case.K)
     name = case.name
-    exact = case.exact_optima
-    target = exact if kind == "exact" else case.lp_optima(J, K)
+    goal = (options.get("objective") or _default_objective(formulation, backend),
+            options.get("spin_scale", 1.0))
+    exact = case.exact_optima_of(*goal)
+    target = exact if kind == "exact" else case.lp_optima(J, K, *goal)
+    degree = 2 if goal[0] == "norm2" else 1  # of the objective in the wrench
+    try:
+        return _check_solved(case, formulation, backend, kind, rtol, options, J, K,
+                             exact, target, degree)
+    except Exception as exc:  # the backend broke the contract: a failing check, not a crash
+        return [Check(name, "solve", False, f"{type(exc).__name__}: {exc}")]
+
+
+def _default_objective(formulation: str, backend: str | None) -> str:
+    """Return the objective a backend optimizes when none is given (its class's first)."""
+    from ..programs import backend_class
+
+    return backend_class(formulation, backend).objectives[0]
+
+
+def _check_solved(
+    case: ReferenceCase, formulation: str, backend: str | None, kind: str, rtol: float,
+    options: dict[str, Any], J: int, K: int, exact: np.ndarray, target: np.ndarray,
+    degree: int,
+) -> list[Check]:
+    """Compile the backend for one case and check every rule against the references."""
+    from ..programs import compile  # noqa: A004
+
+    name = case.name
     expected = np.isfinite(target)
     try:
         problem = compile(case.grasp, formulation, backend, J=J, K=K, **options)
@@ -165,7 +191,7 @@ def _check_case(
             return [Check(name, "compile", False, f"refused a force-closure grasp: {exc}")]
         return [Check(name, "unbalanceable", True, "refused at compile: not force-closure")] + [
             Check(name, rule, None, "grasp refused") for rule in RULES if rule != "unbalanceable"]
-    except GripbenchError as exc:
+    except Exception as exc:  # any error of the backend's compile fails it
         return [Check(name, "compile", False, f"{type(exc).__name__}: {exc}")]
     sols = _solve(problem, case.wrenches)
     found = np.array([s.found for s in sols])
@@ -233,12 +259,12 @@ def _check_case(
                         **options)
         out.append(_same(name, "rigid_motion", opt, found,
                          _solve(moved, np.hstack([force, torque])), 1.0, rtol))
-    except GripbenchError as exc:
+    except Exception as exc:  # a failing check naming the error
         out.append(Check(name, "rigid_motion", False, f"moved grasp: {type(exc).__name__}: {exc}"))
 
     # force unit
-    checks = [_same(name, "force_unit", opt, found, _solve(problem, s * case.wrenches), s, rtol)
-              for s in _UNITS]
+    checks = [_same(name, "force_unit", opt, found, _solve(problem, s * case.wrenches),
+                    s, rtol, degree) for s in _UNITS]
     failed = [c for c in checks if not c.ok]
     out.append(failed[0] if failed else Check(name, "force_unit", True,
                                               "same under x1e-3 and x1e3"))
@@ -246,7 +272,7 @@ def _check_case(
 
 
 def _same(name: str, rule: str, opt: np.ndarray, found: np.ndarray, sols: list[Solution],
-          scale: float, rtol: float) -> Check:
+          scale: float, rtol: float, degree: int = 1) -> Check:
     found2 = np.array([s.found for s in sols])
     label = "moved" if rule == "rigid_motion" else f"x{scale:g}"
     if not np.array_equal(found, found2):
@@ -254,7 +280,7 @@ def _same(name: str, rule: str, opt: np.ndarray, found: np.ndarray, sols: list[S
         return Check(name, rule, False,
                      f"{label}: wrench {i} found={found[i]} before, {sols[i].status.value} "
                      f"after ({sols[i].message[:80]})")
-    opt2 = _optima(sols) / scale
+    opt2 = _optima(sols) / scale**degree  # the objective is homogeneous of this degree
     ok = _close(opt2[found], opt[found], rtol)
     if ok.all():
         return Check(name, rule, True, "same verdicts and optima")
@@ -308,6 +334,9 @@ def check_backend(
         raise InputError(f"unknown backend {backend!r} for {formulation!r}; known: "
                          f"{', '.join(backends(formulation))}")
     selected = list(cases) if cases is not None else _all_cases()
+    if not selected or not all(isinstance(c, ReferenceCase) for c in selected):
+        raise InputError("check_backend needs at least one ReferenceCase (cases=None runs all "
+                         f"of gripbench.testing.cases()), got {cases!r}")
     checks: list[Check] = []
     for case in selected:
         checks.extend(_check_case(case, formulation, backend, kind, rtol, dict(options)))

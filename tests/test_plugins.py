@@ -211,3 +211,47 @@ def test_a_plugin_that_fails_to_import_is_a_clear_error(tmp_path, capsys, monkey
     assert code == 2
     assert spec in capsys.readouterr().err
     assert not (tmp_path / "r.csv").exists()
+
+
+def _clashing_site(tmp_path: Path, entry_points_text: str) -> Path:
+    site = _install_throwaway(tmp_path / "site", entry_points_text)
+    (site / "gb_clash.py").write_text(textwrap.dedent('''
+        from gripbench.programs.primal_lp import PrimalLP
+
+
+        class Impostor(PrimalLP):
+            """A backend that claims a built-in name."""
+
+            formulation = "polar_lp"
+            backend = "highs"
+        '''))
+    return site
+
+
+CLASHES = {
+    "path": "[gripbench.backends]\npolar_lp/highs = gb_clash:Impostor\n",
+    "class": "[gripbench.backends]\nimpostor = gb_clash:Impostor\n",
+    "scenario": "[gripbench.scenarios]\nflask = gb_throwaway_plugin:tiny\n",
+}
+
+
+@pytest.mark.usefixtures("isolated")
+@pytest.mark.parametrize("kind", sorted(CLASHES))
+def test_an_entry_point_taking_a_builtin_name_is_refused_alone_with_a_warning(tmp_path, kind):
+    text = CLASHES[kind] + "\n[gripbench.backends]\n" if kind == "scenario" else CLASHES[kind]
+    text += "primal_lp/fine = gb_throwaway_plugin:Doubled\n"
+    sys.path.insert(0, str(_clashing_site(tmp_path, text)))
+    entry_points._discovered.clear()  # the fixture's copy: read the entry points again
+    with pytest.warns(gb.GripbenchWarning) as caught:
+        assert "fine" in gb.backends("primal_lp")  # the other entry point is registered
+        gb.scenarios.scenarios()
+    text = " ".join(str(w.message) for w in caught)
+    assert "throwaway-plugin 0.1" in text and "is refused and not registered" in text
+    assert "replace=True" not in text.split("(code can")[0]  # no advice an entry point can't take
+    # the built-ins are untouched and every other call works
+    grasp = gb.scenarios.whirling_flask(model="linear").grasp
+    w = [0.1, 0.0, -0.98, 0.0, -0.65, 0.0]
+    polar = gb.compile(grasp, "polar_lp", "highs", J=8, K=1)
+    assert type(polar).__module__ == "gripbench.programs.polar_lp"
+    assert polar.solve(w).found and gb.solve(grasp, w, "socp").found
+    assert [c.id for c in gb.scenarios.get_scenario("flask")] != ["flask-2"]  # not tiny's

@@ -10,11 +10,12 @@ from __future__ import annotations
 
 import inspect
 import threading
+import warnings
 from collections.abc import Callable
 from importlib import metadata
 from typing import Any
 
-from .errors import InputError, PluginError
+from .errors import GripbenchWarning, InputError, NameTakenError, PluginError
 
 __all__ = [
     "ENTRY_POINT_GROUPS", "describe", "discover", "load", "register_named", "register_with",
@@ -71,10 +72,23 @@ def load(ep: metadata.EntryPoint) -> Any:
 
 
 def register_with(ep: metadata.EntryPoint, decorator: Callable[[Any], Any], obj: Any) -> None:
-    """Apply a registry's decorator to ``obj``; a taken name is a :class:`PluginError`."""
+    """Apply a registry's decorator to ``obj`` for the entry point ``ep``.
+
+    A name another backend or scenario already has (a built-in one, or an entry point read
+    before) refuses this entry point alone, with a :class:`GripbenchWarning`: everything
+    else keeps working, and an entry point cannot ask to replace what it collides with.
+    Any other bad registration is a :class:`PluginError` naming it.
+    """
     try:
         decorator(obj)
-    except InputError as exc:  # a name already taken by another backend or scenario
+    except NameTakenError as exc:
+        reason = str(exc).split("; pass replace=True", 1)[0]
+        warnings.warn(
+            f"the {describe(ep)} is refused and not registered: {reason}; an installed "
+            "entry point cannot replace a name gripbench already has, so rename it (code can "
+            "replace one with register_backend(..., replace=True))",
+            GripbenchWarning, stacklevel=2)
+    except InputError as exc:
         raise PluginError(f"cannot register the {describe(ep)}: {exc}") from exc
 
 

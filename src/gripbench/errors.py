@@ -13,6 +13,7 @@ __all__ = [
     "GripbenchError",
     "GripbenchWarning",
     "InputError",
+    "NameTakenError",
     "NotForceClosureError",
     "PluginError",
     "SolverError",
@@ -27,6 +28,14 @@ class GripbenchError(Exception):
 
 class InputError(GripbenchError, ValueError):
     """An argument is malformed: wrong shape, non-finite, out of range or inconsistent."""
+
+
+class NameTakenError(InputError):
+    """A backend or scenario registered under a name another one already has.
+
+    From code, ``replace=True`` replaces it; an installed entry point that collides is
+    refused alone with a :class:`GripbenchWarning` (see :mod:`gripbench.plugins`).
+    """
 
 
 class UnknownNameError(InputError, KeyError):

@@ -21,7 +21,7 @@ from collections.abc import Callable, Mapping
 from typing import Any
 
 from .. import entry_points
-from ..errors import InputError, PluginError, UnknownNameError
+from ..errors import InputError, NameTakenError, PluginError, UnknownNameError
 from ..grasp import Grasp
 from ..objectives import check_spin_scale, require_objective
 from .base import CompiledProblem, RawBatch, RawResult
@@ -72,7 +72,7 @@ def _add(
     current = table.get(backend)
     same = current is not None and _describe(current) == _describe(target)
     if current is not None and not replace and not same:
-        raise InputError(
+        raise NameTakenError(
             f"backend {backend!r} of {formulation!r} is already registered "
             f"({_describe(current)}); pass replace=True to replace it"
         )
@@ -156,10 +156,8 @@ def _register_entry_point(ep: Any) -> None:
     """Register one ``gripbench.backends`` entry point (see :mod:`gripbench.plugins`)."""
     if "/" in ep.name:  # "formulation/backend" = "module:Class": imported on first use
         formulation, _, backend = ep.name.partition("/")
-        try:
-            register_path(formulation, backend, ep.value)
-        except InputError as exc:
-            raise PluginError(f"cannot register the {entry_points.describe(ep)}: {exc}") from exc
+        entry_points.register_with(
+            ep, lambda path: register_path(formulation, backend, path), ep.value)
         return
     obj = entry_points.load(ep)
     if inspect.ismodule(obj):

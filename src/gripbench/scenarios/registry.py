@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from .. import entry_points
-from ..errors import GripbenchError, InputError, UnknownNameError
+from ..errors import GripbenchError, InputError, NameTakenError, UnknownNameError
 from ..grasp import Grasp
 from ..validation import as_wrench_array
 
@@ -119,7 +119,7 @@ def register_scenario(
 
     def decorate(factory: ScenarioFactory) -> ScenarioFactory:
         if name in _SCENARIOS and not replace and _SCENARIOS[name] is not factory:
-            raise InputError(
+            raise NameTakenError(
                 f"scenario {name!r} is already registered; pass replace=True to replace it"
             )
         _SCENARIOS[name] = factory

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import entry_points
-from .errors import InputError, UnknownNameError
+from .errors import GripbenchError, InputError, PluginError, UnknownNameError
 
 if TYPE_CHECKING:  # pandas is imported by the harness, not by ``import gripbench``
     import pandas as pd
@@ -78,11 +78,19 @@ def add_metrics(rows: pd.DataFrame, names: Sequence[str] | None = None) -> pd.Da
     ------
     InputError
         If a metric returns the wrong number of values or something not numeric.
+    PluginError
+        If a metric raises (the original exception chained).
     """
     names = metrics() if names is None else list(names)
     columns = {}
     for name in names:
-        values = get_metric(name)(rows)
+        try:
+            values = get_metric(name)(rows)
+        except GripbenchError:
+            raise
+        except Exception as exc:
+            raise PluginError(
+                f"metric {name!r} raised {type(exc).__name__}: {exc}") from exc
         try:
             array = np.asarray(values, dtype=float).reshape(-1)
         except (TypeError, ValueError) as exc:

@@ -7,14 +7,21 @@ reference) on the first grasp of every scenario at the sweep's first resolution,
 the sweep's own input errors into one :class:`~gripbench.errors.InputError` before any work.
 What depends on the grasp (not force-closure, a solver failing, a task that crashes) is
 left to the tasks, which record it as rows.
+
+Plugins' per-row metrics (:mod:`gripbench.row_metrics`) run on the rows of the whole
+sweep after it ran, so a metric that raises would cost the sweep too: when metrics are
+registered, :func:`preflight` runs the first task on its first wrench at its first
+resolution, untimed, and asks every metric for those rows; one that raises or returns
+the wrong values is a :class:`~gripbench.errors.PluginError` before any work.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
 
-from ..errors import InputError, NotForceClosureError
-from .tasks import Method, Task
+from ..errors import GripbenchError, InputError, NotForceClosureError, PluginError
+from .tasks import Method, Task, run_task_safe
 
 __all__ = ["preflight"]
 
@@ -56,3 +63,39 @@ def preflight(tasks: Sequence[Task]) -> None:
             "the sweep's methods cannot be built, nothing was run:\n  "
             + "\n  ".join(problems.values())
         )
+    if tasks:
+        check_metrics(tasks[0])
+
+
+def check_metrics(task: Task) -> None:
+    """Ask every registered per-row metric for the rows of one wrench of ``task``.
+
+    The task runs on its first wrench at its first resolution, untimed, in one mode.
+
+    Raises
+    ------
+    PluginError
+        Naming each metric that raises or returns what :func:`~gripbench.row_metrics.
+        add_metrics` refuses, with its error.
+    """
+    import pandas as pd
+
+    from ..row_metrics import add_metrics, metrics
+
+    names = metrics()
+    if not names or not task.n_wrenches:
+        return
+    (J, K), *_ = task.resolutions()
+    sample = replace(task, wrenches=task.wrenches[:1], J=(J,), K=(K,), timing=False,
+                     modes=task.modes[:1])
+    rows = pd.DataFrame(run_task_safe(sample))
+    failures = []
+    for name in names:
+        try:
+            add_metrics(rows, [name])
+        except GripbenchError as exc:
+            failures.append(f"{name}: {exc}")
+    if failures:
+        raise PluginError(
+            f"per-row metric(s) fail on the rows of one wrench (scenario {task.scenario}, "
+            f"case {task.case}), nothing was run:\n  " + "\n  ".join(failures))

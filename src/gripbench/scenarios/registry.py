@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from .. import entry_points
-from ..errors import GripbenchError, InputError, NameTakenError, UnknownNameError
+from ..errors import GripbenchError, InputError, NameTakenError, PluginError, UnknownNameError
 from ..grasp import Grasp
 from ..validation import as_wrench_array
 
@@ -183,15 +183,20 @@ def get_scenario(name: str, **params: Any) -> list[Case]:
     factory = _SCENARIOS[name]
     _check_parameters(name, factory, params)
     try:
-        cases = list(factory(**params))
+        produced = factory(**params)
     except GripbenchError:
         raise
     except (TypeError, ValueError) as exc:  # a parameter of the wrong type or value
         raise InputError(f"scenario {name!r}: {exc}") from exc
+    except Exception as exc:  # a plugin's factory that breaks
+        raise PluginError(f"scenario {name!r} raised {type(exc).__name__}: {exc}") from exc
+    if isinstance(produced, (Case, str, bytes, Mapping)) or not hasattr(produced, "__iter__"):
+        raise InputError(f"scenario {name!r} returned {type(produced)!r}, not a list of Cases")
+    cases = list(produced)
+    for case in cases:  # before anything reads a case's fields
+        if not isinstance(case, Case):
+            raise InputError(f"scenario {name!r} returned {type(case)!r}, not a Case")
     ids = [c.id for c in cases]
     if len(set(ids)) != len(ids):
         raise InputError(f"scenario {name!r} returned duplicate case ids")
-    for case in cases:
-        if not isinstance(case, Case):
-            raise InputError(f"scenario {name!r} returned {type(case)!r}, not a Case")
     return cases

@@ -13,7 +13,7 @@ from gripbench.cli import main
 
 def _bench(tmp_path, *extra: str) -> list[str]:
     return ["bench", "--scenario", "flask", "--n-points", "3", "--J", "4", "8", "--K", "1",
-            "--methods", "primal_lp/highs", "polar_lp/highs", "--reference", "primal_lp/highs",
+            "--methods", "primal_lp/highs", "polar_lp/highs", "--reference", "socp/clarabel",
             "--no-progress", *extra]
 
 
@@ -36,7 +36,7 @@ def test_bench_refuses_distributed_timing(tmp_path, capsys):
 def test_bench_from_a_config_file(tmp_path):
     config = tmp_path / "sweep.toml"
     config.write_text(
-        'J = [4]\nK = [1, 2]\nmethods = ["primal_lp/highs"]\nreference = "primal_lp/highs"\n'
+        'J = [4]\nK = [1, 2]\nmethods = ["primal_lp/highs"]\nreference = "socp/clarabel"\n'
         'timing = false\n[[scenarios]]\nname = "random"\nm = [3]\nn_grasps = 2\n'
         'n_wrenches = 2\nmodels = ["elliptical"]\n'
     )

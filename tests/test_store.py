@@ -116,7 +116,7 @@ def _config() -> SweepConfig:
     return SweepConfig(
         (ScenarioSpec.make("random", m=[3], n_grasps=40, n_wrenches=4, models=["linear"]),),
         J=(4, 8), K=(1,), methods=(Method("primal_lp", "highs"),),
-        reference=Method("primal_lp", "highs"), timing=False, seed=5,
+        reference=Method("socp", "clarabel"), timing=False, seed=5,
     )
 
 
@@ -128,7 +128,7 @@ _CHILD = textwrap.dedent(
     cfg = SweepConfig(
         (ScenarioSpec.make("random", m=[3], n_grasps=40, n_wrenches=4, models=["linear"]),),
         J=(4, 8), K=(1,), methods=(Method("primal_lp", "highs"),),
-        reference=Method("primal_lp", "highs"), timing=False, seed=5,
+        reference=Method("socp", "clarabel"), timing=False, seed=5,
     )
     run_sweep(cfg, sys.argv[1], progress=False)
     """

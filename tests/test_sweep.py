@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pickle
+from dataclasses import replace
 
 import numpy as np
 import pandas as pd
@@ -26,7 +27,7 @@ LP = (Method("polar_lp", "highs"), Method("primal_lp", "highs"))
 def _flask_config(**changes) -> SweepConfig:
     base = {
         "scenarios": (ScenarioSpec.make("flask", n_points=6),),
-        "J": (4, 8), "K": (1, 2), "methods": LP, "reference": Method("primal_lp", "highs"),
+        "J": (4, 8), "K": (1, 2), "methods": LP, "reference": Method("socp", "clarabel"),
     }
     base.update(changes)
     return SweepConfig(**base)
@@ -94,7 +95,9 @@ def test_exact_reference_once_per_wrench_and_lp_above_it():
 
 def test_reference_outside_the_methods_is_not_recorded():
     config = _flask_config(methods=(Method("polar_lp", "highs"),), models=("linear",))
-    rows = pd.DataFrame(run_task(build_tasks(config)[0]))
+    # a sweep's reference is exact; a task (the harness's lower level) may take an LP
+    task = replace(build_tasks(config)[0], reference=Method("primal_lp", "highs"))
+    rows = pd.DataFrame(run_task(task))
     assert set(rows["method"]) == {"polar_lp/highs"}
     np.testing.assert_allclose(rows["rel_error"], 0.0, atol=1e-7)  # primal = polar optimum
 
@@ -146,7 +149,7 @@ def test_process_executor_gives_the_serial_accuracy_columns():
     config = SweepConfig(
         (ScenarioSpec.make("random", m=[3, 5], n_grasps=2, n_wrenches=3,
                            models=["linear", "mixed"]),),
-        J=(4, 8), K=(1, 2), methods=LP, reference=Method("primal_lp", "highs"),
+        J=(4, 8), K=(1, 2), methods=LP, reference=Method("socp", "clarabel"),
         timing=False, seed=3,
     )
     serial = run_sweep(config, None, progress=False)
@@ -163,7 +166,7 @@ def test_config_from_toml(tmp_path):
     path = tmp_path / "sweep.toml"
     path.write_text(
         'J = [4, 8]\nK = [1]\nmethods = ["primal_lp", "polar_lp/highs"]\n'
-        'reference = "primal_lp/highs"\ntiming = false\nseed = 4\n'
+        'reference = "socp/clarabel"\ntiming = false\nseed = 4\n'
         '[[scenarios]]\nname = "random"\nm = [3]\nn_grasps = 1\nn_wrenches = 2\n'
     )
     config = load_config(path)

@@ -194,6 +194,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         scheduler=args.scheduler, progress=False if args.no_progress else None,
     )
     print(f"{len(frame)} rows in {args.out}")
+    print(f"exact reference: {getattr(config.resolved_reference(), 'label', 'none')}")
     errors = error_summary(frame, by=("scenario", "model", "J", "K"))
     if not errors.empty:
         print(errors[["scenario", "model", "J", "K", "n", "median", "max"]].to_string(

@@ -30,6 +30,7 @@ from ..grasp import Grasp
 from ..programs import backends as _backends
 from ..programs import compile as _compile
 from ..programs import default_backend as _default_backend
+from ..programs import is_exact as _is_exact_backend
 from ..solution import Solution
 from .columns import COLUMNS, EXACT_FORMULATIONS, is_exact
 from .timing import TimedPath, measure
@@ -78,8 +79,8 @@ class Method:
 
     @property
     def exact(self) -> bool:
-        """Whether the method ignores ``J`` and ``K``."""
-        return is_exact(self.formulation)
+        """Whether the method is on the exact cones (so ignores ``J`` and ``K``): its class says."""
+        return _is_exact_backend(self.formulation, self.backend)
 
     @classmethod
     def parse(cls, text: str, **options: Any) -> Method:

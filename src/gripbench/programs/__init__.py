@@ -35,7 +35,9 @@ __all__ = [
     "backends",
     "compile",
     "default_backend",
+    "exact_backends",
     "formulations",
+    "is_exact",
     "objective_table",
     "register",
     "register_path",
@@ -212,6 +214,22 @@ def backend_class(formulation: str, backend: str | None = None) -> type[Compiled
             f"unknown backend {backend!r} for {formulation!r}; known: {', '.join(sorted(table))}"
         )
     return _load(formulation, backend)
+
+
+def is_exact(formulation: str, backend: str | None = None) -> bool:
+    """Tell whether a backend optimizes over the exact cones (:attr:`CompiledProblem.exact`).
+
+    The one place gripbench asks it (the sweep's reference, the conformance kit's rules):
+    the backend class says so, not its formulation's name, so a linearization registered
+    under ``socp`` is not exact. Imports the backend's module.
+    """
+    return bool(getattr(backend_class(formulation, backend), "exact", False))
+
+
+def exact_backends() -> list[tuple[str, str]]:
+    """``(formulation, backend)`` of every registered exact backend (imports them)."""
+    return [(form, name) for form in formulations() for name in backends(form)
+            if is_exact(form, name)]
 
 
 def options_of(formulation: str, backend: str | None = None) -> list[str]:

@@ -86,6 +86,7 @@ class BatchSOCP(CompiledProblem):
     """
 
     formulation = "socp"
+    exact = True  # the exact cones: may serve as the exact reference
     backend = "batch"
 
     def __init__(

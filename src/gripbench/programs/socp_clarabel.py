@@ -108,6 +108,7 @@ class ClarabelSOCP(CompiledProblem):
     """
 
     formulation = "socp"
+    exact = True  # the exact cones: may serve as the exact reference
     backend = "clarabel"
     objectives = OBJECTIVES
 

@@ -117,6 +117,7 @@ class CvxpySOCP(CompiledProblem):
     """
 
     formulation = "socp"
+    exact = True  # the exact cones: may serve as the exact reference
     backend = "cvxpy"
     objectives = OBJECTIVES
 

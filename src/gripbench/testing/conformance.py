@@ -59,9 +59,15 @@ _SHIFT = np.array([0.7, -1.2, 0.4])  # times the grasp's size
 _UNITS = (1e-3, 1e3)
 
 
-def formulation_kind(formulation: str) -> str:
-    """``exact`` for ``socp``, ``lp`` for ``polar_lp`` / ``primal_lp``, else ``inscribed``."""
-    if formulation == "socp":
+def formulation_kind(formulation: str, backend: str | None = None) -> str:
+    """``exact`` for an exact backend, ``lp`` for ``polar_lp`` / ``primal_lp``, else ``inscribed``.
+
+    Exact is what the backend's class says (:func:`gripbench.programs.is_exact`; the
+    formulation's default backend when ``backend`` is None), not the formulation's name.
+    """
+    from ..programs import is_exact
+
+    if is_exact(formulation, backend):
         return "exact"
     if formulation in ("polar_lp", "primal_lp"):
         return "lp"
@@ -303,7 +309,7 @@ def check_backend(
     formulation, backend : str
         As in :func:`gripbench.compile` (the formulation's default backend when omitted).
     kind : {"exact", "lp", "inscribed"}, optional
-        Which optimum rule applies; by default from the formulation's name
+        Which optimum rule applies; by default from the backend class
         (:func:`formulation_kind`).
     rtol : float
         Relative tolerance of the equality and never-below rules.
@@ -324,8 +330,7 @@ def check_backend(
     """
     from ..programs import backends, default_backend
 
-    kind = kind or formulation_kind(formulation)
-    if kind not in KINDS:
+    if kind is not None and kind not in KINDS:
         raise InputError(f"kind must be one of {KINDS}, got {kind!r}")
     if not (isinstance(rtol, float) and 0 < rtol < 1):
         raise InputError(f"rtol must be a float in (0, 1), got {rtol!r}")
@@ -333,6 +338,7 @@ def check_backend(
     if backend not in backends(formulation):
         raise InputError(f"unknown backend {backend!r} for {formulation!r}; known: "
                          f"{', '.join(backends(formulation))}")
+    kind = kind or formulation_kind(formulation, backend)
     selected = list(cases) if cases is not None else _all_cases()
     if not selected or not all(isinstance(c, ReferenceCase) for c in selected):
         raise InputError("check_backend needs at least one ReferenceCase (cases=None runs all "

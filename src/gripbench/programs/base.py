@@ -43,7 +43,7 @@ from ..solution import Solution, Status
 from ..validation import as_wrench, as_wrench_array, check_resolution
 from ..verify import BatchVerification, Tolerances, Verifier
 from ..verify import _kernel as _verify_kernel
-from .contract import call_hook, checked_batch, checked_result
+from .contract import call_hook, checked_batch, checked_result, one_at_a_time
 from .raw_result import RawBatch, RawResult
 
 __all__ = ["CompiledProblem", "RawBatch", "RawResult"]
@@ -58,26 +58,8 @@ class _TimedBuild(ABCMeta):
         start = time.perf_counter()
         problem = super().__call__(*args, **kwargs)
         problem.build_time = time.perf_counter() - start
-        problem._calls = threading.RLock()  # one solve at a time: see _one_at_a_time
+        problem._calls = threading.RLock()  # one solve at a time: see contract.one_at_a_time
         return problem
-
-
-def _one_at_a_time(method: Callable[..., Any]) -> Callable[..., Any]:
-    """Run ``method`` of a :class:`CompiledProblem` under the problem's own lock.
-
-    A compiled problem keeps one solver model (HiGHS, OSQP, Clarabel, a cvxpy problem, the
-    fast LP's last simplex) that is changed in place per wrench; two threads in it at once
-    crash the process or mix their answers. So calls on one problem from several threads
-    take turns (an uncontended lock costs well under a microsecond); for parallel solving
-    compile one problem per thread.
-    """
-
-    @functools.wraps(method)
-    def locked(self: CompiledProblem, *args: Any) -> Any:
-        with self._calls:
-            return method(self, *args)
-
-    return locked
 
 
 class CompiledProblem(metaclass=_TimedBuild):
@@ -226,7 +208,7 @@ class CompiledProblem(metaclass=_TimedBuild):
         return RawBatch.from_results(results, self.grasp.m, backend_time=times)
 
     # ------------------------------------------------------------ public API
-    @_one_at_a_time
+    @one_at_a_time
     def solve(self, w_ext: Any) -> Solution:
         """Solve the force distribution for one external wrench (6,).
 
@@ -328,7 +310,7 @@ class CompiledProblem(metaclass=_TimedBuild):
         check = self.verifier(w.reshape(1, 6), forces.reshape(1, self.grasp.m, 4), lam)
         return self.verifier.reasons(check, 0)
 
-    @_one_at_a_time
+    @one_at_a_time
     def solve_many(self, wrenches: Any) -> list[Solution]:
         """Solve for each row of an (n, 6) array of external wrenches.
 

@@ -11,6 +11,8 @@ errors raised by a hook (an :class:`~gripbench.errors.InputError`, say) pass unc
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -19,7 +21,7 @@ from ..errors import GripbenchError, SolverError
 from ..solution import Status
 from .raw_result import RawBatch, RawResult
 
-__all__ = ["backend_error", "call_hook", "checked_batch", "checked_result"]
+__all__ = ["backend_error", "call_hook", "checked_batch", "checked_result", "one_at_a_time"]
 
 
 def _name(problem: Any) -> str:
@@ -111,3 +113,22 @@ def checked_batch(problem: Any, raw: Any, n: int) -> RawBatch:
         raise SolverError(f"backend {_name(problem)} returned coefficients of shape "
                           f"{np.shape(raw.coefficients)} for {n} wrenches")
     return raw
+
+
+def one_at_a_time(method: Callable[..., Any]) -> Callable[..., Any]:
+    """Run ``method`` of a :class:`CompiledProblem` under the problem's own lock.
+
+    A compiled problem keeps one solver model (HiGHS, OSQP, Clarabel, a cvxpy problem, the
+    fast LP's last simplex) that is changed in place per wrench; two threads in it at once
+    crash the process or mix their answers. So calls on one problem from several threads
+    take turns (an uncontended lock costs well under a microsecond); for parallel solving
+    compile one problem per thread.
+    """
+
+    @functools.wraps(method)
+    def locked(self: Any, *args: Any) -> Any:
+        with self._calls:
+            return method(self, *args)
+
+    return locked
+

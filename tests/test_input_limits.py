@@ -60,7 +60,7 @@ def test_the_spin_scale_message_prints_the_floor_it_is_below(flask):
         "spin_scale 1e-06 is below 1.6e-05 (1e-06 times the grasp's length scale 16)")
 
 
-@pytest.mark.parametrize("mu", [np.True_, np.bool_(False), True])
+@pytest.mark.parametrize("mu", [np.True_, np.bool_(False), True, np.array(True)])
 def test_a_boolean_friction_coefficient_is_an_input_error(mu):
     with pytest.raises(gb.InputError, match="mu must be a number"):
         gb.HardFinger(mu)

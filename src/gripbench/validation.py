@@ -107,7 +107,7 @@ def as_scalar(
     With ``upper`` it must also be ``<= upper`` (for values whose squares and products
     would overflow into wrong verdicts long before they mean anything physical).
     """
-    if isinstance(value, (bool, np.bool_)):
+    if isinstance(value, (bool, np.bool_)) or getattr(value, "dtype", None) == np.bool_:
         raise InputError(f"{name} must be a number, got {value!r}")
     try:
         val = float(value)

@@ -43,7 +43,7 @@ from ..solution import Solution, Status
 from ..validation import as_wrench, as_wrench_array, check_resolution
 from ..verify import BatchVerification, Tolerances, Verifier
 from ..verify import _kernel as _verify_kernel
-from .contract import call_hook, checked_batch, checked_result, one_at_a_time
+from .contract import backend_error, call_hook, checked_batch, checked_result, one_at_a_time
 from .raw_result import RawBatch, RawResult
 
 __all__ = ["CompiledProblem", "RawBatch", "RawResult"]
@@ -222,7 +222,10 @@ class CompiledProblem(metaclass=_TimedBuild):
         if unit == 0.0:
             unit, raw = 1.0, self._zero_result()
         else:
-            flat = call_hook(self, "_solve_flat", w)  # a backend's exception: SolverError
+            try:  # a backend's exception is a SolverError (contract.py)
+                flat = self._solve_flat(w)
+            except Exception as exc:
+                raise backend_error(self, exc, "_solve_flat") from exc
             if flat is not None:
                 return self._solution_flat(w, unit, flat, start)
             raw = checked_result(self, call_hook(self, "_solve", w))

@@ -48,7 +48,6 @@ import pandas as pd
 from ..errors import InputError, PluginError
 from ..plugins import load_plugins, with_plugins
 from ..programs import backends as _backends
-from ..programs import default_backend as _default_backend
 from ..programs import formulations as _formulation_names
 from ..scenarios.files import tomllib
 from ..scenarios.registry import GIVEN, get_scenario
@@ -56,6 +55,7 @@ from ..validation import check_resolution
 from .dask_executor import check_scheduler
 from .executors import make_executor
 from .preflight import preflight
+from .reference import check_reference, default_reference
 from .store import ResultStore, _frame, writing
 from .sweep_models import check_models
 from .tasks import COLUMNS, Method, Task, failed_rows, run_task_safe
@@ -66,6 +66,7 @@ __all__ = [
     "SweepConfig",
     "all_methods",
     "build_tasks",
+    "check_reference",
     "config_from_dict",
     "default_reference",
     "load_config",
@@ -103,13 +104,6 @@ def all_methods() -> tuple[Method, ...]:
     return tuple(
         Method(f, b) for f in _formulation_names() for b in _backends(f)
     )
-
-
-def default_reference() -> Method | None:
-    """Return the exact reference: ``socp`` with its default backend, when registered."""
-    if "socp" not in _formulation_names():
-        return None
-    return Method("socp", _default_backend("socp"))
 
 
 @dataclass(frozen=True)
@@ -197,8 +191,8 @@ class SweepConfig:
         if self.reference == "auto":
             return default_reference()
         if isinstance(self.reference, str):
-            return Method.parse(self.reference)
-        return self.reference
+            return check_reference(Method.parse(self.reference))
+        return check_reference(self.reference)
 
 
 def _method_name(method: Method) -> str:

@@ -21,20 +21,23 @@ from collections.abc import Callable, Mapping
 from typing import Any
 
 from .. import entry_points
-from ..errors import InputError, PluginError, UnknownNameError
+from ..errors import InputError, NameTakenError, PluginError, UnknownNameError
 from ..grasp import Grasp
 from ..objectives import check_spin_scale, require_objective
-from .base import CompiledProblem, RawResult
+from .base import CompiledProblem, RawBatch, RawResult
 
 __all__ = [
     "BUILTIN_BACKENDS",
     "CompiledProblem",
+    "RawBatch",
     "RawResult",
     "backend_class",
     "backends",
     "compile",
     "default_backend",
+    "exact_backends",
     "formulations",
+    "is_exact",
     "objective_table",
     "register",
     "register_path",
@@ -71,7 +74,7 @@ def _add(
     current = table.get(backend)
     same = current is not None and _describe(current) == _describe(target)
     if current is not None and not replace and not same:
-        raise InputError(
+        raise NameTakenError(
             f"backend {backend!r} of {formulation!r} is already registered "
             f"({_describe(current)}); pass replace=True to replace it"
         )
@@ -155,10 +158,8 @@ def _register_entry_point(ep: Any) -> None:
     """Register one ``gripbench.backends`` entry point (see :mod:`gripbench.plugins`)."""
     if "/" in ep.name:  # "formulation/backend" = "module:Class": imported on first use
         formulation, _, backend = ep.name.partition("/")
-        try:
-            register_path(formulation, backend, ep.value)
-        except InputError as exc:
-            raise PluginError(f"cannot register the {entry_points.describe(ep)}: {exc}") from exc
+        entry_points.register_with(
+            ep, lambda path: register_path(formulation, backend, path), ep.value)
         return
     obj = entry_points.load(ep)
     if inspect.ismodule(obj):
@@ -213,6 +214,22 @@ def backend_class(formulation: str, backend: str | None = None) -> type[Compiled
             f"unknown backend {backend!r} for {formulation!r}; known: {', '.join(sorted(table))}"
         )
     return _load(formulation, backend)
+
+
+def is_exact(formulation: str, backend: str | None = None) -> bool:
+    """Tell whether a backend optimizes over the exact cones (:attr:`CompiledProblem.exact`).
+
+    The one place gripbench asks it (the sweep's reference, the conformance kit's rules):
+    the backend class says so, not its formulation's name, so a linearization registered
+    under ``socp`` is not exact. Imports the backend's module.
+    """
+    return bool(getattr(backend_class(formulation, backend), "exact", False))
+
+
+def exact_backends() -> list[tuple[str, str]]:
+    """``(formulation, backend)`` of every registered exact backend (imports them)."""
+    return [(form, name) for form in formulations() for name in backends(form)
+            if is_exact(form, name)]
 
 
 def options_of(formulation: str, backend: str | None = None) -> list[str]:

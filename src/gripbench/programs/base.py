@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import functools
 import math
+import threading
 import time
 from abc import ABCMeta, abstractmethod
 from collections.abc import Callable
@@ -44,6 +45,7 @@ from ..solution import Solution, Status
 from ..validation import as_wrench, as_wrench_array, check_resolution
 from ..verify import BatchVerification, Tolerances, Verifier
 from ..verify import compiled_kernel as _verify_kernel
+from .contract import backend_error, call_hook, checked_batch, checked_result, one_at_a_time
 from .raw_result import RawBatch, RawResult
 
 __all__ = ["CompiledProblem", "RawBatch", "RawResult"]
@@ -58,6 +60,7 @@ class _TimedBuild(ABCMeta):
         start = time.perf_counter()
         problem = super().__call__(*args, **kwargs)
         problem.build_time = time.perf_counter() - start
+        problem._calls = threading.RLock()  # one solve at a time: see contract.one_at_a_time
         return problem
 
 
@@ -89,6 +92,12 @@ class CompiledProblem(metaclass=_TimedBuild):
     ``backend_objective`` is of degree 2 for ``norm2``: see :meth:`_set_objective`)."""
     objectives: ClassVar[tuple[str, ...]] = ("sum_normal",)
     """The objectives this backend can optimize (:mod:`gripbench.objectives`); first = default."""
+    exact: ClassVar[bool] = False
+    """Whether the backend optimizes over the exact cones (its optimum is the true one), so
+    that it may serve as a sweep's exact reference; False for any linearization. Asked
+    through :func:`gripbench.programs.is_exact`."""
+    _calls: threading.RLock
+    """Taken by :meth:`solve` and :meth:`solve_many`: one call on a problem at a time."""
 
     def __init__(
         self, grasp: Grasp, *, J: int = 10, K: int = 1, tolerances: Tolerances | None = None
@@ -181,7 +190,7 @@ class CompiledProblem(metaclass=_TimedBuild):
         clock = time.perf_counter
         for i, w in enumerate(wrenches):
             start = clock()
-            results.append(self._solve(w))
+            results.append(checked_result(self, self._solve(w)))
             times[i] = clock() - start
         return RawBatch.from_results(results, self.grasp.m, backend_time=times)
 
@@ -201,6 +210,7 @@ class CompiledProblem(metaclass=_TimedBuild):
         return RawBatch.from_results(results, self.grasp.m, backend_time=times)
 
     # ------------------------------------------------------------ public API
+    @one_at_a_time
     def solve(self, w_ext: Any) -> Solution:
         """Solve the force distribution for one external wrench (6,).
 
@@ -214,10 +224,13 @@ class CompiledProblem(metaclass=_TimedBuild):
         if unit == 0.0:
             unit, raw = 1.0, self._zero_result()
         else:  # the backend gets a copy: the forces are verified against the caller's wrench
-            flat = self._solve_flat(w.copy())
+            try:  # a backend's exception is a SolverError (contract.py)
+                flat = self._solve_flat(w.copy())
+            except Exception as exc:
+                raise backend_error(self, exc, "_solve_flat") from exc
             if flat is not None:
                 return self._solution_flat(w, unit, flat, start)
-            raw = self._solve(w.copy())
+            raw = checked_result(self, call_hook(self, "_solve", w.copy()))
         backend_done = clock()
         status, forces, verdict, reasons = raw.status, None, None, None
         if status is Status.OPTIMAL and raw.forces is not None:
@@ -301,6 +314,7 @@ class CompiledProblem(metaclass=_TimedBuild):
         check = self.verifier(w.reshape(1, 6), forces.reshape(1, self.grasp.m, 4), lam)
         return self.verifier.reasons(check, 0)
 
+    @one_at_a_time
     def solve_many(self, wrenches: Any) -> list[Solution]:
         """Solve for each row of an (n, 6) array of external wrenches.
 
@@ -320,7 +334,8 @@ class CompiledProblem(metaclass=_TimedBuild):
         units[zero] = 1.0
         W = W / units[:, None]  # normalized wrenches: see wrench_scale
         given = W.copy()  # the backend may scribble on its wrenches; verify against these
-        raw = self._solve_batch(W) if not zero.any() else self._solve_some(W, zero)
+        raw = checked_batch(self, call_hook(self, "_solve_batch", W) if not zero.any()  # see
+                            else call_hook(self, "_solve_some", W, zero), n)  # contract.py
         W = given
         backend_done = clock()
         claimed = np.array([s is Status.OPTIMAL for s in raw.status]) & raw.has_forces

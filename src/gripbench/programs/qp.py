@@ -22,6 +22,7 @@ wrench is then ``unbalanceable``, not a solver failure.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 import warnings
 from typing import Any
@@ -251,6 +252,26 @@ class MinNormQP(NormQPBackend):
                 and self._passes(w_ext, self.qp.forces(np.asarray(result.x, dtype=float))))
 
     def _solve(self, w_ext: np.ndarray) -> RawResult:
+        """Solve for ``w_ext`` scaled to a unit equilibrium right-hand side, scale back.
+
+        The base class divides a wrench by its largest force or torque over the length
+        scale, which far from the frame's origin is the origin's distance: the rows about
+        the centroid then held torques 1e5 times the forces and Clarabel failed the QP
+        (40 hard fingers on a 1 cm sphere 1e6 away). The QP is homogeneous (the cones
+        are cones, the objective of degree 2), so the scaling is exact.
+        """
+        rhs = float(np.linalg.norm(self.qp.equilibrium_rhs(w_ext)))
+        scale = rhs if np.isfinite(rhs) and rhs > 0 else 1.0
+        raw = self._solve_unit(w_ext / scale)
+        if raw.forces is None or scale == 1.0:
+            return raw
+        extras = dict(raw.extras)
+        if "backend_objective" in extras:
+            extras["backend_objective"] *= scale**2
+        return dataclasses.replace(raw, forces=np.asarray(raw.forces) * scale, extras=extras)
+
+    def _solve_unit(self, w_ext: np.ndarray) -> RawResult:
+        """Solve on the chosen solver, repaired or solved again as the module says."""
         if self.qp.unreachable(w_ext):
             return unreachable_result()
         resolves = 0

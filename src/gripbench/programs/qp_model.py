@@ -45,6 +45,7 @@ from ..solution import Status
 from ..validation import as_scalar
 from .base import CompiledProblem, RawResult
 from .qp_repair import ActiveSetRepair
+from .socp_model import centroid_grasp_matrix
 
 __all__ = [
     "TIGHT_EPS",
@@ -293,7 +294,7 @@ def linearized_norm2_qp(
     norms = np.sqrt(np.asarray(A_cone.multiply(A_cone).sum(axis=1)).ravel())
     A_cone = sp.csc_matrix(sp.diags(1.0 / norms) @ A_cone)
     shift = centroid_shift(grasp)
-    G = shift @ grasp.grasp_matrix()[:, free_ix] * units
+    G = centroid_grasp_matrix(grasp)[:, free_ix] * units  # = shift @ G, without round-off
     scale = np.linalg.norm(G, axis=1)
     kept = np.flatnonzero(scale > ZERO_ROW * scale.max())
     row_scale = 1.0 / scale[kept]

@@ -36,7 +36,7 @@ from ..objectives import OBJECTIVES
 from ..solution import Status
 from ..verify import Tolerances
 from .base import CompiledProblem, RawResult
-from .socp_model import SOCPModel, build_socp_model, solver_equilibrium
+from .socp_model import SOCPModel, build_socp_model, rhs_scale, solver_equilibrium
 from .socp_objective import exact_objective
 
 __all__ = ["ClarabelSOCP", "clarabel_cones", "map_clarabel_status"]
@@ -133,6 +133,8 @@ class ClarabelSOCP(CompiledProblem):
         A = sp.vstack(
             [goal.widen(sp.csr_matrix(eq)), -goal.widen(D), -goal.extra_rows], format="csc"
         )
+        self._degree = 2 if goal.quadratic else 1  # of the objective in the forces
+        self._checker: ClarabelSOCP | None = None  # sum_normal, for _exactly_unbalanceable
         self._b = np.zeros(A.shape[0])
         self._n_model = self.model.n_vars
         cones = clarabel_cones([("zero", 6), *kinds])
@@ -147,9 +149,38 @@ class ClarabelSOCP(CompiledProblem):
         return "clarabel"
 
     def _solve(self, w_ext: np.ndarray) -> RawResult:
+        raw = self._solve_clarabel(w_ext)
+        if raw.status in (Status.INACCURATE, Status.SOLVER_FAILED) and (
+            self._exactly_unbalanceable(w_ext)
+        ):
+            return RawResult(
+                Status.UNBALANCEABLE, raw.backend_status, iterations=raw.iterations,
+                extras=raw.extras,
+                message=f"{raw.message}; Clarabel on the feasibility problem (sum_normal) "
+                        "certifies that no forces in the exact cones balance the wrench",
+            )
+        return raw
+
+    def _exactly_unbalanceable(self, w_ext: np.ndarray) -> bool:
+        """Tell whether the ``sum_normal`` problem finds ``w_ext`` unbalanceable.
+
+        Whether a wrench can be balanced does not depend on the objective, and the linear
+        objective decides it where the conic QP of ``norm2`` (whose objective grows as the
+        square of the forces) stops ``AlmostSolved`` or at its iteration limit on an
+        infeasible problem. Asked only when this problem's own solve did not succeed.
+        """
+        if self.objective == "sum_normal":
+            return False  # the solve above was that problem
+        if self._checker is None:
+            self._checker = ClarabelSOCP(self.grasp, J=self.J, K=self.K)
+        return self._checker._solve_clarabel(w_ext).status is Status.UNBALANCEABLE
+
+    def _solve_clarabel(self, w_ext: np.ndarray) -> RawResult:
+        """Solve on the kept Clarabel solver (the status as Clarabel says)."""
+        scale = rhs_scale(w_ext, self._wrench_map, self._row_scale)
         if self._wrench_map is not None:  # torques about the centroid (solver_equilibrium)
             w_ext = self._wrench_map @ w_ext
-        self._b[:6] = -w_ext / self._row_scale
+        self._b[:6] = -w_ext / (self._row_scale * scale)  # unit right-hand side: rhs_scale
         try:
             start = time.perf_counter()
             self._solver.update(b=self._b)
@@ -169,8 +200,8 @@ class ClarabelSOCP(CompiledProblem):
                 status, text, iterations=iters, extras=extras,
                 message=f"Clarabel stopped with status {text!r}",
             )
-        x = np.asarray(result.x)[: self._n_model]
-        extras["backend_objective"] = float(result.obj_val)
+        x = np.asarray(result.x)[: self._n_model] * scale
+        extras["backend_objective"] = float(result.obj_val) * scale ** self._degree
         return RawResult(
             status, str(result.status), forces=self.model.forces(x), iterations=iters,
             extras=extras,

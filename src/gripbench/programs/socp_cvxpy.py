@@ -24,7 +24,7 @@ from ..solution import Status
 from ..validation import as_option_dict
 from ..verify import Tolerances
 from .base import CompiledProblem, RawResult
-from .socp_model import SOCPModel, build_socp_model, solver_equilibrium
+from .socp_model import SOCPModel, build_socp_model, rhs_scale, solver_equilibrium
 from .socp_objective import exact_objective
 
 __all__ = ["CvxpySOCP", "default_solver_options", "installed_socp_solvers", "map_cvxpy_status"]
@@ -156,6 +156,8 @@ class CvxpySOCP(CompiledProblem):
         x = xw[:n] if goal.n_extra else xw
         self.w_ext = cp.Parameter(6, name="w_ext")
         eq, wrench_map, row_scale = solver_equilibrium(self.model, grasp)  # as Clarabel's
+        self._wrench_map, self._row_scale = wrench_map, row_scale
+        self._degree = 2 if goal.quadratic else 1  # of the objective in the forces
         if wrench_map is None:
             constraints = [eq @ x == -cp.multiply(1.0 / row_scale, self.w_ext)]
         else:  # torques about the centroid
@@ -192,7 +194,9 @@ class CvxpySOCP(CompiledProblem):
 
     def _solve(self, w_ext: np.ndarray) -> RawResult:
         raw = self._solve_cvxpy(w_ext)
-        if raw.status is Status.SOLVER_FAILED and self._exactly_unbalanceable(w_ext):
+        if raw.status in (Status.SOLVER_FAILED, Status.INACCURATE) and (
+            self._exactly_unbalanceable(w_ext)
+        ):
             return RawResult(
                 Status.UNBALANCEABLE, raw.backend_status, iterations=raw.iterations,
                 extras=raw.extras,
@@ -204,9 +208,11 @@ class CvxpySOCP(CompiledProblem):
     def _exactly_unbalanceable(self, w_ext: np.ndarray) -> bool:
         """Tell whether Clarabel finds ``w_ext`` unbalanceable in the exact cones.
 
-        Asked when the chosen solver failed without saying why (QOCO raises a solver error
-        on an infeasible problem), so that an unbalanceable wrench is not reported as a
-        solver failure. The ``socp/clarabel`` problem is built on first need.
+        Asked when the chosen solver failed or stopped inaccurate (QOCO raises a solver
+        error on an infeasible problem; under ``norm2`` Clarabel stops ``AlmostSolved``),
+        so that an unbalanceable wrench is not reported as a solver failure. Clarabel
+        decides it on the ``sum_normal`` problem: feasibility does not depend on the
+        objective. The ``socp/clarabel`` problem is built on first need.
         """
         if self._checker is None:
             from .socp_clarabel import ClarabelSOCP
@@ -216,7 +222,8 @@ class CvxpySOCP(CompiledProblem):
 
     def _solve_cvxpy(self, w_ext: np.ndarray) -> RawResult:
         """Solve on cvxpy with the chosen solver (the status as it says)."""
-        self.w_ext.value = w_ext
+        scale = rhs_scale(w_ext, self._wrench_map, self._row_scale)
+        self.w_ext.value = w_ext / scale  # a unit right-hand side: see rhs_scale
         try:
             with warnings.catch_warnings():  # the status is reported, not warned
                 warnings.simplefilter("ignore")
@@ -236,8 +243,9 @@ class CvxpySOCP(CompiledProblem):
                 status, text, iterations=iters, extras=extras,
                 message=f"cvxpy/{self.conic_solver} stopped with status {text!r}",
             )
-        extras["backend_objective"] = float(self.problem.value)
+        extras["backend_objective"] = float(self.problem.value) * scale ** self._degree
         return RawResult(
-            status, str(self.problem.status), forces=self.model.forces(self.x.value),
+            status, str(self.problem.status),
+            forces=self.model.forces(self.x.value) * scale,
             iterations=iters, extras=extras,
         )

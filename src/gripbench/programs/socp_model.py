@@ -43,7 +43,8 @@ import scipy.sparse as sp
 
 from ..grasp import Grasp, centroid_shift
 
-__all__ = ["ConeBlock", "SOCPModel", "build_socp_model"]
+__all__ = ["ConeBlock", "SOCPModel", "build_socp_model", "centroid_grasp_matrix",
+           "rhs_scale", "solver_equilibrium"]
 
 @dataclass(frozen=True)
 class ConeBlock:
@@ -148,6 +149,12 @@ def solver_equilibrium(
     Nor is it shifted when a row about the centroid is (nearly) zero, as for one contact or
     contacts at one point (no force makes a torque about them): the shifted wrench's torque
     there is round-off, not zero, and Clarabel would call a balanceable wrench infeasible.
+
+    The shifted rows are built from the lever arms ``p_i - c``
+    (:func:`centroid_grasp_matrix`), not as ``M G E``: about an origin ``d`` away the
+    torque entries ``p_i x n_i`` carry round-off of ``1e-16 d``, which ``M`` leaves in
+    rows of size ``spread`` (relative errors of 1e-8 at 1e8 spreads). The right-hand side
+    is scaled by :func:`rhs_scale` in the backends.
     """
     rows = model.equilibrium
     centroid = grasp.centroid
@@ -155,12 +162,47 @@ def solver_equilibrium(
     wrench_map = None
     if float(np.linalg.norm(centroid)) > FAR_ORIGIN * spread:
         shift = centroid_shift(grasp)
-        shifted = shift @ rows
+        shifted = centroid_grasp_matrix(grasp) @ model.force_map.toarray()
         norms = np.linalg.norm(shifted, axis=1)
         if norms.min() > SHIFTED_ZERO_ROW * norms.max():  # every row still reached
             wrench_map, rows = shift, shifted
     scale = _row_scale(rows)
     return rows / scale[:, None], wrench_map, scale
+
+
+def rhs_scale(w_ext: np.ndarray, wrench_map: np.ndarray | None, row_scale: np.ndarray) -> float:
+    """Return the norm of the equilibrium's right-hand side for ``w_ext`` (1 for zero).
+
+    The SOCP backends solve for ``w_ext`` divided by it and scale the forces back (the
+    cones are homogeneous and every objective is homogeneous in the forces, so that is
+    exact). The base class divides a wrench by its largest force or torque over the
+    grasp's length scale, which far from the frame's origin is the origin's distance:
+    about the centroid such a wrench's torque rows were 1e5 times its force rows and
+    Clarabel stopped 0.3 % above the optimum, or called it infeasible under ``norm2``
+    (whose objective then grows as the square).
+    """
+    v = np.asarray(w_ext, dtype=float) if wrench_map is None else wrench_map @ w_ext
+    s = float(np.linalg.norm(v / row_scale))
+    return s if np.isfinite(s) and s > 0 else 1.0
+
+
+def centroid_grasp_matrix(grasp: Grasp) -> np.ndarray:
+    """Return the grasp matrix (6, 4 m) with torques about the contacts' centroid ``c``.
+
+    Mathematically ``centroid_shift(grasp) @ grasp.grasp_matrix()``, but computed from the
+    lever arms ``p_i - c`` (differences of nearby numbers, exact in floating point), so its
+    torque rows have round-off relative to the contacts' spread, not to the distance of the
+    object frame's origin.
+    """
+    c = grasp.centroid
+    blocks = []
+    for contact in grasp.contacts:
+        r = contact.position - c
+        n, o, t = contact.normal, contact.tangent, contact.binormal
+        top = np.column_stack([n, o, t, np.zeros(3)])
+        bottom = np.column_stack([np.cross(r, n), np.cross(r, o), np.cross(r, t), n])
+        blocks.append(np.vstack([top, bottom]))
+    return np.hstack(blocks)
 
 
 def _row_scale(rows: np.ndarray) -> np.ndarray:

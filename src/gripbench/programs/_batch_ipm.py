@@ -136,7 +136,7 @@ def solve_conic_batch(
         "dual_residual": np.full(n, np.nan),
         "gap": np.full(n, np.nan),
     }
-    rows = -W_ext / data.row_scale
+    rows = -(W_ext @ data.wrench_map.T) / data.row_scale
     whole = np.linalg.norm(rows, axis=1)
     off_range = np.linalg.norm(rows @ data.null_map, axis=1) > tol * whole
     zero = whole == 0

@@ -22,8 +22,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
+from ..grasp import Grasp
 from ._cone_algebra import sign_diagonal
-from .socp_model import SOCPModel
+from .socp_model import SOCPModel, solver_equilibrium
 
 __all__ = ["ConicData", "conic_data"]
 
@@ -52,6 +53,10 @@ class ConicData:
         (nonzero only for a rank-deficient ``G E``).
     row_scale : ndarray, shape (6,)
         The equilibrium row scale ``S``.
+    wrench_map : ndarray, shape (6, 6)
+        The map applied to ``w_ext`` before the row scale (torques about the contacts'
+        centroid far from the frame's origin, :func:`~.socp_model.solver_equilibrium`;
+        else the identity). ``rhs_map`` includes it; ``null_map`` acts after it.
     force_map : ndarray, shape (4 m, d * q)
         Stacked contact forces ``f.ravel() = force_map @ u``.
     schur_map : ndarray, shape (r * r, d * d * q)
@@ -73,6 +78,7 @@ class ConicData:
     rhs_map: np.ndarray
     null_map: np.ndarray
     row_scale: np.ndarray
+    wrench_map: np.ndarray
     force_map: np.ndarray
     schur_map: np.ndarray
     schur_sign: np.ndarray
@@ -125,12 +131,19 @@ def _pairs_as_soc2(D: np.ndarray, kinds: list[tuple[str, int]]) -> tuple[np.ndar
     return D, out
 
 
-def conic_data(model: SOCPModel) -> ConicData:
+def conic_data(model: SOCPModel, grasp: Grasp | None = None) -> ConicData:
     """Build the padded standard conic form of a grasp's exact model.
 
     Parameters
     ----------
     model : SOCPModel
+    grasp : Grasp, optional
+        The grasp of ``model``: its equilibrium rows are then those the other SOCP
+        backends get (:func:`~.socp_model.solver_equilibrium`: torques about the
+        centroid far from the frame's origin, round-off rows zeroed). Without it, the
+        rows about the frame's origin. About an origin 1e7 contact spreads away the
+        torque rows are ``c x`` the force rows up to 1e-7, the whitening amplified their
+        round-off, and balanceable wrenches got a Farkas certificate.
 
     Returns
     -------
@@ -150,8 +163,13 @@ def conic_data(model: SOCPModel) -> ConicData:
             f"(got {D.shape[0]} rows for {D.shape[1]} variables, or a singular map)"
         )
     D_inv = np.linalg.inv(D)
-    row_scale = model.equilibrium_row_scale()
-    A0 = (model.equilibrium / row_scale[:, None]) @ D_inv  # (6, rows of D)
+    if grasp is None:
+        row_scale = model.equilibrium_row_scale()
+        rows, wrench_map = model.equilibrium / row_scale[:, None], np.eye(6)
+    else:
+        rows, shift, row_scale = solver_equilibrium(model, grasp)
+        wrench_map = np.eye(6) if shift is None else shift
+    A0 = rows @ D_inv  # (6, rows of D)
     index = _cone_layout(kinds)
     d, q = index.shape
     flat = index.ravel()
@@ -176,16 +194,17 @@ def conic_data(model: SOCPModel) -> ConicData:
         c=c,
         q=q,
         d=d,
-        rhs_map=-whiten / row_scale[None, :],
+        rhs_map=(-whiten / row_scale[None, :]) @ wrench_map,
         null_map=U[:, rank:] @ U[:, rank:].T,
         row_scale=row_scale,
+        wrench_map=wrench_map,
         force_map=padded(np.asarray(model.force_map @ D_inv)),
         schur_map=schur,
         schur_sign=schur_sign,
         A_cones=np.ascontiguousarray(A3.transpose(0, 2, 1)),
         c_cones=np.ascontiguousarray(c.reshape(d, q).T),
     )
-    for name in ("A", "c", "rhs_map", "null_map", "row_scale", "force_map", "schur_map",
-                 "schur_sign", "A_cones", "c_cones"):
+    for name in ("A", "c", "rhs_map", "null_map", "row_scale", "wrench_map", "force_map",
+                 "schur_map", "schur_sign", "A_cones", "c_cones"):
         getattr(arrays, name).setflags(write=False)
     return arrays

@@ -15,8 +15,11 @@ forces are verified like every backend's. A wrench the method does not finish wi
 solver (:class:`~.socp_clarabel.ClarabelSOCP`): its solution has ``extras["fallback"]``
 True, and every solution of a batch has ``extras["fallbacks"]``, the number of wrenches of
 that batch that fell back (``problem.fallbacks`` counts them over the problem's life). A
-wrench the grasp cannot balance is recognized by a Farkas certificate (``extras["gap"]`` is
-then its relative residual) and reported ``unbalanceable``, not as a failure.
+wrench the grasp cannot balance is recognized by a Farkas certificate, which the kept
+Clarabel confirms before it stands (a certificate computed from badly conditioned rows once
+called balanceable wrenches unbalanceable, 1e7 contact spreads from the frame's origin):
+the wrench is then ``unbalanceable``, not a failure; where Clarabel solves it, its answer
+stands.
 
 Timing. The backend implements the batch hook of :class:`~.base.CompiledProblem`, which
 verifies and times ``solve_many`` like every backend's: every solution gets the batch's wall
@@ -37,16 +40,21 @@ from ..validation import as_scalar
 from ..verify import Tolerances
 from ._batch_ipm import (
     ENGINES,
+    IPM_FAILED,
     IPM_OPTIMAL,
     IPM_UNBALANCEABLE,
     conic_data,
     solve_conic_batch,
 )
 from .base import CompiledProblem, RawBatch, RawResult
-from .socp_clarabel import ClarabelSOCP
+from .socp_clarabel import ClarabelSOCP, clarabel_settings
 from .socp_model import build_socp_model
 
-__all__ = ["BatchSOCP", "compile_kernel"]
+__all__ = ["MAX_TOL", "BatchSOCP", "compile_kernel"]
+
+MAX_TOL = 1e-3
+"""Largest ``tol`` accepted: a certificate looser than this certifies nothing useful (the
+residuals and the duality gap are relative)."""
 
 
 def compile_kernel() -> float:
@@ -76,11 +84,13 @@ class BatchSOCP(CompiledProblem):
     tolerances : Tolerances, optional
         Verification tolerances.
     tol : float
-        Relative tolerance of the certificate (residuals, duality gap, infeasibility).
+        Relative tolerance of the certificate (residuals, duality gap, infeasibility), in
+        ``(0, MAX_TOL]``.
     max_iter : int
         Newton steps before a wrench falls back to Clarabel.
     fallback_settings : dict, optional
-        Clarabel settings of the fallback solver (see :class:`~.socp_clarabel.ClarabelSOCP`).
+        Clarabel settings of the fallback solver (see :class:`~.socp_clarabel.ClarabelSOCP`),
+        checked here (an unknown or invalid one is an :class:`~gripbench.InputError`).
     engine : {"compiled", "numpy"}
         How the interior-point method runs (the same method and certificates either way).
     """
@@ -101,7 +111,7 @@ class BatchSOCP(CompiledProblem):
         engine: str = "compiled",
     ) -> None:
         super().__init__(grasp, J=J, K=K, tolerances=tolerances)
-        self.tol = as_scalar(tol, "tol", lower=0.0)
+        self.tol = as_scalar(tol, "tol", lower=0.0, upper=MAX_TOL)
         if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or (
             max_iter < 1
         ):
@@ -111,10 +121,12 @@ class BatchSOCP(CompiledProblem):
             raise InputError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
         self.engine = engine
         self.model = build_socp_model(grasp)
-        self.data = conic_data(self.model)
+        self.data = conic_data(self.model, grasp)
         self.fallbacks = 0
+        clarabel_settings(fallback_settings)  # an InputError now, not at the first fallback
         self._fallback_settings = fallback_settings
         self._clarabel: ClarabelSOCP | None = None
+        self._clarabel_raw: dict[int, RawResult] = {}  # Clarabel's answers to refuted verdicts
 
     @property
     def solver(self) -> str:
@@ -132,6 +144,20 @@ class BatchSOCP(CompiledProblem):
 
     def _solve(self, w_ext: np.ndarray) -> RawResult:
         return self._solve_batch(w_ext[None, :]).row(0)
+
+    def _confirmed(self, w_ext: np.ndarray, extras: dict, messages: list[str], i: int) -> bool:
+        """Tell whether the kept Clarabel confirms the Farkas verdict on wrench ``i``.
+
+        A confirmed verdict stands (``extras["confirmed_by"]``, no fallback); otherwise
+        Clarabel's answer replaces it (kept for the fallback loop, not solved twice).
+        """
+        raw = self.fallback_solver()._solve(w_ext)
+        if raw.status is Status.UNBALANCEABLE:
+            extras["confirmed_by"] = "clarabel"
+            messages[i] = f"{_UNBALANCEABLE}, confirmed by Clarabel"
+            return True
+        self._clarabel_raw[i] = raw
+        return False
 
     def _solve_batch(self, wrenches: np.ndarray) -> RawBatch:
         """All wrenches by the interior-point method; Clarabel for the ones it does not finish.
@@ -160,12 +186,12 @@ class BatchSOCP(CompiledProblem):
                                   res.gap.tolist(), res.objective.tolist())
         ]
         retry = [i for i, c in enumerate(codes)
-                 if c != IPM_UNBALANCEABLE and not (c == IPM_OPTIMAL and passed[i])]
+                 if not (c == IPM_OPTIMAL and passed[i]) and not (
+                     c == IPM_UNBALANCEABLE and self._confirmed(wrenches[i], extras[i],
+                                                                 messages, i))]
         for i in retry:
-            reason = ("verification of the interior-point forces failed"
-                      if codes[i] == IPM_OPTIMAL else
-                      f"the interior-point method did not converge in {self.max_iter} steps")
-            raw = self.fallback_solver()._solve(wrenches[i])
+            reason = _FALLBACK_REASON[codes[i]].format(max_iter=self.max_iter)
+            raw = self._clarabel_raw.pop(i, None) or self.fallback_solver()._solve(wrenches[i])
             status[i], backend_status[i], messages[i] = raw.status, raw.backend_status, \
                 raw.message
             has[i] = raw.forces is not None
@@ -178,6 +204,7 @@ class BatchSOCP(CompiledProblem):
             )
             iterations[i] = raw.iterations
             solvers[i] = f"{self.solver}+clarabel"
+        self._clarabel_raw.clear()
         for ex in extras:
             ex["fallbacks"] = len(retry)
         self.fallbacks += len(retry)
@@ -187,3 +214,11 @@ class BatchSOCP(CompiledProblem):
 
 
 _UNBALANCEABLE = "the grasp cannot balance this wrench (Farkas certificate)"
+
+_FALLBACK_REASON = {
+    IPM_OPTIMAL: "verification of the interior-point forces failed",
+    IPM_UNBALANCEABLE: "Clarabel did not confirm the interior-point method's Farkas "
+                       "certificate",
+    IPM_FAILED: "the interior-point method did not converge in {max_iter} steps",
+}
+"""Why a wrench goes to the fallback, by the interior-point method's code."""

@@ -166,8 +166,36 @@ def solver_equilibrium(
         norms = np.linalg.norm(shifted, axis=1)
         if norms.min() > SHIFTED_ZERO_ROW * norms.max():  # every row still reached
             wrench_map, rows = shift, shifted
+    about = centroid if wrench_map is not None else np.zeros(3)
+    arm = max(float(np.linalg.norm(c.position - about)) for c in grasp.contacts)
+    rows = _drop_roundoff_rows(rows, arm)
     scale = _row_scale(rows)
     return rows / scale[:, None], wrench_map, scale
+
+
+ROUNDOFF_ROW = 1e-12
+"""An equilibrium row below this share of its natural size (the largest force row, times the
+largest lever arm for a torque row) is round-off: :func:`solver_equilibrium` zeroes it."""
+
+
+def _drop_roundoff_rows(rows: np.ndarray, arm: float) -> np.ndarray:
+    """Zero the rows of ``G E`` that hold only round-off (a torque no force can make).
+
+    Frictionless contacts whose normals all pass through one point make no torque about
+    it, but the computed torque rows are ``1e-17``, not zero. Scaled to unit norm, such
+    a row is noise that forces of ``1e17`` "balance": Clarabel reported unbalanceable
+    wrenches ``Solved`` with such forces once the right-hand side had unit norm
+    (:func:`rhs_scale`). A zero row instead makes any torque on it infeasible.
+    """
+    norms = np.linalg.norm(rows, axis=1)
+    force = float(norms[:3].max())
+    natural = np.r_[np.full(3, force), np.full(3, force * max(arm, 0.0))]
+    noise = norms <= ROUNDOFF_ROW * natural
+    if not noise.any():
+        return rows
+    out = np.array(rows, dtype=float)
+    out[noise] = 0.0
+    return out
 
 
 def rhs_scale(w_ext: np.ndarray, wrench_map: np.ndarray | None, row_scale: np.ndarray) -> float:

@@ -54,8 +54,9 @@ from typing import Any, Literal
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
+from .analysis.bracket_run import DEFAULT_TIME_LIMIT, bracket_progress, check_bracket_options
 from .closure import force_closure, wrench_rank
-from .errors import GripbenchError, GripbenchWarning, InputError
+from .errors import GripbenchError, GripbenchWarning, InputError, SolverError
 from .grasp import Grasp
 from .validation import as_finite_array, as_scalar, check_resolution
 
@@ -94,6 +95,13 @@ class Quality:
     direction : tuple of float, optional
         A unit scaled-wrench direction ``u`` with support value ``upper`` (the direction in
         which the grasp is weakest, as found), when the method gives one.
+    stop : str
+        ``"converged"`` (``tol`` reached, or a Qhull value), ``"max_boxes"`` or
+        ``"time_limit"`` (a bracket stopped at that bound: still valid, wider than
+        ``tol``), or ``"solver_failed"`` (no bracket: ``value`` is nan, ``message`` says
+        why).
+    message : str
+        Why a bracket did not converge or failed ("" otherwise).
     """
 
     value: float
@@ -107,6 +115,8 @@ class Quality:
     method: str = "qhull"
     n_lps: int = 0
     direction: tuple[float, ...] | None = None
+    stop: str = "converged"
+    message: str = ""
 
     @property
     def gap(self) -> float:
@@ -208,19 +218,28 @@ def _zero(metric: str, J: int, K: int, L: float, exact: bool) -> Quality:
 
 def _from_bracket(bracket: Any, metric: str, J: int, K: int, L: float, exact: bool,
                   tol: float) -> Quality:
+    message = ""
     if not bracket.converged:
-        warnings.warn(
-            f"{metric} bracket stopped at relative gap "
+        message = (
+            f"{metric} bracket stopped at its {bracket.stop} bound at relative gap "
             f"{(bracket.upper - bracket.lower) / bracket.upper:.2g} > tol {tol:.2g} "
-            f"after {bracket.n_lps} LPs",
-            GripbenchWarning,
-            stacklevel=3,
+            f"after {bracket.n_lps} LPs and {bracket.seconds:.3g} s"
         )
+        warnings.warn(message, GripbenchWarning, stacklevel=3)
     lower = max(bracket.lower, 0.0)
     return Quality(
         0.5 * (lower + bracket.upper), lower, bracket.upper, metric, J, K, L, exact,
         "bracket", bracket.n_lps, tuple(float(x) for x in bracket.direction),
+        bracket.stop, message,
     )
+
+
+def _failed(metric: str, J: int, K: int, L: float, exact: bool, exc: Exception) -> Quality:
+    """Return the result of a bracket whose LPs failed: no value, the reason (and warn)."""
+    message = f"{metric} bracket failed: {exc}"
+    warnings.warn(message, GripbenchWarning, stacklevel=3)
+    return Quality(float("nan"), 0.0, float("inf"), metric, J, K, L, exact, "bracket",
+                   stop="solver_failed", message=message)
 
 
 def grasp_quality(
@@ -233,6 +252,8 @@ def grasp_quality(
     tol: float = 1e-6,
     center: Any = None,
     max_boxes: int = 20000,
+    time_limit: float | None = DEFAULT_TIME_LIMIT,
+    progress: bool | None = None,
 ) -> Quality:
     """Compute the Ferrari-Canny quality of a grasp, linearized at ``(J, K)`` or exact.
 
@@ -251,11 +272,17 @@ def grasp_quality(
     exact : bool
         Bracket the metric of the exact cones instead (not for ``volume``).
     tol : float
-        Relative width ``(upper - lower) / upper`` at which a bracket stops.
+        Relative width ``(upper - lower) / upper`` at which a bracket stops, in ``(0, 1)``.
     center : array_like (3,), optional
         The point torques are taken about (default: the origin of the object frame).
     max_boxes : int
-        Cap on the bracket's LPs; a bracket stopped there warns and stays valid.
+        Cap on the bracket's LPs (an integer >= 1); a bracket stopped there warns, stays
+        valid and has ``stop == "max_boxes"``.
+    time_limit : float or None
+        Seconds a bracket runs at most (default 120; None: no limit); one stopped there
+        warns, stays valid and has ``stop == "time_limit"``. docs/quality.md lists costs.
+    progress : bool or None
+        A progress bar (tqdm) while a bracket runs: None (default) on a terminal only.
 
     Returns
     -------
@@ -266,16 +293,21 @@ def grasp_quality(
     Raises
     ------
     InputError
-        Unknown metric, bad ``tol`` or ``torque_scale``, ``volume`` with ``exact``.
+        Unknown metric, bad ``tol``, ``max_boxes``, ``time_limit``, ``progress`` or
+        ``torque_scale``, ``volume`` with ``exact``.
     GripbenchError
         The volume at a resolution where Qhull is not reliable.
+
+    A bracket whose LPs fail does not raise: its result has ``stop == "solver_failed"``,
+    ``value`` nan, the bounds ``0`` and ``inf`` and the reason in ``message``.
     """
     if not isinstance(grasp, Grasp):
         raise InputError(f"grasp must be a gripbench.Grasp, got {type(grasp)!r}")
     if metric not in METRICS:
         raise InputError(f"unknown quality metric {metric!r}; known: {METRICS}")
     J, K = check_resolution(J, K)
-    tol = as_scalar(tol, "tol", lower=0.0)
+    tol, max_boxes, time_limit, progress = check_bracket_options(tol, max_boxes, time_limit,
+                                                                 progress)
     L = _default_torque_scale(grasp, center) if torque_scale is None else as_scalar(
         torque_scale, "torque_scale", lower=0.0
     )
@@ -288,7 +320,11 @@ def grasp_quality(
     if exact:
         from .exact_closure import exact_force_closure_margin
 
-        if not exact_force_closure_margin(grasp) > 1e-9:
+        try:
+            margin = exact_force_closure_margin(grasp)
+        except SolverError as exc:
+            return _failed(metric, J, K, L, exact, exc)
+        if not margin > 1e-9:
             return _zero(metric, J, K, L, exact)
     elif not force_closure(grasp, J=J, K=K):
         return _zero(metric, J, K, L, exact)
@@ -312,10 +348,16 @@ def grasp_quality(
         oracle = _polytope_oracle(groups, combine)
     if exact:
         groups = [np.vstack([g, _seed_points(grasp, M, combine, i)]) for i, g in enumerate(groups)]
-    bracket = bracket_min_support(
-        groups, oracle, combine=combine,  # type: ignore[arg-type]  # "max" or "sum", set above
-        tol=tol, exact_model=not exact, max_boxes=max_boxes,
-    )
+    label = f"{metric}{' exact' if exact else ''}"
+    try:
+        with bracket_progress(progress, max_boxes, label) as show:
+            bracket = bracket_min_support(
+                groups, oracle, combine=combine,  # type: ignore[arg-type]  # "max" or "sum"
+                tol=tol, exact_model=not exact, max_boxes=max_boxes, time_limit=time_limit,
+                progress=show,
+            )
+    except SolverError as exc:
+        return _failed(metric, J, K, L, exact, exc)
     return _from_bracket(bracket, metric, J, K, L, exact, tol)
 
 

@@ -36,26 +36,41 @@ Sums. For a Minkowski sum ``C = sum_g conv({0} u C_g)`` (``combine="sum"``) the 
 function is ``sum_g max(0, h_g(u))``; ``P`` gets one variable ``s_g >= max(0, x . u)``
 (``x in X_g``) per group and the row ``sum_g s_g <= 1``.
 
-The bounds are as exact as the LP solutions (HiGHS's default tolerances, about 1e-9 in the
-constraints).
+Certified LP bounds. Every box LP's value is a weak-duality bound computed from HiGHS's
+multipliers (:class:`~gripbench.analysis.polar_box_lp.PolarBoxLP`), not HiGHS's objective,
+so a solve stopped at its tolerances cannot make the lower bound too high; the LPs run on
+variables scaled to columns of size 1. The bounds are as exact as those floating-point sums
+and the cut points the oracle returns.
 """
 
 from __future__ import annotations
 
 import heapq
 import itertools
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 
+from .analysis.polar_box_lp import PolarBoxLP
 from .errors import SolverError
 
-__all__ = ["Bracket", "Oracle", "bracket_min_support"]
+__all__ = ["STOPS", "Bracket", "Oracle", "Progress", "bracket_min_support"]
 
 Oracle = Callable[[np.ndarray], tuple[np.ndarray, list[np.ndarray]]]
 """``oracle(U)`` for rows ``U`` (n, 6): ``h(U)`` (n,) and, per group, support points (n, 6)."""
+
+Progress = Callable[[int, float, float], None]
+"""``progress(n_lps, lower, upper)``, called after every LP of the branch and bound."""
+
+STOPS = ("converged", "max_boxes", "time_limit")
+"""Why a bracket stopped (:attr:`Bracket.stop`): ``tol`` reached, or one of the bounds."""
+
+_BOX = 1e6
+"""Half-width of the first box in the LP's scaled variables (:class:`PolarBoxLP`): a polar body
+reaching half of it means the origin is (numerically) on the boundary of the set."""
 
 
 @dataclass(frozen=True)
@@ -69,11 +84,15 @@ class Bracket:
     direction : ndarray, shape (6,)
         A unit direction with ``h(direction) = upper``.
     converged : bool
-        Whether ``upper - lower <= tol * upper`` was reached within ``max_boxes``.
+        Whether ``upper - lower <= tol * upper`` was reached within the bounds.
     n_lps : int
         Number of LPs solved.
     n_points : int
         Points in the final inner model ``X`` (all groups).
+    stop : str
+        One of :data:`STOPS`: ``"converged"``, or the bound it stopped at.
+    seconds : float
+        Wall time of the bracket.
     """
 
     lower: float
@@ -82,92 +101,8 @@ class Bracket:
     converged: bool
     n_lps: int
     n_points: int
-
-
-class _PolarLP:
-    """``P = {u : h_X(u) <= 1}`` kept in one HiGHS model; boxes change bounds and costs."""
-
-    def __init__(self, groups: Sequence[np.ndarray], combine: str) -> None:
-        import highspy
-
-        from .programs._highs import INF
-
-        self._inf = INF
-        self.combine = combine
-        self.n_groups = len(groups) if combine == "sum" else 0
-        self.n_var = 6 + self.n_groups
-        self.n_points = 0
-        self.rows: list[np.ndarray] = []  # the cuts, kept for the fallback solve
-        self.highs = highspy.Highs()
-        self.highs.setOptionValue("output_flag", False)
-        self.highs.setOptionValue("presolve", "off")  # warm starts from the last basis
-        lower = np.concatenate([np.full(6, -INF), np.zeros(self.n_groups)])
-        upper = np.full(self.n_var, INF)
-        self.highs.addCols(
-            self.n_var, np.zeros(self.n_var), lower, upper, 0, np.array([], dtype=np.int32),
-            np.array([], dtype=np.int32), np.array([]),
-        )
-        if combine == "sum":  # sum_g s_g <= 1
-            idx = np.arange(6, self.n_var, dtype=np.int32)
-            self.highs.addRow(-INF, 1.0, len(idx), idx, np.ones(len(idx)))
-        for g, pts in enumerate(groups):
-            for x in np.asarray(pts, dtype=float).reshape(-1, 6):
-                self.add(g, x)
-
-    def add(self, g: int, x: np.ndarray) -> None:
-        """Add the cut ``x . u <= 1`` (``x . u <= s_g`` for sums)."""
-        row = np.zeros(self.n_var)
-        row[:6] = x
-        if self.combine == "sum":
-            row[6 + g] = -1.0
-            idx = np.array([0, 1, 2, 3, 4, 5, 6 + g], dtype=np.int32)
-            self.highs.addRow(-self._inf, 0.0, 7, idx, np.append(x, -1.0))
-        else:
-            idx = np.arange(6, dtype=np.int32)
-            self.highs.addRow(-self._inf, 1.0, 6, idx, np.asarray(x, dtype=float))
-        self.rows.append(row)
-        self.n_points += 1
-
-    def maximize(
-        self, cost: np.ndarray, lo: np.ndarray, hi: np.ndarray
-    ) -> tuple[float, np.ndarray]:
-        """``max cost . u`` over ``P`` within the box; returns (value, u)."""
-        import highspy
-
-        cols = np.arange(6, dtype=np.int32)
-        self.highs.changeColsBounds(6, cols, lo, hi)
-        self.highs.changeColsCost(6, cols, -np.asarray(cost, dtype=float))
-        self.highs.run()
-        status = self.highs.getModelStatus()
-        if status == highspy.HighsModelStatus.kInfeasible:
-            return -np.inf, np.zeros(6)
-        if status != highspy.HighsModelStatus.kOptimal:
-            return self._fresh_solve(cost, lo, hi, self.highs.modelStatusToString(status))
-        u = np.asarray(self.highs.getSolution().col_value[:6])
-        return float(cost @ u), u
-
-    def _fresh_solve(
-        self, cost: np.ndarray, lo: np.ndarray, hi: np.ndarray, why: str
-    ) -> tuple[float, np.ndarray]:
-        """Solve the same LP from scratch (the kept model's warm start can stall)."""
-        from scipy.optimize import linprog
-
-        self.highs.clearSolver()
-        A = np.vstack(self.rows)
-        b = np.where(np.any(A[:, 6:] != 0, axis=1), 0.0, 1.0)
-        c = np.zeros(self.n_var)
-        c[:6] = -np.asarray(cost, dtype=float)
-        bounds = [(float(a), float(z)) for a, z in zip(lo, hi)] + [(0.0, None)] * self.n_groups
-        if self.n_groups:
-            A = np.vstack([A, np.concatenate([np.zeros(6), np.ones(self.n_groups)])])
-            b = np.append(b, 1.0)
-        res = linprog(c, A_ub=A, b_ub=b, bounds=bounds, method="highs")
-        if res.status == 2:
-            return -np.inf, np.zeros(6)
-        if res.status != 0:
-            raise SolverError(f"support-bracket LP failed (HiGHS: {why}; then {res.message})")
-        u = np.asarray(res.x[:6])
-        return float(cost @ u), u
+    stop: str = "converged"
+    seconds: float = 0.0
 
 
 def bracket_min_support(
@@ -178,6 +113,8 @@ def bracket_min_support(
     tol: float = 1e-6,
     exact_model: bool = False,
     max_boxes: int = 20000,
+    time_limit: float | None = None,
+    progress: Progress | None = None,
 ) -> Bracket:
     """Bracket ``min_{|u|=1} h(u)`` (see the module docstring).
 
@@ -196,8 +133,13 @@ def bracket_min_support(
         The groups are the whole set (``h = h_X``): never add points.
     max_boxes : int
         Give up after this many box LPs (the bracket stays valid, not converged).
+    time_limit : float, optional
+        Give up after this many seconds (checked between LPs; valid, not converged).
+    progress : callable, optional
+        Called as ``progress(n_lps, lower, upper)`` after every LP of the branch and bound.
     """
-    lp = _PolarLP(groups, combine)
+    started = time.perf_counter()
+    lp = PolarBoxLP(groups, combine)
     n_groups = len(groups)
     upper = np.inf
     best_u = np.zeros(6)
@@ -219,15 +161,14 @@ def bracket_min_support(
                 if combine == "max" or float(x @ u) > 0:
                     lp.add(g, x)
 
-    big = 1e12
-    lo, hi = np.full(6, -big), np.full(6, big)
+    lo, hi = -_BOX * lp.d, _BOX * lp.d  # u = d v: the box +-_BOX in scaled variables
     box_lo, box_hi = np.empty(6), np.empty(6)
     for k, sign in itertools.product(range(6), (1.0, -1.0)):
         cost = np.zeros(6)
         cost[k] = sign
         value, u = lp.maximize(cost, lo, hi)
         n_lps += 1
-        if not np.isfinite(value) or value >= 0.5 * big:
+        if not np.isfinite(value) or value >= 0.5 * hi[k]:
             raise SolverError("the inner model does not contain the origin in its interior")
         if sign > 0:
             box_hi[k] = value
@@ -251,10 +192,19 @@ def bracket_min_support(
     def r2_bound() -> float:
         return max(-heap[0][0] if heap else -np.inf, dropped)
 
+    stop = "converged"
     while heap:
         r2 = r2_bound()
         lower = 1.0 / np.sqrt(r2) if r2 > 0 else np.inf
-        if upper - lower <= tol * upper or n_lps >= max_boxes:
+        if progress is not None:
+            progress(n_lps, min(lower, upper), upper)
+        if upper - lower <= tol * upper:
+            break
+        if n_lps >= max_boxes:
+            stop = "max_boxes"
+            break
+        if time_limit is not None and time.perf_counter() - started >= time_limit:
+            stop = "time_limit"
             break
         neg_bound, _, lo, hi = heapq.heappop(heap)
         target = (1.0 / upper) ** 2
@@ -274,11 +224,14 @@ def bracket_min_support(
                 heapq.heappush(heap, (-bound, next(counter), child_lo, child_hi))
     r2 = r2_bound()
     lower = min(1.0 / np.sqrt(r2) if r2 > 0 else upper, upper)
+    converged = bool(upper - lower <= tol * upper)
     return Bracket(
         lower=float(lower),
         upper=float(upper),
         direction=best_u,
-        converged=bool(upper - lower <= tol * upper),
+        converged=converged,
         n_lps=n_lps,
         n_points=lp.n_points,
+        stop="converged" if converged else stop,
+        seconds=time.perf_counter() - started,
     )

@@ -45,6 +45,7 @@ from .qp_model import (
     unreachable_result,
 )
 from .socp_clarabel import map_clarabel_status
+from .socp_model import rhs_scale, torque_arm
 
 __all__ = ["MinNormQP", "centroid_shift", "default_solver_options"]
 
@@ -205,6 +206,7 @@ class MinNormQP(NormQPBackend):
         if solver == "osqp":
             self._ladder = osqp_ladder(self.options)
         self._build_qp(objective, spin_scale, repair)
+        self._arm = torque_arm(grasp, self.qp.shift)  # the QP's torques are about the centroid
         self._q = np.zeros(self.qp.n)
         self._h = np.zeros(self.qp.n_cone)
         dense = solver in qpsolvers.dense_solvers and solver not in qpsolvers.sparse_solvers
@@ -252,7 +254,7 @@ class MinNormQP(NormQPBackend):
                 and self._passes(w_ext, self.qp.forces(np.asarray(result.x, dtype=float))))
 
     def _solve(self, w_ext: np.ndarray) -> RawResult:
-        """Solve for ``w_ext`` scaled to a unit equilibrium right-hand side, scale back.
+        """Solve for ``w_ext`` of unit size about the centroid, scale back (``rhs_scale``).
 
         The base class divides a wrench by its largest force or torque over the length
         scale, which far from the frame's origin is the origin's distance: the rows about
@@ -260,8 +262,7 @@ class MinNormQP(NormQPBackend):
         (40 hard fingers on a 1 cm sphere 1e6 away). The QP is homogeneous (the cones
         are cones, the objective of degree 2), so the scaling is exact.
         """
-        rhs = float(np.linalg.norm(self.qp.equilibrium_rhs(w_ext)))
-        scale = rhs if np.isfinite(rhs) and rhs > 0 else 1.0
+        scale = rhs_scale(w_ext, self.qp.shift, self._arm)
         raw = self._solve_unit(w_ext / scale)
         if raw.forces is None or scale == 1.0:
             return raw

@@ -36,7 +36,13 @@ from ..objectives import OBJECTIVES
 from ..solution import Status
 from ..verify import Tolerances
 from .base import CompiledProblem, RawResult
-from .socp_model import SOCPModel, build_socp_model, rhs_scale, solver_equilibrium
+from .socp_model import (
+    SOCPModel,
+    build_socp_model,
+    rhs_scale,
+    solver_equilibrium,
+    torque_arm,
+)
 from .socp_objective import exact_objective
 
 __all__ = ["ClarabelSOCP", "clarabel_cones", "map_clarabel_status"]
@@ -130,6 +136,7 @@ class ClarabelSOCP(CompiledProblem):
         if goal.extra_rows.shape[0]:
             kinds = [*kinds, ("nonneg", goal.extra_rows.shape[0])]
         eq, self._wrench_map, self._row_scale = solver_equilibrium(self.model, grasp)
+        self._arm = torque_arm(grasp, self._wrench_map)
         A = sp.vstack(
             [goal.widen(sp.csr_matrix(eq)), -goal.widen(D), -goal.extra_rows], format="csc"
         )
@@ -177,10 +184,10 @@ class ClarabelSOCP(CompiledProblem):
 
     def _solve_clarabel(self, w_ext: np.ndarray) -> RawResult:
         """Solve on the kept Clarabel solver (the status as Clarabel says)."""
-        scale = rhs_scale(w_ext, self._wrench_map, self._row_scale)
+        scale = rhs_scale(w_ext, self._wrench_map, self._arm)
         if self._wrench_map is not None:  # torques about the centroid (solver_equilibrium)
             w_ext = self._wrench_map @ w_ext
-        self._b[:6] = -w_ext / (self._row_scale * scale)  # unit right-hand side: rhs_scale
+        self._b[:6] = -w_ext / (self._row_scale * scale)  # a wrench of unit size: rhs_scale
         try:
             start = time.perf_counter()
             self._solver.update(b=self._b)

@@ -24,7 +24,13 @@ from ..solution import Status
 from ..validation import as_option_dict
 from ..verify import Tolerances
 from .base import CompiledProblem, RawResult
-from .socp_model import SOCPModel, build_socp_model, rhs_scale, solver_equilibrium
+from .socp_model import (
+    SOCPModel,
+    build_socp_model,
+    rhs_scale,
+    solver_equilibrium,
+    torque_arm,
+)
 from .socp_objective import exact_objective
 
 __all__ = ["CvxpySOCP", "default_solver_options", "installed_socp_solvers", "map_cvxpy_status"]
@@ -156,7 +162,7 @@ class CvxpySOCP(CompiledProblem):
         x = xw[:n] if goal.n_extra else xw
         self.w_ext = cp.Parameter(6, name="w_ext")
         eq, wrench_map, row_scale = solver_equilibrium(self.model, grasp)  # as Clarabel's
-        self._wrench_map, self._row_scale = wrench_map, row_scale
+        self._wrench_map, self._arm = wrench_map, torque_arm(grasp, wrench_map)
         self._degree = 2 if goal.quadratic else 1  # of the objective in the forces
         if wrench_map is None:
             constraints = [eq @ x == -cp.multiply(1.0 / row_scale, self.w_ext)]
@@ -222,8 +228,8 @@ class CvxpySOCP(CompiledProblem):
 
     def _solve_cvxpy(self, w_ext: np.ndarray) -> RawResult:
         """Solve on cvxpy with the chosen solver (the status as it says)."""
-        scale = rhs_scale(w_ext, self._wrench_map, self._row_scale)
-        self.w_ext.value = w_ext / scale  # a unit right-hand side: see rhs_scale
+        scale = rhs_scale(w_ext, self._wrench_map, self._arm)
+        self.w_ext.value = w_ext / scale  # a wrench of unit size: see rhs_scale
         try:
             with warnings.catch_warnings():  # the status is reported, not warned
                 warnings.simplefilter("ignore")

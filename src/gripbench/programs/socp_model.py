@@ -44,7 +44,7 @@ import scipy.sparse as sp
 from ..grasp import Grasp, centroid_shift
 
 __all__ = ["ConeBlock", "SOCPModel", "build_socp_model", "centroid_grasp_matrix",
-           "rhs_scale", "solver_equilibrium"]
+           "rhs_scale", "solver_equilibrium", "torque_arm"]
 
 @dataclass(frozen=True)
 class ConeBlock:
@@ -166,9 +166,7 @@ def solver_equilibrium(
         norms = np.linalg.norm(shifted, axis=1)
         if norms.min() > SHIFTED_ZERO_ROW * norms.max():  # every row still reached
             wrench_map, rows = shift, shifted
-    about = centroid if wrench_map is not None else np.zeros(3)
-    arm = max(float(np.linalg.norm(c.position - about)) for c in grasp.contacts)
-    rows = _drop_roundoff_rows(rows, arm)
+    rows = _drop_roundoff_rows(rows, torque_arm(grasp, wrench_map))
     scale = _row_scale(rows)
     return rows / scale[:, None], wrench_map, scale
 
@@ -198,20 +196,35 @@ def _drop_roundoff_rows(rows: np.ndarray, arm: float) -> np.ndarray:
     return out
 
 
-def rhs_scale(w_ext: np.ndarray, wrench_map: np.ndarray | None, row_scale: np.ndarray) -> float:
-    """Return the norm of the equilibrium's right-hand side for ``w_ext`` (1 for zero).
+def rhs_scale(w_ext: np.ndarray, wrench_map: np.ndarray | None, arm: float) -> float:
+    """Return the unit a backend divides ``w_ext`` by: largest force, or torque over ``arm``.
 
-    The SOCP backends solve for ``w_ext`` divided by it and scale the forces back (the
-    cones are homogeneous and every objective is homogeneous in the forces, so that is
-    exact). The base class divides a wrench by its largest force or torque over the
-    grasp's length scale, which far from the frame's origin is the origin's distance:
-    about the centroid such a wrench's torque rows were 1e5 times its force rows and
-    Clarabel stopped 0.3 % above the optimum, or called it infeasible under ``norm2``
-    (whose objective then grows as the square).
+    ``wrench_map`` takes the torques about the point the solver's rows use and ``arm`` is
+    the largest distance of a contact from that point (:func:`torque_arm`). This is the
+    base class's normalization (:meth:`~.base.CompiledProblem.wrench_scale`) about that
+    point instead of the frame's origin: far from the origin the base class divides by the
+    largest torque over the origin's distance, and about the centroid the wrench's torque
+    rows were then 1e5 times its force rows, where Clarabel stopped 0.3 % above the
+    optimum or called it infeasible under ``norm2``. The cones and every objective are
+    homogeneous, so solving for ``w_ext / rhs_scale`` and scaling back is exact. Near the
+    origin (``wrench_map`` None) it is 1 up to rounding for a wrench the base class has
+    normalized.
     """
     v = np.asarray(w_ext, dtype=float) if wrench_map is None else wrench_map @ w_ext
-    s = float(np.linalg.norm(v / row_scale))
+    force = float(np.abs(v[:3]).max())
+    torque = float(np.abs(v[3:]).max()) / arm if arm > 0 else 0.0
+    s = max(force, torque)
     return s if np.isfinite(s) and s > 0 else 1.0
+
+
+def torque_arm(grasp: Grasp, wrench_map: np.ndarray | None) -> float:
+    """Return the largest distance of a contact from the point the solver's torques are about.
+
+    That point is the contacts' centroid when ``wrench_map`` is given (the shift of
+    :func:`solver_equilibrium`), else the frame's origin.
+    """
+    about = grasp.centroid if wrench_map is not None else np.zeros(3)
+    return max(float(np.linalg.norm(c.position - about)) for c in grasp.contacts)
 
 
 def centroid_grasp_matrix(grasp: Grasp) -> np.ndarray:

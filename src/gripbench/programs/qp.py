@@ -47,7 +47,7 @@ from .qp_model import (
 from .socp_clarabel import map_clarabel_status
 from .socp_model import rhs_scale, torque_arm
 
-__all__ = ["MinNormQP", "centroid_shift", "default_solver_options"]
+__all__ = ["DEFAULT_FALLBACK", "MinNormQP", "centroid_shift", "default_solver_options"]
 
 _OSQP_STATUS = {
     "solved": Status.OPTIMAL,
@@ -61,6 +61,25 @@ _SCS_STATUS = {
     "infeasible": Status.UNBALANCEABLE,
     "infeasible_inaccurate": Status.INACCURATE,
 }
+
+
+DEFAULT_FALLBACK = "highs"
+"""The fallback of ``qp/qpsolvers`` when no solver is named: HiGHS's QP solver (an active-set
+method, installed with gripbench). Clarabel, the default solver, fails some QPs of extreme
+friction (two elliptical soft fingers of mu 1 to 10, mu_s 1e-5 to 1e-4, 1e4 apart: 15 of 30
+wrenches) that HiGHS, DAQP, quadprog and the exact SOCP solve."""
+
+
+def _available_solver(name: Any, what: str) -> str:
+    """Return ``name`` lower-cased if qpsolvers has it, else raise SolverNotFoundError."""
+    available = list(qpsolvers.available_solvers)
+    lowered = name.lower() if isinstance(name, str) else name  # as socp/cvxpy
+    if lowered not in available:
+        raise SolverNotFoundError(
+            f"{what} {name!r} is not available; qpsolvers.available_solvers: "
+            f"{', '.join(sorted(available))}"
+        )
+    return str(lowered)
 
 
 def default_solver_options(solver: str) -> dict[str, Any]:
@@ -148,8 +167,8 @@ class MinNormQP(NormQPBackend):
     grasp : Grasp
     J, K : int
         Linearization resolution.
-    solver : str
-        A name in ``qpsolvers.available_solvers``; ``"clarabel"`` by default.
+    solver : str, optional
+        A name in ``qpsolvers.available_solvers``; Clarabel when not given.
     solver_options : dict, optional
         Backend settings, merged over :func:`default_solver_options`.
     tolerances : Tolerances, optional
@@ -162,11 +181,18 @@ class MinNormQP(NormQPBackend):
         first solved exactly on OSQP's active-set guess
         (:class:`~gripbench.programs.qp_repair.ActiveSetRepair`, ``extras["repaired"]``),
         and solved again tighter only when that fails; False: solved again at once.
+    fallback : str or None
+        A second qpsolvers solver for the wrenches the first does not solve (not
+        ``unbalanceable``, no verified answer); its answers have ``extras["fallback"]``
+        (its name). ``"auto"`` (the default): :data:`DEFAULT_FALLBACK` (HiGHS) when
+        ``solver`` is not given, none when a solver is named (so that a named solver is
+        measured on its own, as the solver matrix does); None: none.
 
     Raises
     ------
     SolverNotFoundError
-        If ``solver`` is not installed (the message lists the available ones).
+        If ``solver`` or ``fallback`` is not installed (the message lists the available
+        ones).
     """
 
     backend = "qpsolvers"
@@ -177,22 +203,25 @@ class MinNormQP(NormQPBackend):
         *,
         J: int = 10,
         K: int = 1,
-        solver: str = "clarabel",
+        solver: str | None = None,
         solver_options: dict | None = None,
         tolerances: Tolerances | None = None,
         objective: str = "norm2",
         spin_scale: float = 1.0,
         repair: bool = True,
+        fallback: str | None = "auto",
     ) -> None:
         super().__init__(grasp, J=J, K=K, tolerances=tolerances)
-        available = list(qpsolvers.available_solvers)
-        asked = solver
-        solver = solver.lower() if isinstance(solver, str) else solver  # as socp/cvxpy
-        if solver not in available:
-            raise SolverNotFoundError(
-                f"QP solver {asked!r} is not available; qpsolvers.available_solvers: "
-                f"{', '.join(sorted(available))}"
-            )
+        named = solver is not None
+        solver = _available_solver("clarabel" if solver is None else solver, "QP solver")
+        if fallback == "auto":
+            fallback = DEFAULT_FALLBACK if not named and solver != DEFAULT_FALLBACK and (
+                DEFAULT_FALLBACK in qpsolvers.available_solvers) else None
+        elif fallback is not None:
+            fallback = _available_solver(fallback, "fallback QP solver")
+            if fallback == solver:
+                raise InputError(f"the fallback solver must differ from the solver {solver!r}")
+        self.fallback = fallback
         self.qp_solver = solver
         if solver == "highs":  # its banner goes to stdout on the process's first Highs()
             from ._highs import _new_highs
@@ -209,10 +238,13 @@ class MinNormQP(NormQPBackend):
         self._arm = torque_arm(grasp, self.qp.shift)  # the QP's torques are about the centroid
         self._q = np.zeros(self.qp.n)
         self._h = np.zeros(self.qp.n_cone)
+        self._P, self._A, self._G = self._matrices(solver)
+
+    def _matrices(self, solver: str) -> tuple[Any, Any, Any]:
+        """``P``, ``A_eq`` and ``A_cone`` as ``solver`` takes them (dense for quadprog)."""
         dense = solver in qpsolvers.dense_solvers and solver not in qpsolvers.sparse_solvers
         convert = (lambda M: M.toarray()) if dense else (lambda M: M)  # quadprog: no sparse
-        self._P, self._A, self._G = convert(self.qp.P), convert(self.qp.A_eq), \
-            convert(self.qp.A_cone)
+        return convert(self.qp.P), convert(self.qp.A_eq), convert(self.qp.A_cone)
 
     @classmethod
     def installed_solvers(cls) -> list[str]:
@@ -224,21 +256,49 @@ class MinNormQP(NormQPBackend):
         """The solver that runs (see :attr:`CompiledProblem.solver`)."""
         return self.qp_solver
 
-    def _call(self, w_ext: np.ndarray, options: dict[str, Any]) -> qpsolvers.Solution:
+    def _call(self, w_ext: np.ndarray, options: dict[str, Any],
+              solver: str | None = None) -> qpsolvers.Solution:
         """One qpsolvers call (the solver set up afresh) for the normalized ``w_ext``.
 
-        A Ctrl-C that OSQP's own handler caught is passed on as KeyboardInterrupt.
+        ``solver``: the chosen one by default. A Ctrl-C that OSQP's own handler caught is
+        passed on as KeyboardInterrupt.
         """
+        P, A, G = (self._P, self._A, self._G) if solver is None else self._matrices(solver)
+        solver = self.qp_solver if solver is None else solver
         problem = qpsolvers.Problem(
-            P=self._P, q=self._q, G=self._G, h=self._h, A=self._A,
-            b=self.qp.equilibrium_rhs(w_ext),
+            P=P, q=self._q, G=G, h=self._h, A=A, b=self.qp.equilibrium_rhs(w_ext),
         )
         with warnings.catch_warnings():  # the status is reported, not warned
             warnings.simplefilter("ignore")
-            result = qpsolvers.solve_problem(problem, solver=self.qp_solver, **options)
-        if _status(self.qp_solver, result)[1] == "interrupted":  # OSQP's SIGINT handler
-            raise KeyboardInterrupt(f"{self.qp_solver} was interrupted")  # caught a Ctrl-C
+            result = qpsolvers.solve_problem(problem, solver=solver, **options)
+        if _status(solver, result)[1] == "interrupted":  # OSQP's SIGINT handler
+            raise KeyboardInterrupt(f"{solver} was interrupted")  # caught a Ctrl-C
         return result
+
+    def _fall_back(self, w_ext: np.ndarray, why: str) -> RawResult | None:
+        """Solve with :attr:`fallback`; its verified answer, or None."""
+        if self.fallback is None:
+            return None
+        try:
+            result = self._call(w_ext, default_solver_options(self.fallback), self.fallback)
+        except Exception:  # a fallback that raises leaves the first solver's verdict
+            return None
+        status, text = _status(self.fallback, result)
+        if status is not Status.OPTIMAL or result.x is None:
+            return None
+        x = np.asarray(result.x, dtype=float)
+        forces = self.qp.forces(x)
+        if not self._passes(w_ext, forces):
+            return None
+        times = _times(result)
+        extras: dict[str, Any] = {
+            "backend_solve_time": times[1], "backend_setup_time": times[0],
+            "backend_objective": 0.5 * float(x @ (self.qp.P @ x)),
+            "fallback": self.fallback, "fallback_reason": why,
+        }
+        return RawResult(status, text, forces=forces,
+                         iterations=_iterations(self.fallback, result), extras=extras,
+                         solver=f"{self.qp_solver}+{self.fallback}")
 
     def _accepted(self, result: qpsolvers.Solution, w_ext: np.ndarray, first: bool) -> bool:
         """Tell whether a rung's answer stands (else: the next, tighter rung).
@@ -308,6 +368,10 @@ class MinNormQP(NormQPBackend):
         if status is not Status.OPTIMAL or result.x is None:
             status, message = self._decided(w_ext, status, text,
                                             f"{self.qp_solver} stopped with status {text!r}")
+            rescued = None if status is Status.UNBALANCEABLE else self._fall_back(w_ext,
+                                                                                  message)
+            if rescued is not None:
+                return rescued
             return RawResult(status, text, iterations=iters, extras=extras, message=message)
         x = np.asarray(result.x if repaired is None else repaired[0], dtype=float)
         extras["backend_objective"] = 0.5 * float(x @ (self.qp.P @ x))

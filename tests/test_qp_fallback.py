@@ -1,0 +1,64 @@
+"""``qp/qpsolvers`` without a named solver: Clarabel, and HiGHS for what Clarabel loses.
+
+Two elliptical soft fingers of mu 7 to 10 and mu_s near 0.5, 1e4 apart (a hostile tester's
+draw): Clarabel fails half the wrenches that HiGHS, DAQP, quadprog and the exact SOCP solve.
+The reference is quadprog (an active-set dual method) on the same QP.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import gripbench as gb
+
+
+def _hostile_pair():
+    rng = np.random.default_rng((1, 24))  # as tests/test_qp_repair.py draws it
+    m, model = int(rng.choice([2, 3, 4, 6, 10, 20])), str(rng.choice(
+        ["linear", "elliptical", "hard", "mixed"]))
+    mu = tuple(float(x) for x in sorted(rng.choice(
+        [[1e-3, 1e-2], [0.01, 0.1], [0.2, 0.8], [1, 10], [10, 1000]])))
+    mu_s = tuple(float(x) for x in sorted(rng.choice(
+        [[1e-5, 1e-4], [0.01, 0.1], [1, 10], [100, 1000]])))
+    radius = float(rng.choice([1e-3, 1, 100, 1e4]))
+    J, K = int(rng.choice([3, 4, 8, 16])), int(rng.choice([1, 2, 4, 8]))
+    rng.choice([1e-3, 1e-2, 0.1])
+    grasp = gb.scenarios.random_grasp(m, rng, model, mu_range=mu, mu_s_range=mu_s,
+                                      radius=radius, max_tries=200)
+    wrenches, _ = gb.scenarios.random_wrenches(30, rng, radius=radius)
+    return grasp, wrenches[:12], J, K
+
+
+def test_the_default_solver_falls_back_to_highs_and_matches_quadprog():
+    grasp, wrenches, J, K = _hostile_pair()
+    alone = gb.compile(grasp, "qp", "qpsolvers", J=J, K=K, solver="clarabel")
+    assert alone.fallback is None  # a named solver is measured on its own
+    assert not all(s.found for s in alone.solve_many(wrenches))  # the case is hostile
+    problem = gb.compile(grasp, "qp", "qpsolvers", J=J, K=K)
+    assert (problem.qp_solver, problem.fallback) == ("clarabel", "highs")
+    sols = problem.solve_many(wrenches)
+    ref = gb.compile(grasp, "qp", "qpsolvers", J=J, K=K, solver="quadprog").solve_many(wrenches)
+    assert any(s.extras.get("fallback") == "highs" for s in sols)
+    for got, want in zip(sols, ref):
+        assert want.found and got.found, got.message
+        assert got.objective == pytest.approx(want.objective, rel=1e-8)
+        if got.extras.get("fallback"):
+            assert got.solver == "clarabel+highs" and "clarabel" in got.extras["fallback_reason"]
+
+
+def test_a_named_fallback_is_used_and_checked(flask_grasp):
+    grasp, wrenches, J, K = _hostile_pair()
+    sols = gb.compile(grasp, "qp", "qpsolvers", J=J, K=K, solver="clarabel",
+                      fallback="quadprog").solve_many(wrenches)
+    assert all(s.found for s in sols)
+    with pytest.raises(gb.SolverNotFoundError):
+        gb.compile(flask_grasp(), "qp", "qpsolvers", fallback="no-such-solver")
+    with pytest.raises(gb.InputError):
+        gb.compile(flask_grasp(), "qp", "qpsolvers", solver="highs", fallback="highs")
+
+
+def test_unbalanceable_wrenches_do_not_fall_back(antipodal):
+    problem = gb.compile(antipodal(gb.HardFinger(0.5)), "qp", "qpsolvers", J=8)
+    sol = problem.solve(np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0]))  # twist about the axis
+    assert sol.status is gb.Status.UNBALANCEABLE and "fallback" not in sol.extras

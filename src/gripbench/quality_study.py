@@ -57,7 +57,8 @@ def _rows(grasp: Any, label: str, cfg: dict[str, Any], L: float, tol: float,
           refines_K: bool) -> list[dict[str, Any]]:
     from .quality import grasp_quality
 
-    exact, t_exact = _timed(grasp_quality, grasp, torque_scale=L, exact=True, tol=tol)
+    exact, t_exact = _timed(grasp_quality, grasp, torque_scale=L, exact=True, tol=tol,
+                            time_limit=None)  # a stored table: no wall-time bound
     rows = []
     for J in cfg["J"]:
         for K in (cfg["K"] if refines_K else [1]):

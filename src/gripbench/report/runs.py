@@ -141,7 +141,8 @@ def _flask_epsilon(grasp: Any, J: int, K: int, tol: float) -> dict[str, float]:
     from ..quality import grasp_quality
 
     lin = grasp_quality(grasp, torque_scale=FLASK_TORQUE_SCALE_MM, J=J, K=K)
-    exact = grasp_quality(grasp, torque_scale=FLASK_TORQUE_SCALE_MM, exact=True, tol=tol)
+    exact = grasp_quality(grasp, torque_scale=FLASK_TORQUE_SCALE_MM, exact=True, tol=tol,
+                          time_limit=None)  # a stored table: no wall-time bound
     return {"torque_scale_mm": FLASK_TORQUE_SCALE_MM, "epsilon": lin.value,
             "epsilon_exact_lower": exact.lower, "epsilon_exact_upper": exact.upper}
 

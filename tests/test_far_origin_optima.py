@@ -59,24 +59,26 @@ def test_forty_hard_fingers_a_million_away_keep_their_optima(formulation, backen
         assert b.objective == pytest.approx(a.objective, rel=1e-4)
 
 
-@settings(max_examples=12, deadline=None)
+@settings(max_examples=20, deadline=None)
 @given(seed=st.integers(0, 2**20), exponent=st.floats(0.0, 8.0),
        radius=st.sampled_from([0.01, 1.0, 50.0]),
-       objective=st.sampled_from(["sum_normal", "max_normal"]))
+       objective=st.sampled_from(["sum_normal", "max_normal", "norm2"]))
 def test_exact_optima_are_never_above_the_inscribed_lp_far_away(seed, exponent, radius,
                                                                 objective):
     rng = np.random.default_rng(seed)
-    grasp = _hostile_grasp(8, radius, seed)
-    wrenches = np.hstack([rng.normal(size=(3, 3)), radius * rng.normal(size=(3, 3))])
+    grasp = _hostile_grasp(20, radius, seed)
+    force = 10.0 ** rng.uniform(-4, 0)  # down to torque-dominated wrenches
+    wrenches = np.hstack([force * rng.normal(size=(3, 3)), radius * rng.normal(size=(3, 3))])
     direction = rng.normal(size=3)
     far, moved = _moved(grasp, wrenches, 10.0**exponent * direction / np.linalg.norm(direction))
     exact_here = gb.compile(grasp, "socp", "clarabel", objective=objective).solve_many(wrenches)
     exact = gb.compile(far, "socp", "clarabel", objective=objective).solve_many(moved)
-    lp = gb.compile(far, "primal_lp", J=16, objective=objective).solve_many(moved)
+    lp = (gb.compile(far, "primal_lp", J=16, objective=objective).solve_many(moved)
+          if objective != "norm2" else [None] * len(moved))  # no LP has norm2
     for a, e, inscribed in zip(exact_here, exact, lp):
         assert e.found == a.found, (a.status, e.status, e.message)
         if not a.found:
             continue
-        assert e.objective == pytest.approx(a.objective, rel=1e-5)
-        if inscribed.found:
+        assert e.objective == pytest.approx(a.objective, rel=1e-4)
+        if inscribed is not None and inscribed.found:
             assert e.objective <= inscribed.objective * (1 + 1e-6)

@@ -261,7 +261,12 @@ def test_excluded_contacts_move_into_the_external_wrench():
     assert "table" not in sim.partners and sim.m == full.m - 1
     assert any("excluded" in note for note in sim.notes)
     check = sim.check()
-    assert check.force_residual_rel < SIM_ACCURACY and check.torque_residual_rel < SIM_ACCURACY
+    # the fingers' squeeze dwarfs the wrench the table leaves them (squeeze ~2e3): MuJoCo's
+    # accuracy is relative to the contact forces it solved for, not to that small wrench
+    assert check.ok
+    assert check.force_residual < SIM_ACCURACY * check.total_normal_force
+    size = max(float(np.linalg.norm(c.position - sim.grasp.centroid)) for c in sim.grasp.contacts)
+    assert check.torque_residual < SIM_ACCURACY * check.total_normal_force * size
     with pytest.raises(gb.InputError, match="names"):
         from_mujoco(model, data, "ball", exclude=(3,))
 

@@ -270,7 +270,10 @@ def test_clarabel_divergence_is_not_found_but_unbalanceable(backend):
         assert not sol.found, (sol.total_normal_force, _true_residual(grasp, w, sol.forces))
         assert sol.status is gb.Status.UNBALANCEABLE, (sol.status, sol.message)
     single = problem.solve(wrenches[0])
-    assert single.status is gb.Status.UNBALANCEABLE and "Clarabel certifies" in single.message
+    # the relaxed solve certifies it, or Clarabel's own infeasibility certificate does (the
+    # torque rows that are round-off about the sphere's centre are zero: socp_model)
+    assert single.status is gb.Status.UNBALANCEABLE
+    assert "Clarabel certifies" in single.message or "Infeasible" in single.message
 
 
 def _out_of_plane() -> tuple[gb.Grasp, np.ndarray]:

@@ -158,18 +158,18 @@ def relative_residuals(verifier: Verifier, forces: np.ndarray, w: np.ndarray
     """Return the force and torque residuals relative to their scales, as ``verifier`` has them.
 
     The criteria of :class:`gripbench.verify.Verifier`: torques about the contacts'
-    centroid, ``||r_F|| / (||F_ext|| + sum_i ||F_i||)`` and ``||r_T|| / (||T_ext|| + sum_i
-    ||p_i - c|| ||F_i|| + sum_i |f_s,i|)``; the larger of the two is the residual the
-    verification compares with ``tol.residual``. 0 for an exactly zero residual.
+    centroid ``c``, the wrench's own scale ``S = max(||F_ext||, ||T_ext|| / L)`` with ``L``
+    the verifier's :attr:`~gripbench.verify.Verifier.length`, and ``||r_F|| / S`` and
+    ``||r_T|| / (L S)``; the larger of the two is the residual the verification compares
+    with ``tol.residual`` (beside its round-off allowance). 0 for an exactly zero residual.
     """
     per = np.einsum("mij,mj->mi", verifier.stack, forces)  # (m, 6), about the centroid
     w_c = verifier.shift @ w
     r = per.sum(axis=0) + w_c
-    F = np.linalg.norm(per[:, :3], axis=1)
-    s_f = float(np.linalg.norm(w_c[:3]) + F.sum())
-    s_t = float(np.linalg.norm(w_c[3:]) + verifier.radius @ F + np.abs(forces[:, 3]).sum())
+    length = verifier.length
+    scale = max(float(np.linalg.norm(w_c[:3])), float(np.linalg.norm(w_c[3:])) / length)
     r_f, r_t = float(np.linalg.norm(r[:3])), float(np.linalg.norm(r[3:]))
-    return r_f / (s_f + _TINY), r_t / (s_t + _TINY)
+    return r_f / (scale + _TINY), r_t / (length * scale + _TINY)
 
 
 def _ratio(given: float, optimal: float) -> float:

@@ -36,7 +36,13 @@ from ..objectives import OBJECTIVES
 from ..solution import Status
 from ..verify import Tolerances
 from .base import CompiledProblem, RawResult
-from .socp_model import SOCPModel, build_socp_model, solver_equilibrium
+from .socp_model import (
+    SOCPModel,
+    build_socp_model,
+    rhs_scale,
+    solver_equilibrium,
+    torque_arm,
+)
 from .socp_objective import exact_objective
 from .socp_within import TOLERANCE_SHARE, WithinTolerance
 
@@ -132,9 +138,12 @@ class ClarabelSOCP(CompiledProblem):
         if goal.extra_rows.shape[0]:
             kinds = [*kinds, ("nonneg", goal.extra_rows.shape[0])]
         eq, self._wrench_map, self._row_scale = solver_equilibrium(self.model, grasp)
+        self._arm = torque_arm(grasp, self._wrench_map)
         A = sp.vstack(
             [goal.widen(sp.csr_matrix(eq)), -goal.widen(D), -goal.extra_rows], format="csc"
         )
+        self._degree = 2 if goal.quadratic else 1  # of the objective in the forces
+        self._checker: ClarabelSOCP | None = None  # sum_normal, for _exactly_unbalanceable
         self._b = np.zeros(A.shape[0])
         self._n_model = self.model.n_vars
         cones = clarabel_cones([("zero", 6), *kinds])
@@ -229,9 +238,10 @@ class ClarabelSOCP(CompiledProblem):
 
     def _solve_exact(self, w_ext: np.ndarray) -> RawResult:
         """Solve the exact SOCP for one unit-free wrench (Clarabel's status as it says)."""
+        scale = rhs_scale(w_ext, self._wrench_map, self._arm)
         if self._wrench_map is not None:  # torques about the centroid (solver_equilibrium)
             w_ext = self._wrench_map @ w_ext
-        self._b[:6] = -w_ext / self._row_scale
+        self._b[:6] = -w_ext / (self._row_scale * scale)  # a wrench of unit size: rhs_scale
         try:
             start = time.perf_counter()
             self._solver.update(b=self._b)
@@ -254,8 +264,8 @@ class ClarabelSOCP(CompiledProblem):
                 status, text, iterations=iters, extras=extras,
                 message=f"Clarabel stopped with status {text!r}",
             )
-        x = np.asarray(result.x)[: self._n_model]
-        extras["backend_objective"] = float(result.obj_val)
+        x = np.asarray(result.x)[: self._n_model] * scale
+        extras["backend_objective"] = float(result.obj_val) * scale ** self._degree
         return RawResult(
             status, str(result.status), forces=self.model.forces(x), iterations=iters,
             extras=extras,

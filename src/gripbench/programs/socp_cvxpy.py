@@ -25,7 +25,13 @@ from ..solution import Status
 from ..validation import as_option_dict
 from ..verify import Tolerances
 from .base import CompiledProblem, RawResult
-from .socp_model import SOCPModel, build_socp_model, solver_equilibrium
+from .socp_model import (
+    SOCPModel,
+    build_socp_model,
+    rhs_scale,
+    solver_equilibrium,
+    torque_arm,
+)
 from .socp_objective import exact_objective
 
 if TYPE_CHECKING:
@@ -164,6 +170,8 @@ class CvxpySOCP(CompiledProblem):
         x = xw[:n] if goal.n_extra else xw
         self.w_ext = cp.Parameter(6, name="w_ext")
         eq, wrench_map, row_scale = solver_equilibrium(self.model, grasp)  # as Clarabel's
+        self._wrench_map, self._arm = wrench_map, torque_arm(grasp, wrench_map)
+        self._degree = 2 if goal.quadratic else 1  # of the objective in the forces
         if wrench_map is None:
             constraints = [eq @ x == -cp.multiply(1.0 / row_scale, self.w_ext)]
         else:  # torques about the centroid
@@ -223,7 +231,8 @@ class CvxpySOCP(CompiledProblem):
 
     def _solve_cvxpy(self, w_ext: np.ndarray) -> RawResult:
         """Solve on cvxpy with the chosen solver (the status as it says)."""
-        self.w_ext.value = w_ext
+        scale = rhs_scale(w_ext, self._wrench_map, self._arm)
+        self.w_ext.value = w_ext / scale  # a wrench of unit size: see rhs_scale
         try:
             with warnings.catch_warnings():  # the status is reported, not warned
                 warnings.simplefilter("ignore")
@@ -243,8 +252,9 @@ class CvxpySOCP(CompiledProblem):
                 status, text, iterations=iters, extras=extras,
                 message=f"cvxpy/{self.conic_solver} stopped with status {text!r}",
             )
-        extras["backend_objective"] = float(self.problem.value)
+        extras["backend_objective"] = float(self.problem.value) * scale ** self._degree
         return RawResult(
-            status, str(self.problem.status), forces=self.model.forces(self.x.value),
+            status, str(self.problem.status),
+            forces=self.model.forces(self.x.value) * scale,
             iterations=iters, extras=extras,
         )

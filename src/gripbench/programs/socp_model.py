@@ -43,7 +43,8 @@ import scipy.sparse as sp
 
 from ..grasp import Grasp, centroid_shift
 
-__all__ = ["ConeBlock", "SOCPModel", "build_socp_model"]
+__all__ = ["ConeBlock", "SOCPModel", "build_socp_model", "centroid_grasp_matrix",
+           "rhs_scale", "solver_equilibrium", "torque_arm"]
 
 @dataclass(frozen=True)
 class ConeBlock:
@@ -148,6 +149,12 @@ def solver_equilibrium(
     Nor is it shifted when a row about the centroid is (nearly) zero, as for one contact or
     contacts at one point (no force makes a torque about them): the shifted wrench's torque
     there is round-off, not zero, and Clarabel would call a balanceable wrench infeasible.
+
+    The shifted rows are built from the lever arms ``p_i - c``
+    (:func:`centroid_grasp_matrix`), not as ``M G E``: about an origin ``d`` away the
+    torque entries ``p_i x n_i`` carry round-off of ``1e-16 d``, which ``M`` leaves in
+    rows of size ``spread`` (relative errors of 1e-8 at 1e8 spreads). The right-hand side
+    is scaled by :func:`rhs_scale` in the backends.
     """
     rows = model.equilibrium
     centroid = grasp.centroid
@@ -155,12 +162,88 @@ def solver_equilibrium(
     wrench_map = None
     if float(np.linalg.norm(centroid)) > FAR_ORIGIN * spread:
         shift = centroid_shift(grasp)
-        shifted = shift @ rows
+        shifted = centroid_grasp_matrix(grasp) @ model.force_map.toarray()
         norms = np.linalg.norm(shifted, axis=1)
         if norms.min() > SHIFTED_ZERO_ROW * norms.max():  # every row still reached
             wrench_map, rows = shift, shifted
+    rows = _drop_roundoff_rows(rows, torque_arm(grasp, wrench_map))
     scale = _row_scale(rows)
     return rows / scale[:, None], wrench_map, scale
+
+
+ROUNDOFF_ROW = 1e-12
+"""An equilibrium row below this share of its natural size (the largest force row, times the
+largest lever arm for a torque row) is round-off: :func:`solver_equilibrium` zeroes it."""
+
+
+def _drop_roundoff_rows(rows: np.ndarray, arm: float) -> np.ndarray:
+    """Zero the rows of ``G E`` that hold only round-off (a torque no force can make).
+
+    Frictionless contacts whose normals all pass through one point make no torque about
+    it, but the computed torque rows are ``1e-17``, not zero. Scaled to unit norm, such
+    a row is noise that forces of ``1e17`` "balance": Clarabel reported unbalanceable
+    wrenches ``Solved`` with such forces once the right-hand side had unit norm
+    (:func:`rhs_scale`). A zero row instead makes any torque on it infeasible.
+    """
+    norms = np.linalg.norm(rows, axis=1)
+    force = float(norms[:3].max())
+    natural = np.r_[np.full(3, force), np.full(3, force * max(arm, 0.0))]
+    noise = norms <= ROUNDOFF_ROW * natural
+    if not noise.any():
+        return rows
+    out = np.array(rows, dtype=float)
+    out[noise] = 0.0
+    return out
+
+
+def rhs_scale(w_ext: np.ndarray, wrench_map: np.ndarray | None, arm: float) -> float:
+    """Return the unit a backend divides ``w_ext`` by: largest force, or torque over ``arm``.
+
+    ``wrench_map`` takes the torques about the point the solver's rows use and ``arm`` is
+    the largest distance of a contact from that point (:func:`torque_arm`). This is the
+    base class's normalization (:meth:`~.base.CompiledProblem.wrench_scale`) about that
+    point instead of the frame's origin: far from the origin the base class divides by the
+    largest torque over the origin's distance, and about the centroid the wrench's torque
+    rows were then 1e5 times its force rows, where Clarabel stopped 0.3 % above the
+    optimum or called it infeasible under ``norm2``. The cones and every objective are
+    homogeneous, so solving for ``w_ext / rhs_scale`` and scaling back is exact. Near the
+    origin (``wrench_map`` None) it is 1 up to rounding for a wrench the base class has
+    normalized.
+    """
+    v = np.asarray(w_ext, dtype=float) if wrench_map is None else wrench_map @ w_ext
+    force = float(np.abs(v[:3]).max())
+    torque = float(np.abs(v[3:]).max()) / arm if arm > 0 else 0.0
+    s = max(force, torque)
+    return s if np.isfinite(s) and s > 0 else 1.0
+
+
+def torque_arm(grasp: Grasp, wrench_map: np.ndarray | None) -> float:
+    """Return the largest distance of a contact from the point the solver's torques are about.
+
+    That point is the contacts' centroid when ``wrench_map`` is given (the shift of
+    :func:`solver_equilibrium`), else the frame's origin.
+    """
+    about = grasp.centroid if wrench_map is not None else np.zeros(3)
+    return max(float(np.linalg.norm(c.position - about)) for c in grasp.contacts)
+
+
+def centroid_grasp_matrix(grasp: Grasp) -> np.ndarray:
+    """Return the grasp matrix (6, 4 m) with torques about the contacts' centroid ``c``.
+
+    Mathematically ``centroid_shift(grasp) @ grasp.grasp_matrix()``, but computed from the
+    lever arms ``p_i - c`` (differences of nearby numbers, exact in floating point), so its
+    torque rows have round-off relative to the contacts' spread, not to the distance of the
+    object frame's origin.
+    """
+    c = grasp.centroid
+    blocks = []
+    for contact in grasp.contacts:
+        r = contact.position - c
+        n, o, t = contact.normal, contact.tangent, contact.binormal
+        top = np.column_stack([n, o, t, np.zeros(3)])
+        bottom = np.column_stack([np.cross(r, n), np.cross(r, o), np.cross(r, t), n])
+        blocks.append(np.vstack([top, bottom]))
+    return np.hstack(blocks)
 
 
 def _row_scale(rows: np.ndarray) -> np.ndarray:

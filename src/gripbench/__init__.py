@@ -26,6 +26,25 @@ from .verify import Tolerances, Verification, verify_forces
 
 __version__ = "0.1.0"
 
+_LAZY = {
+    "sensitivity": ("gripbench.analysis.sensitivity", "sensitivity"),
+    "Sensitivity": ("gripbench.analysis.sensitivity", "Sensitivity"),
+}
+"""Names loaded on first use (their modules need no solver at import, but stay out of it)."""
+
+
+def __getattr__(name: str) -> object:
+    """Load the names of :data:`_LAZY` on first use."""
+    if name in _LAZY:
+        import importlib
+
+        module, attr = _LAZY[name]
+        value = getattr(importlib.import_module(module), attr)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'gripbench' has no attribute {name!r}")
+
+
 __all__ = [
     "Contact",
     "ContactModel",
@@ -39,6 +58,7 @@ __all__ = [
     "NotForceClosureError",
     "PluginError",
     "Quality",
+    "Sensitivity",
     "SoftFinger",
     "Solution",
     "SolverError",
@@ -60,6 +80,7 @@ __all__ = [
     "register_metric",
     "register_scenario",
     "scenarios",
+    "sensitivity",
     "solve",
     "verify_forces",
     "wrench_rank",

@@ -111,11 +111,16 @@ def _soc_projection_derivative(v: np.ndarray) -> tuple[np.ndarray, float]:
 
 
 def projection_derivative(cones: list[tuple[str, int]], v: np.ndarray
-                          ) -> tuple[np.ndarray, list[int]]:
-    """``dPi_{K*}(v)`` (block diagonal) and the rows of blocks where ``Pi`` has a kink."""
+                          ) -> tuple[np.ndarray, list[int], float]:
+    """``dPi_{K*}(v)`` (block diagonal), the rows of blocks where ``Pi`` has a kink, the margin.
+
+    The margin is the smallest distance of ``v`` from a kink of ``Pi`` (relative to
+    ``max(1, |v|_inf)``): how far the solution is from a change of active set.
+    """
     n = len(v)
     D = np.zeros((n, n))
     kinks: list[int] = []
+    margins = [np.inf]
     scale = max(1.0, float(np.abs(v).max(initial=0.0)))
     row = 0
     for kind, size in cones:
@@ -125,13 +130,76 @@ def projection_derivative(cones: list[tuple[str, int]], v: np.ndarray
         elif kind == "nonneg":
             D[row: row + size, row: row + size] = np.diag((block > 0).astype(float))
             kinks.extend(row + np.flatnonzero(np.abs(block) <= STRICT_MARGIN * scale))
+            margins.append(float(np.abs(block).min(initial=np.inf)))
         else:
             Db, margin = _soc_projection_derivative(block)
             D[row: row + size, row: row + size] = Db
             if margin <= STRICT_MARGIN * scale:
                 kinks.append(row)
+            margins.append(margin)
         row += size
-    return D, [int(k) for k in kinks]
+    return D, [int(k) for k in kinks], min(margins) / scale
+
+
+def project(cones: list[tuple[str, int]], v: np.ndarray) -> np.ndarray:
+    """``Pi_{K*}(v)``: the projection onto the dual cone (the zero cone's dual is free)."""
+    out = v.copy()
+    row = 0
+    for kind, size in cones:
+        block = v[row: row + size]
+        if kind == "nonneg":
+            out[row: row + size] = np.maximum(block, 0.0)
+        elif kind == "soc":
+            t, r = block[0], float(np.linalg.norm(block[1:]))
+            if r <= t:
+                pass
+            elif r <= -t:
+                out[row: row + size] = 0.0
+            else:
+                scale = 0.5 * (1.0 + t / r)
+                out[row] = 0.5 * (t + r)
+                out[row + 1: row + size] = scale * block[1:]
+        row += size
+    return out
+
+
+def _residual(prog: ConeProgram, x: np.ndarray, v: np.ndarray) -> np.ndarray:
+    z = project(prog.cones, v)
+    return np.concatenate([prog.P @ x + prog.q + prog.A.T @ z, prog.A @ x + z - v - prog.b])
+
+
+def refine(prog: ConeProgram, sol: ConicSolution, steps: int = 3) -> float:
+    """Polish ``sol`` in place by Newton steps on ``F(x, v) = 0``; return the final residual.
+
+    Inside a region of fixed active cones ``F`` is smooth and Newton converges
+    quadratically from the interior-point answer, to round-off: the multipliers the
+    envelope theorem uses are then exact, not those of a central-path point at 1e-10
+    (whose error the KKT system's condition number magnifies). A step that does not reduce
+    the residual is not taken.
+    """
+    x, v = sol.x.copy(), sol.z - sol.s
+    n = len(x)
+    res = _residual(prog, x, v)
+    norm = float(np.linalg.norm(res))
+    for _ in range(steps):
+        D, _, _ = projection_derivative(prog.cones, v)
+        M = np.block([[prog.P, prog.A.T @ D], [prog.A, D - np.eye(len(v))]])
+        try:
+            step = np.linalg.solve(M, res)
+        except np.linalg.LinAlgError:
+            break
+        x_new, v_new = x - step[:n], v - step[n:]
+        res_new = _residual(prog, x_new, v_new)
+        norm_new = float(np.linalg.norm(res_new))
+        if not norm_new < norm:
+            break
+        x, v, res, norm = x_new, v_new, res_new, norm_new
+        if norm <= 1e-15:
+            break
+    z = project(prog.cones, v)
+    sol.x, sol.z, sol.s = x, z, z - v
+    sol.value = float(0.5 * x @ prog.P @ x + prog.q @ x)
+    return norm
 
 
 @dataclass
@@ -145,6 +213,7 @@ class IFTResult:
     null_x: np.ndarray
     null_z: np.ndarray
     inconsistency: float
+    margin: float
 
 
 def ift_jacobian(prog: ConeProgram, sol: ConicSolution, dP: np.ndarray, dA: np.ndarray,
@@ -170,7 +239,7 @@ def ift_jacobian(prog: ConeProgram, sol: ConicSolution, dP: np.ndarray, dA: np.n
     """
     n, rows = prog.A.shape[1], prog.A.shape[0]
     v = sol.z - sol.s
-    D, kinks = projection_derivative(prog.cones, v)
+    D, kinks, margin = projection_derivative(prog.cones, v)
     M = np.block([[prog.P, prog.A.T @ D], [prog.A, D - np.eye(rows)]])
     rhs1 = np.einsum("pri,r->pi", dA, sol.z)
     if dP is not None:
@@ -190,7 +259,8 @@ def ift_jacobian(prog: ConeProgram, sol: ConicSolution, dP: np.ndarray, dA: np.n
     if singular:
         resid = M @ sol_xv - rhs
         inconsistency = float(np.linalg.norm(resid) / max(np.linalg.norm(rhs), 1e-300))
-    return IFTResult(dx, dz, kinks, singular, null[:, :n], null[:, n:] @ D.T, inconsistency)
+    return IFTResult(dx, dz, kinks, singular, null[:, :n], null[:, n:] @ D.T, inconsistency,
+                     margin)
 
 
 def envelope(prog: ConeProgram, sol: ConicSolution, dP: np.ndarray | None, dA: np.ndarray,

@@ -20,11 +20,13 @@ from scipy.spatial import ConvexHull, QhullError
 from ..contact import Contact
 from ..contact_models import ContactModel, Frictionless, HardFinger, SoftFinger
 from ..errors import InputError
+from ..grasp import Grasp
 
 __all__ = [
     "contact_components",
     "contact_matrix_derivatives",
     "friction_scales",
+    "perturbed_grasp",
     "rotated_contact",
     "unit_edges",
     "unit_facets",
@@ -53,19 +55,6 @@ def friction_scales(model: ContactModel) -> np.ndarray:
     d[1] = d[2] = mu if 1 in contact_components(model) else 0.0
     d[3] = getattr(model, "mu_s", 0.0) if 3 in contact_components(model) else 0.0
     return d
-
-
-def _skew(v: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-
-
-def _matrix(n: np.ndarray, o: np.ndarray, t: np.ndarray, r: np.ndarray,
-            dr: np.ndarray | None = None) -> np.ndarray:
-    """``G = [[n, o, t, 0], [r x n, r x o, r x t, n]]`` (or its bottom with ``dr`` for ``r``)."""
-    top = np.column_stack([n, o, t, np.zeros(3)])
-    arm = r if dr is None else dr
-    bottom = np.column_stack([np.cross(arm, n), np.cross(arm, o), np.cross(arm, t), n])
-    return np.vstack([top, bottom])
 
 
 def contact_matrix_derivatives(contact: Contact) -> tuple[np.ndarray, np.ndarray]:
@@ -142,3 +131,34 @@ def unit_facets(model: ContactModel, J: int, K: int) -> np.ndarray:
     rows /= np.linalg.norm(rows, axis=1, keepdims=True)
     _, keep = np.unique(np.round(rows, 9), axis=0, return_index=True)
     return rows[np.sort(keep)]
+
+
+def perturbed_grasp(grasp: Grasp, name: str, index: tuple[int, ...] | int, step: float) -> Grasp:
+    """Return ``grasp`` with one parameter moved by ``step``.
+
+    ``name`` is ``"positions"`` (``index = (contact, axis)``), ``"normals"`` (``(contact,
+    k)``: a turn of the frame about ``o`` for ``k = 0``, ``t`` for ``k = 1``), ``"mu"`` or
+    ``"mu_s"`` (``index = contact``): the coordinates of ``Sensitivity.d_value``.
+    """
+    import dataclasses
+
+    idx = (index,) if isinstance(index, int) else tuple(index)
+    contacts = list(grasp.contacts)
+    c = contacts[idx[0]]
+    if name == "positions":
+        shift = np.zeros(3)
+        shift[idx[1]] = step
+        contacts[idx[0]] = rotated_contact(c, np.zeros(2), shift)
+    elif name == "normals":
+        angles = np.zeros(2)
+        angles[idx[1]] = step
+        contacts[idx[0]] = rotated_contact(c, angles)
+    elif name in ("mu", "mu_s"):
+        value = getattr(c.model, name, None)
+        if value is None:
+            raise InputError(f"contact {idx[0]}'s model {c.model!r} has no {name}")
+        model = dataclasses.replace(c.model, **{name: value + step})
+        contacts[idx[0]] = rotated_contact(c, np.zeros(2), model=model)
+    else:
+        raise InputError(f"unknown parameter {name!r}; known: positions, normals, mu, mu_s")
+    return Grasp(contacts)

@@ -28,7 +28,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..solution import Solution
-from .conic_ift import envelope, ift_jacobian, solve_cone_program
+from .conic_ift import envelope, ift_jacobian, refine, solve_cone_program
 from .sensitivity_model import PARAMETERS, SensitivityModel, form_of
 
 __all__ = ["DEFAULT_WRT", "Sensitivity", "compute_sensitivity", "parse_wrt"]
@@ -67,6 +67,10 @@ class Sensitivity:
         failing, a degenerate basis, a singular KKT system, non-unique optimal forces); the
         arrays are then a one-sided derivative or a subgradient at best, as ``notes`` say.
     notes : tuple of str
+    margin : float
+        Distance of the solution from the nearest change of active set (the smallest
+        distance of the KKT point from a kink of the cone projections, relative): steps in
+        the parameters much smaller than it keep the derivative valid.
     solution : Solution or None
         The problem's answer.
     formulation, backend, objective : str
@@ -81,6 +85,7 @@ class Sensitivity:
     forces: np.ndarray | None = None
     smooth: bool = False
     notes: tuple[str, ...] = ()
+    margin: float = 0.0
     solution: Solution | None = None
     formulation: str = ""
     backend: str = ""
@@ -198,6 +203,7 @@ def compute_sensitivity(problem: Any, w_ext: Any, wrt: Any = DEFAULT_WRT,
     if csol.status != "Solved":
         return Sensitivity("solver_failed", float("nan"), solution=solution, notes=(
             f"the tight re-solve for the multipliers stopped: Clarabel {csol.status}",), **meta)
+    refine(prog, csol)
     degree = 2 if problem.objective == "norm2" else 1
     notes: list[str] = []
     smooth = True
@@ -263,5 +269,32 @@ def compute_sensitivity(problem: Any, w_ext: Any, wrt: Any = DEFAULT_WRT,
                          "mu_s entries are 0, not the one-sided derivative")
     return Sensitivity(
         "optimal", float(solution.objective), d_value, d_forces, forces_u * unit, smooth,
-        tuple(notes), solution, time=time.perf_counter() - start, **meta,
+        tuple(notes), ift.margin, solution, time=time.perf_counter() - start, **meta,
     )
+
+
+def sensitivity(grasp: Any, w_ext: Any, formulation: str = "socp", backend: str | None = None,
+                wrt: Any = DEFAULT_WRT, **options: Any) -> Sensitivity:
+    """One-shot: ``compile(grasp, formulation, backend, **options).sensitivity(w_ext, wrt)``.
+
+    Parameters
+    ----------
+    grasp : Grasp
+    w_ext : array_like (6,)
+    formulation : str
+        ``"socp"`` (the exact cones, every objective; the default), ``"polar_lp"`` or
+        ``"primal_lp"`` (the linearized LP), ``"qp"`` (the linearized ``norm2``).
+    backend : str, optional
+    wrt : str or sequence of str
+        See :func:`compute_sensitivity`.
+    **options
+        Passed to :func:`gripbench.compile` (``objective``, ``J``, ``K``, ...).
+
+    Returns
+    -------
+    Sensitivity
+    """
+    from ..programs import compile as compile_problem
+
+    return compute_sensitivity(compile_problem(grasp, formulation, backend, **options), w_ext,
+                               wrt)

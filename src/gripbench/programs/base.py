@@ -518,6 +518,18 @@ class CompiledProblem(metaclass=_TimedBuild):
             extras=extras,
         )
 
+    def sensitivity(self, w_ext: Any, wrt: Any = ("wrench", "positions", "normals", "friction"),
+                    *, solution: Solution | None = None) -> Any:
+        """Differentiate the answer for ``w_ext``: gradient of the optimum, Jacobian of the forces.
+
+        Delegates to :func:`gripbench.analysis.sensitivity.compute_sensitivity` (see there);
+        returns a :class:`~gripbench.analysis.sensitivity.Sensitivity`. ``solution`` is this
+        problem's answer for ``w_ext`` when already solved.
+        """
+        from ..analysis.sensitivity import compute_sensitivity
+
+        return compute_sensitivity(self, w_ext, wrt, solution)
+
     def __repr__(self) -> str:
         """Show the backend class, its grasp, J, K and build time."""
         return (

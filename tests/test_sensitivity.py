@@ -49,7 +49,7 @@ def _step(grasp, name):
 
 
 def _solve(grasp, case, w):
-    """The optimum and the forces of a real solve.
+    """Return the optimum and the forces of a real solve.
 
     The exact SOCP's interior-point answers carry forces accurate to about 1e-6 only, too
     little for differences at 1e-4; its optimum and forces are taken from the same program
@@ -74,7 +74,7 @@ def _solve(grasp, case, w):
 
 
 def _smooth_sensitivity(grasp, case, seed):
-    """A wrench whose answer is smooth (away from region boundaries), and its sensitivity."""
+    """Return a wrench whose answer is smooth (away from region boundaries), and its sensitivity."""
     problem = _compile(grasp, case)
     rng = np.random.default_rng(seed)
     for _ in range(30):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -13,6 +15,7 @@ import gripbench as gb
 from gripbench.analysis.sensitivity_model import SensitivityModel
 
 diffcp = pytest.importorskip("diffcp")
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 def _flask(model="elliptical"):
@@ -48,7 +51,7 @@ def test_force_jacobians_agree_with_diffcp(objective, kinds, random_fc_grasp):
     assert np.allclose(model.forces(x) * unit, sens.forces, atol=1e-6 * np.abs(sens.forces).max())
     directions = model.directions(("wrench", "positions", "normals"))
     for name in ("wrench", "positions", "normals"):
-        dA, db, _, shape = directions[name]
+        dA, db, _, _ = directions[name]
         ours = sens.d_forces[name].reshape(grasp.m, 4, -1)
         for k in range(len(dA)):
             dx, _, _ = derivative(sparse.csc_matrix(dA[k]), db[k], np.zeros(len(prog.q)))
@@ -166,3 +169,27 @@ def test_a_degenerate_lp_basis_is_flagged(square_grasp):
     assert sens.found
     assert not sens.smooth
     assert sens.notes
+
+
+@pytest.mark.slow
+def test_conformance_kit_sensitivity_rule_passes_built_in_backends():
+    from gripbench.testing import cases
+    from gripbench.testing.conformance import check_sensitivity
+
+    chosen = [c for c in cases() if c.name in ("flask-elliptical", "random-mixed")]
+    for formulation, options in (("socp", {}), ("polar_lp", {}), ("qp", {"backend": "osqp"})):
+        report = check_sensitivity(formulation, cases=chosen, **options)
+        assert report.passed
+        assert any(c.ok for c in report.checks)
+
+
+def test_conformance_kit_sensitivity_rule_catches_a_wrong_backend():
+    from gripbench.testing import cases
+    from gripbench.testing.conformance import check_sensitivity
+
+    gb.load_plugin(str(EXAMPLES / "wrong_backend.py"))
+    chosen = [c for c in cases() if c.name == "flask-linear"]
+    with pytest.raises(AssertionError, match="sensitivity_agrees  FAIL"):
+        check_sensitivity("polar_lp", "nnls", cases=chosen)
+    with pytest.raises(gb.InputError, match="sensitivities exist"):
+        check_sensitivity("socp", objective="bogus_objective", cases=chosen)

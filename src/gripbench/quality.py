@@ -94,6 +94,14 @@ class Quality:
     direction : tuple of float, optional
         A unit scaled-wrench direction ``u`` with support value ``upper`` (the direction in
         which the grasp is weakest, as found), when the method gives one.
+    gradient : dict, optional
+        With ``gradient=True``: the (sub)gradient of the epsilon, ``"positions"`` (m, 3),
+        ``"normals"`` (m, 2), ``"mu"`` (m,), ``"mu_s"`` (m,)
+        (:mod:`gripbench.analysis.epsilon_gradient`); empty without force closure.
+    smooth : bool, optional
+        With ``gradient=True``: whether the minimizer is unique (the gradient exists).
+    gradient_notes : tuple of str
+        Why a gradient is not smooth, or how accurate it is.
     """
 
     value: float
@@ -107,6 +115,9 @@ class Quality:
     method: str = "qhull"
     n_lps: int = 0
     direction: tuple[float, ...] | None = None
+    gradient: dict[str, np.ndarray] | None = None
+    smooth: bool | None = None
+    gradient_notes: tuple[str, ...] = ()
 
     @property
     def gap(self) -> float:
@@ -233,6 +244,7 @@ def grasp_quality(
     tol: float = 1e-6,
     center: Any = None,
     max_boxes: int = 20000,
+    gradient: bool = False,
 ) -> Quality:
     """Compute the Ferrari-Canny quality of a grasp, linearized at ``(J, K)`` or exact.
 
@@ -256,6 +268,9 @@ def grasp_quality(
         The point torques are taken about (default: the origin of the object frame).
     max_boxes : int
         Cap on the bracket's LPs; a bracket stopped there warns and stays valid.
+    gradient : bool
+        Attach the epsilon's gradient (``metric="epsilon"`` only): ``Quality.gradient`` and
+        ``Quality.smooth`` (:func:`gripbench.analysis.epsilon_gradient.with_gradient`).
 
     Returns
     -------
@@ -272,6 +287,11 @@ def grasp_quality(
     """
     if not isinstance(grasp, Grasp):
         raise InputError(f"grasp must be a gripbench.Grasp, got {type(grasp)!r}")
+    if gradient:
+        from .analysis.epsilon_gradient import with_gradient
+
+        quality = grasp_quality(grasp, metric, torque_scale, J, K, exact, tol, center, max_boxes)
+        return with_gradient(grasp, quality, torque_scale, center)
     if metric not in METRICS:
         raise InputError(f"unknown quality metric {metric!r}; known: {METRICS}")
     J, K = check_resolution(J, K)

@@ -216,7 +216,7 @@ class IFTResult:
     margin: float
 
 
-def ift_jacobian(prog: ConeProgram, sol: ConicSolution, dP: np.ndarray, dA: np.ndarray,
+def ift_jacobian(prog: ConeProgram, sol: ConicSolution, dP: np.ndarray | None, dA: np.ndarray,
                  db: np.ndarray) -> IFTResult:
     """Differentiate the solution along ``p`` parameter directions.
 
@@ -265,7 +265,7 @@ def ift_jacobian(prog: ConeProgram, sol: ConicSolution, dP: np.ndarray, dA: np.n
 
 def envelope(prog: ConeProgram, sol: ConicSolution, dP: np.ndarray | None, dA: np.ndarray,
              db: np.ndarray) -> np.ndarray:
-    """The value's derivative along each parameter direction, ``1/2 x'dPx + z'(dA x - db)``."""
+    """Return the value's derivative along each parameter, ``1/2 x'dPx + z'(dA x - db)``."""
     d = np.einsum("r,pri,i->p", sol.z, dA, sol.x) - db @ sol.z
     if dP is not None:
         d = d + 0.5 * np.einsum("i,pij,j->p", sol.x, dP, sol.x)

@@ -58,7 +58,7 @@ def friction_scales(model: ContactModel) -> np.ndarray:
 
 
 def contact_matrix_derivatives(contact: Contact) -> tuple[np.ndarray, np.ndarray]:
-    """Derivatives of the contact matrix ``G_i`` (6 x 4) of eq. (3).
+    """Return the derivatives of the contact matrix ``G_i`` (6 x 4) of eq. (3).
 
     Returns
     -------
@@ -157,7 +157,7 @@ def perturbed_grasp(grasp: Grasp, name: str, index: tuple[int, ...] | int, step:
         value = getattr(c.model, name, None)
         if value is None:
             raise InputError(f"contact {idx[0]}'s model {c.model!r} has no {name}")
-        model = dataclasses.replace(c.model, **{name: value + step})
+        model = dataclasses.replace(c.model, **{name: value + step})  # type: ignore[type-var]
         contacts[idx[0]] = rotated_contact(c, np.zeros(2), model=model)
     else:
         raise InputError(f"unknown parameter {name!r}; known: positions, normals, mu, mu_s")

@@ -213,6 +213,7 @@ def compute_sensitivity(problem: Any, w_ext: Any, wrt: Any = DEFAULT_WRT,
                      f"{csol.value:.9g} differ (relative to the wrench's unit)")
         smooth = False
     forces_u = model.forces(csol.x)
+    assert solution.forces is not None  # found
     gap = float(np.abs(forces_u - solution.forces / unit).max())
     if gap > 1e3 * AGREEMENT * max(1.0, float(np.abs(forces_u).max())):
         notes.append(f"the problem's forces and the re-solve's differ by {gap:.3g} (in the "
@@ -221,7 +222,7 @@ def compute_sensitivity(problem: Any, w_ext: Any, wrt: Any = DEFAULT_WRT,
     directions = model.directions(names)
     dA = np.concatenate([d[0] for d in directions.values()])
     db = np.concatenate([d[1] for d in directions.values()])
-    dP = None
+    dP: np.ndarray | None = None
     if problem.objective == "norm2":
         dP = np.concatenate([d[2] if d[2] is not None else np.zeros((len(d[0]), *prog.P.shape))
                              for d in directions.values()])

@@ -151,7 +151,7 @@ class SensitivityModel:
                 row[-1] = 1.0
                 nonneg.append(row[None, :])
         elif self.objective == "sum_normal":
-            q = sum(blk.E[0] for blk in self.blocks)
+            q = np.sum([blk.E[0] for blk in self.blocks], axis=0)
         P = np.zeros((n, n))
         if self.objective == "norm2":
             P = self._hessian()
@@ -170,7 +170,8 @@ class SensitivityModel:
         """``P = 2 sum_i E_i' D_i W D_i E_i``, or its derivative for ``dd = (i, dD_i)``."""
         w = self._weights()
         if dd is None:
-            return 2.0 * sum(blk.E.T @ np.diag(w * blk.d**2) @ blk.E for blk in self.blocks)
+            return 2.0 * np.sum([blk.E.T @ np.diag(w * blk.d**2) @ blk.E
+                                 for blk in self.blocks], axis=0)
         i, dD = dd
         blk = self.blocks[i]
         return 2.0 * blk.E.T @ np.diag(w * 2.0 * blk.d * dD) @ blk.E
@@ -196,7 +197,7 @@ class SensitivityModel:
     def _build_directions(self, names: tuple[str, ...]) -> dict[str, tuple]:
         m, n, rows = self.grasp.m, self.n, self.program.A.shape[0]
         Gs = self.grasp.contact_matrix_stack
-        out = {}
+        out: dict[str, tuple] = {}
         for name in names:
             if name == "wrench":
                 dA = np.zeros((6, rows, n))

@@ -43,7 +43,8 @@ from ..solution import Solution, Status
 from ..verify import verify_forces
 from .cases import ReferenceCase, cases
 
-__all__ = ["KINDS", "RTOL", "ConformanceReport", "check_backend", "formulation_kind"]
+__all__ = ["KINDS", "RTOL", "ConformanceReport", "check_backend", "check_sensitivity",
+           "formulation_kind"]
 
 RTOL = 1e-6
 """Default relative tolerance of the equality and never-below rules."""
@@ -319,3 +320,25 @@ def check_backend(
 
 def _all_cases() -> list[ReferenceCase]:
     return cases()
+
+
+def check_sensitivity(
+    formulation: str,
+    backend: str | None = None,
+    *,
+    rtol: float = 1e-4,
+    cases: Sequence[ReferenceCase] | None = None,
+    **options: Any,
+) -> ConformanceReport:
+    """Opt-in: check that a backend's answers can be differentiated (``problem.sensitivity``).
+
+    Separate from :func:`check_backend` (a backend need not support it); the rules are in
+    :mod:`gripbench.testing.sensitivity_rules`: its answers agree with the tight re-solve
+    the multipliers come from, and the gradient of its optimum in the wrench matches central
+    differences of its own optima within ``rtol``. Raises ``AssertionError`` with the table
+    when a rule fails, :class:`~gripbench.InputError` for a formulation or objective
+    without sensitivities.
+    """
+    from .sensitivity_rules import run_sensitivity_check
+
+    return run_sensitivity_check(formulation, backend, rtol=rtol, cases_=cases, **options)

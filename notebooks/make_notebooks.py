@@ -234,6 +234,134 @@ ERROR = [
 ]
 
 
+def gradients_cells() -> list:
+    """The cells of ``grasp_gradients.ipynb``: contacts moved by gradient steps on a sphere."""
+    return [
+        new_markdown_cell(
+            "# Moving contacts by gradients: the flask's peak force and the exact epsilon\n\n"
+            "gripbench differentiates its answers (`problem.sensitivity`, "
+            "`grasp_quality(..., gradient=True)`). Here the flask's three soft fingers slide "
+            "over a sphere through their contact points (centre on the flask's axis at the "
+            "fingers' height) by projected gradient steps with backtracking "
+            "(`gripbench.analysis.placement`), to (a) lower the largest total normal force "
+            "needed over the flask's trajectory (exact SOCP, Danskin over the trajectory) and "
+            "(b) raise the exact epsilon."
+        ),
+        new_code_cell("from pathlib import Path\n\nimport numpy as np\nimport pandas as pd\n"
+                      "import matplotlib.pyplot as plt\n"
+                      "from IPython.display import Image, Markdown\n\nimport gripbench as gb\n"
+                      "from gripbench.analysis.placement import (epsilon_quality, peak_force,\n"
+                      "                                          sphere_steps)"),
+        new_code_cell(PARAMS + "N_POINTS = 12 if QUICK else 100\nFORCE_STEPS = 3 if QUICK "
+                      "else 15\nEPS_STEPS = 2 if QUICK else 8\nEPS_TOL = 1e-3 if QUICK else "
+                      "1e-6\nREPEATS = 5 if QUICK else 50\n"),
+        new_code_cell(SHOW),
+        new_code_cell(
+            "flask = gb.scenarios.whirling_flask('elliptical')\n"
+            "start = flask.grasp\n"
+            "_, wrenches = flask.trajectory(N_POINTS)\n"
+            "center = start.centroid.copy()\n"
+            "radius = float(np.linalg.norm(start.contacts[0].position - center))\n"
+            "print('sphere centre', center, 'radius', radius, 'mm;', len(wrenches), "
+            "'wrenches')"
+        ),
+        new_markdown_cell("## (a) The largest total normal force over the trajectory"),
+        new_code_cell(
+            "force_run = sphere_steps(start, center, radius, peak_force(wrenches), "
+            "n_steps=FORCE_STEPS, step=2.0)\n"
+            "force_table = pd.DataFrame({'step': range(len(force_run.values)), "
+            "'peak_total_normal_force_N': force_run.values,\n"
+            "                            'solve_s': force_run.solve_times, "
+            "'gradient_s': force_run.gradient_times})\n"
+            "force_table"
+        ),
+        new_markdown_cell("## (b) The exact epsilon (torque scale = the sphere's radius)"),
+        new_code_cell(
+            "eps_run = sphere_steps(start, center, radius, epsilon_quality(radius, exact=True, "
+            "tol=EPS_TOL),\n"
+            "                       n_steps=EPS_STEPS, step=2.0, maximize=True)\n"
+            "eps_table = pd.DataFrame({'step': range(len(eps_run.values)), 'epsilon': "
+            "eps_run.values,\n"
+            "                          'epsilon_s': eps_run.solve_times, 'gradient_s': "
+            "eps_run.gradient_times})\n"
+            "eps_table"
+        ),
+        new_code_cell(
+            "fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))\n"
+            "axes[0].plot(force_table.step, force_table.peak_total_normal_force_N, 'o-')\n"
+            "axes[0].set(xlabel='accepted step', ylabel='peak total normal force (N)', "
+            "title='(a) lower the peak force')\n"
+            "axes[1].plot(eps_table.step, eps_table.epsilon, 'o-', color='C1')\n"
+            "axes[1].set(xlabel='accepted step', ylabel='exact epsilon', title='(b) raise "
+            "the epsilon')\n"
+            "fig.tight_layout()\n"
+            "show(fig, 'gradient_steps.png')"
+        ),
+        new_code_cell(
+            "fig = plt.figure(figsize=(10, 4.5))\n"
+            "u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 30), np.linspace(0, np.pi, 15))\n"
+            "sphere = [center[0] + radius * np.cos(u) * np.sin(v), center[1] + radius * "
+            "np.sin(u) * np.sin(v),\n"
+            "          center[2] + radius * np.cos(v)]\n"
+            "for k, (title, run) in enumerate((('(a) peak force', force_run), ('(b) epsilon', "
+            "eps_run))):\n"
+            "    ax = fig.add_subplot(1, 2, k + 1, projection='3d')\n"
+            "    ax.plot_wireframe(*sphere, color='0.85', linewidth=0.5)\n"
+            "    for grasp, style, label in ((run.grasps[0], 'o', 'before'), (run.grasps[-1], "
+            "'^', 'after')):\n"
+            "        P = np.array([c.position for c in grasp.contacts])\n"
+            "        N = np.array([c.normal for c in grasp.contacts])\n"
+            "        ax.scatter(*P.T, marker=style, s=50, label=label)\n"
+            "        ax.quiver(*P.T, *(6 * N).T, color='k', linewidth=0.8)\n"
+            "    ax.set_title(title)\n"
+            "    ax.legend()\n"
+            "fig.tight_layout()\n"
+            "show(fig, 'grasp_before_after.png')"
+        ),
+        new_markdown_cell("## Time per gradient beside time per solve (one wrench, the flask)"),
+        new_code_cell(
+            "import time\n\n"
+            "problem = gb.compile(start, 'socp')\n"
+            "w = wrenches[len(wrenches) // 3]\n"
+            "problem.sensitivity(w)  # first call: the force-closure check, kept per problem\n"
+            "solve_s, sens_s = [], []\n"
+            "for _ in range(REPEATS):\n"
+            "    t0 = time.perf_counter(); sol = problem.solve(w); t1 = time.perf_counter()\n"
+            "    problem.sensitivity(w, solution=sol); t2 = time.perf_counter()\n"
+            "    solve_s.append(t1 - t0); sens_s.append(t2 - t1)\n"
+            "timing = pd.DataFrame({'what': ['solve (socp/clarabel)', 'sensitivity (all "
+            "parameters)'],\n"
+            "                       'median_ms': [1e3 * np.median(solve_s), 1e3 * "
+            "np.median(sens_s)]})\n"
+            "timing['ratio_to_solve'] = timing.median_ms / timing.median_ms[0]\n"
+            "timing"
+        ),
+        new_code_cell(
+            "fa, fb = force_table.peak_total_normal_force_N.iloc[0], "
+            "force_table.peak_total_normal_force_N.iloc[-1]\n"
+            "ea, eb = eps_table.epsilon.iloc[0], eps_table.epsilon.iloc[-1]\n"
+            "moved = max(float(np.linalg.norm(a.position - b.position)) for a, b in "
+            "zip(force_run.grasps[0].contacts, force_run.grasps[-1].contacts))\n"
+            "lines = ['## Conclusions', '',\n"
+            "         f'* (a) {len(force_table) - 1} accepted gradient steps lowered the peak "
+            "total normal force over the trajectory from {fa:.3f} N to {fb:.3f} N '\n"
+            "         f'({100 * (fa - fb) / fa:.1f} % less), the contacts moving by up to "
+            "{moved:.2f} mm on the sphere ({force_run.rejected} step(s) halved).',\n"
+            "         f'* (b) {len(eps_table) - 1} accepted steps raised the exact epsilon "
+            "from {ea:.5f} to {eb:.5f} ({100 * (eb - ea) / ea:.1f} % more).',\n"
+            "         f'* One sensitivity of the flask (all parameters, its own re-solve "
+            "included) took {timing.median_ms[1]:.2f} ms, '\n"
+            "         f'{timing.ratio_to_solve[1]:.1f} times one solve ({timing.median_ms[0]:.2f}"
+            " ms; median of {REPEATS}, measured on a loaded machine).',\n"
+            "         f'* Along the trajectory a step cost {force_table.solve_s.mean() * "
+            "len(wrenches):.3f} s of solves for {len(wrenches)} wrenches and '\n"
+            "         f'{force_table.gradient_s.mean():.3f} s for the gradient at the worst "
+            "one (with the per-grasp force-closure check).']\n"
+            "Markdown('\\n'.join(lines))"
+        ),
+    ]
+
+
 def write(name: str, cells: list) -> Path:
     """Write one notebook (python3 kernel, no outputs)."""
     nb = new_notebook(cells=cells)
@@ -250,6 +378,7 @@ def main() -> None:
     for name, cells in (("flask_reproduction.ipynb", FLASK),
                         ("linearization_error.ipynb", ERROR)):
         print(write(name, cells))
+    print(write("grasp_gradients.ipynb", gradients_cells()))
 
 
 if __name__ == "__main__":

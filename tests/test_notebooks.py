@@ -32,7 +32,8 @@ def kernel_name(tmp_path, monkeypatch) -> str:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["flask_reproduction.ipynb", "linearization_error.ipynb"])
+@pytest.mark.parametrize("name", ["flask_reproduction.ipynb", "linearization_error.ipynb",
+                                  "grasp_gradients.ipynb"])
 def test_notebook_runs(name, kernel_name, tmp_path):
     nb = nbformat.read(NOTEBOOKS / name, as_version=4)
     assert all(not cell.get("outputs") for cell in nb.cells if cell.cell_type == "code")

@@ -65,27 +65,40 @@ class ConicSolution:
     iterations: int
 
 
-def solve_cone_program(prog: ConeProgram, tol: float = 1e-10) -> ConicSolution:
-    """Solve ``prog`` with Clarabel at tight tolerances; return its primal-dual solution."""
+def solve_cone_program(prog: ConeProgram, tol: float = 1e-10, keep: dict | None = None
+                       ) -> ConicSolution:
+    """Solve ``prog`` with Clarabel at tight tolerances; return its primal-dual solution.
+
+    With ``keep`` (a dict owned by the caller) the Clarabel solver is kept there and, when
+    only ``b`` changed since (the wrench), updated instead of set up again.
+    """
     import clarabel
 
-    settings = clarabel.DefaultSettings()
-    settings.verbose = False
-    settings.tol_gap_abs = settings.tol_gap_rel = tol
-    settings.tol_feas = settings.tol_ktratio = tol
-    settings.max_iter = 400
-    cones = []
-    for kind, size in prog.cones:
-        if kind == "zero":
-            cones.append(clarabel.ZeroConeT(size))
-        elif kind == "nonneg":
-            cones.append(clarabel.NonnegativeConeT(size))
-        else:
-            cones.append(clarabel.SecondOrderConeT(size))
-    solver = clarabel.DefaultSolver(
-        sparse.csc_matrix(np.triu(prog.P)), prog.q, sparse.csc_matrix(prog.A), prog.b,
-        cones, settings,
-    )
+    solver = None if keep is None else keep.get("solver")
+    if solver is not None and np.array_equal(keep["A"], prog.A) and np.array_equal(
+            keep["P"], prog.P):
+        solver.update(b=prog.b)
+    else:
+        settings = clarabel.DefaultSettings()
+        settings.verbose = False
+        settings.presolve_enable = False  # so that update(b=...) stays allowed
+        settings.tol_gap_abs = settings.tol_gap_rel = tol
+        settings.tol_feas = settings.tol_ktratio = tol
+        settings.max_iter = 400
+        cones = []
+        for kind, size in prog.cones:
+            if kind == "zero":
+                cones.append(clarabel.ZeroConeT(size))
+            elif kind == "nonneg":
+                cones.append(clarabel.NonnegativeConeT(size))
+            else:
+                cones.append(clarabel.SecondOrderConeT(size))
+        solver = clarabel.DefaultSolver(
+            sparse.csc_matrix(np.triu(prog.P)), prog.q, sparse.csc_matrix(prog.A), prog.b,
+            cones, settings,
+        )
+        if keep is not None:
+            keep.update(solver=solver, A=prog.A.copy(), P=prog.P.copy())
     out = solver.solve()
     x, s, z = np.array(out.x), np.array(out.s), np.array(out.z)
     value = float(0.5 * x @ prog.P @ x + prog.q @ x)

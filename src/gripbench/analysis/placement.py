@@ -147,7 +147,7 @@ def sphere_steps(grasp: Grasp, center: Any, radius: float,
 
 def peak_force(wrenches: Any, formulation: str = "socp", **options: Any
                ) -> Callable[[Grasp], Evaluation]:
-    """The objective ``max_k V(grasp, w_k)``: the largest optimal total normal force.
+    """Return the objective ``max_k V(grasp, w_k)``: the largest optimal total normal force.
 
     Its (sub)gradient is the sensitivity at the worst wrench (Danskin). ``solve_time`` of
     an evaluation is the mean time of one solve, ``gradient_time`` that of the one
@@ -178,7 +178,7 @@ def peak_force(wrenches: Any, formulation: str = "socp", **options: Any
 
 def epsilon_quality(torque_scale: float, exact: bool = True, **options: Any
                     ) -> Callable[[Grasp], Evaluation]:
-    """The objective ``epsilon(grasp)`` (L1, at a fixed torque scale) with its gradient.
+    """Return the objective ``epsilon(grasp)`` (L1, at a fixed torque scale) with its gradient.
 
     ``solve_time`` is the time of the epsilon alone, ``gradient_time`` that of the
     gradient beyond it.

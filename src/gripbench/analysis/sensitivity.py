@@ -199,7 +199,7 @@ def compute_sensitivity(problem: Any, w_ext: Any, wrt: Any = DEFAULT_WRT,
             **meta)
     model.set_wrench(w / unit)
     prog = model.program
-    csol = solve_cone_program(prog)
+    csol = solve_cone_program(prog, keep=model.kept)
     if csol.status != "Solved":
         return Sensitivity("solver_failed", float("nan"), solution=solution, notes=(
             f"the tight re-solve for the multipliers stopped: Clarabel {csol.status}",), **meta)

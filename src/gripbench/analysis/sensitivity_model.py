@@ -94,6 +94,7 @@ class SensitivityModel:
         spread = max(float(np.linalg.norm(c.position - grasp.centroid))
                      for c in grasp.contacts) or 1.0
         self._directions: dict[str, tuple] = {}
+        self.kept: dict = {}  # the Clarabel solver of the program, updated per wrench
         self.T = np.diag([1.0, 1.0, 1.0] + [1.0 / spread] * 3) @ centroid_shift(grasp)
         self._build()
 

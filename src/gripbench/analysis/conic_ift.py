@@ -75,8 +75,8 @@ def solve_cone_program(prog: ConeProgram, tol: float = 1e-10, keep: dict | None 
     import clarabel
 
     solver = None if keep is None else keep.get("solver")
-    if solver is not None and np.array_equal(keep["A"], prog.A) and np.array_equal(
-            keep["P"], prog.P):
+    if keep is not None and solver is not None and np.array_equal(keep["A"], prog.A) \
+            and np.array_equal(keep["P"], prog.P):
         solver.update(b=prog.b)
     else:
         settings = clarabel.DefaultSettings()

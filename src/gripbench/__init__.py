@@ -26,6 +26,28 @@ from .verify import Tolerances, Verification, verify_forces
 
 __version__ = "0.1.0"
 
+_LAZY = {
+    "sensitivity": ("gripbench.analysis.sensitivity", "sensitivity"),
+    "Sensitivity": ("gripbench.analysis.sensitivity", "Sensitivity"),
+    "check_forces": ("gripbench.analysis.force_check", "check_forces"),
+    "ForceCheck": ("gripbench.analysis.force_check", "ForceCheck"),
+    "solutions_frame": ("gripbench.analysis.export", "solutions_frame"),
+}
+"""Names loaded on first use (their modules need no solver at import, but stay out of it)."""
+
+
+def __getattr__(name: str) -> object:
+    """Load the names of :data:`_LAZY` on first use."""
+    if name in _LAZY:
+        import importlib
+
+        module, attr = _LAZY[name]
+        value = getattr(importlib.import_module(module), attr)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'gripbench' has no attribute {name!r}")
+
+
 __all__ = [
     "Contact",
     "ContactModel",
@@ -40,6 +62,7 @@ __all__ = [
     "NotForceClosureError",
     "PluginError",
     "Quality",
+    "Sensitivity",
     "SoftFinger",
     "Solution",
     "SolverError",
@@ -62,25 +85,9 @@ __all__ = [
     "register_metric",
     "register_scenario",
     "scenarios",
+    "sensitivity",
     "solutions_frame",
     "solve",
     "verify_forces",
     "wrench_rank",
 ]
-
-
-def __getattr__(name: str) -> object:
-    """Load the analysis entry points on first use (they import pandas or the SOCP path).
-
-    ``check_forces`` and ``ForceCheck`` (:mod:`gripbench.analysis.force_check`) and
-    ``solutions_frame`` (:mod:`gripbench.analysis.export`).
-    """
-    if name in ("check_forces", "ForceCheck"):
-        from .analysis import force_check
-
-        return getattr(force_check, name)
-    if name == "solutions_frame":
-        from .analysis.export import solutions_frame
-
-        return solutions_frame
-    raise AttributeError(f"module 'gripbench' has no attribute {name!r}")

@@ -102,6 +102,14 @@ class Quality:
         why).
     message : str
         Why a bracket did not converge or failed ("" otherwise).
+    gradient : dict, optional
+        With ``gradient=True``: the (sub)gradient of the epsilon, ``"positions"`` (m, 3),
+        ``"normals"`` (m, 2), ``"mu"`` (m,), ``"mu_s"`` (m,)
+        (:mod:`gripbench.analysis.epsilon_gradient`); empty without force closure.
+    smooth : bool, optional
+        With ``gradient=True``: whether the minimizer is unique (the gradient exists).
+    gradient_notes : tuple of str
+        Why a gradient is not smooth, or how accurate it is.
     """
 
     value: float
@@ -117,6 +125,9 @@ class Quality:
     direction: tuple[float, ...] | None = None
     stop: str = "converged"
     message: str = ""
+    gradient: dict[str, np.ndarray] | None = None
+    smooth: bool | None = None
+    gradient_notes: tuple[str, ...] = ()
 
     @property
     def gap(self) -> float:
@@ -255,6 +266,7 @@ def grasp_quality(
     w_ext: Any = None,
     time_limit: float | None = DEFAULT_TIME_LIMIT,
     progress: bool | None = None,
+    gradient: bool = False,
 ) -> Quality:
     """Compute the Ferrari-Canny quality of a grasp, linearized at ``(J, K)`` or exact.
 
@@ -289,6 +301,9 @@ def grasp_quality(
         warns, stays valid and has ``stop == "time_limit"``. docs/quality.md lists costs.
     progress : bool or None
         A progress bar (tqdm) while a bracket runs: None (default) on a terminal only.
+    gradient : bool
+        Attach the epsilon's gradient (``metric="epsilon"`` only): ``Quality.gradient`` and
+        ``Quality.smooth`` (:func:`gripbench.analysis.epsilon_gradient.with_gradient`).
 
     Returns
     -------
@@ -311,6 +326,12 @@ def grasp_quality(
     """
     if not isinstance(grasp, Grasp):
         raise InputError(f"grasp must be a gripbench.Grasp, got {type(grasp)!r}")
+    if gradient:
+        from .analysis.epsilon_gradient import with_gradient
+
+        quality = grasp_quality(grasp, metric, torque_scale, J, K, exact, tol, center, max_boxes,
+                                w_ext, time_limit, progress)
+        return with_gradient(grasp, quality, torque_scale, center)
     if metric not in METRICS:
         raise InputError(f"unknown quality metric {metric!r}; known: {METRICS}")
     J, K = check_resolution(J, K)

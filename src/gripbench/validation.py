@@ -10,9 +10,11 @@ import numpy as np
 from .errors import InputError
 
 __all__ = [
+    "as_count",
     "as_finite_array",
     "as_option_dict",
     "as_scalar",
+    "as_seed",
     "as_unit_vector",
     "as_wrench",
     "as_wrench_array",
@@ -148,3 +150,17 @@ def check_resolution(J: Any, K: Any) -> tuple[int, int]:
         if val < low:
             raise InputError(f"{label} must be >= {low}, got {val}")
     return int(J), int(K)
+
+
+def as_count(value: Any, name: str, minimum: int = 1, maximum: int | None = None) -> int:
+    """Return an integer (not a bool) ``>= minimum`` (and ``<= maximum``) as an ``int``."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise InputError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    if maximum is not None and value > maximum:
+        raise InputError(f"{name} must be an integer <= {maximum:_}, got {value!r}")
+    return int(value)
+
+
+def as_seed(value: Any, name: str = "seed") -> int:
+    """Return a seed for :func:`numpy.random.default_rng`: an integer ``>= 0`` (reproducible)."""
+    return as_count(value, name, minimum=0)

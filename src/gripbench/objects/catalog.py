@@ -29,7 +29,9 @@ from typing import Any
 import numpy as np
 
 from ..errors import GripbenchWarning, InputError, UnknownNameError
+from ..validation import as_scalar, real_floats
 from .extra import data_path, require
+from .pieces import check_closed, check_one_body, oriented_pieces, weld_pieces
 from .rigid import RigidObject
 
 __all__ = ["MESH_SUFFIXES", "NAMED", "catalog", "from_mesh", "load", "resolve", "urdf_mesh"]
@@ -52,12 +54,6 @@ MESH_SUFFIXES = (".obj", ".stl", ".ply", ".off", ".glb", ".gltf", ".dae")
 
 SIZE_RANGE = (1e-3, 5.0)
 """Largest extents (m) outside of which a mesh is probably not in metres (a warning)."""
-
-OVERLAP = 0.02
-"""Depth (fraction of the object's size) beyond which two pieces overlap (an error)."""
-TOUCH = 0.01
-"""Gap (fraction of the object's size) up to which two pieces touch (one body)."""
-
 
 def catalog() -> list[str]:
     """Return the names of the catalogue's objects (named ones, then ``random/NNN``).
@@ -138,23 +134,20 @@ def resolve(name_or_path: str | Path) -> tuple[str, Path, np.ndarray]:
         f", .urdf){hint}")
 
 
-def _positive(value: Any, what: str) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"{what} must be a positive number, got {value!r}") from exc
-    if not np.isfinite(number) or number <= 0:
-        raise InputError(f"{what} must be positive and finite, got {value!r}")
-    return number
+MAX_SCALE = 1e6
+"""Largest accepted scale factor (a mesh in micrometres is the extreme case)."""
 
 
 def _scale_vector(scale: Any) -> np.ndarray:
-    values = np.atleast_1d(np.asarray(scale, dtype=float)) if not isinstance(scale, str) \
-        else np.array([np.nan])
+    want = "scale must be a positive number or 3 positive numbers"
+    values = real_floats(scale, want).ravel()
     if values.size == 1:
         values = np.repeat(values, 3)
     if values.shape != (3,) or not np.all(np.isfinite(values)) or np.any(values <= 0):
-        raise InputError(f"scale must be a positive number or 3 positive numbers, got {scale!r}")
+        raise InputError(f"{want}, got {scale!r}")
+    if np.any(values > MAX_SCALE):
+        raise InputError(f"scale must be <= {MAX_SCALE:g} (the file's unit to metres), got "
+                         f"{scale!r}")
     return values
 
 
@@ -175,59 +168,9 @@ def _read_cached(path: str, mtime: int) -> Any:
     # OBJ files split vertices by texture coordinate and normal: weld them, or the surface
     # is not closed
     mesh.merge_vertices(merge_tex=True, merge_norm=True)
+    if not mesh.is_watertight:  # a decomposition whose pieces share an edge: weld each
+        mesh = weld_pieces(path) or mesh
     return mesh
-
-
-def _check_closed(mesh: Any, label: str) -> None:
-    trimesh = require()
-    if not mesh.is_watertight:
-        open_edges = len(trimesh.grouping.group_rows(mesh.edges_sorted, require_count=2))
-        broken = len(mesh.edges_unique) - open_edges
-        raise InputError(
-            f"{label} is not watertight ({broken} of {len(mesh.edges_unique)} edges are not "
-            "shared by exactly two faces): its volume, and so its mass, centre of mass and "
-            "inertia, would be wrong")
-    if not mesh.is_winding_consistent:
-        raise InputError(f"{label} has inconsistent face winding: its signed volume, and so "
-                         "its mass properties, would be wrong")
-
-
-def _pieces(mesh: Any, label: str, size: float) -> list[Any]:
-    """Split into bodies; check they form one connected, non-overlapping group."""
-    pieces = list(mesh.split(only_watertight=False))
-    if len(pieces) <= 1:
-        return [mesh]
-    for k, piece in enumerate(pieces):
-        _check_closed(piece, f"{label} (piece {k})")
-    n = len(pieces)
-    group = list(range(n))
-
-    def find(i: int) -> int:
-        while group[i] != i:
-            group[i] = group[group[i]]
-            i = group[i]
-        return i
-
-    lo = np.array([p.bounds[0] for p in pieces]) - TOUCH * size
-    hi = np.array([p.bounds[1] for p in pieces]) + TOUCH * size
-    for i in range(n):
-        near = np.nonzero(np.all(lo[i] <= hi, axis=1) & np.all(lo <= hi[i], axis=1))[0]
-        for j in near[near > i]:
-            probes = np.vstack([pieces[i].vertices, pieces[i].triangles_center])
-            depth = pieces[j].nearest.signed_distance(probes)  # > 0 inside j
-            if depth.max() > OVERLAP * size:
-                raise InputError(
-                    f"{label} is {n} bodies of which pieces {i} and {j} overlap (by "
-                    f"{depth.max() / size:.1%} of its size): their common volume would count "
-                    "twice in the mass properties")
-            if depth.max() > -TOUCH * size:
-                group[find(i)] = find(j)
-    roots = {find(i) for i in range(n)}
-    if len(roots) > 1:
-        raise InputError(
-            f"{label} is not a single body: its {n} pieces form {len(roots)} separate groups "
-            "(more than one object); split it (mesh.split()) and load each")
-    return pieces
 
 
 def load(name_or_path: str | Path, *, scale: Any = None, density: float = 1000.0
@@ -259,7 +202,7 @@ def load(name_or_path: str | Path, *, scale: Any = None, density: float = 1000.0
         When the largest extent is outside 1 mm .. 5 m (a mesh in millimetres passed
         without ``scale``, say).
     """
-    density = _positive(density, "density")
+    density = as_scalar(density, "density (kg/m^3)", lower=0.0)
     given = None if scale is None else _scale_vector(scale)
     name, path, default = resolve(name_or_path)
     factors = default if given is None else given
@@ -282,10 +225,10 @@ def from_mesh(mesh: Any, *, name: str = "mesh", density: float = 1000.0, source:
     trimesh = require()
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
         raise InputError(f"expected a trimesh.Trimesh with faces, got {type(mesh).__name__}")
-    density = _positive(density, "density")
+    density = as_scalar(density, "density (kg/m^3)", lower=0.0)
     mesh = mesh.copy()
     label = f"mesh {name!r}" + (f" ({Path(source).name})" if source else "")
-    _check_closed(mesh, label)
+    check_closed(mesh, label)
     extent = float(mesh.extents.max())
     if not SIZE_RANGE[0] <= extent <= SIZE_RANGE[1]:
         hint = " (pass scale=0.001 for a mesh in millimetres)" if extent > SIZE_RANGE[1] \
@@ -293,11 +236,10 @@ def from_mesh(mesh: Any, *, name: str = "mesh", density: float = 1000.0, source:
         warnings.warn(f"{label}: its largest extent is {extent:.4g} m, outside "
                       f"{SIZE_RANGE[0]:g} .. {SIZE_RANGE[1]:g} m: is it in metres?{hint}",
                       GripbenchWarning, stacklevel=stacklevel)
-    if mesh.volume < 0:
-        mesh.invert()  # closed, consistent, inside out: the outward orientation is known
+    mesh, pieces = oriented_pieces(mesh, label)
     if not mesh.volume > 1e-9 * extent ** 3:
         raise InputError(f"{label} has zero volume ({mesh.volume:.3g} m^3): no mass "
                          "properties")
-    pieces = _pieces(mesh, label, extent)
+    check_one_body(pieces, label, extent)
     return RigidObject(name=name, mesh=mesh, density=density, source=source,
                        scale=scale, pieces=tuple(pieces))

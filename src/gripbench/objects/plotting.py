@@ -8,6 +8,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..grasp import Grasp
+from ..validation import as_finite_array
 from .rigid import RigidObject
 
 __all__ = ["plot_grasp"]
@@ -47,10 +48,13 @@ def plot_grasp(obj: RigidObject, grasp: Grasp, forces: Any = None, ax: Any = Non
     """
     if not isinstance(obj, RigidObject) or not isinstance(grasp, Grasp):
         raise InputError("plot_grasp needs a RigidObject and a Grasp")
+    f = None if forces is None else as_finite_array(forces, (grasp.m, 4), "forces")
     if ax is None:
         import matplotlib.pyplot as plt
 
         ax = plt.figure(figsize=(5, 5)).add_subplot(projection="3d")
+    elif not hasattr(ax, "plot_trisurf"):
+        raise InputError(f"ax must be matplotlib 3-D axes (projection='3d'), got {ax!r}")
     mesh = obj.mesh
     verts = mesh.vertices - obj.center_of_mass
     faces = mesh.faces
@@ -65,10 +69,7 @@ def plot_grasp(obj: RigidObject, grasp: Grasp, forces: Any = None, ax: Any = Non
         # apex at the contact, opening outside, where the finger's force comes from
         for line in _cone_lines(c.position, -c.normal, mu, length):
             ax.plot(line[:, 0], line[:, 1], line[:, 2], color="C0", lw=0.7)
-    if forces is not None:
-        f = np.asarray(forces, dtype=float)
-        if f.shape != (grasp.m, 4):
-            raise InputError(f"forces must have shape ({grasp.m}, 4), got {f.shape}")
+    if f is not None:
         vec = np.array([fi[0] * c.normal + fi[1] * c.tangent + fi[2] * c.binormal
                         for fi, c in zip(f, grasp.contacts)])
         scale = length / max(float(np.linalg.norm(vec, axis=1).max()), 1e-300)

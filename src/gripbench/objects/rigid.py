@@ -15,8 +15,15 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
+from ..validation import as_count, as_finite_array, as_scalar, as_seed
 
-__all__ = ["RigidObject"]
+__all__ = ["MAX_WRENCHES", "RigidObject"]
+
+MAX_WRENCHES = 10 ** 7
+"""Most wrenches :meth:`RigidObject.disturbances` draws at once (480 MB of rows)."""
+
+MAX_SCALE = 1e12
+"""Largest ``force_scale`` or ``torque_scale`` (times the weight): beyond it, overflow."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -102,11 +109,12 @@ class RigidObject:
         g : float
             Gravitational acceleration (m/s^2), ``>= 0``.
         """
-        d = np.asarray(direction, dtype=float)
-        if d.shape != (3,) or not np.all(np.isfinite(d)) or np.linalg.norm(d) == 0:
+        d = as_finite_array(direction, (3,), "direction")
+        big = float(np.abs(d).max())
+        if big == 0:
             raise InputError(f"direction must be a nonzero 3-vector, got {direction!r}")
-        if not np.isfinite(g) or g < 0:
-            raise InputError(f"g must be finite and >= 0, got {g!r}")
+        d = d / big  # first to the largest entry: the norm of a huge or tiny vector is finite
+        g = as_scalar(g, "g", lower=0.0, strict=False)
         return np.concatenate([self.mass * g * d / np.linalg.norm(d), np.zeros(3)])
 
     def disturbances(self, n: int, seed: int = 0, force_scale: float = 0.5,
@@ -121,11 +129,10 @@ class RigidObject:
         -------
         ndarray, shape (n, 6)
         """
-        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-            raise InputError(f"n must be an integer >= 1, got {n!r}")
-        for value, what in ((force_scale, "force_scale"), (torque_scale, "torque_scale")):
-            if not np.isfinite(value) or value < 0:
-                raise InputError(f"{what} must be finite and >= 0, got {value!r}")
+        n = as_count(n, "n", 1, MAX_WRENCHES)
+        seed = as_seed(seed)
+        force_scale = as_scalar(force_scale, "force_scale", 0.0, False, MAX_SCALE)
+        torque_scale = as_scalar(torque_scale, "torque_scale", 0.0, False, MAX_SCALE)
         rng = np.random.default_rng(seed)
         dirs = rng.normal(size=(2, int(n), 3))
         dirs /= np.linalg.norm(dirs, axis=2, keepdims=True)
@@ -140,10 +147,10 @@ class RigidObject:
 
         What the fingers must resist to hold the object, in any pose, while it is shaken.
         """
-        rng = np.random.default_rng([seed, 1])
-        d = rng.normal(size=(int(n), 3)) if isinstance(n, (int, np.integer)) and n > 0 \
-            else np.zeros((0, 3))
-        gravity = np.array([self.gravity_wrench(v) for v in d]).reshape(-1, 6)
+        n, seed = as_count(n, "n", 1, MAX_WRENCHES), as_seed(seed)
+        d = np.random.default_rng([seed, 1]).normal(size=(n, 3))
+        down = self.weight * d / np.linalg.norm(d, axis=1, keepdims=True)
+        gravity = np.hstack([down, np.zeros((n, 3))])  # gravity_wrench(d) of each row
         return gravity + self.disturbances(n, seed, force_scale, torque_scale)
 
     def is_exterior(self, points: Any, outward: Any, eps: float | None = None) -> np.ndarray:
@@ -152,11 +159,15 @@ class RigidObject:
         A point is exterior when ``p + eps * outward`` lies in no piece (``eps`` default
         1 % of the size); always true for a single body.
         """
-        p = np.asarray(points, dtype=float).reshape(-1, 3)
+        p = as_finite_array(points, (3,), "points", batch=True).reshape(-1, 3)
+        out = as_finite_array(outward, (3,), "outward", batch=True).reshape(-1, 3)
+        if out.shape != p.shape:
+            raise InputError(f"outward must have the shape of points, got {out.shape} "
+                             f"for {p.shape}")
         if len(self.pieces) <= 1:
             return np.ones(len(p), dtype=bool)
-        probe = p + (0.01 * self.size if eps is None else eps) * np.asarray(
-            outward, dtype=float).reshape(-1, 3)
+        step = 0.01 * self.size if eps is None else as_scalar(eps, "eps", lower=0.0)
+        probe = p + step * out
         inside = np.zeros(len(p), dtype=bool)
         for piece in self.pieces:
             inside |= piece.contains(probe)

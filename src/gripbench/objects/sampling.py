@@ -24,7 +24,6 @@ from __future__ import annotations
 import logging
 import sys
 from collections import Counter
-from typing import Any
 
 import numpy as np
 
@@ -33,6 +32,7 @@ from ..contact import Contact
 from ..contact_models import ContactModel, SoftFinger
 from ..errors import InputError
 from ..grasp import Grasp
+from ..validation import as_count, as_scalar, as_seed, check_resolution
 from .extra import require
 from .rigid import RigidObject
 
@@ -48,13 +48,11 @@ class SamplingError(InputError):
 
 def default_model(obj: RigidObject, mu: float = 0.5, patch: float = 0.05) -> SoftFinger:
     """Soft-elliptical finger: ``mu``, and ``mu_s = 3 pi / 16 mu a`` with ``a = patch * size``."""
+    if not isinstance(obj, RigidObject):
+        raise InputError(f"obj must be a RigidObject (gripbench.objects.load), got {obj!r}")
+    mu = as_scalar(mu, "mu", lower=0.0)
+    patch = as_scalar(patch, "patch (the patch radius over the object's size)", lower=0.0)
     return SoftFinger(mu, 3 * np.pi / 16 * mu * patch * obj.size, "elliptical")
-
-
-def _count(value: Any, what: str, low: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-        raise InputError(f"{what} must be an integer >= {low}, got {value!r}")
-    return int(value)
 
 
 def _cone_direction(rng: np.random.Generator, axis: np.ndarray, half_angle: float,
@@ -201,8 +199,10 @@ def sample_grasps(
     """
     if not isinstance(obj, RigidObject):
         raise InputError(f"obj must be a RigidObject (gripbench.objects.load), got {obj!r}")
-    n_fingers = _count(n_fingers, "n_fingers", 1)
-    n = _count(n, "n", 1)
+    n_fingers = as_count(n_fingers, "n_fingers", 1)
+    n = as_count(n, "n", 1)
+    seed = as_seed(seed)
+    check_resolution(closure_J, 1)
     if method not in METHODS:
         raise InputError(f"method must be one of {METHODS}, got {method!r}")
     if closure not in CLOSURES:
@@ -210,7 +210,7 @@ def sample_grasps(
     if closure is not None and n_fingers == 1:
         raise InputError("one contact can never be force-closure: pass closure=None to "
                          "sample single contacts")
-    tries = 200 * n if max_tries is None else _count(max_tries, "max_tries", 1)
+    tries = 200 * n if max_tries is None else as_count(max_tries, "max_tries", 1)
     model = default_model(obj) if model is None else model
     if not isinstance(model, ContactModel):
         raise InputError(f"model must be a gripbench ContactModel, got {model!r}")

@@ -20,6 +20,7 @@ from ..contact_models import SoftFinger
 from ..errors import InputError
 from ..grasp import Grasp
 from ..scenarios.registry import Case
+from ..validation import as_count
 from .catalog import load
 from .sampling import default_model, sample_grasps
 
@@ -30,6 +31,7 @@ def pick_objects(n: int, names: Sequence[str] | None = None) -> list[str]:
     """``n`` catalogue names spread over the catalogue (the named objects first)."""
     from .catalog import catalog
 
+    n = as_count(n, "n (objects)", 1)
     names = list(catalog() if names is None else names)
     if n >= len(names):
         return names
@@ -55,8 +57,14 @@ def objects_cases(
     """Build the cases (see the module's notes); ``objects`` is names or how many to spread."""
     if isinstance(objects, str):
         objects = [objects]
-    names = pick_objects(objects) if isinstance(objects, (int, np.integer)) else list(objects)
-    sizes = [int(m)] if isinstance(m, (int, np.integer)) else [int(x) for x in m]
+    if isinstance(objects, (int, np.integer)) and not isinstance(objects, bool):
+        names = pick_objects(as_count(objects, "objects (how many)", 1))
+    else:
+        names = [str(name) for name in objects]
+    if not names:
+        raise InputError("objects must name at least one object (or say how many)")
+    sizes = [as_count(x, "m must be fingers per grasp, each", 1)
+             for x in ([m] if isinstance(m, (int, np.integer, str)) else m)]
     unknown = set(models) - {"linear", "elliptical"}
     if unknown:
         raise InputError(f"objects scenario models are 'linear' and 'elliptical', got "

@@ -1,0 +1,176 @@
+"""gripbench.objects against independent references: pieces of decompositions, wrenches, bad input.
+
+Each test here once failed: a piece wound inside out was accepted with a wrong mass, a
+decomposition whose pieces share an edge was refused as "not watertight", a gravity
+direction of huge norm gave a zero wrench, and bad arguments escaped as raw numpy errors.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+import gripbench as gb
+
+trimesh = pytest.importorskip("trimesh")
+go = pytest.importorskip("gripbench.objects")
+
+
+def _box(extents, at=(0.0, 0.0, 0.0)):
+    box = trimesh.creation.box(extents)
+    box.apply_translation(at)
+    return box
+
+
+def test_a_piece_wound_inside_out_is_turned_outward_not_subtracted():
+    # three touching boxes, the small one wound inside out: its signed volume would be
+    # subtracted from the others' (mass 1.875 kg instead of 2.125 kg)
+    small = _box((0.05, 0.05, 0.05), (-0.075, 0, 0))
+    small.invert()
+    parts = [small, _box((0.1, 0.1, 0.1)), _box((0.1, 0.1, 0.1), (0.1, 0, 0))]
+    obj = go.from_mesh(trimesh.util.concatenate(parts))
+    mass = 1000 * (2 * 0.1 ** 3 + 0.05 ** 3)
+    assert obj.mass == pytest.approx(mass, rel=1e-12)
+    com = 1000 * (0.05 ** 3 * -0.075 + 0.1 ** 3 * 0.1) / mass
+    np.testing.assert_allclose(obj.center_of_mass, [com, 0, 0], atol=1e-14)
+    assert all(p.volume > 0 for p in obj.pieces)
+    # every face normal points out of the object: a probe along it leaves every piece
+    centers = obj.mesh.triangles_center
+    exterior = obj.is_exterior(centers, obj.mesh.face_normals)
+    probe = centers[exterior] + 1e-4 * obj.size * obj.mesh.face_normals[exterior]
+    assert not np.any([p.contains(probe) for p in obj.pieces])
+
+
+def test_two_touching_boxes_one_inside_out_are_one_body_not_zero_volume():
+    inverted = _box((0.1, 0.1, 0.1), (0.1, 0, 0))
+    inverted.invert()
+    obj = go.from_mesh(trimesh.util.concatenate([_box((0.1, 0.1, 0.1)), inverted]))
+    assert obj.mass == pytest.approx(2.0, rel=1e-12)
+    np.testing.assert_allclose(obj.center_of_mass, [0.05, 0, 0], atol=1e-14)
+    expected = np.diag([2 / 12 * 0.02, 2 / 12 * 0.05, 2 / 12 * 0.05])  # a 0.2 x 0.1 x 0.1 box
+    np.testing.assert_allclose(obj.inertia, expected, rtol=1e-10, atol=1e-16)
+
+
+def test_a_decomposition_whose_pieces_share_an_edge_is_one_body():
+    # random/230: 49 closed convex pieces, two of which meet along an edge; welding the
+    # whole file's vertices made that edge one of four faces ("not watertight")
+    obj = go.load("random/230")
+    path = os.path.join(go.extra.data_path(), "random_urdfs", "230", "230.obj")
+    raw = trimesh.load(path, force="mesh", process=False)
+    pieces = raw.split(only_watertight=False)
+    for p in pieces:
+        p.merge_vertices(merge_tex=True, merge_norm=True)
+    assert len(obj.pieces) == len(pieces) == 49
+    volume = 0.015 ** 3 * sum(p.volume for p in pieces)  # the URDF's scale
+    assert obj.volume == pytest.approx(volume, rel=1e-9)
+
+
+def test_a_mesh_with_an_open_edge_is_still_refused_by_the_reader(tmp_path):
+    box = _box((0.1, 0.1, 0.1))
+    other = _box((0.1, 0.1, 0.1), (0.1, 0, 0))
+    opened = trimesh.Trimesh(other.vertices, other.faces[:-1], process=False)
+    path = tmp_path / "two_one_open.obj"
+    trimesh.util.concatenate([box, opened]).export(path)
+    with pytest.raises(gb.InputError, match="not watertight"):
+        go.load(path)
+
+
+@pytest.fixture(scope="module")
+def duck():
+    return go.load("duck")
+
+
+@pytest.mark.parametrize("direction", [(1e300, 1e300, 0.0), (1e-200, 0.0, -1e-200)])
+def test_gravity_of_a_huge_or_tiny_direction_vector_is_still_the_weight(duck, direction):
+    w = duck.gravity_wrench(direction)
+    d = np.array(direction) / np.abs(direction).max()
+    np.testing.assert_allclose(w[:3], duck.mass * 9.81 * d / np.linalg.norm(d), rtol=1e-12)
+    assert np.linalg.norm(w[:3]) == pytest.approx(duck.weight, rel=1e-12)
+    np.testing.assert_array_equal(w[3:], 0.0)
+
+
+def test_gravity_is_the_weight_the_contacts_balance(duck):
+    # gripbench's convention: G f + w_ext = 0; the weight points down, the fingers push up
+    grasp = go.sample_grasps(duck, n_fingers=3, n=1, seed=4)[0]
+    sol = gb.solve(grasp, duck.gravity_wrench(), formulation="socp")
+    assert sol.found
+    pushed = sum(f[0] * c.normal + f[1] * c.tangent + f[2] * c.binormal
+                 for f, c in zip(sol.forces, grasp.contacts))
+    np.testing.assert_allclose(pushed, [0, 0, duck.weight], rtol=1e-5, atol=1e-7 * duck.weight)
+
+
+BAD = [
+    ("load", {"scale": object()}, "scale"),
+    ("load", {"scale": 1e300}, "scale"),
+    ("load", {"density": True}, "density"),
+    ("gravity", {"direction": "abc"}, "direction"),
+    ("gravity", {"g": "x"}, "g must"),
+    ("gravity", {"g": None}, "g must"),
+    ("disturbances", {"seed": -1}, "seed"),
+    ("disturbances", {"seed": "a"}, "seed"),
+    ("disturbances", {"seed": 1.5}, "seed"),
+    ("disturbances", {"force_scale": None}, "force_scale"),
+    ("disturbances", {"torque_scale": "x"}, "torque_scale"),
+    ("disturbances", {"n": 10 ** 12}, "n must"),
+    ("held", {"seed": -1}, "seed"),
+    ("exterior", {}, "points"),
+    ("sample", {"seed": -1}, "seed"),
+    ("sample", {"seed": "a"}, "seed"),
+    ("sample", {"closure_J": 2}, "J must"),
+    ("sample", {"closure_J": "a", "closure": "linearized"}, "J must"),
+    ("default_model", {"mu": "a"}, "mu"),
+    ("default_model", {"obj": "duck"}, "RigidObject"),
+    ("plot", {"forces": [["a"] * 4] * 3}, "forces"),
+    ("plot", {"forces": np.full((3, 4), np.nan)}, "forces"),
+    ("plot", {"ax": "x"}, "ax"),
+    ("pick", {"n": -1}, r"n \(objects\) must"),
+    ("cases", {"objects": 0}, "objects"),
+    ("cases", {"objects": []}, "objects"),
+    ("cases", {"m": "a"}, "m must"),
+]
+
+
+@pytest.mark.parametrize("call, kwargs, words", BAD,
+                         ids=[f"{c}-{'-'.join(k)}" for c, k, _ in BAD])
+def test_bad_arguments_are_input_errors_that_name_them(duck, call, kwargs, words):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from gripbench.objects.scenario import objects_cases, pick_objects
+
+    grasp = go.sample_grasps(duck, n_fingers=3, n=1, seed=0)[0]
+    calls = {
+        "load": lambda: go.load("duck", **kwargs),
+        "gravity": lambda: duck.gravity_wrench(**kwargs),
+        "disturbances": lambda: duck.disturbances(**{"n": 3, **kwargs}),
+        "held": lambda: duck.held_wrenches(3, **kwargs),
+        "exterior": lambda: duck.is_exterior([1.0, 2.0], [1.0]),
+        "sample": lambda: go.sample_grasps(duck, n=1, **kwargs),
+        "default_model": lambda: go.default_model(**{"obj": duck, **kwargs}),
+        "plot": lambda: go.plot_grasp(duck, grasp, **kwargs),
+        "pick": lambda: pick_objects(**kwargs),
+        "cases": lambda: objects_cases(**{"objects": ["duck"], "n_wrenches": 1, **kwargs}),
+    }
+    with pytest.raises(gb.InputError, match=words):
+        calls[call]()
+
+
+def test_a_mesh_wound_inside_out_gives_inward_contact_normals():
+    # trimesh's invert() keeps its cached face normals: the object's normals pointed out of
+    # it, and every sampled contact "pushed" from inside (a pulling grasp, force-closure all
+    # the same since closure does not see the sign of all the cones at once)
+    sphere = trimesh.creation.icosphere(subdivisions=3, radius=0.05)
+    inside_out = trimesh.Trimesh(sphere.vertices, sphere.faces[:, ::-1])
+    assert inside_out.volume < 0
+    obj = go.from_mesh(inside_out)
+    assert obj.volume == pytest.approx(-inside_out.volume)
+    normals = obj.mesh.face_normals
+    np.testing.assert_allclose(normals, trimesh.triangles.normals(obj.mesh.triangles)[0],
+                               atol=1e-12)
+    assert np.all(np.einsum("ij,ij->i", normals, obj.mesh.triangles_center) > 0)
+    for method in ("surface", "antipodal"):
+        for grasp in go.sample_grasps(obj, n_fingers=3, n=2, seed=0, method=method):
+            for c in grasp.contacts:  # the centre of mass is the sphere's: inward is -p
+                assert c.position @ c.normal < -0.9 * np.linalg.norm(c.position)

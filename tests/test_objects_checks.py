@@ -64,7 +64,8 @@ def test_a_decomposition_whose_pieces_share_an_edge_is_one_body():
         p.merge_vertices(merge_tex=True, merge_norm=True)
     assert len(obj.pieces) == len(pieces) == 49
     volume = 0.015 ** 3 * sum(p.volume for p in pieces)  # the URDF's scale
-    assert obj.volume == pytest.approx(volume, rel=1e-9)
+    assert sum(p.volume for p in obj.pieces) == pytest.approx(volume, rel=1e-9)
+    assert 0.99 * volume < obj.volume <= volume  # less what two pieces share
 
 
 def test_a_mesh_with_an_open_edge_is_still_refused_by_the_reader(tmp_path):
@@ -174,3 +175,44 @@ def test_a_mesh_wound_inside_out_gives_inward_contact_normals():
         for grasp in go.sample_grasps(obj, n_fingers=3, n=2, seed=0, method=method):
             for c in grasp.contacts:  # the centre of mass is the sphere's: inward is -p
                 assert c.position @ c.normal < -0.9 * np.linalg.norm(c.position)
+
+
+def test_overlapping_pieces_count_their_common_volume_once():
+    # two boxes overlapping by 2 mm (less than the 2 % of the size refused): their union is
+    # a 0.198 x 0.1 x 0.1 box; adding the pieces' mass properties counted 2e-5 m^3 twice
+    d = 0.002
+    union = trimesh.util.concatenate([_box((0.1, 0.1, 0.1)),
+                                      _box((0.1, 0.1, 0.1), (0.1 - d, 0, 0))])
+    obj = go.from_mesh(union)
+    a, b, c = 0.2 - d, 0.1, 0.1
+    mass = 1000 * a * b * c
+    assert obj.mass == pytest.approx(mass, rel=1e-12)
+    np.testing.assert_allclose(obj.center_of_mass, [(0.1 - d) / 2, 0, 0], atol=1e-15)
+    expected = mass / 12 * np.diag([b * b + c * c, a * a + c * c, a * a + b * b])
+    np.testing.assert_allclose(obj.inertia, expected, rtol=1e-10, atol=1e-16)
+
+
+def test_touching_pieces_have_no_overlap_and_add_up():
+    obj = go.from_mesh(trimesh.util.concatenate([_box((0.1, 0.1, 0.1)),
+                                                 _box((0.1, 0.1, 0.1), (0.1, 0, 0))]))
+    assert obj.overlaps == ()
+    assert obj.mass == pytest.approx(2.0, rel=1e-12)
+
+
+def test_a_many_piece_decomposition_subtracts_the_overlap_a_monte_carlo_count_finds():
+    # random/444: 63 convex pieces; points uniform in each piece, counted in the later ones
+    obj = go.load("random/444")
+    rng = np.random.default_rng(0)
+    twice, spread = 0.0, 0.0
+    for i, a in enumerate(obj.pieces):
+        points = rng.uniform(*a.bounds, size=(20_000, 3))
+        points = points[a.contains(points)]
+        later = [b for b in obj.pieces[i + 1:]
+                 if np.all(b.bounds[0] < a.bounds[1]) and np.all(a.bounds[0] < b.bounds[1])]
+        for b in later:
+            share = b.contains(points).mean()
+            twice += share * a.volume
+            spread += share * (1 - share) / len(points) * a.volume ** 2
+    summed = sum(p.volume for p in obj.pieces)
+    assert twice > 0.003 * summed  # the pieces' sum counted 0.3 % or more twice
+    assert summed - obj.volume == pytest.approx(twice, abs=4 * np.sqrt(spread) + 0.05 * twice)

@@ -31,7 +31,7 @@ import numpy as np
 from ..errors import GripbenchWarning, InputError, UnknownNameError
 from ..validation import as_scalar, real_floats
 from .extra import data_path, require
-from .pieces import check_closed, check_one_body, oriented_pieces, weld_pieces
+from .pieces import check_closed, check_one_body, oriented_pieces, overlaps, weld_pieces
 from .rigid import RigidObject
 
 __all__ = ["MESH_SUFFIXES", "NAMED", "catalog", "from_mesh", "load", "resolve", "urdf_mesh"]
@@ -242,4 +242,5 @@ def from_mesh(mesh: Any, *, name: str = "mesh", density: float = 1000.0, source:
                          "properties")
     check_one_body(pieces, label, extent)
     return RigidObject(name=name, mesh=mesh, density=density, source=source,
-                       scale=scale, pieces=tuple(pieces))
+                       scale=scale, pieces=tuple(pieces),
+                       overlaps=tuple(overlaps(pieces, extent)))

@@ -21,8 +21,8 @@ import numpy as np
 from ..errors import InputError
 from .extra import require
 
-__all__ = ["OVERLAP", "TOUCH", "check_closed", "check_one_body", "oriented_pieces",
-           "weld_pieces"]
+__all__ = ["OVERLAP", "TOUCH", "check_closed", "check_one_body", "convex_overlap",
+           "oriented_pieces", "overlaps", "weld_pieces"]
 
 OVERLAP = 0.02
 """Depth (fraction of the object's size) beyond which two pieces overlap (an error)."""
@@ -115,3 +115,47 @@ def weld_pieces(path: str) -> Any | None:
         if not piece.is_watertight:
             return None
     return trimesh.util.concatenate(pieces)
+
+
+def convex_overlap(a: Any, b: Any, tol: float) -> Any | None:
+    """Return the intersection of two convex closed meshes, or None (thinner than ``tol``).
+
+    The intersection of the two sets of face half-spaces (scipy's Qhull), from the centre
+    of the largest ball inside both (an LP, HiGHS).
+    """
+    from scipy.optimize import linprog
+    from scipy.spatial import HalfspaceIntersection
+
+    trimesh = require()
+    normals = np.vstack([a.face_normals, b.face_normals])
+    offsets = np.concatenate([np.einsum("ij,ij->i", a.face_normals, a.triangles[:, 0]),
+                              np.einsum("ij,ij->i", b.face_normals, b.triangles[:, 0])])
+    # max r such that n . x + r <= d for every face: the Chebyshev centre of the overlap
+    res = linprog([0, 0, 0, -1], A_ub=np.hstack([normals, np.ones((len(normals), 1))]),
+                  b_ub=offsets, bounds=[(None, None)] * 3 + [(0, None)], method="highs")
+    if res.status != 0 or res.x[3] <= tol:
+        return None
+    cut = HalfspaceIntersection(np.hstack([normals, -offsets[:, None]]), res.x[:3])
+    return trimesh.convex.convex_hull(cut.intersections)
+
+
+def overlaps(pieces: list[Any], size: float) -> list[Any]:
+    """Return the pairwise intersections of overlapping convex pieces (meshes, wound outward).
+
+    Their mass properties, subtracted from the pieces' sum, give the union's to second
+    order (exactly when no point lies in three pieces). Non-convex pieces are left out.
+    """
+    if len(pieces) <= 1:
+        return []
+    lo = np.array([p.bounds[0] for p in pieces])
+    hi = np.array([p.bounds[1] for p in pieces])
+    convex = [p.is_convex for p in pieces]
+    out = []
+    for i in range(len(pieces)):
+        near = np.nonzero(np.all(lo[i] < hi, axis=1) & np.all(lo < hi[i], axis=1))[0]
+        for j in near[near > i]:
+            if convex[i] and convex[j]:
+                common = convex_overlap(pieces[i], pieces[j], 1e-6 * size)
+                if common is not None and common.volume > 0:
+                    out.append(common)
+    return out

@@ -45,6 +45,9 @@ class RigidObject:
     pieces : tuple of trimesh.Trimesh
         The closed bodies the mesh is made of (one, or the touching pieces of a convex
         decomposition).
+    overlaps : tuple of trimesh.Trimesh
+        Where two convex pieces overlap (their intersections): counted once, not twice, in
+        the mass properties.
     """
 
     name: str
@@ -53,10 +56,24 @@ class RigidObject:
     source: str = ""
     scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
     pieces: tuple[Any, ...] = field(default=())
+    overlaps: tuple[Any, ...] = field(default=())
+
+    @cached_property
+    def _mass_mesh(self) -> Any:
+        """The mesh, plus each overlap wound inward (its volume subtracted once)."""
+        if not self.overlaps:
+            return self.mesh
+        from .extra import require
+
+        trimesh = require()
+        inward = [trimesh.Trimesh(o.vertices, o.faces[:, ::-1], process=False)
+                  for o in self.overlaps]
+        return trimesh.util.concatenate([self.mesh, *inward])
 
     def _properties(self) -> dict[str, Any]:
-        # trimesh integrates the closed surface (mass_properties); per unit density here
-        return self.mesh.mass_properties
+        # trimesh integrates the closed surfaces (signed: the overlaps count -1); per unit
+        # density here
+        return self._mass_mesh.mass_properties
 
     @property
     def volume(self) -> float:

@@ -129,7 +129,7 @@ BAD = [
     ("pick", {"n": -1}, r"n \(objects\) must"),
     ("cases", {"objects": 0}, "objects"),
     ("cases", {"objects": []}, "objects"),
-    ("cases", {"m": "a"}, "m must"),
+    ("cases", {"m": "a"}, r"m \(fingers per grasp\) must"),
 ]
 
 

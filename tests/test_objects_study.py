@@ -6,6 +6,7 @@ import subprocess
 import sys
 import textwrap
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -159,3 +160,46 @@ def test_a_toml_sweep_runs_the_objects_scenario(tmp_path):
     assert set(rows["scenario"]) == {"objects"} and set(rows["case"]) == {"duck-m03-g000"}
     lp = rows[rows["method"] == "polar_lp/highs"]
     assert lp["found"].astype(bool).all() and (lp["rel_error"] >= -1e-7).all()
+
+
+def _stored_tables():
+    """Hand-made stored tables: 2 object grasps, 3 sphere grasps, one J and K."""
+    cases = [("objects", "duck-m03-g000", 0.30), ("objects", "random-001-m03-g000", 0.50),
+             ("random", "r0", 0.10), ("random", "r1", 0.20), ("random", "r2", 0.40)]
+    rows = pd.DataFrame([{
+        "scenario": s, "case": c, "model": "elliptical", "m": 3, "wrench": 0, "J": 8, "K": 2,
+        "method": "polar_lp/highs", "found": True, "status": "optimal", "optimum": 1 + e,
+        "exact_optimum": 1.0, "rel_error": e, "fc_linearized": 1.0, "fc_exact": 1.0}
+        for s, c, e in cases])
+    catalogue = pd.DataFrame({"object": ["duck", "random/001", "random/002"],
+                              "mass_kg": [0.15, 0.12, np.nan],
+                              "refused": ["", "", "not watertight"]})
+    epsilon = pd.DataFrame({"object": "duck", "grasp": [0, 1, 2], "J": 8, "K": 2,
+                            "linearized": [0.1, 0.2, 0.3], "exact": [0.2, 0.3, 0.5]})
+    timing = pd.DataFrame({"object": "duck", "m": [3, 3], "J": 8, "K": 2,
+                           "method": ["polar_lp/fast", "socp/batch"],
+                           "median_s": [1e-4, 3e-4], "wrenches": 10})
+    return {"real_objects_catalogue": catalogue, "real_objects_rows": rows,
+            "real_objects_epsilon": epsilon, "real_objects_timing": timing}
+
+
+def test_section_counts_the_grasps_of_both_populations_and_findings_match_by_hand(tmp_path):
+    from gripbench.report.study import RenderContext
+
+    tables = _stored_tables()
+    text = render_real_objects(tables, RenderContext(tmp_path, tmp_path, {}))
+    assert "random-sphere grasps (3, beside 2 on the objects)" in text
+    assert "2 of 3 catalogue objects loaded" in text
+    found = {f["claim"]: f["values"] for f in real_objects_findings(
+        {"real_objects": tables})}
+    err = next(v for k, v in found.items() if "real meshes" in k)
+    # medians by hand: objects (0.3, 0.5) -> 0.4, sphere (0.1, 0.2, 0.4) -> 0.2
+    assert err["real_objects_coarse_objects_median"] == pytest.approx(0.4)
+    assert err["real_objects_coarse_random_median"] == pytest.approx(0.2)
+    assert err["real_objects_coarse_ratio"] == pytest.approx(2.0)
+    eps = next(v for k, v in found.items() if "epsilon" in k)
+    # errors 0.5, 1/3, 0.4: median 0.4; linearized and exact rank the grasps alike: tau 1
+    assert eps["real_objects_coarse_median_error"] == pytest.approx(0.4)
+    assert eps["real_objects_fine_tau"] == pytest.approx(1.0)
+    speed = next(v for k, v in found.items() if "fast because" in k)
+    assert speed["real_objects_exact_over_fast_m3"] == pytest.approx(3.0)

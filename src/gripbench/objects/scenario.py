@@ -57,13 +57,13 @@ def objects_cases(
     """Build the cases (see the module's notes); ``objects`` is names or how many to spread."""
     if isinstance(objects, str):
         objects = [objects]
-    if isinstance(objects, (int, np.integer)) and not isinstance(objects, bool):
+    if isinstance(objects, (bool, int, np.integer)):
         names = pick_objects(as_count(objects, "objects (how many)", 1))
     else:
         names = [str(name) for name in objects]
     if not names:
         raise InputError("objects must name at least one object (or say how many)")
-    sizes = [as_count(x, "m must be fingers per grasp, each", 1)
+    sizes = [as_count(x, "m (fingers per grasp)", 1)
              for x in ([m] if isinstance(m, (int, np.integer, str)) else m)]
     unknown = set(models) - {"linear", "elliptical"}
     if unknown:

@@ -239,6 +239,7 @@ def render_real_objects(tables: dict[str, pd.DataFrame], ctx: Any) -> str | None
     mu, patch = cfg.get("mu", float("nan")), cfg.get("patch", float("nan"))
     cases = rows.loc[rows["scenario"] == "objects", "case"].astype(str)
     grasped = cases.str.replace(r"-m\d+-g\d+$", "", regex=True).nunique()
+    n_grasps = rows.groupby("scenario")["case"].nunique()
     err, ref = error_table(rows), refusal_table(rows)
     tt = timing_table(tables["real_objects_timing"])
     eps = epsilon_table(tables["real_objects_epsilon"])
@@ -254,8 +255,9 @@ def render_real_objects(tables: dict[str, pd.DataFrame], ctx: Any) -> str | None
         + ". Grasps: antipodal seeds (ray "
         "casts) plus points even by area, kept by the exact force-closure test; wrenches: "
         "gravity in a random direction plus a disturbance of up to half the weight. The "
-        "random-sphere grasps are the `random` scenario with the same test, finger count "
-        "and number of grasps (its own friction draws, mu in 0.2 .. 0.8; on the objects "
+        f"random-sphere grasps ({n_grasps.get('random', 0)}, beside "
+        f"{n_grasps.get('objects', 0)} on the objects) are the `random` scenario with the "
+        "same test and finger count (its own friction draws, mu in 0.2 .. 0.8; on the objects "
         f"mu = {mu:g} and mu_s = 3 pi / 16 mu a, a patch of radius a = {patch:g} of the "
         "object's size). The error counts (`*_n`) grow with J: the LP has no answer "
         "for a grasp the linearized test refuses. Observations as rows: "

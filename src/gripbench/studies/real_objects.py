@@ -215,8 +215,10 @@ def run(cfg: dict[str, Any], out: Path | None = None, progress: bool | None = No
         return _skipped(str(exc))
     cat = _catalogue(names)
     cat["order"] = np.arange(len(cat))
+    # the objects the loader accepts, so that the sphere gets as many grasps as they do
+    loaded = cat.loc[cat["refused"] == "", "object"].tolist() or names
     return {"real_objects_catalogue": cat,
-            "real_objects_rows": _accuracy(cfg, names, progress),
+            "real_objects_rows": _accuracy(cfg, loaded, progress),
             "real_objects_epsilon": _epsilon(cfg),
             "real_objects_timing": _timing(cfg, progress),
             "real_objects_grasps": _pictures(cfg)}

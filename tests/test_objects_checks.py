@@ -216,3 +216,12 @@ def test_a_many_piece_decomposition_subtracts_the_overlap_a_monte_carlo_count_fi
     summed = sum(p.volume for p in obj.pieces)
     assert twice > 0.003 * summed  # the pieces' sum counted 0.3 % or more twice
     assert summed - obj.volume == pytest.approx(twice, abs=4 * np.sqrt(spread) + 0.05 * twice)
+
+
+def test_a_urdf_naming_a_missing_mesh_is_an_input_error(tmp_path):
+    urdf = tmp_path / "part.urdf"
+    urdf.write_text('<robot name="part"><link name="base"><visual><geometry>'
+                    '<mesh filename="part.obj" scale="1 1 1"/></geometry></visual></link>'
+                    '</robot>')
+    with pytest.raises(gb.InputError, match=r"names the mesh file 'part.obj'.*does not exist"):
+        go.load(urdf)

@@ -96,6 +96,9 @@ def urdf_mesh(path: str | Path) -> tuple[Path, np.ndarray]:
         mesh = root.find(f"./link/{tag}/geometry/mesh")
         if mesh is not None and mesh.get("filename"):
             name = str(mesh.get("filename")).removeprefix("package://")
+            if not (path.parent / name).is_file():
+                raise InputError(f"{path} names the mesh file {name!r}, which does not exist "
+                                 f"(looked for {path.parent / name})")
             return path.parent / name, _scale_of(mesh.get("scale"), str(path))
     raise InputError(f"{path} has no link with a mesh geometry")
 

@@ -225,3 +225,29 @@ def test_a_urdf_naming_a_missing_mesh_is_an_input_error(tmp_path):
                     '</robot>')
     with pytest.raises(gb.InputError, match=r"names the mesh file 'part.obj'.*does not exist"):
         go.load(urdf)
+
+
+def test_a_rotated_mesh_gives_the_rotated_grasp_linearized_cones_included():
+    # the contact tangents (which orient the polyhedral cones) came from the world's z axis:
+    # the same grasp on a rotated mesh had another LP optimum
+    from scipy.spatial.transform import Rotation
+
+    obj = go.load("duck")
+    R = Rotation.from_euler("xyz", [0.9, -0.4, 2.2]).as_matrix()
+    T = np.eye(4)
+    T[:3, :3] = R
+    moved = go.from_mesh(obj.mesh.copy().apply_transform(T), name="moved")
+    w = obj.held_wrenches(2, seed=3)
+    for ga, gm in zip(go.sample_grasps(obj, n_fingers=3, n=2, seed=6),
+                      go.sample_grasps(moved, n_fingers=3, n=2, seed=6)):
+        for a, b in zip(ga.contacts, gm.contacts):
+            np.testing.assert_allclose(b.tangent, R @ a.tangent, atol=1e-9)
+            np.testing.assert_allclose(b.normal, R @ a.normal, atol=1e-9)
+        for wi in w:
+            wm = np.concatenate([R @ wi[:3], R @ wi[3:]])
+            lp = gb.solve(ga, wi, formulation="polar_lp", J=4, K=1)
+            lpm = gb.solve(gm, wm, formulation="polar_lp", J=4, K=1)
+            assert lp.found == lpm.found
+            if lp.found:
+                assert lpm.total_normal_force == pytest.approx(lp.total_normal_force,
+                                                               rel=1e-6)

@@ -39,6 +39,8 @@ from .rigid import RigidObject
 __all__ = ["METHODS", "SamplingError", "default_model", "sample_grasps"]
 
 METHODS = ("antipodal", "surface")
+Pick = tuple[np.ndarray, np.ndarray, int]
+"""A chosen contact: mesh point, inward normal, face index."""
 CLOSURES = ("exact", "linearized", None)
 
 
@@ -96,13 +98,12 @@ class _Sampler:
         if len(self.points) == 0:
             raise InputError(f"no point of {obj.name!r}'s outer surface was sampled")
 
-    def pool_point(self) -> tuple[np.ndarray, np.ndarray]:
+    def pool_point(self) -> Pick:
         k = int(self.rng.integers(len(self.points)))
         self.last_face = int(self.faces[k])
-        return self.points[k], -self.mesh.face_normals[self.faces[k]]
+        return self.points[k], -self.mesh.face_normals[self.faces[k]], self.last_face
 
-    def partner(self, p: np.ndarray, inward: np.ndarray
-                ) -> tuple[np.ndarray, np.ndarray] | None:
+    def partner(self, p: np.ndarray, inward: np.ndarray) -> Pick | None:
         """Where a ray from ``p`` into the object leaves it, if that point is antipodal."""
         tri = self.mesh.triangles[self.last_face]
         d = _cone_direction(self.rng, inward, np.arctan(self.mu), tri[1] - tri[0])
@@ -119,19 +120,18 @@ class _Sampler:
             if -out_q @ line < np.cos(np.arctan(self.mu)):
                 self.refused["partner outside the friction cone of the line"] += 1
                 return None
-            return q, -out_q
+            return q, -out_q, int(tri[k])
         self.refused["ray found no exit point"] += 1
         return None
 
-    def contacts(self, n_fingers: int, method: str
-                 ) -> list[tuple[np.ndarray, np.ndarray]] | None:
-        chosen: list[tuple[np.ndarray, np.ndarray]] = []
+    def contacts(self, n_fingers: int, method: str) -> list[Pick] | None:
+        chosen: list[Pick] = []
         if method == "antipodal" and n_fingers >= 2:
-            p, n_p = self.pool_point()
-            pair = self.partner(p, n_p)
+            seed = self.pool_point()
+            pair = self.partner(seed[0], seed[1])
             if pair is None:
                 return None
-            chosen += [(p, n_p), pair]
+            chosen += [seed, pair]
         while len(chosen) < n_fingers:
             chosen.append(self.pool_point())
         pts = np.array([c[0] for c in chosen])
@@ -142,10 +142,23 @@ class _Sampler:
         return chosen
 
 
-def _grasp(obj: RigidObject, chosen: list[tuple[np.ndarray, np.ndarray]],
-           model: ContactModel) -> Grasp:
+def _grasp(obj: RigidObject, chosen: list[Pick], model: ContactModel) -> Grasp:
+    """Return the grasp in the object frame, each tangent along an edge of its face.
+
+    The tangent orients the linearized cone: taken from the mesh (not the world's ``z``,
+    :func:`~gripbench.contact.default_tangent`), the grasp, LP included, moves with the mesh.
+    """
     com = obj.center_of_mass
-    return Grasp([Contact(p - com, n / np.linalg.norm(n), model=model) for p, n in chosen])
+    contacts = []
+    for p, n, face in chosen:
+        n = n / np.linalg.norm(n)
+        tri = obj.mesh.triangles[face]
+        edge = tri[1] - tri[0]
+        t = edge - (edge @ n) * n
+        length = float(np.linalg.norm(t))
+        tangent = t / length if length > 1e-9 * obj.size else None  # a sliver: the default
+        contacts.append(Contact(p - com, n, tangent, model=model))
+    return Grasp(contacts)
 
 
 def sample_grasps(

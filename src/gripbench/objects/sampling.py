@@ -36,9 +36,11 @@ from ..validation import as_count, as_scalar, as_seed, check_resolution
 from .extra import require
 from .rigid import RigidObject
 
-__all__ = ["METHODS", "SamplingError", "default_model", "sample_grasps"]
+__all__ = ["MAX_GRASPS", "METHODS", "SamplingError", "default_model", "sample_grasps"]
 
 METHODS = ("antipodal", "surface")
+MAX_GRASPS = 10 ** 6
+"""Most grasps one call samples (the default ``max_tries`` is 200 per grasp)."""
 Pick = tuple[np.ndarray, np.ndarray, int]
 """A chosen contact: mesh point, inward normal, face index."""
 CLOSURES = ("exact", "linearized", None)
@@ -213,7 +215,7 @@ def sample_grasps(
     if not isinstance(obj, RigidObject):
         raise InputError(f"obj must be a RigidObject (gripbench.objects.load), got {obj!r}")
     n_fingers = as_count(n_fingers, "n_fingers", 1)
-    n = as_count(n, "n", 1)
+    n = as_count(n, "n", 1, MAX_GRASPS)
     seed = as_seed(seed)
     check_resolution(closure_J, 1)
     if method not in METHODS:
@@ -231,6 +233,9 @@ def sample_grasps(
     if method == "antipodal" and n_fingers >= 2 and mu <= 0:
         raise InputError("antipodal sampling needs friction (a model with mu > 0)")
     sampler = _Sampler(obj, mu, np.random.default_rng(seed))
+    if n_fingers > len(sampler.points):
+        raise InputError(f"n_fingers = {n_fingers} is more than the {len(sampler.points)} "
+                         f"surface points sampled on {obj.name!r}")
     from tqdm.auto import tqdm
 
     show = (sys.stderr.isatty() and n >= 20) if progress is None else bool(progress)

@@ -253,3 +253,14 @@ def test_a_rotated_mesh_gives_the_rotated_grasp_linearized_cones_included():
             if lp.found:
                 assert lpm.total_normal_force == pytest.approx(lp.total_normal_force,
                                                                rel=1e-6)
+
+
+def test_gravity_wrench_is_minus_what_gripbench_dynamics_asks_of_the_hand_at_rest(duck):
+    from scipy.spatial.transform import Rotation
+
+    body = duck.rigid_body()
+    for R in Rotation.random(5, random_state=1).as_matrix():
+        hand = body.required_wrench(R, np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3))
+        down = R.T @ np.array([0.0, 0.0, -1.0])  # gravity seen in the object frame
+        np.testing.assert_allclose(duck.gravity_wrench(down), -hand, rtol=1e-12,
+                                   atol=1e-12 * duck.weight)

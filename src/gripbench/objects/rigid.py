@@ -134,6 +134,17 @@ class RigidObject:
         g = as_scalar(g, "g", lower=0.0, strict=False)
         return np.concatenate([self.mass * g * d / np.linalg.norm(d), np.zeros(3)])
 
+    def rigid_body(self) -> Any:
+        """Return the :class:`~gripbench.dynamics.RigidBody` of this mass and inertia.
+
+        Its ``required_wrench`` along a trajectory is what the hand supplies; the external
+        wrench the grasp balances is its negative (at rest, :meth:`gravity_wrench` of the
+        gravity seen in the object frame).
+        """
+        from ..dynamics import RigidBody
+
+        return RigidBody(self.mass, self.inertia)
+
     def disturbances(self, n: int, seed: int = 0, force_scale: float = 0.5,
                      torque_scale: float = 0.5) -> np.ndarray:
         """Return ``n`` seeded disturbance wrenches scaled to the object's weight and size.

@@ -264,3 +264,13 @@ def test_gravity_wrench_is_minus_what_gripbench_dynamics_asks_of_the_hand_at_res
         down = R.T @ np.array([0.0, 0.0, -1.0])  # gravity seen in the object frame
         np.testing.assert_allclose(duck.gravity_wrench(down), -hand, rtol=1e-12,
                                    atol=1e-12 * duck.weight)
+
+
+def test_non_finite_or_absurdly_large_meshes_are_input_errors():
+    box = _box((0.1, 0.1, 0.1))
+    v = box.vertices.copy()
+    v[0, 0] = np.nan
+    with pytest.raises(gb.InputError, match="non-finite vertex"):
+        go.from_mesh(trimesh.Trimesh(v, box.faces, process=False))
+    with pytest.raises(gb.InputError, match="not an object in metres"):  # was OverflowError
+        go.from_mesh(trimesh.Trimesh(box.vertices * 1e150, box.faces, process=False))

@@ -52,6 +52,9 @@ takes it at 0.1, a 0.2 m bunny). A URDF's own scale applies to the others."""
 MESH_SUFFIXES = (".obj", ".stl", ".ply", ".off", ".glb", ".gltf", ".dae")
 """File types read as meshes (by trimesh); ``.urdf`` files are read for their mesh."""
 
+MAX_EXTENT = 1e6
+"""Largest extent (m) accepted at all (beyond it the mass properties overflow long before)."""
+
 SIZE_RANGE = (1e-3, 5.0)
 """Largest extents (m) outside of which a mesh is probably not in metres (a warning)."""
 
@@ -231,8 +234,13 @@ def from_mesh(mesh: Any, *, name: str = "mesh", density: float = 1000.0, source:
     density = as_scalar(density, "density (kg/m^3)", lower=0.0)
     mesh = mesh.copy()
     label = f"mesh {name!r}" + (f" ({Path(source).name})" if source else "")
+    if not np.all(np.isfinite(mesh.vertices)):
+        raise InputError(f"{label} has non-finite vertex coordinates (NaN or inf)")
     check_closed(mesh, label)
     extent = float(mesh.extents.max())
+    if extent > MAX_EXTENT:
+        raise InputError(f"{label} is {extent:.3g} m across, more than {MAX_EXTENT:g} m: not an "
+                         "object in metres (pass scale=)")
     if not SIZE_RANGE[0] <= extent <= SIZE_RANGE[1]:
         hint = " (pass scale=0.001 for a mesh in millimetres)" if extent > SIZE_RANGE[1] \
             else ""

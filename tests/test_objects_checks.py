@@ -274,3 +274,16 @@ def test_non_finite_or_absurdly_large_meshes_are_input_errors():
         go.from_mesh(trimesh.Trimesh(v, box.faces, process=False))
     with pytest.raises(gb.InputError, match="not an object in metres"):  # was OverflowError
         go.from_mesh(trimesh.Trimesh(box.vertices * 1e150, box.faces, process=False))
+
+
+@pytest.mark.parametrize("name", ["random/230", "random/444"])
+def test_no_contact_lies_under_a_thin_layer_of_another_piece(name):
+    # a point on one piece's face covered by a neighbour thinner than the 1 % probe was
+    # taken for the outer surface: about 1 % of the pool lay inside the object
+    obj = go.load(name)
+    grasps = go.sample_grasps(obj, n_fingers=1, n=300, seed=1, method="surface",
+                              closure=None)
+    p = np.array([g.contacts[0].position for g in grasps]) + obj.center_of_mass
+    outward = -np.array([g.contacts[0].normal for g in grasps])
+    probe = p + 1e-4 * obj.size * outward
+    assert not np.any([piece.contains(probe) for piece in obj.pieces])

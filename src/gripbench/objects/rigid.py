@@ -184,8 +184,10 @@ class RigidObject:
     def is_exterior(self, points: Any, outward: Any, eps: float | None = None) -> np.ndarray:
         """Whether surface points lie on the outer surface (not where two pieces touch).
 
-        A point is exterior when ``p + eps * outward`` lies in no piece (``eps`` default
-        1 % of the size); always true for a single body.
+        A point is exterior when ``p + eps * outward`` (``eps`` default 1 % of the size: a
+        gap that thin between two pieces is inside) and ``p + 1e-4 size * outward`` (a face
+        under a thinner layer of another piece is inside) lie in no piece; always true for
+        a single body.
         """
         p = as_finite_array(points, (3,), "points", batch=True).reshape(-1, 3)
         out = as_finite_array(outward, (3,), "outward", batch=True).reshape(-1, 3)
@@ -195,11 +197,11 @@ class RigidObject:
         if len(self.pieces) <= 1:
             return np.ones(len(p), dtype=bool)
         step = 0.01 * self.size if eps is None else as_scalar(eps, "eps", lower=0.0)
-        probe = p + step * out
-        inside = np.zeros(len(p), dtype=bool)
+        probe = np.vstack([p + step * out, p + min(step, 1e-4 * self.size) * out])
+        inside = np.zeros(len(probe), dtype=bool)
         for piece in self.pieces:
             inside |= piece.contains(probe)
-        return ~inside
+        return ~(inside[:len(p)] | inside[len(p):])
 
     def describe(self) -> dict[str, Any]:
         """Name, mass, size, volume, number of faces and of pieces (for tables)."""

@@ -24,7 +24,6 @@ from __future__ import annotations
 import logging
 import sys
 from collections import Counter
-from typing import Any
 
 import numpy as np
 
@@ -33,12 +32,17 @@ from ..contact import Contact
 from ..contact_models import ContactModel, SoftFinger
 from ..errors import InputError
 from ..grasp import Grasp
+from ..validation import as_count, as_scalar, as_seed, check_resolution
 from .extra import require
 from .rigid import RigidObject
 
-__all__ = ["METHODS", "SamplingError", "default_model", "sample_grasps"]
+__all__ = ["MAX_GRASPS", "METHODS", "SamplingError", "default_model", "sample_grasps"]
 
 METHODS = ("antipodal", "surface")
+MAX_GRASPS = 10 ** 6
+"""Most grasps one call samples (the default ``max_tries`` is 200 per grasp)."""
+Pick = tuple[np.ndarray, np.ndarray, int]
+"""A chosen contact: mesh point, inward normal, face index."""
 CLOSURES = ("exact", "linearized", None)
 
 
@@ -48,13 +52,11 @@ class SamplingError(InputError):
 
 def default_model(obj: RigidObject, mu: float = 0.5, patch: float = 0.05) -> SoftFinger:
     """Soft-elliptical finger: ``mu``, and ``mu_s = 3 pi / 16 mu a`` with ``a = patch * size``."""
+    if not isinstance(obj, RigidObject):
+        raise InputError(f"obj must be a RigidObject (gripbench.objects.load), got {obj!r}")
+    mu = as_scalar(mu, "mu", lower=0.0)
+    patch = as_scalar(patch, "patch (the patch radius over the object's size)", lower=0.0)
     return SoftFinger(mu, 3 * np.pi / 16 * mu * patch * obj.size, "elliptical")
-
-
-def _count(value: Any, what: str, low: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-        raise InputError(f"{what} must be an integer >= {low}, got {value!r}")
-    return int(value)
 
 
 def _cone_direction(rng: np.random.Generator, axis: np.ndarray, half_angle: float,
@@ -98,13 +100,12 @@ class _Sampler:
         if len(self.points) == 0:
             raise InputError(f"no point of {obj.name!r}'s outer surface was sampled")
 
-    def pool_point(self) -> tuple[np.ndarray, np.ndarray]:
+    def pool_point(self) -> Pick:
         k = int(self.rng.integers(len(self.points)))
         self.last_face = int(self.faces[k])
-        return self.points[k], -self.mesh.face_normals[self.faces[k]]
+        return self.points[k], -self.mesh.face_normals[self.faces[k]], self.last_face
 
-    def partner(self, p: np.ndarray, inward: np.ndarray
-                ) -> tuple[np.ndarray, np.ndarray] | None:
+    def partner(self, p: np.ndarray, inward: np.ndarray) -> Pick | None:
         """Where a ray from ``p`` into the object leaves it, if that point is antipodal."""
         tri = self.mesh.triangles[self.last_face]
         d = _cone_direction(self.rng, inward, np.arctan(self.mu), tri[1] - tri[0])
@@ -121,19 +122,18 @@ class _Sampler:
             if -out_q @ line < np.cos(np.arctan(self.mu)):
                 self.refused["partner outside the friction cone of the line"] += 1
                 return None
-            return q, -out_q
+            return q, -out_q, int(tri[k])
         self.refused["ray found no exit point"] += 1
         return None
 
-    def contacts(self, n_fingers: int, method: str
-                 ) -> list[tuple[np.ndarray, np.ndarray]] | None:
-        chosen: list[tuple[np.ndarray, np.ndarray]] = []
+    def contacts(self, n_fingers: int, method: str) -> list[Pick] | None:
+        chosen: list[Pick] = []
         if method == "antipodal" and n_fingers >= 2:
-            p, n_p = self.pool_point()
-            pair = self.partner(p, n_p)
+            seed = self.pool_point()
+            pair = self.partner(seed[0], seed[1])
             if pair is None:
                 return None
-            chosen += [(p, n_p), pair]
+            chosen += [seed, pair]
         while len(chosen) < n_fingers:
             chosen.append(self.pool_point())
         pts = np.array([c[0] for c in chosen])
@@ -144,10 +144,23 @@ class _Sampler:
         return chosen
 
 
-def _grasp(obj: RigidObject, chosen: list[tuple[np.ndarray, np.ndarray]],
-           model: ContactModel) -> Grasp:
+def _grasp(obj: RigidObject, chosen: list[Pick], model: ContactModel) -> Grasp:
+    """Return the grasp in the object frame, each tangent along an edge of its face.
+
+    The tangent orients the linearized cone: taken from the mesh (not the world's ``z``,
+    :func:`~gripbench.contact.default_tangent`), the grasp, LP included, moves with the mesh.
+    """
     com = obj.center_of_mass
-    return Grasp([Contact(p - com, n / np.linalg.norm(n), model=model) for p, n in chosen])
+    contacts = []
+    for p, n, face in chosen:
+        n = n / np.linalg.norm(n)
+        tri = obj.mesh.triangles[face]
+        edge = tri[1] - tri[0]
+        t = edge - (edge @ n) * n
+        length = float(np.linalg.norm(t))
+        tangent = t / length if length > 1e-9 * obj.size else None  # a sliver: the default
+        contacts.append(Contact(p - com, n, tangent, model=model))
+    return Grasp(contacts)
 
 
 def sample_grasps(
@@ -201,8 +214,10 @@ def sample_grasps(
     """
     if not isinstance(obj, RigidObject):
         raise InputError(f"obj must be a RigidObject (gripbench.objects.load), got {obj!r}")
-    n_fingers = _count(n_fingers, "n_fingers", 1)
-    n = _count(n, "n", 1)
+    n_fingers = as_count(n_fingers, "n_fingers", 1)
+    n = as_count(n, "n", 1, MAX_GRASPS)
+    seed = as_seed(seed)
+    check_resolution(closure_J, 1)
     if method not in METHODS:
         raise InputError(f"method must be one of {METHODS}, got {method!r}")
     if closure not in CLOSURES:
@@ -210,7 +225,7 @@ def sample_grasps(
     if closure is not None and n_fingers == 1:
         raise InputError("one contact can never be force-closure: pass closure=None to "
                          "sample single contacts")
-    tries = 200 * n if max_tries is None else _count(max_tries, "max_tries", 1)
+    tries = 200 * n if max_tries is None else as_count(max_tries, "max_tries", 1)
     model = default_model(obj) if model is None else model
     if not isinstance(model, ContactModel):
         raise InputError(f"model must be a gripbench ContactModel, got {model!r}")
@@ -218,6 +233,9 @@ def sample_grasps(
     if method == "antipodal" and n_fingers >= 2 and mu <= 0:
         raise InputError("antipodal sampling needs friction (a model with mu > 0)")
     sampler = _Sampler(obj, mu, np.random.default_rng(seed))
+    if n_fingers > len(sampler.points):
+        raise InputError(f"n_fingers = {n_fingers} is more than the {len(sampler.points)} "
+                         f"surface points sampled on {obj.name!r}")
     from tqdm.auto import tqdm
 
     show = (sys.stderr.isatty() and n >= 20) if progress is None else bool(progress)

@@ -69,19 +69,82 @@ def test_the_notice_is_one_line_printed_once(monkeypatch):
     assert "gripbench warmup" in lines[0]
 
 
-def _report(tmp_path: Path, env: dict) -> subprocess.CompletedProcess:
+def _report(tmp_path: Path, env: dict, study: str = "geometry") -> subprocess.CompletedProcess:
+    env = {k: v for k, v in env.items() if k != "GRIPBENCH_QUIET_COMPILE"}
     return subprocess.run([sys.executable, "-m", "gripbench.cli", "report", "--quick", "--only",
-                           "geometry", "--out", str(tmp_path / "r"), "--no-progress"],
-                          capture_output=True, text=True, env=env, timeout=600)
+                           study, "--out", str(tmp_path / "r"), "--no-progress"],
+                          capture_output=True, text=True, env=env, timeout=1200)
 
 
-def test_the_real_command_says_so_before_it_compiles(tmp_path):
+NOTICE = "gripbench: compiling the numba kernels on first use"
+
+_LIBRARY_USE = """
+import sys
+import gripbench as gb
+flask = gb.scenarios.whirling_flask("linear")
+_, w = flask.trajectory(n_points=2)
+print("before the solve", file=sys.stderr, flush=True)
+solution = gb.solve(flask.grasp, w[0], "socp", backend="clarabel")
+print("solved", solution.status, file=sys.stderr, flush=True)
+"""
+
+
+def _library(cache: Path) -> subprocess.CompletedProcess:
+    env = {**ENV, "NUMBA_CACHE_DIR": str(cache)}
+    env.pop("GRIPBENCH_QUIET_COMPILE", None)
+    return subprocess.run([sys.executable, "-c", _LIBRARY_USE], capture_output=True,
+                          text=True, env=env, timeout=600)
+
+
+def test_the_library_says_so_when_a_cold_kernel_compiles_and_not_when_warm(tmp_path):
+    """A library user (no CLI) on a cold cache: the verification kernel compiles (seconds)."""
+    cache = tmp_path / "numba-cache"
+    cache.mkdir()
+    cold = _library(cache)
+    assert cold.returncode == 0, cold.stderr
+    lines = cold.stderr.splitlines()
+    assert lines[0] == "before the solve"
+    assert lines[1].startswith(NOTICE) and "_verify_kernel" in lines[1]
+    assert lines[2] == "solved optimal" and len(lines) == 3
+    assert any(cache.rglob("_verify_kernel.*.nbi"))  # it did compile, into this cache
+    warm = _library(cache)
+    assert warm.returncode == 0, warm.stderr
+    assert warm.stderr.splitlines() == ["before the solve", "solved optimal"]
+
+
+def test_the_notice_is_printed_once_per_process_on_a_cold_cache(tmp_path):
+    code = ("from gripbench.programs import kernel_cache as k; "
+            "print(k.before_compile(str(k._package_dir() / 'programs/_facet_kernel.py')), "
+            "k.before_compile(str(k._package_dir() / 'programs/_ipm_kernel.py')))")
+    env = {**ENV, "NUMBA_CACHE_DIR": str(tmp_path)}
+    env.pop("GRIPBENCH_QUIET_COMPILE", None)
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          env=env, check=True)
+    assert done.stdout.split() == ["True", "False"]
+    assert len(done.stderr.splitlines()) == 1 and done.stderr.startswith(NOTICE)
+    quiet = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                           env={**env, "GRIPBENCH_QUIET_COMPILE": "1"}, check=True)
+    assert quiet.stdout.split() == ["False", "False"] and quiet.stderr == ""
+
+
+def test_a_command_that_compiles_nothing_says_nothing_on_a_cold_cache(tmp_path):
     cache = tmp_path / "numba-cache"
     cache.mkdir()
     done = _report(tmp_path, {**ENV, "NUMBA_CACHE_DIR": str(cache)})
     assert done.returncode == 0, done.stderr
+    assert NOTICE not in done.stderr
+    assert not any(cache.iterdir())  # nothing was compiled
+
+
+@pytest.mark.slow
+def test_the_real_command_says_so_before_it_compiles(tmp_path):
+    """``report --only speed`` compiles every kernel on a cold cache (minutes: slow)."""
+    cache = tmp_path / "numba-cache"
+    cache.mkdir()
+    done = _report(tmp_path, {**ENV, "NUMBA_CACHE_DIR": str(cache)}, study="speed")
+    assert done.returncode == 0, done.stderr
     first = done.stderr.splitlines()[0]
-    assert first.startswith("gripbench: compiling the numba kernels on first use")
+    assert first.startswith(NOTICE)
 
 
 def test_a_warm_cache_prints_no_notice(tmp_path):

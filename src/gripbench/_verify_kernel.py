@@ -27,6 +27,10 @@ import math
 import numpy as np
 from numba import njit
 
+from .programs.kernel_cache import before_compile
+
+before_compile(__file__)  # one line on stderr if numba is about to compile this module
+
 __all__ = [
     "CONTACT_WIDTH",
     "FRICTIONLESS",

@@ -205,7 +205,6 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
     config = config_from_flags(args)
     check_not_an_input(args.out, sweep_inputs(config), "the sweep")
-    _notify_if_cold()
     frame = run_sweep(
         config, args.out, executor=args.executor, workers=args.workers,
         scheduler=args.scheduler, progress=False if args.no_progress else None,
@@ -248,7 +247,6 @@ def _cmd_flask(args: argparse.Namespace) -> int:
     if args.n_points < 1:
         raise GripbenchError(f"--n-points must be at least 1, got {args.n_points}")
     check_writable_folder(args.out)
-    _notify_if_cold()
     for model in args.model or ["linear", "elliptical"]:
         paths = reproduce_fig3(args.out, model=model, J=args.J, K=args.K,
                                n_points=args.n_points)
@@ -267,7 +265,6 @@ def _cmd_matrix(args: argparse.Namespace) -> int:
     if args.kept_osqp < 0:
         raise GripbenchError(f"--kept-osqp must be >= 0, got {args.kept_osqp}")
     check_writable_folder(args.out)
-    _notify_if_cold()
     path = write_solver_matrix(args.out, quick=args.quick, J=args.J, K=args.K)
     table = pd.read_csv(path)
     print(table.to_string(index=False))
@@ -285,8 +282,6 @@ def _cmd_matrix(args: argparse.Namespace) -> int:
 def _cmd_speed(rest: list[str]) -> int:
     from .speed_report import main as speed_main
 
-    if "-h" not in rest and "--help" not in rest:
-        _notify_if_cold()
     return int(speed_main(rest) or 0)
 
 
@@ -309,7 +304,6 @@ def _cmd_report(args: argparse.Namespace) -> int:
         from .studies.real_objects import set_n_objects
 
         set_n_objects(args.objects)
-    _notify_if_cold()
     write_report(args.out or "reports", quick=args.quick, fresh=args.fresh,
                  progress=False if args.no_progress else None, only=args.only,
                  formats=args.formats)
@@ -332,13 +326,6 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     print(compare_command(args.a, args.b, out, rtol=args.rtol, force=args.force))
     print(f"\nwritten to {out}")
     return 0
-
-
-def _notify_if_cold() -> None:
-    """One line on stderr when the numba kernels are about to be compiled (first use)."""
-    from .programs.kernel_cache import notify_if_cold
-
-    notify_if_cold()
 
 
 #: Exit code when stdout's reader went away (``gripbench ... | head``): 128 + SIGPIPE, as

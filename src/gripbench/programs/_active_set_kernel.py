@@ -20,6 +20,9 @@ from numba import njit
 
 from ._dual_simplex import X_TOL
 from ._simplex_kernel import OPTIMAL, simplex_kernel
+from .kernel_cache import before_compile
+
+before_compile(__file__)  # one line on stderr if numba is about to compile this module
 
 __all__ = ["serve_misses"]
 

@@ -28,6 +28,9 @@ from numba import njit
 
 from ._polar_facets import PACK_HEAD as _IHEAD
 from ._polar_facets import PACK_LAST as LAST
+from .kernel_cache import before_compile
+
+before_compile(__file__)  # one line on stderr if numba is about to compile this module
 
 __all__ = ["LAST", "facet_chain", "facet_one"]
 

@@ -32,6 +32,10 @@ import math
 import numpy as np
 from numba import njit
 
+from .kernel_cache import before_compile
+
+before_compile(__file__)  # one line on stderr if numba is about to compile this module
+
 __all__ = ["LANES", "hsde_kernel"]
 
 LANES = 8

@@ -18,6 +18,9 @@ import numpy as np
 from numba import njit
 
 from ._dual_simplex import FEAS_TOL, PIVOT_TOL, RATIO_TIE, X_TOL, SimplexResult
+from .kernel_cache import before_compile
+
+before_compile(__file__)  # one line on stderr if numba is about to compile this module
 
 __all__ = ["dual_simplex_compiled", "simplex_kernel"]
 

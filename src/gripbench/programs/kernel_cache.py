@@ -5,8 +5,11 @@ on first use and cached beside their source (``__pycache__``, or ``NUMBA_CACHE_D
 The first use on a machine, or after a change of the source or of numba, compiles them:
 minutes on a loaded laptop, silent, so that a first ``gripbench report`` looked hung.
 :func:`cold_kernels` reads numba's cache index the way numba does (its version and the
-source's hash) without importing the kernels; :func:`notify_if_cold` prints one line on
-stderr before such a compile; :func:`warmup` compiles everything at once.
+source's hash) without importing the kernels; :func:`before_compile`, called by each
+kernel module before numba compiles it, prints one line on stderr (once per process, from
+the library, so that a notebook or script sees it too, not only the CLI) when that module's
+cache is cold; :func:`warmup` compiles everything at once. ``GRIPBENCH_QUIET_COMPILE=1``
+silences the line.
 """
 
 from __future__ import annotations
@@ -19,7 +22,8 @@ import time
 from pathlib import Path
 from typing import TextIO
 
-__all__ = ["KERNEL_MODULES", "cold_kernels", "notify_if_cold", "warmup", "warmup_command"]
+__all__ = ["KERNEL_MODULES", "before_compile", "cold_kernels", "is_cold", "notify_if_cold",
+           "warmup", "warmup_command"]
 
 KERNEL_MODULES = (
     "_verify_kernel",
@@ -69,40 +73,76 @@ def _fresh(index: Path, version: str, stamp: bytes) -> bool:
     return saved == stamp and bool(overloads)
 
 
-def cold_kernels() -> list[str]:
-    """Return the kernel modules numba would compile now (no cache, or a stale one)."""
+def is_cold(source: Path) -> bool:
+    """Whether numba would compile the kernels of ``source`` now (no cache, or a stale one)."""
     import numba
 
+    stamp = hashlib.sha256(source.read_bytes()).digest()
+    indexes = [p for d in _cache_dirs(source) for p in d.glob(f"{source.stem}.*.nbi")]
+    return not indexes or not all(_fresh(p, numba.__version__, stamp) for p in indexes)
+
+
+def cold_kernels() -> list[str]:
+    """Return the kernel modules numba would compile now (no cache, or a stale one)."""
     cold = []
     for name in KERNEL_MODULES:
         source = _package_dir() / f"{name}.py"
-        if not source.exists():
-            continue
-        stamp = hashlib.sha256(source.read_bytes()).digest()
-        indexes = [p for d in _cache_dirs(source) for p in d.glob(f"{source.stem}.*.nbi")]
-        if not indexes or not all(_fresh(p, numba.__version__, stamp) for p in indexes):
+        if source.exists() and is_cold(source):
             cold.append(name.rpartition("/")[2])
     return cold
 
 
-def notify_if_cold(stream: TextIO | None = None) -> bool:
-    """Print one line (once per process) when the kernels are about to be compiled.
+def _print_notice(cold: list[str], stream: TextIO | None) -> None:
+    global _NOTIFIED
+    _NOTIFIED = True
+    print(f"gripbench: compiling the numba kernels on first use ({', '.join(cold)}); this "
+          "takes a few minutes once and is cached (`gripbench warmup` does it ahead)",
+          file=stream or sys.stderr, flush=True)
+
+
+def before_compile(module_file: str, stream: TextIO | None = None) -> bool:
+    """Print the compile notice if the kernel module ``module_file`` is about to compile.
+
+    Each kernel module calls this in its body, before its ``@njit`` decorators: with
+    explicit signatures numba compiles (or loads from its cache) at import, so this is the
+    moment a cold cache costs minutes. The line is printed once per process, and only when
+    this module's cache is cold, so a call that compiles nothing prints nothing.
 
     Returns
     -------
     bool
         Whether the line was printed.
     """
-    global _NOTIFIED
+    if _NOTIFIED or os.environ.get("GRIPBENCH_QUIET_COMPILE"):
+        return False
+    source = Path(module_file).resolve()
+    try:
+        cold = source.exists() and is_cold(source)
+    except Exception:  # never let the notice break an import; numba reports its own faults
+        return False
+    if not cold:
+        return False
+    _print_notice([source.stem], stream)
+    return True
+
+
+def notify_if_cold(stream: TextIO | None = None) -> bool:
+    """Print one line (once per process) when any kernel's cache is cold.
+
+    :func:`before_compile` is what the library calls, per kernel, when it is imported;
+    this asks about all of them at once.
+
+    Returns
+    -------
+    bool
+        Whether the line was printed.
+    """
     if _NOTIFIED or os.environ.get("GRIPBENCH_QUIET_COMPILE"):
         return False
     cold = cold_kernels()
     if not cold:
         return False
-    _NOTIFIED = True
-    print(f"gripbench: compiling the numba kernels on first use ({', '.join(cold)}); this "
-          "takes a few minutes once and is cached (`gripbench warmup` does it ahead)",
-          file=stream or sys.stderr, flush=True)
+    _print_notice(cold, stream)
     return True
 
 

@@ -59,3 +59,16 @@ def test_the_real_command_prints_its_examples():
                           capture_output=True, text=True, check=True)
     assert "example:" in done.stdout and "gripbench compare" in done.stdout
     assert "--rtol" in done.stdout and "finite" in done.stdout
+
+
+def test_speed_help_has_help_for_every_option_and_an_example():
+    """``gripbench speed`` parses its own flags: its help is the one a user sees."""
+    done = subprocess.run([sys.executable, "-m", "gripbench.cli", "speed", "--help"],
+                          capture_output=True, text=True, check=True)
+    options, _, example = done.stdout.partition("example:")
+    assert "gripbench speed --quick" in example
+    for flag in ("-J J", "-K K", "--n-points", "--repeats", "--model", "--scaling", "--out"):
+        line = next(ln for ln in options.splitlines() if ln.strip().startswith(flag))
+        rest = line.strip()[len(flag):].strip()
+        following = options.split(line, 1)[1].splitlines()[1].strip() if not rest else rest
+        assert following and not following.startswith("-"), flag

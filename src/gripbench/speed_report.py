@@ -370,14 +370,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     from .speed import flask_speed_ratio
     from .speed_scaling import report_scaling
 
-    parser = argparse.ArgumentParser(prog="gripbench speed",
-                                     description="The speed study: linearized DFD against "
-                                                 "the exact SOCP, single and batch.")
+    parser = argparse.ArgumentParser(
+        prog="gripbench speed", formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="The speed study: linearized DFD against the exact SOCP, single and batch.",
+        epilog="example:\n  gripbench speed --quick --model linear     # the flask, small settings"
+               "\n  gripbench speed --scaling --out speed      # and the scaling study")
     parser.add_argument("--quick", action="store_true", help="short run (CI)")
     parser.add_argument("--n-points", type=int, default=None, help="flask wrenches (300)")
     parser.add_argument("--repeats", type=int, default=None, help="timed rounds (5)")
-    parser.add_argument("-J", type=int, default=10)
-    parser.add_argument("-K", type=int, default=1)
+    parser.add_argument("-J", type=int, default=10, help="edges per ring (default 10)")
+    parser.add_argument("-K", type=int, default=1, help="rings (default 1)")
     parser.add_argument("--model", choices=("linear", "elliptical"), action="append",
                         help="soft-finger model(s) of the flask (default: both)")
     parser.add_argument("--scaling", action="store_true", help="also the scaling study")

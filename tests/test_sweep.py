@@ -187,3 +187,17 @@ def test_a_method_with_another_objective_is_refused():
     default = config_from_dict({"scenarios": ["flask"], "methods": [
         {"method": "primal_lp/highs", "objective": "sum_normal"}, "qp/qpsolvers"]})
     assert [m.label for m in default.methods] == ["primal_lp/highs", "qp/qpsolvers"]
+
+
+def test_a_top_level_models_filter_that_drops_a_scenarios_own_models_is_an_error(tmp_path):
+    path = tmp_path / "sweep.toml"
+    scenario = ('[[scenarios]]\nname = "random"\nm = [3]\nn_grasps = 1\nn_wrenches = 2\n'
+                'models = ["linear", "elliptical"]\n')
+    path.write_text('J = [4]\nK = [1]\nmodels = ["linear"]\nmethods = ["polar_lp/highs"]\n'
+                    + scenario)
+    with pytest.raises(gb.InputError, match=r"drop \['elliptical'\].*in one place"):
+        build_tasks(load_config(path))
+    path.write_text('J = [4]\nK = [1]\nmodels = ["elliptical", "linear"]\n'
+                    'methods = ["polar_lp/highs"]\n' + scenario)
+    tasks = build_tasks(load_config(path))  # the same models in both places: no loss
+    assert sorted({t.model for t in tasks}) == ["elliptical", "linear"]

@@ -38,7 +38,7 @@ import pandas as pd
 
 from .grasp import Grasp
 from .harness.timing import Block, TimedPath, measure
-from .programs import CompiledProblem, backends
+from .programs import BUILTIN_BACKENDS, CompiledProblem, backends, objective_table
 from .programs import compile as compile_problem
 from .scenarios.flask import whirling_flask
 
@@ -103,8 +103,26 @@ def socp_batch_paths() -> tuple[SpeedPath, ...]:
     return tuple(out)
 
 
+def plugin_paths(formulations: Sequence[str] | None = None,
+                 modes: Sequence[str] = (BATCH, SINGLE)) -> tuple[SpeedPath, ...]:
+    """Paths of the backends registered beyond gripbench's own (plugins), in ``modes``.
+
+    An exact (``socp``) plugin backend is already one of :func:`socp_batch_paths`; the
+    others are listed here, of ``formulations`` only if given. A plugin without a batch
+    path of its own has its ``batch`` time measure the loop over ``solve`` (the table's
+    ``vectorized`` column says so).
+    """
+    out: list[SpeedPath] = []
+    for form, backend, _ in objective_table():
+        if (form, backend) in BUILTIN_BACKENDS or form == "socp":
+            continue
+        if formulations is None or form in formulations:
+            out += [SpeedPath(f"{form}/{backend}", form, backend, mode) for mode in modes]
+    return tuple(out)
+
+
 def flask_paths() -> tuple[SpeedPath, ...]:
-    """Return the paths of the flask comparison (registered exact batch backends included)."""
+    """Return the paths of the flask comparison (exact batch backends and plugins included)."""
     return (
         SpeedPath(FAST, "polar_lp", "fast", BATCH),
         SpeedPath(FAST, "polar_lp", "fast", SINGLE),
@@ -113,6 +131,7 @@ def flask_paths() -> tuple[SpeedPath, ...]:
         SpeedPath(CLARABEL, "socp", "clarabel", SINGLE),
         SpeedPath(CLARABEL, "socp", "clarabel", BATCH),
         *socp_batch_paths(),
+        *plugin_paths(),
     )
 
 

@@ -31,6 +31,7 @@ from .speed import (
     SINGLE,
     SpeedPath,
     measure_paths,
+    plugin_paths,
     socp_batch_paths,
     summarize,
 )
@@ -86,12 +87,16 @@ use every size; the flask comparison has the repeated rounds)."""
 
 
 def linearized_paths() -> tuple[SpeedPath, ...]:
-    """Return the linearized paths of the scaling study (they depend on ``J`` and ``K``)."""
+    """Return the linearized paths of the scaling study (they depend on ``J`` and ``K``).
+
+    A plugin's LP backend (``gripbench report --plugin FILE``) is timed in batch mode.
+    """
     return (
         SpeedPath(FAST, "polar_lp", "fast", BATCH),
         SpeedPath(FAST, "polar_lp", "fast", SINGLE),
         SpeedPath("polar_lp/highs", "polar_lp", "highs", SINGLE),
         SpeedPath(PRIMAL, "primal_lp", "highs", SINGLE),
+        *plugin_paths(("polar_lp", "primal_lp"), modes=(BATCH,)),
     )
 
 

@@ -163,7 +163,9 @@ def warmup() -> dict[str, float]:
 
 def warmup_command() -> int:
     """``gripbench warmup``: say what compiles, compile it, print how long it took; 0."""
+    global _NOTIFIED
     cold = cold_kernels()
+    _NOTIFIED = True  # the line below says it; no second notice from the kernels
     print("compiling " + ", ".join(cold) if cold else "the kernels' cache is warm; loading",
           flush=True)
     seconds = warmup()

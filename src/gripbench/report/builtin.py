@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 from .. import quality_study
+from ..plugins import loaded_plugins
 from ..solver_matrix_report import render_solver_matrix
 from ..speed_report import render_routes, render_speed
 from ..studies import real_objects
@@ -27,6 +28,16 @@ from .study import Study, register_study
 __all__ = ["BUILTIN"]
 
 _RUNS = "gripbench.report.runs"
+
+
+def _with_plugins(config: dict[str, Any]) -> dict[str, Any]:
+    """``config`` with the loaded plugins (``--plugin``) recorded, when there are any.
+
+    A study whose table holds the plugins' backends records them, so that resuming its
+    folder with other plugins (or none) is refused instead of keeping the old table.
+    """
+    plugins = loaded_plugins()
+    return {**config, "plugins": list(plugins)} if plugins else config
 
 
 def _sweeps(quick: bool) -> dict[str, Any]:
@@ -51,10 +62,14 @@ def _geometry(quick: bool) -> dict[str, Any]:
 
 
 def _comparison(quick: bool) -> dict[str, Any]:
-    return {"J": 10, "K": 1, "n_points": 12 if quick else 100}
+    return _with_plugins({"J": 10, "K": 1, "n_points": 12 if quick else 100})
 
 
 def _speed(quick: bool) -> dict[str, Any]:
+    return _with_plugins(_speed_settings(quick))
+
+
+def _speed_settings(quick: bool) -> dict[str, Any]:
     if quick:  # three rounds: a batch path's one block per round is one sample, and one
         # preemption of a loaded machine would be the whole figure with one round
         return {"n_points": 30, "rounds": 3, "single_every": 1,
@@ -83,6 +98,10 @@ def _degenerate(quick: bool) -> dict[str, Any]:
 
 
 def _solver_matrix(quick: bool) -> dict[str, Any]:
+    return _with_plugins(_solver_matrix_settings(quick))
+
+
+def _solver_matrix_settings(quick: bool) -> dict[str, Any]:
     # kept small: the matrix runs every installed objective x formulation x solver; the
     # kept-OSQP comparison on the flask at J = 16, K = 4, along the whole 300-point
     # trajectory (10 ms steps, the flask's default) and a 3000-point one (1 ms steps: 300

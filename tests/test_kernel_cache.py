@@ -35,11 +35,11 @@ def _index_dir(cache_dir: Path, source: Path) -> Path:
     return cache_dir / caching.UserProvidedCacheLocator.get_suitable_cache_subpath(str(source))
 
 
-def _write_index(cache_dir: Path, name: str, stamp: bytes) -> None:
+def _write_index(cache_dir: Path, name: str, stamp: bytes, line: int = 1) -> None:
     source = SRC / f"{name}.py"
     folder = _index_dir(cache_dir, source)
     folder.mkdir(parents=True, exist_ok=True)
-    with open(folder / f"{source.stem}.kernel-1.py311.nbi", "wb") as fh:
+    with open(folder / f"{source.stem}.kernel-{line}.py311.nbi", "wb") as fh:
         pickle.dump(numba.__version__, fh)
         fh.write(pickle.dumps((stamp, {"sig": "kernel-1.py311.1.nbc"})))
 
@@ -55,6 +55,15 @@ def test_an_index_of_this_source_is_warm_and_one_of_another_is_stale(tmp_path):
     assert _cold_in(tmp_path) == []
     _write_index(tmp_path, "_verify_kernel", b"another source")
     assert _cold_in(tmp_path) == ["_verify_kernel"]
+
+
+def test_an_older_sources_leftover_index_beside_a_current_one_is_warm(tmp_path):
+    """An edit moves functions to other lines; numba never deletes the old indexes."""
+    for name in KERNEL_MODULES:
+        digest = hashlib.sha256((SRC / f"{name}.py").read_bytes()).digest()
+        _write_index(tmp_path, name, b"the source before an edit", line=48)
+        _write_index(tmp_path, name, digest, line=53)
+    assert _cold_in(tmp_path) == []
 
 
 def test_the_notice_is_one_line_printed_once(monkeypatch):

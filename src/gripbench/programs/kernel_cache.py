@@ -74,12 +74,20 @@ def _fresh(index: Path, version: str, stamp: bytes) -> bool:
 
 
 def is_cold(source: Path) -> bool:
-    """Whether numba would compile the kernels of ``source`` now (no cache, or a stale one)."""
+    """Whether numba would compile the kernels of ``source`` now (no cache, or a stale one).
+
+    numba keeps one index per function (``<module>.<function>-<line>.pyXY.nbi``) and never
+    deletes those of an older source, whose functions stood on other lines: such leftovers
+    sit beside the current ones. Each index records the hash of the whole source file, so
+    one index of this source and this numba means the module was compiled as it is now
+    (its functions compile together: at import with explicit signatures, or on the first
+    call of the entry kernel); none means it compiles.
+    """
     import numba
 
     stamp = hashlib.sha256(source.read_bytes()).digest()
     indexes = [p for d in _cache_dirs(source) for p in d.glob(f"{source.stem}.*.nbi")]
-    return not indexes or not all(_fresh(p, numba.__version__, stamp) for p in indexes)
+    return not any(_fresh(p, numba.__version__, stamp) for p in indexes)
 
 
 def cold_kernels() -> list[str]:

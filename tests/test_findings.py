@@ -208,3 +208,13 @@ def test_a_finding_refuses_a_verdict_outside_the_vocabulary():
 def test_word_count_counts_words():
     assert word_count("Faster in 19 of 20 cases;  slower at m = 5") == 11
     assert np.isclose(MAX_WORDS, 60)
+
+
+def test_a_source_named_with_its_suffix_links_the_table_once():
+    """A study that names its table ``x.csv`` got a link to ``x.csv.csv`` (a missing file)."""
+    f = Finding("A claim.", "A measurement.", "Real objects", kind=OBSERVATION,
+                source=("real_objects_rows.csv", "speed_fits"))
+    assert f.source == ("real_objects_rows", "speed_fits")
+    text = findings_markdown([f])
+    assert "[real_objects_rows.csv](real_objects_rows.csv)" in text
+    assert ".csv.csv" not in text and "[speed_fits.csv](speed_fits.csv)" in text

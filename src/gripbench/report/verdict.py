@@ -54,7 +54,8 @@ class Finding:
     verdict : str
         One of :data:`VERDICTS` (claims only), computed from ``values``.
     source : tuple of str
-        The stored tables the numbers come from.
+        The stored tables the numbers come from, by name (a trailing ``.csv`` is dropped:
+        the report links ``<name>.csv``).
     """
 
     claim: str
@@ -69,6 +70,7 @@ class Finding:
 
     def __post_init__(self) -> None:
         """Refuse a kind or verdict outside the vocabulary (a programming error)."""
+        self.source = tuple(str(name).removesuffix(".csv") for name in self.source)
         if self.kind not in (CLAIM, OBSERVATION):
             raise ValueError(f"kind must be {CLAIM!r} or {OBSERVATION!r}, got {self.kind!r}")
         if self.kind == CLAIM and self.verdict not in VERDICTS:

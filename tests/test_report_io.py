@@ -22,7 +22,7 @@ from gripbench.report import write_report
 
 def _bench(out, *extra: str) -> list[str]:
     return ["bench", "--scenario", "flask", "--n-points", "3", "--J", "4", "--K", "1",
-            "--methods", "primal_lp/highs", "polar_lp/highs", "--reference", "primal_lp/highs",
+            "--methods", "primal_lp/highs", "polar_lp/highs", "--reference", "socp/clarabel",
             "--no-progress", "--out", str(out), *extra]
 
 

@@ -117,7 +117,7 @@ def test_bench_never_appends_to_its_wrench_file(tmp_path, capsys):
     wrenches.write_text("0,0,0,0,0,0\n")
     code = main(["bench", "--scenario", "file", "--grasps", str(grasps), "--wrenches",
                  str(wrenches), "--J", "4", "--K", "1", "--methods", "primal_lp/highs",
-                 "--reference", "primal_lp/highs", "--no-progress", "--out", str(wrenches)])
+                 "--reference", "socp/clarabel", "--no-progress", "--out", str(wrenches)])
     assert code == 2
     assert "which the sweep reads" in capsys.readouterr().err
     assert wrenches.read_text() == "0,0,0,0,0,0\n"

@@ -22,7 +22,7 @@ ENV = {**os.environ, "PYTHONPATH": os.pathsep.join(
 def _bench(out, J: list[str]) -> list[str]:
     return [sys.executable, "-m", "gripbench.cli", "bench", "--scenario", "flask",
             "--n-points", "4", "--J", *J, "--K", "1", "--methods", "primal_lp/highs",
-            "polar_lp/highs", "--reference", "primal_lp/highs", "--no-progress",
+            "polar_lp/highs", "--reference", "socp/clarabel", "--no-progress",
             "--out", str(out)]
 
 

@@ -78,11 +78,11 @@ def test_the_notice_is_one_line_printed_once(monkeypatch):
     assert "gripbench warmup" in lines[0]
 
 
-def _report(tmp_path: Path, env: dict, study: str = "geometry") -> subprocess.CompletedProcess:
+def _report(tmp_path: Path, env: dict) -> subprocess.CompletedProcess:
     env = {k: v for k, v in env.items() if k != "GRIPBENCH_QUIET_COMPILE"}
     return subprocess.run([sys.executable, "-m", "gripbench.cli", "report", "--quick", "--only",
-                           study, "--out", str(tmp_path / "r"), "--no-progress"],
-                          capture_output=True, text=True, env=env, timeout=1200)
+                           "geometry", "--out", str(tmp_path / "r"), "--no-progress"],
+                          capture_output=True, text=True, env=env, timeout=600)
 
 
 NOTICE = "gripbench: compiling the numba kernels on first use"
@@ -145,15 +145,21 @@ def test_a_command_that_compiles_nothing_says_nothing_on_a_cold_cache(tmp_path):
     assert not any(cache.iterdir())  # nothing was compiled
 
 
-@pytest.mark.slow
 def test_the_real_command_says_so_before_it_compiles(tmp_path):
-    """``report --only speed`` compiles every kernel on a cold cache (minutes: slow)."""
+    """A bench of the polar LP on HiGHS compiles the verification kernel only (seconds)."""
     cache = tmp_path / "numba-cache"
     cache.mkdir()
-    done = _report(tmp_path, {**ENV, "NUMBA_CACHE_DIR": str(cache)}, study="speed")
+    env = {k: v for k, v in ENV.items() if k != "GRIPBENCH_QUIET_COMPILE"}
+    done = subprocess.run(
+        [sys.executable, "-m", "gripbench.cli", "bench", "--scenario", "flask", "--n-points",
+         "2", "--J", "4", "--K", "1", "--methods", "polar_lp/highs", "--no-progress",
+         "--out", str(tmp_path / "r.csv")],
+        capture_output=True, text=True, env={**env, "NUMBA_CACHE_DIR": str(cache)},
+        timeout=600)
     assert done.returncode == 0, done.stderr
     first = done.stderr.splitlines()[0]
     assert first.startswith(NOTICE)
+    assert done.stderr.count(NOTICE) == 1
 
 
 def test_a_warm_cache_prints_no_notice(tmp_path):

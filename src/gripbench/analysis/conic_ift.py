@@ -22,7 +22,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import sparse
 
-__all__ = ["ConeProgram", "ConicSolution", "ift_jacobian", "solve_cone_program"]
+from .kkt_factor import KKTFactor, kkt_matrix
+
+__all__ = ["ConeProgram", "ConicSolution", "KKTPoint", "ift_jacobian", "polish", "refine",
+           "solve_cone_program"]
 
 STRICT_MARGIN = 1e-6
 """Below this (relative) distance of ``v`` from a cone's boundary strict complementarity is
@@ -30,6 +33,17 @@ taken to fail (Clarabel solves to about 1e-10, so a complementary pair that both
 near its square root)."""
 SINGULAR = 1e-9
 """Relative singular value below which the KKT Jacobian counts as singular."""
+ROUNDOFF = 1e-14
+"""Residual of the KKT conditions (relative to ``max(1, |v|_inf)``) at which the Newton
+polish stops: round-off (a further step changes the point by about 1e-16)."""
+CHORD = 1e-3
+"""A Newton step that cuts the KKT residual by this factor or more is followed by a chord
+step (the same LU factors) rather than a fresh factorization."""
+RCOND_LU = 1e-6
+"""Estimated reciprocal condition number (1-norm, of the kept rows' system) from which the
+LU factors are trusted. ``cond_2 <= size * cond_1`` and LAPACK's estimate is within a small
+factor of ``cond_1``, so above it the SVD's cut at :data:`SINGULAR` would not have called
+the system singular either; below it the full SVD decides, as it always did."""
 
 
 @dataclass
@@ -105,22 +119,61 @@ def solve_cone_program(prog: ConeProgram, tol: float = 1e-10, keep: dict | None 
     return ConicSolution(x, s, z, value, str(out.status), int(out.iterations))
 
 
-def _soc_projection_derivative(v: np.ndarray) -> tuple[np.ndarray, float]:
-    """``dPi_SOC(v)`` and the distance of ``v`` from the cone's two boundaries."""
-    t, y = v[0], v[1:]
-    r = float(np.linalg.norm(y))
-    k = len(v)
-    margin = abs(r - abs(t))
-    if r <= t:
-        return np.eye(k), margin
-    if r <= -t:
-        return np.zeros((k, k)), margin
-    u = y / r
-    D = np.empty((k, k))
-    D[0, 0] = 1.0
-    D[0, 1:] = D[1:, 0] = u
-    D[1:, 1:] = (1.0 + t / r) * np.eye(k - 1) - (t / r) * np.outer(u, u)
-    return 0.5 * D, margin
+class _ConeIndex:
+    """Row indices of a cone list, second-order blocks grouped by size (for vectorized maps)."""
+
+    def __init__(self, cones: list[tuple[str, int]]) -> None:
+        zero: list[int] = []
+        nonneg: list[int] = []
+        soc: dict[int, list[list[int]]] = {}
+        row = 0
+        for kind, size in cones:
+            rows = list(range(row, row + size))
+            if kind == "zero":
+                zero.extend(rows)
+            elif kind == "nonneg":
+                nonneg.extend(rows)
+            else:
+                soc.setdefault(size, []).append(rows)
+            row += size
+        self.rows = row
+        self.zero = np.array(zero, dtype=int)
+        self.nonneg = np.array(nonneg, dtype=int)
+        self.soc = [np.array(blocks, dtype=int) for blocks in soc.values()]
+
+
+_INDEX: dict[tuple[tuple[str, int], ...], _ConeIndex] = {}
+
+
+def _index(cones: list[tuple[str, int]]) -> _ConeIndex:
+    key = tuple(cones)
+    index = _INDEX.get(key)
+    if index is None:
+        index = _INDEX[key] = _ConeIndex(cones)
+    return index
+
+
+def _soc_derivatives(V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``dPi_SOC`` of each row of ``V`` (b, k) as (b, k, k), and each row's margin (b,)."""
+    b, k = V.shape
+    t, Y = V[:, 0], V[:, 1:]
+    r = np.sqrt(np.einsum("bi,bi->b", Y, Y))
+    margin = np.abs(r - np.abs(t))
+    out = np.zeros((b, k, k))
+    inside = r <= t
+    out[inside] = np.eye(k)
+    mid = ~inside & ~(r <= -t)
+    if mid.any():
+        tm, rm = t[mid], r[mid]
+        U = Y[mid] / rm[:, None]
+        B = np.empty((len(tm), k, k))
+        B[:, 0, 0] = 1.0
+        B[:, 0, 1:] = U
+        B[:, 1:, 0] = U
+        B[:, 1:, 1:] = -(tm / rm)[:, None, None] * (U[:, :, None] * U[:, None, :])
+        B[:, 1:, 1:] += (1.0 + tm / rm)[:, None, None] * np.eye(k - 1)
+        out[mid] = 0.5 * B
+    return out, margin
 
 
 def projection_derivative(cones: list[tuple[str, int]], v: np.ndarray
@@ -130,55 +183,111 @@ def projection_derivative(cones: list[tuple[str, int]], v: np.ndarray
     The margin is the smallest distance of ``v`` from a kink of ``Pi`` (relative to
     ``max(1, |v|_inf)``): how far the solution is from a change of active set.
     """
-    n = len(v)
-    D = np.zeros((n, n))
+    index = _index(cones)
+    D = np.zeros((len(v), len(v)))
     kinks: list[int] = []
     margins = [np.inf]
     scale = max(1.0, float(np.abs(v).max(initial=0.0)))
-    row = 0
-    for kind, size in cones:
-        block = v[row: row + size]
-        if kind == "zero":
-            D[row: row + size, row: row + size] = np.eye(size)
-        elif kind == "nonneg":
-            D[row: row + size, row: row + size] = np.diag((block > 0).astype(float))
-            kinks.extend(row + np.flatnonzero(np.abs(block) <= STRICT_MARGIN * scale))
-            margins.append(float(np.abs(block).min(initial=np.inf)))
-        else:
-            Db, margin = _soc_projection_derivative(block)
-            D[row: row + size, row: row + size] = Db
-            if margin <= STRICT_MARGIN * scale:
-                kinks.append(row)
-            margins.append(margin)
-        row += size
-    return D, [int(k) for k in kinks], min(margins) / scale
+    D[index.zero, index.zero] = 1.0
+    if index.nonneg.size:
+        block = v[index.nonneg]
+        D[index.nonneg, index.nonneg] = (block > 0).astype(float)
+        kinks.extend(index.nonneg[np.abs(block) <= STRICT_MARGIN * scale].tolist())
+        margins.append(float(np.abs(block).min()))
+    for blocks in index.soc:
+        Db, margin = _soc_derivatives(v[blocks])
+        D[blocks[:, :, None], blocks[:, None, :]] = Db
+        kinks.extend(blocks[margin <= STRICT_MARGIN * scale, 0].tolist())
+        margins.append(float(margin.min()))
+    return D, sorted(int(k) for k in kinks), min(margins) / scale
 
 
 def project(cones: list[tuple[str, int]], v: np.ndarray) -> np.ndarray:
     """``Pi_{K*}(v)``: the projection onto the dual cone (the zero cone's dual is free)."""
+    index = _index(cones)
     out = v.copy()
-    row = 0
-    for kind, size in cones:
-        block = v[row: row + size]
-        if kind == "nonneg":
-            out[row: row + size] = np.maximum(block, 0.0)
-        elif kind == "soc":
-            t, r = block[0], float(np.linalg.norm(block[1:]))
-            if r <= t:
-                pass
-            elif r <= -t:
-                out[row: row + size] = 0.0
-            else:
-                scale = 0.5 * (1.0 + t / r)
-                out[row] = 0.5 * (t + r)
-                out[row + 1: row + size] = scale * block[1:]
-        row += size
+    if index.nonneg.size:
+        out[index.nonneg] = np.maximum(v[index.nonneg], 0.0)
+    for blocks in index.soc:
+        V = v[blocks]
+        t = V[:, 0]
+        r = np.sqrt(np.einsum("bi,bi->b", V[:, 1:], V[:, 1:]))
+        W = V.copy()
+        W[r <= -t] = 0.0
+        mid = (r > t) & (r > -t)
+        if mid.any():
+            tm, rm = t[mid], r[mid]
+            W[mid, 0] = 0.5 * (tm + rm)
+            W[mid, 1:] = (0.5 * (1.0 + tm / rm))[:, None] * V[mid, 1:]
+        out[blocks] = W
     return out
 
 
 def _residual(prog: ConeProgram, x: np.ndarray, v: np.ndarray) -> np.ndarray:
     z = project(prog.cones, v)
     return np.concatenate([prog.P @ x + prog.q + prog.A.T @ z, prog.A @ x + z - v - prog.b])
+
+
+@dataclass
+class KKTPoint:
+    """``dPi(v)`` at a polished point, its kinks and margin, and the KKT Jacobian's factors."""
+
+    D: np.ndarray
+    kinks: list[int]
+    margin: float
+    factor: KKTFactor
+
+
+def polish(prog: ConeProgram, sol: ConicSolution, steps: int = 3) -> tuple[float, KKTPoint]:
+    """Newton-polish ``sol`` in place (see :func:`refine`); return the residual and the point.
+
+    After a step that cut the residual by :data:`CHORD` or more the next step reuses the
+    same factors (a chord step: the Jacobian moved by about the step, so it still contracts
+    by about as much); a chord step that does not reach round-off is followed by fresh
+    factors. The returned :class:`KKTPoint` holds ``dPi`` and the LU factors of the KKT
+    Jacobian at the final ``v``, for :func:`ift_jacobian` (factors are rebuilt only where
+    ``dPi`` changed: on the optimal basis of an LP it does not).
+    """
+    x, v = sol.x.copy(), sol.z - sol.s
+    n = len(x)
+    res = _residual(prog, x, v)
+    norm = float(np.linalg.norm(res))
+    D, kinks, margin = projection_derivative(prog.cones, v)
+    factor = KKTFactor(prog.P, prog.A, D)
+    fresh = True  # the factors are those at the current v
+
+    def refresh() -> None:
+        nonlocal D, kinks, margin, factor, fresh
+        D_new, kinks, margin = projection_derivative(prog.cones, v)
+        if not np.array_equal(D_new, D):
+            factor = KKTFactor(prog.P, prog.A, D_new)
+        D, fresh = D_new, True
+
+    taken = 0
+    while taken < steps and factor.ok \
+            and norm > ROUNDOFF * max(1.0, float(np.abs(v).max(initial=0.0))):
+        step = factor.solve(res)
+        x_new, v_new = x - step[:n], v - step[n:]
+        res_new = _residual(prog, x_new, v_new)
+        norm_new = float(np.linalg.norm(res_new))
+        if not norm_new < norm:
+            if fresh:
+                break
+            refresh()  # the chord step did not help: a Newton step from here
+            continue
+        taken += 1
+        chord = fresh and norm_new <= CHORD * norm
+        x, v, res, norm = x_new, v_new, res_new, norm_new
+        if chord:
+            fresh = False
+        else:
+            refresh()
+    if not fresh:
+        refresh()
+    z = project(prog.cones, v)
+    sol.x, sol.z, sol.s = x, z, z - v
+    sol.value = float(0.5 * x @ prog.P @ x + prog.q @ x)
+    return norm, KKTPoint(D, kinks, margin, factor)
 
 
 def refine(prog: ConeProgram, sol: ConicSolution, steps: int = 3) -> float:
@@ -190,29 +299,7 @@ def refine(prog: ConeProgram, sol: ConicSolution, steps: int = 3) -> float:
     (whose error the KKT system's condition number magnifies). A step that does not reduce
     the residual is not taken.
     """
-    x, v = sol.x.copy(), sol.z - sol.s
-    n = len(x)
-    res = _residual(prog, x, v)
-    norm = float(np.linalg.norm(res))
-    for _ in range(steps):
-        D, _, _ = projection_derivative(prog.cones, v)
-        M = np.block([[prog.P, prog.A.T @ D], [prog.A, D - np.eye(len(v))]])
-        try:
-            step = np.linalg.solve(M, res)
-        except np.linalg.LinAlgError:
-            break
-        x_new, v_new = x - step[:n], v - step[n:]
-        res_new = _residual(prog, x_new, v_new)
-        norm_new = float(np.linalg.norm(res_new))
-        if not norm_new < norm:
-            break
-        x, v, res, norm = x_new, v_new, res_new, norm_new
-        if norm <= 1e-15:
-            break
-    z = project(prog.cones, v)
-    sol.x, sol.z, sol.s = x, z, z - v
-    sol.value = float(0.5 * x @ prog.P @ x + prog.q @ x)
-    return norm
+    return polish(prog, sol, steps)[0]
 
 
 @dataclass
@@ -227,10 +314,11 @@ class IFTResult:
     null_z: np.ndarray
     inconsistency: float
     margin: float
+    method: str = "lu"
 
 
 def ift_jacobian(prog: ConeProgram, sol: ConicSolution, dP: np.ndarray | None, dA: np.ndarray,
-                 db: np.ndarray) -> IFTResult:
+                 db: np.ndarray, point: KKTPoint | None = None) -> IFTResult:
     """Differentiate the solution along ``p`` parameter directions.
 
     Parameters
@@ -240,6 +328,8 @@ def ift_jacobian(prog: ConeProgram, sol: ConicSolution, dP: np.ndarray | None, d
         Derivatives of ``P`` (None: ``P`` does not depend on the parameters).
     dA : ndarray (p, rows, n)
     db : ndarray (p, rows)
+    point : KKTPoint, optional
+        The factors at ``sol`` from :func:`polish` (else computed here).
 
     Returns
     -------
@@ -249,16 +339,26 @@ def ift_jacobian(prog: ConeProgram, sol: ConicSolution, dP: np.ndarray | None, d
         minimum-norm solution of the linearized conditions), with the null space of the
         Jacobian in ``null_x`` (k, n) and ``null_z`` (k, rows) and ``inconsistency``, the
         relative residual of the least-squares solution (0 for a consistent system).
+        ``method`` says how it was solved: ``"lu"`` (the kept rows' LU factors, where their
+        estimated reciprocal condition number is at least :data:`RCOND_LU`) or ``"svd"``
+        (the full Jacobian's singular value decomposition, cut at :data:`SINGULAR`).
     """
     n, rows = prog.A.shape[1], prog.A.shape[0]
-    v = sol.z - sol.s
-    D, kinks, margin = projection_derivative(prog.cones, v)
-    M = np.block([[prog.P, prog.A.T @ D], [prog.A, D - np.eye(rows)]])
+    if point is None:
+        D, kinks, margin = projection_derivative(prog.cones, sol.z - sol.s)
+        point = KKTPoint(D, kinks, margin, KKTFactor(prog.P, prog.A, D))
+    D = point.D
     rhs1 = np.einsum("pri,r->pi", dA, sol.z)
     if dP is not None:
         rhs1 = rhs1 + np.einsum("pij,j->pi", dP, sol.x)
     rhs2 = np.einsum("pri,i->pr", dA, sol.x) - db
     rhs = -np.hstack([rhs1, rhs2]).T  # (n + rows, p)
+    if point.factor.ok and point.factor.rcond >= RCOND_LU:
+        sol_xv = point.factor.solve(rhs)
+        dx, dv = sol_xv[:n].T, sol_xv[n:].T
+        empty = np.zeros((0, n)), np.zeros((0, rows))
+        return IFTResult(dx, dv @ D.T, point.kinks, False, *empty, 0.0, point.margin)
+    M = kkt_matrix(prog.P, prog.A, D)
     U, sig, Vt = np.linalg.svd(M)
     cut = SINGULAR * sig[0]
     singular = bool(sig[-1] <= cut)
@@ -272,8 +372,8 @@ def ift_jacobian(prog: ConeProgram, sol: ConicSolution, dP: np.ndarray | None, d
     if singular:
         resid = M @ sol_xv - rhs
         inconsistency = float(np.linalg.norm(resid) / max(np.linalg.norm(rhs), 1e-300))
-    return IFTResult(dx, dz, kinks, singular, null[:, :n], null[:, n:] @ D.T, inconsistency,
-                     margin)
+    return IFTResult(dx, dz, point.kinks, singular, null[:, :n], null[:, n:] @ D.T,
+                     inconsistency, point.margin, "svd")
 
 
 def envelope(prog: ConeProgram, sol: ConicSolution, dP: np.ndarray | None, dA: np.ndarray,

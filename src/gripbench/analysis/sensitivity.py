@@ -28,7 +28,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..solution import Solution
-from .conic_ift import envelope, ift_jacobian, refine, solve_cone_program
+from .conic_ift import envelope, ift_jacobian, polish, solve_cone_program
 from .sensitivity_model import PARAMETERS, SensitivityModel, form_of
 
 __all__ = ["DEFAULT_WRT", "Sensitivity", "compute_sensitivity", "parse_wrt"]
@@ -203,7 +203,7 @@ def compute_sensitivity(problem: Any, w_ext: Any, wrt: Any = DEFAULT_WRT,
     if csol.status != "Solved":
         return Sensitivity("solver_failed", float("nan"), solution=solution, notes=(
             f"the tight re-solve for the multipliers stopped: Clarabel {csol.status}",), **meta)
-    refine(prog, csol)
+    _, point = polish(prog, csol)
     degree = 2 if problem.objective == "norm2" else 1
     notes: list[str] = []
     smooth = True
@@ -219,22 +219,16 @@ def compute_sensitivity(problem: Any, w_ext: Any, wrt: Any = DEFAULT_WRT,
         notes.append(f"the problem's forces and the re-solve's differ by {gap:.3g} (in the "
                      "wrench's unit): the optimal forces are not unique or the backend is "
                      "loose; derivatives are the re-solve's")
-    directions = model.directions(names)
-    dA = np.concatenate([d[0] for d in directions.values()])
-    db = np.concatenate([d[1] for d in directions.values()])
-    dP: np.ndarray | None = None
-    if problem.objective == "norm2":
-        dP = np.concatenate([d[2] if d[2] is not None else np.zeros((len(d[0]), *prog.P.shape))
-                             for d in directions.values()])
+    directions, dA, db, dP = model.stacked(names)
     d_val = envelope(prog, csol, dP, dA, db)
-    ift = ift_jacobian(prog, csol, dP, dA, db)
+    ift = ift_jacobian(prog, csol, dP, dA, db, point)
     if ift.kinks:
         smooth = False
         notes.append(f"strict complementarity fails in {len(ift.kinks)} cone row(s) "
                      "(a degenerate basis, a region boundary or a contact at its apex with a "
                      "multiplier on the dual cone's boundary): one-sided derivatives only")
     if ift.singular:
-        fmap = np.vstack([blk.d[:, None] * blk.E for blk in model.blocks])
+        fmap = model.force_map.reshape(-1, model.n)
         moves = max(float(np.abs(ift.null_x @ fmap.T).max(initial=0.0)),
                     float(np.abs(ift.null_z[:, :6]).max(initial=0.0)))
         if moves > 1e-7 or ift.inconsistency > 1e-7:

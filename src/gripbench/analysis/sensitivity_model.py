@@ -94,6 +94,7 @@ class SensitivityModel:
         spread = max(float(np.linalg.norm(c.position - grasp.centroid))
                      for c in grasp.contacts) or 1.0
         self._directions: dict[str, tuple] = {}
+        self._stacked: dict[tuple[str, ...], tuple] = {}
         self.kept: dict = {}  # the Clarabel solver of the program, updated per wrench
         self.T = np.diag([1.0, 1.0, 1.0] + [1.0 / spread] * 3) @ centroid_shift(grasp)
         self._build()
@@ -162,6 +163,7 @@ class SensitivityModel:
         cones += [("soc", len(r)) for r in soc]
         A = np.vstack([self.equality_matrix(), -C])
         self.n = n
+        self.force_map = np.array([blk.d[:, None] * blk.E for blk in self.blocks])  # (m, 4, n)
         self.program = ConeProgram(P, q, A, np.zeros(len(A)), cones)
 
     def _weights(self) -> np.ndarray:
@@ -194,6 +196,22 @@ class SensitivityModel:
         if missing:
             self._directions.update(self._build_directions(missing))
         return {name: self._directions[name] for name in names}
+
+    def stacked(self, names: tuple[str, ...]) -> tuple[dict[str, tuple], np.ndarray, np.ndarray,
+                                                      np.ndarray | None]:
+        """Return :meth:`directions` and their ``dA``, ``db``, ``dP`` stacked in order (cached)."""
+        hit = self._stacked.get(names)
+        if hit is None:
+            directions = self.directions(names)
+            dA = np.concatenate([d[0] for d in directions.values()])
+            db = np.concatenate([d[1] for d in directions.values()])
+            dP: np.ndarray | None = None
+            if self.objective == "norm2":
+                shape = self.program.P.shape
+                dP = np.concatenate([d[2] if d[2] is not None else np.zeros((len(d[0]), *shape))
+                                     for d in directions.values()])
+            hit = self._stacked[names] = (directions, dA, db, dP)
+        return hit
 
     def _build_directions(self, names: tuple[str, ...]) -> dict[str, tuple]:
         m, n, rows = self.grasp.m, self.n, self.program.A.shape[0]
@@ -232,13 +250,12 @@ class SensitivityModel:
 
     def forces(self, x: np.ndarray) -> np.ndarray:
         """Contact forces (m, 4) of the program's variables ``x``."""
-        return np.array([blk.d * (blk.E @ x) for blk in self.blocks])
+        return self.force_map @ x
 
     def force_derivative(self, name: str, x: np.ndarray, dx: np.ndarray) -> np.ndarray:
         """``d f / d theta`` (m, 4, p) from ``dx`` (p, n) and the direct ``dD`` term."""
         m = self.grasp.m
-        df = np.einsum("mk,mki,pi->mkp", np.array([blk.d for blk in self.blocks]),
-                       np.array([blk.E for blk in self.blocks]), dx)
+        df = self.force_map @ dx.T
         if name in ("mu", "mu_s"):
             for i, blk in enumerate(self.blocks):
                 comps = (1, 2) if name == "mu" else (3,)

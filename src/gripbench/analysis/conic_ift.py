@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import sparse
 
-from .kkt_factor import KKTFactor, kkt_matrix
+from .kkt_factor import KKTFactor
 
 __all__ = ["ConeProgram", "ConicSolution", "KKTPoint", "ift_jacobian", "polish", "refine",
            "solve_cone_program"]
@@ -42,8 +42,8 @@ step (the same LU factors) rather than a fresh factorization."""
 RCOND_LU = 1e-6
 """Estimated reciprocal condition number (1-norm, of the kept rows' system) from which the
 LU factors are trusted. ``cond_2 <= size * cond_1`` and LAPACK's estimate is within a small
-factor of ``cond_1``, so above it the SVD's cut at :data:`SINGULAR` would not have called
-the system singular either; below it the full SVD decides, as it always did."""
+factor of ``cond_1``, so above it the SVD's cut at :data:`SINGULAR` would not call the
+system singular either; below it the kept rows' SVD decides."""
 
 
 @dataclass
@@ -153,27 +153,30 @@ def _index(cones: list[tuple[str, int]]) -> _ConeIndex:
     return index
 
 
-def _soc_derivatives(V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``dPi_SOC`` of each row of ``V`` (b, k) as (b, k, k), and each row's margin (b,)."""
-    b, k = V.shape
+def _soc_parts(V: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                         np.ndarray]:
+    """Per row of ``V`` (b, k): ``t``, ``|y|``, ``y / |y|`` (0 at 0), inside and polar masks."""
     t, Y = V[:, 0], V[:, 1:]
     r = np.sqrt(np.einsum("bi,bi->b", Y, Y))
-    margin = np.abs(r - np.abs(t))
-    out = np.zeros((b, k, k))
-    inside = r <= t
-    out[inside] = np.eye(k)
-    mid = ~inside & ~(r <= -t)
-    if mid.any():
-        tm, rm = t[mid], r[mid]
-        U = Y[mid] / rm[:, None]
-        B = np.empty((len(tm), k, k))
-        B[:, 0, 0] = 1.0
-        B[:, 0, 1:] = U
-        B[:, 1:, 0] = U
-        B[:, 1:, 1:] = -(tm / rm)[:, None, None] * (U[:, :, None] * U[:, None, :])
-        B[:, 1:, 1:] += (1.0 + tm / rm)[:, None, None] * np.eye(k - 1)
-        out[mid] = 0.5 * B
-    return out, margin
+    U = Y / np.where(r > 0.0, r, 1.0)[:, None]
+    return t, r, U, r <= t, r <= -t
+
+
+def _soc_derivatives(V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``dPi_SOC`` of each row of ``V`` (b, k) as (b, k, k), and each row's margin (b,)."""
+    k = V.shape[1]
+    t, r, U, inside, polar = _soc_parts(V)
+    mid = ~inside & ~polar
+    ratio = np.where(mid, t / np.where(r > 0.0, r, 1.0), 0.0)
+    out = np.empty((len(V), k, k))
+    out[:, 0, 0] = np.where(inside, 1.0, np.where(polar, 0.0, 0.5))
+    edge = np.where(mid, 0.5, 0.0)[:, None] * U
+    out[:, 0, 1:] = edge
+    out[:, 1:, 0] = edge
+    diag = np.where(inside, 1.0, np.where(polar, 0.0, 0.5 * (1.0 + ratio)))
+    out[:, 1:, 1:] = (-0.5 * ratio)[:, None, None] * (U[:, :, None] * U[:, None, :])
+    out[:, 1:, 1:] += diag[:, None, None] * np.eye(k - 1)
+    return out, np.abs(r - np.abs(t))
 
 
 def projection_derivative(cones: list[tuple[str, int]], v: np.ndarray
@@ -209,17 +212,10 @@ def project(cones: list[tuple[str, int]], v: np.ndarray) -> np.ndarray:
     if index.nonneg.size:
         out[index.nonneg] = np.maximum(v[index.nonneg], 0.0)
     for blocks in index.soc:
-        V = v[blocks]
-        t = V[:, 0]
-        r = np.sqrt(np.einsum("bi,bi->b", V[:, 1:], V[:, 1:]))
-        W = V.copy()
-        W[r <= -t] = 0.0
-        mid = (r > t) & (r > -t)
-        if mid.any():
-            tm, rm = t[mid], r[mid]
-            W[mid, 0] = 0.5 * (tm + rm)
-            W[mid, 1:] = (0.5 * (1.0 + tm / rm))[:, None] * V[mid, 1:]
-        out[blocks] = W
+        t, r, U, inside, polar = _soc_parts(v[blocks])
+        half = 0.5 * (t + r)
+        out[blocks[:, 0]] = np.where(inside, t, np.where(polar, 0.0, half))
+        out[blocks[:, 1:]] = np.where(inside, r, np.where(polar, 0.0, half))[:, None] * U
     return out
 
 
@@ -264,9 +260,8 @@ def polish(prog: ConeProgram, sol: ConicSolution, steps: int = 3) -> tuple[float
         D, fresh = D_new, True
 
     taken = 0
-    while taken < steps and factor.ok \
-            and norm > ROUNDOFF * max(1.0, float(np.abs(v).max(initial=0.0))):
-        step = factor.solve(res)
+    while taken < steps and norm > ROUNDOFF * max(1.0, float(np.abs(v).max(initial=0.0))):
+        step = factor.solve(res) if factor.ok else factor.lstsq(res, SINGULAR)[0]
         x_new, v_new = x - step[:n], v - step[n:]
         res_new = _residual(prog, x_new, v_new)
         norm_new = float(np.linalg.norm(res_new))
@@ -341,7 +336,8 @@ def ift_jacobian(prog: ConeProgram, sol: ConicSolution, dP: np.ndarray | None, d
         relative residual of the least-squares solution (0 for a consistent system).
         ``method`` says how it was solved: ``"lu"`` (the kept rows' LU factors, where their
         estimated reciprocal condition number is at least :data:`RCOND_LU`) or ``"svd"``
-        (the full Jacobian's singular value decomposition, cut at :data:`SINGULAR`).
+        (the kept rows' singular value decomposition, cut at :data:`SINGULAR`; the dropped
+        rows follow exactly).
     """
     n, rows = prog.A.shape[1], prog.A.shape[0]
     if point is None:
@@ -358,22 +354,12 @@ def ift_jacobian(prog: ConeProgram, sol: ConicSolution, dP: np.ndarray | None, d
         dx, dv = sol_xv[:n].T, sol_xv[n:].T
         empty = np.zeros((0, n)), np.zeros((0, rows))
         return IFTResult(dx, dv @ D.T, point.kinks, False, *empty, 0.0, point.margin)
-    M = kkt_matrix(prog.P, prog.A, D)
-    U, sig, Vt = np.linalg.svd(M)
-    cut = SINGULAR * sig[0]
-    singular = bool(sig[-1] <= cut)
-    inv = np.where(sig > cut, 1.0 / np.where(sig > cut, sig, 1.0), 0.0)
-    sol_xv = Vt.T @ (inv[:, None] * (U.T @ rhs))
+    sol_xv, null, inconsistency = point.factor.lstsq(rhs, SINGULAR)
+    singular = len(null) > 0
     dx = sol_xv[:n].T
     dv = sol_xv[n:].T
-    dz = dv @ D.T
-    null = Vt[sig <= cut]
-    inconsistency = 0.0
-    if singular:
-        resid = M @ sol_xv - rhs
-        inconsistency = float(np.linalg.norm(resid) / max(np.linalg.norm(rhs), 1e-300))
-    return IFTResult(dx, dz, point.kinks, singular, null[:, :n], null[:, n:] @ D.T,
-                     inconsistency, point.margin, "svd")
+    return IFTResult(dx, dv @ D.T, point.kinks, singular, null[:, :n], null[:, n:] @ D.T,
+                     inconsistency if singular else 0.0, point.margin, "svd")
 
 
 def envelope(prog: ConeProgram, sol: ConicSolution, dP: np.ndarray | None, dA: np.ndarray,

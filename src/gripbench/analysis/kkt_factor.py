@@ -11,7 +11,8 @@ shrinks to the remaining ("kept") rows:
 
     M_k = [[P, A_k' D_kk], [A_k, D_kk - I]],
 
-with ``det M = +-det M_k``: ``M`` is singular exactly when ``M_k`` is. ``M_k`` is factored
+with ``det M = +-det M_k``: ``M`` is singular exactly when ``M_k`` is, and its null space
+is ``M_k``'s extended by ``dv_r = A_r dx`` on the dropped rows. ``M_k`` is factored
 once by LAPACK's LU (``getrf``) and its reciprocal condition number estimated by
 ``gecon`` (O(size^2) after the factorization); the Newton polish and the implicit function
 theorem both solve with the same factors, in place of a singular value decomposition.
@@ -67,6 +68,8 @@ class KKTFactor:
             self.kept = self.dropped = None
             Mk = kkt_matrix(P, A, D)
         self.size = len(Mk)
+        self._Mk = Mk.copy()
+        self._svd: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._anorm = float(np.abs(Mk).sum(axis=0).max(initial=0.0))
         self._lu, self._piv, info = lapack.dgetrf(Mk, overwrite_a=1)
         self.ok = bool(info == 0 and self._anorm > 0.0)
@@ -86,20 +89,58 @@ class KKTFactor:
                     self._rcond = float(rcond)
         return self._rcond
 
-    def solve(self, rhs: np.ndarray) -> np.ndarray:
-        """Solve ``M y = rhs`` for ``rhs`` of shape (n + rows,) or (n + rows, p)."""
-        if not self.ok:
-            raise np.linalg.LinAlgError("the KKT Jacobian is singular")
+    def _split(self, rhs: np.ndarray) -> np.ndarray:
         if self.kept is None:
-            return self._solve_kept(rhs)
+            return rhs
+        return np.concatenate([rhs[:self.n], rhs[self.n:][self.kept]])
+
+    def _join(self, y_k: np.ndarray, rhs: np.ndarray | None) -> np.ndarray:
+        """Full ``(x, v)`` from the kept system's ``y_k``: ``v_r = A_r x - rhs_r`` dropped."""
+        if self.kept is None:
+            return y_k
         n = self.n
-        r1, r2 = rhs[:n], rhs[n:]
-        y_k = self._solve_kept(np.concatenate([r1, r2[self.kept]]))
-        out = np.empty(rhs.shape)
+        out = np.empty((n + len(self.kept) + len(self.dropped), *y_k.shape[1:]))
         out[:n] = y_k[:n]
         out[n:][self.kept] = y_k[n:]
-        out[n:][self.dropped] = self.A_dropped @ y_k[:n] - r2[self.dropped]
+        out[n:][self.dropped] = self.A_dropped @ y_k[:n]
+        if rhs is not None:
+            out[n:][self.dropped] -= rhs[n:][self.dropped]
         return out
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        """Solve ``M y = rhs`` for ``rhs`` of shape (n + rows,) or (n + rows, p) by LU."""
+        if not self.ok:
+            raise np.linalg.LinAlgError("the KKT Jacobian is singular")
+        return self._join(self._solve_kept(self._split(rhs)), rhs)
+
+    def lstsq(self, rhs: np.ndarray, cut: float) -> tuple[np.ndarray, np.ndarray, float]:
+        """Least-squares solution of ``M y = rhs`` through the kept system's SVD.
+
+        Singular values below ``cut`` times the largest count as zero. Returns the solution
+        (minimum-norm on the kept system; the dropped rows' ``v`` follow from ``x``), an
+        orthonormal basis of the null space of ``M`` (k, n + rows) and the relative residual
+        (0 for a consistent system; the dropped rows are solved exactly).
+        """
+        if self._svd is None:
+            self._svd = np.linalg.svd(self._Mk)
+        U, sig, Vt = self._svd
+        keep = sig > cut * sig[0]
+        inv = np.where(keep, 1.0 / np.where(keep, sig, 1.0), 0.0)
+        r_k = self._split(rhs)
+        y_k = Vt.T @ ((inv[:, None] if r_k.ndim == 2 else inv) * (U.T @ r_k))
+        resid = float(np.linalg.norm(self._Mk @ y_k - r_k))
+        inconsistency = resid / max(float(np.linalg.norm(r_k)), 1e-300)
+        null = self._join(Vt[~keep].T, None)  # (n + rows, k)
+        if null.shape[1]:
+            null = np.linalg.qr(null)[0]
+        return self._join(y_k, rhs), null.T, inconsistency
+
+    def singular(self, cut: float) -> bool:
+        """Whether the kept system's smallest singular value is below ``cut`` times its largest."""
+        if self._svd is None:
+            self._svd = np.linalg.svd(self._Mk)
+        sig = self._svd[1]
+        return bool(sig[-1] <= cut * sig[0])
 
     def _solve_kept(self, rhs: np.ndarray) -> np.ndarray:
         # one right-hand side at a time: LAPACK's triangular solves of a single vector run on

@@ -140,6 +140,11 @@ class _ConeIndex:
         self.zero = np.array(zero, dtype=int)
         self.nonneg = np.array(nonneg, dtype=int)
         self.soc = [np.array(blocks, dtype=int) for blocks in soc.values()]
+        # flat positions in a (rows, rows) matrix: the diagonal of the zero and non-negative
+        # rows, and each second-order group's (b, k, k) blocks
+        self.zero_diag = self.zero * (row + 1)
+        self.nonneg_diag = self.nonneg * (row + 1)
+        self.soc_flat = [(b[:, :, None] * row + b[:, None, :]).ravel() for b in self.soc]
 
 
 _INDEX: dict[tuple[tuple[str, int], ...], _ConeIndex] = {}
@@ -188,18 +193,19 @@ def projection_derivative(cones: list[tuple[str, int]], v: np.ndarray
     """
     index = _index(cones)
     D = np.zeros((len(v), len(v)))
+    flat = D.reshape(-1)
     kinks: list[int] = []
     margins = [np.inf]
     scale = max(1.0, float(np.abs(v).max(initial=0.0)))
-    D[index.zero, index.zero] = 1.0
+    flat[index.zero_diag] = 1.0
     if index.nonneg.size:
         block = v[index.nonneg]
-        D[index.nonneg, index.nonneg] = (block > 0).astype(float)
+        flat[index.nonneg_diag] = block > 0
         kinks.extend(index.nonneg[np.abs(block) <= STRICT_MARGIN * scale].tolist())
         margins.append(float(np.abs(block).min()))
-    for blocks in index.soc:
+    for blocks, positions in zip(index.soc, index.soc_flat):
         Db, margin = _soc_derivatives(v[blocks])
-        D[blocks[:, :, None], blocks[:, None, :]] = Db
+        flat[positions] = Db.reshape(-1)
         kinks.extend(blocks[margin <= STRICT_MARGIN * scale, 0].tolist())
         margins.append(float(margin.min()))
     return D, sorted(int(k) for k in kinks), min(margins) / scale

@@ -68,11 +68,10 @@ class KKTFactor:
             self.kept = self.dropped = None
             Mk = kkt_matrix(P, A, D)
         self.size = len(Mk)
-        self._Mk = Mk.copy()
+        self._Mk = Mk
         self._svd: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-        self._anorm = float(np.abs(Mk).sum(axis=0).max(initial=0.0))
-        self._lu, self._piv, info = lapack.dgetrf(Mk, overwrite_a=1)
-        self.ok = bool(info == 0 and self._anorm > 0.0)
+        self._lu, self._piv, info = lapack.dgetrf(Mk)
+        self.ok = bool(info == 0)
         self._rcond: float | None = None
 
     @property
@@ -83,8 +82,9 @@ class KKTFactor:
         """
         if self._rcond is None:
             self._rcond = 0.0
-            if self.ok:
-                rcond, info = lapack.dgecon(self._lu, self._anorm, norm="1")
+            anorm = float(np.abs(self._Mk).sum(axis=0).max(initial=0.0))
+            if self.ok and anorm > 0.0:
+                rcond, info = lapack.dgecon(self._lu, anorm, norm="1")
                 if info == 0 and np.isfinite(rcond):
                     self._rcond = float(rcond)
         return self._rcond

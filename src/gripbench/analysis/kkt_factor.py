@@ -21,7 +21,7 @@ theorem both solve with the same factors, in place of a singular value decomposi
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import lapack
+from scipy.linalg import lapack, svd
 
 __all__ = ["KKTFactor", "kkt_matrix"]
 
@@ -36,6 +36,13 @@ def kkt_matrix(P: np.ndarray, A: np.ndarray, D: np.ndarray) -> np.ndarray:
     M[n:, n:] = D
     M[n:, n:][np.diag_indices(rows)] -= 1.0
     return M
+
+
+def _svd(M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    # LAPACK's gesvd, not numpy's gesdd: on these small systems gesdd's blocked products wake
+    # the BLAS thread pool and took 80-120 ms on a loaded 2-core machine, gesvd about 3 ms
+    U, sig, Vt = svd(M, lapack_driver="gesvd", check_finite=False)
+    return U, sig, Vt
 
 
 class KKTFactor:
@@ -122,7 +129,7 @@ class KKTFactor:
         (0 for a consistent system; the dropped rows are solved exactly).
         """
         if self._svd is None:
-            self._svd = np.linalg.svd(self._Mk)
+            self._svd = _svd(self._Mk)
         U, sig, Vt = self._svd
         keep = sig > cut * sig[0]
         inv = np.where(keep, 1.0 / np.where(keep, sig, 1.0), 0.0)
@@ -138,7 +145,7 @@ class KKTFactor:
     def singular(self, cut: float) -> bool:
         """Whether the kept system's smallest singular value is below ``cut`` times its largest."""
         if self._svd is None:
-            self._svd = np.linalg.svd(self._Mk)
+            self._svd = _svd(self._Mk)
         sig = self._svd[1]
         return bool(sig[-1] <= cut * sig[0])
 

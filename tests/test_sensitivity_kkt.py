@@ -152,3 +152,34 @@ def test_polished_point_carries_the_factors_of_its_own_v():
         M = kkt_matrix(prog.P, prog.A, point.D)
         rhs = np.arange(len(M), dtype=float)
         assert np.allclose(M @ point.factor.solve(rhs), rhs, atol=1e-8)
+
+
+@pytest.mark.parametrize(("formulation", "objective"), [
+    ("socp", "sum_normal"), ("socp", "max_normal"), ("socp", "norm2"), ("qp", "norm2")])
+def test_backend_multipliers_give_the_re_solves_gradients(formulation, objective):
+    problem, _ = _flask_program(objective, formulation)
+    flask = gb.scenarios.whirling_flask("elliptical" if formulation == "socp" else "linear")
+    starts = []
+    for w in flask.trajectory(12)[1]:
+        reused = compute_sensitivity(problem, w)
+        resolved = compute_sensitivity(problem, w, reuse=False)
+        starts.append(reused.start)
+        assert resolved.start == "resolve"
+        assert reused.found and resolved.found
+        assert reused.smooth == resolved.smooth and reused.notes == resolved.notes
+        assert np.allclose(reused.forces, resolved.forces, rtol=0,
+                           atol=1e-9 * np.abs(resolved.forces).max())
+        if not reused.smooth:
+            continue
+        overall = max(np.abs(j).max() for j in resolved.d_forces.values())
+        for name in reused.d_forces:
+            err = np.abs(reused.d_forces[name] - resolved.d_forces[name]).max()
+            assert err <= 1e-9 * max(np.abs(resolved.d_forces[name]).max(), 1e-6 * overall), name
+            vscale = max(np.abs(resolved.d_value[name]).max(), 1e-6 * abs(resolved.value))
+            assert np.abs(reused.d_value[name] - resolved.d_value[name]).max() <= 1e-10 * vscale
+    assert starts.count("backend") >= len(starts) // 2  # the fast path is the usual one
+
+
+def test_lp_edges_always_re_solve():
+    problem, wrenches = _flask_program("sum_normal", "polar_lp")
+    assert all(compute_sensitivity(problem, w).start == "resolve" for w in wrenches)

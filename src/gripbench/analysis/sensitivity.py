@@ -12,9 +12,12 @@ coefficients ``mu`` and ``mu_s``:
   theorem on the KKT conditions (:mod:`~gripbench.analysis.conic_ift`): exact for the
   SOCP with every objective, on the optimal basis of the LPs and the active set of the QP.
 
-The multipliers come from one re-solve of the same program with Clarabel at tight
-tolerances (the backends do not all expose theirs), started from the problem's verified
-answer's value and forces as the check: the re-solve must agree with them.
+The multipliers come from the problem's verified answer: its forces fix the program's
+primal point, complementarity and stationarity its multipliers, and Newton steps polish the
+pair to round-off (:mod:`~gripbench.analysis.warm_start`). Where that cannot apply (the
+LPs' edge coefficients are not unique) or does not reach round-off, one re-solve of the
+same program with Clarabel at tight tolerances gives them (the backends do not expose
+theirs), checked against the answer's value and forces: the re-solve must agree with them.
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ from ..errors import InputError
 from ..solution import Solution
 from .conic_ift import envelope, ift_jacobian, polish, solve_cone_program
 from .sensitivity_model import PARAMETERS, SensitivityModel, form_of
+from .warm_start import point_from_forces
 
 __all__ = ["DEFAULT_WRT", "Sensitivity", "compute_sensitivity", "parse_wrt"]
 
@@ -76,6 +80,9 @@ class Sensitivity:
     formulation, backend, objective : str
     time : float
         Seconds the sensitivity took beyond the solve (``time.perf_counter``).
+    start : str
+        Where the multipliers came from: ``"backend"`` (the solution's forces, completed
+        and polished), ``"resolve"`` (Clarabel's tight re-solve), ``""`` without derivatives.
     """
 
     status: str
@@ -91,6 +98,7 @@ class Sensitivity:
     backend: str = ""
     objective: str = ""
     time: float = 0.0
+    start: str = ""
 
     @property
     def found(self) -> bool:
@@ -145,7 +153,7 @@ def _force_closure(problem: Any, form: str) -> bool:
 
 
 def compute_sensitivity(problem: Any, w_ext: Any, wrt: Any = DEFAULT_WRT,
-                        solution: Solution | None = None) -> Sensitivity:
+                        solution: Solution | None = None, reuse: bool = True) -> Sensitivity:
     """Differentiate a compiled problem's answer for ``w_ext`` (see the module docstring).
 
     Parameters
@@ -158,6 +166,11 @@ def compute_sensitivity(problem: Any, w_ext: Any, wrt: Any = DEFAULT_WRT,
         ``"mu_s"``), ``"mu"``, ``"mu_s"``.
     solution : Solution, optional
         The problem's answer for ``w_ext`` when already solved (else it is solved here).
+    reuse : bool
+        Start from the answer's own forces (:mod:`~gripbench.analysis.warm_start`: their
+        multipliers from complementarity and stationarity, polished to round-off) and
+        re-solve with Clarabel only where that does not reach round-off or cannot apply
+        (the LPs' edges); False always re-solves. ``Sensitivity.start`` says which.
 
     Returns
     -------
@@ -182,7 +195,7 @@ def compute_sensitivity(problem: Any, w_ext: Any, wrt: Any = DEFAULT_WRT,
             f"a solution that was not found ({solution.status}: {solution.message}) has no "
             "derivative; solve the wrench first and pass a found solution, or none"
         )
-    start = time.perf_counter()
+    t_start = time.perf_counter()
     if not solution.found:
         return Sensitivity(str(solution.status), float("nan"), solution=solution,
                            notes=(f"no solution: {solution.message}",), **meta)
@@ -199,11 +212,19 @@ def compute_sensitivity(problem: Any, w_ext: Any, wrt: Any = DEFAULT_WRT,
             **meta)
     model.set_wrench(w / unit)
     prog = model.program
-    csol = solve_cone_program(prog, keep=model.kept)
-    if csol.status != "Solved":
-        return Sensitivity("solver_failed", float("nan"), solution=solution, notes=(
-            f"the tight re-solve for the multipliers stopped: Clarabel {csol.status}",), **meta)
-    _, point = polish(prog, csol)
+    assert solution.forces is not None  # found
+    warm = point_from_forces(model, solution.forces / unit) if reuse else None
+    if warm is not None:
+        csol, point = warm
+        start = "backend"
+    else:
+        csol = solve_cone_program(prog, keep=model.kept)
+        if csol.status != "Solved":
+            return Sensitivity("solver_failed", float("nan"), solution=solution, notes=(
+                f"the tight re-solve for the multipliers stopped: Clarabel {csol.status}",),
+                **meta)
+        _, point = polish(prog, csol)
+        start = "resolve"
     degree = 2 if problem.objective == "norm2" else 1
     notes: list[str] = []
     smooth = True
@@ -213,7 +234,6 @@ def compute_sensitivity(problem: Any, w_ext: Any, wrt: Any = DEFAULT_WRT,
                      f"{csol.value:.9g} differ (relative to the wrench's unit)")
         smooth = False
     forces_u = model.forces(csol.x)
-    assert solution.forces is not None  # found
     gap = float(np.abs(forces_u - solution.forces / unit).max())
     if gap > 1e3 * AGREEMENT * max(1.0, float(np.abs(forces_u).max())):
         notes.append(f"the problem's forces and the re-solve's differ by {gap:.3g} (in the "
@@ -264,7 +284,8 @@ def compute_sensitivity(problem: Any, w_ext: Any, wrt: Any = DEFAULT_WRT,
                          "mu_s entries are 0, not the one-sided derivative")
     return Sensitivity(
         "optimal", float(solution.objective), d_value, d_forces, forces_u * unit, smooth,
-        tuple(notes), ift.margin, solution, time=time.perf_counter() - start, **meta,
+        tuple(notes), ift.margin, solution, time=time.perf_counter() - t_start, start=start,
+        **meta,
     )
 
 

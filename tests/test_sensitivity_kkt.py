@@ -161,8 +161,8 @@ def test_backend_multipliers_give_the_re_solves_gradients(formulation, objective
     flask = gb.scenarios.whirling_flask("elliptical" if formulation == "socp" else "linear")
     starts = []
     for w in flask.trajectory(12)[1]:
-        reused = compute_sensitivity(problem, w)
-        resolved = compute_sensitivity(problem, w, reuse=False)
+        reused = compute_sensitivity(problem, w, reuse=True)
+        resolved = compute_sensitivity(problem, w)
         starts.append(reused.start)
         assert resolved.start == "resolve"
         assert reused.found and resolved.found
@@ -182,4 +182,26 @@ def test_backend_multipliers_give_the_re_solves_gradients(formulation, objective
 
 def test_lp_edges_always_re_solve():
     problem, wrenches = _flask_program("sum_normal", "polar_lp")
-    assert all(compute_sensitivity(problem, w).start == "resolve" for w in wrenches)
+    assert all(compute_sensitivity(problem, w, reuse=True).start == "resolve" for w in wrenches)
+
+
+def test_the_answers_own_forces_stand_in_where_the_re_solve_stops_short():
+    # the flask with linear soft fingers: Clarabel's tight re-solve ends "AlmostSolved" on
+    # some wrenches of the trajectory; the sensitivity then starts from the answer's forces
+    flask = gb.scenarios.whirling_flask("linear")
+    problem = gb.compile(flask.grasp, "socp")
+    fallbacks = 0
+    for w in flask.trajectory(30)[1]:
+        sol = problem.solve(w)
+        sens = compute_sensitivity(problem, w, solution=sol)
+        assert sens.found, sens.notes
+        if sens.start != "backend":
+            continue
+        fallbacks += 1
+        # (the backend's answers on these wrenches are loose: about 1e-5 of the forces)
+        assert np.allclose(sens.forces, sol.forces, rtol=0, atol=1e-4 * np.abs(sol.forces).max())
+        # the optimum and the forces are homogeneous of degree one in the wrench
+        assert w @ sens.d_value["wrench"] == pytest.approx(sens.value, rel=1e-7)
+        assert np.allclose(sens.d_forces["wrench"] @ w, sens.forces, rtol=0,
+                           atol=1e-7 * np.abs(sens.forces).max())
+    assert fallbacks >= 1

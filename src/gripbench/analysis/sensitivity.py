@@ -12,12 +12,13 @@ coefficients ``mu`` and ``mu_s``:
   theorem on the KKT conditions (:mod:`~gripbench.analysis.conic_ift`): exact for the
   SOCP with every objective, on the optimal basis of the LPs and the active set of the QP.
 
-The multipliers come from the problem's verified answer: its forces fix the program's
-primal point, complementarity and stationarity its multipliers, and Newton steps polish the
-pair to round-off (:mod:`~gripbench.analysis.warm_start`). Where that cannot apply (the
-LPs' edge coefficients are not unique) or does not reach round-off, one re-solve of the
-same program with Clarabel at tight tolerances gives them (the backends do not expose
-theirs), checked against the answer's value and forces: the re-solve must agree with them.
+The multipliers come from one re-solve of the same program with Clarabel at tight
+tolerances (kept per problem, only ``b`` updated; the backends do not expose theirs),
+checked against the problem's verified answer: the re-solve must agree with its value and
+forces. Where the re-solve stops short, or with ``reuse=True`` first, they come from the
+answer itself: its forces fix the program's primal point, complementarity and stationarity
+its multipliers, Newton steps polish the pair to round-off
+(:mod:`~gripbench.analysis.warm_start`).
 """
 
 from __future__ import annotations
@@ -153,7 +154,7 @@ def _force_closure(problem: Any, form: str) -> bool:
 
 
 def compute_sensitivity(problem: Any, w_ext: Any, wrt: Any = DEFAULT_WRT,
-                        solution: Solution | None = None, reuse: bool = True) -> Sensitivity:
+                        solution: Solution | None = None, reuse: bool = False) -> Sensitivity:
     """Differentiate a compiled problem's answer for ``w_ext`` (see the module docstring).
 
     Parameters
@@ -167,10 +168,13 @@ def compute_sensitivity(problem: Any, w_ext: Any, wrt: Any = DEFAULT_WRT,
     solution : Solution, optional
         The problem's answer for ``w_ext`` when already solved (else it is solved here).
     reuse : bool
-        Start from the answer's own forces (:mod:`~gripbench.analysis.warm_start`: their
-        multipliers from complementarity and stationarity, polished to round-off) and
-        re-solve with Clarabel only where that does not reach round-off or cannot apply
-        (the LPs' edges); False always re-solves. ``Sensitivity.start`` says which.
+        True: start from the answer's own forces (:mod:`~gripbench.analysis.warm_start`:
+        their multipliers from complementarity and stationarity, polished to round-off)
+        and re-solve with Clarabel only where that does not reach round-off or cannot apply
+        (the LPs' edges). False (the default, the faster on the flask: the backends' forces
+        at their default tolerances need more Newton steps than Clarabel's tight re-solve
+        costs): re-solve, and start from the answer's forces only where the re-solve stops
+        short of "Solved". ``Sensitivity.start`` says which.
 
     Returns
     -------
@@ -214,17 +218,20 @@ def compute_sensitivity(problem: Any, w_ext: Any, wrt: Any = DEFAULT_WRT,
     prog = model.program
     assert solution.forces is not None  # found
     warm = point_from_forces(model, solution.forces / unit) if reuse else None
+    start = "backend"
+    if warm is None:
+        csol = solve_cone_program(prog, keep=model.kept)
+        if csol.status == "Solved":
+            _, point = polish(prog, csol)
+            start = "resolve"
+        else:
+            warm = None if reuse else point_from_forces(model, solution.forces / unit)
+            if warm is None:
+                return Sensitivity("solver_failed", float("nan"), solution=solution, notes=(
+                    f"the tight re-solve for the multipliers stopped: Clarabel {csol.status}",
+                    "and the solution's own forces did not polish to a KKT point"), **meta)
     if warm is not None:
         csol, point = warm
-        start = "backend"
-    else:
-        csol = solve_cone_program(prog, keep=model.kept)
-        if csol.status != "Solved":
-            return Sensitivity("solver_failed", float("nan"), solution=solution, notes=(
-                f"the tight re-solve for the multipliers stopped: Clarabel {csol.status}",),
-                **meta)
-        _, point = polish(prog, csol)
-        start = "resolve"
     degree = 2 if problem.objective == "norm2" else 1
     notes: list[str] = []
     smooth = True

@@ -23,6 +23,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from scipy.linalg import lstsq
 
 from .conic_ift import ROUNDOFF, ConicSolution, KKTPoint, polish
 
@@ -89,14 +90,17 @@ def point_from_forces(model: Any, forces_unit: np.ndarray
     F = model.force_map.reshape(-1, model.n)
     cols = model.n_forces_vars
     x = np.zeros(model.n)
-    x[:cols] = np.linalg.lstsq(F[:, :cols], forces_unit.reshape(-1), rcond=None)[0]
+    Fc = F[:, :cols]
+    weight = np.einsum("ij,ij->j", Fc, Fc)  # each variable is one scaled force component
+    x[:cols] = (Fc.T @ forces_unit.reshape(-1)) / np.where(weight > 0, weight, 1.0)
     if model.n > cols:  # max_normal's bound t on every normal force
         x[cols:] = float(forces_unit[:, 0].max())
     s = prog.b - prog.A @ x
     scale = max(1.0, float(np.abs(s).max(initial=0.0)))
     basis = _dual_basis(prog.cones, s, scale)
     grad = prog.P @ x + prog.q
-    coef = np.linalg.lstsq(prog.A.T @ basis, -grad, rcond=None)[0]
+    # QR with column pivoting (gelsy): numpy's SVD-based lstsq stalls on the BLAS threads
+    coef = lstsq(prog.A.T @ basis, -grad, lapack_driver="gelsy", check_finite=False)[0]
     z = basis @ coef
     sol = ConicSolution(x, s, z, float(0.5 * x @ prog.P @ x + prog.q @ x), "Warm", 0)
     residual, point = polish(prog, sol, steps=4)

@@ -66,13 +66,14 @@ class KKTFactor:
     def __init__(self, P: np.ndarray, A: np.ndarray, D: np.ndarray) -> None:
         self.n = A.shape[1]
         dropped = ~np.any(D != 0.0, axis=1)
+        self.kept: np.ndarray | None = None  # None: no row dropped
+        self.dropped: np.ndarray | None = None
         if dropped.any():
             self.kept = np.flatnonzero(~dropped)
             self.dropped = np.flatnonzero(dropped)
             self.A_dropped = A[self.dropped]
             Mk = kkt_matrix(P, A[self.kept], D[np.ix_(self.kept, self.kept)])
         else:
-            self.kept = self.dropped = None
             Mk = kkt_matrix(P, A, D)
         self.size = len(Mk)
         self._Mk = Mk
@@ -103,7 +104,7 @@ class KKTFactor:
 
     def _join(self, y_k: np.ndarray, rhs: np.ndarray | None) -> np.ndarray:
         """Full ``(x, v)`` from the kept system's ``y_k``: ``v_r = A_r x - rhs_r`` dropped."""
-        if self.kept is None:
+        if self.kept is None or self.dropped is None:
             return y_k
         n = self.n
         out = np.empty((n + len(self.kept) + len(self.dropped), *y_k.shape[1:]))

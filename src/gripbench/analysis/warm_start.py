@@ -43,16 +43,17 @@ def _dual_basis(cones: list[tuple[str, int]], s: np.ndarray, scale: float) -> np
     tol = SLACK_TOL * scale
     for kind, size in cones:
         blk = s[row: row + size]
+        idx: list[int]
         if kind == "zero":
-            idx = range(row, row + size)
+            idx = list(range(row, row + size))
         elif kind == "nonneg":
-            idx = [row + j for j in np.flatnonzero(blk <= tol)]
+            idx = [row + int(j) for j in np.flatnonzero(blk <= tol)]
         else:
             r = float(np.linalg.norm(blk[1:]))
             if blk[0] - r > tol:  # strictly inside: no multiplier
                 idx = []
             elif abs(blk[0]) <= tol and r <= tol:  # the apex: any dual direction
-                idx = range(row, row + size)
+                idx = list(range(row, row + size))
             else:  # the boundary: z along (s_0, -s_1)
                 col = np.zeros(rows)
                 col[row] = blk[0]

@@ -13,8 +13,12 @@ coefficients ``mu`` and ``mu_s``:
   SOCP with every objective, on the optimal basis of the LPs and the active set of the QP.
 
 The multipliers come from one re-solve of the same program with Clarabel at tight
-tolerances (the backends do not all expose theirs), started from the problem's verified
-answer's value and forces as the check: the re-solve must agree with them.
+tolerances (kept per problem, only ``b`` updated; the backends do not expose theirs),
+checked against the problem's verified answer: the re-solve must agree with its value and
+forces. Where the re-solve stops short, or with ``reuse=True`` first, they come from the
+answer itself: its forces fix the program's primal point, complementarity and stationarity
+its multipliers, Newton steps polish the pair to round-off
+(:mod:`~gripbench.analysis.warm_start`).
 """
 
 from __future__ import annotations
@@ -28,8 +32,9 @@ import numpy as np
 
 from ..errors import InputError
 from ..solution import Solution
-from .conic_ift import envelope, ift_jacobian, refine, solve_cone_program
+from .conic_ift import envelope, ift_jacobian, polish, solve_cone_program
 from .sensitivity_model import PARAMETERS, SensitivityModel, form_of
+from .warm_start import point_from_forces
 
 __all__ = ["DEFAULT_WRT", "Sensitivity", "compute_sensitivity", "parse_wrt"]
 
@@ -76,6 +81,9 @@ class Sensitivity:
     formulation, backend, objective : str
     time : float
         Seconds the sensitivity took beyond the solve (``time.perf_counter``).
+    start : str
+        Where the multipliers came from: ``"backend"`` (the solution's forces, completed
+        and polished), ``"resolve"`` (Clarabel's tight re-solve), ``""`` without derivatives.
     """
 
     status: str
@@ -91,6 +99,7 @@ class Sensitivity:
     backend: str = ""
     objective: str = ""
     time: float = 0.0
+    start: str = ""
 
     @property
     def found(self) -> bool:
@@ -145,7 +154,7 @@ def _force_closure(problem: Any, form: str) -> bool:
 
 
 def compute_sensitivity(problem: Any, w_ext: Any, wrt: Any = DEFAULT_WRT,
-                        solution: Solution | None = None) -> Sensitivity:
+                        solution: Solution | None = None, reuse: bool = False) -> Sensitivity:
     """Differentiate a compiled problem's answer for ``w_ext`` (see the module docstring).
 
     Parameters
@@ -158,6 +167,14 @@ def compute_sensitivity(problem: Any, w_ext: Any, wrt: Any = DEFAULT_WRT,
         ``"mu_s"``), ``"mu"``, ``"mu_s"``.
     solution : Solution, optional
         The problem's answer for ``w_ext`` when already solved (else it is solved here).
+    reuse : bool
+        True: start from the answer's own forces (:mod:`~gripbench.analysis.warm_start`:
+        their multipliers from complementarity and stationarity, polished to round-off)
+        and re-solve with Clarabel only where that does not reach round-off or cannot apply
+        (the LPs' edges). False (the default, the faster on the flask: the backends' forces
+        at their default tolerances need more Newton steps than Clarabel's tight re-solve
+        costs): re-solve, and start from the answer's forces only where the re-solve stops
+        short of "Solved". ``Sensitivity.start`` says which.
 
     Returns
     -------
@@ -182,7 +199,7 @@ def compute_sensitivity(problem: Any, w_ext: Any, wrt: Any = DEFAULT_WRT,
             f"a solution that was not found ({solution.status}: {solution.message}) has no "
             "derivative; solve the wrench first and pass a found solution, or none"
         )
-    start = time.perf_counter()
+    t_start = time.perf_counter()
     if not solution.found:
         return Sensitivity(str(solution.status), float("nan"), solution=solution,
                            notes=(f"no solution: {solution.message}",), **meta)
@@ -199,11 +216,22 @@ def compute_sensitivity(problem: Any, w_ext: Any, wrt: Any = DEFAULT_WRT,
             **meta)
     model.set_wrench(w / unit)
     prog = model.program
-    csol = solve_cone_program(prog, keep=model.kept)
-    if csol.status != "Solved":
-        return Sensitivity("solver_failed", float("nan"), solution=solution, notes=(
-            f"the tight re-solve for the multipliers stopped: Clarabel {csol.status}",), **meta)
-    refine(prog, csol)
+    assert solution.forces is not None  # found
+    warm = point_from_forces(model, solution.forces / unit) if reuse else None
+    start = "backend"
+    if warm is None:
+        csol = solve_cone_program(prog, keep=model.kept)
+        if csol.status == "Solved":
+            _, point = polish(prog, csol)
+            start = "resolve"
+        else:
+            warm = None if reuse else point_from_forces(model, solution.forces / unit)
+            if warm is None:
+                return Sensitivity("solver_failed", float("nan"), solution=solution, notes=(
+                    f"the tight re-solve for the multipliers stopped: Clarabel {csol.status}",
+                    "and the solution's own forces did not polish to a KKT point"), **meta)
+    if warm is not None:
+        csol, point = warm
     degree = 2 if problem.objective == "norm2" else 1
     notes: list[str] = []
     smooth = True
@@ -213,28 +241,21 @@ def compute_sensitivity(problem: Any, w_ext: Any, wrt: Any = DEFAULT_WRT,
                      f"{csol.value:.9g} differ (relative to the wrench's unit)")
         smooth = False
     forces_u = model.forces(csol.x)
-    assert solution.forces is not None  # found
     gap = float(np.abs(forces_u - solution.forces / unit).max())
     if gap > 1e3 * AGREEMENT * max(1.0, float(np.abs(forces_u).max())):
         notes.append(f"the problem's forces and the re-solve's differ by {gap:.3g} (in the "
                      "wrench's unit): the optimal forces are not unique or the backend is "
                      "loose; derivatives are the re-solve's")
-    directions = model.directions(names)
-    dA = np.concatenate([d[0] for d in directions.values()])
-    db = np.concatenate([d[1] for d in directions.values()])
-    dP: np.ndarray | None = None
-    if problem.objective == "norm2":
-        dP = np.concatenate([d[2] if d[2] is not None else np.zeros((len(d[0]), *prog.P.shape))
-                             for d in directions.values()])
+    directions, dA, db, dP = model.stacked(names)
     d_val = envelope(prog, csol, dP, dA, db)
-    ift = ift_jacobian(prog, csol, dP, dA, db)
+    ift = ift_jacobian(prog, csol, dP, dA, db, point)
     if ift.kinks:
         smooth = False
         notes.append(f"strict complementarity fails in {len(ift.kinks)} cone row(s) "
                      "(a degenerate basis, a region boundary or a contact at its apex with a "
                      "multiplier on the dual cone's boundary): one-sided derivatives only")
     if ift.singular:
-        fmap = np.vstack([blk.d[:, None] * blk.E for blk in model.blocks])
+        fmap = model.force_map.reshape(-1, model.n)
         moves = max(float(np.abs(ift.null_x @ fmap.T).max(initial=0.0)),
                     float(np.abs(ift.null_z[:, :6]).max(initial=0.0)))
         if moves > 1e-7 or ift.inconsistency > 1e-7:
@@ -270,7 +291,8 @@ def compute_sensitivity(problem: Any, w_ext: Any, wrt: Any = DEFAULT_WRT,
                          "mu_s entries are 0, not the one-sided derivative")
     return Sensitivity(
         "optimal", float(solution.objective), d_value, d_forces, forces_u * unit, smooth,
-        tuple(notes), ift.margin, solution, time=time.perf_counter() - start, **meta,
+        tuple(notes), ift.margin, solution, time=time.perf_counter() - t_start, start=start,
+        **meta,
     )
 
 

@@ -328,11 +328,11 @@ def test_the_relaxed_solve_is_asked_only_without_verified_forces(flask_grasp):
 
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), log_distance=st.floats(0.0, 8.0))
-def test_exact_optima_are_never_above_an_inscribed_lps_far_from_the_origin(seed,
-                                                                          log_distance):
+def test_exact_optima_are_never_above_an_inscribed_lps_far_from_the_origin(
+        random_mixed_grasp, seed, log_distance):
+    # random_mixed_grasp is conftest's session fixture (a plain `from conftest import` finds
+    # benchmarks/conftest.py when the whole suite runs)
     from scipy.spatial.transform import Rotation
-
-    from conftest import random_mixed_grasp
 
     rng = np.random.default_rng(seed)
     grasp = random_mixed_grasp(rng, int(rng.integers(3, 8)))

@@ -49,6 +49,7 @@ from ._batch_ipm import (
 from .base import CompiledProblem, RawBatch, RawResult
 from .socp_clarabel import ClarabelSOCP, clarabel_settings
 from .socp_model import build_socp_model
+from .socp_within import near_edge
 
 __all__ = ["MAX_TOL", "BatchSOCP", "compile_kernel"]
 
@@ -206,6 +207,17 @@ class BatchSOCP(CompiledProblem):
             iterations[i] = raw.iterations
             solvers[i] = f"{self.solver}+clarabel"
         self._clarabel_raw.clear()
+        for i in range(n):  # verified interior-point forces near the edge: settle_edge
+            if solvers[i] is None and has[i] and passed[i] \
+                    and near_edge(self.verifier, wrenches[i], forces[i]):
+                raw = self.fallback_solver().settle_edge(
+                    wrenches[i], RawResult(Status.OPTIMAL, "optimal", forces=forces[i]))
+                if raw.extras.get("within_tolerance"):
+                    forces[i], backend_status[i], messages[i] = raw.forces, \
+                        raw.backend_status, raw.message
+                    extras[i].update(raw.extras)
+                    iterations[i] = raw.iterations
+                    solvers[i] = f"{self.solver}+clarabel"
         for ex in extras:
             ex["fallbacks"] = len(retry)
         self.fallbacks += len(retry)

@@ -32,7 +32,7 @@ import scipy.sparse as sp
 
 from ..errors import InputError
 from ..grasp import Grasp
-from ..objectives import OBJECTIVES
+from ..objectives import OBJECTIVES, objective_value
 from ..solution import Status
 from ..verify import Tolerances
 from .base import CompiledProblem, RawResult
@@ -44,7 +44,7 @@ from .socp_model import (
     torque_arm,
 )
 from .socp_objective import exact_objective
-from .socp_within import TOLERANCE_SHARE, WithinTolerance
+from .socp_within import EDGE_RTOL, TOLERANCE_SHARE, WithinTolerance, near_edge
 
 __all__ = ["ClarabelSOCP", "clarabel_cones", "map_clarabel_status"]
 
@@ -165,7 +165,7 @@ class ClarabelSOCP(CompiledProblem):
         raw = self._solve_exact(w_ext)
         if raw.status is Status.OPTIMAL and raw.forces is not None \
                 and self.verifier.accepts(w_ext, raw.forces):
-            return raw
+            return self.settle_edge(w_ext, raw)
         if raw.backend_status == "exception" or self._far_from_balanced(w_ext, raw):
             return raw
         return self.decide(w_ext, raw)
@@ -195,6 +195,38 @@ class ClarabelSOCP(CompiledProblem):
             bound_t += bound_f * float(np.linalg.norm(verifier.center))
         bounds = np.r_[np.full(3, bound_f), np.full(3, bound_t)] / self._row_scale
         return float(np.abs(y) @ bounds) < 0.5 * margin
+
+    def settle_edge(self, w_ext: np.ndarray, raw: RawResult) -> RawResult:
+        """Check verified exact forces near the edge against :class:`WithinTolerance`.
+
+        A wrench ``1e-9`` outside what a grasp can balance can get an exact "optimum" of
+        ``3e8`` whose forces balance it to ``3e-8`` (verified), while forces balancing it
+        to within the tolerance cost 1.5 (an inscribed LP's optimum): the exact answer is
+        no optimum of the question the verification asks. Forces that are
+        :func:`.socp_within.near_edge` are compared with the relaxed problem's; its verified forces
+        replace them when their objective is lower by more than :data:`EDGE_RTOL`
+        (``extras["within_tolerance"]``). Other answers pass unchanged, at no cost.
+        """
+        forces = raw.forces
+        if forces is None or not near_edge(self.verifier, w_ext, forces):
+            return raw
+        start = time.perf_counter()
+        within = self.within_tolerance().solve(w_ext)
+        elapsed = time.perf_counter() - start
+        if within is None or within.forces is None \
+                or not self.verifier.accepts(w_ext, within.forces):
+            return raw
+        exact = objective_value(forces, self.objective, self.spin_scale)
+        relaxed = objective_value(within.forces, self.objective, self.spin_scale)
+        if not relaxed < exact * (1.0 - EDGE_RTOL):
+            return raw
+        extras = {**raw.extras, **within.extras, "exact_status": raw.backend_status,
+                  "exact_objective": exact,
+                  "backend_solve_time": raw.extras.get("backend_solve_time", 0.0) + elapsed}
+        return RawResult(Status.OPTIMAL, within.backend_status, forces=within.forces,
+                         iterations=within.iterations, extras=extras, solver="clarabel",
+                         message=(f"{within.message}; the exact solve's verified forces "
+                                  f"near the edge cost {exact:.6g}"))
 
     def within_tolerance(self) -> WithinTolerance:
         """Return the grasp's exact SOCP relaxed to the verification's tolerance (kept)."""

@@ -33,6 +33,7 @@ from .socp_model import (
     torque_arm,
 )
 from .socp_objective import exact_objective
+from .socp_within import near_edge
 
 if TYPE_CHECKING:
     from .socp_clarabel import ClarabelSOCP
@@ -220,14 +221,20 @@ class CvxpySOCP(CompiledProblem):
         raw = self._solve_cvxpy(w_ext)
         if raw.status is Status.OPTIMAL and raw.forces is not None \
                 and self.verifier.accepts(w_ext, raw.forces):
-            return raw
+            if not near_edge(self.verifier, w_ext, raw.forces):
+                return raw
+            return self._clarabel().settle_edge(w_ext, raw)
+        return self._clarabel().decide(w_ext, raw, rescue=self.conic_solver == "CLARABEL")
+
+    def _clarabel(self) -> ClarabelSOCP:
+        """Return the kept ``socp/clarabel`` problem of the same grasp (built on first need)."""
         if self._checker is None:
             from .socp_clarabel import ClarabelSOCP
 
             self._checker = ClarabelSOCP(self.grasp, J=self.J, K=self.K,
                                          tolerances=self.tolerances, objective=self.objective,
                                          spin_scale=self.spin_scale)
-        return self._checker.decide(w_ext, raw, rescue=self.conic_solver == "CLARABEL")
+        return self._checker
 
     def _solve_cvxpy(self, w_ext: np.ndarray) -> RawResult:
         """Solve on cvxpy with the chosen solver (the status as it says)."""

@@ -20,8 +20,10 @@ wrench scale (:class:`~gripbench.verify.Verifier`) and ``s`` :data:`TOLERANCE_SH
 residual tolerance. Its optimum is never above the exact one nor above an inscribed LP's
 whose forces balance to within ``s``; infeasible, it is a certificate (Clarabel's) that no
 forces in the exact cones balance the wrench even to within that tolerance:
-``unbalanceable``. The exact backends ask it only when their own solve fails to give
-verified forces (see :meth:`.socp_clarabel.ClarabelSOCP._solve`).
+``unbalanceable``. The exact backends ask it when their own solve fails to give
+verified forces, and when verified forces are so large against the wrench
+(:data:`EDGE_SHARE`) that the wrench may lie at the edge, where the exact optimum can be
+far above the relaxed one (see :meth:`.socp_clarabel.ClarabelSOCP._solve`).
 """
 
 from __future__ import annotations
@@ -30,16 +32,43 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..solution import Status
-from ..verify import Verifier
+from ..verify import ROUND_OFF_ULPS, Verifier
 from .raw_result import RawResult
 from .socp_model import SOCPModel
 from .socp_objective import ExactObjective
 
-__all__ = ["TOLERANCE_SHARE", "WithinTolerance"]
+__all__ = ["EDGE_RTOL", "EDGE_SHARE", "TOLERANCE_SHARE", "WithinTolerance", "near_edge"]
 
 TOLERANCE_SHARE = 0.5
 """The relaxed equilibrium allows this share of ``Tolerances.residual`` (the rest is left to
 the solver's own accuracy, so its forces pass the verification)."""
+
+EDGE_SHARE = 1e-3
+"""Verified exact forces whose round-off allowance exceeds this share of
+``Tolerances.residual`` are near the edge of what the grasp balances: the exact backends
+compare them with this relaxed problem's (``ClarabelSOCP.settle_edge``). At the default
+tolerance, forces above about ``5.6e5`` times the wrench's scale."""
+
+EDGE_RTOL = 1e-6
+"""The relaxed problem's forces replace verified exact ones near the edge when their
+objective is lower by more than this share (the solvers' own accuracy is below it)."""
+
+_ROUND_OFF = ROUND_OFF_ULPS * float(np.finfo(float).eps)
+
+
+def near_edge(verifier: Verifier, w_ext: np.ndarray, forces: np.ndarray) -> bool:
+    """Tell whether verified ``forces`` are so large that the wrench may be at the edge.
+
+    True when the forces' round-off allowance (``ROUND_OFF_ULPS eps`` times their size
+    against the wrench's own scale, as :class:`~gripbench.verify.Verifier` computes it)
+    exceeds :data:`EDGE_SHARE` of the residual tolerance.
+    """
+    about_c = verifier.shift @ np.asarray(w_ext, dtype=float)
+    scale = max(float(np.linalg.norm(about_c[:3])),
+                float(np.linalg.norm(about_c[3:])) / verifier.length)
+    size = float(np.abs(forces).sum())
+    return _ROUND_OFF * size > EDGE_SHARE * verifier.tol.residual * scale
+
 
 WITHIN = "balanced to within the equilibrium tolerance (the exact SOCP relaxed by it)"
 """Said of an answer of :class:`WithinTolerance`."""

@@ -16,6 +16,8 @@ Packed layout (one float array): ``[residual tol, cone tol, coefficient tol, m, 
 round-off]`` with ``c`` the contacts' centroid, ``L`` the verifier's torque length and
 ``round-off`` the allowance factor (``ROUND_OFF_ULPS eps``), then per contact ``[kind, mu,
 mu_s, |p_i - c|, G_i (6 x 4, row-major, torques about c)]`` (:data:`CONTACT_WIDTH` floats).
+The wrench's torque is moved to ``c`` with error-free products and sums, as
+:func:`gripbench.verify.about.torque_about` does.
 Kinds: :data:`FRICTIONLESS`, :data:`HARD_FINGER`, :data:`SOFT_LINEAR`,
 :data:`SOFT_ELLIPTICAL`.
 """
@@ -64,6 +66,37 @@ def cone_violation_kernel(kind: float, mu: float, mu_s: float, f_n: float, f_o: 
     return max(need - f_n, 0.0)
 
 
+@njit("UniTuple(f8, 2)(f8, f8)", cache=True)
+def _two_product(a: float, b: float) -> tuple[float, float]:
+    """Return ``a b`` and its exact rounding error (Dekker, Veltkamp's split)."""
+    p = a * b
+    t = 134217729.0 * a
+    ah = t - (t - a)
+    al = a - ah
+    t = 134217729.0 * b
+    bh = t - (t - b)
+    bl = b - bh
+    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
+
+
+@njit("f8(f8, f8, f8, f8, f8)", cache=True)
+def _torque_component(t: float, ca: float, fb: float, cb: float, fa: float) -> float:
+    """``t - (ca fb - cb fa)`` with error-free products and sums (:mod:`.verify.about`)."""
+    plain = t - (ca * fb - cb * fa)
+    if max(abs(ca), abs(fb), abs(cb), abs(fa)) > 1e290:
+        return plain
+    p1, e1 = _two_product(ca, fb)
+    p2, e2 = _two_product(cb, fa)
+    s, comp = t, 0.0
+    for term in (-p1, p2, -e1, e2):
+        total = s + term
+        bb = total - s
+        comp += (s - (total - bb)) + (term - bb)
+        s = total
+    exact = s + comp
+    return exact if math.isfinite(exact) else plain
+
+
 @njit("Tuple((b1, f8, f8, f8))(f8[::1], f8[::1], f8[::1], f8[::1])", cache=True)
 def verify_one(w: np.ndarray, f: np.ndarray, lam: np.ndarray,
                packed: np.ndarray) -> tuple[bool, float, float, float]:
@@ -90,9 +123,9 @@ def verify_one(w: np.ndarray, f: np.ndarray, lam: np.ndarray,
     r = np.empty(6)  # the residual, torques about the contacts' centroid c
     cx, cy, cz = packed[4], packed[5], packed[6]
     r[0], r[1], r[2] = w[0], w[1], w[2]
-    r[3] = w[3] - (cy * w[2] - cz * w[1])
-    r[4] = w[4] - (cz * w[0] - cx * w[2])
-    r[5] = w[5] - (cx * w[1] - cy * w[0])
+    r[3] = _torque_component(w[3], cy, w[2], cz, w[1])
+    r[4] = _torque_component(w[4], cz, w[0], cx, w[2])
+    r[5] = _torque_component(w[5], cx, w[1], cy, w[0])
     length = packed[7]
     s_f = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
     s_t = math.sqrt(r[3] * r[3] + r[4] * r[4] + r[5] * r[5])
@@ -140,9 +173,9 @@ def normalize_one(w: np.ndarray, length_scale: float, out: np.ndarray) -> float:
     """Return the force unit of ``w`` (6,) and write ``w / unit`` into ``out`` (6,).
 
     The unit is :meth:`CompiledProblem.wrench_scale
-    <gripbench.programs.CompiledProblem.wrench_scale>`'s, ``max(|f|_inf, |tau|_inf / L)``
-    for the length scale ``L``. NaN when an entry is not finite, 0 for the zero wrench
-    (``out`` is then not written).
+    <gripbench.programs.CompiledProblem.wrench_scale>`'s: the largest power of two not above
+    ``max(|f|_inf, |tau|_inf / L)`` for the length scale ``L``. NaN when an entry is not
+    finite, 0 for the zero wrench (``out`` is then not written).
     """
     force, torque = 0.0, 0.0
     for k in range(6):
@@ -157,6 +190,9 @@ def normalize_one(w: np.ndarray, length_scale: float, out: np.ndarray) -> float:
     unit = max(force, torque / length_scale)
     if unit == 0.0:
         return 0.0
+    if math.isfinite(unit):  # the largest power of two not above it: w / unit is exact
+        _, exponent = math.frexp(unit)
+        unit = math.ldexp(0.5, exponent)
     for k in range(6):
         out[k] = w[k] / unit
     return unit

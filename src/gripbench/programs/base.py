@@ -137,14 +137,20 @@ class CompiledProblem(metaclass=_TimedBuild):
         return self.backend
 
     def wrench_scale(self, wrenches: np.ndarray) -> np.ndarray:
-        """Return the force unit of each wrench: ``max(max_k |F_k|, max_k |T_k| / L)``, shape (n,).
+        """Return the force unit of each wrench, shape (n,): a power of two.
+
+        The largest power of two not above ``max(max_k |F_k|, max_k |T_k| / L)``, so that
+        dividing by it is exact (a grasp ``1e8`` from its origin has torques whose rounding
+        would otherwise move the wrench by ``1e-6`` of its own scale about the contacts).
 
         ``L`` is the largest distance of a contact from the object origin (1 if all sit at
         it), so the scale does not depend on the length unit; maxima of absolute values
         neither overflow nor underflow. Zero for the zero wrench.
         """
         w = np.abs(np.atleast_2d(wrenches))
-        return np.maximum(w[:, :3].max(axis=1), w[:, 3:].max(axis=1) / self.length_scale)
+        scale = np.maximum(w[:, :3].max(axis=1), w[:, 3:].max(axis=1) / self.length_scale)
+        mantissa, exponent = np.frexp(scale)  # a power of two: dividing by it is exact
+        return np.where((mantissa > 0.0) & np.isfinite(scale), np.ldexp(0.5, exponent), scale)
 
     def unit_wrenches(self, wrenches: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Wrenches (n, 6) divided by :meth:`wrench_scale`, and the scales (n,).
@@ -272,9 +278,8 @@ class CompiledProblem(metaclass=_TimedBuild):
                 return out, unit
             if unit == 0.0:
                 return src, 0.0
-        w, wl = _one_wrench(w_ext)  # raises InputError for the wrench normalize refused
-        unit = max(abs(wl[0]), abs(wl[1]), abs(wl[2]),
-                   max(abs(wl[3]), abs(wl[4]), abs(wl[5])) / self.length_scale)
+        w, _ = _one_wrench(w_ext)  # raises InputError for the wrench normalize refused
+        unit = float(self.wrench_scale(w)[0])  # a power of two, as normalize_one's
         return (w / unit if unit else w), unit
 
     def _solution_flat(
@@ -415,6 +420,7 @@ class CompiledProblem(metaclass=_TimedBuild):
                 backend_time=backend_time, verification_time=verification_time,
                 batch_size=batch_size, reasons=lambda: (why,), solver=solver, scaled=True)
         extras["batch_size"] = batch_size
+        extras["wrench_scale"] = unit  # a power of two, often 1: said whatever it is
         if unit != 1.0:
             self._scale_extras(extras, unit)
         # positional, in the order of Solution's fields (a call with 18 keywords costs
@@ -493,6 +499,7 @@ class CompiledProblem(metaclass=_TimedBuild):
         the caller has already multiplied forces and coefficients by ``unit``).
         """
         extras["batch_size"] = batch_size
+        extras["wrench_scale"] = unit
         solver = solver or self.solver
         if unit != 1.0:
             self._scale_extras(extras, unit)

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..contact_models import ContactModel, Frictionless, HardFinger, SoftFinger
 from ..grasp import Grasp, centroid_shift
+from .about import torque_about
 from .records import BatchVerification, Tolerances
 
 __all__ = ["BLOCK_MAX_CONTACTS", "ROUND_OFF_ULPS", "SCALAR_MAX_CONTACTS", "Verifier",
@@ -109,7 +110,7 @@ class Verifier:
         # torques about the contacts' centroid: the verdict does not depend on the frame
         self.shift = centroid_shift(grasp)
         self.center = grasp.centroid
-        self.stack = self.shift @ np.asarray(grasp.contact_matrix_stack, dtype=float)  # (m,6,4)
+        self.stack = _stack_about(grasp, self.center)  # (m, 6, 4), torques about c
         m = self.m = grasp.m
         self.radius = np.array([float(np.linalg.norm(c.position - self.center))
                                 for c in grasp.contacts])
@@ -149,8 +150,8 @@ class Verifier:
                 L[rows, 3 * m : 3 * m + 6] = G.T
                 L[4 * i + 3, 3 * m + 12 + i] = 1.0
                 L[4 * i, -1] = 1.0
-            L[4 * m :, 3 * m : 3 * m + 6] = self.shift.T  # w about the centroid
-            L[4 * m :, 3 * m + 6 : 3 * m + 12] = self.shift.T
+            L[4 * m :, 3 * m : 3 * m + 6] = np.eye(6)  # w, already about the centroid
+            L[4 * m :, 3 * m + 6 : 3 * m + 12] = np.eye(6)
             self._map = L
             group = np.concatenate([np.repeat(np.arange(m + 4), 3), m + 4 + np.arange(m)])
             S = np.zeros((4 * m + 13, n_norms))  # squares -> squared norms (total: no row)
@@ -193,7 +194,6 @@ class Verifier:
             V = np.concatenate((flat, wrenches), axis=1) @ self._map
             return np.sqrt((V * V) @ self._square_sums), V[:, -1]
         n = len(flat)
-        wrenches = wrenches @ self.shift.T  # about the centroid, as the contact matrices
         per = np.einsum("mij,nmj->nmi", self.stack, forces)  # (n, m, 6)
         res = per.sum(axis=1) + wrenches
         parts = np.concatenate((per[:, :, :3], res.reshape(n, 2, 3), wrenches.reshape(n, 2, 3)),
@@ -211,7 +211,8 @@ class Verifier:
         tol = self.tol
         n = len(wrenches)
         flat = forces.reshape(n, self._width)
-        norms, total = self._norms(wrenches, flat, forces)
+        about_c = torque_about(wrenches, self.center)  # as the contact matrices
+        norms, total = self._norms(about_c, flat, forces)
         residual, allowance = self._equilibrium(norms)
         biggest = np.abs(flat).max(axis=1)  # nan if any force is
         scale = np.maximum(np.abs(total), biggest) + _TINY
@@ -304,7 +305,8 @@ class Verifier:
         fl = flat.tolist()
         if not all(map(math.isfinite, fl)):
             return False, float(sum(fl[0::4])), math.inf, math.inf
-        v = (np.concatenate((flat, w_ext)) @ self._map).tolist()
+        about_c = torque_about(w_ext.reshape(1, 6), self.center)[0]
+        v = (np.concatenate((flat, about_c)) @ self._map).tolist()
         hyp, k, length = math.hypot, 3 * self.m, self.length
         s_f = hyp(v[k + 6], v[k + 7], v[k + 8])
         s_t = hyp(v[k + 9], v[k + 10], v[k + 11])
@@ -364,6 +366,21 @@ class Verifier:
         if min_coef < -tol.coefficient:
             reasons.append(f"negative coefficient {min_coef:.3g} (relative)")
         return tuple(reasons)
+
+
+def _stack_about(grasp: Grasp, center: np.ndarray) -> np.ndarray:
+    """Return the contact matrices (m, 6, 4) with torques about ``center``.
+
+    Built from the lever arms ``p_i - c`` (not by shifting the matrices about the origin,
+    whose torque entries lose ``eps |c|`` to round-off, ``1e-6`` of a 1 cm grasp's lever
+    arms ``1e8`` away).
+    """
+    stack = np.array(grasp.contact_matrix_stack, dtype=float)
+    for i, contact in enumerate(grasp.contacts):
+        arm = np.asarray(contact.position, dtype=float) - center
+        for j in range(3):  # the force columns: n, o, t
+            stack[i, 3:, j] = np.cross(arm, stack[i, :3, j])
+    return stack
 
 
 def _torque_length(grasp: Grasp, radius: float, one_point: bool) -> float:

@@ -1,0 +1,117 @@
+"""Second hostile pass over issue 25's merged fixes: the verification 1e8 from the origin.
+
+Ten hard fingers on a 1 cm sphere (mu 1e-4 to 1e3), moved 1e8 away: the verification's
+own round-off (torques about the centroid from torques about the origin, contact matrices
+shifted from the origin, a wrench divided by a force unit that is no power of two) was
+1e-6 of the wrench's scale, the tolerance itself. The three verifier paths gave residuals
+of 6e-7 to 9e-7 for forces whose exact residual is 2.2e-7, and ``solve`` found wrenches
+that ``solve_many`` rejected. References: the residual in exact rational arithmetic.
+"""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+
+import numpy as np
+import pytest
+
+import gripbench as gb
+from gripbench.verify import Verifier
+from gripbench.verify.about import torque_about
+
+MUS = (1e-4, 1e-2, 1.0, 1e3)
+
+
+def _far_grasp(distance: float) -> tuple[gb.Grasp, np.ndarray]:
+    rng = np.random.default_rng(0)
+    p = rng.normal(size=(10, 3))
+    p /= np.linalg.norm(p, axis=1)[:, None]
+    near = gb.Grasp([gb.Contact(0.01 * q, -q, model=gb.HardFinger(MUS[i % 4]))
+                     for i, q in enumerate(p)])
+    t = np.array([0.6, -0.8, 0.1]) * distance
+    far = near.moved(np.eye(3), t)
+    rng = np.random.default_rng(7)
+    w0 = np.c_[rng.normal(size=(12, 3)), 0.01 * rng.normal(size=(12, 3))]
+    return far, np.array([np.r_[w[:3], w[3:] + np.cross(t, w[:3])] for w in w0])
+
+
+def _cross(a: list[Fraction], b: list[Fraction]) -> list[Fraction]:
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+
+
+def _exact_residual(grasp: gb.Grasp, w: np.ndarray, forces: np.ndarray) -> float:
+    """Return the verification's residual of ``forces`` in exact rational arithmetic."""
+    verifier = Verifier(grasp)  # its centroid and length only: the scale is the wrench's
+    c = [Fraction(x) for x in verifier.center]
+    F = [Fraction(x) for x in w[:3]]
+    T = [Fraction(x) for x in w[3:]]
+    T = [a - b for a, b in zip(T, _cross(c, F))]
+    s_f = math.sqrt(sum(float(x) ** 2 for x in F))
+    s_t = math.sqrt(sum(float(x) ** 2 for x in T))
+    scale = max(s_f, s_t / verifier.length)
+    for contact, f in zip(grasp.contacts, forces):
+        axes = [contact.normal, contact.tangent, contact.binormal]
+        force = [sum(Fraction(float(f[j])) * Fraction(float(axes[j][k])) for j in range(3))
+                 for k in range(3)]
+        arm = [Fraction(float(a)) - b for a, b in zip(contact.position, c)]
+        torque = _cross(arm, force)
+        F = [a + b for a, b in zip(F, force)]
+        T = [a + b + Fraction(float(f[3])) * Fraction(float(n))
+             for a, b, n in zip(T, torque, contact.normal)]
+    r_f = math.sqrt(sum(float(x) ** 2 for x in F))
+    r_t = math.sqrt(sum(float(x) ** 2 for x in T))
+    return max(r_f / scale, r_t / (verifier.length * scale))
+
+
+def test_torques_about_the_centroid_are_exact_to_round_off_far_from_the_origin():
+    rng = np.random.default_rng(1)
+    c = np.array([6e7, -8e7, 1e7]) + rng.normal(size=3)
+    W = np.c_[rng.normal(size=(8, 3)), 0.01 * rng.normal(size=(8, 3))]
+    W[:, 3:] += np.cross(c, W[:, :3])
+    got = torque_about(W, c)
+    C = [Fraction(x) for x in c]
+    for w, g in zip(W, got):
+        exact = [Fraction(x) for x in w[3:]]
+        exact = [a - b for a, b in zip(exact, _cross(C, [Fraction(x) for x in w[:3]]))]
+        for k in range(3):
+            assert abs(Fraction(g[3 + k]) - exact[k]) <= abs(exact[k]) * Fraction(1, 2**50)
+    huge = np.array([[1e300, 2e299, -1e300, 0.0, 0.0, 0.0]])  # the split would overflow
+    assert np.all(np.isfinite(torque_about(huge, np.array([1.0, 2.0, 3.0]))))
+
+
+@pytest.mark.parametrize("distance", [1e6, 1e8])
+def test_every_verifier_path_gives_the_exact_residual_far_from_the_origin(distance):
+    grasp, wrenches = _far_grasp(distance)
+    problem = gb.compile(grasp, "socp", "clarabel")
+    verifier = Verifier(grasp)
+    checked = 0
+    for w in wrenches:
+        sol = problem.solve(w)
+        if not sol.found:
+            continue
+        f = np.ascontiguousarray(sol.forces)
+        exact = _exact_residual(grasp, w, f)
+        paths = [verifier.one(w, f)[2], verifier.one_floats(w, f)[2],
+                 float(verifier(w[None], f[None]).residual[0])]
+        for got in paths:
+            assert got == pytest.approx(exact, rel=1e-3, abs=1e-12), (paths, exact)
+        checked += 1
+    assert checked >= 10
+
+
+@pytest.mark.parametrize(("formulation", "backend", "objective"), [
+    ("socp", "clarabel", "sum_normal"), ("socp", "clarabel", "max_normal"),
+    ("socp", "clarabel", "norm2"), ("socp", "cvxpy", "sum_normal"),
+    ("socp", "batch", "sum_normal"), ("qp", "osqp", "norm2"), ("qp", "qpsolvers", "norm2")])
+def test_solve_and_solve_many_agree_far_from_the_origin(formulation, backend, objective):
+    grasp, wrenches = _far_grasp(1e8)
+    problem = gb.compile(grasp, formulation, backend, objective=objective, J=8)
+    one = [problem.solve(w) for w in wrenches]
+    many = problem.solve_many(wrenches)
+    for i, (a, b) in enumerate(zip(one, many)):
+        assert a.status is b.status, (i, a.status, a.message, b.status, b.message)
+        if a.found:
+            assert a.objective == pytest.approx(b.objective, rel=1e-7)
+            assert _exact_residual(grasp, wrenches[i], a.forces) <= 1e-6
+    assert sum(s.found for s in many) >= 10

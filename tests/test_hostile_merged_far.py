@@ -115,3 +115,67 @@ def test_solve_and_solve_many_agree_far_from_the_origin(formulation, backend, ob
             assert a.objective == pytest.approx(b.objective, rel=1e-7)
             assert _exact_residual(grasp, wrenches[i], a.forces) <= 1e-6
     assert sum(s.found for s in many) >= 10
+
+
+def _tiny_friction_far() -> tuple[gb.Grasp, np.ndarray]:
+    rng = np.random.default_rng(0)
+    p = rng.normal(size=(12, 3))
+    p /= np.linalg.norm(p, axis=1)[:, None]
+    models = [gb.HardFinger(1e-4)] * 8 + [gb.SoftFinger(1e-4, 1e-6, "elliptical")] * 4
+    near = gb.Grasp([gb.Contact(0.01 * q, -q, model=mdl) for q, mdl in zip(p, models)])
+    t = np.array([0.6, -0.8, 0.1]) * 1e8
+    rng = np.random.default_rng(7)
+    w0 = np.c_[rng.normal(size=(8, 3)), 0.01 * rng.normal(size=(8, 3))]
+    return near.moved(np.eye(3), t), np.array([np.r_[w[:3], w[3:] + np.cross(t, w[:3])]
+                                                for w in w0])
+
+
+def _cvxpy_optimum(grasp: gb.Grasp, w: np.ndarray, objective: str) -> float:
+    """Return the exact optimum from an own cvxpy model about the centroid (rational shift)."""
+    import cvxpy as cp
+
+    verifier = Verifier(grasp)
+    c = verifier.center
+    C, F = [Fraction(x) for x in c], [Fraction(x) for x in w[:3]]
+    T = np.array([float(Fraction(a) - b) for a, b in zip(w[3:], _cross(C, F))])
+    L = verifier.length
+    f = cp.Variable((grasp.m, 4))
+    cons, force, torque = [], 0, 0
+    for i, contact in enumerate(grasp.contacts):
+        arm = (np.asarray(contact.position) - c) / L
+        axes = [contact.normal, contact.tangent, contact.binormal]
+        for j, a in enumerate(axes):
+            force = force + f[i, j] * a
+            torque = torque + f[i, j] * np.cross(arm, a)
+        torque = torque + f[i, 3] * contact.normal / L
+        mdl = contact.model
+        if isinstance(mdl, gb.HardFinger):
+            cons += [cp.norm(f[i, 1:3]) <= mdl.mu * f[i, 0], f[i, 3] == 0]
+        else:
+            cons += [cp.norm(cp.hstack([f[i, 1] / mdl.mu, f[i, 2] / mdl.mu,
+                                        f[i, 3] / mdl.mu_s])) <= f[i, 0]]
+    S = max(float(np.linalg.norm(w[:3])), float(np.linalg.norm(T)) / L)  # rows of unit size
+    cons += [force / S == -w[:3] / S, torque / S == -T / (L * S)]
+    goal = cp.sum(f[:, 0]) if objective == "sum_normal" else cp.max(f[:, 0])
+    problem = cp.Problem(cp.Minimize(goal / S), cons)
+    problem.solve(solver="CLARABEL", tol_gap_abs=1e-10, tol_gap_rel=1e-10, tol_feas=1e-10)
+    assert problem.status == "optimal", problem.status
+    return float(problem.value) * S
+
+
+@pytest.mark.parametrize(("backend", "objective"), [
+    ("clarabel", "sum_normal"), ("clarabel", "max_normal"), ("cvxpy", "sum_normal"),
+    ("batch", "sum_normal")])
+def test_tiny_friction_far_from_the_origin_balances_the_callers_wrench(backend, objective):
+    # mu 1e-4 and mu_s 1e-6 make forces 1e4-1e5 times the wrench: the solvers' right-hand
+    # sides, moved to the centroid by a float matrix product, were off by 1e-6 of the
+    # wrench, so the forces balanced another wrench (exact residual up to 8.5e-7)
+    grasp, wrenches = _tiny_friction_far()
+    problem = gb.compile(grasp, "socp", backend, objective=objective)
+    for w in wrenches:
+        sol = problem.solve(w)
+        assert sol.found, sol.message
+        # Clarabel solves to 1e-8 of its unit right-hand side; the batch method's
+        # certificate is relative to the forces (1e4 times the wrench): the tolerance
+        assert _exact_residual(grasp, w, sol.forces) <= (1e-6 if backend == "batch" else 1e-8)
+        assert sol.objective == pytest.approx(_cvxpy_optimum(grasp, w, objective), rel=1e-6)

@@ -41,6 +41,7 @@ from ._cone_algebra import (
     spd_solve,
 )
 from ._conic_form import ConicData, conic_data
+from .socp_model import map_wrenches
 
 __all__ = [
     "ENGINES",
@@ -136,11 +137,12 @@ def solve_conic_batch(
         "dual_residual": np.full(n, np.nan),
         "gap": np.full(n, np.nan),
     }
-    rows = -(W_ext @ data.wrench_map.T) / data.row_scale
+    mapped = map_wrenches(data.wrench_map, W_ext)  # exact products about the centroid
+    rows = -mapped / data.row_scale
     whole = np.linalg.norm(rows, axis=1)
     off_range = np.linalg.norm(rows @ data.null_map, axis=1) > tol * whole
     zero = whole == 0
-    B = data.rhs_map @ W_ext.T  # (r, n)
+    B = data.rhs_map @ mapped.T  # (r, n)
     bnorm = np.linalg.norm(B, axis=0)
     out["code"][off_range] = IPM_UNBALANCEABLE
     out["gap"][off_range] = 0.0

@@ -47,7 +47,8 @@ class ConicData:
     q, d : int
         Number of cones and padded cone dimension.
     rhs_map : ndarray, shape (r, 6)
-        ``b = rhs_map @ w_ext`` (sign, row scale and whitening).
+        ``b = rhs_map @ map_wrenches(wrench_map, w_ext)`` (sign, row scale and whitening
+        of the mapped wrench, :func:`~.socp_model.map_wrenches`).
     null_map : ndarray, shape (6, 6)
         Projection of the row-scaled ``-w_ext`` onto the wrenches no force can produce
         (nonzero only for a rank-deficient ``G E``).
@@ -56,7 +57,8 @@ class ConicData:
     wrench_map : ndarray, shape (6, 6)
         The map applied to ``w_ext`` before the row scale (torques about the contacts'
         centroid far from the frame's origin, :func:`~.socp_model.solver_equilibrium`;
-        else the identity). ``rhs_map`` includes it; ``null_map`` acts after it.
+        else the identity), with exact products (:func:`~.socp_model.map_wrenches`);
+        ``rhs_map`` and ``null_map`` act after it.
     force_map : ndarray, shape (4 m, d * q)
         Stacked contact forces ``f.ravel() = force_map @ u``.
     schur_map : ndarray, shape (r * r, d * d * q)
@@ -194,7 +196,7 @@ def conic_data(model: SOCPModel, grasp: Grasp | None = None) -> ConicData:
         c=c,
         q=q,
         d=d,
-        rhs_map=(-whiten / row_scale[None, :]) @ wrench_map,
+        rhs_map=-whiten / row_scale[None, :],  # of the mapped wrench (map_wrenches)
         null_map=U[:, rank:] @ U[:, rank:].T,
         row_scale=row_scale,
         wrench_map=wrench_map,

@@ -45,7 +45,7 @@ from ..solution import Status
 from ..validation import as_scalar
 from .base import CompiledProblem, RawResult
 from .qp_repair import ActiveSetRepair
-from .socp_model import centroid_grasp_matrix
+from .socp_model import centroid_grasp_matrix, map_wrenches
 
 __all__ = [
     "TIGHT_EPS",
@@ -169,14 +169,14 @@ class LinearizedQP:
 
     def equilibrium_rhs(self, w_ext: np.ndarray) -> np.ndarray:
         """Return the right-hand side of the kept equilibrium rows for ``w_ext``."""
-        b = -(self.shift @ np.asarray(w_ext, dtype=float))
+        b = -map_wrenches(self.shift, np.asarray(w_ext, dtype=float)[None])[0]
         return b[self.rows] * self.row_scale
 
     def unreachable(self, w_ext: np.ndarray) -> bool:
         """Tell whether ``w_ext`` has a component in a row no contact force reaches."""
         if not len(self.dropped):
             return False
-        b = self.shift @ np.asarray(w_ext, dtype=float)
+        b = map_wrenches(self.shift, np.asarray(w_ext, dtype=float)[None])[0]
         return bool(np.abs(b[self.dropped]).max() > ZERO_ROW * max(np.abs(b).max(),
                                                                    self.length_scale))
 

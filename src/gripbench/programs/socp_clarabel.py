@@ -39,6 +39,7 @@ from .base import CompiledProblem, RawResult
 from .socp_model import (
     SOCPModel,
     build_socp_model,
+    map_wrenches,
     rhs_scale,
     solver_equilibrium,
     torque_arm,
@@ -272,7 +273,7 @@ class ClarabelSOCP(CompiledProblem):
         """Solve the exact SOCP for one unit-free wrench (Clarabel's status as it says)."""
         scale = rhs_scale(w_ext, self._wrench_map, self._arm)
         if self._wrench_map is not None:  # torques about the centroid (solver_equilibrium)
-            w_ext = self._wrench_map @ w_ext
+            w_ext = map_wrenches(self._wrench_map, w_ext[None])[0]
         self._b[:6] = -w_ext / (self._row_scale * scale)  # a wrench of unit size: rhs_scale
         try:
             start = time.perf_counter()

@@ -28,6 +28,7 @@ from .base import CompiledProblem, RawResult
 from .socp_model import (
     SOCPModel,
     build_socp_model,
+    map_wrenches,
     rhs_scale,
     solver_equilibrium,
     torque_arm,
@@ -173,10 +174,9 @@ class CvxpySOCP(CompiledProblem):
         eq, wrench_map, row_scale = solver_equilibrium(self.model, grasp)  # as Clarabel's
         self._wrench_map, self._arm = wrench_map, torque_arm(grasp, wrench_map)
         self._degree = 2 if goal.quadratic else 1  # of the objective in the forces
-        if wrench_map is None:
-            constraints = [eq @ x == -cp.multiply(1.0 / row_scale, self.w_ext)]
-        else:  # torques about the centroid
-            constraints = [eq @ x == -(wrench_map / row_scale[:, None]) @ self.w_ext]
+        # the parameter holds the wrench as the rows take it (torques about the centroid
+        # far from the origin: map_wrenches, exact products, in _solve_cvxpy)
+        constraints = [eq @ x == -cp.multiply(1.0 / row_scale, self.w_ext)]
         for blk in self.model.blocks:
             s = blk.D @ x
             if blk.kind == "nonneg":
@@ -239,7 +239,7 @@ class CvxpySOCP(CompiledProblem):
     def _solve_cvxpy(self, w_ext: np.ndarray) -> RawResult:
         """Solve on cvxpy with the chosen solver (the status as it says)."""
         scale = rhs_scale(w_ext, self._wrench_map, self._arm)
-        self.w_ext.value = w_ext / scale  # a wrench of unit size: see rhs_scale
+        self.w_ext.value = map_wrenches(self._wrench_map, w_ext[None])[0] / scale  # rhs_scale
         try:
             with warnings.catch_warnings():  # the status is reported, not warned
                 warnings.simplefilter("ignore")

@@ -42,9 +42,10 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..grasp import Grasp, centroid_shift
+from ..verify.about import torque_about
 
 __all__ = ["ConeBlock", "SOCPModel", "build_socp_model", "centroid_grasp_matrix",
-           "rhs_scale", "solver_equilibrium", "torque_arm"]
+           "map_wrenches", "rhs_scale", "solver_equilibrium", "torque_arm"]
 
 @dataclass(frozen=True)
 class ConeBlock:
@@ -210,11 +211,35 @@ def rhs_scale(w_ext: np.ndarray, wrench_map: np.ndarray | None, arm: float) -> f
     origin (``wrench_map`` None) it is 1 up to rounding for a wrench the base class has
     normalized.
     """
-    v = np.asarray(w_ext, dtype=float) if wrench_map is None else wrench_map @ w_ext
+    v = map_wrenches(wrench_map, np.asarray(w_ext, dtype=float)[None])[0]
     force = float(np.abs(v[:3]).max())
     torque = float(np.abs(v[3:]).max()) / arm if arm > 0 else 0.0
     s = max(force, torque)
     return s if np.isfinite(s) and s > 0 else 1.0
+
+
+def map_wrenches(wrench_map: np.ndarray | None, wrenches: np.ndarray) -> np.ndarray:
+    """Return ``wrenches`` (n, 6) mapped by ``wrench_map`` as the solver's rows take them.
+
+    A map that is a :func:`~gripbench.grasp.centroid_shift` (every one
+    :func:`solver_equilibrium` returns) moves the torques to the centroid with
+    :func:`gripbench.verify.about.torque_about`: exact products and error-free sums, where
+    ``wrenches @ M.T`` loses ``eps |c| |F|`` (``1e-6`` of a 1 cm grasp's torques ``1e8``
+    from the origin, so the solvers balanced a wrench other than the caller's). Any other
+    map is applied as it is; None is the identity.
+    """
+    W = np.asarray(wrenches, dtype=float)
+    if wrench_map is None:
+        return W
+    M = np.asarray(wrench_map, dtype=float)
+    eye = np.eye(3)
+    if np.array_equal(M[:3, :3], eye) and np.array_equal(M[3:, 3:], eye) \
+            and not M[:3, 3:].any():
+        skew = -M[3:, :3]
+        center = np.array([skew[2, 1], skew[0, 2], skew[1, 0]])
+        if np.array_equal(skew, -skew.T):
+            return torque_about(W, center)
+    return W @ M.T
 
 
 def torque_arm(grasp: Grasp, wrench_map: np.ndarray | None) -> float:

@@ -75,3 +75,24 @@ def test_ordinary_verified_forces_skip_the_relaxed_problem(flask_grasp):
     sol = problem.solve(np.array([0.1, 0.0, -0.98, 0.0, -0.65, 0.0]))
     assert sol.found and "within_tolerance" not in sol.extras
     assert problem._within is None  # never built: ordinary forces are not near the edge
+
+
+@pytest.mark.parametrize("distance", [1e6, 1e8])
+@pytest.mark.parametrize(("backend", "options"), EXACT,
+                         ids=["clarabel", "cvxpy", "batch", "batch-numpy"])
+def test_edge_wrenches_far_from_the_origin_are_never_above_the_lps(backend, options,
+                                                                  distance):
+    # the two fixes together: the square moved far away, its edge wrenches moved with it
+    grasp, wrenches = _edge_wrenches()
+    lp = _lp_reference(grasp, wrenches, "sum_normal")  # at the origin
+    t = np.array([1.0, -0.3, 0.7]) * distance
+    far = grasp.moved(np.eye(3), t)
+    moved = np.array([np.r_[w[:3], w[3:] + np.cross(t, w[:3])] for w in wrenches])
+    problem = gb.compile(far, "socp", backend, **options)
+    one = [problem.solve(w) for w in moved]
+    for i, (a, b, bound) in enumerate(zip(one, problem.solve_many(moved), lp)):
+        assert a.status is b.status, (i, a.message, b.message)
+        assert a.found or a.status is gb.Status.UNBALANCEABLE, (i, a.message)
+        if a.found:
+            assert a.objective <= bound * (1 + 1e-5), (i, a.objective, bound)
+            assert b.objective == pytest.approx(a.objective, rel=1e-7)

@@ -107,8 +107,9 @@ def test_a_bracket_stops_at_its_time_limit_with_a_valid_bracket():
                              time_limit=1.0)
     assert q.stop == "time_limit" and "time_limit" in q.message
     assert 0 < q.lower <= q.value <= q.upper and q.gap > 1e-6
-    longer = gb.grasp_quality(_coplanar_elliptical(), metric="epsilon_linf", exact=True,
-                              max_boxes=300, time_limit=None)
+    with pytest.warns(gb.GripbenchWarning, match="max_boxes"):  # 300 boxes do not close it
+        longer = gb.grasp_quality(_coplanar_elliptical(), metric="epsilon_linf", exact=True,
+                                  max_boxes=300, time_limit=None)
     # both are certified brackets of one value: they overlap
     assert max(q.lower, longer.lower) <= min(q.upper, longer.upper) * (1 + 1e-9)
 

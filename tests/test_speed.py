@@ -171,3 +171,23 @@ def test_main_prints_the_medians_and_the_ratios(capsys):
     out = capsys.readouterr().out
     assert "Per-wrench medians" in out and "polar_lp/fast" in out
     assert "ratio linear single" in out
+
+
+def test_the_fast_batch_route_is_settled_before_the_timed_rounds():
+    """The ``auto`` probe (both routes run) happens once, untimed, not in every fresh round."""
+    from gripbench.programs.fast_polar import PROBE_MIN_BATCH
+
+    flask = gb.scenarios.whirling_flask("linear")
+    _, wrenches = flask.trajectory(n_points=2 * PROBE_MIN_BATCH)
+    paths = speed.settle_routes(speed.flask_paths()[:2], flask.grasp, wrenches, 10, 1)
+    batch, single = paths
+    method = dict(batch.options)["method"]
+    assert method in ("facets", "active_set") and single.options == ()
+    timed = gb.compile(flask.grasp, "polar_lp", backend="fast", J=10, K=1, method=method)
+    timed.solve_many(wrenches)
+    assert timed.route == method and timed.route_probe == {}  # no probe in a timed round
+    auto = gb.compile(flask.grasp, "polar_lp", backend="fast", J=10, K=1)
+    auto.solve_many(wrenches)
+    assert set(auto.route_probe) == {"facets", "active_set"}  # what the rounds used to time
+    samples = speed.measure_paths(flask.grasp, wrenches, repeats=1, paths=speed.flask_paths()[:2])
+    assert set(samples.loc[samples["mode"] == "batch", "route"]) <= {"facets", "active_set"}

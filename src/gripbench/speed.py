@@ -30,7 +30,7 @@ Rendering (Markdown, plots, the command line) is in :mod:`gripbench.speed_report
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -168,6 +168,30 @@ WARMUP_WRENCHES = 10
 """Wrenches of the untimed warm-up of every path (imports, caches, first-call costs)."""
 
 
+def settle_routes(paths: Sequence[SpeedPath], grasp: Grasp, wrenches: np.ndarray,
+                  J: int, K: int) -> list[SpeedPath]:
+    """Fix the fast backend's batch route to the one its ``auto`` probe picks, untimed.
+
+    ``method="auto"`` probes both routes on the first large ``solve_many`` of each compiled
+    problem. The timed rounds compile every path afresh, so without this the probe (both
+    routes' kernels loaded, both run on the head of the batch) would be timed in every
+    round. Each such batch path is compiled once here and given the whole batch, as a
+    round would; the timed paths then compile with ``method=`` the route it chose, and the
+    tables' ``route`` column names it.
+    """
+    out: list[SpeedPath] = []
+    for path in paths:
+        options = dict(path.options)
+        if (path.formulation, path.backend, path.mode) == ("polar_lp", "fast", BATCH) and \
+                options.get("method", "auto") == "auto":
+            probe = compile_problem(grasp, "polar_lp", "fast", J=J, K=K, **options)
+            probe.solve_many(wrenches)
+            options["method"] = probe.route
+            path = replace(path, options=tuple(sorted(options.items())))
+        out.append(path)
+    return out
+
+
 def measure_paths(
     grasp: Grasp,
     wrenches: np.ndarray,
@@ -193,7 +217,9 @@ def measure_paths(
     paths : sequence of SpeedPath, optional
         :func:`flask_paths` by default.
     warmup : bool
-        An untimed pass over the first :data:`WARMUP_WRENCHES` wrenches first.
+        An untimed pass over the first :data:`WARMUP_WRENCHES` wrenches first (a batch
+        path's over one whole batch), and the fast backend's batch route settled before
+        the timed rounds (:func:`settle_routes`).
     single_every : int
         Mode ``single`` paths solve every ``single_every``-th wrench only (a single call's
         time does not depend on how many calls follow; a batch path's per-wrench time
@@ -210,6 +236,8 @@ def measure_paths(
         ``... (solver call)`` row set with the backend's own solve time.
     """
     paths = list(flask_paths() if paths is None else paths)
+    if warmup:
+        paths = settle_routes(paths, grasp, np.asarray(wrenches, dtype=float), J, K)
     spec = {p.key: p for p in paths}
     every = max(1, int(single_every))
     groups = [(paths, wrenches, 1)] if every == 1 else [

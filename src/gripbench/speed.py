@@ -186,7 +186,7 @@ def settle_routes(paths: Sequence[SpeedPath], grasp: Grasp, wrenches: np.ndarray
                 options.get("method", "auto") == "auto":
             probe = compile_problem(grasp, "polar_lp", "fast", J=J, K=K, **options)
             probe.solve_many(wrenches)
-            options["method"] = probe.route
+            options["method"] = probe.route  # type: ignore[attr-defined]
             path = replace(path, options=tuple(sorted(options.items())))
         out.append(path)
     return out

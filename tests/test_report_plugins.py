@@ -75,6 +75,21 @@ def test_the_studies_with_a_plugins_backend_record_the_plugin():
 
 
 @pytest.mark.usefixtures("isolated")
+def test_a_plugin_backend_joins_the_real_objects_timing_table():
+    pytest.importorskip("trimesh")
+    from gripbench.studies import real_objects
+
+    assert "plugins" not in _study_configs()["real_objects"]
+    spec = gb.load_plugin(EXAMPLE)
+    cfg = _study_configs()["real_objects"]
+    assert cfg["plugins"] == [spec] and "polar_lp/linprog" in cfg["timing"]["methods"]
+    small = {**cfg, "timing": {**cfg["timing"], "m": [3], "n_wrenches": 4}}
+    timing = real_objects._timing(small, progress=False)
+    assert set(timing["method"]) == set(cfg["timing"]["methods"])
+    assert (timing["wrenches"] == 4).all()
+
+
+@pytest.mark.usefixtures("isolated")
 def test_a_plugin_backend_joins_the_speed_study_and_the_solver_matrix():
     from gripbench.solver_matrix import matrix_entries
     from gripbench.speed import flask_paths, measure_paths, summarize

@@ -15,6 +15,7 @@ from ..solver_matrix_report import render_solver_matrix
 from ..speed_report import render_routes, render_speed
 from ..studies import real_objects
 from .real_objects_section import render_real_objects
+from .runs import plugin_methods
 from .sections import (
     render_comparison,
     render_degenerate,
@@ -115,6 +116,18 @@ def _solver_matrix_settings(quick: bool) -> dict[str, Any]:
                       "rounds": 1}]}
 
 
+def _real_objects(quick: bool) -> dict[str, Any]:
+    """Return the real-objects settings, with plugins' LP and exact backends timed too."""
+    cfg = real_objects.config(quick)
+    if "skipped" in cfg:
+        return cfg
+    timed = list(cfg["timing"]["methods"])
+    extra = [m.label for m in plugin_methods() if m.formulation != "qp" and m.label not in timed]
+    if extra:
+        cfg = {**cfg, "timing": {**cfg["timing"], "methods": timed + extra}}
+    return _with_plugins(cfg)
+
+
 BUILTIN = [
     Study("flask", "flask facts", _flask, f"{_RUNS}:run_flask_facts", render_flask_facts, 10),
     Study("sweeps", "sweeps", _sweeps, f"{_RUNS}:run_sweeps", render_sweeps, 20),
@@ -130,7 +143,7 @@ BUILTIN = [
     Study("routes", "fast backend routes", _routes, f"{_RUNS}:run_routes", render_routes, 72),
     Study("solver_matrix", "solver matrix", _solver_matrix, "gripbench.solver_matrix:run_study",
           render_solver_matrix, 75),
-    Study("real_objects", "real objects", real_objects.config,
+    Study("real_objects", "real objects", _real_objects,
           "gripbench.studies.real_objects:run", render_real_objects, 80),
 ]
 """The default report's studies (registered on import)."""

@@ -140,12 +140,12 @@ def test_lean_batch_rows_give_the_solutions_of_the_general_builder(square_grasp,
 
     def through_solution(verdict, unit, backend_status, forces, coefficients, iterations,
                          message, extras, backend_time, verification_time, batch_size,
-                         solver):
+                         solver, solver_time=None):
         return general._solution(
             verdict, unit, status=gb.Status.OPTIMAL, backend_status=backend_status,
             forces=forces, coefficients=coefficients, iterations=iterations, message=message,
             extras=extras, backend_time=backend_time, verification_time=verification_time,
-            batch_size=batch_size, solver=solver, scaled=True)
+            batch_size=batch_size, solver=solver, scaled=True, solver_time=solver_time)
 
     monkeypatch.setattr(general, "_verified_row", through_solution)
     got, want = lean.solve_many(W), general.solve_many(W)
@@ -154,6 +154,7 @@ def test_lean_batch_rows_give_the_solutions_of_the_general_builder(square_grasp,
         for name in ("formulation", "backend", "solver", "status", "backend_status",
                      "iterations", "message"):
             assert getattr(a, name) == getattr(b, name)
+        assert (a.solver_time is None) == (b.solver_time is None)  # both builders keep it
         for name in ("total_normal_force", "objective", "residual", "cone_violation"):
             assert getattr(a, name) == pytest.approx(getattr(b, name), rel=1e-9, abs=1e-300)
         np.testing.assert_allclose(a.forces, b.forces, rtol=1e-9, atol=1e-12 * np.abs(

@@ -59,6 +59,16 @@ class Solution:
         Seconds (``time.perf_counter``): the per-grasp compile time, and this wrench's
         whole time (input validation, backend, verification, this object). For
         ``solve_many`` the shared part of a batch is divided evenly among its wrenches.
+    solver_time : float or None
+        Seconds the numerical solver itself took for this wrench, as the solver reports
+        it (HiGHS's run time, OSQP's solve and polish times, cvxpy's
+        ``solver_stats.solve_time``) or as a clock around exactly the solver's call (the
+        kept Clarabel solver, gripbench's compiled kernels); for ``solve_many`` on a
+        batch kernel, its time over ``n``. None where the backend has no such time (a
+        backend of outside code that does not set it); 0.0 for the zero wrench, which no
+        solver sees. Never more than ``solve_time``: ``solve_time - solver_time`` is what
+        the modelling layer and gripbench's verification add. What each built-in backend
+        measures is listed in ``docs/solver_time.md``.
     backend_time, verification_time : float
         The parts of ``solve_time`` spent in the backend and in gripbench's verification
         (per wrench; amortized over the batch where the backend or the verification works
@@ -94,6 +104,7 @@ class Solution:
     message: str = ""
     extras: dict[str, Any] = field(default_factory=dict)
     objective: float = float("nan")
+    solver_time: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """Return the solution as plain Python values (JSON-able), for export.
@@ -107,7 +118,7 @@ class Solution:
                                "found": self.found}
         for name in ("backend_status", "forces", "coefficients", "total_normal_force",
                      "objective", "residual", "cone_violation", "build_time", "solve_time",
-                     "backend_time", "verification_time", "iterations", "message"):
+                     "solver_time", "backend_time", "verification_time", "iterations", "message"):
             out[name] = _plain(getattr(self, name))
         out["extras"] = _plain(self.extras)
         return out

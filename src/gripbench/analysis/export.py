@@ -18,7 +18,8 @@ __all__ = ["FORCE_PARTS", "SCALARS", "solutions_frame"]
 
 SCALARS = ("formulation", "backend", "solver", "status", "found", "total_normal_force",
            "objective", "residual", "cone_violation", "build_time", "solve_time",
-           "backend_time", "verification_time", "iterations", "backend_status", "message")
+           "solver_time", "backend_time", "verification_time", "iterations", "backend_status",
+           "message")
 """The columns every frame has, in order (before the force columns)."""
 
 FORCE_PARTS = ("f_n", "f_o", "f_t", "f_s")
@@ -55,7 +56,7 @@ def solutions_frame(solutions: Iterable[Solution]) -> Any:
         values = [getattr(s, name) for s in sols]
         if name == "status":
             values = [v.value for v in values]
-        if name == "iterations":
+        if name in ("iterations", "solver_time"):
             values = [np.nan if v is None else v for v in values]
         data[name] = values
     forces = np.full((len(sols), m, 4), np.nan)

@@ -172,6 +172,7 @@ class CompiledProblem(metaclass=_TimedBuild):
             forces=np.zeros((self.grasp.m, 4)),
             coefficients=None if lin is None else np.zeros(lin.n_primitives),
             iterations=0,
+            solver_time=0.0,  # no solver sees the zero wrench
         )
 
     # ------------------------------------------------------------ backend hooks
@@ -179,13 +180,16 @@ class CompiledProblem(metaclass=_TimedBuild):
     def _solve(self, w_ext: np.ndarray) -> RawResult:
         """Solve for one validated wrench (6,); must not raise on solver failure."""
 
-    def _solve_flat(self, w_ext: np.ndarray) -> tuple[np.ndarray, int, dict[str, Any]] | None:
-        """Answer one wrench on a lean path, ``(out, n_coefficients, extras)``, or return None.
+    def _solve_flat(
+        self, w_ext: np.ndarray
+    ) -> tuple[np.ndarray, int, dict[str, Any], float | None] | None:
+        """Answer one wrench on a lean path, ``(out, n_coefficients, extras, solver_time)``.
 
         A backend with a fast path for one wrench returns a fresh flat array ``out`` that
         the caller then owns: its first ``n_coefficients`` entries are the coefficients (none
         when 0), the rest the forces (4m,), for a backend status ``"optimal"`` and no
-        iterations. None (the default) sends the wrench to :meth:`_solve`. The forces are
+        iterations; ``solver_time`` is the seconds of its solver's call (None: not
+        measured). None (the default) sends the wrench to :meth:`_solve`. The forces are
         verified like every other backend's.
         """
         return None
@@ -253,7 +257,7 @@ class CompiledProblem(metaclass=_TimedBuild):
             coefficients=raw.coefficients, iterations=raw.iterations, message=raw.message,
             extras=raw.extras, backend_time=backend_done - start,
             verification_time=verified - backend_done, batch_size=1, reasons=reasons,
-            solver=raw.solver,
+            solver=raw.solver, solver_time=raw.solver_time,
         )
         sol.solve_time = clock() - start
         return sol
@@ -283,13 +287,13 @@ class CompiledProblem(metaclass=_TimedBuild):
         return (w / unit if unit else w), unit
 
     def _solution_flat(
-        self, w: np.ndarray, unit: float, flat: tuple[np.ndarray, int, dict[str, Any]],
-        start: float,
+        self, w: np.ndarray, unit: float,
+        flat: tuple[np.ndarray, int, dict[str, Any], float | None], start: float,
     ) -> Solution:
         """Verify and wrap the answer of :meth:`_solve_flat` for the wrench ``w`` (unit-free)."""
         clock = time.perf_counter
         backend_done = clock()
-        out, n, extras = flat
+        out, n, extras, solver_time = flat
         verdict = self.verifier.one_scaled(w, out, n, unit)  # scales out when it passes
         verified = clock()
         forces = out[n:].reshape(self._shape)
@@ -298,7 +302,7 @@ class CompiledProblem(metaclass=_TimedBuild):
         if ok and self.objective == "sum_normal":
             sol = self._verified_row(verdict, unit, "optimal", forces, coefficients, 0, "",
                                      extras, backend_done - start, verified - backend_done,
-                                     1, None)
+                                     1, None, solver_time)
         else:
             reasons = None if ok else functools.partial(self._reasons_one, w, forces,
                                                          coefficients)
@@ -306,7 +310,7 @@ class CompiledProblem(metaclass=_TimedBuild):
                 verdict, unit, status=Status.OPTIMAL, backend_status="optimal", forces=forces,
                 coefficients=coefficients, iterations=0, message="", extras=extras,
                 backend_time=backend_done - start, verification_time=verified - backend_done,
-                batch_size=1, reasons=reasons, scaled=ok,
+                batch_size=1, reasons=reasons, scaled=ok, solver_time=solver_time,
             )
         sol.solve_time = clock() - start
         return sol
@@ -363,6 +367,7 @@ class CompiledProblem(metaclass=_TimedBuild):
         messages = raw.messages or [""] * n
         extras = raw.extras or [{} for _ in range(n)]
         solvers = raw.solvers or [None] * n
+        solver_times = raw.solver_time or [None] * n
         lam = raw.coefficients
         has, times, unit = raw.has_forces.tolist(), backend.tolist(), units.tolist()
         with np.errstate(over="ignore", invalid="ignore"):  # rows without forces may be nan
@@ -381,7 +386,7 @@ class CompiledProblem(metaclass=_TimedBuild):
                 sols.append(self._verified_row(
                     verdict, unit[i], raw.backend_status[i], forces_all[i],
                     None if lam_all is None else lam_all[i], iterations[i], messages[i],
-                    extras[i], times[i], verification, n, solvers[i]))
+                    extras[i], times[i], verification, n, solvers[i], solver_times[i]))
                 continue
             sols.append(self._solution(
                 verdict, unit[i], status=raw.status[i], backend_status=raw.backend_status[i],
@@ -391,7 +396,7 @@ class CompiledProblem(metaclass=_TimedBuild):
                 backend_time=times[i], verification_time=verification, batch_size=n,
                 reasons=None if check is None else functools.partial(self.verifier.reasons,
                                                                       check, i),
-                solver=solvers[i], scaled=True,
+                solver=solvers[i], scaled=True, solver_time=solver_times[i],
             ))
         shared = (clock() - start - float(backend.sum())) / n  # validation, checks, Solutions
         for sol in sols:
@@ -403,6 +408,7 @@ class CompiledProblem(metaclass=_TimedBuild):
         forces: np.ndarray, coefficients: np.ndarray | None, iterations: int | None,
         message: str, extras: dict[str, Any], backend_time: float,
         verification_time: float, batch_size: int, solver: str | None,
+        solver_time: float | None = None,
     ) -> Solution:
         """Build the Solution of a verified optimal answer for ``sum_normal``.
 
@@ -418,18 +424,20 @@ class CompiledProblem(metaclass=_TimedBuild):
                 backend_status=backend_status, forces=forces, coefficients=coefficients,
                 iterations=iterations, message=message, extras=extras,
                 backend_time=backend_time, verification_time=verification_time,
-                batch_size=batch_size, reasons=lambda: (why,), solver=solver, scaled=True)
+                batch_size=batch_size, reasons=lambda: (why,), solver=solver, scaled=True,
+                solver_time=solver_time)
         extras["batch_size"] = batch_size
         extras["wrench_scale"] = unit  # a power of two, often 1: said whatever it is
         if unit != 1.0:
             self._scale_extras(extras, unit)
         # positional, in the order of Solution's fields (a call with 18 keywords costs
-        # about three times as much); the tests compare it with _solution field by field
+        # about three times as much); the tests compare it with _solution field by field.
+        # solver_time by name: it does not depend on where the field sits
         return Solution(
             self.formulation, self.backend, solver or self.solver, Status.OPTIMAL,
             backend_status, forces, coefficients, total, verdict[2], verdict[3],
             self.build_time, 0.0, backend_time, verification_time, iterations, message,
-            extras, total,
+            extras, total, solver_time=solver_time,
         )
 
     def _out_of_range(self, forces: np.ndarray, unit: float, total: float) -> str:
@@ -485,6 +493,7 @@ class CompiledProblem(metaclass=_TimedBuild):
         reasons: Callable[[], tuple[str, ...]] | None = None,
         solver: str | None = None,
         scaled: bool = False,
+        solver_time: float | None = None,
     ) -> Solution:
         """Build a Solution: found only if the backend succeeded and passed verification.
 
@@ -497,6 +506,7 @@ class CompiledProblem(metaclass=_TimedBuild):
         worked on the wrench divided by ``unit``: forces, coefficients, the total normal
         force and the homogeneous extras are scaled back to the caller's units (``scaled``:
         the caller has already multiplied forces and coefficients by ``unit``).
+        ``solver_time`` is the backend's :attr:`RawResult.solver_time`, kept as it is.
         """
         extras["batch_size"] = batch_size
         extras["wrench_scale"] = unit
@@ -524,6 +534,7 @@ class CompiledProblem(metaclass=_TimedBuild):
                     cone_violation=cone, build_time=self.build_time,
                     backend_time=backend_time, verification_time=verification_time,
                     iterations=iterations, message=message, extras=extras, objective=value,
+                    solver_time=solver_time,
                 )
             extras["rejected_forces"] = forces
             if coefficients is not None:
@@ -540,7 +551,7 @@ class CompiledProblem(metaclass=_TimedBuild):
             status=status, backend_status=backend_status, residual=residual,
             cone_violation=cone, build_time=self.build_time, backend_time=backend_time,
             verification_time=verification_time, iterations=iterations, message=message,
-            extras=extras,
+            extras=extras, solver_time=solver_time,
         )
 
     def sensitivity(self, w_ext: Any, wrt: Any = ("wrench", "positions", "normals", "friction"),

@@ -43,6 +43,10 @@ coefficients and the forces are array operations; only the misses of the pool ar
 wrench), and the base class verifies and times it like every backend: each solution's
 ``solve_time`` is the batch's wall time divided by ``n`` (``extras["batch_size"]`` is
 ``n``). ``solve`` times one call, validation and verification included.
+``Solution.solver_time`` is the clock around exactly the route's call (the facet table's
+one compiled call for ``solve``; the route's batch call over ``n`` for ``solve_many``, its
+pivots and, for uncertified wrenches, the HiGHS fallback included); the assembly of the
+forces from the coefficients is not in it.
 
 The grasp must be force-closure under the linearization (the origin inside ``Q``), as for
 the paper's algorithm; otherwise :class:`~gripbench.NotForceClosureError` is raised (use
@@ -268,20 +272,26 @@ class FastPolarLP(CompiledProblem):
         }
 
     # ------------------------------------------------------------------ backend hooks
-    def _solve_flat(self, w_ext: np.ndarray) -> tuple[np.ndarray, int, dict[str, Any]] | None:
+    def _solve_flat(
+        self, w_ext: np.ndarray
+    ) -> tuple[np.ndarray, int, dict[str, Any], float | None] | None:
         route = self._route
         if not isinstance(route, FacetRoute):
             return None
         out = np.empty(route.out_width)  # one compiled call: simplex, lambda, forces
+        start = time.perf_counter()
         value = route.fill_one(w_ext, out)
+        took = time.perf_counter() - start
         if value != value:  # NaN: no simplex of the table certifies it
             return None
-        return out, self.n_prim, {"route": "facets", "pivots": 0, "polar_value": value}
+        return out, self.n_prim, {"route": "facets", "pivots": 0, "polar_value": value}, took
 
     def _solve(self, w_ext: np.ndarray) -> RawResult:
         route = self._route  # the facet route's single path is _solve_flat
+        start = time.perf_counter()
         one = None if isinstance(route, FacetRoute) else route.solve_one(
             w_ext * self.space.neg_inv_scale)
+        took = time.perf_counter() - start
         if one is None:  # not certified by the table or the pool: the general path
             return self._solve_batch(w_ext.reshape(1, 6)).row(0)
         x, basis, value = one
@@ -289,15 +299,17 @@ class FastPolarLP(CompiledProblem):
         lam[basis] = x
         extras = {"route": ROUTE_NAMES[POOL], "pivots": 0, "polar_value": value}
         return RawResult(Status.OPTIMAL, "optimal", forces=lam @ self.space.S_T,
-                         coefficients=lam, iterations=0, extras=extras)
+                         coefficients=lam, iterations=0, extras=extras, solver_time=took)
 
     def _solve_batch(self, wrenches: np.ndarray) -> RawBatch:
         n = len(wrenches)
         Zs = wrenches * self.space.neg_inv_scale
+        start = time.perf_counter()  # the route's call: the compiled kernels (and fallbacks)
         if self._probe and n >= PROBE_MIN_BATCH:
             rb = self._probe_routes(Zs)
         else:
             rb = self._batch_route.solve(Zs)
+        each = (time.perf_counter() - start) / n
         lam, forces = self.space.assemble(rb)
         polar = np.einsum("ij,ij->i", Zs, rb.U).tolist()
         codes, pivots = rb.code.tolist(), rb.pivots.tolist()
@@ -313,6 +325,7 @@ class FastPolarLP(CompiledProblem):
             messages=[_FAILED_MESSAGE if c == FAILED else "" for c in codes],
             extras=[{"route": ROUTE_NAMES[c], "pivots": p, "polar_value": v}
                     for c, p, v in zip(codes, pivots, polar)],
+            solver_time=[each] * n,
         )
 
     def _probe_routes(self, Zs: np.ndarray) -> RouteBatch:

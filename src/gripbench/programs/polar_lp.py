@@ -100,10 +100,11 @@ class PolarLP(CompiledProblem):
         self.lp.set_cost(w_ext)  # minimize w_ext^T u  ==  maximize -w_ext^T u
         t0 = self.lp.run_time()
         status, text, iters = self.lp.run()
-        extras = {"backend_solve_time": self.lp.run_time() - t0}
+        ran = self.lp.run_time() - t0  # HiGHS's own clock
+        extras = {"backend_solve_time": ran}
         if status is not Status.OPTIMAL:
             return RawResult(status, text, iterations=iters, extras=extras,
-                             message=self.lp.message)
+                             message=self.lp.message, solver_time=ran)
         u = self.lp.primal()
         W = self.lin.W
         face = active_face(W, u, self.tolerances.active)
@@ -117,6 +118,7 @@ class PolarLP(CompiledProblem):
             coefficients=lam,
             iterations=iters,
             extras=extras,
+            solver_time=ran,
         )
 
     def _recover(self, w_ext: np.ndarray, u: np.ndarray, face: np.ndarray) -> tuple:

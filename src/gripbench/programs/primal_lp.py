@@ -83,12 +83,13 @@ class PrimalLP(CompiledProblem):
         self.lp.set_row_bounds(-w_ext, -w_ext, rows=self._eq_rows)
         t0 = self.lp.run_time()
         status, text, iters = self.lp.run()
-        extras = {"backend_solve_time": self.lp.run_time() - t0}
+        ran = self.lp.run_time() - t0  # HiGHS's own clock
+        extras = {"backend_solve_time": ran}
         if status.value != "optimal":
             return RawResult(status, text, iterations=iters, extras=extras,
-                             message=self.lp.message)
+                             message=self.lp.message, solver_time=ran)
         lam = self.lp.primal()[: self._n_prim]
         return RawResult(
             status, text, forces=self.lin.forces(lam), coefficients=lam, iterations=iters,
-            extras=extras,
+            extras=extras, solver_time=ran,
         )

@@ -12,6 +12,10 @@ gripbench's verification (OSQP and SCS get tight ones too; other solvers run on 
 defaults). ``P``, ``A`` and ``G`` are built once per grasp; qpsolvers sets the solver up
 again on every call, and that setup is part of the per-wrench time
 (``extras["backend_setup_time"]``; ``extras["backend_solve_time"]`` is the solve alone).
+``Solution.solver_time`` is the solver's own time over its calls for the wrench
+(:func:`_solver_seconds`: OSQP's and Clarabel's reports, qpsolvers' clock around the solve
+call for the others); gripbench's active-set repair and HiGHS's feasibility check of a
+failed wrench are not in it.
 The kept-model alternative is the ``osqp`` backend (:mod:`.qp_osqp`).
 
 When a solver finds no solution without saying why (qpsolvers' ``found`` is False and the
@@ -142,6 +146,28 @@ def _status(solver: str, solution: qpsolvers.Solution) -> tuple[Status, str]:
 def _times(solution: qpsolvers.Solution) -> list[float | None]:
     """Return qpsolvers' [setup, solve] seconds of one call (None where it did not say)."""
     return [getattr(solution, "build_time", None), getattr(solution, "solve_time", None)]
+
+
+def _solver_seconds(solver: str, solution: qpsolvers.Solution) -> float | None:
+    """Return the seconds the solver itself took in one qpsolvers call (None: not said).
+
+    The solver's own report where qpsolvers passes it on: OSQP's ``info.run_time`` (its
+    setup, solve and polish of the problem set up afresh), Clarabel's ``solve_time`` (its
+    setup and solve); for the others qpsolvers' own clock around exactly the solver's
+    solve call (``solution.solve_time``).
+    """
+    extras = solution.extras or {}
+    if solver == "osqp" and "info" in extras:
+        return float(extras["info"].run_time)
+    if solver == "clarabel" and extras.get("solve_time") is not None:
+        return float(extras["solve_time"])
+    seconds = getattr(solution, "solve_time", None)
+    return None if seconds is None else float(seconds)
+
+
+def _plus(a: float | None, b: float | None) -> float | None:
+    """Add two solver times; None once either is unknown."""
+    return None if a is None or b is None else a + b
 
 
 def _add(total: list[float | None], more: list[float | None]) -> list[float | None]:
@@ -298,7 +324,8 @@ class MinNormQP(NormQPBackend):
         }
         return RawResult(status, text, forces=forces,
                          iterations=_iterations(self.fallback, result), extras=extras,
-                         solver=f"{self.qp_solver}+{self.fallback}")
+                         solver=f"{self.qp_solver}+{self.fallback}",
+                         solver_time=_solver_seconds(self.fallback, result))
 
     def _accepted(self, result: qpsolvers.Solution, w_ext: np.ndarray, first: bool) -> bool:
         """Tell whether a rung's answer stands (else: the next, tighter rung).
@@ -337,8 +364,10 @@ class MinNormQP(NormQPBackend):
             return unreachable_result()
         resolves = 0
         repaired = None
+        took: float | None = None  # the solver's own seconds over its calls
         try:
             result = self._call(w_ext, self.options)
+            took = _solver_seconds(self.qp_solver, result)
             times = _times(result)
             iters = _iterations(self.qp_solver, result)
             solved = _status(self.qp_solver, result)[0] is Status.OPTIMAL
@@ -351,13 +380,15 @@ class MinNormQP(NormQPBackend):
                 for eps in self._ladder if repaired is None and solved else ():  # set up again
                     result = self._call(w_ext, {**self.options, "eps_abs": eps, "eps_rel": eps})
                     resolves += 1
+                    took = _plus(took, _solver_seconds(self.qp_solver, result))
                     times = _add(times, _times(result))
                     iters = (iters or 0) + (_iterations(self.qp_solver, result) or 0)
                     if self._accepted(result, w_ext, first=False):
                         break
         except Exception as exc:  # never let a backend exception escape solve()
             return RawResult(Status.SOLVER_FAILED, "exception",
-                             message=f"{self.qp_solver} raised {type(exc).__name__}: {exc}")
+                             message=f"{self.qp_solver} raised {type(exc).__name__}: {exc}",
+                             solver_time=took)
         status, text = _status(self.qp_solver, result)
         if repaired is not None:
             status = Status.OPTIMAL
@@ -371,10 +402,13 @@ class MinNormQP(NormQPBackend):
             rescued = None if status is Status.UNBALANCEABLE else self._fall_back(w_ext,
                                                                                   message)
             if rescued is not None:
-                return rescued
-            return RawResult(status, text, iterations=iters, extras=extras, message=message)
+                return dataclasses.replace(rescued,
+                                           solver_time=_plus(took, rescued.solver_time))
+            return RawResult(status, text, iterations=iters, extras=extras, message=message,
+                             solver_time=took)
         x = np.asarray(result.x if repaired is None else repaired[0], dtype=float)
         extras["backend_objective"] = 0.5 * float(x @ (self.qp.P @ x))
         return RawResult(
             status, text, forces=self.qp.forces(x), iterations=iters, extras=extras,
+            solver_time=took,
         )

@@ -258,6 +258,7 @@ def unreachable_result() -> RawResult:
     return RawResult(
         Status.UNBALANCEABLE, "unreachable",
         message="the wrench has a component that no contact force can produce",
+        solver_time=0.0,  # decided before any solver call
     )
 
 

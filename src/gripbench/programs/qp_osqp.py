@@ -210,6 +210,7 @@ class KeptOSQP(NormQPBackend):
         self._ladder = osqp_ladder(self.settings)
         self.extrapolate = bool(extrapolate) and bool(self.settings[_WARM_KEY])
         self._answers: list[Answer] = []  # the last two solved, for extrapolated_start
+        self._solver_seconds = 0.0  # OSQP's own times in the current wrench's solves
         self._own_start_sufficed = False  # the last wrench: OSQP's own start, first check
         self._osqp = osqp.OSQP()
         try:
@@ -235,6 +236,7 @@ class KeptOSQP(NormQPBackend):
     def _run(self) -> Any:
         """Solve from the current iterate; pass a Ctrl-C that OSQP's own handler caught on."""
         result = self._osqp.solve(**self._solve_kwargs)
+        self._solver_seconds += _osqp_seconds(result.info)
         if str(result.info.status) == "interrupted":
             raise KeyboardInterrupt("OSQP was interrupted")
         return result
@@ -278,6 +280,7 @@ class KeptOSQP(NormQPBackend):
         self._u[:r] = b
         resolves = iters = 0
         guess = repaired = None
+        self._solver_seconds = 0.0
         if self.extrapolate and len(self._answers) == 2 and not self._own_start_sufficed:
             guess = extrapolated_start(self._answers[0], self._answers[1], w_ext, r)
         try:
@@ -297,7 +300,8 @@ class KeptOSQP(NormQPBackend):
                     resolves, iters = len(more), iters + sum(more)
             elapsed = time.perf_counter() - start
         except Exception as exc:  # never let a backend exception escape solve()
-            return RawResult(Status.SOLVER_FAILED, "exception", message=f"OSQP: {exc}")
+            return RawResult(Status.SOLVER_FAILED, "exception", message=f"OSQP: {exc}",
+                             solver_time=self._solver_seconds)
         info = result.info
         text = str(info.status)
         status = Status.OPTIMAL if repaired is not None else \
@@ -314,7 +318,8 @@ class KeptOSQP(NormQPBackend):
             self._answers.clear()  # the next wrench starts from OSQP's own iterate
             status, message = self._decided(w_ext, status, text,
                                             f"OSQP stopped with status {text!r}")
-            return RawResult(status, text, iterations=iters, extras=extras, message=message)
+            return RawResult(status, text, iterations=iters, extras=extras, message=message,
+                             solver_time=self._solver_seconds)
         if repaired is None:
             g, y = np.array(result.x, dtype=float), np.array(result.y, dtype=float)
         else:
@@ -326,4 +331,14 @@ class KeptOSQP(NormQPBackend):
         extras["backend_objective"] = float(info.obj_val) if repaired is None \
             else 0.5 * float(g @ (self.qp.P @ g))
         return RawResult(status, text, forces=self.qp.forces(g), iterations=iters,
-                         extras=extras)
+                         extras=extras, solver_time=self._solver_seconds)
+
+
+def _osqp_seconds(info: Any) -> float:
+    """OSQP's own time of one solve of the kept model: its update, solve and polish times.
+
+    Not ``info.run_time``: after ``setup`` the first solve's run time also holds the
+    setup done at compile time.
+    """
+    return sum(float(getattr(info, name, 0.0) or 0.0)
+               for name in ("update_time", "solve_time", "polish_time"))

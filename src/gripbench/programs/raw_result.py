@@ -24,6 +24,9 @@ class RawResult:
     ``status`` is the backend's verdict mapped onto :class:`Status` (``OPTIMAL`` when the
     backend claims success); ``forces`` may be None when nothing was found. ``solver``
     names the numerical solver when it is not the problem's own (a fallback).
+    ``solver_time`` is the seconds the numerical solver itself took (its own report, or a
+    clock around exactly its calls), None when the backend has none
+    (:attr:`~gripbench.solution.Solution.solver_time`).
     """
 
     status: Status
@@ -34,6 +37,7 @@ class RawResult:
     message: str = ""
     extras: dict[str, Any] = field(default_factory=dict)
     solver: str | None = None
+    solver_time: float | None = None
 
 
 @dataclass
@@ -54,6 +58,9 @@ class RawBatch:
     backend_time : ndarray, shape (n,), optional
         Seconds per wrench when the backend measured them one by one; None when it solved
         the batch at once (its time is then divided evenly).
+    solver_time : list, optional
+        Per wrench, the seconds the numerical solver itself took (a batch kernel's time
+        over ``n``); None: the backend has no such time.
     """
 
     status: list[Status]
@@ -66,6 +73,7 @@ class RawBatch:
     extras: list[dict[str, Any]] | None = None
     solvers: list[str | None] | None = None
     backend_time: np.ndarray | None = None
+    solver_time: list[float | None] | None = None
 
     def row(self, i: int) -> RawResult:
         """Wrench ``i`` as a single result."""
@@ -79,6 +87,7 @@ class RawBatch:
             message="" if self.messages is None else self.messages[i],
             extras={} if self.extras is None else self.extras[i],
             solver=None if self.solvers is None else self.solvers[i],
+            solver_time=None if self.solver_time is None else self.solver_time[i],
         )
 
     @classmethod
@@ -108,4 +117,5 @@ class RawBatch:
             extras=[r.extras for r in results],
             solvers=[r.solver for r in results],
             backend_time=backend_time,
+            solver_time=[r.solver_time for r in results],
         )

@@ -24,7 +24,10 @@ stands.
 Timing. The backend implements the batch hook of :class:`~.base.CompiledProblem`, which
 verifies and times ``solve_many`` like every backend's: every solution gets the batch's wall
 time divided by ``n`` (``extras["batch_size"]`` is ``n``); ``extras["backend_solve_time"]``
-is the interior-point part of it (also per wrench).
+is the interior-point part of it (also per wrench). ``Solution.solver_time`` is the clock
+around exactly the batch interior-point call over ``n``, plus, for a wrench that went to the
+kept Clarabel (to confirm a certificate, as fallback, or near the cone's edge), Clarabel's
+own calls (:class:`~.socp_clarabel.ClarabelSOCP`).
 """
 
 from __future__ import annotations
@@ -129,6 +132,7 @@ class BatchSOCP(CompiledProblem):
         self._fallback_settings = fallback_settings
         self._clarabel: ClarabelSOCP | None = None
         self._clarabel_raw: dict[int, RawResult] = {}  # Clarabel's answers to refuted verdicts
+        self._confirm_time: dict[int, float | None] = {}  # Clarabel's time per confirmed row
 
     @property
     def solver(self) -> str:
@@ -154,6 +158,7 @@ class BatchSOCP(CompiledProblem):
         Clarabel's answer replaces it (kept for the fallback loop, not solved twice).
         """
         raw = self.fallback_solver()._solve(w_ext)
+        self._confirm_time[i] = raw.solver_time
         if raw.status is Status.UNBALANCEABLE:
             extras["confirmed_by"] = "clarabel"
             messages[i] = f"{_UNBALANCEABLE}, confirmed by Clarabel"
@@ -181,6 +186,7 @@ class BatchSOCP(CompiledProblem):
         backend_status = ["optimal" if c == IPM_OPTIMAL else "infeasible" for c in codes]
         messages = ["" if c == IPM_OPTIMAL else _UNBALANCEABLE for c in codes]
         solvers: list[str | None] = [None] * n
+        self._confirm_time = {}
         extras = [
             {"primal_residual": p, "dual_residual": d, "gap": g, "objective": o,
              "backend_solve_time": ipm_each, "fallback": False}
@@ -191,9 +197,15 @@ class BatchSOCP(CompiledProblem):
                  if not (c == IPM_OPTIMAL and passed[i]) and not (
                      c == IPM_UNBALANCEABLE and self._confirmed(wrenches[i], extras[i],
                                                                  messages, i))]
+        solver_time: list[float | None] = [ipm_each] * n  # the batch kernel's call over n
+        for i, more in self._confirm_time.items():
+            solver_time[i] = _plus(solver_time[i], more)
         for i in retry:
             reason = _FALLBACK_REASON[codes[i]].format(max_iter=self.max_iter)
-            raw = self._clarabel_raw.pop(i, None) or self.fallback_solver()._solve(wrenches[i])
+            kept = self._clarabel_raw.pop(i, None)  # its time is counted already
+            raw = kept or self.fallback_solver()._solve(wrenches[i])
+            if kept is None:
+                solver_time[i] = _plus(solver_time[i], raw.solver_time)
             status[i], backend_status[i], messages[i] = raw.status, raw.backend_status, \
                 raw.message
             has[i] = raw.forces is not None
@@ -211,7 +223,9 @@ class BatchSOCP(CompiledProblem):
             if solvers[i] is None and has[i] and passed[i] \
                     and near_edge(self.verifier, wrenches[i], forces[i]):
                 raw = self.fallback_solver().settle_edge(
-                    wrenches[i], RawResult(Status.OPTIMAL, "optimal", forces=forces[i]))
+                    wrenches[i], RawResult(Status.OPTIMAL, "optimal", forces=forces[i],
+                                           solver_time=0.0))
+                solver_time[i] = _plus(solver_time[i], raw.solver_time)
                 if raw.extras.get("within_tolerance"):
                     forces[i], backend_status[i], messages[i] = raw.forces, \
                         raw.backend_status, raw.message
@@ -223,7 +237,12 @@ class BatchSOCP(CompiledProblem):
         self.fallbacks += len(retry)
         return RawBatch(status=status, backend_status=backend_status, forces=forces,
                         has_forces=has, iterations=iterations, messages=messages,
-                        extras=extras, solvers=solvers)
+                        extras=extras, solvers=solvers, solver_time=solver_time)
+
+
+def _plus(a: float | None, b: float | None) -> float | None:
+    """Add two solver times; None once either is unknown (a solver call that raised)."""
+    return None if a is None or b is None else a + b
 
 
 _UNBALANCEABLE = "the grasp cannot balance this wrench (Farkas certificate)"

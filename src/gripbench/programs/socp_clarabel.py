@@ -17,12 +17,16 @@ Timing. ``extras["backend_solve_time"]`` is ``time.perf_counter`` around the upd
 ``solve()`` calls. Clarabel's own ``solution.solve_time`` (kept as
 ``extras["clarabel_solve_time"]``) adds the one-off setup done at compile time
 (equilibration, KKT initialization) to every solve of a kept solver, so it overstates the
-per-wrench cost of this backend; for the cvxpy backend, which sets Clarabel up afresh for
-every wrench, that sum is the real per-wrench cost.
+per-wrench cost of this backend (it exceeds the whole ``solve`` call's wall time); for the
+cvxpy backend, which sets Clarabel up afresh for every wrench, that sum is the real
+per-wrench cost. So ``Solution.solver_time`` is the clock around exactly Clarabel's
+``update`` and ``solve()`` calls: the exact solve's, plus the relaxed solve's of
+:class:`WithinTolerance` when one ran.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from typing import Any
 
@@ -212,8 +216,10 @@ class ClarabelSOCP(CompiledProblem):
         if forces is None or not near_edge(self.verifier, w_ext, forces):
             return raw
         start = time.perf_counter()
-        within = self.within_tolerance().solve(w_ext)
+        relaxed_problem = self.within_tolerance()
+        within = relaxed_problem.solve(w_ext)
         elapsed = time.perf_counter() - start
+        raw = _more_solver_time(raw, relaxed_problem.solver_time)
         if within is None or within.forces is None \
                 or not self.verifier.accepts(w_ext, within.forces):
             return raw
@@ -227,7 +233,8 @@ class ClarabelSOCP(CompiledProblem):
         return RawResult(Status.OPTIMAL, within.backend_status, forces=within.forces,
                          iterations=within.iterations, extras=extras, solver="clarabel",
                          message=(f"{within.message}; the exact solve's verified forces "
-                                  f"near the edge cost {exact:.6g}"))
+                                  f"near the edge cost {exact:.6g}"),
+                         solver_time=raw.solver_time)
 
     def within_tolerance(self) -> WithinTolerance:
         """Return the grasp's exact SOCP relaxed to the verification's tolerance (kept)."""
@@ -249,8 +256,10 @@ class ClarabelSOCP(CompiledProblem):
         "balanced". Otherwise ``raw`` stands.
         """
         start = time.perf_counter()
-        within = self.within_tolerance().solve(w_ext)
+        relaxed_problem = self.within_tolerance()
+        within = relaxed_problem.solve(w_ext)
         elapsed = time.perf_counter() - start
+        raw = _more_solver_time(raw, relaxed_problem.solver_time)
         if within is None:
             return raw
         extras = {**raw.extras, "exact_status": raw.backend_status,
@@ -259,7 +268,8 @@ class ClarabelSOCP(CompiledProblem):
         if within.status is Status.UNBALANCEABLE:
             return RawResult(Status.UNBALANCEABLE, raw.backend_status,
                              iterations=raw.iterations, extras=extras,
-                             message=f"{said}; {within.message}")
+                             message=f"{said}; {within.message}",
+                             solver_time=raw.solver_time)
         if not (rescue and raw.status in (Status.OPTIMAL, Status.UNBALANCEABLE)):
             return raw
         if within.forces is None or not self.verifier.accepts(w_ext, within.forces):
@@ -267,7 +277,7 @@ class ClarabelSOCP(CompiledProblem):
         extras.update(within.extras)
         return RawResult(Status.OPTIMAL, within.backend_status, forces=within.forces,
                          iterations=within.iterations, extras=extras, solver="clarabel",
-                         message=f"{within.message}; {said}")
+                         message=f"{within.message}; {said}", solver_time=raw.solver_time)
 
     def _solve_exact(self, w_ext: np.ndarray) -> RawResult:
         """Solve the exact SOCP for one unit-free wrench (Clarabel's status as it says)."""
@@ -295,11 +305,18 @@ class ClarabelSOCP(CompiledProblem):
             text = str(result.status)
             return RawResult(
                 status, text, iterations=iters, extras=extras,
-                message=f"Clarabel stopped with status {text!r}",
+                message=f"Clarabel stopped with status {text!r}", solver_time=elapsed,
             )
         x = np.asarray(result.x)[: self._n_model] * scale
         extras["backend_objective"] = float(result.obj_val) * scale ** self._degree
         return RawResult(
             status, str(result.status), forces=self.model.forces(x), iterations=iters,
-            extras=extras,
+            extras=extras, solver_time=elapsed,
         )
+
+
+def _more_solver_time(raw: RawResult, seconds: float) -> RawResult:
+    """Return ``raw`` with ``seconds`` more solver time (a further Clarabel solve's)."""
+    if raw.solver_time is None:
+        return raw
+    return dataclasses.replace(raw, solver_time=raw.solver_time + seconds)

@@ -251,6 +251,9 @@ class CvxpySOCP(CompiledProblem):
                              message=f"cvxpy: {type(exc).__name__}: {exc}")
         stats = self.problem.solver_stats
         extras = {"backend_solve_time": stats.solve_time}
+        # the solver's own time as cvxpy passes it on (Clarabel's solve_time: its setup and
+        # solve of the problem cvxpy rebuilt); None when the solver does not report one
+        took = None if stats.solve_time is None else float(stats.solve_time)
         iters = None if stats.num_iters is None else int(stats.num_iters)
         status = map_cvxpy_status(self.problem.status)
         if status is not Status.OPTIMAL or self.x.value is None:
@@ -258,10 +261,11 @@ class CvxpySOCP(CompiledProblem):
             return RawResult(
                 status, text, iterations=iters, extras=extras,
                 message=f"cvxpy/{self.conic_solver} stopped with status {text!r}",
+                solver_time=took,
             )
         extras["backend_objective"] = float(self.problem.value) * scale ** self._degree
         return RawResult(
             status, str(self.problem.status),
             forces=self.model.forces(self.x.value) * scale,
-            iterations=iters, extras=extras,
+            iterations=iters, extras=extras, solver_time=took,
         )

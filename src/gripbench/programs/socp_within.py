@@ -28,6 +28,8 @@ far above the relaxed one (see :meth:`.socp_clarabel.ClarabelSOCP._solve`).
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import scipy.sparse as sp
 
@@ -109,6 +111,8 @@ class WithinTolerance:
         A = sp.vstack([goal.widen(sp.csr_matrix(rows)), -goal.widen(D), -goal.extra_rows],
                       format="csc")
         self._b = np.zeros(A.shape[0])
+        self.solver_time = 0.0
+        """Seconds of Clarabel's update and solve calls in the last :meth:`solve`."""
         self._solver = clarabel.DefaultSolver(
             sp.triu(goal.P, format="csc"), goal.q.copy(), A, self._b.copy(),
             clarabel_cones([("soc", 4), ("soc", 4), *kinds]), settings,
@@ -125,9 +129,12 @@ class WithinTolerance:
         force, torque = about_c[:3], about_c[3:] / self.length
         bound = self.share * max(float(np.linalg.norm(force)), float(np.linalg.norm(torque)))
         self._b[0], self._b[1:4], self._b[4], self._b[5:8] = bound, force, bound, torque
+        self.solver_time = 0.0
         try:
+            start = time.perf_counter()
             self._solver.update(b=self._b)
             result = self._solver.solve()
+            self.solver_time = time.perf_counter() - start
         except Exception:  # never let a solver exception escape: undecided
             return None
         text = str(result.status)
@@ -135,6 +142,7 @@ class WithinTolerance:
         if text == "PrimalInfeasible":
             return RawResult(
                 Status.UNBALANCEABLE, text, iterations=iterations,
+                solver_time=self.solver_time,
                 message=("Clarabel certifies that no forces in the exact cones balance the "
                          f"wrench, even to within {self.share:.2g} of its scale"),
             )
@@ -142,6 +150,6 @@ class WithinTolerance:
             return None
         x = np.asarray(result.x)[: self.model.n_vars]
         return RawResult(Status.OPTIMAL, text, forces=self.model.forces(x),
-                         iterations=iterations, message=WITHIN,
+                         iterations=iterations, message=WITHIN, solver_time=self.solver_time,
                          extras={"within_tolerance": True,
                                  "backend_objective": float(result.obj_val)})

@@ -1,0 +1,141 @@
+"""``Solution.solver_time``: the numerical solver's own time, never more than the wall time.
+
+Every built-in backend reports it (docs/solver_time.md says what each one measures), for
+``solve`` and for ``solve_many``, found or not; a backend of outside code that does not set
+``RawResult.solver_time`` gets None; the zero wrench, which no solver sees, gets 0.0. The
+values a backend hands over reach the Solution unchanged through every builder.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import qpsolvers
+
+import gripbench as gb
+from gripbench.programs.base import CompiledProblem, RawBatch, RawResult
+
+SOFT = gb.SoftFinger(0.5, 0.2)
+BUILTIN = [("polar_lp", "highs", {}), ("polar_lp", "fast", {}), ("primal_lp", "highs", {}),
+           ("socp", "clarabel", {}), ("socp", "cvxpy", {}), ("socp", "batch", {}),
+           ("qp", "osqp", {})]
+QP_SOLVERS = sorted(set(qpsolvers.available_solvers) & {
+    "clarabel", "daqp", "ecos", "highs", "osqp", "piqp", "proxqp", "quadprog", "scs"})
+CASES = BUILTIN + [("qp", "qpsolvers", {"solver": name}) for name in QP_SOLVERS]
+
+
+def _name(case: tuple[str, str, dict]) -> str:
+    formulation, backend, options = case
+    return "/".join([formulation, backend, *options.values()])
+
+
+@pytest.fixture(scope="module")
+def flask_wrenches():
+    flask = gb.scenarios.whirling_flask("linear")
+    _, wrenches = flask.trajectory(n_points=12)
+    return flask.grasp, wrenches
+
+
+@pytest.mark.parametrize("case", CASES, ids=_name)
+def test_solver_time_is_reported_and_within_the_wall_time(flask_wrenches, case):
+    formulation, backend, options = case
+    grasp, wrenches = flask_wrenches
+    problem = gb.compile(grasp, formulation, backend, **options)
+    for mode, sols in (("single", [problem.solve(w) for w in wrenches]),
+                       ("batch", problem.solve_many(wrenches))):
+        assert all(s.found for s in sols), mode
+        for sol in sols:
+            assert sol.solver_time is not None, (mode, sol)
+            assert 0.0 < sol.solver_time <= sol.solve_time, (mode, sol.solver_time,
+                                                             sol.solve_time)
+            assert sol.to_dict()["solver_time"] == sol.solver_time
+
+
+@pytest.mark.parametrize("case", BUILTIN, ids=_name)
+def test_the_zero_wrench_has_no_solver_time(flask_wrenches, case):
+    formulation, backend, options = case
+    grasp, wrenches = flask_wrenches
+    problem = gb.compile(grasp, formulation, backend, **options)
+    W = np.vstack([np.zeros(6), wrenches[:2]])
+    for sols in ([problem.solve(np.zeros(6))], problem.solve_many(W)[:1]):
+        assert sols[0].found and sols[0].solver_time == 0.0
+    rest = problem.solve_many(W)[1:]  # the batch's other rows keep their solver's time
+    assert all(s.solver_time is not None and 0.0 < s.solver_time <= s.solve_time
+               for s in rest)
+
+
+def test_an_unbalanceable_wrench_keeps_the_time_its_solver_took(square_grasp):
+    grasp = square_grasp(gb.Frictionless())
+    pull = np.array([0.0, 0.0, 5.0, 0.0, 0.0, 0.0])  # along z: no normal force resists it
+    for formulation, backend in (("primal_lp", "highs"), ("socp", "clarabel"),
+                                 ("socp", "cvxpy"), ("qp", "osqp"), ("qp", "qpsolvers")):
+        sol = gb.compile(grasp, formulation, backend, J=6).solve(pull)
+        assert sol.status is gb.Status.UNBALANCEABLE, (backend, sol)
+        assert sol.solver_time is not None and 0.0 <= sol.solver_time <= sol.solve_time
+        if formulation != "qp":  # the QPs see that no force has a z part before solving
+            assert sol.solver_time > 0.0
+
+
+class _Plain(CompiledProblem):
+    """An outside backend that sets no solver time: the primal LP's forces, passed on."""
+
+    formulation = "test"
+    backend = "plain"
+
+    def __init__(self, grasp: gb.Grasp, **kw) -> None:
+        super().__init__(grasp, **kw)
+        self.reference = gb.compile(grasp, "primal_lp", J=self.J, K=self.K)
+
+    def _solve(self, w_ext: np.ndarray) -> RawResult:
+        ref = self.reference.solve(w_ext)
+        return RawResult(gb.Status.OPTIMAL, "ok", forces=ref.forces,
+                         coefficients=ref.coefficients)
+
+
+class _Stamped(_Plain):
+    """A batch backend that hands over known solver times (row i: ``(i + 1) * 1e-9`` s)."""
+
+    backend = "stamped"
+
+    def _solve(self, w_ext: np.ndarray) -> RawResult:
+        raw = super()._solve(w_ext)
+        raw.solver_time = 5e-9
+        return raw
+
+    def _solve_batch(self, wrenches: np.ndarray) -> RawBatch:
+        batch = RawBatch.from_results([_Plain._solve(self, w) for w in wrenches],
+                                      self.grasp.m)
+        batch.solver_time = [(i + 1) * 1e-9 for i in range(len(wrenches))]
+        return batch
+
+
+def test_a_backend_without_a_solver_time_gets_none(square_grasp, random_wrenches):
+    W = random_wrenches(np.random.default_rng(3), 5)
+    problem = _Plain(square_grasp(SOFT), J=6)
+    sols = [problem.solve(w) for w in W] + problem.solve_many(W)
+    assert all(s.found for s in sols)
+    assert [s.solver_time for s in sols] == [None] * 10
+    assert all(s.to_dict()["solver_time"] is None for s in sols)
+
+
+@pytest.mark.parametrize("objective_scale", [1.0, 1e-150, 1e150])
+def test_the_solver_times_a_backend_hands_over_reach_every_solution(square_grasp,
+                                                                    random_wrenches,
+                                                                    objective_scale):
+    """Through the lean builder (verified rows) and the general one (scaled far out)."""
+    W = objective_scale * random_wrenches(np.random.default_rng(5), 6)
+    problem = _Stamped(square_grasp(SOFT), J=6)
+    many = problem.solve_many(W)
+    assert all(s.found for s in many)
+    assert [s.solver_time for s in many] == [(i + 1) * 1e-9 for i in range(6)]
+    assert all(problem.solve(w).solver_time == 5e-9 for w in W)
+
+
+def test_solutions_frame_has_the_solver_time_column(flask_wrenches):
+    from gripbench.analysis.export import solutions_frame
+
+    grasp, wrenches = flask_wrenches
+    sols = gb.compile(grasp, "polar_lp").solve_many(wrenches[:3])
+    frame = solutions_frame(sols)
+    np.testing.assert_array_equal(frame["solver_time"].to_numpy(),
+                                  [s.solver_time for s in sols])

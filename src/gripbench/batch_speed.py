@@ -24,6 +24,7 @@ import numpy as np
 import pandas as pd
 
 from .grasp import Grasp
+from .harness.solver_split import solver_seconds
 from .harness.timing import Block, TimedPath, iter_path_blocks, measure
 from .programs import compile as compile_problem
 from .scenarios import random_grasp, random_wrenches, whirling_flask
@@ -69,15 +70,22 @@ def _kept(problem: Any) -> Callable[[], Any]:
     return lambda: problem
 
 
-def _best_round(blocks: list[Block], name: str) -> tuple[float, list]:
-    """Return the fastest round's time per wrench of one path, and its solutions."""
+def _best_round(blocks: list[Block], name: str) -> tuple[float, list, float]:
+    """Return one path's fastest round time per wrench, round 0's solutions, solver time.
+
+    The solver time is the fastest round's mean ``Solution.solver_time`` per wrench (NaN
+    where a solution has none).
+    """
     mine = list(iter_path_blocks(blocks, name))
     per_round: dict[int, list[float]] = {}
+    solver: dict[int, list[float]] = {}
     for block in mine:
         per_round.setdefault(block.round, []).extend(block.times.tolist())
-    best = min(float(np.mean(times)) for times in per_round.values())
+        solver.setdefault(block.round, []).extend(solver_seconds(block.solutions).tolist())
+    fastest = min(per_round, key=lambda r: float(np.mean(per_round[r])))
+    best = float(np.mean(per_round[fastest]))
     sols = [s for block in mine if block.round == 0 for s in block.solutions]
-    return best, sols
+    return best, sols, float(np.mean(solver[fastest]))
 
 
 def measure_batch_socp(
@@ -101,7 +109,9 @@ def measure_batch_socp(
     -------
     pandas.DataFrame
         One row per case, mode and backend: ``case, model, m, mode, backend, n,
-        time_per_wrench`` (seconds, the fastest repeat), ``found`` (solutions found),
+        time_per_wrench`` (seconds, the fastest repeat), ``solver_per_wrench`` (the same
+        round's mean ``Solution.solver_time``) and ``overhead_per_wrench`` (the difference),
+        ``found`` (solutions found),
         ``unbalanceable``, ``fallbacks`` (batch backend: wrenches solved by its Clarabel
         fallback), ``mean_iterations`` and ``max_rel_diff`` (largest relative difference
         of the optimum from Clarabel's over the wrenches both found).
@@ -116,9 +126,10 @@ def measure_batch_socp(
             blocks = measure(paths, wrenches, rounds=repeats, warmup=min(len(wrenches), 20),
                              chunk=chunk)
             best: dict[str, float] = {}
+            solver: dict[str, float] = {}
             sols: dict[str, list] = {}
             for b in BACKENDS:
-                best[b], sols[b] = _best_round(blocks, b)
+                best[b], sols[b], solver[b] = _best_round(blocks, b)
             ref = np.array([s.total_normal_force if s.found else np.nan for s in sols["clarabel"]])
             for b in BACKENDS:
                 got = np.array([s.total_normal_force if s.found else np.nan for s in sols[b]])
@@ -132,6 +143,8 @@ def measure_batch_socp(
                     "backend": b,
                     "n": len(wrenches),
                     "time_per_wrench": best[b],
+                    "solver_per_wrench": solver[b],
+                    "overhead_per_wrench": best[b] - solver[b],
                     "found": sum(s.found for s in sols[b]),
                     "unbalanceable": sum(s.status == "unbalanceable" for s in sols[b]),
                     "fallbacks": sum(bool(s.extras.get("fallback", False)) for s in sols[b]),

@@ -34,6 +34,7 @@ from . import programs
 from .errors import InputError
 from .grasp import Grasp
 from .harness.metrics import shifted_geometric_mean
+from .harness.solver_split import solver_seconds, split_means, verification_seconds
 from .harness.timing import (
     MODES,
     TimedPath,
@@ -114,13 +115,33 @@ def _problems(
     return cases
 
 
-def _measure(problem: Any, wrenches: np.ndarray) -> tuple[list, np.ndarray, float]:
-    """Time one problem single and batch (:mod:`gripbench.harness.timing`'s timers)."""
+def _measure(problem: Any, wrenches: np.ndarray
+             ) -> tuple[list, np.ndarray, float, dict[str, dict[str, np.ndarray]]]:
+    """Time one problem single and batch (:mod:`gripbench.harness.timing`'s timers).
+
+    Returns the single solutions, their times, the batch's per-wrench time and, per mode,
+    the per-wrench ``wall``, ``solver`` and ``verification`` seconds.
+    """
     with gc_paused():
         times, singles = time_single(problem, wrenches)
     with gc_paused():
-        batch, _ = time_batch(problem, wrenches)
-    return singles, times, float(batch[0])
+        batch, many = time_batch(problem, wrenches)
+    parts = {mode: {"wall": wall, "solver": solver_seconds(sols),
+                    "verification": verification_seconds(sols)}
+             for mode, wall, sols in (("single", times, singles), ("batch", batch, many))}
+    return singles, times, float(batch[0]), parts
+
+
+def _split_row(parts: list[dict[str, dict[str, np.ndarray]]]) -> dict[str, float]:
+    """``wall/solver/overhead/verification_<mode>_us``: means over every wrench of ``parts``."""
+    row: dict[str, float] = {}
+    for mode in MODES:
+        joined = {k: np.concatenate([p[mode][k] for p in parts]) if parts else np.array([])
+                  for k in ("wall", "solver", "verification")}
+        split = split_means(joined["wall"], joined["solver"], joined["verification"])
+        row.update({f"{name.removesuffix('_us')}_{mode}_us": value
+                    for name, value in split.items()})
+    return row
 
 
 def solver_matrix(
@@ -156,7 +177,26 @@ def solver_matrix(
     -------
     pandas.DataFrame
         Columns ``objective, formulation, backend, solver, exact, problems, wrenches,
-        success, sgm_single_us, sgm_batch_us, max_rel_error``.
+        success, sgm_single_us, sgm_batch_us, max_rel_error`` and, per mode (``single``,
+        ``batch``), ``wall_<mode>_us``, ``solver_<mode>_us``, ``overhead_<mode>_us`` and
+        ``verification_<mode>_us``: per-wrench means over every wrench of every problem
+        (:func:`~gripbench.harness.solver_split.split_means`; solver plus overhead is the
+        wall time, NaN where the backend reports no solver time).
+    """
+    return _run_matrix(quick, J, K, seed, entries, progress, n_flask, n_random,
+                       n_wrenches)[0]
+
+
+def _run_matrix(
+    quick: bool, J: int, K: int, seed: int, entries: Sequence[MatrixEntry] | None,
+    progress: Callable[[str], None] | None, n_flask: int | None, n_random: int | None,
+    n_wrenches: int | None,
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Run the matrix: :func:`solver_matrix`'s table and the split by scenario and mode.
+
+    The second table has one row per entry, scenario (``flask``, ``random``) and mode:
+    ``objective, formulation, backend, solver, scenario, mode, wrenches, wall_us,
+    solver_us, overhead_us, verification_us`` (per-wrench means).
     """
     entries = list(matrix_entries() if entries is None else entries)
     n_flask = (4 if quick else 20) if n_flask is None else n_flask
@@ -164,13 +204,14 @@ def solver_matrix(
     n_wrenches = (3 if quick else 10) if n_wrenches is None else n_wrenches
     problems = _problems(n_flask, n_random, n_wrenches, seed)
     references: dict[tuple, list[float]] = {}
-    rows = []
+    rows, split_rows = [], []
     for entry in entries:
         if progress is not None:
             progress(f"{entry.objective} {entry.formulation}/{entry.backend}/{entry.solver}")
         ref_form, ref_backend, ref_options = _reference(entry)
         solved = total = 0
         single_us, batch_us, errors = [], [], []
+        parts: dict[str, list[dict[str, dict[str, np.ndarray]]]] = {}
         for name, grasp, wrenches in problems:
             key = (name, entry.objective, ref_form, ref_backend)
             if key not in references:
@@ -181,7 +222,8 @@ def solver_matrix(
             ref_values = np.asarray(references[key])
             problem = programs.compile(grasp, entry.formulation, entry.backend, J=J, K=K,
                                        objective=entry.objective, **entry.options)
-            sols, times, batch = _measure(problem, wrenches)
+            sols, times, batch, split = _measure(problem, wrenches)
+            parts.setdefault(_scenario(name), []).append(split)
             single_us.append(float(np.mean(times)) * 1e6)
             batch_us.append(batch * 1e6)
             for sol, ref_value in zip(sols, ref_values):
@@ -203,8 +245,24 @@ def solver_matrix(
             "sgm_single_us": shifted_geometric_mean(single_us, SHIFT_US),
             "sgm_batch_us": shifted_geometric_mean(batch_us, SHIFT_US),
             "max_rel_error": max(errors) if errors else np.nan,
+            **_split_row([p for group in parts.values() for p in group]),
         })
-    return pd.DataFrame(rows)
+        head = {"objective": entry.objective, "formulation": entry.formulation,
+                "backend": entry.backend, "solver": entry.solver}
+        for scenario, group in parts.items():
+            row = _split_row(group)
+            wrenches_in = int(sum(len(p["single"]["wall"]) for p in group))
+            for mode in MODES:
+                split_rows.append({**head, "scenario": scenario, "mode": mode,
+                                   "wrenches": wrenches_in,
+                                   **{f"{k}_us": row[f"{k}_{mode}_us"] for k in
+                                      ("wall", "solver", "overhead", "verification")}})
+    return pd.DataFrame(rows), pd.DataFrame(split_rows)
+
+
+def _scenario(problem: str) -> str:
+    """Return a matrix problem's scenario: ``flask``, or ``random`` for ``random-<i>``."""
+    return problem.split("-", 1)[0]
 
 
 def run_study(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
@@ -212,12 +270,11 @@ def run_study(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
 
     Settings come from :mod:`gripbench.report.builtin`.
     """
-    matrix = solver_matrix(J=config["J"], K=config["K"], seed=config["seed"],
-                           n_flask=config["n_flask"], n_random=config["n_random"],
-                           n_wrenches=config["n_wrenches"])
+    matrix, split = _run_matrix(False, config["J"], config["K"], config["seed"], None, None,
+                                config["n_flask"], config["n_random"], config["n_wrenches"])
     kept = pd.concat([kept_osqp_comparison(**case) for case in config["kept"]],
                      ignore_index=True)
-    return {"solver_matrix": matrix, "kept_osqp": kept}
+    return {"solver_matrix": matrix, "solver_matrix_split": split, "kept_osqp": kept}
 
 
 def write_solver_matrix(out: str | Path, quick: bool = False, **options: Any) -> Path:
@@ -264,6 +321,7 @@ def kept_osqp_comparison(
         Columns ``mode, n_points, wrenches, runs, eps, qpsolvers_us, osqp_us, speedup,
         osqp_previous_us, speedup_previous, osqp_cold_us, speedup_cold, max_rel_diff,
         max_rel_error, found`` and, for ``qpsolvers, osqp, osqp_previous, osqp_cold``,
+        ``<name>_solver_us`` (the same round's mean ``Solution.solver_time``),
         ``<name>_iterations`` (the mean per wrench, re-solves included),
         ``<name>_repaired`` (the share of wrenches repaired) and ``<name>_resolves`` (the
         share solved again).
@@ -298,12 +356,14 @@ def kept_osqp_comparison(
     for mode in MODES:
         best: dict[str, float] = {}
         sols: dict[str, list] = {}
+        solver_us: dict[str, float] = {}
         for name in makers:
             for r in range(rounds):  # a round's blocks: the whole trajectory, in order
                 run = [b for b in iter_path_blocks(blocks, f"{name}/{mode}") if b.round == r]
                 per = float(np.mean(np.concatenate([b.times for b in run])))
                 if per < best.get(name, np.inf):
                     best[name], sols[name] = per, [s for b in run for s in b.solutions]
+                    solver_us[name] = float(np.mean(solver_seconds(sols[name]))) * 1e6
         rows.append({
             "mode": mode,
             "n_points": n_points,
@@ -317,6 +377,7 @@ def kept_osqp_comparison(
             "speedup_previous": best["qpsolvers"] / best["osqp_previous"],
             "osqp_cold_us": best["osqp_cold"] * 1e6,
             "speedup_cold": best["qpsolvers"] / best["osqp_cold"],
+            **{f"{k}_solver_us": solver_us[k] for k in makers},
             "max_rel_diff": _max_rel_diff(sols["qpsolvers"],
                                           [s for k in makers if k != "qpsolvers"
                                            for s in sols[k]]),

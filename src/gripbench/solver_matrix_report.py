@@ -2,7 +2,9 @@
 
 Render side of :mod:`gripbench.solver_matrix` (pandas only, no solver import): the
 ``solver_matrix`` table (one row per objective x formulation x backend/solver) and the
-``kept_osqp`` table (the kept OSQP model beside qpsolvers' OSQP, single and batch).
+``kept_osqp`` table (the kept OSQP model beside qpsolvers' OSQP, single and batch) and the
+``solver_matrix_split`` table (wall, solver and overhead per entry, scenario and mode:
+:mod:`gripbench.overhead_report`).
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from typing import Any
 import pandas as pd
 
 from .markdown import markdown_table, title
+from .overhead_report import render_matrix_split
 
 __all__ = ["MATRIX", "matrix_findings", "render_solver_matrix", "solver_matrix_values"]
 
@@ -157,4 +160,5 @@ def render_solver_matrix(tables: dict[str, pd.DataFrame], ctx: Any) -> str:
                                 "shares of wrenches repaired and solved again"),
                       markdown_table(kept[keys + work], ".3g")]
         parts += ["", kept_sentence(kept)]
+    parts += ["", render_matrix_split(tables, ctx)]
     return "\n".join(parts)

@@ -37,6 +37,7 @@ import numpy as np
 import pandas as pd
 
 from .grasp import Grasp
+from .harness.solver_split import solver_seconds, split_means, verification_seconds
 from .harness.timing import Block, TimedPath, measure
 from .programs import BUILTIN_BACKENDS, CompiledProblem, backends, objective_table
 from .programs import compile as compile_problem
@@ -156,11 +157,14 @@ def _frames(spec: dict[str, SpeedPath], blocks: list[Block], every: int = 1
             "route": getattr(block.problem, "route", ""),
             "vectorized": vectorized(block.problem),
         }
-        frames.append(pd.DataFrame({**base, "time_s": block.times}))
+        frames.append(pd.DataFrame({**base, "time_s": block.times,
+                                    "solver_s": solver_seconds(sols),
+                                    "verification_s": verification_seconds(sols)}))
         if path.formulation == "socp" and path.mode == SINGLE and path.backend == "clarabel":
             call = [s.extras.get("backend_solve_time", np.nan) for s in sols]
             frames.append(pd.DataFrame({**base, "path": CLARABEL_CALL, "vectorized": False,
-                                        "time_s": np.asarray(call, dtype=float)}))
+                                        "time_s": np.asarray(call, dtype=float),
+                                        "solver_s": np.nan, "verification_s": np.nan}))
     return frames
 
 
@@ -206,8 +210,9 @@ def measure_paths(
     pandas.DataFrame
         Long format, one row per (path, mode, round, wrench): ``path``, ``mode``,
         ``round``, ``wrench`` (index in ``wrenches``), ``time_s``, ``objective``,
-        ``found``, ``build_s``, ``route``, ``vectorized``; the Clarabel single path adds a
-        ``... (solver call)`` row set with the backend's own solve time.
+        ``found``, ``build_s``, ``route``, ``vectorized``, ``solver_s`` (the solution's
+        ``solver_time``, NaN where it has none) and ``verification_s``; the Clarabel
+        single path adds a ``... (solver call)`` row set with the backend's own solve time.
     """
     paths = list(flask_paths() if paths is None else paths)
     spec = {p.key: p for p in paths}
@@ -231,7 +236,9 @@ def summarize(samples: pd.DataFrame, reference: str = PRIMAL) -> pd.DataFrame:
     ``max_rel_diff`` compares each linearized path's optima with ``reference``'s (the
     primal LP) wrench by wrench. ``exact_over_path`` is the median of the fastest exact
     (SOCP) path *of the same mode* over this path's median (NaN when no exact path has
-    that mode).
+    that mode). ``wall_us``, ``solver_us``, ``overhead_us`` and ``verification_us`` are
+    per-wrench means (:func:`~gripbench.harness.solver_split.split_means`: solver plus
+    overhead is the wall time; NaN solver and overhead where not measured).
     """
     first = samples["round"] == samples["round"].min()
     ref = samples[(samples.path == reference) & first].drop_duplicates("wrench")
@@ -243,6 +250,10 @@ def summarize(samples: pd.DataFrame, reference: str = PRIMAL) -> pd.DataFrame:
         linear = not name.startswith("socp")
         rel = (np.abs(obj - ref_obj) / np.maximum(np.abs(ref_obj), 1e-300)).max() \
             if linear and len(ref_obj) else np.nan
+        split = split_means(grp.time_s.to_numpy(),
+                            grp["solver_s"].to_numpy() if "solver_s" in grp else [],
+                            grp["verification_s"].to_numpy() if "verification_s" in grp
+                            else None)
         rows.append({
             "path": name,
             "mode": mode,
@@ -255,6 +266,7 @@ def summarize(samples: pd.DataFrame, reference: str = PRIMAL) -> pd.DataFrame:
             "max_rel_diff": float(rel),
             "build_ms": float(grp.build_s.median() * 1e3),
             "route": str(grp.route.iloc[0]),
+            **split,
         })
     table = pd.DataFrame(rows)
     exact = table[table.path.str.startswith("socp") & ~table.path.str.endswith("(solver call)")]

@@ -21,6 +21,7 @@ from matplotlib.ticker import NullFormatter
 
 from .harness.plots import figure, plain_log_ticks, save_figure
 from .markdown import dash_exact, markdown_table, title
+from .overhead_report import render_speed_split
 
 __all__ = [
     "SPEED_TABLES",
@@ -282,7 +283,7 @@ def render_speed(tables: dict[str, pd.DataFrame], ctx: Any) -> str:
         ctx.figures.append(path)
         if path.suffix == ".png":
             text += f"\n\n![{path.name}]({path.name})"
-    return text
+    return text + "\n\n" + render_speed_split(tables, ctx)
 
 
 ROUTES_HEADING = "The fast backend's routes against the exact SOCP"

@@ -1,7 +1,8 @@
 """gripbench's observations: what the paper does not claim, measured from the stored tables.
 
 Exact against linearized speed (counted case by case, never "always"), where the speed
-comes from, the fast backend's automatic route, the bicone plateau, refusals of the
+comes from, what each modelling layer adds to the solver's own time, the fast backend's
+automatic route, the bicone plateau, refusals of the
 linearized force-closure test, smoothness of the forces, objectives, the epsilon ranking.
 Each function takes the stored tables of all studies and returns the observations they
 support (none when the study did not run).
@@ -24,6 +25,7 @@ from ..speed_report import (
 )
 from .claims import GENERAL_LP
 from .headings import DISAGREE, FIG3, FLASK_ERR, QUALITY, SPEED
+from .layer_costs import layer_findings
 from .real_objects_section import real_objects_findings
 from .sweep_sections import ERROR_METHOD
 from .verdict import Finding, g
@@ -264,4 +266,4 @@ def observations(tables: Tables) -> list[Finding]:
     """Return gripbench's observations that the stored tables support."""
     return [*_speed(tables), *_where_speed(tables), *_routes(tables), *_bicone(tables),
             *_refusals(tables), *_smooth(tables), *_quality(tables), *_objectives(tables),
-            *real_objects_findings(tables)]
+            *layer_findings(tables), *real_objects_findings(tables)]

@@ -15,6 +15,10 @@ def test_table_has_both_backends_and_modes_and_agreeing_optima(flask_grasp, rand
     assert set(zip(table["mode"], table["backend"])) == {
         (mode, b) for mode in ("batch", "single") for b in ("batch", "clarabel")}
     assert (table["time_per_wrench"] > 0).all()
+    assert ((table["solver_per_wrench"] > 0)
+            & (table["solver_per_wrench"] <= table["time_per_wrench"])).all()
+    np.testing.assert_allclose(table["solver_per_wrench"] + table["overhead_per_wrench"],
+                               table["time_per_wrench"], rtol=1e-12)
     assert table.set_index(["mode", "backend"])["n"].to_dict() == {
         ("batch", "batch"): 5, ("batch", "clarabel"): 5, ("single", "batch"): 2,
         ("single", "clarabel"): 2}

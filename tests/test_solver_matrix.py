@@ -47,6 +47,26 @@ def test_table_rows_and_errors(table):
     # quadprog (the QP's Hessian is positive definite) vs Clarabel on the same QP
     assert (table["max_rel_error"] < 1e-4).all()
     assert (table["sgm_single_us"] > 0).all() and (table["sgm_batch_us"] > 0).all()
+    for mode in ("single", "batch"):
+        wall, solver = table[f"wall_{mode}_us"], table[f"solver_{mode}_us"]
+        assert ((solver > 0) & (solver <= wall)).all()
+        np.testing.assert_allclose(solver + table[f"overhead_{mode}_us"], wall, rtol=1e-12)
+        assert (table[f"verification_{mode}_us"] > 0).all()
+
+
+def test_the_split_by_scenario_adds_up_to_the_matrix_row():
+    from gripbench.solver_matrix import _run_matrix
+
+    matrix, split = _run_matrix(True, 6, 1, 2024, ENTRIES[2:], None, 2, 2, 2)
+    assert set(split["scenario"]) == {"flask", "random"}
+    assert set(split["mode"]) == {"single", "batch"} and (split["wrenches"] == [
+        2, 2, 4, 4] * 2).all()  # 2 flask wrenches; 2 random grasps of 2 wrenches
+    np.testing.assert_allclose(split["solver_us"] + split["overhead_us"], split["wall_us"],
+                               rtol=1e-12)
+    for (solver, mode), rows in split.groupby(["solver", "mode"]):
+        mean = float((rows["wall_us"] * rows["wrenches"]).sum() / rows["wrenches"].sum())
+        row = matrix[matrix["solver"] == solver].iloc[0]
+        assert row[f"wall_{mode}_us"] == pytest.approx(mean, rel=1e-12)
 
 
 def _with_a_failure(table):
@@ -92,6 +112,9 @@ def test_kept_osqp_comparison_is_side_by_side():
                            table["qpsolvers_us"] / table[f"osqp_{part}_us"], rtol=1e-12)
     names = ["qpsolvers", "osqp", "osqp_previous", "osqp_cold"]
     assert (table[[f"{k}_iterations" for k in names]] > 0).all(axis=None)
+    for k in names:  # OSQP's own time, within each path's wall time
+        assert ((table[f"{k}_solver_us"] > 0) & (table[f"{k}_solver_us"]
+                                                 <= table[f"{k}_us"])).all()
     for share in ("repaired", "resolves"):
         shares = table[[f"{k}_{share}" for k in names]]
         assert ((shares >= 0) & (shares <= 1)).all(axis=None)

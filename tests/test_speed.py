@@ -40,6 +40,18 @@ def test_flask_table_has_every_path_in_both_modes_and_agreeing_optima(tiny_flask
     assert fast.vectorized.all()  # the fast backend has a batch path of its own
 
 
+def test_flask_table_splits_the_wall_time_into_solver_and_overhead(tiny_flask):
+    paths = tiny_flask[~tiny_flask.path.str.endswith("(solver call)")]
+    assert {"wall_us", "solver_us", "overhead_us", "verification_us"} <= set(paths.columns)
+    assert paths["solver_us"].notna().all()  # every built-in path reports its solver time
+    assert ((paths["solver_us"] > 0) & (paths["solver_us"] <= paths["wall_us"])).all()
+    np.testing.assert_allclose(paths["solver_us"] + paths["overhead_us"], paths["wall_us"],
+                               rtol=1e-12)
+    assert (paths["verification_us"] < paths["overhead_us"]).all()
+    call = tiny_flask[tiny_flask.path == speed.CLARABEL_CALL]
+    assert call["solver_us"].isna().all()  # a solver time itself, not a path
+
+
 def test_like_ratios_compare_single_with_single_and_batch_with_batch(tiny_flask):
     ratios = speed_report.like_ratios(tiny_flask)
     assert set(ratios["mode"]) == {"single", "batch"}

@@ -91,7 +91,7 @@ def plot_split(part: pd.DataFrame, heading: str) -> Figure:
     solver = np.where(measured, solver, 0.0)
     rest = np.where(measured, rows["overhead_us"].to_numpy(dtype=float),
                     rows["wall_us"].to_numpy(dtype=float))
-    fig = figure(8.0, 1.1 + 0.28 * len(rows), left=3.4, top=0.45)
+    fig = figure(8.0, 1.1 + 0.28 * len(rows), left=2.4, top=0.45)
     ax = fig.subplots()
     ax.barh(labels, solver, color="tab:blue", label="solver's own time")
     bars = ax.barh(labels, rest, left=solver, color="tab:gray", label="overhead (wall - solver)")
@@ -108,13 +108,18 @@ def plot_split(part: pd.DataFrame, heading: str) -> Figure:
 
 def _charts(table: pd.DataFrame, by: Sequence[str], stem: str, what: str, ctx: Any
             ) -> list[str]:
-    """Save one chart per scenario (``by`` columns) in ``ctx.out``; return their images."""
-    lines = []
+    """Save one chart per scenario (``by`` columns) in ``ctx.out``; return their images.
+
+    ``what`` is the chart's title with ``{}`` for the scenario.
+    """
+    lines: list[str] = []
+    if ctx is None:  # rendered without a report folder: tables only
+        return lines
     for key, part in table.groupby(list(by), sort=False):
         key = key if isinstance(key, tuple) else (key,)
         name = "-".join(str(k) for k in key)
-        fig = plot_split(part, f"{what} {' '.join(str(k) for k in key)}: solver and overhead "
-                               "per wrench")
+        fig = plot_split(part, what.format(" ".join(str(k) for k in key))
+                         + ": solver and overhead per wrench")
         for path in save_figure(fig, Path(ctx.out) / f"{stem}_{name}.png", ctx.formats):
             ctx.figures.append(path)
             if path.suffix == ".png":
@@ -136,7 +141,7 @@ def render_speed_split(tables: dict[str, pd.DataFrame], ctx: Any) -> str:
               title("Flask: wall, solver and overhead per wrench (us, means), by model, path "
                     "and mode"), markdown_table(split, ".3g"), ""]
     by = ["model"] if "model" in split else ["mode"]
-    parts += _charts(split, by, "overhead_flask", "flask, soft-", ctx)
+    parts += _charts(split, by, "overhead_flask", "flask, soft-{}", ctx)
     return "\n".join(parts)
 
 
@@ -153,5 +158,5 @@ def render_matrix_split(tables: dict[str, pd.DataFrame], ctx: Any) -> str:
               "", title("Solver matrix: wall, solver and overhead per wrench (us, means), by "
                         "scenario, path and mode"),
               markdown_table(split[cols], ".3g"), ""]
-    parts += _charts(split, ["scenario"], "overhead_matrix", "solver matrix,", ctx)
+    parts += _charts(split, ["scenario"], "overhead_matrix", "solver matrix, {}", ctx)
     return "\n".join(parts)

@@ -21,7 +21,7 @@ from matplotlib.ticker import NullFormatter
 
 from .harness.plots import figure, plain_log_ticks, save_figure
 from .markdown import dash_exact, markdown_table, title
-from .overhead_report import render_speed_split
+from .overhead_report import NOT_MEASURED, render_speed_split, speed_split
 
 __all__ = [
     "SPEED_TABLES",
@@ -113,6 +113,17 @@ def format_flask(table: pd.DataFrame) -> str:
     for r in like_ratios(table).itertuples():
         loop = "" if r.exact_vectorized else " (its solve_many loops over solve)"
         lines.append(f"ratio {r.model} {r.mode}: {r.exact}{loop} / {FAST} = {r.ratio:.1f}")
+    split = speed_split(table)
+    if split is None:
+        lines.append(f"solver time: {NOT_MEASURED}")
+        return "\n".join(lines)
+    for model, part in split.groupby("model", sort=False):
+        lines.append(f"Wall, solver and overhead per wrench (us, means): flask ({model})")
+        width = max(len(p) for p in part.path)
+        for row in part.itertuples():
+            lines.append(f"  {row.path:<{width}} {row.mode:<6} wall {row.wall_us:9.2f}  "
+                         f"solver {row.solver_us:9.2f}  overhead {row.overhead_us:9.2f}  "
+                         f"(verification {row.verification_us:.2f})")
     return "\n".join(lines)
 
 
@@ -410,7 +421,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
             for name, frame in tables.items():
                 write_table(args.out, name, frame)
-            (args.out / "speed.md").write_text(speed_markdown(tables) + "\n")
+            (args.out / "speed.md").write_text(speed_markdown(tables) + "\n\n"
+                                               + render_speed_split(tables, None) + "\n")
             for p in speed_plots(args.out, tables):
                 print(f"wrote {p}")
             print(f"wrote {args.out / 'speed.md'}")

@@ -32,14 +32,20 @@ def _pick(table: pd.DataFrame, mode: str, **where: str) -> pd.Series | None:
     return None if rows.empty else rows.iloc[0]
 
 
-def _said(row: pd.Series | None, values: dict[str, float], key: str) -> str:
-    """``"<overhead> us (<share> %)"`` of a row, its numbers put in ``values``."""
+def _said(row: pd.Series | None, values: dict[str, float], key: str, short: bool = False
+          ) -> str:
+    """``"<overhead> us (<share> %)"`` of a row (``short``: ``"<overhead> (<share>%)"``).
+
+    Its numbers go into ``values``; "not measured" where the row has no solver time.
+    """
     if row is None or not np.isfinite(row["solver_us"]):
         return "not measured"
     share = float(row["overhead_us"] / row["wall_us"])
     values[f"{key}_overhead_us"] = float(row["overhead_us"])
     values[f"{key}_overhead_share"] = share
     values[f"{key}_wall_us"] = float(row["wall_us"])
+    if short:
+        return f"{g(float(row['overhead_us']), 3)} ({100 * share:.0f}%)"
     return f"{g(float(row['overhead_us']), 3)} us ({100 * share:.0f} %)"
 
 
@@ -67,10 +73,11 @@ def _matrix_layers(split: pd.DataFrame, section: str) -> list[Finding]:
     if not qp.empty:
         values = {}
         listed = [f"{'kept qp/osqp' if r.backend == 'osqp' else r.solver} "
-                  f"{_said(pd.Series(r._asdict()), values, f'{r.backend}_{r.solver}_single')}"
+                  + _said(pd.Series(r._asdict()), values, f"{r.backend}_{r.solver}_single",
+                          short=True)
                   for r in qp.sort_values("overhead_us").itertuples()]
-        text = (f"qp/qpsolvers{where} (norm2, single), wall minus the solver's own time per "
-                "wrench: " + "; ".join(listed) + ".")
+        text = (f"qp/qpsolvers{where} (norm2, single), wall minus the solver's own time, us "
+                "per wrench (share of the wall): " + "; ".join(listed) + ".")
         out.append(Finding("qpsolvers over each QP solver, and the kept OSQP model: what the "
                            "layer adds per wrench.", text, section, values,
                            source=("solver_matrix_split",)))

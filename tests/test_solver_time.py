@@ -139,3 +139,16 @@ def test_solutions_frame_has_the_solver_time_column(flask_wrenches):
     frame = solutions_frame(sols)
     np.testing.assert_array_equal(frame["solver_time"].to_numpy(),
                                   [s.solver_time for s in sols])
+
+
+def test_a_batch_with_the_wrong_number_of_solver_times_is_a_solver_error(square_grasp,
+                                                                          random_wrenches):
+    class Short(_Stamped):
+        def _solve_batch(self, wrenches: np.ndarray) -> RawBatch:
+            batch = super()._solve_batch(wrenches)
+            batch.solver_time = batch.solver_time[:-1]
+            return batch
+
+    problem = Short(square_grasp(SOFT), J=6)
+    with pytest.raises(gb.SolverError, match="2 solver times for 3 wrenches"):
+        problem.solve_many(random_wrenches(np.random.default_rng(6), 3))

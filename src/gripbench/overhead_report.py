@@ -154,7 +154,8 @@ def render_matrix_split(tables: dict[str, pd.DataFrame], ctx: Any) -> str:
     cols = ["scenario", "path", "mode", "wrenches", *_COLUMNS, "solver_share"]
     parts += ["Per objective, formulation, backend and solver, scenario and mode: the mean "
               "per-wrench wall time, the solver's own time, the overhead (wall minus solver) "
-              "and gripbench's verification (no warm-up: a first call's costs are in them).",
+              "and gripbench's verification (means over the wrenches, after an untimed first "
+              "solve in each mode; means take a loaded machine's preemptions in full).",
               "", title("Solver matrix: wall, solver and overhead per wrench (us, means), by "
                         "scenario, path and mode"),
               markdown_table(split[cols], ".3g"), ""]

@@ -7,8 +7,12 @@ on the flask (elliptical model) and on seeded random grasps of mixed contact typ
 * ``success``: the share of wrenches solved and verified, among those the reference solves;
 * ``sgm_single_us`` / ``sgm_batch_us``: the shifted geometric mean (shift 10 us, as
   qpbenchmark) over problems of the per-wrench time, one ``solve`` call per wrench (single)
-  and ``solve_many`` over the problem's wrenches divided by their number (batch); failed
-  solves count with their time;
+  and ``solve_many`` over the problem's wrenches divided by their number (batch), after an
+  untimed solve of the first wrench in each mode; failed solves count with their time;
+* ``wall_<mode>_us``, ``solver_<mode>_us``, ``overhead_<mode>_us``,
+  ``verification_<mode>_us``: per-wrench means of the wall time, the solver's own time
+  (``Solution.solver_time``), their difference and gripbench's verification (the same
+  per entry, scenario and mode in the study's ``solver_matrix_split`` table);
 * ``max_rel_error``: the largest ``|objective - reference| / |reference|`` over the solved
   wrenches, against a tight-tolerance reference of the same problem: the linearized optimum
   (HiGHS primal LP; Clarabel on the QP at 1e-10) for the linearized formulations, the exact
@@ -120,8 +124,12 @@ def _measure(problem: Any, wrenches: np.ndarray
     """Time one problem single and batch (:mod:`gripbench.harness.timing`'s timers).
 
     Returns the single solutions, their times, the batch's per-wrench time and, per mode,
-    the per-wrench ``wall``, ``solver`` and ``verification`` seconds.
+    the per-wrench ``wall``, ``solver`` and ``verification`` seconds. One untimed
+    ``solve`` and ``solve_many`` of the first wrench go first, so that first-call costs
+    (a kernel's loading, a modelling layer's first canonicalization) are not in the times.
     """
+    problem.solve(wrenches[0])
+    problem.solve_many(wrenches[:1])
     with gc_paused():
         times, singles = time_single(problem, wrenches)
     with gc_paused():

@@ -112,6 +112,9 @@ def checked_batch(problem: Any, raw: Any, n: int) -> RawBatch:
                                              and len(raw.coefficients) == n):
         raise SolverError(f"backend {_name(problem)} returned coefficients of shape "
                           f"{np.shape(raw.coefficients)} for {n} wrenches")
+    if raw.solver_time is not None and len(raw.solver_time) != n:
+        raise SolverError(f"backend {_name(problem)} returned {len(raw.solver_time)} solver "
+                          f"times for {n} wrenches")
     return raw
 
 

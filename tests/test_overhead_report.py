@@ -118,7 +118,7 @@ def test_layer_findings_state_the_overhead_and_its_share_from_the_tables():
     assert cvxpy.values["cvxpy_clarabel_single_overhead_share"] == pytest.approx(0.9)
     assert cvxpy.values["cvxpy_clarabel_batch_overhead_us"] == 1800.0
     assert cvxpy.values["kept_clarabel_single_overhead_us"] == 50.0
-    assert "single 900 us (90 %)" in cvxpy.measured
+    assert "single 900 us (90 %); batch 1800 us (90 %)" in cvxpy.measured
     # qpsolvers per solver, and the kept OSQP model, single, sorted by overhead
     assert "kept qp/osqp 200 (67%); daqp 360 (90%); osqp 700 (78%)" in qp.measured
     assert qp.values["qpsolvers_daqp_single_overhead_us"] == 360.0

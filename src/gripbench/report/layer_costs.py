@@ -44,9 +44,11 @@ def _said(row: pd.Series | None, values: dict[str, float], key: str, short: bool
     values[f"{key}_overhead_us"] = float(row["overhead_us"])
     values[f"{key}_overhead_share"] = share
     values[f"{key}_wall_us"] = float(row["wall_us"])
+    us = float(row["overhead_us"])
+    said = g(us, 3) if abs(us) < 1000 else f"{us:.0f}"  # 1970, not 1.97e+03
     if short:
-        return f"{g(float(row['overhead_us']), 3)} ({100 * share:.0f}%)"
-    return f"{g(float(row['overhead_us']), 3)} us ({100 * share:.0f} %)"
+        return f"{said} ({100 * share:.0f}%)"
+    return f"{said} us ({100 * share:.0f} %)"
 
 
 def _matrix_layers(split: pd.DataFrame, section: str) -> list[Finding]:

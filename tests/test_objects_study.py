@@ -41,8 +41,12 @@ def test_the_study_returns_its_tables(tables):
     assert set(rows["scenario"]) == {"objects", "random"}
     lp = rows[(rows["method"] == "polar_lp/highs") & rows["found"].astype(bool)]
     assert (lp["rel_error"] >= -1e-7).all()  # inscribed cones: never below the exact optimum
-    assert set(tables["real_objects_timing"]["method"]) == {"polar_lp/fast", "socp/batch",
-                                                           "socp/clarabel"}
+    timing = tables["real_objects_timing"]
+    assert set(timing["method"]) == {"polar_lp/fast", "socp/batch", "socp/clarabel"}
+    # timed like the speed study: every wrench found in every round, the solver's own
+    # share of each path's wall time within it
+    assert (timing["wrenches"] == real_objects.config(True)["timing"]["n_wrenches"]).all()
+    assert ((timing["solver_s"] > 0) & (timing["solver_s"] <= timing["median_s"])).all()
 
 
 @pytest.mark.slow

@@ -85,7 +85,7 @@ def config(quick: bool, n_objects: int | None = None) -> dict[str, Any]:
                     "J": [4, 8] if quick else [4, 8, 16], "K": [1, 2],
                     "tol": 3e-2 if quick else 1e-2},
         "timing": {"object": "bunny", "m": [3, 6] if quick else [3, 5, 10, 20], "J": 8,
-                   "K": 2, "n_wrenches": 20 if quick else 100,
+                   "K": 2, "n_wrenches": 20 if quick else 100, "rounds": 2 if quick else 5,
                    "methods": ["polar_lp/fast", "socp/batch", "socp/clarabel"]},
     }
 
@@ -157,19 +157,34 @@ def _epsilon(cfg: dict[str, Any]) -> pd.DataFrame:
 
 
 def _timing(cfg: dict[str, Any], progress: bool | None) -> pd.DataFrame:
-    from ..harness.sweep import ScenarioSpec, SweepConfig, parse_methods, run_sweep
+    """Per-wrench ``solve_many`` medians of each path on one grasp per finger count.
+
+    Timed like the speed study (:func:`gripbench.speed.measure_paths`): an untimed warm-up,
+    the fast backend's route settled outside the timed rounds, ``rounds`` rounds with the
+    paths taking turns, each compiling afresh. ``median_s`` is the median over the rounds
+    of the batch's wall time per wrench, ``solver_s`` the solver's own share (when the
+    backend reports one); ``wrenches`` counts the wrenches every round found.
+    """
+    from ..objects.scenario import objects_cases
+    from ..speed import BATCH, SpeedPath, measure_paths
 
     t = cfg["timing"]
-    spec = ScenarioSpec.make("objects", objects=[t["object"]], m=t["m"], n_grasps=1,
-                             n_wrenches=t["n_wrenches"], models=["elliptical"],
-                             closure="linearized", mu=cfg["mu"], patch=cfg["patch"])
-    sweep = SweepConfig((spec,), models=("elliptical",), J=(t["J"],), K=(t["K"],),
-                        methods=parse_methods(t["methods"]), reference=None, timing=True,
-                        modes=("batch",), seed=cfg["seed"], label="real-objects-timing")
-    rows = run_sweep(sweep, None, progress=progress)
-    rows = rows[rows["found"].astype(bool)]
-    out = (rows.groupby(["m", "method"])["solve_time"]
-           .agg(median_s="median", wrenches="size").reset_index())
+    cases = objects_cases(seed=cfg["seed"], objects=[t["object"]], m=t["m"], n_grasps=1,
+                          n_wrenches=t["n_wrenches"], models=["elliptical"],
+                          closure="linearized", mu=cfg["mu"], patch=cfg["patch"])
+    paths = [SpeedPath(label, *label.split("/")[:2], BATCH) for label in t["methods"]]
+    frames = []
+    for case in cases:
+        samples = measure_paths(case.grasp("elliptical"), case.wrenches, J=t["J"], K=t["K"],
+                                repeats=int(t.get("rounds", 5)), paths=paths)
+        found = samples.groupby(["path", "wrench"])["found"].all().groupby("path").sum()
+        per_round = samples.groupby(["path", "round"])[["time_s", "solver_s"]].mean()
+        table = per_round.groupby("path").median()
+        frames.append(pd.DataFrame({
+            "m": int(case.info["m"]), "method": table.index,
+            "median_s": table["time_s"].to_numpy(), "solver_s": table["solver_s"].to_numpy(),
+            "wrenches": found.reindex(table.index).to_numpy().astype(int)}))
+    out = pd.concat(frames, ignore_index=True)
     out.insert(0, "object", t["object"])
     out["J"], out["K"] = t["J"], t["K"]
     return out

@@ -172,7 +172,8 @@ def _timing(cfg: dict[str, Any], progress: bool | None) -> pd.DataFrame:
     cases = objects_cases(seed=cfg["seed"], objects=[t["object"]], m=t["m"], n_grasps=1,
                           n_wrenches=t["n_wrenches"], models=["elliptical"],
                           closure="linearized", mu=cfg["mu"], patch=cfg["patch"])
-    paths = [SpeedPath(label, *label.split("/")[:2], BATCH) for label in t["methods"]]
+    paths = [SpeedPath(label, label.split("/")[0], label.split("/")[1], BATCH)
+             for label in t["methods"]]
     frames = []
     for case in cases:
         samples = measure_paths(case.grasp("elliptical"), case.wrenches, J=t["J"], K=t["K"],

@@ -94,6 +94,7 @@ class Solution:
     message: str = ""
     extras: dict[str, Any] = field(default_factory=dict)
     objective: float = float("nan")
+    solver_time: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """Return the solution as plain Python values (JSON-able), for export.

@@ -53,6 +53,7 @@ BUILTIN_BACKENDS: Mapping[tuple[str, str], str] = {
     ("socp", "batch"): "gripbench.programs.socp_batch:BatchSOCP",
     ("qp", "qpsolvers"): "gripbench.programs.qp:MinNormQP",
     ("qp", "osqp"): "gripbench.programs.qp_osqp:KeptOSQP",
+    ("qp", "daqp"): "gripbench.programs.qp_daqp:KeptDAQP",
 }
 """The built-in backends: ``(formulation, backend) -> "module:Class"``."""
 

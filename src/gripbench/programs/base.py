@@ -255,6 +255,7 @@ class CompiledProblem(metaclass=_TimedBuild):
             verification_time=verified - backend_done, batch_size=1, reasons=reasons,
             solver=raw.solver,
         )
+        sol.solver_time = raw.solver_time
         sol.solve_time = clock() - start
         return sol
 
@@ -393,6 +394,9 @@ class CompiledProblem(metaclass=_TimedBuild):
                                                                       check, i),
                 solver=solvers[i], scaled=True,
             ))
+        if raw.solver_times is not None:
+            for sol, seconds in zip(sols, raw.solver_times):
+                sol.solver_time = seconds
         shared = (clock() - start - float(backend.sum())) / n  # validation, checks, Solutions
         for sol in sols:
             sol.solve_time = sol.backend_time + shared

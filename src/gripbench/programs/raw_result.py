@@ -24,6 +24,8 @@ class RawResult:
     ``status`` is the backend's verdict mapped onto :class:`Status` (``OPTIMAL`` when the
     backend claims success); ``forces`` may be None when nothing was found. ``solver``
     names the numerical solver when it is not the problem's own (a fallback).
+    ``solver_time`` is the numerical solver's own time for this wrench, in seconds, where
+    the backend knows it (the Solution's ``solver_time``).
     """
 
     status: Status
@@ -34,6 +36,7 @@ class RawResult:
     message: str = ""
     extras: dict[str, Any] = field(default_factory=dict)
     solver: str | None = None
+    solver_time: float | None = None
 
 
 @dataclass
@@ -54,6 +57,8 @@ class RawBatch:
     backend_time : ndarray, shape (n,), optional
         Seconds per wrench when the backend measured them one by one; None when it solved
         the batch at once (its time is then divided evenly).
+    solver_times : list, optional
+        The numerical solver's own seconds per wrench (None where it did not say).
     """
 
     status: list[Status]
@@ -66,6 +71,7 @@ class RawBatch:
     extras: list[dict[str, Any]] | None = None
     solvers: list[str | None] | None = None
     backend_time: np.ndarray | None = None
+    solver_times: list[float | None] | None = None
 
     def row(self, i: int) -> RawResult:
         """Wrench ``i`` as a single result."""
@@ -79,6 +85,7 @@ class RawBatch:
             message="" if self.messages is None else self.messages[i],
             extras={} if self.extras is None else self.extras[i],
             solver=None if self.solvers is None else self.solvers[i],
+            solver_time=None if self.solver_times is None else self.solver_times[i],
         )
 
     @classmethod
@@ -108,4 +115,5 @@ class RawBatch:
             extras=[r.extras for r in results],
             solvers=[r.solver for r in results],
             backend_time=backend_time,
+            solver_times=[r.solver_time for r in results],
         )

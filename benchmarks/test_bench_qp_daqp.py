@@ -1,0 +1,146 @@
+"""pytest-benchmark pairs: qp / daqp (a kept DAQP model, hot started) beside qpsolvers' DAQP.
+
+The flask (elliptical, J = 16, K = 4) along its 300-point trajectory, solved by ``qp/daqp``
+(one ``daqp.Model`` per grasp: the equality's bounds updated per wrench, the working set
+and its factorization carried over) and by ``qp/qpsolvers`` with ``solver="daqp"`` (DAQP
+set up afresh on every call), single (``solve`` per wrench) and batch (``solve_many`` over
+the trajectory), in one group per mode so that pytest-benchmark prints them side by side.
+
+pytest-benchmark times each row on its own; :func:`daqp_ratios` times the two paths
+together with gripbench's one timing method (:func:`gripbench.harness.timing.measure`:
+warm-up, the paths taking turns in a rotating order, every path compiled afresh each round
+so the hot start begins anew, the collector paused) and gives, per mode, the per-wrench
+times, their ratio, the largest relative difference of each path's optima from Clarabel's
+at tight tolerance and DAQP's mean iterations per wrench. ``python
+benchmarks/test_bench_qp_daqp.py`` prints it at full size.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import gripbench as gb
+from gripbench.harness.timing import MODES, TimedPath, iter_path_blocks, measure
+
+J, K = 16, 4
+PATHS: dict[str, tuple[str, dict[str, Any]]] = {
+    "qp/daqp": ("daqp", {}),
+    "qp/qpsolvers daqp": ("qpsolvers", {"solver": "daqp"}),
+}
+"""The two paths: label -> (backend of ``qp``, compile options)."""
+
+TIGHT_CLARABEL = {"solver": "clarabel", "solver_options": {
+    "tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-11}}
+"""The reference optima: Clarabel through qpsolvers at tight tolerances."""
+
+
+def flask_trajectory(n_points: int) -> tuple[gb.Grasp, np.ndarray]:
+    """Return the elliptical flask's grasp and ``n_points`` wrenches of its trajectory."""
+    flask = gb.scenarios.whirling_flask("elliptical")
+    return flask.grasp, flask.trajectory(n_points)[1]
+
+
+def _rel_diff(solutions: list, reference: np.ndarray) -> float:
+    """Largest ``|objective - reference| / |reference|`` (inf if any wrench was not found)."""
+    if not all(s.found for s in solutions):
+        return float("inf")
+    got = np.array([s.objective for s in solutions])
+    return float(np.max(np.abs(got - reference) / np.abs(reference)))
+
+
+def daqp_ratios(n_points: int = 300, rounds: int = 5, warmup: int = 20) -> pd.DataFrame:
+    """Time ``qp/daqp`` and ``qp/qpsolvers`` with DAQP side by side on the flask trajectory.
+
+    Returns
+    -------
+    DataFrame
+        One row per mode (``single``, ``batch``): ``wrenches``, ``rounds``,
+        ``qpsolvers_daqp_us`` and ``daqp_us`` (the mean per-wrench time of a round, the
+        median over rounds), ``ratio`` (qpsolvers' over the kept model's),
+        ``rel_diff_daqp`` and ``rel_diff_qpsolvers_daqp`` (largest relative difference of
+        the optima from Clarabel's at tight tolerance), ``daqp_first_iterations`` (the first
+        wrench, cold), ``daqp_mean_iterations`` (the mean over the other wrenches),
+        ``daqp_solver_us`` (DAQP's own mean time per wrench) and ``found``.
+    """
+    grasp, wrenches = flask_trajectory(n_points)
+    reference = np.array([s.objective for s in gb.compile(
+        grasp, "qp", "qpsolvers", J=J, K=K, **TIGHT_CLARABEL).solve_many(wrenches)])
+    paths = [TimedPath(f"{label}/{mode}", mode,
+                       lambda b=backend, o=options: gb.compile(grasp, "qp", b, J=J, K=K, **o))
+             for mode in MODES for label, (backend, options) in PATHS.items()]
+    blocks = measure(paths, wrenches, rounds=rounds, warmup=min(warmup, len(wrenches)),
+                     fresh=True)
+    rows = []
+    for mode in MODES:
+        per: dict[str, float] = {}
+        first: dict[str, list] = {}
+        for label in PATHS:
+            mine = list(iter_path_blocks(blocks, f"{label}/{mode}"))
+            means = [float(np.mean(np.concatenate([b.times for b in mine if b.round == r])))
+                     for r in range(rounds)]
+            per[label] = float(np.median(means))
+            first[label] = [s for b in mine if b.round == 0 for s in b.solutions]
+        kept = first["qp/daqp"]
+        rows.append({
+            "mode": mode,
+            "wrenches": len(wrenches),
+            "rounds": rounds,
+            "qpsolvers_daqp_us": per["qp/qpsolvers daqp"] * 1e6,
+            "daqp_us": per["qp/daqp"] * 1e6,
+            "ratio": per["qp/qpsolvers daqp"] / per["qp/daqp"],
+            "rel_diff_daqp": _rel_diff(kept, reference),
+            "rel_diff_qpsolvers_daqp": _rel_diff(first["qp/qpsolvers daqp"], reference),
+            "daqp_first_iterations": kept[0].iterations,
+            "daqp_mean_iterations": float(np.mean([s.iterations for s in kept[1:]])),
+            "daqp_solver_us": float(np.mean([s.solver_time for s in kept])) * 1e6,
+            "found": all(s.found for sols in first.values() for s in sols),
+        })
+    return pd.DataFrame(rows)
+
+
+@pytest.fixture(scope="module")
+def trajectory(bench_full: bool) -> tuple[gb.Grasp, np.ndarray]:
+    return flask_trajectory(300 if bench_full else 4)
+
+
+PAIRS = [(label, mode) for mode in MODES for label in PATHS]
+
+
+@pytest.mark.parametrize(("label", "mode"), PAIRS, ids=[f"{lb}/{m}" for lb, m in PAIRS])
+def test_qp_daqp_flask_elliptical_j16_k4(
+    trajectory, label: str, mode: str, run_bench: Callable, benchmark: Any
+) -> None:
+    grasp, wrenches = trajectory
+    benchmark.group = f"qp/daqp flask-elliptical J16 K4 {mode}"
+    backend, options = PATHS[label]
+    problem = gb.compile(grasp, "qp", backend, J=J, K=K, **options)
+    if mode == "single":
+        sols = run_bench(lambda: [problem.solve(w) for w in wrenches])
+    else:
+        sols = run_bench(problem.solve_many, wrenches)
+    assert all(s.found for s in sols), [s.message for s in sols if not s.found][:1]
+
+
+def test_qp_daqp_side_by_side(bench_full: bool, benchmark: Any) -> None:
+    benchmark.group = "reference qp/daqp flask-elliptical J16 K4"
+    table = benchmark.pedantic(
+        daqp_ratios, kwargs={"n_points": 300 if bench_full else 4,
+                             "rounds": 5 if bench_full else 1,
+                             "warmup": 20 if bench_full else 0},
+        rounds=1, iterations=1, warmup_rounds=0)
+    benchmark.extra_info["side_by_side"] = table.to_dict("records")
+    assert list(table["mode"]) == list(MODES) and table["found"].all()
+    assert (table.rel_diff_daqp <= 1e-8).all()
+    assert (table.daqp_first_iterations >= 1).all()
+
+
+if __name__ == "__main__":
+    pd.set_option("display.width", 200)
+    print(f"flask (elliptical) J = {J}, K = {K}, 300-point trajectory; per-wrench times, "
+          "single (solve per wrench) against single, batch (solve_many) against batch:")
+    print(daqp_ratios().to_string(index=False))

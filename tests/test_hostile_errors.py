@@ -102,7 +102,7 @@ import gripbench as gb
 rng = np.random.default_rng(3)
 pos = rng.normal(size=(40, 3))
 pos /= np.linalg.norm(pos, axis=1, keepdims=True)
-prob = gb.compile(gb.Grasp.from_arrays(pos, -pos, gb.SoftFinger(0.3, 0.05)), "qp",
+prob = gb.compile(gb.Grasp.from_arrays(pos, -pos, gb.SoftFinger(0.3, 0.05)), "qp", "qpsolvers",
                   solver="osqp", J=32)
 w = rng.normal(size=(50, 6))
 try:

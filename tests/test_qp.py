@@ -21,8 +21,8 @@ def flask():
 
 
 def test_one_shot_solve_with_named_solver(flask):
-    sol = gb.solve(flask.grasp, flask.external_wrench(0.7), formulation="qp", solver="osqp",
-                   J=10, K=1)
+    sol = gb.solve(flask.grasp, flask.external_wrench(0.7), formulation="qp",
+                   backend="qpsolvers", solver="osqp", J=10, K=1)
     assert sol.found, sol.message
     assert (sol.formulation, sol.backend, sol.solver) == ("qp", "qpsolvers", "osqp")
     assert sol.coefficients is None  # the H-form QP has the forces as its only unknowns
@@ -30,13 +30,16 @@ def test_one_shot_solve_with_named_solver(flask):
     assert sol.extras["backend_solve_time"] > 0
 
 
-def test_default_solver_is_clarabel(flask):
-    assert gb.compile(flask.grasp, "qp").solver == "clarabel"
+def test_default_backend_is_daqp_and_qpsolvers_defaults_to_clarabel(flask):
+    # qp/daqp: the fastest QP backend that solves every case of the solver matrix
+    assert gb.programs.default_backend("qp") == "daqp"
+    assert gb.compile(flask.grasp, "qp").solver == "daqp"
+    assert gb.compile(flask.grasp, "qp", "qpsolvers").solver == "clarabel"
 
 
 def test_unknown_solver_lists_available(flask):
     with pytest.raises(gb.SolverNotFoundError) as info:
-        gb.compile(flask.grasp, "qp", solver="no_such_qp_solver")
+        gb.compile(flask.grasp, "qp", "qpsolvers", solver="no_such_qp_solver")
     for name in qpsolvers.available_solvers:
         assert name in str(info.value)
     assert isinstance(info.value, gb.UnknownNameError)
@@ -44,7 +47,7 @@ def test_unknown_solver_lists_available(flask):
 
 def test_solver_names_are_case_insensitive_as_for_cvxpy(flask):
     # socp/cvxpy took "clarabel" for CLARABEL; qp/qpsolvers refused "CLARABEL"
-    assert gb.compile(flask.grasp, "qp", solver="CLARABEL").solver == "clarabel"
+    assert gb.compile(flask.grasp, "qp", "qpsolvers", solver="CLARABEL").solver == "clarabel"
     assert gb.compile(flask.grasp, "socp", "cvxpy", solver="clarabel").solver == "clarabel"
 
 
@@ -54,8 +57,8 @@ def test_every_available_solver_finds_the_min_norm_point(flask, solver):
     # every solver (positive-definite-only ones such as quadprog and ECOS included) must
     # give the OSQP forces.
     _, wrenches = flask.trajectory(n_points=5)
-    ref = gb.compile(flask.grasp, "qp", solver="osqp").solve_many(wrenches)
-    got = gb.compile(flask.grasp, "qp", solver=solver).solve_many(wrenches)
+    ref = gb.compile(flask.grasp, "qp", "qpsolvers", solver="osqp").solve_many(wrenches)
+    got = gb.compile(flask.grasp, "qp", "qpsolvers", solver=solver).solve_many(wrenches)
     for a, b in zip(ref, got):
         assert a.found, a.message
         assert b.found, b.message
@@ -156,7 +159,7 @@ def test_random_grasps(random_fc_grasp, random_wrenches, seed):
 def test_infeasible_wrench_is_unbalanceable(antipodal):
     # Two hard fingers cannot resist a torque about the line through them.
     grasp = antipodal(gb.HardFinger(0.5))
-    sol = gb.solve(grasp, [0, 0, 0, 1.0, 0, 0], "qp", solver="osqp")
+    sol = gb.solve(grasp, [0, 0, 0, 1.0, 0, 0], "qp", "qpsolvers", solver="osqp")
     assert not sol.found
     assert sol.status is gb.Status.UNBALANCEABLE
     # the torque row about the fingers' line is zero for every primitive wrench: gripbench
@@ -166,7 +169,7 @@ def test_infeasible_wrench_is_unbalanceable(antipodal):
 
 
 def test_iteration_limit_is_not_found(flask):
-    sol = gb.solve(flask.grasp, flask.external_wrench(0.4), "qp", solver="osqp",
+    sol = gb.solve(flask.grasp, flask.external_wrench(0.4), "qp", "qpsolvers", solver="osqp",
                    solver_options={"max_iter": 3})
     assert not sol.found
     assert sol.status is gb.Status.SOLVER_FAILED

@@ -174,8 +174,11 @@ def test_backend_multipliers_give_the_re_solves_gradients(formulation, objective
         overall = max(np.abs(j).max() for j in resolved.d_forces.values())
         for name in reused.d_forces:
             err = np.abs(reused.d_forces[name] - resolved.d_forces[name]).max()
-            assert err <= 1e-9 * max(np.abs(resolved.d_forces[name]).max(), 1e-6 * overall), name
-            vscale = max(np.abs(resolved.d_value[name]).max(), 1e-6 * abs(resolved.value))
+            # derivatives that are zero agree to round-off: 1e-14 of the largest derivative
+            # and of the value (the floors 1e-15 and 1e-16 were at float64's resolution: the
+            # exact active-set forces of qp/daqp missed them by 2e-14 and 6e-15)
+            assert err <= 1e-9 * max(np.abs(resolved.d_forces[name]).max(), 1e-5 * overall), name
+            vscale = max(np.abs(resolved.d_value[name]).max(), 1e-4 * abs(resolved.value))
             assert np.abs(reused.d_value[name] - resolved.d_value[name]).max() <= 1e-10 * vscale
     assert starts.count("backend") >= len(starts) // 2  # the fast path is the usual one
 

@@ -58,7 +58,7 @@ BUILTIN_BACKENDS: Mapping[tuple[str, str], str] = {
 """The built-in backends: ``(formulation, backend) -> "module:Class"``."""
 
 _BUILTIN_DEFAULTS = {"polar_lp": "highs", "primal_lp": "highs", "socp": "clarabel",
-                     "qp": "qpsolvers"}
+                     "qp": "daqp"}
 
 _REGISTRY: dict[str, dict[str, type[CompiledProblem] | str]] = {}
 _DEFAULT_BACKEND: dict[str, str] = {}

@@ -12,7 +12,9 @@ warm-up, the paths taking turns in a rotating order, every path compiled afresh 
 so the hot start begins anew, the collector paused) and gives, per mode, the per-wrench
 times, their ratio, the largest relative difference of each path's optima from Clarabel's
 at tight tolerance and DAQP's mean iterations per wrench. ``python
-benchmarks/test_bench_qp_daqp.py`` prints it at full size.
+benchmarks/test_bench_qp_daqp.py`` prints it at full size, then :func:`qp_matrix`: the QP
+rows of the solver matrix (:func:`gripbench.solver_matrix.solver_matrix`), the evidence for
+the QP's default backend (``--out DIR`` also writes both tables there as CSV).
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ import pytest
 
 import gripbench as gb
 from gripbench.harness.timing import MODES, TimedPath, iter_path_blocks, measure
+from gripbench.solver_matrix import matrix_entries, solver_matrix
 
 J, K = 16, 4
 PATHS: dict[str, tuple[str, dict[str, Any]]] = {
@@ -103,6 +106,27 @@ def daqp_ratios(n_points: int = 300, rounds: int = 5, warmup: int = 20) -> pd.Da
     return pd.DataFrame(rows)
 
 
+def qp_matrix(quick: bool = False) -> pd.DataFrame:
+    """Run the solver matrix's QP rows (``norm2``: every QP backend and qpsolvers solver).
+
+    After an untimed quick run of the same rows (imports, compiled kernels and first calls
+    charged to none of them), the matrix's own protocol: the flask and seeded random grasps
+    of mixed contact types, each row's success and shifted geometric means of the
+    per-wrench time, single and batch. Sorted by the single-mode mean; ``fastest`` marks
+    the fastest row, single and batch, among those that solve every case (success 1).
+    """
+    entries = [e for e in matrix_entries(("norm2",)) if e.formulation == "qp"]
+    solver_matrix(quick=True, entries=entries)  # the warm-up
+    table = solver_matrix(quick=quick, entries=entries).sort_values("sgm_single_us")
+    complete = table[table.success == 1.0]
+    table["fastest"] = ""
+    for mode in ("single", "batch"):
+        if len(complete):
+            best = complete[f"sgm_{mode}_us"].idxmin()
+            table.loc[best, "fastest"] = (table.loc[best, "fastest"] + " " + mode).strip()
+    return table.reset_index(drop=True)
+
+
 @pytest.fixture(scope="module")
 def trajectory(bench_full: bool) -> tuple[gb.Grasp, np.ndarray]:
     return flask_trajectory(300 if bench_full else 4)
@@ -140,7 +164,22 @@ def test_qp_daqp_side_by_side(bench_full: bool, benchmark: Any) -> None:
 
 
 if __name__ == "__main__":
+    import argparse
+    from pathlib import Path
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, help="also write the tables there as CSV")
+    args = parser.parse_args()
     pd.set_option("display.width", 200)
+    ratios = daqp_ratios()
     print(f"flask (elliptical) J = {J}, K = {K}, 300-point trajectory; per-wrench times, "
           "single (solve per wrench) against single, batch (solve_many) against batch:")
-    print(daqp_ratios().to_string(index=False))
+    print(ratios.to_string(index=False))
+    matrix = qp_matrix()
+    print("\nthe solver matrix's QP rows (norm2; flask and random mixed grasps; shifted "
+          "geometric means of the per-wrench time, us):")
+    print(matrix.to_string(index=False))
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+        ratios.to_csv(args.out / "qp_daqp_ratios.csv", index=False)
+        matrix.to_csv(args.out / "qp_matrix.csv", index=False)

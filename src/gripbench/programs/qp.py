@@ -12,7 +12,8 @@ gripbench's verification (OSQP and SCS get tight ones too; other solvers run on 
 defaults). ``P``, ``A`` and ``G`` are built once per grasp; qpsolvers sets the solver up
 again on every call, and that setup is part of the per-wrench time
 (``extras["backend_setup_time"]``; ``extras["backend_solve_time"]`` is the solve alone).
-The kept-model alternative is the ``osqp`` backend (:mod:`.qp_osqp`).
+The kept-model alternatives are the ``osqp`` backend (:mod:`.qp_osqp`) and ``daqp``
+(:mod:`.qp_daqp`, the QP's default: one DAQP model per grasp, hot started).
 
 When a solver finds no solution without saying why (qpsolvers' ``found`` is False and the
 solver has no status of its own here: DAQP, ECOS, HiGHS, PIQP, ProxQP, quadprog...), HiGHS

@@ -103,7 +103,8 @@ def test_every_verifier_path_gives_the_exact_residual_far_from_the_origin(distan
 @pytest.mark.parametrize(("formulation", "backend", "objective"), [
     ("socp", "clarabel", "sum_normal"), ("socp", "clarabel", "max_normal"),
     ("socp", "clarabel", "norm2"), ("socp", "cvxpy", "sum_normal"),
-    ("socp", "batch", "sum_normal"), ("qp", "osqp", "norm2"), ("qp", "qpsolvers", "norm2")])
+    ("socp", "batch", "sum_normal"), ("qp", "osqp", "norm2"), ("qp", "qpsolvers", "norm2"),
+    ("qp", "daqp", "norm2")])
 def test_solve_and_solve_many_agree_far_from_the_origin(formulation, backend, objective):
     grasp, wrenches = _far_grasp(1e8)
     problem = gb.compile(grasp, formulation, backend, objective=objective, J=8)

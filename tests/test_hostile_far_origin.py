@@ -71,7 +71,8 @@ def test_a_torque_error_far_from_the_origin_is_an_error():
 
 @pytest.mark.parametrize("formulation, backend", [("socp", "clarabel"), ("socp", "cvxpy"),
                                                   ("socp", "batch"), ("primal_lp", "highs"),
-                                                  ("polar_lp", "fast"), ("qp", "osqp")])
+                                                  ("polar_lp", "fast"), ("qp", "osqp"),
+                                                  ("qp", "daqp")])
 @pytest.mark.parametrize("distance", [1e3, 1e6, 1e8])
 def test_far_from_the_origin_an_answer_is_right_or_not_found(formulation, backend, distance):
     """Found answers far away are the answers at the original pose; others say so."""

@@ -63,6 +63,7 @@ print("ok")
 @pytest.mark.parametrize(("formulation", "backend"), [
     ("polar_lp", "highs"), ("primal_lp", "highs"), ("qp", "osqp"), ("socp", "clarabel"),
     ("socp", "cvxpy"), ("polar_lp", "fast"), ("socp", "batch"), ("qp", "qpsolvers"),
+    ("qp", "daqp"),
 ])
 def test_one_problem_solved_from_six_threads_gives_the_single_threaded_answers(
         formulation, backend):

@@ -68,6 +68,8 @@ def daqp_ratios(n_points: int = 300, rounds: int = 5, warmup: int = 20) -> pd.Da
         ``rel_diff_daqp`` and ``rel_diff_qpsolvers_daqp`` (largest relative difference of
         the optima from Clarabel's at tight tolerance), ``daqp_first_iterations`` (the first
         wrench, cold), ``daqp_mean_iterations`` (the mean over the other wrenches),
+        ``daqp_cold_mean_iterations`` (the same with ``warm_start=False``: every wrench
+        from the empty working set, untimed),
         ``daqp_solver_us`` (DAQP's own mean time per wrench) and ``found``.
     """
     grasp, wrenches = flask_trajectory(n_points)
@@ -76,6 +78,8 @@ def daqp_ratios(n_points: int = 300, rounds: int = 5, warmup: int = 20) -> pd.Da
     paths = [TimedPath(f"{label}/{mode}", mode,
                        lambda b=backend, o=options: gb.compile(grasp, "qp", b, J=J, K=K, **o))
              for mode in MODES for label, (backend, options) in PATHS.items()]
+    cold = gb.compile(grasp, "qp", "daqp", J=J, K=K, warm_start=False).solve_many(wrenches)
+    cold_iterations = float(np.mean([s.iterations for s in cold[1:]]))  # untimed
     blocks = measure(paths, wrenches, rounds=rounds, warmup=min(warmup, len(wrenches)),
                      fresh=True)
     rows = []
@@ -100,6 +104,7 @@ def daqp_ratios(n_points: int = 300, rounds: int = 5, warmup: int = 20) -> pd.Da
             "rel_diff_qpsolvers_daqp": _rel_diff(first["qp/qpsolvers daqp"], reference),
             "daqp_first_iterations": kept[0].iterations,
             "daqp_mean_iterations": float(np.mean([s.iterations for s in kept[1:]])),
+            "daqp_cold_mean_iterations": cold_iterations,
             "daqp_solver_us": float(np.mean([s.solver_time for s in kept])) * 1e6,
             "found": all(s.found for sols in first.values() for s in sols),
         })

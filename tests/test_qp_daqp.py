@@ -121,20 +121,39 @@ def test_infeasible_is_a_status_and_the_next_wrench_is_solved():
     assert sols[2].extras["cold_retry"]  # warm after a solved wrench: tried cold once more
 
 
-def test_a_trajectory_whose_active_set_changes_at_every_wrench(random_fc_grasp):
-    grasp = random_fc_grasp(7, m=4)
-    rng = np.random.default_rng(11)
-    wrenches = rng.normal(size=(30, 6))
+def _active_facets(problem, sol) -> frozenset:
+    """Return the facets the optimum lies on (unit rows, forces over their largest entry)."""
+    qp = problem.qp
+    x = sol.forces.ravel()[qp.free] / qp.unit / np.abs(sol.forces).max()
+    return frozenset(np.flatnonzero(qp.A_cone @ x > -1e-9).tolist())
+
+
+@pytest.mark.parametrize("seed", [7, 21, 42])
+def test_a_trajectory_whose_active_set_changes_at_every_wrench(random_fc_grasp, seed):
+    # mixed contact types; random wrenches kept only when their optimum's active set (of a
+    # cold-started DAQP, whose answer does not depend on the order) differs from the last
+    # one's, so the working set carried over is never the optimum's
+    grasp = random_fc_grasp(seed, m=4)
+    rng = np.random.default_rng(seed + 4)
+    cold = gb.compile(grasp, "qp", "daqp", J=8, K=2, warm_start=False)
+    wrenches, sets = [], []
+    for w in rng.normal(size=(200, 6)):
+        sol = cold.solve(w)
+        assert sol.found, sol.message
+        active = _active_facets(cold, sol)
+        if not sets or active != sets[-1]:
+            wrenches.append(w)
+            sets.append(active)
+        if len(wrenches) == 30:
+            break
+    assert len(wrenches) == 30
     daqp = gb.compile(grasp, "qp", "daqp", J=8, K=2)
     sols = [daqp.solve(w) for w in wrenches]
     assert all(s.found for s in sols), [s.message for s in sols if not s.found][:1]
-    qp = daqp.qp
-    active = []
-    for sol in sols:  # the facets the optimum lies on (unit rows, normalized forces)
-        x = sol.forces.ravel()[qp.free] / qp.unit / np.abs(sol.forces).max()
-        active.append(frozenset(np.flatnonzero(qp.A_cone @ x > -1e-9).tolist()))
-    assert all(a != b for a, b in itertools.pairwise(active))
-    ref = gb.compile(grasp, "qp", "qpsolvers", J=8, K=2, **TIGHT_CLARABEL).solve_many(wrenches)
+    assert [_active_facets(daqp, s) for s in sols] == sets
+    assert all(a != b for a, b in itertools.pairwise(sets))
+    ref = gb.compile(grasp, "qp", "qpsolvers", J=8, K=2, **TIGHT_CLARABEL).solve_many(
+        np.array(wrenches))
     np.testing.assert_allclose(_objectives(sols), _objectives(ref), rtol=1e-8)
 
 

@@ -11,8 +11,9 @@ constraint rows in its metric), and per wrench only the equality's bounds change
 (``Model.update(bupper=..., blower=...)``). DAQP then starts from the working set of the
 last solve and its factorization, as online active-set methods do along MPC trajectories,
 so along a trajectory a wrench typically costs one or two iterations (``iterations``) where
-a cold start costs about ten; ``qp/qpsolvers`` with ``solver="daqp"`` sets DAQP up afresh
-on every call.
+a cold start (``warm_start=False``) costs about twenty on the flask at J = 16, K = 4 (the
+table of ``benchmarks/test_bench_qp_daqp.py``); ``qp/qpsolvers`` with ``solver="daqp"``
+sets DAQP up afresh on every call.
 
 An active-set method ends on the active set: its answer is the exact optimum of the QP on
 that set (no polish, no repair), verified like every other answer. A warm-started solve

@@ -12,6 +12,7 @@ from scipy import sparse
 from scipy.spatial.transform import Rotation
 
 import gripbench as gb
+from _plugin_registry import isolated  # noqa: F401
 from gripbench.analysis.sensitivity_model import SensitivityModel
 
 diffcp = pytest.importorskip("diffcp")
@@ -183,6 +184,7 @@ def test_conformance_kit_sensitivity_rule_passes_built_in_backends():
         assert any(c.ok for c in report.checks)
 
 
+@pytest.mark.usefixtures("isolated")  # the plugin's polar_lp/nnls must not outlive the test
 def test_conformance_kit_sensitivity_rule_catches_a_wrong_backend():
     from gripbench.testing import cases
     from gripbench.testing.conformance import check_sensitivity

@@ -13,12 +13,12 @@ import pytest
 import qpsolvers
 
 import gripbench as gb
+from gripbench.programs import BUILTIN_BACKENDS
 from gripbench.programs.base import CompiledProblem, RawBatch, RawResult
 
 SOFT = gb.SoftFinger(0.5, 0.2)
-BUILTIN = [("polar_lp", "highs", {}), ("polar_lp", "fast", {}), ("primal_lp", "highs", {}),
-           ("socp", "clarabel", {}), ("socp", "cvxpy", {}), ("socp", "batch", {}),
-           ("qp", "osqp", {})]
+BUILTIN = [(formulation, backend, {}) for formulation, backend in BUILTIN_BACKENDS
+           if (formulation, backend) != ("qp", "qpsolvers")]  # qpsolvers: per solver below
 QP_SOLVERS = sorted(set(qpsolvers.available_solvers) & {
     "clarabel", "daqp", "ecos", "highs", "osqp", "piqp", "proxqp", "quadprog", "scs"})
 CASES = BUILTIN + [("qp", "qpsolvers", {"solver": name}) for name in QP_SOLVERS]

@@ -53,11 +53,12 @@ BUILTIN_BACKENDS: Mapping[tuple[str, str], str] = {
     ("socp", "batch"): "gripbench.programs.socp_batch:BatchSOCP",
     ("qp", "qpsolvers"): "gripbench.programs.qp:MinNormQP",
     ("qp", "osqp"): "gripbench.programs.qp_osqp:KeptOSQP",
+    ("qp", "daqp"): "gripbench.programs.qp_daqp:KeptDAQP",
 }
 """The built-in backends: ``(formulation, backend) -> "module:Class"``."""
 
 _BUILTIN_DEFAULTS = {"polar_lp": "highs", "primal_lp": "highs", "socp": "clarabel",
-                     "qp": "qpsolvers"}
+                     "qp": "daqp"}
 
 _REGISTRY: dict[str, dict[str, type[CompiledProblem] | str]] = {}
 _DEFAULT_BACKEND: dict[str, str] = {}

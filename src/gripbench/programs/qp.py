@@ -16,7 +16,8 @@ again on every call, and that setup is part of the per-wrench time
 (:func:`_solver_seconds`: OSQP's and Clarabel's reports, qpsolvers' clock around the solve
 call for the others); gripbench's active-set repair and HiGHS's feasibility check of a
 failed wrench are not in it.
-The kept-model alternative is the ``osqp`` backend (:mod:`.qp_osqp`).
+The kept-model alternatives are the ``osqp`` backend (:mod:`.qp_osqp`) and ``daqp``
+(:mod:`.qp_daqp`, the QP's default: one DAQP model per grasp, hot started).
 
 When a solver finds no solution without saying why (qpsolvers' ``found`` is False and the
 solver has no status of its own here: DAQP, ECOS, HiGHS, PIQP, ProxQP, quadprog...), HiGHS

@@ -185,3 +185,12 @@ def test_single_wrench_torques_about_the_centroid_are_the_batch_ones(random_mixe
     expected = map_wrenches(linearized_norm2_qp(grasp, 6, 2).shift, wrenches)
     got = np.array([problem._centered_one(w) for w in wrenches])
     np.testing.assert_array_equal(got, expected)
+
+
+def test_a_qpsolvers_solver_without_its_backend_names_the_backend(flask_trajectory):
+    grasp, _ = flask_trajectory
+    with pytest.raises(gb.InputError, match=r"'solver' for qp/daqp.*backend 'qpsolvers' takes"):
+        gb.compile(grasp, "qp", solver="osqp")
+    with pytest.raises(gb.InputError) as info:
+        gb.compile(grasp, "qp", bogus=1)
+    assert "takes" not in str(info.value)  # no backend takes it: no hint

@@ -295,9 +295,14 @@ def compile(
     known = options_of(formulation, backend)
     unknown = sorted(set(options) - set(known))
     if unknown:
+        takers = [b for b in sorted(_lookup(formulation)) if b != backend
+                  and set(unknown) <= set(options_of(formulation, b))]
+        hint = (f"; backend {', '.join(map(repr, takers))} takes "
+                f"{'it' if len(unknown) == 1 else 'them'}: compile(grasp, {formulation!r}, "
+                f"{takers[0]!r}, ...)") if takers else ""
         raise InputError(
             f"unknown option(s) {', '.join(map(repr, unknown))} for {formulation}/"
-            f"{backend or default_backend(formulation)}; known: {', '.join(known)}"
+            f"{backend or default_backend(formulation)}; known: {', '.join(known)}{hint}"
         )
     accepted = inspect.signature(cls.__init__).parameters
     if "objective" in accepted:

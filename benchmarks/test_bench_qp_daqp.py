@@ -7,11 +7,10 @@ set up afresh on every call), single (``solve`` per wrench) and batch (``solve_m
 the trajectory), in one group per mode so that pytest-benchmark prints them side by side.
 
 pytest-benchmark times each row on its own; :func:`daqp_ratios` times the two paths
-together with gripbench's one timing method (:func:`gripbench.harness.timing.measure`:
-warm-up, the paths taking turns in a rotating order, every path compiled afresh each round
-so the hot start begins anew, the collector paused) and gives, per mode, the per-wrench
-times, their ratio, the largest relative difference of each path's optima from Clarabel's
-at tight tolerance and DAQP's mean iterations per wrench. ``python
+together (:func:`gripbench.studies.kept_daqp.kept_daqp_comparison`, the report's
+``kept_daqp`` table) and gives, per mode, the per-wrench times, their ratio, the largest
+relative difference of each path's optima from Clarabel's at tight tolerance and DAQP's
+mean iterations per wrench. ``python
 benchmarks/test_bench_qp_daqp.py`` prints it at full size, then :func:`qp_matrix`: the QP
 rows of the solver matrix (:func:`gripbench.solver_matrix.solver_matrix`), the evidence for
 the QP's default backend (``--out DIR`` also writes both tables there as CSV).
@@ -27,19 +26,11 @@ import pandas as pd
 import pytest
 
 import gripbench as gb
-from gripbench.harness.timing import MODES, TimedPath, iter_path_blocks, measure
+from gripbench.harness.timing import MODES
 from gripbench.solver_matrix import matrix_entries, solver_matrix
+from gripbench.studies.kept_daqp import PATHS, kept_daqp_comparison
 
 J, K = 16, 4
-PATHS: dict[str, tuple[str, dict[str, Any]]] = {
-    "qp/daqp": ("daqp", {}),
-    "qp/qpsolvers daqp": ("qpsolvers", {"solver": "daqp"}),
-}
-"""The two paths: label -> (backend of ``qp``, compile options)."""
-
-TIGHT_CLARABEL = {"solver": "clarabel", "solver_options": {
-    "tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-11}}
-"""The reference optima: Clarabel through qpsolvers at tight tolerances."""
 
 
 def flask_trajectory(n_points: int) -> tuple[gb.Grasp, np.ndarray]:
@@ -48,67 +39,9 @@ def flask_trajectory(n_points: int) -> tuple[gb.Grasp, np.ndarray]:
     return flask.grasp, flask.trajectory(n_points)[1]
 
 
-def _rel_diff(solutions: list, reference: np.ndarray) -> float:
-    """Largest ``|objective - reference| / |reference|`` (inf if any wrench was not found)."""
-    if not all(s.found for s in solutions):
-        return float("inf")
-    got = np.array([s.objective for s in solutions])
-    return float(np.max(np.abs(got - reference) / np.abs(reference)))
-
-
 def daqp_ratios(n_points: int = 300, rounds: int = 5, warmup: int = 20) -> pd.DataFrame:
-    """Time ``qp/daqp`` and ``qp/qpsolvers`` with DAQP side by side on the flask trajectory.
-
-    Returns
-    -------
-    DataFrame
-        One row per mode (``single``, ``batch``): ``wrenches``, ``rounds``,
-        ``qpsolvers_daqp_us`` and ``daqp_us`` (the mean per-wrench time of a round, the
-        median over rounds), ``ratio`` (qpsolvers' over the kept model's),
-        ``rel_diff_daqp`` and ``rel_diff_qpsolvers_daqp`` (largest relative difference of
-        the optima from Clarabel's at tight tolerance), ``daqp_first_iterations`` (the first
-        wrench, cold), ``daqp_mean_iterations`` (the mean over the other wrenches),
-        ``daqp_cold_mean_iterations`` (the same with ``warm_start=False``: every wrench
-        from the empty working set, untimed),
-        ``daqp_solver_us`` (DAQP's own mean time per wrench) and ``found``.
-    """
-    grasp, wrenches = flask_trajectory(n_points)
-    reference = np.array([s.objective for s in gb.compile(
-        grasp, "qp", "qpsolvers", J=J, K=K, **TIGHT_CLARABEL).solve_many(wrenches)])
-    paths = [TimedPath(f"{label}/{mode}", mode,
-                       lambda b=backend, o=options: gb.compile(grasp, "qp", b, J=J, K=K, **o))
-             for mode in MODES for label, (backend, options) in PATHS.items()]
-    cold = gb.compile(grasp, "qp", "daqp", J=J, K=K, warm_start=False).solve_many(wrenches)
-    cold_iterations = float(np.mean([s.iterations for s in cold[1:]]))  # untimed
-    blocks = measure(paths, wrenches, rounds=rounds, warmup=min(warmup, len(wrenches)),
-                     fresh=True)
-    rows = []
-    for mode in MODES:
-        per: dict[str, float] = {}
-        first: dict[str, list] = {}
-        for label in PATHS:
-            mine = list(iter_path_blocks(blocks, f"{label}/{mode}"))
-            means = [float(np.mean(np.concatenate([b.times for b in mine if b.round == r])))
-                     for r in range(rounds)]
-            per[label] = float(np.median(means))
-            first[label] = [s for b in mine if b.round == 0 for s in b.solutions]
-        kept = first["qp/daqp"]
-        rows.append({
-            "mode": mode,
-            "wrenches": len(wrenches),
-            "rounds": rounds,
-            "qpsolvers_daqp_us": per["qp/qpsolvers daqp"] * 1e6,
-            "daqp_us": per["qp/daqp"] * 1e6,
-            "ratio": per["qp/qpsolvers daqp"] / per["qp/daqp"],
-            "rel_diff_daqp": _rel_diff(kept, reference),
-            "rel_diff_qpsolvers_daqp": _rel_diff(first["qp/qpsolvers daqp"], reference),
-            "daqp_first_iterations": kept[0].iterations,
-            "daqp_mean_iterations": float(np.mean([s.iterations for s in kept[1:]])),
-            "daqp_cold_mean_iterations": cold_iterations,
-            "daqp_solver_us": float(np.mean([s.solver_time for s in kept])) * 1e6,
-            "found": all(s.found for sols in first.values() for s in sols),
-        })
-    return pd.DataFrame(rows)
+    """Return the side-by-side table (:func:`~gripbench.studies.kept_daqp.kept_daqp_comparison`)."""
+    return kept_daqp_comparison(n_points=n_points, J=J, K=K, rounds=rounds, warmup=warmup)
 
 
 def qp_matrix(quick: bool = False) -> pd.DataFrame:

@@ -274,7 +274,7 @@ def _scenario(problem: str) -> str:
 
 
 def run_study(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
-    """Run the report's ``solver_matrix`` study: the matrix and the kept-OSQP comparison.
+    """Run the report's ``solver_matrix`` study: the matrix and the kept-model comparisons.
 
     Settings come from :mod:`gripbench.report.builtin`.
     """
@@ -282,7 +282,12 @@ def run_study(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
                                 config["n_flask"], config["n_random"], config["n_wrenches"])
     kept = pd.concat([kept_osqp_comparison(**case) for case in config["kept"]],
                      ignore_index=True)
-    return {"solver_matrix": matrix, "solver_matrix_split": split, "kept_osqp": kept}
+    tables = {"solver_matrix": matrix, "solver_matrix_split": split, "kept_osqp": kept}
+    if "kept_daqp" in config:
+        from .studies.kept_daqp import kept_daqp_comparison
+
+        tables["kept_daqp"] = kept_daqp_comparison(**config["kept_daqp"])
+    return tables
 
 
 def write_solver_matrix(out: str | Path, quick: bool = False, **options: Any) -> Path:

@@ -2,7 +2,8 @@
 
 Render side of :mod:`gripbench.solver_matrix` (pandas only, no solver import): the
 ``solver_matrix`` table (one row per objective x formulation x backend/solver) and the
-``kept_osqp`` table (the kept OSQP model beside qpsolvers' OSQP, single and batch) and the
+``kept_osqp`` table (the kept OSQP model beside qpsolvers' OSQP, single and batch), the
+``kept_daqp`` table (the kept, hot-started DAQP model beside qpsolvers' DAQP) and the
 ``solver_matrix_split`` table (wall, solver and overhead per entry, scenario and mode:
 :mod:`gripbench.overhead_report`).
 """
@@ -16,7 +17,8 @@ import pandas as pd
 from .markdown import markdown_table, title
 from .overhead_report import render_matrix_split
 
-__all__ = ["MATRIX", "matrix_findings", "render_solver_matrix", "solver_matrix_values"]
+__all__ = ["MATRIX", "kept_daqp_sentence", "matrix_findings", "render_solver_matrix",
+           "solver_matrix_values"]
 
 MATRIX = "Solver matrix: every objective on every formulation and solver"
 """Heading of the section (the Findings link to it)."""
@@ -78,6 +80,14 @@ def solver_matrix_values(tables: dict[str, pd.DataFrame]) -> dict[str, float]:
                 if f"speedup_{part}" in kept:
                     values[f"kept_osqp_{part}_speedup_{r.mode}{tail}"] = \
                         float(getattr(r, f"speedup_{part}"))
+    daqp = tables.get("kept_daqp")
+    if daqp is not None:
+        for r in daqp.itertuples():
+            values[f"kept_daqp_speedup_{r.mode}"] = float(r.ratio)
+        values["kept_daqp_mean_iterations"] = float(daqp["daqp_mean_iterations"].iloc[0])
+        values["kept_daqp_cold_mean_iterations"] = float(
+            daqp["daqp_cold_mean_iterations"].iloc[0])
+        values["kept_daqp_max_rel_diff"] = float(daqp["rel_diff_daqp"].max())
     return values
 
 
@@ -160,5 +170,24 @@ def render_solver_matrix(tables: dict[str, pd.DataFrame], ctx: Any) -> str:
                                 "shares of wrenches repaired and solved again"),
                       markdown_table(kept[keys + work], ".3g")]
         parts += ["", kept_sentence(kept)]
+    daqp = tables.get("kept_daqp")
+    if daqp is not None and not daqp.empty:
+        parts += ["", title("Kept DAQP model (qp/daqp, hot started) against qpsolvers' DAQP "
+                            "on the flask (us per wrench)"),
+                  markdown_table(daqp, ".3g"), "", kept_daqp_sentence(daqp)]
     parts += ["", render_matrix_split(tables, ctx)]
     return "\n".join(parts)
+
+
+def kept_daqp_sentence(daqp: pd.DataFrame) -> str:
+    """Return the kept-DAQP comparison in words, figures from ``daqp``."""
+    first = daqp.iloc[0]
+    ratios = ", ".join(f"{r.ratio:.2f}x {r.mode}" for r in daqp.itertuples())
+    return (
+        f"qp/daqp (one DAQP model per grasp, the working set carried from wrench to wrench) "
+        f"against qp/qpsolvers with DAQP (set up afresh on every call), elliptical flask, "
+        f"J = {int(first['J'])}, K = {int(first['K'])}, {int(first['n_points'])}-point "
+        f"trajectory: {ratios}; DAQP iterations per wrench {first['daqp_mean_iterations']:.2f}"
+        f" after the first ({int(first['daqp_first_iterations'])}), "
+        f"{first['daqp_cold_mean_iterations']:.1f} from an empty working set; optima within "
+        f"{daqp['rel_diff_daqp'].max():.1e} of Clarabel's at tight tolerance.")

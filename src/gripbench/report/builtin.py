@@ -107,13 +107,16 @@ def _solver_matrix_settings(quick: bool) -> dict[str, Any]:
     # kept-OSQP comparison on the flask at J = 16, K = 4, along the whole 300-point
     # trajectory (10 ms steps, the flask's default) and a 3000-point one (1 ms steps: 300
     # wrenches in ten runs of 30 consecutive ones, spread over the period)
+    # and the kept DAQP model beside qpsolvers' DAQP along the same 300-point trajectory
     if quick:
         return {"J": 6, "K": 1, "n_flask": 3, "n_random": 1, "n_wrenches": 3, "seed": 2024,
-                "kept": [{"n_points": 300, "count": 6, "J": 8, "K": 2, "rounds": 1}]}
+                "kept": [{"n_points": 300, "count": 6, "J": 8, "K": 2, "rounds": 1}],
+                "kept_daqp": {"n_points": 12, "J": 8, "K": 2, "rounds": 1, "warmup": 2}}
     return {"J": 8, "K": 2, "n_flask": 6, "n_random": 2, "n_wrenches": 4, "seed": 2024,
             "kept": [{"n_points": 300, "J": 16, "K": 4, "rounds": 1},
                      {"n_points": 3000, "count": 300, "windows": 10, "J": 16, "K": 4,
-                      "rounds": 1}]}
+                      "rounds": 1}],
+            "kept_daqp": {"n_points": 300, "J": 16, "K": 4, "rounds": 5, "warmup": 20}}
 
 
 def _real_objects(quick: bool) -> dict[str, Any]:

@@ -74,13 +74,13 @@ def _matrix_layers(split: pd.DataFrame, section: str) -> list[Finding]:
     qp = flask[(flask["formulation"] == "qp") & (flask["mode"] == "single")]
     if not qp.empty:
         values = {}
-        listed = [f"{'kept qp/osqp' if r.backend == 'osqp' else r.solver} "
+        listed = [(r.solver if r.backend == "qpsolvers" else f"kept qp/{r.backend}") + " "
                   + _said(pd.Series(r._asdict()), values, f"{r.backend}_{r.solver}_single",
                           short=True)
                   for r in qp.sort_values("overhead_us").itertuples()]
         text = (f"qp/qpsolvers{where} (norm2, single), wall minus the solver's own time, us "
                 "per wrench (share of the wall): " + "; ".join(listed) + ".")
-        out.append(Finding("qpsolvers over each QP solver, and the kept OSQP model: what the "
+        out.append(Finding("qpsolvers over each QP solver, and the kept models: what the "
                            "layer adds per wrench.", text, section, values,
                            source=("solver_matrix_split",)))
     return out

@@ -257,9 +257,23 @@ def _objectives(t: Tables) -> list[Finding]:
             else ""
         text += (" Kept OSQP over qpsolvers' OSQP" + n + ": " + ", ".join(
             f"{r.speedup:.2f}x {r.mode}" for r in first.head(2).itertuples()) + ".")
-    return [Finding("Each objective on every formulation and solver that answers it (the "
-                    "paper solves one LP).", text, MATRIX, solver_matrix_values(tables),
-                    source=tuple(n for n in ("solver_matrix", "kept_osqp") if n in tables))]
+    found = [Finding("Each objective on every formulation and solver that answers it (the "
+                     "paper solves one LP).", text, MATRIX, solver_matrix_values(tables),
+                     source=tuple(n for n in ("solver_matrix", "kept_osqp") if n in tables))]
+    daqp = tables.get("kept_daqp")
+    if daqp is not None and not daqp.empty:
+        first = daqp.iloc[0]
+        found.append(Finding(
+            "A hot-started QP (qp/daqp: one DAQP model per grasp) against qpsolvers' DAQP "
+            "set up afresh per call.",
+            f"Elliptical flask, {int(first['n_points'])}-point trajectory, J = "
+            f"{int(first['J'])}, K = {int(first['K'])}: " + ", ".join(
+                f"**{r.ratio:.2f}x** {r.mode}" for r in daqp.itertuples())
+            + f"; {first['daqp_mean_iterations']:.2f} DAQP iterations per wrench after the "
+            f"first ({first['daqp_cold_mean_iterations']:.1f} from an empty working set); "
+            f"optima within {daqp['rel_diff_daqp'].max():.1e} of Clarabel's.",
+            MATRIX, solver_matrix_values(tables), source=("kept_daqp",)))
+    return found
 
 
 def observations(tables: Tables) -> list[Finding]:

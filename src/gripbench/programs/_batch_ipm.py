@@ -41,6 +41,7 @@ from ._cone_algebra import (
     spd_solve,
 )
 from ._conic_form import ConicData, conic_data
+from ._ipm_columns import OUT_CODE, OUT_DRES, OUT_GAP, OUT_ITER, OUT_OBJ, OUT_PRES, OUT_U
 from .socp_model import map_wrenches
 
 __all__ = [
@@ -51,7 +52,11 @@ __all__ = [
     "BatchResult",
     "ConicData",
     "conic_data",
+    "one_pack",
+    "one_result",
+    "one_row_size",
     "solve_conic_batch",
+    "solve_conic_one",
 ]
 
 IPM_OPTIMAL, IPM_UNBALANCEABLE, IPM_FAILED = 0, 1, 2
@@ -160,25 +165,81 @@ def solve_conic_batch(
     return BatchResult(forces=forces, **out)
 
 
+def solve_conic_one(data: ConicData, w_ext: np.ndarray, *, tol: float = 1e-9,
+                    max_iter: int = 50, pack: np.ndarray | None = None,
+                    identity_map: bool = False) -> BatchResult:
+    """:func:`solve_conic_batch` for one wrench (6,) by the lane-free compiled kernel.
+
+    The same normalization, zero and off-range tests, method and certificates as
+    :func:`solve_conic_batch` (engine ``"compiled"``), without the lanes
+    (:func:`._ipm_single.solve_packed`); the result has ``n = 1``. ``pack`` is
+    :func:`one_pack` of ``data`` (built here when not given: a caller that solves many
+    keeps it); ``identity_map`` says that ``data.wrench_map`` is the identity, which skips
+    mapping.
+    """
+    from ._ipm_single import solve_packed
+
+    w = np.asarray(w_ext, dtype=float)
+    mapped = w if identity_map else map_wrenches(data.wrench_map, w[None])[0]
+    row = np.empty(one_row_size(data))
+    forces = np.empty(data.force_map_cones.shape[0])
+    solve_packed(one_pack(data) if pack is None else pack, data.rank, data.q, data.d,
+                 np.ascontiguousarray(mapped), float(tol), int(max_iter), row, forces)
+    return one_result(row, forces)
+
+
+def one_pack(data: ConicData) -> np.ndarray:
+    """Return the constants of ``data`` as :func:`._ipm_single.solve_packed` takes them."""
+    from ._ipm_single import single_pack
+
+    return single_pack(data.A_cones, data.c_cones, data.rhs_map, data.null_map,
+                       data.row_scale, data.force_map_cones)
+
+
+def one_row_size(data: ConicData) -> int:
+    """Length of one output row of the compiled kernels."""
+    return OUT_U + data.q * data.d
+
+
+def one_result(row: np.ndarray, forces: np.ndarray) -> BatchResult:
+    """Return the :class:`BatchResult` (n = 1) of one output row and its forces (4 m,)."""
+    return BatchResult(
+        code=np.array([int(row[OUT_CODE])]), forces=forces.reshape(1, -1, 4),
+        objective=row[OUT_OBJ:OUT_OBJ + 1].copy(), iterations=np.array([int(row[OUT_ITER])]),
+        primal_residual=row[OUT_PRES:OUT_PRES + 1].copy(),
+        dual_residual=row[OUT_DRES:OUT_DRES + 1].copy(), gap=row[OUT_GAP:OUT_GAP + 1].copy(),
+    )
+
+
 def _iterate_compiled(data: ConicData, b: np.ndarray, index: np.ndarray, tol: float,
                       max_iter: int, out: dict[str, np.ndarray]) -> None:
     """Run :func:`._ipm_kernel.hsde_kernel` for unit right-hand sides ``b`` (r, n)."""
-    from ._ipm_kernel import hsde_kernel
+    from ._ipm_kernel import LANES, hsde_kernel
 
     d, q, n = data.d, data.q, b.shape[1]
-    code = np.full(n, IPM_FAILED)
-    U = np.empty((n, q, d))
-    results = np.full((4, n), np.nan)  # objective, primal and dual residuals, gap
-    iterations = np.zeros(n, dtype=np.int64)
+    rows = kernel_rows(n, q * d)
     hsde_kernel(data.A_cones, data.c_cones, np.ascontiguousarray(b.T), float(tol),
-                int(max_iter), code, U, results[0], iterations, results[1], results[2],
-                results[3])
+                int(max_iter), min(LANES, n), rows)
+    code = rows[:, OUT_CODE].astype(int)
     out["code"][index] = code
-    out["iterations"][index] = iterations
+    out["iterations"][index] = rows[:, OUT_ITER].astype(int)
     opt = code == IPM_OPTIMAL
-    out["u"][:, index[opt]] = U[opt].transpose(2, 1, 0).reshape(d * q, -1)
-    for key, values in zip(("objective", "primal_residual", "dual_residual", "gap"), results):
-        out[key][index] = values
+    out["u"][:, index[opt]] = rows[opt, OUT_U:].reshape(-1, q, d).transpose(2, 1, 0) \
+        .reshape(d * q, -1)
+    for key, col in (("objective", OUT_OBJ), ("primal_residual", OUT_PRES),
+                     ("dual_residual", OUT_DRES), ("gap", OUT_GAP)):
+        out[key][index] = rows[:, col]
+
+
+def kernel_rows(n: int, size: int) -> np.ndarray:
+    """Output rows of :func:`._ipm_kernel.hsde_kernel` before it runs: failed, nan, no steps.
+
+    Shape ``(n, OUT_U + size)``, ``size`` the cone variables of one wrench.
+    """
+    rows = np.full((n, OUT_U + size), np.nan)
+    rows[:, OUT_CODE] = IPM_FAILED
+    rows[:, OUT_ITER] = 0.0
+    return rows
 
 
 class _Newton:

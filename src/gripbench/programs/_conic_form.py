@@ -71,6 +71,9 @@ class ConicData:
         compiled method.
     c_cones : ndarray, shape (q, d)
         ``c`` cone-major.
+    force_map_cones : ndarray, shape (4 m, q * d)
+        ``force_map`` with its columns cone-major (``f.ravel() = force_map_cones @
+        u_cones.ravel()``), for the compiled kernels' output.
     """
 
     A: np.ndarray
@@ -86,6 +89,7 @@ class ConicData:
     schur_sign: np.ndarray
     A_cones: np.ndarray
     c_cones: np.ndarray
+    force_map_cones: np.ndarray
 
     @property
     def rank(self) -> int:
@@ -191,6 +195,7 @@ def conic_data(model: SOCPModel, grasp: Grasp | None = None) -> ConicData:
     sign = sign_diagonal(d).ravel()
     schur_sign = np.einsum("iaj,a,kaj->ikj", A3, sign, A3).reshape(rank * rank, q)
     c = padded(D_inv.T @ model.cost)
+    force_map = padded(np.asarray(model.force_map @ D_inv))
     arrays = ConicData(
         A=A,
         c=c,
@@ -200,13 +205,15 @@ def conic_data(model: SOCPModel, grasp: Grasp | None = None) -> ConicData:
         null_map=U[:, rank:] @ U[:, rank:].T,
         row_scale=row_scale,
         wrench_map=wrench_map,
-        force_map=padded(np.asarray(model.force_map @ D_inv)),
+        force_map=force_map,
         schur_map=schur,
         schur_sign=schur_sign,
         A_cones=np.ascontiguousarray(A3.transpose(0, 2, 1)),
         c_cones=np.ascontiguousarray(c.reshape(d, q).T),
+        force_map_cones=np.ascontiguousarray(
+            force_map.reshape(-1, d, q).transpose(0, 2, 1).reshape(-1, q * d)),
     )
     for name in ("A", "c", "rhs_map", "null_map", "row_scale", "wrench_map", "force_map",
-                 "schur_map", "schur_sign", "A_cones", "c_cones"):
+                 "schur_map", "schur_sign", "A_cones", "c_cones", "force_map_cones"):
         getattr(arrays, name).setflags(write=False)
     return arrays

@@ -31,6 +31,7 @@ KERNEL_MODULES = (
     "programs/_simplex_kernel",
     "programs/_active_set_kernel",
     "programs/_ipm_kernel",
+    "programs/_ipm_single",
 )
 """The modules holding cached numba kernels, relative to the package folder."""
 

@@ -30,6 +30,7 @@ is the interior-point part of it (also per wrench).
 from __future__ import annotations
 
 import time
+from typing import Any
 
 import numpy as np
 
@@ -43,13 +44,18 @@ from ._batch_ipm import (
     IPM_FAILED,
     IPM_OPTIMAL,
     IPM_UNBALANCEABLE,
+    BatchResult,
     conic_data,
+    one_pack,
+    one_result,
+    one_row_size,
     solve_conic_batch,
 )
+from ._ipm_columns import OUT_CODE, OUT_DRES, OUT_GAP, OUT_ITER, OUT_OBJ, OUT_PRES
 from .base import CompiledProblem, RawBatch, RawResult
 from .socp_clarabel import ClarabelSOCP, clarabel_settings
-from .socp_model import build_socp_model
-from .socp_within import near_edge
+from .socp_model import build_socp_model, map_wrenches
+from .socp_within import near_edge, near_edges
 
 __all__ = ["MAX_TOL", "BatchSOCP", "compile_kernel"]
 
@@ -59,7 +65,7 @@ residuals and the duality gap are relative)."""
 
 
 def compile_kernel() -> float:
-    """Compile (or load) the compiled interior-point kernel; return the seconds it took.
+    """Compile (or load) the compiled interior-point kernels; return the seconds it took.
 
     numba compiles it on its first use ever and caches the machine code with the package,
     so later processes only load it. ``make venv`` calls this once after installing, so
@@ -71,6 +77,7 @@ def compile_kernel() -> float:
     for model in ("linear", "elliptical"):
         problem = BatchSOCP(whirling_flask(model).grasp)
         problem.solve_many(np.array([[0.0, 0.0, -9.81, 0.0, 0.0, 0.0]]))
+        problem.solve(np.array([0.0, 0.0, -9.81, 0.0, 0.0, 0.0]))  # the lane-free kernel
     return time.perf_counter() - start
 
 
@@ -124,6 +131,9 @@ class BatchSOCP(CompiledProblem):
         self.engine = engine
         self.model = build_socp_model(grasp)
         self.data = conic_data(self.model, grasp)
+        self._identity_map = bool(np.array_equal(self.data.wrench_map, np.eye(6)))
+        self._pack = one_pack(self.data)  # the single solve's constants, in one array
+        self._row_size = one_row_size(self.data)
         self.fallbacks = 0
         clarabel_settings(fallback_settings)  # an InputError now, not at the first fallback
         self._fallback_settings = fallback_settings
@@ -145,7 +155,37 @@ class BatchSOCP(CompiledProblem):
         return self._clarabel
 
     def _solve(self, w_ext: np.ndarray) -> RawResult:
-        return self._solve_batch(w_ext[None, :]).row(0)
+        """One wrench by the lane-free kernel (engine ``"compiled"``); the batch path's rules.
+
+        The method, certificates, verification, fallback and edge check of
+        :meth:`_solve_batch`, for one wrench (:func:`._ipm_single.solve_packed`, one
+        compiled call): a verified optimum that is not near the edge returns at once; any
+        other outcome takes :meth:`_settle`, as a batch's wrench does.
+        """
+        if self.engine != "compiled":
+            return self._solve_batch(w_ext[None, :]).row(0)
+        from ._ipm_single import solve_packed
+
+        start = time.perf_counter()
+        data = self.data
+        mapped = w_ext if self._identity_map else map_wrenches(data.wrench_map, w_ext[None])[0]
+        row = np.empty(self._row_size)
+        forces = np.empty(self._shape[0] * 4)
+        solve_packed(self._pack, data.rank, data.q, data.d, np.ascontiguousarray(mapped),
+                     self.tol, self.max_iter, row, forces)
+        ipm_time = time.perf_counter() - start
+        forces = forces.reshape(self._shape)
+        passed = row[OUT_CODE] == IPM_OPTIMAL and self.verifier.one(w_ext, forces)[0]
+        if passed and not near_edge(self.verifier, w_ext, forces):
+            return RawResult(
+                Status.OPTIMAL, "optimal", forces=forces, iterations=int(row[OUT_ITER]),
+                extras={"primal_residual": float(row[OUT_PRES]),
+                        "dual_residual": float(row[OUT_DRES]), "gap": float(row[OUT_GAP]),
+                        "objective": float(row[OUT_OBJ]), "backend_solve_time": ipm_time,
+                        "fallback": False, "fallbacks": 0},
+            )
+        return self._settle(w_ext[None, :], one_result(row, forces), ipm_time,
+                            [passed]).row(0)
 
     def _confirmed(self, w_ext: np.ndarray, extras: dict, messages: list[str], i: int) -> bool:
         """Tell whether the kept Clarabel confirms the Farkas verdict on wrench ``i``.
@@ -172,7 +212,17 @@ class BatchSOCP(CompiledProblem):
         res = solve_conic_batch(self.data, wrenches, tol=self.tol, max_iter=self.max_iter,
                                 engine=self.engine)
         ipm_each = (time.perf_counter() - start) / n
-        passed = self.verifier(wrenches, res.forces).ok.tolist()
+        return self._settle(wrenches, res, ipm_each, self.verifier(wrenches, res.forces).ok)
+
+    def _settle(self, wrenches: np.ndarray, res: BatchResult, ipm_each: float,
+                passed: Any) -> RawBatch:
+        """Turn the interior-point results into answers: certificates, fallback, edge check.
+
+        ``passed`` says, per wrench, whether the interior-point forces pass verification;
+        ``ipm_each`` is the interior-point time per wrench.
+        """
+        n = len(wrenches)
+        passed = np.asarray(passed, dtype=bool).tolist()
         codes = res.code.tolist()
         iterations: list[int | None] = list(res.iterations.tolist())
         forces = np.array(res.forces, dtype=float)
@@ -207,9 +257,9 @@ class BatchSOCP(CompiledProblem):
             iterations[i] = raw.iterations
             solvers[i] = f"{self.solver}+clarabel"
         self._clarabel_raw.clear()
+        edge = near_edges(self.verifier, wrenches, forces)
         for i in range(n):  # verified interior-point forces near the edge: settle_edge
-            if solvers[i] is None and has[i] and passed[i] \
-                    and near_edge(self.verifier, wrenches[i], forces[i]):
+            if solvers[i] is None and has[i] and passed[i] and edge[i]:
                 raw = self.fallback_solver().settle_edge(
                     wrenches[i], RawResult(Status.OPTIMAL, "optimal", forces=forces[i]))
                 if raw.extras.get("within_tolerance"):

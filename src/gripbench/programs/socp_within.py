@@ -37,7 +37,8 @@ from .raw_result import RawResult
 from .socp_model import SOCPModel
 from .socp_objective import ExactObjective
 
-__all__ = ["EDGE_RTOL", "EDGE_SHARE", "TOLERANCE_SHARE", "WithinTolerance", "near_edge"]
+__all__ = ["EDGE_RTOL", "EDGE_SHARE", "TOLERANCE_SHARE", "WithinTolerance", "near_edge",
+           "near_edges"]
 
 TOLERANCE_SHARE = 0.5
 """The relaxed equilibrium allows this share of ``Tolerances.residual`` (the rest is left to
@@ -68,6 +69,19 @@ def near_edge(verifier: Verifier, w_ext: np.ndarray, forces: np.ndarray) -> bool
                 float(np.linalg.norm(about_c[3:])) / verifier.length)
     size = float(np.abs(forces).sum())
     return _ROUND_OFF * size > EDGE_SHARE * verifier.tol.residual * scale
+
+
+def near_edges(verifier: Verifier, wrenches: np.ndarray, forces: np.ndarray) -> np.ndarray:
+    """:func:`near_edge` for wrenches (n, 6) and their forces (n, m, 4) at once; (n,) bool.
+
+    Rows whose forces are not finite are not near the edge (they are not verified).
+    """
+    about_c = np.asarray(wrenches, dtype=float) @ verifier.shift.T
+    scale = np.maximum(np.linalg.norm(about_c[:, :3], axis=1),
+                       np.linalg.norm(about_c[:, 3:], axis=1) / verifier.length)
+    with np.errstate(invalid="ignore"):
+        size = np.abs(np.asarray(forces, dtype=float)).reshape(len(about_c), -1).sum(axis=1)
+        return _ROUND_OFF * size > EDGE_SHARE * verifier.tol.residual * scale
 
 
 WITHIN = "balanced to within the equilibrium tolerance (the exact SOCP relaxed by it)"

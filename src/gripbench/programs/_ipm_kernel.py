@@ -41,8 +41,11 @@ before_compile(__file__)  # one line on stderr if numba is about to compile this
 
 __all__ = ["LANES", "hsde_kernel"]
 
-LANES = 8
-"""Wrenches that iterate side by side (measured: 8 lanes took 0.8 of the time of 4 on the flask)."""
+LANES = 32
+"""Wrenches that iterate side by side in a batch. Each innermost loop over the lanes costs
+its overhead once per cone entry and row, shared by the lanes; measured on the flask (CPU
+time per wrench, solve_many of 300): 32 lanes took 0.67 of the time of 8 (soft linear, 0.69
+elliptical), 24 about as much as 32, and on a random 50-contact grasp 32 took 0.63 of 8."""
 
 _REG = 1e-15
 _STEP = 0.99

@@ -28,6 +28,8 @@ far above the relaxed one (see :meth:`.socp_clarabel.ClarabelSOCP._solve`).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import scipy.sparse as sp
 
@@ -64,9 +66,8 @@ def near_edge(verifier: Verifier, w_ext: np.ndarray, forces: np.ndarray) -> bool
     against the wrench's own scale, as :class:`~gripbench.verify.Verifier` computes it)
     exceeds :data:`EDGE_SHARE` of the residual tolerance.
     """
-    about_c = verifier.shift @ np.asarray(w_ext, dtype=float)
-    scale = max(float(np.linalg.norm(about_c[:3])),
-                float(np.linalg.norm(about_c[3:])) / verifier.length)
+    fx, fy, fz, tx, ty, tz = (verifier.shift @ np.asarray(w_ext, dtype=float)).tolist()
+    scale = max(math.hypot(fx, fy, fz), math.hypot(tx, ty, tz) / verifier.length)
     size = float(np.abs(forces).sum())
     return _ROUND_OFF * size > EDGE_SHARE * verifier.tol.residual * scale
 

@@ -243,3 +243,92 @@ def test_numpy_engine_backend_matches_the_compiled_one(flask_grasp, random_wrenc
     ref = gb.compile(grasp, "socp", "batch", engine="numpy").solve_many(wrenches)
     assert {s.solver for s in ref} <= {"numpy-ipm", "numpy-ipm+clarabel"}
     assert_agree(fast, ref, rel=1e-7)
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 10_000), m=st.integers(2, 7),
+       kinds=st.sampled_from([KINDS, ("frictionless", "hard"), ("linear",), ("elliptical",),
+                              ("hard", "linear", "elliptical")]))
+@example(seed=3, m=2, kinds=("frictionless", "hard"))  # rank 2: every wrench off its span
+def test_single_solve_matches_clarabel_on_random_grasps(random_mixed_grasp, random_wrenches,
+                                                        seed, m, kinds):
+    # the lane-free path of `solve`, one wrench per call: optimal and unbalanceable alike
+    grasp = random_mixed_grasp(np.random.default_rng(seed), m, kinds)
+    wrenches = random_wrenches(seed + 1, 10, torque_scale=50.0)
+    problem = gb.compile(grasp, "socp", "batch")
+    sols = [problem.solve(w) for w in wrenches]
+    assert_agree(sols, clarabel_reference(grasp, wrenches))
+    for s in sols:
+        assert s.extras["batch_size"] == 1
+        if s.found and not s.extras["fallback"]:  # its own certificate
+            assert max(s.extras["primal_residual"], s.extras["dual_residual"],
+                       s.extras["gap"]) <= 1e-9
+        if s.status is gb.Status.UNBALANCEABLE and not s.extras["fallback"]:
+            assert s.extras["confirmed_by"] == "clarabel" and s.extras["gap"] <= 1e-9
+
+
+def test_single_solve_of_unbalanceable_wrenches_carries_the_farkas_certificate(
+        tilted_tripod, antipodal):
+    # hard fingers whose normals tilt up by more than their friction angle push the object
+    # up only: lifting it is unbalanceable (a Farkas certificate after iterating, confirmed
+    # by Clarabel); frictionless antipodal contacts: a wrench outside their span (no
+    # iterations at all)
+    tripod = gb.compile(tilted_tripod(gb.HardFinger(0.3), 0.5), "socp", "batch")
+    lift = tripod.solve(np.array([0, 0, 1.0, 0, 0, 0]))
+    assert lift.status is gb.Status.UNBALANCEABLE and not lift.found
+    assert not lift.extras["fallback"] and lift.extras["confirmed_by"] == "clarabel"
+    assert lift.extras["gap"] <= 1e-9 and lift.iterations > 0
+    assert tripod.solve_many(np.array([[0, 0, 1.0, 0, 0, 0]]))[0].status \
+        is gb.Status.UNBALANCEABLE
+    hold = tripod.solve(np.array([0, 0, -1.0, 0, 0, 0]))
+    assert hold.found and not hold.extras["fallback"]
+    span = gb.compile(antipodal(gb.Frictionless()), "socp", "batch")
+    off = span.solve(np.array([0, 1.0, 0, 0, 0, 0]))
+    assert off.status is gb.Status.UNBALANCEABLE and off.iterations == 0
+    assert span.solve(np.array([1.0, 0, 0, 0, 0, 0])).total_normal_force == pytest.approx(1.0)
+
+
+@settings(max_examples=12, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), m=st.integers(2, 12))
+def test_single_kernel_and_lane_kernel_run_the_same_method(random_mixed_grasp,
+                                                           random_wrenches, seed, m):
+    # every contact type, magnitudes 1e-6 to 1e6: the lane-free kernel of `solve` and the
+    # lanes of `solve_many` take the same steps up to rounding
+    from gripbench.programs._batch_ipm import solve_conic_one
+
+    grasp = random_mixed_grasp(np.random.default_rng(seed), m, KINDS)
+    data = conic_data(build_socp_model(grasp), grasp)
+    wrenches = random_wrenches(seed % 1000, 20, torque_scale=10.0)
+    wrenches *= np.logspace(-6, 6, len(wrenches))[:, None]
+    lanes = solve_conic_batch(data, wrenches)
+    ones = [solve_conic_one(data, w) for w in wrenches]
+    code = np.array([r.code[0] for r in ones])
+    finished = (code != IPM_FAILED) & (lanes.code != IPM_FAILED)
+    assert np.all(code[finished] == lanes.code[finished])
+    assert np.mean(code == IPM_FAILED) <= 0.2
+    both = (code == IPM_OPTIMAL) & (lanes.code == IPM_OPTIMAL)
+    objective = np.array([r.objective[0] for r in ones])
+    np.testing.assert_allclose(objective[both], lanes.objective[both], rtol=1e-7)
+    steps = np.array([r.iterations[0] for r in ones])
+    assert np.sum(steps[both] != lanes.iterations[both]) <= max(1, 0.2 * both.sum())
+    G = grasp.grasp_matrix()
+    for w, r in zip(wrenches, ones):
+        if r.code[0] == IPM_OPTIMAL:
+            assert max(r.primal_residual[0], r.dual_residual[0], r.gap[0]) <= 1e-9
+            f = r.forces[0]
+            np.testing.assert_allclose(G @ f.ravel(), -w, atol=1e-7 * np.abs(w).max())
+            assert r.objective[0] == pytest.approx(f[:, 0].sum(), rel=1e-9)
+        else:
+            assert np.isnan(r.forces).all()
+
+
+def test_single_solve_falls_back_to_clarabel_when_the_kernel_stops_short(flask_grasp,
+                                                                          random_wrenches):
+    grasp = flask_grasp("linear")
+    wrenches = random_wrenches(12, 4, torque_scale=20.0)
+    problem = gb.compile(grasp, "socp", "batch", max_iter=1)
+    sols = [problem.solve(w) for w in wrenches]
+    assert all(s.found and s.extras["fallback"] for s in sols)
+    assert all(s.solver == "compiled-ipm+clarabel" for s in sols)
+    assert problem.fallbacks == len(wrenches)
+    assert_agree(sols, clarabel_reference(grasp, wrenches), rel=1e-6)

@@ -10,7 +10,8 @@ random soft-finger grasps of growing size ``m`` (the per-wrench growth with ``m`
 :func:`speed_ratios` turns the table into one row per case and mode with the ratio
 ``clarabel / batch`` (above 1: the batch backend is faster).
 
-``python -m gripbench.batch_speed [--quick]`` prints both tables.
+``python -m gripbench.batch_speed [--quick]`` prints both tables (``--sizes`` with no sizes:
+the flask only).
 """
 
 from __future__ import annotations
@@ -162,8 +163,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true",
                         help="60 wrenches, sizes 3 and 20, one repeat")
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--sizes", type=int, nargs="+", default=[3, 5, 10, 20, 50],
-                        help="contact counts of the random grasps (default: 3 5 10 20 50)")
+    parser.add_argument("--sizes", type=int, nargs="*", default=[3, 5, 10, 20, 50],
+                        help="contact counts of the random grasps (default: 3 5 10 20 50; "
+                             "none: the flask only)")
     parser.add_argument("--wrenches", type=int, default=300, help="wrenches per case")
     parser.add_argument("--out", help="also write the table to this CSV file")
     args = parser.parse_args(argv)

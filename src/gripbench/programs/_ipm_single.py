@@ -492,13 +492,18 @@ def single_pack(A3: np.ndarray, c3: np.ndarray, rhs_map: np.ndarray, null_map: n
 
 @njit(**_FLAGS)
 def solve_packed(pack: np.ndarray, r: int, q: int, d: int, w: np.ndarray, tol: float,
-                 max_iter: int, out: np.ndarray, forces: np.ndarray) -> None:
+                 max_iter: int, out: np.ndarray, forces: np.ndarray) -> float:
     """Solve one mapped wrench ``w`` (6,) from the constants of :func:`single_pack`.
 
     What :func:`._batch_ipm.solve_conic_batch` does for one wrench, compiled: the zero and
     off-range tests, the unit right-hand side, :func:`single_kernel`, and the forces
     ``forces`` (4 m,) scaled back (nan unless optimal). ``out`` is the output row (see
     :func:`single_kernel`), its objective scaled back.
+
+    Returns
+    -------
+    float
+        ``sum |forces|`` (for :func:`.socp_within.near_edge`); nan unless optimal.
     """
     nd = q * d
     nf = forces.shape[0]
@@ -537,9 +542,10 @@ def solve_packed(pack: np.ndarray, r: int, q: int, d: int, w: np.ndarray, tol: f
             out[OUT_PRES] = 0.0
             out[OUT_DRES] = 0.0
             forces[:] = 0.0
-        else:  # a part no force can produce: unbalanceable without iterating
-            out[OUT_CODE] = 1.0
-        return
+            return 0.0
+        # a part no force can produce: unbalanceable without iterating
+        out[OUT_CODE] = 1.0
+        return np.nan
     b = np.empty(r)
     for k in range(r):
         acc = 0.0
@@ -550,10 +556,14 @@ def solve_packed(pack: np.ndarray, r: int, q: int, d: int, w: np.ndarray, tol: f
     for k in range(r):
         b[k] /= bnorm
     single_kernel(A3, c3, AJA, b, tol, max_iter, out)
-    if out[OUT_CODE] == 0.0:
-        out[OUT_OBJ] *= bnorm
-        for f in range(nf):
-            acc = 0.0
-            for e in range(nd):
-                acc += fmap[f, e] * out[OUT_U + e]
-            forces[f] = acc * bnorm
+    if out[OUT_CODE] != 0.0:
+        return np.nan
+    out[OUT_OBJ] *= bnorm
+    size = 0.0
+    for f in range(nf):
+        acc = 0.0
+        for e in range(nd):
+            acc += fmap[f, e] * out[OUT_U + e]
+        forces[f] = acc * bnorm
+        size += abs(forces[f])
+    return size

@@ -179,14 +179,15 @@ class CompiledProblem(metaclass=_TimedBuild):
     def _solve(self, w_ext: np.ndarray) -> RawResult:
         """Solve for one validated wrench (6,); must not raise on solver failure."""
 
-    def _solve_flat(self, w_ext: np.ndarray) -> tuple[np.ndarray, int, dict[str, Any]] | None:
+    def _solve_flat(self, w_ext: np.ndarray) -> tuple[Any, ...] | None:
         """Answer one wrench on a lean path, ``(out, n_coefficients, extras)``, or return None.
 
         A backend with a fast path for one wrench returns a fresh flat array ``out`` that
         the caller then owns: its first ``n_coefficients`` entries are the coefficients (none
-        when 0), the rest the forces (4m,), for a backend status ``"optimal"`` and no
-        iterations. None (the default) sends the wrench to :meth:`_solve`. The forces are
-        verified like every other backend's.
+        when 0), the rest the forces (4m,), for a backend status ``"optimal"``; a fourth
+        entry, when there is one, is the number of iterations (else 0). None (the default)
+        sends the wrench to :meth:`_solve`. The forces are verified like every other
+        backend's.
         """
         return None
 
@@ -283,28 +284,28 @@ class CompiledProblem(metaclass=_TimedBuild):
         return (w / unit if unit else w), unit
 
     def _solution_flat(
-        self, w: np.ndarray, unit: float, flat: tuple[np.ndarray, int, dict[str, Any]],
-        start: float,
+        self, w: np.ndarray, unit: float, flat: tuple[Any, ...], start: float,
     ) -> Solution:
         """Verify and wrap the answer of :meth:`_solve_flat` for the wrench ``w`` (unit-free)."""
         clock = time.perf_counter
         backend_done = clock()
-        out, n, extras = flat
+        out, n, extras = flat[:3]
+        iterations = flat[3] if len(flat) > 3 else 0
         verdict = self.verifier.one_scaled(w, out, n, unit)  # scales out when it passes
         verified = clock()
         forces = out[n:].reshape(self._shape)
         coefficients = out[:n] if n else None
         ok = verdict[0]
         if ok and self.objective == "sum_normal":
-            sol = self._verified_row(verdict, unit, "optimal", forces, coefficients, 0, "",
-                                     extras, backend_done - start, verified - backend_done,
-                                     1, None)
+            sol = self._verified_row(verdict, unit, "optimal", forces, coefficients,
+                                     iterations, "", extras, backend_done - start,
+                                     verified - backend_done, 1, None)
         else:
             reasons = None if ok else functools.partial(self._reasons_one, w, forces,
                                                          coefficients)
             sol = self._solution(
                 verdict, unit, status=Status.OPTIMAL, backend_status="optimal", forces=forces,
-                coefficients=coefficients, iterations=0, message="", extras=extras,
+                coefficients=coefficients, iterations=iterations, message="", extras=extras,
                 backend_time=backend_done - start, verification_time=verified - backend_done,
                 batch_size=1, reasons=reasons, scaled=ok,
             )

@@ -134,6 +134,7 @@ class BatchSOCP(CompiledProblem):
         self._identity_map = bool(np.array_equal(self.data.wrench_map, np.eye(6)))
         self._pack = one_pack(self.data)  # the single solve's constants, in one array
         self._row_size = one_row_size(self.data)
+        self._pending: tuple | None = None  # the kernel's answer _solve_flat left to _solve
         self.fallbacks = 0
         clarabel_settings(fallback_settings)  # an InputError now, not at the first fallback
         self._fallback_settings = fallback_settings
@@ -154,37 +155,67 @@ class BatchSOCP(CompiledProblem):
             self._clarabel.build_time = self.build_time
         return self._clarabel
 
-    def _solve(self, w_ext: np.ndarray) -> RawResult:
-        """One wrench by the lane-free kernel (engine ``"compiled"``); the batch path's rules.
+    def _kernel_one(self, w_ext: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, float]:
+        """Run the lane-free kernel on one wrench (:func:`._ipm_single.solve_packed`).
 
-        The method, certificates, verification, fallback and edge check of
-        :meth:`_solve_batch`, for one wrench (:func:`._ipm_single.solve_packed`, one
-        compiled call): a verified optimum that is not near the edge returns at once; any
-        other outcome takes :meth:`_settle`, as a batch's wrench does.
+        Returns its output row, the forces (m, 4), ``sum |f|`` and the seconds it took.
         """
-        if self.engine != "compiled":
-            return self._solve_batch(w_ext[None, :]).row(0)
         from ._ipm_single import solve_packed
 
         start = time.perf_counter()
         data = self.data
-        mapped = w_ext if self._identity_map else map_wrenches(data.wrench_map, w_ext[None])[0]
+        mapped = w_ext if self._identity_map else np.ascontiguousarray(
+            map_wrenches(data.wrench_map, w_ext[None])[0])
         row = np.empty(self._row_size)
         forces = np.empty(self._shape[0] * 4)
-        solve_packed(self._pack, data.rank, data.q, data.d, np.ascontiguousarray(mapped),
-                     self.tol, self.max_iter, row, forces)
-        ipm_time = time.perf_counter() - start
-        forces = forces.reshape(self._shape)
-        passed = row[OUT_CODE] == IPM_OPTIMAL and self.verifier.one(w_ext, forces)[0]
-        if passed and not near_edge(self.verifier, w_ext, forces):
-            return RawResult(
-                Status.OPTIMAL, "optimal", forces=forces, iterations=int(row[OUT_ITER]),
-                extras={"primal_residual": float(row[OUT_PRES]),
-                        "dual_residual": float(row[OUT_DRES]), "gap": float(row[OUT_GAP]),
-                        "objective": float(row[OUT_OBJ]), "backend_solve_time": ipm_time,
-                        "fallback": False, "fallbacks": 0},
-            )
-        return self._settle(w_ext[None, :], one_result(row, forces), ipm_time,
+        size = solve_packed(self._pack, data.rank, data.q, data.d, mapped, self.tol,
+                            self.max_iter, row, forces)
+        return row, forces.reshape(self._shape), size, time.perf_counter() - start
+
+    def _extras_one(self, row: np.ndarray, ipm_time: float) -> dict[str, Any]:
+        """Return the certificate of one wrench's kernel answer, as :meth:`_settle` words it."""
+        return {"primal_residual": float(row[OUT_PRES]), "dual_residual": float(row[OUT_DRES]),
+                "gap": float(row[OUT_GAP]), "objective": float(row[OUT_OBJ]),
+                "backend_solve_time": ipm_time, "fallback": False, "fallbacks": 0}
+
+    def _solve_flat(self, w_ext: np.ndarray) -> tuple[Any, ...] | None:
+        """Answer one wrench on the lean path: a verified kernel optimum not near the edge.
+
+        Any other outcome (a Farkas certificate, no convergence, forces that fail
+        verification or lie near the edge) returns None, keeping the kernel's answer for
+        :meth:`_solve`, which the base class calls next with the same wrench.
+        """
+        if self.engine != "compiled":
+            return None
+        row, forces, size, ipm_time = self._kernel_one(w_ext)
+        passed = row[OUT_CODE] == IPM_OPTIMAL and bool(self.verifier.one(w_ext, forces)[0])
+        if passed and not near_edge(self.verifier, w_ext, forces, size):
+            return forces.reshape(-1), 0, self._extras_one(row, ipm_time), int(row[OUT_ITER])
+        self._pending = (w_ext.copy(), row, forces, ipm_time, passed)
+        return None
+
+    def _solve(self, w_ext: np.ndarray) -> RawResult:
+        """One wrench by the lane-free kernel (engine ``"compiled"``); the batch path's rules.
+
+        The method, certificates, verification, fallback and edge check of
+        :meth:`_solve_batch`, for one wrench: a verified optimum that is not near the edge
+        stands; any other outcome takes :meth:`_settle`, as a batch's wrench does. The
+        kernel's answer that :meth:`_solve_flat` kept for this wrench is used, not solved
+        again.
+        """
+        if self.engine != "compiled":
+            return self._solve_batch(w_ext[None, :]).row(0)
+        pending, self._pending = self._pending, None
+        if pending is not None and np.array_equal(pending[0], w_ext):
+            _, row, forces, ipm_time, passed = pending
+        else:
+            row, forces, size, ipm_time = self._kernel_one(w_ext)
+            passed = row[OUT_CODE] == IPM_OPTIMAL and bool(self.verifier.one(w_ext, forces)[0])
+            if passed and not near_edge(self.verifier, w_ext, forces, size):
+                return RawResult(Status.OPTIMAL, "optimal", forces=forces,
+                                 iterations=int(row[OUT_ITER]),
+                                 extras=self._extras_one(row, ipm_time))
+        return self._settle(w_ext[None, :], one_result(row, forces.reshape(-1)), ipm_time,
                             [passed]).row(0)
 
     def _confirmed(self, w_ext: np.ndarray, extras: dict, messages: list[str], i: int) -> bool:

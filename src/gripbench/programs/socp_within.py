@@ -59,16 +59,19 @@ objective is lower by more than this share (the solvers' own accuracy is below i
 _ROUND_OFF = ROUND_OFF_ULPS * float(np.finfo(float).eps)
 
 
-def near_edge(verifier: Verifier, w_ext: np.ndarray, forces: np.ndarray) -> bool:
+def near_edge(verifier: Verifier, w_ext: np.ndarray, forces: np.ndarray,
+              size: float | None = None) -> bool:
     """Tell whether verified ``forces`` are so large that the wrench may be at the edge.
 
     True when the forces' round-off allowance (``ROUND_OFF_ULPS eps`` times their size
     against the wrench's own scale, as :class:`~gripbench.verify.Verifier` computes it)
-    exceeds :data:`EDGE_SHARE` of the residual tolerance.
+    exceeds :data:`EDGE_SHARE` of the residual tolerance. ``size`` is ``sum |forces|``
+    when the caller has it already.
     """
     fx, fy, fz, tx, ty, tz = (verifier.shift @ np.asarray(w_ext, dtype=float)).tolist()
     scale = max(math.hypot(fx, fy, fz), math.hypot(tx, ty, tz) / verifier.length)
-    size = float(np.abs(forces).sum())
+    if size is None:
+        size = float(np.abs(forces).sum())
     return _ROUND_OFF * size > EDGE_SHARE * verifier.tol.residual * scale
 
 

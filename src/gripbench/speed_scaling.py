@@ -101,15 +101,15 @@ def linearized_paths() -> tuple[SpeedPath, ...]:
 
 
 def exact_paths() -> tuple[SpeedPath, ...]:
-    """Return the exact paths of the scaling study: Clarabel in both modes, batch backends.
+    """Return the exact paths of the scaling study: Clarabel and the batch backends, both modes.
 
-    A batch backend's ``single`` mode (one interior-point run per wrench) is timed in the
-    flask comparison only: it is never the fastest exact single path.
+    ``socp/batch``'s ``single`` mode runs one wrench through a kernel of its own (no lanes),
+    so it competes for the fastest exact single path too.
     """
     return (
         SpeedPath(CLARABEL, "socp", "clarabel", SINGLE),
         SpeedPath(CLARABEL, "socp", "clarabel", BATCH),
-        *(p for p in socp_batch_paths() if p.mode == BATCH),
+        *socp_batch_paths(),
     )
 
 

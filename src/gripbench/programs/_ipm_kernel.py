@@ -41,11 +41,12 @@ before_compile(__file__)  # one line on stderr if numba is about to compile this
 
 __all__ = ["LANES", "hsde_kernel"]
 
-LANES = 32
+LANES = 64
 """Wrenches that iterate side by side in a batch. Each innermost loop over the lanes costs
 its overhead once per cone entry and row, shared by the lanes; measured on the flask (CPU
 time per wrench, solve_many of 300): 32 lanes took 0.67 of the time of 8 (soft linear, 0.69
-elliptical), 24 about as much as 32, and on a random 50-contact grasp 32 took 0.63 of 8."""
+elliptical) and 64 took 0.92 of 32 (both models; 96 no less than 64); on random grasps of
+10 and 50 contacts 64 lanes took about as long as 32."""
 
 _REG = 1e-15
 _STEP = 0.99

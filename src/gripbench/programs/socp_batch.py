@@ -4,9 +4,12 @@
 backend (the cones of :mod:`.socp_model)`: six equality rows and ``m`` small cones per
 wrench, so each Newton step is a 6 x 6 Schur complement per wrench, which no general sparse
 solver exploits (:mod:`._batch_ipm`). ``engine="compiled"`` (the default) runs the method as
-one compiled loop per wrench (:mod:`._ipm_kernel`, numba, compiled once per install and
-cached); ``engine="numpy"`` takes the steps of all wrenches together as numpy array
-operations (the reference the compiled one is tested against).
+one compiled loop over :data:`~._ipm_kernel.LANES` wrenches side by side in ``solve_many``
+(:mod:`._ipm_kernel`, numba, compiled once per install and cached), and one wrench without
+the lanes in ``solve`` (:mod:`._ipm_single`: the same method and stopping tests, one
+compiled call that also maps the wrench and returns the forces); ``engine="numpy"`` takes
+the steps of all wrenches together as numpy array operations (the reference the compiled
+ones are tested against).
 
 Every answer carries its own certificate: ``extras`` holds the relative primal and dual
 residuals and the duality gap at the stop (all ``<= tol``, 1e-9 by default), and the
@@ -24,7 +27,10 @@ stands.
 Timing. The backend implements the batch hook of :class:`~.base.CompiledProblem`, which
 verifies and times ``solve_many`` like every backend's: every solution gets the batch's wall
 time divided by ``n`` (``extras["batch_size"]`` is ``n``); ``extras["backend_solve_time"]``
-is the interior-point part of it (also per wrench).
+is the interior-point part of it (also per wrench). A single ``solve`` whose kernel answer
+is a verified optimum away from the edge takes the base class's lean path
+(:meth:`_solve_flat`); every other outcome goes through the batch path's rules
+(:meth:`_settle`): Farkas confirmation, fallback, edge check.
 """
 
 from __future__ import annotations

@@ -46,7 +46,7 @@ from ..validation import as_wrench, as_wrench_array, check_resolution
 from ..verify import BatchVerification, Tolerances, Verifier
 from ..verify import compiled_kernel as _verify_kernel
 from .contract import backend_error, call_hook, checked_batch, checked_result, one_at_a_time
-from .raw_result import RawBatch, RawResult
+from .raw_result import FlatAnswer, RawBatch, RawResult
 
 __all__ = ["CompiledProblem", "RawBatch", "RawResult"]
 
@@ -180,16 +180,13 @@ class CompiledProblem(metaclass=_TimedBuild):
     def _solve(self, w_ext: np.ndarray) -> RawResult:
         """Solve for one validated wrench (6,); must not raise on solver failure."""
 
-    def _solve_flat(
-        self, w_ext: np.ndarray
-    ) -> tuple[np.ndarray, int, dict[str, Any], float | None] | None:
-        """Answer one wrench on a lean path, ``(out, n_coefficients, extras, solver_time)``.
+    def _solve_flat(self, w_ext: np.ndarray) -> FlatAnswer | None:
+        """Answer one wrench on a lean path (a :class:`~.raw_result.FlatAnswer`), or None.
 
-        A backend with a fast path for one wrench returns a fresh flat array ``out`` that
-        the caller then owns: its first ``n_coefficients`` entries are the coefficients (none
-        when 0), the rest the forces (4m,), for a backend status ``"optimal"`` and no
-        iterations; ``solver_time`` is the seconds of its solver's call (None: not
-        measured). None (the default) sends the wrench to :meth:`_solve`. The forces are
+        The documented hook for a backend with a fast path for one wrench: it returns a
+        :class:`~.raw_result.FlatAnswer` (a fresh flat array of the coefficients and the
+        forces, its extras, the solver's own time and iterations) for a backend status
+        ``"optimal"``. None (the default) sends the wrench to :meth:`_solve`. The forces are
         verified like every other backend's.
         """
         return None
@@ -287,28 +284,27 @@ class CompiledProblem(metaclass=_TimedBuild):
         return (w / unit if unit else w), unit
 
     def _solution_flat(
-        self, w: np.ndarray, unit: float,
-        flat: tuple[np.ndarray, int, dict[str, Any], float | None], start: float,
+        self, w: np.ndarray, unit: float, flat: FlatAnswer, start: float,
     ) -> Solution:
         """Verify and wrap the answer of :meth:`_solve_flat` for the wrench ``w`` (unit-free)."""
         clock = time.perf_counter
         backend_done = clock()
-        out, n, extras, solver_time = flat
+        out, n, extras, solver_time, iterations = flat
         verdict = self.verifier.one_scaled(w, out, n, unit)  # scales out when it passes
         verified = clock()
         forces = out[n:].reshape(self._shape)
         coefficients = out[:n] if n else None
         ok = verdict[0]
         if ok and self.objective == "sum_normal":
-            sol = self._verified_row(verdict, unit, "optimal", forces, coefficients, 0, "",
-                                     extras, backend_done - start, verified - backend_done,
-                                     1, None, solver_time)
+            sol = self._verified_row(verdict, unit, "optimal", forces, coefficients,
+                                     iterations, "", extras, backend_done - start,
+                                     verified - backend_done, 1, None, solver_time)
         else:
             reasons = None if ok else functools.partial(self._reasons_one, w, forces,
                                                          coefficients)
             sol = self._solution(
                 verdict, unit, status=Status.OPTIMAL, backend_status="optimal", forces=forces,
-                coefficients=coefficients, iterations=0, message="", extras=extras,
+                coefficients=coefficients, iterations=iterations, message="", extras=extras,
                 backend_time=backend_done - start, verification_time=verified - backend_done,
                 batch_size=1, reasons=reasons, scaled=ok, solver_time=solver_time,
             )

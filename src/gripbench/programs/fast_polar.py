@@ -70,6 +70,7 @@ from ._facet_route import FacetRoute
 from ._polar_facets import FacetTable, QhullError, enumerate_facets
 from ._polar_space import FAILED, POOL, ROUTE_NAMES, PolarSpace, RouteBatch
 from .base import CompiledProblem, RawBatch, RawResult
+from .raw_result import FlatAnswer
 
 __all__ = [
     "AUTO_BUILD_BUDGET", "AUTO_MAX_PRIMITIVES", "AUTO_MAX_SIMPLICES", "FACET_BUILD_COEF",
@@ -272,9 +273,7 @@ class FastPolarLP(CompiledProblem):
         }
 
     # ------------------------------------------------------------------ backend hooks
-    def _solve_flat(
-        self, w_ext: np.ndarray
-    ) -> tuple[np.ndarray, int, dict[str, Any], float | None] | None:
+    def _solve_flat(self, w_ext: np.ndarray) -> FlatAnswer | None:
         route = self._route
         if not isinstance(route, FacetRoute):
             return None
@@ -284,7 +283,8 @@ class FastPolarLP(CompiledProblem):
         took = time.perf_counter() - start
         if value != value:  # NaN: no simplex of the table certifies it
             return None
-        return out, self.n_prim, {"route": "facets", "pivots": 0, "polar_value": value}, took
+        return FlatAnswer(out, self.n_prim, {"route": "facets", "pivots": 0,
+                                              "polar_value": value}, solver_time=took)
 
     def _solve(self, w_ext: np.ndarray) -> RawResult:
         route = self._route  # the facet route's single path is _solve_flat

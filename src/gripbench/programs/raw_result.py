@@ -8,7 +8,7 @@ class verifies them and builds the :class:`~gripbench.solution.Solution` objects
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -119,3 +119,19 @@ class RawBatch:
             backend_time=backend_time,
             solver_time=[r.solver_time for r in results],
         )
+
+
+class FlatAnswer(NamedTuple):
+    """A backend's answer on the lean single-wrench path (:meth:`.CompiledProblem._solve_flat`).
+
+    ``out`` is a fresh flat array the caller then owns: its first ``n_coefficients`` entries
+    are the coefficients (none when 0), the rest the forces (4m,), for a backend status
+    ``"optimal"``. ``solver_time`` is the seconds of the solver's own call (None: not
+    measured); ``iterations`` the solver's iteration count (0: none).
+    """
+
+    out: np.ndarray
+    n_coefficients: int
+    extras: dict[str, Any]
+    solver_time: float | None = None
+    iterations: int = 0

@@ -4,9 +4,12 @@
 backend (the cones of :mod:`.socp_model)`: six equality rows and ``m`` small cones per
 wrench, so each Newton step is a 6 x 6 Schur complement per wrench, which no general sparse
 solver exploits (:mod:`._batch_ipm`). ``engine="compiled"`` (the default) runs the method as
-one compiled loop per wrench (:mod:`._ipm_kernel`, numba, compiled once per install and
-cached); ``engine="numpy"`` takes the steps of all wrenches together as numpy array
-operations (the reference the compiled one is tested against).
+one compiled loop over :data:`~._ipm_kernel.LANES` wrenches side by side in ``solve_many``
+(:mod:`._ipm_kernel`, numba, compiled once per install and cached), and one wrench without
+the lanes in ``solve`` (:mod:`._ipm_single`: the same method and stopping tests, one
+compiled call that also maps the wrench and returns the forces); ``engine="numpy"`` takes
+the steps of all wrenches together as numpy array operations (the reference the compiled
+ones are tested against).
 
 Every answer carries its own certificate: ``extras`` holds the relative primal and dual
 residuals and the duality gap at the stop (all ``<= tol``, 1e-9 by default), and the
@@ -27,12 +30,16 @@ time divided by ``n`` (``extras["batch_size"]`` is ``n``); ``extras["backend_sol
 is the interior-point part of it (also per wrench). ``Solution.solver_time`` is the clock
 around exactly the batch interior-point call over ``n``, plus, for a wrench that went to the
 kept Clarabel (to confirm a certificate, as fallback, or near the cone's edge), Clarabel's
-own calls (:class:`~.socp_clarabel.ClarabelSOCP`).
+own calls (:class:`~.socp_clarabel.ClarabelSOCP`). A single ``solve`` whose kernel answer
+is a verified optimum away from the edge takes the base class's lean path
+(:meth:`_solve_flat`); every other outcome goes through the batch path's rules
+(:meth:`_settle`): Farkas confirmation, fallback, edge check.
 """
 
 from __future__ import annotations
 
 import time
+from typing import Any
 
 import numpy as np
 
@@ -46,13 +53,19 @@ from ._batch_ipm import (
     IPM_FAILED,
     IPM_OPTIMAL,
     IPM_UNBALANCEABLE,
+    BatchResult,
     conic_data,
+    one_pack,
+    one_result,
+    one_row_size,
     solve_conic_batch,
 )
+from ._ipm_columns import OUT_CODE, OUT_DRES, OUT_GAP, OUT_ITER, OUT_OBJ, OUT_PRES
 from .base import CompiledProblem, RawBatch, RawResult
+from .raw_result import FlatAnswer
 from .socp_clarabel import ClarabelSOCP, clarabel_settings
-from .socp_model import build_socp_model
-from .socp_within import near_edge
+from .socp_model import build_socp_model, map_wrenches
+from .socp_within import near_edge, near_edges
 
 __all__ = ["MAX_TOL", "BatchSOCP", "compile_kernel"]
 
@@ -62,7 +75,7 @@ residuals and the duality gap are relative)."""
 
 
 def compile_kernel() -> float:
-    """Compile (or load) the compiled interior-point kernel; return the seconds it took.
+    """Compile (or load) the compiled interior-point kernels; return the seconds it took.
 
     numba compiles it on its first use ever and caches the machine code with the package,
     so later processes only load it. ``make venv`` calls this once after installing, so
@@ -74,6 +87,7 @@ def compile_kernel() -> float:
     for model in ("linear", "elliptical"):
         problem = BatchSOCP(whirling_flask(model).grasp)
         problem.solve_many(np.array([[0.0, 0.0, -9.81, 0.0, 0.0, 0.0]]))
+        problem.solve(np.array([0.0, 0.0, -9.81, 0.0, 0.0, 0.0]))  # the lane-free kernel
     return time.perf_counter() - start
 
 
@@ -127,6 +141,10 @@ class BatchSOCP(CompiledProblem):
         self.engine = engine
         self.model = build_socp_model(grasp)
         self.data = conic_data(self.model, grasp)
+        self._identity_map = bool(np.array_equal(self.data.wrench_map, np.eye(6)))
+        self._pack = one_pack(self.data)  # the single solve's constants, in one array
+        self._row_size = one_row_size(self.data)
+        self._pending: tuple | None = None  # the kernel's answer _solve_flat left to _solve
         self.fallbacks = 0
         clarabel_settings(fallback_settings)  # an InputError now, not at the first fallback
         self._fallback_settings = fallback_settings
@@ -148,8 +166,69 @@ class BatchSOCP(CompiledProblem):
             self._clarabel.build_time = self.build_time
         return self._clarabel
 
+    def _kernel_one(self, w_ext: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, float]:
+        """Run the lane-free kernel on one wrench (:func:`._ipm_single.solve_packed`).
+
+        Returns its output row, the forces (m, 4), ``sum |f|`` and the seconds it took.
+        """
+        from ._ipm_single import solve_packed
+
+        start = time.perf_counter()
+        data = self.data
+        mapped = w_ext if self._identity_map else np.ascontiguousarray(
+            map_wrenches(data.wrench_map, w_ext[None])[0])
+        row = np.empty(self._row_size)
+        forces = np.empty(self._shape[0] * 4)
+        size = solve_packed(self._pack, data.rank, data.q, data.d, mapped, self.tol,
+                            self.max_iter, row, forces)
+        return row, forces.reshape(self._shape), size, time.perf_counter() - start
+
+    def _extras_one(self, row: np.ndarray, ipm_time: float) -> dict[str, Any]:
+        """Return the certificate of one wrench's kernel answer, as :meth:`_settle` words it."""
+        return {"primal_residual": float(row[OUT_PRES]), "dual_residual": float(row[OUT_DRES]),
+                "gap": float(row[OUT_GAP]), "objective": float(row[OUT_OBJ]),
+                "backend_solve_time": ipm_time, "fallback": False, "fallbacks": 0}
+
+    def _solve_flat(self, w_ext: np.ndarray) -> FlatAnswer | None:
+        """Answer one wrench on the lean path: a verified kernel optimum not near the edge.
+
+        Any other outcome (a Farkas certificate, no convergence, forces that fail
+        verification or lie near the edge) returns None, keeping the kernel's answer for
+        :meth:`_solve`, which the base class calls next with the same wrench.
+        """
+        if self.engine != "compiled":
+            return None
+        row, forces, size, ipm_time = self._kernel_one(w_ext)
+        passed = row[OUT_CODE] == IPM_OPTIMAL and bool(self.verifier.one(w_ext, forces)[0])
+        if passed and not near_edge(self.verifier, w_ext, forces, size):
+            return FlatAnswer(forces.reshape(-1), 0, self._extras_one(row, ipm_time),
+                              solver_time=ipm_time, iterations=int(row[OUT_ITER]))
+        self._pending = (w_ext.copy(), row, forces, ipm_time, passed)
+        return None
+
     def _solve(self, w_ext: np.ndarray) -> RawResult:
-        return self._solve_batch(w_ext[None, :]).row(0)
+        """One wrench by the lane-free kernel (engine ``"compiled"``); the batch path's rules.
+
+        The method, certificates, verification, fallback and edge check of
+        :meth:`_solve_batch`, for one wrench: a verified optimum that is not near the edge
+        stands; any other outcome takes :meth:`_settle`, as a batch's wrench does. The
+        kernel's answer that :meth:`_solve_flat` kept for this wrench is used, not solved
+        again.
+        """
+        if self.engine != "compiled":
+            return self._solve_batch(w_ext[None, :]).row(0)
+        pending, self._pending = self._pending, None
+        if pending is not None and np.array_equal(pending[0], w_ext):
+            _, row, forces, ipm_time, passed = pending
+        else:
+            row, forces, size, ipm_time = self._kernel_one(w_ext)
+            passed = row[OUT_CODE] == IPM_OPTIMAL and bool(self.verifier.one(w_ext, forces)[0])
+            if passed and not near_edge(self.verifier, w_ext, forces, size):
+                return RawResult(Status.OPTIMAL, "optimal", forces=forces,
+                                 iterations=int(row[OUT_ITER]),
+                                 extras=self._extras_one(row, ipm_time), solver_time=ipm_time)
+        return self._settle(w_ext[None, :], one_result(row, forces.reshape(-1)), ipm_time,
+                            [passed]).row(0)
 
     def _confirmed(self, w_ext: np.ndarray, extras: dict, messages: list[str], i: int) -> bool:
         """Tell whether the kept Clarabel confirms the Farkas verdict on wrench ``i``.
@@ -177,7 +256,17 @@ class BatchSOCP(CompiledProblem):
         res = solve_conic_batch(self.data, wrenches, tol=self.tol, max_iter=self.max_iter,
                                 engine=self.engine)
         ipm_each = (time.perf_counter() - start) / n
-        passed = self.verifier(wrenches, res.forces).ok.tolist()
+        return self._settle(wrenches, res, ipm_each, self.verifier(wrenches, res.forces).ok)
+
+    def _settle(self, wrenches: np.ndarray, res: BatchResult, ipm_each: float,
+                passed: Any) -> RawBatch:
+        """Turn the interior-point results into answers: certificates, fallback, edge check.
+
+        ``passed`` says, per wrench, whether the interior-point forces pass verification;
+        ``ipm_each`` is the interior-point time per wrench.
+        """
+        n = len(wrenches)
+        passed = np.asarray(passed, dtype=bool).tolist()
         codes = res.code.tolist()
         iterations: list[int | None] = list(res.iterations.tolist())
         forces = np.array(res.forces, dtype=float)
@@ -219,9 +308,9 @@ class BatchSOCP(CompiledProblem):
             iterations[i] = raw.iterations
             solvers[i] = f"{self.solver}+clarabel"
         self._clarabel_raw.clear()
+        edge = near_edges(self.verifier, wrenches, forces)
         for i in range(n):  # verified interior-point forces near the edge: settle_edge
-            if solvers[i] is None and has[i] and passed[i] \
-                    and near_edge(self.verifier, wrenches[i], forces[i]):
+            if solvers[i] is None and has[i] and passed[i] and edge[i]:
                 raw = self.fallback_solver().settle_edge(
                     wrenches[i], RawResult(Status.OPTIMAL, "optimal", forces=forces[i],
                                            solver_time=0.0))

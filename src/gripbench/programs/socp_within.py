@@ -28,6 +28,7 @@ far above the relaxed one (see :meth:`.socp_clarabel.ClarabelSOCP._solve`).
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -39,7 +40,8 @@ from .raw_result import RawResult
 from .socp_model import SOCPModel
 from .socp_objective import ExactObjective
 
-__all__ = ["EDGE_RTOL", "EDGE_SHARE", "TOLERANCE_SHARE", "WithinTolerance", "near_edge"]
+__all__ = ["EDGE_RTOL", "EDGE_SHARE", "TOLERANCE_SHARE", "WithinTolerance", "near_edge",
+           "near_edges"]
 
 TOLERANCE_SHARE = 0.5
 """The relaxed equilibrium allows this share of ``Tolerances.residual`` (the rest is left to
@@ -58,18 +60,33 @@ objective is lower by more than this share (the solvers' own accuracy is below i
 _ROUND_OFF = ROUND_OFF_ULPS * float(np.finfo(float).eps)
 
 
-def near_edge(verifier: Verifier, w_ext: np.ndarray, forces: np.ndarray) -> bool:
+def near_edge(verifier: Verifier, w_ext: np.ndarray, forces: np.ndarray,
+              size: float | None = None) -> bool:
     """Tell whether verified ``forces`` are so large that the wrench may be at the edge.
 
     True when the forces' round-off allowance (``ROUND_OFF_ULPS eps`` times their size
     against the wrench's own scale, as :class:`~gripbench.verify.Verifier` computes it)
-    exceeds :data:`EDGE_SHARE` of the residual tolerance.
+    exceeds :data:`EDGE_SHARE` of the residual tolerance. ``size`` is ``sum |forces|``
+    when the caller has it already.
     """
-    about_c = verifier.shift @ np.asarray(w_ext, dtype=float)
-    scale = max(float(np.linalg.norm(about_c[:3])),
-                float(np.linalg.norm(about_c[3:])) / verifier.length)
-    size = float(np.abs(forces).sum())
+    fx, fy, fz, tx, ty, tz = (verifier.shift @ np.asarray(w_ext, dtype=float)).tolist()
+    scale = max(math.hypot(fx, fy, fz), math.hypot(tx, ty, tz) / verifier.length)
+    if size is None:
+        size = float(np.abs(forces).sum())
     return _ROUND_OFF * size > EDGE_SHARE * verifier.tol.residual * scale
+
+
+def near_edges(verifier: Verifier, wrenches: np.ndarray, forces: np.ndarray) -> np.ndarray:
+    """:func:`near_edge` for wrenches (n, 6) and their forces (n, m, 4) at once; (n,) bool.
+
+    Rows whose forces are not finite are not near the edge (they are not verified).
+    """
+    about_c = np.asarray(wrenches, dtype=float) @ verifier.shift.T
+    scale = np.maximum(np.linalg.norm(about_c[:, :3], axis=1),
+                       np.linalg.norm(about_c[:, 3:], axis=1) / verifier.length)
+    with np.errstate(invalid="ignore"):
+        size = np.abs(np.asarray(forces, dtype=float)).reshape(len(about_c), -1).sum(axis=1)
+        return _ROUND_OFF * size > EDGE_SHARE * verifier.tol.residual * scale
 
 
 WITHIN = "balanced to within the equilibrium tolerance (the exact SOCP relaxed by it)"

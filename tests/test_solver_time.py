@@ -152,3 +152,28 @@ def test_a_batch_with_the_wrong_number_of_solver_times_is_a_solver_error(square_
     problem = Short(square_grasp(SOFT), J=6)
     with pytest.raises(gb.SolverError, match="2 solver times for 3 wrenches"):
         problem.solve_many(random_wrenches(np.random.default_rng(6), 3))
+
+
+def test_a_batch_wrench_that_goes_to_clarabel_keeps_its_solver_time_within_its_wall_time(
+        square_grasp):
+    """socp/batch: a Farkas verdict Clarabel confirms costs that wrench alone, not the batch.
+
+    Clarabel's time was in the wrench's ``solver_time`` but only ``1/n`` of it in its
+    ``solve_time`` (the batch's wall time over ``n``): 31 us of solver time in 9 us of wall.
+    """
+    grasp = square_grasp(gb.Frictionless())
+    rng = np.random.default_rng(0)
+    pushes = np.zeros((64, 6))
+    pushes[:, :2] = rng.normal(size=(64, 2))  # in the contacts' plane: balanceable
+    pull = np.array([[0.0, 0.0, 5.0, 0.0, 0.0, 0.0]])  # along z: no normal force resists it
+    problem = gb.compile(grasp, "socp", "batch")
+    for W in (np.vstack([pushes, pull, pushes]), np.vstack([pushes, pull, np.zeros((1, 6))])):
+        for _ in range(3):  # the first batch also builds the kept Clarabel
+            sols = problem.solve_many(W)
+            assert sols[64].status is gb.Status.UNBALANCEABLE
+            assert sols[64].extras.get("confirmed_by") == "clarabel"
+            assert all(s.found for i, s in enumerate(sols) if i != 64)
+            for sol in sols:
+                assert sol.solver_time is not None
+                assert 0.0 <= sol.solver_time <= sol.solve_time, (sol.status, sol.solver_time,
+                                                                  sol.solve_time)

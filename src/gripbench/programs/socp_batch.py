@@ -26,7 +26,8 @@ stands.
 
 Timing. The backend implements the batch hook of :class:`~.base.CompiledProblem`, which
 verifies and times ``solve_many`` like every backend's: every solution gets the batch's wall
-time divided by ``n`` (``extras["batch_size"]`` is ``n``); ``extras["backend_solve_time"]``
+time divided by ``n`` (``extras["batch_size"]`` is ``n``), plus the wall time of its own
+Clarabel calls, which the others do not share; ``extras["backend_solve_time"]``
 is the interior-point part of it (also per wrench). ``Solution.solver_time`` is the clock
 around exactly the batch interior-point call over ``n``, plus, for a wrench that went to the
 kept Clarabel (to confirm a certificate, as fallback, or near the cone's edge), Clarabel's
@@ -151,6 +152,7 @@ class BatchSOCP(CompiledProblem):
         self._clarabel: ClarabelSOCP | None = None
         self._clarabel_raw: dict[int, RawResult] = {}  # Clarabel's answers to refuted verdicts
         self._confirm_time: dict[int, float | None] = {}  # Clarabel's time per confirmed row
+        self._own_wall = np.zeros(0)  # wall time of each batch row's Clarabel calls
 
     @property
     def solver(self) -> str:
@@ -236,7 +238,9 @@ class BatchSOCP(CompiledProblem):
         A confirmed verdict stands (``extras["confirmed_by"]``, no fallback); otherwise
         Clarabel's answer replaces it (kept for the fallback loop, not solved twice).
         """
+        start = time.perf_counter()
         raw = self.fallback_solver()._solve(w_ext)
+        self._own_wall[i] += time.perf_counter() - start
         self._confirm_time[i] = raw.solver_time
         if raw.status is Status.UNBALANCEABLE:
             extras["confirmed_by"] = "clarabel"
@@ -256,7 +260,12 @@ class BatchSOCP(CompiledProblem):
         res = solve_conic_batch(self.data, wrenches, tol=self.tol, max_iter=self.max_iter,
                                 engine=self.engine)
         ipm_each = (time.perf_counter() - start) / n
-        return self._settle(wrenches, res, ipm_each, self.verifier(wrenches, res.forces).ok)
+        raw = self._settle(wrenches, res, ipm_each, self.verifier(wrenches, res.forces).ok)
+        # each wrench's backend time: its share of the batch, plus its own Clarabel calls
+        # (so that no wrench's solver_time, which counts them, exceeds its solve_time)
+        own = self._own_wall
+        raw.backend_time = (time.perf_counter() - start - own.sum()) / n + own
+        return raw
 
     def _settle(self, wrenches: np.ndarray, res: BatchResult, ipm_each: float,
                 passed: Any) -> RawBatch:
@@ -276,6 +285,8 @@ class BatchSOCP(CompiledProblem):
         messages = ["" if c == IPM_OPTIMAL else _UNBALANCEABLE for c in codes]
         solvers: list[str | None] = [None] * n
         self._confirm_time = {}
+        self._own_wall = np.zeros(n)  # wall seconds of each wrench's own Clarabel calls
+        clock = time.perf_counter
         extras = [
             {"primal_residual": p, "dual_residual": d, "gap": g, "objective": o,
              "backend_solve_time": ipm_each, "fallback": False}
@@ -292,7 +303,9 @@ class BatchSOCP(CompiledProblem):
         for i in retry:
             reason = _FALLBACK_REASON[codes[i]].format(max_iter=self.max_iter)
             kept = self._clarabel_raw.pop(i, None)  # its time is counted already
+            begun = clock()
             raw = kept or self.fallback_solver()._solve(wrenches[i])
+            self._own_wall[i] += clock() - begun
             if kept is None:
                 solver_time[i] = _plus(solver_time[i], raw.solver_time)
             status[i], backend_status[i], messages[i] = raw.status, raw.backend_status, \
@@ -311,9 +324,11 @@ class BatchSOCP(CompiledProblem):
         edge = near_edges(self.verifier, wrenches, forces)
         for i in range(n):  # verified interior-point forces near the edge: settle_edge
             if solvers[i] is None and has[i] and passed[i] and edge[i]:
+                begun = clock()
                 raw = self.fallback_solver().settle_edge(
                     wrenches[i], RawResult(Status.OPTIMAL, "optimal", forces=forces[i],
                                            solver_time=0.0))
+                self._own_wall[i] += clock() - begun
                 solver_time[i] = _plus(solver_time[i], raw.solver_time)
                 if raw.extras.get("within_tolerance"):
                     forces[i], backend_status[i], messages[i] = raw.forces, \

@@ -177,3 +177,24 @@ def test_a_batch_wrench_that_goes_to_clarabel_keeps_its_solver_time_within_its_w
                 assert sol.solver_time is not None
                 assert 0.0 <= sol.solver_time <= sol.solve_time, (sol.status, sol.solver_time,
                                                                   sol.solve_time)
+
+
+@pytest.mark.parametrize("case", BUILTIN, ids=_name)
+def test_solver_time_within_the_wall_time_in_a_batch_of_mostly_zero_wrenches(flask_wrenches,
+                                                                             case):
+    """The batch hook sees only the nonzero rows: its solver time shared over those rows.
+
+    The wall time was shared over all ``n``, so a batch hook with no per-row times
+    (polar_lp/fast) gave its wrenches a solver time above their solve time.
+    """
+    formulation, backend, options = case
+    grasp, wrenches = flask_wrenches
+    problem = gb.compile(grasp, formulation, backend, **options)
+    W = np.zeros((120, 6))
+    W[::15] = wrenches[:8]
+    for _ in range(2):
+        sols = problem.solve_many(W)
+        assert all(s.found for s in sols)
+        for sol in sols:
+            assert sol.solver_time is not None
+            assert 0.0 <= sol.solver_time <= sol.solve_time, (sol.solver_time, sol.solve_time)

@@ -207,13 +207,15 @@ class CompiledProblem(metaclass=_TimedBuild):
         results = [self._zero_result() for _ in range(len(wrenches))]
         if not rows.size:
             return RawBatch.from_results(results, self.grasp.m)
+        start = time.perf_counter()
         sub = self._solve_batch(wrenches[rows])
+        elapsed = time.perf_counter() - start
         for k, i in enumerate(rows.tolist()):
             results[i] = sub.row(k)
-        times = None
-        if sub.backend_time is not None:
-            times = np.zeros(len(wrenches))
-            times[rows] = sub.backend_time
+        # the batch hook's time is the nonzero rows' alone: a solver time it shares over
+        # those rows must not exceed the solve time of a share over all n
+        times = np.zeros(len(wrenches))
+        times[rows] = elapsed / rows.size if sub.backend_time is None else sub.backend_time
         return RawBatch.from_results(results, self.grasp.m, backend_time=times)
 
     # ------------------------------------------------------------ public API

@@ -1,0 +1,74 @@
+"""qp/daqp at the edges of its settings and of the problem's conditioning, against Clarabel.
+
+Hostile cases: DAQP settings that change what its answer means, and contact models whose
+spin moments span many orders of magnitude more than the forces. Each compares the kept
+DAQP model with qp/qpsolvers on Clarabel at tight tolerances (the reference).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import gripbench as gb
+
+TIGHT_CLARABEL = {"solver": "clarabel", "solver_options": {
+    "tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-11}}
+SQRT3 = float(np.sqrt(3.0))
+
+
+@pytest.fixture(scope="module")
+def flask_trajectory():
+    flask = gb.scenarios.whirling_flask("elliptical")
+    _, wrenches = flask.trajectory(n_points=6)
+    return flask.grasp, wrenches
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "a dual tolerance so loose that DAQP never drops a constraint keeps the hot-started "
+    "working set: the answer is feasible (it passes verification) but not the QP's "
+    "optimum (27% off on the second flask wrench), and is reported optimal; the settings "
+    "are not checked for this and DAQP's multipliers are not looked at"))
+def test_a_dual_tolerance_that_accepts_any_multiplier_gives_no_wrong_optimum(
+        flask_trajectory):
+    grasp, wrenches = flask_trajectory
+    ref = gb.compile(grasp, "qp", "qpsolvers", **TIGHT_CLARABEL).solve_many(wrenches)
+    daqp = gb.compile(grasp, "qp", "daqp", settings={"dual_tol": 1e300})
+    for sol, want in zip([daqp.solve(w) for w in wrenches], ref):
+        assert want.found
+        if sol.found:  # a failure is honest; a found answer must be the optimum
+            np.testing.assert_allclose(sol.forces, want.forces, rtol=0,
+                                       atol=1e-6 * np.abs(want.forces).max())
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "mu_s 1e6 times the grasp's size: the spin moment's weight makes the Hessian span 12 "
+    "orders of magnitude and DAQP calls every wrench infeasible (HiGHS does not confirm "
+    "it, so solver_failed: honest, but the default QP backend then solves none of what "
+    "qp/qpsolvers on Clarabel solves and verifies)"))
+def test_a_spin_friction_far_above_the_grasp_size_is_still_solved():
+    grasp = gb.Grasp.from_arrays(
+        [(1, 0, 0), (-0.5, SQRT3 / 2, 0), (-0.5, -SQRT3 / 2, 0)],
+        [(-1, 0, 0), (0.5, -SQRT3 / 2, 0), (0.5, SQRT3 / 2, 0)],
+        gb.SoftFinger(0.5, 1e6, model="elliptical"))
+    wrenches = np.random.default_rng(3).normal(size=(8, 6))
+    ref = gb.compile(grasp, "qp", "qpsolvers", **TIGHT_CLARABEL).solve_many(wrenches)
+    assert all(s.found for s in ref)
+    sols = gb.compile(grasp, "qp", "daqp").solve_many(wrenches)
+    assert all(s.found for s in sols), sols[0].message
+    for sol, want in zip(sols, ref):
+        assert sol.objective == pytest.approx(want.objective, rel=1e-7)
+
+
+def test_a_spin_friction_1e5_times_the_grasp_size_is_solved():
+    # the neighbour of the case above that holds: DAQP solves it, as Clarabel does
+    grasp = gb.Grasp.from_arrays(
+        [(1, 0, 0), (-0.5, SQRT3 / 2, 0), (-0.5, -SQRT3 / 2, 0)],
+        [(-1, 0, 0), (0.5, -SQRT3 / 2, 0), (0.5, SQRT3 / 2, 0)],
+        gb.SoftFinger(0.5, 1e5, model="elliptical"))
+    wrenches = np.random.default_rng(3).normal(size=(8, 6))
+    ref = gb.compile(grasp, "qp", "qpsolvers", **TIGHT_CLARABEL).solve_many(wrenches)
+    sols = gb.compile(grasp, "qp", "daqp").solve_many(wrenches)
+    assert all(s.found for s in sols) and all(s.found for s in ref)
+    for sol, want in zip(sols, ref):
+        assert sol.objective == pytest.approx(want.objective, rel=1e-7)

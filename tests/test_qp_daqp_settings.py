@@ -72,3 +72,34 @@ def test_a_spin_friction_1e5_times_the_grasp_size_is_solved():
     assert all(s.found for s in sols) and all(s.found for s in ref)
     for sol, want in zip(sols, ref):
         assert sol.objective == pytest.approx(want.objective, rel=1e-7)
+
+
+def _shrunk(grasp: gb.Grasp, factor: float) -> gb.Grasp:
+    """Return ``grasp`` with its positions and its spin coefficients ``mu_s`` times ``factor``."""
+    models = [gb.SoftFinger(c.model.mu, c.model.mu_s * factor, model=c.model.friction)
+              for c in grasp.contacts]
+    return gb.Grasp.from_arrays([np.asarray(c.position) * factor for c in grasp.contacts],
+                                [c.normal for c in grasp.contacts], models,
+                                tangents=[c.tangent for c in grasp.contacts])
+
+
+@pytest.mark.parametrize(("factor", "spin_scale"), [(1.0, 1e5), (1e-5, 1.0), (1e-5, 2.0)])
+def test_a_spin_weight_near_1e_minus_6_is_solved(flask_trajectory, factor, spin_scale):
+    """The spin moment's weight ``mu_s / spin_scale`` near 1e-6 (DAQP's singularity band).
+
+    With DAQP's own singularity tolerance (3.7e-11) the kept model called most of these
+    wrenches infeasible, or cycled, on the flask at ``spin_scale=1e5`` and on the flask
+    shrunk to 1e-5 of its size (at ``spin_scale=1``); Clarabel solves them all.
+    """
+    grasp, _ = flask_trajectory
+    grasp = _shrunk(grasp, factor)
+    wrenches = np.random.default_rng(3).normal(size=(30, 6))
+    wrenches[:, 3:] *= 30.0 * factor  # torques of a grasp of the flask's size (mm) shrunk
+    ref = gb.compile(grasp, "qp", "qpsolvers", spin_scale=spin_scale,
+                     **TIGHT_CLARABEL).solve_many(wrenches)
+    assert all(s.found for s in ref)
+    daqp = gb.compile(grasp, "qp", "daqp", spin_scale=spin_scale)
+    for sols in (daqp.solve_many(wrenches), [daqp.solve(w) for w in wrenches]):
+        assert all(s.found for s in sols), next(s.message for s in sols if not s.found)
+        for sol, want in zip(sols, ref):
+            assert sol.objective == pytest.approx(want.objective, rel=1e-7)

@@ -74,12 +74,18 @@ _EQUALITY = 5
 
 
 def default_settings() -> dict[str, float]:
-    """DAQP settings gripbench uses unless overridden: a primal tolerance of 1e-10.
+    """DAQP settings gripbench uses unless overridden: tolerances of 1e-10 and 1e-16.
 
-    DAQP's own is 1e-6: a facet violated by less may stay out of the working set, and on
-    the normalized wrench that is the size of the verification's own cone tolerance.
+    A primal tolerance of 1e-10: DAQP's own is 1e-6, and a facet violated by less may stay
+    out of the working set; on the normalized wrench that is the size of the
+    verification's own cone tolerance. A singularity tolerance of 1e-16 (DAQP's own is
+    3.7e-11, absolute): DAQP works with the constraint rows in the Hessian's metric, whose
+    size follows the spin moment's weight ``mu_s / spin_scale``; with that weight near
+    1e-6 (the paper's flask at ``spin_scale=1e5``, a grasp of 1e-4 with its ``mu_s``) DAQP
+    took regular working sets for singular and called most balanceable wrenches infeasible
+    or cycled.
     """
-    return {"primal_tol": 1e-10}
+    return {"primal_tol": 1e-10, "sing_tol": 1e-16}
 
 
 def _center(shift: np.ndarray) -> tuple[float, float, float] | None:

@@ -150,7 +150,8 @@ def test_one_iteration_forces_every_wrench_onto_the_clarabel_fallback(flask_gras
     assert_agree(sols, clarabel_reference(grasp, wrenches), rel=1e-6)
 
 
-@pytest.mark.parametrize("bad", [{"max_iter": 0}, {"max_iter": 2.5}, {"tol": -1.0},
+@pytest.mark.parametrize("bad", [{"max_iter": 0}, {"max_iter": 2.5}, {"max_iter": 10**20},
+                                 {"tol": -1.0},
                                  {"tol": float("nan")}, {"engine": "fortran"}])
 def test_bad_options_are_input_errors(flask_grasp, bad):
     with pytest.raises(gb.InputError):

@@ -68,11 +68,16 @@ from .socp_clarabel import ClarabelSOCP, clarabel_settings
 from .socp_model import build_socp_model, map_wrenches
 from .socp_within import near_edge, near_edges
 
-__all__ = ["MAX_TOL", "BatchSOCP", "compile_kernel"]
+__all__ = ["MAX_ITER", "MAX_TOL", "BatchSOCP", "compile_kernel"]
 
 MAX_TOL = 1e-3
 """Largest ``tol`` accepted: a certificate looser than this certifies nothing useful (the
 residuals and the duality gap are relative)."""
+
+
+MAX_ITER = 2**31 - 1
+"""Largest ``max_iter`` accepted: the compiled kernels take it as a machine integer (a larger
+Python int failed in the kernel at the first solve, after compile had accepted it)."""
 
 
 def compile_kernel() -> float:
@@ -106,7 +111,7 @@ class BatchSOCP(CompiledProblem):
         Relative tolerance of the certificate (residuals, duality gap, infeasibility), in
         ``(0, MAX_TOL]``.
     max_iter : int
-        Newton steps before a wrench falls back to Clarabel.
+        Newton steps before a wrench falls back to Clarabel, in ``[1, MAX_ITER]``.
     fallback_settings : dict, optional
         Clarabel settings of the fallback solver (see :class:`~.socp_clarabel.ClarabelSOCP`),
         checked here (an unknown or invalid one is an :class:`~gripbench.InputError`).
@@ -132,10 +137,10 @@ class BatchSOCP(CompiledProblem):
     ) -> None:
         super().__init__(grasp, J=J, K=K, tolerances=tolerances)
         self.tol = as_scalar(tol, "tol", lower=0.0, upper=MAX_TOL)
-        if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or (
-            max_iter < 1
+        if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or not (
+            1 <= max_iter <= MAX_ITER
         ):
-            raise InputError(f"max_iter must be an integer >= 1, got {max_iter!r}")
+            raise InputError(f"max_iter must be an integer in [1, {MAX_ITER}], got {max_iter!r}")
         self.max_iter = int(max_iter)
         if engine not in ENGINES:
             raise InputError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")

@@ -27,8 +27,9 @@ def flask_trajectory():
 @pytest.mark.xfail(strict=True, reason=(
     "a dual tolerance so loose that DAQP never drops a constraint keeps the hot-started "
     "working set: the answer is feasible (it passes verification) but not the QP's "
-    "optimum (27% off on the second flask wrench), and is reported optimal; the settings "
-    "are not checked for this and DAQP's multipliers are not looked at"))
+    "optimum (27% off on the second flask wrench), and is reported optimal; DAQP's "
+    "multipliers are non-negative but not stationary (|P x + A' lam| 0.74 where an optimum "
+    "has 4e-15), and gripbench checks neither them nor the settings"))
 def test_a_dual_tolerance_that_accepts_any_multiplier_gives_no_wrong_optimum(
         flask_trajectory):
     grasp, wrenches = flask_trajectory
@@ -43,9 +44,10 @@ def test_a_dual_tolerance_that_accepts_any_multiplier_gives_no_wrong_optimum(
 
 @pytest.mark.xfail(strict=True, reason=(
     "mu_s 1e6 times the grasp's size: the spin moment's weight makes the Hessian span 12 "
-    "orders of magnitude and DAQP calls every wrench infeasible (HiGHS does not confirm "
-    "it, so solver_failed: honest, but the default QP backend then solves none of what "
-    "qp/qpsolvers on Clarabel solves and verifies)"))
+    "orders of magnitude and DAQP stops at its iteration limit on every wrench "
+    "(solver_failed: honest, but the default QP backend then solves none of what "
+    "qp/qpsolvers on Clarabel solves and verifies; a zero_tol of 1e-20 solves these and "
+    "fails again at mu_s 1e7)"))
 def test_a_spin_friction_far_above_the_grasp_size_is_still_solved():
     grasp = gb.Grasp.from_arrays(
         [(1, 0, 0), (-0.5, SQRT3 / 2, 0), (-0.5, -SQRT3 / 2, 0)],

@@ -158,21 +158,35 @@ def test_a_trajectory_whose_active_set_changes_at_every_wrench(random_fc_grasp, 
 
 def test_iteration_limit_is_a_failure_not_a_crash(flask_trajectory):
     grasp, wrenches = flask_trajectory
-    sol = gb.compile(grasp, "qp", "daqp", J=16, K=4, settings={"iter_limit": 2}).solve(
-        wrenches[0])
+    sol = gb.compile(grasp, "qp", "daqp", J=16, K=4, settings={"iter_limit": 2},
+                     fallback=False).solve(wrenches[0])
     assert sol.status is gb.Status.SOLVER_FAILED
     assert sol.backend_status == "iteration limit"
     assert sol.forces is None
+    # by default the wrench DAQP did not finish goes to qpsolvers' Clarabel
+    kept = gb.compile(grasp, "qp", "daqp", J=16, K=4, settings={"iter_limit": 2})
+    sol = kept.solve(wrenches[0])
+    assert sol.found and sol.extras["fallback"] and sol.solver == "daqp+clarabel"
+    assert "iteration limit" in sol.message
+    ref = gb.compile(grasp, "qp", "qpsolvers", J=16, K=4).solve(wrenches[0])
+    assert sol.objective == pytest.approx(ref.objective, rel=1e-6)
 
 
 def test_bad_settings_are_input_errors(flask_trajectory):
     grasp, _ = flask_trajectory
     with pytest.raises(gb.InputError, match="no setting"):
         gb.compile(grasp, "qp", "daqp", settings={"max_iter": 10})
-    with pytest.raises(gb.InputError, match="rejected"):
+    with pytest.raises(gb.InputError, match="primal_tol"):
         gb.compile(grasp, "qp", "daqp", settings={"primal_tol": "tight"})
+    with pytest.raises(gb.InputError, match="rejected"):
+        gb.compile(grasp, "qp", "daqp", settings={"zero_tol": "tight"})
+    for value in (-5, 1.5, 0, True):
+        with pytest.raises(gb.InputError, match="iter_limit"):
+            gb.compile(grasp, "qp", "daqp", settings={"iter_limit": value})
     with pytest.raises(gb.InputError, match="warm_start"):
         gb.compile(grasp, "qp", "daqp", warm_start="yes")
+    with pytest.raises(gb.InputError, match="fallback"):
+        gb.compile(grasp, "qp", "daqp", fallback="clarabel")
 
 
 def test_single_wrench_torques_about_the_centroid_are_the_batch_ones(random_mixed_grasp):

@@ -24,17 +24,16 @@ def flask_trajectory():
     return flask.grasp, wrenches
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "a dual tolerance so loose that DAQP never drops a constraint keeps the hot-started "
-    "working set: the answer is feasible (it passes verification) but not the QP's "
-    "optimum (27% off on the second flask wrench), and is reported optimal; DAQP's "
-    "multipliers are non-negative but not stationary (|P x + A' lam| 0.74 where an optimum "
-    "has 4e-15), and gripbench checks neither them nor the settings"))
 def test_a_dual_tolerance_that_accepts_any_multiplier_gives_no_wrong_optimum(
         flask_trajectory):
     grasp, wrenches = flask_trajectory
     ref = gb.compile(grasp, "qp", "qpsolvers", **TIGHT_CLARABEL).solve_many(wrenches)
-    daqp = gb.compile(grasp, "qp", "daqp", settings={"dual_tol": 1e300})
+    # a dual tolerance so loose that DAQP never drops a constraint kept the hot-started
+    # working set: feasible forces 27 % off the optimum, reported optimal; now refused
+    for key, value in (("dual_tol", 1e300), ("primal_tol", 1.0), ("dual_tol", -1e-9)):
+        with pytest.raises(gb.InputError, match=f"{key}.*not optimal"):
+            gb.compile(grasp, "qp", "daqp", settings={key: value})
+    daqp = gb.compile(grasp, "qp", "daqp", settings={"dual_tol": 1e-3})  # the loosest
     for sol, want in zip([daqp.solve(w) for w in wrenches], ref):
         assert want.found
         if sol.found:  # a failure is honest; a found answer must be the optimum
@@ -42,12 +41,6 @@ def test_a_dual_tolerance_that_accepts_any_multiplier_gives_no_wrong_optimum(
                                        atol=1e-6 * np.abs(want.forces).max())
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "mu_s 1e6 times the grasp's size: the spin moment's weight makes the Hessian span 12 "
-    "orders of magnitude and DAQP stops at its iteration limit on every wrench "
-    "(solver_failed: honest, but the default QP backend then solves none of what "
-    "qp/qpsolvers on Clarabel solves and verifies; a zero_tol of 1e-20 solves these and "
-    "fails again at mu_s 1e7)"))
 def test_a_spin_friction_far_above_the_grasp_size_is_still_solved():
     grasp = gb.Grasp.from_arrays(
         [(1, 0, 0), (-0.5, SQRT3 / 2, 0), (-0.5, -SQRT3 / 2, 0)],
@@ -56,10 +49,17 @@ def test_a_spin_friction_far_above_the_grasp_size_is_still_solved():
     wrenches = np.random.default_rng(3).normal(size=(8, 6))
     ref = gb.compile(grasp, "qp", "qpsolvers", **TIGHT_CLARABEL).solve_many(wrenches)
     assert all(s.found for s in ref)
+    # mu_s 1e6 times the grasp's size: the Hessian spans 12 orders of magnitude and DAQP
+    # stops at its iteration limit on every wrench; the Clarabel fallback solves them
     sols = gb.compile(grasp, "qp", "daqp").solve_many(wrenches)
     assert all(s.found for s in sols), sols[0].message
     for sol, want in zip(sols, ref):
         assert sol.objective == pytest.approx(want.objective, rel=1e-7)
+    assert all(s.extras["fallback"] and s.solver == "daqp+clarabel" for s in sols)
+    assert all(0 < s.solver_time <= s.solve_time for s in sols)
+    bare = gb.compile(grasp, "qp", "daqp", fallback=False).solve_many(wrenches)
+    assert not any(s.found for s in bare)  # DAQP alone: honest failures
+    assert {s.status for s in bare} == {gb.Status.SOLVER_FAILED}
 
 
 def test_a_spin_friction_1e5_times_the_grasp_size_is_solved():

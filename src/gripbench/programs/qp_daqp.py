@@ -46,7 +46,7 @@ from .contract import checked_result
 from .qp_model import NormQPBackend, unreachable_result
 from .socp_model import map_wrenches, torque_arm
 
-__all__ = ["EXITFLAGS", "KeptDAQP", "default_settings"]
+__all__ = ["EXITFLAGS", "LOOSEST", "KeptDAQP", "default_settings"]
 
 EXITFLAGS = {
     1: "optimal",
@@ -88,6 +88,12 @@ def default_settings() -> dict[str, float]:
     return {"primal_tol": 1e-10, "sing_tol": 1e-16}
 
 
+LOOSEST = {"primal_tol": 1e-3, "dual_tol": 1e-3}
+"""The loosest DAQP tolerances accepted: beyond them DAQP stops on a working set whose
+multipliers are not those of an optimum (a dual tolerance of 1e300 accepted forces 27 %
+off the optimum on the flask, verified feasible)."""
+
+
 def _center(shift: np.ndarray) -> tuple[float, float, float] | None:
     """Return the point a :func:`~gripbench.grasp.centroid_shift` moves torques to, or None.
 
@@ -122,11 +128,15 @@ class KeptDAQP(NormQPBackend):
     warm_start : bool
         Start each solve from the last solve's working set (the default); False: from the
         empty one (each wrench cold, the setup still kept).
+    fallback : bool
+        Solve a wrench DAQP does not finish (neither optimal nor confirmed unbalanceable)
+        with ``qp/qpsolvers`` on Clarabel (the default); False: report DAQP's failure.
 
     Raises
     ------
     InputError
-        For a setting DAQP does not have or rejects, or a ``warm_start`` that is not a bool.
+        For a setting DAQP does not have or rejects, a tolerance looser than
+        :data:`LOOSEST`, or a ``warm_start`` or ``fallback`` that is not a bool.
     """
 
     backend = "daqp"
@@ -142,6 +152,7 @@ class KeptDAQP(NormQPBackend):
         objective: str = "norm2",
         spin_scale: float = 1.0,
         warm_start: bool = True,
+        fallback: bool = True,
     ) -> None:
         import daqp
 
@@ -149,6 +160,10 @@ class KeptDAQP(NormQPBackend):
         if not isinstance(warm_start, bool | np.bool_):
             raise InputError(f"warm_start must be True or False, got {warm_start!r}")
         self.warm_start = bool(warm_start)
+        if not isinstance(fallback, bool | np.bool_):
+            raise InputError(f"fallback must be True or False, got {fallback!r}")
+        self.fallback = bool(fallback)
+        self._fallback_qp: Any = None  # qp/qpsolvers on Clarabel, built at the first use
         self._build_qp(objective, spin_scale)
         qp = self.qp
         r, c = qp.n_equilibrium, qp.n_cone
@@ -170,6 +185,20 @@ class KeptDAQP(NormQPBackend):
         if unknown:
             raise InputError(f"DAQP has no setting(s) {', '.join(map(repr, unknown))}; "
                              f"known: {', '.join(sorted(known))}")
+        for key in LOOSEST:
+            value = given.get(key)
+            if value is not None and not (isinstance(value, int | float) and
+                                          not isinstance(value, bool) and
+                                          0 < value <= LOOSEST[key]):
+                raise InputError(
+                    f"DAQP setting {key!r} must be a number in (0, {LOOSEST[key]:g}], got "
+                    f"{value!r}: a looser one ends on working sets that are not optimal "
+                    "(feasible forces reported as the optimum)")
+        limit = given.get("iter_limit")
+        if limit is not None and (isinstance(limit, bool) or not isinstance(
+                limit, int | np.integer) or limit < 1):
+            raise InputError(f"DAQP setting 'iter_limit' must be a positive integer, got "
+                             f"{limit!r}")
         self.settings = {**default_settings(), **given}
         try:
             self._model.settings = self.settings
@@ -263,13 +292,41 @@ class KeptDAQP(NormQPBackend):
         text = EXITFLAGS.get(flag, f"exit flag {flag}")
         status = _STATUS.get(flag, Status.SOLVER_FAILED)
         extras: dict[str, Any] = {"backend_solve_time": elapsed, "daqp_time": daqp_time,
-                                  "cold_retry": retried, "exitflag": flag}
+                                  "cold_retry": retried, "exitflag": flag, "fallback": False}
         self._cold_next = status is not Status.OPTIMAL
         if status is not Status.OPTIMAL:
             status, message = self._decided(w_ext, status, text,
                                             f"DAQP stopped with exit flag {text!r}")
+            if status in (Status.SOLVER_FAILED, Status.INACCURATE) and self.fallback:
+                return self._fell_back(w_ext, text, extras, iterations, daqp_time)
             return RawResult(status, text, iterations=iterations, extras=extras,
                              message=message, solver_time=daqp_time)
         extras["backend_objective"] = float(fval) * scale**2
         return RawResult(status, text, forces=qp.forces(x) * scale, iterations=iterations,
                          extras=extras, solver_time=daqp_time)
+
+    def _fell_back(self, w_ext: np.ndarray, text: str, extras: dict[str, Any],
+                   iterations: int, daqp_time: float) -> RawResult:
+        """Solve a wrench DAQP did not finish with ``qp/qpsolvers`` on Clarabel.
+
+        The same QP (Clarabel, an interior-point method, does not depend on the working set
+        or on DAQP's absolute singularity tolerance: a spin weight ``mu_s / spin_scale``
+        far from 1 can stall DAQP); ``extras["fallback"]`` says so, ``solver`` names it and
+        ``solver_time`` adds both solvers' times.
+        """
+        if self._fallback_qp is None:
+            from .qp import MinNormQP
+
+            self._fallback_qp = MinNormQP(self.grasp, J=self.J, K=self.K, solver="clarabel",
+                                          tolerances=self.tolerances,
+                                          spin_scale=self.spin_scale)
+        raw = self._fallback_qp._solve(w_ext)
+        more = raw.solver_time
+        return RawResult(
+            raw.status, raw.backend_status, forces=raw.forces, iterations=iterations,
+            message=f"DAQP stopped with exit flag {text!r}; solved by the fallback "
+                    f"(qpsolvers, Clarabel): {raw.message}".rstrip(": "),
+            extras={**raw.extras, **extras, "fallback": True,
+                    "fallback_iterations": raw.iterations},
+            solver="daqp+clarabel",
+            solver_time=daqp_time + (0.0 if more is None else more))

@@ -52,7 +52,8 @@ def _tables_equal_latex(folder, name):
 def test_studies_write_tables_latex_and_a_manifest(cheap):
     manifest = read_manifest(cheap)
     env = manifest["environment"]
-    assert {"date", "cpu", "platform", "python", "versions", "git_commit"} <= set(env)
+    assert {"date", "cpu", "platform", "python", "versions", "git_commit",
+            "load_average"} <= set(env)
     assert {"numpy", "clarabel", "cvxpy", "highspy", "gripbench"} <= set(env["versions"])
     assert set(manifest["studies"]) == set(CHEAP)
     for entry in manifest["studies"].values():
@@ -282,3 +283,15 @@ def test_quick_report_runs_every_study_and_states_their_numbers(tmp_path):
         "## Foundation facts") < text.index("## Appendix: long tables")
     assert "| w1.1 |" in text.split("## Appendix: long tables", 1)[1]  # primitive wrenches
     assert "Paper:" not in text
+
+
+def test_the_assumptions_state_the_recorded_load_and_compare_ignores_it():
+    from gripbench.harness.environment import environment, environment_differences
+    from gripbench.report.front import assumptions
+
+    env = environment()
+    text = assumptions({"environment": {**env, "load_average": "1.50, 0.75, 0.25"}})
+    assert "load average 1.50, 0.75, 0.25 (1, 5, 15 min)" in text
+    assert "load average not recorded" in assumptions({"environment": {}})
+    other = {**env, "load_average": "9.00, 9.00, 9.00", "date": "another day"}
+    assert environment_differences(env, other) == []

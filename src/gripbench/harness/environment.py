@@ -51,7 +51,11 @@ def _git_commit() -> str | None:
 
 
 def environment() -> dict[str, Any]:
-    """Date, CPU, platform, Python, package versions and the git commit (when there is one)."""
+    """Return the date, CPU, platform, Python, package versions, commit and load averages.
+
+    The git commit when there is one; the load averages as :func:`os.getloadavg` gives
+    them (other work on the machine inflates every time).
+    """
     versions = {}
     for name in PACKAGES:
         try:
@@ -65,7 +69,16 @@ def environment() -> dict[str, Any]:
         "python": platform.python_version(),
         "versions": versions,
         "git_commit": _git_commit(),
+        "load_average": _load_average(),
     }
+
+
+def _load_average() -> str | None:
+    """Return the 1, 5 and 15 minute load averages as text (None where unknown)."""
+    try:
+        return ", ".join(f"{v:.2f}" for v in os.getloadavg())
+    except (AttributeError, OSError):
+        return None
 
 
 def flatten(env: dict[str, Any]) -> dict[str, str]:
@@ -78,7 +91,7 @@ def flatten(env: dict[str, Any]) -> dict[str, str]:
 
 
 def environment_differences(a: dict[str, Any], b: dict[str, Any]) -> list[tuple[str, str, str]]:
-    """Return the ``(key, value in a, value in b)`` that differ, the date left out."""
+    """Return the ``(key, value in a, value in b)`` that differ, the date and load left out."""
     fa, fb = flatten(a), flatten(b)
     return [(k, fa.get(k, "-"), fb.get(k, "-")) for k in dict.fromkeys([*fa, *fb])
-            if k != "date" and fa.get(k, "-") != fb.get(k, "-")]
+            if k not in ("date", "load_average") and fa.get(k, "-") != fb.get(k, "-")]

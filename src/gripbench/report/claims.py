@@ -296,7 +296,7 @@ def _pentium(t: Tables) -> list[Finding]:
         return []
     J, K = int(flask["J"].iloc[0]), int(flask["K"].iloc[0])
     text = (f"Matlab on a Pentium IV is not re-measured. Here, per flask point (J = {J}, "
-            f"K = {K}, one solve call, 2 shared cores under load): polar_lp/highs "
+            f"K = {K}, one solve call; the machine under Assumptions): polar_lp/highs "
             f"{g(general)} us, polar_lp/fast {g(fast)} us: {PAPER_MS * 1e3 / general:,.0f} and "
             f"{PAPER_MS * 1e3 / fast:,.0f} times less than the paper's {PAPER_MS} ms.")
     return [_claim("The paper's timing: 26.6 ms per point.",

@@ -262,7 +262,7 @@ def render_real_objects(tables: dict[str, pd.DataFrame], ctx: Any) -> str | None
         title(f"Ferrari-Canny epsilon on {tables['real_objects_epsilon']['object'].iloc[0]}: "
               "linearized against exact, and Kendall tau of the ranking"),
         markdown_table(eps, ".3g"), "",
-        title("Per-wrench median time (us, solve_many, under load) against m"),
+        title("Per-wrench median time (us, solve_many) against m"),
         markdown_table(tt, ".3g"),
     ]
     image = ctx.save(_plot(err, tt), "real_objects.png")

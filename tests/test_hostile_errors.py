@@ -120,14 +120,22 @@ except KeyboardInterrupt:
 
 def test_ctrl_c_during_an_osqp_solve_stops_the_process():
     # OSQP installs its own SIGINT handler while it iterates; most of this loop's time is
-    # inside OSQP, so without passing the interrupt on the loop would run to its end
+    # inside OSQP, so without passing the interrupt on the loop would run to its end.
+    # A Ctrl-C landing in the instant after OSQP's last check of its flag and before it
+    # restores the handler is consumed by OSQP itself (a race inside OSQP: it returns
+    # "solved"; seen once in three whole-suite runs): a second Ctrl-C then stops the loop.
+    # Without passing the interrupt on, both are lost (the loop runs its 120 s).
     proc = subprocess.Popen([sys.executable, "-c", _QP_LOOP], stdout=subprocess.PIPE,
                             text=True)
     try:
         assert proc.stdout.readline().strip() == "started"
         time.sleep(1.0)
         proc.send_signal(signal.SIGINT)
-        out, _ = proc.communicate(timeout=60)
+        try:
+            out, _ = proc.communicate(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.send_signal(signal.SIGINT)
+            out, _ = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             proc.kill()

@@ -127,10 +127,9 @@ def assumptions(manifest: dict[str, Any]) -> str:
              "times are not.",
              f"- **Machine.** {machine}, {env.get('platform', 'platform not recorded')}, "
              f"Python {env.get('python', '?')}; load average "
-             f"{env.get('load_average') or 'not recorded'} (1, 5, 15 min) when the run was "
-             "recorded (the run itself counts about one). Other work on the machine inflates "
-             "every time, so ratios are measured side by side in one run, the paths taking "
-             "turns."]
+             f"{env.get('load_average') or 'not recorded'} (1, 5, 15 min) as the studies "
+             "began. Other work on the machine inflates every time, so ratios are measured "
+             "side by side in one run, the paths taking turns."]
     return "\n".join(lines)
 
 

@@ -11,22 +11,12 @@ import numpy as np
 import pytest
 
 import gripbench as gb
+from _hostile_draws import hostile_pair
 
 
 def _hostile_pair():
-    rng = np.random.default_rng((1, 24))  # as tests/test_qp_repair.py draws it
-    m, model = int(rng.choice([2, 3, 4, 6, 10, 20])), str(rng.choice(
-        ["linear", "elliptical", "hard", "mixed"]))
-    mu = tuple(float(x) for x in sorted(rng.choice(
-        [[1e-3, 1e-2], [0.01, 0.1], [0.2, 0.8], [1, 10], [10, 1000]])))
-    mu_s = tuple(float(x) for x in sorted(rng.choice(
-        [[1e-5, 1e-4], [0.01, 0.1], [1, 10], [100, 1000]])))
-    radius = float(rng.choice([1e-3, 1, 100, 1e4]))
-    J, K = int(rng.choice([3, 4, 8, 16])), int(rng.choice([1, 2, 4, 8]))
-    rng.choice([1e-3, 1e-2, 0.1])
-    grasp = gb.scenarios.random_grasp(m, rng, model, mu_range=mu, mu_s_range=mu_s,
-                                      radius=radius, max_tries=200)
-    wrenches, _ = gb.scenarios.random_wrenches(30, rng, radius=radius)
+    grasp, wrenches, J, K, m, model = hostile_pair()  # as tests/test_qp_repair.py draws it
+    assert (m, model, J, K) == (2, "elliptical", 4, 8)
     return grasp, wrenches[:12], J, K
 
 

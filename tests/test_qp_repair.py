@@ -7,6 +7,7 @@ from hypothesis import strategies as st
 
 import gripbench as gb
 import gripbench.programs.qp_repair as qp_repair
+from _hostile_draws import hostile_pair
 from gripbench.errors import InputError
 from gripbench.programs.qp_osqp import accuracy_settings
 from gripbench.programs.qp_repair import ActiveSetRepair
@@ -230,19 +231,7 @@ def test_an_infeasible_that_highs_does_not_confirm_is_a_solver_failure():
     # Two elliptical soft fingers of mu 7 to 10 (a hostile tester's draw): OSQP calls every
     # wrench primal infeasible, HiGHS finds the linearized cones' constraints feasible and
     # Clarabel solves some: not 'unbalanceable', a solver failure that says why.
-    rng = np.random.default_rng((1, 24))
-    m, model = int(rng.choice([2, 3, 4, 6, 10, 20])), str(rng.choice(
-        ["linear", "elliptical", "hard", "mixed"]))
-    mu = tuple(float(x) for x in sorted(rng.choice(
-        [[1e-3, 1e-2], [0.01, 0.1], [0.2, 0.8], [1, 10], [10, 1000]])))
-    mu_s = tuple(float(x) for x in sorted(rng.choice(
-        [[1e-5, 1e-4], [0.01, 0.1], [1, 10], [100, 1000]])))
-    radius = float(rng.choice([1e-3, 1, 100, 1e4]))
-    J, K = int(rng.choice([3, 4, 8, 16])), int(rng.choice([1, 2, 4, 8]))
-    rng.choice([1e-3, 1e-2, 0.1])
-    grasp = gb.scenarios.random_grasp(m, rng, model, mu_range=mu, mu_s_range=mu_s,
-                                      radius=radius, max_tries=200)
-    wrenches, _ = gb.scenarios.random_wrenches(30, rng, radius=radius)
+    grasp, wrenches, J, K, m, model = hostile_pair()
     assert (m, model, J, K) == (2, "elliptical", 4, 8)
     kept = gb.compile(grasp, "qp", "osqp", J=J, K=K)
     sols = kept.solve_many(wrenches[:5])

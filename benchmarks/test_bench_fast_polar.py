@@ -2,7 +2,7 @@
 
 Besides the shared cases (:mod:`_bench_cases`, J = 8, K = 2), the paper's own setting: the
 flask at J = 10, K = 1 over a 300-wrench trajectory, with ``solve_many`` and with one
-``solve`` per wrench (compare with ``python -m gripbench.speed`` for the side-by-side ratio).
+``solve`` per wrench (compare with ``gripbench speed`` for the side-by-side ratio).
 """
 
 from __future__ import annotations

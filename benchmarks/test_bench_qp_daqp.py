@@ -12,7 +12,7 @@ together (:func:`gripbench.studies.kept_daqp.kept_daqp_comparison`, the report's
 relative difference of each path's optima from Clarabel's at tight tolerance and DAQP's
 mean iterations per wrench. ``python
 benchmarks/test_bench_qp_daqp.py`` prints it at full size, then :func:`qp_matrix`: the QP
-rows of the solver matrix (:func:`gripbench.solver_matrix.solver_matrix`), the evidence for
+rows of the solver matrix (:func:`gripbench.studies.solver_matrix.solver_matrix`), the evidence for
 the QP's default backend (``--out DIR`` also writes both tables there as CSV).
 """
 
@@ -27,8 +27,8 @@ import pytest
 
 import gripbench as gb
 from gripbench.harness.timing import MODES
-from gripbench.solver_matrix import matrix_entries, solver_matrix
 from gripbench.studies.kept_daqp import PATHS, kept_daqp_comparison
+from gripbench.studies.solver_matrix import matrix_entries, solver_matrix
 
 J, K = 16, 4
 

@@ -171,7 +171,7 @@ ERROR = [
         "wrenches that the exact cones accept."
     ),
     new_code_cell("from pathlib import Path\n\nfrom IPython.display import Image\n\n"
-                  "import gripbench as gb\nfrom gripbench import geometry\n"
+                  "import gripbench as gb\nfrom gripbench.model import linearization_geometry as geometry\n"
                   "from gripbench.harness import metrics, plots, sweep"),
     new_code_cell(PARAMS + "Js = (4, 8) if QUICK else (4, 6, 8, 12, 16, 24, 32)\n"
                   "Ks = (1, 2) if QUICK else (1, 2, 3, 4, 6, 8)\n"

@@ -6,7 +6,10 @@ import sys
 
 import pytest
 
-from gripbench import entry_points, plugins, programs, row_metrics
+from gripbench.harness import row_metrics
+from gripbench.plugins import entry_points
+from gripbench.plugins import loading as plugins
+from gripbench.programs import registry as programs
 from gripbench.scenarios import registry as scenario_registry
 
 

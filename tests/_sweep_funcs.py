@@ -10,8 +10,8 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 
-from gripbench.contact_models import HardFinger
-from gripbench.grasp import Grasp
+from gripbench.model.contact_models import HardFinger
+from gripbench.model.grasp import Grasp
 from gripbench.scenarios.registry import Case, get_scenario, register_scenario
 
 POISON_SCENARIO = "_test_poison"

@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 
 import gripbench as gb
+from gripbench.model.contact_models import model_from_dict
 
 SQRT3 = float(np.sqrt(3.0))
 KINDS = ("frictionless", "hard", "linear", "elliptical")
@@ -104,7 +105,7 @@ def _random_model(rng: np.random.Generator, kind: str, radius: float) -> gb.Cont
     mu_s = float(rng.uniform(0.02, 0.2)) * radius
     spec = {"type": kind if kind in ("frictionless", "hard") else f"soft-{kind}",
             "mu": mu, "mu_s": mu_s}
-    return gb.contact_models.model_from_dict(spec)
+    return model_from_dict(spec)
 
 
 def random_mixed_grasp(

@@ -7,7 +7,7 @@ import pytest
 
 import gripbench as gb
 from gripbench.programs.base import CompiledProblem, RawBatch, RawResult
-from gripbench.programs.fast_polar import FastPolarLP
+from gripbench.programs.fast_polar.backend import FastPolarLP
 
 SOFT = gb.SoftFinger(0.5, 0.2)
 

@@ -12,7 +12,7 @@ import pytest
 import gripbench as gb
 from _plugin_registry import isolated  # noqa: F401
 from gripbench.programs import RawBatch
-from gripbench.programs.primal_lp import PrimalLP
+from gripbench.programs.lp.primal_lp import PrimalLP
 from gripbench.scenarios import whirling_flask
 from gripbench.testing import case, check_backend
 

@@ -4,7 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from gripbench.batch_speed import BackendCase, default_cases, measure_batch_socp, speed_ratios
+from gripbench.studies.batch_speed import (
+    BackendCase,
+    default_cases,
+    measure_batch_socp,
+    speed_ratios,
+)
 
 
 def test_table_has_both_backends_and_modes_and_agreeing_optima(flask_grasp, random_wrenches):

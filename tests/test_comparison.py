@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import gripbench as gb
-from gripbench.comparison import COLUMNS, compare_on_flask, summarize_comparison
+from gripbench.studies.comparison import COLUMNS, compare_on_flask, summarize_comparison
 
 
 @pytest.fixture(scope="module")

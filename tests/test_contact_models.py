@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import gripbench as gb
+from gripbench.model.contact_models import model_from_dict
 
 SOFT_E = gb.SoftFinger(mu=0.3, mu_s=0.5, model="elliptical")
 SOFT_L = gb.SoftFinger(mu=0.3, mu_s=0.5, model="linear")
@@ -181,12 +182,12 @@ def test_only_the_elliptical_model_is_refined_by_K():
 @pytest.mark.parametrize("model", ALL_MODELS, ids=lambda m: m.label)
 def test_file_description_round_trips(model):
     spec = model.to_dict()
-    back = gb.contact_models.model_from_dict(spec)
+    back = model_from_dict(spec)
     assert back == model and type(back) is type(model)
 
 
 def test_file_types_and_bad_descriptions():
-    from_dict = gb.contact_models.model_from_dict
+    from_dict = model_from_dict
     assert from_dict({"type": "soft-elliptical", "mu": 0.3, "mu_s": 0.5}) == SOFT_E
     assert from_dict("frictionless") == gb.Frictionless()
     for bad in ({"type": "glue"}, {"mu": 0.3}, {"type": "hard"}, {"type": "soft-cubic",

@@ -22,7 +22,7 @@ import pytest
 import _sweep_funcs
 from gripbench.cli import main
 from gripbench.errors import InputError
-from gripbench.harness.executors import DaskExecutor, make_executor
+from gripbench.harness.executors.registry import DaskExecutor, make_executor
 from gripbench.harness.store import ResultStore
 from gripbench.harness.sweep import ScenarioSpec, SweepConfig, run_sweep
 from gripbench.harness.tasks import Method

@@ -1,4 +1,4 @@
-"""Tests of gripbench.dynamics against closed forms, numeric integration and finite differences."""
+"""Tests of gripbench.model.dynamics: closed forms, numeric integration, finite differences."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import pytest
 from scipy import integrate
 from scipy.spatial.transform import Rotation
 
-from gripbench.dynamics import RigidBody, solid_cone_inertia
 from gripbench.errors import InputError
+from gripbench.model.dynamics import RigidBody, solid_cone_inertia
 
 G_DOWN = np.array([0.0, 0.0, -9.81])
 ZERO = np.zeros(3)

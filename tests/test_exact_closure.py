@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 import gripbench as gb
-from gripbench.exact_closure import exact_force_closure_margin, transmitted_wrenches
+from gripbench.analysis.exact_closure import exact_force_closure_margin, transmitted_wrenches
 
 
 def margin(grasp: gb.Grasp) -> float:

@@ -16,8 +16,8 @@ from gripbench.harness.sweep import (
 )
 from gripbench.harness.tasks import Method
 from gripbench.programs import exact_backends, is_exact
-from gripbench.programs.primal_lp import PrimalLP
-from gripbench.programs.socp_clarabel import ClarabelSOCP
+from gripbench.programs.lp.primal_lp import PrimalLP
+from gripbench.programs.socp.clarabel_backend import ClarabelSOCP
 from gripbench.testing import formulation_kind
 
 

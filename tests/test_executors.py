@@ -17,7 +17,7 @@ import pytest
 
 import _executor_funcs as funcs
 from gripbench.errors import InputError, UnknownNameError
-from gripbench.harness.executors import (
+from gripbench.harness.executors.registry import (
     DaskExecutor,
     Executor,
     ProcessExecutor,
@@ -255,7 +255,7 @@ def test_a_script_without_main_guard_fails_fast_with_a_hint(kind: str, tmp_path:
     # spawned workers re-import the script, which starts workers again: they die on start-up
     script = tmp_path / "unguarded.py"
     script.write_text(
-        "from gripbench.harness.executors import make_executor\n"
+        "from gripbench.harness.executors.registry import make_executor\n"
         f"executor = make_executor({kind!r}, workers=2)\n"
         "print(list(executor.map_unordered(abs, [-1, -2], on_error=lambda i, e: None)))\n"
     )

@@ -10,10 +10,12 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 import gripbench as gb
-from gripbench.programs import default_backend, fast_polar
-from gripbench.programs._dual_simplex import basis_from_vertex, certify, dual_simplex
-from gripbench.programs._polar_space import PIVOT, POOL
-from gripbench.programs.fast_polar import ROUTE_NAMES, FastPolarLP
+from gripbench.model.contact_models import model_from_dict
+from gripbench.programs import default_backend
+from gripbench.programs.fast_polar import backend as fast_polar
+from gripbench.programs.fast_polar.backend import ROUTE_NAMES, FastPolarLP
+from gripbench.programs.fast_polar.dual_simplex import basis_from_vertex, certify, dual_simplex
+from gripbench.programs.fast_polar.polar_space import PIVOT, POOL
 from gripbench.verify import Verifier, verify_batch
 
 METHODS = ("facets", "active_set")
@@ -281,7 +283,7 @@ def test_dual_simplex_reaches_the_optimum_from_any_facet_with_either_rule(
                          ids=lambda k: "-".join(k))
 def test_compiled_dual_simplex_equals_the_numpy_one(random_fc_grasp, random_wrenches, kinds):
     """Same verdict and optimum from the same start (bases may differ on degenerate ties)."""
-    from gripbench.programs._simplex_kernel import dual_simplex_compiled
+    from gripbench.programs.fast_polar.simplex_kernel import dual_simplex_compiled
 
     grasp = random_fc_grasp(7 + len(kinds), m=5, kinds=kinds)
     fast = FastPolarLP(grasp, J=6, K=2, method="facets")
@@ -310,7 +312,7 @@ def test_compiled_dual_simplex_equals_the_numpy_one(random_fc_grasp, random_wren
 
 
 def test_compiled_dual_simplex_reports_a_singular_start(square_grasp):
-    from gripbench.programs._simplex_kernel import dual_simplex_compiled
+    from gripbench.programs.fast_polar.simplex_kernel import dual_simplex_compiled
 
     fast = gb.compile(square_grasp(SOFT), "polar_lp", "fast", J=6, K=1, method="facets")
     basis = np.array([0, 0, 1, 2, 3, 4])  # a repeated column
@@ -329,7 +331,7 @@ def test_basis_from_vertex_and_infeasible_wrench(square_grasp):
     sub = fast.Ws[:, basis]
     res = dual_simplex(sub, -sub.sum(axis=1), np.arange(6))
     assert not res.optimal and "infeasible" in res.message
-    from gripbench.programs._simplex_kernel import dual_simplex_compiled
+    from gripbench.programs.fast_polar.simplex_kernel import dual_simplex_compiled
 
     assert dual_simplex_compiled(sub, -sub.sum(axis=1), np.arange(6)).message == res.message
 
@@ -454,7 +456,7 @@ def test_compiled_single_verification_equals_the_numpy_batch(kinds, m):
     rng = np.random.default_rng(m + 10 * len(kinds))
     positions = rng.normal(size=(m, 3)) * 40.0
     normals = rng.normal(size=(m, 3))
-    models = [gb.contact_models.model_from_dict(
+    models = [model_from_dict(
         {"type": k if k in ("frictionless", "hard") else f"soft-{k}",
          "mu": float(rng.uniform(0.2, 0.9)), "mu_s": float(rng.uniform(0.0, 5.0)) * (j % 3 > 0)})
         for j, k in enumerate(rng.choice(kinds, size=m))]
@@ -565,7 +567,7 @@ def test_auto_builds_the_facet_table_within_its_predicted_budget():
 
 
 def test_route_costs_table_says_which_route_auto_took_and_why_it_loses():
-    from gripbench.route_costs import ROUTE_COLUMNS, route_costs
+    from gripbench.studies.route_costs import ROUTE_COLUMNS, route_costs
 
     table = route_costs(flask_grid=((4, 1), (10, 8)), fingers=(3,),
                         random_cases=(("hard", 4, 6, 1),), n_wrenches=6, rounds=1,
@@ -730,7 +732,7 @@ def test_auto_measures_both_routes_on_its_first_large_batch_and_keeps_the_cheape
 
 
 def test_route_batches_join_with_their_nnls_rows_shifted():
-    from gripbench.programs._polar_space import RouteBatch
+    from gripbench.programs.fast_polar.polar_space import RouteBatch
 
     def batch(n, code, full):
         rb = RouteBatch.start(np.full((n, 6), float(code)), np.zeros((n, 6), dtype=np.intp),
@@ -759,7 +761,7 @@ def _route_row(**kw):
 
 def test_route_finding_says_where_auto_lost_and_why_from_the_table():
     from gripbench.report.findings import findings
-    from gripbench.route_costs import ROUTE_COLUMNS, _why_slower
+    from gripbench.studies.route_costs import ROUTE_COLUMNS, _why_slower
 
     lost_probe = _route_row(J=32, auto_us=70.0, socp_batch_us=60.0)  # active set forced: 25
     lost_all = _route_row(J=10, K=4, n_primitives=216, facets_us=90.0, active_set_us=80.0,
@@ -777,7 +779,7 @@ def test_route_finding_says_where_auto_lost_and_why_from_the_table():
     (found,) = findings({"routes": {"route_costs": table}})
     assert "in 1 of 4 cases" in found.claim
     from gripbench.report.findings import MAX_WORDS, word_count
-    from gripbench.speed_report import render_routes
+    from gripbench.report.sections.speed import render_routes
 
     section = render_routes({"route_costs": table}, None)
     for row in (lost_probe, lost_all, lost_load):
@@ -797,8 +799,9 @@ def test_compile_kernels_loads_every_compiled_module_of_the_fast_backend():
     import sys
 
     assert fast_polar.compile_kernels() >= 0.0
-    for name in ("gripbench._verify_kernel", "gripbench.programs._facet_kernel",
-                 "gripbench.programs._simplex_kernel", "gripbench.programs._active_set_kernel"):
+    for name in ("gripbench.verify.kernel", "gripbench.programs.fast_polar.facet_kernel",
+                 "gripbench.programs.fast_polar.simplex_kernel",
+                 "gripbench.programs.fast_polar.active_set_kernel"):
         assert name in sys.modules and sys.modules[name].__name__ == name
 
 

@@ -9,8 +9,8 @@ from scipy.optimize import linprog
 
 from gripbench import SoftFinger
 from gripbench.errors import InputError
-from gripbench.flask_figure import reproduce_fig3
 from gripbench.scenarios import WhirlingFlask, whirling_flask
+from gripbench.studies.flask_figure import reproduce_fig3
 
 # The paper's printed contact matrices (section 4).
 G1 = [[-1, 0, 0, 0], [0, 0, 1, 0], [0, 1, 0, 0], [0, 0, -105, -1], [-105, -16, 0, 0],
@@ -253,7 +253,7 @@ def test_reproduce_fig3_writes_a_plausible_table_and_a_png(flask, tmp_path):
 
 
 def test_smoothness_measures_steps_and_total_variation():
-    from gripbench.flask_figure import smoothness
+    from gripbench.studies.flask_figure import smoothness
 
     t = np.repeat([0.0, 1.0, 2.0], 2)
     frame = pd.DataFrame({

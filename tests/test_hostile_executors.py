@@ -13,7 +13,7 @@ import sys
 import pytest
 
 from gripbench.errors import GripbenchError
-from gripbench.harness.executors import WorkerLostError
+from gripbench.harness.executors.registry import WorkerLostError
 
 BENCH = ["bench", "--scenario", "flask", "--n-points", "2", "--J", "4", "--K", "1",
          "--methods", "polar_lp", "--no-timing", "--no-progress", "--executor", "dask"]
@@ -40,7 +40,7 @@ def test_a_bad_scheduler_address_is_an_error_without_a_hang(address, words, tmp_
 def test_a_worker_that_dies_while_the_pool_restarts_is_a_lost_worker(monkeypatch):
     """Not the "died while starting ... __main__" diagnosis once the pool has started."""
     from _executor_funcs import square_or_die
-    from gripbench.harness import process_executor
+    from gripbench.harness.executors import process as process_executor
 
     created: list = []
     start = process_executor._Worker.__init__
@@ -64,7 +64,7 @@ def test_a_worker_that_dies_while_the_pool_restarts_is_a_lost_worker(monkeypatch
 
 def test_workers_that_never_start_still_get_the_main_guard_diagnosis(monkeypatch):
     from _executor_funcs import square
-    from gripbench.harness import process_executor
+    from gripbench.harness.executors import process as process_executor
 
     start = process_executor._Worker.__init__
 

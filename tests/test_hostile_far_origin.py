@@ -117,7 +117,7 @@ def test_the_exact_socp_solves_far_from_the_origin(flask_case, backend, distance
 def test_the_exact_socp_keeps_the_origin_near_the_contacts(flask_case):
     # Nearer than FAR_ORIGIN spreads the equilibrium is taken about the frame's origin as
     # given (the flask's own pose: its origin 6.6 spreads from the centroid).
-    from gripbench.programs.socp_model import FAR_ORIGIN, build_socp_model, solver_equilibrium
+    from gripbench.programs.socp.cone_blocks import FAR_ORIGIN, build_socp_model, solver_equilibrium
 
     grasp = flask_case[0]
     assert solver_equilibrium(build_socp_model(grasp), grasp)[1] is None

@@ -45,9 +45,10 @@ def _a_file(tmp_path):
     (["bench", "--scenario", "flask", "--n-points", "2", "--J", "4", "--K", "1",
       "--methods", "polar_lp", "--no-progress", "--out", "{out}/r.csv"],
      "gripbench.harness.sweep.make_executor"),
-    (["flask", "--n-points", "2", "--out", "{out}"], "gripbench.flask_figure.reproduce_fig3"),
+    (["flask", "--n-points", "2", "--out", "{out}"],
+     "gripbench.studies.flask_figure.reproduce_fig3"),
     (["report", "--quick", "--no-progress", "--out", "{out}"], "gripbench.report.write_report"),
-    (["speed", "--quick", "--out", "{out}"], "gripbench.speed.flask_speed_ratio"),
+    (["speed", "--quick", "--out", "{out}"], "gripbench.studies.speed.flask_speed_ratio"),
 ], ids=["bench", "flask", "report", "speed"])
 def test_an_unwritable_out_is_an_error_before_any_work(command, work, tmp_path, monkeypatch,
                                                        capsys):
@@ -77,7 +78,7 @@ def test_an_unwritable_out_is_an_error_before_any_work(command, work, tmp_path, 
 def test_bad_speed_flags_are_errors_before_any_timing(flags, words, monkeypatch, capsys):
     from gripbench import cli
 
-    monkeypatch.setattr("gripbench.speed.flask_speed_ratio",
+    monkeypatch.setattr("gripbench.studies.speed.flask_speed_ratio",
                         lambda *a, **k: pytest.fail("timing began"))
     with pytest.raises(SystemExit) as stop:
         cli.main(["speed", *flags])

@@ -16,7 +16,7 @@ W = [0.1, 0.0, -0.98, 0.0, -0.65, 0.0]
 
 def test_highs_prints_nothing_to_stdout():
     script = ("import gripbench as gb, numpy as np\n"
-              "from gripbench.programs import primal_lp, polar_lp\n"
+              "from gripbench.programs.lp import primal_lp, polar_lp\n"
               "g = gb.Grasp([gb.Contact((1, 0, 0), (-1, 0, 0), model=gb.HardFinger(0.5))])\n"
               "gb.solve(g, [1, 0, 0, 0, 0, 0], 'primal_lp')\n")
     proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,

@@ -37,7 +37,7 @@ def _stored() -> pd.DataFrame:
 
 def test_section_and_finding_state_the_stored_table(table_of_matrix):
     from gripbench.report.findings import findings
-    from gripbench.solver_matrix_report import render_solver_matrix
+    from gripbench.report.sections.solver_matrix import render_solver_matrix
 
     tables = {"solver_matrix": table_of_matrix, "kept_daqp": _stored()}
     section = render_solver_matrix(tables, None)
@@ -52,6 +52,6 @@ def test_section_and_finding_state_the_stored_table(table_of_matrix):
 
 @pytest.fixture(scope="module")
 def table_of_matrix():
-    from gripbench.solver_matrix import solver_matrix
+    from gripbench.studies.solver_matrix import solver_matrix
 
     return solver_matrix(quick=True)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import gripbench as gb
-from gripbench.programs.qp_osqp import (
+from gripbench.programs.qp.osqp_backend import (
     REACH,
     SPREAD,
     accuracy_settings,

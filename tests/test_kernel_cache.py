@@ -13,16 +13,16 @@ from pathlib import Path
 import numba
 import pytest
 
-from gripbench.programs import kernel_cache
-from gripbench.programs.kernel_cache import KERNEL_MODULES, cold_kernels, notify_if_cold
+from gripbench import kernel_cache
+from gripbench.kernel_cache import KERNEL_MODULES, cold_kernels, notify_if_cold
 
-SRC = Path(kernel_cache.__file__).resolve().parent.parent
+SRC = Path(kernel_cache.__file__).resolve().parent
 ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([str(SRC.parent),
                                                     os.environ.get("PYTHONPATH", "")])}
 
 
 def _cold_in(cache_dir: Path) -> list[str]:
-    code = ("from gripbench.programs.kernel_cache import cold_kernels; "
+    code = ("from gripbench.kernel_cache import cold_kernels; "
             "print(','.join(cold_kernels()))")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           env={**ENV, "NUMBA_CACHE_DIR": str(cache_dir)}, check=True)
@@ -45,7 +45,7 @@ def _write_index(cache_dir: Path, name: str, stamp: bytes, line: int = 1) -> Non
 
 
 def test_an_empty_cache_is_cold_for_every_kernel(tmp_path):
-    assert _cold_in(tmp_path) == [n.rpartition("/")[2] for n in KERNEL_MODULES]
+    assert _cold_in(tmp_path) == list(KERNEL_MODULES)
 
 
 def test_an_index_of_this_source_is_warm_and_one_of_another_is_stale(tmp_path):
@@ -53,8 +53,8 @@ def test_an_index_of_this_source_is_warm_and_one_of_another_is_stale(tmp_path):
         digest = hashlib.sha256((SRC / f"{name}.py").read_bytes()).digest()
         _write_index(tmp_path, name, digest)
     assert _cold_in(tmp_path) == []
-    _write_index(tmp_path, "_verify_kernel", b"another source")
-    assert _cold_in(tmp_path) == ["_verify_kernel"]
+    _write_index(tmp_path, "verify/kernel", b"another source")
+    assert _cold_in(tmp_path) == ["verify/kernel"]
 
 
 def test_an_older_sources_leftover_index_beside_a_current_one_is_warm(tmp_path):
@@ -113,18 +113,19 @@ def test_the_library_says_so_when_a_cold_kernel_compiles_and_not_when_warm(tmp_p
     assert cold.returncode == 0, cold.stderr
     lines = cold.stderr.splitlines()
     assert lines[0] == "before the solve"
-    assert lines[1].startswith(NOTICE) and "_verify_kernel" in lines[1]
+    assert lines[1].startswith(NOTICE) and "verify/kernel" in lines[1]
     assert lines[2] == "solved optimal" and len(lines) == 3
-    assert any(cache.rglob("_verify_kernel.*.nbi"))  # it did compile, into this cache
+    assert any(cache.rglob("kernel.*.nbi"))  # it did compile, into this cache
     warm = _library(cache)
     assert warm.returncode == 0, warm.stderr
     assert warm.stderr.splitlines() == ["before the solve", "solved optimal"]
 
 
 def test_the_notice_is_printed_once_per_process_on_a_cold_cache(tmp_path):
-    code = ("from gripbench.programs import kernel_cache as k; "
-            "print(k.before_compile(str(k._package_dir() / 'programs/_facet_kernel.py')), "
-            "k.before_compile(str(k._package_dir() / 'programs/_ipm_kernel.py')))")
+    code = ("from gripbench import kernel_cache as k; "
+            "d = k._package_dir() / 'programs'; "
+            "print(k.before_compile(str(d / 'fast_polar/facet_kernel.py')), "
+            "k.before_compile(str(d / 'socp_batch/ipm_kernel.py')))")
     env = {**ENV, "NUMBA_CACHE_DIR": str(tmp_path)}
     env.pop("GRIPBENCH_QUIET_COMPILE", None)
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,

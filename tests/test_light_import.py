@@ -9,7 +9,6 @@ import textwrap
 import pytest
 
 import gripbench as gb
-from gripbench import programs
 from gripbench.errors import InputError
 from gripbench.programs import (
     BUILTIN_BACKENDS,
@@ -18,6 +17,7 @@ from gripbench.programs import (
     register,
     register_path,
 )
+from gripbench.programs import registry as programs
 from gripbench.programs.base import CompiledProblem
 
 HEAVY = ("cvxpy", "clarabel", "highspy", "osqp", "qpsolvers", "numba", "mujoco", "pybullet")
@@ -123,13 +123,13 @@ def test_registering_a_taken_backend_is_an_error_unless_replace(scratch_registry
 
 
 def test_a_path_registered_backend_loads_on_first_compile(scratch_registry):
-    register_path("primal_lp", "highs-by-path", "gripbench.programs.primal_lp:PrimalLP")
+    register_path("primal_lp", "highs-by-path", "gripbench.programs.lp.primal_lp:PrimalLP")
     grasp = gb.scenarios.whirling_flask().grasp
     problem = gb.compile(grasp, "primal_lp", "highs-by-path", J=6)
     assert problem.solve(gb.scenarios.whirling_flask().trajectory(3)[1][0]).found
     assert "highs-by-path" in gb.backends("primal_lp")
     with pytest.raises(InputError, match="module:Class"):
         register_path("primal_lp", "x", "no-colon")
-    register_path("primal_lp", "not-a-problem", "gripbench.grasp:Grasp")
+    register_path("primal_lp", "not-a-problem", "gripbench.model.grasp:Grasp")
     with pytest.raises(InputError, match="not a CompiledProblem"):
         gb.compile(grasp, "primal_lp", "not-a-problem")

@@ -11,14 +11,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import gripbench as gb
-from gripbench.geometry import (
-    exact_volume,
-    geometry_table,
-    inscribed_ratio,
-    section_vertices,
-    support,
-    volume_fraction,
-)
 from gripbench.harness.metrics import (
     closure_disagreements,
     error_pivot,
@@ -27,6 +19,14 @@ from gripbench.harness.metrics import (
     timing_summary,
 )
 from gripbench.harness.tasks import COLUMNS
+from gripbench.model.linearization_geometry import (
+    exact_volume,
+    geometry_table,
+    inscribed_ratio,
+    section_vertices,
+    support,
+    volume_fraction,
+)
 
 
 def test_shifted_geometric_mean_by_hand():

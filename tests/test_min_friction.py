@@ -9,7 +9,7 @@ import pytest
 
 import gripbench as gb
 from gripbench.analysis.min_friction import friction_scaled, min_force, min_friction
-from gripbench.quality import wrench_scaling
+from gripbench.analysis.quality import wrench_scaling
 
 
 def _two(theta: float, model: gb.ContactModel, layout: str, d: float = 1.0) -> gb.Grasp:

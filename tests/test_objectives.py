@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import gripbench as gb
-from gripbench.objectives import objective_value
+from gripbench.programs.objectives import objective_value
 
 EXACT = [("socp", "clarabel"), ("socp", "cvxpy")]
 # (linearized formulation, backend, objective): each must never beat the exact optimum

@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 
 import gripbench as gb
-from gripbench.report.real_objects_section import (
+from gripbench.report.sections.real_objects import (
     HEADING,
     error_table,
     real_objects_findings,
@@ -51,8 +51,8 @@ def test_the_study_returns_its_tables(tables):
 
 @pytest.mark.slow
 def test_section_and_findings_come_from_the_stored_tables(tables, tmp_path):
+    from gripbench.harness.tables import read_table, write_table
     from gripbench.report.study import RenderContext
-    from gripbench.tables import read_table, write_table
 
     for name, frame in tables.items():
         write_table(tmp_path, name, frame)

@@ -11,15 +11,15 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from gripbench.overhead_report import (
+from gripbench.report.findings import MAX_WORDS, findings, findings_table, word_count
+from gripbench.report.sections.layer_costs import layer_findings
+from gripbench.report.sections.layer_overhead import (
     MATRIX_SPLIT_HEADING,
     NOT_MEASURED,
     SPEED_SPLIT_HEADING,
     render_matrix_split,
     render_speed_split,
 )
-from gripbench.report.findings import MAX_WORDS, findings, findings_table, word_count
-from gripbench.report.layer_costs import layer_findings
 from gripbench.report.study import RenderContext
 
 # (path, mode): (wall, solver) us per wrench

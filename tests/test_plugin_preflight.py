@@ -7,8 +7,8 @@ import pytest
 
 import gripbench as gb
 from _plugin_registry import isolated  # noqa: F401
-from gripbench import row_metrics
 from gripbench.cli import main
+from gripbench.harness import row_metrics
 from gripbench.harness.sweep import ScenarioSpec, SweepConfig, parse_methods, run_sweep
 
 BENCH = ["bench", "--scenario", "flask", "--n-points", "3", "--J", "6", "--K", "1",

@@ -14,8 +14,9 @@ import pytest
 
 import gripbench as gb
 from _plugin_registry import isolated  # noqa: F401
-from gripbench import entry_points, row_metrics
 from gripbench.cli import main
+from gripbench.harness import row_metrics
+from gripbench.plugins import entry_points
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
@@ -25,7 +26,7 @@ PLUGIN_MODULE = '''
 """A throwaway plugin: a backend class, a scenario factory and a metric, no decorators."""
 import numpy as np
 import gripbench as gb
-from gripbench.programs.primal_lp import PrimalLP
+from gripbench.programs.lp.primal_lp import PrimalLP
 
 
 class Doubled(PrimalLP):
@@ -86,7 +87,7 @@ heavy = [m for m in ("cvxpy", "clarabel", "highspy", "osqp", "qpsolvers") if m i
 assert not heavy, heavy
 assert "throwaway" in gb.backends("primal_lp"), gb.backends("primal_lp")
 assert "tiny" in gb.scenarios.scenarios()
-from gripbench.row_metrics import metrics
+from gripbench.harness.row_metrics import metrics
 assert metrics() == ["excess"], metrics()
 from gripbench.cli import main
 code = main(["bench", "--scenario", "tiny", "--methods", "primal_lp/throwaway",
@@ -216,7 +217,7 @@ def test_a_plugin_that_fails_to_import_is_a_clear_error(tmp_path, capsys, monkey
 def _clashing_site(tmp_path: Path, entry_points_text: str) -> Path:
     site = _install_throwaway(tmp_path / "site", entry_points_text)
     (site / "gb_clash.py").write_text(textwrap.dedent('''
-        from gripbench.programs.primal_lp import PrimalLP
+        from gripbench.programs.lp.primal_lp import PrimalLP
 
 
         class Impostor(PrimalLP):
@@ -252,6 +253,6 @@ def test_an_entry_point_taking_a_builtin_name_is_refused_alone_with_a_warning(tm
     grasp = gb.scenarios.whirling_flask(model="linear").grasp
     w = [0.1, 0.0, -0.98, 0.0, -0.65, 0.0]
     polar = gb.compile(grasp, "polar_lp", "highs", J=8, K=1)
-    assert type(polar).__module__ == "gripbench.programs.polar_lp"
+    assert type(polar).__module__ == "gripbench.programs.lp.polar_lp"
     assert polar.solve(w).found and gb.solve(grasp, w, "socp").found
     assert [c.id for c in gb.scenarios.get_scenario("flask")] != ["flask-2"]  # not tiny's

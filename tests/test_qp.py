@@ -12,7 +12,7 @@ import qpsolvers
 from scipy.optimize import nnls
 
 import gripbench as gb
-from gripbench.programs.qp_model import TIGHT_EPS, cone_facets, eps_ladder
+from gripbench.programs.qp.model import TIGHT_EPS, cone_facets, eps_ladder
 
 
 @pytest.fixture(scope="module")

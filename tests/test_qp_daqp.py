@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import gripbench as gb
-from gripbench.programs.qp_model import linearized_norm2_qp
-from gripbench.programs.socp_model import map_wrenches
+from gripbench.programs.qp.model import linearized_norm2_qp
+from gripbench.programs.socp.cone_blocks import map_wrenches
 from gripbench.testing import cases
 
 TIGHT_CLARABEL = {"solver": "clarabel", "solver_options": {

@@ -6,11 +6,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import gripbench as gb
-import gripbench.programs.qp_repair as qp_repair
+import gripbench.programs.qp.repair as qp_repair
 from _hostile_draws import hostile_pair
 from gripbench.errors import InputError
-from gripbench.programs.qp_osqp import accuracy_settings
-from gripbench.programs.qp_repair import ActiveSetRepair
+from gripbench.programs.objectives import objective_value
+from gripbench.programs.qp.osqp_backend import accuracy_settings
+from gripbench.programs.qp.repair import ActiveSetRepair
 
 
 @pytest.fixture(scope="module")
@@ -88,7 +89,7 @@ def test_on_random_grasps_the_repair_matches_clarabel(seed, m, model):
         assert out is None
     if ref.found and out is not None:
         _check_kkt(kept.qp, wn, *out)
-        value = gb.objectives.objective_value(kept.qp.forces(out[0]) * unit, "norm2")
+        value = objective_value(kept.qp.forces(out[0]) * unit, "norm2")
         assert value == pytest.approx(ref.objective, rel=1e-6)
 
 

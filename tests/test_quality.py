@@ -13,8 +13,8 @@ from scipy.spatial import ConvexHull
 from scipy.spatial.transform import Rotation
 
 import gripbench as gb
-from gripbench.quality import _polytope_oracle, grasp_quality, wrench_scaling
-from gripbench.support_bracket import bracket_min_support
+from gripbench.analysis.quality import _polytope_oracle, grasp_quality, wrench_scaling
+from gripbench.analysis.support_bracket import bracket_min_support
 
 MODELS = [
     gb.Frictionless(),
@@ -163,9 +163,9 @@ def test_bad_input(flask_grasp):
 
 @pytest.mark.slow
 def test_quality_study_tables_and_section(tmp_path):
-    from gripbench import quality_study
     from gripbench.report.findings import findings
     from gripbench.report.study import RenderContext
+    from gripbench.studies import quality as quality_study
 
     cfg = {**quality_study.config(True), "J": [4, 8], "K": [1], "n_grasps": 3}
     tables = quality_study.run(cfg)

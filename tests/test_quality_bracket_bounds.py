@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import gripbench as gb
-from gripbench.quality import wrench_scaling
+from gripbench.analysis.quality import wrench_scaling
 
 S3 = np.sqrt(3)
 

@@ -249,13 +249,13 @@ def test_quick_report_runs_every_study_and_states_their_numbers(tmp_path):
     assert {"flask", "random", "random-exact"} == set(results["scenario"])
     assert 10 in set(results.loc[results["scenario"] == "flask", "J"])
     values = dict(zip(*pd.read_csv(tmp_path / "findings.csv")[["name", "value"]].T.values))
-    from gripbench.speed_report import like_ratios
+    from gripbench.report.sections.speed import like_ratios
 
     ratios = like_ratios(pd.read_csv(tmp_path / "speed_flask.csv"))
     for r in ratios.itertuples():
         assert values[f"{r.model}_{r.mode}_ratio"] == pytest.approx(r.ratio, rel=1e-12)
         assert f"**{r.ratio:.3g}x**" in text
-    from gripbench.speed_report import fingers_ratios
+    from gripbench.report.sections.speed import fingers_ratios
 
     by_m = fingers_ratios(pd.read_csv(tmp_path / "speed_fingers.csv"))
     for r in by_m[by_m.m == by_m.m.max()].itertuples():

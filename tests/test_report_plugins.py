@@ -14,7 +14,7 @@ import pytest
 import gripbench as gb
 from _plugin_registry import isolated  # noqa: F401
 from gripbench.harness.tasks import Method
-from gripbench.report.runs import default_sweeps, plugin_methods
+from gripbench.studies.builtin_runs import default_sweeps, plugin_methods
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "linprog_backend.py"
 ENV = {**os.environ, "PYTHONPATH": os.pathsep.join(
@@ -91,9 +91,9 @@ def test_a_plugin_backend_joins_the_real_objects_timing_table():
 
 @pytest.mark.usefixtures("isolated")
 def test_a_plugin_backend_joins_the_speed_study_and_the_solver_matrix():
-    from gripbench.solver_matrix import matrix_entries
-    from gripbench.speed import flask_paths, measure_paths, summarize
-    from gripbench.speed_scaling import linearized_paths
+    from gripbench.studies.solver_matrix import matrix_entries
+    from gripbench.studies.speed import flask_paths, measure_paths, summarize
+    from gripbench.studies.speed_scaling import linearized_paths
 
     gb.load_plugin(EXAMPLE)
     mine = [p for p in flask_paths() if p.backend == "linprog"]

@@ -8,9 +8,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import gripbench as gb
-from gripbench.programs.socp_clarabel import map_clarabel_status
-from gripbench.programs.socp_cvxpy import map_cvxpy_status
-from gripbench.programs.socp_model import build_socp_model
+from gripbench.programs.socp.clarabel_backend import map_clarabel_status
+from gripbench.programs.socp.cone_blocks import build_socp_model
+from gripbench.programs.socp.cvxpy_backend import map_cvxpy_status
 
 BACKENDS = ("clarabel", "cvxpy")
 FAST = settings(max_examples=20, deadline=None)

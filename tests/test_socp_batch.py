@@ -8,14 +8,14 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import gripbench as gb
-from gripbench.programs._batch_ipm import (
+from gripbench.programs.socp.cone_blocks import build_socp_model
+from gripbench.programs.socp_batch.batch_ipm import (
     IPM_FAILED,
     IPM_OPTIMAL,
     IPM_UNBALANCEABLE,
     conic_data,
     solve_conic_batch,
 )
-from gripbench.programs.socp_model import build_socp_model
 from gripbench.scenarios import whirling_flask
 
 KINDS = ("frictionless", "hard", "linear", "elliptical")
@@ -186,7 +186,7 @@ def test_iterations_cap_leaves_wrenches_not_converged_in_the_core(flask_grasp, r
 
 
 def test_batched_spd_inverse_against_numpy_and_non_definite_matrices_give_nan():
-    from gripbench.programs._cone_algebra import inverse_spd, spd_solve
+    from gripbench.programs.socp_batch.cone_algebra import inverse_spd, spd_solve
 
     rng = np.random.default_rng(5)
     B = rng.normal(size=(40, 6, 9)) * np.logspace(-4, 4, 40)[:, None, None]
@@ -295,7 +295,7 @@ def test_single_kernel_and_lane_kernel_run_the_same_method(random_mixed_grasp,
                                                            random_wrenches, seed, m):
     # every contact type, magnitudes 1e-6 to 1e6: the lane-free kernel of `solve` and the
     # lanes of `solve_many` take the same steps up to rounding
-    from gripbench.programs._batch_ipm import solve_conic_one
+    from gripbench.programs.socp_batch.batch_ipm import solve_conic_one
 
     grasp = random_mixed_grasp(np.random.default_rng(seed), m, KINDS)
     data = conic_data(build_socp_model(grasp), grasp)

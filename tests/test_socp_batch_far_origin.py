@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import gripbench as gb
-from gripbench.programs._conic_form import conic_data
+from gripbench.programs.socp_batch.conic_form import conic_data
 
 
 def _hard_sphere() -> tuple[gb.Grasp, np.ndarray]:

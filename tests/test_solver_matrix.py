@@ -8,14 +8,14 @@ import pytest
 
 from gripbench.cli import main
 from gripbench.errors import InputError
-from gripbench.solver_matrix import (
+from gripbench.report.sections.solver_matrix import kept_sentence
+from gripbench.studies.solver_matrix import (
     MatrixEntry,
     kept_osqp_comparison,
     matrix_entries,
     matrix_findings,
     solver_matrix,
 )
-from gripbench.solver_matrix_report import kept_sentence
 
 ENTRIES = [
     MatrixEntry("sum_normal", "polar_lp", "highs", "highs"),
@@ -55,7 +55,7 @@ def test_table_rows_and_errors(table):
 
 
 def test_the_split_by_scenario_adds_up_to_the_matrix_row():
-    from gripbench.solver_matrix import _run_matrix
+    from gripbench.studies.solver_matrix import _run_matrix
 
     matrix, split = _run_matrix(True, 6, 1, 2024, ENTRIES[2:], None, 2, 2, 2)
     assert set(split["scenario"]) == {"flask", "random"}
@@ -87,7 +87,7 @@ def test_findings_read_the_table(table):
 
 
 def test_cli_writes_the_csv(tmp_path, monkeypatch, capsys):
-    import gripbench.solver_matrix as module
+    import gripbench.studies.solver_matrix as module
 
     monkeypatch.setattr(module, "matrix_entries", lambda: ENTRIES[:1])
     assert main(["matrix", "--quick", "--J", "4", "--K", "1", "--out", str(tmp_path)]) == 0
@@ -154,7 +154,7 @@ def test_kept_sentence_states_every_trajectory():
 
 def test_report_section_and_finding_from_stored_tables(table, tmp_path):
     from gripbench.report.findings import findings
-    from gripbench.solver_matrix_report import MATRIX, render_solver_matrix
+    from gripbench.report.sections.solver_matrix import MATRIX, render_solver_matrix
 
     kept = pd.DataFrame({"mode": ["single", "batch"], "qpsolvers_us": [300.0, 200.0],
                          "osqp_us": [100.0, 100.0], "speedup": [3.0, 2.0],

@@ -6,9 +6,9 @@ import pytest
 
 import gripbench as gb
 from gripbench.cli import main
-from gripbench.objectives import OBJECTIVES
-from gripbench.programs.socp_cvxpy import installed_socp_solvers
-from gripbench.solvers import solver_table
+from gripbench.programs.objectives import OBJECTIVES
+from gripbench.programs.socp.cvxpy_backend import installed_socp_solvers
+from gripbench.programs.solvers import solver_table
 
 # each solver's own accuracy at gripbench's settings (SCS is first order)
 ACCURACY = {"CLARABEL": 1e-6, "ECOS": 1e-6, "QOCO": 1e-5, "SCS": 1e-4}

@@ -1,4 +1,4 @@
-"""The speed study's machinery (gripbench.speed); speeds are reported, never asserted."""
+"""The speed study's machinery (gripbench.studies.speed); speeds are reported, never asserted."""
 
 from __future__ import annotations
 
@@ -7,7 +7,8 @@ import pandas as pd
 import pytest
 
 import gripbench as gb
-from gripbench import speed, speed_report, speed_scaling
+from gripbench.report.sections import speed as speed_report
+from gripbench.studies import speed, speed_scaling
 
 
 @pytest.fixture(scope="module")
@@ -187,7 +188,7 @@ def test_main_prints_the_medians_and_the_ratios(capsys):
 
 def test_the_fast_batch_route_is_settled_before_the_timed_rounds():
     """The ``auto`` probe (both routes run) happens once, untimed, not in every fresh round."""
-    from gripbench.programs.fast_polar import PROBE_MIN_BATCH
+    from gripbench.programs.fast_polar.backend import PROBE_MIN_BATCH
 
     flask = gb.scenarios.whirling_flask("linear")
     _, wrenches = flask.trajectory(n_points=2 * PROBE_MIN_BATCH)

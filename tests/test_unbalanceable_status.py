@@ -14,7 +14,7 @@ import pytest
 import qpsolvers
 
 import gripbench as gb
-from gripbench.programs.socp_cvxpy import installed_socp_solvers
+from gripbench.programs.socp.cvxpy_backend import installed_socp_solvers
 
 MODELS = [gb.HardFinger(0.5), gb.SoftFinger(0.5, 0.2), gb.SoftFinger(0.5, 0.2, "elliptical")]
 

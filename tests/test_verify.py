@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 
 import gripbench as gb
 from _plugin_registry import isolated  # noqa: F401
-from gripbench.programs.primal_lp import PrimalLP
+from gripbench.programs.lp.primal_lp import PrimalLP
 from gripbench.verify import ROUND_OFF_ULPS, Verifier
 
 TOL = gb.Tolerances().residual

@@ -2,7 +2,7 @@
 
 Read-only arrays (``np.load(mmap_mode=...)``, ``DataFrame.to_numpy()``, a sweep task's
 frozen wrenches), strided views and lists must reach the compiled wrench scaling
-(:func:`gripbench._verify_kernel.normalize_one`) like a writable array, not the slow
+(:func:`gripbench.verify.kernel.normalize_one`) like a writable array, not the slow
 fallback. The tests count which function runs; they do not time it. One test compares
 the sweep harness's and the speed study's times of the same path with a generous bound:
 it detects a wrong path (an 8x difference), it makes no speed claim.
@@ -16,7 +16,7 @@ import pytest
 import gripbench as gb
 from gripbench.harness.tasks import Method, Task, run_task
 from gripbench.programs import base
-from gripbench.speed import FAST, SINGLE, SpeedPath, measure_paths
+from gripbench.studies.speed import FAST, SINGLE, SpeedPath, measure_paths
 
 pytest.importorskip("numba")
 
@@ -134,8 +134,8 @@ def test_every_timed_study_warms_up_before_its_timed_rounds(monkeypatch):
 
     The scaling study timed its first case cold (1.5 s per wrench against 60 us after).
     """
-    from gripbench import speed
-    from gripbench.speed_scaling import scaling_study
+    from gripbench.studies import speed
+    from gripbench.studies.speed_scaling import scaling_study
 
     warmups: list = []
     real = speed.measure

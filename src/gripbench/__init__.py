@@ -1,10 +1,8 @@
 """gripbench: force analysis of multifingered grasps with soft-finger contacts."""
 
-from . import scenarios
-from .closure import force_closure, force_closure_margin, wrench_rank
-from .contact import Contact, default_tangent
-from .contact_models import ContactModel, Frictionless, HardFinger, SoftFinger
-from .errors import (
+from gripbench import scenarios
+from gripbench.analysis.quality import Quality, grasp_quality
+from gripbench.errors import (
     GripbenchError,
     GripbenchWarning,
     InputError,
@@ -14,15 +12,17 @@ from .errors import (
     SolverNotFoundError,
     UnknownNameError,
 )
-from .grasp import Grasp, Linearization
-from .plugins import load_plugin
-from .programs import backends, compile, formulations, solve
-from .programs import register as register_backend
-from .quality import Quality, grasp_quality
-from .row_metrics import register_metric
-from .scenarios.registry import register_scenario
-from .solution import Solution, Status
-from .verify import Tolerances, Verification, verify_forces
+from gripbench.harness.row_metrics import register_metric
+from gripbench.model.closure import force_closure, force_closure_margin, wrench_rank
+from gripbench.model.contact import Contact, default_tangent
+from gripbench.model.contact_models import ContactModel, Frictionless, HardFinger, SoftFinger
+from gripbench.model.grasp import Grasp, Linearization
+from gripbench.plugins.loading import load_plugin
+from gripbench.programs import backends, compile, formulations, solve
+from gripbench.programs import register as register_backend
+from gripbench.programs.solution import Solution, Status
+from gripbench.scenarios.registry import register_scenario
+from gripbench.verify import Tolerances, Verification, verify_forces
 
 __version__ = "0.1.0"
 

@@ -29,7 +29,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from .errors import GripbenchError
+from gripbench.errors import GripbenchError
 
 __all__ = ["build_parser", "main"]
 
@@ -48,7 +48,7 @@ def _sub(sub: Any, name: str, text: str, example: str, **kwargs: Any
 
 def _rtol(text: str) -> float:
     """Parse ``--rtol``: a finite number >= 0."""
-    from .report.compare import check_rtol
+    from gripbench.report.compare import check_rtol
 
     try:
         return check_rtol(text)
@@ -57,7 +57,7 @@ def _rtol(text: str) -> float:
 
 
 def _study_names() -> list[str]:
-    from .report import studies
+    from gripbench.report import studies
 
     return [s.name for s in studies()]
 
@@ -160,7 +160,7 @@ def _other_parsers(sub: Any) -> None:
     flask.add_argument("--K", type=int, default=1, help="rings (default 1)")
     flask.add_argument("--n-points", type=int, default=300,
                        help="points over one period (default 300)")
-    _sub(sub, "speed", "the speed study (gripbench.speed; its own options, see "
+    _sub(sub, "speed", "the speed study (gripbench.studies.speed; its own options, see "
          "gripbench speed --help)", "gripbench speed --quick", add_help=False)
     _sub(sub, "solvers", "list the installed solvers of each formulation/backend",
          "gripbench solvers")
@@ -197,11 +197,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from .harness.metrics import error_summary, timing_summary
-    from .harness.sweep import run_sweep
-    from .harness.sweep_flags import config_from_flags
-    from .output_paths import check_not_an_input, sweep_inputs
-    from .row_metrics import metric_summary
+    from gripbench.harness.metrics import error_summary, timing_summary
+    from gripbench.harness.output_paths import check_not_an_input, sweep_inputs
+    from gripbench.harness.row_metrics import metric_summary
+    from gripbench.harness.sweep import run_sweep
+    from gripbench.harness.sweep_flags import config_from_flags
 
     config = config_from_flags(args)
     check_not_an_input(args.out, sweep_inputs(config), "the sweep")
@@ -239,9 +239,9 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 
 def _cmd_flask(args: argparse.Namespace) -> int:
-    from .flask_figure import reproduce_fig3
-    from .output_paths import check_writable_folder
-    from .validation import check_resolution
+    from gripbench.harness.output_paths import check_writable_folder
+    from gripbench.studies.flask_figure import reproduce_fig3
+    from gripbench.validation import check_resolution
 
     check_resolution(args.J, args.K)
     if args.n_points < 1:
@@ -257,9 +257,13 @@ def _cmd_flask(args: argparse.Namespace) -> int:
 def _cmd_matrix(args: argparse.Namespace) -> int:
     import pandas as pd
 
-    from .output_paths import check_writable_folder
-    from .solver_matrix import kept_osqp_comparison, matrix_findings, write_solver_matrix
-    from .validation import check_resolution
+    from gripbench.harness.output_paths import check_writable_folder
+    from gripbench.studies.solver_matrix import (
+        kept_osqp_comparison,
+        matrix_findings,
+        write_solver_matrix,
+    )
+    from gripbench.validation import check_resolution
 
     check_resolution(args.J, args.K)  # before any work
     if args.kept_osqp < 0:
@@ -280,28 +284,28 @@ def _cmd_matrix(args: argparse.Namespace) -> int:
 
 
 def _cmd_speed(rest: list[str]) -> int:
-    from .speed_report import main as speed_main
+    from gripbench.report.sections.speed import main as speed_main
 
     return int(speed_main(rest) or 0)
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
-    from .output_paths import check_writable_folder
-    from .plugins import load_plugins
+    from gripbench.harness.output_paths import check_writable_folder
+    from gripbench.plugins.loading import load_plugins
 
     load_plugins(args.plugins)  # before the study names are checked: a plugin may add one
     _check_only(args.only)
     if args.out is not None or args.source is None:
         check_writable_folder(args.out or "reports", "report folder")
     if args.source is not None:
-        from .report import render_report
+        from gripbench.report import render_report
 
         render_report(args.source, args.out, args.formats, force=args.force)
         return 0
-    from .report import write_report
+    from gripbench.report import write_report
 
     if args.objects is not None:
-        from .studies.real_objects import set_n_objects
+        from gripbench.studies.real_objects import set_n_objects
 
         set_n_objects(args.objects)
     write_report(args.out or "reports", quick=args.quick, fresh=args.fresh,
@@ -320,7 +324,7 @@ def _check_only(only: list[str] | None) -> None:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from .report.compare import compare_command
+    from gripbench.report.compare import compare_command
 
     out = Path(args.out or "compare.md")
     print(compare_command(args.a, args.b, out, rtol=args.rtol, force=args.force))
@@ -360,7 +364,7 @@ def _stdout_to_devnull() -> None:
 def _run(argv: list[str]) -> int:
     """Run one command; gripbench's errors and Ctrl-C become messages and exit codes."""
     try:
-        if argv[:1] == ["speed"]:  # everything after it belongs to gripbench.speed
+        if argv[:1] == ["speed"]:  # everything after it belongs to gripbench.studies.speed
             return _cmd_speed(argv[1:])
         args = build_parser().parse_args(argv)
         if args.command == "report":
@@ -370,14 +374,14 @@ def _run(argv: list[str]) -> int:
         if args.command == "bench":
             return _cmd_bench(args)
         if args.command == "solvers":
-            from .solvers import format_solver_table
+            from gripbench.programs.solvers import format_solver_table
 
             print(format_solver_table())
             return 0
         if args.command == "matrix":
             return _cmd_matrix(args)
         if args.command == "warmup":
-            from .programs.kernel_cache import warmup_command
+            from gripbench.kernel_cache import warmup_command
 
             return warmup_command()
         return _cmd_flask(args)

@@ -34,7 +34,7 @@ class NameTakenError(InputError):
     """A backend or scenario registered under a name another one already has.
 
     From code, ``replace=True`` replaces it; an installed entry point that collides is
-    refused alone with a :class:`GripbenchWarning` (see :mod:`gripbench.plugins`).
+    refused alone with a :class:`GripbenchWarning` (see :mod:`.plugins.loading`).
     """
 
 

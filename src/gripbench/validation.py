@@ -1,4 +1,4 @@
-"""Small validators that turn bad input into :class:`~gripbench.errors.InputError`."""
+"""Small validators that turn bad input into :class:`~.errors.InputError`."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InputError
+from gripbench.errors import InputError
 
 __all__ = [
     "as_count",

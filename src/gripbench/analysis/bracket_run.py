@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InputError
+from gripbench.errors import InputError
 
 __all__ = ["DEFAULT_TIME_LIMIT", "bracket_progress", "check_bracket_options"]
 

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import sparse
 
-from .kkt_factor import KKTFactor
+from gripbench.analysis.kkt_factor import KKTFactor
 
 __all__ = ["ConeProgram", "ConicSolution", "KKTPoint", "ift_jacobian", "polish", "refine",
            "solve_cone_program"]

@@ -11,7 +11,7 @@ the origin is a convex combination ``sum_j beta_j M G_{i(j)} phi_j`` of support 
     d epsilon = sum_j beta_j u* . d(M G_{i(j)} phi_j)
 
 with ``phi_j`` held at its maximizer: positions and normals enter through ``d G_i``
-(:mod:`~gripbench.analysis.grasp_derivatives`), ``mu`` and ``mu_s`` through the section's
+(:mod:`~.grasp_derivatives`), ``mu`` and ``mu_s`` through the section's
 scaling (``phi = [1, mu a, mu b, mu_s c]``), and, when the torque scale ``L`` is the
 default (the largest distance of a contact from the centre), through ``L``.
 
@@ -27,10 +27,10 @@ from typing import Any
 import numpy as np
 from scipy.optimize import nnls
 
-from ..contact_models import SoftFinger
-from ..errors import InputError
-from ..grasp import Grasp
-from .grasp_derivatives import contact_matrix_derivatives, friction_scales
+from gripbench.analysis.grasp_derivatives import contact_matrix_derivatives, friction_scales
+from gripbench.errors import InputError
+from gripbench.model.contact_models import SoftFinger
+from gripbench.model.grasp import Grasp
 
 __all__ = ["epsilon_gradient", "with_gradient"]
 
@@ -171,7 +171,7 @@ def epsilon_gradient(grasp: Grasp, direction: Any, epsilon: float, torque_scale:
     smooth : bool
     notes : tuple of str
     """
-    from ..quality import wrench_scaling
+    from gripbench.analysis.quality import wrench_scaling
 
     u = np.asarray(direction, dtype=float)
     u = u / np.linalg.norm(u)

@@ -11,8 +11,8 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InputError
-from ..solution import Solution
+from gripbench.errors import InputError
+from gripbench.programs.solution import Solution
 
 __all__ = ["FORCE_PARTS", "SCALARS", "solutions_frame"]
 

@@ -18,12 +18,12 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InputError, UnknownNameError
-from ..grasp import Grasp
-from ..objectives import OBJECTIVES, objective_value
-from ..solution import Status
-from ..validation import as_finite_array, as_wrench
-from ..verify import Tolerances, Verifier, verify_forces
+from gripbench.errors import InputError, UnknownNameError
+from gripbench.model.grasp import Grasp
+from gripbench.programs.objectives import OBJECTIVES, objective_value
+from gripbench.programs.solution import Status
+from gripbench.validation import as_finite_array, as_wrench
+from gripbench.verify import Tolerances, Verifier, verify_forces
 
 __all__ = ["SIM_TOLERANCES", "ForceCheck", "check_forces", "friction_margins",
            "relative_residuals"]
@@ -184,7 +184,7 @@ def _optima(grasp: Grasp, w: np.ndarray, names: list[str], spin_scale: float,
             notes: list[str]) -> dict[str, float]:
     if not np.any(w):
         return dict.fromkeys(names, 0.0)
-    from ..programs import solve  # loads Clarabel on first use
+    from gripbench.programs import solve  # loads Clarabel on first use
 
     out = {}
     for name in names:

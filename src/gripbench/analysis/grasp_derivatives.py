@@ -17,10 +17,10 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-from ..contact import Contact
-from ..contact_models import ContactModel, Frictionless, HardFinger, SoftFinger
-from ..errors import InputError
-from ..grasp import Grasp
+from gripbench.errors import InputError
+from gripbench.model.contact import Contact
+from gripbench.model.contact_models import ContactModel, Frictionless, HardFinger, SoftFinger
+from gripbench.model.grasp import Grasp
 
 __all__ = [
     "contact_components",

@@ -1,6 +1,6 @@
 """One LU factorization of a conic program's KKT Jacobian, on its active rows only.
 
-The Jacobian of the optimality conditions of :mod:`~gripbench.analysis.conic_ift` is
+The Jacobian of the optimality conditions of :mod:`~.conic_ift` is
 
     M = [[P, A' D], [A, D - I]]     (D = dPi(v), block diagonal and symmetric).
 

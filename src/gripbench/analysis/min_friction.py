@@ -31,12 +31,12 @@ from typing import Any
 
 import numpy as np
 
-from ..contact import Contact
-from ..contact_models import ContactModel, Frictionless, HardFinger, SoftFinger
-from ..errors import InputError
-from ..grasp import Grasp
-from ..validation import as_scalar, as_wrench, check_resolution
-from .force_check import friction_margins
+from gripbench.analysis.force_check import friction_margins
+from gripbench.errors import InputError
+from gripbench.model.contact import Contact
+from gripbench.model.contact_models import ContactModel, Frictionless, HardFinger, SoftFinger
+from gripbench.model.grasp import Grasp
+from gripbench.validation import as_scalar, as_wrench, check_resolution
 
 __all__ = [
     "MetricValue",
@@ -100,7 +100,7 @@ def infinite_friction_forces(grasp: Grasp, *, frictionless: bool = False) -> np.
     """
     from scipy.optimize import linprog
 
-    from ..programs.socp_model import build_socp_model
+    from gripbench.programs.socp.cone_blocks import build_socp_model
 
     model = build_socp_model(grasp)
     GE = np.asarray(model.equilibrium)
@@ -126,7 +126,7 @@ def _need_ratio(grasp: Grasp, forces: np.ndarray) -> float:
 
 
 def _is_closed(grasp: Grasp, exact: bool, J: int, K: int) -> bool:
-    from ..closure import force_closure
+    from gripbench.model.closure import force_closure
 
     return force_closure(grasp, J=J, K=K, exact=exact, tol=MARGIN_TOL)
 
@@ -159,8 +159,8 @@ def min_friction(grasp: Grasp, *, exact: bool = True, J: int = 10, K: int = 1,
     tol = as_scalar(tol, "tol", lower=0.0)
     for c in grasp.contacts:
         _scaled_model(c.model, 1.0)
-    from ..exact_closure import transmitted_wrenches
-    from ..wrenches import wrench_rank
+    from gripbench.analysis.exact_closure import transmitted_wrenches
+    from gripbench.model.wrenches import wrench_rank
 
     rank = wrench_rank(transmitted_wrenches(grasp))
     if rank < 6:
@@ -228,9 +228,9 @@ def min_force(grasp: Grasp, w_ext: Any, *, exact: bool = True, J: int = 10,
     GripbenchError
         The solver failed (neither solved nor proved the wrench unbalanceable).
     """
-    from ..errors import GripbenchError
-    from ..programs import solve
-    from ..solution import Status
+    from gripbench.errors import GripbenchError
+    from gripbench.programs import solve
+    from gripbench.programs.solution import Status
 
     if not isinstance(grasp, Grasp):
         raise InputError(f"grasp must be a gripbench.Grasp, got {type(grasp)!r}")

@@ -3,7 +3,7 @@
 A grasp on a sphere (centre ``c``, radius ``R``, inward normals) is moved contact by contact
 along the surface. A displacement ``delta = a o + b t`` in a contact's tangent plane moves
 its position by ``delta`` and turns its frame, ``d n = -delta / R``: a turn of ``-a / R``
-about ``t`` and of ``b / R`` about ``o`` (:mod:`~gripbench.analysis.grasp_derivatives`), so
+about ``t`` and of ``b / R`` about ``o`` (:mod:`~.grasp_derivatives`), so
 the gradient on the surface is
 
     g = (dV/dr . o - dV/dalpha_t / R) o + (dV/dr . t + dV/dalpha_o / R) t.
@@ -25,9 +25,9 @@ from typing import Any
 
 import numpy as np
 
-from ..contact import Contact
-from ..errors import InputError
-from ..grasp import Grasp
+from gripbench.errors import InputError
+from gripbench.model.contact import Contact
+from gripbench.model.grasp import Grasp
 
 __all__ = ["Evaluation", "PlacementRun", "epsilon_quality", "peak_force", "sphere_steps",
            "surface_gradient"]
@@ -156,7 +156,7 @@ def peak_force(wrenches: Any, formulation: str = "socp", **options: Any
     W = np.atleast_2d(np.asarray(wrenches, dtype=float))
 
     def evaluate(grasp: Grasp) -> Evaluation:
-        from ..programs import compile as compile_problem
+        from gripbench.programs import compile as compile_problem
 
         problem = compile_problem(grasp, formulation, **options)
         start = time.perf_counter()
@@ -185,14 +185,14 @@ def epsilon_quality(torque_scale: float, exact: bool = True, **options: Any
     """
 
     def evaluate(grasp: Grasp) -> Evaluation:
-        from ..quality import grasp_quality
+        from gripbench.analysis.quality import grasp_quality
 
         start = time.perf_counter()
         plain = grasp_quality(grasp, torque_scale=torque_scale, exact=exact, **options)
         solve_time = time.perf_counter() - start
         if plain.value <= 0:
             return Evaluation(0.0, None, solve_time, feasible=False)
-        from .epsilon_gradient import with_gradient
+        from gripbench.analysis.epsilon_gradient import with_gradient
 
         start = time.perf_counter()
         q = with_gradient(grasp, plain, torque_scale, options.get("center"))

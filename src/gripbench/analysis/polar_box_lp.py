@@ -1,6 +1,6 @@
 """The box LPs of the support bracket, each with a bound certified by weak duality.
 
-:func:`gripbench.support_bracket.bracket_min_support` bounds ``max |u|^2`` over the polar
+:func:`.support_bracket.bracket_min_support` bounds ``max |u|^2`` over the polar
 body ``P = {u : x . u <= 1, x in X}`` with one LP per box ``lo <= u <= hi``. Its lower bound
 on epsilon is only as good as those LP values: an LP stopped at HiGHS's tolerances, or
 solved on badly scaled data, returns a value *below* its true maximum, and the bracket
@@ -32,7 +32,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..errors import SolverError
+from gripbench.errors import SolverError
 
 __all__ = ["PolarBoxLP"]
 

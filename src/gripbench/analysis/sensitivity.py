@@ -7,9 +7,9 @@ coefficients ``mu`` and ``mu_s``:
 
 * ``d_value[name]``, the gradient of the optimal objective, from the envelope theorem with
   the optimal multipliers (``d V / d w_ext`` is the equalities' multiplier; the geometry
-  and friction enter through ``G_i D_i``, see :mod:`~gripbench.analysis.sensitivity_model`);
+  and friction enter through ``G_i D_i``, see :mod:`~.sensitivity_model`);
 * ``d_forces[name]``, the Jacobian of the optimal forces, from the implicit function
-  theorem on the KKT conditions (:mod:`~gripbench.analysis.conic_ift`): exact for the
+  theorem on the KKT conditions (:mod:`~.conic_ift`): exact for the
   SOCP with every objective, on the optimal basis of the LPs and the active set of the QP.
 
 The multipliers come from one re-solve of the same program with Clarabel at tight
@@ -18,7 +18,7 @@ checked against the problem's verified answer: the re-solve must agree with its 
 forces. Where the re-solve stops short, or with ``reuse=True`` first, they come from the
 answer itself: its forces fix the program's primal point, complementarity and stationarity
 its multipliers, Newton steps polish the pair to round-off
-(:mod:`~gripbench.analysis.warm_start`).
+(:mod:`~.warm_start`).
 """
 
 from __future__ import annotations
@@ -30,11 +30,11 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InputError
-from ..solution import Solution
-from .conic_ift import envelope, ift_jacobian, polish, solve_cone_program
-from .sensitivity_model import PARAMETERS, SensitivityModel, form_of
-from .warm_start import point_from_forces
+from gripbench.analysis.conic_ift import envelope, ift_jacobian, polish, solve_cone_program
+from gripbench.analysis.sensitivity_model import PARAMETERS, SensitivityModel, form_of
+from gripbench.analysis.warm_start import point_from_forces
+from gripbench.errors import InputError
+from gripbench.programs.solution import Solution
 
 __all__ = ["DEFAULT_WRT", "Sensitivity", "compute_sensitivity", "parse_wrt"]
 
@@ -142,11 +142,11 @@ def _force_closure(problem: Any, form: str) -> bool:
     known = _CLOSURE.get(problem)
     if known is None:
         if form == "exact":
-            from ..exact_closure import exact_force_closure_margin
+            from gripbench.analysis.exact_closure import exact_force_closure_margin
 
             known = exact_force_closure_margin(problem.grasp) > 1e-9
         else:
-            from ..closure import force_closure
+            from gripbench.model.closure import force_closure
 
             known = bool(force_closure(problem.grasp, J=problem.J, K=problem.K))
         _CLOSURE[problem] = known
@@ -168,7 +168,7 @@ def compute_sensitivity(problem: Any, w_ext: Any, wrt: Any = DEFAULT_WRT,
     solution : Solution, optional
         The problem's answer for ``w_ext`` when already solved (else it is solved here).
     reuse : bool
-        True: start from the answer's own forces (:mod:`~gripbench.analysis.warm_start`:
+        True: start from the answer's own forces (:mod:`~.warm_start`:
         their multipliers from complementarity and stationarity, polished to round-off)
         and re-solve with Clarabel only where that does not reach round-off or cannot apply
         (the LPs' edges). False (the default, the faster on the flask: the backends' forces
@@ -317,7 +317,7 @@ def sensitivity(grasp: Any, w_ext: Any, formulation: str = "socp", backend: str 
     -------
     Sensitivity
     """
-    from ..programs import compile as compile_problem
+    from gripbench.programs import compile as compile_problem
 
     return compute_sensitivity(compile_problem(grasp, formulation, backend, **options), w_ext,
                                wrt)

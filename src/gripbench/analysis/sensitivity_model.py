@@ -1,7 +1,7 @@
 """A compiled problem rewritten as one parametrized conic program, for its derivatives.
 
 Every formulation gripbench builds in is, in the unit force coordinates ``g = D^-1 f`` of
-:mod:`gripbench.analysis.grasp_derivatives`, a program whose cones do not depend on the
+:mod:`.grasp_derivatives`, a program whose cones do not depend on the
 parameters:
 
 * ``"edges"`` (``polar_lp``, ``primal_lp``): ``f_i = D_i S0_i lambda_i``, ``lambda >= 0``,
@@ -22,17 +22,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..contact_models import SoftFinger
-from ..errors import InputError
-from ..grasp import Grasp, centroid_shift
-from .conic_ift import ConeProgram
-from .grasp_derivatives import (
+from gripbench.analysis.conic_ift import ConeProgram
+from gripbench.analysis.grasp_derivatives import (
     contact_components,
     contact_matrix_derivatives,
     friction_scales,
     unit_edges,
     unit_facets,
 )
+from gripbench.errors import InputError
+from gripbench.model.contact_models import SoftFinger
+from gripbench.model.grasp import Grasp, centroid_shift
 
 __all__ = ["FORMS", "PARAMETERS", "SensitivityModel", "form_of"]
 

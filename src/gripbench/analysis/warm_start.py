@@ -8,7 +8,7 @@ non-zero: nowhere on a cone whose slack is strictly inside it, along the one dir
 ``(s_0, -s_1)`` on a second-order cone whose slack is on its boundary, anywhere on a cone at
 its apex and on the equalities. Stationarity ``P x + q + A' z = 0`` in those few unknowns is
 one small least-squares problem. The point ``(x, z - s)`` is then polished by the Newton
-steps of :func:`~gripbench.analysis.conic_ift.polish`; only a polish that reaches
+steps of :func:`~.conic_ift.polish`; only a polish that reaches
 round-off at a strictly complementary point is kept (where the multipliers are not unique
 the least-squares ones may sit on a face of their set, a kink the interior-point re-solve's
 central multipliers avoid, so such a point is left to the re-solve). ``F(x, v) = 0`` to
@@ -25,14 +25,14 @@ from typing import Any
 import numpy as np
 from scipy.linalg import lstsq
 
-from .conic_ift import ROUNDOFF, ConicSolution, KKTPoint, polish
+from gripbench.analysis.conic_ift import ROUNDOFF, ConicSolution, KKTPoint, polish
 
 __all__ = ["ACCEPT", "SLACK_TOL", "point_from_forces"]
 
 SLACK_TOL = 1e-6
 """Relative distance from a cone's boundary below which a slack counts as on it."""
 ACCEPT = 100.0
-"""The polish must end within this many times :data:`~gripbench.analysis.conic_ift.ROUNDOFF`."""
+"""The polish must end within this many times :data:`~.conic_ift.ROUNDOFF`."""
 
 
 def _dual_basis(cones: list[tuple[str, int]], s: np.ndarray, scale: float) -> np.ndarray:

@@ -52,7 +52,7 @@ COLUMNS: dict[str, str] = {
 difference to the exact solution over the contacts, relative to ``exact_optimum``;
 ``fc_linearized`` / ``fc_exact`` are the force-closure verdicts (1, 0, or NaN when
 unknown) of the linearized test at the row's ``(J, K)`` and of the exact test. Times are
-seconds (:mod:`gripbench.harness.timing`); ``solve_time`` includes gripbench's verification
+seconds (:mod:`.timing`); ``solve_time`` includes gripbench's verification
 of the forces; ``mode`` is ``single`` (one ``solve`` call per wrench, timed alone) or
 ``batch`` (``solve_many`` over the task's wrenches, its wall time over ``n``).
 """

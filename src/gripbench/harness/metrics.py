@@ -1,7 +1,7 @@
 """Metrics of a sweep's tidy table: linearization error, closure disagreements, timing.
 
-All functions take the long-format rows of :func:`~gripbench.harness.sweep.run_sweep`
-(columns :data:`~gripbench.harness.tasks.COLUMNS`) and return small DataFrames.
+All functions take the long-format rows of :func:`~.sweep.run_sweep`
+(columns :data:`~.tasks.COLUMNS`) and return small DataFrames.
 
 * Linearization error: ``rel_error = (LP optimum - exact optimum) / exact optimum``, the
   relative excess of the linearized optimum (total normal force) over the exact SOCP
@@ -21,7 +21,7 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
-from .columns import is_exact
+from gripbench.harness.columns import is_exact
 
 __all__ = [
     "LP_FORMULATIONS",

@@ -23,8 +23,8 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter, NullFormatter
 
-from .columns import is_exact
-from .metrics import error_summary
+from gripbench.harness.columns import is_exact
+from gripbench.harness.metrics import error_summary
 
 __all__ = [
     "DPI",

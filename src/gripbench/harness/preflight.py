@@ -8,7 +8,7 @@ the sweep's own input errors into one :class:`~gripbench.errors.InputError` befo
 What depends on the grasp (not force-closure, a solver failing, a task that crashes) is
 left to the tasks, which record it as rows.
 
-Plugins' per-row metrics (:mod:`gripbench.row_metrics`) run on the rows of the whole
+Plugins' per-row metrics (:mod:`.row_metrics`) run on the rows of the whole
 sweep after it ran, so a metric that raises would cost the sweep too: when metrics are
 registered, :func:`preflight` runs the first task on its first wrench at its first
 resolution, untimed, and asks every metric for those rows; one that raises or returns
@@ -20,8 +20,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import replace
 
-from ..errors import GripbenchError, InputError, NotForceClosureError, PluginError
-from .tasks import Method, Task, run_task_safe
+from gripbench.errors import GripbenchError, InputError, NotForceClosureError, PluginError
+from gripbench.harness.tasks import Method, Task, run_task_safe
 
 __all__ = ["preflight"]
 
@@ -75,12 +75,12 @@ def check_metrics(task: Task) -> None:
     Raises
     ------
     PluginError
-        Naming each metric that raises or returns what :func:`~gripbench.row_metrics.
+        Naming each metric that raises or returns what :func:`~.row_metrics.
         add_metrics` refuses, with its error.
     """
     import pandas as pd
 
-    from ..row_metrics import add_metrics, metrics
+    from gripbench.harness.row_metrics import add_metrics, metrics
 
     names = metrics()
     if not names or not task.n_wrenches:

@@ -8,13 +8,13 @@ class says (:attr:`gripbench.programs.CompiledProblem.exact`, asked through
 
 from __future__ import annotations
 
-from ..errors import InputError
-from ..programs import backends as _backends
-from ..programs import default_backend as _default_backend
-from ..programs import exact_backends as _exact_backends
-from ..programs import formulations as _formulation_names
-from ..programs import is_exact as _is_exact
-from .tasks import Method
+from gripbench.errors import InputError
+from gripbench.harness.tasks import Method
+from gripbench.programs import backends as _backends
+from gripbench.programs import default_backend as _default_backend
+from gripbench.programs import exact_backends as _exact_backends
+from gripbench.programs import formulations as _formulation_names
+from gripbench.programs import is_exact as _is_exact
 
 __all__ = ["check_reference", "default_reference"]
 

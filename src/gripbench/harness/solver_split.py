@@ -1,9 +1,9 @@
 """Split a path's per-wrench wall time into the solver's own time and the layer around it.
 
-The studies time each path with :mod:`gripbench.harness.timing` (the wall time of a
+The studies time each path with :mod:`.timing` (the wall time of a
 ``solve`` call, or of a ``solve_many`` call over ``n``); each
-:class:`~gripbench.solution.Solution` says how much of it its numerical solver took
-(:attr:`~gripbench.solution.Solution.solver_time`, ``docs/solver_time.md``). The
+:class:`~gripbench.programs.solution.Solution` says how much of it its numerical solver took
+(:attr:`~gripbench.programs.solution.Solution.solver_time`, ``docs/solver_time.md``). The
 **overhead** is the rest: the modelling layer (cvxpy's canonicalization, qpsolvers'
 conversion and solver set-up, gripbench's own model updates) plus gripbench's validation,
 verification and Solution. Means, not medians, so that ``solver + overhead = wall`` holds

@@ -33,10 +33,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ..errors import InputError
-from ..output_paths import check_writable_file, check_writable_folder
-from .columns import COLUMNS
-from .store_lock import StoreLock
+from gripbench.errors import InputError
+from gripbench.harness.columns import COLUMNS
+from gripbench.harness.output_paths import check_writable_file, check_writable_folder
+from gripbench.harness.store_lock import StoreLock
 
 __all__ = ["ResultStore", "writing"]
 
@@ -94,7 +94,7 @@ class ResultStore:
         Ends in ``.csv`` or ``.parquet``.
     columns : mapping, optional
         Column names and types (``int``, ``float``, ``bool``, ``str``); the sweep's
-        :data:`~gripbench.harness.tasks.COLUMNS` by default. Must include ``task_key``,
+        :data:`~.tasks.COLUMNS` by default. Must include ``task_key``,
         ``task_rows``, ``task_run`` and ``status``.
     """
 
@@ -424,6 +424,6 @@ def writing(store: ResultStore | None, label: str,
     """
     if store is None:
         return nullcontext()
-    from .environment import environment
+    from gripbench.harness.environment import environment
 
     return store.writer(label, description, environment())

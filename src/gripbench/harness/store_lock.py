@@ -1,7 +1,7 @@
 """One writer at a time for a result store: a lock file beside it, held for a whole sweep.
 
 Two ``gripbench bench`` runs into one ``--out`` at the same time would both pass the
-configuration check of :meth:`~gripbench.harness.store.ResultStore.claim` (neither sees the
+configuration check of :meth:`~.store.ResultStore.claim` (neither sees the
 other's rows yet) and then mix their rows; one appending while the other cuts a torn last
 line could even lose rows. :class:`StoreLock` makes the check and the appends one critical
 section: the sweep takes the lock before it claims the store and keeps it until its last
@@ -23,7 +23,7 @@ import time
 from pathlib import Path
 from types import TracebackType
 
-from ..errors import InputError
+from gripbench.errors import InputError
 
 try:  # POSIX
     import fcntl

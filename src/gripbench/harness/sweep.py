@@ -45,21 +45,21 @@ from typing import Any
 
 import pandas as pd
 
-from ..errors import InputError, PluginError
-from ..plugins import load_plugins, with_plugins
-from ..programs import backends as _backends
-from ..programs import formulations as _formulation_names
-from ..scenarios.files import tomllib
-from ..scenarios.registry import GIVEN, get_scenario
-from ..validation import check_resolution
-from .dask_executor import check_scheduler
-from .executors import make_executor
-from .preflight import preflight
-from .reference import check_reference, default_reference
-from .store import ResultStore, _frame, writing
-from .sweep_models import check_models
-from .tasks import COLUMNS, Method, Task, failed_rows, run_task_safe
-from .timing import MODES
+from gripbench.errors import InputError, PluginError
+from gripbench.harness.executors.dask_cluster import check_scheduler
+from gripbench.harness.executors.registry import make_executor
+from gripbench.harness.preflight import preflight
+from gripbench.harness.reference import check_reference, default_reference
+from gripbench.harness.store import ResultStore, _frame, writing
+from gripbench.harness.sweep_models import check_models
+from gripbench.harness.tasks import COLUMNS, Method, Task, failed_rows, run_task_safe
+from gripbench.harness.timing import MODES
+from gripbench.plugins.loading import load_plugins, with_plugins
+from gripbench.programs import backends as _backends
+from gripbench.programs import formulations as _formulation_names
+from gripbench.scenarios.files import tomllib
+from gripbench.scenarios.registry import GIVEN, get_scenario
+from gripbench.validation import check_resolution
 
 __all__ = [
     "ScenarioSpec",
@@ -130,9 +130,9 @@ class SweepConfig:
     modes : tuple of str
         Timing modes of every method: ``single`` (one ``solve`` call per wrench) and/or
         ``batch`` (``solve_many`` over a case's wrenches); see
-        :mod:`gripbench.harness.timing`.
+        :mod:`.timing`.
     plugins : tuple of str
-        Plugin modules or ``.py`` files (:func:`gripbench.plugins.load_plugin`) imported
+        Plugin modules or ``.py`` files (:func:`gripbench.plugins.loading.load_plugin`) imported
         before the sweep, in this process and in every worker of the executor.
     """
 
@@ -371,7 +371,7 @@ def run_sweep(
         Where rows are appended as tasks finish (``.csv`` or ``.parquet``); tasks already
         stored whole are skipped (resume). Without it, rows are kept in memory only.
     executor, workers, scheduler
-        Passed to :func:`gripbench.harness.executors.make_executor`. A timing sweep needs
+        Passed to :func:`.executors.registry.make_executor`. A timing sweep needs
         an in-process executor (``serial``).
     progress : bool, optional
         Show a progress bar (by default when stderr is a terminal).

@@ -5,10 +5,10 @@ from __future__ import annotations
 import argparse
 from dataclasses import replace
 
-from ..errors import GripbenchError
-from ..plugins import load_plugins
-from .sweep import ScenarioSpec, SweepConfig, load_config, parse_methods
-from .tasks import Method
+from gripbench.errors import GripbenchError
+from gripbench.harness.sweep import ScenarioSpec, SweepConfig, load_config, parse_methods
+from gripbench.harness.tasks import Method
+from gripbench.plugins.loading import load_plugins
 
 __all__ = ["config_from_flags"]
 

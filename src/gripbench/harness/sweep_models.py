@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from ..errors import InputError
-from ..scenarios.registry import GIVEN
+from gripbench.errors import InputError
+from gripbench.scenarios.registry import GIVEN
 
 __all__ = ["check_models"]
 

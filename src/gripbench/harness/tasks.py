@@ -24,16 +24,16 @@ from typing import Any
 
 import numpy as np
 
-from ..closure import force_closure
-from ..errors import GripbenchError, InputError, NotForceClosureError
-from ..grasp import Grasp
-from ..programs import backends as _backends
-from ..programs import compile as _compile
-from ..programs import default_backend as _default_backend
-from ..programs import is_exact as _is_exact_backend
-from ..solution import Solution
-from .columns import COLUMNS, EXACT_FORMULATIONS, is_exact
-from .timing import TimedPath, measure
+from gripbench.errors import GripbenchError, InputError, NotForceClosureError
+from gripbench.harness.columns import COLUMNS, EXACT_FORMULATIONS, is_exact
+from gripbench.harness.timing import TimedPath, measure
+from gripbench.model.closure import force_closure
+from gripbench.model.grasp import Grasp
+from gripbench.programs import backends as _backends
+from gripbench.programs import compile as _compile
+from gripbench.programs import default_backend as _default_backend
+from gripbench.programs import is_exact as _is_exact_backend
+from gripbench.programs.solution import Solution
 
 __all__ = [
     "COLUMNS",
@@ -116,7 +116,7 @@ def _check_objective(formulation: str, backend: str, objective: Any) -> None:
     """
     if objective is None:
         return
-    from ..programs import backend_class
+    from gripbench.programs import backend_class
 
     default = backend_class(formulation, backend).objectives[0]
     if objective != default:
@@ -164,7 +164,7 @@ class Task:
     modes : tuple of str
         How each method is fed the wrenches, one row set per mode: ``single`` (one
         ``solve`` call per wrench) and/or ``batch`` (one ``solve_many`` call over the
-        task's wrenches); see :mod:`gripbench.harness.timing`.
+        task's wrenches); see :mod:`.timing`.
     key : str
         Identifies the task and its whole content (set automatically).
     """

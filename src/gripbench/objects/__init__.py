@@ -15,11 +15,11 @@ See ``docs/objects.md``.
 
 from __future__ import annotations
 
-from .catalog import catalog, from_mesh, load
-from .extra import INSTALL, MissingExtraError
-from .plotting import plot_grasp
-from .rigid import RigidObject
-from .sampling import SamplingError, default_model, sample_grasps
+from gripbench.objects.catalog import catalog, from_mesh, load
+from gripbench.objects.extra import INSTALL, MissingExtraError
+from gripbench.objects.plotting import plot_grasp
+from gripbench.objects.rigid import RigidObject
+from gripbench.objects.sampling import SamplingError, default_model, sample_grasps
 
 __all__ = [
     "INSTALL",

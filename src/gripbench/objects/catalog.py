@@ -28,11 +28,17 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import GripbenchWarning, InputError, UnknownNameError
-from ..validation import as_scalar, real_floats
-from .extra import data_path, require
-from .pieces import check_closed, check_one_body, oriented_pieces, overlaps, weld_pieces
-from .rigid import RigidObject
+from gripbench.errors import GripbenchWarning, InputError, UnknownNameError
+from gripbench.objects.extra import data_path, require
+from gripbench.objects.pieces import (
+    check_closed,
+    check_one_body,
+    oriented_pieces,
+    overlaps,
+    weld_pieces,
+)
+from gripbench.objects.rigid import RigidObject
+from gripbench.validation import as_scalar, real_floats
 
 __all__ = ["MESH_SUFFIXES", "NAMED", "catalog", "from_mesh", "load", "resolve", "urdf_mesh"]
 

@@ -11,7 +11,7 @@ import importlib
 from pathlib import Path
 from types import ModuleType
 
-from ..errors import InputError
+from gripbench.errors import InputError
 
 __all__ = ["INSTALL", "MissingExtraError", "data_path", "require"]
 

@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InputError
-from .extra import require
+from gripbench.errors import InputError
+from gripbench.objects.extra import require
 
 __all__ = ["OVERLAP", "TOUCH", "check_closed", "check_one_body", "convex_overlap",
            "oriented_pieces", "overlaps", "weld_pieces"]

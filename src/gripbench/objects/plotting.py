@@ -6,10 +6,10 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InputError
-from ..grasp import Grasp
-from ..validation import as_finite_array
-from .rigid import RigidObject
+from gripbench.errors import InputError
+from gripbench.model.grasp import Grasp
+from gripbench.objects.rigid import RigidObject
+from gripbench.validation import as_finite_array
 
 __all__ = ["plot_grasp"]
 
@@ -35,7 +35,7 @@ def plot_grasp(obj: RigidObject, grasp: Grasp, forces: Any = None, ax: Any = Non
     ----------
     obj : RigidObject
     grasp : Grasp
-        In the object frame (as :func:`~gripbench.objects.sample_grasps` returns it).
+        In the object frame (as :func:`~.sample_grasps` returns it).
     forces : array_like, shape (m, 4), optional
         ``[f_n, f_o, f_t, f_s]`` per contact (a :class:`~gripbench.Solution`'s ``forces``):
         drawn as arrows of the contact force, scaled to the object's size.

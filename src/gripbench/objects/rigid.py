@@ -14,8 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InputError
-from ..validation import as_count, as_finite_array, as_scalar, as_seed
+from gripbench.errors import InputError
+from gripbench.validation import as_count, as_finite_array, as_scalar, as_seed
 
 __all__ = ["MAX_WRENCHES", "RigidObject"]
 
@@ -63,7 +63,7 @@ class RigidObject:
         """The mesh, plus each overlap wound inward (its volume subtracted once)."""
         if not self.overlaps:
             return self.mesh
-        from .extra import require
+        from gripbench.objects.extra import require
 
         trimesh = require()
         inward = [trimesh.Trimesh(o.vertices, o.faces[:, ::-1], process=False)
@@ -135,13 +135,13 @@ class RigidObject:
         return np.concatenate([self.mass * g * d / np.linalg.norm(d), np.zeros(3)])
 
     def rigid_body(self) -> Any:
-        """Return the :class:`~gripbench.dynamics.RigidBody` of this mass and inertia.
+        """Return the :class:`~gripbench.model.dynamics.RigidBody` of this mass and inertia.
 
         Its ``required_wrench`` along a trajectory is what the hand supplies; the external
         wrench the grasp balances is its negative (at rest, :meth:`gravity_wrench` of the
         gravity seen in the object frame).
         """
-        from ..dynamics import RigidBody
+        from gripbench.model.dynamics import RigidBody
 
         return RigidBody(self.mass, self.inertia)
 

@@ -27,14 +27,14 @@ from collections import Counter
 
 import numpy as np
 
-from ..closure import force_closure
-from ..contact import Contact
-from ..contact_models import ContactModel, SoftFinger
-from ..errors import InputError
-from ..grasp import Grasp
-from ..validation import as_count, as_scalar, as_seed, check_resolution
-from .extra import require
-from .rigid import RigidObject
+from gripbench.errors import InputError
+from gripbench.model.closure import force_closure
+from gripbench.model.contact import Contact
+from gripbench.model.contact_models import ContactModel, SoftFinger
+from gripbench.model.grasp import Grasp
+from gripbench.objects.extra import require
+from gripbench.objects.rigid import RigidObject
+from gripbench.validation import as_count, as_scalar, as_seed, check_resolution
 
 __all__ = ["MAX_GRASPS", "METHODS", "SamplingError", "default_model", "sample_grasps"]
 
@@ -148,7 +148,7 @@ def _grasp(obj: RigidObject, chosen: list[Pick], model: ContactModel) -> Grasp:
     """Return the grasp in the object frame, each tangent along an edge of its face.
 
     The tangent orients the linearized cone: taken from the mesh (not the world's ``z``,
-    :func:`~gripbench.contact.default_tangent`), the grasp, LP included, moves with the mesh.
+    :func:`~gripbench.model.contact.default_tangent`), the grasp, LP included, moves with the mesh.
     """
     com = obj.center_of_mass
     contacts = []
@@ -181,7 +181,7 @@ def sample_grasps(
     Parameters
     ----------
     obj : RigidObject
-        From :func:`gripbench.objects.load`.
+        From :func:`.load`.
     n_fingers : int
         Contacts per grasp, ``>= 1``.
     model : ContactModel, optional

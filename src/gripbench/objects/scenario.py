@@ -15,21 +15,21 @@ from typing import Any
 
 import numpy as np
 
-from ..contact import Contact
-from ..contact_models import SoftFinger
-from ..errors import InputError
-from ..grasp import Grasp
-from ..scenarios.registry import Case
-from ..validation import as_count
-from .catalog import load
-from .sampling import default_model, sample_grasps
+from gripbench.errors import InputError
+from gripbench.model.contact import Contact
+from gripbench.model.contact_models import SoftFinger
+from gripbench.model.grasp import Grasp
+from gripbench.objects.catalog import load
+from gripbench.objects.sampling import default_model, sample_grasps
+from gripbench.scenarios.registry import Case
+from gripbench.validation import as_count
 
 __all__ = ["objects_cases", "pick_objects"]
 
 
 def pick_objects(n: int, names: Sequence[str] | None = None) -> list[str]:
     """``n`` catalogue names spread over the catalogue (the named objects first)."""
-    from .catalog import catalog
+    from gripbench.objects.catalog import catalog
 
     n = as_count(n, "n (objects)", 1)
     names = list(catalog() if names is None else names)

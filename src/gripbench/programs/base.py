@@ -10,7 +10,7 @@ loops over ``_solve``.
 The public :meth:`~CompiledProblem.solve` and :meth:`~CompiledProblem.solve_many` belong to
 the base class and are not overridden: they validate the wrenches, call the backend, verify
 all its forces in one vectorized pass (:class:`~gripbench.verify.Verifier`) and build every
-:class:`~gripbench.solution.Solution` in one place (:meth:`~CompiledProblem._solution`), so
+:class:`~.solution.Solution` in one place (:meth:`~CompiledProblem._solution`), so
 no backend can hand back unchecked forces. Times are ``time.perf_counter``: each Solution
 records the backend's and the verification's parts of its ``solve_time`` apart.
 
@@ -38,15 +38,21 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ..errors import InputError
-from ..grasp import Grasp
-from ..objectives import check_spin_scale, objective_value, require_objective
-from ..solution import Solution, Status
-from ..validation import as_wrench, as_wrench_array, check_resolution
-from ..verify import BatchVerification, Tolerances, Verifier
-from ..verify import compiled_kernel as _verify_kernel
-from .contract import backend_error, call_hook, checked_batch, checked_result, one_at_a_time
-from .raw_result import FlatAnswer, RawBatch, RawResult
+from gripbench.errors import InputError
+from gripbench.model.grasp import Grasp
+from gripbench.programs.contract import (
+    backend_error,
+    call_hook,
+    checked_batch,
+    checked_result,
+    one_at_a_time,
+)
+from gripbench.programs.objectives import check_spin_scale, objective_value, require_objective
+from gripbench.programs.raw_result import FlatAnswer, RawBatch, RawResult
+from gripbench.programs.solution import Solution, Status
+from gripbench.validation import as_wrench, as_wrench_array, check_resolution
+from gripbench.verify import BatchVerification, Tolerances, Verifier
+from gripbench.verify import compiled_kernel as _verify_kernel
 
 __all__ = ["CompiledProblem", "RawBatch", "RawResult"]
 
@@ -91,11 +97,14 @@ class CompiledProblem(metaclass=_TimedBuild):
     """Extras that are homogeneous in the wrench, with their degree (scaled back per solve;
     ``backend_objective`` is of degree 2 for ``norm2``: see :meth:`_set_objective`)."""
     objectives: ClassVar[tuple[str, ...]] = ("sum_normal",)
-    """The objectives this backend can optimize (:mod:`gripbench.objectives`); first = default."""
+    """The objectives this backend can optimize (:mod:`~.objectives`).
+
+    The first is the default.
+    """
     exact: ClassVar[bool] = False
     """Whether the backend optimizes over the exact cones (its optimum is the true one), so
     that it may serve as a sweep's exact reference; False for any linearization. Asked
-    through :func:`gripbench.programs.is_exact`."""
+    through :func:`.is_exact`."""
     _calls: threading.RLock
     """Taken by :meth:`solve` and :meth:`solve_many`: one call on a problem at a time."""
 
@@ -265,7 +274,7 @@ class CompiledProblem(metaclass=_TimedBuild):
         """Validate one wrench; return it divided by its force unit, and the unit.
 
         The unit is :meth:`wrench_scale`'s; 0 for the zero wrench (returned as given). Every
-        wrench takes one compiled call (:func:`gripbench._verify_kernel.normalize_one`),
+        wrench takes one compiled call (:func:`gripbench.verify.kernel.normalize_one`),
         which is compiled for writable C-contiguous float64 arrays: a read-only or strided
         float64 wrench (``np.load(mmap_mode=...)``, ``DataFrame.to_numpy()``, a column of a
         larger array) is first copied into a fresh buffer, anything else (a list, another
@@ -560,7 +569,7 @@ class CompiledProblem(metaclass=_TimedBuild):
         returns a :class:`~gripbench.analysis.sensitivity.Sensitivity`. ``solution`` is this
         problem's answer for ``w_ext`` when already solved.
         """
-        from ..analysis.sensitivity import compute_sensitivity
+        from gripbench.analysis.sensitivity import compute_sensitivity
 
         return compute_sensitivity(self, w_ext, wrt, solution)
 
@@ -583,7 +592,7 @@ _ROUNDING_SHARE = 1e-2
 
 
 def _normalizer() -> Any:
-    """Return the compiled :func:`~gripbench._verify_kernel.normalize_one` (False: no numba)."""
+    """Return the compiled :func:`~gripbench.verify.kernel.normalize_one` (False: no numba)."""
     global _NORMALIZE
     if _NORMALIZE is None:
         kernel = _verify_kernel()

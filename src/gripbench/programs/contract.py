@@ -1,11 +1,11 @@
 """What a backend's hooks must hand back, checked before anything is verified.
 
-:class:`~gripbench.programs.base.CompiledProblem` calls a backend's ``_solve`` and
+:class:`~.base.CompiledProblem` calls a backend's ``_solve`` and
 ``_solve_batch`` (its own code or a plugin's); whatever goes wrong there reaches the caller as
 a :class:`~gripbench.errors.SolverError` naming the backend, with the original exception as
 ``__cause__``: an exception raised by the hook, a result that is not a
 :class:`~.raw_result.RawResult` (or :class:`~.raw_result.RawBatch`), a status that is not a
-:class:`~gripbench.solution.Status`, forces or coefficients of the wrong shape. gripbench's own
+:class:`~.solution.Status`, forces or coefficients of the wrong shape. gripbench's own
 errors raised by a hook (an :class:`~gripbench.errors.InputError`, say) pass unchanged.
 """
 
@@ -17,9 +17,9 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import GripbenchError, SolverError
-from ..solution import Status
-from .raw_result import RawBatch, RawResult
+from gripbench.errors import GripbenchError, SolverError
+from gripbench.programs.raw_result import RawBatch, RawResult
+from gripbench.programs.solution import Status
 
 __all__ = ["backend_error", "call_hook", "checked_batch", "checked_result", "one_at_a_time"]
 

@@ -2,7 +2,7 @@
 
 :meth:`CompiledProblem._solve <gripbench.programs.base.CompiledProblem._solve>` returns a
 :class:`RawResult` for one wrench, ``_solve_batch`` a :class:`RawBatch` for many; the base
-class verifies them and builds the :class:`~gripbench.solution.Solution` objects.
+class verifies them and builds the :class:`~.solution.Solution` objects.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from ..solution import Status
+from gripbench.programs.solution import Status
 
 __all__ = ["RawBatch", "RawResult"]
 
@@ -26,7 +26,7 @@ class RawResult:
     names the numerical solver when it is not the problem's own (a fallback).
     ``solver_time`` is the seconds the numerical solver itself took (its own report, or a
     clock around exactly its calls), None when the backend has none
-    (:attr:`~gripbench.solution.Solution.solver_time`).
+    (:attr:`~.solution.Solution.solver_time`).
     """
 
     status: Status

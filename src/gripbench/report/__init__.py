@@ -20,15 +20,21 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..errors import GripbenchError
-from ..harness.plots import parse_formats
-from . import builtin as _builtin  # noqa: F401 (registers the built-in studies)
-from .findings import findings, findings_markdown, findings_table
-from .front import appendix, assumptions, environment_section, opening
-from .progress import announce, set_progress
-from .publish import publish, staging
-from .self_contained import owns, record_source, rendered_from
-from .sources import (
+from gripbench.errors import GripbenchError
+from gripbench.harness.plots import parse_formats
+from gripbench.report import builtin as _builtin  # noqa: F401 (registers the built-in studies)
+from gripbench.report.findings import findings, findings_markdown, findings_table
+from gripbench.report.front import appendix, assumptions, environment_section, opening
+from gripbench.report.progress import announce, set_progress
+from gripbench.report.publish import publish, staging
+from gripbench.report.sections.sweep import (
+    section_disagreements,
+    section_errors,
+    section_status,
+    section_timing,
+)
+from gripbench.report.self_contained import owns, record_source, rendered_from
+from gripbench.report.sources import (
     checked,
     is_results_table,
     load_manifest,
@@ -36,7 +42,7 @@ from .sources import (
     read_results,
     study_table_files,
 )
-from .study import (
+from gripbench.report.study import (
     MANIFEST,
     RenderContext,
     Study,
@@ -45,12 +51,6 @@ from .study import (
     run_studies,
     studies,
     write_table,
-)
-from .sweep_sections import (
-    section_disagreements,
-    section_errors,
-    section_status,
-    section_timing,
 )
 
 __all__ = [

@@ -1,22 +1,16 @@
 """The built-in studies of the default report, registered in report order.
 
 Each entry names its settings (``config(quick)``), its experiment
-(``gripbench.report.runs:run_...``, imported only when it runs) and its section
-(:mod:`gripbench.report.sections`, :mod:`gripbench.speed_report`).
+(``gripbench.studies.builtin_runs:run_...``, imported only when it runs) and its section
+(:mod:`.sections.builtin`, :mod:`.sections.speed`).
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-from .. import quality_study
-from ..plugins import loaded_plugins
-from ..solver_matrix_report import render_solver_matrix
-from ..speed_report import render_routes, render_speed
-from ..studies import real_objects
-from .real_objects_section import render_real_objects
-from .runs import plugin_methods
-from .sections import (
+from gripbench.plugins.loading import loaded_plugins
+from gripbench.report.sections.builtin import (
     render_comparison,
     render_degenerate,
     render_fig3,
@@ -24,11 +18,17 @@ from .sections import (
     render_geometry,
     render_sweeps,
 )
-from .study import Study, register_study
+from gripbench.report.sections.real_objects import render_real_objects
+from gripbench.report.sections.solver_matrix import render_solver_matrix
+from gripbench.report.sections.speed import render_routes, render_speed
+from gripbench.report.study import Study, register_study
+from gripbench.studies import quality as quality_study
+from gripbench.studies import real_objects
+from gripbench.studies.builtin_runs import plugin_methods
 
 __all__ = ["BUILTIN"]
 
-_RUNS = "gripbench.report.runs"
+_RUNS = "gripbench.studies.builtin_runs"
 
 
 def _with_plugins(config: dict[str, Any]) -> dict[str, Any]:
@@ -42,7 +42,7 @@ def _with_plugins(config: dict[str, Any]) -> dict[str, Any]:
 
 
 def _sweeps(quick: bool) -> dict[str, Any]:
-    from .runs import default_sweeps, describe_sweeps
+    from gripbench.studies.builtin_runs import default_sweeps, describe_sweeps
 
     return {"quick": quick, "sweeps": describe_sweeps(default_sweeps(quick))}
 
@@ -137,15 +137,15 @@ BUILTIN = [
     Study("degenerate", "step 4 on a degenerate face", _degenerate,
           f"{_RUNS}:run_degenerate", render_degenerate, 30),
     Study("geometry", "geometry", _geometry, f"{_RUNS}:run_geometry", render_geometry, 40),
-    Study("quality", "grasp quality", quality_study.config, "gripbench.quality_study:run",
+    Study("quality", "grasp quality", quality_study.config, "gripbench.studies.quality:run",
           quality_study.render, 45),
     Study("fig3", "Fig. 3 trajectories", _fig3, f"{_RUNS}:run_fig3", render_fig3, 50),
     Study("comparison", "side by side", _comparison, f"{_RUNS}:run_comparison",
           render_comparison, 60),
     Study("speed", "speed and scaling", _speed, f"{_RUNS}:run_speed", render_speed, 70),
     Study("routes", "fast backend routes", _routes, f"{_RUNS}:run_routes", render_routes, 72),
-    Study("solver_matrix", "solver matrix", _solver_matrix, "gripbench.solver_matrix:run_study",
-          render_solver_matrix, 75),
+    Study("solver_matrix", "solver matrix", _solver_matrix,
+          "gripbench.studies.solver_matrix:run_study", render_solver_matrix, 75),
     Study("real_objects", "real objects", _real_objects,
           "gripbench.studies.real_objects:run", render_real_objects, 80),
 ]

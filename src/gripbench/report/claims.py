@@ -13,10 +13,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ..speed_report import BATCH, FAST, SINGLE
-from .headings import DEGENERATE, FLASK_ERR, SPEED
-from .sweep_sections import ERROR_METHOD
-from .verdict import CLAIM, CONTRADICTED, NOT_TESTED, PARTLY, SUPPORTED, Finding, g
+from gripbench.report.headings import DEGENERATE, FLASK_ERR, SPEED
+from gripbench.report.sections.speed import BATCH, FAST, SINGLE
+from gripbench.report.sections.sweep import ERROR_METHOD
+from gripbench.report.verdict import CLAIM, CONTRADICTED, NOT_TESTED, PARTLY, SUPPORTED, Finding, g
 
 __all__ = ["GENERAL_LP", "MIN_FIT_POINTS", "PAPER_MS", "nesting_check", "paper_claims"]
 

@@ -17,8 +17,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ..errors import GripbenchError
-from ..markdown import dash_exact, markdown_table, title
+from gripbench.errors import GripbenchError
+from gripbench.report.markdown import dash_exact, markdown_table, title
 
 __all__ = [
     "KEYS",
@@ -39,7 +39,7 @@ KEYS = ["scenario", "case", "model", "method", "J", "K", "mode"]
 
 def load_results(source: str | Path) -> pd.DataFrame:
     """Load the result rows of a report folder or of a results table (CSV or Parquet)."""
-    from .sources import read_results, results_path
+    from gripbench.report.sources import read_results, results_path
 
     return read_results(results_path(source))
 
@@ -55,8 +55,8 @@ class RunInfo:
 
 def run_info(source: str | Path) -> RunInfo:
     """Read the configurations (by sweep label) and the environment of a run."""
-    from ..harness.store import ResultStore
-    from .sources import is_results_table, load_manifest, results_path
+    from gripbench.harness.store import ResultStore
+    from gripbench.report.sources import is_results_table, load_manifest, results_path
 
     table = results_path(source)
     store = ResultStore(table)
@@ -159,7 +159,7 @@ def compare_markdown(table: pd.DataFrame, name_a: str, name_b: str, rtol: float,
 
 
 def _run_differences(a: RunInfo, b: RunInfo, name_a: str, name_b: str) -> list[str]:
-    from ..harness.environment import environment_differences
+    from gripbench.harness.environment import environment_differences
 
     lines = []
     configs = config_differences(a, b)
@@ -210,8 +210,8 @@ def compare_command(a: str | Path, b: str | Path, out: str | Path, *, rtol: floa
     ``out`` is checked first: never one of the inputs (their results tables included),
     and writable (not a folder, not under a file).
     """
-    from ..output_paths import check_not_an_input, check_writable_file
-    from .sources import results_path
+    from gripbench.harness.output_paths import check_not_an_input, check_writable_file
+    from gripbench.report.sources import results_path
 
     out = Path(out)
     inputs = [Path(a), Path(b), *(results_path(p) for p in (a, b))]

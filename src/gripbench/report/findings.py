@@ -22,11 +22,11 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..markdown import markdown_table, title
-from .claims import nesting_check, paper_claims
-from .headings import anchor
-from .observations import observations
-from .verdict import (
+from gripbench.report.claims import nesting_check, paper_claims
+from gripbench.report.headings import anchor
+from gripbench.report.markdown import markdown_table, title
+from gripbench.report.observations import observations
+from gripbench.report.verdict import (
     CLAIM,
     CONTRADICTED,
     CSV_COLUMNS,

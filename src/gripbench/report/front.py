@@ -20,9 +20,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ..markdown import markdown_table, title
-from .headings import anchor
-from .study import MANIFEST
+from gripbench.report.headings import anchor
+from gripbench.report.markdown import markdown_table, title
+from gripbench.report.study import MANIFEST
 
 __all__ = [
     "APPENDIX", "ASSUMPTIONS", "ENVIRONMENT", "KEY_FIGURES", "appendix", "assumptions",
@@ -91,7 +91,7 @@ def seeds(manifest: dict[str, Any]) -> dict[str, Any]:
 
 def _flask_lines() -> list[str]:
     """Return the flask's reading and default inertia, from the scenario itself."""
-    from ..scenarios.flask import whirling_flask
+    from gripbench.scenarios.flask import whirling_flask
 
     f = whirling_flask()
     inertia = np.diag(np.asarray(f.inertia, dtype=float))

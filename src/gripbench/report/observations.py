@@ -12,9 +12,13 @@ from __future__ import annotations
 
 import pandas as pd
 
-from ..harness.metrics import closure_disagreements
-from ..solver_matrix_report import MATRIX, solver_matrix_values
-from ..speed_report import (
+from gripbench.harness.metrics import closure_disagreements
+from gripbench.report.claims import GENERAL_LP
+from gripbench.report.headings import DISAGREE, FIG3, FLASK_ERR, QUALITY, SPEED
+from gripbench.report.sections.layer_costs import layer_findings
+from gripbench.report.sections.real_objects import real_objects_findings
+from gripbench.report.sections.solver_matrix import MATRIX, solver_matrix_values
+from gripbench.report.sections.speed import (
     FAST,
     ROUTES_HEADING,
     SINGLE,
@@ -23,12 +27,8 @@ from ..speed_report import (
     like_ratios,
     route_summary,
 )
-from .claims import GENERAL_LP
-from .headings import DISAGREE, FIG3, FLASK_ERR, QUALITY, SPEED
-from .layer_costs import layer_findings
-from .real_objects_section import real_objects_findings
-from .sweep_sections import ERROR_METHOD
-from .verdict import Finding, g
+from gripbench.report.sections.sweep import ERROR_METHOD
+from gripbench.report.verdict import Finding, g
 
 __all__ = ["MAX_LISTED", "observations"]
 

@@ -22,8 +22,8 @@ from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from ..errors import InputError
-from ..output_paths import writes_over
+from gripbench.errors import InputError
+from gripbench.harness.output_paths import writes_over
 
 __all__ = ["publish", "staging"]
 

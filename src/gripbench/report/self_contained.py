@@ -16,9 +16,9 @@ import shutil
 from pathlib import Path
 from typing import Any
 
-from ..harness.store import ResultStore
-from .sources import RESULTS_TABLE, load_manifest, study_table_files
-from .study import MANIFEST
+from gripbench.harness.store import ResultStore
+from gripbench.report.sources import RESULTS_TABLE, load_manifest, study_table_files
+from gripbench.report.study import MANIFEST
 
 __all__ = ["owns", "record_source", "rendered_from"]
 

@@ -20,9 +20,9 @@ from typing import Any, TypeVar
 
 import pandas as pd
 
-from ..errors import GripbenchError, InputError
-from ..harness.store import ResultStore
-from .study import MANIFEST
+from gripbench.errors import GripbenchError, InputError
+from gripbench.harness.store import ResultStore
+from gripbench.report.study import MANIFEST
 
 __all__ = [
     "RESULTS_TABLE",

@@ -20,7 +20,7 @@ Adding a study::
         name="quality",
         title="Grasp quality",
         config=lambda quick: {"J": [4, 8] if quick else [4, 8, 16]},
-        run="gripbench.quality_study:run",          # run(config, out) -> {"quality": df}
+        run="gripbench.studies.quality:run",          # run(config, out) -> {"quality": df}
         render=render_quality,                      # render(tables, ctx) -> Markdown
     ))
 
@@ -42,10 +42,10 @@ from typing import Any
 
 import pandas as pd
 
-from ..errors import GripbenchError
-from ..harness.environment import PACKAGES, environment
-from ..tables import read_table, write_table
-from .headings import anchor
+from gripbench.errors import GripbenchError
+from gripbench.harness.environment import PACKAGES, environment
+from gripbench.harness.tables import read_table, write_table
+from gripbench.report.headings import anchor
 
 __all__ = [
     "MANIFEST",
@@ -106,7 +106,7 @@ class RenderContext:
         """Save a matplotlib figure as ``<out>/<name>``; return its Markdown image line."""
         if fig is None:
             return None
-        from ..harness.plots import save_figure
+        from gripbench.harness.plots import save_figure
 
         paths = save_figure(fig, self.out / name, self.formats)
         self.figures += paths

@@ -4,11 +4,16 @@ The built-in scenarios (``flask``, ``random``, ``random-exact``, ``file``) are r
 when this package is imported.
 """
 
-from . import builtin as _builtin  # noqa: F401  (registers the built-in scenarios)
-from .files import load_grasp, load_grasps, load_wrenches, save_grasp
-from .flask import WhirlingFlask, whirling_flask
-from .random_grasps import RandomGeometry, random_geometry, random_grasp, random_wrenches
-from .registry import Case, get_scenario, register_scenario, scenarios
+from gripbench.scenarios import builtin as _builtin  # noqa: F401  (registers the built-in scenarios)
+from gripbench.scenarios.files import load_grasp, load_grasps, load_wrenches, save_grasp
+from gripbench.scenarios.flask import WhirlingFlask, whirling_flask
+from gripbench.scenarios.random_grasps import (
+    RandomGeometry,
+    random_geometry,
+    random_grasp,
+    random_wrenches,
+)
+from gripbench.scenarios.registry import Case, get_scenario, register_scenario, scenarios
 
 __all__ = [
     "Case",

@@ -8,11 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
-from .files import load_grasps, load_wrenches
-from .flask import whirling_flask
-from .random_grasps import random_geometry, random_wrenches
-from .registry import GIVEN, Case, register_scenario
+from gripbench.errors import InputError
+from gripbench.scenarios.files import load_grasps, load_wrenches
+from gripbench.scenarios.flask import whirling_flask
+from gripbench.scenarios.random_grasps import random_geometry, random_wrenches
+from gripbench.scenarios.registry import GIVEN, Case, register_scenario
 
 __all__ = ["file_scenario", "flask_scenario", "objects_scenario", "random_exact_scenario",
            "random_scenario"]
@@ -73,7 +73,7 @@ def random_scenario(
     ``elliptical``, ``hard``, ``mixed``), each with ``n_wrenches`` wrenches of which about
     ``torque_fraction`` are torque-dominated. Case ids are ``m{m:02d}-g{k:03d}``.
     ``closure`` names the force-closure test a draw must pass (``linearized`` at J = 4,
-    or ``exact``; see :func:`~gripbench.scenarios.random_grasps.random_geometry`).
+    or ``exact``; see :func:`~.random_grasps.random_geometry`).
     """
     rng = np.random.default_rng(seed)
     models = tuple(models)
@@ -129,6 +129,6 @@ def objects_scenario(**params: object) -> list[Case]:
     ``n_wrenches``, ``models``, ``mu``, ``patch``, ``method``, ``closure``...). The mesh
     packages are imported only when the scenario is built.
     """
-    from ..objects.scenario import objects_cases
+    from gripbench.objects.scenario import objects_cases
 
     return objects_cases(**params)  # type: ignore[arg-type]

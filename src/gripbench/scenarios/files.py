@@ -33,11 +33,11 @@ from typing import Any
 
 import numpy as np
 
-from ..contact import Contact
-from ..contact_models import ContactModel, model_from_dict
-from ..errors import InputError
-from ..grasp import Grasp
-from ..validation import as_wrench_array
+from gripbench.errors import InputError
+from gripbench.model.contact import Contact
+from gripbench.model.contact_models import ContactModel, model_from_dict
+from gripbench.model.grasp import Grasp
+from gripbench.validation import as_wrench_array
 
 if sys.version_info >= (3, 11):
     import tomllib

@@ -25,7 +25,7 @@ this reading of it:
   (``diag(9.75e-5, 9.75e-5, 4.8e-5) kg m^2``).
 
 The wrench the hand must supply, in the body frame and about the mass centre, is the
-Newton-Euler wrench (:class:`gripbench.dynamics.RigidBody`) with ``g = (0, 0, -9.8) m/s^2``;
+Newton-Euler wrench (:class:`gripbench.model.dynamics.RigidBody`) with ``g = (0, 0, -9.8) m/s^2``;
 the external wrench ``w_ext`` is its negative, and the fingers balance it:
 ``sum_i G_i f_i = -w_ext``. Every body-frame quantity depends on time through
 ``Rz(omega_s t)`` alone, so ``w_ext`` has the period ``2 pi / omega_s = 3 s``.
@@ -47,12 +47,12 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ..contact import Contact
-from ..contact_models import SoftFinger
-from ..dynamics import RigidBody, solid_cone_inertia
-from ..errors import InputError
-from ..grasp import Grasp
-from ..validation import as_scalar
+from gripbench.errors import InputError
+from gripbench.model.contact import Contact
+from gripbench.model.contact_models import SoftFinger
+from gripbench.model.dynamics import RigidBody, solid_cone_inertia
+from gripbench.model.grasp import Grasp
+from gripbench.validation import as_scalar
 
 __all__ = ["CONTACT_POSITIONS_MM", "WhirlingFlask", "whirling_flask"]
 

@@ -30,10 +30,10 @@ from typing import Any
 
 import numpy as np
 
-from ..closure import force_closure
-from ..contact_models import ContactModel, model_from_dict
-from ..errors import InputError, UnknownNameError
-from ..grasp import Grasp
+from gripbench.errors import InputError, UnknownNameError
+from gripbench.model.closure import force_closure
+from gripbench.model.contact_models import ContactModel, model_from_dict
+from gripbench.model.grasp import Grasp
 
 __all__ = [
     "MODELS",

@@ -22,10 +22,16 @@ from typing import Any
 
 import numpy as np
 
-from .. import entry_points
-from ..errors import GripbenchError, InputError, NameTakenError, PluginError, UnknownNameError
-from ..grasp import Grasp
-from ..validation import as_wrench_array
+from gripbench.errors import (
+    GripbenchError,
+    InputError,
+    NameTakenError,
+    PluginError,
+    UnknownNameError,
+)
+from gripbench.model.grasp import Grasp
+from gripbench.plugins import entry_points
+from gripbench.validation import as_wrench_array
 
 __all__ = ["Case", "get_scenario", "register_scenario", "scenarios"]
 

@@ -8,9 +8,9 @@ the extra. See ``docs/simulators.md``.
 
 from __future__ import annotations
 
-from .mujoco_import import from_mujoco
-from .pybullet_import import from_pybullet
-from .requirements import SimulatorNotInstalledError
-from .simgrasp import SimGrasp
+from gripbench.sim.mujoco_import import from_mujoco
+from gripbench.sim.pybullet_import import from_pybullet
+from gripbench.sim.requirements import SimulatorNotInstalledError
+from gripbench.sim.simgrasp import SimGrasp
 
 __all__ = ["SimGrasp", "SimulatorNotInstalledError", "from_mujoco", "from_pybullet"]

@@ -26,10 +26,10 @@ from typing import Any
 
 import numpy as np
 
-from ..contact_models import ContactModel, Frictionless, HardFinger, SoftFinger
-from ..errors import InputError
-from .requirements import require_simulator
-from .simgrasp import SimGrasp, WorldContact, build_sim_grasp
+from gripbench.errors import InputError
+from gripbench.model.contact_models import ContactModel, Frictionless, HardFinger, SoftFinger
+from gripbench.sim.requirements import require_simulator
+from gripbench.sim.simgrasp import SimGrasp, WorldContact, build_sim_grasp
 
 __all__ = ["MJ_MIN_MU", "from_mujoco"]
 

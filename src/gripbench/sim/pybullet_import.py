@@ -16,11 +16,11 @@ from typing import Any
 
 import numpy as np
 
-from ..contact_models import ContactModel, Frictionless, HardFinger
-from ..errors import InputError
-from ..validation import as_finite_array, as_scalar
-from .requirements import require_simulator
-from .simgrasp import SimGrasp, WorldContact, build_sim_grasp
+from gripbench.errors import InputError
+from gripbench.model.contact_models import ContactModel, Frictionless, HardFinger
+from gripbench.sim.requirements import require_simulator
+from gripbench.sim.simgrasp import SimGrasp, WorldContact, build_sim_grasp
+from gripbench.validation import as_finite_array, as_scalar
 
 __all__ = ["BULLET_MAX_FRICTION", "from_pybullet"]
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import importlib
 from types import ModuleType
 
-from ..errors import InputError
+from gripbench.errors import InputError
 
 __all__ = ["SimulatorNotInstalledError", "require_simulator"]
 

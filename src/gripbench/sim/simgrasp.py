@@ -15,10 +15,10 @@ from typing import Any
 
 import numpy as np
 
-from ..contact import Contact
-from ..contact_models import ContactModel
-from ..errors import InputError
-from ..grasp import Grasp
+from gripbench.errors import InputError
+from gripbench.model.contact import Contact
+from gripbench.model.contact_models import ContactModel
+from gripbench.model.grasp import Grasp
 
 __all__ = ["SimGrasp", "WorldContact", "build_sim_grasp"]
 
@@ -106,7 +106,7 @@ class SimGrasp:
         -------
         ForceCheck
         """
-        from ..analysis.force_check import SIM_TOLERANCES, check_forces
+        from gripbench.analysis.force_check import SIM_TOLERANCES, check_forces
 
         return check_forces(self.grasp, self.forces, self.w_ext, objectives=objectives,
                             tol=SIM_TOLERANCES if tol is None else tol)

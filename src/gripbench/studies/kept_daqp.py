@@ -18,9 +18,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ..harness.timing import MODES, TimedPath, iter_path_blocks, measure
-from ..programs import compile as compile_problem
-from ..scenarios.flask import whirling_flask
+from gripbench.harness.timing import MODES, TimedPath, iter_path_blocks, measure
+from gripbench.programs import compile as compile_problem
+from gripbench.scenarios.flask import whirling_flask
 
 __all__ = ["PATHS", "TIGHT_CLARABEL", "kept_daqp_comparison"]
 

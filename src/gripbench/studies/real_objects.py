@@ -17,7 +17,7 @@ catalogue meshes (:mod:`gripbench.objects`) beside seeded random grasps on a sph
 
 Without the ``objects`` extra the study returns one table, ``real_objects_skipped``, with
 the reason. It returns tables and nothing else; the section is rendered by
-:mod:`gripbench.report.real_objects_section`.
+:mod:`gripbench.report.sections.real_objects`.
 """
 
 from __future__ import annotations
@@ -46,7 +46,7 @@ def set_n_objects(n: int | None) -> None:
     ``gripbench report --objects N`` calls it; a number beyond the catalogue means all of it.
     """
     if n is not None and (isinstance(n, bool) or not isinstance(n, int) or n < 1):
-        from ..errors import InputError
+        from gripbench.errors import InputError
 
         raise InputError(f"the number of objects must be an integer >= 1, got {n!r}")
     _N_OBJECTS[0] = n
@@ -95,8 +95,8 @@ def _skipped(reason: str) -> dict[str, pd.DataFrame]:
 
 
 def _catalogue(names: list[str], density: float = 1000.0) -> pd.DataFrame:
-    from ..errors import InputError
-    from ..objects import load
+    from gripbench.errors import InputError
+    from gripbench.objects import load
 
     rows = []
     for name in names:
@@ -108,7 +108,7 @@ def _catalogue(names: list[str], density: float = 1000.0) -> pd.DataFrame:
 
 
 def _accuracy(cfg: dict[str, Any], names: list[str], progress: bool | None) -> pd.DataFrame:
-    from ..harness.sweep import ScenarioSpec, SweepConfig, parse_methods, run_sweep
+    from gripbench.harness.sweep import ScenarioSpec, SweepConfig, parse_methods, run_sweep
 
     methods = parse_methods(["polar_lp/highs", "socp/clarabel"])
     common = {"m": cfg["m"], "n_grasps": cfg["n_grasps"], "n_wrenches": cfg["n_wrenches"],
@@ -129,8 +129,8 @@ def _accuracy(cfg: dict[str, Any], names: list[str], progress: bool | None) -> p
 
 
 def _epsilon(cfg: dict[str, Any]) -> pd.DataFrame:
-    from ..objects import default_model, load, sample_grasps
-    from ..quality import grasp_quality
+    from gripbench.analysis.quality import grasp_quality
+    from gripbench.objects import default_model, load, sample_grasps
 
     e = cfg["epsilon"]
     obj = load(e["object"])
@@ -159,14 +159,14 @@ def _epsilon(cfg: dict[str, Any]) -> pd.DataFrame:
 def _timing(cfg: dict[str, Any], progress: bool | None) -> pd.DataFrame:
     """Per-wrench ``solve_many`` medians of each path on one grasp per finger count.
 
-    Timed like the speed study (:func:`gripbench.speed.measure_paths`): an untimed warm-up,
+    Timed like the speed study (:func:`.speed.measure_paths`): an untimed warm-up,
     the fast backend's route settled outside the timed rounds, ``rounds`` rounds with the
     paths taking turns, each compiling afresh. ``median_s`` is the median over the rounds
     of the batch's wall time per wrench, ``solver_s`` the solver's own share (when the
     backend reports one); ``wrenches`` counts the wrenches every round found.
     """
-    from ..objects.scenario import objects_cases
-    from ..speed import BATCH, SpeedPath, measure_paths
+    from gripbench.objects.scenario import objects_cases
+    from gripbench.studies.speed import BATCH, SpeedPath, measure_paths
 
     t = cfg["timing"]
     cases = objects_cases(seed=cfg["seed"], objects=[t["object"]], m=t["m"], n_grasps=1,
@@ -193,8 +193,8 @@ def _timing(cfg: dict[str, Any], progress: bool | None) -> pd.DataFrame:
 
 def _pictures(cfg: dict[str, Any]) -> pd.DataFrame:
     """One grasp per finger count on the timing object, with the forces holding its weight."""
-    from ..objects import default_model, load, sample_grasps
-    from ..programs import solve
+    from gripbench.objects import default_model, load, sample_grasps
+    from gripbench.programs import solve
 
     t = cfg["timing"]
     obj = load(t["object"])
@@ -219,8 +219,8 @@ def _pictures(cfg: dict[str, Any]) -> pd.DataFrame:
 def run(cfg: dict[str, Any], out: Path | None = None, progress: bool | None = None
         ) -> dict[str, pd.DataFrame]:
     """Run the study; return its tables (one ``real_objects_skipped`` without the extra)."""
-    from ..objects import MissingExtraError, catalog
-    from ..objects.scenario import pick_objects
+    from gripbench.objects import MissingExtraError, catalog
+    from gripbench.objects.scenario import pick_objects
 
     if "skipped" in cfg:
         print(f"real_objects: {cfg['skipped']}", flush=True)

@@ -9,7 +9,7 @@ True
 
 ``check_backend`` raises :class:`AssertionError` with a table of every check (case, rule,
 result, detail) when a rule fails, so it is a one-line test in a researcher's CI. The
-pytest plugin (installed with gripbench, :mod:`gripbench.testing.pytest_plugin`) gives
+pytest plugin (installed with gripbench, :mod:`.pytest_plugin`) gives
 tests a ``gripbench_case`` argument parametrized over :func:`cases`::
 
     def test_my_backend_speed(benchmark, gripbench_case):
@@ -18,8 +18,8 @@ tests a ``gripbench_case`` argument parametrized over :func:`cases`::
         benchmark(problem.solve_many, gripbench_case.wrenches)
 """
 
-from .cases import REFERENCE_SETTINGS, ReferenceCase, case, cases
-from .conformance import RTOL, ConformanceReport, check_backend, formulation_kind
+from gripbench.testing.cases import REFERENCE_SETTINGS, ReferenceCase, case, cases
+from gripbench.testing.conformance import RTOL, ConformanceReport, check_backend, formulation_kind
 
 __all__ = [
     "REFERENCE_SETTINGS",

@@ -35,13 +35,13 @@ from functools import cache
 
 import numpy as np
 
-from ..closure import force_closure
-from ..contact_models import Frictionless, SoftFinger
-from ..errors import InputError, UnknownNameError
-from ..grasp import Grasp
-from ..objectives import OBJECTIVES, check_spin_scale
-from ..scenarios.flask import whirling_flask
-from ..scenarios.random_grasps import random_geometry, random_wrenches
+from gripbench.errors import InputError, UnknownNameError
+from gripbench.model.closure import force_closure
+from gripbench.model.contact_models import Frictionless, SoftFinger
+from gripbench.model.grasp import Grasp
+from gripbench.programs.objectives import OBJECTIVES, check_spin_scale
+from gripbench.scenarios.flask import whirling_flask
+from gripbench.scenarios.random_grasps import random_geometry, random_wrenches
 
 __all__ = ["REFERENCE_SETTINGS", "ReferenceCase", "case", "cases"]
 
@@ -273,7 +273,7 @@ def _goal(objective: str, spin_scale: float) -> dict[str, object]:
 @cache
 def _exact_optima(name: str, objective: str = "sum_normal",
                   spin_scale: float = 1.0) -> np.ndarray:
-    from ..programs import compile  # noqa: A004
+    from gripbench.programs import compile  # noqa: A004
 
     if name in CLOSED_FORM and objective == "sum_normal":
         return _closed_form(name)
@@ -290,7 +290,7 @@ def _exact_optima(name: str, objective: str = "sum_normal",
 @cache
 def _lp_optima(name: str, J: int, K: int, objective: str = "sum_normal",
                spin_scale: float = 1.0) -> np.ndarray:
-    from ..programs import compile  # noqa: A004
+    from gripbench.programs import compile  # noqa: A004
 
     if name in CLOSED_FORM and objective == "sum_normal":
         return _closed_form(name)

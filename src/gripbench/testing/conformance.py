@@ -1,6 +1,6 @@
 """``check_backend``: the rules every built-in backend obeys, run on any backend.
 
-For each reference case (:func:`~gripbench.testing.cases`) the backend is compiled at the
+For each reference case (:func:`~.cases`) the backend is compiled at the
 case's ``(J, K)`` and solves the case's wrenches; then five rules are checked:
 
 ``verified``
@@ -37,11 +37,11 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ..closure import force_closure
-from ..errors import InputError, NotForceClosureError
-from ..solution import Solution, Status
-from ..verify import verify_forces
-from .cases import ReferenceCase, cases
+from gripbench.errors import InputError, NotForceClosureError
+from gripbench.model.closure import force_closure
+from gripbench.programs.solution import Solution, Status
+from gripbench.testing.cases import ReferenceCase, cases
+from gripbench.verify import verify_forces
 
 __all__ = ["KINDS", "RTOL", "ConformanceReport", "check_backend", "check_sensitivity",
            "formulation_kind"]
@@ -66,7 +66,7 @@ def formulation_kind(formulation: str, backend: str | None = None) -> str:
     Exact is what the backend's class says (:func:`gripbench.programs.is_exact`; the
     formulation's default backend when ``backend`` is None), not the formulation's name.
     """
-    from ..programs import is_exact
+    from gripbench.programs import is_exact
 
     if is_exact(formulation, backend):
         return "exact"
@@ -174,7 +174,7 @@ def _check_case(
 
 def _default_objective(formulation: str, backend: str | None) -> str:
     """Return the objective a backend optimizes when none is given (its class's first)."""
-    from ..programs import backend_class
+    from gripbench.programs import backend_class
 
     return backend_class(formulation, backend).objectives[0]
 
@@ -185,7 +185,7 @@ def _check_solved(
     degree: int,
 ) -> list[Check]:
     """Compile the backend for one case and check every rule against the references."""
-    from ..programs import compile  # noqa: A004
+    from gripbench.programs import compile  # noqa: A004
 
     name = case.name
     expected = np.isfinite(target)
@@ -315,7 +315,7 @@ def check_backend(
     rtol : float
         Relative tolerance of the equality and never-below rules.
     cases : sequence of ReferenceCase, optional
-        The cases to run (all of :func:`~gripbench.testing.cases` by default).
+        The cases to run (all of :func:`~.cases` by default).
     **options
         Passed to :func:`gripbench.compile` (``J`` and ``K`` override the cases' own).
 
@@ -329,7 +329,7 @@ def check_backend(
     AssertionError
         With the table of every check when one fails.
     """
-    from ..programs import backends, default_backend
+    from gripbench.programs import backends, default_backend
 
     if kind is not None and kind not in KINDS:
         raise InputError(f"kind must be one of {KINDS}, got {kind!r}")
@@ -368,12 +368,12 @@ def check_sensitivity(
     """Opt-in: check that a backend's answers can be differentiated (``problem.sensitivity``).
 
     Separate from :func:`check_backend` (a backend need not support it); the rules are in
-    :mod:`gripbench.testing.sensitivity_rules`: its answers agree with the tight re-solve
+    :mod:`.sensitivity_rules`: its answers agree with the tight re-solve
     the multipliers come from, and the gradient of its optimum in the wrench matches central
     differences of its own optima within ``rtol``. Raises ``AssertionError`` with the table
     when a rule fails, :class:`~gripbench.InputError` for a formulation or objective
     without sensitivities.
     """
-    from .sensitivity_rules import run_sensitivity_check
+    from gripbench.testing.sensitivity_rules import run_sensitivity_check
 
     return run_sensitivity_check(formulation, backend, rtol=rtol, cases_=cases, **options)

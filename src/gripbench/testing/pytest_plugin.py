@@ -1,7 +1,7 @@
 """pytest plugin of gripbench (entry point ``pytest11``): the ``gripbench_case`` argument.
 
 A test that takes an argument named ``gripbench_case`` runs once per reference case of
-:func:`gripbench.testing.cases`, with the case's name as its id
+:func:`.cases`, with the case's name as its id
 (``test_x[flask-linear]``...). Each case has ``grasp``, ``wrenches``, ``J``, ``K``,
 ``exact_optima`` and ``lp_optima()``. A test that parametrizes ``gripbench_case`` itself
 (``@pytest.mark.parametrize("gripbench_case", [case("flask-linear")])``) keeps its own
@@ -22,7 +22,7 @@ def pytest_generate_tests(metafunc: Any) -> None:
     second parametrization of one argument, which aborted the collection.
     """
     if FIXTURE in metafunc.fixturenames and not _parametrized_by_the_test(metafunc):
-        from .cases import cases
+        from gripbench.testing.cases import cases
 
         selected = cases()
         metafunc.parametrize(FIXTURE, selected, ids=[c.name for c in selected])

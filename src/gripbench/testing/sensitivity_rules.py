@@ -22,16 +22,16 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import GripbenchError, InputError
-from .cases import ReferenceCase, cases
-from .conformance import Check, ConformanceReport
+from gripbench.errors import GripbenchError, InputError
+from gripbench.testing.cases import ReferenceCase, cases
+from gripbench.testing.conformance import Check, ConformanceReport
 
 __all__ = ["run_sensitivity_check"]
 
 
 def _case_checks(case: ReferenceCase, formulation: str, backend: str, rtol: float,
                  n_wrenches: int, options: dict[str, Any]) -> list[Check]:
-    from ..programs import compile as compile_problem
+    from gripbench.programs import compile as compile_problem
 
     name = case.name
     J, K = options.pop("J", case.J), options.pop("K", case.K)
@@ -81,8 +81,8 @@ def run_sensitivity_check(formulation: str, backend: str | None = None, *, rtol:
                           cases_: Sequence[ReferenceCase] | None = None, n_wrenches: int = 2,
                           **options: Any) -> ConformanceReport:
     """Run the sensitivity rules (see the module docstring); AssertionError on a failure."""
-    from ..analysis.sensitivity_model import form_of
-    from ..programs import backend_class, default_backend
+    from gripbench.analysis.sensitivity_model import form_of
+    from gripbench.programs import backend_class, default_backend
 
     backend = backend or default_backend(formulation)
     cls = backend_class(formulation, backend)

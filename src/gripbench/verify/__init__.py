@@ -18,11 +18,11 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InputError
-from ..grasp import Grasp
-from ..validation import as_wrench, as_wrench_array
-from .records import BatchVerification, Tolerances, Verification
-from .verifier import ROUND_OFF_ULPS, Verifier, compiled_kernel
+from gripbench.errors import InputError
+from gripbench.model.grasp import Grasp
+from gripbench.validation import as_wrench, as_wrench_array
+from gripbench.verify.records import BatchVerification, Tolerances, Verification
+from gripbench.verify.verifier import ROUND_OFF_ULPS, Verifier, compiled_kernel
 
 __all__ = [
     "ROUND_OFF_ULPS",

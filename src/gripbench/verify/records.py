@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import InputError
+from gripbench.errors import InputError
 
 __all__ = ["BatchVerification", "Tolerances", "Verification"]
 

@@ -2,7 +2,7 @@
 
 Three implementations of one criterion: :meth:`Verifier.__call__` (numpy, a batch of
 wrenches), :meth:`Verifier.one_floats` (one wrench on Python floats) and the compiled
-:func:`gripbench._verify_kernel.verify_one` (numba, imported on first use), which the
+:func:`.kernel.verify_one` (numba, imported on first use), which the
 tests compare with each other (see ``docs/verification.md``).
 """
 
@@ -13,10 +13,10 @@ from typing import Any
 
 import numpy as np
 
-from ..contact_models import ContactModel, Frictionless, HardFinger, SoftFinger
-from ..grasp import Grasp, centroid_shift
-from .about import torque_about
-from .records import BatchVerification, Tolerances
+from gripbench.model.contact_models import ContactModel, Frictionless, HardFinger, SoftFinger
+from gripbench.model.grasp import Grasp, centroid_shift
+from gripbench.verify.about import torque_about
+from gripbench.verify.records import BatchVerification, Tolerances
 
 __all__ = ["BLOCK_MAX_CONTACTS", "ROUND_OFF_ULPS", "SCALAR_MAX_CONTACTS", "Verifier",
            "compiled_kernel"]
@@ -38,7 +38,7 @@ equilibrium residual sums (see :class:`Verifier`)."""
 _ROUND_OFF = ROUND_OFF_ULPS * float(np.finfo(float).eps)
 _TINY = 1e-300
 _NO_COEFFICIENTS = np.empty(0)
-_KERNEL: Any = None  # gripbench._verify_kernel once loaded; False when numba is missing
+_KERNEL: Any = None  # gripbench.verify.kernel once loaded; False when numba is missing
 
 
 def compiled_kernel() -> Any:
@@ -46,7 +46,7 @@ def compiled_kernel() -> Any:
     global _KERNEL
     if _KERNEL is None:
         try:
-            from .. import _verify_kernel
+            from gripbench.verify import kernel as _verify_kernel
         except ImportError:  # numba missing: the float path of Verifier.one
             _KERNEL = False
         else:
@@ -159,7 +159,7 @@ class Verifier:
             self._square_sums = S
 
     def _pack(self) -> np.ndarray | None:
-        """Pack the grasp and tolerances for :mod:`gripbench._verify_kernel` (or return None).
+        """Pack the grasp and tolerances for :mod:`.kernel` (or return None).
 
         None when a contact model is not one of the built-in ones (frictionless, hard
         finger, soft finger): :meth:`one` then checks its cone with the model's own method.
@@ -245,7 +245,7 @@ class Verifier:
         """Return ``(ok, total_normal_force, residual, cone_violation)`` for one wrench (6,).
 
         The criteria of :meth:`__call__` for a single wrench and its forces (m, 4) in one
-        compiled call (:func:`gripbench._verify_kernel.verify_one`) when every contact model
+        compiled call (:func:`.kernel.verify_one`) when every contact model
         is a built-in one; otherwise (or without numba) :meth:`one_floats`.
         """
         compiled = self._compiled
@@ -268,7 +268,7 @@ class Verifier:
 
         ``w_ext`` and ``out`` are unit-free (the wrench divided by its force unit
         ``unit``); when the verdict passes, ``out`` is multiplied by ``unit`` in place. One
-        compiled call (:func:`gripbench._verify_kernel.verify_scaled`) for built-in contact
+        compiled call (:func:`.kernel.verify_scaled`) for built-in contact
         models and a C-contiguous float64 ``out``; else :meth:`one` and numpy.
         """
         compiled = self._compiled_scaled

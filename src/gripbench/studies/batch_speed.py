@@ -1,0 +1,199 @@
+"""Side-by-side timing of the exact SOCP: the vectorized ``socp/batch`` against ``socp/clarabel``.
+
+:func:`measure_batch_socp` times both backends on the same grasps and wrenches in one run,
+like against like: ``solve_many`` over the whole batch (mode ``batch``) and one ``solve``
+call per wrench (mode ``single``), with the timing protocol of
+:mod:`gripbench.harness.timing` (warm-up, rotating order, collector paused; single solves
+in blocks of 10 wrenches taking turns); the fastest of the timed rounds counts, so both see
+the same machine load. Cases: the whirling flask with both soft-finger models, and seeded
+random soft-finger grasps of growing size ``m`` (the per-wrench growth with ``m``).
+:func:`speed_ratios` turns the table into one row per case and mode with the ratio
+``clarabel / batch`` (above 1: the batch backend is faster).
+
+``python -m gripbench.studies.batch_speed [--quick]`` prints both tables (``--sizes`` with no sizes:
+the flask only).
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from gripbench.harness.solver_split import solver_seconds
+from gripbench.harness.timing import Block, TimedPath, iter_path_blocks, measure
+from gripbench.model.grasp import Grasp
+from gripbench.programs import compile as compile_problem
+from gripbench.scenarios import random_grasp, random_wrenches, whirling_flask
+
+__all__ = ["BackendCase", "default_cases", "measure_batch_socp", "speed_ratios"]
+
+BACKENDS = ("batch", "clarabel")
+"""The two ``socp`` backends compared."""
+
+
+@dataclass(frozen=True, eq=False)
+class BackendCase:
+    """A grasp and its wrenches, named for the table."""
+
+    name: str
+    model: str
+    grasp: Grasp
+    wrenches: np.ndarray
+
+
+def default_cases(n_wrenches: int = 300, sizes: Sequence[int] = (3, 5, 10, 20, 50),
+                  seed: int = 0) -> list[BackendCase]:
+    """Build the flask (both models, its trajectory) and random grasps of ``sizes`` contacts.
+
+    Random grasps come in both soft-finger models, with ``n_wrenches`` seeded wrenches each.
+    """
+    cases = []
+    for model in ("linear", "elliptical"):
+        flask = whirling_flask(model)
+        _, wrenches = flask.trajectory(n_wrenches)
+        cases.append(BackendCase(f"flask-{model}", model, flask.grasp, wrenches))
+    for m in sizes:
+        for model in ("linear", "elliptical"):
+            rng = np.random.default_rng(seed + 1000 * m)
+            grasp = random_grasp(m, rng, model=model)
+            wrenches, _ = random_wrenches(n_wrenches, rng)
+            cases.append(BackendCase(f"random-{m}-{model}", model, grasp, wrenches))
+    return cases
+
+
+def _kept(problem: Any) -> Callable[[], Any]:
+    """Return a recipe that gives back an already compiled problem (compiled once)."""
+    return lambda: problem
+
+
+def _best_round(blocks: list[Block], name: str) -> tuple[float, list, float]:
+    """Return one path's fastest round time per wrench, round 0's solutions, solver time.
+
+    The solver time is the fastest round's mean ``Solution.solver_time`` per wrench (NaN
+    where a solution has none).
+    """
+    mine = list(iter_path_blocks(blocks, name))
+    per_round: dict[int, list[float]] = {}
+    solver: dict[int, list[float]] = {}
+    for block in mine:
+        per_round.setdefault(block.round, []).extend(block.times.tolist())
+        solver.setdefault(block.round, []).extend(solver_seconds(block.solutions).tolist())
+    fastest = min(per_round, key=lambda r: float(np.mean(per_round[r])))
+    best = float(np.mean(per_round[fastest]))
+    sols = [s for block in mine if block.round == 0 for s in block.solutions]
+    return best, sols, float(np.mean(solver[fastest]))
+
+
+def measure_batch_socp(
+    cases: Sequence[BackendCase] | None = None,
+    *,
+    repeats: int = 3,
+    n_single: int = 30,
+) -> pd.DataFrame:
+    """Time ``socp/batch`` and ``socp/clarabel`` side by side.
+
+    Parameters
+    ----------
+    cases : sequence of BackendCase, optional
+        :func:`default_cases` by default.
+    repeats : int
+        Repeats per case, backend and mode; the fastest counts.
+    n_single : int
+        Wrenches (the first ones of each case) timed one ``solve`` at a time.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per case, mode and backend: ``case, model, m, mode, backend, n,
+        time_per_wrench`` (seconds, the fastest repeat), ``solver_per_wrench`` (the same
+        round's mean ``Solution.solver_time``) and ``overhead_per_wrench`` (the difference),
+        ``found`` (solutions found),
+        ``unbalanceable``, ``fallbacks`` (batch backend: wrenches solved by its Clarabel
+        fallback), ``mean_iterations`` and ``max_rel_diff`` (largest relative difference
+        of the optimum from Clarabel's over the wrenches both found).
+    """
+    cases = default_cases() if cases is None else cases
+    rows = []
+    for case in cases:
+        problems = {b: compile_problem(case.grasp, "socp", b) for b in BACKENDS}
+        for mode, wrenches, chunk in (("batch", case.wrenches, None),
+                                      ("single", case.wrenches[:n_single], 10)):
+            paths = [TimedPath(b, mode, _kept(problems[b])) for b in BACKENDS]
+            blocks = measure(paths, wrenches, rounds=repeats, warmup=min(len(wrenches), 20),
+                             chunk=chunk)
+            best: dict[str, float] = {}
+            solver: dict[str, float] = {}
+            sols: dict[str, list] = {}
+            for b in BACKENDS:
+                best[b], sols[b], solver[b] = _best_round(blocks, b)
+            ref = np.array([s.total_normal_force if s.found else np.nan for s in sols["clarabel"]])
+            for b in BACKENDS:
+                got = np.array([s.total_normal_force if s.found else np.nan for s in sols[b]])
+                both = np.isfinite(got) & np.isfinite(ref)
+                diff = np.abs(got[both] - ref[both]) / np.maximum(np.abs(ref[both]), 1e-300)
+                rows.append({
+                    "case": case.name,
+                    "model": case.model,
+                    "m": case.grasp.m,
+                    "mode": mode,
+                    "backend": b,
+                    "n": len(wrenches),
+                    "time_per_wrench": best[b],
+                    "solver_per_wrench": solver[b],
+                    "overhead_per_wrench": best[b] - solver[b],
+                    "found": sum(s.found for s in sols[b]),
+                    "unbalanceable": sum(s.status == "unbalanceable" for s in sols[b]),
+                    "fallbacks": sum(bool(s.extras.get("fallback", False)) for s in sols[b]),
+                    "mean_iterations": float(np.mean([s.iterations or 0 for s in sols[b]])),
+                    "max_rel_diff": float(diff.max()) if diff.size else float("nan"),
+                })
+    return pd.DataFrame(rows)
+
+
+def speed_ratios(table: pd.DataFrame) -> pd.DataFrame:
+    """One row per case and mode: both per-wrench times and ``ratio = clarabel / batch``."""
+    wide = table.pivot_table(index=["case", "model", "m", "mode"], columns="backend",
+                             values="time_per_wrench").reset_index()
+    wide.columns.name = None
+    wide = wide.rename(columns={"batch": "batch_time", "clarabel": "clarabel_time"})
+    wide["ratio"] = wide["clarabel_time"] / wide["batch_time"]
+    extra = table[table["backend"] == "batch"].set_index(["case", "mode"])
+    keyed = wide.set_index(["case", "mode"])
+    for col in ("fallbacks", "max_rel_diff", "mean_iterations"):
+        keyed[col] = extra[col]
+    return keyed.reset_index().sort_values(["mode", "m", "model"]).reset_index(drop=True)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Print the side-by-side table and its ratios."""
+    parser = argparse.ArgumentParser(prog="python -m gripbench.studies.batch_speed",
+                                     description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true",
+                        help="60 wrenches, sizes 3 and 20, one repeat")
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--sizes", type=int, nargs="*", default=[3, 5, 10, 20, 50],
+                        help="contact counts of the random grasps (default: 3 5 10 20 50; "
+                             "none: the flask only)")
+    parser.add_argument("--wrenches", type=int, default=300, help="wrenches per case")
+    parser.add_argument("--out", help="also write the table to this CSV file")
+    args = parser.parse_args(argv)
+    if args.quick:
+        cases = default_cases(60, sizes=(3, 20))
+        table = measure_batch_socp(cases, repeats=1, n_single=10)
+    else:
+        table = measure_batch_socp(default_cases(args.wrenches, sizes=args.sizes),
+                                   repeats=args.repeats)
+    if args.out:
+        table.to_csv(args.out, index=False)
+    with pd.option_context("display.width", 200, "display.max_columns", 20):
+        print(speed_ratios(table).to_string(index=False, float_format=lambda v: f"{v:.3g}"))
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

@@ -1,0 +1,440 @@
+"""The solver matrix: every objective x formulation x backend/solver, in qpbenchmark's manner.
+
+For each objective (:mod:`gripbench.programs.objectives`) and each formulation/backend/solver that
+answers it (the ``socp/cvxpy`` and ``qp/qpsolvers`` backends once per installed solver),
+on the flask (elliptical model) and on seeded random grasps of mixed contact types:
+
+* ``success``: the share of wrenches solved and verified, among those the reference solves;
+* ``sgm_single_us`` / ``sgm_batch_us``: the shifted geometric mean (shift 10 us, as
+  qpbenchmark) over problems of the per-wrench time, one ``solve`` call per wrench (single)
+  and ``solve_many`` over the problem's wrenches divided by their number (batch), after an
+  untimed solve of the first wrench in each mode; failed solves count with their time;
+* ``wall_<mode>_us``, ``solver_<mode>_us``, ``overhead_<mode>_us``,
+  ``verification_<mode>_us``: per-wrench means of the wall time, the solver's own time
+  (``Solution.solver_time``), their difference and gripbench's verification (the same
+  per entry, scenario and mode in the study's ``solver_matrix_split`` table);
+* ``max_rel_error``: the largest ``|objective - reference| / |reference|`` over the solved
+  wrenches, against a tight-tolerance reference of the same problem: the linearized optimum
+  (HiGHS primal LP; Clarabel on the QP at 1e-10) for the linearized formulations, the exact
+  one (Clarabel at 1e-10) for the SOCP.
+
+:func:`solver_matrix` returns the table, :func:`write_solver_matrix` stores it as CSV, and
+:func:`~.matrix_findings` (in the report's section) says its conclusions in words, every
+figure read from the table. :func:`run_study` is the report's ``solver_matrix`` study.
+:func:`kept_osqp_comparison` sets the kept OSQP model beside qpsolvers' OSQP on the flask.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from gripbench import programs
+from gripbench.errors import InputError
+from gripbench.harness.metrics import shifted_geometric_mean
+from gripbench.harness.solver_split import solver_seconds, split_means, verification_seconds
+from gripbench.harness.timing import (
+    MODES,
+    TimedPath,
+    gc_paused,
+    iter_path_blocks,
+    measure,
+    time_batch,
+    time_single,
+)
+from gripbench.model.grasp import Grasp
+from gripbench.programs.objectives import OBJECTIVES
+from gripbench.programs.solvers import backend_solvers
+from gripbench.report.sections.solver_matrix import matrix_findings
+from gripbench.scenarios import random_grasp, random_wrenches, whirling_flask
+
+__all__ = ["MatrixEntry", "kept_osqp_comparison", "matrix_entries", "matrix_findings",
+           "run_study", "solver_matrix", "trajectory_runs", "write_solver_matrix"]
+
+SHIFT_US = 10.0
+"""Shift of the shifted geometric means, microseconds (qpbenchmark's)."""
+
+EXACT = ("socp",)
+KEPT_CHUNK = 10
+"""Wrenches per timed block of :func:`kept_osqp_comparison` (the paths take turns)."""
+_TIGHT_CLARABEL = {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10}
+
+
+@dataclass(frozen=True)
+class MatrixEntry:
+    """One column of the matrix: what is compiled, with which options."""
+
+    objective: str
+    formulation: str
+    backend: str
+    solver: str
+    options: dict[str, Any] = field(default_factory=dict, hash=False, compare=False)
+
+    @property
+    def exact(self) -> bool:
+        """Whether the formulation uses the exact cones."""
+        return self.formulation in EXACT
+
+
+def matrix_entries(objectives: Sequence[str] = OBJECTIVES) -> list[MatrixEntry]:
+    """Every installed objective x formulation x backend/solver combination."""
+    entries = []
+    for form, backend, objs in programs.objective_table():
+        names, _ = backend_solvers(form, backend)
+        by_name = form in ("socp", "qp") and backend in ("cvxpy", "qpsolvers")
+        for objective in objectives:
+            if objective not in objs:
+                continue
+            for name in names if by_name else names[:1]:
+                options = {"solver": name} if by_name else {}
+                entries.append(MatrixEntry(objective, form, backend, name.lower(), options))
+    return entries
+
+
+def _reference(entry: MatrixEntry) -> tuple[str, str, dict[str, Any]]:
+    if entry.exact:
+        return "socp", "clarabel", {"settings": _TIGHT_CLARABEL}
+    if entry.objective == "norm2":
+        return "qp", "qpsolvers", {"solver": "clarabel", "solver_options": {
+            "tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10}}
+    return "primal_lp", "highs", {}
+
+
+def _problems(
+    n_flask: int, n_random: int, n_wrenches: int, seed: int
+) -> list[tuple[str, Grasp, np.ndarray]]:
+    flask = whirling_flask("elliptical")
+    _, wrenches = flask.trajectory(n_flask)
+    cases = [("flask", flask.grasp, wrenches)]
+    rng = np.random.default_rng(seed)
+    for i in range(n_random):
+        grasp = random_grasp(4, rng, model="mixed")
+        w, _ = random_wrenches(n_wrenches, rng)
+        cases.append((f"random-{i}", grasp, w))
+    return cases
+
+
+def _measure(problem: Any, wrenches: np.ndarray
+             ) -> tuple[list, np.ndarray, float, dict[str, dict[str, np.ndarray]]]:
+    """Time one problem single and batch (:mod:`gripbench.harness.timing`'s timers).
+
+    Returns the single solutions, their times, the batch's per-wrench time and, per mode,
+    the per-wrench ``wall``, ``solver`` and ``verification`` seconds. One untimed
+    ``solve`` and ``solve_many`` of the first wrench go first, so that first-call costs
+    (a kernel's loading, a modelling layer's first canonicalization) are not in the times.
+    """
+    problem.solve(wrenches[0])
+    problem.solve_many(wrenches[:1])
+    with gc_paused():
+        times, singles = time_single(problem, wrenches)
+    with gc_paused():
+        batch, many = time_batch(problem, wrenches)
+    parts = {mode: {"wall": wall, "solver": solver_seconds(sols),
+                    "verification": verification_seconds(sols)}
+             for mode, wall, sols in (("single", times, singles), ("batch", batch, many))}
+    return singles, times, float(batch[0]), parts
+
+
+def _split_row(parts: list[dict[str, dict[str, np.ndarray]]]) -> dict[str, float]:
+    """``wall/solver/overhead/verification_<mode>_us``: means over every wrench of ``parts``."""
+    row: dict[str, float] = {}
+    for mode in MODES:
+        joined = {k: np.concatenate([p[mode][k] for p in parts]) if parts else np.array([])
+                  for k in ("wall", "solver", "verification")}
+        split = split_means(joined["wall"], joined["solver"], joined["verification"])
+        row.update({f"{name.removesuffix('_us')}_{mode}_us": value
+                    for name, value in split.items()})
+    return row
+
+
+def solver_matrix(
+    quick: bool = False,
+    J: int = 8,
+    K: int = 2,
+    seed: int = 2024,
+    entries: Sequence[MatrixEntry] | None = None,
+    progress: Callable[[str], None] | None = None,
+    n_flask: int | None = None,
+    n_random: int | None = None,
+    n_wrenches: int | None = None,
+) -> pd.DataFrame:
+    """Run the matrix and return one row per objective x formulation x backend x solver.
+
+    Parameters
+    ----------
+    quick : bool
+        Fewer wrenches and random grasps (seconds to a minute instead of minutes).
+    J, K : int
+        Resolution of the linearized formulations.
+    seed : int
+        Seed of the random grasps and wrenches.
+    entries : sequence of MatrixEntry, optional
+        The combinations to run (:func:`matrix_entries` by default).
+    progress : callable, optional
+        Called with a short label before each combination.
+    n_flask, n_random, n_wrenches : int, optional
+        Flask wrenches, random grasps and wrenches per random grasp (4, 2, 3 when quick;
+        20, 4, 10 otherwise).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``objective, formulation, backend, solver, exact, problems, wrenches,
+        success, sgm_single_us, sgm_batch_us, max_rel_error`` and, per mode (``single``,
+        ``batch``), ``wall_<mode>_us``, ``solver_<mode>_us``, ``overhead_<mode>_us`` and
+        ``verification_<mode>_us``: per-wrench means over every wrench of every problem
+        (:func:`~gripbench.harness.solver_split.split_means`; solver plus overhead is the
+        wall time, NaN where the backend reports no solver time).
+    """
+    return _run_matrix(quick, J, K, seed, entries, progress, n_flask, n_random,
+                       n_wrenches)[0]
+
+
+def _run_matrix(
+    quick: bool, J: int, K: int, seed: int, entries: Sequence[MatrixEntry] | None,
+    progress: Callable[[str], None] | None, n_flask: int | None, n_random: int | None,
+    n_wrenches: int | None,
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Run the matrix: :func:`solver_matrix`'s table and the split by scenario and mode.
+
+    The second table has one row per entry, scenario (``flask``, ``random``) and mode:
+    ``objective, formulation, backend, solver, scenario, mode, wrenches, wall_us,
+    solver_us, overhead_us, verification_us`` (per-wrench means).
+    """
+    entries = list(matrix_entries() if entries is None else entries)
+    n_flask = (4 if quick else 20) if n_flask is None else n_flask
+    n_random = (2 if quick else 4) if n_random is None else n_random
+    n_wrenches = (3 if quick else 10) if n_wrenches is None else n_wrenches
+    problems = _problems(n_flask, n_random, n_wrenches, seed)
+    references: dict[tuple, list[float]] = {}
+    rows, split_rows = [], []
+    for entry in entries:
+        if progress is not None:
+            progress(f"{entry.objective} {entry.formulation}/{entry.backend}/{entry.solver}")
+        ref_form, ref_backend, ref_options = _reference(entry)
+        solved = total = 0
+        single_us, batch_us, errors = [], [], []
+        parts: dict[str, list[dict[str, dict[str, np.ndarray]]]] = {}
+        for name, grasp, wrenches in problems:
+            key = (name, entry.objective, ref_form, ref_backend)
+            if key not in references:
+                ref = programs.compile(grasp, ref_form, ref_backend, J=J, K=K,
+                                       objective=entry.objective, **ref_options)
+                references[key] = [s.objective if s.found else np.nan
+                                   for s in ref.solve_many(wrenches)]
+            ref_values = np.asarray(references[key])
+            problem = programs.compile(grasp, entry.formulation, entry.backend, J=J, K=K,
+                                       objective=entry.objective, **entry.options)
+            sols, times, batch, split = _measure(problem, wrenches)
+            parts.setdefault(_scenario(name), []).append(split)
+            single_us.append(float(np.mean(times)) * 1e6)
+            batch_us.append(batch * 1e6)
+            for sol, ref_value in zip(sols, ref_values):
+                if not np.isfinite(ref_value):
+                    continue
+                total += 1
+                if sol.found:
+                    solved += 1
+                    errors.append(abs(sol.objective - ref_value) / max(abs(ref_value), 1e-300))
+        rows.append({
+            "objective": entry.objective,
+            "formulation": entry.formulation,
+            "backend": entry.backend,
+            "solver": entry.solver,
+            "exact": entry.exact,
+            "problems": len(problems),
+            "wrenches": total,
+            "success": solved / total if total else np.nan,
+            "sgm_single_us": shifted_geometric_mean(single_us, SHIFT_US),
+            "sgm_batch_us": shifted_geometric_mean(batch_us, SHIFT_US),
+            "max_rel_error": max(errors) if errors else np.nan,
+            **_split_row([p for group in parts.values() for p in group]),
+        })
+        head = {"objective": entry.objective, "formulation": entry.formulation,
+                "backend": entry.backend, "solver": entry.solver}
+        for scenario, group in parts.items():
+            row = _split_row(group)
+            wrenches_in = int(sum(len(p["single"]["wall"]) for p in group))
+            for mode in MODES:
+                split_rows.append({**head, "scenario": scenario, "mode": mode,
+                                   "wrenches": wrenches_in,
+                                   **{f"{k}_us": row[f"{k}_{mode}_us"] for k in
+                                      ("wall", "solver", "overhead", "verification")}})
+    return pd.DataFrame(rows), pd.DataFrame(split_rows)
+
+
+def _scenario(problem: str) -> str:
+    """Return a matrix problem's scenario: ``flask``, or ``random`` for ``random-<i>``."""
+    return problem.split("-", 1)[0]
+
+
+def run_study(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
+    """Run the report's ``solver_matrix`` study: the matrix and the kept-model comparisons.
+
+    Settings come from :mod:`gripbench.report.builtin`.
+    """
+    matrix, split = _run_matrix(False, config["J"], config["K"], config["seed"], None, None,
+                                config["n_flask"], config["n_random"], config["n_wrenches"])
+    kept = pd.concat([kept_osqp_comparison(**case) for case in config["kept"]],
+                     ignore_index=True)
+    tables = {"solver_matrix": matrix, "solver_matrix_split": split, "kept_osqp": kept}
+    if "kept_daqp" in config:
+        from gripbench.studies.kept_daqp import kept_daqp_comparison
+
+        tables["kept_daqp"] = kept_daqp_comparison(**config["kept_daqp"])
+    return tables
+
+
+def write_solver_matrix(out: str | Path, quick: bool = False, **options: Any) -> Path:
+    """Run :func:`solver_matrix` and store it as ``solver_matrix.csv`` in ``out``."""
+    folder = Path(out)
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / "solver_matrix.csv"
+    solver_matrix(quick=quick, **options).to_csv(path, index=False)
+    return path
+
+
+def kept_osqp_comparison(
+    n_points: int = 300, J: int = 16, K: int = 4, rounds: int = 2, eps: float = 1e-3,
+    count: int | None = None, windows: int = 1,
+) -> pd.DataFrame:
+    """Time ``qp/osqp`` (kept, warm started) beside ``qp/qpsolvers`` with OSQP, in one run.
+
+    Both at the same OSQP settings: ``eps_abs = eps_rel = eps`` (OSQP's own default 1e-3),
+    polishing on; an answer of either that is not polished or fails gripbench's
+    verification is solved exactly on OSQP's active-set guess
+    (:class:`~gripbench.programs.qp.repair.ActiveSetRepair`) or, when that fails, solved
+    again at tighter tolerances (:func:`~gripbench.programs.qp.model.eps_ladder`:
+    qpsolvers sets OSQP up again for each rung, the kept model runs on from where it
+    stopped), so every answer is verified and repairs and re-solves are part of the times.
+    On the flask (elliptical) trajectory of ``n_points`` wrenches (``count`` of them when given: the
+    trajectory cut into ``windows`` runs of consecutive wrenches, one time step apart,
+    spread evenly over the period; between runs the kept model jumps as from any other
+    wrench), with the protocol of
+    :mod:`gripbench.harness.timing` (warm-up, rotating order, the collector paused; every
+    path compiled afresh each round, so the kept model's warm start begins anew; the paths
+    take turns every :data:`KEPT_CHUNK` wrenches, so that a shared machine's load falls on
+    each alike), and the kept model twice more, to tell the shares of its parts: with
+    OSQP's own warm start only (``osqp_previous``: from the last iterate, not extrapolated
+    along the trajectory, see :func:`~gripbench.programs.qp.osqp_backend.extrapolated_start`) and
+    with the warm start off (``osqp_cold``, the saved setup alone): the mean
+    per-wrench time of each backend, single (``solve`` per wrench) and batch
+    (``solve_many``), the best of ``rounds`` rounds, the largest relative difference of
+    the optima and the largest relative error against the kept model at tight
+    tolerances (1e-10).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``mode, n_points, wrenches, runs, eps, qpsolvers_us, osqp_us, speedup,
+        osqp_previous_us, speedup_previous, osqp_cold_us, speedup_cold, max_rel_diff,
+        max_rel_error, found`` and, for ``qpsolvers, osqp, osqp_previous, osqp_cold``,
+        ``<name>_solver_us`` (the same round's mean ``Solution.solver_time``),
+        ``<name>_iterations`` (the mean per wrench, re-solves included),
+        ``<name>_repaired`` (the share of wrenches repaired) and ``<name>_resolves`` (the
+        share solved again).
+    """
+    from gripbench.programs.qp.osqp_backend import cold_settings, tight_settings  # imports OSQP
+
+    for name, value in (("count", count), ("windows", windows)):
+        if value is not None and (isinstance(value, bool) or not isinstance(value, int)
+                                  or value < 1):
+            raise InputError(f"{name} must be a positive integer, got {value!r}")
+    flask = whirling_flask("elliptical")
+    _, wrenches = flask.trajectory(n_points)
+    if count is not None and count < len(wrenches):
+        wrenches = wrenches[trajectory_runs(len(wrenches), count, windows)]
+    accuracy = {**tight_settings(), "eps_abs": eps, "eps_rel": eps}
+    makers = {
+        "qpsolvers": lambda: programs.compile(flask.grasp, "qp", "qpsolvers", J=J, K=K,
+                                              solver="osqp", solver_options=accuracy),
+        "osqp": lambda: programs.compile(flask.grasp, "qp", "osqp", J=J, K=K,
+                                         settings=accuracy),
+        "osqp_previous": lambda: programs.compile(flask.grasp, "qp", "osqp", J=J, K=K,
+                                                  settings=accuracy, extrapolate=False),
+        "osqp_cold": lambda: programs.compile(flask.grasp, "qp", "osqp", J=J, K=K,
+                                              settings={**accuracy, **cold_settings()}),
+    }
+    paths = [TimedPath(f"{name}/{mode}", mode, make)
+             for mode in MODES for name, make in makers.items()]
+    blocks = measure(paths, wrenches, rounds=rounds, warmup=min(2, len(wrenches)), fresh=True,
+                     chunk=KEPT_CHUNK)
+    tight = programs.compile(flask.grasp, "qp", "osqp", J=J, K=K).solve_many(wrenches)
+    rows = []
+    for mode in MODES:
+        best: dict[str, float] = {}
+        sols: dict[str, list] = {}
+        solver_us: dict[str, float] = {}
+        for name in makers:
+            for r in range(rounds):  # a round's blocks: the whole trajectory, in order
+                run = [b for b in iter_path_blocks(blocks, f"{name}/{mode}") if b.round == r]
+                per = float(np.mean(np.concatenate([b.times for b in run])))
+                if per < best.get(name, np.inf):
+                    best[name], sols[name] = per, [s for b in run for s in b.solutions]
+                    solver_us[name] = float(np.mean(solver_seconds(sols[name]))) * 1e6
+        rows.append({
+            "mode": mode,
+            "n_points": n_points,
+            "wrenches": len(wrenches),
+            "runs": min(windows, len(wrenches)) if count is not None and count < n_points else 1,
+            "eps": eps,
+            "qpsolvers_us": best["qpsolvers"] * 1e6,
+            "osqp_us": best["osqp"] * 1e6,
+            "speedup": best["qpsolvers"] / best["osqp"],
+            "osqp_previous_us": best["osqp_previous"] * 1e6,
+            "speedup_previous": best["qpsolvers"] / best["osqp_previous"],
+            "osqp_cold_us": best["osqp_cold"] * 1e6,
+            "speedup_cold": best["qpsolvers"] / best["osqp_cold"],
+            **{f"{k}_solver_us": solver_us[k] for k in makers},
+            "max_rel_diff": _max_rel_diff(sols["qpsolvers"],
+                                          [s for k in makers if k != "qpsolvers"
+                                           for s in sols[k]]),
+            "max_rel_error": _max_rel_diff(tight, [s for k in makers for s in sols[k]]),
+            "found": min(sum(s.found for s in sols[k]) for k in sols) / len(wrenches),
+            **{f"{k}_iterations": float(np.mean([s.iterations or 0 for s in sols[k]]))
+               for k in makers},
+            **{f"{k}_repaired": float(np.mean([bool(s.extras.get("repaired", False))
+                                               for s in sols[k]]))
+               for k in makers},
+            **{f"{k}_resolves": float(np.mean([s.extras.get("resolves", 0) > 0
+                                               for s in sols[k]]))
+               for k in makers},
+        })
+    return pd.DataFrame(rows)
+
+
+def trajectory_runs(n: int, count: int, windows: int) -> np.ndarray:
+    """Return ``count`` of ``n`` wrench indices: ``windows`` runs of consecutive ones, spread.
+
+    Parameters
+    ----------
+    n : int
+        Wrenches of the trajectory.
+    count : int
+        Indices to return (at most ``n``).
+    windows : int
+        Runs of consecutive indices, as equal as can be, their starts evenly spaced from the
+        first wrench to the last run's end at the last one.
+
+    Returns
+    -------
+    ndarray of int, shape (count,)
+    """
+    windows = min(windows, count)
+    sizes = np.full(windows, count // windows)
+    sizes[: count % windows] += 1
+    starts = np.linspace(0, n - sizes.max(), windows).astype(int)
+    return np.concatenate([np.arange(s, s + k) for s, k in zip(starts, sizes)])
+
+
+def _max_rel_diff(reference: list, others: list) -> float:
+    """Largest ``|a - b| / |a|`` of the objectives, ``others`` cycled over ``reference``."""
+    n = len(reference)
+    diffs = [abs(a.objective - b.objective) / abs(a.objective)
+             for i, b in enumerate(others) for a in [reference[i % n]] if a.found and b.found]
+    return max(diffs) if diffs else float("nan")

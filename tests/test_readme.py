@@ -156,7 +156,8 @@ def test_gb_names_resolve(page, dotted):
     assert obj is not None, f"{page}: {dotted}"
 
 
-FILES = r"\b(?:tests|benchmarks|examples|notebooks|docs|src)/[\w./-]+\.(?:py|ipynb|toml|md)\b(?:::\w+)?"
+FILES = (r"\b(?:tests|benchmarks|examples|notebooks|docs|src)/[\w./-]+"
+         r"\.(?:py|ipynb|toml|md)\b(?:::\w+)?")
 
 
 @pytest.mark.parametrize(("page", "path"), everywhere(FILES))

@@ -220,3 +220,8 @@ def test_every_make_target_shown_exists(page, target):
 @pytest.mark.parametrize(("page", "module"), everywhere(r"python -m ([\w.]+)"))
 def test_every_python_m_module_exists(page, module):
     assert importlib.util.find_spec(module) is not None, f"{page}: python -m {module}"
+
+
+def test_the_readme_links_every_docs_page():
+    linked = set(re.findall(r"\]\(docs/([\w-]+\.md)\)", README.read_text()))
+    assert linked == {page.name for page in PAGES[1:]}

@@ -29,7 +29,7 @@ RUNNABLE = ["usage.md", "flask.md", "quality.md", "solver_time.md", "distributed
 RUNNABLE_SLOW = ["gradients.md", "objects.md"]  # an exact bracket; mesh sampling
 
 FENCE = re.compile(r"^ *```(\w*)\n(.*?)^ *```", re.S | re.M)
-INLINE = re.compile(r"`([^`\n]+)`")
+INLINE = re.compile(r"`([^`]+)`")  # a code span may run over a line break
 
 
 def rel(page: Path) -> str:
@@ -54,7 +54,7 @@ def code_spans(page: Path) -> list[str]:
     spans = []
     for match in FENCE.finditer(text):
         spans += match.group(2).replace("\\\n", " ").splitlines()  # continuation lines
-    spans += INLINE.findall(FENCE.sub("", text))
+    spans += [span.replace("\n", " ") for span in INLINE.findall(FENCE.sub("", text))]
     return spans
 
 

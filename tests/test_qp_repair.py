@@ -30,6 +30,11 @@ def _optimum(kept, w):
     return np.array(kept._osqp.solve(raise_error=False).x), w
 
 
+def _repairer(qp):
+    """Return the repair built on the arrays of the LinearizedQP ``qp``."""
+    return ActiveSetRepair(qp.P, qp.A_eq, qp.A_cone)
+
+
 def _check_kkt(qp, w, x, y):
     """Assert that ``(x, y)`` satisfy the QP's optimality conditions in OSQP's convention."""
     r = qp.n_equilibrium
@@ -46,9 +51,9 @@ def test_from_every_facet_the_repair_is_the_exact_optimum(flask_qp):
     # x = 0 leaves every facet's slack at 0: all facets are in the working set, so the
     # least-distance problem is the whole QP; Clarabel solves the same QP independently.
     _, wrenches, reference, kept = flask_qp
-    repair = ActiveSetRepair(kept.qp)
+    repair = _repairer(kept.qp)
     for w in wrenches[::6]:
-        x, y = repair.solve(w, np.zeros(kept.qp.n), None)
+        x, y = repair.solve(kept.qp.equilibrium_rhs(w), np.zeros(kept.qp.n), None)
         forces = kept.qp.forces(x)
         ref = reference.solve(w)
         assert np.abs(forces - ref.forces).max() < 1e-6 * np.abs(ref.forces).max()
@@ -65,7 +70,7 @@ def test_a_wrong_guess_gives_the_optimum_or_nothing(flask_qp, seed, spread):
     best, w = _optimum(kept, wrenches[seed % len(wrenches)])
     x = best + spread * rng.standard_normal(best.shape)
     duals = np.abs(rng.standard_normal(kept.qp.n_cone)) * (rng.random(kept.qp.n_cone) < 0.1)
-    out = ActiveSetRepair(kept.qp).solve(w, x, duals)
+    out = _repairer(kept.qp).solve(kept.qp.equilibrium_rhs(w), x, duals)
     if out is not None:
         assert np.abs(out[0] - best).max() < 1e-6 * np.abs(best).max()
         _check_kkt(kept.qp, w, *out)
@@ -84,7 +89,7 @@ def test_on_random_grasps_the_repair_matches_clarabel(seed, m, model):
     kept = gb.compile(grasp, "qp", "osqp", J=6, K=2)
     ref = gb.compile(grasp, "qp", "qpsolvers", J=6, K=2, solver="clarabel").solve(w)
     wn, unit = kept._unit_free(w)
-    out = ActiveSetRepair(kept.qp).solve(wn, np.zeros(kept.qp.n), None)
+    out = _repairer(kept.qp).solve(kept.qp.equilibrium_rhs(wn), np.zeros(kept.qp.n), None)
     if ref.status is gb.Status.UNBALANCEABLE:
         assert out is None
     if ref.found and out is not None:
@@ -108,7 +113,7 @@ def test_a_force_the_equality_fixes_is_no_constraint_of_the_repair():
     ref = gb.compile(grasp, "qp", "qpsolvers", solver="clarabel").solve(w)
     kept = gb.compile(grasp, "qp", "osqp", settings=accuracy_settings())
     wn, _ = kept._unit_free(w)
-    x, y = ActiveSetRepair(kept.qp).solve(wn, np.zeros(kept.qp.n), None)
+    x, y = _repairer(kept.qp).solve(kept.qp.equilibrium_rhs(wn), np.zeros(kept.qp.n), None)
     _check_kkt(kept.qp, wn, x, y)
     for backend, options in (("osqp", {"settings": accuracy_settings()}),
                              ("qpsolvers", {"solver": "osqp",
@@ -127,7 +132,7 @@ def test_a_wrench_no_forces_balance_is_not_repaired():
     kept = gb.compile(grasp, "qp", "osqp", J=8, K=2, settings=accuracy_settings())
     w = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
     assert kept.qp.infeasible(w)
-    assert ActiveSetRepair(kept.qp).solve(w, np.zeros(kept.qp.n), None) is None
+    assert _repairer(kept.qp).solve(kept.qp.equilibrium_rhs(w), np.zeros(kept.qp.n), None) is None
     assert kept.solve(w).status is gb.Status.UNBALANCEABLE
 
 
@@ -135,7 +140,7 @@ def test_a_working_set_too_large_is_not_repaired(flask_qp, monkeypatch):
     _, wrenches, _, kept = flask_qp
     monkeypatch.setattr(qp_repair, "MAX_ENTRIES", kept.qp.n * 5)
     w, _ = kept._unit_free(wrenches[0])
-    assert ActiveSetRepair(kept.qp).solve(w, np.zeros(kept.qp.n), None) is None
+    assert _repairer(kept.qp).solve(kept.qp.equilibrium_rhs(w), np.zeros(kept.qp.n), None) is None
 
 
 @pytest.mark.parametrize("backend", ["osqp", "qpsolvers"])
@@ -223,7 +228,7 @@ def test_an_nnls_answer_short_of_its_optimum_is_not_taken(flask_qp, monkeypatch)
         return bounded(*args, **kwargs)
 
     monkeypatch.setattr(qp_repair, "lsq_linear", counted)
-    out = ActiveSetRepair(kept.qp).solve(w, best, None)
+    out = _repairer(kept.qp).solve(kept.qp.equilibrium_rhs(w), best, None)
     assert calls  # the short answer was refused
     assert out is not None and np.abs(out[0] - best).max() < 1e-6 * np.abs(best).max()
 

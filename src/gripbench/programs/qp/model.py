@@ -351,8 +351,9 @@ class NormQPBackend(CompiledProblem):
             return None
         try:
             if self._repairer is None:
-                self._repairer = ActiveSetRepair(self.qp)
-            out = self._repairer.solve(w_ext, np.asarray(x, dtype=float), duals)
+                self._repairer = ActiveSetRepair(self.qp.P, self.qp.A_eq, self.qp.A_cone)
+            out = self._repairer.solve(self.qp.equilibrium_rhs(w_ext), np.asarray(x, dtype=float),
+                                       duals)
         except (RuntimeError, ValueError, np.linalg.LinAlgError):
             return None
         if out is None or not self._passes(w_ext, self.qp.forces(out[0])):

@@ -35,14 +35,9 @@ short of its optimum without saying so).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 import scipy.sparse as sp
 from scipy.optimize import lsq_linear, nnls
-
-if TYPE_CHECKING:
-    from gripbench.programs.qp.model import LinearizedQP
 
 __all__ = ["MAX_ENTRIES", "NEAR", "ROUNDS", "ActiveSetRepair"]
 
@@ -81,35 +76,47 @@ _HEALTHY = 1e6
 class ActiveSetRepair:
     """The norm2 QP of one grasp, solved exactly on a working set of facets.
 
+    The QP is ``min 1/2 x^T P x  s.t.  A_eq x = b,  A_cone x <= 0`` (the arrays of a
+    :class:`~gripbench.programs.qp.model.LinearizedQP`); the equality's pseudo-inverse and
+    null space are built here, once per grasp; facet rows are taken from the sparse matrix
+    as the working set needs them.
+
     Parameters
     ----------
-    qp : LinearizedQP
-        The problem (its equality's pseudo-inverse and null space are built here, once per
-        grasp; facet rows are taken from the sparse matrix as the working set needs them).
+    P : scipy.sparse matrix, shape (n, n)
+        The objective's matrix, diagonal with a positive diagonal.
+    A_eq : scipy.sparse matrix, shape (r, n)
+        The equilibrium rows.
+    A_cone : scipy.sparse matrix, shape (c, n)
+        The facet rows.
     """
 
-    def __init__(self, qp: LinearizedQP) -> None:
-        self.qp = qp
-        self._d = np.sqrt(qp.P.diagonal() / 2.0)  # 1/2 x^T P x = ||D x||^2
-        E = qp.A_eq.toarray() / self._d
+    def __init__(self, P: sp.spmatrix, A_eq: sp.spmatrix, A_cone: sp.spmatrix) -> None:
+        self.n = P.shape[0]
+        self.n_equilibrium = A_eq.shape[0]
+        self.n_cone = A_cone.shape[0]
+        self._A_cone = A_cone
+        self._d = np.sqrt(P.diagonal() / 2.0)  # 1/2 x^T P x = ||D x||^2
+        E = A_eq.toarray() / self._d
         U, s, Vt = np.linalg.svd(E)  # one rank for the pseudo-inverse and the null space
         rank = int((s > _RANK * s[0]).sum()) if s.size else 0
         self._E = E
         self._E_pinv = (Vt[:rank].T / s[:rank]) @ U[:, :rank].T
         self._N = Vt[rank:].T  # (n, n - rank), orthonormal
-        self._rows = sp.csr_matrix(qp.A_cone)  # row slices for the working set
+        self._rows = sp.csr_matrix(A_cone)  # row slices for the working set
         in_u = self._rows @ sp.diags(1.0 / self._d)  # A_cone x = (A_cone / d) u
         self._u_norms = np.sqrt(np.asarray(in_u.multiply(in_u).sum(axis=1)).ravel())
 
     def solve(
-        self, w_ext: np.ndarray, x: np.ndarray, duals: np.ndarray | None
+        self, b: np.ndarray, x: np.ndarray, duals: np.ndarray | None
     ) -> tuple[np.ndarray, np.ndarray] | None:
         """Return the QP's optimum and multipliers from a solver's iterate, or None.
 
         Parameters
         ----------
-        w_ext : ndarray, shape (6,)
-            The (normalized) wrench the iterate was solved for.
+        b : ndarray, shape (r,)
+            The equality's right-hand side: that of the (normalized) wrench the iterate was
+            solved for (:meth:`~gripbench.programs.qp.model.LinearizedQP.equilibrium_rhs`).
         x : ndarray, shape (n,)
             The solver's primal iterate (it only seeds the working set).
         duals : ndarray, shape (c,) or None
@@ -124,26 +131,25 @@ class ActiveSetRepair:
             :data:`ROUNDS` solves; None when the equality cannot be met (a wrench no force
             balances, or one outside the equality's range) or the repair gives up.
         """
-        qp = self.qp
-        b = qp.equilibrium_rhs(w_ext)
+        b = np.asarray(b, dtype=float)
         u0 = self._E_pinv @ b
         if np.abs(self._E @ u0 - b).max() > _ROUND_OFF * max(1.0, np.abs(b).max()):
             return None  # b is outside the range of the equilibrium rows
         x = np.asarray(x, dtype=float)
-        slack = -(qp.A_cone @ x)
+        slack = -(self._A_cone @ x)
         inside = slack < NEAR * max(1.0, float(np.abs(x).max()))
         if duals is not None:
             inside |= slack < np.asarray(duals, dtype=float)
         for _ in range(ROUNDS):
             rows = np.flatnonzero(inside)
-            if rows.size * qp.n > MAX_ENTRIES:
+            if rows.size * self.n > MAX_ENTRIES:
                 return None
             found = self._restricted(u0, rows)
             if found is None:
                 return None
             u, mu, pull = found
             out = u / self._d  # a facet's excess measured in u (the forces, spin over
-            excess = (qp.A_cone @ out) / self._u_norms  # spin_scale), as the verification
+            excess = (self._A_cone @ out) / self._u_norms  # spin_scale), as the verification
             violated = excess > _ROUND_OFF * max(1.0, float(np.abs(u).max()))
             if not violated.any():
                 return out, self._multipliers(u, rows, mu, pull)
@@ -191,9 +197,9 @@ class ActiveSetRepair:
         ``pull = F_S^T mu``), so for ``||u||^2`` the multipliers are ``2 mu`` and ``2 lam``.
         """
         lam = self._E_pinv.T @ -(u + pull)
-        y = np.zeros(self.qp.n_equilibrium + self.qp.n_cone)
-        y[: self.qp.n_equilibrium] = 2.0 * lam
-        y[self.qp.n_equilibrium + rows] = 2.0 * mu
+        y = np.zeros(self.n_equilibrium + self.n_cone)
+        y[: self.n_equilibrium] = 2.0 * lam
+        y[self.n_equilibrium + rows] = 2.0 * mu
         return y
 
     @staticmethod

@@ -31,7 +31,6 @@ same ``(J, K)`` balances (what an inscribed linearization can do at that resolut
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -41,6 +40,8 @@ from gripbench.errors import InputError, NotForceClosureError
 from gripbench.model.closure import force_closure
 from gripbench.programs.solution import Solution, Status
 from gripbench.testing.cases import ReferenceCase, cases
+from gripbench.testing.checks import Check, ConformanceReport
+from gripbench.testing.sensitivity_rules import run_sensitivity_check
 from gripbench.verify import verify_forces
 
 __all__ = ["KINDS", "RTOL", "ConformanceReport", "check_backend", "check_sensitivity",
@@ -73,56 +74,6 @@ def formulation_kind(formulation: str, backend: str | None = None) -> str:
     if formulation in ("polar_lp", "primal_lp"):
         return "lp"
     return "inscribed"
-
-
-@dataclass(frozen=True)
-class Check:
-    """The outcome of one rule on one case: ``ok`` is True, False, or None (not applicable)."""
-
-    case: str
-    rule: str
-    ok: bool | None
-    detail: str = ""
-
-    @property
-    def result(self) -> str:
-        """``ok``, ``FAIL`` or ``n/a``."""
-        return {True: "ok", False: "FAIL", None: "n/a"}[self.ok]
-
-
-@dataclass(frozen=True)
-class ConformanceReport:
-    """Every check of one :func:`check_backend` run."""
-
-    method: str
-    kind: str
-    rtol: float
-    checks: tuple[Check, ...]
-
-    @property
-    def failures(self) -> tuple[Check, ...]:
-        """The checks that failed."""
-        return tuple(c for c in self.checks if c.ok is False)
-
-    @property
-    def passed(self) -> bool:
-        """Whether no check failed."""
-        return not self.failures
-
-    def table(self) -> str:
-        """Format the checks as an aligned text table (case, rule, result, detail)."""
-        header = ("case", "rule", "result", "detail")
-        rows = [header] + [(c.case, c.rule, c.result, c.detail) for c in self.checks]
-        widths = [max(len(r[i]) for r in rows) for i in range(3)]
-        lines = ["  ".join(r[i].ljust(widths[i]) for i in range(3)) + "  " + r[3]
-                 for r in rows]
-        return "\n".join(line.rstrip() for line in lines)
-
-    def __str__(self) -> str:
-        """Summarize the verdict (method, kind, rtol, how many checks failed) above the table."""
-        verdict = "passes" if self.passed else f"FAILS {len(self.failures)} of"
-        return (f"{self.method} ({self.kind}, rtol={self.rtol:g}) {verdict} "
-                f"{len(self.checks)} checks\n{self.table()}")
 
 
 def _close(a: np.ndarray, b: np.ndarray, rtol: float) -> np.ndarray:
@@ -374,6 +325,4 @@ def check_sensitivity(
     when a rule fails, :class:`~gripbench.InputError` for a formulation or objective
     without sensitivities.
     """
-    from gripbench.testing.sensitivity_rules import run_sensitivity_check
-
     return run_sensitivity_check(formulation, backend, rtol=rtol, cases_=cases, **options)

@@ -1,7 +1,8 @@
 """The opt-in sensitivity rule of the conformance kit: a backend's optimum is differentiable.
 
-:func:`check_sensitivity` runs ``problem.sensitivity`` (:mod:`gripbench.analysis.sensitivity`)
-on a backend's verified answers to the reference cases and checks, per case:
+:func:`~gripbench.testing.conformance.check_sensitivity` runs ``problem.sensitivity``
+(:mod:`gripbench.analysis.sensitivity`) on a backend's verified answers to the reference
+cases and checks, per case:
 
 ``sensitivity_agrees``
     The backend's optimum and forces agree with the tight re-solve the multipliers come
@@ -24,7 +25,7 @@ import numpy as np
 
 from gripbench.errors import GripbenchError, InputError
 from gripbench.testing.cases import ReferenceCase, cases
-from gripbench.testing.conformance import Check, ConformanceReport
+from gripbench.testing.checks import Check, ConformanceReport
 
 __all__ = ["run_sensitivity_check"]
 

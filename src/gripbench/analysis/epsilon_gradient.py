@@ -31,6 +31,7 @@ from gripbench.analysis.grasp_derivatives import contact_matrix_derivatives, fri
 from gripbench.errors import InputError
 from gripbench.model.contact_models import SoftFinger
 from gripbench.model.grasp import Grasp
+from gripbench.model.wrenches import wrench_scaling
 
 __all__ = ["epsilon_gradient", "with_gradient"]
 
@@ -171,8 +172,6 @@ def epsilon_gradient(grasp: Grasp, direction: Any, epsilon: float, torque_scale:
     smooth : bool
     notes : tuple of str
     """
-    from gripbench.analysis.quality import wrench_scaling
-
     u = np.asarray(direction, dtype=float)
     u = u / np.linalg.norm(u)
     M = wrench_scaling(torque_scale, center)

@@ -62,6 +62,7 @@ from gripbench.analysis.bracket_run import (
 from gripbench.errors import GripbenchError, GripbenchWarning, InputError, SolverError
 from gripbench.model.closure import force_closure, wrench_rank
 from gripbench.model.grasp import Grasp
+from gripbench.model.wrenches import wrench_scaling
 from gripbench.validation import as_finite_array, as_scalar, check_resolution
 
 __all__ = ["METRICS", "QHULL_MAX_POINTS", "Quality", "grasp_quality", "wrench_scaling"]
@@ -137,17 +138,6 @@ class Quality:
     def gap(self) -> float:
         """Relative width of the bracket, ``(upper - lower) / upper`` (0 when upper is 0)."""
         return float((self.upper - self.lower) / self.upper) if self.upper > 0 else 0.0
-
-
-def wrench_scaling(torque_scale: float, center: Any = None) -> np.ndarray:
-    """Return the 6 x 6 map ``[f; tau] -> [f; (tau - c x f) / L]``: torques about ``c``, scaled."""
-    L = as_scalar(torque_scale, "torque_scale", lower=0.0)
-    c = np.zeros(3) if center is None else as_finite_array(center, (3,), "center")
-    cross = np.array([[0.0, -c[2], c[1]], [c[2], 0.0, -c[0]], [-c[1], c[0], 0.0]])
-    M = np.eye(6)
-    M[3:, :3] = -cross
-    M[3:, :] /= L
-    return M
 
 
 def _default_torque_scale(grasp: Grasp, center: Any) -> float:

@@ -1,12 +1,19 @@
-"""Wrench-matrix helpers shared by the linearized and the exact force-closure tests."""
+"""Wrench-matrix helpers: rank, row scaling and the torque-centre scaling.
+
+The rank and the row scaling are shared by the linearized and the exact force-closure tests;
+the torque-centre scaling by the quality metrics and their gradient.
+"""
 
 from __future__ import annotations
+
+from typing import Any
 
 import numpy as np
 
 from gripbench.errors import InputError
+from gripbench.validation import as_finite_array, as_scalar
 
-__all__ = ["RANK_TOL", "row_normalized", "wrench_rank"]
+__all__ = ["RANK_TOL", "row_normalized", "wrench_rank", "wrench_scaling"]
 
 RANK_TOL = 1e-9
 """Relative singular-value threshold of :func:`wrench_rank`."""
@@ -62,3 +69,14 @@ def wrench_rank(W: np.ndarray, tol: float = RANK_TOL) -> int:
         return 0
     sv = np.linalg.svd(row_normalized(W), compute_uv=False)
     return int(np.sum(sv > tol * max(sv[0], 1e-300)))
+
+
+def wrench_scaling(torque_scale: float, center: Any = None) -> np.ndarray:
+    """Return the 6 x 6 map ``[f; tau] -> [f; (tau - c x f) / L]``: torques about ``c``, scaled."""
+    L = as_scalar(torque_scale, "torque_scale", lower=0.0)
+    c = np.zeros(3) if center is None else as_finite_array(center, (3,), "center")
+    cross = np.array([[0.0, -c[2], c[1]], [c[2], 0.0, -c[0]], [-c[1], c[0], 0.0]])
+    M = np.eye(6)
+    M[3:, :3] = -cross
+    M[3:, :] /= L
+    return M

@@ -38,13 +38,27 @@ from gripbench.harness.columns import COLUMNS
 from gripbench.harness.output_paths import check_writable_file, check_writable_folder
 from gripbench.harness.store_lock import StoreLock
 
-__all__ = ["ResultStore", "writing"]
+__all__ = ["ResultStore", "typed_frame", "writing"]
 
 _DTYPES = {"int": "int64", "float": "float64", "bool": "bool", "str": "object"}
 
 
-def _frame(rows: Sequence[Mapping[str, Any]], columns: Mapping[str, str]) -> pd.DataFrame:
-    """Rows as a DataFrame with the declared column types, built once."""
+def typed_frame(rows: Sequence[Mapping[str, Any]], columns: Mapping[str, str]) -> pd.DataFrame:
+    """Return rows as a DataFrame with the declared column types, built once.
+
+    Parameters
+    ----------
+    rows : sequence of mapping
+        The rows, keyed by column name (a float cell that is None or "" becomes ``nan``).
+    columns : mapping of str to str
+        Each column's name and type: ``"int"``, ``"float"``, ``"bool"`` or ``"str"``
+        (as :data:`gripbench.harness.columns.COLUMNS`), in the frame's order.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per row given, the columns in that order and of those types.
+    """
     data = {}
     for name, kind in columns.items():
         values = [row.get(name) for row in rows]
@@ -287,7 +301,7 @@ class ResultStore:
 
     def _append_parquet(self, rows: list[Mapping[str, Any]]) -> None:
         self.path.mkdir(parents=True, exist_ok=True)
-        frame = _frame(rows, self.columns)
+        frame = typed_frame(rows, self.columns)
         stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", str(rows[0]["task_key"]))
         run = re.sub(r"[^A-Za-z0-9]+", "", str(rows[0]["task_run"]))
         final = self.path / f"part-{stem}-{run}.parquet"
@@ -303,7 +317,7 @@ class ResultStore:
             return self._raw_csv()
         parts = sorted(self.path.glob("part-*.parquet")) if self.path.exists() else []
         if not parts:
-            return _frame([], self.columns)
+            return typed_frame([], self.columns)
         return pd.concat([self._read_part(p) for p in parts], ignore_index=True)
 
     def _read_part(self, part: Path) -> pd.DataFrame:
@@ -324,13 +338,13 @@ class ResultStore:
 
     def _raw_csv(self) -> pd.DataFrame:
         if not self.path.exists() or self.path.stat().st_size == 0:
-            return _frame([], self.columns)
+            return typed_frame([], self.columns)
         text = self.path.read_bytes().decode(errors="replace")
         complete = text[: text.rfind("\n") + 1]  # a torn last line is dropped
         reader = csv.reader(io.StringIO(complete))
         header = next(reader, None)
         if header is None:  # torn inside the header: no task was stored; resumable
-            return _frame([], self.columns)
+            return typed_frame([], self.columns)
         if header != list(self.columns):
             raise InputError(
                 f"{self.path} has other columns than this version of gripbench writes; "
@@ -360,7 +374,7 @@ class ResultStore:
                         "that task's lines and run again to recompute it"
                     ) from None
             good.append(row)
-        return _frame(good, self.columns)
+        return typed_frame(good, self.columns)
 
     def _complete(self, raw: pd.DataFrame) -> pd.DataFrame:
         """Rows of the last complete attempt of each task."""

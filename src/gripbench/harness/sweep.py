@@ -50,7 +50,7 @@ from gripbench.harness.executors.dask_cluster import check_scheduler
 from gripbench.harness.executors.registry import make_executor
 from gripbench.harness.preflight import preflight
 from gripbench.harness.reference import check_reference, default_reference
-from gripbench.harness.store import ResultStore, _frame, writing
+from gripbench.harness.store import ResultStore, typed_frame, writing
 from gripbench.harness.sweep_models import check_models
 from gripbench.harness.tasks import COLUMNS, Method, Task, failed_rows, run_task_safe
 from gripbench.harness.timing import MODES
@@ -406,7 +406,7 @@ def run_sweep(
             bar.close()
     keys = {t.key for t in tasks}
     if store is None:
-        return _frame(collected, COLUMNS)
+        return typed_frame(collected, COLUMNS)
     frame = store.read()
     return frame[frame["task_key"].isin(keys)].reset_index(drop=True)
 

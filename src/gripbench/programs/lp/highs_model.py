@@ -2,7 +2,7 @@
 
 HiGHS prints its banner to the process's standard output (file descriptor 1, below Python)
 when the first ``Highs`` object of a process is constructed, before any option can turn
-output off; :func:`_new_highs` builds that first one with descriptor 1 pointed at the null
+output off; :func:`silent_highs` builds that first one with descriptor 1 pointed at the null
 device, so that ``gripbench bench ... | head`` and scripts that parse stdout see only what
 gripbench prints.
 """
@@ -19,7 +19,7 @@ import scipy.sparse as sp
 from gripbench.errors import InputError, SolverError
 from gripbench.programs.solution import Status
 
-__all__ = ["INF", "HighsLP", "map_model_status"]
+__all__ = ["INF", "HighsLP", "map_model_status", "silent_highs"]
 
 INF = highspy.kHighsInf
 
@@ -34,7 +34,7 @@ _STATUS = {
 _banner_shown = False
 
 
-def _new_highs() -> highspy.Highs:
+def silent_highs() -> highspy.Highs:
     """Make a silent ``highspy.Highs`` (the first of the process built with stdout muted)."""
     global _banner_shown
     if _banner_shown:
@@ -93,7 +93,7 @@ class HighsLP:
         self.n_col, self.n_row = n_col, n_row
         self._cols = np.arange(n_col, dtype=np.int32)
         self._rows = np.arange(n_row, dtype=np.int32)
-        self.highs = _new_highs()
+        self.highs = silent_highs()
         self.message = ""
         if options is not None and not isinstance(options, dict):
             raise InputError(f"highs_options must be a dict, got {options!r}")

@@ -251,9 +251,9 @@ class MinNormQP(NormQPBackend):
         self.fallback = fallback
         self.qp_solver = solver
         if solver == "highs":  # its banner goes to stdout on the process's first Highs()
-            from gripbench.programs.lp.highs_model import _new_highs
+            from gripbench.programs.lp.highs_model import silent_highs
 
-            _new_highs()
+            silent_highs()
         options = as_option_dict(solver_options, "solver_options")
         self.options = {**default_solver_options(solver), **options}
         if options:

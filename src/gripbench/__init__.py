@@ -1,6 +1,7 @@
 """gripbench: force analysis of multifingered grasps with soft-finger contacts."""
 
 from gripbench import scenarios
+from gripbench.analysis.closure import force_closure, force_closure_margin
 from gripbench.analysis.quality import Quality, grasp_quality
 from gripbench.errors import (
     GripbenchError,
@@ -13,7 +14,7 @@ from gripbench.errors import (
     UnknownNameError,
 )
 from gripbench.harness.row_metrics import register_metric
-from gripbench.model.closure import force_closure, force_closure_margin, wrench_rank
+from gripbench.model.closure import wrench_rank
 from gripbench.model.contact import Contact, default_tangent
 from gripbench.model.contact_models import ContactModel, Frictionless, HardFinger, SoftFinger
 from gripbench.model.grasp import Grasp, Linearization

@@ -126,7 +126,7 @@ def _need_ratio(grasp: Grasp, forces: np.ndarray) -> float:
 
 
 def _is_closed(grasp: Grasp, exact: bool, J: int, K: int) -> bool:
-    from gripbench.model.closure import force_closure
+    from gripbench.analysis.closure import force_closure
 
     return force_closure(grasp, J=J, K=K, exact=exact, tol=MARGIN_TOL)
 

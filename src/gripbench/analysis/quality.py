@@ -59,8 +59,9 @@ from gripbench.analysis.bracket_run import (
     bracket_progress,
     check_bracket_options,
 )
+from gripbench.analysis.closure import force_closure
 from gripbench.errors import GripbenchError, GripbenchWarning, InputError, SolverError
-from gripbench.model.closure import force_closure, wrench_rank
+from gripbench.model.closure import wrench_rank
 from gripbench.model.grasp import Grasp
 from gripbench.model.wrenches import wrench_scaling
 from gripbench.validation import as_finite_array, as_scalar, check_resolution

@@ -146,7 +146,7 @@ def _force_closure(problem: Any, form: str) -> bool:
 
             known = exact_force_closure_margin(problem.grasp) > 1e-9
         else:
-            from gripbench.model.closure import force_closure
+            from gripbench.analysis.closure import force_closure
 
             known = bool(force_closure(problem.grasp, J=problem.J, K=problem.K))
         _CLOSURE[problem] = known

@@ -24,10 +24,10 @@ from typing import Any
 
 import numpy as np
 
+from gripbench.analysis.closure import force_closure
 from gripbench.errors import GripbenchError, InputError, NotForceClosureError
 from gripbench.harness.columns import COLUMNS, EXACT_FORMULATIONS, is_exact
 from gripbench.harness.timing import TimedPath, measure
-from gripbench.model.closure import force_closure
 from gripbench.model.grasp import Grasp
 from gripbench.programs import backends as _backends
 from gripbench.programs import compile as _compile

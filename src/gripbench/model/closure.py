@@ -1,6 +1,6 @@
-"""Force-closure tests: linearized (origin strictly inside conv W) and exact (conic).
+"""The linearized force-closure test: the origin strictly inside ``conv W``.
 
-Linearized test. The origin is an interior point of ``Q = conv(W)`` (eq. 16) exactly when
+The origin is an interior point of ``Q = conv(W)`` (eq. 16) exactly when
 ``rank W = 6`` and the origin is a strictly positive combination of all the columns. The
 margin is the optimum of the LP
 
@@ -10,6 +10,10 @@ scaled by the number of primitive wrenches ``N`` so that it lies in (-inf, 1]: 1
 uniform combination balances, ``> 0`` means force closure (with rank 6). The equality
 ``W lambda = 0`` is unchanged by scaling the rows of ``W``, so the verdict and the margin do
 not depend on the units (mm or m, N or kN).
+
+The public tests ``gb.force_closure`` and ``gb.force_closure_margin``, which also run the
+exact conic test, are in :mod:`gripbench.analysis.closure` (the exact test solves an SOCP,
+a program of :mod:`gripbench.programs`, a layer above the model).
 """
 
 from __future__ import annotations
@@ -21,35 +25,34 @@ from gripbench.model.grasp import Grasp
 from gripbench.model.wrenches import row_normalized, wrench_rank
 from gripbench.validation import as_scalar
 
-__all__ = ["force_closure", "force_closure_margin", "require_force_closure", "wrench_rank"]
+__all__ = ["checked_closure_tol", "linearized_closure_margin", "require_force_closure",
+           "wrench_rank"]
 
-def force_closure_margin(
-    grasp: Grasp, J: int = 10, K: int = 1, exact: bool = False
-) -> float:
-    """Force-closure margin of a grasp; positive exactly when the grasp is force-closure.
+
+def linearized_closure_margin(grasp: Grasp, J: int = 10, K: int = 1) -> float:
+    """Linearized force-closure margin; positive exactly when the linearized grasp is closed.
 
     Parameters
     ----------
     grasp : Grasp
     J, K : int
-        Linearization resolution (ignored when ``exact``).
-    exact : bool
-        Use the exact conic test
-        (:func:`~gripbench.analysis.exact_closure.exact_force_closure_margin`)
-        instead of the linearized one.
+        Linearization resolution.
 
     Returns
     -------
     float
-        Linearized: ``N t*`` from the LP above (in (-inf, 1]), or ``0.0`` when ``rank W < 6``.
-        Exact: the conic margin documented in :mod:`gripbench.analysis.exact_closure`.
+        ``N t*`` from the LP above (in (-inf, 1]), ``0.0`` when ``rank W < 6``, ``-inf``
+        when the origin is not even in ``conv W``.
+
+    Raises
+    ------
+    InputError
+        When ``grasp`` is not a :class:`~gripbench.Grasp`.
+    SolverError
+        When HiGHS neither solves the LP nor proves it infeasible.
     """
     if not isinstance(grasp, Grasp):
         raise InputError(f"force-closure tests need a gripbench.Grasp, got {grasp!r}")
-    if exact:
-        from gripbench.analysis.exact_closure import exact_force_closure_margin
-
-        return exact_force_closure_margin(grasp)
     from scipy.optimize import linprog  # scipy.optimize is slow to import; load on use
 
     W = grasp.primitive_wrenches(J, K)
@@ -77,25 +80,24 @@ def force_closure_margin(
     return float(n_prim * res.x[-1])
 
 
-def force_closure(
-    grasp: Grasp, J: int = 10, K: int = 1, exact: bool = False, tol: float = 1e-9
-) -> bool:
-    """Whether the grasp is force-closure (linearized at ``(J, K)``, or ``exact``).
+def checked_closure_tol(tol: object) -> float:
+    """Return the force-closure ``tol`` as a float in ``[0, 1)``.
 
-    A grasp is force-closure when its contact forces can balance every external wrench;
-    the linearized test is the paper's: the origin is an interior point of ``Q``. Because
-    the polyhedral cones are inscribed, a linearized yes implies an exact yes.
+    Parameters
+    ----------
+    tol : object
+        The margin a grasp must exceed to count as force-closure.
 
-    ``tol`` is the margin (:func:`force_closure_margin`, at most 1) the grasp must exceed:
-    a number in ``[0, 1)``, else :class:`~gripbench.InputError` (a negative one would call
-    grasps without the rank force-closure, whose margin is 0).
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    InputError
+        When ``tol`` is not a number in ``[0, 1)`` (a negative one would call grasps
+        without the rank force-closure, whose margin is 0).
     """
-    tol = _checked_tol(tol)
-    return force_closure_margin(grasp, J=J, K=K, exact=exact) > tol
-
-
-def _checked_tol(tol: object) -> float:
-    """Return the force-closure ``tol`` as a float in ``[0, 1)`` (else InputError)."""
     value = as_scalar(tol, "force_closure tol", lower=0.0, strict=False)
     if value >= 1.0:
         raise InputError(f"force_closure tol must be < 1 (the margin is at most 1), got {tol!r}")
@@ -108,7 +110,7 @@ def require_force_closure(grasp: Grasp, J: int, K: int, who: str, instead: str) 
     ``who`` names what needs it (in the message), ``instead`` what to use otherwise.
     Returns the margin.
     """
-    margin = force_closure_margin(grasp, J=J, K=K)
+    margin = linearized_closure_margin(grasp, J=J, K=K)
     if margin <= 0:
         raise NotForceClosureError(
             f"the grasp is not force-closure under the (J={J}, K={K}) linearization "

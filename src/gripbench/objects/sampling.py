@@ -27,8 +27,8 @@ from collections import Counter
 
 import numpy as np
 
+from gripbench.analysis.closure import force_closure
 from gripbench.errors import InputError
-from gripbench.model.closure import force_closure
 from gripbench.model.contact import Contact
 from gripbench.model.contact_models import ContactModel, SoftFinger
 from gripbench.model.grasp import Grasp

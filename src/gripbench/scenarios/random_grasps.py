@@ -30,8 +30,8 @@ from typing import Any
 
 import numpy as np
 
+from gripbench.analysis.closure import force_closure
 from gripbench.errors import InputError, UnknownNameError
-from gripbench.model.closure import force_closure
 from gripbench.model.contact_models import ContactModel, model_from_dict
 from gripbench.model.grasp import Grasp
 

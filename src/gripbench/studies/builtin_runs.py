@@ -15,10 +15,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from gripbench.analysis.closure import force_closure
 from gripbench.harness.store import ResultStore
 from gripbench.harness.sweep import ScenarioSpec, SweepConfig, all_methods, parse_methods, run_sweep
 from gripbench.harness.tasks import Method
-from gripbench.model.closure import force_closure
 from gripbench.model.contact_models import HardFinger, SoftFinger
 from gripbench.model.grasp import Grasp
 from gripbench.model.linearization_geometry import geometry_table

@@ -35,8 +35,8 @@ from functools import cache
 
 import numpy as np
 
+from gripbench.analysis.closure import force_closure
 from gripbench.errors import InputError, UnknownNameError
-from gripbench.model.closure import force_closure
 from gripbench.model.contact_models import Frictionless, SoftFinger
 from gripbench.model.grasp import Grasp
 from gripbench.programs.objectives import OBJECTIVES, check_spin_scale

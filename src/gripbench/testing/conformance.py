@@ -36,8 +36,8 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from gripbench.analysis.closure import force_closure
 from gripbench.errors import InputError, NotForceClosureError
-from gripbench.model.closure import force_closure
 from gripbench.programs.solution import Solution, Status
 from gripbench.testing.cases import ReferenceCase, cases
 from gripbench.testing.checks import Check, ConformanceReport

@@ -99,7 +99,7 @@ class SimGrasp:
         objectives : sequence of str
             Objectives whose exact optima the forces are compared with.
         tol : Tolerances, optional
-            Default: :data:`SIM_TOLERANCES` of :mod:`gripbench.analysis.force_check`
+            Default: :data:`~gripbench.analysis.force_check.SIM_TOLERANCES`
             (a simulator's forces are accurate to its solver tolerance, not to round-off).
 
         Returns

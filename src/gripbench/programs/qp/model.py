@@ -275,7 +275,7 @@ def linearized_norm2_qp(
     spin_scale : float
         Length dividing the spin moment.
     length_scale : float
-        The grasp's length scale (:attr:`CompiledProblem.length_scale`).
+        The grasp's length scale (:attr:`~gripbench.programs.base.CompiledProblem.length_scale`).
 
     Returns
     -------

@@ -280,7 +280,7 @@ class MinNormQP(NormQPBackend):
 
     @property
     def solver(self) -> str:
-        """The solver that runs (see :attr:`CompiledProblem.solver`)."""
+        """The solver that runs (see :attr:`~gripbench.programs.base.CompiledProblem.solver`)."""
         return self.qp_solver
 
     def _call(self, w_ext: np.ndarray, options: dict[str, Any],

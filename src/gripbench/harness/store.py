@@ -46,18 +46,9 @@ _DTYPES = {"int": "int64", "float": "float64", "bool": "bool", "str": "object"}
 def typed_frame(rows: Sequence[Mapping[str, Any]], columns: Mapping[str, str]) -> pd.DataFrame:
     """Return rows as a DataFrame with the declared column types, built once.
 
-    Parameters
-    ----------
-    rows : sequence of mapping
-        The rows, keyed by column name (a float cell that is None or "" becomes ``nan``).
-    columns : mapping of str to str
-        Each column's name and type: ``"int"``, ``"float"``, ``"bool"`` or ``"str"``
-        (as :data:`gripbench.harness.columns.COLUMNS`), in the frame's order.
-
-    Returns
-    -------
-    pandas.DataFrame
-        One row per row given, the columns in that order and of those types.
+    ``columns`` maps each column's name, in the frame's order, to its type (``"int"``,
+    ``"float"``, ``"bool"`` or ``"str"``, as in :data:`gripbench.harness.columns.COLUMNS`);
+    a float cell that is None or "" becomes ``nan``.
     """
     data = {}
     for name, kind in columns.items():

@@ -251,9 +251,9 @@ class MinNormQP(NormQPBackend):
         self.fallback = fallback
         self.qp_solver = solver
         if solver == "highs":  # its banner goes to stdout on the process's first Highs()
-            from gripbench.programs.lp.highs_model import _new_highs
+            from gripbench.programs.lp.highs_model import silent_highs
 
-            _new_highs()
+            silent_highs()
         options = as_option_dict(solver_options, "solver_options")
         self.options = {**default_solver_options(solver), **options}
         if options:
@@ -280,7 +280,7 @@ class MinNormQP(NormQPBackend):
 
     @property
     def solver(self) -> str:
-        """The solver that runs (see :attr:`CompiledProblem.solver`)."""
+        """The solver that runs (see :attr:`~gripbench.programs.base.CompiledProblem.solver`)."""
         return self.qp_solver
 
     def _call(self, w_ext: np.ndarray, options: dict[str, Any],

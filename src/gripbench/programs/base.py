@@ -9,7 +9,7 @@ loops over ``_solve``.
 
 The public :meth:`~CompiledProblem.solve` and :meth:`~CompiledProblem.solve_many` belong to
 the base class and are not overridden: they validate the wrenches, call the backend, verify
-all its forces in one vectorized pass (:class:`~gripbench.verify.Verifier`) and build every
+all its forces in one compiled pass (:class:`~gripbench.verify.Verifier`) and build every
 :class:`~.solution.Solution` in one place (:meth:`~CompiledProblem._solution`), so
 no backend can hand back unchecked forces. Times are ``time.perf_counter``: each Solution
 records the backend's and the verification's parts of its ``solve_time`` apart.
@@ -233,8 +233,8 @@ class CompiledProblem(metaclass=_TimedBuild):
         """Solve the force distribution for one external wrench (6,).
 
         ``solve_time`` is this call's wall time: validation, backend, verification and the
-        Solution. One wrench takes a lean path (scalar force unit, :meth:`Verifier.one
-        <gripbench.verify.Verifier.one>`), with the criteria of :meth:`solve_many`.
+        Solution. One wrench takes a lean path (scalar force unit, :meth:`Verifier.check_one
+        <gripbench.verify.Verifier.check_one>`), with the criteria of :meth:`solve_many`.
         """
         clock = time.perf_counter
         start = clock()
@@ -256,7 +256,7 @@ class CompiledProblem(metaclass=_TimedBuild):
             if type(forces) is not np.ndarray or forces.dtype != np.float64:
                 forces = np.asarray(forces, dtype=float)
             forces = forces.reshape(self._shape)
-            verdict = self.verifier.one(w, forces, raw.coefficients)
+            verdict = self.verifier.check_one(w, forces, raw.coefficients)
             if not verdict[0]:
                 reasons = functools.partial(self._reasons_one, w, forces, raw.coefficients)
         verified = clock()
@@ -301,7 +301,7 @@ class CompiledProblem(metaclass=_TimedBuild):
         clock = time.perf_counter
         backend_done = clock()
         out, n, extras, solver_time, iterations = flat
-        verdict = self.verifier.one_scaled(w, out, n, unit)  # scales out when it passes
+        verdict = self.verifier.check_and_scale(w, out, n, unit)  # scales out when it passes
         verified = clock()
         forces = out[n:].reshape(self._shape)
         coefficients = out[:n] if n else None
@@ -327,7 +327,7 @@ class CompiledProblem(metaclass=_TimedBuild):
     ) -> tuple[str, ...]:
         """Say why one wrench's forces were rejected (the batch verification's reasons)."""
         lam = None if coefficients is None else coefficients.reshape(1, -1)
-        check = self.verifier(w.reshape(1, 6), forces.reshape(1, self.grasp.m, 4), lam)
+        check = self.verifier.check_many(w.reshape(1, 6), forces.reshape(1, self.grasp.m, 4), lam)
         return self.verifier.reasons(check, 0)
 
     @one_at_a_time
@@ -359,10 +359,11 @@ class CompiledProblem(metaclass=_TimedBuild):
         if claimed.any():
             lam = raw.coefficients
             if claimed.all():
-                check = self.verifier(W, raw.forces, lam)
+                check = self.verifier.check_many(W, raw.forces, lam)
             else:  # verify the claimed rows only, scattered back to the batch's rows
                 rows = np.flatnonzero(claimed)
-                sub = self.verifier(W[rows], raw.forces[rows], None if lam is None else lam[rows])
+                sub = self.verifier.check_many(W[rows], raw.forces[rows],
+                                               None if lam is None else lam[rows])
                 check = _scatter(sub, rows, n)
         verified = clock()
         if raw.backend_time is None:

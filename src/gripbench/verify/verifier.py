@@ -1,83 +1,55 @@
 """The verification criteria for a grasp, per-grasp work done once: :class:`Verifier`.
 
-Three implementations of one criterion: :meth:`Verifier.__call__` (numpy, a batch of
-wrenches), :meth:`Verifier.one_floats` (one wrench on Python floats) and the compiled
-:func:`.kernel.verify_one` (numba, imported on first use), which the
-tests compare with each other (see ``docs/verification.md``).
+One implementation of the criteria, for one wrench and for many: the compiled
+:func:`.kernel.criteria` (numba, imported on the first verification). The verifier packs
+the grasp once (:func:`.layout.pack_grasp`), each contact with the cone its model supplies
+(:meth:`ContactModel.compiled_cone <gripbench.model.contact_models.ContactModel.compiled_cone>`);
+a model without a compiled cone is verified by its own ``cone_violation``, evaluated here
+and handed to the kernel. The tests keep a numpy and a contact-by-contact reference
+(``tests/_verify_reference.py``) and compare them with the kernel.
 """
 
 from __future__ import annotations
 
 import math
+from types import ModuleType
 from typing import Any
 
 import numpy as np
 
-from gripbench.model.contact_models import ContactModel, Frictionless, HardFinger, SoftFinger
+from gripbench.model.contact_models import ContactModel
 from gripbench.model.grasp import Grasp, centroid_shift
-from gripbench.verify.about import torque_about
+from gripbench.verify.layout import pack_grasp
 from gripbench.verify.records import BatchVerification, Tolerances
 
-__all__ = ["BLOCK_MAX_CONTACTS", "ROUND_OFF_ULPS", "SCALAR_MAX_CONTACTS", "Verifier",
-           "compiled_kernel"]
+__all__ = ["ROUND_OFF_ULPS", "Verifier", "compiled_kernel"]
 
 _ONE_POINT = 64 * float(np.finfo(float).eps)
 """Contacts whose distances from their centroid are below this share of their distance from
 the frame's origin are at one point (the centroid of equal points is exact only up to
 round-off)."""
-
-
-BLOCK_MAX_CONTACTS = 16
-"""Up to this many contacts the norms of the residual come from one linear map (one product)."""
-SCALAR_MAX_CONTACTS = 8
-"""Up to this many contacts :meth:`Verifier.one` checks the cones one contact at a time on
-floats (:meth:`ContactModel.cone_violation_of`); beyond, with the models' array methods."""
 ROUND_OFF_ULPS = 8.0
 """The round-off allowance is this many ulps (float64 epsilons) of the sizes of the terms the
 equilibrium residual sums (see :class:`Verifier`)."""
 _ROUND_OFF = ROUND_OFF_ULPS * float(np.finfo(float).eps)
-_TINY = 1e-300
 _NO_COEFFICIENTS = np.empty(0)
-_KERNEL: Any = None  # gripbench.verify.kernel once loaded; False when numba is missing
+_KERNEL: ModuleType | None = None
 
 
-def compiled_kernel() -> Any:
-    """Return the compiled single-wrench verification module (imported on first use)."""
+def compiled_kernel() -> ModuleType:
+    """Return the compiled verification module :mod:`gripbench.verify.kernel` (imported once)."""
     global _KERNEL
     if _KERNEL is None:
-        try:
-            from gripbench.verify import kernel as _verify_kernel
-        except ImportError:  # numba missing: the float path of Verifier.one
-            _KERNEL = False
-        else:
-            _KERNEL = _verify_kernel
+        from gripbench.verify import kernel
+
+        _KERNEL = kernel
     return _KERNEL
 
 
-def _model_code(model: ContactModel) -> tuple[float, float, float] | None:
-    """``(kind, mu, mu_s)`` of a built-in model for the compiled verification, else None."""
-    if type(model) is Frictionless:
-        return 0.0, 0.0, 0.0
-    if type(model) is HardFinger:
-        return 1.0, model.mu, 0.0
-    if type(model) is SoftFinger:
-        return (2.0 if model.model == "linear" else 3.0), model.mu, model.mu_s
-    return None  # a model of a plugin: its own cone_violation, on floats
-
-
-def _model_groups(grasp: Grasp) -> list[tuple[ContactModel, np.ndarray]]:
-    """Contacts grouped by (equal) contact model: [(model, contact indices)]."""
-    groups: dict[ContactModel, list[int]] = {}
-    for idx, model in enumerate(grasp.models):
-        groups.setdefault(model, []).append(idx)
-    return [(model, np.array(idx)) for model, idx in groups.items()]
-
-
-
 class Verifier:
-    """gripbench's verification criteria for a batch of wrenches, per-grasp work done once.
+    """gripbench's verification criteria for a grasp, per-grasp work done once.
 
-    For wrenches ``w`` (n, 6), forces ``f`` (n, m, 4) and optional coefficients (n, N):
+    For a wrench ``w`` (6,), forces ``f`` (m, 4) and optional coefficients (N,):
 
     * the equilibrium residual is ``max(||r_F|| / S, ||r_T|| / (L S))`` where
       ``r = G f + w`` with torques taken about the contacts' centroid ``c``, ``L`` is
@@ -94,14 +66,16 @@ class Verifier:
       can explain. Equilibrium holds when ``residual <= tol.residual + allowance`` and
       ``allowance <= tol.residual``: forces whose round-off alone could exceed the
       tolerance (forces of 1e12 squeezing a unit wrench) cannot be verified;
-    * the cone violation is the largest :meth:`cone_violation` of the contact models over
+    * the cone violation is the largest exact-cone violation of the contacts over
       ``max(|sum_i f_n,i|, max |f|)``;
     * the coefficient criterion is ``min(lambda, 0) / sum |lambda|`` (zeros do not change
       it, so a caller may pass only the nonzero coefficients).
 
-    A batch of one wrench takes the same path at a fixed number of array operations: up to
-    :data:`BLOCK_MAX_CONTACTS` contacts, every norm the residual needs comes from one linear
-    map of ``[f, w]``, one product with a 0/1 matrix of its squares and one square root.
+    The wrenches are unit-free (divided by a force unit, as ``solve`` and ``solve_many`` do,
+    or by :func:`~gripbench.verify.verify_forces`): the squares in the norms must neither
+    overflow nor underflow. Entry points: :meth:`check_one`, :meth:`accepts` and
+    :meth:`check_and_scale` for one wrench, :meth:`check_many` for a batch, and
+    :meth:`reasons` to say why a verdict failed.
     """
 
     def __init__(self, grasp: Grasp, tol: Tolerances | None = None) -> None:
@@ -111,7 +85,7 @@ class Verifier:
         self.shift = centroid_shift(grasp)
         self.center = grasp.centroid
         self.stack = _stack_about(grasp, self.center)  # (m, 6, 4), torques about c
-        m = self.m = grasp.m
+        self.m = grasp.m
         self.radius = np.array([float(np.linalg.norm(c.position - self.center))
                                 for c in grasp.contacts])
         from_origin = np.array([float(np.linalg.norm(c.position)) for c in grasp.contacts])
@@ -122,230 +96,117 @@ class Verifier:
             self.radius = from_origin
         self.length = _torque_length(grasp, float(self.radius.max()), one_point)
         """The length ``L`` that turns a torque into a force (the grasp's size about ``c``)."""
-        self._radius_list = self.radius.tolist()
-        self._models = list(grasp.models)
-        self._width = 4 * m
-        self.groups = _model_groups(grasp)
-        self._one_model = self.groups[0][0] if len(self.groups) == 1 else None
-        # norms, in this order: ||F_i|| (m), ||r_F||, ||r_T||, ||F_ext||, ||T_ext||, |f_s,i| (m)
-        n_norms = 2 * m + 4
-        agg = np.zeros((n_norms, 4))  # norms -> [||r_F||, ||r_T||, s_F, s_T]
-        agg[m, 0] = agg[m + 1, 1] = 1.0
-        agg[:m, 2] = 1.0
-        agg[m + 2, 2] = 1.0
-        agg[:m, 3] = self.radius
-        agg[m + 3, 3] = 1.0
-        agg[m + 4 :, 3] = 1.0
-        self._aggregate = agg
-        self.packed = self._pack()
-        self._compiled: Any = None  # the compiled verify_one once looked up; False: none
-        self._compiled_scaled: Any = None  # the same for verify_scaled
-        self._map: np.ndarray | None = None
-        if m <= BLOCK_MAX_CONTACTS:
-            # [f (4m), w (6)] -> [F_i (3m), G f + w (6), w (6), f_s,i (m), sum f_n (1)]
-            L = np.zeros((4 * m + 6, 4 * m + 13))
-            for i, G in enumerate(self.stack):
-                rows = slice(4 * i, 4 * i + 4)
-                L[rows, 3 * i : 3 * i + 3] = G[:3].T
-                L[rows, 3 * m : 3 * m + 6] = G.T
-                L[4 * i + 3, 3 * m + 12 + i] = 1.0
-                L[4 * i, -1] = 1.0
-            L[4 * m :, 3 * m : 3 * m + 6] = np.eye(6)  # w, already about the centroid
-            L[4 * m :, 3 * m + 6 : 3 * m + 12] = np.eye(6)
-            self._map = L
-            group = np.concatenate([np.repeat(np.arange(m + 4), 3), m + 4 + np.arange(m)])
-            S = np.zeros((4 * m + 13, n_norms))  # squares -> squared norms (total: no row)
-            S[np.arange(4 * m + 12), group] = 1.0
-            self._square_sums = S
+        cones = [model.compiled_cone() for model in grasp.models]
+        self.own_cones = _own_cone_groups(grasp.models, cones)
+        """``[(model, contact indices)]`` of the models verified by their own cone_violation."""
+        self.packed = pack_grasp((self.tol.residual, self.tol.cone, self.tol.coefficient),
+                                 self.center, self.length, _ROUND_OFF, cones, self.radius,
+                                 self.stack)
+        """The grasp and tolerances as the kernel reads them (:func:`.layout.pack_grasp`)."""
+        self._verify_one: Any = None  # the kernel's functions once loaded
+        self._verify_scaled: Any = None
+        self._verify_many: Any = None
 
-    def _pack(self) -> np.ndarray | None:
-        """Pack the grasp and tolerances for :mod:`.kernel` (or return None).
+    def _load_kernel(self) -> None:
+        kernel = compiled_kernel()
+        self._verify_scaled = kernel.verify_scaled
+        self._verify_many = kernel.verify_many
+        self._verify_one = kernel.verify_one
 
-        None when a contact model is not one of the built-in ones (frictionless, hard
-        finger, soft finger): :meth:`one` then checks its cone with the model's own method.
+    def _own_cone(self, forces: np.ndarray) -> float:
+        """Return the largest own-cone violation of one wrench's forces (m, 4), or 0."""
+        worst = 0.0
+        with np.errstate(invalid="ignore", over="ignore"):
+            for model, idx in self.own_cones:
+                value = float(np.max(model.cone_violation(forces[idx])))
+                worst = value if math.isnan(value) else max(worst, value)
+                if math.isnan(worst):
+                    break
+        return worst
+
+    def check_one(
+        self, w_ext: np.ndarray, forces: np.ndarray, coefficients: np.ndarray | None = None
+    ) -> tuple[bool, float, float, float]:
+        """Return ``(ok, total_normal_force, residual, cone_violation)`` for one wrench (6,).
+
+        The forces are (m, 4), the coefficients (N,) or None; one compiled call
+        (:func:`.kernel.verify_one`).
         """
-        codes = [_model_code(model) for model in self._models]
-        if any(code is None for code in codes):
-            return None
-        rows = np.zeros((self.m, 28))
-        for i, code in enumerate(codes):
-            rows[i, :3] = code
-            rows[i, 3] = self.radius[i]
-            rows[i, 4:] = self.stack[i].reshape(-1)
-        head = [self.tol.residual, self.tol.cone, self.tol.coefficient, float(self.m),
-                *self.center, self.length, _ROUND_OFF]
-        return np.concatenate((head, rows.reshape(-1)))
+        verify = self._verify_one
+        if verify is None:
+            self._load_kernel()
+            verify = self._verify_one
+        lam = _NO_COEFFICIENTS if coefficients is None else coefficients
+        own = self._own_cone(np.asarray(forces).reshape(self.m, 4)) if self.own_cones else 0.0
+        try:  # compiled for C-contiguous float64 arrays only
+            return verify(w_ext, forces.reshape(-1), lam, self.packed, own)
+        except (TypeError, AttributeError):
+            return verify(_flat_floats(w_ext), _flat_floats(forces), _flat_floats(lam),
+                          self.packed, own)
 
-    def _equilibrium(self, norms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Residuals and round-off allowances (n,) from the norms of :meth:`_norms`."""
-        m, length = self.m, self.length
-        parts = norms @ self._aggregate  # [||r_F||, ||r_T||, s_F, s_T]
-        scale = np.maximum(norms[:, m + 2], norms[:, m + 3] / length) + _TINY  # S
-        torque = length * scale
-        residual = np.maximum(parts[:, 0] / scale, parts[:, 1] / torque)
-        allowance = _ROUND_OFF * np.maximum(parts[:, 2] / scale, parts[:, 3] / torque)
-        return residual, allowance
+    def accepts(
+        self, w_ext: np.ndarray, forces: np.ndarray, coefficients: np.ndarray | None = None
+    ) -> bool:
+        """Return the verdict of :meth:`check_one` for one wrench (6,) and its forces (m, 4)."""
+        return self.check_one(w_ext, forces, coefficients)[0]
 
-    def _norms(
-        self, wrenches: np.ndarray, flat: np.ndarray, forces: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Compute the norms listed in ``__init__`` (n, 2m + 4) and the total normal forces (n,)."""
-        if self._map is not None:  # one small product instead of m tiny ones
-            V = np.concatenate((flat, wrenches), axis=1) @ self._map
-            return np.sqrt((V * V) @ self._square_sums), V[:, -1]
-        n = len(flat)
-        per = np.einsum("mij,nmj->nmi", self.stack, forces)  # (n, m, 6)
-        res = per.sum(axis=1) + wrenches
-        parts = np.concatenate((per[:, :, :3], res.reshape(n, 2, 3), wrenches.reshape(n, 2, 3)),
-                               axis=1)
-        norms = np.sqrt((parts * parts).sum(axis=2))
-        return np.concatenate((norms, np.abs(forces[:, :, 3])), axis=1), flat[:, 0::4].sum(axis=1)
+    def check_and_scale(
+        self, w_ext: np.ndarray, out: np.ndarray, n: int, unit: float
+    ) -> tuple[bool, float, float, float]:
+        """:meth:`check_one` of a flat answer ``out = [coefficients (n), forces (4m)]``, then scale.
 
-    def __call__(
+        ``w_ext`` and ``out`` are unit-free (the wrench divided by its force unit
+        ``unit``); when the verdict passes, ``out`` is multiplied by ``unit`` in place. One
+        compiled call (:func:`.kernel.verify_scaled`) for a C-contiguous float64 ``out``;
+        else :meth:`check_one` and numpy.
+        """
+        verify = self._verify_scaled
+        if verify is None:
+            self._load_kernel()
+            verify = self._verify_scaled
+        if type(out) is np.ndarray and out.dtype == np.float64 and out.flags.c_contiguous \
+                and out.flags.writeable:
+            own = self._own_cone(out[n:].reshape(self.m, 4)) if self.own_cones else 0.0
+            try:  # compiled for a C-contiguous float64 wrench only
+                return verify(w_ext, out, n, unit, self.packed, own)
+            except TypeError:
+                return verify(_flat_floats(w_ext), out, n, unit, self.packed, own)
+        verdict = self.check_one(w_ext, out[n:].reshape(self.m, 4), out[:n] if n else None)
+        if verdict[0] and unit != 1.0:
+            out *= unit
+        return verdict
+
+    def check_many(
         self,
         wrenches: np.ndarray,
         forces: np.ndarray,
         coefficients: np.ndarray | None = None,
     ) -> BatchVerification:
-        """Verify forces (n, m, 4) against wrenches (n, 6); coefficients (n, N) or None."""
-        tol = self.tol
+        """Verify forces (n, m, 4) against wrenches (n, 6); coefficients (n, N) or None.
+
+        One compiled call (:func:`.kernel.verify_many`): each row's numbers are those
+        :meth:`check_one` gives for it.
+        """
+        if self._verify_many is None:
+            self._load_kernel()
         n = len(wrenches)
-        flat = forces.reshape(n, self._width)
-        about_c = torque_about(wrenches, self.center)  # as the contact matrices
-        norms, total = self._norms(about_c, flat, forces)
-        residual, allowance = self._equilibrium(norms)
-        biggest = np.abs(flat).max(axis=1)  # nan if any force is
-        scale = np.maximum(np.abs(total), biggest) + _TINY
-        if self._one_model is not None:
-            worst = self._one_model.cone_violation(forces)
-        else:
-            worst = np.concatenate(
-                [model.cone_violation(forces[:, idx, :]) for model, idx in self.groups], axis=1
-            )
-        cone = worst.max(axis=1) / scale
-        ok = ((residual <= tol.residual + allowance) & (allowance <= tol.residual)
-              & (cone <= tol.cone))  # False for nan
+        W = np.ascontiguousarray(wrenches, dtype=np.float64).reshape(n, 6)
+        F = np.ascontiguousarray(forces, dtype=np.float64).reshape(n, 4 * self.m)
         if coefficients is None:
-            min_coef = np.full(n, np.nan)
+            lam, checked = np.empty((n, 0)), False
         else:
-            low = np.minimum(coefficients.min(axis=1, initial=0.0), 0.0)
-            min_coef = low / (np.abs(coefficients).sum(axis=1) + _TINY)
-            ok &= min_coef >= -tol.coefficient
-        if not ok.all():  # forces that pass are finite; mark the others
-            finite = np.isfinite(biggest)
-            ok &= finite
-            residual = np.where(finite, residual, np.inf)
-            allowance = np.where(finite, allowance, np.inf)
-            cone = np.where(finite, cone, np.inf)
+            lam = np.ascontiguousarray(coefficients, dtype=np.float64)
+            lam, checked = lam.reshape(n, lam.size // n if n else 0), True
+        own = np.zeros(n)
+        if self.own_cones:
+            per = F.reshape(n, self.m, 4)
+            own = np.array([self._own_cone(per[i]) for i in range(n)])
+        ok, total, residual, cone, allowance, min_coef = self._verify_many(
+            W, F, lam, checked, self.packed, own)
         return BatchVerification(ok, residual, cone, min_coef, total, allowance)
 
-    def one(
-        self, w_ext: np.ndarray, forces: np.ndarray, coefficients: np.ndarray | None = None
-    ) -> tuple[bool, float, float, float]:
-        """Return ``(ok, total_normal_force, residual, cone_violation)`` for one wrench (6,).
-
-        The criteria of :meth:`__call__` for a single wrench and its forces (m, 4) in one
-        compiled call (:func:`.kernel.verify_one`) when every contact model
-        is a built-in one; otherwise (or without numba) :meth:`one_floats`.
-        """
-        compiled = self._compiled
-        if compiled is None:
-            kernel = compiled_kernel() if self.packed is not None else None
-            compiled = self._compiled = kernel.verify_one if kernel else False
-        if not compiled:
-            return self.one_floats(w_ext, forces, coefficients)
-        lam = _NO_COEFFICIENTS if coefficients is None else coefficients
-        try:  # compiled for C-contiguous float64 arrays only
-            return compiled(w_ext, forces.reshape(-1), lam, self.packed)
-        except TypeError:
-            return compiled(_flat_floats(w_ext), _flat_floats(forces), _flat_floats(lam),
-                            self.packed)
-
-    def one_scaled(
-        self, w_ext: np.ndarray, out: np.ndarray, n: int, unit: float
-    ) -> tuple[bool, float, float, float]:
-        """:meth:`one` of a flat answer ``out = [coefficients (n), forces (4m)]``, then scale it.
-
-        ``w_ext`` and ``out`` are unit-free (the wrench divided by its force unit
-        ``unit``); when the verdict passes, ``out`` is multiplied by ``unit`` in place. One
-        compiled call (:func:`.kernel.verify_scaled`) for built-in contact
-        models and a C-contiguous float64 ``out``; else :meth:`one` and numpy.
-        """
-        compiled = self._compiled_scaled
-        if compiled is None:
-            kernel = compiled_kernel() if self.packed is not None else None
-            compiled = self._compiled_scaled = kernel.verify_scaled if kernel else False
-        if compiled and out.flags.c_contiguous and out.dtype == np.float64:
-            try:  # compiled for a C-contiguous float64 wrench only
-                return compiled(w_ext, out, n, unit, self.packed)
-            except TypeError:
-                return compiled(_flat_floats(w_ext), out, n, unit, self.packed)
-        verdict = self.one(w_ext, out[n:].reshape(self.m, 4), out[:n] if n else None)
-        if verdict[0] and unit != 1.0:
-            out *= unit
-        return verdict
-
-    def one_floats(
-        self, w_ext: np.ndarray, forces: np.ndarray, coefficients: np.ndarray | None = None
-    ) -> tuple[bool, float, float, float]:
-        """:meth:`one` without the compiled kernel: numpy for the map, floats for the rest.
-
-        Up to :data:`BLOCK_MAX_CONTACTS` contacts, one product with the linear map of
-        ``__init__`` gives every vector the residual needs, whose norms are then taken on
-        Python floats (:func:`math.hypot`); the cone violation is the contact models' own,
-        on floats up to :data:`SCALAR_MAX_CONTACTS` contacts. Beyond
-        :data:`BLOCK_MAX_CONTACTS` it is ``__call__`` on a batch of one.
-        """
-        if self._map is None:
-            lam = None if coefficients is None else coefficients.reshape(1, -1)
-            check = self(w_ext.reshape(1, 6), forces.reshape(1, self.m, 4), lam)
-            return (bool(check.ok[0]), float(check.total_normal_force[0]),
-                    float(check.residual[0]), float(check.cone_violation[0]))
-        flat = forces.reshape(-1)
-        fl = flat.tolist()
-        if not all(map(math.isfinite, fl)):
-            return False, float(sum(fl[0::4])), math.inf, math.inf
-        about_c = torque_about(w_ext.reshape(1, 6), self.center)[0]
-        v = (np.concatenate((flat, about_c)) @ self._map).tolist()
-        hyp, k, length = math.hypot, 3 * self.m, self.length
-        s_f = hyp(v[k + 6], v[k + 7], v[k + 8])
-        s_t = hyp(v[k + 9], v[k + 10], v[k + 11])
-        scale = max(s_f, s_t / length) + _TINY
-        torque = length * scale
-        for i, r in enumerate(self._radius_list):
-            f_i = hyp(v[3 * i], v[3 * i + 1], v[3 * i + 2])
-            s_f += f_i
-            s_t += r * f_i + abs(v[k + 12 + i])
-        residual = max(hyp(v[k], v[k + 1], v[k + 2]) / scale,
-                       hyp(v[k + 3], v[k + 4], v[k + 5]) / torque)
-        allowance = _ROUND_OFF * max(s_f / scale, s_t / torque)
-        total = v[-1]
-        scale = max(abs(total), max(map(abs, fl))) + _TINY  # of the cone violation
-        if self.m <= SCALAR_MAX_CONTACTS:
-            worst = 0.0
-            for i, model in enumerate(self._models):
-                worst = max(worst, model.cone_violation_of(*fl[4 * i : 4 * i + 4]))
-        else:
-            f = forces.reshape(self.m, 4)
-            worst = max(float(model.cone_violation(f[idx]).max()) for model, idx in self.groups)
-        cone = worst / scale
-        tol = self.tol
-        ok = (residual <= tol.residual + allowance and allowance <= tol.residual
-              and cone <= tol.cone)
-        if ok and coefficients is not None and coefficients.size:
-            cl = coefficients.tolist()
-            low = min(min(cl), 0.0)
-            ok = low / (sum(map(abs, cl)) + _TINY) >= -tol.coefficient
-        return ok, total, residual, cone
-
-    def accepts(
-        self, w_ext: np.ndarray, forces: np.ndarray, coefficients: np.ndarray | None = None
-    ) -> bool:
-        """Return the verdict for one wrench (6,) and its forces (m, 4)."""
-        return self.one(w_ext, forces, coefficients)[0]
-
     def reasons(self, batch: BatchVerification, i: int) -> tuple[str, ...]:
-        """Why wrench ``i`` of a verified batch was rejected (empty when it passed)."""
+        """Say why wrench ``i`` of a verified batch was rejected (empty when it passed)."""
         tol = self.tol
         residual, cone = float(batch.residual[i]), float(batch.cone_violation[i])
         allowance = float(batch.allowance[i])
@@ -366,6 +227,17 @@ class Verifier:
         if min_coef < -tol.coefficient:
             reasons.append(f"negative coefficient {min_coef:.3g} (relative)")
         return tuple(reasons)
+
+
+def _own_cone_groups(
+    models: list[ContactModel], cones: list[Any]
+) -> list[tuple[ContactModel, np.ndarray]]:
+    """Contacts without a compiled cone, grouped by (equal) model: ``[(model, indices)]``."""
+    groups: dict[ContactModel, list[int]] = {}
+    for idx, (model, cone) in enumerate(zip(models, cones)):
+        if cone is None:
+            groups.setdefault(model, []).append(idx)
+    return [(model, np.array(idx)) for model, idx in groups.items()]
 
 
 def _stack_about(grasp: Grasp, center: np.ndarray) -> np.ndarray:
@@ -398,7 +270,7 @@ def _torque_length(grasp: Grasp, radius: float, one_point: bool) -> float:
     return radius or 1.0
 
 
-def _flat_floats(values: np.ndarray) -> np.ndarray:
+def _flat_floats(values: Any) -> np.ndarray:
     """``values`` as a writable C-contiguous 1-D float64 array (a view when it is one).
 
     The compiled kernels' signatures take writable arrays only: a read-only one is copied.

@@ -17,7 +17,8 @@ Components a model cannot transmit must be zero.
   ``l = 2 J K - J + 2`` edges.
 
 Each model owns everything about its cone through the :class:`ContactModel` interface:
-the edges of its linearization, the violation of a force, its second-order-cone blocks
+the edges of its linearization, the violation of a force (and its family for the compiled
+verification, :meth:`ContactModel.compiled_cone`), its second-order-cone blocks
 (:meth:`ContactModel.soc_layout`), the support function and the volume of its section,
 whether ``K`` refines it, and its file description (:meth:`ContactModel.to_dict`,
 :func:`model_from_dict`). Code that needs one of these asks the model, never its type.
@@ -39,11 +40,13 @@ from gripbench.model.contact_models.base import (
     model_from_dict,
     ring_vertices,
 )
+from gripbench.model.contact_models.compiled_cone import CompiledCone
 from gripbench.model.contact_models.point import Frictionless, HardFinger
 from gripbench.model.contact_models.soft import SoftFinger
 
 __all__ = [
     "AUXILIARY",
+    "CompiledCone",
     "ContactModel",
     "Frictionless",
     "HardFinger",

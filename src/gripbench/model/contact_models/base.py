@@ -14,6 +14,7 @@ from typing import Any, ClassVar, Literal
 import numpy as np
 
 from gripbench.errors import InputError
+from gripbench.model.contact_models.compiled_cone import CompiledCone
 
 __all__ = [
     "AUXILIARY",
@@ -130,11 +131,18 @@ class ContactModel(ABC):
     _TYPES: ClassVar[dict[str, type[ContactModel]]] = {}
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
-        """Register a subclass under its ``kind`` (for :func:`model_from_dict`)."""
+        """Register a subclass under its ``kind`` (for :func:`model_from_dict`).
+
+        A subclass that redefines :meth:`cone_violation` but not :meth:`compiled_cone` has a
+        cone of its own: it gets the base class's :meth:`compiled_cone` (None), so that the
+        verifier evaluates its own :meth:`cone_violation`, never the parent's cone.
+        """
         super().__init_subclass__(**kwargs)
         kind = cls.__dict__.get("kind")
         if isinstance(kind, str):
             ContactModel._TYPES[kind] = cls
+        if "cone_violation" in cls.__dict__ and "compiled_cone" not in cls.__dict__:
+            cls.compiled_cone = ContactModel.compiled_cone  # type: ignore[method-assign]
 
     @property
     def label(self) -> str:
@@ -158,13 +166,15 @@ class ContactModel(ABC):
     def cone_violation(self, forces: np.ndarray) -> np.ndarray:
         """How far ``forces`` (..., 4) lie outside the exact cone, in force units (>= 0)."""
 
-    def cone_violation_of(self, f_n: float, f_o: float, f_t: float, f_s: float) -> float:
-        """Return :meth:`cone_violation` of one finite force given as floats (for one wrench).
+    def compiled_cone(self) -> CompiledCone | None:
+        """Return the exact cone for the compiled verification, or None (a cone of its own).
 
-        Models override it with the same formula on Python floats, which is several times
-        cheaper than array operations for one contact.
+        The built-in models return their family and coefficients
+        (:mod:`~gripbench.model.contact_models.compiled_cone`), whose violation the
+        verification's kernel computes with the formula of :meth:`cone_violation`; a model
+        that returns None (the default) is verified by its own :meth:`cone_violation`.
         """
-        return float(self.cone_violation(np.array([f_n, f_o, f_t, f_s])))
+        return None
 
     def contains(self, forces: np.ndarray, tol: float = 1e-9) -> np.ndarray:
         """Whether each force (..., 4) lies in the exact cone, within ``tol`` force units."""

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
@@ -20,6 +19,7 @@ from gripbench.model.contact_models.base import (
     ring_vertices,
     tangential_norm,
 )
+from gripbench.model.contact_models.compiled_cone import COULOMB, FRICTIONLESS, CompiledCone
 from gripbench.validation import MAX_FRICTION, as_scalar, check_resolution
 
 __all__ = ["Frictionless", "HardFinger"]
@@ -50,9 +50,9 @@ class Frictionless(ContactModel):
              np.zeros(f.shape[:-1])]
         )
 
-    def cone_violation_of(self, f_n: float, f_o: float, f_t: float, f_s: float) -> float:
-        """Return :meth:`cone_violation` of one force given as floats."""
-        return max(-f_n, abs(f_o), abs(f_t), abs(f_s), 0.0)
+    def compiled_cone(self) -> CompiledCone:
+        """Return the frictionless family (see :meth:`ContactModel.compiled_cone`)."""
+        return CompiledCone(FRICTIONLESS, 0.0, 0.0)
 
     def soc_layout(self) -> SOCLayout:
         """One variable ``f_n`` with ``f_n >= 0``."""
@@ -110,9 +110,9 @@ class HardFinger(ContactModel):
         friction = tangential_norm(f) / self.mu - f[..., 0]
         return np.maximum.reduce([friction, np.abs(f[..., 3]), np.zeros(f.shape[:-1])])
 
-    def cone_violation_of(self, f_n: float, f_o: float, f_t: float, f_s: float) -> float:
-        """Return :meth:`cone_violation` of one force given as floats."""
-        return max(math.hypot(f_o, f_t) / self.mu - f_n, abs(f_s), 0.0)
+    def compiled_cone(self) -> CompiledCone:
+        """Return the Coulomb family with ``mu`` (see :meth:`ContactModel.compiled_cone`)."""
+        return CompiledCone(COULOMB, self.mu, 0.0)
 
     def soc_layout(self) -> SOCLayout:
         """Variables ``f_n, f_o, f_t`` with ``||(f_o, f_t)|| <= mu f_n``."""

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar, Literal
@@ -23,6 +22,11 @@ from gripbench.model.contact_models.base import (
     radial_unit,
     ring_vertices,
     tangential_norm,
+)
+from gripbench.model.contact_models.compiled_cone import (
+    SOFT_ELLIPTICAL,
+    SOFT_LINEAR,
+    CompiledCone,
 )
 from gripbench.validation import MAX_FRICTION, as_scalar, check_edge_count, check_resolution
 
@@ -125,16 +129,10 @@ class SoftFinger(ContactModel):
         need = tang + spin_term if self.model == "linear" else np.hypot(tang, spin_term)
         return np.maximum(need - f[..., 0], 0.0)
 
-    def cone_violation_of(self, f_n: float, f_o: float, f_t: float, f_s: float) -> float:
-        """Return :meth:`cone_violation` of one force given as floats."""
-        tang = math.hypot(f_o, f_t) / self.mu
-        spin = abs(f_s)
-        if self.mu_s > 0:
-            spin_term = spin / self.mu_s
-        else:
-            spin_term = math.inf if spin > 0 else 0.0
-        need = tang + spin_term if self.model == "linear" else math.hypot(tang, spin_term)
-        return max(need - f_n, 0.0)
+    def compiled_cone(self) -> CompiledCone:
+        """Return the soft-linear or soft-elliptical family (:meth:`ContactModel.compiled_cone`)."""
+        family = SOFT_LINEAR if self.model == "linear" else SOFT_ELLIPTICAL
+        return CompiledCone(family, self.mu, self.mu_s)
 
     def soc_layout(self) -> SOCLayout:
         """Describe the soft-finger cone as SOC blocks, with ``g = f_s / mu_s`` as spin variable.

@@ -222,14 +222,14 @@ class KeptDAQP(NormQPBackend):
         """Return ``w_ext`` (6,) with its torques about the centroid (error-free, compiled)."""
         if self._center is None:
             return map_wrenches(self.qp.shift, w_ext[None])[0]
-        from gripbench.verify.kernel import _torque_component
+        from gripbench.verify.kernel import torque_component
 
         cx, cy, cz = self._center
         w = [float(v) for v in w_ext]
         return np.array([w[0], w[1], w[2],
-                         _torque_component(w[3], cy, w[2], cz, w[1]),
-                         _torque_component(w[4], cz, w[0], cx, w[2]),
-                         _torque_component(w[5], cx, w[1], cy, w[0])])
+                         torque_component(w[3], cy, w[2], cz, w[1]),
+                         torque_component(w[4], cz, w[0], cx, w[2]),
+                         torque_component(w[5], cx, w[1], cy, w[0])])
 
     def _solve(self, w_ext: np.ndarray) -> RawResult:
         if self.qp.unreachable(w_ext):

@@ -377,4 +377,4 @@ class NormQPBackend(CompiledProblem):
 
     def _passes(self, w_ext: np.ndarray, forces: np.ndarray) -> bool:
         """Tell whether forces (m, 4) for the normalized ``w_ext`` pass the verification."""
-        return bool(self.verifier.one(w_ext, forces)[0])
+        return self.verifier.accepts(w_ext, forces)

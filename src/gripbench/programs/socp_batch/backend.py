@@ -214,7 +214,7 @@ class BatchSOCP(CompiledProblem):
         if self.engine != "compiled":
             return None
         row, forces, size, ipm_time = self._kernel_one(w_ext)
-        passed = row[OUT_CODE] == IPM_OPTIMAL and bool(self.verifier.one(w_ext, forces)[0])
+        passed = row[OUT_CODE] == IPM_OPTIMAL and self.verifier.accepts(w_ext, forces)
         if passed and not near_edge(self.verifier, w_ext, forces, size):
             return FlatAnswer(forces.reshape(-1), 0, self._extras_one(row, ipm_time),
                               solver_time=ipm_time, iterations=int(row[OUT_ITER]))
@@ -237,7 +237,7 @@ class BatchSOCP(CompiledProblem):
             _, row, forces, ipm_time, passed = pending
         else:
             row, forces, size, ipm_time = self._kernel_one(w_ext)
-            passed = row[OUT_CODE] == IPM_OPTIMAL and bool(self.verifier.one(w_ext, forces)[0])
+            passed = row[OUT_CODE] == IPM_OPTIMAL and self.verifier.accepts(w_ext, forces)
             if passed and not near_edge(self.verifier, w_ext, forces, size):
                 return RawResult(Status.OPTIMAL, "optimal", forces=forces,
                                  iterations=int(row[OUT_ITER]),
@@ -273,7 +273,7 @@ class BatchSOCP(CompiledProblem):
         res = solve_conic_batch(self.data, wrenches, tol=self.tol, max_iter=self.max_iter,
                                 engine=self.engine)
         ipm_each = (time.perf_counter() - start) / n
-        raw = self._settle(wrenches, res, ipm_each, self.verifier(wrenches, res.forces).ok)
+        raw = self._settle(wrenches, res, ipm_each, self.verifier.check_many(wrenches, res.forces).ok)
         # each wrench's backend time: its share of the batch, plus its own Clarabel calls
         # (so that no wrench's solver_time, which counts them, exceeds its solve_time)
         own = self._own_wall

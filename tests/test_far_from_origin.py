@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 import gripbench as gb
+from _verify_reference import NumpyReference
 from gripbench.verify import Verifier
 from gripbench.verify.about import torque_about
 
@@ -92,8 +93,10 @@ def test_every_verifier_path_gives_the_exact_residual_far_from_the_origin(distan
             continue
         f = np.ascontiguousarray(sol.forces)
         exact = _exact_residual(grasp, w, f)
-        paths = [verifier.one(w, f)[2], verifier.one_floats(w, f)[2],
-                 float(verifier(w[None], f[None]).residual[0])]
+        reference = NumpyReference(grasp)
+        paths = [verifier.check_one(w, f)[2], reference.one_floats(w, f)[2],
+                 float(verifier.check_many(w[None], f[None]).residual[0]),
+                 float(reference.batch(w[None], f[None]).residual[0])]
         for got in paths:
             assert got == pytest.approx(exact, rel=1e-3, abs=1e-12), (paths, exact)
         checked += 1

@@ -4,8 +4,10 @@ Every answer gripbench returns as found passes :class:`gripbench.verify.Verifier
 equilibrium residual is judged against the wrench's own scale plus a round-off allowance of
 the given forces (``docs/verification.md``), so forces that squeeze hard cannot hide an
 imbalance, and forces too large for float64 to verify fail. References: closed forms
-(opposed contacts whose squeeze cancels exactly), ``|G f + w| / |w|`` computed here, and a
-second solver.
+(opposed contacts whose squeeze cancels exactly), ``|G f + w| / |w|`` computed here, a
+second solver, and the criteria written out on numpy arrays, on floats and contact by
+contact (``tests/_verify_reference.py``), against which the one compiled implementation
+is checked: for one wrench and for many, each contact model's cone, the packed layout.
 """
 
 from __future__ import annotations
@@ -17,8 +19,11 @@ from hypothesis import strategies as st
 
 import gripbench as gb
 from _plugin_registry import isolated  # noqa: F401
+from _verify_reference import NumpyReference, cone_violation_floats, contact_by_contact
+from gripbench.model.contact_models import model_from_dict
+from gripbench.model.contact_models.compiled_cone import FAMILIES
 from gripbench.programs.lp.primal_lp import PrimalLP
-from gripbench.verify import ROUND_OFF_ULPS, Verifier
+from gripbench.verify import ROUND_OFF_ULPS, Verifier, compiled_kernel, layout, verify_batch
 
 TOL = gb.Tolerances().residual
 F = gb.Frictionless()
@@ -37,14 +42,15 @@ def _true_residual(grasp: gb.Grasp, w: np.ndarray, forces: np.ndarray) -> float:
 
 
 def _every_path(grasp: gb.Grasp, w, forces) -> list[bool]:
-    """Return the verdicts of every implementation: numpy batch, floats, compiled."""
-    verifier = Verifier(grasp)
+    """Return the verdicts of every entry point and of the numpy and float references."""
+    verifier, reference = Verifier(grasp), NumpyReference(grasp)
     w = np.asarray(w, dtype=float)
     f = np.asarray(forces, dtype=float)
     return [gb.verify_forces(grasp, w, f).ok,
-            bool(verifier(w[None], f[None]).ok[0]),
-            verifier.one_floats(w, f)[0],
-            verifier.one(w, f)[0]]
+            bool(verifier.check_many(w[None], f[None]).ok[0]),
+            verifier.check_one(w, f)[0],
+            bool(reference.batch(w[None], f[None]).ok[0]),
+            reference.one_floats(w, f)[0]]
 
 
 def test_squeezing_forces_do_not_hide_an_imbalance():
@@ -392,3 +398,244 @@ def test_a_certificate_with_room_to_spare_skips_the_relaxed_solve_and_only_then(
                 skipped += 1
                 assert problem.within_tolerance().solve(w).status is gb.Status.UNBALANCEABLE
     assert skipped
+
+
+# ------------------------------------------------------------------ the one implementation
+SOFT = gb.SoftFinger(0.5, 0.2)
+_MIXED = [SOFT, gb.HardFinger(0.6), gb.SoftFinger(0.3, 0.1, "elliptical"), gb.Frictionless()]
+NO_SPIN = [gb.SoftFinger(0.4, 0.0), gb.SoftFinger(0.4, 0.0, "elliptical")]
+
+
+def _forces_cases(random_sphere_grasp, random_wrenches, rng, m=4):
+    grasp = random_sphere_grasp(rng, m, [_MIXED[i % 4] for i in range(m)], J=6)
+    primal = gb.compile(grasp, "primal_lp", J=6, K=1)
+    wrenches = random_wrenches(rng, 30)
+    sols = primal.solve_many(wrenches)
+    forces = np.array([s.forces for s in sols])
+    lam = np.array([s.coefficients for s in sols])
+    # perturb a third of them so that some fail each criterion
+    forces[::3] += rng.normal(scale=1e-3, size=forces[::3].shape)
+    forces[1::9, :, 1] += 5.0  # tangential force far outside the cone
+    lam[2::6, 0] = -1.0  # a negative coefficient
+    forces[4] = np.nan
+    return grasp, wrenches, forces, lam
+
+
+@pytest.mark.parametrize("m", [4, 10, 18])  # the reference: one map; one map; einsum
+def test_batch_and_single_verification_agree_with_a_contact_by_contact_reference(
+    random_sphere_grasp, random_wrenches, m,
+):
+    grasp, wrenches, forces, lam = _forces_cases(
+        random_sphere_grasp, random_wrenches, np.random.default_rng(m), m
+    )
+    batch = verify_batch(grasp, wrenches, forces, lam)
+    tol = gb.Tolerances()
+    verifier, reference = Verifier(grasp, tol), NumpyReference(grasp, tol)
+    with np.errstate(invalid="ignore"):  # the nan row: the reference's nan products
+        numpy_batch = reference.batch(wrenches, forces, lam)
+    verdicts = []
+    for i, w in enumerate(wrenches):
+        ok, residual, cone, balanced, sizes = contact_by_contact(grasp, w, forces[i], lam[i],
+                                                                 tol)
+        verdicts.append(ok)
+        assert batch.ok[i] == ok and numpy_batch.ok[i] == ok
+        one = verifier.check_many(w[None, :], forces[i][None], lam[i][None])  # a batch of one
+        single_ok, total, single_res, single_cone = verifier.check_one(w, forces[i], lam[i])
+        assert one.ok[0] == ok and single_ok == ok and verifier.accepts(w, forces[i], lam[i]) == ok
+        assert reference.one_floats(w, forces[i], lam[i])[0] == ok
+        assert gb.verify_forces(grasp, w, forces[i], lam[i]).ok == ok
+        assert verifier.check_one(w, forces[i])[0] == (balanced and cone <= tol.cone)
+        for got in (batch.residual[i], one.residual[0], single_res):  # round-off: 1e-15 of
+            assert got == pytest.approx(residual, rel=1e-9, abs=1e-15 * sizes)  # the terms
+        for got in (batch.cone_violation[i], one.cone_violation[0], single_cone):
+            assert got == pytest.approx(cone, rel=1e-9, abs=1e-15)
+        if np.isfinite(residual):
+            allowance = 8 * np.finfo(float).eps * sizes
+            assert batch.allowance[i] == pytest.approx(allowance, rel=1e-9)
+            assert batch.total_normal_force[i] == pytest.approx(forces[i][:, 0].sum())
+            assert total == pytest.approx(forces[i][:, 0].sum())
+    assert any(verdicts) and not all(verdicts)  # both verdicts were exercised
+
+
+def _hostile_forces(rng, grasp, n):
+    """Draw forces (n, m, 4) around the cones' boundaries and tolerances, some non-finite."""
+    m = grasp.m
+    forces = rng.normal(size=(n, m, 4))
+    forces[..., 0] = np.abs(forces[..., 0]) * rng.uniform(0.5, 3.0, size=(n, m))
+    # scale each contact to sit just inside / on / just outside its exact cone
+    for k in range(n):
+        for i, model in enumerate(grasp.models):
+            f = forces[k, i]
+            over = float(model.cone_violation(f))
+            if over > 0 and k % 3:
+                f[1:] *= (1.0 - rng.choice([1e-3, 1e-7, 0.0, -1e-7])) * \
+                    max(f[0] - 1e-12, 0.0) / max(f[0] + over, 1e-300)
+    forces[n - 1, 0, 2] = np.nan
+    forces[n - 2, m - 1, 0] = np.inf
+    forces[n - 3] = 0.0
+    return forces
+
+
+@pytest.mark.parametrize("kinds", [("frictionless",), ("hard",), ("linear",), ("elliptical",),
+                                   ("frictionless", "hard", "linear", "elliptical")],
+                         ids=lambda k: "-".join(k))
+@pytest.mark.parametrize("m", [3, 7, 20])
+def test_compiled_verification_equals_the_numpy_reference(kinds, m):
+    """The kernel for one wrench, a flat answer and a batch, against the numpy reference.
+
+    The batch's numbers are those of one wrench to the last bit (the same compiled code).
+    """
+    rng = np.random.default_rng(m + 10 * len(kinds))
+    positions = rng.normal(size=(m, 3)) * 40.0
+    normals = rng.normal(size=(m, 3))
+    models = [model_from_dict(
+        {"type": k if k in ("frictionless", "hard") else f"soft-{k}",
+         "mu": float(rng.uniform(0.2, 0.9)), "mu_s": float(rng.uniform(0.0, 5.0)) * (j % 3 > 0)})
+        for j, k in enumerate(rng.choice(kinds, size=m))]
+    grasp = gb.Grasp.from_arrays(positions, normals / np.linalg.norm(normals, axis=1)[:, None],
+                                 models)
+    n = 60
+    forces = _hostile_forces(rng, grasp, n)
+    wrenches = -np.einsum("mij,nmj->ni", grasp.contact_matrix_stack, forces)
+    wrenches[~np.isfinite(wrenches)] = 1.0
+    wrenches[::4] += rng.normal(scale=10.0 ** rng.uniform(-9, -5), size=(15, 6))  # near tol
+    N = 5 * m
+    lam = np.abs(rng.normal(size=(n, N)))
+    lam[::5, 0] = -1e-8 * lam[::5].sum(axis=1) * rng.uniform(0.5, 2.0, size=12)
+    lam[7, 3] = np.nan
+    verifier, reference = Verifier(grasp), NumpyReference(grasp)
+    assert not verifier.own_cones  # every built-in model has its compiled cone
+    verdicts = []
+    for coefficients in (lam, None):
+        many = verifier.check_many(wrenches, forces, coefficients)
+        for i in range(n):
+            lam_i = None if coefficients is None else coefficients[i]
+            with np.errstate(invalid="ignore"):  # inf forces: the reference's nan products
+                ref = reference.batch(wrenches[i][None], forces[i][None],
+                                      None if lam_i is None else lam_i[None])
+            ok, total, residual, cone = verifier.check_one(wrenches[i], forces[i], lam_i)
+            assert ok == bool(ref.ok[0])
+            verdicts.append(ok)
+            np.testing.assert_equal((bool(many.ok[i]), many.total_normal_force[i],
+                                     many.residual[i], many.cone_violation[i]),
+                                    (ok, total, residual, cone))
+            flat = np.concatenate(([] if lam_i is None else lam_i, forces[i].ravel()))
+            before, unit = flat.copy(), 10.0 ** rng.uniform(-200, 200)
+            nc = 0 if lam_i is None else N
+            np.testing.assert_equal(verifier.check_and_scale(wrenches[i], flat, nc, unit),
+                                    (ok, total, residual, cone))
+            np.testing.assert_array_equal(flat, before * unit if ok else before)
+            if np.isfinite(ref.residual[0]):
+                assert residual == pytest.approx(ref.residual[0], rel=1e-9, abs=1e-15)
+                assert cone == pytest.approx(ref.cone_violation[0], rel=1e-9, abs=1e-15)
+                assert total == pytest.approx(ref.total_normal_force[0], rel=1e-12, abs=1e-300)
+                assert many.allowance[i] == pytest.approx(ref.allowance[0], rel=1e-9)
+            else:
+                assert residual == cone == many.allowance[i] == np.inf
+            if lam_i is not None and not np.isnan(lam_i).any():
+                assert many.min_coefficient[i] == pytest.approx(ref.min_coefficient[0],
+                                                                rel=1e-12)
+            else:
+                assert np.isnan(many.min_coefficient[i])
+    assert any(verdicts) and not all(verdicts)
+
+
+class _Stricter(gb.SoftFinger):
+    """A plugin's model: a soft finger whose own cone is one force unit stricter."""
+
+    def cone_violation(self, forces):
+        return super().cone_violation(forces) + 1.0
+
+
+class _NanCone(gb.SoftFinger):
+    """A plugin's model whose own cone answers NaN."""
+
+    def cone_violation(self, forces):
+        return np.full(np.shape(forces)[:-1], np.nan)
+
+
+class _Renamed(gb.SoftFinger):
+    """A subclass that keeps the soft finger's cone (and so its compiled cone)."""
+
+
+def _flask_with(model_type) -> tuple[gb.Grasp, gb.Grasp, np.ndarray, gb.Solution]:
+    flask = gb.scenarios.whirling_flask("linear")
+    grasp, w = flask.grasp, flask.trajectory(3)[1][1]
+    other = gb.Grasp.from_arrays([c.position for c in grasp.contacts],
+                                 [c.normal for c in grasp.contacts],
+                                 [model_type(0.5, 0.2)] * grasp.m)
+    return grasp, other, w, gb.compile(grasp, "polar_lp", "fast", J=6, K=1).solve(w)
+
+
+@pytest.mark.parametrize("model_type", [_Stricter, _NanCone])
+def test_a_plugin_contact_model_is_verified_by_its_own_cone(model_type):
+    grasp, strict, w, sol = _flask_with(model_type)
+    assert model_type(0.5, 0.2).compiled_cone() is None  # its cone_violation is its own
+    verifier = Verifier(strict)
+    assert verifier.own_cones and not Verifier(grasp).own_cones
+    assert Verifier(grasp).accepts(w, sol.forces)
+    ok, _, _, cone = verifier.check_one(w, sol.forces)
+    assert not ok and cone > gb.Tolerances().cone  # NaN counts as an infinite violation
+    many = verifier.check_many(np.array([w, w]), np.array([sol.forces, sol.forces]))
+    assert not many.ok.any() and "exact-cone violation" in verifier.reasons(many, 0)[0]
+    check = gb.verify_forces(strict, w, sol.forces)
+    assert not check.ok and "exact-cone violation" in check.reasons[0]
+    flat = np.concatenate((sol.coefficients, sol.forces.ravel()))
+    before = flat.copy()
+    assert not verifier.check_and_scale(w, flat, len(sol.coefficients), 4.0)[0]
+    np.testing.assert_array_equal(flat, before)  # rejected: left in the backend's units
+    assert Verifier(grasp).check_and_scale(w, flat, len(sol.coefficients), 4.0)[0]
+    np.testing.assert_array_equal(flat, 4.0 * before)
+
+
+def test_a_subclass_that_keeps_the_cone_keeps_the_compiled_cone():
+    grasp, renamed, w, sol = _flask_with(_Renamed)
+    assert _Renamed(0.5, 0.2).compiled_cone() == SOFT.compiled_cone()
+    assert not Verifier(renamed).own_cones
+    assert Verifier(renamed).check_one(w, sol.forces) == Verifier(grasp).check_one(w, sol.forces)
+
+
+@pytest.mark.parametrize("model", [*_MIXED, *NO_SPIN], ids=lambda m: m.label)
+def test_the_compiled_cone_is_the_models_own(model):
+    rng = np.random.default_rng(7)
+    forces = rng.normal(size=(200, 4)) * rng.uniform(0.0, 3.0, size=(200, 1))
+    forces[::5, 3] = 0.0  # no spin: the mu_s = 0 models accept these
+    want = model.cone_violation(forces)
+    kernel = compiled_kernel()
+    family, mu, mu_s = model.compiled_cone()
+    got = [kernel.cone_violation(family, mu, mu_s, *f) for f in forces.tolist()]
+    np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-15)
+    floats = [cone_violation_floats(model, *f) for f in forces.tolist()]
+    np.testing.assert_array_equal(got, floats)  # the same formula on floats, to the bit
+
+
+def test_a_cone_family_the_kernel_does_not_know_is_never_accepted():
+    kernel = compiled_kernel()
+    unknown = max(FAMILIES) + 1.0
+    assert kernel.cone_violation(unknown, 0.5, 0.2, 1.0, 0.0, 0.0, 0.0) == np.inf
+    assert kernel.cone_violation(layout.OWN_CONE, 0.5, 0.2, -1.0, 9.0, 0.0, 0.0) == 0.0
+
+
+def test_the_kernel_reads_the_grasp_where_the_packing_side_writes_it():
+    kernel = compiled_kernel()
+    assert kernel.compiled_fingerprint() == layout.FINGERPRINT  # its cache is of this layout
+    finger = gb.SoftFinger(0.4, 0.3, "elliptical")
+    grasp = gb.Grasp.from_arrays([[1.0, 0, 0], [-1.0, 0, 0], [0, 2.0, 0]],
+                                 [[-1.0, 0, 0], [1.0, 0, 0], [0, -1.0, 0]],
+                                 [gb.Frictionless(), _Stricter(0.5, 0.2), finger])
+    tol = gb.Tolerances(residual=1e-5, cone=2e-6, coefficient=3e-8)
+    verifier = Verifier(grasp, tol)
+    packed = verifier.packed
+    assert packed.size == layout.HEADER + layout.CONTACT_WIDTH * 3
+    assert (packed[layout.TOL_RESIDUAL], packed[layout.TOL_CONE],
+            packed[layout.TOL_COEFFICIENT]) == (1e-5, 2e-6, 3e-8)
+    assert packed[layout.COUNT] == 3 and packed[layout.LENGTH] == verifier.length
+    np.testing.assert_array_equal(packed[layout.CENTER : layout.CENTER + 3], verifier.center)
+    assert packed[layout.ROUND_OFF] == ROUND_OFF_ULPS * np.finfo(float).eps
+    rows = packed[layout.HEADER :].reshape(3, layout.CONTACT_WIDTH)
+    assert rows[1, layout.CONE_FAMILY] == layout.OWN_CONE  # the plugin's: its own cone
+    assert tuple(rows[2, [layout.CONE_FAMILY, layout.CONE_MU, layout.CONE_MU_S]]) \
+        == finger.compiled_cone()
+    np.testing.assert_array_equal(rows[:, layout.RADIUS], verifier.radius)
+    np.testing.assert_array_equal(rows[:, layout.CONTACT_MATRIX :].reshape(3, 6, 4),
+                                  verifier.stack)

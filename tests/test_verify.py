@@ -24,6 +24,7 @@ from gripbench.model.contact_models import model_from_dict
 from gripbench.model.contact_models.compiled_cone import FAMILIES
 from gripbench.programs.lp.primal_lp import PrimalLP
 from gripbench.verify import ROUND_OFF_ULPS, Verifier, compiled_kernel, layout, verify_batch
+from gripbench.verify.verifier import OwnConeVerifier
 
 TOL = gb.Tolerances().residual
 F = gb.Frictionless()
@@ -572,6 +573,7 @@ def test_a_plugin_contact_model_is_verified_by_its_own_cone(model_type):
     grasp, strict, w, sol = _flask_with(model_type)
     assert model_type(0.5, 0.2).compiled_cone() is None  # its cone_violation is its own
     verifier = Verifier(strict)
+    assert isinstance(verifier, OwnConeVerifier) and type(Verifier(grasp)) is Verifier
     assert verifier.own_cones and not Verifier(grasp).own_cones
     assert Verifier(grasp).accepts(w, sol.forces)
     ok, _, _, cone = verifier.check_one(w, sol.forces)

@@ -130,8 +130,23 @@ def torque_component(t: float, ca: float, fb: float, cb: float, fa: float) -> fl
     return exact if math.isfinite(exact) else plain
 
 
+@njit("f8(f8[::1])", cache=True, inline="always")
+def _min_coefficient(lam: np.ndarray) -> float:
+    """Return ``min(lambda, 0) / sum |lambda|`` of the coefficients; NaN if one is NaN."""
+    low, size = 0.0, 0.0
+    for v in lam:
+        if v != v:
+            return math.nan
+        if v < low:
+            low = v
+        size += abs(v)
+    return low / (size + _TINY)
+
+
+# inlined where it is called: a call that returns six floats costs a tenth of a
+# single-wrench verification
 @njit("Tuple((b1, f8, f8, f8, f8, f8))(f8[::1], f8[::1], f8[::1], b1, f8[::1], f8)",
-      cache=True)
+      cache=True, inline="always")
 def criteria(w: np.ndarray, f: np.ndarray, lam: np.ndarray, with_coefficients: bool,
              packed: np.ndarray, own_cone: float
              ) -> tuple[bool, float, float, float, float, float]:
@@ -155,20 +170,6 @@ def criteria(w: np.ndarray, f: np.ndarray, lam: np.ndarray, with_coefficients: b
 
     Non-finite forces give ``(False, sum f_n, inf, inf, inf, min_coefficient)``.
     """
-    min_coef = math.nan
-    coefficients_ok = True
-    if with_coefficients:
-        low, size = 0.0, 0.0
-        for v in lam:
-            if v != v:  # nan
-                coefficients_ok = False
-                break
-            if v < low:
-                low = v
-            size += abs(v)
-        if coefficients_ok:
-            min_coef = low / (size + _TINY)
-            coefficients_ok = min_coef >= -packed[TOL_COEFFICIENT]
     m = int(packed[COUNT])
     total = 0.0
     biggest = 0.0
@@ -182,6 +183,7 @@ def criteria(w: np.ndarray, f: np.ndarray, lam: np.ndarray, with_coefficients: b
     for i in range(m):
         total += f[4 * i]
     if not finite:
+        min_coef = _min_coefficient(lam) if with_coefficients else math.nan
         return False, total, math.inf, math.inf, math.inf, min_coef
     r = np.empty(6)  # the residual, torques about the contacts' centroid c
     cx, cy, cz = packed[CENTER], packed[CENTER + 1], packed[CENTER + 2]
@@ -222,8 +224,11 @@ def criteria(w: np.ndarray, f: np.ndarray, lam: np.ndarray, with_coefficients: b
     allowance = packed[ROUND_OFF] * max(s_f / scale, s_t / torque)
     cone = worst / (max(abs(total), biggest) + _TINY)
     tol = packed[TOL_RESIDUAL]
-    ok = (residual <= tol + allowance and allowance <= tol and cone <= packed[TOL_CONE]
-          and coefficients_ok)
+    ok = residual <= tol + allowance and allowance <= tol and cone <= packed[TOL_CONE]
+    min_coef = math.nan
+    if with_coefficients:
+        min_coef = _min_coefficient(lam)
+        ok = ok and min_coef >= -packed[TOL_COEFFICIENT]  # False for nan
     return ok, total, residual, cone, allowance, min_coef
 
 
@@ -310,5 +315,6 @@ def normalize_one(w: np.ndarray, length_scale: float, out: np.ndarray) -> float:
 # change of .layout (or of the cone families) would read the packed grasp at old offsets
 if compiled_fingerprint() != FINGERPRINT:  # pragma: no cover - only after such a change
     for _stale in (compiled_fingerprint, cone_violation, _two_product, torque_component,
-                   criteria, verify_one, verify_many, verify_scaled, normalize_one):
+                   _min_coefficient, criteria, verify_one, verify_many, verify_scaled,
+                   normalize_one):
         _stale.recompile()  # in call order: callers see their callees' new code

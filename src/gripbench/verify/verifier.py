@@ -22,7 +22,7 @@ from gripbench.model.grasp import Grasp, centroid_shift
 from gripbench.verify.layout import pack_grasp
 from gripbench.verify.records import BatchVerification, Tolerances
 
-__all__ = ["ROUND_OFF_ULPS", "Verifier", "compiled_kernel"]
+__all__ = ["ROUND_OFF_ULPS", "OwnConeVerifier", "Verifier", "compiled_kernel"]
 
 _ONE_POINT = 64 * float(np.finfo(float).eps)
 """Contacts whose distances from their centroid are below this share of their distance from
@@ -75,8 +75,16 @@ class Verifier:
     or by :func:`~gripbench.verify.verify_forces`): the squares in the norms must neither
     overflow nor underflow. Entry points: :meth:`check_one`, :meth:`accepts` and
     :meth:`check_and_scale` for one wrench, :meth:`check_many` for a batch, and
-    :meth:`reasons` to say why a verdict failed.
+    :meth:`reasons` to say why a verdict failed. A grasp with a model that has no compiled
+    cone gets an :class:`OwnConeVerifier`, which evaluates that model's own cone first.
     """
+
+    def __new__(cls, grasp: Grasp, tol: Tolerances | None = None) -> Verifier:
+        """Return an :class:`OwnConeVerifier` when a model of ``grasp`` has no compiled cone."""
+        if cls is Verifier and isinstance(grasp, Grasp) \
+                and any(model.compiled_cone() is None for model in grasp.models):
+            cls = OwnConeVerifier
+        return super().__new__(cls)
 
     def __init__(self, grasp: Grasp, tol: Tolerances | None = None) -> None:
         self.grasp = grasp
@@ -98,7 +106,8 @@ class Verifier:
         """The length ``L`` that turns a torque into a force (the grasp's size about ``c``)."""
         cones = [model.compiled_cone() for model in grasp.models]
         self.own_cones = _own_cone_groups(grasp.models, cones)
-        """``[(model, contact indices)]`` of the models verified by their own cone_violation."""
+        """``[(model, contact indices)]`` of the models verified by their own cone_violation
+        (empty but in an :class:`OwnConeVerifier`)."""
         self.packed = pack_grasp((self.tol.residual, self.tol.cone, self.tol.coefficient),
                                  self.center, self.length, _ROUND_OFF, cones, self.radius,
                                  self.stack)
@@ -113,17 +122,6 @@ class Verifier:
         self._verify_many = kernel.verify_many
         self._verify_one = kernel.verify_one
 
-    def _own_cone(self, forces: np.ndarray) -> float:
-        """Return the largest own-cone violation of one wrench's forces (m, 4), or 0."""
-        worst = 0.0
-        with np.errstate(invalid="ignore", over="ignore"):
-            for model, idx in self.own_cones:
-                value = float(np.max(model.cone_violation(forces[idx])))
-                worst = value if math.isnan(value) else max(worst, value)
-                if math.isnan(worst):
-                    break
-        return worst
-
     def check_one(
         self, w_ext: np.ndarray, forces: np.ndarray, coefficients: np.ndarray | None = None
     ) -> tuple[bool, float, float, float]:
@@ -137,12 +135,11 @@ class Verifier:
             self._load_kernel()
             verify = self._verify_one
         lam = _NO_COEFFICIENTS if coefficients is None else coefficients
-        own = self._own_cone(np.asarray(forces).reshape(self.m, 4)) if self.own_cones else 0.0
         try:  # compiled for C-contiguous float64 arrays only
-            return verify(w_ext, forces.reshape(-1), lam, self.packed, own)
-        except (TypeError, AttributeError):
+            return verify(w_ext, forces.reshape(-1), lam, self.packed, 0.0)
+        except TypeError:
             return verify(_flat_floats(w_ext), _flat_floats(forces), _flat_floats(lam),
-                          self.packed, own)
+                          self.packed, 0.0)
 
     def accepts(
         self, w_ext: np.ndarray, forces: np.ndarray, coefficients: np.ndarray | None = None
@@ -164,13 +161,11 @@ class Verifier:
         if verify is None:
             self._load_kernel()
             verify = self._verify_scaled
-        if type(out) is np.ndarray and out.dtype == np.float64 and out.flags.c_contiguous \
-                and out.flags.writeable:
-            own = self._own_cone(out[n:].reshape(self.m, 4)) if self.own_cones else 0.0
+        if out.flags.c_contiguous and out.dtype == np.float64:
             try:  # compiled for a C-contiguous float64 wrench only
-                return verify(w_ext, out, n, unit, self.packed, own)
+                return verify(w_ext, out, n, unit, self.packed, 0.0)
             except TypeError:
-                return verify(_flat_floats(w_ext), out, n, unit, self.packed, own)
+                return verify(_flat_floats(w_ext), out, n, unit, self.packed, 0.0)
         verdict = self.check_one(w_ext, out[n:].reshape(self.m, 4), out[:n] if n else None)
         if verdict[0] and unit != 1.0:
             out *= unit
@@ -197,13 +192,13 @@ class Verifier:
         else:
             lam = np.ascontiguousarray(coefficients, dtype=np.float64)
             lam, checked = lam.reshape(n, lam.size // n if n else 0), True
-        own = np.zeros(n)
-        if self.own_cones:
-            per = F.reshape(n, self.m, 4)
-            own = np.array([self._own_cone(per[i]) for i in range(n)])
         ok, total, residual, cone, allowance, min_coef = self._verify_many(
-            W, F, lam, checked, self.packed, own)
+            W, F, lam, checked, self.packed, self._own_cones_of(F.reshape(n, self.m, 4)))
         return BatchVerification(ok, residual, cone, min_coef, total, allowance)
+
+    def _own_cones_of(self, forces: np.ndarray) -> np.ndarray:
+        """Return each row's largest own-cone violation, (n,), of forces (n, m, 4): zeros."""
+        return np.zeros(len(forces))
 
     def reasons(self, batch: BatchVerification, i: int) -> tuple[str, ...]:
         """Say why wrench ``i`` of a verified batch was rejected (empty when it passed)."""
@@ -227,6 +222,51 @@ class Verifier:
         if min_coef < -tol.coefficient:
             reasons.append(f"negative coefficient {min_coef:.3g} (relative)")
         return tuple(reasons)
+
+
+class OwnConeVerifier(Verifier):
+    """A :class:`Verifier` for a grasp with models verified by their own ``cone_violation``.
+
+    Before each compiled call it evaluates those models' cones (numpy, in force units) and
+    hands the largest violation to the kernel, which takes it as one more contact's (NaN
+    counts as infinite). :class:`Verifier` returns one of these when a model of the grasp
+    has no compiled cone.
+    """
+
+    def _own_cone(self, forces: np.ndarray) -> float:
+        """Return the largest own-cone violation of one wrench's forces (m, 4)."""
+        worst = 0.0
+        with np.errstate(invalid="ignore", over="ignore"):
+            for model, idx in self.own_cones:
+                value = float(np.max(model.cone_violation(forces[idx])))
+                if math.isnan(value):
+                    return math.nan
+                worst = max(worst, value)
+        return worst
+
+    def _own_cones_of(self, forces: np.ndarray) -> np.ndarray:
+        """Return each row's largest own-cone violation, (n,), of forces (n, m, 4)."""
+        return np.array([self._own_cone(row) for row in forces])
+
+    def check_one(
+        self, w_ext: np.ndarray, forces: np.ndarray, coefficients: np.ndarray | None = None
+    ) -> tuple[bool, float, float, float]:
+        """:meth:`Verifier.check_one`, with the own cones of the forces (m, 4)."""
+        if self._verify_one is None:
+            self._load_kernel()
+        f = np.ascontiguousarray(forces, dtype=np.float64)
+        lam = _NO_COEFFICIENTS if coefficients is None else coefficients
+        return self._verify_one(_flat_floats(w_ext), _flat_floats(f), _flat_floats(lam),
+                                self.packed, self._own_cone(f.reshape(self.m, 4)))
+
+    def check_and_scale(
+        self, w_ext: np.ndarray, out: np.ndarray, n: int, unit: float
+    ) -> tuple[bool, float, float, float]:
+        """:meth:`Verifier.check_and_scale`, with the own cones of the answer's forces."""
+        verdict = self.check_one(w_ext, out[n:].reshape(self.m, 4), out[:n] if n else None)
+        if verdict[0] and unit != 1.0:
+            out *= unit
+        return verdict
 
 
 def _own_cone_groups(

@@ -273,7 +273,8 @@ class BatchSOCP(CompiledProblem):
         res = solve_conic_batch(self.data, wrenches, tol=self.tol, max_iter=self.max_iter,
                                 engine=self.engine)
         ipm_each = (time.perf_counter() - start) / n
-        raw = self._settle(wrenches, res, ipm_each, self.verifier.check_many(wrenches, res.forces).ok)
+        passed = self.verifier.check_many(wrenches, res.forces).ok
+        raw = self._settle(wrenches, res, ipm_each, passed)
         # each wrench's backend time: its share of the batch, plus its own Clarabel calls
         # (so that no wrench's solver_time, which counts them, exceeds its solve_time)
         own = self._own_wall

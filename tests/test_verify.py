@@ -641,3 +641,17 @@ def test_the_kernel_reads_the_grasp_where_the_packing_side_writes_it():
     np.testing.assert_array_equal(rows[:, layout.RADIUS], verifier.radius)
     np.testing.assert_array_equal(rows[:, layout.CONTACT_MATRIX :].reshape(3, 6, 4),
                                   verifier.stack)
+
+
+@pytest.mark.parametrize(("formulation", "backend"), [("polar_lp", "fast"),
+                                                      ("primal_lp", "highs")])
+@pytest.mark.parametrize("model_type", [_Stricter, _NanCone])
+def test_solve_and_solve_many_reject_what_a_plugin_models_own_cone_rejects(
+        model_type, formulation, backend):
+    # the single path used the parent's float cone for a subclass that redefined only
+    # cone_violation (and took a NaN cone for 0): solve found what solve_many rejected
+    _, strict, w, _ = _flask_with(model_type)
+    problem = gb.compile(strict, formulation, backend, J=6, K=1)
+    for sol in (problem.solve(w), problem.solve_many(np.array([w, 2 * w]))[1]):
+        assert not sol.found and sol.status is gb.Status.VERIFICATION_FAILED, sol.status
+        assert "exact-cone violation" in sol.message

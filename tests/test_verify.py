@@ -655,3 +655,17 @@ def test_solve_and_solve_many_reject_what_a_plugin_models_own_cone_rejects(
     for sol in (problem.solve(w), problem.solve_many(np.array([w, 2 * w]))[1]):
         assert not sol.found and sol.status is gb.Status.VERIFICATION_FAILED, sol.status
         assert "exact-cone violation" in sol.message
+
+
+@pytest.mark.parametrize("model_type", [gb.SoftFinger, _Stricter])
+def test_a_verifier_copies_and_pickles_with_its_verdicts(model_type):
+    import copy
+    import pickle
+
+    _, grasp, w, sol = _flask_with(model_type)
+    verifier = Verifier(grasp)
+    want = verifier.check_one(w, sol.forces)
+    for other in (copy.deepcopy(verifier), pickle.loads(pickle.dumps(verifier))):
+        assert type(other) is type(verifier)
+        assert other.check_one(w, sol.forces) == want
+    assert want[0] is (model_type is gb.SoftFinger)

@@ -12,12 +12,13 @@ and handed to the kernel. The tests keep a numpy and a contact-by-contact refere
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from types import ModuleType
 from typing import Any
 
 import numpy as np
 
-from gripbench.model.contact_models import ContactModel
+from gripbench.model.contact_models import CompiledCone, ContactModel
 from gripbench.model.grasp import Grasp, centroid_shift
 from gripbench.verify.layout import pack_grasp
 from gripbench.verify.records import BatchVerification, Tolerances
@@ -79,8 +80,12 @@ class Verifier:
     cone gets an :class:`OwnConeVerifier`, which evaluates that model's own cone first.
     """
 
-    def __new__(cls, grasp: Grasp, tol: Tolerances | None = None) -> Verifier:
-        """Return an :class:`OwnConeVerifier` when a model of ``grasp`` has no compiled cone."""
+    def __new__(cls, *args: Any, **kwargs: Any) -> Verifier:
+        """Return an :class:`OwnConeVerifier` when a model of the grasp has no compiled cone.
+
+        The arguments are ``__init__``'s; none (a copy, an unpickling) keeps ``cls``.
+        """
+        grasp = args[0] if args else kwargs.get("grasp")
         if cls is Verifier and isinstance(grasp, Grasp) \
                 and any(model.compiled_cone() is None for model in grasp.models):
             cls = OwnConeVerifier
@@ -270,7 +275,7 @@ class OwnConeVerifier(Verifier):
 
 
 def _own_cone_groups(
-    models: list[ContactModel], cones: list[Any]
+    models: Sequence[ContactModel], cones: Sequence[CompiledCone | None]
 ) -> list[tuple[ContactModel, np.ndarray]]:
     """Contacts without a compiled cone, grouped by (equal) model: ``[(model, indices)]``."""
     groups: dict[ContactModel, list[int]] = {}

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from gripbench.report.sections.batch_speed import speed_ratios
 from gripbench.studies.batch_speed import (
     BackendCase,
     default_cases,
     measure_batch_socp,
-    speed_ratios,
 )
 
 

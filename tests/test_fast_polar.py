@@ -779,7 +779,7 @@ def test_route_finding_says_where_auto_lost_and_why_from_the_table():
     (found,) = findings({"routes": {"route_costs": table}})
     assert "in 1 of 4 cases" in found.claim
     from gripbench.report.findings import MAX_WORDS, word_count
-    from gripbench.report.sections.speed import render_routes
+    from gripbench.report.sections.routes import render_routes
 
     section = render_routes({"route_costs": table}, None)
     for row in (lost_probe, lost_all, lost_load):

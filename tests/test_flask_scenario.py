@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -10,7 +12,7 @@ from scipy.optimize import linprog
 from gripbench import SoftFinger
 from gripbench.errors import InputError
 from gripbench.scenarios import WhirlingFlask, whirling_flask
-from gripbench.studies.flask_figure import reproduce_fig3
+from gripbench.study_commands import reproduce_fig3
 
 # The paper's printed contact matrices (section 4).
 G1 = [[-1, 0, 0, 0], [0, 0, 1, 0], [0, 1, 0, 0], [0, 0, -105, -1], [-105, -16, 0, 0],
@@ -214,13 +216,17 @@ def _friction_lower_bound(w_ext: np.ndarray, mu: float = 0.2, radius_mm: float =
 
 def test_reproduce_fig3_writes_a_plausible_table_and_a_png(flask, tmp_path):
     n = 20
-    paths = reproduce_fig3(tmp_path / "out", n_points=n)
+    every = reproduce_fig3(tmp_path / "out", ("linear",), n_points=n)
+    assert set(every) == {"linear"}
+    paths = every["linear"]
     assert set(paths) == {"csv", "png"}
     assert paths["png"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "fig3" in json.loads((tmp_path / "out" / "manifest.json").read_text())["studies"]
 
     both = pd.read_csv(paths["csv"])
     assert list(both.columns) == ["model", "formulation", "J", "K", "t", "contact", "f_n",
                                   "f_o", "f_t", "f_s", "total_normal_force", "found"]
+    assert set(both["model"]) == {"linear"}
     assert set(both["formulation"]) == {"polar_lp", "socp"}  # the LP and the exact overlay
     exact = both[both["formulation"] == "socp"]
     frame = both[both["formulation"] == "polar_lp"]
@@ -253,7 +259,7 @@ def test_reproduce_fig3_writes_a_plausible_table_and_a_png(flask, tmp_path):
 
 
 def test_smoothness_measures_steps_and_total_variation():
-    from gripbench.studies.flask_figure import smoothness
+    from gripbench.studies.fig3 import smoothness
 
     t = np.repeat([0.0, 1.0, 2.0], 2)
     frame = pd.DataFrame({

@@ -46,7 +46,7 @@ def _a_file(tmp_path):
       "--methods", "polar_lp", "--no-progress", "--out", "{out}/r.csv"],
      "gripbench.harness.sweep.make_executor"),
     (["flask", "--n-points", "2", "--out", "{out}"],
-     "gripbench.studies.flask_figure.reproduce_fig3"),
+     "gripbench.study_commands.reproduce_fig3"),
     (["report", "--quick", "--no-progress", "--out", "{out}"], "gripbench.report.write_report"),
     (["speed", "--quick", "--out", "{out}"], "gripbench.studies.speed.flask_speed_ratio"),
 ], ids=["bench", "flask", "report", "speed"])
@@ -58,12 +58,7 @@ def test_an_unwritable_out_is_an_error_before_any_work(command, work, tmp_path, 
     monkeypatch.setattr(work, lambda *a, **k: started.append(a) or pytest.fail("work began"))
     out = _a_file(tmp_path) / "sub"  # under a regular file: no one can create it
     args = [a.replace("{out}", str(out)) for a in command]
-    if command[0] == "speed":  # its own parser: a usage error
-        with pytest.raises(SystemExit) as stop:
-            cli.main(args)
-        code = stop.value.code
-    else:
-        code = cli.main(args)
+    code = cli.main(args)
     assert code == 2
     assert started == []
     err = capsys.readouterr().err
@@ -80,7 +75,5 @@ def test_bad_speed_flags_are_errors_before_any_timing(flags, words, monkeypatch,
 
     monkeypatch.setattr("gripbench.studies.speed.flask_speed_ratio",
                         lambda *a, **k: pytest.fail("timing began"))
-    with pytest.raises(SystemExit) as stop:
-        cli.main(["speed", *flags])
-    assert stop.value.code == 2
+    assert cli.main(["speed", *flags]) == 2
     assert words in capsys.readouterr().err

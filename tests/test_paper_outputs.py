@@ -150,7 +150,7 @@ def test_an_unknown_plot_format_is_refused_before_any_work(folder, tmp_path):
 def test_legends_stand_below_the_axes_and_cover_no_data():
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    from gripbench.studies.flask_figure import plot_fig3
+    from gripbench.report.sections.fig3 import plot_fig3
 
     t = np.linspace(0, 3, 20)
     frame = pd.DataFrame([{"formulation": f, "contact": c, "t": ti, "f_n": 1.0, "f_o": 0.1,

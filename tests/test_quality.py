@@ -165,6 +165,7 @@ def test_bad_input(flask_grasp):
 def test_quality_study_tables_and_section(tmp_path):
     from gripbench.report.findings import findings
     from gripbench.report.study import RenderContext
+    from gripbench.report.sections.quality import HEADING, render_quality
     from gripbench.studies import quality as quality_study
 
     cfg = {**quality_study.config(True), "J": [4, 8], "K": [1], "n_grasps": 3}
@@ -175,7 +176,7 @@ def test_quality_study_tables_and_section(tmp_path):
         assert np.all(t["exact_lower"] <= t["exact_upper"])
     ranking = tables["quality_ranking"]
     assert list(ranking["n_grasps"]) == [3, 3] and ranking["kendall_tau"].between(-1, 1).all()
-    text = quality_study.render(tables, RenderContext(tmp_path, tmp_path, {}))
-    assert quality_study.HEADING in text and (tmp_path / "quality_epsilon.png").exists()
+    text = render_quality(tables, RenderContext(tmp_path, tmp_path, {}))
+    assert HEADING in text and (tmp_path / "quality_epsilon.png").exists()
     (found,) = findings({"quality": tables})
     assert found.values["fine_tau"] == ranking["kendall_tau"].iloc[-1]

@@ -14,7 +14,8 @@ import pytest
 import gripbench as gb
 from _plugin_registry import isolated  # noqa: F401
 from gripbench.harness.tasks import Method
-from gripbench.studies.builtin_runs import default_sweeps, plugin_methods
+from gripbench.studies.plugin_backends import plugin_methods
+from gripbench.studies.sweeps import default_sweeps
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "linprog_backend.py"
 ENV = {**os.environ, "PYTHONPATH": os.pathsep.join(
@@ -92,18 +93,19 @@ def test_a_plugin_backend_joins_the_real_objects_timing_table():
 @pytest.mark.usefixtures("isolated")
 def test_a_plugin_backend_joins_the_speed_study_and_the_solver_matrix():
     from gripbench.studies.solver_matrix import matrix_entries
-    from gripbench.studies.speed import flask_paths, measure_paths, summarize
+    from gripbench.harness.path_timing import measure_paths, summarize
+    from gripbench.studies.speed import flask_paths
     from gripbench.studies.speed_scaling import linearized_paths
 
     gb.load_plugin(EXAMPLE)
-    mine = [p for p in flask_paths() if p.backend == "linprog"]
-    assert sorted(p.mode for p in mine) == ["batch", "single"]
-    assert [p.mode for p in linearized_paths() if p.backend == "linprog"] == ["batch"]
+    mine = [(m, mode) for m, mode in flask_paths() if m.backend == "linprog"]
+    assert sorted(mode for _, mode in mine) == ["batch", "single"]
+    assert [mode for m, mode in linearized_paths() if m.backend == "linprog"] == ["batch"]
     assert [(e.formulation, e.objective) for e in matrix_entries()
             if e.backend == "linprog"] == [("polar_lp", "sum_normal")]
     flask = gb.scenarios.whirling_flask("linear")
     _, wrenches = flask.trajectory(n_points=6)
-    reference = [p for p in flask_paths() if p.name == "primal_lp/highs"]
+    reference = [(m, mode) for m, mode in flask_paths() if m.label == "primal_lp/highs"]
     samples = measure_paths(flask.grasp, wrenches, J=6, K=1, repeats=1,
                             paths=[*mine, *reference], warmup=False)
     table = summarize(samples).set_index(["path", "mode"])

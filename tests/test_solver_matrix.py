@@ -8,20 +8,20 @@ import pytest
 
 from gripbench.cli import main
 from gripbench.errors import InputError
-from gripbench.report.sections.solver_matrix import kept_sentence
+from gripbench.harness.tasks import Method
+from gripbench.report.sections.solver_matrix import kept_sentence, matrix_findings
 from gripbench.studies.solver_matrix import (
-    MatrixEntry,
     kept_osqp_comparison,
     matrix_entries,
-    matrix_findings,
     solver_matrix,
+    solver_name,
 )
 
 ENTRIES = [
-    MatrixEntry("sum_normal", "polar_lp", "highs", "highs"),
-    MatrixEntry("max_normal", "socp", "cvxpy", "scs", {"solver": "SCS"}),
-    MatrixEntry("norm2", "socp", "clarabel", "clarabel"),
-    MatrixEntry("norm2", "qp", "qpsolvers", "quadprog", {"solver": "quadprog"}),
+    Method("polar_lp", "highs", options=(("objective", "sum_normal"),)),
+    Method("socp", "cvxpy", "SCS", (("objective", "max_normal"),)),
+    Method("socp", "clarabel", options=(("objective", "norm2"),)),
+    Method("qp", "qpsolvers", "quadprog", (("objective", "norm2"),)),
 ]
 
 
@@ -36,12 +36,13 @@ def test_every_installed_combination_is_an_entry():
     assert ("max_normal", "primal_lp", "highs") in keys
     assert ("norm2", "qp", "osqp") in keys
     assert not any(e.formulation == "polar_lp" and e.objective != "sum_normal" for e in entries)
-    cvxpy = {e.solver for e in entries if e.backend == "cvxpy" and e.objective == "norm2"}
+    cvxpy = {solver_name(e) for e in entries if e.backend == "cvxpy" and e.objective == "norm2"}
     assert {"clarabel", "scs"} <= cvxpy
 
 
 def test_table_rows_and_errors(table):
-    assert list(table["solver"]) == [e.solver for e in ENTRIES]
+    assert list(table["solver"]) == ["highs", "scs", "clarabel", "quadprog"]
+    assert list(table["solver"]) == [solver_name(e) for e in ENTRIES]
     assert (table["success"] == 1.0).all()
     # HiGHS polar LP vs the primal LP, Clarabel vs tight Clarabel, SCS at 1e-9 tolerances,
     # quadprog (the QP's Hessian is positive definite) vs Clarabel on the same QP

@@ -1,4 +1,7 @@
-"""The speed study's machinery (gripbench.studies.speed); speeds are reported, never asserted."""
+"""The speed study (gripbench.studies.speed) and its machinery (gripbench.harness.path_timing).
+
+Speeds are reported, never asserted.
+"""
 
 from __future__ import annotations
 
@@ -7,6 +10,8 @@ import pandas as pd
 import pytest
 
 import gripbench as gb
+from gripbench.harness import path_timing
+from gripbench.report.sections import routes as routes_report
 from gripbench.report.sections import speed as speed_report
 from gripbench.studies import speed, speed_scaling
 
@@ -28,16 +33,17 @@ def _tables(flask, res):
 
 def test_flask_table_has_every_path_in_both_modes_and_agreeing_optima(tiny_flask):
     pairs = set(zip(tiny_flask.path, tiny_flask["mode"]))
-    assert {(speed.FAST, "batch"), (speed.FAST, "single"), ("polar_lp/highs", "single"),
-            (speed.PRIMAL, "single"), (speed.CLARABEL, "single"), (speed.CLARABEL, "batch"),
-            (speed.CLARABEL_CALL, "single")} <= pairs
+    assert {(path_timing.FAST, "batch"), (path_timing.FAST, "single"),
+            ("polar_lp/highs", "single"), (path_timing.PRIMAL, "single"),
+            (path_timing.CLARABEL, "single"), (path_timing.CLARABEL, "batch"),
+            (path_timing.CLARABEL_CALL, "single")} <= pairs
     assert tiny_flask.all_found.all()
-    linear = tiny_flask[~tiny_flask.path.str.startswith("socp")]
+    linear = tiny_flask[~tiny_flask["exact"]]
     assert (linear.max_rel_diff <= 1e-9).all()
     assert (tiny_flask.n_samples == 12).all()  # one round of 12 wrenches per path
-    assert set(tiny_flask.route[tiny_flask.path == speed.FAST]) == {"facets"}
+    assert set(tiny_flask.route[tiny_flask.path == path_timing.FAST]) == {"facets"}
     assert (tiny_flask.n_primitives == 36).all()
-    fast = tiny_flask[tiny_flask.path == speed.FAST]
+    fast = tiny_flask[tiny_flask.path == path_timing.FAST]
     assert fast.vectorized.all()  # the fast backend has a batch path of its own
 
 
@@ -49,7 +55,7 @@ def test_flask_table_splits_the_wall_time_into_solver_and_overhead(tiny_flask):
     np.testing.assert_allclose(paths["solver_us"] + paths["overhead_us"], paths["wall_us"],
                                rtol=1e-12)
     assert (paths["verification_us"] < paths["overhead_us"]).all()
-    call = tiny_flask[tiny_flask.path == speed.CLARABEL_CALL]
+    call = tiny_flask[tiny_flask.path == path_timing.CLARABEL_CALL]
     assert call["solver_us"].isna().all()  # a solver time itself, not a path
 
 
@@ -58,8 +64,8 @@ def test_like_ratios_compare_single_with_single_and_batch_with_batch(tiny_flask)
     assert set(ratios["mode"]) == {"single", "batch"}
     for r in ratios.itertuples():
         same = tiny_flask[tiny_flask["mode"] == r.mode]
-        exact = same[same.path.str.startswith("socp") & ~same.path.str.contains("call")]
-        fast = same[same.path == speed.FAST].median_us.iloc[0]
+        exact = same[same["exact"] & ~same.path.str.contains("call")]
+        fast = same[same.path == path_timing.FAST].median_us.iloc[0]
         assert r.exact_us == exact.median_us.min()
         assert r.ratio == pytest.approx(exact.median_us.min() / fast)
     text = speed_report.format_flask(tiny_flask)
@@ -83,15 +89,28 @@ def test_exact_batch_ratios_divide_clarabel_by_the_structured_batch_path(tiny_fl
             assert r["ratio"] == pytest.approx(kept / mine)
 
 
+def test_rows_carry_the_formulation_backend_and_exactness_their_class_states(tiny_flask):
+    """Exact is asked of the backend class (``programs.is_exact``), not read off the label."""
+    from gripbench.programs import is_exact
+
+    paths = tiny_flask[tiny_flask.path != path_timing.CLARABEL_CALL]
+    for row in paths.itertuples():
+        assert row.path == f"{row.formulation}/{row.backend}"
+        assert row.exact == is_exact(row.formulation, row.backend)
+    assert set(paths.loc[paths["exact"], "formulation"]) == {"socp"}
+    assert not paths.loc[~paths["exact"], "formulation"].isin(["socp"]).any()
+
+
 def test_measure_paths_rotates_rounds_and_records_builds():
     flask = gb.scenarios.whirling_flask("linear")
     _, wrenches = flask.trajectory(5)
-    paths = [p for p in speed.flask_paths() if p.formulation != "socp"]
-    samples = speed.measure_paths(flask.grasp, wrenches, repeats=2, paths=paths, warmup=False)
+    paths = [(m, mode) for m, mode in speed.flask_paths() if m.formulation != "socp"]
+    samples = path_timing.measure_paths(flask.grasp, wrenches, repeats=2, paths=paths,
+                                        warmup=False)
     assert len(samples) == 2 * 5 * len(paths)
     assert set(samples["round"]) == {0, 1}
     assert (samples.time_s > 0).all() and (samples.build_s > 0).all()
-    many = samples[(samples.path == speed.FAST) & (samples["mode"] == "batch")]
+    many = samples[(samples.path == path_timing.FAST) & (samples["mode"] == "batch")]
     # solve_many's per-wrench time is the amortized batch time: one value per round
     assert many.groupby("round").time_s.nunique().eq(1).all()
 
@@ -116,16 +135,16 @@ def test_scaling_study_tables_and_fits(tiny_scaling):
     res = tiny_scaling
     assert set(res.fingers.m) == {3, 4}
     assert res.fingers.all_found.all() and res.resolution.all_found.all()
-    linear = res.fingers[~res.fingers.path.str.startswith("socp")]
+    linear = res.fingers[~res.fingers["exact"]]
     assert (linear.max_rel_diff <= 1e-9).all()
-    every = {(p.name, p.mode) for p in speed_scaling.scaling_paths()}
+    every = {(m.label, mode) for m, mode in speed_scaling.scaling_paths()}
     for _, part in res.fingers.groupby("m"):  # every path at every m
         assert every <= set(zip(part.path, part["mode"]))
     # J x K: the linearized paths at each resolution, the exact ones once (J = K = 0)
-    lin = {(p.name, p.mode) for p in speed_scaling.linearized_paths()}
+    lin = {(m.label, mode) for m, mode in speed_scaling.linearized_paths()}
     exact_rows = res.resolution[res.resolution.J == 0]
     assert set(zip(exact_rows.path, exact_rows["mode"])) >= {
-        (p.name, p.mode) for p in speed_scaling.exact_paths()}
+        (m.label, mode) for m, mode in speed_scaling.exact_paths()}
     assert exact_rows.groupby(["path", "mode"]).size().eq(1).all()
     for _, part in res.resolution[res.resolution.J > 0].groupby(["J", "K"]):
         assert set(zip(part.path, part["mode"])) == lin
@@ -143,16 +162,16 @@ def test_scaling_study_tables_and_fits(tiny_scaling):
 def test_single_paths_can_solve_a_subset_of_the_wrenches():
     flask = gb.scenarios.whirling_flask("linear")
     _, wrenches = flask.trajectory(9)
-    paths = [p for p in speed.flask_paths()
-             if p.formulation != "socp" or p.backend == "clarabel"]
-    samples = speed.measure_paths(flask.grasp, wrenches, repeats=1, paths=paths,
-                                  warmup=False, single_every=3)
+    paths = [(m, mode) for m, mode in speed.flask_paths()
+             if m.formulation != "socp" or m.backend == "clarabel"]
+    samples = path_timing.measure_paths(flask.grasp, wrenches, repeats=1, paths=paths,
+                                        warmup=False, single_every=3)
     single = samples[samples["mode"] == "single"]
     batch = samples[samples["mode"] == "batch"]
     assert set(single.wrench) == {0, 3, 6} and set(batch.wrench) == set(range(9))
-    table = speed.summarize(samples)
+    table = path_timing.summarize(samples)
     assert (table.loc[table["mode"] == "single", "n_samples"] == 3).all()
-    linear = table[~table.path.str.startswith("socp")]
+    linear = table[~table["exact"]]
     assert (linear.max_rel_diff <= 1e-9).all()  # compared wrench by wrench, same indices
 
 
@@ -163,7 +182,7 @@ def test_route_summary_counts_the_cases_where_auto_loses():
                                                                       "active_set", "facets"],
         "facets_us": [10.0, np.nan, 30.0], "active_set_us": [20.0, 50.0, 20.0],
         "auto_over_exact": [0.1, 1.5, 0.2], "note": ["", "facet table not built", ""]})
-    s = speed_report.route_summary(table)
+    s = routes_report.route_summary(table)
     assert (s["cases"], s["auto_facets"], s["both_timed"], s["facets_faster"]) == (3, 2, 2, 1)
     assert s["auto_loses"] == 1 and "J = 32, K = 8" in s["losing"][0]
     assert (s["auto_over_exact_min"], s["auto_over_exact_max"]) == (0.1, 1.5)
@@ -179,8 +198,10 @@ def test_markdown_and_plots_from_tables(tiny_flask, tiny_scaling, tmp_path):
     assert len(files) == 2 and all(f.exists() and f.stat().st_size > 1000 for f in files)
 
 
-def test_main_prints_the_medians_and_the_ratios(capsys):
-    assert speed_report.main(["--n-points", "6", "--repeats", "1", "--model", "linear"]) == 0
+def test_the_speed_command_prints_the_medians_and_the_ratios(capsys):
+    from gripbench.cli import main
+
+    assert main(["speed", "--n-points", "6", "--repeats", "1", "--model", "linear"]) == 0
     out = capsys.readouterr().out
     assert "Per-wrench medians" in out and "polar_lp/fast" in out
     assert "ratio linear single" in out
@@ -192,8 +213,8 @@ def test_the_fast_batch_route_is_settled_before_the_timed_rounds():
 
     flask = gb.scenarios.whirling_flask("linear")
     _, wrenches = flask.trajectory(n_points=2 * PROBE_MIN_BATCH)
-    paths = speed.settle_routes(speed.flask_paths()[:2], flask.grasp, wrenches, 10, 1)
-    batch, single = paths
+    paths = path_timing.settle_routes(speed.flask_paths()[:2], flask.grasp, wrenches, 10, 1)
+    (batch, _), (single, _) = paths
     method = dict(batch.options)["method"]
     assert method in ("facets", "active_set") and single.options == ()
     timed = gb.compile(flask.grasp, "polar_lp", backend="fast", J=10, K=1, method=method)
@@ -202,5 +223,6 @@ def test_the_fast_batch_route_is_settled_before_the_timed_rounds():
     auto = gb.compile(flask.grasp, "polar_lp", backend="fast", J=10, K=1)
     auto.solve_many(wrenches)
     assert set(auto.route_probe) == {"facets", "active_set"}  # what the rounds used to time
-    samples = speed.measure_paths(flask.grasp, wrenches, repeats=1, paths=speed.flask_paths()[:2])
+    samples = path_timing.measure_paths(flask.grasp, wrenches, repeats=1,
+                                        paths=speed.flask_paths()[:2])
     assert set(samples.loc[samples["mode"] == "batch", "route"]) <= {"facets", "active_set"}

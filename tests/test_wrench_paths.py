@@ -16,7 +16,8 @@ import pytest
 import gripbench as gb
 from gripbench.harness.tasks import Method, Task, run_task
 from gripbench.programs import base
-from gripbench.studies.speed import FAST, SINGLE, SpeedPath, measure_paths
+from gripbench.harness.path_timing import FAST, SINGLE, measure_paths
+from gripbench.harness.tasks import Method
 
 pytest.importorskip("numba")
 
@@ -123,7 +124,7 @@ def test_the_sweep_and_the_speed_study_time_the_same_path_alike(flask):
                 (Method("polar_lp", "fast"),), None, True)
     sweep = float(np.median([r["solve_time"] for r in run_task(task)]))
     samples = measure_paths(grasp, wrenches, J=8, K=1, repeats=1,
-                            paths=[SpeedPath(FAST, "polar_lp", "fast", SINGLE)])
+                            paths=[(Method.parse(FAST), SINGLE)])
     speed = float(samples["time_s"].median())
     ratio = sweep / speed
     assert 1 / 3 < ratio < 3, (sweep, speed)
@@ -134,17 +135,17 @@ def test_every_timed_study_warms_up_before_its_timed_rounds(monkeypatch):
 
     The scaling study timed its first case cold (1.5 s per wrench against 60 us after).
     """
-    from gripbench.studies import speed
+    from gripbench.harness import path_timing
     from gripbench.studies.speed_scaling import scaling_study
 
     warmups: list = []
-    real = speed.measure
+    real = path_timing.measure
 
     def recording(paths, wrenches, **kwargs):
         warmups.append(kwargs.get("warmup"))
         return real(paths, wrenches, **kwargs)
 
-    monkeypatch.setattr(speed, "measure", recording)
+    monkeypatch.setattr(path_timing, "measure", recording)
     result = scaling_study(ms=(3,), Js=(4,), Ks=(1,), n_points=4)
     assert warmups and all(w is None or w > 0 for w in warmups), warmups
     assert result.fingers["all_found"].all()

@@ -1,4 +1,7 @@
-"""The ``gripbench`` command line: ``report``, ``compare``, ``bench``, ``flask``, ``speed``.
+"""The ``gripbench`` command line: ``report``, ``compare``, ``bench``, and the study commands.
+
+The commands that run one study (``flask``, ``speed``, ``batch-speed``, ``matrix``) are in
+:mod:`gripbench.study_commands`; they store their tables as ``report`` does.
 
 Examples::
 
@@ -14,6 +17,8 @@ Examples::
     gripbench flask --out reports             # the paper's Fig. 3 (PNG + CSV)
     gripbench solvers                         # installed solvers per formulation
     gripbench matrix --out reports            # the solver matrix (CSV + findings)
+    gripbench speed --quick                   # the speed study on the flask, printed
+    gripbench batch-speed --quick             # socp/batch against socp/clarabel
     gripbench warmup                          # compile the numba kernels ahead (minutes, once)
 
 ``bench`` resumes: run the same command again into the same ``--out`` and the tasks
@@ -151,32 +156,14 @@ def _bench_parser(sub: Any) -> None:
 
 
 def _other_parsers(sub: Any) -> None:
-    flask = _sub(sub, "flask", "the paper's Fig. 3 (PNG + CSV), the report's figure: polar "
-                 "LP with the exact SOCP dashed", "gripbench flask --out reports --J 10 --K 1")
-    flask.add_argument("--out", default="reports", help="output folder (default: reports)")
-    flask.add_argument("--model", choices=("linear", "elliptical"), action="append",
-                       help="soft-finger model (repeatable; default: both)")
-    flask.add_argument("--J", type=int, default=10, help="edges per ring (default 10)")
-    flask.add_argument("--K", type=int, default=1, help="rings (default 1)")
-    flask.add_argument("--n-points", type=int, default=300,
-                       help="points over one period (default 300)")
-    _sub(sub, "speed", "the speed study (gripbench.studies.speed; its own options, see "
-         "gripbench speed --help)", "gripbench speed --quick", add_help=False)
+    from gripbench.study_commands import add_study_parsers
+
+    add_study_parsers(sub, _sub)
     _sub(sub, "solvers", "list the installed solvers of each formulation/backend",
          "gripbench solvers")
     _sub(sub, "warmup", "compile the numba kernels now (once per machine and version; "
          "otherwise the first command that needs them does) and print how long it took",
          "gripbench warmup")
-    matrix = _sub(sub, "matrix", "objective x formulation x backend/solver matrix "
-                  "(solver_matrix.csv)", "gripbench matrix --quick --out /tmp/m")
-    matrix.add_argument("--out", default="reports", help="output folder (default: reports)")
-    matrix.add_argument("--quick", action="store_true", help="fewer wrenches and grasps")
-    matrix.add_argument("--J", type=int, default=8, help="edges per ring (default 8)")
-    matrix.add_argument("--K", type=int, default=2, help="rings (default 2)")
-    matrix.add_argument("--kept-osqp", type=int, default=0, metavar="N",
-                        help="also time qp/osqp beside qp/qpsolvers+OSQP (eps 1e-3, "
-                             "polishing) along the N-point flask trajectory (elliptical, "
-                             "J=16, K=4): kept_osqp.csv")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -236,57 +223,6 @@ def _cmd_bench(args: argparse.Namespace) -> int:
               f"{first['message']})", file=sys.stderr)
         return 1
     return 0
-
-
-def _cmd_flask(args: argparse.Namespace) -> int:
-    from gripbench.harness.output_paths import check_writable_folder
-    from gripbench.studies.flask_figure import reproduce_fig3
-    from gripbench.validation import check_resolution
-
-    check_resolution(args.J, args.K)
-    if args.n_points < 1:
-        raise GripbenchError(f"--n-points must be at least 1, got {args.n_points}")
-    check_writable_folder(args.out)
-    for model in args.model or ["linear", "elliptical"]:
-        paths = reproduce_fig3(args.out, model=model, J=args.J, K=args.K,
-                               n_points=args.n_points)
-        print(f"{model}: {paths['png']} {paths['csv']}")
-    return 0
-
-
-def _cmd_matrix(args: argparse.Namespace) -> int:
-    import pandas as pd
-
-    from gripbench.harness.output_paths import check_writable_folder
-    from gripbench.studies.solver_matrix import (
-        kept_osqp_comparison,
-        matrix_findings,
-        write_solver_matrix,
-    )
-    from gripbench.validation import check_resolution
-
-    check_resolution(args.J, args.K)  # before any work
-    if args.kept_osqp < 0:
-        raise GripbenchError(f"--kept-osqp must be >= 0, got {args.kept_osqp}")
-    check_writable_folder(args.out)
-    path = write_solver_matrix(args.out, quick=args.quick, J=args.J, K=args.K)
-    table = pd.read_csv(path)
-    print(table.to_string(index=False))
-    print("\n".join(matrix_findings(table)))
-    print(f"written: {path}")
-    if args.kept_osqp > 0:
-        kept = kept_osqp_comparison(n_points=args.kept_osqp)
-        kept_path = Path(args.out) / "kept_osqp.csv"
-        kept.to_csv(kept_path, index=False)
-        print(kept.to_string(index=False))
-        print(f"written: {kept_path}")
-    return 0
-
-
-def _cmd_speed(rest: list[str]) -> int:
-    from gripbench.report.sections.speed import main as speed_main
-
-    return int(speed_main(rest) or 0)
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
@@ -364,8 +300,8 @@ def _stdout_to_devnull() -> None:
 def _run(argv: list[str]) -> int:
     """Run one command; gripbench's errors and Ctrl-C become messages and exit codes."""
     try:
-        if argv[:1] == ["speed"]:  # everything after it belongs to gripbench.studies.speed
-            return _cmd_speed(argv[1:])
+        if argv[:2] == ["speed", "--"]:  # ``gripbench speed -- --quick``: the old spelling
+            argv = ["speed", *argv[2:]]
         args = build_parser().parse_args(argv)
         if args.command == "report":
             return _cmd_report(args)
@@ -378,13 +314,13 @@ def _run(argv: list[str]) -> int:
 
             print(format_solver_table())
             return 0
-        if args.command == "matrix":
-            return _cmd_matrix(args)
         if args.command == "warmup":
             from gripbench.kernel_cache import warmup_command
 
             return warmup_command()
-        return _cmd_flask(args)
+        from gripbench.study_commands import STUDY_COMMANDS
+
+        return STUDY_COMMANDS[args.command](args)
     except GripbenchError as exc:
         print(f"gripbench: error: {exc}", file=sys.stderr)
         return 2

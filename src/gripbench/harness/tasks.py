@@ -78,6 +78,12 @@ class Method:
         return "/".join(parts)
 
     @property
+    def objective(self) -> str | None:
+        """The ``objective=`` option, None when the method uses its backend's default."""
+        value = dict(self.options).get("objective")
+        return None if value is None else str(value)
+
+    @property
     def exact(self) -> bool:
         """Whether the method is on the exact cones (so ignores ``J`` and ``K``): its class says."""
         return _is_exact_backend(self.formulation, self.backend)

@@ -191,7 +191,8 @@ def _value(t: Tables) -> list[Finding]:
     if "speed" not in t:
         return []
     flask = t["speed"]["speed_flask"]
-    polar = flask[flask["path"].str.startswith("polar_lp")]
+    polar = flask[flask["formulation"] == "polar_lp"] if "formulation" in flask.columns \
+        else flask[flask["path"].str.startswith("polar_lp")]  # tables stored before the column
     if polar.empty or "max_rel_diff" not in polar:
         return []
     diff = float(polar["max_rel_diff"].max())

@@ -17,15 +17,14 @@ from gripbench.report.claims import GENERAL_LP
 from gripbench.report.headings import DISAGREE, FIG3, FLASK_ERR, QUALITY, SPEED
 from gripbench.report.sections.layer_costs import layer_findings
 from gripbench.report.sections.real_objects import real_objects_findings
+from gripbench.report.sections.routes import ROUTES_HEADING, route_summary
 from gripbench.report.sections.solver_matrix import MATRIX, solver_matrix_values
 from gripbench.report.sections.speed import (
     FAST,
-    ROUTES_HEADING,
     SINGLE,
     exact_batch_ratios,
     fingers_ratios,
     like_ratios,
-    route_summary,
 )
 from gripbench.report.sections.sweep import ERROR_METHOD
 from gripbench.report.verdict import Finding, g

@@ -6,11 +6,13 @@ tables, and a ``render(tables, ctx) -> str | None`` that turns the stored tables
 Markdown section (None: nothing to show). ``run`` is given as ``"module:function"`` and
 imported only when the study runs, so rendering never imports a solver package.
 
-:func:`run_studies` runs each registered study into an output folder, writes each table
-with :func:`write_table` (CSV, LaTeX beside it, Parquet for large tables) and records the
-study's configuration, wall time and tables in ``manifest.json``. A study whose
-configuration matches the manifest is kept (resumed); one whose configuration differs is
-refused with a clear message, never overwritten silently (``fresh=True`` replaces it).
+:func:`run_studies` runs each registered study into an output folder (:func:`run_study`
+one of them, with a configuration of its own: what the commands that run one study use),
+writes each table with :func:`write_table` (CSV, LaTeX beside it, Parquet for large
+tables) and records the study's configuration, wall time and tables in ``manifest.json``.
+A study whose configuration matches the manifest is kept (resumed); one whose
+configuration differs is refused with a clear message, never overwritten silently
+(``fresh=True`` replaces it).
 
 Adding a study::
 
@@ -58,15 +60,13 @@ __all__ = [
     "read_tables",
     "register_study",
     "run_studies",
+    "run_study",
     "studies",
     "write_table",
 ]
 
 MANIFEST = "manifest.json"
 """The output folder's manifest: environment, and per study its config, wall time, tables."""
-
-
-
 
 
 class StudyConflictError(GripbenchError):
@@ -141,6 +141,9 @@ class Study:
         ``render(tables, ctx) -> str | None`` from the stored tables alone (no solver).
     order : int
         Position of the section in the report (smaller first).
+    in_report : bool
+        Whether a whole report runs it (False: only when named, ``report --only NAME`` or
+        its own command).
     """
 
     name: str
@@ -149,6 +152,7 @@ class Study:
     run: str
     render: Callable[[dict[str, pd.DataFrame], RenderContext], str | None]
     order: int = 100
+    in_report: bool = True
 
     def runner(self) -> Callable[[dict[str, Any], Path], Mapping[str, pd.DataFrame]]:
         """Import the run function now and return it."""
@@ -234,6 +238,74 @@ def _check(folder: Path, study: Study, config: dict[str, Any], entry: dict[str, 
         for t in entry.get("tables", []))
 
 
+def _run_one(folder: Path, study: Study, config: dict[str, Any], manifest: dict[str, Any],
+             progress: Callable[[str], None] | None) -> dict[str, pd.DataFrame | None]:
+    """Run one study into ``folder``: its tables written, its manifest entry recorded."""
+    manifest["studies"][study.name] = {"config": config, "complete": False, "tables": []}
+    _write_manifest(folder, manifest)
+    start, cpu = time.perf_counter(), time.process_time()
+    tables = dict(study.runner()(config, folder))
+    for name, frame in tables.items():
+        if frame is not None:  # None: a table the study stored itself (results.csv)
+            write_table(folder, name, frame)
+    seconds = time.perf_counter() - start
+    manifest["studies"][study.name] = {
+        "title": study.title, "config": config, "complete": True,
+        "tables": sorted(tables), "wall_time_s": round(seconds, 3),
+        "cpu_time_s": round(time.process_time() - cpu, 3),
+    }
+    _write_manifest(folder, manifest)
+    if progress:
+        progress(f"{study.name}: {len(tables)} tables in {seconds:.1f} s "
+                 f"({manifest['studies'][study.name]['cpu_time_s']:.1f} s CPU)")
+    return tables
+
+
+def _study(name: str) -> Study:
+    known = {s.name: s for s in studies()}
+    if name not in known:
+        raise GripbenchError(f"no study named {name!r}; the studies: {', '.join(known)}")
+    return known[name]
+
+
+def run_study(
+    name: str,
+    out: str | Path,
+    config: dict[str, Any],
+    *,
+    fresh: bool = False,
+    progress: Callable[[str], None] | None = None,
+) -> dict[str, pd.DataFrame]:
+    """Run one registered study with ``config`` into ``out``, as the report runs it.
+
+    The one way a command stores a study's tables (``gripbench speed --out``,
+    ``gripbench matrix``, ``gripbench flask``, ``gripbench batch-speed --out``): each table
+    by :func:`write_table` (CSV, LaTeX beside it, Parquet for large tables), the study's
+    configuration, times and tables in ``manifest.json``, so that ``gripbench report --from
+    out`` renders it and ``gripbench compare`` reads it. A study stored there with the same
+    configuration is kept and its tables read back; with another configuration it is
+    refused (:class:`StudyConflictError`) unless ``fresh``.
+
+    Returns
+    -------
+    dict of str to DataFrame
+        The study's tables (read back from ``out`` when kept).
+    """
+    study = _study(name)
+    folder = Path(out)
+    folder.mkdir(parents=True, exist_ok=True)
+    manifest = read_manifest(folder)
+    if _check(folder, study, config, manifest["studies"].get(name), fresh):
+        if progress:
+            progress(f"{name}: kept (same configuration in {folder})")
+        return read_tables(folder, name, manifest) or {}
+    manifest["environment"] = environment()
+    manifest.setdefault("quick", False)
+    tables = _run_one(folder, study, config, manifest, progress)
+    sys.stdout.flush()
+    return {k: v if v is not None else read_table(folder, k) for k, v in tables.items()}
+
+
 def run_studies(
     out: str | Path,
     *,
@@ -251,7 +323,7 @@ def run_studies(
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
     manifest = read_manifest(folder)
-    chosen = [s for s in studies() if only is None or s.name in only]
+    chosen = [s for s in studies() if (s.in_report if only is None else s.name in only)]
     configs = {s.name: s.config(quick) for s in chosen}
     kept = {s.name: _check(folder, s, configs[s.name], manifest["studies"].get(s.name),
                            fresh) for s in chosen}  # refuse before running anything
@@ -262,25 +334,7 @@ def run_studies(
             if progress:
                 progress(f"{study.name}: kept (same configuration in {folder})")
             continue
-        config = configs[study.name]
-        manifest["studies"][study.name] = {"config": config, "complete": False,
-                                           "tables": []}
-        _write_manifest(folder, manifest)
-        start, cpu = time.perf_counter(), time.process_time()
-        tables = dict(study.runner()(config, folder))
-        for name, frame in tables.items():
-            if frame is not None:  # None: a table the study stored itself (results.csv)
-                write_table(folder, name, frame)
-        seconds = time.perf_counter() - start
-        manifest["studies"][study.name] = {
-            "title": study.title, "config": config, "complete": True,
-            "tables": sorted(tables), "wall_time_s": round(seconds, 3),
-            "cpu_time_s": round(time.process_time() - cpu, 3),
-        }
-        _write_manifest(folder, manifest)
-        if progress:
-            progress(f"{study.name}: {len(tables)} tables in {seconds:.1f} s "
-                     f"({manifest['studies'][study.name]['cpu_time_s']:.1f} s CPU)")
+        _run_one(folder, study, configs[study.name], manifest, progress)
     _write_manifest(folder, manifest)
     sys.stdout.flush()
     return manifest

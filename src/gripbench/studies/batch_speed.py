@@ -7,18 +7,18 @@ call per wrench (mode ``single``), with the timing protocol of
 in blocks of 10 wrenches taking turns); the fastest of the timed rounds counts, so both see
 the same machine load. Cases: the whirling flask with both soft-finger models, and seeded
 random soft-finger grasps of growing size ``m`` (the per-wrench growth with ``m``).
-:func:`speed_ratios` turns the table into one row per case and mode with the ratio
-``clarabel / batch`` (above 1: the batch backend is faster).
-
-``python -m gripbench.studies.batch_speed [--quick]`` prints both tables (``--sizes`` with no sizes:
-the flask only).
+:func:`config` and :func:`run` are the ``batch_speed`` study (table ``batch_speed``), not
+part of a whole report: ``gripbench batch-speed`` runs it (``--out DIR`` stores it as every
+study is stored), as does ``gripbench report --only batch_speed``. Its section
+(:mod:`gripbench.report.sections.batch_speed`) turns the table into one row per case and
+mode with the ratio ``clarabel / batch`` (above 1: the batch backend is faster).
 """
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -30,7 +30,7 @@ from gripbench.model.grasp import Grasp
 from gripbench.programs import compile as compile_problem
 from gripbench.scenarios import random_grasp, random_wrenches, whirling_flask
 
-__all__ = ["BackendCase", "default_cases", "measure_batch_socp", "speed_ratios"]
+__all__ = ["BackendCase", "config", "default_cases", "measure_batch_socp", "run"]
 
 BACKENDS = ("batch", "clarabel")
 """The two ``socp`` backends compared."""
@@ -155,45 +155,15 @@ def measure_batch_socp(
     return pd.DataFrame(rows)
 
 
-def speed_ratios(table: pd.DataFrame) -> pd.DataFrame:
-    """One row per case and mode: both per-wrench times and ``ratio = clarabel / batch``."""
-    wide = table.pivot_table(index=["case", "model", "m", "mode"], columns="backend",
-                             values="time_per_wrench").reset_index()
-    wide.columns.name = None
-    wide = wide.rename(columns={"batch": "batch_time", "clarabel": "clarabel_time"})
-    wide["ratio"] = wide["clarabel_time"] / wide["batch_time"]
-    extra = table[table["backend"] == "batch"].set_index(["case", "mode"])
-    keyed = wide.set_index(["case", "mode"])
-    for col in ("fallbacks", "max_rel_diff", "mean_iterations"):
-        keyed[col] = extra[col]
-    return keyed.reset_index().sort_values(["mode", "m", "model"]).reset_index(drop=True)
+def config(quick: bool) -> dict[str, Any]:
+    """Return the study's settings (quick: 60 wrenches, sizes 3 and 20, one repeat)."""
+    if quick:
+        return {"n_wrenches": 60, "sizes": [3, 20], "repeats": 1, "n_single": 10}
+    return {"n_wrenches": 300, "sizes": [3, 5, 10, 20, 50], "repeats": 3, "n_single": 30}
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Print the side-by-side table and its ratios."""
-    parser = argparse.ArgumentParser(prog="python -m gripbench.studies.batch_speed",
-                                     description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true",
-                        help="60 wrenches, sizes 3 and 20, one repeat")
-    parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--sizes", type=int, nargs="*", default=[3, 5, 10, 20, 50],
-                        help="contact counts of the random grasps (default: 3 5 10 20 50; "
-                             "none: the flask only)")
-    parser.add_argument("--wrenches", type=int, default=300, help="wrenches per case")
-    parser.add_argument("--out", help="also write the table to this CSV file")
-    args = parser.parse_args(argv)
-    if args.quick:
-        cases = default_cases(60, sizes=(3, 20))
-        table = measure_batch_socp(cases, repeats=1, n_single=10)
-    else:
-        table = measure_batch_socp(default_cases(args.wrenches, sizes=args.sizes),
-                                   repeats=args.repeats)
-    if args.out:
-        table.to_csv(args.out, index=False)
-    with pd.option_context("display.width", 200, "display.max_columns", 20):
-        print(speed_ratios(table).to_string(index=False, float_format=lambda v: f"{v:.3g}"))
-    return 0
-
-
-if __name__ == "__main__":  # pragma: no cover
-    raise SystemExit(main())
+def run(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
+    """Time both backends on the flask and the random grasps of ``config["sizes"]``."""
+    cases = default_cases(int(config["n_wrenches"]), sizes=tuple(config["sizes"]))
+    return {"batch_speed": measure_batch_socp(cases, repeats=int(config["repeats"]),
+                                              n_single=int(config["n_single"]))}

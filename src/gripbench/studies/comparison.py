@@ -7,11 +7,13 @@ one-wrench warm-up, every problem solves a wrench before the next wrench, the or
 problems rotating from one wrench to the next, with the collector paused inside each timed
 call, so that slow drifts of the machine fall on all of them alike.
 :func:`summarize_comparison` reduces the tidy table to optima ranges and median per-wrench
-solve times.
+solve times. :func:`run` is the report's ``comparison`` study (table ``flask_comparison``;
+section :mod:`gripbench.report.sections.comparison`).
 """
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -20,8 +22,9 @@ import pandas as pd
 from gripbench.harness.timing import TimedPath, measure
 from gripbench.programs import backends, compile, formulations  # noqa: A004
 from gripbench.scenarios import whirling_flask
+from gripbench.studies.plugin_backends import with_plugins
 
-__all__ = ["COLUMNS", "compare_on_flask", "summarize_comparison"]
+__all__ = ["COLUMNS", "compare_on_flask", "config", "run", "summarize_comparison"]
 
 COLUMNS = (
     "model",
@@ -161,3 +164,14 @@ def summarize_comparison(table: pd.DataFrame) -> pd.DataFrame:
     fastest = summary.groupby("model")["median_solve_time"].transform("min")
     summary["time_ratio"] = summary["median_solve_time"] / fastest
     return summary
+
+
+def config(quick: bool) -> dict[str, Any]:
+    """Return the study's settings (the plugins recorded: their backends are in the table)."""
+    return with_plugins({"J": 10, "K": 1, "n_points": 12 if quick else 100})
+
+
+def run(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
+    """Every formulation and backend side by side on the flask (one timing method)."""
+    table = compare_on_flask(J=config["J"], K=config["K"], n_points=config["n_points"])
+    return {"flask_comparison": summarize_comparison(table)}

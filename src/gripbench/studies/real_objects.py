@@ -71,13 +71,17 @@ def config(quick: bool, n_objects: int | None = None) -> dict[str, Any]:
     """Return the study's settings (``n_objects``: catalogue objects; default 20, quick 3).
 
     Without the ``objects`` extra: ``{"skipped": reason}`` (the report's header shows it).
+    The plugins' LP and exact backends (``--plugin``) are timed too, and the plugins
+    recorded.
     """
+    from gripbench.studies.plugin_backends import plugin_methods, with_plugins
+
     reason = missing_extra()
     if reason is not None:
         return {"skipped": reason}
     n_objects = _N_OBJECTS[0] if n_objects is None else n_objects
     n = (3 if quick else 20) if n_objects is None else int(n_objects)
-    return {
+    cfg: dict[str, Any] = {
         "n_objects": n, "m": [3], "n_grasps": 1, "n_wrenches": 3 if quick else 4,
         "models": ["linear", "elliptical"], "J": [4, 8] if quick else [4, 8, 16],
         "K": [1, 2] if quick else [1, 2, 4], "mu": 0.5, "patch": 0.05, "seed": 28,
@@ -88,6 +92,11 @@ def config(quick: bool, n_objects: int | None = None) -> dict[str, Any]:
                    "K": 2, "n_wrenches": 20 if quick else 100, "rounds": 2 if quick else 5,
                    "methods": ["polar_lp/fast", "socp/batch", "socp/clarabel"]},
     }
+    timed = list(cfg["timing"]["methods"])
+    extra = [m.label for m in plugin_methods() if m.formulation != "qp" and m.label not in timed]
+    if extra:
+        cfg = {**cfg, "timing": {**cfg["timing"], "methods": timed + extra}}
+    return with_plugins(cfg)
 
 
 def _skipped(reason: str) -> dict[str, pd.DataFrame]:
@@ -159,21 +168,21 @@ def _epsilon(cfg: dict[str, Any]) -> pd.DataFrame:
 def _timing(cfg: dict[str, Any], progress: bool | None) -> pd.DataFrame:
     """Per-wrench ``solve_many`` medians of each path on one grasp per finger count.
 
-    Timed like the speed study (:func:`.speed.measure_paths`): an untimed warm-up,
-    the fast backend's route settled outside the timed rounds, ``rounds`` rounds with the
-    paths taking turns, each compiling afresh. ``median_s`` is the median over the rounds
-    of the batch's wall time per wrench, ``solver_s`` the solver's own share (when the
-    backend reports one); ``wrenches`` counts the wrenches every round found.
+    Timed like the speed study (:func:`gripbench.harness.path_timing.measure_paths`): an
+    untimed warm-up, the fast backend's route settled outside the timed rounds, ``rounds``
+    rounds with the paths taking turns, each compiling afresh. ``median_s`` is the median
+    over the rounds of the batch's wall time per wrench, ``solver_s`` the solver's own share
+    (when the backend reports one); ``wrenches`` counts the wrenches every round found.
     """
+    from gripbench.harness.path_timing import BATCH, measure_paths
+    from gripbench.harness.tasks import Method
     from gripbench.objects.scenario import objects_cases
-    from gripbench.studies.speed import BATCH, SpeedPath, measure_paths
 
     t = cfg["timing"]
     cases = objects_cases(seed=cfg["seed"], objects=[t["object"]], m=t["m"], n_grasps=1,
                           n_wrenches=t["n_wrenches"], models=["elliptical"],
                           closure="linearized", mu=cfg["mu"], patch=cfg["patch"])
-    paths = [SpeedPath(label, label.split("/")[0], label.split("/")[1], BATCH)
-             for label in t["methods"]]
+    paths = [(Method.parse(label), BATCH) for label in t["methods"]]
     frames = []
     for case in cases:
         samples = measure_paths(case.grasp("elliptical"), case.wrenches, J=t["J"], K=t["K"],

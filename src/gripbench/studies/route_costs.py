@@ -14,7 +14,8 @@ It returns one row per case: the facet counts, the per-wrench medians (microseco
 route ``auto`` chose, the ratio of ``auto`` to the fastest exact path, and, where ``auto``
 is slower than an exact path, why (``note``). The numbers behind
 :data:`~gripbench.programs.fast_polar.backend.FACET_BUILD_COEF` come from this table's
-``facet_build_s``.
+``facet_build_s``. :func:`run` is the report's ``routes`` study (section
+:mod:`gripbench.report.sections.routes`).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from __future__ import annotations
 import functools
 import time
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -36,7 +38,7 @@ from gripbench.scenarios.flask import whirling_flask
 from gripbench.scenarios.random_grasps import random_grasp
 from gripbench.scenarios.random_grasps import random_wrenches as draw_wrenches
 
-__all__ = ["RANDOM_CASES", "ROUTE_COLUMNS", "route_costs"]
+__all__ = ["RANDOM_CASES", "ROUTE_COLUMNS", "config", "route_costs", "run"]
 
 ROUTE_COLUMNS = (
     "scenario", "model", "m", "J", "K", "n_primitives", "n_faces", "n_simplices", "facet_build_s",
@@ -207,3 +209,30 @@ def route_costs(
         wrenches, _ = draw_wrenches(n_wrenches, rng)
         rows.append(_case_row("random", model, grasp, wrenches, J, K, facet_max, rounds))
     return pd.DataFrame(rows, columns=list(ROUTE_COLUMNS))
+
+
+def config(quick: bool) -> dict[str, Any]:
+    """Return the study's settings: the flask's ``(J, K)`` grid, finger counts, random cases."""
+    if quick:
+        return {"flask_grid": [[4, 1], [10, 1]], "fingers": [3],
+                "random_cases": [["elliptical", 4, 8, 2]], "n_wrenches": 20, "rounds": 1}
+    return {"flask_grid": [[4, 1], [8, 1], [10, 1], [8, 2], [16, 1], [16, 2], [8, 4],
+                           [32, 1], [10, 4], [32, 4]],
+            "fingers": [3, 4, 6, 8, 10],
+            "random_cases": [["elliptical", 10, 8, 2], ["elliptical", 6, 8, 2],
+                             ["elliptical", 4, 10, 4], ["hard", 10, 10, 1],
+                             ["mixed", 10, 8, 2]],
+            "n_wrenches": 300, "rounds": 1}
+
+
+def run(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
+    """Each route of polar_lp/fast (forced and ``auto``) against the exact batch paths."""
+    from gripbench.report.progress import bar
+
+    grid = [tuple(jk) for jk in config["flask_grid"]]
+    with bar(1, "routes") as steps:
+        cases = [tuple(c) for c in config.get("random_cases", [])]
+        table = route_costs(flask_grid=grid, fingers=config["fingers"], random_cases=cases,
+                            n_wrenches=config["n_wrenches"], rounds=config["rounds"])
+        steps.update(1)
+    return {"route_costs": table}

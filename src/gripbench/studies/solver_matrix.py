@@ -18,16 +18,16 @@ on the flask (elliptical model) and on seeded random grasps of mixed contact typ
   (HiGHS primal LP; Clarabel on the QP at 1e-10) for the linearized formulations, the exact
   one (Clarabel at 1e-10) for the SOCP.
 
-:func:`solver_matrix` returns the table, :func:`write_solver_matrix` stores it as CSV, and
-:func:`~.matrix_findings` (in the report's section) says its conclusions in words, every
-figure read from the table. :func:`run_study` is the report's ``solver_matrix`` study.
+:func:`solver_matrix` returns the table, and
+:func:`gripbench.report.sections.solver_matrix.matrix_findings` says its conclusions in
+words, every figure read from the table. :func:`config` and :func:`run` are the report's
+``solver_matrix`` study (also ``gripbench matrix``).
 :func:`kept_osqp_comparison` sets the kept OSQP model beside qpsolvers' OSQP on the flask.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -38,6 +38,7 @@ from gripbench import programs
 from gripbench.errors import InputError
 from gripbench.harness.metrics import shifted_geometric_mean
 from gripbench.harness.solver_split import solver_seconds, split_means, verification_seconds
+from gripbench.harness.tasks import Method
 from gripbench.harness.timing import (
     MODES,
     TimedPath,
@@ -50,39 +51,27 @@ from gripbench.harness.timing import (
 from gripbench.model.grasp import Grasp
 from gripbench.programs.objectives import OBJECTIVES
 from gripbench.programs.solvers import backend_solvers
-from gripbench.report.sections.solver_matrix import matrix_findings
 from gripbench.scenarios import random_grasp, random_wrenches, whirling_flask
+from gripbench.studies.plugin_backends import with_plugins
 
-__all__ = ["MatrixEntry", "kept_osqp_comparison", "matrix_entries", "matrix_findings",
-           "run_study", "solver_matrix", "trajectory_runs", "write_solver_matrix"]
+__all__ = ["config", "kept_osqp_comparison", "matrix_entries", "run", "solver_matrix",
+           "solver_name", "trajectory_runs"]
 
 SHIFT_US = 10.0
 """Shift of the shifted geometric means, microseconds (qpbenchmark's)."""
 
-EXACT = ("socp",)
 KEPT_CHUNK = 10
 """Wrenches per timed block of :func:`kept_osqp_comparison` (the paths take turns)."""
 _TIGHT_CLARABEL = {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10}
 
 
-@dataclass(frozen=True)
-class MatrixEntry:
-    """One column of the matrix: what is compiled, with which options."""
+def matrix_entries(objectives: Sequence[str] = OBJECTIVES) -> list[Method]:
+    """Every installed objective x formulation x backend/solver combination, as methods.
 
-    objective: str
-    formulation: str
-    backend: str
-    solver: str
-    options: dict[str, Any] = field(default_factory=dict, hash=False, compare=False)
-
-    @property
-    def exact(self) -> bool:
-        """Whether the formulation uses the exact cones."""
-        return self.formulation in EXACT
-
-
-def matrix_entries(objectives: Sequence[str] = OBJECTIVES) -> list[MatrixEntry]:
-    """Every installed objective x formulation x backend/solver combination."""
+    Each method carries its objective as the ``objective`` option; the ``socp/cvxpy`` and
+    ``qp/qpsolvers`` backends come once per installed solver (``solver`` set), every other
+    backend once with its own solver (``solver`` empty: not an option it takes).
+    """
     entries = []
     for form, backend, objs in programs.objective_table():
         names, _ = backend_solvers(form, backend)
@@ -91,12 +80,20 @@ def matrix_entries(objectives: Sequence[str] = OBJECTIVES) -> list[MatrixEntry]:
             if objective not in objs:
                 continue
             for name in names if by_name else names[:1]:
-                options = {"solver": name} if by_name else {}
-                entries.append(MatrixEntry(objective, form, backend, name.lower(), options))
+                entries.append(Method(form, backend, name if by_name else "",
+                                      (("objective", objective),)))
     return entries
 
 
-def _reference(entry: MatrixEntry) -> tuple[str, str, dict[str, Any]]:
+def solver_name(entry: Method) -> str:
+    """Return the solver of a matrix entry as the table names it (lower case)."""
+    if entry.solver:
+        return entry.solver.lower()
+    names, _ = backend_solvers(entry.formulation, entry.backend)
+    return names[0].lower() if names else entry.backend
+
+
+def _reference(entry: Method) -> tuple[str, str, dict[str, Any]]:
     if entry.exact:
         return "socp", "clarabel", {"settings": _TIGHT_CLARABEL}
     if entry.objective == "norm2":
@@ -157,7 +154,7 @@ def solver_matrix(
     J: int = 8,
     K: int = 2,
     seed: int = 2024,
-    entries: Sequence[MatrixEntry] | None = None,
+    entries: Sequence[Method] | None = None,
     progress: Callable[[str], None] | None = None,
     n_flask: int | None = None,
     n_random: int | None = None,
@@ -173,7 +170,7 @@ def solver_matrix(
         Resolution of the linearized formulations.
     seed : int
         Seed of the random grasps and wrenches.
-    entries : sequence of MatrixEntry, optional
+    entries : sequence of Method, optional
         The combinations to run (:func:`matrix_entries` by default).
     progress : callable, optional
         Called with a short label before each combination.
@@ -196,7 +193,7 @@ def solver_matrix(
 
 
 def _run_matrix(
-    quick: bool, J: int, K: int, seed: int, entries: Sequence[MatrixEntry] | None,
+    quick: bool, J: int, K: int, seed: int, entries: Sequence[Method] | None,
     progress: Callable[[str], None] | None, n_flask: int | None, n_random: int | None,
     n_wrenches: int | None,
 ) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -215,7 +212,7 @@ def _run_matrix(
     rows, split_rows = [], []
     for entry in entries:
         if progress is not None:
-            progress(f"{entry.objective} {entry.formulation}/{entry.backend}/{entry.solver}")
+            progress(f"{entry.objective} {entry.formulation}/{entry.backend}/{solver_name(entry)}")
         ref_form, ref_backend, ref_options = _reference(entry)
         solved = total = 0
         single_us, batch_us, errors = [], [], []
@@ -228,8 +225,7 @@ def _run_matrix(
                 references[key] = [s.objective if s.found else np.nan
                                    for s in ref.solve_many(wrenches)]
             ref_values = np.asarray(references[key])
-            problem = programs.compile(grasp, entry.formulation, entry.backend, J=J, K=K,
-                                       objective=entry.objective, **entry.options)
+            problem = entry.compile(grasp, J, K)
             sols, times, batch, split = _measure(problem, wrenches)
             parts.setdefault(_scenario(name), []).append(split)
             single_us.append(float(np.mean(times)) * 1e6)
@@ -245,7 +241,7 @@ def _run_matrix(
             "objective": entry.objective,
             "formulation": entry.formulation,
             "backend": entry.backend,
-            "solver": entry.solver,
+            "solver": solver_name(entry),
             "exact": entry.exact,
             "problems": len(problems),
             "wrenches": total,
@@ -256,7 +252,7 @@ def _run_matrix(
             **_split_row([p for group in parts.values() for p in group]),
         })
         head = {"objective": entry.objective, "formulation": entry.formulation,
-                "backend": entry.backend, "solver": entry.solver}
+                "backend": entry.backend, "solver": solver_name(entry)}
         for scenario, group in parts.items():
             row = _split_row(group)
             wrenches_in = int(sum(len(p["single"]["wall"]) for p in group))
@@ -273,30 +269,47 @@ def _scenario(problem: str) -> str:
     return problem.split("-", 1)[0]
 
 
-def run_study(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
-    """Run the report's ``solver_matrix`` study: the matrix and the kept-model comparisons.
+def config(quick: bool) -> dict[str, Any]:
+    """Return the report's settings (the plugins recorded: their backends are in the matrix).
 
-    Settings come from :mod:`gripbench.report.builtin`.
+    Kept small: the matrix runs every installed objective x formulation x solver. Beside
+    it, the kept-OSQP comparison on the flask at J = 16, K = 4 along the whole 300-point
+    trajectory (10 ms steps, the flask's default) and a 3000-point one (1 ms steps: 300
+    wrenches in ten runs of 30 consecutive ones, spread over the period), and the kept
+    DAQP model beside qpsolvers' DAQP along the same 300-point trajectory.
     """
-    matrix, split = _run_matrix(False, config["J"], config["K"], config["seed"], None, None,
-                                config["n_flask"], config["n_random"], config["n_wrenches"])
-    kept = pd.concat([kept_osqp_comparison(**case) for case in config["kept"]],
-                     ignore_index=True)
-    tables = {"solver_matrix": matrix, "solver_matrix_split": split, "kept_osqp": kept}
+    if quick:
+        return with_plugins({
+            "J": 6, "K": 1, "n_flask": 3, "n_random": 1, "n_wrenches": 3, "seed": 2024,
+            "kept": [{"n_points": 300, "count": 6, "J": 8, "K": 2, "rounds": 1}],
+            "kept_daqp": {"n_points": 12, "J": 8, "K": 2, "rounds": 1, "warmup": 2}})
+    return with_plugins({
+        "J": 8, "K": 2, "n_flask": 6, "n_random": 2, "n_wrenches": 4, "seed": 2024,
+        "kept": [{"n_points": 300, "J": 16, "K": 4, "rounds": 1},
+                 {"n_points": 3000, "count": 300, "windows": 10, "J": 16, "K": 4,
+                  "rounds": 1}],
+        "kept_daqp": {"n_points": 300, "J": 16, "K": 4, "rounds": 5, "warmup": 20}})
+
+
+def run(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
+    """Run the study: the matrix, its split by scenario and mode, the kept-model comparisons.
+
+    ``config`` is :func:`config`'s; ``gripbench matrix`` gives its own (``quick``, ``J``,
+    ``K`` and the problem counts of :func:`solver_matrix`; ``kept`` empty without
+    ``--kept-osqp``, no ``kept_daqp``): only the tables it ran are returned.
+    """
+    matrix, split = _run_matrix(bool(config.get("quick", False)), config["J"], config["K"],
+                                config.get("seed", 2024), None, None, config.get("n_flask"),
+                                config.get("n_random"), config.get("n_wrenches"))
+    tables = {"solver_matrix": matrix, "solver_matrix_split": split}
+    if config.get("kept"):
+        tables["kept_osqp"] = pd.concat([kept_osqp_comparison(**case)
+                                         for case in config["kept"]], ignore_index=True)
     if "kept_daqp" in config:
         from gripbench.studies.kept_daqp import kept_daqp_comparison
 
         tables["kept_daqp"] = kept_daqp_comparison(**config["kept_daqp"])
     return tables
-
-
-def write_solver_matrix(out: str | Path, quick: bool = False, **options: Any) -> Path:
-    """Run :func:`solver_matrix` and store it as ``solver_matrix.csv`` in ``out``."""
-    folder = Path(out)
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / "solver_matrix.csv"
-    solver_matrix(quick=quick, **options).to_csv(path, index=False)
-    return path
 
 
 def kept_osqp_comparison(

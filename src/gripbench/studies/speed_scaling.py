@@ -19,22 +19,23 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from gripbench.model.grasp import Grasp
-from gripbench.scenarios.flask import whirling_flask
-from gripbench.scenarios.random_grasps import random_grasp
-from gripbench.studies.speed import (
+from gripbench.harness.path_timing import (
     BATCH,
     CLARABEL,
     CLARABEL_CALL,
     FAST,
     PRIMAL,
     SINGLE,
-    SpeedPath,
+    MethodPath,
     measure_paths,
     plugin_paths,
     socp_batch_paths,
     summarize,
 )
+from gripbench.harness.tasks import Method
+from gripbench.model.grasp import Grasp
+from gripbench.scenarios.flask import whirling_flask
+from gripbench.scenarios.random_grasps import random_grasp
 
 __all__ = [
     "SCALING_POINTS",
@@ -86,34 +87,34 @@ SCALING_ROUNDS = 1
 use every size; the flask comparison has the repeated rounds)."""
 
 
-def linearized_paths() -> tuple[SpeedPath, ...]:
+def linearized_paths() -> tuple[MethodPath, ...]:
     """Return the linearized paths of the scaling study (they depend on ``J`` and ``K``).
 
     A plugin's LP backend (``gripbench report --plugin FILE``) is timed in batch mode.
     """
     return (
-        SpeedPath(FAST, "polar_lp", "fast", BATCH),
-        SpeedPath(FAST, "polar_lp", "fast", SINGLE),
-        SpeedPath("polar_lp/highs", "polar_lp", "highs", SINGLE),
-        SpeedPath(PRIMAL, "primal_lp", "highs", SINGLE),
+        (Method.parse(FAST), BATCH),
+        (Method.parse(FAST), SINGLE),
+        (Method("polar_lp", "highs"), SINGLE),
+        (Method.parse(PRIMAL), SINGLE),
         *plugin_paths(("polar_lp", "primal_lp"), modes=(BATCH,)),
     )
 
 
-def exact_paths() -> tuple[SpeedPath, ...]:
+def exact_paths() -> tuple[MethodPath, ...]:
     """Return the exact paths of the scaling study: Clarabel and the batch backends, both modes.
 
     ``socp/batch``'s ``single`` mode runs one wrench through a kernel of its own (no lanes),
     so it competes for the fastest exact single path too.
     """
     return (
-        SpeedPath(CLARABEL, "socp", "clarabel", SINGLE),
-        SpeedPath(CLARABEL, "socp", "clarabel", BATCH),
+        (Method.parse(CLARABEL), SINGLE),
+        (Method.parse(CLARABEL), BATCH),
         *socp_batch_paths(),
     )
 
 
-def scaling_paths() -> tuple[SpeedPath, ...]:
+def scaling_paths() -> tuple[MethodPath, ...]:
     """Every path of the scaling study (:func:`linearized_paths` and :func:`exact_paths`)."""
     return linearized_paths() + exact_paths()
 
@@ -140,7 +141,7 @@ class ScalingResult:
 
 
 def _summary(grasp: Grasp, wrenches: np.ndarray, J: int, K: int, repeats: int,
-             paths: Sequence[SpeedPath]) -> pd.DataFrame:
+             paths: Sequence[MethodPath]) -> pd.DataFrame:
     # the warm-up keeps one-off costs (the first call of a compiled kernel in the process:
     # seconds) out of the timed rounds; without it the first case's batch time was 1.5 s
     # per wrench against 60 us for the next one
@@ -153,7 +154,7 @@ def _summary(grasp: Grasp, wrenches: np.ndarray, J: int, K: int, repeats: int,
 
 def _exact_over(table: pd.DataFrame, exact: pd.DataFrame) -> pd.Series:
     """Divide the fastest exact path's median of the same mode by each row's median."""
-    best = exact[~exact.path.str.endswith("(solver call)")].groupby("mode").median_us.min()
+    best = exact[exact.path != CLARABEL_CALL].groupby("mode").median_us.min()
     return table["mode"].map(best) / table.median_us
 
 
@@ -203,7 +204,7 @@ def scaling_study(
     flask = whirling_flask("elliptical")
     _, wrenches = flask.trajectory(n_points=n_points)
     res_rows = []
-    exact_names = {p.name for p in exact_paths()} | {CLARABEL_CALL}
+    exact_names = {method.label for method, _ in exact_paths()} | {CLARABEL_CALL}
     for k, (J, K) in enumerate((J, K) for J in Js for K in Ks):
         paths = linearized_paths() + (exact_paths() if k == 0 else ())
         table = _summary(flask.grasp, wrenches, J, K, repeats, paths)

@@ -1,15 +1,13 @@
-"""The speed study rendered from its tables (Markdown, plots) and its command line.
+"""The speed section: the tables of :mod:`gripbench.studies.speed` rendered (Markdown, plots).
 
 Rendering needs only the stored tables (``speed_flask``, ``speed_fingers``,
-``speed_resolution``, ``speed_fits``), never a
-solver; :func:`main` (``gripbench speed``) measures first.
-Every ratio is like against like: the fastest exact path over the fast LP in the same mode.
+``speed_resolution``, ``speed_fits``), never a solver. Every ratio is like against like:
+the fastest exact path over the fast LP in the same mode, exact as the table's ``exact``
+column says (its method's class decided when the study ran).
 """
 
 from __future__ import annotations
 
-import argparse
-import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -26,13 +24,11 @@ from gripbench.report.sections.layer_overhead import NOT_MEASURED, render_speed_
 __all__ = [
     "SPEED_TABLES",
     "exact_batch_ratios",
+    "exact_rows",
     "fingers_ratios",
     "format_flask",
     "like_ratios",
-    "main",
-    "render_routes",
     "render_speed",
-    "route_summary",
     "speed_markdown",
     "speed_plots",
 ]
@@ -42,8 +38,19 @@ SINGLE, BATCH = "single", "batch"
 SPEED_TABLES = ("speed_flask", "speed_fingers", "speed_resolution", "speed_fits")
 
 
-def _exact(part: pd.DataFrame) -> pd.DataFrame:
-    return part[part.path.str.startswith("socp") & ~part.path.str.endswith("(solver call)")]
+CALL = "(solver call)"
+"""Suffix of the pseudo-path of Clarabel's bare solver call (not a path of its own)."""
+
+
+def exact_rows(part: pd.DataFrame) -> pd.DataFrame:
+    """Return the rows of exact paths (the bare solver call left out), by ``exact``.
+
+    Tables stored before that column (an older report folder) fall back on the formulation
+    the path's label starts with, as they were read when they were written.
+    """
+    exact = (part["exact"].astype(bool) if "exact" in part.columns
+             else part.path.str.startswith("socp"))
+    return part[exact & ~part.path.str.endswith(CALL)]
 
 
 def like_ratios(table: pd.DataFrame) -> pd.DataFrame:
@@ -60,7 +67,7 @@ def like_ratios(table: pd.DataFrame) -> pd.DataFrame:
         key = key if isinstance(key, tuple) else (key,)
         for mode in (SINGLE, BATCH):
             fast = part[(part.path == FAST) & (part["mode"] == mode)]
-            exact = _exact(part[part["mode"] == mode])
+            exact = exact_rows(part[part["mode"] == mode])
             if fast.empty or exact.empty:
                 continue
             best = exact.loc[exact.median_us.idxmin()]
@@ -295,140 +302,3 @@ def render_speed(tables: dict[str, pd.DataFrame], ctx: Any) -> str:
         if path.suffix == ".png":
             text += f"\n\n![{path.name}]({path.name})"
     return text + "\n\n" + render_speed_split(tables, ctx)
-
-
-ROUTES_HEADING = "The fast backend's routes against the exact SOCP"
-
-
-def route_summary(table: pd.DataFrame) -> dict[str, Any]:
-    """Count what the routes section and its finding state, from the ``route_costs`` table.
-
-    ``cases``; ``auto_facets`` (cases where ``auto`` took the facet table); ``both_timed``
-    and ``facets_faster`` (cases where both forced routes were timed, and where the facet
-    table was faster per wrench); ``auto_over_exact_min`` / ``_max`` (wall time) and
-    ``auto_over_exact_cpu_max`` (process CPU time); ``auto_loses``
-    (cases where ``auto`` was slower than the fastest exact path) and ``losing`` (their
-    descriptions with the table's ``note``).
-    """
-    both = table.dropna(subset=["facets_us", "active_set_us"])
-    lose = table[table.auto_over_exact > 1.0]
-    return {
-        "cases": len(table),
-        "auto_facets": int((table.auto_route == "facets").sum()),
-        "both_timed": len(both),
-        "facets_faster": int((both.facets_us < both.active_set_us).sum()),
-        "auto_over_exact_min": float(table.auto_over_exact.min()),
-        "auto_over_exact_max": float(table.auto_over_exact.max()),
-        "auto_over_exact_cpu_max": float(table.auto_over_exact_cpu.max())
-        if "auto_over_exact_cpu" in table else float("nan"),
-        "auto_loses": len(lose),
-        "losing": [f"{r.scenario} m = {r.m}, J = {r.J}, K = {r.K} (N = {r.n_primitives}): "
-                   f"{r.note}" for r in lose.itertuples()],
-    }
-
-
-def render_routes(tables: dict[str, pd.DataFrame], ctx: Any) -> str:
-    """Render the routes section: each fast route and ``auto`` against the exact paths."""
-    t = tables["route_costs"]
-    s = route_summary(t)
-    where = ("; ".join(s["losing"]) if s["losing"]
-             else "nowhere in these cases")
-    return "\n".join([
-        f"## {ROUTES_HEADING}", "",
-        "`polar_lp/fast` `solve_many` (mode batch) with each route forced (`facets`: the "
-        "facet table, `active_set`: the warm dual active set) and with `auto` (the table "
-        "when its build fits the budget, then the route its first large batch measured "
-        "cheaper; the active set beyond), next to the exact batch paths `socp/clarabel` "
-        "(its solve_many loops over solve) and `socp/batch` (one compiled interior-point "
-        "loop per wrench), per case (`gripbench.studies.route_costs`). Every round compiles every "
-        "path afresh, so the active set learns its bases from scratch; compiling (the "
-        "table's build too) is not timed. Flask rows follow a trajectory, random rows take "
-        "scattered wrenches. Per-wrench medians in microseconds (wall time); "
-        "facet_build_s: the facet table's build time; auto_over_exact: auto over the "
-        "fastest exact path; *_cpu_us: the process's CPU time of the same calls, which other "
-        "processes on a shared machine do not inflate; note: why auto was slower, where it "
-        "was.", "",
-        f"`auto` took the facet table in {s['auto_facets']} of {s['cases']} cases; where "
-        f"both routes were timed ({s['both_timed']} cases) the facet table was faster per "
-        f"wrench in {s['facets_faster']}. auto over the fastest exact path: "
-        f"{s['auto_over_exact_min']:.3g} to {s['auto_over_exact_max']:.3g} (in CPU time at "
-        f"most {s['auto_over_exact_cpu_max']:.3g}); auto was slower than the exact path "
-        f"{where}.", "",
-        title("Fast backend routes against the exact paths, per case (flask J x K grid, "
-              "random grasps of each contact type)"),
-        markdown_table(t, ".3g"),
-    ])
-
-
-def _check_flags(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
-    """Refuse bad flags and an unwritable ``--out`` before any timing starts (exit 2)."""
-    from gripbench.errors import InputError
-    from gripbench.harness.output_paths import check_writable_folder
-    from gripbench.validation import check_resolution
-
-    for flag, value in (("--n-points", args.n_points), ("--repeats", args.repeats)):
-        if value is not None and value < 1:
-            parser.error(f"{flag} must be at least 1, got {value}")
-    try:
-        check_resolution(args.J, args.K)
-        if args.out is not None:
-            check_writable_folder(args.out)
-    except InputError as exc:
-        parser.error(str(exc))
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``gripbench speed``: measure the flask paths and print the medians and ratios."""
-    from gripbench.studies.speed import flask_speed_ratio
-    from gripbench.studies.speed_scaling import report_scaling
-
-    parser = argparse.ArgumentParser(
-        prog="gripbench speed", formatter_class=argparse.RawDescriptionHelpFormatter,
-        description="The speed study: linearized DFD against the exact SOCP, single and batch.",
-        epilog="example:\n  gripbench speed --quick --model linear     # the flask, small settings"
-               "\n  gripbench speed --scaling --out speed      # and the scaling study")
-    parser.add_argument("--quick", action="store_true", help="short run (CI)")
-    parser.add_argument("--n-points", type=int, default=None, help="flask wrenches (300)")
-    parser.add_argument("--repeats", type=int, default=None, help="timed rounds (5)")
-    parser.add_argument("-J", type=int, default=10, help="edges per ring (default 10)")
-    parser.add_argument("-K", type=int, default=1, help="rings (default 1)")
-    parser.add_argument("--model", choices=("linear", "elliptical"), action="append",
-                        help="soft-finger model(s) of the flask (default: both)")
-    parser.add_argument("--scaling", action="store_true", help="also the scaling study")
-    parser.add_argument("--out", type=Path, default=None,
-                        help="write speed.md, the tables and the plots here")
-    argv = list(argv) if argv is not None else None
-    if argv and argv[0] == "--":  # ``gripbench speed -- --quick`` passes the separator on
-        argv = argv[1:]
-    args = parser.parse_args(argv)
-    _check_flags(parser, args)
-    n_points = args.n_points if args.n_points is not None else (100 if args.quick else 300)
-    repeats = args.repeats if args.repeats is not None else (2 if args.quick else 5)
-    start = time.perf_counter()
-    flask = pd.concat([flask_speed_ratio(n_points=n_points, J=args.J, K=args.K,
-                                         repeats=repeats, model=model)
-                       for model in (args.model or ["linear", "elliptical"])],
-                      ignore_index=True)
-    print(format_flask(flask))
-    if args.scaling or args.out is not None:
-        res = report_scaling(args.quick)
-        tables = {"speed_flask": flask, "speed_fingers": res.fingers,
-                  "speed_resolution": res.resolution, "speed_fits": res.fits}
-        print()
-        print(markdown_table(res.fits, ".2f"))
-        if args.out is not None:
-            from gripbench.harness.tables import write_table
-
-            for name, frame in tables.items():
-                write_table(args.out, name, frame)
-            (args.out / "speed.md").write_text(speed_markdown(tables) + "\n\n"
-                                               + render_speed_split(tables, None) + "\n")
-            for p in speed_plots(args.out, tables):
-                print(f"wrote {p}")
-            print(f"wrote {args.out / 'speed.md'}")
-    print(f"({time.perf_counter() - start:.1f} s)")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -2,7 +2,8 @@
 
 Each function takes the rows and a :class:`~.study.RenderContext` and returns Markdown or
 None. They are pure: pandas and matplotlib only, no solver package. The default report uses
-them for its sweeps; ``gripbench report --from results.csv`` uses them for any sweep.
+them for its sweeps (:func:`render_sweeps`, the section of :mod:`gripbench.studies.sweeps`);
+``gripbench report --from results.csv`` uses them for any sweep.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ __all__ = [
     "NESTED_NOTE",
     "error_method",
     "error_pivot_table",
+    "render_sweeps",
     "section_disagreements",
     "section_errors",
     "section_status",
@@ -189,3 +191,16 @@ def section_timing(rows: pd.DataFrame, ctx: RenderContext, plots: bool = True) -
                 if img:
                     lines += [img, ""]
     return "\n".join(lines)
+
+
+def render_sweeps(tables: dict[str, pd.DataFrame], ctx: RenderContext) -> str | None:
+    """Errors (flask, random), disagreements, timing and status counts of the sweeps."""
+    rows = tables["results"]
+    parts = [
+        section_errors(rows, ctx, "flask", "Linearization error on the flask"),
+        section_errors(rows, ctx, "random", "Linearization error on random grasps"),
+        section_disagreements(rows, ctx),
+        section_timing(rows[rows["scenario"] != "random-exact"], ctx, plots=False),
+        section_status(rows, ctx),
+    ]
+    return "\n\n".join(p for p in parts if p)

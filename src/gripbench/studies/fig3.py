@@ -1,37 +1,39 @@
-"""Reproduce the paper's Fig. 3: fingertip forces of the whirling flask over one period.
+"""The Fig. 3 study: fingertip forces of the whirling flask over one period.
 
-:func:`fig3_tables` solves the flask with the paper's polar LP and with the exact SOCP
-(the study of the report and ``gripbench flask`` both use it); :func:`plot_fig3` draws the
-LP's forces with the exact ones dashed on top from that table alone (no solver import);
-:func:`smoothness` measures how much each formulation's forces jump along the period.
+:func:`run` (the report's ``fig3`` study, and ``gripbench flask``) solves the flask with
+the paper's polar LP and with the exact SOCP (:func:`fig3_tables`): tables
+``fig3_forces`` and ``fig3_smoothness`` (:func:`smoothness`: how much each formulation's
+forces jump along the period). The figure is drawn from ``fig3_forces`` alone by
+:mod:`gripbench.report.sections.fig3`.
 """
 
 from __future__ import annotations
 
 import warnings
 from pathlib import Path
-from typing import Literal
+from typing import Any
 
 import numpy as np
 import pandas as pd
-from matplotlib.figure import Figure
 
 from gripbench.errors import GripbenchWarning
-from gripbench.harness.plots import figure, legend_below, save_png
 
-__all__ = ["FORCE_COLUMNS", "fig3_tables", "fig3_title", "plot_fig3", "reproduce_fig3",
-           "smoothness",
-           "solve_flask"]
+__all__ = ["FORCE_COLUMNS", "config", "fig3_tables", "run", "smoothness", "solve_flask"]
 
 FORCE_COLUMNS = ("f_n", "f_o", "f_t", "f_s")
 """Force components per contact, in N except ``f_s`` in N mm."""
 
-_PANELS = (
-    ("f_n", "normal force $f_n$ (N)"),
-    ("f_o", "tangential force $f_o$ (N)"),
-    ("f_t", "tangential force $f_t$ (N)"),
-    ("f_s", "spin moment $f_s$ (N mm)"),
-)
+def config(quick: bool) -> dict[str, Any]:
+    """Return the study's settings: both models at the paper's J = 10, K = 1."""
+    return {"models": ["linear", "elliptical"], "J": 10, "K": 1,
+            "n_points": 60 if quick else 300}
+
+
+def run(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
+    """Fig. 3 forces (polar LP and exact SOCP, per model) and their smoothness."""
+    forces, smooth = fig3_tables(config["models"], J=config["J"], K=config["K"],
+                                 n_points=config["n_points"])
+    return {"fig3_forces": forces, "fig3_smoothness": smooth}
 
 
 def solve_flask(
@@ -148,74 +150,3 @@ def smoothness(forces: pd.DataFrame) -> pd.DataFrame:
             "largest_total_step_N": float(np.nanmax(np.abs(np.diff(total)))),
         })
     return pd.DataFrame(rows)
-
-
-def plot_fig3(frame: pd.DataFrame, title: str = "") -> Figure:
-    """Four panels (``f_n, f_o, f_t, f_s`` vs ``t``), one colour per contact, like Fig. 3.
-
-    With a ``formulation`` column, the polar LP's forces are solid lines and the exact
-    SOCP's dashed lines of the same colour on top.
-    """
-    fig = figure(9.0, 6.9, top=0.5, bottom=0.95, wspace=0.25, hspace=0.12)
-    axes = fig.subplots(2, 2, sharex=True)
-    parts = ([("polar_lp", "-", "LP"), ("socp", "--", "exact SOCP")]
-             if "formulation" in frame.columns else [(None, "-", "")])
-    colors = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple")
-    for ax, (column, label) in zip(axes.flat, _PANELS):
-        for formulation, style, name in parts:
-            rows = frame if formulation is None else frame[frame["formulation"] == formulation]
-            for k, (contact, c) in enumerate(rows.groupby("contact")):
-                ax.plot(c["t"], c[column], style, color=colors[k % len(colors)],
-                        linewidth=1.6 if style == "-" else 1.1,
-                        label=f"finger {contact}" + (f", {name}" if name else ""))
-        ax.set_ylabel(label)
-        ax.grid(True, alpha=0.3)
-    for ax in axes[1]:
-        ax.set_xlabel("time $t$ (s)")
-    legend_below(fig, axes[0, 0], ncol=3)  # below the panels: it covers no force
-    if title:
-        fig.suptitle(title, fontsize=10)
-    return fig
-
-
-def fig3_title(model: str, J: int, K: int, n_points: int) -> str:
-    """Return the one title of the figure, in the report and from ``gripbench flask``."""
-    return (f"Whirling flask, soft-finger {model} model: polar LP (J={J}, K={K}, solid) "
-            f"and exact SOCP (dashed), {n_points} points")
-
-
-def reproduce_fig3(
-    out_dir: str | Path,
-    model: Literal["linear", "elliptical"] = "linear",
-    J: int = 10,
-    K: int = 1,
-    n_points: int = 300,
-) -> dict[str, Path]:
-    """Solve the whirling flask over one period and write Fig. 3 as a CSV and a PNG.
-
-    The figure is the report's: the polar LP's forces with the exact SOCP's dashed.
-
-    Parameters
-    ----------
-    out_dir : str or Path
-        Directory for the files (created if missing).
-    model : {"linear", "elliptical"}
-        Soft-finger friction model.
-    J, K : int
-        Linearization resolution of the polar LP.
-    n_points : int
-        Number of times over one period (3 s).
-
-    Returns
-    -------
-    dict
-        ``{"csv": path, "png": path}``; the CSV holds the table of :func:`fig3_tables`.
-    """
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    frame, _ = fig3_tables((model,), J=J, K=K, n_points=n_points)
-    stem = f"flask_fig3_{model}"
-    paths = {"csv": out / f"{stem}.csv", "png": out / f"{stem}.png"}
-    frame.to_csv(paths["csv"], index=False)
-    save_png(plot_fig3(frame, fig3_title(model, J, K, n_points)), paths["png"])
-    return paths

@@ -164,8 +164,8 @@ def test_bad_input(flask_grasp):
 @pytest.mark.slow
 def test_quality_study_tables_and_section(tmp_path):
     from gripbench.report.findings import findings
-    from gripbench.report.study import RenderContext
     from gripbench.report.sections.quality import HEADING, render_quality
+    from gripbench.report.study import RenderContext
     from gripbench.studies import quality as quality_study
 
     cfg = {**quality_study.config(True), "J": [4, 8], "K": [1], "n_grasps": 3}

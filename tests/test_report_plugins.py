@@ -92,8 +92,8 @@ def test_a_plugin_backend_joins_the_real_objects_timing_table():
 
 @pytest.mark.usefixtures("isolated")
 def test_a_plugin_backend_joins_the_speed_study_and_the_solver_matrix():
-    from gripbench.studies.solver_matrix import matrix_entries
     from gripbench.harness.path_timing import measure_paths, summarize
+    from gripbench.studies.solver_matrix import matrix_entries
     from gripbench.studies.speed import flask_paths
     from gripbench.studies.speed_scaling import linearized_paths
 

@@ -14,10 +14,9 @@ import numpy as np
 import pytest
 
 import gripbench as gb
+from gripbench.harness.path_timing import FAST, SINGLE, measure_paths
 from gripbench.harness.tasks import Method, Task, run_task
 from gripbench.programs import base
-from gripbench.harness.path_timing import FAST, SINGLE, measure_paths
-from gripbench.harness.tasks import Method
 
 pytest.importorskip("numba")
 

@@ -22,10 +22,10 @@ import pandas as pd
 
 from gripbench.errors import GripbenchError
 from gripbench.harness.plots import parse_formats
+from gripbench.harness.progress import announce, set_progress
 from gripbench.report import builtin as _builtin  # noqa: F401 (registers the built-in studies)
 from gripbench.report.findings import findings, findings_markdown, findings_table
 from gripbench.report.front import appendix, assumptions, environment_section, opening
-from gripbench.report.progress import announce, set_progress
 from gripbench.report.publish import publish, staging
 from gripbench.report.sections.sweep import (
     section_disagreements,

@@ -172,7 +172,9 @@ def _timing(cfg: dict[str, Any], progress: bool | None) -> pd.DataFrame:
     untimed warm-up, the fast backend's route settled outside the timed rounds, ``rounds``
     rounds with the paths taking turns, each compiling afresh. ``median_s`` is the median
     over the rounds of the batch's wall time per wrench, ``solver_s`` the solver's own share
-    (when the backend reports one); ``wrenches`` counts the wrenches every round found.
+    (when the backend reports one); ``wrenches`` counts the wrenches every round found;
+    ``formulation``, ``backend`` and ``exact`` (asked of the backend class) say what each
+    method is.
     """
     from gripbench.harness.path_timing import BATCH, measure_paths
     from gripbench.harness.tasks import Method
@@ -190,8 +192,12 @@ def _timing(cfg: dict[str, Any], progress: bool | None) -> pd.DataFrame:
         found = samples.groupby(["path", "wrench"])["found"].all().groupby("path").sum()
         per_round = samples.groupby(["path", "round"])[["time_s", "solver_s"]].mean()
         table = per_round.groupby("path").median()
+        kind = samples.groupby("path")[["formulation", "backend", "exact"]].first()
         frames.append(pd.DataFrame({
             "m": int(case.info["m"]), "method": table.index,
+            "formulation": kind["formulation"].reindex(table.index).to_numpy(),
+            "backend": kind["backend"].reindex(table.index).to_numpy(),
+            "exact": kind["exact"].reindex(table.index).to_numpy().astype(bool),
             "median_s": table["time_s"].to_numpy(), "solver_s": table["solver_s"].to_numpy(),
             "wrenches": found.reindex(table.index).to_numpy().astype(int)}))
     out = pd.concat(frames, ignore_index=True)

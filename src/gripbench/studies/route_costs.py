@@ -227,7 +227,7 @@ def config(quick: bool) -> dict[str, Any]:
 
 def run(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
     """Each route of polar_lp/fast (forced and ``auto``) against the exact batch paths."""
-    from gripbench.report.progress import bar
+    from gripbench.harness.progress import bar
 
     grid = [tuple(jk) for jk in config["flask_grid"]]
     with bar(1, "routes") as steps:

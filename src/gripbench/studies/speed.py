@@ -73,7 +73,7 @@ def run(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
     (of the flask part, default 10 and 1), ``models`` (default both) and ``scaling: None``
     (the flask part only: then only ``speed_flask`` is returned).
     """
-    from gripbench.report.progress import bar
+    from gripbench.harness.progress import bar
 
     sc = config.get("scaling")
     models = tuple(config.get("models", MODELS))

@@ -14,11 +14,11 @@ from typing import Any
 
 import pandas as pd
 
+from gripbench.harness.progress import progress_enabled
 from gripbench.harness.store import ResultStore
 from gripbench.harness.sweep import ScenarioSpec, SweepConfig, all_methods, parse_methods, run_sweep
 from gripbench.harness.tasks import Method
 from gripbench.plugins.loading import loaded_plugins
-from gripbench.report.progress import progress_enabled
 from gripbench.studies.plugin_backends import plugin_methods
 
 __all__ = [

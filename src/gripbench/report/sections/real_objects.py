@@ -74,9 +74,15 @@ def epsilon_table(eps: pd.DataFrame) -> pd.DataFrame:
 
 
 def timing_table(timing: pd.DataFrame) -> pd.DataFrame:
-    """Per m: per-wrench medians (us) of each path and the best exact over polar_lp/fast."""
+    """Per m: per-wrench medians (us) of each path and the best exact over polar_lp/fast.
+
+    Exact paths are those the ``exact`` column marks (asked of the backend class when the
+    study ran).
+    """
     wide = timing.pivot_table(index="m", columns="method", values="median_s") * 1e6
-    exact = [p for p in EXACT_PATHS if p in wide.columns]
+    named = (set(timing.loc[timing["exact"].astype(bool), "method"])
+             if "exact" in timing.columns else set(EXACT_PATHS))  # tables before the column
+    exact = [p for p in wide.columns if p in named]
     out = wide.reset_index()
     out.columns.name = None
     if "polar_lp/fast" in wide.columns and exact:

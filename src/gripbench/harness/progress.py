@@ -1,4 +1,4 @@
-"""Progress output of the report: a labelled bar per study on a terminal, else one line each.
+"""Progress output of the studies: a labelled bar per study on a terminal, else one line each.
 
 :func:`set_progress` is called once by the command line (``--no-progress``); studies ask
 :func:`progress_enabled` (what the sweep's own bar takes) and open :func:`bar` for their

@@ -22,7 +22,7 @@ import gripbench as gb
 from _bench_cases import full_mode, suite
 from gripbench.programs.qp.osqp_backend import accuracy_settings
 from gripbench.scenarios import whirling_flask
-from gripbench.studies.solver_matrix import trajectory_runs
+from gripbench.studies.kept_osqp import trajectory_runs
 
 test_build, test_solve = suite("qp", "osqp")
 

@@ -10,8 +10,8 @@ from gripbench.cli import main
 from gripbench.errors import InputError
 from gripbench.harness.tasks import Method
 from gripbench.report.sections.solver_matrix import kept_sentence, matrix_findings
+from gripbench.studies.kept_osqp import kept_osqp_comparison
 from gripbench.studies.solver_matrix import (
-    kept_osqp_comparison,
     matrix_entries,
     solver_matrix,
     solver_name,

@@ -55,7 +55,11 @@ def uses_K(grasp: Grasp) -> bool:
 
 @dataclass(frozen=True)
 class Method:
-    """One formulation / backend (/ solver) combination of the grid.
+    """One formulation / backend (/ solver) combination: what to run.
+
+    The one value type for it: a sweep's grid, the speed studies' paths (a method and a
+    mode, :mod:`gripbench.harness.path_timing`) and the solver matrix's entries (the
+    objective among the options) are methods.
 
     Attributes
     ----------

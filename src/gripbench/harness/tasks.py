@@ -55,7 +55,11 @@ def uses_K(grasp: Grasp) -> bool:
 
 @dataclass(frozen=True)
 class Method:
-    """One formulation / backend (/ solver) combination of the grid.
+    """One formulation / backend (/ solver) combination: what to run.
+
+    The one value type for it: a sweep's grid, the speed studies' paths (a method and a
+    mode, :mod:`gripbench.harness.path_timing`) and the solver matrix's entries (the
+    objective among the options) are methods.
 
     Attributes
     ----------
@@ -76,6 +80,12 @@ class Method:
         """``formulation/backend`` or ``formulation/backend/solver``."""
         parts = [self.formulation, self.backend] + ([self.solver] if self.solver else [])
         return "/".join(parts)
+
+    @property
+    def objective(self) -> str | None:
+        """The ``objective=`` option, None when the method uses its backend's default."""
+        value = dict(self.options).get("objective")
+        return None if value is None else str(value)
 
     @property
     def exact(self) -> bool:

@@ -18,16 +18,18 @@ on the flask (elliptical model) and on seeded random grasps of mixed contact typ
   (HiGHS primal LP; Clarabel on the QP at 1e-10) for the linearized formulations, the exact
   one (Clarabel at 1e-10) for the SOCP.
 
-:func:`solver_matrix` returns the table, :func:`write_solver_matrix` stores it as CSV, and
-:func:`~.matrix_findings` (in the report's section) says its conclusions in words, every
-figure read from the table. :func:`run_study` is the report's ``solver_matrix`` study.
-:func:`kept_osqp_comparison` sets the kept OSQP model beside qpsolvers' OSQP on the flask.
+:func:`solver_matrix` returns the table, and
+:func:`gripbench.report.sections.solver_matrix.matrix_findings` says its conclusions in
+words, every figure read from the table. :func:`config` and :func:`run` are the report's
+``solver_matrix`` study (also ``gripbench matrix``).
+:func:`gripbench.studies.kept_osqp.kept_osqp_comparison` sets the kept OSQP model beside
+qpsolvers' OSQP on the flask (and :mod:`.kept_daqp` the kept DAQP model beside qpsolvers'
+DAQP), part of the same study.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -35,54 +37,36 @@ import numpy as np
 import pandas as pd
 
 from gripbench import programs
-from gripbench.errors import InputError
 from gripbench.harness.metrics import shifted_geometric_mean
 from gripbench.harness.solver_split import solver_seconds, split_means, verification_seconds
+from gripbench.harness.tasks import Method
 from gripbench.harness.timing import (
     MODES,
-    TimedPath,
     gc_paused,
-    iter_path_blocks,
-    measure,
     time_batch,
     time_single,
 )
 from gripbench.model.grasp import Grasp
 from gripbench.programs.objectives import OBJECTIVES
 from gripbench.programs.solvers import backend_solvers
-from gripbench.report.sections.solver_matrix import matrix_findings
 from gripbench.scenarios import random_grasp, random_wrenches, whirling_flask
+from gripbench.studies.plugin_backends import with_plugins
 
-__all__ = ["MatrixEntry", "kept_osqp_comparison", "matrix_entries", "matrix_findings",
-           "run_study", "solver_matrix", "trajectory_runs", "write_solver_matrix"]
+__all__ = ["config", "matrix_entries", "run", "solver_matrix", "solver_name"]
 
 SHIFT_US = 10.0
 """Shift of the shifted geometric means, microseconds (qpbenchmark's)."""
 
-EXACT = ("socp",)
-KEPT_CHUNK = 10
-"""Wrenches per timed block of :func:`kept_osqp_comparison` (the paths take turns)."""
 _TIGHT_CLARABEL = {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10}
 
 
-@dataclass(frozen=True)
-class MatrixEntry:
-    """One column of the matrix: what is compiled, with which options."""
+def matrix_entries(objectives: Sequence[str] = OBJECTIVES) -> list[Method]:
+    """Every installed objective x formulation x backend/solver combination, as methods.
 
-    objective: str
-    formulation: str
-    backend: str
-    solver: str
-    options: dict[str, Any] = field(default_factory=dict, hash=False, compare=False)
-
-    @property
-    def exact(self) -> bool:
-        """Whether the formulation uses the exact cones."""
-        return self.formulation in EXACT
-
-
-def matrix_entries(objectives: Sequence[str] = OBJECTIVES) -> list[MatrixEntry]:
-    """Every installed objective x formulation x backend/solver combination."""
+    Each method carries its objective as the ``objective`` option; the ``socp/cvxpy`` and
+    ``qp/qpsolvers`` backends come once per installed solver (``solver`` set), every other
+    backend once with its own solver (``solver`` empty: not an option it takes).
+    """
     entries = []
     for form, backend, objs in programs.objective_table():
         names, _ = backend_solvers(form, backend)
@@ -91,12 +75,20 @@ def matrix_entries(objectives: Sequence[str] = OBJECTIVES) -> list[MatrixEntry]:
             if objective not in objs:
                 continue
             for name in names if by_name else names[:1]:
-                options = {"solver": name} if by_name else {}
-                entries.append(MatrixEntry(objective, form, backend, name.lower(), options))
+                entries.append(Method(form, backend, name if by_name else "",
+                                      (("objective", objective),)))
     return entries
 
 
-def _reference(entry: MatrixEntry) -> tuple[str, str, dict[str, Any]]:
+def solver_name(entry: Method) -> str:
+    """Return the solver of a matrix entry as the table names it (lower case)."""
+    if entry.solver:
+        return entry.solver.lower()
+    names, _ = backend_solvers(entry.formulation, entry.backend)
+    return names[0].lower() if names else entry.backend
+
+
+def _reference(entry: Method) -> tuple[str, str, dict[str, Any]]:
     if entry.exact:
         return "socp", "clarabel", {"settings": _TIGHT_CLARABEL}
     if entry.objective == "norm2":
@@ -157,7 +149,7 @@ def solver_matrix(
     J: int = 8,
     K: int = 2,
     seed: int = 2024,
-    entries: Sequence[MatrixEntry] | None = None,
+    entries: Sequence[Method] | None = None,
     progress: Callable[[str], None] | None = None,
     n_flask: int | None = None,
     n_random: int | None = None,
@@ -173,7 +165,7 @@ def solver_matrix(
         Resolution of the linearized formulations.
     seed : int
         Seed of the random grasps and wrenches.
-    entries : sequence of MatrixEntry, optional
+    entries : sequence of Method, optional
         The combinations to run (:func:`matrix_entries` by default).
     progress : callable, optional
         Called with a short label before each combination.
@@ -196,7 +188,7 @@ def solver_matrix(
 
 
 def _run_matrix(
-    quick: bool, J: int, K: int, seed: int, entries: Sequence[MatrixEntry] | None,
+    quick: bool, J: int, K: int, seed: int, entries: Sequence[Method] | None,
     progress: Callable[[str], None] | None, n_flask: int | None, n_random: int | None,
     n_wrenches: int | None,
 ) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -215,7 +207,7 @@ def _run_matrix(
     rows, split_rows = [], []
     for entry in entries:
         if progress is not None:
-            progress(f"{entry.objective} {entry.formulation}/{entry.backend}/{entry.solver}")
+            progress(f"{entry.objective} {entry.formulation}/{entry.backend}/{solver_name(entry)}")
         ref_form, ref_backend, ref_options = _reference(entry)
         solved = total = 0
         single_us, batch_us, errors = [], [], []
@@ -228,8 +220,7 @@ def _run_matrix(
                 references[key] = [s.objective if s.found else np.nan
                                    for s in ref.solve_many(wrenches)]
             ref_values = np.asarray(references[key])
-            problem = programs.compile(grasp, entry.formulation, entry.backend, J=J, K=K,
-                                       objective=entry.objective, **entry.options)
+            problem = entry.compile(grasp, J, K)
             sols, times, batch, split = _measure(problem, wrenches)
             parts.setdefault(_scenario(name), []).append(split)
             single_us.append(float(np.mean(times)) * 1e6)
@@ -245,7 +236,7 @@ def _run_matrix(
             "objective": entry.objective,
             "formulation": entry.formulation,
             "backend": entry.backend,
-            "solver": entry.solver,
+            "solver": solver_name(entry),
             "exact": entry.exact,
             "problems": len(problems),
             "wrenches": total,
@@ -256,7 +247,7 @@ def _run_matrix(
             **_split_row([p for group in parts.values() for p in group]),
         })
         head = {"objective": entry.objective, "formulation": entry.formulation,
-                "backend": entry.backend, "solver": entry.solver}
+                "backend": entry.backend, "solver": solver_name(entry)}
         for scenario, group in parts.items():
             row = _split_row(group)
             wrenches_in = int(sum(len(p["single"]["wall"]) for p in group))
@@ -273,168 +264,46 @@ def _scenario(problem: str) -> str:
     return problem.split("-", 1)[0]
 
 
-def run_study(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
-    """Run the report's ``solver_matrix`` study: the matrix and the kept-model comparisons.
+def config(quick: bool) -> dict[str, Any]:
+    """Return the report's settings (the plugins recorded: their backends are in the matrix).
 
-    Settings come from :mod:`gripbench.report.builtin`.
+    Kept small: the matrix runs every installed objective x formulation x solver. Beside
+    it, the kept-OSQP comparison on the flask at J = 16, K = 4 along the whole 300-point
+    trajectory (10 ms steps, the flask's default) and a 3000-point one (1 ms steps: 300
+    wrenches in ten runs of 30 consecutive ones, spread over the period), and the kept
+    DAQP model beside qpsolvers' DAQP along the same 300-point trajectory.
     """
-    matrix, split = _run_matrix(False, config["J"], config["K"], config["seed"], None, None,
-                                config["n_flask"], config["n_random"], config["n_wrenches"])
-    kept = pd.concat([kept_osqp_comparison(**case) for case in config["kept"]],
-                     ignore_index=True)
-    tables = {"solver_matrix": matrix, "solver_matrix_split": split, "kept_osqp": kept}
+    if quick:
+        return with_plugins({
+            "J": 6, "K": 1, "n_flask": 3, "n_random": 1, "n_wrenches": 3, "seed": 2024,
+            "kept": [{"n_points": 300, "count": 6, "J": 8, "K": 2, "rounds": 1}],
+            "kept_daqp": {"n_points": 12, "J": 8, "K": 2, "rounds": 1, "warmup": 2}})
+    return with_plugins({
+        "J": 8, "K": 2, "n_flask": 6, "n_random": 2, "n_wrenches": 4, "seed": 2024,
+        "kept": [{"n_points": 300, "J": 16, "K": 4, "rounds": 1},
+                 {"n_points": 3000, "count": 300, "windows": 10, "J": 16, "K": 4,
+                  "rounds": 1}],
+        "kept_daqp": {"n_points": 300, "J": 16, "K": 4, "rounds": 5, "warmup": 20}})
+
+
+def run(config: dict[str, Any], out: Path) -> dict[str, pd.DataFrame]:
+    """Run the study: the matrix, its split by scenario and mode, the kept-model comparisons.
+
+    ``config`` is :func:`config`'s; ``gripbench matrix`` gives its own (``quick``, ``J``,
+    ``K`` and the problem counts of :func:`solver_matrix`; ``kept`` empty without
+    ``--kept-osqp``, no ``kept_daqp``): only the tables it ran are returned.
+    """
+    matrix, split = _run_matrix(bool(config.get("quick", False)), config["J"], config["K"],
+                                config.get("seed", 2024), None, None, config.get("n_flask"),
+                                config.get("n_random"), config.get("n_wrenches"))
+    tables = {"solver_matrix": matrix, "solver_matrix_split": split}
+    if config.get("kept"):
+        from gripbench.studies.kept_osqp import kept_osqp_comparison
+
+        tables["kept_osqp"] = pd.concat([kept_osqp_comparison(**case)
+                                         for case in config["kept"]], ignore_index=True)
     if "kept_daqp" in config:
         from gripbench.studies.kept_daqp import kept_daqp_comparison
 
         tables["kept_daqp"] = kept_daqp_comparison(**config["kept_daqp"])
     return tables
-
-
-def write_solver_matrix(out: str | Path, quick: bool = False, **options: Any) -> Path:
-    """Run :func:`solver_matrix` and store it as ``solver_matrix.csv`` in ``out``."""
-    folder = Path(out)
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / "solver_matrix.csv"
-    solver_matrix(quick=quick, **options).to_csv(path, index=False)
-    return path
-
-
-def kept_osqp_comparison(
-    n_points: int = 300, J: int = 16, K: int = 4, rounds: int = 2, eps: float = 1e-3,
-    count: int | None = None, windows: int = 1,
-) -> pd.DataFrame:
-    """Time ``qp/osqp`` (kept, warm started) beside ``qp/qpsolvers`` with OSQP, in one run.
-
-    Both at the same OSQP settings: ``eps_abs = eps_rel = eps`` (OSQP's own default 1e-3),
-    polishing on; an answer of either that is not polished or fails gripbench's
-    verification is solved exactly on OSQP's active-set guess
-    (:class:`~gripbench.programs.qp.repair.ActiveSetRepair`) or, when that fails, solved
-    again at tighter tolerances (:func:`~gripbench.programs.qp.model.eps_ladder`:
-    qpsolvers sets OSQP up again for each rung, the kept model runs on from where it
-    stopped), so every answer is verified and repairs and re-solves are part of the times.
-    On the flask (elliptical) trajectory of ``n_points`` wrenches (``count`` of them when given: the
-    trajectory cut into ``windows`` runs of consecutive wrenches, one time step apart,
-    spread evenly over the period; between runs the kept model jumps as from any other
-    wrench), with the protocol of
-    :mod:`gripbench.harness.timing` (warm-up, rotating order, the collector paused; every
-    path compiled afresh each round, so the kept model's warm start begins anew; the paths
-    take turns every :data:`KEPT_CHUNK` wrenches, so that a shared machine's load falls on
-    each alike), and the kept model twice more, to tell the shares of its parts: with
-    OSQP's own warm start only (``osqp_previous``: from the last iterate, not extrapolated
-    along the trajectory, see :func:`~gripbench.programs.qp.osqp_backend.extrapolated_start`) and
-    with the warm start off (``osqp_cold``, the saved setup alone): the mean
-    per-wrench time of each backend, single (``solve`` per wrench) and batch
-    (``solve_many``), the best of ``rounds`` rounds, the largest relative difference of
-    the optima and the largest relative error against the kept model at tight
-    tolerances (1e-10).
-
-    Returns
-    -------
-    pandas.DataFrame
-        Columns ``mode, n_points, wrenches, runs, eps, qpsolvers_us, osqp_us, speedup,
-        osqp_previous_us, speedup_previous, osqp_cold_us, speedup_cold, max_rel_diff,
-        max_rel_error, found`` and, for ``qpsolvers, osqp, osqp_previous, osqp_cold``,
-        ``<name>_solver_us`` (the same round's mean ``Solution.solver_time``),
-        ``<name>_iterations`` (the mean per wrench, re-solves included),
-        ``<name>_repaired`` (the share of wrenches repaired) and ``<name>_resolves`` (the
-        share solved again).
-    """
-    from gripbench.programs.qp.osqp_backend import cold_settings, tight_settings  # imports OSQP
-
-    for name, value in (("count", count), ("windows", windows)):
-        if value is not None and (isinstance(value, bool) or not isinstance(value, int)
-                                  or value < 1):
-            raise InputError(f"{name} must be a positive integer, got {value!r}")
-    flask = whirling_flask("elliptical")
-    _, wrenches = flask.trajectory(n_points)
-    if count is not None and count < len(wrenches):
-        wrenches = wrenches[trajectory_runs(len(wrenches), count, windows)]
-    accuracy = {**tight_settings(), "eps_abs": eps, "eps_rel": eps}
-    makers = {
-        "qpsolvers": lambda: programs.compile(flask.grasp, "qp", "qpsolvers", J=J, K=K,
-                                              solver="osqp", solver_options=accuracy),
-        "osqp": lambda: programs.compile(flask.grasp, "qp", "osqp", J=J, K=K,
-                                         settings=accuracy),
-        "osqp_previous": lambda: programs.compile(flask.grasp, "qp", "osqp", J=J, K=K,
-                                                  settings=accuracy, extrapolate=False),
-        "osqp_cold": lambda: programs.compile(flask.grasp, "qp", "osqp", J=J, K=K,
-                                              settings={**accuracy, **cold_settings()}),
-    }
-    paths = [TimedPath(f"{name}/{mode}", mode, make)
-             for mode in MODES for name, make in makers.items()]
-    blocks = measure(paths, wrenches, rounds=rounds, warmup=min(2, len(wrenches)), fresh=True,
-                     chunk=KEPT_CHUNK)
-    tight = programs.compile(flask.grasp, "qp", "osqp", J=J, K=K).solve_many(wrenches)
-    rows = []
-    for mode in MODES:
-        best: dict[str, float] = {}
-        sols: dict[str, list] = {}
-        solver_us: dict[str, float] = {}
-        for name in makers:
-            for r in range(rounds):  # a round's blocks: the whole trajectory, in order
-                run = [b for b in iter_path_blocks(blocks, f"{name}/{mode}") if b.round == r]
-                per = float(np.mean(np.concatenate([b.times for b in run])))
-                if per < best.get(name, np.inf):
-                    best[name], sols[name] = per, [s for b in run for s in b.solutions]
-                    solver_us[name] = float(np.mean(solver_seconds(sols[name]))) * 1e6
-        rows.append({
-            "mode": mode,
-            "n_points": n_points,
-            "wrenches": len(wrenches),
-            "runs": min(windows, len(wrenches)) if count is not None and count < n_points else 1,
-            "eps": eps,
-            "qpsolvers_us": best["qpsolvers"] * 1e6,
-            "osqp_us": best["osqp"] * 1e6,
-            "speedup": best["qpsolvers"] / best["osqp"],
-            "osqp_previous_us": best["osqp_previous"] * 1e6,
-            "speedup_previous": best["qpsolvers"] / best["osqp_previous"],
-            "osqp_cold_us": best["osqp_cold"] * 1e6,
-            "speedup_cold": best["qpsolvers"] / best["osqp_cold"],
-            **{f"{k}_solver_us": solver_us[k] for k in makers},
-            "max_rel_diff": _max_rel_diff(sols["qpsolvers"],
-                                          [s for k in makers if k != "qpsolvers"
-                                           for s in sols[k]]),
-            "max_rel_error": _max_rel_diff(tight, [s for k in makers for s in sols[k]]),
-            "found": min(sum(s.found for s in sols[k]) for k in sols) / len(wrenches),
-            **{f"{k}_iterations": float(np.mean([s.iterations or 0 for s in sols[k]]))
-               for k in makers},
-            **{f"{k}_repaired": float(np.mean([bool(s.extras.get("repaired", False))
-                                               for s in sols[k]]))
-               for k in makers},
-            **{f"{k}_resolves": float(np.mean([s.extras.get("resolves", 0) > 0
-                                               for s in sols[k]]))
-               for k in makers},
-        })
-    return pd.DataFrame(rows)
-
-
-def trajectory_runs(n: int, count: int, windows: int) -> np.ndarray:
-    """Return ``count`` of ``n`` wrench indices: ``windows`` runs of consecutive ones, spread.
-
-    Parameters
-    ----------
-    n : int
-        Wrenches of the trajectory.
-    count : int
-        Indices to return (at most ``n``).
-    windows : int
-        Runs of consecutive indices, as equal as can be, their starts evenly spaced from the
-        first wrench to the last run's end at the last one.
-
-    Returns
-    -------
-    ndarray of int, shape (count,)
-    """
-    windows = min(windows, count)
-    sizes = np.full(windows, count // windows)
-    sizes[: count % windows] += 1
-    starts = np.linspace(0, n - sizes.max(), windows).astype(int)
-    return np.concatenate([np.arange(s, s + k) for s, k in zip(starts, sizes)])
-
-
-def _max_rel_diff(reference: list, others: list) -> float:
-    """Largest ``|a - b| / |a|`` of the objectives, ``others`` cycled over ``reference``."""
-    n = len(reference)
-    diffs = [abs(a.objective - b.objective) / abs(a.objective)
-             for i, b in enumerate(others) for a in [reference[i % n]] if a.found and b.found]
-    return max(diffs) if diffs else float("nan")

@@ -33,7 +33,9 @@ KERNEL_MODULES = (
     "programs/socp_batch/ipm_kernel",
     "programs/socp_batch/ipm_single",
 )
-"""The modules holding cached numba kernels, relative to the package folder."""
+"""The modules holding cached numba kernels, relative to the package folder. A module of
+helpers that numba inlines into a kernel (``programs/socp_batch/lane_algebra``, for one) has
+no cache of its own and is not listed; its kernel's module records its hash."""
 
 _NOTIFIED = False
 

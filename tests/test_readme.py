@@ -195,7 +195,7 @@ def commands() -> list[tuple[str, str]]:
     for page in PAGES:
         for span in code_spans(page):
             span = span.split(" #")[0].strip()
-            match = re.match(r"^(?:time )?gripbench ([a-z]+)\b(.*)$", span)
+            match = re.match(r"^(?:time )?gripbench ([a-z][a-z-]*[a-z])\b(.*)$", span)
             if match:
                 options = " ".join(sorted(set(re.findall(r"(?<!\S)--[a-z][\w-]*", match[2]))))
                 found.add((match[1], options))

@@ -1,72 +1,31 @@
-"""The verification does not depend on where the object frame's origin sits.
+"""Optima do not depend on where the object frame's origin sits.
 
-Equilibrium holds or fails whatever the frame, so gripbench's verdict on given contact
-forces must not change under a rigid motion of the grasp (the wrench moved with it). When
-torques were taken about the frame's origin, the tolerance on the torque residual grew with
-the contacts' distance from it, and far from the origin forces that miss equilibrium in the
-grasp's own frame passed. The references here are the verdicts at the original pose.
+A grasp's optimum is the grasp's, not its frame's: moved by a rigid motion (the wrench moved
+with it), every formulation finds the optimum of the original pose, or says it found none.
+Far from the origin the base class divided each wrench by its largest torque over the
+origin's distance, so about the contacts' centroid the right-hand side held torques orders of
+magnitude above its forces: Clarabel (and cvxpy on it) stopped 0.3-8 % above the optimum,
+called balanceable wrenches infeasible under ``norm2``, and ``qp/qpsolvers`` failed. The
+minimum-norm QP is feasible exactly when the linearized LP is (same cones, same equality), so
+it must balance what the primal LP balances. The references are the same grasp and wrenches
+at the original pose, and ``primal_lp``'s inscribed optimum (never below the exact).
 """
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 import gripbench as gb
-
-
-def _moved(grasp, w, R, t):
-    """Return the grasp moved by ``x -> R x + t`` and the wrench ``w`` moved with it."""
-    force, torque = R @ w[:3], R @ w[3:]
-    return grasp.moved(R, t), np.r_[force, torque + np.cross(t, force)]
+from _frames import rigidly_moved, solved_flask
 
 
 @pytest.fixture(scope="module")
 def flask_case():
-    flask = gb.scenarios.whirling_flask("elliptical")
-    grasp = flask.grasp
-    _, wrenches = flask.trajectory(12)
-    sols = gb.compile(grasp, "socp", "clarabel").solve_many(wrenches)
-    assert all(s.found for s in sols)
-    return grasp, wrenches, np.array([s.forces for s in sols])
-
-
-@settings(max_examples=40, deadline=None,
-          suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(seed=st.integers(0, 2**31 - 1), exponent=st.floats(0.0, 7.0),
-       idx=st.integers(0, 11), kick=st.sampled_from([0.0, 1e-7, 1e-6, 1e-5, 1e-3]))
-def test_the_verdict_is_invariant_under_a_rigid_motion(flask_case, seed, exponent, idx, kick):
-    grasp, wrenches, forces = flask_case
-    rng = np.random.default_rng(seed)
-    w = wrenches[idx] + kick * np.linalg.norm(wrenches[idx]) * rng.normal(size=6)
-    R = Rotation.random(random_state=seed).as_matrix()
-    t = rng.normal(size=3) * 10.0**exponent
-    far, w_far = _moved(grasp, w, R, t)
-    here = gb.verify_forces(grasp, w, forces[idx])
-    there = gb.verify_forces(far, w_far, forces[idx])
-    # moving the wrench rounds its torque by about eps |t| |F|: the only frame dependence,
-    # beside the round-off of the sums (the residual is relative to the wrench, whose scale
-    # the round-off allowance is given on)
-    noise = 1e-15 * (1.0 + np.linalg.norm(t)) + here.allowance
-    assert abs(there.residual - here.residual) <= 1e-3 * here.residual + noise
-    tol = gb.Tolerances().residual
-    if abs(here.residual - tol) > 1e-3 * tol + noise:  # not on the edge of the tolerance
-        assert there.ok == here.ok, (here.residual, there.residual)
-    assert there.cone_violation == pytest.approx(here.cone_violation, rel=1e-6, abs=1e-15)
-
-
-def test_a_torque_error_far_from_the_origin_is_an_error():
-    """The review's case: forces of w, checked against w plus a torque, 1e5 away."""
-    grasp = gb.scenarios.whirling_flask("elliptical").grasp
-    w = np.array([0.1, 0.0, -0.98, 0.0, -0.65, 0.0])
-    f = gb.solve(grasp, w, "socp").forces
-    off = w + np.r_[0, 0, 0, 0.5, 0, 0]
-    assert not gb.verify_forces(grasp, off, f).ok
-    far, off_far = _moved(grasp, off, np.eye(3), np.array([0.0, 0.0, 1e5]))
-    assert not gb.verify_forces(far, off_far, f).ok
+    return solved_flask()
 
 
 @pytest.mark.parametrize("formulation, backend", [("socp", "clarabel"), ("socp", "cvxpy"),
@@ -80,7 +39,7 @@ def test_far_from_the_origin_an_answer_is_right_or_not_found(formulation, backen
     grasp, w = flask.grasp, flask.external_wrench(0.0)
     here = gb.compile(grasp, formulation, backend).solve(w)
     assert here.found
-    far, w_far = _moved(grasp, w, np.eye(3), distance * np.array([1.0, -0.7, 0.3]))
+    far, w_far = rigidly_moved(grasp, w, np.eye(3), distance * np.array([1.0, -0.7, 0.3]))
     try:
         sol = gb.compile(far, formulation, backend).solve(w_far)
     except gb.NotForceClosureError:  # Qhull on the far primitive wrenches
@@ -106,7 +65,7 @@ def test_the_exact_socp_solves_far_from_the_origin(flask_case, backend, distance
     R = Rotation.from_rotvec([0.3, -0.2, 0.5]).as_matrix()
     t = distance * np.array([1.0, -0.7, 0.3])
     far = grasp.moved(R, t)
-    moved = np.array([_moved(grasp, w, R, t)[1] for w in wrenches])
+    moved = np.array([rigidly_moved(grasp, w, R, t)[1] for w in wrenches])
     sols = gb.compile(far, "socp", backend).solve_many(moved)
     assert all(s.found for s in sols), [s.message for s in sols if not s.found]
     for sol, ref, w in zip(sols, here, wrenches):
@@ -140,19 +99,110 @@ def test_contacts_at_one_point_away_from_the_origin_balance_what_they_can(backen
     assert sols[1].objective == pytest.approx(2 * sols[0].objective, rel=1e-6)
 
 
-def test_contacts_at_one_point_are_judged_like_one_contact():
-    # The centroid of three equal positions is exact only up to round-off (radii 1.1e-16,
-    # not 0), which skipped the one-point torque scale: exactly balanced forces failed with
-    # a residual of 0.287 (a hostile tester's case).
-    def unit(v):
-        return np.asarray(v, dtype=float) / np.linalg.norm(v)
+# -- many hard fingers of mu 1e-4 to 1e3, translated far away ------------------------------
+MUS = (1e-4, 0.3, 1.0, 1e3)
 
-    point = [0.31, -0.72, 0.13]
-    normals = [unit([0, 0.6, 0.8]), unit([0.5, -0.6, 0.3]), unit([-0.7, 0.1, 0.4])]
-    grasp = gb.Grasp.from_arrays([point] * 3, normals, gb.HardFinger(0.5))
-    assert np.any(grasp.centroid != np.array(point))  # the round-off this is about
-    forces = np.array([[1.0, 0.1, 0.0, 0.0], [1.0, 0.0, 0.1, 0.0], [1.0, 0.1, 0.1, 0.0]])
-    w = -(grasp.grasp_matrix() @ forces.ravel())
-    assert gb.verify_forces(grasp, w, forces).ok
-    for k in (2, 4):  # a force and a torque off equilibrium
-        assert not gb.verify_forces(grasp, w + 0.01 * np.eye(6)[k], forces).ok
+
+def _hard_fingers_on_a_sphere(m: int, radius: float, seed: int) -> gb.Grasp:
+    """``m`` hard fingers on a sphere of ``radius``, normals to its centre, mu cycling MUS."""
+    rng = np.random.default_rng(seed)
+    pos = rng.normal(size=(m, 3))
+    pos /= np.linalg.norm(pos, axis=1)[:, None]
+    return gb.Grasp([gb.Contact(radius * p, -p, model=gb.HardFinger(MUS[i % 4]))
+                     for i, p in enumerate(pos)])
+
+
+def _shifted(grasp: gb.Grasp, wrenches: np.ndarray, t: np.ndarray):
+    far = grasp.moved(np.eye(3), t)
+    moved = wrenches.copy()
+    moved[:, 3:] += np.cross(t, wrenches[:, :3])
+    return far, moved
+
+
+def _torque_dominated(rng: np.random.Generator, n: int) -> np.ndarray:
+    return np.hstack([1e-4 * rng.normal(size=(n, 3)), rng.normal(size=(n, 3))])
+
+
+@pytest.mark.parametrize(("formulation", "backend", "objective"), [
+    ("socp", "clarabel", "sum_normal"), ("socp", "cvxpy", "sum_normal"),
+    ("socp", "clarabel", "max_normal"), ("socp", "cvxpy", "max_normal"),
+    ("socp", "clarabel", "norm2"), ("socp", "cvxpy", "norm2"), ("qp", "qpsolvers", "norm2"),
+])
+def test_forty_hard_fingers_a_million_away_keep_their_optima(formulation, backend, objective):
+    grasp = _hard_fingers_on_a_sphere(40, 0.01, seed=0)
+    rng = np.random.default_rng(1)
+    wrenches = _torque_dominated(rng, 4)
+    far, moved = _shifted(grasp, wrenches, 1e6 * np.array([0.8, -0.56, 0.24]))
+    here = gb.compile(grasp, formulation, backend, objective=objective).solve_many(wrenches)
+    there = gb.compile(far, formulation, backend, objective=objective).solve_many(moved)
+    for a, b in zip(here, there):
+        assert a.found, a.message
+        assert b.found, (b.status, b.message)
+        # Clarabel at its default accuracy on mu from 1e-4 to 1e3: 2e-5 apart (was 0.3-8 %)
+        assert b.objective == pytest.approx(a.objective, rel=1e-4)
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 2**20), exponent=st.floats(0.0, 8.0),
+       radius=st.sampled_from([0.01, 1.0, 50.0]),
+       objective=st.sampled_from(["sum_normal", "max_normal", "norm2"]))
+def test_exact_optima_are_never_above_the_inscribed_lp_far_away(seed, exponent, radius,
+                                                                objective):
+    rng = np.random.default_rng(seed)
+    grasp = _hard_fingers_on_a_sphere(20, radius, seed)
+    force = 10.0 ** rng.uniform(-4, 0)  # down to torque-dominated wrenches
+    wrenches = np.hstack([force * rng.normal(size=(3, 3)), radius * rng.normal(size=(3, 3))])
+    direction = rng.normal(size=3)
+    far, moved = _shifted(grasp, wrenches, 10.0**exponent * direction / np.linalg.norm(direction))
+    exact_here = gb.compile(grasp, "socp", "clarabel", objective=objective).solve_many(wrenches)
+    exact = gb.compile(far, "socp", "clarabel", objective=objective).solve_many(moved)
+    lp = (gb.compile(far, "primal_lp", J=16, objective=objective).solve_many(moved)
+          if objective != "norm2" else [None] * len(moved))  # no LP has norm2
+    for a, e, inscribed in zip(exact_here, exact, lp):
+        assert e.found == a.found, (a.status, e.status, e.message)
+        if not a.found:
+            continue
+        assert e.objective == pytest.approx(a.objective, rel=1e-4)
+        if inscribed is not None and inscribed.found:
+            assert e.objective <= inscribed.objective * (1 + 1e-6)
+
+
+# -- the minimum-norm QP far away ---------------------------------------------------------
+def test_three_soft_fingers_a_thousand_away_are_balanced_by_the_qp():
+    c0 = np.array([1042.5133694426777, -128.53466294403427, 1366.4634705496858])
+    dirs = np.array([[-0.5657796848527125, 0.2989760210155769, 0.768444329190904],
+                     [0.07913876866317118, -0.625871471044291, -0.7759007391589031],
+                     [-0.40499928034712485, 0.19483031443833962, -0.8933178222190402]])
+    dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+    g = gb.Grasp([gb.Contact(c0 + d, -d, model=gb.SoftFinger(0.5, 0.05)) for d in dirs])
+    w = [-0.20917557487171307, -0.15922500991447772, 0.5408455846858077,
+         214.6591225063409, 355.3727090399214, -653.8286094183394]
+    lp = gb.solve(g, w, "primal_lp", J=8)
+    qp = gb.solve(g, w, "qp", J=8)
+    assert lp.found
+    assert qp.found, (qp.status, qp.message)
+    # same cones: the QP's total normal force is never below the LP optimum
+    assert qp.total_normal_force >= lp.total_normal_force * (1 - 1e-6)
+    assert gb.verify_forces(g, w, qp.forces).ok
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 2**31), distance=st.sampled_from([1e2, 1e3, 1e4]),
+       rotvec=st.tuples(*[st.floats(-3, 3)] * 3))
+def test_qp_is_invariant_when_the_grasp_moves_far_from_the_origin(
+    random_sphere_grasp, random_wrenches, seed, distance, rotvec
+):
+    rng = np.random.default_rng(seed)
+    grasp = random_sphere_grasp(rng, 3, gb.SoftFinger(0.5, 0.05), J=8)
+    wrenches = random_wrenches(rng, 3)
+    R = Rotation.from_rotvec(rotvec).as_matrix()
+    p = distance * rng.normal(size=3) / np.sqrt(3)
+    moved = grasp.moved(R, p)
+    force = wrenches[:, :3] @ R.T
+    torque = wrenches[:, 3:] @ R.T + np.cross(p, force)
+    near = gb.compile(grasp, "qp", J=8).solve_many(wrenches)
+    far = gb.compile(moved, "qp", J=8).solve_many(np.hstack([force, torque]))
+    for a, b in zip(near, far):
+        assert a.found == b.found, (a.status, b.status, b.message)
+        if a.found:
+            assert b.total_normal_force == pytest.approx(a.total_normal_force, rel=1e-5)

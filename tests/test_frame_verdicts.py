@@ -1,11 +1,17 @@
-"""Second hostile pass over issue 25's merged fixes: the verification 1e8 from the origin.
+"""The verdict on given forces does not depend on where the object frame's origin sits.
+
+Equilibrium holds or fails whatever the frame, so gripbench's verdict on given contact
+forces must not change under a rigid motion of the grasp (the wrench moved with it). When
+torques were taken about the frame's origin, the tolerance on the torque residual grew with
+the contacts' distance from it, and far from the origin forces that miss equilibrium in the
+grasp's own frame passed: there the references are the verdicts at the original pose.
 
 Ten hard fingers on a 1 cm sphere (mu 1e-4 to 1e3), moved 1e8 away: the verification's
 own round-off (torques about the centroid from torques about the origin, contact matrices
 shifted from the origin, a wrench divided by a force unit that is no power of two) was
 1e-6 of the wrench's scale, the tolerance itself. The three verifier paths gave residuals
 of 6e-7 to 9e-7 for forces whose exact residual is 2.2e-7, and ``solve`` found wrenches
-that ``solve_many`` rejected. References: the residual in exact rational arithmetic.
+that ``solve_many`` rejected. References there: the residual in exact rational arithmetic.
 """
 
 from __future__ import annotations
@@ -15,12 +21,21 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from scipy.spatial.transform import Rotation
 
 import gripbench as gb
+from _frames import rigidly_moved, solved_flask
 from gripbench.verify import Verifier
 from gripbench.verify.about import torque_about
 
 MUS = (1e-4, 1e-2, 1.0, 1e3)
+
+
+@pytest.fixture(scope="module")
+def flask_case():
+    return solved_flask()
 
 
 def _far_grasp(distance: float) -> tuple[gb.Grasp, np.ndarray]:
@@ -180,3 +195,57 @@ def test_tiny_friction_far_from_the_origin_balances_the_callers_wrench(backend, 
         # certificate is relative to the forces (1e4 times the wrench): the tolerance
         assert _exact_residual(grasp, w, sol.forces) <= (1e-6 if backend == "batch" else 1e-8)
         assert sol.objective == pytest.approx(_cvxpy_optimum(grasp, w, objective), rel=1e-6)
+
+
+@settings(max_examples=40, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(seed=st.integers(0, 2**31 - 1), exponent=st.floats(0.0, 7.0),
+       idx=st.integers(0, 11), kick=st.sampled_from([0.0, 1e-7, 1e-6, 1e-5, 1e-3]))
+def test_the_verdict_is_invariant_under_a_rigid_motion(flask_case, seed, exponent, idx, kick):
+    grasp, wrenches, forces = flask_case
+    rng = np.random.default_rng(seed)
+    w = wrenches[idx] + kick * np.linalg.norm(wrenches[idx]) * rng.normal(size=6)
+    R = Rotation.random(random_state=seed).as_matrix()
+    t = rng.normal(size=3) * 10.0**exponent
+    far, w_far = rigidly_moved(grasp, w, R, t)
+    here = gb.verify_forces(grasp, w, forces[idx])
+    there = gb.verify_forces(far, w_far, forces[idx])
+    # moving the wrench rounds its torque by about eps |t| |F|: the only frame dependence,
+    # beside the round-off of the sums (the residual is relative to the wrench, whose scale
+    # the round-off allowance is given on)
+    noise = 1e-15 * (1.0 + np.linalg.norm(t)) + here.allowance
+    assert abs(there.residual - here.residual) <= 1e-3 * here.residual + noise
+    tol = gb.Tolerances().residual
+    if abs(here.residual - tol) > 1e-3 * tol + noise:  # not on the edge of the tolerance
+        assert there.ok == here.ok, (here.residual, there.residual)
+    assert there.cone_violation == pytest.approx(here.cone_violation, rel=1e-6, abs=1e-15)
+
+
+def test_a_torque_error_far_from_the_origin_is_an_error():
+    """The review's case: forces of w, checked against w plus a torque, 1e5 away."""
+    grasp = gb.scenarios.whirling_flask("elliptical").grasp
+    w = np.array([0.1, 0.0, -0.98, 0.0, -0.65, 0.0])
+    f = gb.solve(grasp, w, "socp").forces
+    off = w + np.r_[0, 0, 0, 0.5, 0, 0]
+    assert not gb.verify_forces(grasp, off, f).ok
+    far, off_far = rigidly_moved(grasp, off, np.eye(3), np.array([0.0, 0.0, 1e5]))
+    assert not gb.verify_forces(far, off_far, f).ok
+
+
+def test_contacts_at_one_point_are_judged_like_one_contact():
+    # The centroid of three equal positions is exact only up to round-off (radii 1.1e-16,
+    # not 0), which skipped the one-point torque scale: exactly balanced forces failed with
+    # a residual of 0.287 (a hostile tester's case).
+    def unit(v):
+        return np.asarray(v, dtype=float) / np.linalg.norm(v)
+
+    point = [0.31, -0.72, 0.13]
+    normals = [unit([0, 0.6, 0.8]), unit([0.5, -0.6, 0.3]), unit([-0.7, 0.1, 0.4])]
+    grasp = gb.Grasp.from_arrays([point] * 3, normals, gb.HardFinger(0.5))
+    assert np.any(grasp.centroid != np.array(point))  # the round-off this is about
+    forces = np.array([[1.0, 0.1, 0.0, 0.0], [1.0, 0.0, 0.1, 0.0], [1.0, 0.1, 0.1, 0.0]])
+    w = -(grasp.grasp_matrix() @ forces.ravel())
+    assert gb.verify_forces(grasp, w, forces).ok
+    for k in (2, 4):  # a force and a torque off equilibrium
+        assert not gb.verify_forces(grasp, w + 0.01 * np.eye(6)[k], forces).ok
+

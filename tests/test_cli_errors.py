@@ -1,8 +1,8 @@
-"""Group 5 of the hostile-input review: the sweep is validated before work starts.
+"""Bad command lines and sweep configurations are errors before any work starts.
 
 A misspelled model, a model list given as a string, values of the wrong type, a method
 listed twice and models for file grasps were silently no-ops or misread; a sweep whose tasks
-fail exited 0.
+fail exited 0; bad ``speed`` flags are usage errors before any timing.
 """
 
 from __future__ import annotations
@@ -139,3 +139,19 @@ def test_a_sweep_of_another_configuration_does_not_mix_into_a_store(name, tmp_pa
            "now)" in err and "another --out" in err
     pd.testing.assert_frame_equal(ResultStore(out).read(), before)  # nothing was added
     assert _bench(tmp_path / ("new" + out.suffix), "--J", "4", "8") == 0  # a new file is fine
+
+
+@pytest.mark.parametrize(("flags", "words"), [
+    (["-J", "2"], "J must be >= 3, got 2"),
+    (["--repeats", "-1"], "--repeats must be at least 1, got -1"),
+    (["--n-points", "0"], "--n-points must be at least 1, got 0"),
+])
+def test_bad_speed_flags_are_errors_before_any_timing(flags, words, monkeypatch, capsys):
+    from gripbench import cli
+
+    monkeypatch.setattr("gripbench.studies.speed.flask_speed_ratio",
+                        lambda *a, **k: pytest.fail("timing began"))
+    with pytest.raises(SystemExit) as stop:
+        cli.main(["speed", *flags])
+    assert stop.value.code == 2
+    assert words in capsys.readouterr().err

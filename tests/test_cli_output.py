@@ -1,9 +1,9 @@
-"""Groups 7/8 of the hostile-input review: output whose reader is gone, or unwritable.
+"""Where the commands write: a stdout whose reader is gone, an ``--out`` that cannot be written.
 
 ``gripbench ... | head -1`` ended in a ``BrokenPipeError`` traceback once ``head`` had its
 line; the commands run in a subprocess whose stdout's reader is gone before they print (what
 ``head`` does after its first line, without the race of when it exits). An ``--out`` that
-cannot be written, and bad ``speed`` flags, are errors before any work.
+cannot be written is an error before any work.
 """
 
 from __future__ import annotations
@@ -68,19 +68,3 @@ def test_an_unwritable_out_is_an_error_before_any_work(command, work, tmp_path, 
     assert started == []
     err = capsys.readouterr().err
     assert "cannot write to the" in err or "is a file, not a folder" in err
-
-
-@pytest.mark.parametrize(("flags", "words"), [
-    (["-J", "2"], "J must be >= 3, got 2"),
-    (["--repeats", "-1"], "--repeats must be at least 1, got -1"),
-    (["--n-points", "0"], "--n-points must be at least 1, got 0"),
-])
-def test_bad_speed_flags_are_errors_before_any_timing(flags, words, monkeypatch, capsys):
-    from gripbench import cli
-
-    monkeypatch.setattr("gripbench.studies.speed.flask_speed_ratio",
-                        lambda *a, **k: pytest.fail("timing began"))
-    with pytest.raises(SystemExit) as stop:
-        cli.main(["speed", *flags])
-    assert stop.value.code == 2
-    assert words in capsys.readouterr().err

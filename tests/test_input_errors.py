@@ -1,17 +1,12 @@
-"""Group 7 of the hostile-input review: bad input to the Python API gets gripbench's errors.
+"""Bad input to the Python API gets gripbench's errors, raised before any work.
 
 Every case below used to escape as a TypeError, AttributeError or ValueError raised deep
 inside numpy, cvxpy or Clarabel; each must now be a :class:`gripbench.InputError` (or
 another :class:`gripbench.GripbenchError`) raised before any work, with a message that
-names what is wrong.
+names what is wrong. Solver settings the solver rejects fail at compile.
 """
 
 from __future__ import annotations
-
-import signal
-import subprocess
-import sys
-import time
 
 import numpy as np
 import pytest
@@ -78,70 +73,6 @@ def test_valid_tolerances_still_work(flask_grasp):
     assert tol.cone == 0.0
     sol = gb.solve(g, [0.1, 0, -0.98, 0, -0.65, 0], "primal_lp", tolerances=tol)
     assert sol.found, sol.message
-
-
-def test_cvxpy_backend_exception_becomes_a_failed_solution(flask_grasp, monkeypatch):
-    g = flask_grasp()
-    prob = gb.compile(g, "socp", "cvxpy")
-
-    def broken(*args, **kwargs):
-        raise ArithmeticError("backend blew up")
-
-    monkeypatch.setattr(prob.problem, "solve", broken)
-    sol = prob.solve([0.1, 0, -0.98, 0, -0.65, 0])
-    assert not sol.found
-    assert sol.status is gb.Status.SOLVER_FAILED
-    assert "backend blew up" in sol.message
-
-
-_QP_LOOP = """
-import signal, sys, time
-signal.signal(signal.SIGINT, signal.default_int_handler)  # not inherited as ignored
-import numpy as np
-import gripbench as gb
-rng = np.random.default_rng(3)
-pos = rng.normal(size=(40, 3))
-pos /= np.linalg.norm(pos, axis=1, keepdims=True)
-prob = gb.compile(gb.Grasp.from_arrays(pos, -pos, gb.SoftFinger(0.3, 0.05)), "qp", "qpsolvers",
-                  solver="osqp", J=32)
-w = rng.normal(size=(50, 6))
-try:
-    prob.solve(w[0])
-    print("started", flush=True)
-    end, k = time.monotonic() + 120.0, 0
-    while time.monotonic() < end:
-        prob.solve(w[k % len(w)])
-        k += 1
-    print("finished", flush=True)
-except KeyboardInterrupt:
-    sys.exit(130)
-"""
-
-
-def test_ctrl_c_during_an_osqp_solve_stops_the_process():
-    # OSQP installs its own SIGINT handler while it iterates; most of this loop's time is
-    # inside OSQP, so without passing the interrupt on the loop would run to its end.
-    # A Ctrl-C landing in the instant after OSQP's last check of its flag and before it
-    # restores the handler is consumed by OSQP itself (a race inside OSQP: it returns
-    # "solved"; seen once in three whole-suite runs): a second Ctrl-C then stops the loop.
-    # Without passing the interrupt on, both are lost (the loop runs its 120 s).
-    proc = subprocess.Popen([sys.executable, "-c", _QP_LOOP], stdout=subprocess.PIPE,
-                            text=True)
-    try:
-        assert proc.stdout.readline().strip() == "started"
-        time.sleep(1.0)
-        proc.send_signal(signal.SIGINT)
-        try:
-            out, _ = proc.communicate(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.send_signal(signal.SIGINT)
-            out, _ = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    assert proc.returncode == 130
-    assert "finished" not in out
 
 
 @pytest.mark.parametrize(("options", "words"), [

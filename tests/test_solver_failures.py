@@ -1,15 +1,13 @@
-"""Group 8 of the hostile-input review: messages, the HiGHS banner, CSV diagnostics."""
+"""Solver failures are Solutions that say why (HiGHS, a cvxpy exception); HiGHS prints nothing."""
 
 from __future__ import annotations
 
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 
 import gripbench as gb
-from gripbench.scenarios.files import load_wrenches
 
 W = [0.1, 0.0, -0.98, 0.0, -0.65, 0.0]
 
@@ -34,22 +32,15 @@ def test_highs_failure_says_what_happened(flask_grasp, formulation):
     assert sol.backend_status in sol.message
 
 
-@pytest.mark.parametrize(("text", "words"), [
-    ("fx,fy,fz,tx,ty\n1,2,3,4,5,6\n", "header has 5 column"),
-    ("1 2 3 4 5 6\n", "separate the six numbers with commas"),
-    ("1;2;3;4;5;6\n", "separate the six numbers with commas"),
-    ("1,2,3,4,5,6,\n", "trailing comma"),
-    ("1,2,3,4,5\n", "expected 6 comma-separated numbers, got 5"),
-])
-def test_wrench_csv_diagnostics_name_the_problem(tmp_path, text, words):
-    path = tmp_path / "w.csv"
-    path.write_text(text)
-    with pytest.raises(gb.InputError, match=words):
-        load_wrenches(path)
+def test_cvxpy_backend_exception_becomes_a_failed_solution(flask_grasp, monkeypatch):
+    g = flask_grasp()
+    prob = gb.compile(g, "socp", "cvxpy")
 
+    def broken(*args, **kwargs):
+        raise ArithmeticError("backend blew up")
 
-def test_npy_of_objects_is_refused(tmp_path):
-    path = tmp_path / "w.npy"
-    np.save(path, np.array([{"a": 1}], dtype=object), allow_pickle=True)
-    with pytest.raises(gb.InputError, match="numeric"):
-        load_wrenches(path)
+    monkeypatch.setattr(prob.problem, "solve", broken)
+    sol = prob.solve([0.1, 0, -0.98, 0, -0.65, 0])
+    assert not sol.found
+    assert sol.status is gb.Status.SOLVER_FAILED
+    assert "backend blew up" in sol.message

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -13,6 +14,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+import gripbench as gb
 from gripbench.harness.store import ResultStore
 from gripbench.harness.sweep import ScenarioSpec, SweepConfig, run_sweep
 from gripbench.harness.tasks import COLUMNS, Method
@@ -160,3 +162,54 @@ def test_sigkilled_sweep_resumes_without_loss(tmp_path, suffix):
     reference = run_sweep(_config(), None, progress=False)
     assert len(resumed) == len(reference) == 40 * 4 * 2
     pd.testing.assert_frame_equal(_sorted(resumed), _sorted(reference))
+
+
+# -- the store: one corrupt record is an error naming it; a torn header resumes -------------
+def _store_rows(key: str, n: int) -> list[dict]:
+    rows = []
+    for i in range(n):
+        row = {name: (0.5 if kind == "float" else 0 if kind == "int" else "")
+               for name, kind in COLUMNS.items()}
+        row.update(task_key=key, task_rows=n, task_run="r1", wrench=i, status="optimal",
+                   found=True, timing=False, optimum=float(i))
+        rows.append(row)
+    return rows
+
+
+def test_junk_in_a_numeric_csv_cell_names_the_file_line_and_column(tmp_path):
+    store = ResultStore(tmp_path / "r.csv")
+    store.append(_store_rows("a", 2))
+    lines = store.path.read_text().splitlines(keepends=True)
+    header = lines[0].rstrip("\n").split(",")
+    cells = lines[2].rstrip("\n").split(",")
+    cells[header.index("optimum")] = "0.5x"
+    lines[2] = ",".join(cells) + "\n"
+    store.path.write_text("".join(lines))
+    with pytest.raises(gb.InputError, match=r"r\.csv line 3: column 'optimum' holds '0\.5x'"):
+        store.read()
+
+
+def test_a_csv_torn_inside_its_header_is_resumed(tmp_path):
+    path = tmp_path / "r.csv"
+    path.write_text(",".join(COLUMNS)[:25])  # a crash while the first task was written
+    store = ResultStore(path)
+    assert store.read().empty and store.done_keys() == set()
+    store.append(_store_rows("a", 2))
+    assert len(store.read()) == 2 and store.done_keys() == {"a"}
+
+
+def test_a_truncated_parquet_part_is_an_error_naming_it(tmp_path):
+    store = ResultStore(tmp_path / "r.parquet")
+    store.append(_store_rows("a", 2))
+    part = next(store.path.glob("part-*.parquet"))
+    part.write_bytes(part.read_bytes()[:40])
+    with pytest.raises(gb.InputError, match=re.escape(part.name)):
+        store.read()
+
+
+def test_a_foreign_part_file_is_refused(tmp_path):
+    store = ResultStore(tmp_path / "r.parquet")
+    store.append(_store_rows("a", 2))
+    pd.DataFrame({"x": [1, 2]}).to_parquet(store.path / "part-foreign.parquet")
+    with pytest.raises(gb.InputError, match=r"part-foreign\.parquet is not a part"):
+        store.read()

@@ -1,4 +1,4 @@
-"""Second hostile pass over issue 25's merged fixes: wrenches at the edge of the balanceable set.
+"""Exact optima of wrenches at the edge of the balanceable set are never above the inscribed LP's.
 
 The kit's ``unbalanceable-square`` (frictionless, so its inscribed LP is its exact problem)
 with wrenches 1 and 3 moved ``1e-9`` out of the plane it balances, along every signed

@@ -1,4 +1,4 @@
-"""Group 3 of the hostile-input review: a part of the wrench that is exactly zero.
+"""Round-off in a part of the balance that is exactly zero (a cancelled torque or force).
 
 When the torque (or the force) of the balance cancels in exact arithmetic, its round-off
 must be judged against the size of the terms it was summed from, not against zero. The

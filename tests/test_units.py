@@ -1,4 +1,4 @@
-"""Group 2 of the hostile-input review: answers must not depend on the force unit.
+"""Answers do not depend on the force unit: from 1e-300 to 1e300, and beyond float64.
 
 Every formulation's optimum is homogeneous of degree one in the wrench: for ``alpha * w``
 gripbench must return ``alpha * s(w)``, found, at every magnitude, and the zero wrench is

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import gripbench as gb
-from _hostile_draws import hostile_pair
+from _qp_draws import hostile_pair
 
 
 def _hostile_pair():

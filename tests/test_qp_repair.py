@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 
 import gripbench as gb
 import gripbench.programs.qp.repair as qp_repair
-from _hostile_draws import hostile_pair
+from _qp_draws import hostile_pair
 from gripbench.errors import InputError
 from gripbench.programs.objectives import objective_value
 from gripbench.programs.qp.osqp_backend import accuracy_settings

@@ -1,4 +1,4 @@
-"""A hostile tester's seeded draw, shared by the QP tests that replay it."""
+"""A seeded draw OSQP calls infeasible, shared by the QP tests that replay it."""
 
 from __future__ import annotations
 

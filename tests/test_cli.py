@@ -57,6 +57,7 @@ def test_flask_figure(tmp_path):
     assert (tmp_path / "flask_fig3_linear.png").stat().st_size > 1000
 
 
+@pytest.mark.slow
 def test_console_script_help():
     done = subprocess.run([sys.executable, "-m", "gripbench.cli", "--help"],
                           capture_output=True, text=True, check=True)

@@ -101,6 +101,7 @@ def _models_help() -> str:
     return next(a for a in bench._actions if a.dest == "models").help
 
 
+@pytest.mark.slow
 def test_the_models_the_help_lists_are_accepted(tmp_path):
     known = ("linear", "elliptical", "hard", "mixed")
     flags, *config_clauses = _models_help().split(";")
@@ -126,6 +127,7 @@ def _bench(out, *flags):
                      str(out), *flags])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["r.csv", "r.parquet"])
 def test_a_sweep_of_another_configuration_does_not_mix_into_a_store(name, tmp_path, capsys):
     out = tmp_path / name

@@ -54,6 +54,7 @@ def test_an_unknown_study_is_an_error_listing_the_studies(tmp_path, capsys):
     assert not any(tmp_path.iterdir())
 
 
+@pytest.mark.slow
 def test_the_real_command_prints_its_examples():
     done = subprocess.run([sys.executable, "-m", "gripbench.cli", "compare", "--help"],
                           capture_output=True, text=True, check=True)

@@ -20,6 +20,7 @@ BENCH = ["bench", "--scenario", "flask", "--n-points", "2", "--J", "4", "--K", "
          "--methods", "polar_lp", "--no-progress"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", [["solvers"], BENCH], ids=["solvers", "bench"])
 def test_a_reader_gone_from_stdout_ends_quietly(command, tmp_path):
     args = [*command, "--out", str(tmp_path / "r.csv")] if command is BENCH else command

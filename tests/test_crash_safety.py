@@ -39,6 +39,7 @@ CASES = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("wrench", "options"), CASES)
 def test_empty_face_recovery_returns_instead_of_aborting(wrench, options):
     script = _SCRIPT.format(wrench=wrench, options=options)
@@ -76,6 +77,7 @@ except KeyboardInterrupt:
 """
 
 
+@pytest.mark.slow
 def test_ctrl_c_during_an_osqp_solve_stops_the_process():
     # OSQP installs its own SIGINT handler while it iterates; most of this loop's time is
     # inside OSQP, so without passing the interrupt on the loop would run to its end.

@@ -127,6 +127,7 @@ def _interrupt_mid_way(
         proc.stderr.close()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("executor", ["dask", "processes"])
 def test_serial_and_parallel_sweeps_give_the_same_table(
     executor: str, scheduler: str, serial_table: pd.DataFrame, tmp_path: Path
@@ -187,6 +188,7 @@ def test_interrupted_sweep_resumes_to_the_same_table(
     assert (after[runs.index] == runs).all()
 
 
+@pytest.mark.slow
 def test_failing_and_worker_killing_grasps_are_recorded_and_the_sweep_goes_on(
     scheduler: str, tmp_path: Path
 ) -> None:

@@ -81,6 +81,7 @@ def _squeezes(printed: str) -> list[float]:
             if line.startswith("squeeze ")]
 
 
+@pytest.mark.slow
 def test_the_mujoco_example_holds_checks_and_prints_the_squeeze():
     pytest.importorskip("mujoco")
     printed = _run_example("mujoco_hold.py", "2", "8")
@@ -89,6 +90,7 @@ def test_the_mujoco_example_holds_checks_and_prints_the_squeeze():
     assert 1 < low < high  # more grip, more squeeze over the least total normal force
 
 
+@pytest.mark.slow
 def test_the_pybullet_example_holds_and_its_pyramid_run_violates_the_cone():
     pytest.importorskip("pybullet")
     printed = _run_example("pybullet_hold.py", "3")

@@ -26,8 +26,10 @@ from gripbench.harness.executors.registry import (
     make_executor,
 )
 
-KINDS = ["serial", "processes", "dask"]
-PARALLEL = ["processes", "dask"]
+#: the Dask LocalCluster's start and its tasks' round trips are the slow part of the module
+DASK = pytest.param("dask", marks=pytest.mark.slow)
+KINDS = ["serial", "processes", DASK]
+PARALLEL = ["processes", DASK]
 
 
 @pytest.fixture(scope="module")
@@ -162,6 +164,7 @@ def test_a_task_whose_worker_died_is_rerun(executor: Executor, tmp_path: Path) -
     assert sorted(results) == [x * x for x in range(10, 18)]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", PARALLEL)
 def test_a_task_that_always_kills_its_worker_fails_alone(
     kind: str, dask_executor: DaskExecutor
@@ -197,6 +200,7 @@ def test_an_abandoned_map_leaves_the_process_executor_usable(
     assert sorted(process_executor.map_unordered(funcs.square, range(5))) == [0, 1, 4, 9, 16]
 
 
+@pytest.mark.slow
 def test_existing_scheduler_is_used_and_left_running(dask_executor: DaskExecutor) -> None:
     address = dask_executor.client.scheduler.address
     with make_executor("dask", scheduler=address) as executor:
@@ -250,6 +254,7 @@ def test_only_the_serial_executor_runs_in_process(process_executor: ProcessExecu
     assert not DaskExecutor.in_process
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", PARALLEL)
 def test_a_script_without_main_guard_fails_fast_with_a_hint(kind: str, tmp_path: Path) -> None:
     # spawned workers re-import the script, which starts workers again: they die on start-up
@@ -274,6 +279,7 @@ BENCH = ["bench", "--scenario", "flask", "--n-points", "2", "--J", "4", "--K", "
          "--methods", "polar_lp", "--no-timing", "--no-progress", "--executor", "dask"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("address", "words"), [
     ("garbage", "not a Dask scheduler address: 'garbage'"),
     ("tcp://127.0.0.1:1", "nothing answers at 127.0.0.1:1"),
@@ -292,6 +298,7 @@ def test_a_bad_scheduler_address_is_an_error_without_a_hang(address, words, tmp_
     assert not out.exists()  # no work started
 
 
+@pytest.mark.slow
 def test_a_worker_that_dies_while_the_pool_restarts_is_a_lost_worker(monkeypatch):
     """Not the "died while starting ... __main__" diagnosis once the pool has started."""
     from _executor_funcs import square_or_die
@@ -317,6 +324,7 @@ def test_a_worker_that_dies_while_the_pool_restarts_is_a_lost_worker(monkeypatch
     assert len(created) == 3  # the killed replacement was replaced again
 
 
+@pytest.mark.slow
 def test_workers_that_never_start_still_get_the_main_guard_diagnosis(monkeypatch):
     from _executor_funcs import square
     from gripbench.harness.executors import process as process_executor

@@ -179,6 +179,7 @@ def _cvxpy_optimum(grasp: gb.Grasp, w: np.ndarray, objective: str) -> float:
     return float(problem.value) * S
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("backend", "objective"), [
     ("clarabel", "sum_normal"), ("clarabel", "max_normal"), ("cvxpy", "sum_normal"),
     ("batch", "sum_normal")])

@@ -35,6 +35,7 @@ def _stored() -> pd.DataFrame:
         "daqp_cold_mean_iterations": [19.3, 19.3], "found": [True, True]})
 
 
+@pytest.mark.slow
 def test_section_and_finding_state_the_stored_table(table_of_matrix):
     from gripbench.report.findings import findings
     from gripbench.report.sections.solver_matrix import render_solver_matrix

@@ -48,6 +48,7 @@ def test_an_empty_cache_is_cold_for_every_kernel(tmp_path):
     assert _cold_in(tmp_path) == list(KERNEL_MODULES)
 
 
+@pytest.mark.slow
 def test_an_index_of_this_source_is_warm_and_one_of_another_is_stale(tmp_path):
     for name in KERNEL_MODULES:
         digest = hashlib.sha256((SRC / f"{name}.py").read_bytes()).digest()
@@ -57,6 +58,7 @@ def test_an_index_of_this_source_is_warm_and_one_of_another_is_stale(tmp_path):
     assert _cold_in(tmp_path) == ["verify/kernel"]
 
 
+@pytest.mark.slow
 def test_an_older_sources_leftover_index_beside_a_current_one_is_warm(tmp_path):
     """An edit moves functions to other lines; numba never deletes the old indexes."""
     for name in KERNEL_MODULES:
@@ -105,6 +107,7 @@ def _library(cache: Path) -> subprocess.CompletedProcess:
                           text=True, env=env, timeout=600)
 
 
+@pytest.mark.slow
 def test_the_library_says_so_when_a_cold_kernel_compiles_and_not_when_warm(tmp_path):
     """A library user (no CLI) on a cold cache: the verification kernel compiles (seconds)."""
     cache = tmp_path / "numba-cache"
@@ -121,6 +124,7 @@ def test_the_library_says_so_when_a_cold_kernel_compiles_and_not_when_warm(tmp_p
     assert warm.stderr.splitlines() == ["before the solve", "solved optimal"]
 
 
+@pytest.mark.slow
 def test_the_notice_is_printed_once_per_process_on_a_cold_cache(tmp_path):
     code = ("from gripbench import kernel_cache as k; "
             "d = k._package_dir() / 'programs'; "
@@ -137,6 +141,7 @@ def test_the_notice_is_printed_once_per_process_on_a_cold_cache(tmp_path):
     assert quiet.stdout.split() == ["False", "False"] and quiet.stderr == ""
 
 
+@pytest.mark.slow
 def test_a_command_that_compiles_nothing_says_nothing_on_a_cold_cache(tmp_path):
     cache = tmp_path / "numba-cache"
     cache.mkdir()
@@ -146,6 +151,7 @@ def test_a_command_that_compiles_nothing_says_nothing_on_a_cold_cache(tmp_path):
     assert not any(cache.iterdir())  # nothing was compiled
 
 
+@pytest.mark.slow
 def test_the_real_command_says_so_before_it_compiles(tmp_path):
     """A bench of the polar LP on HiGHS compiles the verification kernel only (seconds)."""
     cache = tmp_path / "numba-cache"
@@ -163,6 +169,7 @@ def test_the_real_command_says_so_before_it_compiles(tmp_path):
     assert done.stderr.count(NOTICE) == 1
 
 
+@pytest.mark.slow
 def test_a_warm_cache_prints_no_notice(tmp_path):
     if cold_kernels():
         pytest.skip("this checkout's kernels are not compiled yet")

@@ -201,6 +201,7 @@ def test_touching_pieces_have_no_overlap_and_add_up():
     assert obj.mass == pytest.approx(2.0, rel=1e-12)
 
 
+@pytest.mark.slow
 def test_a_many_piece_decomposition_subtracts_the_overlap_a_monte_carlo_count_finds():
     # random/444: 63 convex pieces; points uniform in each piece, counted in the later ones
     obj = go.load("random/444")

@@ -160,6 +160,7 @@ def test_without_the_extra_the_error_names_it():
     assert "skipped" in lines[2]
 
 
+@pytest.mark.slow
 def test_import_gripbench_imports_no_mesh_package():
     code = ("import sys, gripbench, gripbench.objects, gripbench.report; "
             "print(sorted(m for m in sys.modules if m.split('.')[0] in "

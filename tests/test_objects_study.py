@@ -102,6 +102,7 @@ def test_set_n_objects_reaches_the_config_and_rejects_nonsense():
         real_objects.set_n_objects(0)
 
 
+@pytest.mark.slow
 def test_cli_report_takes_objects(capsys):
     from gripbench.cli import main
 

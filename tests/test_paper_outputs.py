@@ -105,6 +105,7 @@ def folder(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_every_stored_latex_table_is_escaped(folder):
     texs = sorted(folder.glob("*.tex"))
     assert len(texs) >= 6

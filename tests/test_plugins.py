@@ -97,6 +97,7 @@ assert code == 0
 '''
 
 
+@pytest.mark.slow
 def test_an_installed_distribution_is_found_through_its_entry_points(tmp_path):
     site = _install_throwaway(tmp_path / "site")
     out = tmp_path / "rows.csv"
@@ -162,6 +163,7 @@ def test_decorators_register_a_backend_scenario_and_metric():
     assert (rows.n_ratio >= 1 - 1e-9).all()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("executor", ["processes", "dask"])
 @pytest.mark.usefixtures("isolated")
 def test_bench_plugin_loads_in_the_workers(tmp_path, executor, capsys):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 pytest_plugins = ["pytester"]
 
 OWN_VALUES = '''
@@ -34,6 +36,7 @@ def test_every(gripbench_case):
 '''
 
 
+@pytest.mark.slow
 def test_a_test_parametrizing_the_case_itself_keeps_its_values(pytester):
     pytester.makepyfile(test_own=OWN_VALUES)
     result = pytester.runpytest_subprocess("-q", "-p", "no:cacheprovider")
@@ -43,6 +46,7 @@ def test_a_test_parametrizing_the_case_itself_keeps_its_values(pytester):
     assert result.ret == 0
 
 
+@pytest.mark.slow
 def test_every_case_is_an_id_of_a_test_asking_for_it(pytester):
     pytester.makepyfile(test_ids="def test_x(gripbench_case):\n    pass\n")
     result = pytester.runpytest_subprocess("--collect-only", "-q", "-p", "no:cacheprovider")

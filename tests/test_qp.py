@@ -205,6 +205,7 @@ def test_kept_osqp_iteration_limit_is_not_found(flask):
     assert sol.forces is None
 
 
+@pytest.mark.slow
 def test_highs_via_qpsolvers_prints_nothing():
     # HiGHS prints a banner on the first Highs() of a process; via qpsolvers it reached the
     # user's stdout (e.g. in the middle of `gripbench matrix` output). A fresh process.

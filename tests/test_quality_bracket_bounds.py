@@ -101,6 +101,7 @@ def _coplanar_elliptical() -> gb.Grasp:
     return gb.Grasp([gb.Contact(p, -np.array(p, float), model=soft) for p in pos])
 
 
+@pytest.mark.slow
 def test_a_bracket_stops_at_its_time_limit_with_a_valid_bracket():
     with pytest.warns(gb.GripbenchWarning, match="time_limit"):
         q = gb.grasp_quality(_coplanar_elliptical(), metric="epsilon_linf", exact=True,

@@ -12,6 +12,7 @@ import gripbench as gb
 W = [0.1, 0.0, -0.98, 0.0, -0.65, 0.0]
 
 
+@pytest.mark.slow
 def test_highs_prints_nothing_to_stdout():
     script = ("import gripbench as gb, numpy as np\n"
               "from gripbench.programs.lp import primal_lp, polar_lp\n"

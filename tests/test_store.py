@@ -137,6 +137,7 @@ _CHILD = textwrap.dedent(
 )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("suffix", [".csv", ".parquet"])
 def test_sigkilled_sweep_resumes_without_loss(tmp_path, suffix):
     path = tmp_path / f"results{suffix}"

@@ -26,6 +26,7 @@ def _bench(out, J: list[str]) -> list[str]:
             "--out", str(out)]
 
 
+@pytest.mark.slow
 def test_two_benches_of_other_configurations_at_once_do_not_mix(tmp_path):
     out = tmp_path / "r.csv"
     procs = [subprocess.Popen(_bench(out, J), env=ENV, stdout=subprocess.PIPE,
@@ -81,6 +82,7 @@ def test_a_lock_of_a_killed_process_is_not_stale(tmp_path):
             time.sleep(0.1)
 
 
+@pytest.mark.slow
 def test_the_environment_is_recorded_beside_the_rows(tmp_path):
     out = tmp_path / "r.csv"
     done = subprocess.run(_bench(out, ["4"]), env=ENV, capture_output=True, text=True,

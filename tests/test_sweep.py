@@ -128,6 +128,7 @@ def test_exceptions_become_error_rows():
     assert "injected failure" in row["message"]
 
 
+@pytest.mark.slow
 def test_sweep_in_memory_and_into_a_store_agree(tmp_path):
     config = _flask_config()
     mem = run_sweep(config, None, progress=False)

@@ -90,6 +90,7 @@ def test_check_backend_rejects_bad_arguments():
         check_backend("polar_lp", "gurobi")
 
 
+@pytest.mark.slow
 def test_the_example_benchmark_file_runs_with_the_pytest_plugin():
     """Two of its cases (a soft grasp, and one the paper's DFD refuses), to keep it short."""
     run = subprocess.run(

@@ -60,6 +60,7 @@ print("ok")
 '''
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("formulation", "backend"), [
     ("polar_lp", "highs"), ("primal_lp", "highs"), ("qp", "osqp"), ("socp", "clarabel"),
     ("socp", "cvxpy"), ("polar_lp", "fast"), ("socp", "batch"), ("qp", "qpsolvers"),

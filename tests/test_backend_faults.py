@@ -101,6 +101,7 @@ def test_check_backend_reports_a_broken_backend_in_its_table(fault):
     assert "flask-linear  solve  FAIL" in text and "SolverError" in text
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("formulation", "backend", "objective"), [
     ("socp", "clarabel", "max_normal"), ("socp", "clarabel", "norm2"),
     ("socp", "cvxpy", "max_normal"), ("primal_lp", "highs", "max_normal"),

@@ -17,6 +17,7 @@ def _bench(tmp_path, *extra: str) -> list[str]:
             "--no-progress", *extra]
 
 
+@pytest.mark.slow
 def test_bench_writes_and_resumes(tmp_path, capsys):
     out = tmp_path / "r.csv"
     assert main(_bench(tmp_path, "--out", str(out))) == 0
@@ -33,6 +34,7 @@ def test_bench_refuses_distributed_timing(tmp_path, capsys):
     assert "timing" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_bench_from_a_config_file(tmp_path):
     config = tmp_path / "sweep.toml"
     config.write_text(
@@ -52,6 +54,7 @@ def test_bench_needs_a_scenario(capsys):
     assert "scenario" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_flask_figure(tmp_path):
     assert main(["flask", "--out", str(tmp_path), "--model", "linear", "--n-points", "20"]) == 0
     assert (tmp_path / "flask_fig3_linear.png").stat().st_size > 1000

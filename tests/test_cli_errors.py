@@ -61,6 +61,7 @@ def test_methods_that_cannot_be_built_are_an_error_before_any_work(tmp_path, cap
     assert not out.exists()  # no task ran
 
 
+@pytest.mark.slow
 def test_a_sweep_with_failed_tasks_exits_nonzero(tmp_path, capsys):
     import _sweep_funcs  # registers a scenario whose grasps make their tasks crash
 

@@ -62,6 +62,7 @@ def test_the_real_command_prints_its_examples():
     assert "--rtol" in done.stdout and "finite" in done.stdout
 
 
+@pytest.mark.slow
 def test_speed_help_has_help_for_every_option_and_an_example():
     """``gripbench speed`` parses its own flags: its help is the one a user sees."""
     done = subprocess.run([sys.executable, "-m", "gripbench.cli", "speed", "--help"],

@@ -14,6 +14,7 @@ def table():
     return compare_on_flask(J=10, K=1, n_points=6)
 
 
+@pytest.mark.slow
 def test_one_row_per_model_wrench_and_pair(table):
     pairs = [(f, b) for f in gb.formulations() for b in gb.backends(f)]
     assert list(table.columns) == list(COLUMNS)
@@ -24,6 +25,7 @@ def test_one_row_per_model_wrench_and_pair(table):
     assert (table["solve_time"] > 0).all()
 
 
+@pytest.mark.slow
 def test_values_match_direct_solves(table):
     flask = gb.scenarios.whirling_flask(model="elliptical")
     _, wrenches = flask.trajectory(n_points=6)
@@ -46,6 +48,7 @@ def test_summary_ranges_and_ordering(table):
     assert np.isclose(summary.groupby(level="model")["time_ratio"].min(), 1.0).all()
 
 
+@pytest.mark.slow
 def test_selected_pairs_and_options():
     table = compare_on_flask(
         n_points=3, models=("linear",), pairs=[("qp", "qpsolvers")],

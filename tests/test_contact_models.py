@@ -159,7 +159,8 @@ def test_support_function_matches_an_socp(model):
     assert model.support(c) == pytest.approx(value, rel=1e-6)
 
 
-@pytest.mark.parametrize("model", [HARD, SOFT_L, SOFT_E], ids=lambda m: m.label)
+@pytest.mark.parametrize("model", [HARD, SOFT_L, pytest.param(SOFT_E, marks=pytest.mark.slow)],
+                         ids=lambda m: m.label)
 def test_section_volume_is_the_limit_of_the_inscribed_polytopes(model):
     from scipy.spatial import ConvexHull
 

@@ -133,6 +133,7 @@ def _random_case(builders, seed: int, model_name: str, J: int = 4, K: int = 2):
     return rng, grasp, random_wrenches(rng, 4)
 
 
+@pytest.mark.slow
 @PROPERTY
 @given(seed=st.integers(0, 2**31), model=st.sampled_from(sorted(MODELS)),
        rotvec=st.tuples(*[st.floats(-3, 3)] * 3), shift=st.tuples(*[st.floats(-5, 5)] * 3))
@@ -149,6 +150,7 @@ def test_optimum_is_invariant_under_a_rigid_motion(
     np.testing.assert_allclose(after, before, rtol=1e-7)
 
 
+@pytest.mark.slow
 @PROPERTY
 @given(seed=st.integers(0, 2**31), model=st.sampled_from(sorted(MODELS)),
        J=st.sampled_from([3, 4, 5, 6]), K=st.sampled_from([1, 2, 3]))
@@ -163,6 +165,7 @@ def test_optimum_never_rises_when_J_or_K_doubles(
     assert np.all(finer_k <= coarse * (1 + 1e-9))
 
 
+@pytest.mark.slow
 @PROPERTY
 @given(seed=st.integers(0, 2**31), model=st.sampled_from(sorted(MODELS)),
        recovery=st.sampled_from(["auto", "duals", "nnls"]))

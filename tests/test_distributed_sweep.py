@@ -139,6 +139,7 @@ def test_serial_and_parallel_sweeps_give_the_same_table(
     pd.testing.assert_frame_equal(comparable(table), comparable(serial_table), check_exact=True)
 
 
+@pytest.mark.slow
 def test_a_timing_sweep_is_refused_on_dask(scheduler: str) -> None:
     config = SweepConfig((ScenarioSpec.make("random", m=[3], n_grasps=1, n_wrenches=1),))
     assert config.timing

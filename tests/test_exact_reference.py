@@ -47,6 +47,7 @@ def test_the_builtin_exact_backends_are_those_of_the_exact_cones():
     assert default_reference() == Method("socp", "clarabel")
 
 
+@pytest.mark.slow
 @pytest.mark.usefixtures("isolated")
 def test_a_linearization_made_the_socp_default_is_not_the_reference():
     gb.register_backend("socp", "lp_in_disguise", default=True)(LinearPosingAsSOCP)
@@ -84,6 +85,7 @@ def test_a_reference_that_is_not_exact_is_refused(tmp_path, capsys, reference):
     assert code == 2 and "is not exact" in err and not out.exists()
 
 
+@pytest.mark.slow
 def test_bench_names_its_reference(tmp_path, capsys):
     code = main(["bench", "--scenario", "flask", "--n-points", "2", "--models", "linear",
                  "--J", "6", "--K", "1", "--methods", "polar_lp/highs", "--reference",

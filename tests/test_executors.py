@@ -26,10 +26,11 @@ from gripbench.harness.executors.registry import (
     make_executor,
 )
 
-#: the Dask LocalCluster's start and its tasks' round trips are the slow part of the module
+#: the worker pools' start and their tasks' round trips are the slow part of the module
+PROCESSES = pytest.param("processes", marks=pytest.mark.slow)
 DASK = pytest.param("dask", marks=pytest.mark.slow)
-KINDS = ["serial", "processes", DASK]
-PARALLEL = ["processes", DASK]
+KINDS = ["serial", PROCESSES, DASK]
+PARALLEL = [PROCESSES, DASK]
 
 
 @pytest.fixture(scope="module")
@@ -100,6 +101,7 @@ def test_tasks_run_in_other_processes(executor: Executor) -> None:
     assert os.getpid() not in {pid for _, pid in results}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", KINDS)
 def test_items_are_drawn_lazily_and_in_bounded_number(
     kind: str, dask_executor: DaskExecutor
@@ -191,6 +193,7 @@ def test_a_task_that_always_kills_its_worker_fails_alone(
     assert error.__cause__ is not None
 
 
+@pytest.mark.slow
 def test_an_abandoned_map_leaves_the_process_executor_usable(
     process_executor: ProcessExecutor,
 ) -> None:
@@ -243,6 +246,7 @@ def test_bad_executor_options_are_refused(kind: str, options: dict, error: type)
         make_executor(kind, **options)
 
 
+@pytest.mark.slow
 def test_only_the_serial_executor_runs_in_process(process_executor: ProcessExecutor) -> None:
     with make_executor() as executor:
         assert isinstance(executor, SerialExecutor)

@@ -212,6 +212,7 @@ def _friction_lower_bound(w_ext: np.ndarray, mu: float = 0.2, radius_mm: float =
     return np.hypot(w_ext[:, 2], w_ext[:, 5] / radius_mm) / mu
 
 
+@pytest.mark.slow
 def test_reproduce_fig3_writes_a_plausible_table_and_a_png(flask, tmp_path):
     n = 20
     paths = reproduce_fig3(tmp_path / "out", n_points=n)

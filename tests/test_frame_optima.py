@@ -142,6 +142,7 @@ def test_forty_hard_fingers_a_million_away_keep_their_optima(formulation, backen
         assert b.objective == pytest.approx(a.objective, rel=1e-4)
 
 
+@pytest.mark.slow
 @settings(max_examples=20, deadline=None)
 @given(seed=st.integers(0, 2**20), exponent=st.floats(0.0, 8.0),
        radius=st.sampled_from([0.01, 1.0, 50.0]),

@@ -14,6 +14,7 @@ def small():
     return kept_daqp_comparison(n_points=8, J=8, K=2, rounds=1, warmup=2)
 
 
+@pytest.mark.slow
 def test_the_comparison_is_side_by_side_and_agrees_with_clarabel(small):
     assert list(small["mode"]) == ["single", "batch"] and small["found"].all()
     assert (small.rel_diff_daqp <= 1e-8).all() and (small.rel_diff_qpsolvers_daqp <= 1e-8).all()

@@ -44,6 +44,7 @@ def _write_index(cache_dir: Path, name: str, stamp: bytes, line: int = 1) -> Non
         fh.write(pickle.dumps((stamp, {"sig": "kernel-1.py311.1.nbc"})))
 
 
+@pytest.mark.slow
 def test_an_empty_cache_is_cold_for_every_kernel(tmp_path):
     assert _cold_in(tmp_path) == list(KERNEL_MODULES)
 

@@ -45,6 +45,7 @@ def _run(code: str) -> subprocess.CompletedProcess:
                           timeout=120)
 
 
+@pytest.mark.slow
 def test_import_and_build_a_grasp_with_the_solvers_blocked():
     proc = _run(
         """
@@ -62,6 +63,7 @@ def test_import_and_build_a_grasp_with_the_solvers_blocked():
     assert proc.stdout.strip() == "[]"
 
 
+@pytest.mark.slow
 def test_the_simulator_layer_and_check_forces_load_with_solvers_and_simulators_blocked():
     proc = _run(
         """
@@ -76,6 +78,7 @@ def test_the_simulator_layer_and_check_forces_load_with_solvers_and_simulators_b
     assert proc.stdout.strip() == "[]"
 
 
+@pytest.mark.slow
 def test_a_blocked_solver_fails_only_when_its_backend_is_compiled():
     proc = _run(
         """

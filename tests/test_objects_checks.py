@@ -277,6 +277,7 @@ def test_non_finite_or_absurdly_large_meshes_are_input_errors():
         go.from_mesh(trimesh.Trimesh(box.vertices * 1e150, box.faces, process=False))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["random/230", "random/444"])
 def test_no_contact_lies_under_a_thin_layer_of_another_piece(name):
     # a point on one piece's face covered by a neighbour thinner than the 1 % probe was

@@ -127,6 +127,7 @@ def test_a_mesh_in_millimetres_warns_and_scale_fixes_it(tmp_path):
     assert obj.mass == pytest.approx(1000 * 0.08 * 0.04 * 0.02)
 
 
+@pytest.mark.slow
 def test_without_the_extra_the_error_names_it():
     code = textwrap.dedent("""
         import sys

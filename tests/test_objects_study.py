@@ -185,6 +185,7 @@ def _stored_tables():
             "real_objects_epsilon": epsilon, "real_objects_timing": timing}
 
 
+@pytest.mark.slow
 def test_section_counts_the_grasps_of_both_populations_and_findings_match_by_hand(tmp_path):
     from gripbench.report.study import RenderContext
 

@@ -124,6 +124,7 @@ def test_every_stored_latex_table_compiles(folder, tmp_path):
     assert done.returncode == 0, done.stdout[-2000:]
 
 
+@pytest.mark.slow
 def test_plots_come_in_every_format_asked_at_print_resolution(folder):
     from PIL import Image
 

@@ -20,6 +20,7 @@ def _flask_config() -> SweepConfig:
                        methods=parse_methods(["polar_lp/highs"]), timing=False)
 
 
+@pytest.mark.slow
 @pytest.mark.usefixtures("isolated")
 def test_a_metric_that_raises_stops_the_sweep_before_it_runs(tmp_path, capsys):
     @gb.register_metric("broken_share")
@@ -37,6 +38,7 @@ def test_a_metric_that_raises_stops_the_sweep_before_it_runs(tmp_path, capsys):
     assert not out.exists()
 
 
+@pytest.mark.slow
 @pytest.mark.usefixtures("isolated")
 def test_a_metric_returning_words_stops_the_sweep(tmp_path):
     @gb.register_metric("wordy")
@@ -47,6 +49,7 @@ def test_a_metric_returning_words_stops_the_sweep(tmp_path):
         run_sweep(_flask_config(), tmp_path / "rows.csv", progress=False)
 
 
+@pytest.mark.slow
 @pytest.mark.usefixtures("isolated")
 def test_good_metrics_pass_the_preflight_and_are_computed():
     @gb.register_metric("excess")
@@ -59,6 +62,7 @@ def test_good_metrics_pass_the_preflight_and_are_computed():
     assert (rows.excess >= -1e-9).all()
 
 
+@pytest.mark.slow
 @pytest.mark.usefixtures("isolated")
 def test_a_metric_raising_on_stored_rows_is_a_plugin_error_naming_it():
     rows = run_sweep(_flask_config(), progress=False)  # the metric comes after the sweep

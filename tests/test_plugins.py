@@ -137,6 +137,7 @@ def test_an_entry_point_naming_neither_a_module_nor_a_function_is_an_error(
             listing()
 
 
+@pytest.mark.slow
 @pytest.mark.usefixtures("isolated")
 def test_decorators_register_a_backend_scenario_and_metric():
     gb.load_plugin(LINPROG)

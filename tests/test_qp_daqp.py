@@ -28,6 +28,7 @@ def _objectives(solutions) -> np.ndarray:
     return np.array([s.objective if s.found else np.nan for s in solutions])
 
 
+@pytest.mark.slow
 def test_qp_backends_agree_on_the_optimum(flask_trajectory):
     grasp, wrenches = flask_trajectory
     ref = _objectives(gb.compile(grasp, "qp", "qpsolvers", J=16, K=4, **TIGHT_CLARABEL)

@@ -41,6 +41,7 @@ def test_a_dual_tolerance_that_accepts_any_multiplier_gives_no_wrong_optimum(
                                        atol=1e-6 * np.abs(want.forces).max())
 
 
+@pytest.mark.slow
 def test_a_spin_friction_far_above_the_grasp_size_is_still_solved():
     grasp = gb.Grasp.from_arrays(
         [(1, 0, 0), (-0.5, SQRT3 / 2, 0), (-0.5, -SQRT3 / 2, 0)],

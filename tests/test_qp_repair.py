@@ -71,6 +71,7 @@ def test_a_wrong_guess_gives_the_optimum_or_nothing(flask_qp, seed, spread):
         _check_kkt(kept.qp, w, *out)
 
 
+@pytest.mark.slow
 @settings(max_examples=30, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), m=st.integers(3, 6),
        model=st.sampled_from(["linear", "elliptical", "hard", "mixed"]))
@@ -156,6 +157,7 @@ def test_when_nnls_fails_the_wrench_is_solved_again(backend, monkeypatch):
     assert any(s.extras["resolves"] for s in sols)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("backend", ["osqp", "qpsolvers"])
 def test_at_osqp_accuracy_failed_polishes_are_repaired_to_the_optimum(backend):
     # Along the flask at eps 1e-3 OSQP's polish fails on some wrenches (a degenerate vertex):

@@ -113,6 +113,7 @@ def test_linearized_below_exact_and_nested_refinement_never_lowers(random_fc_gra
     assert exact.lower <= exact.upper
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(seed=st.integers(0, 10_000))
 def test_invariant_under_rigid_motion(random_fc_grasp, seed):

@@ -36,6 +36,7 @@ def _support(grasp: gb.Grasp, L: float, u: np.ndarray) -> float:
                      for i, mdl in enumerate(grasp.models)))
 
 
+@pytest.mark.slow
 def test_the_lower_bound_holds_at_a_small_torque_scale():
     grasp = _readme_flask()
     small = gb.grasp_quality(grasp, exact=True, torque_scale=1e-7)
@@ -83,6 +84,7 @@ def test_a_hard_triple_of_tiny_friction_has_its_quality(metric):
     assert exact.upper == pytest.approx(lin.upper, rel=1e-3)  # mu 1e-6: J=16 is close
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("metric", ["epsilon", "epsilon_linf"])
 @pytest.mark.parametrize("L", [1e-10, pytest.param(3e5, marks=pytest.mark.slow)])
 def test_the_flask_at_extreme_torque_scales_has_its_exact_quality(metric, L):

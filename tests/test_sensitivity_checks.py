@@ -67,6 +67,7 @@ def _rigid(seed):
     return rot, shift
 
 
+@pytest.mark.slow
 @settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 10_000),
        case=st.sampled_from([("socp", "sum_normal"), ("socp", "norm2"),

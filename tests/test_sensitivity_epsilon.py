@@ -11,6 +11,9 @@ from gripbench.analysis.grasp_derivatives import perturbed_grasp
 STEPS = {"positions": 1e-2, "normals": 1e-4, "mu": 1e-5, "mu_s": 1e-4}
 KIND_SETS = [("hard",), ("linear",), ("elliptical",), ("frictionless", "hard", "linear",
                                                        "elliptical")]
+KIND_PARAMS = [pytest.param(k, marks=() if len(k) == 4 else pytest.mark.slow,
+                            id="+".join(k)) for k in KIND_SETS]
+"""Every contact type; the single-type grasps are marked slow (the mixed one runs always)."""
 
 
 def _coordinates(grasp, name):
@@ -28,7 +31,7 @@ def _fd(grasp, name, idx, h, **kw):
 
 
 @pytest.mark.parametrize("torque_scale", [50.0, None], ids=["fixed-L", "default-L"])
-@pytest.mark.parametrize("kinds", KIND_SETS, ids=lambda k: "+".join(k))
+@pytest.mark.parametrize("kinds", KIND_PARAMS)
 def test_linearized_epsilon_gradient_matches_central_differences(kinds, torque_scale,
                                                                 random_fc_grasp):
     grasp = random_fc_grasp(seed=3, m=4, kinds=kinds)

@@ -297,6 +297,7 @@ def test_merge_by_geom_keeps_one_contact_per_finger_and_the_total_force():
     assert sim.check().ok
 
 
+@pytest.mark.slow
 def test_import_gripbench_sim_loads_no_simulator_and_a_missing_one_names_the_extra():
     code = textwrap.dedent(
         """

@@ -56,6 +56,7 @@ def test_a_held_store_refuses_a_second_writer_and_names_the_first(tmp_path):
         pass
 
 
+@pytest.mark.slow
 def test_a_lock_of_a_killed_process_is_not_stale(tmp_path):
     lock = tmp_path / "r.csv.lock"
     holder = subprocess.Popen(

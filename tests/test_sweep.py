@@ -45,6 +45,7 @@ def test_tasks_one_per_case_and_model_with_K_only_where_it_matters():
     assert build_tasks(_flask_config(J=(4,)))[0].key != linear.key
 
 
+@pytest.mark.slow
 def test_task_pickles_and_runs_the_same():
     (task,) = build_tasks(_flask_config(models=("elliptical",)))
     clone = pickle.loads(pickle.dumps(task))
@@ -53,6 +54,7 @@ def test_task_pickles_and_runs_the_same():
     pd.testing.assert_frame_equal(a[cols], b[cols])
 
 
+@pytest.mark.slow
 def test_rows_match_direct_solves_and_the_grid():
     (task,) = build_tasks(_flask_config(models=("elliptical",)))
     rows = pd.DataFrame(run_task(task))
@@ -69,6 +71,7 @@ def test_rows_match_direct_solves_and_the_grid():
     np.testing.assert_allclose(piv["polar_lp/highs"], piv["primal_lp/highs"], rtol=1e-7)
 
 
+@pytest.mark.slow
 def test_nested_refinement_never_raises_the_lp_optimum():
     config = _flask_config(J=(4, 8, 16), K=(1, 2, 4), models=("elliptical",))
     rows = pd.DataFrame(run_task(build_tasks(config)[0]))
@@ -79,6 +82,7 @@ def test_nested_refinement_never_raises_the_lp_optimum():
         assert np.all(opt[(J, 2 * K)] <= opt[(J, K)] * (1 + 1e-9))
 
 
+@pytest.mark.slow
 def test_exact_reference_once_per_wrench_and_lp_above_it():
     config = _flask_config(methods=(*LP, Method("socp", "clarabel")),
                            reference=Method("socp", "clarabel"), models=("linear",))
@@ -93,6 +97,7 @@ def test_exact_reference_once_per_wrench_and_lp_above_it():
     np.testing.assert_allclose(lp.loc[ok, "rel_error"], expected[ok])
 
 
+@pytest.mark.slow
 def test_reference_outside_the_methods_is_not_recorded():
     config = _flask_config(methods=(Method("polar_lp", "highs"),), models=("linear",))
     # a sweep's reference is exact; a task (the harness's lower level) may take an LP
@@ -102,6 +107,7 @@ def test_reference_outside_the_methods_is_not_recorded():
     np.testing.assert_allclose(rows["rel_error"], 0.0, atol=1e-7)  # primal = polar optimum
 
 
+@pytest.mark.slow
 def test_not_force_closure_grasp_gives_status_rows():
     grasp = gb.Grasp.from_arrays([(-1, 0, 0), (1, 0, 0)], [(1, 0, 0), (-1, 0, 0)],
                                  gb.HardFinger(0.5))

@@ -69,6 +69,7 @@ def test_every_builtin_backend_passes_check_backend(method, name):
     assert report.passed and {c.rule for c in report.checks} >= {"verified", "unbalanceable"}
 
 
+@pytest.mark.slow
 @pytest.mark.usefixtures("isolated")
 def test_the_linprog_example_passes_and_the_wrong_one_is_caught():
     gb.load_plugin(EXAMPLES / "linprog_backend.py")

@@ -32,6 +32,7 @@ def _paths(log, modes=("single", "single", "single")):
             for n, mode in zip("abc", modes)]
 
 
+@pytest.mark.slow
 def test_paths_take_turns_in_rotating_order_after_an_untimed_warmup():
     log: list = []
     wrenches = np.arange(12.0).repeat(6).reshape(12, 6)
@@ -48,6 +49,7 @@ def test_paths_take_turns_in_rotating_order_after_an_untimed_warmup():
     assert all((b.times > 0).all() for b in blocks)
 
 
+@pytest.mark.slow
 def test_collector_is_paused_inside_blocks_and_restored():
     log: list = []
     assert gc.isenabled()
@@ -63,6 +65,7 @@ def test_collector_is_paused_inside_blocks_and_restored():
         gc.enable()
 
 
+@pytest.mark.slow
 def test_batch_mode_charges_each_wrench_the_wall_time_over_n():
     log: list = []
     blocks = measure(_paths(log, ("batch", "single", "batch")), np.ones((5, 6)), warmup=0)
@@ -71,6 +74,7 @@ def test_batch_mode_charges_each_wrench_the_wall_time_over_n():
     assert ("a", "many", 5, False) in log
 
 
+@pytest.mark.slow
 def test_fresh_compiles_each_round_and_warmup_runs_everything_by_default():
     made: list = []
     log: list = []
@@ -84,6 +88,7 @@ def test_fresh_compiles_each_round_and_warmup_runs_everything_by_default():
     assert sum(1 for e in log if e[1] == "solve") == 4 * 4
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("warmup, chunk", [(1, None), (3, 4), (10, 4), (None, 4)])
 def test_a_batch_path_warms_up_on_at_least_one_whole_timed_block(warmup, chunk):
     """A batch path's warm-up batch is never smaller than a timed block.
@@ -111,6 +116,7 @@ def test_unknown_mode_is_refused():
         TimedPath("x", "parallel", lambda: None)
 
 
+@pytest.mark.slow
 def test_real_problems_give_the_same_optima_in_both_modes():
     flask = gb.scenarios.whirling_flask("linear")
     _, wrenches = flask.trajectory(6)

@@ -80,6 +80,7 @@ def test_every_kind_of_wrench_takes_the_compiled_scaling(flask, counted, kind):
         assert not variant[0].flags.writeable  # the caller's array is left as it was
 
 
+@pytest.mark.slow
 def test_a_sweep_task_hands_read_only_wrenches_to_the_compiled_path(flask, counted):
     grasp, wrenches = flask
     task = Task("flask", "flask", "linear", grasp, wrenches, (8,), (1,),
@@ -112,6 +113,7 @@ def test_a_read_only_non_finite_wrench_gets_the_validation_error(flask):
         problem.solve(w)
 
 
+@pytest.mark.slow
 def test_the_sweep_and_the_speed_study_time_the_same_path_alike(flask):
     """polar_lp/fast single, flask J = 8, K = 1: the two harnesses' medians within 3x.
 
@@ -129,6 +131,7 @@ def test_the_sweep_and_the_speed_study_time_the_same_path_alike(flask):
     assert 1 / 3 < ratio < 3, (sweep, speed)
 
 
+@pytest.mark.slow
 def test_every_timed_study_warms_up_before_its_timed_rounds(monkeypatch):
     """Every measurement of the speed and scaling studies runs an untimed warm-up first.
 

@@ -26,7 +26,8 @@ report: $(STAMP)
 test: lint typecheck
 	$(BIN)/python -m pytest
 
-## A quick loop: the tests without the slow marks (no lint, no type check).
+## A quick loop: the tests without the slow marks (no lint, no type check), under a minute
+## on 2 cores; `make test` runs the slow ones too.
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest -m "not slow" -q
 

@@ -143,6 +143,7 @@ def test_on_error_gets_the_item_and_its_exception(executor: Executor) -> None:
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", KINDS)
 def test_retries_rerun_a_task_that_raised(
     kind: str, tmp_path: Path, dask_executor: DaskExecutor

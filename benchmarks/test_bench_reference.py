@@ -25,6 +25,7 @@ def _check(table, paths):
     assert (table.median_us > 0).all() and table.exact_over_path.notna().all()
 
 
+@pytest.mark.slow
 def test_reference_suites_side_by_side(case, bench_full, benchmark):
     benchmark.group = f"reference {case.name}"
     table = benchmark.pedantic(
@@ -43,6 +44,7 @@ def flask_j10_trajectory(bench_full):
     return flask.grasp, wrenches
 
 
+@pytest.mark.slow
 def test_reference_flask_j10_routes_side_by_side(flask_j10_trajectory, bench_full,
                                                  benchmark):
     benchmark.group = "reference flask J=10 K=1"

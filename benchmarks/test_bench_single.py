@@ -70,6 +70,7 @@ def test_flask_j10_single_solve(flask_trajectory, run_bench, benchmark, formulat
     assert np.all(lp >= ref * (1 - 1e-7))  # the linearized optimum is never below the exact
 
 
+@pytest.mark.slow
 def test_flask_j10_single_side_by_side(flask_trajectory, bench_full, benchmark):
     model, grasp, wrenches = flask_trajectory
     benchmark.group = f"reference flask {model} J=10 K=1 single solve"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from gripbench.studies.batch_speed import (
     BackendCase,
@@ -12,6 +13,7 @@ from gripbench.studies.batch_speed import (
 )
 
 
+@pytest.mark.slow
 def test_table_has_both_backends_and_modes_and_agreeing_optima(flask_grasp, random_wrenches):
     case = BackendCase("flask", "linear", flask_grasp("linear"),
                        random_wrenches(4, 5, torque_scale=20.0))

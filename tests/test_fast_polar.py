@@ -179,6 +179,7 @@ def test_any_wrench_matches_the_primal_lp(w, method, single):
     assert np.all(sol.coefficients >= 0)
 
 
+@pytest.mark.slow
 @settings(max_examples=200, deadline=None)
 @given(w=arrays(float, 6, elements=st.floats(allow_nan=True, allow_infinity=True,
                                              allow_subnormal=True)))
@@ -534,6 +535,7 @@ def test_scalar_cone_violation_is_the_array_one(model):
     np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-15)
 
 
+@pytest.mark.slow
 def test_single_solves_in_any_order_equal_the_batch(flask_case):
     """The facet route tries the previous answer's simplex first; the order must not matter."""
     grasp, wrenches, primal = flask_case
@@ -566,6 +568,7 @@ def test_auto_builds_the_facet_table_within_its_predicted_budget():
         fast_polar.AUTO_BUILD_BUDGET
 
 
+@pytest.mark.slow
 def test_route_costs_table_says_which_route_auto_took_and_why_it_loses():
     from gripbench.studies.route_costs import ROUTE_COLUMNS, route_costs
 
@@ -707,6 +710,7 @@ def test_compiled_active_set_pass_hands_failed_simplices_to_the_fallback():
     assert "highs" in routes and "active_set" in routes
 
 
+@pytest.mark.slow
 def test_auto_measures_both_routes_on_its_first_large_batch_and_keeps_the_cheaper():
     flask = gb.scenarios.whirling_flask("elliptical")
     _, wrenches = flask.trajectory(n_points=fast_polar.PROBE_MIN_BATCH + 6)

@@ -49,6 +49,7 @@ def _tables_equal_latex(folder, name):
     assert "\\toprule" in tex and "\\midrule" in tex and "\\bottomrule" in tex
 
 
+@pytest.mark.slow
 def test_studies_write_tables_latex_and_a_manifest(cheap):
     manifest = read_manifest(cheap)
     env = manifest["environment"]
@@ -115,6 +116,7 @@ def _eager_solver_import() -> bool:
     return done.stdout.strip() == "True"
 
 
+@pytest.mark.slow
 @pytest.mark.xfail(_eager_solver_import(), strict=True,
                    reason="import gripbench still loads the solver packages")
 def test_render_from_a_folder_with_solver_imports_blocked(cheap, tmp_path):
@@ -190,6 +192,7 @@ def _render_squares():
     return render_squares
 
 
+@pytest.mark.slow
 def test_a_custom_bench_is_rendered(bench_csv, tmp_path, capsys):
     assert main(["report", "--from", str(bench_csv), "--out", str(tmp_path)]) == 0
     text = (tmp_path / "report.md").read_text()
@@ -207,6 +210,7 @@ def test_a_custom_bench_is_rendered(bench_csv, tmp_path, capsys):
     assert any(p.name.startswith("flask_time_vs_edges") for p in tmp_path.glob("*.png"))
 
 
+@pytest.mark.slow
 def test_compare_of_a_run_with_itself_gives_ratios_of_one(bench_csv, tmp_path, capsys):
     out = tmp_path / "cmp.md"
     assert main(["compare", str(bench_csv), str(bench_csv), "--out", str(out)]) == 0
@@ -222,6 +226,7 @@ def test_compare_of_a_run_with_itself_gives_ratios_of_one(bench_csv, tmp_path, c
     assert set(table["mode"]) == {"single", "batch"}
 
 
+@pytest.mark.slow
 def test_compare_flags_a_changed_optimum(bench_csv):
     from gripbench.report.compare import compare_results, load_results
 

@@ -59,6 +59,7 @@ def _copy(folder, tmp_path):
 
 
 # -- no command writes over its input -------------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.parametrize("target", ["csv", "parquet", "parquet-part", "folder-results"])
 def test_compare_never_writes_over_an_input(runs, folder, tmp_path, target, capsys):
     a, b = shutil.copy(runs["csv"], tmp_path / "a.csv"), runs["parquet"]
@@ -184,6 +185,7 @@ def test_a_table_cut_inside_its_first_task_names_the_task(runs, tmp_path, capsys
 
 
 # -- another report is replaced only with --force ---------------------------------------------
+@pytest.mark.slow
 def test_a_table_rendered_into_a_report_folder_needs_force(folder, runs, tmp_path, capsys):
     dest = _copy(folder, tmp_path)
     before = (dest / "report.md").read_text()
@@ -208,6 +210,7 @@ def test_rendering_never_writes_over_its_own_table(runs, tmp_path, capsys):
     assert own.read_bytes() == before
 
 
+@pytest.mark.slow
 def test_a_folder_renders_in_place_again(folder, tmp_path):
     dest = _copy(folder, tmp_path)
     assert main(["report", "--from", str(dest)]) == 0
@@ -219,6 +222,7 @@ def _links(report):
     return set(re.findall(r"\]\(([^)#\s]+)\)", report.read_text()))
 
 
+@pytest.mark.slow
 def test_a_folder_rendered_elsewhere_stands_alone(folder, tmp_path, capsys):
     dest = tmp_path / "r2"
     assert main(["report", "--from", str(folder), "--out", str(dest)]) == 0
@@ -231,6 +235,7 @@ def test_a_folder_rendered_elsewhere_stands_alone(folder, tmp_path, capsys):
     assert main(["report", "--from", str(dest), "--out", str(tmp_path / "r3")]) == 0
 
 
+@pytest.mark.slow
 def test_a_report_of_a_bench_table_records_its_environment(runs, tmp_path):
     assert main(["report", "--from", str(runs["csv"]), "--out", str(tmp_path)]) == 0
     manifest = json.loads((tmp_path / "manifest.json").read_text())

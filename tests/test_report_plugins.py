@@ -37,6 +37,7 @@ def test_a_plugin_backend_joins_every_sweep(quick):
         assert "polar_lp/linprog" in cfg.describe()["methods"]  # so a resume is refused
 
 
+@pytest.mark.slow
 def test_the_report_command_loads_the_plugin(tmp_path):
     out = tmp_path / "r"
     done = subprocess.run(
@@ -74,6 +75,7 @@ def test_the_studies_with_a_plugins_backend_record_the_plugin():
     assert "plugins" not in configs["routes"]  # the fast backend's own routes
 
 
+@pytest.mark.slow
 @pytest.mark.usefixtures("isolated")
 def test_a_plugin_backend_joins_the_real_objects_timing_table():
     pytest.importorskip("trimesh")
@@ -89,6 +91,7 @@ def test_a_plugin_backend_joins_the_real_objects_timing_table():
     assert (timing["wrenches"] == 4).all()
 
 
+@pytest.mark.slow
 @pytest.mark.usefixtures("isolated")
 def test_a_plugin_backend_joins_the_speed_study_and_the_solver_matrix():
     from gripbench.studies.solver_matrix import matrix_entries
@@ -117,6 +120,7 @@ def test_a_plugin_backend_joins_the_speed_study_and_the_solver_matrix():
         assert np.allclose(rows.set_index("wrench").objective, primal, rtol=1e-6)
 
 
+@pytest.mark.slow
 def test_resuming_a_folder_made_with_a_plugin_without_it_is_refused(tmp_path):
     out = tmp_path / "r"
     args = [sys.executable, "-m", "gripbench.cli", "report", "--quick", "--only",

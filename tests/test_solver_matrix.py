@@ -40,6 +40,7 @@ def test_every_installed_combination_is_an_entry():
     assert {"clarabel", "scs"} <= cvxpy
 
 
+@pytest.mark.slow
 def test_table_rows_and_errors(table):
     assert list(table["solver"]) == [e.solver for e in ENTRIES]
     assert (table["success"] == 1.0).all()
@@ -54,6 +55,7 @@ def test_table_rows_and_errors(table):
         assert (table[f"verification_{mode}_us"] > 0).all()
 
 
+@pytest.mark.slow
 def test_the_split_by_scenario_adds_up_to_the_matrix_row():
     from gripbench.studies.solver_matrix import _run_matrix
 
@@ -76,6 +78,7 @@ def _with_a_failure(table):
     return failing
 
 
+@pytest.mark.slow
 def test_findings_read_the_table(table):
     failing = _with_a_failure(table)
     lines = matrix_findings(failing)
@@ -86,6 +89,7 @@ def test_findings_read_the_table(table):
     assert f"{best['sgm_single_us']:.0f} us single" in norm2
 
 
+@pytest.mark.slow
 def test_cli_writes_the_csv(tmp_path, monkeypatch, capsys):
     import gripbench.studies.solver_matrix as module
 
@@ -96,6 +100,7 @@ def test_cli_writes_the_csv(tmp_path, monkeypatch, capsys):
     assert "sum_normal: fastest fully successful combination" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_kept_osqp_comparison_is_side_by_side():
     table = kept_osqp_comparison(n_points=300, count=3, J=4, K=1, rounds=1)
     assert list(table["mode"]) == ["single", "batch"]
@@ -133,6 +138,7 @@ def test_kept_osqp_comparison_refuses_a_bad_count(name, value):
         kept_osqp_comparison(n_points=300, J=4, K=1, rounds=1, **{"count": 3, name: value})
 
 
+@pytest.mark.slow
 def test_kept_osqp_comparison_in_runs_of_consecutive_wrenches():
     table = kept_osqp_comparison(n_points=40, count=4, windows=2, J=4, K=1, rounds=1)
     assert (table["wrenches"] == 4).all() and (table["runs"] == 2).all()
@@ -152,6 +158,7 @@ def test_kept_sentence_states_every_trajectory():
     assert "both at eps 0.001 with polishing" in text and "at 1e-10 2.0e-05" in text
 
 
+@pytest.mark.slow
 def test_report_section_and_finding_from_stored_tables(table, tmp_path):
     from gripbench.report.findings import findings
     from gripbench.report.sections.solver_matrix import MATRIX, render_solver_matrix

@@ -26,6 +26,7 @@ def _tables(flask, res):
             "speed_resolution": res.resolution, "speed_fits": res.fits}
 
 
+@pytest.mark.slow
 def test_flask_table_has_every_path_in_both_modes_and_agreeing_optima(tiny_flask):
     pairs = set(zip(tiny_flask.path, tiny_flask["mode"]))
     assert {(speed.FAST, "batch"), (speed.FAST, "single"), ("polar_lp/highs", "single"),
@@ -41,6 +42,7 @@ def test_flask_table_has_every_path_in_both_modes_and_agreeing_optima(tiny_flask
     assert fast.vectorized.all()  # the fast backend has a batch path of its own
 
 
+@pytest.mark.slow
 def test_flask_table_splits_the_wall_time_into_solver_and_overhead(tiny_flask):
     paths = tiny_flask[~tiny_flask.path.str.endswith("(solver call)")]
     assert {"wall_us", "solver_us", "overhead_us", "verification_us"} <= set(paths.columns)
@@ -66,6 +68,7 @@ def test_like_ratios_compare_single_with_single_and_batch_with_batch(tiny_flask)
     assert "ratio linear single" in text and "ratio linear batch" in text
 
 
+@pytest.mark.slow
 def test_exact_batch_ratios_divide_clarabel_by_the_structured_batch_path(tiny_flask,
                                                                         tiny_scaling):
     for table in (tiny_flask, tiny_scaling.fingers):
@@ -83,6 +86,7 @@ def test_exact_batch_ratios_divide_clarabel_by_the_structured_batch_path(tiny_fl
             assert r["ratio"] == pytest.approx(kept / mine)
 
 
+@pytest.mark.slow
 def test_measure_paths_rotates_rounds_and_records_builds():
     flask = gb.scenarios.whirling_flask("linear")
     _, wrenches = flask.trajectory(5)
@@ -112,6 +116,7 @@ def test_smooth_wrenches_are_a_closed_smooth_curve():
     assert steps.max() < 0.2 * np.linalg.norm(w, axis=1).max()  # closes on itself smoothly
 
 
+@pytest.mark.slow
 def test_scaling_study_tables_and_fits(tiny_scaling):
     res = tiny_scaling
     assert set(res.fingers.m) == {3, 4}
@@ -140,6 +145,7 @@ def test_scaling_study_tables_and_fits(tiny_scaling):
     assert not against_n.path.str.startswith("socp").any()  # timed once: no fit against N
 
 
+@pytest.mark.slow
 def test_single_paths_can_solve_a_subset_of_the_wrenches():
     flask = gb.scenarios.whirling_flask("linear")
     _, wrenches = flask.trajectory(9)
@@ -169,6 +175,7 @@ def test_route_summary_counts_the_cases_where_auto_loses():
     assert (s["auto_over_exact_min"], s["auto_over_exact_max"]) == (0.1, 1.5)
 
 
+@pytest.mark.slow
 def test_markdown_and_plots_from_tables(tiny_flask, tiny_scaling, tmp_path):
     tables = _tables(tiny_flask, tiny_scaling)
     text = speed_report.speed_markdown(tables)
@@ -179,6 +186,7 @@ def test_markdown_and_plots_from_tables(tiny_flask, tiny_scaling, tmp_path):
     assert len(files) == 2 and all(f.exists() and f.stat().st_size > 1000 for f in files)
 
 
+@pytest.mark.slow
 def test_main_prints_the_medians_and_the_ratios(capsys):
     assert speed_report.main(["--n-points", "6", "--repeats", "1", "--model", "linear"]) == 0
     out = capsys.readouterr().out
@@ -186,6 +194,7 @@ def test_main_prints_the_medians_and_the_ratios(capsys):
     assert "ratio linear single" in out
 
 
+@pytest.mark.slow
 def test_the_fast_batch_route_is_settled_before_the_timed_rounds():
     """The ``auto`` probe (both routes run) happens once, untimed, not in every fresh round."""
     from gripbench.programs.fast_polar.backend import PROBE_MIN_BATCH

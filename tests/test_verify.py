@@ -85,6 +85,7 @@ def _pinches(offsets: np.ndarray) -> gb.Grasp:
 _OFFSETS = st.lists(st.tuples(*[st.integers(-8, 8)] * 3), min_size=3, max_size=6)
 
 
+@pytest.mark.slow
 @settings(max_examples=120, deadline=None)
 @given(offsets=_OFFSETS, seed=st.integers(0, 2**31 - 1),
        log_squeeze=st.floats(0.0, 17.0), log_imbalance=st.floats(-5.0, 0.0))
@@ -107,6 +108,7 @@ def test_squeezing_harder_never_hides_an_unchanged_imbalance(offsets, seed, log_
     assert not any(_every_path(grasp, w + imbalance, forces))
 
 
+@pytest.mark.slow
 @settings(max_examples=120, deadline=None)
 @given(offsets=_OFFSETS, seed=st.integers(0, 2**31 - 1), log_squeeze=st.floats(-3.0, 17.0))
 def test_a_squeeze_passes_while_its_round_off_allows_and_only_then(offsets, seed,
@@ -326,6 +328,7 @@ def test_the_relaxed_solve_is_asked_only_without_verified_forces(flask_grasp):
             assert s.solver == "clarabel" and "within the equilibrium tolerance" in s.message
 
 
+@pytest.mark.slow
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), log_distance=st.floats(0.0, 8.0))
 def test_exact_optima_are_never_above_an_inscribed_lps_far_from_the_origin(

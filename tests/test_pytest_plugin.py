@@ -46,7 +46,6 @@ def test_a_test_parametrizing_the_case_itself_keeps_its_values(pytester):
     assert result.ret == 0
 
 
-@pytest.mark.slow
 def test_every_case_is_an_id_of_a_test_asking_for_it(pytester):
     pytester.makepyfile(test_ids="def test_x(gripbench_case):\n    pass\n")
     result = pytester.runpytest_subprocess("--collect-only", "-q", "-p", "no:cacheprovider")

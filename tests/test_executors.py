@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 import _executor_funcs as funcs
-from gripbench.errors import InputError, UnknownNameError
+from gripbench.errors import GripbenchError, InputError, UnknownNameError
 from gripbench.harness.executors.registry import (
     DaskExecutor,
     Executor,
@@ -26,8 +26,11 @@ from gripbench.harness.executors.registry import (
     make_executor,
 )
 
-KINDS = ["serial", "processes", "dask"]
-PARALLEL = ["processes", "dask"]
+#: the worker pools' start and their tasks' round trips are the slow part of the module
+PROCESSES = pytest.param("processes", marks=pytest.mark.slow)
+DASK = pytest.param("dask", marks=pytest.mark.slow)
+KINDS = ["serial", PROCESSES, DASK]
+PARALLEL = [PROCESSES, DASK]
 
 
 @pytest.fixture(scope="module")
@@ -98,6 +101,7 @@ def test_tasks_run_in_other_processes(executor: Executor) -> None:
     assert os.getpid() not in {pid for _, pid in results}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", KINDS)
 def test_items_are_drawn_lazily_and_in_bounded_number(
     kind: str, dask_executor: DaskExecutor
@@ -139,6 +143,7 @@ def test_on_error_gets_the_item_and_its_exception(executor: Executor) -> None:
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", KINDS)
 def test_retries_rerun_a_task_that_raised(
     kind: str, tmp_path: Path, dask_executor: DaskExecutor
@@ -162,6 +167,7 @@ def test_a_task_whose_worker_died_is_rerun(executor: Executor, tmp_path: Path) -
     assert sorted(results) == [x * x for x in range(10, 18)]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", PARALLEL)
 def test_a_task_that_always_kills_its_worker_fails_alone(
     kind: str, dask_executor: DaskExecutor
@@ -188,6 +194,7 @@ def test_a_task_that_always_kills_its_worker_fails_alone(
     assert error.__cause__ is not None
 
 
+@pytest.mark.slow
 def test_an_abandoned_map_leaves_the_process_executor_usable(
     process_executor: ProcessExecutor,
 ) -> None:
@@ -197,6 +204,7 @@ def test_an_abandoned_map_leaves_the_process_executor_usable(
     assert sorted(process_executor.map_unordered(funcs.square, range(5))) == [0, 1, 4, 9, 16]
 
 
+@pytest.mark.slow
 def test_existing_scheduler_is_used_and_left_running(dask_executor: DaskExecutor) -> None:
     address = dask_executor.client.scheduler.address
     with make_executor("dask", scheduler=address) as executor:
@@ -239,6 +247,7 @@ def test_bad_executor_options_are_refused(kind: str, options: dict, error: type)
         make_executor(kind, **options)
 
 
+@pytest.mark.slow
 def test_only_the_serial_executor_runs_in_process(process_executor: ProcessExecutor) -> None:
     with make_executor() as executor:
         assert isinstance(executor, SerialExecutor)
@@ -250,6 +259,7 @@ def test_only_the_serial_executor_runs_in_process(process_executor: ProcessExecu
     assert not DaskExecutor.in_process
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", PARALLEL)
 def test_a_script_without_main_guard_fails_fast_with_a_hint(kind: str, tmp_path: Path) -> None:
     # spawned workers re-import the script, which starts workers again: they die on start-up
@@ -265,3 +275,73 @@ def test_a_script_without_main_guard_fails_fast_with_a_hint(kind: str, tmp_path:
     assert done.returncode != 0
     assert "GripbenchError" in done.stderr
     assert "if __name__ == '__main__':" in done.stderr
+
+
+# -- a bad scheduler address (run in a subprocess: ``--executor dask --scheduler garbage``
+# printed an error, then hung for a minute in the interpreter's exit, the half-built Dask
+# client's finalizer waiting for a close that could not happen); workers lost at a restart
+BENCH = ["bench", "--scenario", "flask", "--n-points", "2", "--J", "4", "--K", "1",
+         "--methods", "polar_lp", "--no-timing", "--no-progress", "--executor", "dask"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("address", "words"), [
+    ("garbage", "not a Dask scheduler address: 'garbage'"),
+    ("tcp://127.0.0.1:1", "nothing answers at 127.0.0.1:1"),
+])
+def test_a_bad_scheduler_address_is_an_error_without_a_hang(address, words, tmp_path):
+    pytest.importorskip("distributed")
+    out = tmp_path / "r.csv"
+    # the timeout is below the minute the exit used to hang: without the fix this fails
+    done = subprocess.run(
+        [sys.executable, "-m", "gripbench.cli", *BENCH, "--scheduler", address, "--out",
+         str(out)], capture_output=True, text=True, timeout=45,
+    )
+    assert done.returncode == 2
+    assert words in done.stderr
+    assert "Traceback" not in done.stderr and "Exception ignored" not in done.stderr
+    assert not out.exists()  # no work started
+
+
+@pytest.mark.slow
+def test_a_worker_that_dies_while_the_pool_restarts_is_a_lost_worker(monkeypatch):
+    """Not the "died while starting ... __main__" diagnosis once the pool has started."""
+    from _executor_funcs import square_or_die
+    from gripbench.harness.executors import process as process_executor
+
+    created: list = []
+    start = process_executor._Worker.__init__
+
+    def start_and_maybe_kill(self, context):
+        start(self, context)
+        created.append(self)
+        if len(created) == 2:  # the replacement of the worker task 13 killed: dies starting
+            self.process.kill()
+
+    monkeypatch.setattr(process_executor._Worker, "__init__", start_and_maybe_kill)
+    with process_executor.ProcessExecutor(1, worker_failures=1) as ex:
+        out = list(ex.map_unordered(square_or_die, [2, 13, 3],
+                                    on_error=lambda item, exc: (item, exc)))
+    assert out[0] == 4 and out[2] == 9
+    item, exc = out[1]
+    assert item == 13 and isinstance(exc, WorkerLostError)
+    assert "exited with code -9 while starting" in str(exc.__cause__)
+    assert len(created) == 3  # the killed replacement was replaced again
+
+
+@pytest.mark.slow
+def test_workers_that_never_start_still_get_the_main_guard_diagnosis(monkeypatch):
+    from _executor_funcs import square
+    from gripbench.harness.executors import process as process_executor
+
+    start = process_executor._Worker.__init__
+
+    def start_and_kill(self, context):
+        start(self, context)
+        self.process.kill()
+
+    monkeypatch.setattr(process_executor._Worker, "__init__", start_and_kill)
+    with process_executor.ProcessExecutor(1) as ex, pytest.raises(
+        GripbenchError, match=r"died while starting .*__name__ == '__main__'"
+    ):
+        list(ex.map_unordered(square, [1]))

@@ -177,6 +177,7 @@ def test_any_wrench_matches_the_primal_lp(w, method, single):
     assert np.all(sol.coefficients >= 0)
 
 
+@pytest.mark.slow
 @settings(max_examples=200, deadline=None)
 @given(w=arrays(float, 6, elements=st.floats(allow_nan=True, allow_infinity=True,
                                              allow_subnormal=True)))
@@ -366,6 +367,7 @@ def test_auto_builds_the_facet_table_within_its_predicted_budget():
         fast_polar.AUTO_BUILD_BUDGET
 
 
+@pytest.mark.slow
 def test_route_costs_table_says_which_route_auto_took_and_why_it_loses():
     from gripbench.studies.route_costs import ROUTE_COLUMNS, route_costs
 
@@ -507,6 +509,7 @@ def test_compiled_active_set_pass_hands_failed_simplices_to_the_fallback():
     assert "highs" in routes and "active_set" in routes
 
 
+@pytest.mark.slow
 def test_auto_measures_both_routes_on_its_first_large_batch_and_keeps_the_cheaper():
     flask = gb.scenarios.whirling_flask("elliptical")
     _, wrenches = flask.trajectory(n_points=fast_polar.PROBE_MIN_BATCH + 6)

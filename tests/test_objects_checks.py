@@ -201,6 +201,7 @@ def test_touching_pieces_have_no_overlap_and_add_up():
     assert obj.mass == pytest.approx(2.0, rel=1e-12)
 
 
+@pytest.mark.slow
 def test_a_many_piece_decomposition_subtracts_the_overlap_a_monte_carlo_count_finds():
     # random/444: 63 convex pieces; points uniform in each piece, counted in the later ones
     obj = go.load("random/444")
@@ -276,6 +277,7 @@ def test_non_finite_or_absurdly_large_meshes_are_input_errors():
         go.from_mesh(trimesh.Trimesh(box.vertices * 1e150, box.faces, process=False))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["random/230", "random/444"])
 def test_no_contact_lies_under_a_thin_layer_of_another_piece(name):
     # a point on one piece's face covered by a neighbour thinner than the 1 % probe was

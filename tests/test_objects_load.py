@@ -127,6 +127,7 @@ def test_a_mesh_in_millimetres_warns_and_scale_fixes_it(tmp_path):
     assert obj.mass == pytest.approx(1000 * 0.08 * 0.04 * 0.02)
 
 
+@pytest.mark.slow
 def test_without_the_extra_the_error_names_it():
     code = textwrap.dedent("""
         import sys
@@ -160,6 +161,7 @@ def test_without_the_extra_the_error_names_it():
     assert "skipped" in lines[2]
 
 
+@pytest.mark.slow
 def test_import_gripbench_imports_no_mesh_package():
     code = ("import sys, gripbench, gripbench.objects, gripbench.report; "
             "print(sorted(m for m in sys.modules if m.split('.')[0] in "

@@ -102,6 +102,7 @@ def test_set_n_objects_reaches_the_config_and_rejects_nonsense():
         real_objects.set_n_objects(0)
 
 
+@pytest.mark.slow
 def test_cli_report_takes_objects(capsys):
     from gripbench.cli import main
 
@@ -184,6 +185,7 @@ def _stored_tables():
             "real_objects_epsilon": epsilon, "real_objects_timing": timing}
 
 
+@pytest.mark.slow
 def test_section_counts_the_grasps_of_both_populations_and_findings_match_by_hand(tmp_path):
     from gripbench.report.study import RenderContext
 

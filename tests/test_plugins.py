@@ -97,6 +97,7 @@ assert code == 0
 '''
 
 
+@pytest.mark.slow
 def test_an_installed_distribution_is_found_through_its_entry_points(tmp_path):
     site = _install_throwaway(tmp_path / "site")
     out = tmp_path / "rows.csv"
@@ -136,6 +137,7 @@ def test_an_entry_point_naming_neither_a_module_nor_a_function_is_an_error(
             listing()
 
 
+@pytest.mark.slow
 @pytest.mark.usefixtures("isolated")
 def test_decorators_register_a_backend_scenario_and_metric():
     gb.load_plugin(LINPROG)
@@ -162,6 +164,7 @@ def test_decorators_register_a_backend_scenario_and_metric():
     assert (rows.n_ratio >= 1 - 1e-9).all()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("executor", ["processes", "dask"])
 @pytest.mark.usefixtures("isolated")
 def test_bench_plugin_loads_in_the_workers(tmp_path, executor, capsys):

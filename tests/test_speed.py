@@ -31,6 +31,7 @@ def _tables(flask, res):
             "speed_resolution": res.resolution, "speed_fits": res.fits}
 
 
+@pytest.mark.slow
 def test_flask_table_has_every_path_in_both_modes_and_agreeing_optima(tiny_flask):
     pairs = set(zip(tiny_flask.path, tiny_flask["mode"]))
     assert {(path_timing.FAST, "batch"), (path_timing.FAST, "single"),
@@ -47,6 +48,7 @@ def test_flask_table_has_every_path_in_both_modes_and_agreeing_optima(tiny_flask
     assert fast.vectorized.all()  # the fast backend has a batch path of its own
 
 
+@pytest.mark.slow
 def test_flask_table_splits_the_wall_time_into_solver_and_overhead(tiny_flask):
     paths = tiny_flask[~tiny_flask.path.str.endswith("(solver call)")]
     assert {"wall_us", "solver_us", "overhead_us", "verification_us"} <= set(paths.columns)
@@ -72,6 +74,7 @@ def test_like_ratios_compare_single_with_single_and_batch_with_batch(tiny_flask)
     assert "ratio linear single" in text and "ratio linear batch" in text
 
 
+@pytest.mark.slow
 def test_exact_batch_ratios_divide_clarabel_by_the_structured_batch_path(tiny_flask,
                                                                         tiny_scaling):
     for table in (tiny_flask, tiny_scaling.fingers):
@@ -101,6 +104,7 @@ def test_rows_carry_the_formulation_backend_and_exactness_their_class_states(tin
     assert not paths.loc[~paths["exact"], "formulation"].isin(["socp"]).any()
 
 
+@pytest.mark.slow
 def test_measure_paths_rotates_rounds_and_records_builds():
     flask = gb.scenarios.whirling_flask("linear")
     _, wrenches = flask.trajectory(5)
@@ -131,6 +135,7 @@ def test_smooth_wrenches_are_a_closed_smooth_curve():
     assert steps.max() < 0.2 * np.linalg.norm(w, axis=1).max()  # closes on itself smoothly
 
 
+@pytest.mark.slow
 def test_scaling_study_tables_and_fits(tiny_scaling):
     res = tiny_scaling
     assert set(res.fingers.m) == {3, 4}
@@ -159,6 +164,7 @@ def test_scaling_study_tables_and_fits(tiny_scaling):
     assert not against_n.path.str.startswith("socp").any()  # timed once: no fit against N
 
 
+@pytest.mark.slow
 def test_single_paths_can_solve_a_subset_of_the_wrenches():
     flask = gb.scenarios.whirling_flask("linear")
     _, wrenches = flask.trajectory(9)
@@ -188,6 +194,7 @@ def test_route_summary_counts_the_cases_where_auto_loses():
     assert (s["auto_over_exact_min"], s["auto_over_exact_max"]) == (0.1, 1.5)
 
 
+@pytest.mark.slow
 def test_markdown_and_plots_from_tables(tiny_flask, tiny_scaling, tmp_path):
     tables = _tables(tiny_flask, tiny_scaling)
     text = speed_report.speed_markdown(tables)
@@ -198,6 +205,7 @@ def test_markdown_and_plots_from_tables(tiny_flask, tiny_scaling, tmp_path):
     assert len(files) == 2 and all(f.exists() and f.stat().st_size > 1000 for f in files)
 
 
+@pytest.mark.slow
 def test_the_speed_command_prints_the_medians_and_the_ratios(capsys):
     from gripbench.cli import main
 
@@ -207,6 +215,7 @@ def test_the_speed_command_prints_the_medians_and_the_ratios(capsys):
     assert "ratio linear single" in out
 
 
+@pytest.mark.slow
 def test_the_fast_batch_route_is_settled_before_the_timed_rounds():
     """The ``auto`` probe (both routes run) happens once, untimed, not in every fresh round."""
     from gripbench.programs.fast_polar.backend import PROBE_MIN_BATCH

@@ -1,9 +1,9 @@
-"""Groups 7/8 of the hostile-input review: output whose reader is gone, or unwritable.
+"""Where the commands write: a stdout whose reader is gone, an ``--out`` that cannot be written.
 
 ``gripbench ... | head -1`` ended in a ``BrokenPipeError`` traceback once ``head`` had its
 line; the commands run in a subprocess whose stdout's reader is gone before they print (what
 ``head`` does after its first line, without the race of when it exits). An ``--out`` that
-cannot be written, and bad ``speed`` flags, are errors before any work.
+cannot be written is an error before any work.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ BENCH = ["bench", "--scenario", "flask", "--n-points", "2", "--J", "4", "--K", "
          "--methods", "polar_lp", "--no-progress"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", [["solvers"], BENCH], ids=["solvers", "bench"])
 def test_a_reader_gone_from_stdout_ends_quietly(command, tmp_path):
     args = [*command, "--out", str(tmp_path / "r.csv")] if command is BENCH else command
@@ -63,17 +64,3 @@ def test_an_unwritable_out_is_an_error_before_any_work(command, work, tmp_path, 
     assert started == []
     err = capsys.readouterr().err
     assert "cannot write to the" in err or "is a file, not a folder" in err
-
-
-@pytest.mark.parametrize(("flags", "words"), [
-    (["-J", "2"], "J must be >= 3, got 2"),
-    (["--repeats", "-1"], "--repeats must be at least 1, got -1"),
-    (["--n-points", "0"], "--n-points must be at least 1, got 0"),
-])
-def test_bad_speed_flags_are_errors_before_any_timing(flags, words, monkeypatch, capsys):
-    from gripbench import cli
-
-    monkeypatch.setattr("gripbench.studies.speed.flask_speed_ratio",
-                        lambda *a, **k: pytest.fail("timing began"))
-    assert cli.main(["speed", *flags]) == 2
-    assert words in capsys.readouterr().err

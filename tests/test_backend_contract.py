@@ -129,44 +129,83 @@ def test_raw_batch_from_results_stacks_rows_and_marks_missing_forces():
 
 @pytest.mark.parametrize("formulation, backend", [("socp", "batch"), ("socp", "clarabel"),
                                                   ("polar_lp", "fast"), ("primal_lp", "highs")])
-def test_lean_batch_rows_give_the_solutions_of_the_general_builder(square_grasp, wrenches,
-                                                                   monkeypatch, formulation,
-                                                                   backend):
-    """solve_many's verified rows (_verified_row) against the same rows through _solution."""
+def test_batch_rows_give_the_solutions_of_single_solves(square_grasp, wrenches, formulation,
+                                                        backend):
+    """solve_many's rows and solve's answers (the lean hook where a backend has one) agree.
+
+    Both reach the one builder (build_solution) from different paths: a batch scaled per
+    row, the single path with its scalar force unit; tiny and huge wrenches included.
+    """
     W = np.vstack([wrenches, 1e-150 * wrenches[:2], 1e150 * wrenches[2:4]])
     grasp = square_grasp(SOFT)
-    lean = gb.compile(grasp, formulation, backend, J=6, K=1)
-    general = gb.compile(grasp, formulation, backend, J=6, K=1)
-
-    def through_solution(verdict, unit, backend_status, forces, coefficients, iterations,
-                         message, extras, backend_time, verification_time, batch_size,
-                         solver, solver_time=None):
-        return general._solution(
-            verdict, unit, status=gb.Status.OPTIMAL, backend_status=backend_status,
-            forces=forces, coefficients=coefficients, iterations=iterations, message=message,
-            extras=extras, backend_time=backend_time, verification_time=verification_time,
-            batch_size=batch_size, solver=solver, scaled=True, solver_time=solver_time)
-
-    monkeypatch.setattr(general, "_verified_row", through_solution)
-    got, want = lean.solve_many(W), general.solve_many(W)
+    batch = gb.compile(grasp, formulation, backend, J=6, K=1)
+    single = gb.compile(grasp, formulation, backend, J=6, K=1)
+    got, want = batch.solve_many(W), [single.solve(w) for w in W]
     assert all(s.found for s in want)
     for a, b in zip(got, want):
         for name in ("formulation", "backend", "solver", "status", "backend_status",
-                     "iterations", "message"):
+                     "message"):
             assert getattr(a, name) == getattr(b, name)
-        assert (a.solver_time is None) == (b.solver_time is None)  # both builders keep it
-        for name in ("total_normal_force", "objective", "residual", "cone_violation"):
-            assert getattr(a, name) == pytest.approx(getattr(b, name), rel=1e-9, abs=1e-300)
-        np.testing.assert_allclose(a.forces, b.forces, rtol=1e-9, atol=1e-12 * np.abs(
+        assert (a.solver_time is None) == (b.solver_time is None)  # both paths keep it
+        for name in ("total_normal_force", "objective"):
+            assert getattr(a, name) == pytest.approx(getattr(b, name), rel=1e-6, abs=1e-300)
+        assert a.residual <= batch.tolerances.residual and a.cone_violation <= 1e-6
+        np.testing.assert_allclose(a.forces, b.forces, rtol=1e-6, atol=1e-6 * np.abs(
             b.forces).max())
-        if b.coefficients is None:
-            assert a.coefficients is None
-        else:
-            np.testing.assert_allclose(a.coefficients, b.coefficients, rtol=1e-9,
-                                       atol=1e-12 * np.abs(b.coefficients).max())
-        assert a.extras.keys() == b.extras.keys()
-        assert a.extras["batch_size"] == len(W)
+        assert (a.coefficients is None) == (b.coefficients is None)
+        assert a.extras.keys() >= {"batch_size", "wrench_scale"} <= b.extras.keys()
+        assert a.extras["batch_size"] == len(W) and b.extras["batch_size"] == 1
         assert a.extras["wrench_scale"] == b.extras["wrench_scale"]
+
+
+def test_the_one_builder_builds_what_solution_by_keyword_builds(square_grasp, wrenches):
+    """build_solution's positional construction puts every value in its named field.
+
+    Forces and coefficients come in the caller's units; the total normal force and the
+    homogeneous extras are scaled back by the force unit.
+    """
+    from dataclasses import fields
+
+    from gripbench.programs.solution import Solution
+    from gripbench.programs.solution_builder import build_solution
+
+    problem = gb.compile(square_grasp(SOFT), "primal_lp", J=6, K=1)
+    sol = problem.solve(wrenches[0])
+    forces, lam = sol.forces, sol.coefficients
+    verdict = (True, sol.total_normal_force / 4.0, 1e-13, 2e-14)
+    built = build_solution(
+        problem, verdict=verdict, unit=4.0, status=gb.Status.OPTIMAL,
+        backend_status="said optimal", forces=forces, coefficients=lam, iterations=7,
+        message="", extras={"polar_value": 2.0}, backend_time=1e-5,
+        verification_time=2e-6, batch_size=3, solver="other", solver_time=5e-6)
+    want = Solution(
+        formulation="primal_lp", backend="highs", solver="other", status=gb.Status.OPTIMAL,
+        backend_status="said optimal", forces=forces, coefficients=lam,
+        total_normal_force=sol.total_normal_force, residual=1e-13, cone_violation=2e-14,
+        build_time=problem.build_time, solve_time=0.0, backend_time=1e-5,
+        verification_time=2e-6, iterations=7, message="",
+        extras={"polar_value": 8.0, "batch_size": 3, "wrench_scale": 4.0},
+        objective=sol.total_normal_force, solver_time=5e-6)
+    for field in fields(Solution):
+        a, b = getattr(built, field.name), getattr(want, field.name)
+        if isinstance(b, np.ndarray):
+            np.testing.assert_array_equal(a, b)
+        else:
+            assert a == b, field.name
+    failed = build_solution(
+        problem, verdict=(False, 1.0, 0.5, 0.25), unit=1.0, status=gb.Status.OPTIMAL,
+        backend_status="ok", forces=forces, coefficients=None, iterations=None, message="",
+        extras={}, backend_time=0.0, verification_time=0.0, batch_size=1,
+        reasons=lambda: ("scripted reason",))
+    assert failed.status is gb.Status.VERIFICATION_FAILED and failed.forces is None
+    assert failed.message == "scripted reason" and (failed.residual, failed.cone_violation) \
+        == (0.5, 0.25)
+    np.testing.assert_array_equal(failed.extras["rejected_forces"], forces)
+    none = build_solution(
+        problem, verdict=None, unit=1.0, status=gb.Status.OPTIMAL, backend_status="ok",
+        forces=None, coefficients=None, iterations=None, message="", extras={},
+        backend_time=0.0, verification_time=0.0, batch_size=1)
+    assert none.status is gb.Status.SOLVER_FAILED and "no forces" in none.message
 
 
 @pytest.mark.parametrize("formulation, backend", [("socp", "batch"), ("socp", "clarabel"),

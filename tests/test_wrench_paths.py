@@ -15,7 +15,7 @@ import pytest
 
 import gripbench as gb
 from gripbench.harness.tasks import Method, Task, run_task
-from gripbench.programs import base
+from gripbench.programs import wrench_units
 from gripbench.studies.speed import FAST, SINGLE, SpeedPath, measure_paths
 
 pytest.importorskip("numba")
@@ -46,21 +46,21 @@ def _variants(wrenches: np.ndarray) -> dict[str, list]:
 def counted(monkeypatch):
     """Count calls of the compiled scaling and of the slow fallback of ``solve``."""
     calls = {"kernel": 0, "fallback": 0}
-    kernel = base._normalizer()
+    kernel = wrench_units._normalizer()
     assert kernel, "numba is installed: the compiled wrench scaling must exist"
 
     def counting_kernel(w, length_scale, out):
         calls["kernel"] += 1
         return kernel(w, length_scale, out)
 
-    slow = base._one_wrench
+    slow = wrench_units.one_wrench
 
     def counting_fallback(w_ext):
         calls["fallback"] += 1
         return slow(w_ext)
 
-    monkeypatch.setattr(base, "_NORMALIZE", counting_kernel)
-    monkeypatch.setattr(base, "_one_wrench", counting_fallback)
+    monkeypatch.setattr(wrench_units, "_NORMALIZE", counting_kernel)
+    monkeypatch.setattr(wrench_units, "one_wrench", counting_fallback)
     return calls
 
 

@@ -13,6 +13,7 @@ from gripbench.programs.registry import (
     RawBatch,
     RawResult,
     backend_class,
+    backend_facts,
     backends,
     compile,
     default_backend,
@@ -20,9 +21,12 @@ from gripbench.programs.registry import (
     formulations,
     is_exact,
     objective_table,
+    options_of,
     register,
     register_path,
     solve,
+    takes_resolution,
+    takes_solver,
 )
 
 __all__ = [
@@ -31,6 +35,7 @@ __all__ = [
     "RawBatch",
     "RawResult",
     "backend_class",
+    "backend_facts",
     "backends",
     "compile",
     "default_backend",
@@ -38,7 +43,10 @@ __all__ = [
     "formulations",
     "is_exact",
     "objective_table",
+    "options_of",
     "register",
     "register_path",
     "solve",
+    "takes_resolution",
+    "takes_solver",
 ]

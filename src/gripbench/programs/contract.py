@@ -1,12 +1,13 @@
 """What a backend's hooks must hand back, checked before anything is verified.
 
-:class:`~.base.CompiledProblem` calls a backend's ``_solve`` and
-``_solve_batch`` (its own code or a plugin's); whatever goes wrong there reaches the caller as
+:class:`~.base.CompiledProblem` calls a backend's ``_solve``, ``_solve_batch`` and
+``_solve_flat`` (its own code or a plugin's); whatever goes wrong there reaches the caller as
 a :class:`~gripbench.errors.SolverError` naming the backend, with the original exception as
 ``__cause__``: an exception raised by the hook, a result that is not a
-:class:`~.raw_result.RawResult` (or :class:`~.raw_result.RawBatch`), a status that is not a
-:class:`~.solution.Status`, forces or coefficients of the wrong shape. gripbench's own
-errors raised by a hook (an :class:`~gripbench.errors.InputError`, say) pass unchanged.
+:class:`~.raw_result.RawResult` (or :class:`~.raw_result.RawBatch`,
+:class:`~.raw_result.FlatAnswer`), a status that is not a :class:`~.solution.Status`, forces
+or coefficients of the wrong shape. gripbench's own errors raised by a hook (an
+:class:`~gripbench.errors.InputError`, say) pass unchanged.
 """
 
 from __future__ import annotations
@@ -18,10 +19,20 @@ from typing import Any
 import numpy as np
 
 from gripbench.errors import GripbenchError, SolverError
-from gripbench.programs.raw_result import RawBatch, RawResult
+from gripbench.programs.raw_result import FlatAnswer, RawBatch, RawResult
 from gripbench.programs.solution import Status
 
-__all__ = ["backend_error", "call_hook", "checked_batch", "checked_result", "one_at_a_time"]
+__all__ = [
+    "backend_error",
+    "call_hook",
+    "checked_batch",
+    "checked_flat",
+    "checked_result",
+    "one_at_a_time",
+]
+
+
+_FLOAT64 = np.dtype(np.float64)  # a singleton: ``is`` tells it
 
 
 def _name(problem: Any) -> str:
@@ -116,6 +127,35 @@ def checked_batch(problem: Any, raw: Any, n: int) -> RawBatch:
         raise SolverError(f"backend {_name(problem)} returned {len(raw.solver_time)} solver "
                           f"times for {n} wrenches")
     return raw
+
+
+def checked_flat(problem: Any, flat: Any) -> FlatAnswer:
+    """Return the :class:`FlatAnswer` of ``_solve_flat``, checked before the compiled verifier reads it.
+
+    Its ``out`` must be a fresh (writable) one-dimensional float64 array of the ``n``
+    coefficients and the ``4m`` forces (``n = n_coefficients``, an int >= 0), its extras a dict.
+
+    Raises
+    ------
+    SolverError
+        When ``flat`` is not a FlatAnswer or its array not of that shape and type (the
+        compiled verification would read outside it).
+    """
+    if type(flat) is FlatAnswer:
+        out, n, extras = flat[0], flat[1], flat[2]
+        if (type(out) is np.ndarray and type(n) is int and out.dtype is _FLOAT64
+                and out.ndim == 1 and out.size == n + problem._shape[0] * 4 and n >= 0
+                and type(extras) is dict and out.flags.writeable):
+            return flat  # C-contiguous or not: the verifier takes both
+        raise SolverError(
+            f"backend {_name(problem)} returned from _solve_flat a FlatAnswer whose out is "
+            f"{type(out).__name__} {getattr(out, 'dtype', '')} of shape "
+            f"{getattr(out, 'shape', '?')} with n_coefficients={n!r} and extras of type "
+            f"{type(extras).__name__}; expected a writable float64 array of shape "
+            f"(n_coefficients + {4 * problem._shape[0]},), an int n_coefficients >= 0 and "
+            "a dict")
+    raise SolverError(f"backend {_name(problem)} returned {type(flat).__name__} from "
+                      "_solve_flat, not a gripbench.programs.raw_result.FlatAnswer (or None)")
 
 
 def one_at_a_time(method: Callable[..., Any]) -> Callable[..., Any]:

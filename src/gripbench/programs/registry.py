@@ -25,13 +25,16 @@ from gripbench.model.grasp import Grasp
 from gripbench.plugins import entry_points
 from gripbench.programs.base import CompiledProblem, RawBatch, RawResult
 from gripbench.programs.objectives import check_spin_scale, require_objective
+from gripbench.validation import check_resolution
 
 __all__ = [
     "BUILTIN_BACKENDS",
+    "CONTRACT_OPTIONS",
     "CompiledProblem",
     "RawBatch",
     "RawResult",
     "backend_class",
+    "backend_facts",
     "backends",
     "compile",
     "default_backend",
@@ -39,9 +42,12 @@ __all__ = [
     "formulations",
     "is_exact",
     "objective_table",
+    "options_of",
     "register",
     "register_path",
     "solve",
+    "takes_resolution",
+    "takes_solver",
 ]
 
 BUILTIN_BACKENDS: Mapping[tuple[str, str], str] = {
@@ -220,11 +226,11 @@ def backend_class(formulation: str, backend: str | None = None) -> type[Compiled
 def is_exact(formulation: str, backend: str | None = None) -> bool:
     """Tell whether a backend optimizes over the exact cones (:attr:`CompiledProblem.exact`).
 
-    The one place gripbench asks it (the sweep's reference, the conformance kit's rules):
-    the backend class says so, not its formulation's name, so a linearization registered
-    under ``socp`` is not exact. Imports the backend's module.
+    The one place gripbench asks it (the sweep's reference, the conformance kit's rules,
+    which methods take ``J, K``): the backend class says so, not its formulation's name, so
+    a linearization registered under ``socp`` is not exact. Imports the backend's module.
     """
-    return bool(getattr(backend_class(formulation, backend), "exact", False))
+    return bool(backend_class(formulation, backend).exact)
 
 
 def exact_backends() -> list[tuple[str, str]]:
@@ -233,10 +239,54 @@ def exact_backends() -> list[tuple[str, str]]:
             if is_exact(form, name)]
 
 
+def takes_resolution(formulation: str, backend: str | None = None) -> bool:
+    """Tell whether a backend takes ``J, K`` (a linearization: not :func:`is_exact`)."""
+    return not is_exact(formulation, backend)
+
+
+def takes_solver(formulation: str, backend: str | None = None) -> bool:
+    """Tell whether a backend picks its numerical solver by name (``solver=``).
+
+    Its class says so with a :attr:`CompiledProblem.default_solver` (``socp/cvxpy``,
+    ``qp/qpsolvers``); the others run their one solver.
+    """
+    return backend_class(formulation, backend).default_solver is not None
+
+
+def backend_facts(formulation: str, backend: str | None = None) -> dict[str, Any]:
+    """The facts a backend's class declares, by name (imports its module).
+
+    ``exact``, ``objectives`` (the first is the default), ``default_objective``,
+    ``takes_resolution`` (``J, K``), ``takes_solver`` and ``default_solver`` (the solver
+    that runs when none is named: its own name for a backend with one solver).
+    """
+    cls = backend_class(formulation, backend)
+    return {
+        "exact": bool(cls.exact),
+        "objectives": tuple(cls.objectives),
+        "default_objective": cls.objectives[0],
+        "takes_resolution": not cls.exact,
+        "takes_solver": cls.default_solver is not None,
+        "default_solver": cls.default_solver or cls.backend,
+    }
+
+
+CONTRACT_OPTIONS = ("tolerances", "objective", "spin_scale")
+"""Options every backend takes, through the base contract (:class:`CompiledProblem`)."""
+
+
 def options_of(formulation: str, backend: str | None = None) -> list[str]:
-    """List the keyword options a (formulation, backend) accepts (``J``, ``K``, ...)."""
-    params = inspect.signature(backend_class(formulation, backend).__init__).parameters
-    return [p.name for p in params.values() if p.kind is inspect.Parameter.KEYWORD_ONLY]
+    """List the keyword options a (formulation, backend) accepts.
+
+    Those of the contract (:data:`CONTRACT_OPTIONS`; ``J`` and ``K`` for a linearized
+    backend) and the backend's own settings (the keyword-only parameters of its
+    ``__init__``: ``recovery``, ``solver``, ...).
+    """
+    cls = backend_class(formulation, backend)
+    params = inspect.signature(cls.__init__).parameters
+    own = [p.name for p in params.values() if p.kind is inspect.Parameter.KEYWORD_ONLY]
+    contract = [*(() if cls.exact else ("J", "K")), *CONTRACT_OPTIONS]
+    return [*contract, *(name for name in own if name not in contract)]
 
 
 def _lookup(formulation: str) -> dict[str, type[CompiledProblem] | str]:
@@ -265,10 +315,11 @@ def compile(
     backend : str, optional
         One of :func:`backends` for that formulation; its default when omitted.
     **options
-        Passed to the backend: ``J``, ``K``, ``tolerances``, ``objective`` (one of
+        The contract's options: ``J``, ``K`` (a linearized backend's resolution; checked and
+        ignored for an exact one, :func:`is_exact`), ``tolerances``, ``objective`` (one of
         :data:`~.objectives.OBJECTIVES` that the backend has; its first by default),
-        ``spin_scale`` (for ``norm2``), and backend settings such as ``recovery`` (polar LP)
-        or ``solver`` (QP).
+        ``spin_scale`` (for ``norm2``); and the backend's own settings such as
+        ``recovery`` (polar LP) or ``solver`` (:func:`takes_solver`).
 
     Returns
     -------
@@ -292,6 +343,8 @@ def compile(
         formulation, backend, cls.objectives, requested, objective_table() if missing else ()
     )
     spin_scale = check_spin_scale(options.pop("spin_scale", 1.0))
+    if cls.exact:  # no linearization: J and K are checked, then dropped
+        check_resolution(options.pop("J", 10), options.pop("K", 1))
     known = options_of(formulation, backend)
     unknown = sorted(set(options) - set(known))
     if unknown:
@@ -304,12 +357,7 @@ def compile(
             f"unknown option(s) {', '.join(map(repr, unknown))} for {formulation}/"
             f"{backend or default_backend(formulation)}; known: {', '.join(known)}{hint}"
         )
-    accepted = inspect.signature(cls.__init__).parameters
-    if "objective" in accepted:
-        options["objective"] = objective
-    if "spin_scale" in accepted:
-        options["spin_scale"] = spin_scale
-    return cls(grasp, **options)
+    return cls(grasp, objective=objective, spin_scale=spin_scale, **options)
 
 
 def solve(

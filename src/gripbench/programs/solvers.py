@@ -8,8 +8,6 @@ The ``[solvers]`` extra of the package installs the open-source solvers worth co
 
 from __future__ import annotations
 
-import inspect
-
 import pandas as pd
 
 from gripbench import programs
@@ -18,13 +16,14 @@ __all__ = ["backend_solvers", "format_solver_table", "solver_table"]
 
 
 def backend_solvers(formulation: str, backend: str) -> tuple[list[str], str]:
-    """Return the solvers ``formulation/backend`` can use here, and its default one."""
+    """Return the solvers ``formulation/backend`` can use here, and its default one.
+
+    Both are the backend class's own word (:meth:`~.base.CompiledProblem.installed_solvers`,
+    :attr:`~.base.CompiledProblem.default_solver`; its one solver when it names none).
+    """
     cls = programs.backend_class(formulation, backend)
-    listing = getattr(cls, "installed_solvers", None)
-    names = list(listing()) if listing is not None else [backend]
-    param = inspect.signature(cls).parameters.get("solver")
-    default = str(param.default) if param is not None else names[0]
-    return names, default
+    names = list(cls.installed_solvers())
+    return names, cls.default_solver or (names[0] if names else backend)
 
 
 def solver_table() -> pd.DataFrame:

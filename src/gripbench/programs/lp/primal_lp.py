@@ -50,10 +50,8 @@ class PrimalLP(CompiledProblem):
         K: int = 1,
         tolerances: Tolerances | None = None,
         highs_options: dict | None = None,
-        objective: str = "sum_normal",
     ) -> None:
         super().__init__(grasp, J=J, K=K, tolerances=tolerances)
-        self._set_objective(objective)
         self.lin = grasp.linearize(self.J, self.K)
         n_prim = self.lin.n_primitives
         if self.objective == "sum_normal":

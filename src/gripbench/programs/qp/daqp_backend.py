@@ -151,8 +151,6 @@ class KeptDAQP(NormQPBackend):
         K: int = 1,
         settings: dict | None = None,
         tolerances: Tolerances | None = None,
-        objective: str = "norm2",
-        spin_scale: float = 1.0,
         warm_start: bool = True,
         fallback: bool = True,
     ) -> None:
@@ -166,7 +164,7 @@ class KeptDAQP(NormQPBackend):
             raise InputError(f"fallback must be True or False, got {fallback!r}")
         self.fallback = bool(fallback)
         self._fallback_qp: Any = None  # qp/qpsolvers on Clarabel, built at the first use
-        self._build_qp(objective, spin_scale)
+        self._build_qp()
         qp = self.qp
         r, c = qp.n_equilibrium, qp.n_cone
         self._arm = torque_arm(grasp, qp.shift)  # the QP's torques are about the centroid

@@ -326,11 +326,10 @@ class NormQPBackend(CompiledProblem):
     objectives = ("norm2",)
     qp: LinearizedQP
 
-    def _build_qp(self, objective: str, spin_scale: float, repair: bool = True) -> None:
-        """Check the objective, ``spin_scale`` and ``repair``, then build :attr:`qp`."""
+    def _build_qp(self, repair: bool = True) -> None:
+        """Check ``repair``, then build :attr:`qp` (of the contract's ``spin_scale``)."""
         if not isinstance(repair, bool | np.bool_):
             raise InputError(f"repair must be True or False, got {repair!r}")
-        self._set_objective(objective, spin_scale)
         self.qp = linearized_norm2_qp(self.grasp, self.J, self.K, self.spin_scale,
                                       self.length_scale)
         self.repair = bool(repair)

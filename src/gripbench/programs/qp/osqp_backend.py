@@ -192,15 +192,13 @@ class KeptOSQP(NormQPBackend):
         K: int = 1,
         settings: dict | None = None,
         tolerances: Tolerances | None = None,
-        objective: str = "norm2",
-        spin_scale: float = 1.0,
         extrapolate: bool = True,
         repair: bool = True,
     ) -> None:
         super().__init__(grasp, J=J, K=K, tolerances=tolerances)
         if not isinstance(extrapolate, bool | np.bool_):
             raise InputError(f"extrapolate must be True or False, got {extrapolate!r}")
-        self._build_qp(objective, spin_scale, repair)
+        self._build_qp(repair)
         A = sp.vstack([self.qp.A_eq, self.qp.A_cone], format="csc")
         rows = self.qp.n_equilibrium
         self._l = np.r_[np.zeros(rows), np.full(self.qp.n_cone, -np.inf)]

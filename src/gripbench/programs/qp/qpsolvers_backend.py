@@ -223,6 +223,7 @@ class MinNormQP(NormQPBackend):
     """
 
     backend = "qpsolvers"
+    default_solver = "clarabel"  # solver= picks any of qpsolvers.available_solvers
 
     def __init__(
         self,
@@ -233,14 +234,13 @@ class MinNormQP(NormQPBackend):
         solver: str | None = None,
         solver_options: dict | None = None,
         tolerances: Tolerances | None = None,
-        objective: str = "norm2",
-        spin_scale: float = 1.0,
         repair: bool = True,
         fallback: str | None = "auto",
     ) -> None:
         super().__init__(grasp, J=J, K=K, tolerances=tolerances)
         named = solver is not None
-        solver = _available_solver("clarabel" if solver is None else solver, "QP solver")
+        solver = _available_solver(self.default_solver if solver is None else solver,
+                                   "QP solver")
         if fallback == "auto":
             fallback = DEFAULT_FALLBACK if not named and solver != DEFAULT_FALLBACK and (
                 DEFAULT_FALLBACK in qpsolvers.available_solvers) else None
@@ -261,7 +261,7 @@ class MinNormQP(NormQPBackend):
         self._ladder: list[float] = []  # OSQP at a loose tolerance: tighter rungs on failure
         if solver == "osqp":
             self._ladder = osqp_ladder(self.options)
-        self._build_qp(objective, spin_scale, repair)
+        self._build_qp(repair)
         self._arm = torque_arm(grasp, self.qp.shift)  # the QP's torques are about the centroid
         self._q = np.zeros(self.qp.n)
         self._h = np.zeros(self.qp.n_cone)

@@ -106,17 +106,16 @@ class ClarabelSOCP(CompiledProblem):
     Parameters
     ----------
     grasp : Grasp
-    J, K : int
-        Recorded only (the exact cones need no resolution).
     tolerances : Tolerances, optional
         Verification tolerances.
     settings : dict, optional
         Clarabel settings (``tol_gap_rel``, ``max_iter``...); ``presolve_enable`` must stay
         False for the per-wrench update.
     objective : {"sum_normal", "max_normal", "norm2"}
-        What is minimized (:mod:`gripbench.programs.objectives`).
+        What is minimized (:mod:`gripbench.programs.objectives`; the contract's option,
+        taken by :class:`~gripbench.programs.base.CompiledProblem`).
     spin_scale : float
-        Length dividing the spin moment in ``norm2``.
+        Length dividing the spin moment in ``norm2`` (the contract's option too).
     """
 
     formulation = "socp"
@@ -128,15 +127,10 @@ class ClarabelSOCP(CompiledProblem):
         self,
         grasp: Grasp,
         *,
-        J: int = 10,
-        K: int = 1,
         tolerances: Tolerances | None = None,
         settings: dict | None = None,
-        objective: str = "sum_normal",
-        spin_scale: float = 1.0,
     ) -> None:
-        super().__init__(grasp, J=J, K=K, tolerances=tolerances)
-        self._set_objective(objective, spin_scale)
+        super().__init__(grasp, tolerances=tolerances)
         self.model: SOCPModel = build_socp_model(grasp)
         goal = exact_objective(self.model, self.objective, self.spin_scale)
         D, kinds = self.model.stacked_cones()

@@ -110,8 +110,6 @@ class CvxpySOCP(CompiledProblem):
     Parameters
     ----------
     grasp : Grasp
-    J, K : int
-        Recorded only (the exact cones need no resolution).
     tolerances : Tolerances, optional
         Verification tolerances.
     solver : str
@@ -135,20 +133,18 @@ class CvxpySOCP(CompiledProblem):
     exact = True  # the exact cones: may serve as the exact reference
     backend = "cvxpy"
     objectives = OBJECTIVES
+    default_solver = "CLARABEL"  # solver= picks any cvxpy conic solver with SOC cones
 
     def __init__(
         self,
         grasp: Grasp,
         *,
-        J: int = 10,
-        K: int = 1,
         tolerances: Tolerances | None = None,
-        solver: str = "CLARABEL",
+        solver: str | None = None,
         solver_options: dict | None = None,
-        objective: str = "sum_normal",
-        spin_scale: float = 1.0,
     ) -> None:
-        super().__init__(grasp, J=J, K=K, tolerances=tolerances)
+        super().__init__(grasp, tolerances=tolerances)
+        solver = self.default_solver if solver is None else solver
         available = installed_socp_solvers()
         name = str(solver).upper()
         if name not in available:
@@ -157,7 +153,6 @@ class CvxpySOCP(CompiledProblem):
                 f"second-order cones: {', '.join(available)}"
             )
         self.conic_solver = name
-        self._set_objective(objective, spin_scale)
         self.model: SOCPModel = build_socp_model(grasp)
         options = as_option_dict(solver_options, "solver_options")
         if "solver" in options:  # Problem.solve's own keyword, set from solver=
@@ -231,9 +226,8 @@ class CvxpySOCP(CompiledProblem):
         if self._checker is None:
             from gripbench.programs.socp.clarabel_backend import ClarabelSOCP
 
-            self._checker = ClarabelSOCP(self.grasp, J=self.J, K=self.K,
-                                         tolerances=self.tolerances, objective=self.objective,
-                                         spin_scale=self.spin_scale)
+            self._checker = ClarabelSOCP(self.grasp, tolerances=self.tolerances,
+                                         objective=self.objective, spin_scale=self.spin_scale)
         return self._checker
 
     def _solve_cvxpy(self, w_ext: np.ndarray) -> RawResult:

@@ -110,8 +110,6 @@ class BatchSOCP(CompiledProblem):
     Parameters
     ----------
     grasp : Grasp
-    J, K : int
-        Recorded only (the exact cones need no resolution).
     tolerances : Tolerances, optional
         Verification tolerances.
     tol : float
@@ -135,15 +133,13 @@ class BatchSOCP(CompiledProblem):
         self,
         grasp: Grasp,
         *,
-        J: int = 10,
-        K: int = 1,
         tolerances: Tolerances | None = None,
         tol: float = 1e-9,
         max_iter: int = 50,
         fallback_settings: dict | None = None,
         engine: str = "compiled",
     ) -> None:
-        super().__init__(grasp, J=J, K=K, tolerances=tolerances)
+        super().__init__(grasp, tolerances=tolerances)
         self.tol = as_scalar(tol, "tol", lower=0.0, upper=MAX_TOL)
         if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or not (
             1 <= max_iter <= MAX_ITER
@@ -175,8 +171,7 @@ class BatchSOCP(CompiledProblem):
     def fallback_solver(self) -> ClarabelSOCP:
         """Return the kept Clarabel solver of the fallback (built on first use)."""
         if self._clarabel is None:
-            self._clarabel = ClarabelSOCP(self.grasp, J=self.J, K=self.K,
-                                          tolerances=self.tolerances,
+            self._clarabel = ClarabelSOCP(self.grasp, tolerances=self.tolerances,
                                           settings=self._fallback_settings)
             self._clarabel.build_time = self.build_time
         return self._clarabel

@@ -7,10 +7,12 @@ be imported.
 
 from __future__ import annotations
 
-__all__ = ["COLUMNS", "EXACT_FORMULATIONS", "is_exact"]
+from typing import TYPE_CHECKING
 
-EXACT_FORMULATIONS = frozenset({"socp"})
-"""Formulations on the exact cones, which ignore ``J`` and ``K`` (rows carry ``J = K = 0``)."""
+if TYPE_CHECKING:
+    import pandas as pd
+
+__all__ = ["COLUMNS", "exact_methods", "exact_rows"]
 
 COLUMNS: dict[str, str] = {
     "task_key": "str",
@@ -58,6 +60,19 @@ of the forces; ``mode`` is ``single`` (one ``solve`` call per wrench, timed alon
 """
 
 
-def is_exact(formulation: str) -> bool:
-    """Whether a formulation works on the exact cones (and so ignores ``J`` and ``K``)."""
-    return formulation in EXACT_FORMULATIONS
+def exact_methods(rows: pd.DataFrame) -> set[str]:
+    """The methods of stored rows that ran on the exact cones, read from the rows alone.
+
+    The sweep writes an exact method's rows with ``J = K = 0`` (it asks the backend class:
+    :attr:`gripbench.programs.CompiledProblem.exact`, through :attr:`.tasks.Method.exact`),
+    a linearized method's with its ``J >= 1``; a failed task's rows (``wrench = -1``)
+    carry ``J = 0`` whatever the method, so only solved rows count. No formulation name is
+    read and no backend imported: a table renders where no solver can be imported.
+    """
+    solved = (rows["wrench"] >= 0) & (rows["J"] == 0)
+    return set(rows.loc[solved, "method"].unique())
+
+
+def exact_rows(rows: pd.DataFrame) -> pd.Series:
+    """Boolean mask of the stored rows whose method ran on the exact cones (:func:`exact_methods`)."""
+    return rows["method"].isin(exact_methods(rows))

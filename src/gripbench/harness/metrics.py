@@ -21,7 +21,7 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
-from gripbench.harness.columns import is_exact
+from gripbench.harness.columns import exact_methods, exact_rows
 
 __all__ = [
     "LP_FORMULATIONS",
@@ -113,7 +113,7 @@ def closure_disagreements(
     ``unbalanced_exact_yes`` (of those, the ones this method did not balance).
     Exact methods are left out.
     """
-    rows = df[~df["formulation"].map(is_exact) & (df["wrench"] >= 0)]
+    rows = df[~exact_rows(df) & (df["wrench"] >= 0)]
     if rows.empty:
         return pd.DataFrame()
     keys = list(by)
@@ -165,7 +165,7 @@ def timing_summary(
     out["build_ms"] = builds * 1e3
     out = out.reset_index()
     scope = [k for k in ("scenario", "model", "mode") if k in keys]
-    exact = out[out["method"].str.split("/").str[0].map(is_exact)]
+    exact = out[out["method"].isin(exact_methods(df))]
     if scope and not exact.empty:
         best = exact.groupby(scope)["sgm_us"].min().rename("exact_sgm_us")
         out = out.merge(best, left_on=scope, right_index=True, how="left")

@@ -23,7 +23,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter, NullFormatter
 
-from gripbench.harness.columns import is_exact
+from gripbench.harness.columns import exact_methods, exact_rows
 from gripbench.harness.metrics import error_summary
 
 __all__ = [
@@ -212,7 +212,7 @@ def plot_time_vs_edges(
     med = _median_us(rows, ["method", "J", "K", "n_primitives"])
     if med.empty:
         return None
-    exact_mask = med["method"].str.split("/").str[0].map(is_exact)
+    exact_mask = med["method"].isin(exact_methods(rows))
     lin, exact = med[~exact_mask], med[exact_mask]
     methods = sorted(lin["method"].unique()) or ["exact"]
     n_labels = lin["K"].nunique() + exact["method"].nunique()
@@ -258,21 +258,23 @@ def plot_time_vs_fingers(
     if model is not None:
         rows = rows[rows["model"] == model]
     rows, mode_text = _modes(rows, mode)
-    lin_rows = rows[~rows["formulation"].map(is_exact)]
+    exact = exact_rows(rows)
+    lin_rows = rows[~exact]
     if rows.empty:
         return None
     if not lin_rows.empty:
         J = int(lin_rows["J"].max()) if J is None else J
         K = int(lin_rows.loc[lin_rows["J"] == J, "K"].max()) if K is None else K
-    keep = rows["formulation"].map(is_exact) | ((rows["J"] == J) & (rows["K"] == K))
+    keep = exact | ((rows["J"] == J) & (rows["K"] == K))
     med = _median_us(rows[keep], ["method", "m"])
     if med.empty:
         return None
+    exact_names = exact_methods(rows)
     fig = figure(6.5, 4.5, top=0.35, bottom=0.6 + legend_rows(med["method"].nunique(), 3))
     ax = fig.subplots()
     for method, part in med.groupby("method"):
         part = part.sort_values("m")
-        style = "--" if is_exact(method.split("/")[0]) else "-"
+        style = "--" if method in exact_names else "-"
         ax.plot(part["m"], part["us"], style, marker="o", label=method)
     ax.set_xscale("log")
     ax.set_yscale("log")

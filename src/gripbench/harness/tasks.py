@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from gripbench.errors import GripbenchError, InputError, NotForceClosureError
-from gripbench.harness.columns import COLUMNS, EXACT_FORMULATIONS, is_exact
+from gripbench.harness.columns import COLUMNS
 from gripbench.harness.timing import TimedPath, measure
 from gripbench.model.closure import force_closure
 from gripbench.model.grasp import Grasp
@@ -37,12 +37,10 @@ from gripbench.programs.solution import Solution
 
 __all__ = [
     "COLUMNS",
-    "EXACT_FORMULATIONS",
     "Method",
     "Task",
     "failed_rows",
     "grasp_digest",
-    "is_exact",
     "run_task",
     "run_task_safe",
     "uses_K",
@@ -100,11 +98,13 @@ class Method:
         return cls(formulation, backend, solver, tuple(sorted(options.items())))
 
     def compile(self, grasp: Grasp, J: int, K: int):
-        """``gripbench.compile`` of this method at ``(J, K)``."""
+        """``gripbench.compile`` of this method at ``(J, K)`` (an exact method takes none)."""
         opts = dict(self.options)
         if self.solver:
             opts["solver"] = self.solver
-        return _compile(grasp, self.formulation, self.backend, J=J, K=K, **opts)
+        if not self.exact:
+            opts.update(J=J, K=K)
+        return _compile(grasp, self.formulation, self.backend, **opts)
 
 
 def _check_objective(formulation: str, backend: str, objective: Any) -> None:

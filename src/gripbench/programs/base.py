@@ -1,36 +1,28 @@
-"""The compile-once / solve-many contract every backend implements.
+"""The compile-once / solve-many contract every backend implements (``docs/backends.md``).
 
-A backend subclasses :class:`CompiledProblem`, declares its facts as class attributes
-(:attr:`~CompiledProblem.formulation`, :attr:`~CompiledProblem.backend`,
-:attr:`~CompiledProblem.exact`, :attr:`~CompiledProblem.objectives`,
-:attr:`~CompiledProblem.default_solver`; the registry asks them, never a name), does its
-per-grasp work in ``__init__`` (edges, primitive wrenches, the solver model; the class
-measures it as ``build_time``) and implements :meth:`~CompiledProblem._solve` for one
-wrench, which returns a :class:`RawResult`. Two hooks are optional: ``_solve_batch`` for
-many wrenches at once (a :class:`RawBatch`; by default one ``_solve`` per row) and
-``_solve_flat``, a lean path for one wrench (a :class:`~.raw_result.FlatAnswer`; by default
-None, which sends the wrench to ``_solve``). ``docs/backends.md`` is the author's guide.
+A backend subclasses :class:`CompiledProblem` and declares its facts as class attributes
+(``formulation``, ``backend``, ``exact``, ``objectives``, ``default_solver``: the registry
+asks them, never a name). Its ``__init__`` does the per-grasp work (the class measures it as
+``build_time``); :meth:`~CompiledProblem._solve` answers one wrench with a
+:class:`RawResult`. Optional hooks: ``_solve_batch`` (many wrenches, a :class:`RawBatch`;
+by default one ``_solve`` per row) and ``_solve_flat`` (a lean path for one wrench, a
+:class:`~.raw_result.FlatAnswer`; by default None: the wrench goes to ``_solve``).
 
-Construction. ``objective`` and ``spin_scale`` belong to the contract, not to a backend's
-signature: the class takes them when a problem is built (``Backend(grasp,
-objective="norm2", spin_scale=0.1, ...)``, as :func:`~.registry.compile` does), checks them
-against :attr:`~CompiledProblem.objectives` and sets :attr:`~CompiledProblem.objective` and
+Construction: ``objective`` and ``spin_scale`` are the contract's, not a backend's
+parameters: the class takes them (``Backend(grasp, objective="norm2", ...)``), checks them
+against ``objectives`` and sets :attr:`~CompiledProblem.objective` and
 :attr:`~CompiledProblem.spin_scale` before the backend's ``__init__`` runs. A linearized
 backend takes ``J, K`` (passed on to ``super().__init__``); an exact one takes none.
 
-The public :meth:`~CompiledProblem.solve` and :meth:`~CompiledProblem.solve_many` belong to
-the base class and are not overridden: they validate the wrenches, call the backend, verify
-all its forces (:class:`~gripbench.verify.Verifier`) and build every
-:class:`~.solution.Solution` through :func:`~.solution_builder.build_solution`, so no backend
-can hand back unchecked forces. Times are ``time.perf_counter``: each Solution records the
-backend's and the verification's parts of its ``solve_time`` apart.
+The public :meth:`~CompiledProblem.solve` and :meth:`~CompiledProblem.solve_many` are the
+base class's: they validate the wrenches, call the hooks, verify every force
+(:class:`~gripbench.verify.Verifier`) and build every :class:`~.solution.Solution` with
+:func:`~.solution_builder.build_solution`, so no backend hands back unchecked forces. Each
+Solution records the backend's and the verification's parts of its ``solve_time``.
 
-Force units (:mod:`.wrench_units`): a backend never sees the wrench as given but divided by
-its force unit; the forces are verified in those units and only the verified answer is
-scaled back. The backend gets its own copy of the wrenches: one it changes in place is still
-verified against the caller's. The zero wrench is balanced by zero forces (the unique
-optimum of every formulation: normal forces are non-negative and a cone's only point with
-``f_n = 0`` is zero); no backend is called for it.
+A backend sees each wrench divided by its force unit (:mod:`.wrench_units`), as its own copy;
+forces are verified in those units against the caller's wrench, then scaled back. The zero
+wrench is balanced by zero forces (every formulation's unique optimum); no backend sees it.
 """
 
 from __future__ import annotations

@@ -1,8 +1,9 @@
-"""What a backend hands back before verification: :class:`RawResult` and :class:`RawBatch`.
+"""What a backend hands back before verification: :class:`RawResult`, :class:`RawBatch`, :class:`FlatAnswer`.
 
 :meth:`CompiledProblem._solve <gripbench.programs.base.CompiledProblem._solve>` returns a
-:class:`RawResult` for one wrench, ``_solve_batch`` a :class:`RawBatch` for many; the base
-class verifies them and builds the :class:`~.solution.Solution` objects.
+:class:`RawResult` for one wrench, ``_solve_batch`` a :class:`RawBatch` for many, the
+optional ``_solve_flat`` a :class:`FlatAnswer` (or None); the base class checks them
+(:mod:`.contract`), verifies them and builds the :class:`~.solution.Solution` objects.
 """
 
 from __future__ import annotations
@@ -122,12 +123,15 @@ class RawBatch:
 
 
 class FlatAnswer(NamedTuple):
-    """A backend's answer on the lean single-wrench path (:meth:`.CompiledProblem._solve_flat`).
+    """A backend's optimal answer on the lean single-wrench hook (``_solve_flat``).
 
-    ``out`` is a fresh flat array the caller then owns: its first ``n_coefficients`` entries
-    are the coefficients (none when 0), the rest the forces (4m,), for a backend status
-    ``"optimal"``. ``solver_time`` is the seconds of the solver's own call (None: not
-    measured); ``iterations`` the solver's iteration count (0: none).
+    Any backend may return one from ``_solve_flat`` (``docs/backends.md``). ``out`` is a
+    fresh writable float64 array of shape ``(n_coefficients + 4m,)`` that the caller then
+    owns (it is scaled in place): its first ``n_coefficients`` entries are the coefficients
+    (none when 0), the rest the forces, contact by contact; the backend status is
+    ``"optimal"``. ``extras`` is a dict (:attr:`RawResult.extras`); ``solver_time`` the
+    seconds of the solver's own call (None: not measured); ``iterations`` the solver's
+    iteration count (0: none). :func:`.contract.checked_flat` refuses any other shape.
     """
 
     out: np.ndarray

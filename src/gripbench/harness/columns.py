@@ -61,7 +61,7 @@ of the forces; ``mode`` is ``single`` (one ``solve`` call per wrench, timed alon
 
 
 def exact_methods(rows: pd.DataFrame) -> set[str]:
-    """The methods of stored rows that ran on the exact cones, read from the rows alone.
+    """Return the methods of stored rows that ran on the exact cones, read from the rows alone.
 
     The sweep writes an exact method's rows with ``J = K = 0`` (it asks the backend class:
     :attr:`gripbench.programs.CompiledProblem.exact`, through :attr:`.tasks.Method.exact`),
@@ -74,5 +74,8 @@ def exact_methods(rows: pd.DataFrame) -> set[str]:
 
 
 def exact_rows(rows: pd.DataFrame) -> pd.Series:
-    """Boolean mask of the stored rows whose method ran on the exact cones (:func:`exact_methods`)."""
+    """Return the mask of the stored rows whose method ran on the exact cones.
+
+    See :func:`exact_methods`.
+    """
     return rows["method"].isin(exact_methods(rows))

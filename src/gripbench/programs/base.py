@@ -30,14 +30,15 @@ from __future__ import annotations
 import functools
 import threading
 import time
-from abc import ABCMeta, abstractmethod
-from typing import Any, ClassVar
+from abc import abstractmethod
+from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 
 from gripbench.errors import InputError
 from gripbench.model.grasp import Grasp
 from gripbench.programs.contract import (
+    Construction,
     backend_error,
     call_hook,
     checked_batch,
@@ -45,7 +46,7 @@ from gripbench.programs.contract import (
     checked_result,
     one_at_a_time,
 )
-from gripbench.programs.objectives import check_spin_scale, require_objective
+from gripbench.programs.objectives import check_spin_scale
 from gripbench.programs.raw_result import FlatAnswer, RawBatch, RawResult
 from gripbench.programs.solution import Solution, Status
 from gripbench.programs.solution_builder import build_solution, in_caller_units
@@ -55,30 +56,10 @@ from gripbench.verify import BatchVerification, Tolerances, Verifier
 
 __all__ = ["CompiledProblem", "RawBatch", "RawResult"]
 
-
-class _Construction(ABCMeta):
-    """Builds every :class:`CompiledProblem`: takes the contract's options, times the build.
-
-    ``objective`` and ``spin_scale`` are taken here (checked against the class's
-    :attr:`~CompiledProblem.objectives`) and set on the problem before its ``__init__``
-    runs; the rest goes to ``__init__``. The construction's time is the ``build_time``.
-    """
-
-    def __call__(cls, *args: Any, objective: str | None = None, spin_scale: float = 1.0,
-                 **options: Any) -> Any:
-        start = time.perf_counter()
-        problem = cls.__new__(cls)
-        problem.objective = require_objective(
-            getattr(cls, "formulation", "?"), getattr(cls, "backend", "?"),
-            cls.objectives, objective)
-        problem.spin_scale = check_spin_scale(spin_scale)  # against the grasp in __init__
-        problem.__init__(*args, **options)
-        problem.build_time = time.perf_counter() - start
-        problem._calls = threading.RLock()  # one solve at a time: see contract.one_at_a_time
-        return problem
+_Problem = TypeVar("_Problem", bound="CompiledProblem")
 
 
-class CompiledProblem(metaclass=_Construction):
+class CompiledProblem(metaclass=Construction):
     """A grasp compiled into one formulation and backend, ready to solve many wrenches.
 
     Parameters
@@ -156,6 +137,18 @@ class CompiledProblem(metaclass=_Construction):
         self._shape = (grasp.m, 4)  # forces of one wrench
         self.build_time = 0.0
         self._check_objective()
+
+    @classmethod
+    def build(cls: type[_Problem], grasp: Grasp, *, objective: str | None = None,
+              spin_scale: float = 1.0, **options: Any) -> _Problem:
+        """Construct a problem with the contract's options (what :func:`.compile` calls).
+
+        The same as ``cls(grasp, objective=..., spin_scale=..., **options)``, typed: the
+        class's construction takes ``objective`` and ``spin_scale``, whatever the backend's
+        ``__init__`` declares.
+        """
+        return cls(grasp, objective=objective, spin_scale=spin_scale,  # type: ignore[call-arg]
+                   **options)  # (taken by Construction.__call__, which mypy does not read)
 
     def _check_objective(self) -> None:
         """Check :attr:`objective` and :attr:`spin_scale` (set by the class) against the grasp.
@@ -318,8 +311,9 @@ class CompiledProblem(metaclass=_Construction):
         reasons = None
         if not verdict[0]:  # out is still unit-free: the reasons, then the caller's units
             reasons = functools.partial(self._reasons_one, w, forces, coefficients)
-            forces, coefficients = in_caller_units(forces, unit), in_caller_units(
-                coefficients, unit)
+            with np.errstate(over="ignore", under="ignore"):
+                forces = forces * unit
+                coefficients = None if coefficients is None else coefficients * unit
         sol = build_solution(
             self, verdict=verdict, unit=unit, status=Status.OPTIMAL, backend_status="optimal",
             forces=forces, coefficients=coefficients, iterations=iterations, message="",

@@ -8,21 +8,30 @@ a :class:`~gripbench.errors.SolverError` naming the backend, with the original e
 :class:`~.raw_result.FlatAnswer`), a status that is not a :class:`~.solution.Status`, forces
 or coefficients of the wrong shape. gripbench's own errors raised by a hook (an
 :class:`~gripbench.errors.InputError`, say) pass unchanged.
+
+How a problem is built is the contract's too (:class:`Construction`): the class takes
+``objective`` and ``spin_scale`` and measures ``build_time``; one call at a time runs on a
+problem (:func:`one_at_a_time`).
 """
 
 from __future__ import annotations
 
 import functools
+import threading
+import time
+from abc import ABCMeta
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 from gripbench.errors import GripbenchError, SolverError
+from gripbench.programs.objectives import check_spin_scale, require_objective
 from gripbench.programs.raw_result import FlatAnswer, RawBatch, RawResult
 from gripbench.programs.solution import Status
 
 __all__ = [
+    "Construction",
     "backend_error",
     "call_hook",
     "checked_batch",
@@ -130,7 +139,7 @@ def checked_batch(problem: Any, raw: Any, n: int) -> RawBatch:
 
 
 def checked_flat(problem: Any, flat: Any) -> FlatAnswer:
-    """Return the :class:`FlatAnswer` of ``_solve_flat``, checked before the compiled verifier reads it.
+    """Return the :class:`FlatAnswer` of ``_solve_flat``, checked before the verifier reads it.
 
     Its ``out`` must be a fresh (writable) one-dimensional float64 array of the ``n``
     coefficients and the ``4m`` forces (``n = n_coefficients``, an int >= 0), its extras a dict.
@@ -156,6 +165,30 @@ def checked_flat(problem: Any, flat: Any) -> FlatAnswer:
             "a dict")
     raise SolverError(f"backend {_name(problem)} returned {type(flat).__name__} from "
                       "_solve_flat, not a gripbench.programs.raw_result.FlatAnswer (or None)")
+
+
+class Construction(ABCMeta):
+    """Builds every :class:`CompiledProblem`: takes the contract's options, times the build.
+
+    ``objective`` and ``spin_scale`` are taken here (checked against the class's
+    :attr:`~CompiledProblem.objectives`) and set on the problem before its ``__init__``
+    runs; the rest goes to ``__init__``. The construction's time is the ``build_time``.
+    """
+
+    def __call__(cls, *args: Any, objective: str | None = None, spin_scale: float = 1.0,
+                 **options: Any) -> Any:
+        """Build a problem of this class: the contract's options here, the rest to ``__init__``."""
+        start = time.perf_counter()
+        made: Any = cls  # a CompiledProblem subclass
+        problem = made.__new__(made)
+        problem.objective = require_objective(
+            getattr(made, "formulation", "?"), getattr(made, "backend", "?"),
+            made.objectives, objective)
+        problem.spin_scale = check_spin_scale(spin_scale)  # against the grasp in __init__
+        problem.__init__(*args, **options)
+        problem.build_time = time.perf_counter() - start
+        problem._calls = threading.RLock()  # one solve at a time: see contract.one_at_a_time
+        return problem
 
 
 def one_at_a_time(method: Callable[..., Any]) -> Callable[..., Any]:

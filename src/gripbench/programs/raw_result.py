@@ -1,4 +1,4 @@
-"""What a backend hands back before verification: :class:`RawResult`, :class:`RawBatch`, :class:`FlatAnswer`.
+"""What a backend hands back before verification: RawResult, RawBatch and FlatAnswer.
 
 :meth:`CompiledProblem._solve <gripbench.programs.base.CompiledProblem._solve>` returns a
 :class:`RawResult` for one wrench, ``_solve_batch`` a :class:`RawBatch` for many, the

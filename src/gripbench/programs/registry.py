@@ -254,7 +254,7 @@ def takes_solver(formulation: str, backend: str | None = None) -> bool:
 
 
 def backend_facts(formulation: str, backend: str | None = None) -> dict[str, Any]:
-    """The facts a backend's class declares, by name (imports its module).
+    """Return the facts a backend's class declares, by name (imports its module).
 
     ``exact``, ``objectives`` (the first is the default), ``default_objective``,
     ``takes_resolution`` (``J, K``), ``takes_solver`` and ``default_solver`` (the solver
@@ -357,7 +357,7 @@ def compile(
             f"unknown option(s) {', '.join(map(repr, unknown))} for {formulation}/"
             f"{backend or default_backend(formulation)}; known: {', '.join(known)}{hint}"
         )
-    return cls(grasp, objective=objective, spin_scale=spin_scale, **options)
+    return cls.build(grasp, objective=objective, spin_scale=spin_scale, **options)
 
 
 def solve(

@@ -317,9 +317,9 @@ class KeptDAQP(NormQPBackend):
         if self._fallback_qp is None:
             from gripbench.programs.qp.qpsolvers_backend import MinNormQP
 
-            self._fallback_qp = MinNormQP(self.grasp, J=self.J, K=self.K, solver="clarabel",
-                                          tolerances=self.tolerances,
-                                          spin_scale=self.spin_scale)
+            self._fallback_qp = MinNormQP.build(self.grasp, J=self.J, K=self.K,
+                                                solver="clarabel", tolerances=self.tolerances,
+                                                spin_scale=self.spin_scale)
         raw = self._fallback_qp._solve(w_ext)
         more = raw.solver_time
         return RawResult(

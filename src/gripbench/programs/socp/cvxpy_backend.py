@@ -226,8 +226,9 @@ class CvxpySOCP(CompiledProblem):
         if self._checker is None:
             from gripbench.programs.socp.clarabel_backend import ClarabelSOCP
 
-            self._checker = ClarabelSOCP(self.grasp, tolerances=self.tolerances,
-                                         objective=self.objective, spin_scale=self.spin_scale)
+            self._checker = ClarabelSOCP.build(self.grasp, tolerances=self.tolerances,
+                                               objective=self.objective,
+                                               spin_scale=self.spin_scale)
         return self._checker
 
     def _solve_cvxpy(self, w_ext: np.ndarray) -> RawResult:

@@ -116,9 +116,9 @@ def _check_objective(formulation: str, backend: str, objective: Any) -> None:
     """
     if objective is None:
         return
-    from gripbench.programs import backend_class
+    from gripbench.programs import backend_facts
 
-    default = backend_class(formulation, backend).objectives[0]
+    default = backend_facts(formulation, backend)["default_objective"]
     if objective != default:
         raise InputError(
             f"sweep methods use each backend's default objective ({formulation}/{backend}: "

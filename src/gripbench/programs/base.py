@@ -31,7 +31,7 @@ import functools
 import threading
 import time
 from abc import abstractmethod
-from typing import Any, ClassVar, TypeVar
+from typing import Any, ClassVar, TypeVar, cast
 
 import numpy as np
 
@@ -57,6 +57,7 @@ from gripbench.verify import BatchVerification, Tolerances, Verifier
 __all__ = ["CompiledProblem", "RawBatch", "RawResult"]
 
 _Problem = TypeVar("_Problem", bound="CompiledProblem")
+_FLOAT64 = np.dtype(np.float64)  # a singleton: ``is`` tells it
 
 
 class CompiledProblem(metaclass=Construction):
@@ -135,6 +136,7 @@ class CompiledProblem(metaclass=Construction):
         self.length_scale = max(float(np.linalg.norm(c.position))
                                 for c in grasp.contacts) or 1.0
         self._shape = (grasp.m, 4)  # forces of one wrench
+        self._flat_forces = 4 * grasp.m  # their entries in a FlatAnswer
         self.build_time = 0.0
         self._check_objective()
 
@@ -273,7 +275,7 @@ class CompiledProblem(metaclass=Construction):
             except Exception as exc:
                 raise backend_error(self, exc, "_solve_flat") from exc
             if flat is not None:
-                return self._solution_flat(w, unit, checked_flat(self, flat), start)
+                return self._solution_flat(w, unit, flat, start)
             raw = checked_result(self, call_hook(self, "_solve", w.copy()))
         backend_done = clock()
         status, forces, verdict, reasons = raw.status, None, None, None
@@ -303,7 +305,13 @@ class CompiledProblem(metaclass=Construction):
         """Verify and wrap the answer of :meth:`_solve_flat` for the wrench ``w`` (unit-free)."""
         clock = time.perf_counter
         backend_done = clock()
+        if type(flat) is not FlatAnswer:
+            checked_flat(self, flat)  # raises the contract's SolverError
         out, n, extras, solver_time, iterations = flat
+        if not (type(out) is np.ndarray and type(n) is int and out.dtype is _FLOAT64
+                and out.ndim == 1 and out.size == n + self._flat_forces and n >= 0
+                and type(extras) is dict and out.flags.writeable):  # checked_flat's test,
+            checked_flat(self, flat)  # inline on the hot path; it raises the SolverError
         verdict = self.verifier.one_scaled(w, out, n, unit)  # scales out when it passes
         verified = clock()
         forces = out[n:].reshape(self._shape)
@@ -386,20 +394,18 @@ class CompiledProblem(metaclass=Construction):
         if check is not None:
             verdicts = list(zip(check.ok.tolist(), check.total_normal_force.tolist(),
                                 check.residual.tolist(), check.cone_violation.tolist()))
-        sols = []
-        for i in range(n):
-            verdict = verdicts[i]
-            sols.append(build_solution(
-                self, verdict=verdict, unit=unit[i], status=raw.status[i],
-                backend_status=raw.backend_status[i],
-                forces=forces_all[i] if has[i] else None,
-                coefficients=None if lam_all is None else lam_all[i],
-                iterations=iterations[i], message=messages[i], extras=extras[i],
-                backend_time=times[i], verification_time=verification, batch_size=n,
-                reasons=None if check is None or verdict is None or verdict[0]
-                else functools.partial(self.verifier.reasons, check, i),
-                solver=solvers[i], solver_time=solver_times[i],
-            ))
+        lams = [None] * n if lam_all is None else list(lam_all)
+        reasons, checked = self.verifier.reasons, cast(BatchVerification, check)  # if verdicts
+        sols = [build_solution(
+            self, verdict=verdict, unit=u, status=status, backend_status=said,
+            forces=f if h else None, coefficients=c, iterations=it, message=text, extras=ex,
+            backend_time=t, verification_time=verification, batch_size=n,
+            reasons=None if verdict is None or verdict[0] else functools.partial(reasons,
+                                                                                 checked, i),
+            solver=solver, solver_time=took,
+        ) for i, verdict, u, status, said, h, f, c, it, text, ex, t, solver, took in zip(
+            range(n), verdicts, unit, raw.status, raw.backend_status, has, forces_all, lams,
+            iterations, messages, extras, times, solvers, solver_times)]
         shared = (clock() - start - float(backend.sum())) / n  # validation, checks, Solutions
         for sol in sols:
             sol.solve_time = sol.backend_time + shared

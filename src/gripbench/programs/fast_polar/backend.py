@@ -293,8 +293,8 @@ class FastPolarLP(CompiledProblem):
         took = time.perf_counter() - start
         if value != value:  # NaN: no simplex of the table certifies it
             return None
-        return FlatAnswer(out, self.n_prim, {"route": "facets", "pivots": 0,
-                                              "polar_value": value}, solver_time=took)
+        return FlatAnswer(out, self.n_prim, {"route": "facets", "pivots": 0,  # positional:
+                                              "polar_value": value}, took)  # the hot path
 
     def _solve(self, w_ext: np.ndarray) -> RawResult:
         route = self._route  # the facet route's single path is _solve_flat

@@ -212,7 +212,7 @@ class BatchSOCP(CompiledProblem):
         passed = row[OUT_CODE] == IPM_OPTIMAL and bool(self.verifier.one(w_ext, forces)[0])
         if passed and not near_edge(self.verifier, w_ext, forces, size):
             return FlatAnswer(forces.reshape(-1), 0, self._extras_one(row, ipm_time),
-                              solver_time=ipm_time, iterations=int(row[OUT_ITER]))
+                              ipm_time, int(row[OUT_ITER]))  # solver_time, iterations
         self._pending = (w_ext.copy(), row, forces, ipm_time, passed)
         return None
 

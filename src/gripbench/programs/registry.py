@@ -278,15 +278,14 @@ CONTRACT_OPTIONS = ("tolerances", "objective", "spin_scale")
 def options_of(formulation: str, backend: str | None = None) -> list[str]:
     """List the keyword options a (formulation, backend) accepts.
 
-    Those of the contract (:data:`CONTRACT_OPTIONS`; ``J`` and ``K`` for a linearized
-    backend) and the backend's own settings (the keyword-only parameters of its
-    ``__init__``: ``recovery``, ``solver``, ...).
+    The keyword-only parameters of its ``__init__`` in their order (``J``, ``K`` of a
+    linearized backend, its settings: ``recovery``, ``solver``, ...), then those of the
+    contract it does not declare (:data:`CONTRACT_OPTIONS`, taken by the class).
     """
     cls = backend_class(formulation, backend)
     params = inspect.signature(cls.__init__).parameters
     own = [p.name for p in params.values() if p.kind is inspect.Parameter.KEYWORD_ONLY]
-    contract = [*(() if cls.exact else ("J", "K")), *CONTRACT_OPTIONS]
-    return [*contract, *(name for name in own if name not in contract)]
+    return [*own, *(name for name in CONTRACT_OPTIONS if name not in own)]
 
 
 def _lookup(formulation: str) -> dict[str, type[CompiledProblem] | str]:

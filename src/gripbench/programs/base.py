@@ -396,13 +396,14 @@ class CompiledProblem(metaclass=Construction):
                                 check.residual.tolist(), check.cone_violation.tolist()))
         lams = [None] * n if lam_all is None else list(lam_all)
         reasons, checked = self.verifier.reasons, cast(BatchVerification, check)  # if verdicts
+        own = self.solver  # asked once per batch
         sols = [build_solution(
             self, verdict=verdict, unit=u, status=status, backend_status=said,
             forces=f if h else None, coefficients=c, iterations=it, message=text, extras=ex,
             backend_time=t, verification_time=verification, batch_size=n,
             reasons=None if verdict is None or verdict[0] else functools.partial(reasons,
                                                                                  checked, i),
-            solver=solver, solver_time=took,
+            solver=solver or own, solver_time=took,
         ) for i, verdict, u, status, said, h, f, c, it, text, ex, t, solver, took in zip(
             range(n), verdicts, unit, raw.status, raw.backend_status, has, forces_all, lams,
             iterations, messages, extras, times, solvers, solver_times)]

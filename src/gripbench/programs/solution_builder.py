@@ -96,7 +96,10 @@ def scale_extras(extras: dict[str, Any], unit: float, degrees: dict[str, int]) -
     for key, degree in degrees.items():
         value = extras.get(key)
         if isinstance(value, float):
-            for _ in range(degree):  # float products overflow to inf, honestly
+            if degree == 1:
+                extras[key] = value * unit
+                continue
+            for _ in range(degree):  # one factor at a time: inf only where the value is
                 value *= unit
             extras[key] = value
 

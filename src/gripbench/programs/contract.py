@@ -1,27 +1,47 @@
 """What a backend's hooks must hand back, checked before anything is verified.
 
-:class:`~.base.CompiledProblem` calls a backend's ``_solve`` and
-``_solve_batch`` (its own code or a plugin's); whatever goes wrong there reaches the caller as
+:class:`~.base.CompiledProblem` calls a backend's ``_solve``, ``_solve_batch`` and
+``_solve_flat`` (its own code or a plugin's); whatever goes wrong there reaches the caller as
 a :class:`~gripbench.errors.SolverError` naming the backend, with the original exception as
 ``__cause__``: an exception raised by the hook, a result that is not a
-:class:`~.raw_result.RawResult` (or :class:`~.raw_result.RawBatch`), a status that is not a
-:class:`~.solution.Status`, forces or coefficients of the wrong shape. gripbench's own
-errors raised by a hook (an :class:`~gripbench.errors.InputError`, say) pass unchanged.
+:class:`~.raw_result.RawResult` (or :class:`~.raw_result.RawBatch`,
+:class:`~.raw_result.FlatAnswer`), a status that is not a :class:`~.solution.Status`, forces
+or coefficients of the wrong shape. gripbench's own errors raised by a hook (an
+:class:`~gripbench.errors.InputError`, say) pass unchanged.
+
+How a problem is built is the contract's too (:class:`Construction`): the class takes
+``objective`` and ``spin_scale`` and measures ``build_time``; one call at a time runs on a
+problem (:func:`one_at_a_time`).
 """
 
 from __future__ import annotations
 
 import functools
+import threading
+import time
+from abc import ABCMeta
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 from gripbench.errors import GripbenchError, SolverError
-from gripbench.programs.raw_result import RawBatch, RawResult
+from gripbench.programs.objectives import check_spin_scale, require_objective
+from gripbench.programs.raw_result import FlatAnswer, RawBatch, RawResult
 from gripbench.programs.solution import Status
 
-__all__ = ["backend_error", "call_hook", "checked_batch", "checked_result", "one_at_a_time"]
+__all__ = [
+    "Construction",
+    "backend_error",
+    "call_hook",
+    "checked_batch",
+    "checked_flat",
+    "checked_result",
+    "one_at_a_time",
+]
+
+
+_FLOAT64 = np.dtype(np.float64)  # a singleton: ``is`` tells it
 
 
 def _name(problem: Any) -> str:
@@ -116,6 +136,59 @@ def checked_batch(problem: Any, raw: Any, n: int) -> RawBatch:
         raise SolverError(f"backend {_name(problem)} returned {len(raw.solver_time)} solver "
                           f"times for {n} wrenches")
     return raw
+
+
+def checked_flat(problem: Any, flat: Any) -> FlatAnswer:
+    """Return the :class:`FlatAnswer` of ``_solve_flat``, checked before the verifier reads it.
+
+    Its ``out`` must be a fresh (writable) one-dimensional float64 array of the ``n``
+    coefficients and the ``4m`` forces (``n = n_coefficients``, an int >= 0), its extras a dict.
+
+    Raises
+    ------
+    SolverError
+        When ``flat`` is not a FlatAnswer or its array not of that shape and type (the
+        compiled verification would read outside it).
+    """
+    if type(flat) is FlatAnswer:
+        out, n, extras = flat[0], flat[1], flat[2]
+        if (type(out) is np.ndarray and type(n) is int and out.dtype is _FLOAT64
+                and out.ndim == 1 and out.size == n + problem._shape[0] * 4 and n >= 0
+                and type(extras) is dict and out.flags.writeable):
+            return flat  # C-contiguous or not: the verifier takes both
+        raise SolverError(
+            f"backend {_name(problem)} returned from _solve_flat a FlatAnswer whose out is "
+            f"{type(out).__name__} {getattr(out, 'dtype', '')} of shape "
+            f"{getattr(out, 'shape', '?')} with n_coefficients={n!r} and extras of type "
+            f"{type(extras).__name__}; expected a writable float64 array of shape "
+            f"(n_coefficients + {4 * problem._shape[0]},), an int n_coefficients >= 0 and "
+            "a dict")
+    raise SolverError(f"backend {_name(problem)} returned {type(flat).__name__} from "
+                      "_solve_flat, not a gripbench.programs.raw_result.FlatAnswer (or None)")
+
+
+class Construction(ABCMeta):
+    """Builds every :class:`CompiledProblem`: takes the contract's options, times the build.
+
+    ``objective`` and ``spin_scale`` are taken here (checked against the class's
+    :attr:`~CompiledProblem.objectives`) and set on the problem before its ``__init__``
+    runs; the rest goes to ``__init__``. The construction's time is the ``build_time``.
+    """
+
+    def __call__(cls, *args: Any, objective: str | None = None, spin_scale: float = 1.0,
+                 **options: Any) -> Any:
+        """Build a problem of this class: the contract's options here, the rest to ``__init__``."""
+        start = time.perf_counter()
+        made: Any = cls  # a CompiledProblem subclass
+        problem = made.__new__(made)
+        problem.objective = require_objective(
+            getattr(made, "formulation", "?"), getattr(made, "backend", "?"),
+            made.objectives, objective)
+        problem.spin_scale = check_spin_scale(spin_scale)  # against the grasp in __init__
+        problem.__init__(*args, **options)
+        problem.build_time = time.perf_counter() - start
+        problem._calls = threading.RLock()  # one solve at a time: see contract.one_at_a_time
+        return problem
 
 
 def one_at_a_time(method: Callable[..., Any]) -> Callable[..., Any]:

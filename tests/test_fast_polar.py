@@ -601,7 +601,9 @@ def test_route_finding_says_where_auto_lost_and_why_from_the_table():
 def test_compile_kernels_loads_every_compiled_module_of_the_fast_backend():
     import sys
 
-    assert fast_polar.compile_kernels() >= 0.0
+    from gripbench.kernel_warmup import compile_fast_polar_kernels
+
+    assert compile_fast_polar_kernels() >= 0.0
     for name in ("gripbench.verify.kernel", "gripbench.programs.fast_polar.facet_kernel",
                  "gripbench.programs.fast_polar.simplex_kernel",
                  "gripbench.programs.fast_polar.active_set_kernel"):

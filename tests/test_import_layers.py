@@ -1,4 +1,4 @@
-"""The package's import graph: the model layer imports nothing above it, and no new circles.
+"""The package's import graph: the model layer imports nothing above it, and no circles.
 
 The graph is read from the sources (``ast``): every ``import`` and ``from ... import`` of a
 gripbench module, at module level or inside a function (a lazy import still ties the two
@@ -15,22 +15,16 @@ PACKAGE = Path(gripbench.__file__).parent
 MODEL_MAY_IMPORT = ("gripbench.model", "gripbench.errors", "gripbench.validation")
 """What the grasp model (``gripbench.model``) may import: itself and the leaf helpers."""
 
-CIRCLE_ALLOWED = (
-    "gripbench.programs", "gripbench.programs.", "gripbench.verify", "gripbench.verify.",
-    "gripbench.kernel_cache", "gripbench.analysis.closure", "gripbench.analysis.exact_closure",
-    "gripbench.analysis.sensitivity", "gripbench.objects.sampling", "gripbench.objects.scenario",
-    "gripbench.scenarios", "gripbench.scenarios.",
-)
-"""Modules (a name) or rooms (a prefix ending in ".") still in an import circle, to shrink,
-never to grow: the backend base delegates ``sensitivity`` to ``analysis/sensitivity.py``,
-which compiles problems; the numba warm-up in ``kernel_cache.py`` imports the backends whose
-kernels import it; the batch SOCP's kernel warm-up builds the flask of ``scenarios``."""
-
 UNDONE = ("gripbench.programs.qp.model", "gripbench.programs.qp.repair",
           "gripbench.analysis.quality", "gripbench.analysis.epsilon_gradient",
           "gripbench.testing.conformance", "gripbench.testing.sensitivity_rules",
-          "gripbench.model.closure")
-"""Modules once in an import circle, taken out of it."""
+          "gripbench.model.closure", "gripbench.programs.base", "gripbench.kernel_cache",
+          "gripbench.analysis.sensitivity", "gripbench.programs.socp.within",
+          "gripbench.programs.socp.clarabel_backend", "gripbench.programs.solution_builder",
+          "gripbench.verify.verifier", "gripbench.scenarios")
+"""Modules once in an import circle, taken out of it (the last: the backend base and the
+one-shot sensitivity, the numba warm-up and the kernels, the exact SOCP and its
+within-tolerance solve, the Solution builder's type of a problem, the verifier's kernel)."""
 
 
 def _module_name(path: Path) -> str:
@@ -96,10 +90,6 @@ def _modules_in_circles(graph: dict[str, set[str]]) -> set[str]:
     return found
 
 
-def _allowed(module: str) -> bool:
-    return any(module.startswith(p) if p.endswith(".") else module == p for p in CIRCLE_ALLOWED)
-
-
 def test_the_graph_sees_lazy_and_relative_imports():
     graph = _import_graph()
     assert "gripbench.programs.qp.repair" in graph["gripbench.programs.qp.model"]
@@ -119,9 +109,8 @@ def test_the_model_imports_nothing_above_it():
     assert not above
 
 
-def test_no_module_joins_an_import_circle():
-    circled = _modules_in_circles(_import_graph())
-    assert sorted(m for m in circled if not _allowed(m)) == []
+def test_no_module_is_in_an_import_circle():
+    assert sorted(_modules_in_circles(_import_graph())) == []
 
 
 def test_the_circles_undone_stay_undone():

@@ -28,7 +28,7 @@ from gripbench.verify import Tolerances, Verification, verify_forces
 __version__ = "0.1.0"
 
 _LAZY = {
-    "sensitivity": ("gripbench.analysis.sensitivity", "sensitivity"),
+    "sensitivity": ("gripbench.analysis.grasp_sensitivity", "sensitivity"),
     "Sensitivity": ("gripbench.analysis.sensitivity", "Sensitivity"),
     "check_forces": ("gripbench.analysis.force_check", "check_forces"),
     "ForceCheck": ("gripbench.analysis.force_check", "ForceCheck"),

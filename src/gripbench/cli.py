@@ -315,7 +315,7 @@ def _run(argv: list[str]) -> int:
             print(format_solver_table())
             return 0
         if args.command == "warmup":
-            from gripbench.kernel_cache import warmup_command
+            from gripbench.kernel_warmup import warmup_command
 
             return warmup_command()
         from gripbench.study_commands import STUDY_COMMANDS

@@ -1,4 +1,4 @@
-"""Whether numba's cache of gripbench's kernels is warm, and ``gripbench warmup``.
+"""Whether numba's cache of gripbench's kernels is warm (``gripbench warmup`` warms it).
 
 The fast polar LP, the exact batch SOCP and the verification run numba kernels compiled
 on first use and cached beside their source (``__pycache__``, or ``NUMBA_CACHE_DIR``).
@@ -8,8 +8,8 @@ minutes on a loaded laptop, silent, so that a first ``gripbench report`` looked 
 source's hash) without importing the kernels; :func:`before_compile`, called by each
 kernel module before numba compiles it, prints one line on stderr (once per process, from
 the library, so that a notebook or script sees it too, not only the CLI) when that module's
-cache is cold; :func:`warmup` compiles everything at once. ``GRIPBENCH_QUIET_COMPILE=1``
-silences the line.
+cache is cold; :func:`.kernel_warmup.warmup` compiles everything at once.
+``GRIPBENCH_QUIET_COMPILE=1`` silences the line.
 """
 
 from __future__ import annotations
@@ -18,12 +18,11 @@ import hashlib
 import os
 import pickle
 import sys
-import time
 from pathlib import Path
 from typing import TextIO
 
 __all__ = ["KERNEL_MODULES", "before_compile", "cold_kernels", "is_cold", "notify_if_cold",
-           "warmup", "warmup_command"]
+           "silence_notice"]
 
 KERNEL_MODULES = (
     "verify/kernel",
@@ -161,29 +160,7 @@ def notify_if_cold(stream: TextIO | None = None) -> bool:
     return True
 
 
-def warmup() -> dict[str, float]:
-    """Compile (or load) every kernel; return the seconds each group took.
-
-    ``fast_polar`` is the fast polar LP's and the verification's kernels, ``socp_batch``
-    the exact batch SOCP's interior-point kernel (both run on the flask).
-    """
-    from gripbench.programs.fast_polar.backend import compile_kernels
-    from gripbench.programs.socp_batch.backend import compile_kernel
-
-    start = time.perf_counter()
-    fast = compile_kernels()
-    batch = compile_kernel()
-    return {"fast_polar": fast, "socp_batch": batch, "total": time.perf_counter() - start}
-
-
-def warmup_command() -> int:
-    """``gripbench warmup``: say what compiles, compile it, print how long it took; 0."""
+def silence_notice() -> None:
+    """Print no compile notice in this process from now on (a caller says it instead)."""
     global _NOTIFIED
-    cold = cold_kernels()
-    _NOTIFIED = True  # the line below says it; no second notice from the kernels
-    print("compiling " + ", ".join(cold) if cold else "the kernels' cache is warm; loading",
-          flush=True)
-    seconds = warmup()
-    print(f"numba kernels ready in {seconds['total']:.1f} s (fast polar LP and verification "
-          f"{seconds['fast_polar']:.1f} s, exact batch SOCP {seconds['socp_batch']:.1f} s)")
-    return 0
+    _NOTIFIED = True

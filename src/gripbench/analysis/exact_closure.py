@@ -85,7 +85,7 @@ def exact_force_closure_margin(grasp: Grasp) -> float:
     # Clarabel is loaded on first use (``import gripbench`` loads no solver).
     import clarabel
 
-    from gripbench.programs.socp.clarabel_backend import clarabel_cones, clarabel_settings
+    from gripbench.programs.socp.clarabel_data import clarabel_cones, clarabel_settings
 
     n = model.n_vars
     # variables [x (n), t]; cones: G E x = 0 (6), sum f_n = 1 (1), D x + t d in K

@@ -294,30 +294,3 @@ def compute_sensitivity(problem: Any, w_ext: Any, wrt: Any = DEFAULT_WRT,
         tuple(notes), ift.margin, solution, time=time.perf_counter() - t_start, start=start,
         **meta,
     )
-
-
-def sensitivity(grasp: Any, w_ext: Any, formulation: str = "socp", backend: str | None = None,
-                wrt: Any = DEFAULT_WRT, **options: Any) -> Sensitivity:
-    """One-shot: ``compile(grasp, formulation, backend, **options).sensitivity(w_ext, wrt)``.
-
-    Parameters
-    ----------
-    grasp : Grasp
-    w_ext : array_like (6,)
-    formulation : str
-        ``"socp"`` (the exact cones, every objective; the default), ``"polar_lp"`` or
-        ``"primal_lp"`` (the linearized LP), ``"qp"`` (the linearized ``norm2``).
-    backend : str, optional
-    wrt : str or sequence of str
-        See :func:`compute_sensitivity`.
-    **options
-        Passed to :func:`gripbench.compile` (``objective``, ``J``, ``K``, ...).
-
-    Returns
-    -------
-    Sensitivity
-    """
-    from gripbench.programs import compile as compile_problem
-
-    return compute_sensitivity(compile_problem(grasp, formulation, backend, **options), w_ext,
-                               wrt)

@@ -17,15 +17,49 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from gripbench.programs.objectives import objective_value
 from gripbench.programs.solution import Solution, Status
+from gripbench.verify import Tolerances
 
-if TYPE_CHECKING:
-    from gripbench.programs.base import CompiledProblem
+
+class BuiltProblem(Protocol):
+    """What the builder reads of a :class:`~.base.CompiledProblem` (its facts and settings)."""
+
+    @property
+    def formulation(self) -> str:
+        """The problem's ``formulation``."""
+
+    @property
+    def backend(self) -> str:
+        """The problem's ``backend``."""
+
+    @property
+    def solver(self) -> str:
+        """The problem's ``solver``."""
+
+    @property
+    def build_time(self) -> float:
+        """The problem's ``build_time``."""
+
+    @property
+    def tolerances(self) -> Tolerances:
+        """The problem's ``tolerances``."""
+
+    @property
+    def objective(self) -> str:
+        """The problem's ``objective``."""
+
+    @property
+    def spin_scale(self) -> float:
+        """The problem's ``spin_scale``."""
+
+    @property
+    def scaled_extras(self) -> dict[str, int]:
+        """The problem's ``scaled_extras``."""
 
 __all__ = [
     "SAFE_HIGH",
@@ -105,7 +139,7 @@ def scale_extras(extras: dict[str, Any], unit: float, degrees: dict[str, int]) -
 
 
 def build_solution(
-    problem: CompiledProblem,
+    problem: BuiltProblem,
     *,
     verdict: Verdict | None,
     unit: float,
@@ -127,7 +161,7 @@ def build_solution(
 
     Parameters
     ----------
-    problem : CompiledProblem
+    problem : CompiledProblem (a :class:`BuiltProblem`)
         Gives the constant fields (formulation, backend, solver, build time), the
         objective and the homogeneous extras.
     verdict : (ok, total_normal_force, residual, cone_violation) or None

@@ -41,7 +41,7 @@ def compiled_kernel() -> ModuleType:
     """Return the compiled verification module :mod:`gripbench.verify.kernel` (imported once)."""
     global _KERNEL
     if _KERNEL is None:
-        from gripbench.verify import kernel
+        import gripbench.verify.kernel as kernel
 
         _KERNEL = kernel
     return _KERNEL

@@ -82,7 +82,7 @@ __all__ = [
     "AUTO_BUILD_BUDGET", "AUTO_MAX_PRIMITIVES", "AUTO_MAX_SIMPLICES", "FACET_BUILD_COEF",
     "FACET_BUILD_EXP", "METHODS", "PROBE_MARGIN", "PROBE_MIN_BATCH", "PROBE_WARM",
     "PROBE_WRENCHES", "ROUTE_NAMES",
-    "FastPolarLP", "compile_kernels", "predicted_facet_build",
+    "FastPolarLP", "predicted_facet_build",
 ]
 
 METHODS = ("auto", "facets", "active_set")
@@ -111,24 +111,6 @@ its cost along a trajectory (measured: the flask at J = 16, K = 2 and J = 8, K =
 PROBE_MIN_BATCH = 64
 """The smallest batch ``method="auto"`` probes on (the loser's probe then costs at most
 about a sixth of its time on the batch)."""
-
-
-def compile_kernels() -> float:
-    """Compile (or load) the fast backend's and the verification's kernels; return seconds.
-
-    numba compiles them on their first import ever (explicit signatures) and caches the
-    machine code with the package, so later processes only load them; ``make venv`` calls
-    this once after installing.
-    """
-    start = time.perf_counter()
-    from gripbench.programs.fast_polar import (  # noqa: F401
-        active_set_kernel,
-        facet_kernel,
-        simplex_kernel,
-    )
-    from gripbench.verify import kernel  # noqa: F401
-
-    return time.perf_counter() - start
 
 
 def predicted_facet_build(n_prim: int) -> float:

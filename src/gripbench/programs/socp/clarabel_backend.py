@@ -34,10 +34,10 @@ import clarabel
 import numpy as np
 import scipy.sparse as sp
 
-from gripbench.errors import InputError
 from gripbench.model.grasp import Grasp
 from gripbench.programs.base import CompiledProblem, RawResult
 from gripbench.programs.objectives import OBJECTIVES, objective_value
+from gripbench.programs.socp.clarabel_data import clarabel_cones, clarabel_settings
 from gripbench.programs.socp.cone_blocks import (
     SOCPModel,
     build_socp_model,
@@ -69,35 +69,6 @@ def map_clarabel_status(status: Any) -> Status:
     a failure like the iteration and time limits and numerical errors.
     """
     return _STATUS.get(str(status), Status.SOLVER_FAILED)
-
-
-def clarabel_cones(kinds: list[tuple[str, int]]) -> list:
-    """Clarabel cone objects for ``(kind, size)`` blocks (``zero``, ``nonneg``, ``soc``)."""
-    make = {
-        "zero": clarabel.ZeroConeT,
-        "nonneg": clarabel.NonnegativeConeT,
-        "soc": clarabel.SecondOrderConeT,
-    }
-    return [make[kind](size) for kind, size in kinds]
-
-
-def clarabel_settings(options: dict | None = None) -> clarabel.DefaultSettings:
-    """Quiet settings with presolve off (so that ``update`` is allowed), plus ``options``."""
-    settings = clarabel.DefaultSettings()
-    settings.verbose = False
-    settings.presolve_enable = False
-    settings.input_sparse_dropzeros = False
-    if options is not None and not isinstance(options, dict):
-        raise InputError(f"Clarabel settings must be a dict, got {options!r}")
-    for key, value in (options or {}).items():
-        if not isinstance(key, str) or not hasattr(settings, key):
-            raise InputError(f"unknown Clarabel setting {key!r}")
-        try:
-            setattr(settings, key, value)
-        except (TypeError, ValueError, OverflowError) as exc:  # OverflowError: max_iter < 0
-            raise InputError(f"Clarabel setting {key}={value!r} is not valid: {exc}") \
-                from exc
-    return settings
 
 
 class ClarabelSOCP(CompiledProblem):

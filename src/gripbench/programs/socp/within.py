@@ -112,7 +112,7 @@ class WithinTolerance:
                  settings: object) -> None:
         import clarabel
 
-        from gripbench.programs.socp.clarabel_backend import clarabel_cones
+        from gripbench.programs.socp.clarabel_data import clarabel_cones
 
         self.model = model
         self.length = verifier.length

@@ -48,7 +48,8 @@ from gripbench.errors import InputError
 from gripbench.model.grasp import Grasp
 from gripbench.programs.base import CompiledProblem, RawBatch, RawResult
 from gripbench.programs.raw_result import FlatAnswer
-from gripbench.programs.socp.clarabel_backend import ClarabelSOCP, clarabel_settings
+from gripbench.programs.socp.clarabel_backend import ClarabelSOCP
+from gripbench.programs.socp.clarabel_data import clarabel_settings
 from gripbench.programs.socp.cone_blocks import build_socp_model, map_wrenches
 from gripbench.programs.socp.within import near_edge, near_edges
 from gripbench.programs.socp_batch.batch_ipm import (
@@ -75,7 +76,7 @@ from gripbench.programs.solution import Status
 from gripbench.validation import as_scalar
 from gripbench.verify import Tolerances
 
-__all__ = ["MAX_ITER", "MAX_TOL", "BatchSOCP", "compile_kernel"]
+__all__ = ["MAX_ITER", "MAX_TOL", "BatchSOCP"]
 
 MAX_TOL = 1e-3
 """Largest ``tol`` accepted: a certificate looser than this certifies nothing useful (the
@@ -85,23 +86,6 @@ residuals and the duality gap are relative)."""
 MAX_ITER = 2**31 - 1
 """Largest ``max_iter`` accepted: the compiled kernels take it as a machine integer (a larger
 Python int failed in the kernel at the first solve, after compile had accepted it)."""
-
-
-def compile_kernel() -> float:
-    """Compile (or load) the compiled interior-point kernels; return the seconds it took.
-
-    numba compiles it on its first use ever and caches the machine code with the package,
-    so later processes only load it. ``make venv`` calls this once after installing, so
-    that no command, test or worker process pays the compile.
-    """
-    from gripbench.scenarios import whirling_flask
-
-    start = time.perf_counter()
-    for model in ("linear", "elliptical"):
-        problem = BatchSOCP(whirling_flask(model).grasp)
-        problem.solve_many(np.array([[0.0, 0.0, -9.81, 0.0, 0.0, 0.0]]))
-        problem.solve(np.array([0.0, 0.0, -9.81, 0.0, 0.0, 0.0]))  # the lane-free kernel
-    return time.perf_counter() - start
 
 
 class BatchSOCP(CompiledProblem):

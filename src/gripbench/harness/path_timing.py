@@ -26,7 +26,13 @@ from gripbench.harness.solver_split import solver_seconds, split_means, verifica
 from gripbench.harness.tasks import Method
 from gripbench.harness.timing import Block, TimedPath, measure
 from gripbench.model.grasp import Grasp
-from gripbench.programs import BUILTIN_BACKENDS, CompiledProblem, backends, objective_table
+from gripbench.programs import (
+    BUILTIN_BACKENDS,
+    CompiledProblem,
+    exact_backends,
+    is_exact,
+    objective_table,
+)
 
 __all__ = [
     "BATCH",
@@ -78,9 +84,9 @@ def vectorized(problem: Any) -> bool:
 def socp_batch_paths() -> tuple[MethodPath, ...]:
     """Exact backends besides Clarabel and cvxpy (the vectorized ``socp/batch``)."""
     out: list[MethodPath] = []
-    for b in backends("socp"):
-        if b not in ("clarabel", "cvxpy"):
-            out += [(Method("socp", b), BATCH), (Method("socp", b), SINGLE)]
+    for form, b in exact_backends():
+        if (form, b) not in (("socp", "clarabel"), ("socp", "cvxpy")):
+            out += [(Method(form, b), BATCH), (Method(form, b), SINGLE)]
     return tuple(out)
 
 
@@ -88,14 +94,14 @@ def plugin_paths(formulations: Sequence[str] | None = None,
                  modes: Sequence[str] = (BATCH, SINGLE)) -> tuple[MethodPath, ...]:
     """Paths of the backends registered beyond gripbench's own (plugins), in ``modes``.
 
-    An exact (``socp``) plugin backend is already one of :func:`socp_batch_paths`; the
+    An exact plugin backend (its class says so) is already one of :func:`socp_batch_paths`; the
     others are listed here, of ``formulations`` only if given. A plugin without a batch
     path of its own has its ``batch`` time measure the loop over ``solve`` (the table's
     ``vectorized`` column says so).
     """
     out: list[MethodPath] = []
     for form, backend, _ in objective_table():
-        if (form, backend) in BUILTIN_BACKENDS or form == "socp":
+        if (form, backend) in BUILTIN_BACKENDS or is_exact(form, backend):
             continue
         if formulations is None or form in formulations:
             out += [(Method(form, backend), mode) for mode in modes]

@@ -29,6 +29,7 @@ from gripbench.errors import GripbenchError, InputError, NotForceClosureError
 from gripbench.harness.columns import COLUMNS
 from gripbench.harness.timing import TimedPath, measure
 from gripbench.model.grasp import Grasp
+from gripbench.programs import backend_class as _backend_class
 from gripbench.programs import backends as _backends
 from gripbench.programs import compile as _compile
 from gripbench.programs import default_backend as _default_backend
@@ -84,6 +85,11 @@ class Method:
         """The ``objective=`` option, None when the method uses its backend's default."""
         value = dict(self.options).get("objective")
         return None if value is None else str(value)
+
+    @property
+    def objectives(self) -> tuple[str, ...]:
+        """The objectives the method's backend class optimizes (its first is the default)."""
+        return tuple(_backend_class(self.formulation, self.backend).objectives)
 
     @property
     def exact(self) -> bool:

@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 
 from gripbench.errors import GripbenchWarning
+from gripbench.programs import is_exact
 
 __all__ = ["FORCE_COLUMNS", "config", "fig3_tables", "run", "smoothness", "solve_flask"]
 
@@ -111,7 +112,7 @@ def fig3_tables(
     for model in models:
         for formulation in ("polar_lp", "socp"):
             frame = solve_flask(model, J=J, K=K, n_points=n_points, formulation=formulation)
-            exact = formulation == "socp"
+            exact = is_exact(formulation)  # the default backend's class says so
             frame.insert(0, "K", 0 if exact else K)
             frame.insert(0, "J", 0 if exact else J)
             frame.insert(0, "formulation", formulation)

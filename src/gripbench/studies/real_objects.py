@@ -93,7 +93,8 @@ def config(quick: bool, n_objects: int | None = None) -> dict[str, Any]:
                    "methods": ["polar_lp/fast", "socp/batch", "socp/clarabel"]},
     }
     timed = list(cfg["timing"]["methods"])
-    extra = [m.label for m in plugin_methods() if m.formulation != "qp" and m.label not in timed]
+    extra = [m.label for m in plugin_methods()
+             if "sum_normal" in m.objectives and m.label not in timed]
     if extra:
         cfg = {**cfg, "timing": {**cfg["timing"], "methods": timed + extra}}
     return with_plugins(cfg)

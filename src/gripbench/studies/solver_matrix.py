@@ -48,6 +48,7 @@ from gripbench.harness.timing import (
 )
 from gripbench.model.grasp import Grasp
 from gripbench.programs.objectives import OBJECTIVES
+from gripbench.programs.registry import takes_solver
 from gripbench.programs.solvers import backend_solvers
 from gripbench.scenarios import random_grasp, random_wrenches, whirling_flask
 from gripbench.studies.plugin_backends import with_plugins
@@ -70,7 +71,7 @@ def matrix_entries(objectives: Sequence[str] = OBJECTIVES) -> list[Method]:
     entries = []
     for form, backend, objs in programs.objective_table():
         names, _ = backend_solvers(form, backend)
-        by_name = form in ("socp", "qp") and backend in ("cvxpy", "qpsolvers")
+        by_name = takes_solver(form, backend)  # picks its solver by name
         for objective in objectives:
             if objective not in objs:
                 continue

@@ -85,7 +85,7 @@ def default_sweeps(quick: bool = False) -> list[SweepConfig]:
 
 
 def _default_sweeps(quick: bool) -> list[SweepConfig]:
-    no_qp = tuple(m for m in all_methods() if m.formulation != "qp")
+    no_qp = tuple(m for m in all_methods() if "sum_normal" in m.objectives)
     disagree = parse_methods(["polar_lp/highs", "socp/clarabel"])
     both = ("single", "batch")
     if quick:

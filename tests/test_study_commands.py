@@ -73,6 +73,7 @@ def test_the_flask_command_stores_the_fig3_study(tmp_path, capsys):
     assert _entry(tmp_path, "fig3")["config"]["n_points"] == 6
 
 
+@pytest.mark.slow  # runs the study
 def test_the_batch_speed_command_stores_its_table_and_the_report_renders_it(tmp_path, capsys):
     out = tmp_path / "b"
     assert main(["batch-speed", "--quick", "--sizes", "--wrenches", "6", "--out",
@@ -89,6 +90,7 @@ def test_the_batch_speed_command_stores_its_table_and_the_report_renders_it(tmp_
     assert "## The exact SOCP batched by its structure against Clarabel" in text
 
 
+@pytest.mark.slow  # runs the study
 def test_report_only_runs_a_study_outside_the_whole_report(tmp_path, monkeypatch):
     from gripbench.studies import batch_speed
 
@@ -100,6 +102,7 @@ def test_report_only_runs_a_study_outside_the_whole_report(tmp_path, monkeypatch
     assert _entry(tmp_path, "batch_speed")["config"] == small
 
 
+@pytest.mark.slow  # runs the study
 def test_the_speed_command_with_out_stores_the_speed_study(tmp_path, capsys):
     assert main(["speed", "--quick", "--n-points", "6", "--repeats", "1", "--model",
                  "linear", "--out", str(tmp_path)]) == 0
@@ -115,6 +118,7 @@ def test_the_speed_command_with_out_stores_the_speed_study(tmp_path, capsys):
     assert "## Speed: the linearized DFD against the exact SOCP" in text
 
 
+@pytest.mark.slow  # runs the study
 def test_the_matrix_command_stores_the_solver_matrix_study(tmp_path, capsys, monkeypatch):
     from gripbench.harness.tasks import Method
     from gripbench.studies import solver_matrix

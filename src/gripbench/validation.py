@@ -135,6 +135,13 @@ def show_beside(value: float, limit: float) -> str:
     return repr(float(value)) if text == f"{limit:g}" and value != limit else text
 
 
+def as_flag(value: Any, name: str) -> bool:
+    """Return ``value`` as a bool, or raise an :class:`InputError` if it is not True or False."""
+    if not isinstance(value, bool | np.bool_):
+        raise InputError(f"{name} must be True or False, got {value!r}")
+    return bool(value)
+
+
 def as_option_dict(value: Any, name: str) -> dict:
     """Return a backend's options as a dict (None is empty); anything else is an InputError."""
     if value is None:

@@ -44,7 +44,7 @@ from gripbench.programs.contract import checked_result
 from gripbench.programs.qp.model import NormQPBackend, unreachable_result
 from gripbench.programs.socp.cone_blocks import map_wrenches, torque_arm
 from gripbench.programs.solution import Status
-from gripbench.validation import as_option_dict
+from gripbench.validation import as_flag, as_option_dict
 from gripbench.verify import Tolerances
 
 __all__ = ["EXITFLAGS", "LOOSEST", "KeptDAQP", "default_settings"]
@@ -157,12 +157,8 @@ class KeptDAQP(NormQPBackend):
         import daqp
 
         super().__init__(grasp, J=J, K=K, tolerances=tolerances)
-        if not isinstance(warm_start, bool | np.bool_):
-            raise InputError(f"warm_start must be True or False, got {warm_start!r}")
-        self.warm_start = bool(warm_start)
-        if not isinstance(fallback, bool | np.bool_):
-            raise InputError(f"fallback must be True or False, got {fallback!r}")
-        self.fallback = bool(fallback)
+        self.warm_start = as_flag(warm_start, "warm_start")
+        self.fallback = as_flag(fallback, "fallback")
         self._fallback_qp: Any = None  # qp/qpsolvers on Clarabel, built at the first use
         self._build_qp()
         qp = self.qp

@@ -45,7 +45,7 @@ from gripbench.programs.base import CompiledProblem, RawResult
 from gripbench.programs.qp.repair import ActiveSetRepair
 from gripbench.programs.socp.cone_blocks import centroid_grasp_matrix, map_wrenches
 from gripbench.programs.solution import Status
-from gripbench.validation import as_scalar
+from gripbench.validation import as_flag, as_scalar
 
 __all__ = [
     "TIGHT_EPS",
@@ -328,8 +328,7 @@ class NormQPBackend(CompiledProblem):
 
     def _build_qp(self, repair: bool = True) -> None:
         """Check ``repair``, then build :attr:`qp` (of the contract's ``spin_scale``)."""
-        if not isinstance(repair, bool | np.bool_):
-            raise InputError(f"repair must be True or False, got {repair!r}")
+        as_flag(repair, "repair")
         self.qp = linearized_norm2_qp(self.grasp, self.J, self.K, self.spin_scale,
                                       self.length_scale)
         self.repair = bool(repair)

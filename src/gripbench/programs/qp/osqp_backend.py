@@ -58,7 +58,7 @@ from gripbench.programs.qp.model import (
     unreachable_result,
 )
 from gripbench.programs.solution import Status
-from gripbench.validation import as_option_dict
+from gripbench.validation import as_flag, as_option_dict
 from gripbench.verify import Tolerances
 
 __all__ = ["KeptOSQP", "accuracy_settings", "cold_settings", "default_settings",
@@ -196,8 +196,7 @@ class KeptOSQP(NormQPBackend):
         repair: bool = True,
     ) -> None:
         super().__init__(grasp, J=J, K=K, tolerances=tolerances)
-        if not isinstance(extrapolate, bool | np.bool_):
-            raise InputError(f"extrapolate must be True or False, got {extrapolate!r}")
+        as_flag(extrapolate, "extrapolate")
         self._build_qp(repair)
         A = sp.vstack([self.qp.A_eq, self.qp.A_cone], format="csc")
         rows = self.qp.n_equilibrium

@@ -115,3 +115,16 @@ def test_known_solver_options_pass_the_check(flask_grasp, backend, solver):
     problem = gb.compile(grasp, formulation, backend, J=6, solver=solver, solver_options=limit)
     sol = problem.solve(np.array([0.0, 0.0, -1.0, 0.0, 0.0, 0.0]))
     assert not sol.found, sol.status
+
+
+@pytest.mark.parametrize(("backend", "option"), [
+    ("osqp", "extrapolate"), ("osqp", "repair"), ("daqp", "warm_start"), ("daqp", "fallback"),
+    ("qpsolvers", "repair"),
+])
+@pytest.mark.parametrize("value", [1, "yes", None])
+def test_a_qp_flag_that_is_not_true_or_false_is_an_input_error(backend, option, value):
+    grasp = gb.scenarios.whirling_flask("linear").grasp
+    with pytest.raises(gb.InputError, match=f"{option} must be True or False, got {value!r}"):
+        gb.compile(grasp, "qp", backend, J=8, K=1, **{option: value})
+    assert gb.compile(grasp, "qp", backend, J=8, K=1, **{option: False}).solve(
+        [0.0, 0.0, -9.81, 0.0, 0.0, 0.0]).found

@@ -125,8 +125,8 @@ def scale_extras(extras: dict[str, Any], unit: float, degrees: dict[str, int]) -
 
     ``degrees`` maps an extra's name to its degree in the wrench
     (:attr:`~.base.CompiledProblem.scaled_extras`); float values only (others are kept).
+    ``extras["wrench_scale"]`` is :func:`build_solution`'s to set.
     """
-    extras["wrench_scale"] = unit
     for key, degree in degrees.items():
         value = extras.get(key)
         if isinstance(value, float):

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 
-from gripbench.report.sections.batch_speed import speed_ratios
+from gripbench.report.sections.batch_speed import model_gap, speed_ratios
 from gripbench.studies.batch_speed import (
     BackendCase,
     default_cases,
@@ -44,3 +45,40 @@ def test_default_cases_cover_the_flask_and_growing_grasps():
                                        "random-4-elliptical"]
     assert [c.grasp.m for c in cases[2:]] == [3, 3, 4, 4]
     assert all(c.wrenches.shape == (3, 6) for c in cases)
+
+
+def _rows(case: str, model: str, mode: str, batch: float, clarabel: float, steps: float,
+          kernel: float) -> list[dict]:
+    common = {"case": case, "model": model, "m": 3, "mode": mode, "n": 10, "found": 10,
+              "unbalanceable": 0, "fallbacks": 0, "max_rel_diff": 1e-9}
+    return [
+        {**common, "backend": "batch", "time_per_wrench": batch, "solver_per_wrench": kernel,
+         "overhead_per_wrench": batch - kernel, "mean_iterations": steps},
+        {**common, "backend": "clarabel", "time_per_wrench": clarabel,
+         "solver_per_wrench": clarabel / 2, "overhead_per_wrench": clarabel / 2,
+         "mean_iterations": 7.0},
+    ]
+
+
+def test_model_gap_pairs_the_two_models_of_each_grasp_per_mode():
+    table = pd.DataFrame(
+        _rows("flask-linear", "linear", "batch", 12e-6, 70e-6, 10.0, 8e-6)
+        + _rows("flask-elliptical", "elliptical", "batch", 8e-6, 60e-6, 8.0, 4e-6)
+        + _rows("flask-linear", "linear", "single", 30e-6, 80e-6, 9.0, 18e-6)
+        + _rows("flask-elliptical", "elliptical", "single", 20e-6, 70e-6, 8.0, 16e-6)
+        + _rows("random-5-linear", "linear", "batch", 20e-6, 90e-6, 11.0, 11e-6))
+    ratios = speed_ratios(table)
+    by_case = ratios.set_index(["case", "mode"])
+    assert by_case.loc[("flask-linear", "batch"), "step_time"] == pytest.approx(0.8e-6)
+    assert by_case.loc[("flask-linear", "batch"), "batch_solver"] == pytest.approx(8e-6)
+    gap = model_gap(ratios).set_index(["grasp", "mode"])
+    assert list(gap.index) == [("flask", "batch"), ("flask", "single")]  # random-5: one model
+    assert gap.loc[("flask", "batch"), "linear_over_elliptical"] == pytest.approx(1.5)
+    assert gap.loc[("flask", "single"), "linear_over_elliptical"] == pytest.approx(1.5)
+    assert gap.loc[("flask", "batch"), "linear_steps"] == 10.0
+    assert gap.loc[("flask", "batch"), "elliptical_step_time"] == pytest.approx(0.5e-6)
+
+
+def test_model_gap_is_empty_without_both_models():
+    table = pd.DataFrame(_rows("random-5-linear", "linear", "batch", 20e-6, 90e-6, 11.0, 1e-5))
+    assert model_gap(speed_ratios(table)).empty

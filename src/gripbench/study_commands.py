@@ -217,11 +217,15 @@ def _cmd_batch_speed(args: argparse.Namespace) -> int:
         tables = batch_speed.run(config, Path("."))
     import pandas as pd
 
-    from gripbench.report.sections.batch_speed import speed_ratios
+    from gripbench.report.sections.batch_speed import model_gap, speed_ratios
 
+    ratios = speed_ratios(tables["batch_speed"])
+    gap = model_gap(ratios)
     with pd.option_context("display.width", 200, "display.max_columns", 20):
-        print(speed_ratios(tables["batch_speed"]).to_string(
-            index=False, float_format=lambda v: f"{v:.3g}"))
+        print(ratios.to_string(index=False, float_format=lambda v: f"{v:.3g}"))
+        if len(gap):
+            print()
+            print(gap.to_string(index=False, float_format=lambda v: f"{v:.3g}"))
     return 0
 
 

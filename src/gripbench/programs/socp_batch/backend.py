@@ -173,8 +173,8 @@ class BatchSOCP(CompiledProblem):
             map_wrenches(data.wrench_map, w_ext[None])[0])
         row = np.empty(self._row_size)
         forces = np.empty(self._shape[0] * 4)
-        size = solve_packed(self._pack, data.rank, data.q, data.d, mapped, self.tol,
-                            self.max_iter, row, forces)
+        size = solve_packed(self._pack, data.rank, mapped, self.tol, self.max_iter, row,
+                            forces)
         return row, forces.reshape(self._shape), size, time.perf_counter() - start
 
     def _extras_one(self, row: np.ndarray, ipm_time: float) -> dict[str, Any]:

@@ -2,7 +2,11 @@
 
 It solves the padded standard conic form of :mod:`.conic_form`,
 ``minimize c^T u subject to A u = b, u in K``, for ``n`` right-hand sides together, with
-the cone algebra of :mod:`.cone_algebra`.
+the cone algebra of :mod:`.cone_algebra` (the numpy engine: every ``nonneg`` row a padded
+cone of dimension 1). The compiled engine (:mod:`.ipm_kernel`, :mod:`.ipm_single`) runs the
+same method on the same problem with those rows as orthant entries beside the cones
+(:class:`.conic_form.ConeSplit`), which is the same iteration up to rounding: the
+Nesterov-Todd scaling of a cone of dimension 1 is the orthant's ``sqrt(s / u)``.
 
 The method is the homogeneous self-dual embedding (Ye, Todd and Mizuno; as in ECOS and
 CVXOPT) with Nesterov-Todd scaling and Mehrotra's predictor-corrector:
@@ -190,8 +194,8 @@ def solve_conic_one(data: ConicData, w_ext: np.ndarray, *, tol: float = 1e-9,
     w = np.asarray(w_ext, dtype=float)
     mapped = w if identity_map else map_wrenches(data.wrench_map, w[None])[0]
     row = np.empty(one_row_size(data))
-    forces = np.empty(data.force_map_cones.shape[0])
-    solve_packed(one_pack(data) if pack is None else pack, data.rank, data.q, data.d,
+    forces = np.empty(data.force_map.shape[0])
+    solve_packed(one_pack(data) if pack is None else pack, data.rank,
                  np.ascontiguousarray(mapped), float(tol), int(max_iter), row, forces)
     return one_result(row, forces)
 
@@ -200,13 +204,15 @@ def one_pack(data: ConicData) -> np.ndarray:
     """Return the constants of ``data`` as :func:`.ipm_single.solve_packed` takes them."""
     from gripbench.programs.socp_batch.ipm_single import single_pack
 
-    return single_pack(data.A_cones, data.c_cones, data.rhs_map, data.null_map,
-                       data.row_scale, data.force_map_cones)
+    split = data.split
+    return single_pack(split.A_cones, split.c_cones, split.A_orth, split.c_orth,
+                       data.rhs_map, data.null_map, data.row_scale,
+                       data.force_map @ split.to_u)
 
 
 def one_row_size(data: ConicData) -> int:
     """Length of one output row of the compiled kernels."""
-    return OUT_U + data.q * data.d
+    return OUT_U + data.split.size
 
 
 def one_result(row: np.ndarray, forces: np.ndarray) -> BatchResult:
@@ -224,16 +230,15 @@ def _iterate_compiled(data: ConicData, b: np.ndarray, index: np.ndarray, tol: fl
     """Run :func:`.ipm_kernel.hsde_kernel` for unit right-hand sides ``b`` (r, n)."""
     from gripbench.programs.socp_batch.ipm_kernel import LANES, hsde_kernel
 
-    d, q, n = data.d, data.q, b.shape[1]
-    rows = kernel_rows(n, q * d)
-    hsde_kernel(data.A_cones, data.c_cones, np.ascontiguousarray(b.T), float(tol),
-                int(max_iter), min(LANES, n), rows)
+    split, n = data.split, b.shape[1]
+    rows = kernel_rows(n, split.size)
+    hsde_kernel(split.A_cones, split.c_cones, split.A_orth, split.c_orth,
+                np.ascontiguousarray(b.T), float(tol), int(max_iter), min(LANES, n), rows)
     code = rows[:, OUT_CODE].astype(int)
     out["code"][index] = code
     out["iterations"][index] = rows[:, OUT_ITER].astype(int)
     opt = code == IPM_OPTIMAL
-    out["u"][:, index[opt]] = rows[opt, OUT_U:].reshape(-1, q, d).transpose(2, 1, 0) \
-        .reshape(d * q, -1)
+    out["u"][:, index[opt]] = split.to_u @ rows[opt, OUT_U:].T
     for key, col in (("objective", OUT_OBJ), ("primal_residual", OUT_PRES),
                      ("dual_residual", OUT_DRES), ("gap", OUT_GAP)):
         out[key][index] = rows[:, col]
@@ -242,7 +247,8 @@ def _iterate_compiled(data: ConicData, b: np.ndarray, index: np.ndarray, tol: fl
 def kernel_rows(n: int, size: int) -> np.ndarray:
     """Output rows of :func:`.ipm_kernel.hsde_kernel` before it runs: failed, nan, no steps.
 
-    Shape ``(n, OUT_U + size)``, ``size`` the cone variables of one wrench.
+    Shape ``(n, OUT_U + size)``, ``size`` the variables of one wrench
+    (:attr:`.conic_form.ConeSplit.size`).
     """
     rows = np.full((n, OUT_U + size), np.nan)
     rows[:, OUT_CODE] = IPM_FAILED

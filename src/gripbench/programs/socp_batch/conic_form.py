@@ -10,10 +10,14 @@ problem into the standard conic form
 
 with ``A = S G E D^-1`` whitened to orthonormal rows (``S`` the equilibrium row scale),
 ``c = D^-T cost``, ``b`` the whitened wrench normalized to unit norm, and every ``K_j`` a
-second-order cone (each ``nonneg`` row is a cone of dimension 1). All cones are padded to
-one dimension ``d``: a cone of dimension ``d_j < d`` takes ``d - d_j`` entries with zero
-columns in ``A`` and zero cost, which the iterates keep exactly zero, so the padded problem
-is the original one.
+second-order cone. :class:`ConicData` is the padded form, which the numpy engine solves:
+each ``nonneg`` row (the soft-linear spin pair ``f_n - a -+ g >= 0``, a frictionless
+contact's ``f_n >= 0``) is a cone of dimension 1, and all cones are padded to one dimension
+``d``: a cone of dimension ``d_j < d`` takes ``d - d_j`` entries with zero columns in ``A``
+and zero cost, which the iterates keep exactly zero, so the padded problem is the original
+one. :class:`ConeSplit` (``ConicData.split``) is the same problem as the compiled kernels
+take it: the ``nonneg`` rows as orthant entries beside the cones, which need no cone algebra
+and no padding, and the cones padded to their own largest dimension.
 """
 
 from __future__ import annotations
@@ -27,9 +31,45 @@ from gripbench.model.grasp import Grasp
 from gripbench.programs.socp.cone_blocks import SOCPModel, solver_equilibrium
 from gripbench.programs.socp_batch.cone_algebra import sign_diagonal
 
-__all__ = ["ConicData", "conic_data"]
+__all__ = ["ConeSplit", "ConicData", "conic_data"]
 
 _RANK_TOL = 1e-10
+
+
+@dataclass(frozen=True, eq=False)
+class ConeSplit:
+    """The conic form with every ``nonneg`` row as an orthant entry (see the module docstring).
+
+    The second-order cones are padded to their own largest dimension ``d``; the orthant
+    entries have no padding. Variables ``v = (cones cone-major, orthant)``: the variables of
+    :class:`ConicData` reordered, its padding of the ``nonneg`` rows dropped, so the rows
+    stay orthonormal and the right-hand side is the same.
+
+    Attributes
+    ----------
+    A_cones : ndarray, shape (r, q, d)
+        The equilibrium rows of the cones, cone-major (``A_cones[k, j, i]`` is component
+        ``i`` of cone ``j`` in row ``k``).
+    c_cones : ndarray, shape (q, d)
+        The cost of the cones.
+    A_orth : ndarray, shape (r, p)
+        The equilibrium rows of the ``p`` orthant entries (``p`` may be 0).
+    c_orth : ndarray, shape (p,)
+        Their cost.
+    to_u : ndarray, shape (d_u * q_u, q * d + p)
+        ``u = to_u @ v``: :class:`ConicData`'s padded cone variables (component-major).
+    """
+
+    A_cones: np.ndarray
+    c_cones: np.ndarray
+    A_orth: np.ndarray
+    c_orth: np.ndarray
+    to_u: np.ndarray
+
+    @property
+    def size(self) -> int:
+        """Number of variables ``q * d + p``: one wrench's entries in a kernel's output row."""
+        return self.to_u.shape[1]
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,14 +108,9 @@ class ConicData:
         ``W^-2[a, b, j]``.
     schur_sign : ndarray, shape (r * r, q)
         ``A_j J A_j^T`` per cone (flattened), the ``-J`` part of ``W^-2``.
-    A_cones : ndarray, shape (r, q, d)
-        ``A`` cone-major (``A_cones[k, j, i]`` is component ``i`` of cone ``j``), for the
-        compiled method.
-    c_cones : ndarray, shape (q, d)
-        ``c`` cone-major.
-    force_map_cones : ndarray, shape (4 m, q * d)
-        ``force_map`` with its columns cone-major (``f.ravel() = force_map_cones @
-        u_cones.ravel()``), for the compiled kernels' output.
+    split : ConeSplit
+        The same problem with the ``nonneg`` rows as orthant entries, for the compiled
+        kernels.
     """
 
     A: np.ndarray
@@ -89,9 +124,7 @@ class ConicData:
     force_map: np.ndarray
     schur_map: np.ndarray
     schur_sign: np.ndarray
-    A_cones: np.ndarray
-    c_cones: np.ndarray
-    force_map_cones: np.ndarray
+    split: ConeSplit
 
     @property
     def rank(self) -> int:
@@ -118,25 +151,39 @@ def _cone_layout(kinds: list[tuple[str, int]]) -> np.ndarray:
     return index
 
 
-def _pairs_as_soc2(D: np.ndarray, kinds: list[tuple[str, int]]) -> tuple[np.ndarray, list]:
-    """Rewrite each two-row ``nonneg`` block as one cone of dimension 2.
-
-    ``x, y >= 0`` is ``((x + y) / 2, (y - x) / 2)`` in the second-order cone of dimension 2,
-    so the soft-linear spin rows ``f_n - a -+ g >= 0`` become ``(f_n - a, g)``: one cone
-    instead of two, which pads better next to the friction cones.
-    """
-    D = D.copy()
-    out = []
+def _cone_split(kinds: list[tuple[str, int]], index: np.ndarray, A: np.ndarray,
+                c: np.ndarray) -> ConeSplit:
+    """Build :class:`ConeSplit` from the padded form ``A``, ``c`` (layout ``index``)."""
+    cones: list[list[int]] = []
+    orth: list[int] = []
     offset = 0
     for kind, size in kinds:
-        if kind == "nonneg" and size == 2:
-            lo, hi = D[offset].copy(), D[offset + 1].copy()
-            D[offset], D[offset + 1] = 0.5 * (lo + hi), 0.5 * (hi - lo)
-            out.append(("soc", 2))
+        if kind == "soc":
+            cones.append(list(range(offset, offset + size)))
         else:
-            out.append((kind, size))
+            orth += list(range(offset, offset + size))
         offset += size
-    return D, out
+    d = max((len(cone) for cone in cones), default=1)
+    rows = [-1] * (d * len(cones)) + orth  # row of D of each split variable, -1 padding
+    for j, cone in enumerate(cones):
+        rows[j * d:j * d + len(cone)] = cone
+    position = {int(row): k for k, row in enumerate(index.ravel()) if row >= 0}
+    to_u = np.zeros((index.size, len(rows)))
+    for k, row in enumerate(rows):
+        if row >= 0:
+            to_u[position[row], k] = 1.0
+    A_v, c_v = A @ to_u, to_u.T @ c
+    q, r = len(cones), A.shape[0]
+    split = ConeSplit(
+        A_cones=np.ascontiguousarray(A_v[:, :q * d].reshape(r, q, d)),
+        c_cones=np.ascontiguousarray(c_v[:q * d].reshape(q, d)),
+        A_orth=np.ascontiguousarray(A_v[:, q * d:]),
+        c_orth=np.ascontiguousarray(c_v[q * d:]),
+        to_u=to_u,
+    )
+    for arr in (split.A_cones, split.c_cones, split.A_orth, split.c_orth, split.to_u):
+        arr.setflags(write=False)
+    return split
 
 
 def conic_data(model: SOCPModel, grasp: Grasp | None = None) -> ConicData:
@@ -164,7 +211,7 @@ def conic_data(model: SOCPModel, grasp: Grasp | None = None) -> ConicData:
         invertible), which the change of variables needs.
     """
     D_sparse, kinds = model.stacked_cones()
-    D, kinds = _pairs_as_soc2(D_sparse.toarray(), kinds)
+    D = D_sparse.toarray()
     if D.shape[0] != D.shape[1] or np.linalg.matrix_rank(D) < D.shape[0]:
         raise InputError(
             "the batch SOCP backend needs cone blocks with one row per variable "
@@ -210,12 +257,9 @@ def conic_data(model: SOCPModel, grasp: Grasp | None = None) -> ConicData:
         force_map=force_map,
         schur_map=schur,
         schur_sign=schur_sign,
-        A_cones=np.ascontiguousarray(A3.transpose(0, 2, 1)),
-        c_cones=np.ascontiguousarray(c.reshape(d, q).T),
-        force_map_cones=np.ascontiguousarray(
-            force_map.reshape(-1, d, q).transpose(0, 2, 1).reshape(-1, q * d)),
+        split=_cone_split(kinds, index, A, c),
     )
     for name in ("A", "c", "rhs_map", "null_map", "row_scale", "wrench_map", "force_map",
-                 "schur_map", "schur_sign", "A_cones", "c_cones", "force_map_cones"):
+                 "schur_map", "schur_sign"):
         getattr(arrays, name).setflags(write=False)
     return arrays

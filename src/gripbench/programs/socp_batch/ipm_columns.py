@@ -3,7 +3,8 @@
 :func:`.ipm_kernel.hsde_kernel` writes one row per wrench, :func:`.ipm_single.solve_packed`
 one row: the code (0 optimal, 1 unbalanceable, 2 failed), the Newton steps, the objective,
 the relative primal and dual residuals, the gap (the Farkas ratio of an unbalanceable
-wrench), and from :data:`OUT_U` on the cone variables ``u`` (q, d) row-major.
+wrench), and from :data:`OUT_U` on the variables of :class:`.conic_form.ConeSplit`: the
+cones (q, d) row-major, then the orthant entries (p).
 """
 
 from __future__ import annotations

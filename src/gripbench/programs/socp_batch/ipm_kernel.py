@@ -25,6 +25,14 @@ by job in :mod:`.lane_algebra` (products, cone operations, the Cholesky factor) 
 :mod:`.lane_newton` (scalings, the Schur complement, the Newton directions, the corrector's
 target); they are inlined here, so the kernel is one compiled function.
 
+Orthant entries. The ``nonneg`` rows of the model (the soft-linear spin pair ``f_n - a -+ g
+>= 0``, a frictionless contact's ``f_n >= 0``) are not padded cones here but entries of
+their own work array ``X`` (rows, p, LANES), with the rows of ``V``
+(:class:`.conic_form.ConeSplit`): their scaling is the diagonal ``sqrt(s / u)``, their
+Jordan product the entrywise one, with no norms and no padding, and the second-order cones
+are padded only to their own largest dimension. Each step forms ``A^T dy`` from ``A^T y1``
+and the tau column's kept ``A^T y2``, two products fewer than forming it anew.
+
 numba compiles :func:`hsde_kernel` on its first call ever and caches the machine code beside
 this file (``cache=True``), so later processes load it instead of compiling it again. numba is
 imported only by the kernel modules, when the batch backend first solves.
@@ -80,6 +88,7 @@ from gripbench.programs.socp_batch.ipm_layout import (
     S_T2S,
     S_TAU,
     STEP,
+    V_ATY2,
     V_C,
     V_DS,
     V_DSS,
@@ -94,7 +103,6 @@ from gripbench.programs.socp_batch.ipm_layout import (
     V_ROWS,
     V_S,
     V_S0,
-    V_T1,
     V_U,
     V_WC,
     V_X2,
@@ -121,7 +129,7 @@ INLINED_MODULES = ("ipm_columns", "ipm_layout", "lane_algebra", "lane_newton")
 inlined, constants frozen). numba's cache checks the source of this file only, so an edit
 of one of them must change :data:`INLINED_SHA256` (the kernel tests say when and to what),
 or a process would load the kernel compiled from the old code."""
-INLINED_SHA256 = "ec4fbd69d8c32d1e"
+INLINED_SHA256 = "d709404578ed5733"
 """The first 16 hex digits of the sha256 of those modules' sources, in that order."""
 
 before_compile(__file__)  # one line on stderr if numba is about to compile this module
@@ -137,10 +145,16 @@ elliptical) and 64 took 0.92 of 32 (both models; 96 no less than 64); on random 
 
 
 @inline
-def _load(V: np.ndarray, R: np.ndarray, S: np.ndarray, A3: np.ndarray, B: np.ndarray,
-          w: int, n: int) -> None:
+def _load(V: np.ndarray, X: np.ndarray, R: np.ndarray, S: np.ndarray, A3: np.ndarray,
+          Ao: np.ndarray, B: np.ndarray, w: int, n: int) -> None:
     """Start wrench ``w`` in lane ``n``: ECOS's start (least-norm u, the shared s and y)."""
     q, d = V.shape[1], V.shape[2]
+    for i in range(X.shape[1]):
+        acc = 0.0
+        for k in range(Ao.shape[0]):
+            acc += Ao[k, i] * B[w, k]
+        X[V_U, i, n] = acc if acc > 0.0 else 1.0  # pushed into the orthant along e
+        X[V_S, i, n] = X[V_S0, i, n]
     for k in range(A3.shape[0]):
         R[R_B, k, n] = B[w, k]
         R[R_Y, k, n] = R[R_Y0, k, n]
@@ -163,8 +177,8 @@ def _load(V: np.ndarray, R: np.ndarray, S: np.ndarray, A3: np.ndarray, B: np.nda
 
 @njit(**KERNEL_FLAGS)
 def hsde_kernel(
-    A3: np.ndarray, c3: np.ndarray, B: np.ndarray, tol: float, max_iter: int, nl: int,
-    out: np.ndarray,
+    A3: np.ndarray, c3: np.ndarray, Ao: np.ndarray, co: np.ndarray, B: np.ndarray,
+    tol: float, max_iter: int, nl: int, out: np.ndarray,
 ) -> None:
     """Run the homogeneous interior-point method for each row of ``B`` (unit norms).
 
@@ -175,6 +189,10 @@ def hsde_kernel(
         ``j`` in row ``k``).
     c3 : ndarray, shape (q, d)
         Cost in cone variables.
+    Ao : ndarray, shape (r, p)
+        The columns of the ``p`` orthant entries (each ``>= 0``; ``p`` may be 0).
+    co : ndarray, shape (p,)
+        Their cost.
     B : ndarray, shape (n, r)
         Right-hand sides of unit norm.
     tol : float
@@ -182,16 +200,23 @@ def hsde_kernel(
     nl : int
         Lanes, ``1 <= nl``: :data:`LANES` for a batch, 1 for a single wrench (one lane
         runs one wrench without the others' work).
-    out : ndarray, shape (n, OUT_U + q * d)
-        Outputs per wrench, written in place: the columns of :mod:`.ipm_columns`, with
-        the meanings of :class:`.batch_ipm.BatchResult`;
-        entries of a wrench that did not stop optimal are left as they were, except the
+    out : ndarray, shape (n, OUT_U + q * d + p)
+        Outputs per wrench, written in place: the columns of :mod:`.ipm_columns` (the
+        orthant entries after the cones), with the meanings of
+        :class:`.batch_ipm.BatchResult`; entries of a wrench that did not stop optimal are left as they were, except the
         gap of an unbalanceable one (its Farkas ratio).
     """
     r, q, d = A3.shape
     nw = B.shape[0]
-    nu = q + 1.0
+    no = Ao.shape[1]
+    nu = q + no + 1.0
     V = np.ones((V_ROWS, q, d, nl))  # ones: idle lanes compute on harmless numbers
+    X = np.ones((V_ROWS, no, nl))
+    AOO = np.zeros((r, r, no))
+    for k in range(r):
+        for m in range(r):
+            for i in range(no):
+                AOO[k, m, i] = Ao[k, i] * Ao[m, i]
     P = np.ones((P_ROWS, q, nl))
     R = np.zeros((R_ROWS, r, nl))
     S = np.ones((S_ROWS, nl))
@@ -208,14 +233,17 @@ def hsde_kernel(
                 AJA[k, m, j] = acc
     for n in range(nl):
         V[V_C, :, :, n] = c3
+        X[V_C, :, n] = co
     cnorm = 0.0
     for j in range(q):
         for i in range(d):
             cnorm += c3[j, i] * c3[j, i]
+    for i in range(no):
+        cnorm += co[i] * co[i]
     cnorm = max(math.sqrt(cnorm), 1e-300)
     # the shared start of y and s: y = A c, s = c - A^T y pushed into the cones
-    mul_a(R, V, A3, R_Y0, V_C)
-    mul_at(V, R, A3, V_S0, R_Y0)
+    mul_a(R, V, X, A3, Ao, R_Y0, V_C)
+    mul_at(V, X, R, A3, Ao, V_S0, R_Y0)
     for j in range(q):
         for i in range(d):
             for n in range(nl):
@@ -227,6 +255,11 @@ def hsde_kernel(
             gap = math.sqrt(nrm) - V[V_S0, j, 0, n]
             if gap >= 0.0:
                 V[V_S0, j, 0, n] += 1.0 + gap
+    for i in range(no):
+        for n in range(nl):
+            X[V_S0, i, n] = X[V_C, i, n] - X[V_S0, i, n]
+            if X[V_S0, i, n] <= 0.0:
+                X[V_S0, i, n] = 1.0
     lane_w = np.full(nl, -1)
     steps = np.zeros(nl, dtype=np.int64)
     pres = np.zeros(nl)
@@ -235,34 +268,38 @@ def hsde_kernel(
     ys_norm = np.zeros(nl)
     nxt = 0
     for n in range(nl):
-        _load(V, R, S, A3, B, min(n, nw - 1), n)  # an idle lane repeats a harmless wrench
+        _load(V, X, R, S, A3, Ao, B, min(n, nw - 1), n)  # an idle lane: a harmless wrench
         if nxt < nw:
             lane_w[n] = nxt
             nxt += 1
     active = min(nl, nw)
     while active > 0:
         # residuals of every lane
-        vdot(V, S, S_CU, V_C, V_U)
+        vdot(V, X, S, S_CU, V_C, V_U)
         rdot(R, S, S_BY, R_B, R_Y)
-        mul_a(R, V, A3, R_RP, V_U)
+        mul_a(R, V, X, A3, Ao, R_RP, V_U)
         for k in range(r):
             for n in range(nl):
                 R[R_RP, k, n] -= R[R_B, k, n] * S[S_TAU, n]
-        mul_at(V, R, A3, V_YS, R_Y)
+        mul_at(V, X, R, A3, Ao, V_YS, R_Y)
         for j in range(q):
             for i in range(d):
                 for n in range(nl):
                     V[V_YS, j, i, n] += V[V_S, j, i, n]
                     V[V_RD, j, i, n] = V[V_YS, j, i, n] - V[V_C, j, i, n] * S[S_TAU, n]
+        for i in range(no):
+            for n in range(nl):
+                X[V_YS, i, n] += X[V_S, i, n]
+                X[V_RD, i, n] = X[V_YS, i, n] - X[V_C, i, n] * S[S_TAU, n]
         for n in range(nl):
             S[S_RG, n] = S[S_BY, n] - S[S_CU, n] - S[S_KAPPA, n]
-        vdot(V, S, S_T, V_YS, V_YS)
+        vdot(V, X, S, S_T, V_YS, V_YS)
         rdot(R, S, S_T2S, R_RP, R_RP)
-        vdot(V, S, S_A2, V_U, V_U)
+        vdot(V, X, S, S_A2, V_U, V_U)
         for n in range(nl):
             ys_norm[n] = math.sqrt(S[S_T, n])
             pres[n] = math.sqrt(S[S_T2S, n]) / max(S[S_TAU, n], math.sqrt(S[S_A2, n]))
-        vdot(V, S, S_T, V_RD, V_RD)
+        vdot(V, X, S, S_T, V_RD, V_RD)
         for n in range(nl):
             dres[n] = math.sqrt(S[S_T, n]) / max(S[S_TAU, n] * cnorm, ys_norm[n])
             gap[n] = abs(S[S_CU, n] - S[S_BY, n]) / max(max(abs(S[S_CU, n]), abs(S[S_BY, n])),
@@ -289,6 +326,8 @@ def hsde_kernel(
                 for j in range(q):
                     for i in range(d):
                         out[w, OUT_U + j * d + i] = V[V_U, j, i, n] / tau
+                for i in range(no):
+                    out[w, OUT_U + q * d + i] = X[V_U, i, n] / tau
                 out[w, OUT_OBJ] = S[S_CU, n] / tau
             elif infeasible:
                 out[w, OUT_CODE] = 1.0
@@ -296,7 +335,7 @@ def hsde_kernel(
             else:
                 out[w, OUT_CODE] = 2.0
             if nxt < nw:
-                _load(V, R, S, A3, B, nxt, n)
+                _load(V, X, R, S, A3, Ao, B, nxt, n)
                 lane_w[n] = nxt
                 steps[n] = 0
                 nxt += 1
@@ -304,31 +343,34 @@ def hsde_kernel(
             else:
                 lane_w[n] = -1
                 active -= 1
-                _load(V, R, S, A3, B, w, n)  # idle on a harmless wrench
+                _load(V, X, R, S, A3, Ao, B, w, n)  # idle on a harmless wrench
         if active == 0:
             break
         if reloaded:
             continue
-        vdot(V, S, S_MU, V_U, V_S)
+        vdot(V, X, S, S_MU, V_U, V_S)
         for n in range(nl):
             S[S_MU, n] = (S[S_MU, n] + S[S_TAU, n] * S[S_KAPPA, n]) / nu
-        scaling(V, P)
-        schur_factor(V, P, S, A3, AJA, AW, M, L)
+        scaling(V, X, P)
+        schur_factor(V, X, P, S, A3, AJA, AOO, AW, M, L)
         # the tau column: M y2 = b + A W^-2 c
-        apply_w(V, P, V_WC, V_JW, V_C, P_IE2)
-        mul_a(R, V, A3, R_RY, V_WC)
+        apply_w(V, X, P, V_WC, V_JW, V_C, P_IE2)
+        mul_a(R, V, X, A3, Ao, R_RY, V_WC)
         for k in range(r):
             for n in range(nl):
                 R[R_RY, k, n] += R[R_B, k, n]
         chol_solve(L, R, R_Y2, R_RY)
-        mul_at(V, R, A3, V_T1, R_Y2)
-        apply_w(V, P, V_X2, V_JW, V_T1, P_IE2)
+        mul_at(V, X, R, A3, Ao, V_ATY2, R_Y2)
+        apply_w(V, X, P, V_X2, V_JW, V_ATY2, P_IE2)
         for j in range(q):
             for i in range(d):
                 for n in range(nl):
                     V[V_X2, j, i, n] -= V[V_WC, j, i, n]
+        for i in range(no):
+            for n in range(nl):
+                X[V_X2, i, n] -= X[V_WC, i, n]
         rdot(R, S, S_T, R_B, R_Y2)
-        vdot(V, S, S_T2S, V_C, V_X2)
+        vdot(V, X, S, S_T2S, V_C, V_X2)
         for n in range(nl):
             S[S_DENOM, n] = S[S_T, n] - S[S_T2S, n] + S[S_KAPPA, n] / S[S_TAU, n]
         # predictor (affine) step: W d_s = -s, i.e. d_s = -lam
@@ -336,21 +378,24 @@ def hsde_kernel(
             for i in range(d):
                 for n in range(nl):
                     V[V_DSV, j, i, n] = -V[V_LAM, j, i, n]
+        for i in range(no):
+            for n in range(nl):
+                X[V_DSV, i, n] = -X[V_LAM, i, n]
         for n in range(nl):
             S[S_ETAD, n] = 1.0
             S[S_DTK, n] = -S[S_TAU, n] * S[S_KAPPA, n]
-        direction(V, P, R, S, A3, L, False, V_DXS_A, V_DSS_A)
+        direction(V, X, P, R, S, A3, Ao, L, False, V_DXS_A, V_DSS_A)
         for n in range(nl):
             S[S_DTAU_A, n] = S[S_DTAU, n]
             S[S_DKAPPA_A, n] = S[S_DKAPPA, n]
             S[S_SIGMA, n] = (1.0 - min(S[S_ALPHA, n], 1.0)) ** 3
         # corrector: centring plus Mehrotra's second-order term
-        corrector_target(V, P, S)
+        corrector_target(V, X, P, S)
         for n in range(nl):
             smu = S[S_SIGMA, n] * S[S_MU, n]
             S[S_DTK, n] = smu - S[S_TAU, n] * S[S_KAPPA, n] - S[S_DTAU_A, n] * S[S_DKAPPA_A, n]
             S[S_ETAD, n] = 1.0 - S[S_SIGMA, n]
-        direction(V, P, R, S, A3, L, True, V_DXS, V_DSS)
+        direction(V, X, P, R, S, A3, Ao, L, True, V_DXS, V_DSS)
         for n in range(nl):
             step = min(1.0, STEP * S[S_ALPHA, n])
             if not (math.isfinite(step) and math.isfinite(S[S_DTAU, n])
@@ -364,6 +409,10 @@ def hsde_kernel(
                 for n in range(nl):
                     V[V_U, j, i, n] += S[S_A2, n] * V[V_DX, j, i, n]
                     V[V_S, j, i, n] += S[S_A2, n] * V[V_DS, j, i, n]
+        for i in range(no):
+            for n in range(nl):
+                X[V_U, i, n] += S[S_A2, n] * X[V_DX, i, n]
+                X[V_S, i, n] += S[S_A2, n] * X[V_DS, i, n]
         for k in range(r):
             for n in range(nl):
                 R[R_Y, k, n] += S[S_A2, n] * R[R_DY, k, n]

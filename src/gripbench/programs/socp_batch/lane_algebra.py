@@ -5,6 +5,11 @@ work array has a last axis of lanes (one wrench each) and every innermost loop r
 it; the helpers take the work arrays and row numbers (:mod:`.ipm_layout`), not one array
 per vector: each array a compiled call passes costs reference-count updates. A cone
 ``x = (x_0, x_1)`` is ``x_0 >= ||x_1||``; ``J = diag(1, -1, ..., -1)``.
+
+Orthant entries. The helpers that act on a whole vector take the orthant work array ``X``
+(rows, p, lanes) beside ``V`` and do the orthant part of the same operation: there it is
+entrywise (a scaling is a diagonal, the Jordan product the entrywise product, the line
+search a ratio), with no norms and no padding.
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ from gripbench.programs.socp_batch.ipm_layout import (
     S_OK,
     S_T,
     S_T2S,
+    V_LAM,
     V_LB,
 )
 
@@ -36,14 +42,17 @@ than right after its compilation; inlined, both run alike."""
 
 
 @inline
-def vdot(V: np.ndarray, S: np.ndarray, out: int, a: int, b: int) -> None:
-    """``S[out] = V[a]^T V[b]`` per lane."""
+def vdot(V: np.ndarray, X: np.ndarray, S: np.ndarray, out: int, a: int, b: int) -> None:
+    """``S[out] = V[a]^T V[b] + X[a]^T X[b]`` per lane."""
     nl = S.shape[1]
     S[out] = 0.0
     for j in range(V.shape[1]):
         for i in range(V.shape[2]):
             for n in range(nl):
                 S[out, n] += V[a, j, i, n] * V[b, j, i, n]
+    for i in range(X.shape[1]):
+        for n in range(nl):
+            S[out, n] += X[a, i, n] * X[b, i, n]
 
 
 @inline
@@ -71,10 +80,17 @@ def cone_det(V: np.ndarray, P: np.ndarray, a: int, j: int) -> None:
 
 
 @inline
-def apply_w(V: np.ndarray, P: np.ndarray, out: int, a: int, z: int, scale: int) -> None:
-    """``V[out] = P[scale] (2 V[a] (V[a]^T V[z]) - J V[z])`` per cone: W, W^-1 or W^-2."""
+def apply_w(V: np.ndarray, X: np.ndarray, P: np.ndarray, out: int, a: int, z: int,
+            scale: int) -> None:
+    """``V[out] = P[scale] (2 V[a] (V[a]^T V[z]) - J V[z])`` per cone: W, W^-1 or W^-2.
+
+    The orthant entries: ``X[out] = X[a] X[z]`` (``X[a]`` holds the diagonal scaling).
+    """
     nl = P.shape[2]
     d = V.shape[2]
+    for i in range(X.shape[1]):
+        for n in range(nl):
+            X[out, i, n] = X[a, i, n] * X[z, i, n]
     for j in range(V.shape[1]):
         for n in range(nl):
             P[P_PT, j, n] = 0.0
@@ -91,10 +107,18 @@ def apply_w(V: np.ndarray, P: np.ndarray, out: int, a: int, z: int, scale: int) 
 
 
 @inline
-def mul_at(V: np.ndarray, R: np.ndarray, A3: np.ndarray, out: int, y: int) -> None:
-    """``V[out] = A^T R[y]``."""
+def mul_at(V: np.ndarray, X: np.ndarray, R: np.ndarray, A3: np.ndarray, Ao: np.ndarray,
+           out: int, y: int) -> None:
+    """``V[out], X[out] = A^T R[y]`` (the cones' rows ``A3``, the orthant's ``Ao``)."""
     nl = V.shape[3]
     q, d = V.shape[1], V.shape[2]
+    for i in range(X.shape[1]):
+        for n in range(nl):
+            X[out, i, n] = Ao[0, i] * R[y, 0, n]
+        for k in range(1, Ao.shape[0]):
+            a = Ao[k, i]
+            for n in range(nl):
+                X[out, i, n] += a * R[y, k, n]
     for j in range(q):
         for i in range(d):
             for n in range(nl):
@@ -108,12 +132,17 @@ def mul_at(V: np.ndarray, R: np.ndarray, A3: np.ndarray, out: int, y: int) -> No
 
 
 @inline
-def mul_a(R: np.ndarray, V: np.ndarray, A3: np.ndarray, out: int, x: int) -> None:
-    """``R[out] = A V[x]``."""
+def mul_a(R: np.ndarray, V: np.ndarray, X: np.ndarray, A3: np.ndarray, Ao: np.ndarray,
+          out: int, x: int) -> None:
+    """``R[out] = A (V[x], X[x])`` (the cones' rows ``A3``, the orthant's ``Ao``)."""
     nl = R.shape[2]
     for k in range(A3.shape[0]):
         for n in range(nl):
             R[out, k, n] = 0.0
+        for i in range(X.shape[1]):
+            a = Ao[k, i]
+            for n in range(nl):
+                R[out, k, n] += a * X[x, i, n]
         for j in range(V.shape[1]):
             for i in range(V.shape[2]):
                 a = A3[k, j, i]
@@ -183,7 +212,8 @@ def chol_solve(L: np.ndarray, R: np.ndarray, out: int, rhs: int) -> None:
 
 
 @inline
-def max_step(V: np.ndarray, P: np.ndarray, S: np.ndarray, out: int, dirn: int) -> None:
+def max_step(V: np.ndarray, X: np.ndarray, P: np.ndarray, S: np.ndarray, out: int,
+             dirn: int) -> None:
     """``S[out]``: the largest ``t`` with ``lam + t V[dirn]`` in every cone (inf if none).
 
     The line search of ECOS: with ``rho = P(lam^-1/2) dirn``, cone ``j`` holds while
@@ -204,15 +234,21 @@ def max_step(V: np.ndarray, P: np.ndarray, S: np.ndarray, out: int, dirn: int) -
                 e = V[dirn, j, i, n] - f * V[V_LB, j, i, n]
                 nrm += e * e
             S[S_T, n] = max(S[S_T, n], (math.sqrt(nrm) - prod) / P[P_LN, j, n])
+    for i in range(X.shape[1]):  # orthant entries: lam + t dirn >= 0
+        for n in range(nl):
+            S[S_T, n] = max(S[S_T, n], -X[dirn, i, n] / X[V_LAM, i, n])
     for n in range(nl):
         S[out, n] = 1.0 / S[S_T, n] if S[S_T, n] > 0.0 else np.inf
 
 
 @inline
-def jordan(V: np.ndarray, out: int, a: int, b: int) -> None:
-    """``V[out] = V[a] o V[b]`` per cone (the Jordan product)."""
+def jordan(V: np.ndarray, X: np.ndarray, out: int, a: int, b: int) -> None:
+    """``V[out] = V[a] o V[b]`` per cone (the Jordan product), ``X[out] = X[a] X[b]``."""
     nl = V.shape[3]
     d = V.shape[2]
+    for i in range(X.shape[1]):
+        for n in range(nl):
+            X[out, i, n] = X[a, i, n] * X[b, i, n]
     for j in range(V.shape[1]):
         for i in range(1, d):
             for n in range(nl):

@@ -3,6 +3,8 @@
 The parts of one iteration of :func:`.ipm_kernel.hsde_kernel` (homogeneous self-dual
 embedding, Nesterov-Todd scaling, Mehrotra's predictor-corrector), on the lane work arrays
 of :mod:`.ipm_layout`, built from :mod:`.lane_algebra`, inlined when the kernel compiles.
+Each part works on the cones (``V``, ``P``) and the orthant entries (``X``) of the
+iterate; ``A3`` and ``Ao`` are the cones' and the orthant entries' equilibrium rows.
 """
 
 from __future__ import annotations
@@ -42,6 +44,7 @@ from gripbench.programs.socp_batch.ipm_layout import (
     S_T,
     S_T2S,
     S_TAU,
+    V_ATY2,
     V_C,
     V_DS,
     V_DSS_A,
@@ -80,10 +83,20 @@ inline = njit(**KERNEL_FLAGS, inline="always")
 
 
 @inline
-def scaling(V: np.ndarray, P: np.ndarray) -> None:
-    """Nesterov-Todd scalings ``W = eta (2 v v^T - J)`` of every cone, and ``lam = W u``."""
+def scaling(V: np.ndarray, X: np.ndarray, P: np.ndarray) -> None:
+    """Nesterov-Todd scalings ``W = eta (2 v v^T - J)`` of every cone, and ``lam = W u``.
+
+    An orthant entry's scaling is ``sqrt(s / u)``: ``X[V_V]`` holds it, ``X[V_JV]`` its
+    inverse and ``X[V_JW]`` its inverse square ``u / s``.
+    """
     nl = P.shape[2]
     d = V.shape[2]
+    for i in range(X.shape[1]):
+        for n in range(nl):
+            eta = math.sqrt(X[V_S, i, n] / X[V_U, i, n])
+            X[V_V, i, n] = eta
+            X[V_JV, i, n] = 1.0 / eta
+            X[V_JW, i, n] = X[V_U, i, n] / X[V_S, i, n]
     for j in range(V.shape[1]):
         cone_det(V, P, V_U, j)
         for n in range(nl):
@@ -111,7 +124,7 @@ def scaling(V: np.ndarray, P: np.ndarray) -> None:
             P[P_ETA, j, n] = math.sqrt(sn / un)
             P[P_IETA, j, n] = 1.0 / P[P_ETA, j, n]
             P[P_IE2, j, n] = un / sn
-    apply_w(V, P, V_LAM, V_V, V_U, P_ETA)
+    apply_w(V, X, P, V_LAM, V_V, V_U, P_ETA)
     for j in range(V.shape[1]):
         cone_det(V, P, V_LAM, j)
         for n in range(nl):
@@ -123,12 +136,15 @@ def scaling(V: np.ndarray, P: np.ndarray) -> None:
 
 
 @inline
-def schur_factor(V: np.ndarray, P: np.ndarray, S: np.ndarray, A3: np.ndarray,
-                  AJA: np.ndarray, AW: np.ndarray, M: np.ndarray, L: np.ndarray) -> None:
+def schur_factor(V: np.ndarray, X: np.ndarray, P: np.ndarray, S: np.ndarray,
+                 A3: np.ndarray, AJA: np.ndarray, AOO: np.ndarray, AW: np.ndarray,
+                 M: np.ndarray, L: np.ndarray) -> None:
     """Factor ``A W^-2 A^T`` plus a static regularization into ``L``; ``S[S_OK]`` says where.
 
     ``W_j^-2 = eta_j^-2 (2 (J w_j)(J w_j)^T - J)``, so with ``AW[k, j] = A_kj^T J w_j`` and
-    the constant ``AJA[k, m, j] = A_kj^T J A_mj`` an entry is a sum over the cones. The
+    the constant ``AJA[k, m, j] = A_kj^T J A_mj`` an entry is a sum over the cones, plus
+    one over the orthant entries, ``AOO[k, m, i] u_i / s_i`` (``AOO[k, m, i]`` the constant
+    ``Ao[k, i] Ao[m, i]``). The
     regularization (degenerate optima make the matrix singular to rounding) is raised in a
     lane whose factorization meets a pivot that is not positive.
     """
@@ -150,6 +166,10 @@ def schur_factor(V: np.ndarray, P: np.ndarray, S: np.ndarray, A3: np.ndarray,
                 c = AJA[k, m, j]
                 for n in range(nl):
                     M[k, m, n] += (2.0 * AW[k, j, n] * AW[m, j, n] - c) * P[P_IE2, j, n]
+            for i in range(AOO.shape[2]):  # orthant entries: A_ki A_mi u_i / s_i
+                c = AOO[k, m, i]
+                for n in range(nl):
+                    M[k, m, n] += c * X[V_JW, i, n]
             for n in range(nl):
                 M[m, k, n] = M[k, m, n]
     for n in range(nl):
@@ -166,56 +186,68 @@ def schur_factor(V: np.ndarray, P: np.ndarray, S: np.ndarray, A3: np.ndarray,
 
 
 @inline
-def direction(V: np.ndarray, P: np.ndarray, R: np.ndarray, S: np.ndarray, A3: np.ndarray,
-               L: np.ndarray, refine: bool, dxs: int, dss: int) -> None:
-    """One Newton direction for the targets ``V[V_DSV]`` (scaled) and ``S[S_DTK]``.
+def direction(V: np.ndarray, X: np.ndarray, P: np.ndarray, R: np.ndarray, S: np.ndarray,
+              A3: np.ndarray, Ao: np.ndarray, L: np.ndarray, refine: bool, dxs: int,
+              dss: int) -> None:
+    """One Newton direction for the targets ``V[V_DSV]``, ``X[V_DSV]`` (scaled), ``S[S_DTK]``.
 
-    The right-hand sides are scaled by ``S[S_ETAD]``. Writes ``dx``, ``ds`` (V), ``dy`` (R),
-    the scaled ``V[dxs]``, ``V[dss]``, and ``S[S_DTAU]``, ``S[S_DKAPPA]``, ``S[S_ALPHA]`` (the
-    largest step that keeps every cone).
+    The right-hand sides are scaled by ``S[S_ETAD]``. Writes ``dx``, ``ds`` (V, X), ``dy``
+    (R), the scaled rows ``dxs``, ``dss``, and ``S[S_DTAU]``, ``S[S_DKAPPA]``, ``S[S_ALPHA]``
+    (the largest step that keeps every cone). ``A^T dy`` is formed from ``A^T y1`` and the
+    tau column's kept ``V_ATY2`` (``dy = y1 (+ e_y) + dtau y2``), not by a product.
     """
     nl = S.shape[1]
     q, d = V.shape[1], V.shape[2]
+    no = X.shape[1]
     r = A3.shape[0]
-    apply_w(V, P, V_T1, V_V, V_DSV, P_ETA)  # W d_s
+    apply_w(V, X, P, V_T1, V_V, V_DSV, P_ETA)  # W d_s
     for j in range(q):
         for i in range(d):
             for n in range(nl):
                 V[V_T1, j, i, n] += S[S_ETAD, n] * V[V_RD, j, i, n]
-    apply_w(V, P, V_T2, V_JW, V_T1, P_IE2)  # qv = W^-2 (eta rd + W d_s)
-    mul_a(R, V, A3, R_RY, V_T2)
+    for i in range(no):
+        for n in range(nl):
+            X[V_T1, i, n] += S[S_ETAD, n] * X[V_RD, i, n]
+    apply_w(V, X, P, V_T2, V_JW, V_T1, P_IE2)  # qv = W^-2 (eta rd + W d_s)
+    mul_a(R, V, X, A3, Ao, R_RY, V_T2)
     for k in range(r):
         for n in range(nl):
             R[R_RY, k, n] = -S[S_ETAD, n] * R[R_RP, k, n] - R[R_RY, k, n]
     chol_solve(L, R, R_DY, R_RY)  # y1
-    mul_at(V, R, A3, V_T1, R_DY)
-    apply_w(V, P, V_DX, V_JW, V_T1, P_IE2)
+    mul_at(V, X, R, A3, Ao, V_T3, R_DY)  # kept: A^T dy is A^T y1 plus multiples of A^T y2
+    apply_w(V, X, P, V_DX, V_JW, V_T3, P_IE2)
     for j in range(q):
         for i in range(d):
             for n in range(nl):
                 V[V_DX, j, i, n] += V[V_T2, j, i, n]  # x1
-    vdot(V, S, S_T, V_C, V_DX)
+    for i in range(no):
+        for n in range(nl):
+            X[V_DX, i, n] += X[V_T2, i, n]
+    vdot(V, X, S, S_T, V_C, V_DX)
     rdot(R, S, S_T2S, R_B, R_DY)
     for n in range(nl):
         S[S_DTAU, n] = (-S[S_ETAD, n] * S[S_RG, n] + S[S_T, n] - S[S_T2S, n]
-                       + S[S_DTK, n] / S[S_TAU, n]) / S[S_DENOM, n]
+                        + S[S_DTK, n] / S[S_TAU, n]) / S[S_DENOM, n]
     for j in range(q):
         for i in range(d):
             for n in range(nl):
                 V[V_DX, j, i, n] += S[S_DTAU, n] * V[V_X2, j, i, n]
+    for i in range(no):
+        for n in range(nl):
+            X[V_DX, i, n] += S[S_DTAU, n] * X[V_X2, i, n]
     for k in range(r):
         for n in range(nl):
             R[R_DY, k, n] += S[S_DTAU, n] * R[R_Y2, k, n]
     if refine:  # one step of iterative refinement of the primal rows
-        mul_a(R, V, A3, R_RY, V_DX)
+        mul_a(R, V, X, A3, Ao, R_RY, V_DX)
         for k in range(r):
             for n in range(nl):
                 R[R_RY, k, n] = -(R[R_RY, k, n] - R[R_B, k, n] * S[S_DTAU, n]
-                                 + S[S_ETAD, n] * R[R_RP, k, n])
+                                  + S[S_ETAD, n] * R[R_RP, k, n])
         chol_solve(L, R, R_EY, R_RY)
-        mul_at(V, R, A3, V_T1, R_EY)
-        apply_w(V, P, V_T2, V_JW, V_T1, P_IE2)  # e_x
-        vdot(V, S, S_T, V_C, V_T2)
+        mul_at(V, X, R, A3, Ao, V_T1, R_EY)
+        apply_w(V, X, P, V_T2, V_JW, V_T1, P_IE2)  # e_x
+        vdot(V, X, S, S_T, V_C, V_T2)
         rdot(R, S, S_T2S, R_B, R_EY)
         for n in range(nl):
             S[S_A2, n] = (S[S_T, n] - S[S_T2S, n]) / S[S_DENOM, n]  # e_tau
@@ -224,21 +256,46 @@ def direction(V: np.ndarray, P: np.ndarray, R: np.ndarray, S: np.ndarray, A3: np
             for i in range(d):
                 for n in range(nl):
                     V[V_DX, j, i, n] += V[V_T2, j, i, n] + S[S_A2, n] * V[V_X2, j, i, n]
+        for i in range(no):
+            for n in range(nl):
+                X[V_DX, i, n] += X[V_T2, i, n] + S[S_A2, n] * X[V_X2, i, n]
         for k in range(r):
             for n in range(nl):
                 R[R_DY, k, n] += R[R_EY, k, n] + S[S_A2, n] * R[R_Y2, k, n]
     for n in range(nl):
         S[S_DKAPPA, n] = (S[S_DTK, n] - S[S_KAPPA, n] * S[S_DTAU, n]) / S[S_TAU, n]
-    mul_at(V, R, A3, V_T1, R_DY)
+    # A^T dy without a product: dy = y1 (+ e_y) + dtau y2
+    for j in range(q):
+        for i in range(d):
+            for n in range(nl):
+                V[V_T3, j, i, n] += S[S_DTAU, n] * V[V_ATY2, j, i, n]
+    for i in range(no):
+        for n in range(nl):
+            X[V_T3, i, n] += S[S_DTAU, n] * X[V_ATY2, i, n]
+    if refine:
+        for j in range(q):
+            for i in range(d):
+                for n in range(nl):
+                    V[V_T1, j, i, n] += V[V_T3, j, i, n]
+        for i in range(no):
+            for n in range(nl):
+                X[V_T1, i, n] += X[V_T3, i, n]
+        at_dy = V_T1
+    else:
+        at_dy = V_T3
     for j in range(q):
         for i in range(d):
             for n in range(nl):
                 V[V_DS, j, i, n] = (V[V_C, j, i, n] * S[S_DTAU, n]
-                                   - S[S_ETAD, n] * V[V_RD, j, i, n] - V[V_T1, j, i, n])
-    apply_w(V, P, dxs, V_V, V_DX, P_ETA)
-    apply_w(V, P, dss, V_JV, V_DS, P_IETA)
-    max_step(V, P, S, S_ALPHA, dxs)
-    max_step(V, P, S, S_A2, dss)
+                                    - S[S_ETAD, n] * V[V_RD, j, i, n] - V[at_dy, j, i, n])
+    for i in range(no):
+        for n in range(nl):
+            X[V_DS, i, n] = (X[V_C, i, n] * S[S_DTAU, n]
+                             - S[S_ETAD, n] * X[V_RD, i, n] - X[at_dy, i, n])
+    apply_w(V, X, P, dxs, V_V, V_DX, P_ETA)
+    apply_w(V, X, P, dss, V_JV, V_DS, P_IETA)
+    max_step(V, X, P, S, S_ALPHA, dxs)
+    max_step(V, X, P, S, S_A2, dss)
     for n in range(nl):
         alpha = min(S[S_ALPHA, n], S[S_A2, n])
         if S[S_DTAU, n] < 0.0:
@@ -249,15 +306,15 @@ def direction(V: np.ndarray, P: np.ndarray, R: np.ndarray, S: np.ndarray, A3: np
 
 
 @inline
-def corrector_target(V: np.ndarray, P: np.ndarray, S: np.ndarray) -> None:
+def corrector_target(V: np.ndarray, X: np.ndarray, P: np.ndarray, S: np.ndarray) -> None:
     """Write ``z`` with ``lam o z = -lam o lam - dxs_a o dss_a + sigma mu e`` into V[V_DSV].
 
     The corrector's complementarity target: centring plus Mehrotra's second-order term.
     """
     nl = S.shape[1]
     q, d = V.shape[1], V.shape[2]
-    jordan(V, V_T1, V_LAM, V_LAM)
-    jordan(V, V_T2, V_DXS_A, V_DSS_A)
+    jordan(V, X, V_T1, V_LAM, V_LAM)
+    jordan(V, X, V_T2, V_DXS_A, V_DSS_A)
     for j in range(q):
         cone_det(V, P, V_LAM, j)
         for i in range(d):
@@ -272,4 +329,7 @@ def corrector_target(V: np.ndarray, P: np.ndarray, S: np.ndarray) -> None:
             for i in range(1, d):
                 V[V_DSV, j, i, n] = (V[V_T3, j, i, n] - z0 * V[V_LAM, j, i, n]) / V[V_LAM, j, 0, n]
             V[V_DSV, j, 0, n] = z0
-
+    for i in range(X.shape[1]):  # orthant entries: lam z = target
+        for n in range(nl):
+            X[V_DSV, i, n] = (S[S_SIGMA, n] * S[S_MU, n] - X[V_T1, i, n]
+                              - X[V_T2, i, n]) / X[V_LAM, i, n]

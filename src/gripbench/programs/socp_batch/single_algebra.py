@@ -3,6 +3,11 @@
 The helpers of :func:`.ipm_single.single_kernel`, inlined into it when it compiles: the
 same operations as :mod:`.lane_algebra` for one wrench, on cone vectors (q, d) with the
 cone entries innermost and the equilibrium rows flattened over the cones (r, q * d).
+
+Orthant entries live in their own work array ``X`` (rows, p) with the rows of ``V``. The
+orthant helpers (``orth_*``) take ``X`` and row numbers, not views of its rows: each view a
+compiled function makes costs reference-count updates, which cost more than the work.
+The products with the equilibrium rows (:func:`mul_a`, :func:`mul_at`) take both parts.
 """
 
 from __future__ import annotations
@@ -16,11 +21,12 @@ from gripbench.programs.socp_batch.ipm_layout import (
     KERNEL_FLAGS,
     P_LBD,
     P_LN,
+    V_LAM,
     V_LB,
 )
 
 __all__ = ["apply_w", "chol_solve", "cholesky", "cone_det", "dot", "into_cone", "jordan",
-           "max_step", "mul_a", "mul_at"]
+           "max_step", "mul_a", "mul_at", "orth_axpy", "orth_dot", "orth_mul"]
 
 inline = njit(**KERNEL_FLAGS, inline="always")
 
@@ -57,23 +63,62 @@ def apply_w(out: np.ndarray, a: np.ndarray, z: np.ndarray, scale: np.ndarray) ->
 
 
 @inline
-def mul_at(out: np.ndarray, A: np.ndarray, y: np.ndarray) -> None:
-    """``out = A^T y`` for ``A`` (r, q * d) and flat ``out``."""
+def orth_mul(X: np.ndarray, out: int, a: int, z: int) -> None:
+    """``X[out] = X[a] X[z]`` entrywise: an orthant entry's W, W^-1 or W^-2 (``X[a]``)."""
+    for e in range(X.shape[1]):
+        X[out, e] = X[a, e] * X[z, e]
+
+
+@inline
+def orth_dot(X: np.ndarray, a: int, b: int) -> float:
+    """``X[a]^T X[b]``."""
+    acc = 0.0
+    for e in range(X.shape[1]):
+        acc += X[a, e] * X[b, e]
+    return acc
+
+
+@inline
+def orth_axpy(X: np.ndarray, out: int, alpha: float, a: int) -> None:
+    """``X[out] += alpha X[a]``."""
+    for e in range(X.shape[1]):
+        X[out, e] += alpha * X[a, e]
+
+
+@inline
+def mul_at(out: np.ndarray, X: np.ndarray, xout: int, A: np.ndarray, Ao: np.ndarray,
+           y: np.ndarray) -> None:
+    """``(out, X[xout]) = A^T y``.
+
+    ``A`` (r, q * d) are the cones' rows (``out`` flat), ``Ao`` (r, p) the orthant entries'.
+    """
     for e in range(A.shape[1]):
         out[e] = A[0, e] * y[0]
     for k in range(1, A.shape[0]):
         yk = y[k]
         for e in range(A.shape[1]):
             out[e] += A[k, e] * yk
+    for e in range(Ao.shape[1]):
+        X[xout, e] = Ao[0, e] * y[0]
+    for k in range(1, Ao.shape[0]):
+        yk = y[k]
+        for e in range(Ao.shape[1]):
+            X[xout, e] += Ao[k, e] * yk
 
 
 @inline
-def mul_a(out: np.ndarray, A: np.ndarray, x: np.ndarray) -> None:
-    """``out = A x`` for ``A`` (r, q * d) and flat ``x``."""
+def mul_a(out: np.ndarray, A: np.ndarray, x: np.ndarray, Ao: np.ndarray, X: np.ndarray,
+          xrow: int) -> None:
+    """``out = A x + Ao X[xrow]``.
+
+    ``A`` (r, q * d) are the cones' rows (``x`` flat), ``Ao`` (r, p) the orthant entries'.
+    """
     for k in range(A.shape[0]):
         acc = 0.0
         for e in range(A.shape[1]):
             acc += A[k, e] * x[e]
+        for e in range(Ao.shape[1]):
+            acc += Ao[k, e] * X[xrow, e]
         out[k] = acc
 
 
@@ -122,7 +167,7 @@ def chol_solve(L: np.ndarray, out: np.ndarray, rhs: np.ndarray) -> None:
 
 
 @inline
-def max_step(V: np.ndarray, P: np.ndarray, dirn: int) -> float:
+def max_step(V: np.ndarray, X: np.ndarray, P: np.ndarray, dirn: int) -> float:
     """Return the largest ``t`` keeping ``lam + t V[dirn]`` in every cone (inf: none).
 
     ECOS's line search, as :func:`.lane_algebra.max_step`.
@@ -139,6 +184,8 @@ def max_step(V: np.ndarray, P: np.ndarray, dirn: int) -> float:
             e = V[dirn, j, i] - f * V[V_LB, j, i]
             nrm += e * e
         top = max(top, (math.sqrt(nrm) - prod) / P[P_LN, j])
+    for e in range(X.shape[1]):  # orthant entries: lam + t dirn >= 0
+        top = max(top, -X[dirn, e] / X[V_LAM, e])
     return 1.0 / top if top > 0.0 else np.inf
 
 

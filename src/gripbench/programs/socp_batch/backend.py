@@ -9,7 +9,11 @@ one compiled loop over :data:`~.ipm_kernel.LANES` wrenches side by side in ``sol
 the lanes in ``solve`` (:mod:`.ipm_single`: the same method and stopping tests, one
 compiled call that also maps the wrench and returns the forces); ``engine="numpy"`` takes
 the steps of all wrenches together as numpy array operations (the reference the compiled
-ones are tested against).
+ones are tested against). The numpy engine takes the padded conic form, every ``nonneg`` row
+(the soft-linear spin pair, a frictionless contact's normal force) a cone of dimension 1
+padded like the friction cones; the compiled kernels take those rows as orthant entries
+beside the cones (:class:`.conic_form.ConeSplit`): the same problem and the same steps, up to
+rounding, with less work per step.
 
 Every answer carries its own certificate: ``extras`` holds the relative primal and dual
 residuals and the duality gap at the stop (all ``<= tol``, 1e-9 by default), and the

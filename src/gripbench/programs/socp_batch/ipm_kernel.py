@@ -129,7 +129,7 @@ INLINED_MODULES = ("ipm_columns", "ipm_layout", "lane_algebra", "lane_newton")
 inlined, constants frozen). numba's cache checks the source of this file only, so an edit
 of one of them must change :data:`INLINED_SHA256` (the kernel tests say when and to what),
 or a process would load the kernel compiled from the old code."""
-INLINED_SHA256 = "d709404578ed5733"
+INLINED_SHA256 = "50eb6244ae2d8150"
 """The first 16 hex digits of the sha256 of those modules' sources, in that order."""
 
 before_compile(__file__)  # one line on stderr if numba is about to compile this module
@@ -203,8 +203,8 @@ def hsde_kernel(
     out : ndarray, shape (n, OUT_U + q * d + p)
         Outputs per wrench, written in place: the columns of :mod:`.ipm_columns` (the
         orthant entries after the cones), with the meanings of
-        :class:`.batch_ipm.BatchResult`; entries of a wrench that did not stop optimal are left as they were, except the
-        gap of an unbalanceable one (its Farkas ratio).
+        :class:`.batch_ipm.BatchResult`; entries of a wrench that did not stop optimal
+        are left as they were, except the gap of an unbalanceable one (its Farkas ratio).
     """
     r, q, d = A3.shape
     nw = B.shape[0]

@@ -2,14 +2,15 @@
 
 Both kernels, :mod:`.ipm_kernel` (wrenches in lanes) and :mod:`.ipm_single` (one wrench),
 keep their vectors in a few stacked work arrays addressed by the row numbers defined here,
-once, for both: cone vectors ``V`` (rows, q, d[, lanes]), orthant entries ``X``
-(rows, p[, lanes]), per-cone scalars ``P`` (rows, q[, lanes]), equality-row vectors ``R``
-(rows, r[, lanes]), the lane kernel's per-wrench scalars ``S`` (rows, lanes) and the single
-kernel's Newton scalars ``SC`` (rows). A row name starts with the array it indexes (``V_U``
-is the row of ``u`` in ``V``); ``X`` takes the rows of ``V``, its entries those of the same
+once, for both: the lane kernel's cone vectors ``V`` (rows, q, d, lanes) and orthant entries
+``X`` (rows, p, lanes), the single kernel's flat vectors ``F`` (rows, q * d + p) of both,
+per-cone scalars ``P`` (rows, q[, lanes]), equality-row vectors ``R`` (rows, r[, lanes]),
+the lane kernel's per-wrench scalars ``S`` (rows, lanes) and the single kernel's Newton
+scalars ``SC`` (rows). A row name starts with the array it indexes (``V_U`` is the row of
+``u`` in ``V``); ``X`` and ``F`` take the rows of ``V``, their entries those of the same
 vector (``X[V_U]`` is the orthant part of ``u``), except the scaling's: an orthant entry's
-scaling is the diagonal ``sqrt(s / u)``, which ``X[V_V]`` holds, ``X[V_JV]`` its inverse and
-``X[V_JW]`` its inverse square ``u / s``. No numba here: the numbers are frozen into the
+scaling is the diagonal ``sqrt(s / u)``, which row ``V_V`` holds, ``V_JV`` its inverse and
+``V_JW`` its inverse square ``u / s``. No numba here: the numbers are frozen into the
 kernels when they compile.
 """
 

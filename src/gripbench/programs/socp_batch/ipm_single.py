@@ -9,15 +9,16 @@ predictor-corrector, the same start, static regularization, step rule, iterative
 and stopping tests) for a single right-hand side, with the cone entries innermost and the
 equilibrium rows flattened over the cones, so that its loops run over whole vectors.
 
-Layout: cone vectors in ``V`` (rows, q, d), orthant entries in ``X`` (rows, p), per-cone
-scalars in ``P`` (rows, q) and equality-row vectors in ``R`` (rows, r), addressed by the row
-numbers of :mod:`.ipm_layout` (the lane kernel's, without the lane axis); the output row has
-the columns of :mod:`.ipm_columns` (the orthant entries after the cones). Cones and orthant
-entries are those of the lane kernel (:class:`.conic_form.ConeSplit`: the ``nonneg`` rows
-as orthant entries, the cones padded to their own largest dimension), and ``A^T dy`` is
-formed from ``A^T y1`` and the kept ``A^T y2`` as there, so both take the same steps. The
-helpers live by job in :mod:`.single_algebra` and :mod:`.single_newton`, inlined here when
-the kernel compiles.
+Layout: the vectors of one wrench's variables in one flat work array ``F``
+(rows, q * d + p), the cones' entries cone-major and then the orthant entries (one loop runs
+over both, :mod:`.single_algebra`), per-cone scalars in ``P`` (rows, q) and equality-row
+vectors in ``R`` (rows, r), addressed by the row numbers of :mod:`.ipm_layout` (the lane
+kernel's, without the lane axis); the output row has the columns of :mod:`.ipm_columns`
+(the orthant entries after the cones). Cones and orthant entries are those of the lane
+kernel (:class:`.conic_form.ConeSplit`: the ``nonneg`` rows as orthant entries, the cones
+padded to their own largest dimension), and ``A^T dy`` is formed from ``A^T y1`` and the
+kept ``A^T y2`` as there, so both take the same steps. The helpers live by job in
+:mod:`.single_algebra` and :mod:`.single_newton`, inlined here when the kernel compiles.
 
 :func:`solve_packed` is the entry: one call per wrench, the grasp's constants in one array
 (:func:`single_pack`), the forces computed in the same call. numba compiles it on its first
@@ -89,8 +90,6 @@ from gripbench.programs.socp_batch.single_algebra import (
     into_cone,
     mul_a,
     mul_at,
-    orth_dot,
-    orth_mul,
 )
 from gripbench.programs.socp_batch.single_newton import (
     corrector_target,
@@ -104,7 +103,7 @@ INLINED_MODULES = ("ipm_columns", "ipm_layout", "single_algebra", "single_newton
 inlined, constants frozen). numba's cache checks the source of this file only, so an edit
 of one of them must change :data:`INLINED_SHA256` (the kernel tests say when and to what),
 or a process would load the kernel compiled from the old code."""
-INLINED_SHA256 = "3350cf95081d9024"
+INLINED_SHA256 = "757a79dac0a77541"
 """The first 16 hex digits of the sha256 of those modules' sources, in that order."""
 
 before_compile(__file__)  # one line on stderr if numba is about to compile this module
@@ -114,23 +113,21 @@ __all__ = ["INLINED_MODULES", "INLINED_SHA256", "aja", "single_kernel", "single_
 
 
 @njit(**KERNEL_FLAGS, inline="always")
-def single_kernel(A3: np.ndarray, c3: np.ndarray, AJA: np.ndarray, Ao: np.ndarray,
-                  co: np.ndarray, b: np.ndarray, tol: float, max_iter: int,
-                  out: np.ndarray) -> None:
+def single_kernel(A: np.ndarray, c: np.ndarray, AJA: np.ndarray, q: int, d: int,
+                  b: np.ndarray, tol: float, max_iter: int, out: np.ndarray) -> None:
     """Run the homogeneous interior-point method for one unit right-hand side ``b`` (r,).
 
     Parameters
     ----------
-    A3 : ndarray, shape (r, q, d)
-        Whitened equilibrium rows, cone-major (as :func:`.ipm_kernel.hsde_kernel`'s).
-    c3 : ndarray, shape (q, d)
-        Cost in cone variables.
+    A : ndarray, shape (r, q * d + p)
+        Whitened equilibrium rows over the flat variables: the ``q`` cones of dimension
+        ``d`` cone-major, then the ``p`` orthant entries (``q`` or ``p`` may be 0).
+    c : ndarray, shape (q * d + p,)
+        Cost in the same variables.
     AJA : ndarray, shape (r, r, q)
         ``A_j J A_j^T`` per cone (:func:`aja`).
-    Ao : ndarray, shape (r, p)
-        The columns of the ``p`` orthant entries (``p`` may be 0).
-    co : ndarray, shape (p,)
-        Their cost.
+    q, d : int
+        The number of cones and their dimension.
     b : ndarray, shape (r,)
         Right-hand side of unit norm.
     tol : float
@@ -139,14 +136,9 @@ def single_kernel(A3: np.ndarray, c3: np.ndarray, AJA: np.ndarray, Ao: np.ndarra
         One output row (the columns of :mod:`.ipm_columns`, the orthant entries after
         the cones), written whole: nan where the stop gives no value.
     """
-    r, q, d = A3.shape
-    nd = q * d
-    A = A3.reshape(r, nd)  # (r, q * d): the rows flattened over the cones
-    no = Ao.shape[1]
-    nu = q + no + 1.0
-    V = np.zeros((V_ROWS, q, d))
-    X = np.zeros((V_ROWS, no))
-    flat = V.reshape(V_ROWS, nd)
+    r, nv = A.shape
+    nu = q + (nv - q * d) + 1.0
+    F = np.zeros((V_ROWS, nv))
     P = np.zeros((P_ROWS, q))
     R = np.zeros((R_ROWS, r))
     M = np.zeros((r, r))
@@ -154,50 +146,36 @@ def single_kernel(A3: np.ndarray, c3: np.ndarray, AJA: np.ndarray, Ao: np.ndarra
     AW = np.zeros((r, q))
     sc = np.zeros(SC_ROWS)
     out[:] = np.nan
-    c = c3.reshape(nd)
-    for e in range(nd):
-        flat[V_C, e] = c[e]
-    for e in range(no):
-        X[V_C, e] = co[e]
-    cnorm = max(math.sqrt(dot(c, c) + dot(co, co)), 1e-300)
+    for e in range(nv):
+        F[V_C, e] = c[e]
+    cnorm = max(math.sqrt(dot(c, c)), 1e-300)
     for k in range(r):
         R[R_B, k] = b[k]
     # ECOS's start: y = A c, s = c - A^T y and u = A^T b, pushed into the cones
-    mul_a(R[R_Y], A, c, Ao, X, V_C)
-    mul_at(flat[V_S], X, V_S, A, Ao, R[R_Y])
-    for e in range(nd):
-        flat[V_S, e] = c[e] - flat[V_S, e]
-    into_cone(V[V_S])
-    mul_at(flat[V_U], X, V_U, A, Ao, b)
-    into_cone(V[V_U])
-    for e in range(no):
-        X[V_S, e] = co[e] - X[V_S, e]
-        if X[V_S, e] <= 0.0:  # pushed into the orthant along e
-            X[V_S, e] = 1.0
-        if X[V_U, e] <= 0.0:
-            X[V_U, e] = 1.0
+    mul_a(R[R_Y], A, c)
+    mul_at(F[V_S], A, R[R_Y])
+    for e in range(nv):
+        F[V_S, e] = c[e] - F[V_S, e]
+    into_cone(F[V_S], q, d)
+    mul_at(F[V_U], A, b)
+    into_cone(F[V_U], q, d)
     tau = 1.0
     kappa = 1.0
     steps = 0
     while True:
-        cu = dot(c, flat[V_U]) + orth_dot(X, V_C, V_U)
+        cu = dot(c, F[V_U])
         by = dot(b, R[R_Y])
-        mul_a(R[R_RP], A, flat[V_U], Ao, X, V_U)
+        mul_a(R[R_RP], A, F[V_U])
         for k in range(r):
             R[R_RP, k] -= b[k] * tau
-        mul_at(flat[V_YS], X, V_YS, A, Ao, R[R_Y])
-        for e in range(nd):
-            flat[V_YS, e] += flat[V_S, e]
-            flat[V_RD, e] = flat[V_YS, e] - c[e] * tau
-        for e in range(no):
-            X[V_YS, e] += X[V_S, e]
-            X[V_RD, e] = X[V_YS, e] - co[e] * tau
+        mul_at(F[V_YS], A, R[R_Y])
+        for e in range(nv):
+            F[V_YS, e] += F[V_S, e]
+            F[V_RD, e] = F[V_YS, e] - c[e] * tau
         rg = by - cu - kappa
-        ys_norm = math.sqrt(dot(flat[V_YS], flat[V_YS]) + orth_dot(X, V_YS, V_YS))
-        pres = math.sqrt(dot(R[R_RP], R[R_RP])) / max(
-            tau, math.sqrt(dot(flat[V_U], flat[V_U]) + orth_dot(X, V_U, V_U)))
-        dres = math.sqrt(dot(flat[V_RD], flat[V_RD]) + orth_dot(X, V_RD, V_RD)) / max(
-            tau * cnorm, ys_norm)
+        ys_norm = math.sqrt(dot(F[V_YS], F[V_YS]))
+        pres = math.sqrt(dot(R[R_RP], R[R_RP])) / max(tau, math.sqrt(dot(F[V_U], F[V_U])))
+        dres = math.sqrt(dot(F[V_RD], F[V_RD])) / max(tau * cnorm, ys_norm)
         gap = abs(cu - by) / max(max(abs(cu), abs(by)), 1e-300)
         optimal = pres <= tol and dres <= tol and gap <= tol
         infeasible = by > 0.0 and ys_norm <= tol * by and not optimal
@@ -208,10 +186,8 @@ def single_kernel(A3: np.ndarray, c3: np.ndarray, AJA: np.ndarray, Ao: np.ndarra
                 out[OUT_PRES] = pres
                 out[OUT_DRES] = dres
                 out[OUT_GAP] = gap
-                for e in range(nd):
-                    out[OUT_U + e] = flat[V_U, e] / tau
-                for e in range(no):
-                    out[OUT_U + nd + e] = X[V_U, e] / tau
+                for e in range(nv):
+                    out[OUT_U + e] = F[V_U, e] / tau
                 out[OUT_OBJ] = cu / tau
             elif infeasible:
                 out[OUT_CODE] = 1.0
@@ -219,44 +195,37 @@ def single_kernel(A3: np.ndarray, c3: np.ndarray, AJA: np.ndarray, Ao: np.ndarra
             else:
                 out[OUT_CODE] = 2.0
             return
-        mu = (dot(flat[V_U], flat[V_S]) + orth_dot(X, V_U, V_S) + tau * kappa) / nu
-        scaling(V, X, P)
-        factored = schur_factor(V, X, P, A3, Ao, AJA, AW, M, L)
+        mu = (dot(F[V_U], F[V_S]) + tau * kappa) / nu
+        scaling(F, P, d)
+        factored = schur_factor(F, P, A, AJA, AW, M, L, d)
         # the tau column: M y2 = b + A W^-2 c
-        apply_w(V[V_WC], V[V_JW], V[V_C], P[P_IE2])
-        orth_mul(X, V_WC, V_JW, V_C)
-        mul_a(R[R_RY], A, flat[V_WC], Ao, X, V_WC)
+        apply_w(F[V_WC], F[V_JW], F[V_C], P[P_IE2], d)
+        mul_a(R[R_RY], A, F[V_WC])
         for k in range(r):
             R[R_RY, k] += b[k]
         chol_solve(L, R[R_Y2], R[R_RY])
-        mul_at(flat[V_ATY2], X, V_ATY2, A, Ao, R[R_Y2])
-        apply_w(V[V_X2], V[V_JW], V[V_ATY2], P[P_IE2])
-        orth_mul(X, V_X2, V_JW, V_ATY2)
-        for e in range(nd):
-            flat[V_X2, e] -= flat[V_WC, e]
-        for e in range(no):
-            X[V_X2, e] -= X[V_WC, e]
+        mul_at(F[V_ATY2], A, R[R_Y2])
+        apply_w(F[V_X2], F[V_JW], F[V_ATY2], P[P_IE2], d)
+        for e in range(nv):
+            F[V_X2, e] -= F[V_WC, e]
         sc[SC_TAU] = tau
         sc[SC_KAPPA] = kappa
         sc[SC_RG] = rg
-        sc[SC_DENOM] = (dot(b, R[R_Y2]) - dot(c, flat[V_X2]) - orth_dot(X, V_C, V_X2)
-                        + kappa / tau)
+        sc[SC_DENOM] = dot(b, R[R_Y2]) - dot(c, F[V_X2]) + kappa / tau
         # predictor (affine) step: W d_s = -s, i.e. d_s = -lam
-        for e in range(nd):
-            flat[V_DSV, e] = -flat[V_LAM, e]
-        for e in range(no):
-            X[V_DSV, e] = -X[V_LAM, e]
+        for e in range(nv):
+            F[V_DSV, e] = -F[V_LAM, e]
         sc[SC_ETAD] = 1.0
         sc[SC_DTK] = -tau * kappa
-        direction(V, X, P, R, A, Ao, L, sc, False, V_DXS_A, V_DSS_A)
+        direction(F, P, R, A, L, sc, False, V_DXS_A, V_DSS_A, d)
         dtau_a = sc[SC_DTAU]
         dkappa_a = sc[SC_DKAPPA]
         sigma = (1.0 - min(sc[SC_ALPHA], 1.0)) ** 3
         # corrector: centring plus Mehrotra's second-order term
-        corrector_target(V, X, sigma * mu)
+        corrector_target(F, P, sigma * mu, d)
         sc[SC_DTK] = sigma * mu - tau * kappa - dtau_a * dkappa_a
         sc[SC_ETAD] = 1.0 - sigma
-        direction(V, X, P, R, A, Ao, L, sc, True, V_DXS, V_DSS)
+        direction(F, P, R, A, L, sc, True, V_DXS, V_DSS, d)
         dtau = sc[SC_DTAU]
         dkappa = sc[SC_DKAPPA]
         step = min(1.0, STEP * sc[SC_ALPHA])
@@ -265,12 +234,9 @@ def single_kernel(A3: np.ndarray, c3: np.ndarray, AJA: np.ndarray, Ao: np.ndarra
                 or not factored:
             tau = np.nan  # a breakdown: stops the wrench as not converged
             continue
-        for e in range(nd):
-            flat[V_U, e] += step * flat[V_DX, e]
-            flat[V_S, e] += step * flat[V_DS, e]
-        for e in range(no):
-            X[V_U, e] += step * X[V_DX, e]
-            X[V_S, e] += step * X[V_DS, e]
+        for e in range(nv):
+            F[V_U, e] += step * F[V_DX, e]
+            F[V_S, e] += step * F[V_DS, e]
         for k in range(r):
             R[R_Y, k] += step * R[R_DY, k]
         tau += step * dtau
@@ -289,13 +255,17 @@ def single_pack(A3: np.ndarray, c3: np.ndarray, Ao: np.ndarray, co: np.ndarray,
                 force_map_v: np.ndarray) -> np.ndarray:
     """One flat array of a grasp's constants for :func:`solve_packed` (one array to pass).
 
-    In order: ``q, d, p`` (the cones, their dimension, the orthant entries), ``A3``
-    (r, q, d), ``c3`` (q, d), :func:`aja` (r, r, q), ``Ao`` (r, p), ``co`` (p,),
-    ``rhs_map`` (r, 6), ``null_map`` (6, 6), ``row_scale`` (6,) and ``force_map_v``
-    (4 m, q * d + p), the forces from the kernel's variables.
+    Takes the cones' rows ``A3`` (r, q, d) and cost ``c3`` (q, d), the orthant entries'
+    ``Ao`` (r, p) and ``co`` (p,), and ``force_map_v`` (4 m, q * d + p), the forces from
+    the kernel's variables. In order: ``q, d, p``, the rows over the flat variables
+    (r, q * d + p), the cost (q * d + p,), :func:`aja` (r, r, q), ``rhs_map`` (r, 6),
+    ``null_map`` (6, 6), ``row_scale`` (6,) and ``force_map_v``.
     """
-    dims = np.array([A3.shape[1], A3.shape[2], Ao.shape[1]], dtype=float)
-    parts = (dims, A3, c3, aja(A3), Ao, co, rhs_map, null_map, row_scale, force_map_v)
+    r, q, d = A3.shape
+    dims = np.array([q, d, Ao.shape[1]], dtype=float)
+    rows = np.hstack([A3.reshape(r, q * d), Ao])
+    cost = np.concatenate([c3.ravel(), co])
+    parts = (dims, rows, cost, aja(A3), rhs_map, null_map, row_scale, force_map_v)
     return np.ascontiguousarray(np.concatenate([np.ravel(x) for x in parts]), dtype=float)
 
 
@@ -315,26 +285,21 @@ def solve_packed(pack: np.ndarray, r: int, w: np.ndarray, tol: float, max_iter: 
         ``sum |forces|`` (for :func:`gripbench.programs.socp.within.near_edge`); nan unless optimal.
     """
     q, d, no = int(pack[0]), int(pack[1]), int(pack[2])
-    nd = q * d
+    nv = q * d + no
     nf = forces.shape[0]
     at = 3
-    A3 = pack[at:at + r * nd].reshape(r, q, d)
-    at += r * nd
-    c3 = pack[at:at + nd].reshape(q, d)
-    at += nd
+    A = pack[at:at + r * nv].reshape(r, nv)
+    at += r * nv
+    c = pack[at:at + nv]
+    at += nv
     AJA = pack[at:at + r * r * q].reshape(r, r, q)
     at += r * r * q
-    Ao = pack[at:at + r * no].reshape(r, no)
-    at += r * no
-    co = pack[at:at + no]
-    at += no
     rhs = pack[at:at + 6 * r].reshape(r, 6)
     at += 6 * r
     null = pack[at:at + 36].reshape(6, 6)
     at += 36
     row_scale = pack[at:at + 6]
     at += 6
-    nv = nd + no
     fmap = pack[at:at + nf * nv].reshape(nf, nv)
     rows = np.empty(6)
     for i in range(6):
@@ -370,7 +335,7 @@ def solve_packed(pack: np.ndarray, r: int, w: np.ndarray, tol: float, max_iter: 
     bnorm = math.sqrt(dot(b, b))
     for k in range(r):
         b[k] /= bnorm
-    single_kernel(A3, c3, AJA, Ao, co, b, tol, max_iter, out)
+    single_kernel(A, c, AJA, q, d, b, tol, max_iter, out)
     if out[OUT_CODE] != 0.0:
         return np.nan
     out[OUT_OBJ] *= bnorm

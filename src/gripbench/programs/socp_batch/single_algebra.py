@@ -1,13 +1,13 @@
 """The lane-free kernel's algebra: products, cone operations and a Cholesky factor.
 
 The helpers of :func:`.ipm_single.single_kernel`, inlined into it when it compiles: the
-same operations as :mod:`.lane_algebra` for one wrench, on cone vectors (q, d) with the
-cone entries innermost and the equilibrium rows flattened over the cones (r, q * d).
-
-Orthant entries live in their own work array ``X`` (rows, p) with the rows of ``V``. The
-orthant helpers (``orth_*``) take ``X`` and row numbers, not views of its rows: each view a
-compiled function makes costs reference-count updates, which cost more than the work.
-The products with the equilibrium rows (:func:`mul_a`, :func:`mul_at`) take both parts.
+same operations as :mod:`.lane_algebra` for one wrench. A vector holds one wrench's
+variables flat, ``(cones, orthant)``: the ``q`` cones of dimension ``d`` cone-major (entry
+``j * d + i`` is component ``i`` of cone ``j``), then the ``p`` orthant entries
+(:class:`.conic_form.ConeSplit`); the equilibrium rows are flat over the same variables
+(r, q * d + p). So products, dot products and updates are one loop over all variables, and
+only the cone operations treat the two parts apart: an orthant entry's scaling is a
+diagonal, its Jordan product the entrywise one, its line search a ratio.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from gripbench.programs.socp_batch.ipm_layout import (
 )
 
 __all__ = ["apply_w", "chol_solve", "cholesky", "cone_det", "dot", "into_cone", "jordan",
-           "max_step", "mul_a", "mul_at", "orth_axpy", "orth_dot", "orth_mul"]
+           "max_step", "mul_a", "mul_at"]
 
 inline = njit(**KERNEL_FLAGS, inline="always")
 
@@ -41,84 +41,54 @@ def dot(x: np.ndarray, y: np.ndarray) -> float:
 
 
 @inline
-def cone_det(x: np.ndarray, j: int) -> float:
-    """``x_0^2 - ||x_1||^2`` of cone ``j`` of ``x`` (q, d), as a product."""
+def cone_det(x: np.ndarray, j: int, d: int) -> float:
+    """``x_0^2 - ||x_1||^2`` of cone ``j`` of the flat vector ``x``, as a product."""
+    base = j * d
     nrm = 0.0
-    for i in range(1, x.shape[1]):
-        nrm += x[j, i] * x[j, i]
+    for i in range(1, d):
+        nrm += x[base + i] * x[base + i]
     s = math.sqrt(nrm)
-    return (x[j, 0] - s) * (x[j, 0] + s)
+    return (x[base] - s) * (x[base] + s)
 
 
 @inline
-def apply_w(out: np.ndarray, a: np.ndarray, z: np.ndarray, scale: np.ndarray) -> None:
-    """``out = scale (2 a (a^T z) - J z)`` per cone: W, W^-1 or W^-2."""
-    for j in range(a.shape[0]):
-        t = 0.0
-        for i in range(a.shape[1]):
-            t += a[j, i] * z[j, i]
-        out[j, 0] = scale[j] * (2.0 * t * a[j, 0] - z[j, 0])
-        for i in range(1, a.shape[1]):
-            out[j, i] = scale[j] * (2.0 * t * a[j, i] + z[j, i])
+def apply_w(out: np.ndarray, a: np.ndarray, z: np.ndarray, scale: np.ndarray,
+            d: int) -> None:
+    """``out = scale (2 a (a^T z) - J z)`` per cone: W, W^-1 or W^-2.
 
-
-@inline
-def orth_mul(X: np.ndarray, out: int, a: int, z: int) -> None:
-    """``X[out] = X[a] X[z]`` entrywise: an orthant entry's W, W^-1 or W^-2 (``X[a]``)."""
-    for e in range(X.shape[1]):
-        X[out, e] = X[a, e] * X[z, e]
-
-
-@inline
-def orth_dot(X: np.ndarray, a: int, b: int) -> float:
-    """``X[a]^T X[b]``."""
-    acc = 0.0
-    for e in range(X.shape[1]):
-        acc += X[a, e] * X[b, e]
-    return acc
-
-
-@inline
-def orth_axpy(X: np.ndarray, out: int, alpha: float, a: int) -> None:
-    """``X[out] += alpha X[a]``."""
-    for e in range(X.shape[1]):
-        X[out, e] += alpha * X[a, e]
-
-
-@inline
-def mul_at(out: np.ndarray, X: np.ndarray, xout: int, A: np.ndarray, Ao: np.ndarray,
-           y: np.ndarray) -> None:
-    """``(out, X[xout]) = A^T y``.
-
-    ``A`` (r, q * d) are the cones' rows (``out`` flat), ``Ao`` (r, p) the orthant entries'.
+    The orthant entries: ``out = a z`` (``a`` holds their diagonal scaling there).
     """
+    q = scale.shape[0]
+    for j in range(q):
+        base = j * d
+        t = 0.0
+        for i in range(d):
+            t += a[base + i] * z[base + i]
+        out[base] = scale[j] * (2.0 * t * a[base] - z[base])
+        for i in range(1, d):
+            out[base + i] = scale[j] * (2.0 * t * a[base + i] + z[base + i])
+    for e in range(q * d, out.shape[0]):
+        out[e] = a[e] * z[e]
+
+
+@inline
+def mul_at(out: np.ndarray, A: np.ndarray, y: np.ndarray) -> None:
+    """``out = A^T y`` for the flat rows ``A`` (r, q * d + p) and flat ``out``."""
     for e in range(A.shape[1]):
         out[e] = A[0, e] * y[0]
     for k in range(1, A.shape[0]):
         yk = y[k]
         for e in range(A.shape[1]):
             out[e] += A[k, e] * yk
-    for e in range(Ao.shape[1]):
-        X[xout, e] = Ao[0, e] * y[0]
-    for k in range(1, Ao.shape[0]):
-        yk = y[k]
-        for e in range(Ao.shape[1]):
-            X[xout, e] += Ao[k, e] * yk
 
 
 @inline
-def mul_a(out: np.ndarray, A: np.ndarray, x: np.ndarray, Ao: np.ndarray, X: np.ndarray,
-          xrow: int) -> None:
-    """``out = A x + Ao X[xrow]``.
-
-    ``A`` (r, q * d) are the cones' rows (``x`` flat), ``Ao`` (r, p) the orthant entries'.
-    """
+def mul_a(out: np.ndarray, A: np.ndarray, x: np.ndarray) -> None:
+    """``out = A x`` for the flat rows ``A`` (r, q * d + p) and flat ``x``."""
     for k in range(A.shape[0]):
         acc = 0.0
         for e in range(A.shape[1]):
             acc += A[k, e] * x[e]
-        for e in range(Ao.shape[1]):
-            acc += Ao[k, e] * X[xrow, e]
         out[k] = acc
 
 
@@ -167,49 +137,59 @@ def chol_solve(L: np.ndarray, out: np.ndarray, rhs: np.ndarray) -> None:
 
 
 @inline
-def max_step(V: np.ndarray, X: np.ndarray, P: np.ndarray, dirn: int) -> float:
-    """Return the largest ``t`` keeping ``lam + t V[dirn]`` in every cone (inf: none).
+def max_step(F: np.ndarray, P: np.ndarray, dirn: int, d: int) -> float:
+    """Return the largest ``t`` keeping ``lam + t F[dirn]`` in every cone (inf: none).
 
-    ECOS's line search, as :func:`.lane_algebra.max_step`.
+    ECOS's line search, as :func:`.lane_algebra.max_step`; an orthant entry holds while
+    ``lam + t dirn >= 0``.
     """
-    d = V.shape[2]
+    q = P.shape[1]
     top = -np.inf
-    for j in range(V.shape[1]):
-        prod = V[V_LB, j, 0] * V[dirn, j, 0]
+    for j in range(q):
+        base = j * d
+        prod = F[V_LB, base] * F[dirn, base]
         for i in range(1, d):
-            prod -= V[V_LB, j, i] * V[dirn, j, i]
-        f = (prod + V[dirn, j, 0]) * P[P_LBD, j]
+            prod -= F[V_LB, base + i] * F[dirn, base + i]
+        f = (prod + F[dirn, base]) * P[P_LBD, j]
         nrm = 0.0
         for i in range(1, d):
-            e = V[dirn, j, i] - f * V[V_LB, j, i]
+            e = F[dirn, base + i] - f * F[V_LB, base + i]
             nrm += e * e
         top = max(top, (math.sqrt(nrm) - prod) / P[P_LN, j])
-    for e in range(X.shape[1]):  # orthant entries: lam + t dirn >= 0
-        top = max(top, -X[dirn, e] / X[V_LAM, e])
+    for e in range(q * d, F.shape[1]):
+        top = max(top, -F[dirn, e] / F[V_LAM, e])
     return 1.0 / top if top > 0.0 else np.inf
 
 
 @inline
-def jordan(out: np.ndarray, a: np.ndarray, b: np.ndarray) -> None:
-    """``out = a o b`` per cone (the Jordan product)."""
-    for j in range(a.shape[0]):
+def jordan(out: np.ndarray, a: np.ndarray, b: np.ndarray, q: int, d: int) -> None:
+    """``out = a o b`` per cone (the Jordan product), entrywise on the orthant entries."""
+    for j in range(q):
+        base = j * d
         acc = 0.0
-        for i in range(a.shape[1]):
-            acc += a[j, i] * b[j, i]
-        for i in range(1, a.shape[1]):
-            out[j, i] = a[j, 0] * b[j, i] + b[j, 0] * a[j, i]
-        out[j, 0] = acc
-
+        for i in range(d):
+            acc += a[base + i] * b[base + i]
+        for i in range(1, d):
+            out[base + i] = a[base] * b[base + i] + b[base] * a[base + i]
+        out[base] = acc
+    for e in range(q * d, out.shape[0]):
+        out[e] = a[e] * b[e]
 
 
 @inline
-def into_cone(x: np.ndarray) -> None:
-    """Shift every cone of ``x`` (q, d) along ``e`` into its interior where it is not."""
-    for j in range(x.shape[0]):
-        nrm = 0.0
-        for i in range(1, x.shape[1]):
-            nrm += x[j, i] * x[j, i]
-        gap = math.sqrt(nrm) - x[j, 0]
-        if gap >= 0.0:
-            x[j, 0] += 1.0 + gap
+def into_cone(x: np.ndarray, q: int, d: int) -> None:
+    """Shift every cone of ``x`` along ``e`` into its interior where it is not.
 
+    An orthant entry that is not positive becomes 1.
+    """
+    for j in range(q):
+        base = j * d
+        nrm = 0.0
+        for i in range(1, d):
+            nrm += x[base + i] * x[base + i]
+        gap = math.sqrt(nrm) - x[base]
+        if gap >= 0.0:
+            x[base] += 1.0 + gap
+    for e in range(q * d, x.shape[0]):
+        if x[e] <= 0.0:  # pushed into the orthant along e
+            x[e] = 1.0

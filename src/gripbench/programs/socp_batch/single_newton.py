@@ -2,8 +2,9 @@
 
 The parts of one iteration of :func:`.ipm_single.single_kernel`, as :mod:`.lane_newton`
 for one wrench, built from :mod:`.single_algebra`, inlined when the kernel compiles.
-Each part works on the cones (``V``, ``P``) and the orthant entries (``X``) of the
-iterate; ``A`` and ``Ao`` are the cones' (flattened) and the orthant entries' rows.
+Each part works on the flat work array ``F`` (rows, q * d + p): the cones' entries, then the
+orthant entries (:mod:`.single_algebra`), ``d`` the cones' dimension; ``A`` (r, q * d + p)
+are the equilibrium rows over the same variables.
 """
 
 from __future__ import annotations
@@ -66,9 +67,6 @@ from gripbench.programs.socp_batch.single_algebra import (
     max_step,
     mul_a,
     mul_at,
-    orth_axpy,
-    orth_dot,
-    orth_mul,
 )
 
 __all__ = ["corrector_target", "direction", "scaling", "schur_factor"]
@@ -77,71 +75,73 @@ inline = njit(**KERNEL_FLAGS, inline="always")
 
 
 @inline
-def scaling(V: np.ndarray, X: np.ndarray, P: np.ndarray) -> None:
+def scaling(F: np.ndarray, P: np.ndarray, d: int) -> None:
     """Nesterov-Todd scalings ``W = eta (2 v v^T - J)`` of every cone, and ``lam = W u``.
 
-    An orthant entry's scaling is ``sqrt(s / u)``: ``X[V_V]`` holds it, ``X[V_JV]`` its
-    inverse and ``X[V_JW]`` its inverse square ``u / s`` (as :func:`.lane_newton.scaling`).
+    An orthant entry's scaling is ``sqrt(s / u)``: ``F[V_V]`` holds it, ``F[V_JV]`` its
+    inverse and ``F[V_JW]`` its inverse square ``u / s`` (as :func:`.lane_newton.scaling`).
     """
-    q, d = V.shape[1], V.shape[2]
-    for e in range(X.shape[1]):
-        eta = math.sqrt(X[V_S, e] / X[V_U, e])
-        X[V_V, e] = eta
-        X[V_JV, e] = 1.0 / eta
-        X[V_JW, e] = X[V_U, e] / X[V_S, e]
-        X[V_LAM, e] = eta * X[V_U, e]
+    q = P.shape[1]
     for j in range(q):
-        un = math.sqrt(cone_det(V[V_U], j))
-        sn = math.sqrt(cone_det(V[V_S], j))
-        dot = 0.0
+        base = j * d
+        un = math.sqrt(cone_det(F[V_U], j, d))
+        sn = math.sqrt(cone_det(F[V_S], j, d))
+        us = 0.0
         for i in range(d):
-            dot += V[V_U, j, i] * V[V_S, j, i]
-        two_gamma = 2.0 * math.sqrt(0.5 + 0.5 * dot / (un * sn))
-        w0 = (V[V_S, j, 0] / sn + V[V_U, j, 0] / un) / two_gamma
+            us += F[V_U, base + i] * F[V_S, base + i]
+        two_gamma = 2.0 * math.sqrt(0.5 + 0.5 * us / (un * sn))
+        w0 = (F[V_S, base] / sn + F[V_U, base] / un) / two_gamma
         nv = math.sqrt(2.0 * (w0 + 1.0))
-        V[V_V, j, 0] = (w0 + 1.0) / nv
-        V[V_JV, j, 0] = V[V_V, j, 0]
-        V[V_JW, j, 0] = w0
+        F[V_V, base] = (w0 + 1.0) / nv
+        F[V_JV, base] = F[V_V, base]
+        F[V_JW, base] = w0
         for i in range(1, d):
-            wi = (V[V_S, j, i] / sn - V[V_U, j, i] / un) / two_gamma
-            V[V_V, j, i] = wi / nv
-            V[V_JV, j, i] = -wi / nv
-            V[V_JW, j, i] = -wi
+            wi = (F[V_S, base + i] / sn - F[V_U, base + i] / un) / two_gamma
+            F[V_V, base + i] = wi / nv
+            F[V_JV, base + i] = -wi / nv
+            F[V_JW, base + i] = -wi
         P[P_ETA, j] = math.sqrt(sn / un)
         P[P_IETA, j] = 1.0 / P[P_ETA, j]
         P[P_IE2, j] = un / sn
-    apply_w(V[V_LAM], V[V_V], V[V_U], P[P_ETA])
+    for e in range(q * d, F.shape[1]):
+        eta = math.sqrt(F[V_S, e] / F[V_U, e])
+        F[V_V, e] = eta
+        F[V_JV, e] = 1.0 / eta
+        F[V_JW, e] = F[V_U, e] / F[V_S, e]
+    apply_w(F[V_LAM], F[V_V], F[V_U], P[P_ETA], d)
     for j in range(q):
-        ln = math.sqrt(cone_det(V[V_LAM], j))
+        base = j * d
+        ln = math.sqrt(cone_det(F[V_LAM], j, d))
         P[P_LN, j] = ln
         for i in range(d):
-            V[V_LB, j, i] = V[V_LAM, j, i] / ln
-        P[P_LBD, j] = 1.0 / (V[V_LB, j, 0] + 1.0)
+            F[V_LB, base + i] = F[V_LAM, base + i] / ln
+        P[P_LBD, j] = 1.0 / (F[V_LB, base] + 1.0)
 
 
 @inline
-def schur_factor(V: np.ndarray, X: np.ndarray, P: np.ndarray, A3: np.ndarray,
-                 Ao: np.ndarray, AJA: np.ndarray, AW: np.ndarray, M: np.ndarray,
-                 L: np.ndarray) -> bool:
+def schur_factor(F: np.ndarray, P: np.ndarray, A: np.ndarray, AJA: np.ndarray,
+                 AW: np.ndarray, M: np.ndarray, L: np.ndarray, d: int) -> bool:
     """Factor ``A W^-2 A^T`` plus a static regularization into ``L``; whether it exists.
 
     As :func:`.lane_newton.schur_factor`: the regularization starts at ``1e-15`` of the
     largest diagonal entry and is raised while a pivot is not positive, up to ``1e-9``.
     """
-    r, q, d = A3.shape
+    r = A.shape[0]
+    q = P.shape[1]
     for k in range(r):
         for j in range(q):
+            base = j * d
             acc = 0.0
             for i in range(d):
-                acc += A3[k, j, i] * V[V_JW, j, i]
+                acc += A[k, base + i] * F[V_JW, base + i]
             AW[k, j] = acc
     for k in range(r):
         for m in range(k + 1):
             acc = 0.0
             for j in range(q):
                 acc += (2.0 * AW[k, j] * AW[m, j] - AJA[k, m, j]) * P[P_IE2, j]
-            for e in range(Ao.shape[1]):  # orthant entries: A_ke A_me u_e / s_e
-                acc += Ao[k, e] * Ao[m, e] * X[V_JW, e]
+            for e in range(q * d, A.shape[1]):  # orthant entries: A_ke A_me u_e / s_e
+                acc += A[k, e] * A[m, e] * F[V_JW, e]
             M[k, m] = acc
             M[m, k] = acc
     reg = REG
@@ -153,81 +153,60 @@ def schur_factor(V: np.ndarray, X: np.ndarray, P: np.ndarray, A3: np.ndarray,
 
 
 @inline
-def direction(V: np.ndarray, X: np.ndarray, P: np.ndarray, R: np.ndarray, A: np.ndarray,
-              Ao: np.ndarray, L: np.ndarray, sc: np.ndarray, refine: bool, dxs: int,
-              dss: int) -> None:
-    """One Newton direction for the targets ``V[V_DSV]``, ``X[V_DSV]`` and ``sc[SC_DTK]``.
+def direction(F: np.ndarray, P: np.ndarray, R: np.ndarray, A: np.ndarray, L: np.ndarray,
+              sc: np.ndarray, refine: bool, dxs: int, dss: int, d: int) -> None:
+    """One Newton direction for the targets ``F[V_DSV]`` and ``sc[SC_DTK]`` (see the lane one).
 
-    As :func:`.lane_newton.direction`. ``sc`` holds the scalars: the right-hand sides'
-    scale ``eta_d``, ``dtk``, ``tau``, ``kappa``, ``rg``, ``denom``; the direction's
-    ``dtau``, ``dkappa`` and step bound ``alpha`` are written into it.
+    ``sc`` holds the scalars: the right-hand sides' scale ``eta_d``, ``dtk``, ``tau``,
+    ``kappa``, ``rg``, ``denom``; the direction's ``dtau``, ``dkappa`` and step bound
+    ``alpha`` are written into it. ``A^T dy`` is formed from ``A^T y1`` and the tau
+    column's kept ``F[V_ATY2]``, as in :func:`.lane_newton.direction`.
     """
-    q, d = V.shape[1], V.shape[2]
-    nd = q * d
-    no = X.shape[1]
-    flat = V.reshape(V.shape[0], nd)
+    nv = F.shape[1]
     etad = sc[SC_ETAD]
-    apply_w(V[V_T1], V[V_V], V[V_DSV], P[P_ETA])  # W d_s
-    orth_mul(X, V_T1, V_V, V_DSV)
-    for e in range(nd):
-        flat[V_T1, e] += etad * flat[V_RD, e]
-    for e in range(no):
-        X[V_T1, e] += etad * X[V_RD, e]
-    apply_w(V[V_T2], V[V_JW], V[V_T1], P[P_IE2])  # qv = W^-2 (eta rd + W d_s)
-    orth_mul(X, V_T2, V_JW, V_T1)
-    mul_a(R[R_RY], A, flat[V_T2], Ao, X, V_T2)
+    apply_w(F[V_T1], F[V_V], F[V_DSV], P[P_ETA], d)  # W d_s
+    for e in range(nv):
+        F[V_T1, e] += etad * F[V_RD, e]
+    apply_w(F[V_T2], F[V_JW], F[V_T1], P[P_IE2], d)  # qv = W^-2 (eta rd + W d_s)
+    mul_a(R[R_RY], A, F[V_T2])
     for k in range(R.shape[1]):
         R[R_RY, k] = -etad * R[R_RP, k] - R[R_RY, k]
     chol_solve(L, R[R_DY], R[R_RY])  # y1
-    mul_at(flat[V_T3], X, V_T3, A, Ao, R[R_DY])  # kept: A^T dy is A^T y1 + multiples of A^T y2
-    apply_w(V[V_DX], V[V_JW], V[V_T3], P[P_IE2])
-    orth_mul(X, V_DX, V_JW, V_T3)
-    for e in range(nd):
-        flat[V_DX, e] += flat[V_T2, e]  # x1
-    for e in range(no):
-        X[V_DX, e] += X[V_T2, e]
-    dtau = (-etad * sc[SC_RG] + dot(flat[V_C], flat[V_DX]) + orth_dot(X, V_C, V_DX)
-            - dot(R[R_B], R[R_DY]) + sc[SC_DTK] / sc[SC_TAU]) / sc[SC_DENOM]
-    for e in range(nd):
-        flat[V_DX, e] += dtau * flat[V_X2, e]
-    orth_axpy(X, V_DX, dtau, V_X2)
+    mul_at(F[V_T3], A, R[R_DY])  # kept: A^T dy is A^T y1 plus multiples of A^T y2
+    apply_w(F[V_DX], F[V_JW], F[V_T3], P[P_IE2], d)
+    for e in range(nv):
+        F[V_DX, e] += F[V_T2, e]  # x1
+    dtau = (-etad * sc[SC_RG] + dot(F[V_C], F[V_DX]) - dot(R[R_B], R[R_DY])
+            + sc[SC_DTK] / sc[SC_TAU]) / sc[SC_DENOM]
+    for e in range(nv):
+        F[V_DX, e] += dtau * F[V_X2, e]
     for k in range(R.shape[1]):
         R[R_DY, k] += dtau * R[R_Y2, k]
     if refine:  # one step of iterative refinement of the primal rows
-        mul_a(R[R_RY], A, flat[V_DX], Ao, X, V_DX)
+        mul_a(R[R_RY], A, F[V_DX])
         for k in range(R.shape[1]):
             R[R_RY, k] = -(R[R_RY, k] - R[R_B, k] * dtau + etad * R[R_RP, k])
         chol_solve(L, R[R_EY], R[R_RY])
-        mul_at(flat[V_T1], X, V_T1, A, Ao, R[R_EY])
-        apply_w(V[V_T2], V[V_JW], V[V_T1], P[P_IE2])  # e_x
-        orth_mul(X, V_T2, V_JW, V_T1)
-        e_tau = (dot(flat[V_C], flat[V_T2]) + orth_dot(X, V_C, V_T2)
-                 - dot(R[R_B], R[R_EY])) / sc[SC_DENOM]
+        mul_at(F[V_T1], A, R[R_EY])
+        apply_w(F[V_T2], F[V_JW], F[V_T1], P[P_IE2], d)  # e_x
+        e_tau = (dot(F[V_C], F[V_T2]) - dot(R[R_B], R[R_EY])) / sc[SC_DENOM]
         dtau += e_tau
-        for e in range(nd):
-            flat[V_DX, e] += flat[V_T2, e] + e_tau * flat[V_X2, e]
-        for e in range(no):
-            X[V_DX, e] += X[V_T2, e] + e_tau * X[V_X2, e]
+        for e in range(nv):
+            F[V_DX, e] += F[V_T2, e] + e_tau * F[V_X2, e]
         for k in range(R.shape[1]):
             R[R_DY, k] += R[R_EY, k] + e_tau * R[R_Y2, k]
     dkappa = (sc[SC_DTK] - sc[SC_KAPPA] * dtau) / sc[SC_TAU]
     # A^T dy without a product: dy = y1 (+ e_y) + dtau y2
-    for e in range(nd):
-        flat[V_T3, e] += dtau * flat[V_ATY2, e]
-    orth_axpy(X, V_T3, dtau, V_ATY2)
+    for e in range(nv):
+        F[V_T3, e] += dtau * F[V_ATY2, e]
     if refine:
-        for e in range(nd):
-            flat[V_T3, e] += flat[V_T1, e]
-        orth_axpy(X, V_T3, 1.0, V_T1)
-    for e in range(nd):
-        flat[V_DS, e] = flat[V_C, e] * dtau - etad * flat[V_RD, e] - flat[V_T3, e]
-    for e in range(no):
-        X[V_DS, e] = X[V_C, e] * dtau - etad * X[V_RD, e] - X[V_T3, e]
-    apply_w(V[dxs], V[V_V], V[V_DX], P[P_ETA])
-    orth_mul(X, dxs, V_V, V_DX)
-    apply_w(V[dss], V[V_JV], V[V_DS], P[P_IETA])
-    orth_mul(X, dss, V_JV, V_DS)
-    alpha = min(max_step(V, X, P, dxs), max_step(V, X, P, dss))
+        for e in range(nv):
+            F[V_T3, e] += F[V_T1, e]
+    for e in range(nv):
+        F[V_DS, e] = F[V_C, e] * dtau - etad * F[V_RD, e] - F[V_T3, e]
+    apply_w(F[dxs], F[V_V], F[V_DX], P[P_ETA], d)
+    apply_w(F[dss], F[V_JV], F[V_DS], P[P_IETA], d)
+    alpha = min(max_step(F, P, dxs, d), max_step(F, P, dss, d))
     if dtau < 0.0:
         alpha = min(alpha, -sc[SC_TAU] / dtau)
     if dkappa < 0.0:
@@ -238,27 +217,26 @@ def direction(V: np.ndarray, X: np.ndarray, P: np.ndarray, R: np.ndarray, A: np.
 
 
 @inline
-def corrector_target(V: np.ndarray, X: np.ndarray, sigma_mu: float) -> None:
-    """Write ``z`` with ``lam o z = -lam o lam - dxs_a o dss_a + sigma mu e`` into V[V_DSV].
+def corrector_target(F: np.ndarray, P: np.ndarray, sigma_mu: float, d: int) -> None:
+    """Write ``z`` with ``lam o z = -lam o lam - dxs_a o dss_a + sigma mu e`` into F[V_DSV].
 
-    The orthant entries' ``z`` into ``X[V_DSV]`` (there ``o`` is the entrywise product).
+    On the orthant entries ``o`` is the entrywise product.
     """
-    q, d = V.shape[1], V.shape[2]
-    for e in range(X.shape[1]):  # orthant entries: lam z = target
-        X[V_DSV, e] = (sigma_mu - X[V_LAM, e] * X[V_LAM, e]
-                       - X[V_DXS_A, e] * X[V_DSS_A, e]) / X[V_LAM, e]
-    jordan(V[V_T1], V[V_LAM], V[V_LAM])
-    jordan(V[V_T2], V[V_DXS_A], V[V_DSS_A])
+    q = P.shape[1]
+    jordan(F[V_T1], F[V_LAM], F[V_LAM], q, d)
+    jordan(F[V_T2], F[V_DXS_A], F[V_DSS_A], q, d)
     for j in range(q):
-        pt = cone_det(V[V_LAM], j)
+        base = j * d
+        pt = cone_det(F[V_LAM], j, d)
         for i in range(d):
-            V[V_T3, j, i] = -V[V_T1, j, i] - V[V_T2, j, i]
-        V[V_T3, j, 0] += sigma_mu
-        z0 = V[V_LAM, j, 0] * V[V_T3, j, 0]
+            F[V_T3, base + i] = -F[V_T1, base + i] - F[V_T2, base + i]
+        F[V_T3, base] += sigma_mu
+        z0 = F[V_LAM, base] * F[V_T3, base]
         for i in range(1, d):
-            z0 -= V[V_LAM, j, i] * V[V_T3, j, i]
+            z0 -= F[V_LAM, base + i] * F[V_T3, base + i]
         z0 /= pt
         for i in range(1, d):
-            V[V_DSV, j, i] = (V[V_T3, j, i] - z0 * V[V_LAM, j, i]) / V[V_LAM, j, 0]
-        V[V_DSV, j, 0] = z0
-
+            F[V_DSV, base + i] = (F[V_T3, base + i] - z0 * F[V_LAM, base + i]) / F[V_LAM, base]
+        F[V_DSV, base] = z0
+    for e in range(q * d, F.shape[1]):  # orthant entries: lam z = target
+        F[V_DSV, e] = (sigma_mu - F[V_T1, e] - F[V_T2, e]) / F[V_LAM, e]

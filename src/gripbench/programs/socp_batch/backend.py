@@ -298,7 +298,7 @@ class BatchSOCP(CompiledProblem):
         for i, more in self._confirm_time.items():
             solver_time[i] = _plus(solver_time[i], more)
         for i in retry:
-            reason = _FALLBACK_REASON[codes[i]].format(max_iter=self.max_iter)
+            reason = _fallback_reason(codes[i], iterations[i], self.max_iter)
             kept = self._clarabel_raw.pop(i, None)  # its time is counted already
             begun = clock()
             raw = kept or self.fallback_solver()._solve(wrenches[i])
@@ -355,3 +355,14 @@ _FALLBACK_REASON = {
     IPM_FAILED: "the interior-point method did not converge in {max_iter} steps",
 }
 """Why a wrench goes to the fallback, by the interior-point method's code."""
+
+_BREAKDOWN = ("the interior-point method broke down after {steps} steps (a Newton step not "
+              "finite, or no Cholesky factor of its Schur complement)")
+"""The reason of an ``IPM_FAILED`` that stopped before ``max_iter`` steps."""
+
+
+def _fallback_reason(code: int, steps: int | None, max_iter: int) -> str:
+    """Why a wrench goes to the fallback: a breakdown before the step limit is not the limit."""
+    if code == IPM_FAILED and steps is not None and steps < max_iter:
+        return _BREAKDOWN.format(steps=steps)
+    return _FALLBACK_REASON[code].format(max_iter=max_iter)

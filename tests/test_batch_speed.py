@@ -10,6 +10,7 @@ from gripbench.report.sections.batch_speed import model_gap, speed_ratios
 from gripbench.studies.batch_speed import (
     BackendCase,
     default_cases,
+    grasp_groups,
     measure_batch_socp,
 )
 
@@ -82,3 +83,34 @@ def test_model_gap_pairs_the_two_models_of_each_grasp_per_mode():
 def test_model_gap_is_empty_without_both_models():
     table = pd.DataFrame(_rows("random-5-linear", "linear", "batch", 20e-6, 90e-6, 11.0, 1e-5))
     assert model_gap(speed_ratios(table)).empty
+
+
+def test_grasp_groups_pair_the_two_models_of_a_grasp_on_the_same_wrenches():
+    cases = default_cases(4, sizes=(3,))
+    assert [[c.name for c in g] for g in grasp_groups(cases)] == [
+        ["flask-linear", "flask-elliptical"], ["random-3-linear", "random-3-elliptical"]]
+    flask_lin, flask_ell = cases[0], cases[1]
+    other = BackendCase(flask_ell.name, flask_ell.model, flask_ell.grasp,
+                        flask_ell.wrenches + 1.0)
+    assert [[c.name for c in g] for g in grasp_groups([flask_lin, other])] == [
+        ["flask-linear"], ["flask-elliptical"]]  # other wrenches: not side by side
+    alone = BackendCase("mine", "linear", flask_lin.grasp, flask_lin.wrenches)
+    assert [[c.name for c in g] for g in grasp_groups([alone, flask_lin])] == [
+        ["mine"], ["flask-linear"]]
+
+
+@pytest.mark.slow
+def test_both_models_of_a_grasp_are_timed_in_one_table_with_their_own_rows(flask_grasp,
+                                                                           random_wrenches):
+    wrenches = random_wrenches(4, 3, torque_scale=20.0)
+    cases = [BackendCase(f"flask-{model}", model, flask_grasp(model), wrenches)
+             for model in ("linear", "elliptical")]
+    table = measure_batch_socp(cases, repeats=1, n_single=2)
+    assert len(table) == 8
+    assert set(zip(table["case"], table["mode"], table["backend"])) == {
+        (f"flask-{model}", mode, b) for model in ("linear", "elliptical")
+        for mode in ("batch", "single") for b in ("batch", "clarabel")}
+    assert (table["found"] == table["n"]).all()
+    assert (table["max_rel_diff"] <= 1e-7).all()
+    gap = model_gap(speed_ratios(table))
+    assert list(zip(gap["grasp"], gap["mode"])) == [("flask", "batch"), ("flask", "single")]

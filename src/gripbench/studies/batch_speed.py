@@ -6,7 +6,9 @@ call per wrench (mode ``single``), with the timing protocol of
 :mod:`gripbench.harness.timing` (warm-up, rotating order, collector paused; single solves
 in blocks of 10 wrenches taking turns); the fastest of the timed rounds counts, so both see
 the same machine load. Cases: the whirling flask with both soft-finger models, and seeded
-random soft-finger grasps of growing size ``m`` (the per-wrench growth with ``m``).
+random soft-finger grasps of growing size ``m`` (the per-wrench growth with ``m``). The two
+models of one grasp share its wrenches and are timed in the same rounds, their four paths
+taking turns, so that soft-linear against elliptical is measured side by side as well.
 :func:`config` and :func:`run` are the ``batch_speed`` study (table ``batch_speed``), not
 part of a whole report: ``gripbench batch-speed`` runs it (``--out DIR`` stores it as every
 study is stored), as does ``gripbench report --only batch_speed``. Its section
@@ -30,7 +32,8 @@ from gripbench.model.grasp import Grasp
 from gripbench.programs import compile as compile_problem
 from gripbench.scenarios import random_grasp, random_wrenches, whirling_flask
 
-__all__ = ["BackendCase", "config", "default_cases", "measure_batch_socp", "run"]
+__all__ = ["BackendCase", "config", "default_cases", "grasp_groups", "measure_batch_socp",
+           "run"]
 
 BACKENDS = ("batch", "clarabel")
 """The two ``socp`` backends compared."""
@@ -89,6 +92,30 @@ def _best_round(blocks: list[Block], name: str) -> tuple[float, list, float]:
     return best, sols, float(np.mean(solver[fastest]))
 
 
+def grasp_groups(cases: Sequence[BackendCase]) -> list[list[BackendCase]]:
+    """Group the cases that are one grasp in both soft-finger models, on the same wrenches.
+
+    A case named ``<grasp>-<model>`` joins the other cases of ``<grasp>`` when their
+    wrenches are equal (the flask's trajectory and the seeded random grasps are); any other
+    case is a group of its own. Order is kept.
+    """
+    groups: dict[str, list[BackendCase]] = {}
+    for case in cases:
+        suffix = f"-{case.model}"
+        key = case.name[:-len(suffix)] if case.name.endswith(suffix) else case.name
+        group = groups.get(key)
+        if group is not None and np.array_equal(group[0].wrenches, case.wrenches):
+            group.append(case)
+        else:
+            groups[key if group is None else case.name] = [case]
+    return list(groups.values())
+
+
+def _path_name(case: BackendCase, backend: str) -> str:
+    """Name the timed path of one case's backend."""
+    return f"{case.name}:{backend}"
+
+
 def measure_batch_socp(
     cases: Sequence[BackendCase] | None = None,
     *,
@@ -96,6 +123,10 @@ def measure_batch_socp(
     n_single: int = 30,
 ) -> pd.DataFrame:
     """Time ``socp/batch`` and ``socp/clarabel`` side by side.
+
+    The cases of one grasp in both soft-finger models (:func:`grasp_groups`) are timed in
+    the same rounds, their paths taking turns, so that soft-linear against elliptical is a
+    side-by-side comparison too, not only each model's batch against Clarabel.
 
     Parameters
     ----------
@@ -119,40 +150,51 @@ def measure_batch_socp(
     """
     cases = default_cases() if cases is None else cases
     rows = []
-    for case in cases:
-        problems = {b: compile_problem(case.grasp, "socp", b) for b in BACKENDS}
-        for mode, wrenches, chunk in (("batch", case.wrenches, None),
-                                      ("single", case.wrenches[:n_single], 10)):
-            paths = [TimedPath(b, mode, _kept(problems[b])) for b in BACKENDS]
+    for group in grasp_groups(cases):
+        problems = {(case.name, b): compile_problem(case.grasp, "socp", b)
+                    for case in group for b in BACKENDS}
+        all_wrenches = group[0].wrenches
+        for mode, wrenches, chunk in (("batch", all_wrenches, None),
+                                      ("single", all_wrenches[:n_single], 10)):
+            paths = [TimedPath(_path_name(case, b), mode, _kept(problems[case.name, b]))
+                     for case in group for b in BACKENDS]
             blocks = measure(paths, wrenches, rounds=repeats, warmup=min(len(wrenches), 20),
                              chunk=chunk)
-            best: dict[str, float] = {}
-            solver: dict[str, float] = {}
-            sols: dict[str, list] = {}
-            for b in BACKENDS:
-                best[b], sols[b], solver[b] = _best_round(blocks, b)
-            ref = np.array([s.total_normal_force if s.found else np.nan for s in sols["clarabel"]])
-            for b in BACKENDS:
-                got = np.array([s.total_normal_force if s.found else np.nan for s in sols[b]])
-                both = np.isfinite(got) & np.isfinite(ref)
-                diff = np.abs(got[both] - ref[both]) / np.maximum(np.abs(ref[both]), 1e-300)
-                rows.append({
-                    "case": case.name,
-                    "model": case.model,
-                    "m": case.grasp.m,
-                    "mode": mode,
-                    "backend": b,
-                    "n": len(wrenches),
-                    "time_per_wrench": best[b],
-                    "solver_per_wrench": solver[b],
-                    "overhead_per_wrench": best[b] - solver[b],
-                    "found": sum(s.found for s in sols[b]),
-                    "unbalanceable": sum(s.status == "unbalanceable" for s in sols[b]),
-                    "fallbacks": sum(bool(s.extras.get("fallback", False)) for s in sols[b]),
-                    "mean_iterations": float(np.mean([s.iterations or 0 for s in sols[b]])),
-                    "max_rel_diff": float(diff.max()) if diff.size else float("nan"),
-                })
+            for case in group:
+                rows += _case_rows(case, mode, len(wrenches), blocks)
     return pd.DataFrame(rows)
+
+
+def _case_rows(case: BackendCase, mode: str, n: int, blocks: list[Block]) -> list[dict]:
+    """Return the table's rows of one case and mode (one per backend) from its blocks."""
+    best: dict[str, float] = {}
+    solver: dict[str, float] = {}
+    sols: dict[str, list] = {}
+    for b in BACKENDS:
+        best[b], sols[b], solver[b] = _best_round(blocks, _path_name(case, b))
+    ref = np.array([s.total_normal_force if s.found else np.nan for s in sols["clarabel"]])
+    rows = []
+    for b in BACKENDS:
+        got = np.array([s.total_normal_force if s.found else np.nan for s in sols[b]])
+        both = np.isfinite(got) & np.isfinite(ref)
+        diff = np.abs(got[both] - ref[both]) / np.maximum(np.abs(ref[both]), 1e-300)
+        rows.append({
+            "case": case.name,
+            "model": case.model,
+            "m": case.grasp.m,
+            "mode": mode,
+            "backend": b,
+            "n": n,
+            "time_per_wrench": best[b],
+            "solver_per_wrench": solver[b],
+            "overhead_per_wrench": best[b] - solver[b],
+            "found": sum(s.found for s in sols[b]),
+            "unbalanceable": sum(s.status == "unbalanceable" for s in sols[b]),
+            "fallbacks": sum(bool(s.extras.get("fallback", False)) for s in sols[b]),
+            "mean_iterations": float(np.mean([s.iterations or 0 for s in sols[b]])),
+            "max_rel_diff": float(diff.max()) if diff.size else float("nan"),
+        })
+    return rows
 
 
 def config(quick: bool) -> dict[str, Any]:

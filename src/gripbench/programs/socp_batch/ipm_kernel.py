@@ -129,7 +129,7 @@ INLINED_MODULES = ("ipm_columns", "ipm_layout", "lane_algebra", "lane_newton")
 inlined, constants frozen). numba's cache checks the source of this file only, so an edit
 of one of them must change :data:`INLINED_SHA256` (the kernel tests say when and to what),
 or a process would load the kernel compiled from the old code."""
-INLINED_SHA256 = "50eb6244ae2d8150"
+INLINED_SHA256 = "fcc40feb50ca87b3"
 """The first 16 hex digits of the sha256 of those modules' sources, in that order."""
 
 before_compile(__file__)  # one line on stderr if numba is about to compile this module

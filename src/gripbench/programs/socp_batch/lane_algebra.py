@@ -32,7 +32,7 @@ from gripbench.programs.socp_batch.ipm_layout import (
     V_LB,
 )
 
-__all__ = ["apply_w", "chol_solve", "cholesky", "cone_det", "jordan", "max_step", "mul_a",
+__all__ = ["apply_w", "axpy", "chol_solve", "cholesky", "cone_det", "jordan", "max_step", "mul_a",
            "mul_at", "rdot", "vdot"]
 
 inline = njit(**KERNEL_FLAGS, inline="always")
@@ -53,6 +53,19 @@ def vdot(V: np.ndarray, X: np.ndarray, S: np.ndarray, out: int, a: int, b: int) 
     for i in range(X.shape[1]):
         for n in range(nl):
             S[out, n] += X[a, i, n] * X[b, i, n]
+
+
+@inline
+def axpy(V: np.ndarray, X: np.ndarray, S: np.ndarray, out: int, scale: int, z: int) -> None:
+    """``V[out] += S[scale] V[z]`` and ``X[out] += S[scale] X[z]``, per lane."""
+    nl = S.shape[1]
+    for j in range(V.shape[1]):
+        for i in range(V.shape[2]):
+            for n in range(nl):
+                V[out, j, i, n] += S[scale, n] * V[z, j, i, n]
+    for i in range(X.shape[1]):
+        for n in range(nl):
+            X[out, i, n] += S[scale, n] * X[z, i, n]
 
 
 @inline

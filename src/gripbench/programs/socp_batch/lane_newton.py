@@ -66,6 +66,7 @@ from gripbench.programs.socp_batch.ipm_layout import (
 )
 from gripbench.programs.socp_batch.lane_algebra import (
     apply_w,
+    axpy,
     chol_solve,
     cholesky,
     cone_det,
@@ -201,13 +202,7 @@ def direction(V: np.ndarray, X: np.ndarray, P: np.ndarray, R: np.ndarray, S: np.
     no = X.shape[1]
     r = A3.shape[0]
     apply_w(V, X, P, V_T1, V_V, V_DSV, P_ETA)  # W d_s
-    for j in range(q):
-        for i in range(d):
-            for n in range(nl):
-                V[V_T1, j, i, n] += S[S_ETAD, n] * V[V_RD, j, i, n]
-    for i in range(no):
-        for n in range(nl):
-            X[V_T1, i, n] += S[S_ETAD, n] * X[V_RD, i, n]
+    axpy(V, X, S, V_T1, S_ETAD, V_RD)
     apply_w(V, X, P, V_T2, V_JW, V_T1, P_IE2)  # qv = W^-2 (eta rd + W d_s)
     mul_a(R, V, X, A3, Ao, R_RY, V_T2)
     for k in range(r):
@@ -228,13 +223,7 @@ def direction(V: np.ndarray, X: np.ndarray, P: np.ndarray, R: np.ndarray, S: np.
     for n in range(nl):
         S[S_DTAU, n] = (-S[S_ETAD, n] * S[S_RG, n] + S[S_T, n] - S[S_T2S, n]
                         + S[S_DTK, n] / S[S_TAU, n]) / S[S_DENOM, n]
-    for j in range(q):
-        for i in range(d):
-            for n in range(nl):
-                V[V_DX, j, i, n] += S[S_DTAU, n] * V[V_X2, j, i, n]
-    for i in range(no):
-        for n in range(nl):
-            X[V_DX, i, n] += S[S_DTAU, n] * X[V_X2, i, n]
+    axpy(V, X, S, V_DX, S_DTAU, V_X2)
     for k in range(r):
         for n in range(nl):
             R[R_DY, k, n] += S[S_DTAU, n] * R[R_Y2, k, n]
@@ -264,14 +253,7 @@ def direction(V: np.ndarray, X: np.ndarray, P: np.ndarray, R: np.ndarray, S: np.
                 R[R_DY, k, n] += R[R_EY, k, n] + S[S_A2, n] * R[R_Y2, k, n]
     for n in range(nl):
         S[S_DKAPPA, n] = (S[S_DTK, n] - S[S_KAPPA, n] * S[S_DTAU, n]) / S[S_TAU, n]
-    # A^T dy without a product: dy = y1 (+ e_y) + dtau y2
-    for j in range(q):
-        for i in range(d):
-            for n in range(nl):
-                V[V_T3, j, i, n] += S[S_DTAU, n] * V[V_ATY2, j, i, n]
-    for i in range(no):
-        for n in range(nl):
-            X[V_T3, i, n] += S[S_DTAU, n] * X[V_ATY2, i, n]
+    axpy(V, X, S, V_T3, S_DTAU, V_ATY2)  # A^T dy without a product: dy = y1 (+ e_y) + dtau y2
     if refine:
         for j in range(q):
             for i in range(d):
